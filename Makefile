@@ -1,0 +1,30 @@
+# make train  — install if needed, run the main job (Baseline gaze regressor on the embedded synthetic set)
+# make test   — install if needed, run the test suite (CPU, tiny data; slow full-size tests excluded)
+# make bench  — speed benchmarks, results in outputs/bench/*.json
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.nodgaze-installed
+ARGS ?=
+
+.PHONY: install train test test-all bench clean
+
+$(STAMP): pyproject.toml scripts/install.sh
+	VENV=$(VENV) bash scripts/install.sh
+	@touch $(STAMP)
+
+install: $(STAMP)
+
+train: $(STAMP)
+	$(PY) train.py $(ARGS)
+
+test: $(STAMP)
+	$(PY) -m pytest -q $(ARGS)
+
+test-all: $(STAMP)
+	$(PY) -m pytest -q -m "" $(ARGS)
+
+bench: $(STAMP)
+	$(PY) benchmarks/run.py $(ARGS)
+
+clean:
+	rm -rf outputs/*/ .pytest_cache

@@ -1,0 +1,8 @@
+# tensorboard --logdir outputs/   (events of a run live in <run dir>/tensorboard)
+tensorboard:
+  _target_: lightning.pytorch.loggers.TensorBoardLogger
+  save_dir: ${paths.output_dir}
+  name: tensorboard
+  version: ""
+  log_graph: false
+  default_hp_metric: false

@@ -1,0 +1,3 @@
+# Test a trained checkpoint: python evaluate.py ckpt_path=outputs/train/runs/<stamp>/checkpoints/best.ckpt
+name: test_checkpoint
+fn: nodgaze.core.training.test_checkpoint

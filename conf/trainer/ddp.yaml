@@ -1,0 +1,7 @@
+defaults:
+  - default
+strategy: ddp
+accelerator: gpu
+devices: 4
+num_nodes: 1
+sync_batchnorm: true

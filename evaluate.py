@@ -1,0 +1,20 @@
+"""python evaluate.py experiment=NAME | task=NAME [key=value ...] — thin Hydra shim; the work is in nodgaze."""
+
+import os
+from pathlib import Path
+
+os.environ.setdefault("PROJECT_ROOT", str(Path(__file__).resolve().parent))
+
+import hydra  # noqa: E402
+from omegaconf import DictConfig  # noqa: E402
+
+
+@hydra.main(version_base="1.3", config_path="conf", config_name="evaluate")
+def main(cfg: DictConfig) -> None:
+    from nodgaze.core.runner import run_task
+
+    run_task(cfg, cfg.task.fn)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,103 @@
+"""The container every gaze reader and generator returns (SPEC §1 conventions)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+
+NUM_LANDMARKS = 17  # 16 interior-margin (lid) landmarks + iris centre (thesis §5.3)
+
+
+@dataclass
+class GazeSamples:
+    """N eye samples as arrays.
+
+    images:        ``(N, H, W)`` uint8 grayscale, or ``(N, H, W, 3)`` uint8 RGB.
+    gaze:          ``(N, 2)`` float32 gaze pitch/yaw, radians, in the (normalized) camera frame.
+    head:          ``(N, 2)`` float32 head pitch/yaw (face direction, ``rotation_to_head_pitchyaw``).
+    subject:       ``(N,)`` int64 subject index (``subject_names[i]`` is its name); -1 if unknown.
+    landmarks:     ``(N, 17, 2)`` float32 image coordinates (x right, y down, pixels) of the 16 lid
+                   landmarks then the iris centre; NaN where the dataset has none.
+    has_gaze:      ``(N,)`` bool: the gaze label may feed a gaze loss.
+    has_landmarks: ``(N,)`` bool: the landmarks may feed a landmark loss.
+    subject_names: names of the subjects, indexed by ``subject``.
+    meta:          free-form strings/numbers (source, domain, ...), copied into reports.
+    """
+
+    images: np.ndarray
+    gaze: np.ndarray
+    head: np.ndarray
+    subject: np.ndarray
+    landmarks: np.ndarray | None = None
+    has_gaze: np.ndarray | None = None
+    has_landmarks: np.ndarray | None = None
+    subject_names: list[str] = field(default_factory=list)
+    meta: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        n = len(self.images)
+        self.images = np.asarray(self.images)
+        if self.images.dtype != np.uint8 or self.images.ndim not in (3, 4):
+            raise ValueError(f"images must be uint8 (N, H, W[, 3]), got {self.images.dtype} {self.images.shape}")
+        self.gaze = np.asarray(self.gaze, dtype=np.float32).reshape(n, 2)
+        self.head = np.asarray(self.head, dtype=np.float32).reshape(n, 2)
+        self.subject = np.asarray(self.subject, dtype=np.int64).reshape(n)
+        if self.landmarks is None:
+            self.landmarks = np.full((n, NUM_LANDMARKS, 2), np.nan, dtype=np.float32)
+        self.landmarks = np.asarray(self.landmarks, dtype=np.float32).reshape(n, NUM_LANDMARKS, 2)
+        if self.has_gaze is None:
+            self.has_gaze = np.isfinite(self.gaze).all(axis=1)
+        if self.has_landmarks is None:
+            self.has_landmarks = np.isfinite(self.landmarks).all(axis=(1, 2))
+        self.has_gaze = np.asarray(self.has_gaze, dtype=bool).reshape(n)
+        self.has_landmarks = np.asarray(self.has_landmarks, dtype=bool).reshape(n)
+        if not self.subject_names and n:
+            self.subject_names = [str(i) for i in range(int(self.subject.max()) + 1)]
+
+    def __len__(self) -> int:
+        return len(self.images)
+
+    @property
+    def image_shape(self) -> tuple[int, int]:
+        return int(self.images.shape[1]), int(self.images.shape[2])
+
+    def select(self, index) -> "GazeSamples":
+        """A subset by boolean mask or integer index (subject names and meta kept)."""
+        index = np.asarray(index)
+        arrays = {f.name: getattr(self, f.name)[index] for f in fields(self)
+                  if isinstance(getattr(self, f.name), np.ndarray)}
+        return GazeSamples(**arrays, subject_names=list(self.subject_names), meta=dict(self.meta))
+
+    @staticmethod
+    def concatenate(parts: list["GazeSamples"]) -> "GazeSamples":
+        """Concatenate sample sets; subject indices are re-based so that names stay unique per part."""
+        if not parts:
+            raise ValueError("nothing to concatenate")
+        names: list[str] = []
+        subjects = []
+        for p in parts:
+            subjects.append(np.where(p.subject >= 0, p.subject + len(names), -1))
+            names.extend(p.subject_names)
+        cat = lambda k: np.concatenate([getattr(p, k) for p in parts])  # noqa: E731
+        return GazeSamples(images=cat("images"), gaze=cat("gaze"), head=cat("head"),
+                           subject=np.concatenate(subjects), landmarks=cat("landmarks"),
+                           has_gaze=cat("has_gaze"), has_landmarks=cat("has_landmarks"),
+                           subject_names=names, meta=dict(parts[0].meta))
+
+    def save_npz(self, path) -> None:
+        np.savez_compressed(path, images=self.images, gaze=self.gaze, head=self.head, subject=self.subject,
+                            landmarks=self.landmarks, has_gaze=self.has_gaze, has_landmarks=self.has_landmarks,
+                            subject_names=np.array(self.subject_names, dtype=str))
+
+    @staticmethod
+    def load_npz(path) -> "GazeSamples":
+        from nodgaze.core.errors import DataError
+
+        try:
+            z = np.load(path, allow_pickle=False)
+            return GazeSamples(images=z["images"], gaze=z["gaze"], head=z["head"], subject=z["subject"],
+                               landmarks=z["landmarks"], has_gaze=z["has_gaze"],
+                               has_landmarks=z["has_landmarks"], subject_names=[str(s) for s in z["subject_names"]])
+        except (OSError, KeyError, ValueError) as e:
+            raise DataError(path, f"not a readable GazeSamples cache ({e})") from e
