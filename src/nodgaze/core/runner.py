@@ -9,7 +9,7 @@ from typing import Callable
 
 from omegaconf import DictConfig, OmegaConf
 
-from nodgaze.core.errors import NodgazeError
+from nodgaze.core.errors import ConfigError, NodgazeError
 from nodgaze.core.results import ResultsWriter
 
 log = logging.getLogger("nodgaze")
@@ -63,10 +63,26 @@ def run_task(cfg: DictConfig, fn: TaskFn | str, run_dir: str | Path | None = Non
         out = writer.write_metrics(metrics)
         log.info("metrics written to %s", writer.metrics_path)
         return out
-    except NodgazeError as e:
+    except Exception as exc:  # noqa: BLE001 — config errors from Hydra/OmegaConf get the same one-line treatment
+        e = _as_user_error(exc)
+        if e is None:
+            raise
         log.error("%s", e)
         print(f"error: {e}", file=sys.stderr)
         writer.write_metrics({"error": str(e)}, tensorboard=False)
         raise SystemExit(2) from None
     finally:
         writer.close()
+
+
+def _as_user_error(e: Exception) -> NodgazeError | None:
+    """Our own errors as they are; OmegaConf/Hydra config errors as :class:`ConfigError`; else None."""
+    if isinstance(e, NodgazeError):
+        return e
+    from omegaconf.errors import OmegaConfBaseException
+
+    if isinstance(e, OmegaConfBaseException):
+        key = getattr(e, "full_key", None) or "?"
+        return ConfigError(str(key), str(e).splitlines()[0])
+    return None
+

@@ -1,0 +1,99 @@
+"""Generic Lightning tasks: fit then test a LightningModule on a DataModule, or test a checkpoint.
+
+Everything is built from the config by ``hydra.utils.instantiate`` (``cfg.data``, ``cfg.model``,
+``cfg.callbacks``, ``cfg.logger``, ``cfg.trainer``), lightning-hydra-template style.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+from omegaconf import DictConfig
+
+from nodgaze.core.errors import ConfigError, NodgazeError
+from nodgaze.core.results import ResultsWriter
+
+log = logging.getLogger(__name__)
+
+
+def instantiate(node: DictConfig, key: str, **kwargs):
+    """``hydra.utils.instantiate`` whose failures name the config key (and keep our own errors)."""
+    from hydra.errors import InstantiationException
+    from hydra.utils import instantiate as _instantiate
+
+    try:
+        return _instantiate(node, **kwargs)
+    except InstantiationException as e:
+        cause = e.__cause__
+        while cause is not None and not isinstance(cause, NodgazeError):
+            cause = cause.__cause__
+        if cause is not None:
+            raise cause from None
+        raise ConfigError(key, str(e).splitlines()[0]) from None
+
+
+def _instantiate_group(group: DictConfig | None, key: str) -> list:
+    out = []
+    for name, node in (group or {}).items():
+        if node is not None and "_target_" in node:
+            out.append(instantiate(node, f"{key}.{name}"))
+    return out
+
+
+def _float_metrics(metrics: dict) -> dict:
+    out = {}
+    for k, v in metrics.items():
+        try:
+            out[k] = float(v)
+        except (TypeError, ValueError):
+            continue
+    return out
+
+
+def build(cfg: DictConfig):
+    """(datamodule, model, trainer) from the config."""
+    datamodule = instantiate(cfg.data, "data")
+    model = instantiate(cfg.model, "model")
+    callbacks = _instantiate_group(cfg.get("callbacks"), "callbacks")
+    loggers = _instantiate_group(cfg.get("logger"), "logger")
+    trainer = instantiate(cfg.trainer, "trainer", callbacks=callbacks, logger=loggers or False)
+    return datamodule, model, trainer
+
+
+def fit_and_test(cfg: DictConfig, writer: ResultsWriter) -> dict:
+    """Fit, then test the best checkpoint on the held-out split; metrics from ``trainer.callback_metrics``."""
+    datamodule, model, trainer = build(cfg)
+    metrics: dict = {}
+    if cfg.get("train", True):
+        trainer.fit(model=model, datamodule=datamodule, ckpt_path=cfg.get("ckpt_path"))
+        metrics.update(_float_metrics(trainer.callback_metrics))
+        # partial results survive a crash in testing
+        writer.write_metrics(metrics, tensorboard=False)
+    if cfg.get("test", True):
+        ckpt = None
+        cb = getattr(trainer, "checkpoint_callback", None)
+        if cb is not None and getattr(cb, "best_model_path", ""):
+            ckpt = cb.best_model_path
+            metrics["best_ckpt"] = str(Path(ckpt))
+        else:
+            log.warning("no best checkpoint (fast_dev_run or no validation): testing the current weights")
+        trainer.test(model=model, datamodule=datamodule, ckpt_path=ckpt, weights_only=False)
+        metrics.update(_float_metrics(trainer.callback_metrics))
+    if hasattr(datamodule, "splits"):
+        for split, samples in datamodule.splits.items():
+            metrics[f"num_{split}_samples"] = len(samples)
+            metrics[f"num_{split}_subjects"] = int(len(set(samples.subject.tolist())))
+    return metrics
+
+
+def test_checkpoint(cfg: DictConfig, writer: ResultsWriter) -> dict:
+    """Test ``cfg.ckpt_path`` on the test split of ``cfg.data``."""
+    ckpt = cfg.get("ckpt_path")
+    if not ckpt:
+        raise ConfigError("ckpt_path", "give the checkpoint to test: ckpt_path=outputs/train/runs/<stamp>/checkpoints/best.ckpt")
+    if not Path(ckpt).is_file():
+        raise ConfigError("ckpt_path", f"no such file: {ckpt}")
+    datamodule, model, trainer = build(cfg)
+    trainer.test(model=model, datamodule=datamodule, ckpt_path=ckpt, weights_only=False)
+    return _float_metrics(trainer.callback_metrics)

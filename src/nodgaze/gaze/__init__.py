@@ -1,0 +1,1 @@
+"""3D gaze estimation: networks, CLGM, Lightning systems (thesis chapter 5)."""
