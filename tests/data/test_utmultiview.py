@@ -1,0 +1,65 @@
+"""UTMultiview sXX/{test,synth}/NNN_{left,right}.{csv,zip}: decoded values, conventions, bad input."""
+
+from __future__ import annotations
+
+import zipfile
+
+import cv2
+import numpy as np
+import pytest
+from writers import eye_image, write_utmultiview
+
+from nodgaze.core.errors import DataError
+from nodgaze.data.utmultiview import read_utmultiview
+
+
+def test_reads_rows_in_order_with_known_conversion(tmp_path):
+    write_utmultiview(tmp_path)
+    s = read_utmultiview(tmp_path, eyes=["left"])
+    assert len(s) == 3 * 2 * 3 and s.subject_names == ["s00", "s01", "s02"]
+    # s00/test/000_left.csv row 2: gaze pitch/yaw (0.1, -0.2), head rvec (0, 0.1, 0) -> head yaw 0.1
+    assert np.allclose(s.gaze[1], [0.1, -0.2], atol=1e-5) and np.allclose(s.head[1], [0.0, 0.1], atol=1e-5)
+    assert np.array_equal(s.images[1], eye_image(1))  # 00000001.bmp, row 2
+    r = read_utmultiview(tmp_path, subjects=["s01"], eyes=["right"])
+    assert np.allclose(r.gaze[1], [0.1, 0.2], atol=1e-5) and np.array_equal(r.images[1], eye_image(101)[:, ::-1])
+
+
+def test_missing_root_and_folder(tmp_path):
+    with pytest.raises(DataError, match=r"(?s)UTMultiview folder not found. Expected layout:.*000_left\.csv"):
+        read_utmultiview(tmp_path / "none")
+    write_utmultiview(tmp_path, people=("s00",))
+    with pytest.raises(DataError, match=r"s00/synth: folder missing"):
+        read_utmultiview(tmp_path, folders=["synth"])
+
+
+def test_truncated_csv_and_zip_name_file_and_row(tmp_path):
+    write_utmultiview(tmp_path, people=("s00",), groups=1)
+    csv = tmp_path / "s00" / "test" / "000_left.csv"
+    lines = csv.read_text().splitlines()
+    csv.write_text("\n".join(lines[:2] + [lines[2][:25]]) + "\n")
+    with pytest.raises(DataError, match=r"000_left\.csv \(row 3\): expected at least 9 values"):
+        read_utmultiview(tmp_path, eyes=["left"])
+    write_utmultiview(tmp_path, people=("s00",), groups=1)
+    z = tmp_path / "s00" / "test" / "000_left.zip"
+    z.write_bytes(z.read_bytes()[:200])
+    with pytest.raises(DataError, match=r"000_left\.zip: not a readable zip"):
+        read_utmultiview(tmp_path, eyes=["left"])
+    s = read_utmultiview(tmp_path, on_error="skip")
+    assert len(s) == 3 and s.meta["num_skipped"] == 3  # the 3 rows of the broken left archive
+
+
+def test_wrong_image_size_and_escaping_entry(tmp_path):
+    write_utmultiview(tmp_path, people=("s00",), groups=1)
+    z = tmp_path / "s00" / "test" / "000_left.zip"
+    with zipfile.ZipFile(z, "w") as zf:
+        for r in range(3):
+            zf.writestr(f"{r:08d}.bmp", cv2.imencode(".bmp", eye_image(r, (40, 60) if r == 1 else (36, 60)))[1].tobytes())
+    with pytest.raises(DataError, match=r"000_left\.zip:00000001\.bmp \(row 2\): eye image is 40x60, expected 36x60"):
+        read_utmultiview(tmp_path, eyes=["left"])
+    s = read_utmultiview(tmp_path, eyes=["left"], on_error="skip")
+    assert len(s) == 2 and s.meta["num_skipped"] == 1
+    with zipfile.ZipFile(z, "w") as zf:
+        zf.writestr("../../evil.bmp", b"x")
+        zf.writestr("00000000.bmp", cv2.imencode(".bmp", eye_image(0))[1].tobytes())
+    with pytest.raises(DataError, match=r"zip entry '\.\./\.\./evil\.bmp' escapes its folder"):
+        read_utmultiview(tmp_path, eyes=["left"])
