@@ -90,8 +90,11 @@ def read_calibration(path: Path) -> dict:
             "T": out["t"].reshape(3)}
 
 
-def read_frame_table(path: Path, min_values: int) -> dict[int, np.ndarray]:
-    """``{frame: values}`` of a ``;``-separated file with a header line and the frame number first."""
+def read_frame_table(path: Path, min_values: int, on_bad_row=None) -> dict[int, np.ndarray]:
+    """``{frame: values}`` of a ``;``-separated file with a header line and the frame number first.
+
+    A bad row raises :class:`DataError` (file and row), or is passed to ``on_bad_row`` and left out.
+    """
     try:
         lines = path.read_text().splitlines()
     except (OSError, UnicodeDecodeError) as e:
@@ -102,10 +105,16 @@ def read_frame_table(path: Path, min_values: int) -> dict[int, np.ndarray]:
     for row, line in enumerate(lines[1:], start=2):
         if not line.strip():
             continue
-        vals = parse_floats(line.rstrip(";"), ";", path, row, minimum=min_values + 1)
-        frame = int(round(vals[0]))
-        if frame in table:
-            raise DataError(path, f"frame {frame} appears twice", row)
+        try:
+            vals = parse_floats(line.rstrip(";"), ";", path, row, minimum=min_values + 1)
+            frame = int(round(vals[0]))
+            if frame in table:
+                raise DataError(path, f"frame {frame} appears twice", row)
+        except DataError as e:
+            if on_bad_row is None:
+                raise
+            on_bad_row(e)
+            continue
         table[frame] = vals[1:]
     return table
 
@@ -169,9 +178,11 @@ def _read_session(folder: Path, eyes, frame_step, mirror_right, focal_norm, dist
             raise DataError(p, f"missing. Expected layout:\n{LAYOUT}")
         col.add_source(p)
     cal = read_calibration(files["rgb_vga_calibration.txt"])
-    heads = read_frame_table(files["head_pose.txt"], 12)
-    eyes_tab = read_frame_table(files["eye_tracking.txt"], 6)
-    targets = read_frame_table(files["target"], 3)
+    bad_rows = []
+    heads, eyes_tab, targets = (read_frame_table(files[k], n, bad_rows.append)
+                                for k, n in (("head_pose.txt", 12), ("eye_tracking.txt", 6), ("target", 3)))
+    for e in bad_rows:  # a bad label row is one skipped frame (both eyes), reported, never silent
+        col.fail(e, count=len(eyes))
     R_world_cam, T_world_cam = cal["R"], cal["T"] * 1000.0
 
     def to_cam(x_world_m):
@@ -182,7 +193,9 @@ def _read_session(folder: Path, eyes, frame_step, mirror_right, focal_norm, dist
         if frame % frame_step:
             continue
         e, t, h = eyes_tab[frame], targets.get(frame), heads.get(frame)
-        if t is None or h is None or not np.any(e[-6:]) or not np.any(t[-3:]) or not np.any(h[:12]):
+        if t is None or h is None:
+            continue  # its row in another table was bad: already counted as skipped
+        if not np.any(e[-6:]) or not np.any(t[-3:]) or not np.any(h[:12]):
             unlabelled += 1
             continue
         wanted[frame] = (e[-6:], t[-3:], h[:12])

@@ -1,0 +1,60 @@
+"""Eyediap sessions: calibration/label parsing, rectification (thesis §5.7.1), session kinds, bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from writers import write_eyediap_session
+
+from nodgaze.core.errors import ConfigError, DataError
+from nodgaze.data.eyediap import parse_session_kinds, read_calibration, read_eyediap
+
+
+def test_calibration_sections(tmp_path):
+    d = write_eyediap_session(tmp_path, frames=2)
+    cal = read_calibration(d / "rgb_vga_calibration.txt")
+    assert cal["size"] == (640, 480) and np.allclose(cal["K"][0], [500, 0, 320]) and np.allclose(cal["R"], np.eye(3))
+
+
+def test_rectified_gaze_and_head_known_values(tmp_path):
+    # frontal head, eyes 60 cm away at x = +-3 cm, target = the camera centre: the gaze runs along the
+    # normalised camera's axis, so gaze = (0, 0) exactly; the head is frontal to the real camera, which
+    # the normalised camera sees rotated by atan(30/600) about y: head yaw = -2.862 deg for the left eye
+    # (and, mirrored, for the right eye too)
+    write_eyediap_session(tmp_path, frames=6, target_m=(0.0, 0.0, 0.0))
+    s = read_eyediap(tmp_path, frame_step=1)
+    assert len(s) == 2 * 5 and s.meta["num_unlabelled"] == 1 and s.subject_names == ["p01"]
+    assert np.allclose(s.gaze, 0.0, atol=1e-6)
+    assert np.allclose(s.head[:, 0], 0.0, atol=1e-6)
+    assert np.allclose(np.degrees(s.head[:, 1]), -np.degrees(np.arctan2(30.0, 600.0)), atol=1e-4)
+    # the eye (a dark disc in the video) lands in the centre of the 36x60 patch
+    left = s.images[0].astype(float)
+    assert left[14:22, 26:34].mean() < 40 and left[:, :10].mean() > 150
+
+
+def test_session_selection_and_frame_step(tmp_path):
+    write_eyediap_session(tmp_path, "1_A_CS_S", frames=6)
+    write_eyediap_session(tmp_path, "1_A_CS_M", frames=6)
+    write_eyediap_session(tmp_path, "2_A_FT_S", frames=6)
+    assert len(read_eyediap(tmp_path, sessions=["SP-CS"], frame_step=1)) == 10
+    assert len(read_eyediap(tmp_path, sessions=["SP-CS", "MP-CS"], frame_step=1)) == 20
+    ft = read_eyediap(tmp_path, sessions=["SP-FT"], frame_step=2, eyes=["left"])
+    assert ft.subject_names == ["p02"] and len(ft) == 3  # frames 0, 2, 4
+    with pytest.raises(ConfigError, match="data.sessions"):
+        parse_session_kinds(["CS"])
+
+
+def test_bad_rows_and_missing_files(tmp_path):
+    with pytest.raises(DataError, match=r"(?s)Eyediap folder not found. Expected layout:.*head_pose\.txt"):
+        read_eyediap(tmp_path / "none")
+    d = write_eyediap_session(tmp_path, frames=4)
+    hp = d / "head_pose.txt"
+    lines = hp.read_text().splitlines()
+    hp.write_text("\n".join(lines[:3] + [lines[3][:30]]) + "\n")
+    with pytest.raises(DataError, match=r"head_pose\.txt \(row 4\): expected at least 13 values"):
+        read_eyediap(tmp_path)
+    s = read_eyediap(tmp_path, on_error="skip", frame_step=1)  # frame 2's row is skipped, both eyes counted
+    assert len(s) == 2 * 2 and s.meta["num_skipped"] == 2 and "head_pose.txt (row 4)" in s.meta["skipped"][0]
+    (d / "rgb_vga_calibration.txt").write_text("[resolution]\n640;480\n[intrinsics]\n1;0;0\n")
+    with pytest.raises(DataError, match=r"rgb_vga_calibration\.txt.*\[intrinsics\] must be 3 row"):
+        read_eyediap(tmp_path)
