@@ -39,6 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from nodgaze.core.errors import DataError
+from nodgaze.headpose.io.registration import register_depth
 from nodgaze.headpose.types import RGBDFrame, RGBDSequence
 
 log = logging.getLogger(__name__)
@@ -183,25 +184,8 @@ def register_depth_to_rgb(depth: np.ndarray, depth_cal: BiwiCalibration, rgb_cal
     Back-project with the depth K, ``X_rgb = R @ X_depth + t`` (rgb.cal), project with the RGB K, keep
     the nearest depth per RGB pixel (z-buffer). Pixels with no depth stay 0.
     """
-    H, W = rgb_shape if rgb_shape is not None else (rgb_cal.height, rgb_cal.width)
-    v, u = np.nonzero(depth > 0)
-    z = depth[v, u].astype(np.float64)
-    Kd = depth_cal.K
-    X = np.stack([(u - Kd[0, 2]) * z / Kd[0, 0], (v - Kd[1, 2]) * z / Kd[1, 1], z], axis=1)
-    Xr = X @ rgb_cal.R.T + rgb_cal.t
-    zr = Xr[:, 2]
-    ok = zr > 0
-    Xr, zr = Xr[ok], zr[ok]
-    Kr = rgb_cal.K
-    ur = np.rint(Kr[0, 0] * Xr[:, 0] / zr + Kr[0, 2]).astype(np.int64)
-    vr = np.rint(Kr[1, 1] * Xr[:, 1] / zr + Kr[1, 2]).astype(np.int64)
-    ok = (ur >= 0) & (ur < W) & (vr >= 0) & (vr < H)
-    lin = vr[ok] * W + ur[ok]
-    zr = zr[ok]
-    out = np.full(H * W, np.inf)
-    np.minimum.at(out, lin, zr)
-    out[~np.isfinite(out)] = 0.0
-    return out.reshape(H, W).astype(np.float32)
+    shape = rgb_shape if rgb_shape is not None else (rgb_cal.height, rgb_cal.width)
+    return register_depth(depth, depth_cal.K, rgb_cal.K, rgb_cal.R, rgb_cal.t, shape)
 
 
 def biwi_pose_to_sfm(R_biwi: np.ndarray, T_biwi: np.ndarray, rgb_cal: BiwiCalibration) -> tuple[np.ndarray, np.ndarray]:
