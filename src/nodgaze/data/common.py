@@ -129,7 +129,8 @@ def mirror_eye(image: np.ndarray, gaze, head, landmarks=None):
     """A right eye as a left one: flip the image horizontally, negate gaze and head yaw (MPIIGaze custom).
 
     Mirroring about the camera's y-z plane maps a vector (x, y, z) to (-x, y, z), so pitch is kept and
-    yaw = atan2(-x, -z) changes sign; landmark x becomes ``W - 1 - x``.
+    yaw = atan2(-x, -z) changes sign; landmark x becomes ``W - x`` (pixel-corner coordinates, origin at the
+    top-left corner of the top-left pixel, as :mod:`nodgaze.synth.eyes.crop`).
     """
     img = np.ascontiguousarray(image[:, ::-1])
     g = np.array([gaze[0], -gaze[1]], dtype=np.float64)
@@ -137,7 +138,7 @@ def mirror_eye(image: np.ndarray, gaze, head, landmarks=None):
     lm = None
     if landmarks is not None:
         lm = np.array(landmarks, dtype=np.float64, copy=True)
-        lm[:, 0] = image.shape[1] - 1 - lm[:, 0]
+        lm[:, 0] = image.shape[1] - lm[:, 0]
     return img, g, h, lm
 
 

@@ -1,0 +1,56 @@
+"""GI4E images + 12-coordinate label lines: crops, iris centre in the crop, bad input."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from nodgaze.core.errors import DataError
+from nodgaze.data.gi4e import read_gi4e, read_gi4e_labels
+
+
+def _write(root, names=("001_01.png", "002_01.png")):
+    (root / "images").mkdir(parents=True)
+    (root / "labels").mkdir()
+    lines = []
+    for i, name in enumerate(names):
+        img = np.full((600, 800), 200, np.uint8)
+        # person's right eye on the image left: corners at x 280 / 320, iris at 305; left eye: 480/520, iris 495
+        for c0, c1, ix in ((280, 320, 305), (480, 520, 495)):
+            cv2.ellipse(img, ((c0 + c1) // 2, 300), (20, 8), 0, 0, 360, 150, -1)
+            cv2.circle(img, (ix, 300), 5, 20 + i, -1)
+        cv2.imwrite(str(root / "images" / name), img)
+        pts = [280, 299.5, 305, 299.5, 320, 299.5, 520, 299.5, 495, 299.5, 480, 299.5]
+        lines.append(name + "\t" + " ".join(f"{v:.1f}" for v in pts))
+    (root / "labels" / "image_labels.txt").write_text("\n".join(lines) + "\n")
+
+
+def test_reads_crops_and_iris_centre(tmp_path):
+    _write(tmp_path)
+    pts = read_gi4e_labels(tmp_path / "labels" / "image_labels.txt")
+    assert pts["001_01.png"].shape == (6, 2) and np.allclose(pts["001_01.png"][1], [305.5, 300.0])
+    s = read_gi4e(tmp_path)
+    assert len(s) == 4 and s.subject_names == ["001", "002"] and not s.has_gaze.any()
+    # left eye (image right): corners 480.5 / 520.5 -> eye width 40 = half the 60 px crop (scale 0.75);
+    # iris 495.5 is 5 px left of the eye centre 500.5 -> 30 - 3.75 = 26.25 in the crop
+    assert np.allclose(s.landmarks[0, 16], [26.25, 18.0], atol=0.5)
+    assert np.allclose(s.landmarks[0, [0, 8], 0], [45.0, 15.0], atol=0.5)
+    # right eye (image left) mirrored: iris 5 px right of centre -> mirrored 5 px left as well
+    assert np.allclose(s.landmarks[1, 16], [26.25, 18.0], atol=0.5)
+    assert np.isnan(s.landmarks[:, 1:8]).all() and not s.has_landmarks.any()
+    c = s.images[0].astype(float)
+    assert c[16:21, 24:29].mean() < c[16:21, 40:45].mean()  # the iris is dark where landmark 16 says
+
+
+def test_bad_label_line_and_missing_image(tmp_path):
+    _write(tmp_path)
+    lf = tmp_path / "labels" / "image_labels.txt"
+    lf.write_text(lf.read_text() + "003_01.png 1 2 3\n")
+    with pytest.raises(DataError, match=r"image_labels\.txt \(row 3\): expected 12 values, found 3"):
+        read_gi4e(tmp_path)
+    lf.write_text(lf.read_text().splitlines()[0] + "\n004_02.png " + " ".join(["300"] * 12) + "\n")
+    with pytest.raises(DataError, match=r"image 004_02\.png not found"):
+        read_gi4e(tmp_path)
+    s = read_gi4e(tmp_path, on_error="skip")
+    assert len(s) == 2 and s.meta["num_skipped"] == 2
