@@ -1,0 +1,230 @@
+"""The nod (and shake) detector as a scikit-learn estimator (thesis §4.4.3, §4.5.3, §4.5.6).
+
+``NodDetector`` computes the per-frame feature bank (:class:`~nodgaze.nod.features.PoseFeatures`),
+selects training frames as in §4.5.6 (obvious gestures only, 7 transition frames around every onset and
+offset dropped, ``neg_ratio`` times more random negatives than positives), and grid-searches a
+scikit-learn ``Pipeline([FeatureSelector, StandardScaler (z-normalisation), SVC])`` by 5-fold CV on the
+training set (``GroupKFold`` over the training sequences when there are at least ``cv`` of them, so that
+frames of one person never sit on both sides of a CV split; ``StratifiedKFold`` otherwise). Prediction is
+per frame, then detections shorter than ``min_len`` (7) frames are removed (§4.4.3).
+
+Beyond the thesis:
+
+- ``classes=("nod", "shake")``: head shake as a second class (multi-class SVC, one-vs-one inside);
+- ``causal=True``: the online detector — features over the past ``2ΔT + 1`` frames only (half-Gaussian
+  on the newest frame) and a causal smoothing that reports a frame as soon as the current positive run has
+  lasted ``min_len`` frames, so each decision uses frames ``<= t`` only.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from sklearn.base import BaseEstimator, ClassifierMixin
+from sklearn.model_selection import GridSearchCV, GroupKFold, StratifiedKFold
+from sklearn.pipeline import Pipeline
+from sklearn.preprocessing import StandardScaler
+from sklearn.svm import SVC
+
+from nodgaze.core.pose_csv import Gesture
+from nodgaze.nod.features import FEATURE_SETS, FeatureBank, FeatureSelector, PoseFeatures
+from nodgaze.nod.metrics import mask_to_intervals, remove_short
+
+__all__ = ["DEFAULT_GRID", "frame_labels", "training_mask", "causal_min_length", "NodDetector"]
+
+DEFAULT_GRID = {"linear": {"C": [0.01, 0.1, 1.0]}, "rbf": {"C": [1.0, 10.0], "gamma": [0.005, 0.02]}}
+
+
+def frame_labels(first_frame: int, n: int, gestures, classes=("nod",)):
+    """Per-frame targets from annotations (SPEC §8 intervals, end inclusive).
+
+    Returns ``(y (N,) int, obvious (N,) bool, transition (N,) bool, annotated (N,) bool)``: ``y`` is
+    ``1 + classes.index(label)`` inside a gesture of a listed class and 0 elsewhere; ``obvious`` marks
+    frames of obvious gestures; ``transition`` the 7-frame zones around onsets/offsets (filled later by
+    :func:`training_mask`); ``annotated`` any gesture of any label.
+    """
+    y = np.zeros(n, dtype=np.int64)
+    obvious = np.zeros(n, dtype=bool)
+    annotated = np.zeros(n, dtype=bool)
+    for g in gestures:
+        s, e = max(g.start_frame - first_frame, 0), min(g.end_frame - first_frame, n - 1)
+        if e < s:
+            continue
+        annotated[s:e + 1] = True
+        if g.label in classes:
+            y[s:e + 1] = 1 + classes.index(g.label)
+            if g.strength == "obvious":
+                obvious[s:e + 1] = True
+    return y, obvious, np.zeros(n, dtype=bool), annotated
+
+
+def training_mask(first_frame: int, n: int, gestures, transition: int = 7) -> np.ndarray:
+    """Frames usable for training (§4.5.6): not within ``transition`` frames of any onset or offset."""
+    bad = np.zeros(n, dtype=bool)
+    for g in gestures:
+        for b in (g.start_frame - first_frame, g.end_frame - first_frame):
+            bad[max(b - transition, 0):max(min(b + transition + 1, n), 0)] = True
+    return ~bad
+
+
+def causal_min_length(mask, min_len: int = 7) -> np.ndarray:
+    """Causal smoothing: frame t is positive iff the positive run ending at t has >= ``min_len`` frames."""
+    mask = np.asarray(mask, dtype=bool)
+    idx = np.arange(len(mask))
+    last_neg = np.maximum.accumulate(np.where(~mask, idx, -1))
+    return mask & (idx - last_neg >= min_len)
+
+
+class NodDetector(BaseEstimator, ClassifierMixin):
+    """Head-nod (and shake) detector from pose sequences (thesis §4.4.3, §4.5.6).
+
+    ``fit(sequences, gestures)``: lists of :class:`~nodgaze.core.pose_csv.PoseSequence` and of gesture
+    lists. ``predict(sequence)``: per-frame labels (0 none, 1 nod, 2 shake) after smoothing.
+    Learned: ``classifier_`` (fitted Pipeline), ``best_params_``, ``cv_score_``, ``classes_``.
+    """
+
+    def __init__(self, features: str = "relrot_axisdist", kernel: str = "rbf", m: int = 3, half_window: int = 15,
+                 sigma: float | None = None, eps: float = 1e-4, d_max: float = 1000.0, max_gap: int = 3,
+                 causal: bool = False, classes: tuple = ("nod",), grid: dict | None = None, cv: int = 5,
+                 neg_ratio: float = 3.2, transition: int = 7, min_len: int = 7, max_pos: int = 2000,
+                 random_state: int = 0, n_jobs: int = 1):
+        self.features = features
+        self.kernel = kernel
+        self.m = m
+        self.half_window = half_window
+        self.sigma = sigma
+        self.eps = eps
+        self.d_max = d_max
+        self.max_gap = max_gap
+        self.causal = causal
+        self.classes = classes
+        self.grid = grid
+        self.cv = cv
+        self.neg_ratio = neg_ratio
+        self.transition = transition
+        self.min_len = min_len
+        self.max_pos = max_pos
+        self.random_state = random_state
+        self.n_jobs = n_jobs
+
+    # -- features -------------------------------------------------------------------------------
+    def featurizer(self) -> PoseFeatures:
+        return PoseFeatures(self.m, self.half_window, self.sigma, self.eps, self.d_max, self.max_gap, self.causal)
+
+    def bank(self, seq) -> FeatureBank:
+        return self.featurizer().bank(seq)
+
+    # -- training -------------------------------------------------------------------------------
+    def training_samples(self, banks, sequences, gestures):
+        """``(X, y, groups)`` of the frames selected for training (§4.5.6)."""
+        rng = np.random.default_rng(self.random_state)
+        classes = tuple(self.classes)
+        pos_X, pos_y, pos_g, neg_X, neg_g = [], [], [], [], []
+        for i, (b, seq, ges) in enumerate(zip(banks, sequences, gestures)):
+            n = len(b.X)
+            y, obvious, _, annotated = frame_labels(int(seq.frame[0]), n, ges, classes)
+            ok = b.valid & training_mask(int(seq.frame[0]), n, ges, self.transition)
+            pos = ok & (y > 0) & obvious
+            neg = ok & ~annotated
+            pos_X.append(b.X[pos]); pos_y.append(y[pos]); pos_g.append(np.full(pos.sum(), i))
+            neg_X.append(b.X[neg]); neg_g.append(np.full(neg.sum(), i))
+        Xp, yp, gp = np.concatenate(pos_X), np.concatenate(pos_y), np.concatenate(pos_g)
+        Xn, gn = np.concatenate(neg_X), np.concatenate(neg_g)
+        if len(Xp) > self.max_pos:
+            k = rng.choice(len(Xp), self.max_pos, replace=False)
+            Xp, yp, gp = Xp[k], yp[k], gp[k]
+        n_neg = min(len(Xn), int(round(self.neg_ratio * max(len(Xp), 1))))
+        k = rng.choice(len(Xn), n_neg, replace=False)
+        X = np.concatenate([Xp, Xn[k]])
+        y = np.concatenate([yp, np.zeros(n_neg, dtype=np.int64)])
+        return X, y, np.concatenate([gp, gn[k]])
+
+    def _search(self, X, y, groups) -> GridSearchCV:
+        if self.features not in FEATURE_SETS:
+            raise ValueError(f"features must be one of {FEATURE_SETS}, got {self.features!r}")
+        if self.kernel not in ("linear", "rbf"):
+            raise ValueError(f"kernel must be 'linear' or 'rbf', got {self.kernel!r}")
+        grid = (self.grid or DEFAULT_GRID)[self.kernel]
+        pipe = Pipeline([("select", FeatureSelector(self.features, self.half_window)),
+                         ("scale", StandardScaler()),
+                         ("svc", SVC(kernel=self.kernel, cache_size=500))])
+        param_grid = {f"svc__{k}": list(v) for k, v in grid.items() if self.kernel == "rbf" or k != "gamma"}
+        n_groups = len(np.unique(groups))
+        min_class = np.bincount(y).min() if len(np.unique(y)) > 1 else 0
+        if n_groups >= self.cv:
+            splitter = GroupKFold(n_splits=self.cv)
+        else:
+            splitter = StratifiedKFold(n_splits=max(2, min(self.cv, min_class)), shuffle=True,
+                                       random_state=self.random_state)
+        scoring = "f1" if len(np.unique(y)) == 2 else "f1_macro"
+        gs = GridSearchCV(pipe, param_grid, scoring=scoring, cv=splitter, n_jobs=self.n_jobs, refit=True)
+        gs.fit(X, y, groups=groups)
+        return gs
+
+    def fit(self, sequences, gestures, banks=None):
+        """Fit on pose sequences and their gesture lists; ``banks`` (precomputed :meth:`bank` outputs)
+        skips the feature computation."""
+        banks = banks if banks is not None else [self.bank(s) for s in sequences]
+        X, y, groups = self.training_samples(banks, sequences, gestures)
+        if len(np.unique(y)) < 2:
+            raise ValueError("training data holds no obvious gesture of the requested classes")
+        gs = self._search(X, y, groups)
+        self.classifier_ = gs.best_estimator_
+        self.best_params_ = {k.removeprefix("svc__"): v for k, v in gs.best_params_.items()}
+        self.cv_score_ = float(gs.best_score_)
+        present = np.unique(y)
+        self.classes_ = np.array(["none"] + [self.classes[c - 1] for c in present[1:]])
+        self.n_train_ = {"pos": int((y > 0).sum()), "neg": int((y == 0).sum())}
+        return self
+
+    # -- prediction -----------------------------------------------------------------------------
+    def decision_function(self, seq, bank: FeatureBank | None = None) -> np.ndarray:
+        """SVM decision values per frame: ``(N,)`` for a binary detector, ``(N, n_classes)`` otherwise;
+        NaN on frames without features."""
+        b = bank if bank is not None else self.bank(seq)
+        svc = self.classifier_[-1]
+        n_cls = len(svc.classes_)
+        out = np.full((len(b.X),) if n_cls == 2 else (len(b.X), n_cls), np.nan)
+        if b.valid.any():
+            out[b.valid] = self.classifier_.decision_function(b.X[b.valid])
+        return out
+
+    def predict_raw(self, seq, bank: FeatureBank | None = None) -> np.ndarray:
+        """Per-frame labels before smoothing (0 on frames without features)."""
+        b = bank if bank is not None else self.bank(seq)
+        out = np.zeros(len(b.X), dtype=np.int64)
+        if b.valid.any():
+            out[b.valid] = self.classifier_.predict(b.X[b.valid])
+        return out
+
+    def smooth(self, raw: np.ndarray) -> np.ndarray:
+        """Remove detections shorter than ``min_len`` per class (§4.4.3); causal variant when online."""
+        out = np.zeros_like(raw)
+        for c in np.unique(raw[raw > 0]):
+            m = raw == c
+            m = causal_min_length(m, self.min_len) if self.causal else remove_short(m, self.min_len)
+            out[m] = c
+        return out
+
+    def predict(self, seq, bank: FeatureBank | None = None) -> np.ndarray:
+        return self.smooth(self.predict_raw(seq, bank))
+
+    def detect(self, seq, bank: FeatureBank | None = None) -> list[Gesture]:
+        """Detected events as :class:`Gesture` (frame numbers of ``seq``). ``strength`` is "obvious" when
+        the event's mean decision value is beyond the margin (>= 1), "subtle" otherwise."""
+        b = bank if bank is not None else self.bank(seq)
+        lab = self.predict(seq, b)
+        dec = self.decision_function(seq, b)
+        names = list(self.classes_)
+        svc_classes = list(self.classifier_[-1].classes_)
+        out = []
+        for c in np.unique(lab[lab > 0]):
+            for s, e in mask_to_intervals(lab == c):
+                if dec.ndim == 1:
+                    score = float(np.nanmean(dec[s:e + 1]))
+                else:
+                    # ovr votes + confidence: won every pairwise vote on average -> beyond the margin
+                    score = float(np.nanmean(dec[s:e + 1, svc_classes.index(c)])) - (len(svc_classes) - 2)
+                f0 = int(seq.frame[0])
+                out.append(Gesture(f0 + int(s), f0 + int(e), names[svc_classes.index(c)],
+                                   "obvious" if score >= 1.0 else "subtle"))
+        return sorted(out, key=lambda g: g.start_frame)

@@ -1,0 +1,331 @@
+"""Nod features from head-pose sequences (thesis §4.3-§4.4), vectorised over frames.
+
+Per frame ``t`` with frame gap ``m`` and a window of ``2ΔT + 1`` frames (31 by default, §4.5.3):
+
+- relative head transform ``R_{t-m,t} = R_{t-m}^T R_t``, ``T_{t-m,t} = R_{t-m}^T (T_t - T_{t-m})``
+  (eq. 4.4), expressed in the head frame at ``t - m``, hence independent of the camera viewpoint;
+- its Euler angles (roll α, pitch β, yaw γ) with the project's decomposition
+  (:func:`nodgaze.geometry.rotation_matrix_to_euler` applied to ``FRONTAL_R @ R_rel``, i.e.
+  ``R_rel = Ry(-γ) Rx(-β) Rz(α)``, positive pitch = face turning up);
+- Gaussian-windowed DFT magnitudes of the three angle series, positive half (bins ``0..ΔT``),
+  concatenated α, β, γ (eq. 4.5-4.9);
+- distance of the rotation axis of the relative transform to the face origin (eq. 4.10-4.11) and its
+  max and mean over the window (the axis features);
+- the Baseline of §4.5.5: the same DFT features of camera-frame Euler angle differences
+  ``e_t - e_{t-m}`` (yaw, pitch, roll of ``R_t`` relative to the frontal pose).
+
+The Gaussian's σ is not given in the thesis; we use ``σ = ΔT / 2`` by default (``sigma`` parameter).
+
+Untracked frames: runs of at most ``max_gap`` untracked frames between tracked ones are bridged for
+the features by spherical-linear interpolation of R and linear interpolation of t; a window that touches
+a longer untracked stretch (or the sequence ends) has no features (NaN row, ``valid = False``), so such
+stretches never produce detections.
+
+Causal (online) mode puts the window at ``[t - 2ΔT, t]`` (only past frames) and uses a half-Gaussian
+whose peak is on the newest frame.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
+from sklearn.base import BaseEstimator, TransformerMixin
+
+from nodgaze.geometry import FRONTAL_R, rotation_matrix_to_euler
+
+__all__ = [
+    "FEATURE_SETS",
+    "ANGLE_NAMES",
+    "bridge_gaps",
+    "relative_transform",
+    "relative_euler",
+    "camera_euler_differences",
+    "gaussian_window",
+    "windowed_dft_magnitudes",
+    "axis_distance",
+    "window_max_mean",
+    "FeatureBank",
+    "feature_bank",
+    "feature_columns",
+    "PoseFeatures",
+    "FeatureSelector",
+]
+
+FEATURE_SETS = ("baseline", "relrot", "relrot_axisdist")
+ANGLE_NAMES = ("roll", "pitch", "yaw")  # order of eq. 4.9: A (α roll), B (β pitch), Γ (γ yaw)
+
+
+def bridge_gaps(R: np.ndarray, t: np.ndarray, tracked: np.ndarray, max_gap: int = 3):
+    """Interpolate untracked runs of at most ``max_gap`` frames between tracked frames.
+
+    ``R (N, 3, 3)``, ``t (N, 3)``, ``tracked (N,)`` -> ``(R, t, usable (N,) bool)``: rows that are
+    neither tracked nor bridged are NaN and not usable. Rotations by SLERP (scipy), translations linearly.
+    """
+    tracked = np.asarray(tracked, dtype=bool)
+    n = len(tracked)
+    R = np.array(R, dtype=np.float64, copy=True)
+    t = np.array(t, dtype=np.float64, copy=True)
+    usable = tracked.copy()
+    if tracked.all() or not tracked.any():
+        R[~usable], t[~usable] = np.nan, np.nan
+        return R, t, usable
+    # Run-length of untracked stretches that have tracked frames on both sides.
+    idx = np.arange(n)
+    prev_tr = np.maximum.accumulate(np.where(tracked, idx, -1))
+    next_tr = np.minimum.accumulate(np.where(tracked, idx, n)[::-1])[::-1]
+    gap_len = next_tr - prev_tr - 1
+    bridge = (~tracked) & (prev_tr >= 0) & (next_tr < n) & (gap_len <= max_gap)
+    if bridge.any():
+        from scipy.spatial.transform import Rotation, Slerp
+
+        ti = idx[tracked].astype(np.float64)
+        slerp = Slerp(ti, Rotation.from_matrix(R[tracked]))
+        bi = idx[bridge].astype(np.float64)
+        R[bridge] = slerp(bi).as_matrix()
+        for k in range(3):
+            t[bridge, k] = np.interp(bi, ti, t[tracked, k])
+        usable |= bridge
+    R[~usable], t[~usable] = np.nan, np.nan
+    return R, t, usable
+
+
+def relative_transform(R: np.ndarray, t: np.ndarray, m: int):
+    """Relative head transform with gap ``m`` (thesis §4.3.2, eq. 4.4).
+
+    ``R (N, 3, 3)``, ``t (N, 3)`` -> ``R_rel (N, 3, 3)``, ``T_rel (N, 3)`` with
+    ``R_rel[k] = R[k-m]^T R[k]``, ``T_rel[k] = R[k-m]^T (t[k] - t[k-m])`` for ``k >= m``; the first ``m``
+    rows are NaN.
+    """
+    if m < 1:
+        raise ValueError(f"m must be >= 1, got {m}")
+    n = len(R)
+    R_rel = np.full((n, 3, 3), np.nan)
+    T_rel = np.full((n, 3), np.nan)
+    if n > m:
+        Rp = np.swapaxes(R[:-m], -1, -2)
+        R_rel[m:] = Rp @ R[m:]
+        T_rel[m:] = (Rp @ (t[m:] - t[:-m])[..., None])[..., 0]
+    return R_rel, T_rel
+
+
+def relative_euler(R_rel: np.ndarray) -> np.ndarray:
+    """Euler angles (roll α, pitch β, yaw γ) radians ``(N, 3)`` of head-frame relative rotations (§4.4.1)."""
+    ypr = rotation_matrix_to_euler(FRONTAL_R @ R_rel)  # FRONTAL_R @ FRONTAL_R = I: angles of R_rel itself
+    return ypr[..., [2, 1, 0]]
+
+
+def camera_euler_differences(R: np.ndarray, m: int) -> np.ndarray:
+    """Baseline signal (§4.5.5): camera-frame (roll, pitch, yaw) differences ``e_t - e_{t-m}``, ``(N, 3)``.
+
+    Angles wrapped to (-π, π]; the first ``m`` rows are NaN.
+    """
+    ypr = rotation_matrix_to_euler(R)[..., [2, 1, 0]]
+    out = np.full_like(ypr, np.nan)
+    if len(R) > m:
+        d = ypr[m:] - ypr[:-m]
+        out[m:] = (d + np.pi) % (2 * np.pi) - np.pi
+    return out
+
+
+def gaussian_window(half_window: int = 15, sigma: float | None = None, causal: bool = False) -> np.ndarray:
+    """Gaussian window ``W_{2ΔT+1}`` (thesis eq. 4.6), ``G(n) = exp(-(n/σ)^2 / 2)``, ``n = -ΔT..ΔT``.
+
+    ``causal``: the same length but ``n = -2ΔT..0`` (peak on the newest frame), for the online detector.
+    """
+    sigma = half_window / 2.0 if sigma is None else float(sigma)
+    n = np.arange(-half_window, half_window + 1, dtype=np.float64)
+    if causal:
+        n = n - half_window
+    return np.exp(-0.5 * (n / sigma) ** 2)
+
+
+def windowed_dft_magnitudes(signal: np.ndarray, half_window: int = 15, sigma: float | None = None,
+                            causal: bool = False) -> np.ndarray:
+    """``|DFT(s_{t-ΔT:t+ΔT} · W)|``, positive half, per channel (thesis eq. 4.7-4.9).
+
+    ``signal (N, C)`` -> ``(N, C, ΔT + 1)``; rows whose window leaves the sequence or holds a NaN are NaN.
+    Causal: window ``[t - 2ΔT, t]``.
+    """
+    s = np.asarray(signal, dtype=np.float64)
+    n, c = s.shape
+    L = 2 * half_window + 1
+    out = np.full((n, c, half_window + 1), np.nan)
+    if n < L:
+        return out
+    win = sliding_window_view(s, L, axis=0)  # (n - L + 1, C, L), no copy
+    mag = np.abs(np.fft.rfft(win * gaussian_window(half_window, sigma, causal), axis=-1))
+    start = L - 1 if causal else half_window
+    out[start:start + len(mag)] = mag
+    return out
+
+
+def axis_distance(R_rel: np.ndarray, T_rel: np.ndarray, eps: float = 1e-4, d_max: float = 1000.0,
+                  tol: float = 1e-12) -> np.ndarray:
+    """Distance (mm) of the rotation axis of ``(R, T)`` to the face origin (thesis §4.4.2, eq. 4.10-4.11).
+
+    A point ``P*`` of the axis solves ``((I - R) + εI) X = T`` (ε stabilises the singular system); the
+    direction ``u`` is the unit eigenvector of eigenvalue 1 of ``R``; ``d = |OP*| sin δ = |P* × u|``.
+    Cases: ``R = I, T = 0`` -> 0; ``R = I, T ≠ 0`` -> ``d_max`` (the "large value"); otherwise the
+    distance, clipped to ``d_max``. ``R (N, 3, 3)``, ``T (N, 3)`` -> ``(N,)``; NaN rows stay NaN.
+    """
+    R = np.asarray(R_rel, dtype=np.float64)
+    T = np.asarray(T_rel, dtype=np.float64)
+    shape = R.shape[:-2]
+    R = R.reshape(-1, 3, 3)
+    T = T.reshape(-1, 3)
+    finite = np.isfinite(R).all(axis=(1, 2)) & np.isfinite(T).all(axis=1)
+    d = np.full(len(R), np.nan)
+    eye = np.eye(3)
+    Rf, Tf = R[finite], T[finite]
+    is_identity = np.abs(Rf - eye).max(axis=(1, 2)) <= tol
+    t_zero = np.linalg.norm(Tf, axis=1) <= tol
+    df = np.empty(len(Rf))
+    df[is_identity & t_zero] = 0.0
+    df[is_identity & ~t_zero] = d_max
+    gen = ~is_identity
+    if gen.any():
+        Rg, Tg = Rf[gen], Tf[gen]
+        P = np.linalg.solve((eye - Rg) + eps * eye, Tg[..., None])[..., 0]
+        # Eigenvector of eigenvalue 1 = axis of the skew part; near 180° (skew part ~ 0) fall back on
+        # the symmetric part's eigenvector of eigenvalue 1.
+        w = np.stack([Rg[:, 2, 1] - Rg[:, 1, 2], Rg[:, 0, 2] - Rg[:, 2, 0], Rg[:, 1, 0] - Rg[:, 0, 1]], axis=1)
+        wn = np.linalg.norm(w, axis=1)
+        u = np.empty_like(w)
+        ok = wn > 1e-9
+        u[ok] = w[ok] / wn[ok, None]
+        if (~ok).any():
+            vals, vecs = np.linalg.eigh(0.5 * (Rg[~ok] + np.swapaxes(Rg[~ok], -1, -2)))
+            u[~ok] = vecs[np.arange((~ok).sum()), :, np.argmin(np.abs(vals - 1.0), axis=1)]
+        df[gen] = np.minimum(np.linalg.norm(np.cross(P, u), axis=1), d_max)
+    d[finite] = df
+    return d.reshape(shape)
+
+
+def window_max_mean(x: np.ndarray, half_window: int = 15, causal: bool = False) -> np.ndarray:
+    """Max and mean of ``x (N,)`` over each frame's window (axis features, §4.4.2) -> ``(N, 2)``."""
+    x = np.asarray(x, dtype=np.float64)
+    n = len(x)
+    L = 2 * half_window + 1
+    out = np.full((n, 2), np.nan)
+    if n < L:
+        return out
+    win = sliding_window_view(x, L)
+    start = L - 1 if causal else half_window
+    out[start:start + len(win), 0] = win.max(axis=1)
+    out[start:start + len(win), 1] = win.mean(axis=1)
+    return out
+
+
+class FeatureBank(NamedTuple):
+    """All per-frame features of one sequence.
+
+    X:     ``(N, D)`` columns ``[relrot DFT (3 x (ΔT+1)), axis (max, mean), baseline DFT (3 x (ΔT+1))]``;
+           NaN rows where ``valid`` is False.
+    valid: ``(N,)`` bool, the frame's whole window is usable.
+    """
+
+    X: np.ndarray
+    valid: np.ndarray
+
+
+def feature_columns(feature_set: str, half_window: int = 15) -> np.ndarray:
+    """Column indices of ``feature_set`` (one of :data:`FEATURE_SETS`) in a :class:`FeatureBank`."""
+    k = 3 * (half_window + 1)
+    if feature_set == "relrot":
+        return np.arange(k)
+    if feature_set == "relrot_axisdist":
+        return np.arange(k + 2)
+    if feature_set == "baseline":
+        return np.arange(k + 2, 2 * k + 2)
+    raise ValueError(f"unknown feature set {feature_set!r}; expected one of {FEATURE_SETS}")
+
+
+def feature_bank(R: np.ndarray, t: np.ndarray, tracked: np.ndarray | None = None, m: int = 3,
+                 half_window: int = 15, sigma: float | None = None, eps: float = 1e-4,
+                 d_max: float = 1000.0, max_gap: int = 3, causal: bool = False) -> FeatureBank:
+    """All nod features of a pose sequence (thesis §4.4, eq. 4.4-4.11), vectorised over frames.
+
+    ``R (N, 3, 3)`` ``R_cam_head``, ``t (N, 3)`` mm, ``tracked (N,)`` (default: finite rows).
+    """
+    R = np.asarray(R, dtype=np.float64)
+    t = np.asarray(t, dtype=np.float64)
+    if tracked is None:
+        tracked = np.isfinite(R).all(axis=(1, 2)) & np.isfinite(t).all(axis=1)
+    R, t, _ = bridge_gaps(R, t, tracked, max_gap)
+    R_rel, T_rel = relative_transform(R, t, m)
+    ang = relative_euler(np.where(np.isfinite(R_rel), R_rel, 0.0))
+    ang[~np.isfinite(R_rel).all(axis=(1, 2))] = np.nan
+    rot = windowed_dft_magnitudes(ang, half_window, sigma, causal).reshape(len(R), -1)
+    axis = window_max_mean(axis_distance(R_rel, T_rel, eps, d_max), half_window, causal)
+    Rc = np.where(np.isfinite(R), R, np.eye(3))
+    cam = camera_euler_differences(Rc, m)
+    cam[~np.isfinite(R_rel).all(axis=(1, 2))] = np.nan
+    base = windowed_dft_magnitudes(cam, half_window, sigma, causal).reshape(len(R), -1)
+    X = np.concatenate([rot, axis, base], axis=1)
+    valid = np.isfinite(X).all(axis=1)
+    X[~valid] = np.nan
+    return FeatureBank(X, valid)
+
+
+def _pose_arrays(X):
+    """A :class:`~nodgaze.core.pose_csv.PoseSequence` or an ``(N, 13)`` array ``[tracked, r00..r22, tx..tz]``."""
+    if hasattr(X, "R") and hasattr(X, "t"):
+        return X.R, X.t, X.tracked
+    a = np.asarray(X, dtype=np.float64)
+    if a.ndim != 2 or a.shape[1] != 13:
+        raise ValueError(f"expected a PoseSequence or an (N, 13) array [tracked, r00..r22, tx, ty, tz], got {a.shape}")
+    return a[:, 1:10].reshape(-1, 3, 3), a[:, 10:13], a[:, 0] > 0.5
+
+
+class PoseFeatures(BaseEstimator, TransformerMixin):
+    """Pose sequence -> per-frame feature bank (thesis §4.4); a stateless scikit-learn transformer.
+
+    ``transform(seq)`` takes one contiguous sequence (``PoseSequence`` or ``(N, 13)`` array
+    ``[tracked, r00..r22, tx, ty, tz]``) and returns ``(N, D)`` with NaN rows where the window is not
+    usable (see :func:`feature_bank`).
+    """
+
+    def __init__(self, m: int = 3, half_window: int = 15, sigma: float | None = None, eps: float = 1e-4,
+                 d_max: float = 1000.0, max_gap: int = 3, causal: bool = False):
+        self.m = m
+        self.half_window = half_window
+        self.sigma = sigma
+        self.eps = eps
+        self.d_max = d_max
+        self.max_gap = max_gap
+        self.causal = causal
+
+    def fit(self, X=None, y=None):
+        return self
+
+    def bank(self, X) -> FeatureBank:
+        R, t, tracked = _pose_arrays(X)
+        return feature_bank(R, t, tracked, self.m, self.half_window, self.sigma, self.eps, self.d_max,
+                            self.max_gap, self.causal)
+
+    def transform(self, X):
+        return self.bank(X).X
+
+
+class FeatureSelector(BaseEstimator, TransformerMixin):
+    """Select the columns of one feature set of §4.5.5 (Baseline, RelRot, RelRot-AxisDist) from a bank."""
+
+    def __init__(self, feature_set: str = "relrot_axisdist", half_window: int = 15):
+        self.feature_set = feature_set
+        self.half_window = half_window
+
+    def fit(self, X, y=None):
+        self.columns_ = feature_columns(self.feature_set, self.half_window)
+        self.n_features_in_ = np.asarray(X).shape[1]
+        return self
+
+    def transform(self, X):
+        return np.asarray(X)[:, feature_columns(self.feature_set, self.half_window)]
+
+    def get_feature_names_out(self, input_features=None):
+        k = self.half_window + 1
+        rot = [f"rel_{a}_f{j}" for a in ANGLE_NAMES for j in range(k)]
+        names = rot + ["axis_max", "axis_mean"] + [f"cam_{a}_f{j}" for a in ANGLE_NAMES for j in range(k)]
+        return np.asarray(names, dtype=object)[feature_columns(self.feature_set, self.half_window)]

@@ -1,0 +1,262 @@
+"""Evaluation protocols of thesis §4.5-4.6: leave-one-person-out, cross-dataset, viewpoint change.
+
+All protocols are lists of (train records, test records) folds run by :func:`run_folds`; events and frames
+are pooled over every test sequence of every fold (micro-averaged P/R/F), with event matching at each
+overlap threshold (eq. 4.12; 0.1 is the thesis's, 0.25 and 0.5 are reported too).
+
+Viewpoint change (Fig. 4.12): the test sequences are seen by a camera rotated about its own centre,
+``R' = R_vp R`` and ``t' = R_vp t`` (the thesis states ``R' = R_vp R``; rotating ``t`` too is what a
+rotated camera does and keeps the relative translation, hence the axis distance, unchanged), with
+``R_vp`` a rotation about the camera x axis (pitch: seen from above/below) or z axis (roll: in-plane).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from nodgaze.core.errors import ConfigError
+from nodgaze.core.pose_csv import PoseSequence
+from nodgaze.geometry import rot_x, rot_z
+from nodgaze.nod.data import Record
+from nodgaze.nod.detector import DEFAULT_GRID, NodDetector, frame_labels
+from nodgaze.nod.features import FEATURE_SETS
+from nodgaze.nod.metrics import event_counts, frame_prf, mask_to_intervals, onset_latency, prf_from_counts
+
+__all__ = ["NodSettings", "settings_from_cfg", "loso_folds", "rotate_viewpoint", "run_folds", "FoldOutputs"]
+
+
+@dataclass
+class NodSettings:
+    """The ``nod:`` config group, validated (see conf/experiment/nod_synthetic.yaml)."""
+
+    m: int = 3
+    half_window: int = 15
+    sigma: float | None = None
+    eps: float = 1e-4
+    d_max: float = 1000.0
+    max_gap: int = 3
+    feature_sets: tuple = FEATURE_SETS
+    kernels: tuple = ("linear", "rbf")
+    primary_features: str = "relrot_axisdist"
+    primary_kernel: str = "rbf"
+    grid: dict = field(default_factory=lambda: {k: dict(v) for k, v in DEFAULT_GRID.items()})
+    cv: int = 5
+    neg_ratio: float = 3.2
+    transition: int = 7
+    min_len: int = 7
+    max_pos: int = 2000
+    thresholds: tuple = (0.1, 0.25, 0.5)
+    viewpoint_angles: tuple = (10.0, 20.0, 30.0)
+    viewpoint_axes: tuple = ("pitch", "roll")
+    shake: bool = True
+    online: bool = True
+    save_model: bool = True
+    plots: bool = True
+    random_state: int = 0
+
+    def detector(self, features: str | None = None, kernel: str | None = None, **kw) -> NodDetector:
+        return NodDetector(features=features or self.primary_features, kernel=kernel or self.primary_kernel,
+                           m=self.m, half_window=self.half_window, sigma=self.sigma, eps=self.eps,
+                           d_max=self.d_max, max_gap=self.max_gap, grid=self.grid, cv=self.cv,
+                           neg_ratio=self.neg_ratio, transition=self.transition, min_len=self.min_len,
+                           max_pos=self.max_pos, random_state=self.random_state, **kw)
+
+
+def settings_from_cfg(nod_cfg) -> NodSettings:
+    """Validate the ``nod:`` mapping -> :class:`NodSettings`; bad values raise :class:`ConfigError`."""
+    from omegaconf import OmegaConf
+
+    d = OmegaConf.to_container(nod_cfg, resolve=True) if not isinstance(nod_cfg, dict) else dict(nod_cfg)
+    known = set(NodSettings.__dataclass_fields__)
+    kw = {k: (tuple(v) if isinstance(v, list) else v) for k, v in d.items() if k in known}
+    s = NodSettings(**kw)
+
+    def req(ok, key, msg):
+        if not ok:
+            raise ConfigError(f"nod.{key}", msg)
+
+    req(isinstance(s.m, int) and s.m >= 1, "m", f"must be an integer >= 1, got {s.m!r}")
+    req(isinstance(s.half_window, int) and s.half_window >= 2, "half_window", f"must be an integer >= 2, got {s.half_window!r}")
+    req(s.m <= 2 * s.half_window, "m", f"must be <= the window length 2*half_window, got {s.m}")
+    req(s.sigma is None or float(s.sigma) > 0, "sigma", "must be null or > 0")
+    req(all(f in FEATURE_SETS for f in s.feature_sets) and len(s.feature_sets) > 0, "feature_sets",
+        f"must be a non-empty subset of {list(FEATURE_SETS)}, got {list(s.feature_sets)}")
+    req(all(k in ("linear", "rbf") for k in s.kernels) and len(s.kernels) > 0, "kernels",
+        f"must be a non-empty subset of [linear, rbf], got {list(s.kernels)}")
+    req(s.primary_features in FEATURE_SETS, "primary_features", f"must be one of {list(FEATURE_SETS)}")
+    req(s.primary_kernel in ("linear", "rbf"), "primary_kernel", "must be linear or rbf")
+    req(isinstance(s.grid, dict) and all(k in s.grid and len(s.grid[k].get("C", [])) > 0 for k in s.kernels),
+        "grid", "needs a non-empty C list for every kernel")
+    req(all(len(s.grid[k].get("gamma", [1])) > 0 for k in s.kernels if k == "rbf"), "grid", "rbf needs gamma values")
+    req(all(float(c) > 0 for k in s.grid for c in s.grid[k].get("C", [])), "grid", "C values must be > 0")
+    req(isinstance(s.cv, int) and s.cv >= 2, "cv", "must be an integer >= 2")
+    req(float(s.neg_ratio) > 0, "neg_ratio", f"must be > 0, got {s.neg_ratio}")
+    req(isinstance(s.transition, int) and s.transition >= 0, "transition", "must be an integer >= 0")
+    req(isinstance(s.min_len, int) and s.min_len >= 1, "min_len", "must be an integer >= 1")
+    req(isinstance(s.max_pos, int) and s.max_pos >= 10, "max_pos", "must be an integer >= 10")
+    req(all(0 <= float(t) < 1 for t in s.thresholds) and 0.1 in [float(t) for t in s.thresholds], "thresholds",
+        "must be in [0, 1) and include the thesis's 0.1")
+    req(all(a in ("pitch", "roll") for a in s.viewpoint_axes), "viewpoint_axes", "must be a subset of [pitch, roll]")
+    req(float(s.d_max) > 0 and float(s.eps) > 0, "d_max", "d_max and eps must be > 0")
+    req(isinstance(s.max_gap, int) and s.max_gap >= 0, "max_gap", "must be an integer >= 0")
+    return s
+
+
+def loso_folds(records: list[Record]) -> list[tuple[list[Record], list[Record]]]:
+    """Leave-one-person-out (§4.6.1): one fold per person, all of that person's files held out."""
+    persons = sorted({r.person for r in records})
+    if len(persons) < 2:
+        raise ConfigError("data.root", f"leave-one-person-out needs >= 2 persons, found {len(persons)}")
+    return [([r for r in records if r.person != p], [r for r in records if r.person == p]) for p in persons]
+
+
+def rotate_viewpoint(seq: PoseSequence, axis: str, angle_deg: float) -> PoseSequence:
+    """The sequence seen by a camera rotated by ``angle_deg`` about its x (pitch) or z (roll) axis (Fig. 4.12)."""
+    a = np.radians(angle_deg)
+    R_vp = rot_x(a) if axis == "pitch" else rot_z(a)
+    return PoseSequence(seq.frame, seq.time_s, seq.tracked, R_vp @ seq.R, (R_vp @ seq.t[..., None])[..., 0], seq.name)
+
+
+class _Pool:
+    """Pooled frame and event counts of one detector configuration over all test sequences."""
+
+    def __init__(self, thresholds):
+        self.thresholds = tuple(thresholds)
+        self.events = {t: np.zeros(4, dtype=np.int64) for t in self.thresholds}
+        self.y_true: list[np.ndarray] = []
+        self.y_pred: list[np.ndarray] = []
+        self.latency: list[np.ndarray] = []
+
+    def add(self, gt_intervals, gt_mask, pred_mask, latency=False):
+        det = mask_to_intervals(pred_mask)
+        for t in self.thresholds:
+            self.events[t] += np.asarray(event_counts(gt_intervals, det, t))
+        self.y_true.append(gt_mask)
+        self.y_pred.append(pred_mask)
+        if latency:
+            self.latency.append(onset_latency(gt_intervals, pred_mask, self.thresholds[0]))
+
+    def metrics(self, prefix: str) -> dict:
+        out = {}
+        for t in self.thresholds:
+            e = prf_from_counts(*self.events[t])
+            sfx = "" if t == 0.1 else f"_ov{int(round(t * 100)):03d}"
+            out[f"{prefix}_event_precision{sfx}"] = e.precision
+            out[f"{prefix}_event_recall{sfx}"] = e.recall
+            out[f"{prefix}_event_f1{sfx}"] = e.f1
+        e = prf_from_counts(*self.events[0.1])
+        out[f"{prefix}_n_detected_events"] = e.n_pred
+        out[f"{prefix}_n_true_events"] = e.n_true
+        fr = frame_prf(np.concatenate(self.y_true), np.concatenate(self.y_pred))
+        out[f"{prefix}_frame_precision"] = fr.precision
+        out[f"{prefix}_frame_recall"] = fr.recall
+        out[f"{prefix}_frame_f1"] = fr.f1
+        return out
+
+
+def _truth(rec: Record, label: str):
+    n = len(rec.pose)
+    f0 = int(rec.pose.frame[0])
+    gt = np.array([(g.start_frame - f0, g.end_frame - f0) for g in rec.gestures if g.label == label],
+                  dtype=np.int64).reshape(-1, 2)
+    y, _, _, _ = frame_labels(f0, n, rec.gestures, (label,))
+    return gt, y > 0
+
+
+@dataclass
+class FoldOutputs:
+    """What :func:`run_folds` returns besides the metrics (for figures and the saved model)."""
+
+    scores: dict = field(default_factory=dict)   # (features, kernel) -> (y_true frames, decision values)
+    linear_coefs: dict = field(default_factory=dict)  # features -> list of (D,) z-space weights per fold
+    best_params: dict = field(default_factory=dict)   # (features, kernel) -> list of dicts per fold
+    example: dict = field(default_factory=dict)   # a test record and its detections for the detection plot
+
+
+def run_folds(folds, s: NodSettings, log=print) -> tuple[dict, FoldOutputs]:
+    """Train on each fold's training records, test on its test records; returns pooled metrics
+    (keys ``<features>_<kernel>_event_f1`` ..., ``viewpoint<angle>_<features>_event_f1`` (pitch, primary
+    kernel), ``viewpoint_<axis><angle>_<features>_<kernel>_event_f1``, ``shake_*``, ``online_*``)."""
+    th = s.thresholds
+    pools = {(f, k): _Pool(th) for f in s.feature_sets for k in s.kernels}
+    vp_pools = {(ax, a, f, k): _Pool(th) for ax in s.viewpoint_axes for a in s.viewpoint_angles
+                for f in s.feature_sets for k in s.kernels}
+    shake_pool, shake_nod_pool, online_pool = _Pool(th), _Pool(th), _Pool(th)
+    out = FoldOutputs()
+    feat = s.detector().featurizer()
+    cfeat = s.detector(causal=True).featurizer()
+    bank_cache: dict = {}
+
+    def bank(rec, causal=False):
+        key = (id(rec), causal)
+        if key not in bank_cache:
+            bank_cache[key] = (cfeat if causal else feat).bank(rec.pose)
+        return bank_cache[key]
+
+    for fi, (train, test) in enumerate(folds):
+        tr_seq = [r.pose for r in train]
+        tr_ges = [r.gestures for r in train]
+        tr_banks = [bank(r) for r in train]
+        vp_banks = {(ax, a): [feat.bank(rotate_viewpoint(r.pose, ax, a)) for r in test]
+                    for ax in s.viewpoint_axes for a in s.viewpoint_angles}
+        for f in s.feature_sets:
+            for k in s.kernels:
+                det = s.detector(f, k).fit(tr_seq, tr_ges, banks=tr_banks)
+                out.best_params.setdefault((f, k), []).append(det.best_params_)
+                if k == "linear":
+                    out.linear_coefs.setdefault(f, []).append(det.classifier_[-1].coef_.ravel().copy())
+                for ti, rec in enumerate(test):
+                    gt, gmask = _truth(rec, "nod")
+                    b = bank(rec)
+                    pred = det.predict(rec.pose, b) == 1
+                    pools[(f, k)].add(gt, gmask, pred)
+                    dec = det.decision_function(rec.pose, b)
+                    yt, sc = out.scores.get((f, k), (np.zeros(0, bool), np.zeros(0)))
+                    ok = np.isfinite(dec)
+                    out.scores[(f, k)] = (np.concatenate([yt, gmask[ok]]), np.concatenate([sc, dec[ok]]))
+                    if fi == 0 and ti == 0 and f == s.primary_features and k == s.primary_kernel:
+                        out.example = {"record": rec, "pred": det.predict(rec.pose, b)}
+                    for (ax, a), vb in vp_banks.items():
+                        vp_pools[(ax, a, f, k)].add(gt, gmask, det.predict(None, vb[ti]) == 1)
+        if s.shake:
+            det3 = s.detector(classes=("nod", "shake")).fit(tr_seq, tr_ges, banks=tr_banks)
+            for rec in test:
+                lab = det3.predict(rec.pose, bank(rec))
+                names = list(det3.classes_)
+                svc_cls = list(det3.classifier_[-1].classes_)
+                code = {names[i]: svc_cls[i] for i in range(len(names))}
+                gt, gmask = _truth(rec, "shake")
+                shake_pool.add(gt, gmask, lab == code.get("shake", -1))
+                gt, gmask = _truth(rec, "nod")
+                shake_nod_pool.add(gt, gmask, lab == code.get("nod", -1))
+        if s.online:
+            deto = s.detector(causal=True).fit(tr_seq, tr_ges, banks=[bank(r, True) for r in train])
+            for rec in test:
+                gt, gmask = _truth(rec, "nod")
+                online_pool.add(gt, gmask, deto.predict(rec.pose, bank(rec, True)) == 1, latency=True)
+        log(f"fold {fi + 1}/{len(folds)} done (test: {', '.join(r.name for r in test)})")
+
+    metrics: dict = {}
+    for (f, k), p in pools.items():
+        metrics.update(p.metrics(f"{f}_{k}"))
+    for (ax, a, f, k), p in vp_pools.items():
+        m = p.metrics(f"viewpoint_{ax}{a:g}_{f}_{k}")
+        metrics.update({key: v for key, v in m.items() if key.endswith(("_event_f1", "_frame_f1"))})
+        if ax == "pitch" and k == s.primary_kernel:
+            metrics[f"viewpoint{a:g}_{f}_event_f1"] = m[f"viewpoint_{ax}{a:g}_{f}_{k}_event_f1"]
+    if s.shake:
+        metrics.update(shake_pool.metrics("shake"))
+        metrics.update({k.replace("nod3_", "threeclass_nod_"): v for k, v in shake_nod_pool.metrics("nod3").items()})
+    if s.online:
+        metrics.update(online_pool.metrics("online"))
+        lat = np.concatenate(online_pool.latency) if online_pool.latency else np.zeros(0)
+        metrics["online_latency_frames"] = float(np.median(lat)) if len(lat) else float("nan")
+        metrics["online_latency_mean_frames"] = float(np.mean(lat)) if len(lat) else float("nan")
+        metrics["online_latency_n_events"] = int(len(lat))
+    for (f, k), ps in out.best_params.items():
+        for name in ps[0]:
+            vals = [p[name] for p in ps]
+            metrics[f"{f}_{k}_best_{name}"] = float(np.median(vals))
+    return metrics, out

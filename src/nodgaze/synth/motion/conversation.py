@@ -1,0 +1,271 @@
+"""Synthetic conversation head motion with annotated nods and shakes (SPEC §7, behaviours of thesis §4.5-4.6).
+
+One person sits in front of a camera and alternates listener and speaker turns. The head is a rigid
+body moved by two joints:
+
+- the neck (pivot ``neck_pivot_mm`` in the rest head frame, below and behind the face origin): slow
+  look-around, nods (pitch; single or multi, obvious or subtle), shakes (yaw), look-down / look-up
+  strokes (a single pitch stroke with a small damped overshoot, held, then a slow return — the false
+  positives of §4.6.1's error analysis), speech jitter (small 2-8 Hz motion while speaking);
+- the pelvis (pivot ``pelvis_pivot_mm``): body leaning and back-and-forth rocking, whose pitch looks like a
+  nod in the angles but whose rotation axis is far from the face (§4.4.2, Fig. 4.5).
+
+The camera sees the body from a per-person viewpoint (yaw, pitch, roll, distance). Tracker noise is a
+documented model, NOT measured from HeadFusion (which is built in parallel): per-frame rotation and
+translation jitter (white Gaussian), drift (Gaussian random walk), and occasional lost stretches
+(Poisson bursts) written as ``tracked = 0``.
+
+Poses follow SPEC §1 (``X_cam = R @ X_head + t``, head frame x across, y up, z out of the face, mm).
+Gestures are annotated from the generated motion itself (start/end frames of the nod/shake, strength
+from the drawn class). Deterministic given the seed.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from nodgaze.core.pose_csv import Gesture, PoseSequence, write_gestures_csv, write_pose_csv
+from nodgaze.geometry import euler_to_rotation_matrix, rodrigues_to_rotation_matrix, rot_x, rot_y, rot_z
+
+__all__ = ["MotionConfig", "TrackerNoise", "ConversationSequence", "generate_conversation",
+           "generate_dataset", "write_dataset", "cached_dataset"]
+
+
+@dataclass
+class TrackerNoise:
+    """Tracker-noise model (a documented assumption, not yet measured from HeadFusion).
+
+    rot_jitter_deg / trans_jitter_mm: std of white per-frame noise (rotation about a random head axis).
+    rot_drift_deg / trans_drift_mm: std of the per-frame step of a random-walk drift.
+    lost_per_min: rate of lost stretches; lost_frames: (min, max) length in frames.
+    """
+
+    rot_jitter_deg: float = 0.25
+    trans_jitter_mm: float = 1.0
+    rot_drift_deg: float = 0.02
+    trans_drift_mm: float = 0.05
+    lost_per_min: float = 0.5
+    lost_frames: tuple = (1, 20)
+
+
+@dataclass
+class MotionConfig:
+    """Parameters of one generated conversation (angles in degrees, rates per minute)."""
+
+    fps: float = 30.0
+    duration_s: float = 120.0
+    turn_s: tuple = (5.0, 20.0)
+    # event rates (per minute) as listener / as speaker
+    nod_rate: tuple = (9.0, 3.0)
+    shake_rate: tuple = (1.0, 1.0)
+    stroke_rate: tuple = (1.5, 3.0)
+    rock_rate: tuple = (1.0, 1.0)
+    multi_nod_p: float = 0.4
+    obvious_p: float = 0.5
+    obvious_amp_deg: tuple = (5.0, 12.0)
+    subtle_amp_deg: tuple = (1.5, 4.0)
+    nod_hz: tuple = (1.0, 2.2)
+    shake_hz: tuple = (2.0, 3.5)
+    stroke_amp_deg: tuple = (5.0, 15.0)
+    rock_amp_deg: tuple = (2.0, 5.0)
+    rock_hz: tuple = (0.8, 2.0)
+    jitter_deg: float = 0.8
+    look_around_deg: tuple = (12.0, 5.0)  # yaw, pitch std of the slow look-around
+    neck_pivot_mm: tuple = (0.0, -100.0, -90.0)
+    pelvis_pivot_mm: tuple = (0.0, -650.0, -150.0)
+    view_yaw_deg: tuple = (-35.0, 35.0)
+    view_pitch_deg: tuple = (-25.0, 5.0)
+    view_roll_deg: tuple = (-5.0, 5.0)
+    distance_mm: tuple = (800.0, 1300.0)
+    noise: TrackerNoise = field(default_factory=TrackerNoise)
+
+
+@dataclass
+class ConversationSequence:
+    """A generated sequence: the noisy tracked ``pose``, its ``gestures``, ``speaking (N,)`` and the
+    camera viewpoint (yaw, pitch, roll degrees)."""
+
+    pose: PoseSequence
+    gestures: list
+    speaking: np.ndarray
+    viewpoint_deg: tuple
+    person: str
+
+
+def _smooth_noise(rng, n: int, fps: float, cutoff_hz: float) -> np.ndarray:
+    """Unit-std Gaussian noise low-passed at ``cutoff_hz`` (FFT mask)."""
+    x = rng.standard_normal(n)
+    X = np.fft.rfft(x)
+    f = np.fft.rfftfreq(n, 1.0 / fps)
+    X[f > cutoff_hz] = 0
+    y = np.fft.irfft(X, n)
+    return y / (y.std() + 1e-12)
+
+
+def _band_noise(rng, n: int, fps: float, lo: float, hi: float) -> np.ndarray:
+    x = rng.standard_normal(n)
+    X = np.fft.rfft(x)
+    f = np.fft.rfftfreq(n, 1.0 / fps)
+    X[(f < lo) | (f > hi)] = 0
+    y = np.fft.irfft(X, n)
+    return y / (y.std() + 1e-12)
+
+
+def generate_conversation(cfg: MotionConfig | None = None, seed: int = 0, person: str = "p00") -> ConversationSequence:
+    """One conversation sequence (see the module docstring)."""
+    cfg = cfg or MotionConfig()
+    rng = np.random.default_rng(seed)
+    fps = cfg.fps
+    n = int(round(cfg.duration_s * fps))
+    u = lambda lo_hi: rng.uniform(*lo_hi)  # noqa: E731
+
+    # Turns: alternate listener (0) and speaker (1).
+    speaking = np.zeros(n, dtype=bool)
+    k, role = 0, int(rng.integers(2))
+    while k < n:
+        length = int(u(cfg.turn_s) * fps)
+        speaking[k:k + length] = bool(role)
+        k += length
+        role = 1 - role
+
+    yaw = cfg.look_around_deg[0] * _smooth_noise(rng, n, fps, 0.15)
+    pitch = cfg.look_around_deg[1] * _smooth_noise(rng, n, fps, 0.15)
+    roll = 1.5 * _smooth_noise(rng, n, fps, 0.1)
+    lean = 2.0 * _smooth_noise(rng, n, fps, 0.05)
+    jit = cfg.jitter_deg * speaking[:, None] * np.stack([_band_noise(rng, n, fps, 2.0, 8.0) for _ in range(3)], 1)
+    yaw, pitch, roll = yaw + jit[:, 0], pitch + jit[:, 1], roll + 0.5 * jit[:, 2]
+
+    gestures: list[Gesture] = []
+    f = int(rng.integers(int(fps), int(3 * fps)))
+    while f < n - 2 * fps:
+        sp = int(speaking[f])
+        rates = np.array([cfg.nod_rate[sp], cfg.shake_rate[sp], cfg.stroke_rate[sp], cfg.rock_rate[sp]])
+        kind = int(rng.choice(4, p=rates / rates.sum()))
+        if kind in (0, 1):  # nod or shake, annotated
+            obvious = rng.random() < cfg.obvious_p
+            amp = u(cfg.obvious_amp_deg if obvious else cfg.subtle_amp_deg)
+            if kind == 0:
+                cycles = int(rng.integers(2, 5)) if rng.random() < cfg.multi_nod_p else 1
+                hz = u(cfg.nod_hz)
+            else:
+                cycles = int(rng.integers(2, 4))
+                hz = u(cfg.shake_hz)
+            L = max(int(round(cycles / hz * fps)), 6)
+            tau = np.arange(L) / (L - 1)
+            env = 1.0 - 0.5 * tau if cycles > 1 else np.ones(L)
+            end = min(f + L, n)
+            if kind == 0:  # down first, back up: (1 - cos) per cycle
+                pitch[f:end] -= (amp * env * 0.5 * (1 - np.cos(2 * np.pi * cycles * tau)))[:end - f]
+            else:
+                yaw[f:end] += (amp * env * np.sin(2 * np.pi * cycles * tau) * np.sin(np.pi * tau) ** 0.5)[:end - f]
+            gestures.append(Gesture(f, end - 1, "nod" if kind == 0 else "shake", "obvious" if obvious else "subtle"))
+        elif kind == 2:  # look-down / look-up stroke: ramp with a damped overshoot, hold, slow return
+            amp = u(cfg.stroke_amp_deg) * (1 if rng.random() < 0.5 else -1)
+            ramp = int(u((0.25, 0.5)) * fps)
+            hold = int(u((0.5, 3.0)) * fps)
+            back = int(u((1.0, 3.0)) * fps)
+            L = ramp + hold + back
+            tt = np.arange(L, dtype=np.float64)
+            s = np.clip(tt / ramp, 0, 1)
+            prof = 0.5 * (1 - np.cos(np.pi * s))
+            over = 0.15 * np.exp(-(tt - ramp) / (0.15 * fps)) * np.sin(2 * np.pi * 3.0 * (tt - ramp) / fps)
+            prof = prof + np.where(tt >= ramp, over, 0.0)
+            ret = np.clip((tt - ramp - hold) / back, 0, 1)
+            prof = prof * (1 - 0.5 * (1 - np.cos(np.pi * ret)))
+            end = min(f + L, n)
+            pitch[f:end] -= (amp * prof)[:end - f]
+        else:  # body rocking about the pelvis
+            cycles = int(rng.integers(2, 5))
+            hz = u(cfg.rock_hz)
+            L = int(round(cycles / hz * fps))
+            tau = np.arange(L) / max(L - 1, 1)
+            end = min(f + L, n)
+            lean[f:end] += u(cfg.rock_amp_deg) * (0.5 * (1 - np.cos(2 * np.pi * cycles * tau)))[:end - f]
+        f = end + int(rng.exponential(60.0 * fps / rates.sum() * 0.5)) + int(0.5 * fps)
+
+    # Rigid composition: neck rotation about its pivot, then body lean about the pelvis.
+    # Angles are degrees up to here; same decomposition as the head pose (positive pitch = face up).
+    R_n = rot_y(-np.radians(yaw)) @ rot_x(-np.radians(pitch)) @ rot_z(np.radians(roll))
+    R_l = rot_x(np.radians(lean))
+    c_n = np.asarray(cfg.neck_pivot_mm, dtype=np.float64)
+    c_p = np.asarray(cfg.pelvis_pivot_mm, dtype=np.float64)
+    R_bh = R_l @ R_n
+    t_bh = (R_l @ (c_n - (R_n @ c_n) - c_p)[..., None])[..., 0] + c_p
+
+    vp = (u(cfg.view_yaw_deg), u(cfg.view_pitch_deg), u(cfg.view_roll_deg))
+    R_cb = euler_to_rotation_matrix(*np.radians(vp))
+    t_cb = np.array([rng.uniform(-150, 150), rng.uniform(-100, 100), u(cfg.distance_mm)])
+    R = R_cb @ R_bh
+    t = (R_cb @ t_bh[..., None])[..., 0] + t_cb
+
+    # Tracker noise (documented model; not measured from HeadFusion).
+    nz = cfg.noise
+    rv = np.radians(nz.rot_jitter_deg) * rng.standard_normal((n, 3)) \
+        + np.cumsum(np.radians(nz.rot_drift_deg) * rng.standard_normal((n, 3)), axis=0)
+    R = R @ rodrigues_to_rotation_matrix(rv)
+    t = t + nz.trans_jitter_mm * rng.standard_normal((n, 3)) \
+        + np.cumsum(nz.trans_drift_mm * rng.standard_normal((n, 3)), axis=0)
+    tracked = np.ones(n, dtype=bool)
+    n_lost = rng.poisson(nz.lost_per_min * cfg.duration_s / 60.0)
+    for s in rng.integers(0, n, size=n_lost):
+        tracked[s:s + int(rng.integers(nz.lost_frames[0], nz.lost_frames[1] + 1))] = False
+    R[~tracked], t[~tracked] = np.nan, np.nan
+    frame = np.arange(n)
+    pose = PoseSequence(frame, frame / fps, tracked, R, t, person)
+    return ConversationSequence(pose, gestures, speaking, vp, person)
+
+
+
+def motion_config_from_dict(d: dict | None) -> MotionConfig:
+    """Build a :class:`MotionConfig` from a plain (Hydra) mapping; unknown keys raise ``ValueError``."""
+    d = dict(d or {})
+    noise = TrackerNoise(**{k: tuple(v) if isinstance(v, list) else v for k, v in dict(d.pop("noise", {}) or {}).items()})
+    known = {f for f in MotionConfig.__dataclass_fields__}
+    bad = set(d) - known
+    if bad:
+        raise ValueError(f"unknown motion generator parameter(s): {sorted(bad)}")
+    d = {k: tuple(v) if isinstance(v, (list, tuple)) else v for k, v in d.items()}
+    return MotionConfig(**d, noise=noise)
+
+
+def generate_dataset(n_persons: int = 8, cfg: MotionConfig | None = None, seed: int = 0) -> list[ConversationSequence]:
+    """``n_persons`` independent conversations (one person each, own viewpoint), seeds derived from ``seed``."""
+    seeds = np.random.SeedSequence(seed).generate_state(n_persons)
+    return [generate_conversation(cfg, int(s), person=f"p{i:02d}") for i, s in enumerate(seeds)]
+
+
+def write_dataset(folder: str | Path, sequences: list[ConversationSequence]) -> Path:
+    """Write ``<person>.pose.csv`` + ``<person>.gestures.csv`` pairs (SPEC §8) and a ``manifest.csv``."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    for s in sequences:
+        write_pose_csv(folder / f"{s.person}.pose.csv", s.pose)
+        write_gestures_csv(folder / f"{s.person}.gestures.csv", s.gestures)
+    (folder / "manifest.csv").write_text("file,person\n" + "".join(f"{s.person},{s.person}\n" for s in sequences))
+    return folder
+
+
+def cached_dataset(cache_dir: str | Path, n_persons: int = 8, cfg: MotionConfig | None = None, seed: int = 0) -> Path:
+    """Generate (once) and cache a dataset folder under ``cache_dir/nod_synthetic/<key>/``, the key being
+    a hash of the generator parameters and seed; returns the folder."""
+    cfg = cfg or MotionConfig()
+    key_src = json.dumps({"n": n_persons, "seed": seed, "cfg": asdict(cfg), "v": 1}, sort_keys=True, default=str)
+    key = hashlib.sha1(key_src.encode()).hexdigest()[:12]
+    folder = Path(cache_dir) / "nod_synthetic" / key
+    done = folder / ".complete"
+    if not done.exists():
+        tmp = folder.with_name(folder.name + ".tmp")
+        write_dataset(tmp, generate_dataset(n_persons, cfg, seed))
+        (tmp / "generator.json").write_text(key_src + "\n")
+        (tmp / ".complete").write_text("")
+        if folder.exists():
+            import shutil
+
+            shutil.rmtree(folder)
+        tmp.replace(folder)
+    return folder
