@@ -47,16 +47,15 @@ def backproject(depth: np.ndarray, K: np.ndarray) -> np.ndarray:
 
 def _cross_normals(c, l, r, u, d, max_jump_mm):
     """Normals from the centre/left/right/up/down back-projections ``(..., 3)``; zero where invalid."""
-    n = np.cross(r - l, d - u)
-    valid = (c[..., 2] > 0) & (l[..., 2] > 0) & (r[..., 2] > 0) & (u[..., 2] > 0) & (d[..., 2] > 0)
-    valid &= (np.abs(r[..., 2] - l[..., 2]) < max_jump_mm) & (np.abs(d[..., 2] - u[..., 2]) < max_jump_mm)
-    norm = np.linalg.norm(n, axis=-1)
+    a, b = r - l, d - u
+    n = np.cross(a, b)
+    zmin = np.minimum(np.minimum(np.minimum(l[..., 2], r[..., 2]), np.minimum(u[..., 2], d[..., 2])), c[..., 2])
+    valid = (zmin > 0) & (np.abs(a[..., 2]) < max_jump_mm) & (np.abs(b[..., 2]) < max_jump_mm)
+    norm = np.sqrt(np.einsum("...i,...i->...", n, n))
     valid &= norm > 0
-    n = n / np.where(norm > 0, norm, 1.0)[..., None]
-    # orient towards the camera (a visible surface faces the viewer)
-    flip = np.sum(n * c, axis=-1) > 0
-    n[flip] *= -1
-    n[~valid] = 0.0
+    # unit length, oriented towards the camera (a visible surface faces the viewer)
+    sign = np.where(np.einsum("...i,...i->...", n, c) > 0, -1.0, 1.0)
+    n *= (np.where(valid, sign, 0.0) / np.where(norm > 0, norm, 1.0))[..., None]
     return n, valid
 
 
@@ -89,7 +88,11 @@ class DepthMap:
 
     def _point(self, ui: np.ndarray, vi: np.ndarray) -> np.ndarray:
         z = self.depth[vi, ui].astype(np.float64)
-        return np.stack([(ui - self._cx) / self._fx * z, (vi - self._cy) / self._fy * z, z], axis=-1)
+        out = np.empty((len(z), 3))
+        np.multiply((ui - self._cx) * (1.0 / self._fx), z, out=out[:, 0])
+        np.multiply((vi - self._cy) * (1.0 / self._fy), z, out=out[:, 1])
+        out[:, 2] = z
+        return out
 
     def pixels(self, uv: np.ndarray, margin: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Nearest integer pixels of ``uv (M, 2)`` and a mask of those inside the image by ``margin``."""
@@ -97,23 +100,28 @@ class DepthMap:
             u = np.rint(uv[:, 0])
             v = np.rint(uv[:, 1])
             inside = (u >= margin) & (u < self.W - margin) & (v >= margin) & (v < self.H - margin)
-        ui = np.where(inside, u, 0).astype(np.intp)
-        vi = np.where(inside, v, 0).astype(np.intp)
+        ui = np.where(inside, u, margin).astype(np.intp)
+        vi = np.where(inside, v, margin).astype(np.intp)
         return ui, vi, inside
 
-    def points_at(self, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def points_at(self, uv: np.ndarray, margin: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """Back-projected points ``(M, 3)`` at pixels ``uv (M, 2)`` and a validity mask (inside, depth > 0)."""
-        ui, vi, ok = self.pixels(uv)
+        ui, vi, ok = self.pixels(uv, margin)
         p = self._point(ui, vi)
         return p, ok & (p[:, 2] > 0)
 
+    def normals_at_pixels(self, ui: np.ndarray, vi: np.ndarray, centre: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Normals ``(M, 3)`` and validity at integer pixels at least ``normal_step`` inside the image;
+        ``centre``: the back-projections there."""
+        s = self.normal_step
+        return _cross_normals(centre, self._point(ui - s, vi), self._point(ui + s, vi), self._point(ui, vi - s),
+                              self._point(ui, vi + s), self.max_jump_mm)
+
     def points_normals_at(self, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Points, normals ``(M, 3)`` and validity at pixels ``uv``; normals from neighbour cross products."""
-        s = self.normal_step
-        ui, vi, ok = self.pixels(uv, margin=s)
+        ui, vi, ok = self.pixels(uv, margin=self.normal_step)
         c = self._point(ui, vi)
-        n, valid = _cross_normals(c, self._point(ui - s, vi), self._point(ui + s, vi), self._point(ui, vi - s),
-                                  self._point(ui, vi + s), self.max_jump_mm)
+        n, valid = self.normals_at_pixels(ui, vi, c)
         return c, n, ok & valid
 
     def valid_fraction(self) -> float:

@@ -40,8 +40,8 @@ class ICPConfig:
     r2_mm: float = 5.0  # decay r1 / (d - r2)^2; r1 = (d_full - r2)^2 (ours: the thesis gives no value)
     max_normal_angle_deg: float = 45.0  # weight 0 beyond 45° (thesis)
     shooting_steps: int = 2  # normal-shooting refinements of the projective correspondence
-    tol_rad: float = 1e-6
-    tol_mm: float = 1e-4
+    tol_rad: float = 2e-5  # stop when the update is below ~0.001°
+    tol_mm: float = 2e-3  # ... and 2 µm
     min_valid: int = 12  # fewer weighted correspondences -> stop, pose unchanged
     failure_ratio: float = 0.01  # eq. 3.4
 
@@ -88,16 +88,21 @@ def robust_weights(delta_mm: np.ndarray, cos_normals: np.ndarray, cfg: ICPConfig
 def correspondences(points_cam: np.ndarray, normals_cam: np.ndarray, depth_map: DepthMap, steps: int = 2):
     """Normal-shooting projective correspondences of camera-frame model points ``(M, 3)`` with unit
     normals ``(M, 3)``: returns data points ``q (M, 3)``, data normals ``(M, 3)`` and a validity mask."""
-    q, nq, ok = depth_map.points_normals_at(project(points_cam, depth_map.K))
+    margin = depth_map.normal_step
+    ui, vi, ok = depth_map.pixels(project(points_cam, depth_map.K), margin)
+    q = depth_map._point(ui, vi)
+    ok &= q[:, 2] > 0
     for _ in range(steps):
-        s = np.sum((q - points_cam) * normals_cam, axis=1, keepdims=True)
-        foot = points_cam + s * normals_cam
-        foot_ok = foot[:, 2] > 1.0
-        q2, nq2, ok2 = depth_map.points_normals_at(project(np.where(foot_ok[:, None], foot, points_cam), depth_map.K))
-        take = ok & ok2 & foot_ok
+        s = np.einsum("ij,ij->i", q - points_cam, normals_cam)
+        foot = points_cam + s[:, None] * normals_cam
+        foot[:, 2] = np.maximum(foot[:, 2], 1.0)
+        ui2, vi2, ok2 = depth_map.pixels(project(foot, depth_map.K), margin)
+        q2 = depth_map._point(ui2, vi2)
+        take = ok & ok2 & (q2[:, 2] > 0)
+        ui, vi = np.where(take, ui2, ui), np.where(take, vi2, vi)
         q = np.where(take[:, None], q2, q)
-        nq = np.where(take[:, None], nq2, nq)
-    return q, nq, ok
+    nq, valid = depth_map.normals_at_pixels(ui, vi, q)
+    return q, nq, ok & valid
 
 
 def _visible(points_cam: np.ndarray, normals_cam: np.ndarray, depth_map: DepthMap) -> np.ndarray:

@@ -27,7 +27,7 @@ from nodgaze.geometry import rotation_matrix_to_rodrigues
 from nodgaze.headpose.depth import DepthMap, project
 from nodgaze.headpose.icp import so3_exp
 
-__all__ = ["KLTConfig", "KLTResult", "landmark_feature_vertices", "build_pyramid", "klt_align"]
+__all__ = ["KLTConfig", "KLTResult", "landmark_feature_vertices", "klt_align"]
 
 
 @dataclass(frozen=True)
@@ -70,22 +70,20 @@ def landmark_feature_vertices(face_model, n: int = 70) -> np.ndarray:
     return np.concatenate([lm, extra])
 
 
-def build_pyramid(gray: np.ndarray, cfg: KLTConfig = KLTConfig()):
-    """The LK image pyramid of a grayscale frame (built once per frame and reused as "previous")."""
-    return cv2.buildOpticalFlowPyramid(gray, (cfg.win_size, cfg.win_size), cfg.max_level)[1]
-
-
-def _lk(pyr_a, pyr_b, pts, cfg):
+def _lk(img_a, img_b, pts, cfg):
+    # OpenCV 5's Python binding no longer takes prebuilt pyramids (buildOpticalFlowPyramid's tuple), so
+    # each call builds its own
     crit = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 20, 0.03)
-    nxt, st, _ = cv2.calcOpticalFlowPyrLK(pyr_a, pyr_b, pts, None, winSize=(cfg.win_size, cfg.win_size),
+    nxt, st, _ = cv2.calcOpticalFlowPyrLK(img_a, img_b, pts, None, winSize=(cfg.win_size, cfg.win_size),
                                           maxLevel=cfg.max_level, criteria=crit)
     return nxt, st.reshape(-1).astype(bool)
 
 
-def klt_align(pyr_prev, pyr_cur, depth_map: DepthMap, R_prev: np.ndarray, t_prev: np.ndarray,
+def klt_align(gray_prev: np.ndarray, gray_cur: np.ndarray, depth_map: DepthMap, R_prev: np.ndarray, t_prev: np.ndarray,
               points_head: np.ndarray, normals_head: np.ndarray, cfg: KLTConfig = KLTConfig()) -> KLTResult | None:
     """Coarse pose of the current frame from KLT-tracked features (eq. 3.2-3.3), or None if fewer than
-    ``min_features`` features survive. ``points_head, normals_head (L, 3)``: the features on the head model."""
+    ``min_features`` features survive. ``gray_prev, gray_cur``: uint8 ``(H, W)`` images of frames i-1, i;
+    ``points_head, normals_head (L, 3)``: the features on the head model."""
     f = points_head @ R_prev.T + t_prev
     n = normals_head @ R_prev.T
     uv0 = project(f, depth_map.K)
@@ -96,8 +94,8 @@ def klt_align(pyr_prev, pyr_cur, depth_map: DepthMap, R_prev: np.ndarray, t_prev
         return None
     f, n, uv0 = f[vis], n[vis], uv0[vis]
     p0 = uv0.astype(np.float32).reshape(-1, 1, 2)
-    p1, st1 = _lk(pyr_prev, pyr_cur, p0, cfg)
-    p0b, st2 = _lk(pyr_cur, pyr_prev, p1, cfg)
+    p1, st1 = _lk(gray_prev, gray_cur, p0, cfg)
+    p0b, st2 = _lk(gray_cur, gray_prev, p1, cfg)
     fb = np.linalg.norm((p0b - p0).reshape(-1, 2), axis=1)
     ok = st1 & st2 & (fb < cfg.fb_max_px)
     f_new, has_depth = depth_map.points_at(p1.reshape(-1, 2).astype(np.float64))

@@ -1,0 +1,407 @@
+"""The HeadFusion tracker (thesis §3.3-3.5, Fig. 3.2): pose estimation + 3DMM fitting + reconstruction.
+
+Per frame (:meth:`HeadFusionTracker.process`):
+
+1. not tracking: landmark detection -> back-projection -> rigid fit to the 3DMM landmarks (§3.4.2),
+   refined by ICP; accepted unless eq. 3.4 flags it;
+2. tracking: KLT coarse alignment from the previous frame (eq. 3.2-3.3), then point-to-plane ICP of the
+   head model **h** (eq. 3.1); eq. 3.4 -> lost, and detection runs again from the next frame (§3.4.3);
+3. tracked frames: sample-set selection and background 3DMM fitting (§3.5.1); TSDF fusion in the head
+   frame every frame for the first 300 reconstruction frames, then every 5 (§3.5.2), marching cubes ->
+   **r**; head model **h** = the fitted 3DMM's vertex subset + eta x N_m samples of **r** (§3.5.3); pose
+   bias correction every 100 frames (§3.5.4, eq. 3.14).
+
+Frames are never fatal: an unusable frame gives ``FrameResult(tracked=False, status="bad_frame: ...")``
+and tracking restarts with detection. Component flags come from a variant preset (:mod:`.variants`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from nodgaze.core.errors import ConfigError
+from nodgaze.geometry import relative_rotation_angle_deg
+from nodgaze.headpose.depth import DepthMap, project, splat_depth, valid_intrinsics
+from nodgaze.headpose.facemodel import FaceModel, load_face_model, mesh_vertex_normals
+from nodgaze.headpose.fitting import FittingConfig, FittingWorker, SampleSelector
+from nodgaze.headpose.icp import ICPConfig, icp_point_to_plane, is_tracking_failure
+from nodgaze.headpose.init import DlibLandmarkDetector, LandmarkDetector, OracleLandmarkDetector, pose_from_landmarks
+from nodgaze.headpose.klt import KLTConfig, klt_align, landmark_feature_vertices
+from nodgaze.headpose.tsdf import TSDFConfig, TSDFVolume
+from nodgaze.headpose.types import FrameResult, RGBDFrame, RGBDSequence
+from nodgaze.headpose.variants import FLAGS, resolve_variant
+
+__all__ = ["ModelConfig", "ScheduleConfig", "TrackerConfig", "HeadFusionTracker", "build_tracker", "tracker_config"]
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    """3DMM construction (§3.5.1, §3.6.5)."""
+
+    n_shape: int = 50  # N_b identity bases (thesis)
+    n_laplacian: int = 50  # N_l Laplacian bases (thesis)
+    laplacian_scale_mm: float = 1.0  # RMS displacement of beta = 1 (ours)
+    n_subset: int = 1000  # N_m: 3DMM vertices of the head model, denser on rigid regions (ours)
+
+
+@dataclass(frozen=True)
+class ScheduleConfig:
+    """When reconstruction and correction run (§3.5.2, §3.5.4)."""
+
+    fuse_all_until: int = 300  # fuse every frame for the first 300 reconstruction frames (thesis)
+    fuse_every: int = 5  # then every 5th frame (thesis)
+    correction_every: int = 100  # pose bias correction period, frames (thesis)
+    correction_max_deg: float = 10.0  # larger estimated biases are rejected as failed registrations (ours)
+    correction_max_mm: float = 30.0
+    fhm_init_frames: int = 25  # FHM: 3DMM only during the first 25 frames (thesis)
+    init_min_points: int = 6  # landmark pairs needed for an initial rigid fit (ours)
+
+
+@dataclass(frozen=True)
+class TrackerConfig:
+    """Everything the tracker needs; ``flags`` are resolved from ``variant`` (see :mod:`.variants`)."""
+
+    variant: str = "headfusion"
+    flags: dict = field(default_factory=lambda: resolve_variant("headfusion"))
+    eta: float = 1.5  # N_r / N_m of the head model (thesis default 1.5)
+    seed: int = 0
+    fitting_synchronous: bool = False  # True: fit in the tracking thread (reproducible, for tests)
+    model: ModelConfig = ModelConfig()
+    icp: ICPConfig = ICPConfig()
+    klt: KLTConfig = KLTConfig()
+    fitting: FittingConfig = FittingConfig()
+    tsdf: TSDFConfig = TSDFConfig()
+    schedule: ScheduleConfig = ScheduleConfig()
+    detector: str = "dlib"  # "dlib" | "oracle"
+    oracle_noise_px: float = 2.0
+    dlib_upsample: int = 1
+
+
+def _section(cls, values, prefix):
+    values = dict(values or {})
+    names = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(values) - names)
+    if unknown:
+        raise ConfigError(f"{prefix}.{unknown[0]}", f"unknown key; known: {', '.join(sorted(names))}")
+    out = {}
+    for f in dataclasses.fields(cls):
+        if f.name in values:
+            v = values[f.name]
+            if isinstance(v, (list, tuple)):
+                v = tuple(v)
+            out[f.name] = v
+    try:
+        return cls(**out)
+    except TypeError as e:
+        raise ConfigError(prefix, str(e)) from None
+
+
+def tracker_config(cfg: dict | None) -> TrackerConfig:
+    """Build a :class:`TrackerConfig` from the ``headpose`` config section (a dict or DictConfig), as laid
+    out in ``conf/headpose/default.yaml``. The stiffness factor ``c`` goes to the fitting section."""
+    try:
+        from omegaconf import DictConfig, OmegaConf
+
+        if isinstance(cfg, DictConfig):
+            cfg = OmegaConf.to_container(cfg, resolve=True)
+    except ImportError:  # omegaconf is optional for library use
+        pass
+    cfg = dict(cfg or {})
+    variant = str(cfg.pop("variant", "headfusion"))
+    flag_overrides = {k: cfg.pop(k) for k in list(cfg) if k in FLAGS}
+    flags = resolve_variant(variant, flag_overrides)
+    c = cfg.pop("c", None)
+    sections = {"model": ModelConfig, "icp": ICPConfig, "klt": KLTConfig, "fitting": FittingConfig,
+                "tsdf": TSDFConfig, "schedule": ScheduleConfig}
+    built = {name: _section(cls, cfg.pop(name, None), f"headpose.{name}") for name, cls in sections.items()}
+    fit = built["fitting"]
+    fit = dataclasses.replace(fit, use_laplacian=flags["use_laplacian"], use_symmetry=flags["use_symmetry"],
+                              use_expressions=flags["use_expressions"],
+                              c=float(c) if c is not None else fit.c)
+    built["fitting"] = fit
+    top = {f.name for f in dataclasses.fields(TrackerConfig)} - set(sections) - {"variant", "flags"}
+    unknown = sorted(set(cfg) - top)
+    if unknown:
+        raise ConfigError(f"headpose.{unknown[0]}", "unknown key")
+    out = TrackerConfig(variant=variant, flags=flags, **built, **cfg)
+    if out.eta < 0:
+        raise ConfigError("headpose.eta", f"must be >= 0, got {out.eta}")
+    if out.fitting.c <= 0:
+        raise ConfigError("headpose.c", f"must be > 0, got {out.fitting.c}")
+    if out.detector not in ("dlib", "oracle"):
+        raise ConfigError("headpose.detector", f"must be 'dlib' or 'oracle', got {out.detector!r}")
+    return out
+
+
+def _check_frame(frame: RGBDFrame) -> tuple[str, np.ndarray | None]:
+    """'' and a clean depth (NaN -> 0), or the reason the frame cannot be used."""
+    rgb = np.asarray(frame.rgb)
+    depth = np.asarray(frame.depth)
+    if depth.ndim != 2 or depth.size == 0:
+        return f"depth must be (H, W), got {depth.shape}", None
+    if rgb.ndim != 3 or rgb.shape[:2] != depth.shape or rgb.shape[2] != 3:
+        return f"rgb {rgb.shape} does not match depth {depth.shape}", None
+    if not valid_intrinsics(frame.K):
+        return "K is not a finite pinhole matrix", None
+    depth = np.nan_to_num(depth.astype(np.float32), nan=0.0, posinf=0.0, neginf=0.0)
+    depth[depth < 0] = 0.0
+    if not np.any(depth > 0):
+        return "depth has no valid pixel", None
+    return "", depth
+
+
+class HeadFusionTracker:
+    """HeadFusion (module docstring). ``detector``: a :class:`~nodgaze.headpose.init.LandmarkDetector`."""
+
+    def __init__(self, config: TrackerConfig, face_model: FaceModel, detector: LandmarkDetector):
+        self.cfg = config
+        self.fm = face_model
+        self.detector = detector
+        self.flags = dict(config.flags)
+        self.rng = np.random.default_rng(config.seed)
+        self.worker = FittingWorker(face_model, config.fitting, config.icp, synchronous=config.fitting_synchronous) \
+            if self.flags["use_fitting"] else None
+        self.selector = SampleSelector(config.fitting) if self.flags["use_fitting"] else None
+        self.volume = TSDFVolume(config.tsdf) if self.flags["use_reconstruction"] else None
+        self._feature_vertices = landmark_feature_vertices(face_model, config.klt.n_landmarks)
+        self.reset()
+
+    # ---------------------------------------------------------------- state
+    def reset(self) -> None:
+        """Forget the pose and all learned models (a new person)."""
+        self.tracking = False
+        self.R = np.full((3, 3), np.nan)
+        self.t = np.full(3, np.nan)
+        self._pyr = None
+        self._set_shape(self.fm.mean.copy())
+        self.C_R, self.C_t = np.eye(3), np.zeros(3)  # reconstruction frame -> 3DMM head frame (§3.5.4)
+        self._rec_points = np.zeros((0, 3))
+        self._rec_normals = np.zeros((0, 3))
+        self._rec_mesh = None
+        self._n_frames = 0  # tracked frames since the first initialisation
+        self._n_recon = 0  # frames considered for fusion
+        self._n_init = 0
+        if self.volume is not None:
+            self.volume.reset()
+        if self.selector is not None:
+            self.selector.slots = [None] * len(self.selector.slots)
+
+    def _set_shape(self, vertices: np.ndarray) -> None:
+        self.vertices = vertices
+        self.vnormals = mesh_vertex_normals(vertices, self.fm.triangles)
+        s = self.fm.subset
+        self._m_points, self._m_normals = vertices[s], self.vnormals[s]
+
+    def _head_model(self) -> tuple[np.ndarray, np.ndarray]:
+        """Head model **h** (§3.5.3): 3DMM subset + reconstruction samples mapped by the correction."""
+        rec = len(self._rec_points) > 0
+        rp = self._rec_points @ self.C_R.T + self.C_t if rec else self._rec_points
+        rn = self._rec_normals @ self.C_R.T if rec else self._rec_normals
+        if self.flags["fhm"] and rec and self._n_frames >= self.cfg.schedule.fhm_init_frames:
+            return rp, rn
+        if not rec:
+            return self._m_points, self._m_normals
+        return np.concatenate([self._m_points, rp]), np.concatenate([self._m_normals, rn])
+
+    # ---------------------------------------------------------------- per frame
+    def process(self, frame: RGBDFrame) -> FrameResult:
+        """Track one frame; never raises for bad input (see the module docstring)."""
+        timings = {"klt": 0.0, "icp": 0.0, "reconstruction": 0.0, "detection": 0.0}
+        problem, depth = _check_frame(frame)
+        if problem:
+            self.tracking = False
+            self._pyr = None
+            return self._result(frame, False, f"bad_frame: {problem}", timings)
+        K = np.asarray(frame.K, dtype=np.float64)
+        dm = DepthMap(depth, K)
+        gray = cv2.cvtColor(np.ascontiguousarray(frame.rgb, dtype=np.uint8), cv2.COLOR_RGB2GRAY)
+        pyr = gray if self.flags["use_klt"] else None  # the previous image of the next KLT step
+
+        self._poll_fitting()
+        P, N = self._head_model()
+        status = "tracked"
+        if not self.tracking:
+            t0 = time.perf_counter()
+            init = self._initialise(frame, depth, K, dm)
+            timings["detection"] = (time.perf_counter() - t0) * 1e3
+            if init is None:
+                self._pyr = pyr
+                return self._result(frame, False, "no_face", timings)
+            R0, t0_ = init
+            status = "init" if self._n_init == 0 else "redetected"
+        else:
+            R0, t0_ = self.R, self.t
+            if self.flags["use_klt"] and self._pyr is not None:
+                t0 = time.perf_counter()
+                coarse = self._klt(pyr, dm, P, N)
+                timings["klt"] = (time.perf_counter() - t0) * 1e3
+                if coarse is not None:
+                    R0, t0_ = coarse
+        t0 = time.perf_counter()
+        res = icp_point_to_plane(P, N, dm, R0, t0_, self.cfg.icp)
+        timings["icp"] = (time.perf_counter() - t0) * 1e3
+        self._pyr = pyr
+        if is_tracking_failure(res, self.cfg.icp.failure_ratio) or not np.all(np.isfinite(res.t)):
+            self.tracking = False
+            return self._result(frame, False, "lost" if status == "tracked" else "no_face", timings)
+        if status != "tracked":
+            self._n_init += 1
+        self.tracking = True
+        self.R, self.t = res.R, res.t
+        self._n_frames += 1
+        ratio = res.fitness / max(res.num_visible, 1)
+        if self.selector is not None and self.selector.offer(dm, self.R, self.t, ratio):
+            self.worker.submit(self.selector.samples)
+            self._poll_fitting()
+        if self.volume is not None:
+            t0 = time.perf_counter()
+            self._reconstruct(depth, K, dm)
+            timings["reconstruction"] = (time.perf_counter() - t0) * 1e3
+        return self._result(frame, True, status, timings)
+
+    def _initialise(self, frame, depth, K, dm):
+        lm = self.detector.detect(frame)
+        if lm is None:
+            return None
+        init = pose_from_landmarks(lm, depth, K, self.vertices, self.fm.landmark_ibug, self.fm.landmark_vertices,
+                                   min_points=self.cfg.schedule.init_min_points)
+        if init is None:
+            return None
+        return init.R, init.t
+
+    def _klt(self, pyr, dm, P, N):
+        kc = self.cfg.klt
+        fv = self._feature_vertices
+        pts, nrm = [self.vertices[fv]], [self.vnormals[fv]]
+        if kc.n_random > 0 and len(P):
+            pick = self.rng.choice(len(P), size=min(kc.n_random, len(P)), replace=False)
+            pts.append(P[pick])
+            nrm.append(N[pick])
+        res = klt_align(self._pyr, pyr, dm, self.R, self.t, np.concatenate(pts), np.concatenate(nrm), kc)
+        return None if res is None else (res.R, res.t)
+
+    def _poll_fitting(self) -> None:
+        if self.worker is None:
+            return
+        fit = self.worker.poll()
+        if fit is not None and np.all(np.isfinite(fit.vertices)):
+            self._set_shape(fit.vertices)
+
+    # ---------------------------------------------------------------- reconstruction
+    def _reconstruct(self, depth, K, dm) -> None:
+        sc = self.cfg.schedule
+        n = self._n_recon
+        self._n_recon += 1
+        if not (n < sc.fuse_all_until or n % sc.fuse_every == 0):
+            return
+        R_map = self.R @ self.C_R  # volumetric mapping = pose composed with the correction (§3.5.4)
+        t_map = self.R @ self.C_t + self.t
+        self.volume.fuse(depth, K, R_map, t_map)
+        mesh = self.volume.mesh()
+        if mesh is not None:
+            self._rec_mesh = mesh
+            n_r = int(round(self.cfg.eta * len(self.fm.subset)))
+            if n_r > 0:
+                pick = self.rng.choice(len(mesh.vertices), size=min(n_r, len(mesh.vertices)), replace=False)
+                self._rec_points, self._rec_normals = mesh.vertices[pick], mesh.normals[pick]
+            if (self.flags["use_correction"] and not self.flags["fhm"] and self._n_frames >= sc.correction_every
+                    and self._n_frames % sc.correction_every == 0):
+                self._correct_bias(K, dm.W, dm.H)
+
+    def _correct_bias(self, K, W, H) -> None:
+        """§3.5.4: splat **r** into the camera with its volumetric mapping, ICP the 3DMM to that depth
+        image, and compose the correction ``C <- P_m^-1 P C`` (eq. 3.14 then maps **r** into **m**'s frame)."""
+        mesh = self._rec_mesh
+        R_map, t_map = self.R @ self.C_R, self.R @ self.C_t + self.t
+        synth = splat_depth(mesh.vertices @ R_map.T + t_map, K, W, H, radius=1)
+        res = icp_point_to_plane(self._m_points, self._m_normals, DepthMap(synth, K), self.R, self.t,
+                                 dataclasses.replace(self.cfg.icp, max_iterations=20))
+        if is_tracking_failure(res, 0.3) or res.num_valid < 50:
+            return
+        Rm_inv = res.R.T
+        C_R = Rm_inv @ R_map
+        C_t = Rm_inv @ (t_map - res.t)
+        if relative_rotation_angle_deg(C_R, self.C_R) > self.cfg.schedule.correction_max_deg \
+                or np.linalg.norm(C_t - self.C_t) > self.cfg.schedule.correction_max_mm:
+            return
+        self.C_R, self.C_t = C_R, C_t
+
+    # ---------------------------------------------------------------- outputs
+    def _result(self, frame, tracked, status, timings) -> FrameResult:
+        if not tracked:
+            return FrameResult(index=frame.index, time_s=frame.time_s, tracked=False, R_cam_head=np.full((3, 3), np.nan),
+                               t_cam_head=np.full(3, np.nan), landmarks_2d=None, timings_ms=timings, status=status)
+        lm3 = self.fm.landmarks_68(self.vertices) @ self.R.T + self.t
+        lm2 = project(lm3, np.asarray(frame.K, dtype=np.float64))
+        return FrameResult(index=frame.index, time_s=frame.time_s, tracked=True, R_cam_head=self.R.copy(),
+                           t_cam_head=self.t.copy(), landmarks_2d=lm2, timings_ms=timings, status=status)
+
+    def run(self, sequence: RGBDSequence) -> list[FrameResult]:
+        """Track every frame of ``sequence``; a frame that cannot be read or processed gives a lost result
+        with ``status="bad_frame: <reason>"`` and tracking restarts from detection."""
+        out = []
+        for i in range(len(sequence.frames)):
+            try:
+                frame = sequence.frames[i]
+            except Exception as e:  # a lazily read frame may fail to load
+                self.tracking, self._pyr = False, None
+                out.append(FrameResult(index=i, time_s=i / sequence.fps, tracked=False, R_cam_head=np.full((3, 3), np.nan),
+                                       t_cam_head=np.full(3, np.nan), status=f"bad_frame: {e}"))
+                continue
+            try:
+                out.append(self.process(frame))
+            except Exception as e:
+                self.tracking, self._pyr = False, None
+                out.append(FrameResult(index=getattr(frame, "index", i), time_s=getattr(frame, "time_s", i / sequence.fps),
+                                       tracked=False, R_cam_head=np.full((3, 3), np.nan), t_cam_head=np.full(3, np.nan),
+                                       status=f"bad_frame: {type(e).__name__}: {e}"))
+        return out
+
+    def mesh(self) -> tuple[np.ndarray, np.ndarray]:
+        """The reconstruction **r** as ``(vertices (V, 3), triangles (T, 3))`` in the 3DMM head frame
+        (correction applied); empty arrays before anything was reconstructed."""
+        if self.volume is None:
+            return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
+        mesh = self.volume.mesh()
+        if mesh is None:
+            return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
+        return mesh.vertices @ self.C_R.T + self.C_t, mesh.triangles
+
+    def wait_for_fitting(self) -> None:
+        """Block until queued 3DMM fits are done and adopt the newest shape."""
+        if self.worker is not None:
+            fit = self.worker.wait()
+            if fit is not None:
+                self._set_shape(fit.vertices)
+
+    def close(self) -> None:
+        if self.worker is not None:
+            self.worker.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def build_tracker(cfg_headpose: dict | None, shared_dir: str | Path | None = None,
+                  detector: LandmarkDetector | None = None, cache_dir: str | Path | None = None) -> HeadFusionTracker:
+    """A tracker from the ``headpose`` config section (``conf/headpose/default.yaml``); the face model is
+    loaded from ``<shared_dir>/facemodel/sfm``; ``detector`` overrides the configured one."""
+    cfg = tracker_config(cfg_headpose)
+    fm = load_face_model(shared_dir, n_shape=cfg.model.n_shape, n_laplacian=cfg.model.n_laplacian,
+                         laplacian_scale_mm=cfg.model.laplacian_scale_mm, n_subset=cfg.model.n_subset,
+                         with_expressions=cfg.flags["use_expressions"], cache_dir=cache_dir, seed=cfg.seed)
+    if detector is None:
+        if cfg.detector == "oracle":
+            detector = OracleLandmarkDetector(cfg.oracle_noise_px, np.random.default_rng(cfg.seed))
+        else:
+            detector = DlibLandmarkDetector(upsample=cfg.dlib_upsample)
+    return HeadFusionTracker(cfg, fm, detector)
