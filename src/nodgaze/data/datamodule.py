@@ -3,6 +3,21 @@
 Batches are dicts: ``image (B, C, H, W)`` float in [0, 1], ``gaze (B, 2)``, ``head (B, 2)`` (pitch/yaw
 radians, SPEC §1), ``landmarks (B, 17, 2)`` pixels (NaN where absent), ``has_gaze (B,)``,
 ``has_landmarks (B,)`` (which losses a sample feeds, thesis §5.6.4), ``subject (B,)``.
+
+Protocols (config ``data.protocol``), all subject-disjoint:
+
+- ``random``: ``val_subjects`` / ``test_subjects`` counts (seeded) or names;
+- ``loso``: leave one subject out, the ``fold``-th subject (sorted names) is the test set (MPIIGaze
+  15-fold, thesis §6.6.2; Eyediap person-independent, §5.7.1); sweep with ``-m data.fold=0,1,...``;
+- ``kfold``: the sorted subjects in ``num_folds`` contiguous groups, group ``fold`` is the test set
+  (UTMultiview 3-fold as Sugano et al. 2014, §5.7.1; ColumbiaGaze 5-fold, §6.6.2).
+
+``test_source`` reads the test split with other settings (Eyediap: train SP-CS, test SP-CS + MP-CS;
+UTMultiview: train on ``synth``, test on ``test``); subjects are matched by name across the sources.
+Mixed batches (thesis §5.6.4): with a ``synthetic`` source each training batch holds ``mix_m`` real and
+``mix_m`` synthetic samples; real samples feed ``real_feeds`` losses, synthetic ones ``synthetic_feeds``
+(default: gaze loss on real only, landmark loss on synthetic only); the synthetic images are refined
+(``refine``: ``histeq`` for UTMultiview, ``blur`` for Eyediap, §5.7.2).
 """
 
 from __future__ import annotations
@@ -13,7 +28,7 @@ from typing import Callable, Sequence
 import lightning as L
 import numpy as np
 import torch
-from torch.utils.data import DataLoader, Dataset
+from torch.utils.data import ConcatDataset, DataLoader, Dataset, Sampler
 
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.samples import GazeSamples
@@ -76,44 +91,189 @@ def split_subjects(subjects: Sequence[int], val_subjects: int | Sequence, test_s
     return sorted(train), sorted(val), sorted(test)
 
 
+PROTOCOLS = ("random", "loso", "kfold")
+FEEDS = ("gaze", "landmarks")
+
+
+def protocol_test_names(names: Sequence[str], protocol: str, fold: int | None, num_folds: int | None) -> list[str]:
+    """The test subjects (names) of fold ``fold`` under ``loso`` / ``kfold`` (sorted names, module docstring)."""
+    names = sorted(set(str(n) for n in names))
+    if protocol == "loso":
+        num_folds = len(names)
+        groups = [[n] for n in names]
+    elif protocol == "kfold":
+        if num_folds is None or int(num_folds) < 2 or int(num_folds) > len(names):
+            raise ConfigError("data.num_folds", f"kfold needs 2 <= num_folds <= {len(names)} subjects, got {num_folds}")
+        num_folds = int(num_folds)
+        groups = [list(g) for g in np.array_split(np.array(names, dtype=object), num_folds)]
+    else:
+        raise ConfigError("data.protocol", f"must be one of {list(PROTOCOLS)}, got {protocol!r}")
+    if fold is None or not 0 <= int(fold) < num_folds:
+        raise ConfigError("data.fold", f"must be in 0..{num_folds - 1} for {protocol} over {len(names)} subjects, got {fold}")
+    return [str(n) for n in groups[int(fold)]]
+
+
+def refine_images(images: np.ndarray, method: str, blur_sigma: float = 1.0) -> np.ndarray:
+    """Synthetic-to-real refinement (thesis §5.7.2): ``none``, ``histeq`` (grayscale histogram
+    equalisation, for UTMultiview) or ``blur`` (Gaussian, ``blur_sigma`` pixels, for Eyediap)."""
+    import cv2
+
+    if method in (None, "none"):
+        return images
+    if method == "histeq":
+        if images.ndim != 3:
+            raise ConfigError("data.refine", "histeq needs grayscale images")
+        return np.stack([cv2.equalizeHist(im) for im in images])
+    if method == "blur":
+        if blur_sigma <= 0:
+            raise ConfigError("data.blur_sigma", f"must be positive, got {blur_sigma}")
+        return np.stack([cv2.GaussianBlur(im, (0, 0), float(blur_sigma)) for im in images])
+    raise ConfigError("data.refine", f"must be none, histeq or blur, got {method!r}")
+
+
+def _tag(samples: GazeSamples, feeds, key: str) -> GazeSamples:
+    feeds = [str(f) for f in feeds]
+    bad = [f for f in feeds if f not in FEEDS]
+    if bad:
+        raise ConfigError(key, f"losses must be among {list(FEEDS)}, got {feeds}")
+    s = samples.select(np.arange(len(samples)))
+    s.has_gaze = s.has_gaze & ("gaze" in feeds) & np.isfinite(s.gaze).all(1)
+    s.has_landmarks = s.has_landmarks & ("landmarks" in feeds) & np.isfinite(s.landmarks).all((1, 2))
+    return s
+
+
+class MixedBatchSampler(Sampler):
+    """Batches of ``m`` indices into ``[0, n_real)`` then ``m`` into ``[n_real, n_real + n_synthetic)``.
+
+    One epoch is one pass over the real samples (shuffled); synthetic samples are drawn without
+    replacement from a reshuffled cycle. Deterministic from ``seed`` and the epoch count.
+    """
+
+    def __init__(self, n_real: int, n_synthetic: int, m: int, seed: int = 0):
+        if n_real <= 0 or n_synthetic <= 0 or m <= 0:
+            raise ConfigError("data.mix_m", f"needs real and synthetic samples and m > 0 (got {n_real}, {n_synthetic}, {m})")
+        self.n_real, self.n_synthetic, self.m, self.seed = n_real, n_synthetic, m, seed
+        self.epoch = 0
+
+    def __len__(self) -> int:
+        return max(1, self.n_real // self.m)
+
+    def __iter__(self):
+        rng = np.random.default_rng([self.seed, self.epoch])
+        self.epoch += 1
+        real = rng.permutation(self.n_real)
+        synth = np.concatenate([rng.permutation(self.n_synthetic) for _ in range(len(self) * self.m // self.n_synthetic + 1)])
+        for b in range(len(self)):
+            r = real[b * self.m:(b + 1) * self.m]
+            sy = synth[b * self.m:b * self.m + len(r)] + self.n_real
+            yield [int(i) for i in np.concatenate([r, sy])]
+
+
 class GazeDataModule(L.LightningDataModule):
-    """Subject-disjoint train/val/test splits over a GazeSamples source.
+    """Subject-disjoint train/val/test splits over a GazeSamples source (protocols: module docstring).
 
     ``source``: a callable returning GazeSamples (Hydra ``_partial_: true`` config of a reader or
-    generator), called once in :meth:`setup`.
+    generator), called once in :meth:`setup`; ``test_source`` likewise for the test split (optional);
+    ``synthetic``: the auxiliary synthetic source of mixed batches (optional).
     """
 
     def __init__(self, source: Callable[[], GazeSamples], val_subjects: int | Sequence = 2,
                  test_subjects: int | Sequence = 3, split_seed: int = 0, batch_size: int = 64,
-                 num_workers: int = 0, pin_memory: bool = False, **_ignored):
+                 num_workers: int = 0, pin_memory: bool = False, protocol: str = "random",
+                 fold: int | None = None, num_folds: int | None = None,
+                 test_source: Callable[[], GazeSamples] | None = None,
+                 synthetic: Callable[[], GazeSamples] | None = None, mix_m: int | None = None,
+                 real_feeds: Sequence[str] = ("gaze",), synthetic_feeds: Sequence[str] = ("landmarks",),
+                 refine: str = "none", blur_sigma: float = 1.0, **_ignored):
         super().__init__()
         if batch_size <= 0:
             raise ConfigError("data.batch_size", f"must be positive, got {batch_size}")
+        if protocol not in PROTOCOLS:
+            raise ConfigError("data.protocol", f"must be one of {list(PROTOCOLS)}, got {protocol!r}")
         self.source = source
+        self.test_source = test_source
+        self.synthetic = synthetic
         self.val_subjects = val_subjects
         self.test_subjects = test_subjects
         self.split_seed = split_seed
         self.batch_size = batch_size
         self.num_workers = num_workers
         self.pin_memory = pin_memory
+        self.protocol = protocol
+        self.fold = fold
+        self.num_folds = num_folds
+        self.mix_m = mix_m
+        self.real_feeds = list(real_feeds)
+        self.synthetic_feeds = list(synthetic_feeds)
+        self.refine = refine
+        self.blur_sigma = blur_sigma
         self.samples: GazeSamples | None = None
+        self.test_samples: GazeSamples | None = None
+        self.synthetic_samples: GazeSamples | None = None
         self.splits: dict[str, GazeSamples] = {}
+        self.split_subject_names: dict[str, list[str]] = {}
+
+    @staticmethod
+    def _load(src) -> GazeSamples:
+        return src() if callable(src) else src
+
+    def _split_names(self, names: list[str]) -> tuple[list[str], list[str], list[str]]:
+        test = self.test_subjects
+        if self.protocol != "random":
+            test = protocol_test_names(names, self.protocol, self.fold, self.num_folds)
+        idx_train, idx_val, idx_test = split_subjects(range(len(names)), self.val_subjects, test, names,
+                                                      self.split_seed)
+        return ([names[i] for i in idx_train], [names[i] for i in idx_val], [names[i] for i in idx_test])
+
+    @staticmethod
+    def _by_names(s: GazeSamples, wanted: list[str]) -> GazeSamples:
+        ids = [i for i, n in enumerate(s.subject_names) if n in set(wanted)]
+        return s.select(np.isin(s.subject, ids))
 
     def setup(self, stage: str | None = None) -> None:
         if self.samples is not None:
             return
-        self.samples = self.source() if callable(self.source) else self.source
-        s = self.samples
-        train, val, test = split_subjects(s.subject, self.val_subjects, self.test_subjects,
-                                          s.subject_names, self.split_seed)
-        for name, ids in (("train", train), ("val", val), ("test", test)):
-            self.splits[name] = s.select(np.isin(s.subject, ids))
-            log.info("%s: %d samples from subjects %s", name, len(self.splits[name]),
-                     [s.subject_names[i] for i in ids])
+        self.samples = s = self._load(self.source)
+        t = self.test_samples = self._load(self.test_source) if self.test_source is not None else None
+        present = {s.subject_names[i] for i in set(s.subject.tolist()) if i >= 0}
+        if t is not None:
+            present |= {t.subject_names[i] for i in set(t.subject.tolist()) if i >= 0}
+        names = sorted(present)
+        train, val, test = self._split_names(names)
+        self.split_subject_names = {"train": train, "val": val, "test": test}
+        self.splits = {"train": self._by_names(s, train), "val": self._by_names(s, val),
+                       "test": self._by_names(t if t is not None else s, test)}
+        for name, ids in self.split_subject_names.items():
+            log.info("%s: %d samples from subjects %s", name, len(self.splits[name]), ids)
+        if not len(self.splits["test"]):
+            raise ConfigError("data.fold", f"test subjects {test} have no samples in the test source")
+        if self.synthetic is not None:
+            self._setup_mixed()
+        else:
+            self._datasets = {k: GazeTorchDataset(v) for k, v in self.splits.items()}
+
+    def _setup_mixed(self) -> None:
+        syn = self._load(self.synthetic)
+        real = self.splits["train"]
+        if syn.images.shape[1:] != real.images.shape[1:]:
+            raise ConfigError("data.synthetic", f"synthetic images {syn.images.shape[1:]} differ from real {real.images.shape[1:]}")
+        syn = syn.select(np.arange(len(syn)))
+        syn.images = refine_images(syn.images, self.refine, self.blur_sigma)
+        syn.subject_names = [f"synthetic/{n}" for n in syn.subject_names]
+        self.synthetic_samples = _tag(syn, self.synthetic_feeds, "data.synthetic_feeds")
+        self.splits["train"] = _tag(real, self.real_feeds, "data.real_feeds")
         self._datasets = {k: GazeTorchDataset(v) for k, v in self.splits.items()}
+        self._datasets["train"] = ConcatDataset([GazeTorchDataset(self.splits["train"]),
+                                                 GazeTorchDataset(self.synthetic_samples)])
+        m = int(self.mix_m) if self.mix_m else max(1, self.batch_size // 2)
+        self._mixed_sampler = MixedBatchSampler(len(self.splits["train"]), len(self.synthetic_samples), m,
+                                                self.split_seed)
 
     def _loader(self, split: str, shuffle: bool) -> DataLoader:
         ds = self._datasets[split]
+        if split == "train" and self.synthetic is not None:
+            return DataLoader(ds, batch_sampler=self._mixed_sampler, num_workers=self.num_workers,
+                              pin_memory=self.pin_memory, persistent_workers=self.num_workers > 0)
         return DataLoader(ds, batch_size=self.batch_size, shuffle=shuffle, num_workers=self.num_workers,
                           pin_memory=self.pin_memory, persistent_workers=self.num_workers > 0,
                           drop_last=shuffle and len(ds) > self.batch_size)
