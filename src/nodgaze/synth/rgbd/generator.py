@@ -17,7 +17,8 @@ into the image (NaN where self-occluded, hidden by the hand, or outside the imag
 
 Every sequence is written as a generic RGB-D folder (:mod:`nodgaze.headpose.io.rgbd_folder` reads it):
 ``intrinsics.yaml``, ``rgb/%06d.png``, ``depth/%06d.png`` (uint16 mm, registered), ``<name>.pose.csv``
-(SPEC §8), ``segments.csv``, ``landmarks_2d.npy`` ``(N, 68, 2)``, ``meta.json``. Deterministic from
+(SPEC §8), ``segments.csv``, ``landmarks_2d.npy`` ``(N, 68, 2)``, ``landmarks_3d_head.npy`` ``(68, 3)``
+(the person's neutral landmarks in the head frame), ``meta.json``. Deterministic from
 the seed; :func:`ensure_synthetic_sequences` caches the set under ``data/cache/rgbd_synthetic/<key>/``
 keyed by the configuration.
 """
@@ -62,7 +63,7 @@ class RGBDSynthConfig:
     noise_scale: float = 1.0
     hole_scale: float = 1.0
     shape_std: float = 0.8
-    version: int = 1  # bump when the generator changes what it writes
+    version: int = 2  # bump when the generator changes what it writes
 
 
 @dataclass
@@ -270,6 +271,8 @@ def generate_sequence(out_dir: str | Path, script: str, cfg: RGBDSynthConfig, sh
     (out / "segments.csv").write_text("start_frame,end_frame,label\n"
                                       + "".join(f"{a},{b},{lab}\n" for a, b, lab in traj.segments))
     np.save(out / "landmarks_2d.npy", landmarks)
+    # the person's neutral 3D landmarks in the head frame: the "3DMM fitted beforehand" of the IGT (§3.6.2)
+    np.save(out / "landmarks_3d_head.npy", head.face_V[head.landmarks68])
     (out / "intrinsics.yaml").write_text(
         f"# pinhole intrinsics of the RGB camera; depth is registered to it\n"
         f"fx: {cam.fx}\nfy: {cam.fy}\ncx: {cam.cx}\ncy: {cam.cy}\nwidth: {cam.width}\nheight: {cam.height}\n"

@@ -1,0 +1,5 @@
+# IGT evaluation (thesis §3.6.4, Tab. 3.1): pose from <= 6 annotated landmarks + depth vs ground truth
+name: igt
+fn: nodgaze.headpose.tasks.igt_task
+annotation_noise_px: 1.5   # noise added to projected GT landmarks (synthetic); real data use dlib's landmarks
+every: 5                   # every N-th frame with ground truth
