@@ -10,7 +10,8 @@ Protocols (config ``data.protocol``), all subject-disjoint:
 - ``loso``: leave one subject out, the ``fold``-th subject (sorted names) is the test set (MPIIGaze
   15-fold, thesis §6.6.2; Eyediap person-independent, §5.7.1); sweep with ``-m data.fold=0,1,...``;
 - ``kfold``: the sorted subjects in ``num_folds`` contiguous groups, group ``fold`` is the test set
-  (UTMultiview 3-fold as Sugano et al. 2014, §5.7.1; ColumbiaGaze 5-fold, §6.6.2).
+  (UTMultiview 3-fold as Sugano et al. 2014, §5.7.1; ColumbiaGaze 5-fold, §6.6.2);
+- ``test_only``: every subject in the test split (evaluation-only sets such as GI4E, §5.7.4).
 
 ``test_source`` reads the test split with other settings (Eyediap: train SP-CS, test SP-CS + MP-CS;
 UTMultiview: train on ``synth``, test on ``test``); subjects are matched by name across the sources.
@@ -91,7 +92,7 @@ def split_subjects(subjects: Sequence[int], val_subjects: int | Sequence, test_s
     return sorted(train), sorted(val), sorted(test)
 
 
-PROTOCOLS = ("random", "loso", "kfold")
+PROTOCOLS = ("random", "loso", "kfold", "test_only")
 FEEDS = ("gaze", "landmarks")
 
 
@@ -218,6 +219,8 @@ class GazeDataModule(L.LightningDataModule):
         return src() if callable(src) else src
 
     def _split_names(self, names: list[str]) -> tuple[list[str], list[str], list[str]]:
+        if self.protocol == "test_only":
+            return [], [], list(names)
         test = self.test_subjects
         if self.protocol != "random":
             test = protocol_test_names(names, self.protocol, self.fold, self.num_folds)

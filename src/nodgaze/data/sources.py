@@ -92,7 +92,13 @@ def code_version(name: str) -> str:
         p = pkg / rel
         if p.is_file():
             h.update(rel.encode() + b"\0" + p.read_bytes() + b"\0")
-    return f"{getattr(nodgaze, '__version__', '0')}+{h.hexdigest()[:16]}"
+    try:
+        from importlib.metadata import version as _dist_version
+
+        pkg_version = _dist_version("nodgaze")
+    except Exception:  # noqa: BLE001 — not installed as a distribution (source checkout)
+        pkg_version = getattr(nodgaze, "__version__", "0")
+    return f"{pkg_version}+{h.hexdigest()[:16]}"
 
 
 def tree_hash(root: Path) -> str:

@@ -1,0 +1,29 @@
+# python evaluate.py task=inspect_data data=columbiagaze data.root=/path/to/ColumbiaGaze
+# python train.py data=columbiagaze data.root=/path/to/ColumbiaGaze data.fold=0   (5-fold by subject: -m data.fold=0,1,2,3,4)
+# ColumbiaGaze (thesis §6.6.1-6.6.2): dlib eye crops, labels from the filenames (sign conventions:
+# docs/datasets.md); data/README.md
+_target_: nodgaze.data.GazeDataModule
+root: ${paths.data_dir}/ColumbiaGaze
+on_error: raise
+source:
+  _target_: nodgaze.data.sources.load_dataset
+  _partial_: true
+  name: columbiagaze
+  root: ${data.root}
+  on_error: ${data.on_error}
+  cache_dir: ${paths.cache_dir}
+  reader:
+    eyes: [left, right]
+    mirror_right: true
+    yaw_sign: 1.0
+    pitch_sign: 1.0
+    predictor_path: null   # null: shape_predictor_68_face_landmarks.dat of face-recognition-models
+    upsample: 1
+protocol: kfold
+num_folds: 5
+fold: 0
+val_subjects: 1
+split_seed: 0
+batch_size: 64
+num_workers: 0
+pin_memory: false

@@ -1,0 +1,42 @@
+# python evaluate.py task=inspect_data data=eyediap data.root=/path/to/EYEDIAP
+# python train.py data=eyediap data.root=/path/to/EYEDIAP data.fold=0                 (CS: train SP-CS, test SP-CS + MP-CS)
+# python train.py -m data=eyediap data.target=FT data.fold=range(16)                   (FT: train SP-FT, test SP-FT + MP-FT)
+# Eyediap person-independent protocol (thesis §5.7.1): leave one person out, cross-session test; eyes
+# rectified to a frontal virtual camera; data/README.md
+_target_: nodgaze.data.GazeDataModule
+root: ${paths.data_dir}/EYEDIAP
+on_error: raise
+target: CS
+source:
+  _target_: nodgaze.data.sources.load_dataset
+  _partial_: true
+  name: eyediap
+  root: ${data.root}
+  on_error: ${data.on_error}
+  cache_dir: ${paths.cache_dir}
+  reader:
+    sessions: ["SP-${data.target}"]
+    conditions: null
+    eyes: [left, right]
+    frame_step: 15
+    mirror_right: true
+    focal_norm: 960.0
+    distance_norm: 600.0
+    head_axes: [1.0, 1.0, 1.0]
+test_source:
+  _target_: nodgaze.data.sources.load_dataset
+  _partial_: true
+  name: eyediap
+  root: ${data.root}
+  on_error: ${data.on_error}
+  cache_dir: ${paths.cache_dir}
+  reader: ${data.source.reader}
+  overrides:
+    sessions: ["SP-${data.target}", "MP-${data.target}"]
+protocol: loso
+fold: 0
+val_subjects: 1
+split_seed: 0
+batch_size: 64
+num_workers: 0
+pin_memory: false
