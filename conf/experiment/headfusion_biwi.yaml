@@ -2,8 +2,8 @@
 # python evaluate.py experiment=headfusion_biwi data.root=../shared/fixtures/biwi/hpdb  — HeadFusion on BIWI (thesis §3.6.1, Tab. 3.2; rotation-only evaluation)
 # the real fixture frame: dlib finds the face, the pose is initialised from the landmarks and refined by ICP
 defaults:
+  - /headpose: default
   - override /task: headfusion
   - override /data: biwi
-  - /headpose: default
 task_name: headfusion_biwi
 tags: [headpose, biwi]

@@ -2,8 +2,8 @@
 # python evaluate.py experiment=headfusion_rgbd data.root=PATH  — HeadFusion on a generic RGB-D folder (layout: nodgaze.headpose.io.rgbd_folder, docs/headpose.md)
 # metrics against ground truth only where the folder has a *.pose.csv; poses, mesh and overlay video always
 defaults:
+  - /headpose: default
   - override /task: headfusion
   - override /data: rgbd_folder
-  - /headpose: default
 task_name: headfusion_rgbd
 tags: [headpose, rgbd]

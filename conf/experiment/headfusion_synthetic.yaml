@@ -3,8 +3,8 @@
 # variants (Tab. 3.2/3.3): python evaluate.py -m experiment=headfusion_synthetic headpose.variant=mean_shape,3dmm,fhm,headfusion && python -m nodgaze.headpose.tasks compare <sweep_dir>
 # eta (Tab. 3.5/3.6):       python evaluate.py -m experiment=headfusion_synthetic headpose.eta=0.5,1.0,1.5 && python -m nodgaze.headpose.tasks compare <sweep_dir> --by eta --reference 1.5
 defaults:
+  - /headpose: default
   - override /task: headfusion
   - override /data: rgbd_synthetic
-  - /headpose: default
 task_name: headfusion_synthetic
 tags: [headpose, synthetic]
