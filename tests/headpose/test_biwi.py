@@ -1,0 +1,135 @@
+"""BIWI reader (nodgaze.headpose.io.biwi) on the real fixture frame and on broken copies of it."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from nodgaze.core.errors import DataError
+from nodgaze.geometry import FRONTAL_R, relative_rotation_angle_deg
+from nodgaze.headpose.io.biwi import (BIWI_TO_SFM, read_biwi_depth, read_biwi_frame, read_biwi_pose,
+                                      read_biwi_sequence, read_calibration)
+
+
+@pytest.fixture(scope="module")
+def seq_dir(shared_dir) -> Path:
+    return shared_dir / "fixtures" / "biwi" / "hpdb" / "01"
+
+
+def test_depth_decodes_exactly(seq_dir):
+    path = seq_dir / "frame_00003_depth.bin"
+    assert path.stat().st_size == 116_280
+    depth, runs = read_biwi_depth(path, return_runs=True)
+    assert depth.shape == (480, 640) and depth.dtype == np.float32
+    assert runs == 450
+    valid = depth[depth > 0]
+    assert valid.min() == 782 and valid.max() == 997
+    assert abs(np.mean(depth > 0) - 0.183) < 0.0005
+
+
+def test_calibration_values(seq_dir):
+    d = read_calibration(seq_dir / "depth.cal")
+    r = read_calibration(seq_dir / "rgb.cal")
+    assert d.K[0, 0] == pytest.approx(575.816) and d.K[1, 2] == pytest.approx(240)
+    assert r.K[0, 0] == pytest.approx(517.679) and r.K[1, 2] == pytest.approx(240.5)
+    assert np.allclose(d.R, np.eye(3)) and np.allclose(d.t, 0)
+    assert r.t == pytest.approx([-24.0198, 5.8896, -13.2308])
+    assert (r.width, r.height) == (640, 480)
+
+
+def test_registration_puts_nose_depth_under_dlib_nose_tip(seq_dir):
+    frame, gt_R, gt_t = read_biwi_frame(seq_dir, 3)
+    assert frame.rgb.shape == (480, 640, 3) and frame.depth.shape == (480, 640)
+    assert np.allclose(frame.K, read_calibration(seq_dir / "rgb.cal").K)
+    # dlib's nose tip (fixtures/README.md) is at (341, 272): the registered depth there is the face's
+    # nearest region (the nose), i.e. within a few mm of the minimum depth of the face patch around it
+    u, v = 341, 272
+    win = frame.depth[v - 3:v + 4, u - 3:u + 4]
+    assert np.all(win > 0)
+    face = frame.depth[226:316, 295:385]
+    nose_z = np.median(win)
+    assert nose_z - face[face > 0].min() < 6.0
+    # the nose is the local minimum: 20 px to either side the surface is farther away
+    for du in (-20, 20):
+        assert np.median(frame.depth[v - 2:v + 3, u + du - 2:u + du + 3]) > nose_z + 5
+    # back-projecting the nose pixel lands near the GT head centre's x/y (the head centre lies ~10 cm behind)
+    K = frame.K
+    X = np.array([(u - K[0, 2]) / K[0, 0] * nose_z, (v - K[1, 2]) / K[1, 1] * nose_z, nose_z])
+    assert np.linalg.norm(X[:2] - gt_t[:2]) < 45 and 40 < gt_t[2] - X[2] < 140
+
+
+def test_ground_truth_in_sfm_frame(seq_dir):
+    frame, gt_R, gt_t = read_biwi_frame(seq_dir, 3)
+    R_biwi, T_biwi = read_biwi_pose(seq_dir / "frame_00003_pose.txt")
+    rgb = read_calibration(seq_dir / "rgb.cal")
+    assert np.allclose(gt_R, rgb.R @ R_biwi @ BIWI_TO_SFM)
+    assert np.allclose(gt_t, rgb.R @ T_biwi + rgb.t)
+    assert np.allclose(gt_R.T @ gt_R, np.eye(3), atol=1e-5)
+    # a near-frontal subject: within ~15 deg of the frontal pose diag(1, -1, -1)
+    assert relative_rotation_angle_deg(gt_R, FRONTAL_R) < 15
+
+
+def test_sequence_lazy_and_bad_frames(seq_dir, tmp_path):
+    seq = read_biwi_sequence(seq_dir)
+    assert len(seq) == 1 and seq.gt_R.shape == (1, 3, 3) and seq.name == "biwi_01"
+    assert seq.frames[0].depth.max() > 0
+    # truncated depth.bin -> DataError naming file and byte; in a sequence: a lost (empty) frame
+    bad = tmp_path / "01"
+    shutil.copytree(seq_dir, bad)
+    (bad / "frame_00003_depth.bin").chmod(0o644)
+    data = (seq_dir / "frame_00003_depth.bin").read_bytes()
+    (bad / "frame_00003_depth.bin").write_bytes(data[:50_000])
+    with pytest.raises(DataError, match=r"frame_00003_depth.bin.*truncated at byte \d+"):
+        read_biwi_frame(bad, 3)
+    s = read_biwi_sequence(bad)
+    f = s.frames[0]
+    assert f.source.startswith("bad_frame:") and not np.any(f.depth)
+    with pytest.raises(DataError):
+        read_biwi_sequence(bad, on_error="raise").frames[0]
+
+
+@pytest.mark.parametrize("content,match", [
+    (b"", "truncated"),
+    (b"\x80\x02\x00\x00", "truncated"),
+    (np.array([640, 480, 10, 5], "<i4").tobytes(), "truncated at byte 16"),
+    (np.array([640, 480, 307199, 5], "<i4").tobytes(), "bad run at byte 8"),
+    (np.array([-1, 480], "<i4").tobytes(), "implausible size"),
+])
+def test_depth_bad_bytes(tmp_path, content, match):
+    p = tmp_path / "frame_00001_depth.bin"
+    p.write_bytes(content)
+    with pytest.raises(DataError, match=match):
+        read_biwi_depth(p)
+
+
+def test_missing_depth_and_nan_calibration(seq_dir, tmp_path):
+    with pytest.raises(DataError, match="not found"):
+        read_biwi_depth(tmp_path / "nope_depth.bin")
+    bad = tmp_path / "01"
+    shutil.copytree(seq_dir, bad)
+    (bad / "rgb.cal").chmod(0o644)
+    lines = (seq_dir / "rgb.cal").read_text().splitlines()
+    lines[0] = "nan 0 320"
+    (bad / "rgb.cal").write_text("\n".join(lines) + "\n")
+    with pytest.raises(DataError, match=r"rgb.cal \(row 1\).*NaN"):
+        read_biwi_sequence(bad)
+    with pytest.raises(DataError, match=r"rgb.cal"):
+        read_biwi_frame(bad, 3)
+
+
+def test_all_zero_depth_frame_is_lost_not_a_crash(seq_dir, tmp_path):
+    """An all-zero depth frame reads fine (zeros) and the tracker reports it lost (bad_frame)."""
+    from nodgaze.headpose.tracker import _check_frame
+
+    bad = tmp_path / "01"
+    shutil.copytree(seq_dir, bad)
+    p = bad / "frame_00003_depth.bin"
+    p.chmod(0o644)
+    p.write_bytes(np.array([640, 480, 640 * 480, 0], "<i4").tobytes())
+    frame, _, _ = read_biwi_frame(bad, 3)
+    assert not np.any(frame.depth)
+    problem, _ = _check_frame(frame)
+    assert "no valid pixel" in problem
