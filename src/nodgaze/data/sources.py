@@ -28,6 +28,7 @@ from typing import Any, Mapping
 
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.samples import GazeSamples
+from nodgaze.data.common import check_on_error
 
 log = logging.getLogger(__name__)
 
@@ -175,6 +176,7 @@ def load_dataset(name: str, root, reader: Mapping | None = None, on_error: str =
     if verify not in ("fast", "full"):
         raise ConfigError("data.verify", f"must be 'fast' or 'full', got {verify!r}")
     fn = get_reader(name)
+    check_on_error(on_error)
     kwargs = dict(_plain(reader) or {})
     kwargs.update(_plain(overrides) or {})
     root = Path(str(root)).expanduser()
