@@ -142,6 +142,12 @@ class TSDFVolume:
               for a in range(3)]
         sl = tuple(slice(lo[a], hi[a]) for a in range(3))
         vol, m = self.tsdf[sl], mask[sl]
+        # a cube is meshed only if all 8 corners are observed (skimage tests the mask at the cube's upper
+        # corner only; an unobserved corner keeps the initial +1 and would make a false surface)
+        full = np.zeros_like(m)
+        full[1:, 1:, 1:] = (m[:-1, :-1, :-1] & m[1:, :-1, :-1] & m[:-1, 1:, :-1] & m[:-1, :-1, 1:]
+                               & m[1:, 1:, :-1] & m[1:, :-1, 1:] & m[:-1, 1:, 1:] & m[1:, 1:, 1:])
+        m = full
         if min(vol.shape) < 2 or vol.min() >= 0 or vol.max() <= 0:
             return None
         try:

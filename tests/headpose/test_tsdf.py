@@ -1,0 +1,76 @@
+"""TSDF head reconstruction (thesis §3.5.2, eq. 3.10-3.13) and marching cubes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from nodgaze.geometry import euler_to_rotation_matrix
+from nodgaze.headpose.tsdf import TSDFConfig, TSDFVolume
+
+W, H = 160, 120
+K = np.array([[150.0, 0, 79.5], [0, 150.0, 59.5], [0, 0, 1]])
+
+
+def sphere_depth(center_cam, radius):
+    """Analytic depth image of a sphere (ray-sphere intersection)."""
+    u, v = np.meshgrid(np.arange(W), np.arange(H))
+    d = np.stack([(u - K[0, 2]) / K[0, 0], (v - K[1, 2]) / K[1, 1], np.ones_like(u, float)], -1)
+    a = np.sum(d * d, -1)
+    b = -2 * d @ center_cam
+    c = center_cam @ center_cam - radius**2
+    disc = b * b - 4 * a * c
+    s = (-b - np.sqrt(np.maximum(disc, 0))) / (2 * a)
+    return np.where(disc > 0, s, 0.0).astype(np.float32)  # d has z = 1, so s is the depth
+
+
+CFG = TSDFConfig(size_mm=(120.0, 120.0, 120.0), resolution=(48, 48, 48), origin_mm=(-60.0, -60.0, -60.0),
+                 tau_mm=8.0, min_weight=5.0)
+
+
+def test_sphere_surface_within_one_voxel():
+    vol = TSDFVolume(CFG)
+    radius, t = 40.0, np.array([0.0, 0.0, 400.0])
+    center_head = np.zeros(3)
+    views = [(yaw, pitch) for pitch in (-55, 0, 55) for yaw in range(-180, 180, 45)]
+    for yaw, pitch in views:  # all around, so that every part of the surface is seen near-frontally
+        R = euler_to_rotation_matrix(np.radians(yaw + pitch / 5), np.radians(pitch), 0.0)
+        # the sphere centre sits at the head origin: camera sees it at t whatever R
+        n = vol.fuse(sphere_depth(R @ center_head + t, radius), K, R, t)
+        assert n > 0
+    mesh = vol.mesh()
+    assert mesh is not None and len(mesh.vertices) > 500
+    r = np.linalg.norm(mesh.vertices - center_head, axis=1)
+    voxel = CFG.size_mm[0] / CFG.resolution[0]
+    assert np.abs(r - radius).max() < voxel
+    assert abs(np.median(r) - radius) < 0.3 * voxel
+    # outward normals
+    assert np.median(np.sum(mesh.normals * mesh.vertices / r[:, None], 1)) > 0.95
+
+
+def test_update_rule_eq_3_10_to_3_13():
+    vol = TSDFVolume(CFG)
+    R, t = np.diag([1.0, -1.0, -1.0]), np.array([0.0, 0.0, 400.0])
+    # voxel on the optical axis at head z = z_h -> camera depth 400 - z_h
+    k = 30
+    z_h = vol.voxel_to_head(np.array([23.5, 23.5, k]))[2]
+    z_cam = 400.0 - z_h
+    i, j = 23, 23  # voxel centres at x = y = -1.25 mm: still the central pixels
+    for plane in (z_cam + 4.0, z_cam - 2.0, z_cam - 20.0, z_cam + 30.0):
+        vol.fuse(np.full((H, W), plane, np.float32), K, R, t)
+    # tsdf = (plane - z)/tau: +0.5, -0.25, -2.5 (not fused: behind by more than tau), +3.75 -> 1 (truncated)
+    assert vol.weight[i, j, k] == 3
+    assert vol.tsdf[i, j, k] == pytest.approx((0.5 - 0.25 + 1.0) / 3, abs=0.02)
+    # all-zero depth fuses nothing
+    assert vol.fuse(np.zeros((H, W), np.float32), K, R, t) == 0
+    assert vol.num_fused == 5
+
+
+def test_mesh_needs_observations():
+    vol = TSDFVolume(CFG)
+    assert vol.mesh() is None
+    R, t = np.diag([1.0, -1.0, -1.0]), np.array([0.0, 0.0, 400.0])
+    for _ in range(3):  # fewer than min_weight observations
+        vol.fuse(sphere_depth(t, 40.0), K, R, t)
+    assert vol.mesh() is None
+    assert vol.mesh(min_weight=2) is not None
