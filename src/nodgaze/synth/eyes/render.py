@@ -1,0 +1,456 @@
+"""A UnityEyes-style eye renderer of our own over the real assets (thesis §2.3.4, §5.3, §6.4.1).
+
+Frames
+    *Asset frame*: that of the UnityEyes files (z up, the eye looks along -y, eyeball centre at the
+    origin), millimetres. *Head frame*: SPEC §1 (x across the face, y up, z out of the face), related by
+    ``X_asset = R_ASSET_HEAD @ X_head``. *Camera frame*: SPEC §1 (x right, y down, z forward), the
+    camera of the eye image, i.e. the normalized camera of the eye: it sits on a sphere of radius
+    ``CAMERA_DISTANCE_MM`` around the eyeball centre and looks at it, so the eyeball centre projects to
+    the centre of the full (UnityEyes-sized, 640x480) virtual image.
+
+    ``R_cam_head = euler_to_rotation_matrix(head_yaw, head_pitch, 0)`` (nodgaze.geometry), so that
+    ``rotation_to_head_pitchyaw(R_cam_head)`` gives back the head pitch/yaw; ``t_cam_head = (0, 0, d)``
+    with the head-frame origin at the eyeball centre.
+
+Eye model, per sample
+    - Eye-region shape = PCA mean + components @ coefficients, then lid animation on the coarse mesh:
+      the six edge loops around the eye opening rotate about the axis through the inner corner and
+      each loop's outer corner by an angle proportional to the eyeball (optical-axis) pitch, strengths
+      (1, 1, 1, 0.8, 0.4, 0.2) from the margin outwards (each vertex keeping its distance to the eyeball
+      centre, so the lids slide over the globe), the lower lid at a third of the upper lid, half
+      the motion for upward gaze; the ring of vertices just outside the loops follows with half the
+      offset of its loop neighbours (skin stretching). One subdivision step (sparse matrix), then the
+      margin is shrink-wrapped onto the eyeball surface plus a skin thickness.
+    - Eyeball = the eyeball mesh as two spheres (sclera + corneal cap, fitted to eyeball.obj at load),
+      rotated by the optical axis ``R_eye = Rz(-yaw) @ Rx(-pitch)`` (asset frame), textured through
+      the disc UV mapping of eyeball.obj with the pupil and iris radii rescaled in texture space.
+    - Shading: ambient + directional Lambert, Blinn-Phong specular (strong and sharp on the cornea,
+      weak on skin), lid shadows on the eyeball by shadow rays against the skin mesh.
+
+Rasterisation
+    Skin by ray casting the deformed, subdivided mesh with Open3D's ``RaycastingScene`` (a BVH built
+    per sample), eyeball by exact ray-sphere intersection; the z-buffer is the per-ray minimum of both
+    hit distances. Rays are cast only through the output crop window (the crop of a 640x480 image,
+    ``crop.eye_crop_box``), supersampled ``supersample`` x ``supersample`` per output pixel and
+    box-filtered with ``cv2.INTER_AREA`` (anti-aliasing). docs/eyes.md has the measurements behind
+    this choice.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import numpy as np
+
+from nodgaze.geometry import euler_to_rotation_matrix, rot_x, rot_z
+from nodgaze.synth.eyes.assets import EyeAssets, load_assets
+from nodgaze.synth.eyes.crop import eye_crop_box
+
+__all__ = [
+    "CAMERA_DISTANCE_MM", "FULL_HW", "FOCAL_PX", "R_ASSET_HEAD", "NUM_MARGIN", "NUM_CARUNCLE", "NUM_LIMBUS",
+    "EyeParams", "EyeGeometry", "EyeRender", "EyeRenderer", "eyeball_rotation",
+]
+
+CAMERA_DISTANCE_MM = 100.0  # UnityEyes: 10 units (cm) from the eyeball centre
+FULL_HW = (480, 640)        # UnityEyes default capture size
+FOCAL_PX = 500.0            # eye width ~120 px in the full image, like UnityEyes renders
+R_ASSET_HEAD = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+NUM_MARGIN, NUM_CARUNCLE, NUM_LIMBUS = 16, 7, 32
+LOOP_STRENGTHS = (1.0, 1.0, 1.0, 0.8, 0.4, 0.2)
+LOWER_LID_FACTOR = 1.0 / 3.0
+UPWARD_DAMPING = 0.5
+SKIN_THICKNESS_MM = 0.3
+SHADOW_RANGE_MM = 4.0
+SHADOW_STRENGTH = 0.7
+PUPIL_IN_TEXTURE = 0.47      # pupil radius / limbus radius in the iris textures (measured)
+LOOK_DOWN_FULL_DEG = 35.0    # gaze pitch at which the look-down skin texture is fully blended in
+
+
+def eyeball_rotation(pitch, yaw) -> np.ndarray:
+    """Eyeball rotation ``(..., 3, 3)`` in the asset frame for an eye-in-head pitch/yaw (radians).
+
+    ``R_eye @ (0, -1, 0)`` is the optical axis; seen by a frontal camera it has exactly this pitch/yaw
+    in the SPEC §1 convention (tested).
+    """
+    return rot_z(-np.asarray(yaw, dtype=np.float64)) @ rot_x(-np.asarray(pitch, dtype=np.float64))
+
+
+@dataclass
+class EyeParams:
+    """Everything that defines one render (all angles radians).
+
+    ``eye_pitchyaw`` is the *optical* axis relative to the head (what is rendered); labels are made from
+    it by the dataset layer (kappa, label bias). ``light_dir`` is a unit vector towards the light, in the
+    asset (head-fixed) frame. ``crop_jitter`` = (dx, dy, log_scale): crop-centre shift in eye widths and
+    log of the crop-size factor (zeros = the fixed evaluation crop, thesis §5.6.4).
+    """
+
+    shape: np.ndarray
+    skin: str = "f01"
+    iris: str = "brown"
+    iris_size: float = 1.0
+    pupil_size: float = 0.35
+    eye_pitchyaw: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    head_pitchyaw: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    light_dir: np.ndarray = field(default_factory=lambda: np.array([0.3, -0.9, 0.3]))
+    light_intensity: float = 0.7
+    ambient: float = 0.55
+    skin_gain: np.ndarray = field(default_factory=lambda: np.ones(3))
+    crop_jitter: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+
+@dataclass
+class EyeRender:
+    """One render. 2D coordinates: output-image pixels (x right, y down); 3D: camera frame, mm.
+
+    landmarks_2d / landmarks_3d: ``(55, ·)`` = 16 interior margin, 7 caruncle, 32 limbus.
+    iris_center_2d: mean of the 32 limbus points in the image (thesis §5.3); iris_center_3d: centre of
+    the limbus ring. full_landmarks_2d: the same landmarks in the 640x480 virtual image (UnityEyes JSON).
+    box: crop window ``(x0, y0, w, h)`` in the full image.
+    """
+
+    image: np.ndarray
+    landmarks_2d: np.ndarray
+    landmarks_3d: np.ndarray
+    iris_center_2d: np.ndarray
+    iris_center_3d: np.ndarray
+    full_landmarks_2d: np.ndarray
+    full_iris_center_2d: np.ndarray
+    optical_axis: np.ndarray
+    R_cam_head: np.ndarray
+    eyeball_center: np.ndarray
+    box: np.ndarray
+
+
+@dataclass
+class EyeGeometry:
+    """Per-sample geometry: asset-frame fine mesh, rotations, landmarks (camera mm, full-image px)."""
+
+    fine: np.ndarray
+    R_eye: np.ndarray
+    R_cam_head: np.ndarray
+    R_ca: np.ndarray
+    t: np.ndarray
+    landmarks_3d: np.ndarray
+    full_landmarks_2d: np.ndarray
+    full_iris_center_2d: np.ndarray
+    optical_axis: np.ndarray
+
+
+def _rodrigues_points(points, pivot, axis, angles):
+    """Rotate ``points (N, 3)`` about the line (pivot, unit axis ``(N, 3)``) by per-point angles."""
+    v = points - pivot
+    c, s = np.cos(angles)[:, None], np.sin(angles)[:, None]
+    return pivot + v * c + np.cross(axis, v) * s + axis * np.sum(axis * v, axis=1, keepdims=True) * (1 - c)
+
+
+_REMAP_COLS = 8192
+
+
+def _remap(tex: np.ndarray, mx: np.ndarray, my: np.ndarray) -> np.ndarray:
+    """Bilinear texture lookup ``(N, 3)`` at remap coordinates, clamped at the borders."""
+    import cv2
+
+    n = mx.size
+    if n > _REMAP_COLS:  # cv2.remap needs fewer than 2**15 columns: fold into rows
+        rows = -(-n // _REMAP_COLS)
+        pad = rows * _REMAP_COLS - n
+        mx = np.pad(mx.ravel(), (0, pad)).reshape(rows, _REMAP_COLS)
+        my = np.pad(my.ravel(), (0, pad)).reshape(rows, _REMAP_COLS)
+    out = cv2.remap(tex, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    return out.reshape(-1, tex.shape[2])[:n]
+
+
+def _first_sphere_hit(o, d, center, radius):
+    """Distance along unit rays ``(N, 3)`` from one origin ``o (3,)`` to the first hit of a sphere; inf if missed."""
+    oc = (np.asarray(o, np.float32) - center).reshape(3)
+    b = d @ oc
+    disc = b * b - np.float32(oc @ oc - radius * radius)
+    t = -b - np.sqrt(np.maximum(disc, 0.0))
+    return np.where((disc > 0) & (t > 0), t, np.float32(np.inf))
+
+
+class EyeRenderer:
+    """Renders :class:`EyeParams` into :class:`EyeRender` crops (thesis §5.3, §5.6.4, §6.4.1).
+
+    ``height, width``: output size (36x60 default); ``supersample``: rays per output pixel per axis;
+    ``eye_width_frac``: eye width (corner to corner) / crop width of the fixed crop (thesis §5.7.4: 0.5).
+    """
+
+    def __init__(self, shared_dir=None, height: int = 36, width: int = 60, supersample: int = 2,
+                 eye_width_frac: float = 0.5, assets: EyeAssets | None = None):
+        self.assets = assets if assets is not None else load_assets(shared_dir)
+        self.height, self.width = int(height), int(width)
+        self.supersample = int(supersample)
+        self.eye_width_frac = float(eye_width_frac)
+        self.K = np.array([[FOCAL_PX, 0.0, FULL_HW[1] / 2.0], [0.0, FOCAL_PX, FULL_HW[0] / 2.0], [0, 0, 1.0]])
+        self._precompute()
+
+    # -- precomputation --------------------------------------------------------------------------
+    def _precompute(self) -> None:
+        import scipy.sparse as sp
+
+        a = self.assets
+        n = len(a.mesh_mean)
+        self.fine_uv = np.asarray(a.subdiv @ a.region_uv)
+        self.fine_uv32 = self.fine_uv.astype(np.float32)
+        mean = a.mesh_mean
+        self.pivot = int(a.margin[0])  # inner corner of the lid margin (the caruncle side, x < 0)
+        seen: set[int] = set()
+        loop_idx, loop_outer, loop_gain_up, loop_gain_low = [], [], [], []
+        for strength, loop in zip(LOOP_STRENGTHS, a.loops):
+            outer = int(loop[np.argmax(mean[loop, 0])])
+            p0, p1 = mean[self.pivot], mean[outer]
+            keep = [int(i) for i in loop if int(i) not in seen and int(i) != self.pivot]
+            seen.update(keep)
+            pts = mean[keep]
+            frac = np.clip((pts[:, 0] - p0[0]) / (p1[0] - p0[0]), 0.0, 1.0)
+            upper = pts[:, 2] > p0[2] + frac * (p1[2] - p0[2])
+            loop_idx.append(np.asarray(keep))
+            loop_outer.append(np.full(len(keep), outer))
+            loop_gain_up.append(np.where(upper, strength, 0.0))
+            loop_gain_low.append(np.where(upper, 0.0, strength * LOWER_LID_FACTOR))
+        self.loop_idx = np.concatenate(loop_idx)
+        self.loop_outer = np.concatenate(loop_outer)
+        self.loop_gain_up = np.concatenate(loop_gain_up)
+        self.loop_gain_low = np.concatenate(loop_gain_low)
+        # One ring outside the loops follows with half the mean offset of its loop neighbours.
+        in_loop = np.zeros(n, bool)
+        in_loop[self.loop_idx] = True
+        edges = np.concatenate([a.region_tris[:, [0, 1]], a.region_tris[:, [1, 2]], a.region_tris[:, [2, 0]]])
+        edges = np.concatenate([edges, edges[:, ::-1]])
+        sel = (~in_loop[edges[:, 0]]) & in_loop[edges[:, 1]]
+        e = np.unique(edges[sel], axis=0)
+        adj = sp.csr_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n))
+        deg = np.asarray(adj.sum(axis=1)).ravel()
+        self.ring = sp.diags(np.where(deg > 0, 0.5 / np.maximum(deg, 1), 0.0)) @ adj
+        # Vertex normals = incidence @ face normals.
+        tris = a.tris
+        m = len(tris)
+        self.vf_incidence = sp.csr_matrix((np.ones(3 * m), (tris.ravel(), np.repeat(np.arange(m), 3))),
+                                          shape=(a.subdiv.shape[0], m))
+        fine_mean = np.asarray(a.subdiv @ mean)
+        fn = np.cross(fine_mean[tris[:, 1]] - fine_mean[tris[:, 0]], fine_mean[tris[:, 2]] - fine_mean[tris[:, 0]])
+        # Normals must face out of the face (-y) for shading.
+        self.normal_sign = -1.0 if np.sum(fn[:, 1]) > 0 else 1.0
+        self.tris_u32 = np.ascontiguousarray(tris.astype(np.uint32))
+        self.rho_limbus = float(np.interp(a.limbus_theta, a.uv_theta, a.uv_rho))
+        self.skin_mean = {k: v[0].reshape(-1, 3).mean(axis=0).astype(np.float32) for k, v in a.skin.items()}
+
+    # -- geometry --------------------------------------------------------------------------------
+    def eyeball_surface_radius(self, directions_local: np.ndarray) -> np.ndarray:
+        """Radius of the eyeball surface (sclera or cornea) along unit directions ``(N, 3)``, eyeball frame."""
+        a = self.assets
+        q = np.array([0.0, -a.cornea_center, 0.0])
+        dq = directions_local @ q
+        t_c = dq + np.sqrt(np.maximum(dq * dq - (q @ q - a.cornea_radius**2), 0.0))
+        return np.maximum(a.eyeball_radius, t_c)
+
+    def limbus_points(self, iris_size: float) -> np.ndarray:
+        """The 32 limbus points ``(32, 3)`` in the eyeball frame for an iris-size factor (texture scaling)."""
+        a = self.assets
+        theta = float(np.interp(self.rho_limbus * iris_size, a.uv_rho, a.uv_theta))
+        d = a.limbus_dir.copy()
+        az = np.arctan2(d[:, 2], d[:, 0])
+        d = np.stack([np.sin(theta) * np.cos(az), -np.full_like(az, np.cos(theta)), np.sin(theta) * np.sin(az)], 1)
+        return d * self.eyeball_surface_radius(d)[:, None]
+
+    def eye_region(self, shape: np.ndarray, eye_pitch: float, R_eye: np.ndarray) -> np.ndarray:
+        """Deformed, subdivided, shrink-wrapped eye-region vertices ``(872, 3)`` in the asset frame."""
+        a = self.assets
+        coarse = a.mesh_mean + (a.components @ np.asarray(shape, dtype=np.float64)).reshape(-1, 3)
+        gain = self.loop_gain_up * (UPWARD_DAMPING if eye_pitch > 0 else 1.0) + self.loop_gain_low
+        angles = -eye_pitch * gain
+        pts = coarse[self.loop_idx]
+        p0 = coarse[self.pivot]
+        axis = coarse[self.loop_outer] - p0
+        axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+        moved = _rodrigues_points(pts, p0, axis, angles)
+        # The corner axis lies behind the lid, so a pure rotation swings the lid off the globe; keeping
+        # each vertex's distance to the eyeball centre makes it slide over the eyeball instead.
+        moved *= (np.linalg.norm(pts, axis=1) / np.linalg.norm(moved, axis=1))[:, None]
+        offset = np.zeros_like(coarse)
+        offset[self.loop_idx] = moved - pts
+        coarse = coarse + offset + self.ring @ offset
+        fine = np.asarray(a.subdiv @ coarse)
+        mv = fine[a.margin_fine]
+        r = np.linalg.norm(mv, axis=1, keepdims=True)
+        d_local = (mv / r) @ R_eye  # rows: R_eye^T @ d
+        fine[a.margin_fine] = mv / r * (self.eyeball_surface_radius(d_local)[:, None] + SKIN_THICKNESS_MM)
+        return fine
+
+    def pose(self, head_pitchyaw) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``R_cam_head``, ``R_cam_asset`` and ``t`` (camera frame, mm) for a head pitch/yaw."""
+        R_cam_head = euler_to_rotation_matrix(head_pitchyaw[1], head_pitchyaw[0], 0.0)
+        return R_cam_head, R_cam_head @ R_ASSET_HEAD.T, np.array([0.0, 0.0, CAMERA_DISTANCE_MM])
+
+    def project(self, X_cam: np.ndarray) -> np.ndarray:
+        """Camera-frame points ``(N, 3)`` -> full-image pixels ``(N, 2)``."""
+        x = X_cam @ self.K.T
+        return x[:, :2] / x[:, 2:3]
+
+    # -- rendering -------------------------------------------------------------------------------
+    def geometry(self, p: EyeParams) -> "EyeGeometry":
+        """Deformed mesh and the 55 landmarks of one sample, no pixels (thesis §5.3 uses only these)."""
+        a = self.assets
+        pitch_o, yaw_o = float(p.eye_pitchyaw[0]), float(p.eye_pitchyaw[1])
+        R_eye = eyeball_rotation(pitch_o, yaw_o)
+        R_cam_head, R_ca, t = self.pose(p.head_pitchyaw)
+        fine = self.eye_region(p.shape, pitch_o, R_eye)
+        limbus = self.limbus_points(p.iris_size) @ R_eye.T
+        lm_asset = np.concatenate([fine[a.vertex_point[a.margin]], fine[a.vertex_point[a.caruncle]], limbus])
+        lm_cam = lm_asset @ R_ca.T + t
+        full2d = self.project(lm_cam)
+        return EyeGeometry(fine=fine, R_eye=R_eye, R_cam_head=R_cam_head, R_ca=R_ca, t=t, landmarks_3d=lm_cam,
+                           full_landmarks_2d=full2d, full_iris_center_2d=full2d[NUM_MARGIN + NUM_CARUNCLE:].mean(0),
+                           optical_axis=R_ca @ R_eye @ np.array([0.0, -1.0, 0.0]))
+
+    def crop_box(self, full_landmarks_2d: np.ndarray, jitter=None) -> np.ndarray:
+        """The crop window of :func:`eye_crop_box` for full-image landmarks (margin corners 0 and 8)."""
+        return eye_crop_box(full_landmarks_2d[:NUM_MARGIN], (self.height, self.width), self.eye_width_frac,
+                            jitter=jitter)
+
+    def render(self, p: EyeParams, box: np.ndarray | None = None, geometry: "EyeGeometry | None" = None) -> EyeRender:
+        """Render one crop (``box`` = full-image window; default: the landmark crop of :func:`eye_crop_box`)."""
+        import cv2
+        import open3d as o3d
+
+        a = self.assets
+        g = geometry if geometry is not None else self.geometry(p)
+        pitch_o = float(p.eye_pitchyaw[0])
+        R_eye, R_ca, t, fine = g.R_eye, g.R_ca, g.t, g.fine
+        full2d, iris_full, lm_cam = g.full_landmarks_2d, g.full_iris_center_2d, g.landmarks_3d
+        if box is None:
+            box = self.crop_box(full2d, p.crop_jitter)
+        box = np.asarray(box, dtype=np.float64)
+        ss = self.supersample
+        hs, ws = self.height * ss, self.width * ss
+        n_rays = hs * ws
+        # Ray directions in the camera frame for the window, then in the asset frame (float32 throughout:
+        # millimetre scenes need no more).
+        xs = ((box[0] + (np.arange(ws) + 0.5) * (box[2] / ws)) - self.K[0, 2]) / FOCAL_PX
+        ys = ((box[1] + (np.arange(hs) + 0.5) * (box[3] / hs)) - self.K[1, 2]) / FOCAL_PX
+        d_cam = np.empty((hs, ws, 3), np.float32)
+        d_cam[..., 0] = xs[None, :]
+        d_cam[..., 1] = ys[:, None]
+        d_cam[..., 2] = 1.0
+        d_cam = d_cam.reshape(-1, 3)
+        d_cam /= np.sqrt(np.einsum("ij,ij->i", d_cam, d_cam))[:, None]
+        rays = np.empty((n_rays, 6), np.float32)
+        o = (-(R_ca.T @ t)).astype(np.float32)   # camera centre, asset frame
+        rays[:, :3] = o
+        rays[:, 3:] = d_cam @ R_ca.astype(np.float32)  # rows: R_ca^T @ d_cam
+        d = rays[:, 3:]
+
+        scene = o3d.t.geometry.RaycastingScene()
+        fine32 = np.ascontiguousarray(fine, dtype=np.float32)
+        scene.add_triangles(o3d.core.Tensor.from_numpy(fine32), o3d.core.Tensor.from_numpy(self.tris_u32))
+        hit = scene.cast_rays(o3d.core.Tensor.from_numpy(rays), nthreads=1)
+        t_skin = hit["t_hit"].numpy()
+
+        # Eyeball, exactly: union of the sclera sphere and the corneal cap, in the eyeball frame.
+        R_eye32 = R_eye.astype(np.float32)
+        o_l = R_eye32.T @ o
+        d_l = d @ R_eye32
+        t_eye = _first_sphere_hit(o_l, d_l, np.zeros(3, np.float32), a.eyeball_radius)
+        c_cor = np.array([0.0, -a.cornea_center, 0.0], np.float32)
+        t_cor = _first_sphere_hit(o_l, d_l, c_cor, a.cornea_radius)
+        t_ball = np.minimum(t_eye, t_cor)
+        on_ball = t_ball < t_skin
+        on_skin = np.isfinite(t_skin) & ~on_ball
+
+        l_dir = np.asarray(p.light_dir, dtype=np.float64)
+        l_dir = (l_dir / np.linalg.norm(l_dir)).astype(np.float32)
+        gain = np.asarray(p.skin_gain, np.float32)
+        rgb = np.empty((n_rays, 3), np.float32)
+        # Rays that leave the mesh (strong head poses) see a shaded average skin, not black.
+        rgb[:] = self.skin_mean[p.skin] * gain * (p.ambient + 0.5 * p.light_intensity)
+
+        if on_skin.any():
+            idx = np.nonzero(on_skin)[0]
+            prim = hit["primitive_ids"].numpy()[idx]
+            buv = hit["primitive_uvs"].numpy()[idx]
+            tri = a.tris[prim]
+            b1, b2 = buv[:, 0:1], buv[:, 1:2]
+            b0 = 1.0 - b1 - b2
+            uv = b0 * self.fine_uv32[tri[:, 0]] + b1 * self.fine_uv32[tri[:, 1]] + b2 * self.fine_uv32[tri[:, 2]]
+            e1 = fine32[a.tris[:, 1]] - fine32[a.tris[:, 0]]
+            e2 = fine32[a.tris[:, 2]] - fine32[a.tris[:, 0]]
+            vn = (self.vf_incidence @ np.cross(e1, e2)).astype(np.float32) * self.normal_sign
+            vn /= np.sqrt(np.einsum("ij,ij->i", vn, vn))[:, None] + 1e-12
+            nrm = b0 * vn[tri[:, 0]] + b1 * vn[tri[:, 1]] + b2 * vn[tri[:, 2]]
+            nrm /= np.sqrt(np.einsum("ij,ij->i", nrm, nrm))[:, None] + 1e-12
+            tex_up, tex_down = a.skin[p.skin]
+            w_down = float(np.clip(-pitch_o / np.radians(LOOK_DOWN_FULL_DEG), 0.0, 1.0))
+            mx, my = self._tex_maps(uv[:, 0], uv[:, 1], tex_up.shape[0])
+            albedo = _remap(tex_up, mx, my)
+            if w_down > 0:
+                albedo = albedo * (1 - w_down) + _remap(tex_down, mx, my) * w_down
+            ndl = np.maximum(nrm @ l_dir, 0.0)
+            view = -d[idx]
+            h = view + l_dir
+            h /= np.sqrt(np.einsum("ij,ij->i", h, h))[:, None]
+            spec = 0.06 * p.light_intensity * np.maximum(np.einsum("ij,ij->i", nrm, h), 0.0) ** 16
+            rgb[idx] = albedo * gain * (p.ambient + p.light_intensity * ndl)[:, None] + spec[:, None]
+
+        if on_ball.any():
+            idx = np.nonzero(on_ball)[0]
+            tb = t_ball[idx]
+            pl = o_l + d_l[idx] * tb[:, None]
+            cornea = t_cor[idx] <= t_eye[idx]
+            nl = np.where(cornea[:, None], (pl - c_cor) / a.cornea_radius, pl / a.eyeball_radius)
+            r = np.sqrt(np.einsum("ij,ij->i", pl, pl))
+            theta = np.arccos(np.clip(-pl[:, 1] / r, -1.0, 1.0))
+            az = np.arctan2(pl[:, 2], pl[:, 0])
+            rho = np.interp(theta, a.uv_theta, a.uv_rho)
+            rho_tex = self._iris_remap(rho, p.iris_size, p.pupil_size)
+            tex = a.iris[p.iris]
+            mx, my = self._tex_maps(0.5 + rho_tex * np.cos(az), 0.5 + rho_tex * np.sin(az), tex.shape[0])
+            albedo = _remap(tex, mx, my)
+            n_a = nl @ R_eye32.T
+            ndl = np.maximum(n_a @ l_dir, 0.0)
+            # Lid shadows: the eyeball is lit only where the lids (skin within a few mm) block no light;
+            # farther occluders (brow) would also shade the skin, which is not shadowed here. The shadow
+            # is partial: the lid margin is thin and the light source is not a point.
+            lit = ndl > 0
+            vis = np.zeros(len(idx), np.float32)
+            if lit.any():
+                srays = np.empty((int(lit.sum()), 6), np.float32)
+                srays[:, :3] = (o + d[idx[lit]] * tb[lit, None]) + n_a[lit] * 0.05
+                srays[:, 3:] = l_dir
+                occ = scene.test_occlusions(o3d.core.Tensor.from_numpy(srays), tfar=SHADOW_RANGE_MM, nthreads=1)
+                vis[lit] = 1.0 - SHADOW_STRENGTH * occ.numpy()
+            h = l_dir - d[idx]
+            h /= np.sqrt(np.einsum("ij,ij->i", h, h))[:, None]
+            nh = np.maximum(np.einsum("ij,ij->i", n_a, h), 0.0)
+            spec = np.where(cornea, 1.2 * nh**150, 0.08 * nh**12) * p.light_intensity * vis
+            # The eyeball sits in the lids' ambient shadow: less ambient light than open skin.
+            rgb[idx] = albedo * (0.8 * p.ambient + p.light_intensity * ndl * vis)[:, None] + spec[:, None]
+
+        img = np.clip(rgb, 0.0, 1.0).reshape(hs, ws, 3)
+        if ss > 1:
+            img = cv2.resize(img, (self.width, self.height), interpolation=cv2.INTER_AREA)
+        scale = np.array([self.width / box[2], self.height / box[3]])
+        to_crop = lambda q: (q - box[:2]) * scale  # noqa: E731
+        return EyeRender(image=img, landmarks_2d=to_crop(full2d), landmarks_3d=lm_cam,
+                         iris_center_2d=to_crop(iris_full), iris_center_3d=lm_cam[NUM_MARGIN + NUM_CARUNCLE:].mean(0),
+                         full_landmarks_2d=full2d, full_iris_center_2d=iris_full,
+                         optical_axis=g.optical_axis, R_cam_head=g.R_cam_head,
+                         eyeball_center=t.copy(), box=box)
+
+    @staticmethod
+    def _tex_maps(u: np.ndarray, v: np.ndarray, size: int):
+        """cv2.remap maps ``(1, N)`` for UVs (v up: ``row = (1 - v) * T``, texel centres at +0.5)."""
+        mx = (u.astype(np.float32) * size - 0.5).reshape(1, -1)
+        my = ((1.0 - v.astype(np.float32)) * size - 0.5).reshape(1, -1)
+        return mx, my
+
+    def _iris_remap(self, rho: np.ndarray, iris_size: float, pupil_size: float) -> np.ndarray:
+        """Texture-disc radius to read for a rendered radius: iris scaled by ``iris_size``, pupil resized."""
+        rl = self.rho_limbus
+        r_iris = rl * iris_size
+        q = rho / r_iris
+        p0, p = PUPIL_IN_TEXTURE, float(np.clip(pupil_size, 0.05, 0.9))
+        q_tex = np.where(q < p, q * (p0 / p), p0 + (q - p) * (1 - p0) / (1 - p))
+        rho_out = 0.36  # end of the visible sclera in the texture disc
+        outside = rl + (rho - r_iris) * (rho_out - rl) / (rho_out - r_iris)
+        return np.where(q < 1.0, q_tex * rl, outside)
