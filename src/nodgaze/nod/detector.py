@@ -157,7 +157,7 @@ class NodDetector(BaseEstimator, ClassifierMixin):
                                        random_state=self.random_state)
         scoring = "f1" if len(np.unique(y)) == 2 else "f1_macro"
         gs = GridSearchCV(pipe, param_grid, scoring=scoring, cv=splitter, n_jobs=self.n_jobs, refit=True)
-        gs.fit(X, y, groups=groups)
+        gs.fit(X, y, **({"groups": groups} if isinstance(splitter, GroupKFold) else {}))
         return gs
 
     def fit(self, sequences, gestures, banks=None):

@@ -1,0 +1,69 @@
+"""Tab. 4.2-style table and Fig. 4.10 (event F against m) from an m sweep.
+
+``python -m nodgaze.nod.report <sweep_dir>`` after ``python evaluate.py -m experiment=nod_synthetic
+nod.m=1,3,5,7``: runs :func:`nodgaze.core.aggregate.aggregate_multirun` (``summary.csv``/``summary.md``),
+then writes ``nod_table.md`` (per m, kernel and feature set: event P/R/F and frame P/R/F, mean ± std when
+a group holds several runs) and ``f_vs_m.png``.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from nodgaze.core.aggregate import aggregate_multirun
+from nodgaze.nod.features import FEATURE_SETS
+
+__all__ = ["nod_table", "main"]
+
+COLS = ("event_precision", "event_recall", "event_f1", "frame_precision", "frame_recall", "frame_f1")
+
+
+def nod_table(sweep_dir: str | Path) -> str:
+    """Aggregate the sweep and return the Markdown table (also written to ``nod_table.md``)."""
+    sweep = Path(sweep_dir)
+    pats = [f"{f}_{k}_{c}" for f in FEATURE_SETS for k in ("linear", "rbf") for c in COLS]
+    pats += ["viewpoint20_*_event_f1", "shake_event_f1", "online_event_f1", "online_latency_frames"]
+    t = aggregate_multirun(sweep, metrics=pats)
+    gk = [k for k in t.group_keys if k != "nod.m"]
+    lines = ["| m | kernel | features | " + " | ".join(COLS) + " |", "|" + "---|" * (3 + len(COLS))]
+
+    def cell(g, key):
+        if key not in g:
+            return ""
+        return f"{g[key]:.2f}" if g["n_runs"] == 1 else f"{g[key]:.2f} ± {g[key + '_std']:.2f}"
+
+    groups = sorted(t.groups, key=lambda g: float(g.get("nod.m", 0) or 0))
+    for g in groups:
+        for k in ("linear", "rbf"):
+            for f in FEATURE_SETS:
+                if f"{f}_{k}_event_f1" not in g:
+                    continue
+                extra = "".join(f" {key}={g[key]}" for key in gk)
+                lines.append(f"| {g.get('nod.m', '')}{extra} | {k} | {f} | "
+                             + " | ".join(cell(g, f"{f}_{k}_{c}") for c in COLS) + " |")
+    text = "\n".join(lines) + "\n"
+    (sweep / "nod_table.md").write_text(text)
+    if any("nod.m" in r for r in t.runs):
+        from nodgaze.nod.plots import f_vs_m_figure
+
+        fig = f_vs_m_figure([r for r in t.runs if "nod.m" in r])
+        fig.savefig(sweep / "f_vs_m.png", dpi=120, bbox_inches="tight")
+    return text
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if len(argv) != 1:
+        print("usage: python -m nodgaze.nod.report <sweep_dir>", file=sys.stderr)
+        return 2
+    try:
+        print(nod_table(argv[0]))
+    except FileNotFoundError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
