@@ -2,32 +2,16 @@
 
 from __future__ import annotations
 
-import cv2
 import numpy as np
 import pytest
+from writers import write_gi4e
 
 from nodgaze.core.errors import DataError
 from nodgaze.data.gi4e import read_gi4e, read_gi4e_labels
 
 
-def _write(root, names=("001_01.png", "002_01.png")):
-    (root / "images").mkdir(parents=True)
-    (root / "labels").mkdir()
-    lines = []
-    for i, name in enumerate(names):
-        img = np.full((600, 800), 200, np.uint8)
-        # person's right eye on the image left: corners at x 280 / 320, iris at 305; left eye: 480/520, iris 495
-        for c0, c1, ix in ((280, 320, 305), (480, 520, 495)):
-            cv2.ellipse(img, ((c0 + c1) // 2, 300), (20, 8), 0, 0, 360, 150, -1)
-            cv2.circle(img, (ix, 300), 5, 20 + i, -1)
-        cv2.imwrite(str(root / "images" / name), img)
-        pts = [280, 299.5, 305, 299.5, 320, 299.5, 520, 299.5, 495, 299.5, 480, 299.5]
-        lines.append(name + "\t" + " ".join(f"{v:.1f}" for v in pts))
-    (root / "labels" / "image_labels.txt").write_text("\n".join(lines) + "\n")
-
-
 def test_reads_crops_and_iris_centre(tmp_path):
-    _write(tmp_path)
+    write_gi4e(tmp_path)
     pts = read_gi4e_labels(tmp_path / "labels" / "image_labels.txt")
     assert pts["001_01.png"].shape == (6, 2) and np.allclose(pts["001_01.png"][1], [305.5, 300.0])
     s = read_gi4e(tmp_path)
@@ -44,7 +28,7 @@ def test_reads_crops_and_iris_centre(tmp_path):
 
 
 def test_bad_label_line_and_missing_image(tmp_path):
-    _write(tmp_path)
+    write_gi4e(tmp_path)
     lf = tmp_path / "labels" / "image_labels.txt"
     lf.write_text(lf.read_text() + "003_01.png 1 2 3\n")
     with pytest.raises(DataError, match=r"image_labels\.txt \(row 3\): expected 12 values, found 3"):

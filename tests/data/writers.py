@@ -115,3 +115,27 @@ def write_eyediap_session(root: Path, name="1_A_CS_S", frames=6, size=(640, 480)
         vw.write(img)
     vw.release()
     return d
+
+
+def write_gi4e(root: Path, names=("001_01.png", "002_01.png")) -> None:
+    """images/xxx_yy.png (800x600, two eyes with dark irises) + labels/image_labels.txt."""
+    (root / "images").mkdir(parents=True)
+    (root / "labels").mkdir()
+    lines = []
+    for i, name in enumerate(names):
+        img = np.full((600, 800), 200, np.uint8)
+        # person's right eye on the image left: corners at x 280 / 320, iris at 305; left eye: 480/520, iris 495
+        for c0, c1, ix in ((280, 320, 305), (480, 520, 495)):
+            cv2.ellipse(img, ((c0 + c1) // 2, 300), (20, 8), 0, 0, 360, 150, -1)
+            cv2.circle(img, (ix, 300), 5, 20 + i, -1)
+        cv2.imwrite(str(root / "images" / name), img)
+        pts = [280, 299.5, 305, 299.5, 320, 299.5, 520, 299.5, 495, 299.5, 480, 299.5]
+        lines.append(name + "\t" + " ".join(f"{v:.1f}" for v in pts))
+    (root / "labels" / "image_labels.txt").write_text("\n".join(lines) + "\n")
+
+
+def write_columbia(root: Path, shared_dir: Path, name="0001_2m_15P_10V_-5H.jpg") -> None:
+    """A ColumbiaGaze-named copy of the real BIWI fixture face (dlib finds it)."""
+    (root / name[:4]).mkdir(parents=True, exist_ok=True)
+    face = shared_dir / "fixtures" / "biwi" / "hpdb" / "01" / "frame_00003_rgb.png"
+    cv2.imwrite(str(root / name[:4] / name), cv2.imread(str(face)))

@@ -125,7 +125,7 @@ def read_columbiagaze(root, subjects=None, eyes=("left", "right"), mirror_right:
         gaze, head = columbia_labels(P, V, H, yaw_sign, pitch_sign)
         for eye in eyes:
             sl, corners = DLIB_EYE[eye]
-            crop, _ = crop_eye(gray, lm68[sl], out_hw=EYE_HW, corners=corners, n_lid=6)
+            crop, _ = crop_eye(gray, lm68[sl], out_hw=EYE_HW, corners=corners)
             g, h = gaze, head
             if eye == "right" and mirror_right:
                 crop, g, h, _ = mirror_eye(crop, g, h)

@@ -106,7 +106,7 @@ def read_gi4e(root, subjects=None, eyes=("left", "right"), mirror_right: bool = 
         triples = sorted([pts[0:3], pts[3:6]], key=lambda t: t[1, 0])  # image-left first = person's right
         for eye in eyes:
             t = triples[1] if eye == "left" else triples[0]
-            crop, lm = crop_eye(gray, np.stack([t[0], t[2], t[1]]), out_hw=EYE_HW, corners=(0, 1), n_lid=2)
+            crop, lm = crop_eye(gray, np.stack([t[0], t[2], t[1]]), out_hw=EYE_HW, corners=(0, 1))
             if equalize:
                 crop = cv2.equalizeHist(crop)
             full = np.full((NUM_LANDMARKS, 2), np.nan)
