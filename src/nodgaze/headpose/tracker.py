@@ -27,7 +27,7 @@ import numpy as np
 
 from nodgaze.core.errors import ConfigError
 from nodgaze.geometry import relative_rotation_angle_deg
-from nodgaze.headpose.depth import DepthMap, project, splat_depth, valid_intrinsics
+from nodgaze.headpose.depth import DepthMap, project, render_mesh, valid_intrinsics
 from nodgaze.headpose.facemodel import FaceModel, load_face_model, mesh_vertex_normals
 from nodgaze.headpose.fitting import FittingConfig, FittingWorker, SampleSelector
 from nodgaze.headpose.icp import ICPConfig, icp_point_to_plane, is_tracking_failure
@@ -315,11 +315,14 @@ class HeadFusionTracker:
                 self._correct_bias(K, dm.W, dm.H)
 
     def _correct_bias(self, K, W, H) -> None:
-        """§3.5.4: splat **r** into the camera with its volumetric mapping, ICP the 3DMM to that depth
-        image, and compose the correction ``C <- P_m^-1 P C`` (eq. 3.14 then maps **r** into **m**'s frame)."""
+        """§3.5.4: render **r** into the camera with its volumetric mapping, ICP the 3DMM to that depth
+        image, and compose the correction ``C <- P_m^-1 P C`` (eq. 3.14 then maps **r** into **m**'s frame).
+
+        The thesis projects the reconstruction's vertices; we ray-cast its marching-cubes mesh instead
+        (Open3D), because a z-buffer of vertex splats is biased towards the camera by the splat size."""
         mesh = self._rec_mesh
         R_map, t_map = self.R @ self.C_R, self.R @ self.C_t + self.t
-        synth = splat_depth(mesh.vertices @ R_map.T + t_map, K, W, H, radius=1)
+        synth, _ = render_mesh(mesh.vertices @ R_map.T + t_map, mesh.triangles, K, W, H)
         res = icp_point_to_plane(self._m_points, self._m_normals, DepthMap(synth, K), self.R, self.t,
                                  dataclasses.replace(self.cfg.icp, max_iterations=20))
         if is_tracking_failure(res, 0.3) or res.num_valid < 50:

@@ -1,0 +1,163 @@
+"""HeadFusion tracker (thesis §3.3-3.5): initialisation on the real BIWI frame, tracking a rendered
+sequence, bad frames, configuration and variants."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from nodgaze.core.errors import ConfigError
+from nodgaze.geometry import euler_to_rotation_matrix, relative_rotation_angle_deg
+from nodgaze.headpose.facemodel import load_face_model
+from nodgaze.headpose.init import DlibLandmarkDetector, pose_from_landmarks
+from nodgaze.headpose.render import default_intrinsics, render_face_sequence
+from nodgaze.headpose.tracker import build_tracker, tracker_config
+from nodgaze.headpose.types import RGBDFrame, RGBDSequence
+from nodgaze.headpose.variants import VARIANTS, resolve_variant
+
+W, H = 320, 240
+K = default_intrinsics(W, H)
+SMALL = {  # small volume and short fits keep the test fast; production sizes in conf/headpose/default.yaml
+    "detector": "oracle", "oracle_noise_px": 1.0, "fitting_synchronous": True,
+    "tsdf": {"resolution": [64, 64, 64], "min_weight": 5},
+    "fitting": {"schedule": [8.0, 2.0, 1.0]},
+}
+
+
+@pytest.fixture(scope="module")
+def fm(shared_dir):
+    return load_face_model(shared_dir)
+
+
+@pytest.fixture(scope="module")
+def biwi(shared_dir):
+    from nodgaze.headpose.io.biwi import read_biwi_frame
+
+    return read_biwi_frame(shared_dir / "fixtures" / "biwi" / "hpdb" / "01", 3)
+
+
+@pytest.fixture(scope="module")
+def sequence(fm):
+    n = 30
+    s = np.linspace(0.0, 1.0, n)
+    alpha = np.zeros(50)
+    alpha[:8] = 0.5 * np.random.default_rng(3).normal(size=8)
+    poses = [(euler_to_rotation_matrix(np.radians(22 * np.sin(2 * np.pi * x)), np.radians(8 * np.sin(4 * np.pi * x)),
+                                       np.radians(3 * x)), np.array([25 * np.sin(3 * x), 5.0 * x, 750.0 - 30 * x]))
+             for x in s]
+    return render_face_sequence(fm, fm.shape(alpha), poses, K, W, H)
+
+
+def _errors(results, seq):
+    return np.array([relative_rotation_angle_deg(r.R_cam_head, g) if r.tracked else np.nan
+                     for r, g in zip(results, seq.gt_R)])
+
+
+def test_dlib_initialisation_on_the_biwi_frame(biwi, fm):
+    frame, gt_R, _ = biwi
+    det = DlibLandmarkDetector()
+    lm = det.detect(frame)
+    assert det.last_box == (295, 226, 384, 315)  # fixtures/README.md
+    np.testing.assert_allclose(lm[30], [341, 272], atol=3)
+    init = pose_from_landmarks(lm, frame.depth, frame.K, fm.mean, fm.landmark_ibug, fm.landmark_vertices)
+    assert init.num_points >= 40 and relative_rotation_angle_deg(init.R, gt_R) < 5.0
+    # the tracker's first frame: detection + rigid fit + ICP refinement
+    with build_tracker({"variant": "mean_shape"}, detector=det) as tr:
+        r = tr.process(frame)
+    assert r.tracked and r.status == "init"
+    assert relative_rotation_angle_deg(r.R_cam_head, gt_R) < 5.0
+    assert r.timings_ms["detection"] > 0 and np.isfinite(r.landmarks_2d[30]).all()
+
+
+@pytest.mark.parametrize("variant", ["headfusion", "mean_shape"])
+def test_tracks_a_rendered_sequence(sequence, variant):
+    with build_tracker({**SMALL, "variant": variant}) as tr:
+        res = tr.run(sequence)
+        vertices, triangles = tr.mesh()
+    assert all(r.tracked for r in res)
+    assert res[0].status == "init" and {r.status for r in res[1:]} == {"tracked"}
+    err = _errors(res, sequence)
+    assert np.mean(err) < 3.0 and np.max(err) < 4.5
+    terr = np.linalg.norm(np.stack([r.t_cam_head for r in res]) - sequence.gt_t, axis=1)
+    assert np.mean(terr) < 5.0
+    assert set(res[5].timings_ms) >= {"klt", "icp", "reconstruction", "detection"}
+    assert res[5].timings_ms["klt"] > 0 and res[5].timings_ms["icp"] > 0
+    if variant == "headfusion":
+        assert len(vertices) > 1000 and triangles.shape[1] == 3 and res[5].timings_ms["reconstruction"] > 0
+        assert tr.worker.num_fits >= 1
+    else:
+        assert len(vertices) == 0
+
+
+def test_bad_frames_are_lost_not_fatal(sequence):
+    frames = list(sequence.frames[:8])
+    f = frames[3]
+    frames[3] = RGBDFrame(f.index, f.time_s, f.rgb, np.zeros_like(f.depth), f.K, f.landmarks_2d)
+    frames[5] = RGBDFrame(frames[5].index, frames[5].time_s, frames[5].rgb, frames[5].depth,
+                          np.full((3, 3), np.nan), frames[5].landmarks_2d)
+
+    class Broken:
+        index, time_s = 6, 0.2
+
+    frames[6] = Broken()  # anything that makes the tracker raise
+    seq = RGBDSequence("bad", frames, gt_R=sequence.gt_R[:8], gt_t=sequence.gt_t[:8])
+    with build_tracker({**SMALL, "variant": "mean_shape"}) as tr:
+        res = tr.run(seq)
+    assert len(res) == 8
+    assert [r.tracked for r in res] == [True, True, True, False, True, False, False, True]
+    assert res[3].status.startswith("bad_frame") and "depth" in res[3].status
+    assert res[5].status.startswith("bad_frame") and "K" in res[5].status
+    assert res[6].status.startswith("bad_frame")
+    assert res[4].status == "redetected" and res[7].status == "redetected"
+    assert np.isnan(res[3].R_cam_head).all()
+    assert np.nanmax(_errors(res, seq)) < 4.5
+
+
+def test_lost_when_the_face_leaves(sequence):
+    frames = list(sequence.frames[:4])
+    f = frames[2]
+    # the head jumps 30 cm away: ICP weights collapse (eq. 3.4) and the oracle finds no landmarks
+    frames[2] = RGBDFrame(f.index, f.time_s, np.zeros_like(f.rgb), np.where(f.depth < 1000, 1300.0, f.depth)
+                          .astype(np.float32), f.K, None)
+    with build_tracker({**SMALL, "variant": "mean_shape", "use_klt": False}) as tr:
+        res = tr.run(RGBDSequence("leave", frames))
+    assert [r.status for r in res] == ["init", "tracked", "lost", "redetected"]
+
+
+def test_config_and_variants(compose_cfg):
+    assert set(VARIANTS) >= {"mean_shape", "3dmm", "sfm_id", "sfm_exp", "fhm", "headfusion", "no_correction",
+                             "no_klt", "no_sym", "no_fitting", "no_klt_lap_sym"}
+    assert resolve_variant("headfusion", {"use_klt": False}) == VARIANTS["no_klt"]
+    assert resolve_variant("no_klt_lap_sym")["use_symmetry"] is False
+    with pytest.raises(ConfigError, match="variant"):
+        resolve_variant("nope")
+    with pytest.raises(ConfigError, match="icp.max_iter"):
+        tracker_config({"icp": {"max_iter": 3}})
+    with pytest.raises(ConfigError, match="eta"):
+        tracker_config({"eta": -1})
+    cfg = compose_cfg("evaluate", ["+headpose=default", "headpose.variant=no_sym", "headpose.eta=0.5",
+                                   "headpose.c=10"])
+    tc = tracker_config(cfg.headpose)
+    assert tc.variant == "no_sym" and tc.eta == 0.5 and tc.fitting.c == 10.0
+    assert tc.flags["use_symmetry"] is False and tc.fitting.use_symmetry is False
+    assert tc.tsdf.resolution == (128, 128, 128) and tc.icp.d_max_mm == 40.0 and tc.klt.n_random == 80
+    exp = tracker_config({"variant": "sfm_exp"})
+    assert exp.fitting.use_expressions and not exp.flags["use_reconstruction"]
+
+
+def test_pose_bias_correction_recovers_a_misaligned_reconstruction(sequence, fm):
+    """§3.5.4: a reconstruction mapped with a wrong correction is re-aligned to the 3DMM by ICP on its
+    rendered depth image (face = the 3DMM mean, so the right correction is the identity)."""
+    from nodgaze.geometry import rodrigues_to_rotation_matrix
+
+    seq = render_face_sequence(fm, fm.mean, list(zip(sequence.gt_R[:20], sequence.gt_t[:20])), K, W, H)
+    cfg = {**SMALL, "variant": "headfusion", "use_fitting": False, "schedule": {"correction_every": 10}}
+    with build_tracker(cfg) as tr:
+        res = tr.run(seq)
+        assert all(r.tracked for r in res)
+        assert relative_rotation_angle_deg(tr.C_R, np.eye(3)) < 0.3 and np.linalg.norm(tr.C_t) < 1.0
+        dR = rodrigues_to_rotation_matrix(np.radians(4.0) * np.array([0.6, 0.8, 0.0]))
+        tr.C_R, tr.C_t = dR, np.array([4.0, -3.0, 2.0])
+        tr._correct_bias(K, W, H)
+        assert relative_rotation_angle_deg(tr.C_R, np.eye(3)) < 0.3
+        assert np.linalg.norm(tr.C_t) < 1.0
