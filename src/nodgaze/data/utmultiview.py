@@ -36,8 +36,12 @@ LAYOUT = """\
 FOLDERS = ("test", "synth", "raw")
 
 
-def read_label_csv(path: Path) -> np.ndarray:
-    """``(N, 9)`` rows of gaze xyz, head rotation vector, translation; errors name file and row."""
+def read_label_csv(path: Path, on_bad_row=None) -> np.ndarray:
+    """``(N, 9)`` rows of gaze xyz, head rotation vector, translation; errors name file and row.
+
+    With ``on_bad_row`` a bad row is passed to it and kept as a NaN row, so row i still pairs with
+    image ``%08d.bmp`` i.
+    """
     try:
         text = path.read_text()
     except (OSError, UnicodeDecodeError) as e:
@@ -46,9 +50,15 @@ def read_label_csv(path: Path) -> np.ndarray:
     for row, line in enumerate(text.splitlines(), start=1):
         if not line.strip():
             continue
-        vals = parse_floats(line, ",", path, row, minimum=9)
-        if np.linalg.norm(vals[:3]) < 1e-9:
-            raise DataError(path, "zero gaze vector", row)
+        try:
+            vals = parse_floats(line, ",", path, row, minimum=9)
+            if np.linalg.norm(vals[:3]) < 1e-9:
+                raise DataError(path, "zero gaze vector", row)
+        except DataError as e:
+            if on_bad_row is None:
+                raise
+            on_bad_row(e)
+            vals = np.full(9, np.nan)
         rows.append(vals[:9])
     if not rows:
         raise DataError(path, "empty label file")
@@ -93,7 +103,7 @@ def _read_pair(csv_path: Path, person: str, eye: str, mirror_right: bool, col: S
     col.add_source(csv_path)
     col.add_source(zip_path)
     try:
-        labels = read_label_csv(csv_path)
+        labels = read_label_csv(csv_path, col.fail if col.on_error == "skip" else None)
     except DataError as e:
         col.fail(e)
         return
@@ -110,6 +120,8 @@ def _read_pair(csv_path: Path, person: str, eye: str, mirror_right: bool, col: S
             return
         for i, lab in enumerate(labels):
             row = i + 1
+            if not np.isfinite(lab).all():
+                continue  # a bad csv row, already counted
             entry = f"{i:08d}.bmp"
             try:
                 if entry not in names:
