@@ -1,0 +1,111 @@
+"""Hydra targets nod_loso / nod_cross / nod_apply end to end on tiny data (keys of the issue)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from nodgaze.core.runner import run_task
+from nodgaze.nod.features import FEATURE_SETS
+from nodgaze.synth.motion import MotionConfig, generate_dataset, write_dataset
+
+TINY = ["nod.generator.n_persons=3", "nod.generator.duration_s=40", "nod.viewpoint_angles=[20.0]",
+        "nod.viewpoint_axes=[pitch]", "nod.grid.linear.C=[0.1]", "nod.grid.rbf.C=[1.0]",
+        "nod.grid.rbf.gamma=[0.01]", "nod.max_pos=300", "nod.cv=3"]
+
+
+def _run(compose_cfg, tmp_path, overrides, name="run"):
+    cfg = compose_cfg("evaluate", overrides + [f"paths.cache_dir={tmp_path / 'cache'}"])
+    run_dir = tmp_path / name
+    run_task(cfg, cfg.task.fn, run_dir=run_dir)
+    return json.loads((run_dir / "metrics.json").read_text()), run_dir
+
+
+@pytest.fixture(scope="module")
+def folder(tmp_path_factory):
+    root = tmp_path_factory.mktemp("pairs")
+    ds = generate_dataset(4, MotionConfig(duration_s=45.0, shake_rate=(3.0, 3.0)), seed=11)
+    write_dataset(root, ds)
+    # two files per person: the manifest groups them for leave-one-person-out
+    (root / "manifest.csv").write_text("file,person\np00,A\np01.pose.csv,A\np02,B\np03,B\n")
+    return root
+
+
+def test_nod_synthetic_keys(compose_cfg, tmp_path):
+    m, run_dir = _run(compose_cfg, tmp_path, ["experiment=nod_synthetic"] + TINY)
+    for f in FEATURE_SETS:
+        for k in ("linear", "rbf"):
+            for key in ("event_f1", "event_precision", "event_recall", "frame_f1", "event_f1_ov025", "event_f1_ov050"):
+                assert 0.0 <= m[f"{f}_{k}_{key}"] <= 1.0
+        assert f"viewpoint20_{f}_event_f1" in m
+    for key in ("shake_event_f1", "online_event_f1", "online_latency_frames"):
+        assert key in m
+    assert m["n_persons"] == 3 and m["m"] == 3
+    for png in ("svm_weights.png", "pr_curves.png", "viewpoint_change.png", "detections_example.png"):
+        assert (run_dir / png).stat().st_size > 1000
+    assert (run_dir / "nod_model.joblib").exists()
+
+
+def test_nod_detect_folder_with_manifest_then_apply(compose_cfg, tmp_path, folder):
+    m, run_dir = _run(compose_cfg, tmp_path, ["experiment=nod_detect", f"data.root={folder}"] + TINY[2:]
+                       + ["nod.feature_sets=[relrot_axisdist]", "nod.kernels=[rbf]", "nod.shake=false", "nod.online=false",
+                          "nod.viewpoint_angles=[]", "nod.plots=false"])
+    assert m["n_persons"] == 2 and m["n_sequences"] == 4 and m["n_folds"] == 2
+    assert "relrot_axisdist_rbf_event_f1" in m
+    a, apply_dir = _run(compose_cfg, tmp_path, ["experiment=nod_apply", f"nod.model={run_dir / 'nod_model.joblib'}",
+                                                f"nod.input={folder / 'p02.pose.csv'}"], "apply")
+    out = apply_dir / "p02.gestures.csv"
+    assert out.exists() and (apply_dir / "p02.detections.png").exists()
+    assert a["n_detected_nods"] >= 1 and a["nod_event_f1"] > 0.3  # the model saw p02 in training
+
+
+def test_cross_dataset(compose_cfg, tmp_path, folder):
+    other = tmp_path / "other"
+    write_dataset(other, generate_dataset(2, MotionConfig(duration_s=45.0, view_pitch_deg=(-30.0, -20.0)), seed=5))
+    m, _ = _run(compose_cfg, tmp_path, ["experiment=nod_cross", f"nod.train_root={folder}", f"nod.test_root={other}",
+                                        "nod.feature_sets=[relrot]", "nod.kernels=[linear]", "nod.primary_kernel=linear",
+                                        "nod.grid.linear.C=[0.1]", "nod.viewpoint_angles=[]", "nod.cv=3",
+                                        "nod.shake=false", "nod.online=false", "nod.save_model=false", "nod.plots=false"])
+    assert m["protocol"] == "cross_dataset" and m["relrot_linear_event_f1"] > 0.3
+
+
+def test_bad_input_exits_with_clear_error(compose_cfg, tmp_path, folder, capsys):
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    lines = (folder / "p00.pose.csv").read_text().splitlines()
+    cells = lines[10].split(",")
+    cells[3] = "1.5"  # r00 = 1.5: not a rotation
+    lines[10] = ",".join(cells)
+    (bad / "x.pose.csv").write_text("\n".join(lines) + "\n")
+    (bad / "x.gestures.csv").write_text("start_frame,end_frame,label,strength\n")
+    (bad / "y.pose.csv").write_text((folder / "p01.pose.csv").read_text())
+    (bad / "y.gestures.csv").write_text("start_frame,end_frame,label,strength\n")
+    with pytest.raises(SystemExit) as e:
+        _run(compose_cfg, tmp_path, ["experiment=nod_detect", f"data.root={bad}"], "bad")
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert "x.pose.csv (row 11)" in err and "orthonormal" in err
+    with pytest.raises(SystemExit):
+        _run(compose_cfg, tmp_path, ["experiment=nod_synthetic", "nod.m=0"], "badcfg")
+    assert "config value 'nod.m'" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        _run(compose_cfg, tmp_path, ["experiment=nod_detect"], "noroot")
+    assert "data.root" in capsys.readouterr().err
+
+
+def test_untracked_stretch_never_detected(folder):
+    from nodgaze.core.pose_csv import read_pose_csv
+    from nodgaze.nod.detector import NodDetector
+    from nodgaze.nod.data import load_folder
+
+    recs = load_folder(folder)
+    det = NodDetector(kernel="linear", grid={"linear": {"C": [0.1]}}, cv=2, max_pos=300)
+    det.fit([r.pose for r in recs], [r.gestures for r in recs])
+    seq = read_pose_csv(folder / "p00.pose.csv")
+    g = next(g for g in recs[0].gestures if g.label == "nod")
+    seq.tracked[g.start_frame - 5:g.end_frame + 5] = False
+    seq.R[~seq.tracked], seq.t[~seq.tracked] = np.nan, np.nan
+    pred = det.predict(seq)
+    assert not pred[~seq.tracked].any()
