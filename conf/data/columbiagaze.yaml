@@ -19,6 +19,26 @@ source:
     pitch_sign: 1.0
     predictor_path: null   # null: shape_predictor_68_face_landmarks.dat of face-recognition-models
     upsample: 1
+# mixed batches (thesis §5.6.4): data.mix=true -> mix_m real + mix_m synthetic samples per training batch,
+# gaze loss on the real ones, landmark loss on the synthetic ones; synthetic refinement (§5.7.2)
+mix: false
+mix_m: null   # null: batch_size // 2
+real_feeds: [gaze]
+synthetic_feeds: [landmarks]
+refine: none   # none | histeq | blur
+blur_sigma: 1.0
+synthetic:   # the embedded renderer by default; UnityEyes renders: see docs/datasets.md
+  _target_: nodgaze.synth.eyes.make_gaze_set
+  _partial_: true
+  domain: synthetic
+  num_subjects: 1
+  samples_per_subject: 4000
+  height: 36
+  width: 60
+  gaze_range_deg: [15.0, 45.0]
+  head_range_deg: [5.0, 30.0]
+  seed: 1
+  cache_dir: ${paths.cache_dir}/synth_eyes
 protocol: kfold
 num_folds: 5
 fold: 0

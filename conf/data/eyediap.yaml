@@ -33,6 +33,26 @@ test_source:
   reader: ${data.source.reader}
   overrides:
     sessions: ["SP-${data.target}", "MP-${data.target}"]
+# mixed batches (thesis §5.6.4): data.mix=true -> mix_m real + mix_m synthetic samples per training batch,
+# gaze loss on the real ones, landmark loss on the synthetic ones; synthetic refinement (§5.7.2)
+mix: false
+mix_m: null   # null: batch_size // 2
+real_feeds: [gaze]
+synthetic_feeds: [landmarks]
+refine: blur   # none | histeq | blur
+blur_sigma: 1.0
+synthetic:   # the embedded renderer by default; UnityEyes renders: see docs/datasets.md
+  _target_: nodgaze.synth.eyes.make_gaze_set
+  _partial_: true
+  domain: synthetic
+  num_subjects: 1
+  samples_per_subject: 4000
+  height: 36
+  width: 60
+  gaze_range_deg: [35.0, 40.0]
+  head_range_deg: [20.0, 30.0]
+  seed: 1
+  cache_dir: ${paths.cache_dir}/synth_eyes
 protocol: loso
 fold: 0
 val_subjects: 1

@@ -76,3 +76,9 @@ def test_missing_root_lists_layout(compose_cfg, tmp_path):
         _inspect(compose_cfg, tmp_path, "eyediap", tmp_path / "absent")
     err = json.loads((tmp_path / "run_eyediap" / "metrics.json").read_text())["error"]
     assert "Eyediap folder not found. Expected layout:" in err and "head_pose.txt" in err
+
+
+def test_inspect_unityeyes_real_fixture(compose_cfg, tmp_path, shared_dir):
+    m = _inspect(compose_cfg, tmp_path, "unityeyes", shared_dir / "fixtures" / "unityeyes2")
+    assert m["num_samples"] == 10 and m["head_pitch_mean_deg"] is None  # the fork JSON has no head pose
+    assert -60 < m["gaze_pitch_mean_deg"] < 60

@@ -175,7 +175,7 @@ class GazeDataModule(L.LightningDataModule):
 
     ``source``: a callable returning GazeSamples (Hydra ``_partial_: true`` config of a reader or
     generator), called once in :meth:`setup`; ``test_source`` likewise for the test split (optional);
-    ``synthetic``: the auxiliary synthetic source of mixed batches (optional).
+    ``synthetic``: the auxiliary synthetic source of mixed batches, used when ``mix`` is true (or None).
     """
 
     def __init__(self, source: Callable[[], GazeSamples], val_subjects: int | Sequence = 2,
@@ -183,7 +183,8 @@ class GazeDataModule(L.LightningDataModule):
                  num_workers: int = 0, pin_memory: bool = False, protocol: str = "random",
                  fold: int | None = None, num_folds: int | None = None,
                  test_source: Callable[[], GazeSamples] | None = None,
-                 synthetic: Callable[[], GazeSamples] | None = None, mix_m: int | None = None,
+                 synthetic: Callable[[], GazeSamples] | None = None, mix: bool | None = None,
+                 mix_m: int | None = None,
                  real_feeds: Sequence[str] = ("gaze",), synthetic_feeds: Sequence[str] = ("landmarks",),
                  refine: str = "none", blur_sigma: float = 1.0, **_ignored):
         super().__init__()
@@ -193,7 +194,10 @@ class GazeDataModule(L.LightningDataModule):
             raise ConfigError("data.protocol", f"must be one of {list(PROTOCOLS)}, got {protocol!r}")
         self.source = source
         self.test_source = test_source
-        self.synthetic = synthetic
+        # a configured synthetic source is used only with mix (default: whenever one is given)
+        self.synthetic = synthetic if (mix is None or mix) else None
+        if mix and synthetic is None:
+            raise ConfigError("data.synthetic", "data.mix=true needs a synthetic source")
         self.val_subjects = val_subjects
         self.test_subjects = test_subjects
         self.split_seed = split_seed
