@@ -1,0 +1,31 @@
+"""Leave-one-subject-out as a Hydra sweep (``-m data.fold=...``), aggregated per fold and mean ± std."""
+
+from __future__ import annotations
+
+import csv
+import subprocess
+import sys
+from pathlib import Path
+
+from writers import write_mpiigaze
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_loso_sweep_then_aggregate(tmp_path):
+    write_mpiigaze(tmp_path / "m", people=("p00", "p01", "p02"))
+    sweep = tmp_path / "sweep"
+    cmd = [sys.executable, "train.py", "-m", "data=mpiigaze", f"data.root={tmp_path / 'm'}", "data.fold=0,1,2",
+           "debug=fdr", f"hydra.sweep.dir={sweep}", f"data.source.cache_dir={tmp_path / 'cache'}"]
+    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=240)
+    assert r.returncode == 0, r.stderr[-2000:]
+    r = subprocess.run([sys.executable, "-m", "nodgaze.core.aggregate", str(sweep)], cwd=ROOT, capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
+    rows = list(csv.DictReader((sweep / "summary.csv").open()))
+    runs = [row for row in rows if row["kind"] == "run"]
+    assert sorted(row["data.fold"] for row in runs) == ["0", "1", "2"]
+    assert all(row["num_test_subjects"] in ("1", "1.0") for row in runs)
+    mean = next(row for row in rows if row["kind"] == "mean")
+    assert mean["n_runs"] in ("3", "3.0") and float(mean["test/angular_error_deg"]) > 0
+    assert "±" in (sweep / "summary.md").read_text()
