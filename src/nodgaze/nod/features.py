@@ -141,6 +141,22 @@ def gaussian_window(half_window: int = 15, sigma: float | None = None, causal: b
     return np.exp(-0.5 * (n / sigma) ** 2)
 
 
+_DFT_CACHE: dict = {}
+
+
+def _dft_matrix(half_window: int, sigma: float | None, causal: bool) -> np.ndarray:
+    """``(L, 2 (ΔT+1))`` real matrix: ``x @ M = [Re, Im]`` of ``DFT(x · W)`` at bins ``0..ΔT`` (eq. 4.7)."""
+    key = (half_window, sigma, causal)
+    if key not in _DFT_CACHE:
+        L = 2 * half_window + 1
+        n = np.arange(L)[:, None]
+        k = np.arange(half_window + 1)[None, :]
+        w = gaussian_window(half_window, sigma, causal)[:, None]
+        ang = 2 * np.pi * n * k / L
+        _DFT_CACHE[key] = np.concatenate([w * np.cos(ang), -w * np.sin(ang)], axis=1)
+    return _DFT_CACHE[key]
+
+
 def windowed_dft_magnitudes(signal: np.ndarray, half_window: int = 15, sigma: float | None = None,
                             causal: bool = False) -> np.ndarray:
     """``|DFT(s_{t-ΔT:t+ΔT} · W)|``, positive half, per channel (thesis eq. 4.7-4.9).
@@ -155,7 +171,13 @@ def windowed_dft_magnitudes(signal: np.ndarray, half_window: int = 15, sigma: fl
     if n < L:
         return out
     win = sliding_window_view(s, L, axis=0)  # (n - L + 1, C, L), no copy
-    mag = np.abs(np.fft.rfft(win * gaussian_window(half_window, sigma, causal), axis=-1))
+    # DFT of the windowed samples as one real matrix product with the window folded in: identical to
+    # |rfft(win * W)| (to ~1e-12) and several times faster than an FFT of prime length 31 per window.
+    M = _dft_matrix(half_window, sigma, causal)
+    # one contiguous copy makes it a single GEMM instead of one small product per window
+    re_im = (np.ascontiguousarray(win).reshape(-1, L) @ M).reshape(win.shape[0], c, -1)
+    k = half_window + 1
+    mag = np.hypot(re_im[..., :k], re_im[..., k:])
     start = L - 1 if causal else half_window
     out[start:start + len(mag)] = mag
     return out

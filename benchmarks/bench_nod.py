@@ -1,0 +1,94 @@
+"""Nod detection speed: features + prediction for one hour of 30 fps poses (108,000 frames).
+
+Writes outputs/bench/nod.json:
+- ``hour_total_s``: vectorised features (:func:`nodgaze.nod.features.feature_bank`) + SVM prediction +
+  smoothing for the hour, with the default detector (RelRot-AxisDist, RBF, m = 3) trained on a small
+  generated set; ``hour_total_linear_s`` the same with the linear kernel;
+- ``naive_ratio``: speed-up over the NAIVE per-frame reference (tests/nod/naive_reference.py: one frame
+  at a time, one ``rfft`` per window, ``np.linalg.eig`` per frame, one ``predict`` call per frame),
+  measured in this run on ``naive_frames`` frames and scaled to the hour (its per-frame cost is constant).
+Wall-clock (``*_s``, best of 3) and process CPU time (``*_cpu_s``) are both written, with the load
+average: on a shared machine the wall clock mostly measures the other jobs.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import os
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _naive_module():
+    spec = importlib.util.spec_from_file_location("naive_reference", ROOT / "tests" / "nod" / "naive_reference.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def main() -> dict:
+    from nodgaze.nod.detector import NodDetector
+    from nodgaze.synth.motion import MotionConfig, TrackerNoise, generate_conversation, generate_dataset
+
+    train = generate_dataset(4, MotionConfig(duration_s=120.0), seed=0)
+    hour = generate_conversation(MotionConfig(duration_s=3600.0, noise=TrackerNoise(lost_per_min=0.0)), seed=99).pose
+    n = len(hour)
+    out: dict = {"n_frames": n, "cpu_count": os.cpu_count(), "machine": platform.processor() or platform.machine()}
+    dets = {}
+    for kernel in ("rbf", "linear"):
+        det = NodDetector(features="relrot_axisdist", kernel=kernel, m=3)
+        det.fit([d.pose for d in train], [d.gestures for d in train])
+        dets[kernel] = det
+        times = []
+        for _ in range(3):  # best of 3: the machine is shared
+            c0, t0 = time.process_time(), time.perf_counter()
+            bank = det.bank(hour)
+            t1 = time.perf_counter()
+            det.predict(hour, bank)
+            t2, c2 = time.perf_counter(), time.process_time()
+            times.append((t2 - t0, t1 - t0, t2 - t1, c2 - c0))
+        tot, feat, pred, cpu = min(times)
+        sfx = "" if kernel == "rbf" else "_linear"
+        out[f"hour_total{sfx}_s"] = tot
+        out[f"hour_total{sfx}_cpu_s"] = min(t[3] for t in times)
+        out[f"hour_features{sfx}_s"] = feat
+        out[f"hour_predict{sfx}_s"] = pred
+        out[f"n_support_vectors{sfx}"] = int(det.classifier_[-1].support_vectors_.shape[0])
+
+    naive = _naive_module()
+    k = 1500
+    sub_R, sub_t = hour.R[:k], hour.t[:k]
+    det = dets["rbf"]
+    c0, t0 = time.process_time(), time.perf_counter()
+    X = naive.naive_feature_bank(sub_R, sub_t, m=3)
+    labels = np.zeros(k, dtype=np.int64)
+    for i in range(k):  # one classifier call per frame, as a frame-by-frame loop would do
+        if np.isfinite(X[i]).all():
+            labels[i] = det.classifier_.predict(X[i:i + 1])[0]
+    naive_s = time.perf_counter() - t0
+    out["naive_cpu_s"] = time.process_time() - c0
+    out["naive_frames"] = k
+    out["naive_s"] = naive_s
+    out["naive_hour_est_s"] = naive_s * n / k
+    out["naive_ratio"] = out["naive_hour_est_s"] / out["hour_total_s"]
+    out["naive_ratio_cpu"] = out["naive_cpu_s"] * n / k / out["hour_total_cpu_s"]
+    out["load_average_1min"] = os.getloadavg()[0]
+    # the vectorised and the naive features agree on the same frames
+    fast = det.bank(hour.select(slice(0, k))).X
+    ok = np.isfinite(X).all(1) & np.isfinite(fast).all(1)
+    out["naive_max_abs_diff"] = float(np.abs(fast[ok] - X[ok]).max())
+    path = ROOT / "outputs" / "bench" / "nod.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(out, indent=2) + "\n")
+    print(json.dumps(out, indent=2))
+    return out
+
+
+if __name__ == "__main__":
+    main()
