@@ -12,6 +12,7 @@ source:
   root: ${data.root}
   on_error: ${data.on_error}
   cache_dir: ${paths.cache_dir}
+  verify: fast   # fast: size + mtime (SHA-256 when the mtime moved); full: re-hash every source
   reader:
     eyes: [left, right]
     mirror_right: true

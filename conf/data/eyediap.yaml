@@ -1,6 +1,6 @@
 # python evaluate.py task=inspect_data data=eyediap data.root=/path/to/EYEDIAP
 # python train.py data=eyediap data.root=/path/to/EYEDIAP data.fold=0                 (CS: train SP-CS, test SP-CS + MP-CS)
-# python train.py -m data=eyediap data.target=FT data.fold=range(16)                   (FT: train SP-FT, test SP-FT + MP-FT)
+# python train.py -m data=eyediap data.target=FT data.fold="range(16)"                   (FT: train SP-FT, test SP-FT + MP-FT)
 # Eyediap person-independent protocol (thesis §5.7.1): leave one person out, cross-session test; eyes
 # rectified to a frontal virtual camera; data/README.md
 _target_: nodgaze.data.GazeDataModule
@@ -14,6 +14,7 @@ source:
   root: ${data.root}
   on_error: ${data.on_error}
   cache_dir: ${paths.cache_dir}
+  verify: fast   # fast: size + mtime (SHA-256 when the mtime moved); full: re-hash every source
   reader:
     sessions: ["SP-${data.target}"]
     conditions: null
@@ -30,6 +31,7 @@ test_source:
   root: ${data.root}
   on_error: ${data.on_error}
   cache_dir: ${paths.cache_dir}
+  verify: fast   # fast: size + mtime (SHA-256 when the mtime moved); full: re-hash every source
   reader: ${data.source.reader}
   overrides:
     sessions: ["SP-${data.target}", "MP-${data.target}"]

@@ -1,5 +1,5 @@
 # python evaluate.py task=inspect_data data=mpiigaze data.root=/path/to/MPIIGaze
-# python train.py data=mpiigaze data.root=/path/to/MPIIGaze data.fold=0   (15-fold LOSO: -m data.fold=range(15))
+# python train.py data=mpiigaze data.root=/path/to/MPIIGaze data.fold=0   (15-fold LOSO: -m data.fold="range(15)")
 # MPIIGaze normalized eyes (thesis §6.6.1-6.6.2), evaluation subset, right eyes mirrored; data/README.md
 _target_: nodgaze.data.GazeDataModule
 root: ${paths.data_dir}/MPIIGaze
@@ -11,6 +11,7 @@ source:
   root: ${data.root}
   on_error: ${data.on_error}
   cache_dir: ${paths.cache_dir}
+  verify: fast   # fast: size + mtime (SHA-256 when the mtime moved); full: re-hash every source
   reader:
     eyes: [left, right]
     use_eval_subset: true

@@ -12,6 +12,7 @@ source:
   root: ${data.root}
   on_error: ${data.on_error}
   cache_dir: ${paths.cache_dir}
+  verify: fast   # fast: size + mtime (SHA-256 when the mtime moved); full: re-hash every source
   reader:
     jitter: [0.1, 0.1]   # random centre shift (eye widths) and size factor 1 +- 0.1
     crops_per_image: 1
@@ -26,6 +27,7 @@ test_source:
   root: ${data.root}
   on_error: ${data.on_error}
   cache_dir: ${paths.cache_dir}
+  verify: fast   # fast: size + mtime (SHA-256 when the mtime moved); full: re-hash every source
   reader: ${data.source.reader}
   overrides:
     jitter: null
