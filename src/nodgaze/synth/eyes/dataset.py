@@ -230,8 +230,15 @@ def _plan(domain, num_samples, num_subjects, samples_per_subject, gaze_range, he
 _WORKER: dict = {}
 
 
-def _worker_init(shared_dir, height, width, supersample, eye_width_frac):
-    _WORKER["renderer"] = EyeRenderer(shared_dir, height, width, supersample, eye_width_frac)
+def _worker_init(shared_dir, height, width, supersample, eye_width_frac, antialias, pool=False):
+    if pool:
+        # One process per core: library thread pools would only oversubscribe the cores.
+        import cv2
+        from threadpoolctl import threadpool_limits
+
+        cv2.setNumThreads(1)
+        threadpool_limits(1)
+    _WORKER["renderer"] = EyeRenderer(shared_dir, height, width, supersample, eye_width_frac, antialias=antialias)
 
 
 def _render_chunk(job):
@@ -290,15 +297,22 @@ def render_samples(num_samples: int | None = None, domain: str = "real_like", nu
                    groups: int | None = None, cache_dir=None, cache: bool = True, color: bool = False,
                    num_workers: int | None = None, crop_jitter=None, supersample: int = 2,
                    eye_width_frac: float = 0.5, images: bool = True, shared_dir=None,
-                   **effects) -> EyeSampleSet:
+                   antialias: str = "adaptive", **effects) -> EyeSampleSet:
     """Render a synthetic eye set with everything per sample (module docstring; thesis §5.3, §6.4.1).
 
     ``num_samples`` is used by ``synthetic`` (default ``num_subjects * samples_per_subject``); ``real_like``
     renders ``samples_per_subject`` per subject. ``groups=K``: consecutive runs of K samples share person,
     lighting, head pose and crop and differ in gaze (thesis §6.4.1). ``crop_jitter``: None (fixed crop) or
     ``(center, scale)`` amplitudes (thesis §5.6.4). ``images=False`` skips the pixels (landmarks and
-    labels only). ``effects``: sensor effects (:mod:`nodgaze.synth.eyes.effects`) over the domain defaults.
+    labels only). ``antialias``: ``adaptive`` (default) or ``uniform`` supersampling (:class:`EyeRenderer`). ``effects``: sensor effects (:mod:`nodgaze.synth.eyes.effects`) over the domain defaults.
     """
+    try:
+        gaze_range_deg = tuple(float(v) for v in gaze_range_deg)
+        head_range_deg = tuple(float(v) for v in head_range_deg)
+    except (TypeError, ValueError):
+        raise ConfigError("eyes.gaze_range_deg", "gaze/head ranges must be pairs of numbers (degrees)") from None
+    if antialias not in ("adaptive", "uniform"):
+        raise ConfigError("eyes.antialias", f"must be 'adaptive' or 'uniform', got {antialias!r}")
     if domain not in DOMAINS:
         raise ConfigError("eyes.domain", f"must be one of {DOMAINS}, got {domain!r}")
     if int(height) < 4 or int(width) < 4:
@@ -324,6 +338,7 @@ def render_samples(num_samples: int | None = None, domain: str = "real_like", nu
                    seed=int(seed), groups=None if groups is None else int(groups), color=bool(color),
                    crop_jitter=None if crop_jitter is None else np.atleast_1d(crop_jitter).tolist(),
                    supersample=int(supersample), eye_width_frac=float(eye_width_frac), images=bool(images),
+                   antialias=str(antialias),
                    effects=eff)
     key = _hash(key_obj)
     cdir = Path(cache_dir) if cache_dir is not None else default_cache_dir()
@@ -334,7 +349,7 @@ def render_samples(num_samples: int | None = None, domain: str = "real_like", nu
     t0 = time.perf_counter()
     plan = _plan(domain, n_total, int(num_subjects), int(samples_per_subject), gaze_range_deg, head_range_deg,
                  seed, groups, crop_jitter, assets)
-    init = (str(shared), int(height), int(width), int(supersample), float(eye_width_frac))
+    init = (str(shared), int(height), int(width), int(supersample), float(eye_width_frac), str(antialias))
     boxes = None
     if groups:
         _worker_init(*init)
@@ -353,7 +368,7 @@ def render_samples(num_samples: int | None = None, domain: str = "real_like", nu
         import multiprocessing as mp
 
         ctx = mp.get_context("fork")
-        with ctx.Pool(workers, initializer=_worker_init, initargs=init) as pool:
+        with ctx.Pool(workers, initializer=_worker_init, initargs=init + (True,)) as pool:
             results = pool.map(_render_chunk, jobs, chunksize=1)
     cat = lambda i: np.concatenate([r[i] for r in results])  # noqa: E731
     imgs = cat(0) if images else np.zeros((n_total, int(height), int(width)) + ((3,) if color else ()), np.uint8)

@@ -177,12 +177,16 @@ class EyeRenderer:
     """
 
     def __init__(self, shared_dir=None, height: int = 36, width: int = 60, supersample: int = 2,
-                 eye_width_frac: float = 0.5, assets: EyeAssets | None = None):
+                 eye_width_frac: float = 0.5, assets: EyeAssets | None = None, antialias: str = "adaptive"):
+        if antialias not in ("adaptive", "uniform"):
+            raise ValueError(f"antialias must be 'adaptive' or 'uniform', got {antialias!r}")
+        self.antialias = antialias
         self.assets = assets if assets is not None else load_assets(shared_dir)
         self.height, self.width = int(height), int(width)
         self.supersample = int(supersample)
         self.eye_width_frac = float(eye_width_frac)
         self.K = np.array([[FOCAL_PX, 0.0, FULL_HW[1] / 2.0], [0.0, FOCAL_PX, FULL_HW[0] / 2.0], [0, 0, 1.0]])
+        self._kernel = np.ones((3, 3), np.uint8)
         self._precompute()
 
     # -- precomputation --------------------------------------------------------------------------
@@ -233,6 +237,12 @@ class EyeRenderer:
         # Normals must face out of the face (-y) for shading.
         self.normal_sign = -1.0 if np.sum(fn[:, 1]) > 0 else 1.0
         self.tris_u32 = np.ascontiguousarray(tris.astype(np.uint32))
+        # Per-face corner rows (normal xyz, texture map x, y); the texture part is fixed by the UVs.
+        tsize = next(iter(a.skin.values()))[0].shape[0]
+        mx, my = self._tex_maps(self.fine_uv[:, 0], self.fine_uv[:, 1], tsize)
+        self.face_attr = np.zeros((len(tris), 3, 5), np.float32)
+        self.face_attr[:, :, 3] = mx.ravel()[tris]
+        self.face_attr[:, :, 4] = my.ravel()[tris]
         self.rho_limbus = float(np.interp(a.limbus_theta, a.uv_theta, a.uv_rho))
         self.skin_mean = {k: v[0].reshape(-1, 3).mean(axis=0).astype(np.float32) for k, v in a.skin.items()}
 
@@ -310,23 +320,62 @@ class EyeRenderer:
                             jitter=jitter)
 
     def render(self, p: EyeParams, box: np.ndarray | None = None, geometry: "EyeGeometry | None" = None) -> EyeRender:
-        """Render one crop (``box`` = full-image window; default: the landmark crop of :func:`eye_crop_box`)."""
+        """Render one crop (``box`` = full-image window; default: the landmark crop of :func:`eye_crop_box`).
+
+        ``antialias="uniform"``: ``supersample`` x ``supersample`` rays per pixel, box-filtered with
+        ``cv2.INTER_AREA``. ``"adaptive"``: one ray per pixel, then the same ``supersample`` x ``supersample``
+        rays (box-filtered the same way) only for pixels whose 3x3 neighbourhood changes surface (skin,
+        sclera, cornea, none), iris/pupil/sclera zone of the eyeball texture, or holds a specular glint.
+        """
         import cv2
         import open3d as o3d
 
-        a = self.assets
         g = geometry if geometry is not None else self.geometry(p)
-        pitch_o = float(p.eye_pitchyaw[0])
-        R_eye, R_ca, t, fine = g.R_eye, g.R_ca, g.t, g.fine
-        full2d, iris_full, lm_cam = g.full_landmarks_2d, g.full_iris_center_2d, g.landmarks_3d
+        R_ca, t = g.R_ca, g.t
         if box is None:
-            box = self.crop_box(full2d, p.crop_jitter)
+            box = self.crop_box(g.full_landmarks_2d, p.crop_jitter)
         box = np.asarray(box, dtype=np.float64)
-        ss = self.supersample
-        hs, ws = self.height * ss, self.width * ss
-        n_rays = hs * ws
-        # Ray directions in the camera frame for the window, then in the asset frame (float32 throughout:
-        # millimetre scenes need no more).
+        h, w, ss = self.height, self.width, self.supersample
+        scene = o3d.t.geometry.RaycastingScene()
+        fine32 = np.ascontiguousarray(g.fine, dtype=np.float32)
+        scene.add_triangles(o3d.core.Tensor.from_numpy(fine32), o3d.core.Tensor.from_numpy(self.tris_u32))
+        ctx = self._shading_context(p, g, fine32)
+        if self.antialias == "uniform" or ss == 1:
+            rgb, cls = self._trace(scene, ctx, self._pixel_rays(box, R_ca, t, h * ss, w * ss))
+            img = np.clip(rgb, 0.0, 1.0).reshape(h * ss, w * ss, 3)
+            miss = (cls == 0).reshape(h, ss, w, ss).any(axis=(1, 3))
+            if ss > 1:
+                img = cv2.resize(img, (w, h), interpolation=cv2.INTER_AREA)
+        else:
+            rgb, cls = self._trace(scene, ctx, self._pixel_rays(box, R_ca, t, h, w))
+            cls = cls.reshape(h, w)
+            miss = cls == 0
+            edge = (cv2.dilate(cls, self._kernel) != cv2.erode(cls, self._kernel)).ravel()
+            img = np.clip(rgb, 0.0, 1.0)
+            if edge.any():
+                srgb, scls = self._trace(scene, ctx, self._subpixel_rays(box, R_ca, t, h, w, np.nonzero(edge)[0]))
+                img[edge] = np.clip(srgb, 0.0, 1.0).reshape(-1, ss * ss, 3).mean(axis=1)
+                miss = miss.ravel()
+                miss[edge] |= (scls == 0).reshape(-1, ss * ss).any(axis=1)
+                miss = miss.reshape(h, w)
+            img = img.reshape(h, w, 3)
+        if miss.any():
+            # Strong head poses show past the eye-region mesh: continue the skin there smoothly.
+            filled = cv2.inpaint(np.rint(img * 255).astype(np.uint8), miss.astype(np.uint8), 3, cv2.INPAINT_TELEA)
+            img[miss] = filled[miss].astype(np.float32) / 255.0
+        scale = np.array([w / box[2], h / box[3]])
+        to_crop = lambda q: (q - box[:2]) * scale  # noqa: E731
+        lm_cam = g.landmarks_3d
+        return EyeRender(image=img, landmarks_2d=to_crop(g.full_landmarks_2d), landmarks_3d=lm_cam,
+                         iris_center_2d=to_crop(g.full_iris_center_2d),
+                         iris_center_3d=lm_cam[NUM_MARGIN + NUM_CARUNCLE:].mean(0),
+                         full_landmarks_2d=g.full_landmarks_2d, full_iris_center_2d=g.full_iris_center_2d,
+                         optical_axis=g.optical_axis, R_cam_head=g.R_cam_head,
+                         eyeball_center=t.copy(), box=box)
+
+    def _pixel_rays(self, box, R_ca, t, hs: int, ws: int) -> np.ndarray:
+        """Rays ``(hs * ws, 6)`` (asset frame, unit directions) through a ``hs x ws`` grid of the window."""
+        # float32 throughout: millimetre scenes need no more.
         xs = ((box[0] + (np.arange(ws) + 0.5) * (box[2] / ws)) - self.K[0, 2]) / FOCAL_PX
         ys = ((box[1] + (np.arange(hs) + 0.5) * (box[3] / hs)) - self.K[1, 2]) / FOCAL_PX
         d_cam = np.empty((hs, ws, 3), np.float32)
@@ -335,20 +384,55 @@ class EyeRenderer:
         d_cam[..., 2] = 1.0
         d_cam = d_cam.reshape(-1, 3)
         d_cam /= np.sqrt(np.einsum("ij,ij->i", d_cam, d_cam))[:, None]
-        rays = np.empty((n_rays, 6), np.float32)
-        o = (-(R_ca.T @ t)).astype(np.float32)   # camera centre, asset frame
-        rays[:, :3] = o
-        rays[:, 3:] = d_cam @ R_ca.astype(np.float32)  # rows: R_ca^T @ d_cam
-        d = rays[:, 3:]
+        rays = np.empty((hs * ws, 6), np.float32)
+        rays[:, :3] = (-(R_ca.T @ t)).astype(np.float32)  # camera centre, asset frame
+        rays[:, 3:] = d_cam @ R_ca.astype(np.float32)      # rows: R_ca^T @ d_cam
+        return rays
 
-        scene = o3d.t.geometry.RaycastingScene()
-        fine32 = np.ascontiguousarray(fine, dtype=np.float32)
-        scene.add_triangles(o3d.core.Tensor.from_numpy(fine32), o3d.core.Tensor.from_numpy(self.tris_u32))
-        hit = scene.cast_rays(o3d.core.Tensor.from_numpy(rays), nthreads=1)
+    def _subpixel_rays(self, box, R_ca, t, h: int, w: int, pixels: np.ndarray) -> np.ndarray:
+        """The ``supersample**2`` grid rays of each of the flat ``pixels`` (the uniform mode's rays there)."""
+        ss = self.supersample
+        off = (np.arange(ss) + 0.5) / ss
+        col = (pixels % w)[:, None, None] + off[None, None, :]
+        row = (pixels // w)[:, None, None] + off[None, :, None]
+        n = len(pixels) * ss * ss
+        d_cam = np.empty((n, 3), np.float32)
+        d_cam[:, 0] = np.broadcast_to((box[0] + col * (box[2] / w) - self.K[0, 2]) / FOCAL_PX, (len(pixels), ss, ss)).ravel()
+        d_cam[:, 1] = np.broadcast_to((box[1] + row * (box[3] / h) - self.K[1, 2]) / FOCAL_PX, (len(pixels), ss, ss)).ravel()
+        d_cam[:, 2] = 1.0
+        d_cam /= np.sqrt(np.einsum("ij,ij->i", d_cam, d_cam))[:, None]
+        rays = np.empty((n, 6), np.float32)
+        rays[:, :3] = (-(R_ca.T @ t)).astype(np.float32)
+        rays[:, 3:] = d_cam @ R_ca.astype(np.float32)
+        return rays
+
+    def _shading_context(self, p: EyeParams, g: "EyeGeometry", fine32: np.ndarray) -> dict:
+        """Per-sample shading constants: light, per-face corner normals + texture coordinates."""
+        a = self.assets
+        e1 = fine32[a.tris[:, 1]] - fine32[a.tris[:, 0]]
+        e2 = fine32[a.tris[:, 2]] - fine32[a.tris[:, 0]]
+        vn = (self.vf_incidence @ np.cross(e1, e2)).astype(np.float32) * self.normal_sign
+        vn /= np.sqrt(np.einsum("ij,ij->i", vn, vn))[:, None] + 1e-12
+        face = self.face_attr.copy()
+        face[:, :, :3] = vn[a.tris]
+        l_dir = np.asarray(p.light_dir, dtype=np.float64)
+        pitch_o = float(p.eye_pitchyaw[0])
+        return dict(p=p, face=face, R_eye=g.R_eye.astype(np.float32),
+                    l_dir=(l_dir / np.linalg.norm(l_dir)).astype(np.float32),
+                    gain=np.asarray(p.skin_gain, np.float32),
+                    w_down=float(np.clip(-pitch_o / np.radians(LOOK_DOWN_FULL_DEG), 0.0, 1.0)))
+
+    def _trace(self, scene, ctx: dict, rays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Colours ``(N, 3)`` and surface classes ``(N,)`` uint8 of rays (z-buffer: nearest of skin, eyeball)."""
+        import open3d as o3d
+
+        a, p = self.assets, ctx["p"]
+        l_dir, R_eye32 = ctx["l_dir"], ctx["R_eye"]
+        n_rays = len(rays)
+        o, d = rays[0, :3], rays[:, 3:]
+        hit = scene.cast_rays(o3d.core.Tensor.from_numpy(np.ascontiguousarray(rays)), nthreads=1)
         t_skin = hit["t_hit"].numpy()
-
         # Eyeball, exactly: union of the sclera sphere and the corneal cap, in the eyeball frame.
-        R_eye32 = R_eye.astype(np.float32)
         o_l = R_eye32.T @ o
         d_l = d @ R_eye32
         t_eye = _first_sphere_hit(o_l, d_l, np.zeros(3, np.float32), a.eyeball_radius)
@@ -357,40 +441,34 @@ class EyeRenderer:
         t_ball = np.minimum(t_eye, t_cor)
         on_ball = t_ball < t_skin
         on_skin = np.isfinite(t_skin) & ~on_ball
-
-        l_dir = np.asarray(p.light_dir, dtype=np.float64)
-        l_dir = (l_dir / np.linalg.norm(l_dir)).astype(np.float32)
-        gain = np.asarray(p.skin_gain, np.float32)
+        cls = np.zeros(n_rays, np.uint8)
+        cls[on_skin] = 1
         rgb = np.empty((n_rays, 3), np.float32)
         # Rays that leave the mesh (strong head poses) see a shaded average skin, not black.
-        rgb[:] = self.skin_mean[p.skin] * gain * (p.ambient + 0.5 * p.light_intensity)
+        rgb[:] = self.skin_mean[p.skin] * ctx["gain"] * (p.ambient + 0.5 * p.light_intensity)
 
         if on_skin.any():
             idx = np.nonzero(on_skin)[0]
             prim = hit["primitive_ids"].numpy()[idx]
             buv = hit["primitive_uvs"].numpy()[idx]
-            tri = a.tris[prim]
-            b1, b2 = buv[:, 0:1], buv[:, 1:2]
-            b0 = 1.0 - b1 - b2
-            uv = b0 * self.fine_uv32[tri[:, 0]] + b1 * self.fine_uv32[tri[:, 1]] + b2 * self.fine_uv32[tri[:, 2]]
-            e1 = fine32[a.tris[:, 1]] - fine32[a.tris[:, 0]]
-            e2 = fine32[a.tris[:, 2]] - fine32[a.tris[:, 0]]
-            vn = (self.vf_incidence @ np.cross(e1, e2)).astype(np.float32) * self.normal_sign
-            vn /= np.sqrt(np.einsum("ij,ij->i", vn, vn))[:, None] + 1e-12
-            nrm = b0 * vn[tri[:, 0]] + b1 * vn[tri[:, 1]] + b2 * vn[tri[:, 2]]
+            bary = np.empty((len(idx), 3), np.float32)
+            bary[:, 1:] = buv
+            bary[:, 0] = 1.0 - buv[:, 0] - buv[:, 1]
+            # One gather of per-corner (normal, texture coordinate) rows, one barycentric contraction.
+            vals = np.einsum("ni,nik->nk", bary, ctx["face"][prim])
+            nrm = vals[:, :3]
             nrm /= np.sqrt(np.einsum("ij,ij->i", nrm, nrm))[:, None] + 1e-12
+            mx = np.ascontiguousarray(vals[:, 3]).reshape(1, -1)
+            my = np.ascontiguousarray(vals[:, 4]).reshape(1, -1)
             tex_up, tex_down = a.skin[p.skin]
-            w_down = float(np.clip(-pitch_o / np.radians(LOOK_DOWN_FULL_DEG), 0.0, 1.0))
-            mx, my = self._tex_maps(uv[:, 0], uv[:, 1], tex_up.shape[0])
             albedo = _remap(tex_up, mx, my)
-            if w_down > 0:
-                albedo = albedo * (1 - w_down) + _remap(tex_down, mx, my) * w_down
+            if ctx["w_down"] > 0:
+                albedo = albedo * (1 - ctx["w_down"]) + _remap(tex_down, mx, my) * ctx["w_down"]
             ndl = np.maximum(nrm @ l_dir, 0.0)
-            view = -d[idx]
-            h = view + l_dir
-            h /= np.sqrt(np.einsum("ij,ij->i", h, h))[:, None]
-            spec = 0.06 * p.light_intensity * np.maximum(np.einsum("ij,ij->i", nrm, h), 0.0) ** 16
-            rgb[idx] = albedo * gain * (p.ambient + p.light_intensity * ndl)[:, None] + spec[:, None]
+            hv = l_dir - d[idx]
+            hv /= np.sqrt(np.einsum("ij,ij->i", hv, hv))[:, None]
+            spec = 0.06 * p.light_intensity * np.maximum(np.einsum("ij,ij->i", nrm, hv), 0.0) ** 16
+            rgb[idx] = albedo * ctx["gain"] * (p.ambient + p.light_intensity * ndl)[:, None] + spec[:, None]
 
         if on_ball.any():
             idx = np.nonzero(on_ball)[0]
@@ -402,7 +480,7 @@ class EyeRenderer:
             theta = np.arccos(np.clip(-pl[:, 1] / r, -1.0, 1.0))
             az = np.arctan2(pl[:, 2], pl[:, 0])
             rho = np.interp(theta, a.uv_theta, a.uv_rho)
-            rho_tex = self._iris_remap(rho, p.iris_size, p.pupil_size)
+            rho_tex, zone = self._iris_remap(rho, p.iris_size, p.pupil_size, zones=True)
             tex = a.iris[p.iris]
             mx, my = self._tex_maps(0.5 + rho_tex * np.cos(az), 0.5 + rho_tex * np.sin(az), tex.shape[0])
             albedo = _remap(tex, mx, my)
@@ -419,23 +497,14 @@ class EyeRenderer:
                 srays[:, 3:] = l_dir
                 occ = scene.test_occlusions(o3d.core.Tensor.from_numpy(srays), tfar=SHADOW_RANGE_MM, nthreads=1)
                 vis[lit] = 1.0 - SHADOW_STRENGTH * occ.numpy()
-            h = l_dir - d[idx]
-            h /= np.sqrt(np.einsum("ij,ij->i", h, h))[:, None]
-            nh = np.maximum(np.einsum("ij,ij->i", n_a, h), 0.0)
+            hv = l_dir - d[idx]
+            hv /= np.sqrt(np.einsum("ij,ij->i", hv, hv))[:, None]
+            nh = np.maximum(np.einsum("ij,ij->i", n_a, hv), 0.0)
             spec = np.where(cornea, 1.2 * nh**150, 0.08 * nh**12) * p.light_intensity * vis
             # The eyeball sits in the lids' ambient shadow: less ambient light than open skin.
             rgb[idx] = albedo * (0.8 * p.ambient + p.light_intensity * ndl * vis)[:, None] + spec[:, None]
-
-        img = np.clip(rgb, 0.0, 1.0).reshape(hs, ws, 3)
-        if ss > 1:
-            img = cv2.resize(img, (self.width, self.height), interpolation=cv2.INTER_AREA)
-        scale = np.array([self.width / box[2], self.height / box[3]])
-        to_crop = lambda q: (q - box[:2]) * scale  # noqa: E731
-        return EyeRender(image=img, landmarks_2d=to_crop(full2d), landmarks_3d=lm_cam,
-                         iris_center_2d=to_crop(iris_full), iris_center_3d=lm_cam[NUM_MARGIN + NUM_CARUNCLE:].mean(0),
-                         full_landmarks_2d=full2d, full_iris_center_2d=iris_full,
-                         optical_axis=g.optical_axis, R_cam_head=g.R_cam_head,
-                         eyeball_center=t.copy(), box=box)
+            cls[idx] = np.where(spec > 0.05, 9, 2 + zone + cornea.astype(np.uint8) * 3)
+        return rgb, cls
 
     @staticmethod
     def _tex_maps(u: np.ndarray, v: np.ndarray, size: int):
@@ -444,8 +513,11 @@ class EyeRenderer:
         my = ((1.0 - v.astype(np.float32)) * size - 0.5).reshape(1, -1)
         return mx, my
 
-    def _iris_remap(self, rho: np.ndarray, iris_size: float, pupil_size: float) -> np.ndarray:
-        """Texture-disc radius to read for a rendered radius: iris scaled by ``iris_size``, pupil resized."""
+    def _iris_remap(self, rho: np.ndarray, iris_size: float, pupil_size: float, zones: bool = False):
+        """Texture-disc radius to read for a rendered radius: iris scaled by ``iris_size``, pupil resized.
+
+        With ``zones``, also the zone per sample (0 sclera, 1 iris, 2 pupil) for adaptive anti-aliasing.
+        """
         rl = self.rho_limbus
         r_iris = rl * iris_size
         q = rho / r_iris
@@ -453,4 +525,7 @@ class EyeRenderer:
         q_tex = np.where(q < p, q * (p0 / p), p0 + (q - p) * (1 - p0) / (1 - p))
         rho_out = 0.36  # end of the visible sclera in the texture disc
         outside = rl + (rho - r_iris) * (rho_out - rl) / (rho_out - r_iris)
-        return np.where(q < 1.0, q_tex * rl, outside)
+        out = np.where(q < 1.0, q_tex * rl, outside)
+        if not zones:
+            return out
+        return out, (q < 1.0).astype(np.uint8) + (q < p).astype(np.uint8)

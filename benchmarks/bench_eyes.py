@@ -1,0 +1,77 @@
+"""Speed of nodgaze.synth.eyes: 36x60 real_like samples per second on all cores (make bench).
+
+Writes outputs/bench/eyes.json: samples_per_s (all cores, wall clock, images + labels + landmarks, cache off),
+the single-process time per sample split into geometry / render / effects, the machine's load average before
+the run (the machine is shared: read the number with it), and the settings.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+NUM_SAMPLES = int(os.environ.get("BENCH_EYES_SAMPLES", "3000"))
+
+
+def _single_process_breakdown(n: int = 200) -> dict:
+    from nodgaze.synth.eyes.dataset import _plan
+    from nodgaze.synth.eyes.assets import load_assets
+    from nodgaze.synth.eyes.effects import apply_effects, check_effects
+    from nodgaze.synth.eyes.dataset import DEFAULT_EFFECTS
+    from nodgaze.synth.eyes.render import EyeRenderer
+
+    import cv2
+
+    assets = load_assets()
+    r = EyeRenderer(assets=assets)
+    plan = _plan("real_like", n, 4, n // 4, (30.0, 40.0), (20.0, 30.0), 1, None, None, assets)
+    eff = check_effects(DEFAULT_EFFECTS["real_like"])
+    for p in plan["params"][:10]:
+        r.render(p)
+    t_geo = t_ren = t_eff = 0.0
+    for i, p in enumerate(plan["params"]):
+        t0 = time.perf_counter()
+        g = r.geometry(p)
+        t1 = time.perf_counter()
+        img = r.render(p, geometry=g).image
+        t2 = time.perf_counter()
+        apply_effects(cv2.cvtColor(img, cv2.COLOR_RGB2GRAY), eff, np.random.default_rng(i))
+        t3 = time.perf_counter()
+        t_geo, t_ren, t_eff = t_geo + t1 - t0, t_ren + t2 - t1, t_eff + t3 - t2
+    return {"single_geometry_ms": 1e3 * t_geo / n, "single_render_ms": 1e3 * t_ren / n,
+            "single_effects_ms": 1e3 * t_eff / n, "single_total_ms": 1e3 * (t_geo + t_ren + t_eff) / n,
+            "single_samples_per_s": n / (t_geo + t_ren + t_eff)}
+
+
+def main() -> dict:
+    from nodgaze.synth.eyes import render_samples
+    from nodgaze.synth.eyes.assets import load_assets
+
+    load_assets()  # read once in the parent; the forked workers inherit it
+    workers = os.cpu_count() or 1
+    load_before = os.getloadavg()
+    spp = max(1, NUM_SAMPLES // 12)
+    t0 = time.perf_counter()
+    s = render_samples(domain="real_like", num_subjects=12, samples_per_subject=spp, seed=123, cache=False,
+                       num_workers=workers)
+    wall = time.perf_counter() - t0
+    n = len(s.samples)
+    out = {"samples_per_s": n / wall, "num_samples": n, "wall_s": wall, "num_workers": workers,
+           "cpu_count": os.cpu_count(), "image_hw": list(s.samples.image_shape), "supersample": 2,
+           "domain": "real_like", "load_avg_before_1min": load_before[0], "load_avg_after_1min": os.getloadavg()[0],
+           "command": "make bench ARGS=eyes  (= .venv/bin/python benchmarks/run.py eyes)"}
+    out.update(_single_process_breakdown())
+    path = ROOT / "outputs" / "bench" / "eyes.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(out, indent=2, sort_keys=True) + "\n")
+    print(json.dumps(out, indent=2, sort_keys=True))
+    return out
+
+
+if __name__ == "__main__":
+    main()
