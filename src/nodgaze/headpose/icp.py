@@ -40,8 +40,8 @@ class ICPConfig:
     r2_mm: float = 5.0  # decay r1 / (d - r2)^2; r1 = (d_full - r2)^2 (ours: the thesis gives no value)
     max_normal_angle_deg: float = 45.0  # weight 0 beyond 45° (thesis)
     shooting_steps: int = 2  # normal-shooting refinements of the projective correspondence
-    tol_rad: float = 2e-5  # stop when the update is below ~0.001°
-    tol_mm: float = 2e-3  # ... and 2 µm
+    tol_rad: float = 5e-4  # stop when the update is below 0.03° (the pixel-grid floor is ~0.02°)
+    tol_mm: float = 5e-2  # ... and 0.05 mm
     min_valid: int = 12  # fewer weighted correspondences -> stop, pose unchanged
     failure_ratio: float = 0.01  # eq. 3.4
 

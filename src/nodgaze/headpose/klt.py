@@ -36,7 +36,7 @@ class KLTConfig:
 
     n_landmarks: int = 70  # landmark features (thesis)
     n_random: int = 80  # random head-model features (thesis)
-    win_size: int = 15  # LK window, pixels (ours)
+    win_size: int = 11  # LK window, pixels (ours)
     max_level: int = 3  # pyramid levels above the base (ours)
     fb_max_px: float = 2.0  # forward-backward error beyond which a feature is dropped (ours)
     fb_sigma_px: float = 1.0  # confidence exp(-(fb / sigma)^2) (ours)
@@ -73,7 +73,7 @@ def landmark_feature_vertices(face_model, n: int = 70) -> np.ndarray:
 def _lk(img_a, img_b, pts, cfg):
     # OpenCV 5's Python binding no longer takes prebuilt pyramids (buildOpticalFlowPyramid's tuple), so
     # each call builds its own
-    crit = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 20, 0.03)
+    crit = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 10, 0.03)
     nxt, st, _ = cv2.calcOpticalFlowPyrLK(img_a, img_b, pts, None, winSize=(cfg.win_size, cfg.win_size),
                                           maxLevel=cfg.max_level, criteria=crit)
     return nxt, st.reshape(-1).astype(bool)
@@ -93,12 +93,20 @@ def klt_align(gray_prev: np.ndarray, gray_cur: np.ndarray, depth_map: DepthMap, 
     if np.count_nonzero(vis) < cfg.min_features:
         return None
     f, n, uv0 = f[vis], n[vis], uv0[vis]
-    p0 = uv0.astype(np.float32).reshape(-1, 1, 2)
-    p1, st1 = _lk(gray_prev, gray_cur, p0, cfg)
-    p0b, st2 = _lk(gray_cur, gray_prev, p1, cfg)
+    # LK on the face's bounding box only (plus the search range of the pyramid): the pyramids OpenCV
+    # builds per call then cover ~1/10 of a 640x480 frame
+    reach = (cfg.win_size // 2 + 2) * 2 ** cfg.max_level + cfg.win_size
+    x0, y0 = (max(int(v) - reach, 0) for v in uv0.min(axis=0))
+    x1 = min(int(uv0[:, 0].max()) + reach + 1, depth_map.W)
+    y1 = min(int(uv0[:, 1].max()) + reach + 1, depth_map.H)
+    a, b = gray_prev[y0:y1, x0:x1], gray_cur[y0:y1, x0:x1]
+    off = np.array([x0, y0], dtype=np.float32)
+    p0 = (uv0.astype(np.float32) - off).reshape(-1, 1, 2)
+    p1, st1 = _lk(a, b, p0, cfg)
+    p0b, st2 = _lk(b, a, p1, cfg)
     fb = np.linalg.norm((p0b - p0).reshape(-1, 2), axis=1)
     ok = st1 & st2 & (fb < cfg.fb_max_px)
-    f_new, has_depth = depth_map.points_at(p1.reshape(-1, 2).astype(np.float64))
+    f_new, has_depth = depth_map.points_at((p1.reshape(-1, 2) + off).astype(np.float64))
     ok &= has_depth & (np.abs(f_new[:, 2] - f[:, 2]) < cfg.max_depth_jump_mm)
     if np.count_nonzero(ok) < cfg.min_features:
         return None

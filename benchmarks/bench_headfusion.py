@@ -1,0 +1,183 @@
+"""HeadFusion speed (thesis §3.7.4) and our ICP / TSDF side by side with Open3D's.
+
+    make bench ARGS=headfusion        (or: .venv/bin/python benchmarks/bench_headfusion.py)
+
+Frames: the SFM mean face rendered at 640x480 (Kinect-like intrinsics) with a known pose along a smooth
+trajectory, textured, in front of a static background plane (``nodgaze.headpose.render``). Writes
+``outputs/bench/headfusion.json``:
+
+- ``tracking_ms_median``: KLT + ICP per frame of the full HeadFusion tracker (production settings:
+  128^3 TSDF, N_m = 1000, eta = 1.5), frames after the reconstruction joined the head model; thesis
+  ~69 ms (60 KLT + 9 ICP). ``reconstruction_ms_median``: TSDF fusion + marching cubes + head-model
+  resampling on frames where it runs; thesis ~250 ms. 3DMM fitting runs synchronously here so that its
+  time does not leak into these (it is off the tracking thread in normal runs).
+- ``icp_ms_median`` / ``open3d_icp_ms_median`` and ``icp_error_deg`` / ``open3d_icp_error_deg``: the same
+  3DMM subset registered from the same perturbed poses (3°, 10 mm) to the same frames by our
+  projective point-to-plane ICP and by ``o3d.pipelines.registration.registration_icp`` point-to-plane
+  (target: the frame's face points with normals estimated beforehand, not timed; max correspondence
+  distance 40 mm as our weights' cut).
+- BLAS runs with one thread (threadpoolctl) for the whole benchmark.
+- ``tsdf_fuse_ms_median`` / ``open3d_tsdf_fuse_ms_median``: our eq. 3.10-3.13 fusion vs Open3D's
+  ``UniformTSDFVolume.integrate`` (a 28 cm cube, 128^3, same truncation) on the same frames.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "src"))
+
+from nodgaze.geometry import euler_to_rotation_matrix, relative_rotation_angle_deg, rodrigues_to_rotation_matrix  # noqa: E402
+from nodgaze.headpose.depth import DepthMap, backproject  # noqa: E402
+from nodgaze.headpose.facemodel import load_face_model  # noqa: E402
+from nodgaze.headpose.icp import ICPConfig, icp_point_to_plane  # noqa: E402
+from nodgaze.headpose.render import default_intrinsics, render_face_sequence  # noqa: E402
+from nodgaze.headpose.tracker import build_tracker  # noqa: E402
+from nodgaze.headpose.tsdf import TSDFVolume  # noqa: E402
+
+W, H = 640, 480
+N_FRAMES = int(os.environ.get("BENCH_HEADFUSION_FRAMES", "60"))
+N_ICP = 20
+
+
+def trajectory(n):
+    s = np.linspace(0.0, 1.0, n)
+    return [(euler_to_rotation_matrix(np.radians(25 * np.sin(2 * np.pi * x)), np.radians(10 * np.sin(4 * np.pi * x)),
+                                      np.radians(5 * np.sin(2 * np.pi * x))),
+             np.array([40 * np.sin(2 * np.pi * x), 10 * np.cos(2 * np.pi * x), 800.0])) for x in s]
+
+
+def bench_tracker(fm, seq):
+    cfg = {"variant": "headfusion", "detector": "oracle", "oracle_noise_px": 1.0, "fitting_synchronous": True}
+    with build_tracker(cfg) as tr:
+        res = tr.run(seq)
+    err = [relative_rotation_angle_deg(r.R_cam_head, g) for r, g in zip(res, seq.gt_R) if r.tracked]
+    # frames where the head model already holds reconstruction samples (mesh needs > 25 observations)
+    late = [r for r in res[30:] if r.tracked]
+    track = [r.timings_ms["klt"] + r.timings_ms["icp"] for r in late]
+    recon = [r.timings_ms["reconstruction"] for r in late if r.timings_ms["reconstruction"] > 0]
+    return {
+        "tracking_ms_median": float(np.median(track)),
+        "klt_ms_median": float(np.median([r.timings_ms["klt"] for r in late])),
+        "tracker_icp_ms_median": float(np.median([r.timings_ms["icp"] for r in late])),
+        "reconstruction_ms_median": float(np.median(recon)),
+        "tracking_error_deg_mean": float(np.mean(err)),
+        "tracked_frames": int(sum(r.tracked for r in res)),
+    }
+
+
+def bench_icp(fm, seq):
+    import open3d as o3d
+
+    rng = np.random.default_rng(0)
+    P, N = fm.mean[fm.subset], fm.normals()[fm.subset]
+    K = seq.frames[0].K
+    ours_ms, o3d_ms, ours_err, o3d_err, ours_mm, o3d_mm = [], [], [], [], [], []
+    for k in range(N_ICP):
+        f = seq.frames[(k * 3) % len(seq)]
+        R, t = seq.gt_R[f.index], seq.gt_t[f.index]
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        d = rng.normal(size=3)
+        R0 = rodrigues_to_rotation_matrix(axis * np.radians(3.0)) @ R
+        t0 = t + 10.0 * d / np.linalg.norm(d)
+        dm = DepthMap(f.depth, K)
+        a = time.perf_counter()
+        res = icp_point_to_plane(P, N, dm, R0, t0, ICPConfig(max_iterations=30))
+        ours_ms.append((time.perf_counter() - a) * 1e3)
+        ours_err.append(relative_rotation_angle_deg(res.R, R))
+        ours_mm.append(np.linalg.norm(res.t - t))
+
+        pts = backproject(f.depth, K).reshape(-1, 3)
+        pts = pts[(pts[:, 2] > 0) & (pts[:, 2] < 1200)]  # the face only: generous to Open3D
+        target = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts.astype(np.float64)))
+        target.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=8.0, max_nn=20))
+        target.orient_normals_towards_camera_location(np.zeros(3))
+        source = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(P))
+        source.normals = o3d.utility.Vector3dVector(N)
+        T0 = np.eye(4)
+        T0[:3, :3], T0[:3, 3] = R0, t0
+        a = time.perf_counter()
+        reg = o3d.pipelines.registration.registration_icp(
+            source, target, 40.0, T0, o3d.pipelines.registration.TransformationEstimationPointToPlane(),
+            o3d.pipelines.registration.ICPConvergenceCriteria(max_iteration=30))
+        o3d_ms.append((time.perf_counter() - a) * 1e3)
+        T = np.asarray(reg.transformation)
+        o3d_err.append(relative_rotation_angle_deg(T[:3, :3], R))
+        o3d_mm.append(np.linalg.norm(T[:3, 3] - t))
+    return {
+        "icp_ms_median": float(np.median(ours_ms)), "open3d_icp_ms_median": float(np.median(o3d_ms)),
+        "icp_error_deg": float(np.median(ours_err)), "open3d_icp_error_deg": float(np.median(o3d_err)),
+        "icp_error_mm": float(np.median(ours_mm)), "open3d_icp_error_mm": float(np.median(o3d_mm)),
+        "icp_cases": N_ICP, "icp_model_points": int(len(P)),
+    }
+
+
+def bench_tsdf(seq):
+    import open3d as o3d
+
+    vol = TSDFVolume()
+    K = seq.frames[0].K
+    ours, theirs, mesh_ms = [], [], []
+    ov = o3d.pipelines.integration.UniformTSDFVolume(
+        length=280.0, resolution=128, sdf_trunc=vol.cfg.tau_mm,
+        color_type=o3d.pipelines.integration.TSDFVolumeColorType.NoColor, origin=np.array([-140.0, -130.0, -250.0]))
+    intr = o3d.camera.PinholeCameraIntrinsic(W, H, K[0, 0], K[1, 1], K[0, 2], K[1, 2])
+    for f in seq.frames[:40]:
+        R, t = seq.gt_R[f.index], seq.gt_t[f.index]
+        a = time.perf_counter()
+        vol.fuse(f.depth, K, R, t)
+        ours.append((time.perf_counter() - a) * 1e3)
+        rgbd = o3d.geometry.RGBDImage.create_from_color_and_depth(
+            o3d.geometry.Image(np.ascontiguousarray(f.rgb)), o3d.geometry.Image(f.depth), depth_scale=1.0,
+            depth_trunc=5000.0, convert_rgb_to_intensity=False)
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = R, t
+        a = time.perf_counter()
+        ov.integrate(rgbd, intr, T)
+        theirs.append((time.perf_counter() - a) * 1e3)
+    for _ in range(5):
+        a = time.perf_counter()
+        vol.mesh()
+        mesh_ms.append((time.perf_counter() - a) * 1e3)
+    return {"tsdf_fuse_ms_median": float(np.median(ours)), "open3d_tsdf_fuse_ms_median": float(np.median(theirs)),
+            "marching_cubes_ms_median": float(np.median(mesh_ms))}
+
+
+def main() -> int:
+    # one BLAS thread: the tracker's matrices are small (6x6 to 9000x206), so threads only add
+    # synchronisation, and on the 2-core machine the fitting thread wants the other core
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(1):
+        return _main()
+
+
+def _main() -> int:
+    t_start = time.perf_counter()
+    fm = load_face_model()
+    seq = render_face_sequence(fm, fm.mean, trajectory(N_FRAMES), default_intrinsics(W, H), W, H, name="bench")
+    out = {"width": W, "height": H, "frames": N_FRAMES, "cpu_count": os.cpu_count(),
+           "load_avg_1min_start": os.getloadavg()[0]}
+    out.update(bench_tracker(fm, seq))
+    out.update(bench_icp(fm, seq))
+    out.update(bench_tsdf(seq))
+    out["load_avg_1min_end"] = os.getloadavg()[0]
+    out["targets"] = "tracking_ms_median <= 20, reconstruction_ms_median <= 60 (thesis: 69 and 250)"
+    out["wall_s"] = time.perf_counter() - t_start
+    path = ROOT / "outputs" / "bench" / "headfusion.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(out, indent=2))
+    print(json.dumps(out, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
