@@ -3,3 +3,5 @@ name: igt
 fn: nodgaze.headpose.tasks.igt_task
 annotation_noise_px: 1.5   # noise added to projected GT landmarks (synthetic); real data use dlib's landmarks
 every: 5                   # every N-th frame with ground truth
+min_points: 3              # fewest annotated landmarks with depth for an IGT pose
+max_rmse_mm: 10.0          # reject fits with a larger RMS residual (stand-in for the thesis's visual validation)

@@ -61,10 +61,13 @@ def backproject_landmarks(points_2d: np.ndarray, depth: np.ndarray, K: np.ndarra
 
 
 def igt_pose(points_2d: np.ndarray, depth: np.ndarray, K: np.ndarray, model_points: np.ndarray,
-             min_points: int = 3, radius: int = 2) -> IGTResult | None:
+             min_points: int = 3, radius: int = 2, max_rmse_mm: float | None = 10.0) -> IGTResult | None:
     """IGT pose (§3.6.2) from annotated 2D points ``(L, 2)`` (NaN = not annotated, L <= 6 in the thesis),
     the registered depth ``(H, W)`` mm, intrinsics ``K`` and the person's 3DMM points ``(L, 3)`` (head frame)
-    of the same landmarks. None when fewer than ``min_points`` (>= 3, non-collinear) pairs have depth."""
+    of the same landmarks. None when fewer than ``min_points`` (>= 3, non-collinear) pairs have depth, or
+    when the fit's RMS residual exceeds ``max_rmse_mm`` — our automatic stand-in for the thesis's visual
+    validation, which dropped frames whose IGT-posed model did not match the image (a landmark on the
+    silhouette whose depth comes from the background gives residuals of centimetres)."""
     if min_points < 3:
         raise ValueError("a rigid fit needs at least 3 point pairs")
     dst = backproject_landmarks(points_2d, depth, K, radius)
@@ -80,4 +83,6 @@ def igt_pose(points_2d: np.ndarray, depth: np.ndarray, K: np.ndarray, model_poin
         return None
     R, t = rigid_fit(s, d)
     rmse = float(np.sqrt(np.mean(np.sum((s @ R.T + t - d) ** 2, axis=1))))
+    if max_rmse_mm is not None and rmse > max_rmse_mm:
+        return None
     return IGTResult(R, t, int(ok.sum()), rmse)

@@ -342,7 +342,7 @@ def igt_task(cfg: DictConfig, writer: ResultsWriter) -> dict:
     fm = load_face_model(str(cfg.paths.shared_dir), cache_dir=str(cfg.paths.cache_dir))
     mean_pts = fm.landmarks_68(fm.mean)[IGT_IBUG]
     dlib_det = None
-    errs, poses, used = [], [], 0
+    errs, poses, used, tried = [], [], 0, 0
     for seq in seqs:
         model_pts = mean_pts
         own = Path(getattr(seq.frames, "seq_dir", "")) / "landmarks_3d_head.npy"
@@ -365,7 +365,9 @@ def igt_task(cfg: DictConfig, writer: ResultsWriter) -> dict:
                 if lm is None:
                     continue
                 ann = lm[IGT_IBUG]
-            res = igt_pose(ann, frame.depth, frame.K, model_pts)
+            tried += int(np.isfinite(ann).all(1).sum() >= 3)
+            res = igt_pose(ann, frame.depth, frame.K, model_pts, min_points=int(_get(cfg, "task.min_points", 3)),
+                           max_rmse_mm=_get(cfg, "task.max_rmse_mm", 10.0))
             if res is None:
                 continue
             used += 1
@@ -378,7 +380,7 @@ def igt_task(cfg: DictConfig, writer: ResultsWriter) -> dict:
     out = {"igt_yaw_error_deg": float(e[:, 0].mean()), "igt_pitch_error_deg": float(e[:, 1].mean()),
            "igt_roll_error_deg": float(e[:, 2].mean()), "igt_mean_error_deg": float(me.mean()),
            "igt_std_error_deg": float(me.std()), "igt_below5_ratio": float(np.mean(me < 5)),
-           "igt_below10_ratio": float(np.mean(me < 10)), "igt_frames": used,
+           "igt_below10_ratio": float(np.mean(me < 10)), "igt_frames": used, "igt_rejected": tried - used,
            "mean_error_deg": float(me.mean())}
     bins = M.error_per_pose_bin(me, np.array(poses))
     if bins:
