@@ -58,3 +58,21 @@ def test_bad_rows_and_missing_files(tmp_path):
     (d / "rgb_vga_calibration.txt").write_text("[resolution]\n640;480\n[intrinsics]\n1;0;0\n")
     with pytest.raises(DataError, match=r"rgb_vga_calibration\.txt.*\[intrinsics\] must be 3 row"):
         read_eyediap(tmp_path)
+
+
+def test_short_video_names_video_and_frame(tmp_path):
+    import cv2
+
+    d = write_eyediap_session(tmp_path, frames=6)
+    video = d / "rgb_vga.mov"
+    cap = cv2.VideoCapture(str(video))
+    frames = [cap.read()[1] for _ in range(2)]
+    cap.release()
+    vw = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"MJPG"), 25.0, (640, 480))
+    for f in frames:
+        vw.write(f)
+    vw.release()
+    with pytest.raises(DataError, match=r"rgb_vga\.mov \(row 2\): video ends after 2 frames; labelled frame 2 missing"):
+        read_eyediap(tmp_path, frame_step=1)
+    s = read_eyediap(tmp_path, frame_step=1, on_error="skip")
+    assert len(s) == 4 and s.meta["num_skipped"] == 3 * 2  # frames 2, 4, 5 (3 is unlabelled), both eyes
