@@ -92,6 +92,20 @@ def _read_texture(path: Path) -> np.ndarray:
     return np.ascontiguousarray(img[..., ::-1]).astype(np.float32) / 255.0  # RGB in [0, 1]
 
 
+def _whiten_sclera(tex: np.ndarray, rho_limbus: float, amount: float = 0.35) -> np.ndarray:
+    """Blend the sclera part of an eyeball texture towards white.
+
+    The textures' veins are drawn for close-ups; seen at 36x60 they turn the whole sclera pink, where
+    real eye images show it nearly white (UnityEyes hides them under its wet-eye shading).
+    """
+    t = tex.shape[0]
+    yy, xx = np.mgrid[:t, :t]
+    rho = np.hypot((xx + 0.5) / t - 0.5, (yy + 0.5) / t - 0.5)
+    w = amount * np.clip((rho - rho_limbus) / 0.02, 0.0, 1.0)[..., None]
+    white = np.array([0.93, 0.91, 0.90], np.float32)
+    return (tex * (1 - w) + white * w).astype(np.float32)
+
+
 def _loadtxt(path: Path, **kw) -> np.ndarray:
     try:
         return np.loadtxt(path, **kw)
@@ -205,7 +219,8 @@ def _load(root_str: str) -> EyeAssets:
 
     skin = {n: (_read_texture(root / f"textures/skin/{n}_color.png"),
                 _read_texture(root / f"textures/skin/{n}_color_look_down.png")) for n in SKIN_NAMES}
-    iris = {n: _read_texture(root / f"textures/iris/eyeball_{n}.png") for n in IRIS_NAMES}
+    iris = {n: _whiten_sclera(_read_texture(root / f"textures/iris/eyeball_{n}.png"),
+                              float(np.interp(limbus_theta, grid, rho_grid))) for n in IRIS_NAMES}
     return EyeAssets(root=root, mesh_mean=mesh_mean, components=components, coeff_mean=coeff_mean,
                      coeff_std=coeff_std, region_uv=region_uv, region_tris=region_tris, subdiv=subdiv, tris=tris,
                      vertex_point=vertex_point, margin=margin, caruncle=caruncle, loops=loops,

@@ -10,7 +10,7 @@ What is drawn (all angles uniform unless said otherwise)
       yaw in ``±head_range_deg[1]``, no roll. Labels (gaze and head) are in that camera's frame (SPEC §1).
     - Person: 20 shape coefficients ``mean + N(0, 1) * std`` (clipped at 3 std), one of the 20 skin and
       5 iris textures, iris size ``U(0.9, 1.05)``, pupil/iris radius ``U(0.25, 0.5)``, skin tint.
-    - Lighting: direction towards the light at elevation ``U(-15°, 40°)``, azimuth ``U(-60°, 60°)`` about
+    - Lighting: direction towards the light at elevation ``U(-5°, 40°)``, azimuth ``U(-60°, 60°)`` about
       the face direction (head-fixed), intensity ``U(0.35, 0.85)``, ambient ``U(0.35, 0.7)``.
 
 Domains
@@ -130,7 +130,7 @@ def _draw_person(rng: np.random.Generator, assets) -> dict:
                 iris=IRIS_NAMES[int(rng.integers(len(IRIS_NAMES)))],
                 iris_size=float(rng.uniform(0.9, 1.05)), pupil_size=float(rng.uniform(0.25, 0.5)),
                 skin_gain=rng.uniform(0.85, 1.15) * rng.uniform(0.95, 1.05, 3),
-                light_elev=float(np.radians(rng.uniform(-15.0, 40.0))),
+                light_elev=float(np.radians(rng.uniform(-5.0, 40.0))),
                 light_azim=float(np.radians(rng.uniform(-60.0, 60.0))),
                 light_intensity=float(rng.uniform(0.35, 0.85)), ambient=float(rng.uniform(0.35, 0.7)))
 

@@ -60,7 +60,8 @@ LOWER_LID_FACTOR = 1.0 / 3.0
 UPWARD_DAMPING = 0.5
 SKIN_THICKNESS_MM = 0.3
 SHADOW_RANGE_MM = 4.0
-SHADOW_STRENGTH = 0.7
+SHADOW_STRENGTH = 0.6
+CORNEA_ETA = 1.0 / 1.376   # air -> cornea
 PUPIL_IN_TEXTURE = 0.47      # pupil radius / limbus radius in the iris textures (measured)
 LOOK_DOWN_FULL_DEG = 35.0    # gaze pitch at which the look-down skin texture is fully blended in
 
@@ -213,6 +214,10 @@ class EyeRenderer:
             loop_outer.append(np.full(len(keep), outer))
             loop_gain_up.append(np.where(upper, strength, 0.0))
             loop_gain_low.append(np.where(upper, 0.0, strength * LOWER_LID_FACTOR))
+        margin_set = set(a.margin.tolist())
+        self.anterior_idx = np.asarray([int(i) for i in a.loops[1] if int(i) not in margin_set])
+        dist = np.linalg.norm(mean[self.anterior_idx][:, None] - mean[a.margin][None], axis=2)
+        self.anterior_near = np.argmin(dist, axis=1)
         self.loop_idx = np.concatenate(loop_idx)
         self.loop_outer = np.concatenate(loop_outer)
         self.loop_gain_up = np.concatenate(loop_gain_up)
@@ -244,6 +249,7 @@ class EyeRenderer:
         self.face_attr[:, :, 3] = mx.ravel()[tris]
         self.face_attr[:, :, 4] = my.ravel()[tris]
         self.rho_limbus = float(np.interp(a.limbus_theta, a.uv_theta, a.uv_rho))
+        self.iris_plane = float(np.mean(-self.limbus_points(1.0)[:, 1]))  # axial depth of the limbus ring
         self.skin_mean = {k: v[0].reshape(-1, 3).mean(axis=0).astype(np.float32) for k, v in a.skin.items()}
 
     # -- geometry --------------------------------------------------------------------------------
@@ -281,11 +287,21 @@ class EyeRenderer:
         offset = np.zeros_like(coarse)
         offset[self.loop_idx] = moved - pts
         coarse = coarse + offset + self.ring @ offset
+        # Shrink-wrap the margin onto the eyeball (plus the skin thickness) on the coarse mesh; the
+        # anterior-margin loop follows with half the radial change so the lid rim does not fold.
+        mv = coarse[a.margin]
+        r = np.linalg.norm(mv, axis=1, keepdims=True)
+        target = self.eyeball_surface_radius((mv / r) @ R_eye)[:, None] + SKIN_THICKNESS_MM
+        coarse[a.margin] = mv / r * target
+        av = coarse[self.anterior_idx]
+        ra = np.linalg.norm(av, axis=1, keepdims=True)
+        coarse[self.anterior_idx] = av / ra * (ra + 0.5 * (target - r)[self.anterior_near])
         fine = np.asarray(a.subdiv @ coarse)
+        # Subdivision smooths the rim inwards a little: push margin vertices back out of the eyeball.
         mv = fine[a.margin_fine]
         r = np.linalg.norm(mv, axis=1, keepdims=True)
-        d_local = (mv / r) @ R_eye  # rows: R_eye^T @ d
-        fine[a.margin_fine] = mv / r * (self.eyeball_surface_radius(d_local)[:, None] + SKIN_THICKNESS_MM)
+        floor = self.eyeball_surface_radius((mv / r) @ R_eye)[:, None] + 0.5 * SKIN_THICKNESS_MM
+        fine[a.margin_fine] = mv / r * np.maximum(r, floor)
         return fine
 
     def pose(self, head_pitchyaw) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -479,6 +495,19 @@ class EyeRenderer:
             r = np.sqrt(np.einsum("ij,ij->i", pl, pl))
             theta = np.arccos(np.clip(-pl[:, 1] / r, -1.0, 1.0))
             az = np.arctan2(pl[:, 2], pl[:, 0])
+            if cornea.any():
+                # Through the cornea the iris is seen on its own plane (the limbus plane), refracted
+                # (Snell, n = 1.376): it stays an ellipse in oblique views instead of hugging the bulge.
+                ci = np.nonzero(cornea)[0]
+                dn = d_l[idx[ci]]
+                nn = nl[ci]
+                c1 = -np.einsum("ij,ij->i", nn, dn)
+                k = np.maximum(1.0 - CORNEA_ETA**2 * (1.0 - c1 * c1), 0.0)
+                tdir = CORNEA_ETA * dn + (CORNEA_ETA * c1 - np.sqrt(k))[:, None] * nn
+                s_plane = (-self.iris_plane - pl[ci, 1]) / np.maximum(tdir[:, 1], 1e-6)
+                q = pl[ci] + s_plane[:, None] * tdir
+                theta[ci] = np.arctan2(np.hypot(q[:, 0], q[:, 2]), self.iris_plane)
+                az[ci] = np.arctan2(q[:, 2], q[:, 0])
             rho = np.interp(theta, a.uv_theta, a.uv_rho)
             rho_tex, zone = self._iris_remap(rho, p.iris_size, p.pupil_size, zones=True)
             tex = a.iris[p.iris]
@@ -500,7 +529,7 @@ class EyeRenderer:
             hv = l_dir - d[idx]
             hv /= np.sqrt(np.einsum("ij,ij->i", hv, hv))[:, None]
             nh = np.maximum(np.einsum("ij,ij->i", n_a, hv), 0.0)
-            spec = np.where(cornea, 1.2 * nh**150, 0.08 * nh**12) * p.light_intensity * vis
+            spec = np.where(cornea, 1.2 * nh**150, 0.12 * nh**40) * p.light_intensity * vis
             # The eyeball sits in the lids' ambient shadow: less ambient light than open skin.
             rgb[idx] = albedo * (0.8 * p.ambient + p.light_intensity * ndl * vis)[:, None] + spec[:, None]
             cls[idx] = np.where(spec > 0.05, 9, 2 + zone + cornea.astype(np.uint8) * 3)
