@@ -6,6 +6,9 @@ Frames: the SFM mean face rendered at 640x480 (Kinect-like intrinsics) with a kn
 trajectory, textured, in front of a static background plane (``nodgaze.headpose.render``). Writes
 ``outputs/bench/headfusion.json``:
 
+- ``*_cpu_ms_median``: the same stages in thread CPU time (``time.thread_time``), which stays meaningful
+  when other jobs share the two cores (wall-clock figures then grow with the load average, recorded as
+  ``load_avg_1min_*``).
 - ``tracking_ms_median``: KLT + ICP per frame of the full HeadFusion tracker (production settings:
   128^3 TSDF, N_m = 1000, eta = 1.5), frames after the reconstruction joined the head model; thesis
   ~69 ms (60 KLT + 9 ICP). ``reconstruction_ms_median``: TSDF fusion + marching cubes + head-model
@@ -61,13 +64,19 @@ def bench_tracker(fm, seq):
     err = [relative_rotation_angle_deg(r.R_cam_head, g) for r, g in zip(res, seq.gt_R) if r.tracked]
     # frames where the head model already holds reconstruction samples (mesh needs > 25 observations)
     late = [r for r in res[30:] if r.tracked]
-    track = [r.timings_ms["klt"] + r.timings_ms["icp"] for r in late]
-    recon = [r.timings_ms["reconstruction"] for r in late if r.timings_ms["reconstruction"] > 0]
+    def med(keys, only_run=False):
+        vals = [sum(r.timings_ms[k] for k in keys) for r in late]
+        vals = [v for v in vals if v > 0] if only_run else vals
+        return float(np.median(vals))
+
     return {
-        "tracking_ms_median": float(np.median(track)),
-        "klt_ms_median": float(np.median([r.timings_ms["klt"] for r in late])),
-        "tracker_icp_ms_median": float(np.median([r.timings_ms["icp"] for r in late])),
-        "reconstruction_ms_median": float(np.median(recon)),
+        "tracking_ms_median": med(["klt", "icp"]),
+        "klt_ms_median": med(["klt"]),
+        "tracker_icp_ms_median": med(["icp"]),
+        "reconstruction_ms_median": med(["reconstruction"], only_run=True),
+        # the same stages in this thread's CPU time: what they cost without the other processes
+        "tracking_cpu_ms_median": med(["klt_cpu", "icp_cpu"]),
+        "reconstruction_cpu_ms_median": med(["reconstruction_cpu"], only_run=True),
         "tracking_error_deg_mean": float(np.mean(err)),
         "tracked_frames": int(sum(r.tracked for r in res)),
     }

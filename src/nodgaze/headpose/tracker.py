@@ -139,6 +139,18 @@ def tracker_config(cfg: dict | None) -> TrackerConfig:
     return out
 
 
+class _Clock:
+    """Wall time (``timings_ms[key]``) and this thread's CPU time (``timings_ms[key + "_cpu"]``) of a
+    stage; the CPU time stays meaningful when other processes share the cores."""
+
+    def __init__(self):
+        self.wall, self.cpu = time.perf_counter(), time.thread_time()
+
+    def stop(self, timings: dict, key: str) -> None:
+        timings[key] = (time.perf_counter() - self.wall) * 1e3
+        timings[key + "_cpu"] = (time.thread_time() - self.cpu) * 1e3
+
+
 def _check_frame(frame: RGBDFrame) -> tuple[str, np.ndarray | None]:
     """'' and a clean depth (NaN -> 0), or the reason the frame cannot be used."""
     rgb = np.asarray(frame.rgb)
@@ -212,7 +224,8 @@ class HeadFusionTracker:
     # ---------------------------------------------------------------- per frame
     def process(self, frame: RGBDFrame) -> FrameResult:
         """Track one frame; never raises for bad input (see the module docstring)."""
-        timings = {"klt": 0.0, "icp": 0.0, "reconstruction": 0.0, "detection": 0.0}
+        timings = {k: 0.0 for k in ("klt", "icp", "reconstruction", "detection",
+                                    "klt_cpu", "icp_cpu", "reconstruction_cpu", "detection_cpu")}
         problem, depth = _check_frame(frame)
         if problem:
             self.tracking = False
@@ -227,9 +240,9 @@ class HeadFusionTracker:
         P, N = self._head_model()
         status = "tracked"
         if not self.tracking:
-            t0 = time.perf_counter()
+            clock = _Clock()
             init = self._initialise(frame, depth, K, dm)
-            timings["detection"] = (time.perf_counter() - t0) * 1e3
+            clock.stop(timings, "detection")
             if init is None:
                 self._pyr = pyr
                 return self._result(frame, False, "no_face", timings)
@@ -238,14 +251,14 @@ class HeadFusionTracker:
         else:
             R0, t0_ = self.R, self.t
             if self.flags["use_klt"] and self._pyr is not None:
-                t0 = time.perf_counter()
+                clock = _Clock()
                 coarse = self._klt(pyr, dm, P, N)
-                timings["klt"] = (time.perf_counter() - t0) * 1e3
+                clock.stop(timings, "klt")
                 if coarse is not None:
                     R0, t0_ = coarse
-        t0 = time.perf_counter()
+        clock = _Clock()
         res = icp_point_to_plane(P, N, dm, R0, t0_, self.cfg.icp)
-        timings["icp"] = (time.perf_counter() - t0) * 1e3
+        clock.stop(timings, "icp")
         self._pyr = pyr
         if is_tracking_failure(res, self.cfg.icp.failure_ratio) or not np.all(np.isfinite(res.t)):
             self.tracking = False
@@ -260,9 +273,9 @@ class HeadFusionTracker:
             self.worker.submit(self.selector.samples)
             self._poll_fitting()
         if self.volume is not None:
-            t0 = time.perf_counter()
+            clock = _Clock()
             self._reconstruct(depth, K, dm)
-            timings["reconstruction"] = (time.perf_counter() - t0) * 1e3
+            clock.stop(timings, "reconstruction")
         return self._result(frame, True, status, timings)
 
     def _initialise(self, frame, depth, K, dm):
