@@ -161,3 +161,12 @@ def test_pose_bias_correction_recovers_a_misaligned_reconstruction(sequence, fm)
         tr._correct_bias(K, W, H)
         assert relative_rotation_angle_deg(tr.C_R, np.eye(3)) < 0.3
         assert np.linalg.norm(tr.C_t) < 1.0
+
+
+def test_headpose_imports_no_torch():
+    import subprocess
+    import sys
+
+    code = ("import sys, nodgaze.headpose.tracker, nodgaze.headpose.render; "
+            "sys.exit(1 if 'torch' in sys.modules else 0)")
+    assert subprocess.run([sys.executable, "-c", code]).returncode == 0
