@@ -11,19 +11,20 @@ import pytest
 from nodgaze.core.errors import DataError
 from nodgaze.data.columbiagaze import (columbia_labels, default_predictor_path, dlib_landmarks, parse_name,
                                        read_columbiagaze)
-from nodgaze.geometry import pitchyaw_to_vector, rot_y
+from nodgaze.geometry import pitchyaw_to_vector
 
 
 def test_filename_and_label_conventions():
     assert parse_name("0003_2m_-15P_10V_-5H.jpg") == ("0003", 2, -15, 10, -5)
     assert parse_name("0003_2m_-15P_10V.jpg") is None
     gaze, head = columbia_labels(-15, 10, -5)
-    assert np.allclose(np.degrees(head), [0, -15]) and np.allclose(np.degrees(gaze), [10, -20])
-    # additivity is exact: the head-relative gaze rotated by the head yaw about the vertical axis
-    g_head = pitchyaw_to_vector(np.radians([10, -5]))
-    assert np.allclose(rot_y(np.radians(-15)) @ g_head, pitchyaw_to_vector(gaze), atol=1e-12)
+    assert np.allclose(np.degrees(head), [0, -15]) and np.allclose(np.degrees(gaze), [10, -5])
+    # 0V 0H is eye contact at every head pose: the gaze vector points at the camera, g = (0, 0, -1)
+    for P in (-30, -15, 0, 15, 30):
+        g0, _ = columbia_labels(P, 0, 0)
+        assert np.allclose(pitchyaw_to_vector(g0), [0, 0, -1], atol=1e-12)
     g2, h2 = columbia_labels(30, -10, 15, yaw_sign=-1)
-    assert np.allclose(np.degrees(g2), [-10, -45]) and np.allclose(np.degrees(h2), [0, -30])
+    assert np.allclose(np.degrees(g2), [-10, -15]) and np.allclose(np.degrees(h2), [0, -30])
 
 
 @pytest.fixture(scope="module")
@@ -45,8 +46,8 @@ def test_dlib_landmarks_on_real_face(shared_dir):
 def test_reads_eye_crops_with_labels(columbia_root):
     s = read_columbiagaze(columbia_root)
     assert len(s) == 2 and s.image_shape == (36, 60) and s.subject_names == ["0001"]
-    assert np.allclose(np.degrees(s.gaze[0]), [10, 10], atol=1e-5) and np.allclose(np.degrees(s.head[0]), [0, 15], atol=1e-5)
-    assert np.allclose(np.degrees(s.gaze[1]), [10, -10], atol=1e-5)  # right eye, mirrored
+    assert np.allclose(np.degrees(s.gaze[0]), [10, -5], atol=1e-5) and np.allclose(np.degrees(s.head[0]), [0, 15], atol=1e-5)
+    assert np.allclose(np.degrees(s.gaze[1]), [10, 5], atol=1e-5)  # right eye, mirrored
     for img in s.images:  # the eye (dark) sits in the middle of the crop
         assert img[12:24, 20:40].mean() < img[:, :8].mean()
 

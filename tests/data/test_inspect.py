@@ -51,6 +51,7 @@ def test_inspect_columbiagaze(compose_cfg, tmp_path, shared_dir):
     m = _inspect(compose_cfg, tmp_path, "columbiagaze", tmp_path / "cg")
     assert m["num_samples"] == 2 and m["num_subjects"] == 1
     assert np.isclose(m["gaze_pitch_mean_deg"], 10.0, atol=1e-4) and np.isclose(m["gaze_yaw_mean_deg"], 0.0, atol=1e-4)
+    assert np.isclose(m["head_yaw_mean_deg"], 0.0, atol=1e-4)  # 15P, mirrored for the right eye
 
 
 def test_inspect_eyediap(compose_cfg, tmp_path):

@@ -68,3 +68,10 @@ def test_bad_names():
         load_dataset("nope", ".")
     with pytest.raises(ConfigError, match="data.on_error"):
         load_dataset("utmultiview", ".", on_error="ignore")
+
+
+def test_cache_inside_the_dataset_root_is_not_a_source(tmp_path):
+    write_utmultiview(tmp_path / "ut", people=("s00",), groups=1)
+    cache = tmp_path / "ut" / "cache"
+    assert load_dataset("utmultiview", tmp_path / "ut", {}, cache_dir=cache).meta["cache"] == "built"
+    assert load_dataset("utmultiview", tmp_path / "ut", {}, cache_dir=cache).meta["cache"] == "verified"

@@ -11,16 +11,17 @@ package, located without importing that package) and cropped with the project's 
 (:func:`nodgaze.synth.eyes.crop.crop_eye`: eye centred, eye width half the crop width, aspect 0.6,
 thesis §5.7.4) around points 36-41 (the person's right eye) and 42-47 (the person's left eye).
 
-Sign conventions (chosen here, pinned in ``tests/data/test_columbiagaze.py``): the subject sat in a chin
-rest facing the gaze-target wall and the *camera* was placed at P degrees around the head, so V, H are
-angles relative to the head and P is the head's yaw in the camera. Head turns about the vertical axis
-commute with the yaw of a vector and keep its pitch, so in SPEC §1 terms
+Sign conventions (chosen here, pinned in ``tests/data/test_columbiagaze.py``): the set was recorded for
+gaze *locking* (Smith et al. 2013): the head rests in a chin rest, the camera stands at P degrees around
+it, and the 7x3 grid of gaze targets is centred on the camera, so 0V 0H is eye contact with the camera at
+every head pose. V and H are therefore gaze angles relative to the eye-camera line, i.e. already the
+gaze pitch/yaw in the camera frame, and P is the head's yaw in that camera:
 
-    head = (0, s P),  gaze = (V, s (H + P))      (radians; s = ``yaw_sign``)
+    gaze = (p V, s H),  head = (0, s P)      (radians; s = ``yaw_sign``, p = ``pitch_sign``)
 
-with positive V = up (pitch up) and, for s = +1, positive P and H towards the camera's -x (SPEC's
-positive yaw). The dataset documentation fixes the magnitudes, not the mapping of its signs to a camera
-frame, so ``yaw_sign`` flips both together; ``pitch_sign`` flips V.
+with positive V = up and, for s = +1, positive H and P towards the camera's -x (SPEC's positive yaw).
+The dataset documentation fixes the magnitudes, not the mapping of its signs to a camera frame, so
+``yaw_sign`` flips H and P together (a public loader negates both) and ``pitch_sign`` flips V.
 """
 
 from __future__ import annotations
@@ -57,7 +58,7 @@ def parse_name(name: str):
 def columbia_labels(P, V, H, yaw_sign: float = 1.0, pitch_sign: float = 1.0):
     """Filename angles (degrees) -> (gaze, head) pitch/yaw radians, SPEC §1 (module docstring)."""
     head = np.radians([0.0, yaw_sign * P])
-    gaze = np.radians([pitch_sign * V, yaw_sign * (H + P)])
+    gaze = np.radians([pitch_sign * V, yaw_sign * H])
     return gaze, head
 
 

@@ -102,10 +102,16 @@ def code_version(name: str) -> str:
     return f"{pkg_version}+{h.hexdigest()[:16]}"
 
 
-def tree_hash(root: Path) -> str:
-    """SHA-256 over the relative names and sizes of all files under ``root`` (cheap: no contents)."""
+def tree_hash(root: Path, exclude: Path | None = None) -> str:
+    """SHA-256 over the relative names and sizes of all files under ``root`` (cheap: no contents).
+
+    ``exclude``: a folder left out (the cache itself, when it lies under the dataset root).
+    """
     h = hashlib.sha256()
+    exclude = Path(exclude).resolve() if exclude is not None else None
     for dirpath, dirnames, filenames in os.walk(root):
+        if exclude is not None:
+            dirnames[:] = [d for d in dirnames if (Path(dirpath) / d).resolve() != exclude]
         dirnames.sort()
         for fn in sorted(filenames):
             p = Path(dirpath) / fn
@@ -140,7 +146,7 @@ def _json_meta(meta: dict) -> dict:
     return {k: v for k, v in meta.items() if isinstance(v, (str, int, float, bool, list)) and k != "sources"}
 
 
-def verify_cache(cache: Path, root: Path, verify: str = "fast") -> str | None:
+def verify_cache(cache: Path, root: Path, verify: str = "fast", exclude: Path | None = None) -> str | None:
     """None if the cache in folder ``cache`` is intact and its sources unchanged, else the reason."""
     mpath, spath = cache / "manifest.json", cache / "samples.npz"
     if not mpath.is_file() or not spath.is_file():
@@ -153,7 +159,7 @@ def verify_cache(cache: Path, root: Path, verify: str = "fast") -> str | None:
         return "manifest version changed"
     if sha256_file(spath) != man.get("samples_sha256"):
         return "samples.npz checksum differs from the manifest"
-    if tree_hash(root) != man.get("tree"):
+    if tree_hash(root, exclude) != man.get("tree"):
         return f"files under {root} were added, removed or resized"
     for src in man.get("sources", []):
         p = Path(src["path"]) if Path(src["path"]).is_absolute() else root / src["path"]
@@ -189,7 +195,8 @@ def load_dataset(name: str, root, reader: Mapping | None = None, on_error: str =
     version = code_version(name)
     key = hashlib.sha256(json.dumps([params, version], sort_keys=True, default=str).encode()).hexdigest()[:16]
     folder = Path(str(cache_dir)) / name / key
-    reason = verify_cache(folder, root, verify)
+    cache_root = Path(str(cache_dir))
+    reason = verify_cache(folder, root, verify, cache_root)
     if reason is None:
         man = json.loads((folder / "manifest.json").read_text())
         samples = GazeSamples.load_npz(folder / "samples.npz")
@@ -218,7 +225,7 @@ def load_dataset(name: str, root, reader: Mapping | None = None, on_error: str =
         "num_skipped": int(samples.meta.get("num_skipped", 0)),
         "skipped": list(samples.meta.get("skipped", [])),
         "samples_sha256": sha256_file(folder / "samples.npz"),
-        "tree": tree_hash(root),
+        "tree": tree_hash(root, cache_root),
         "sources": _source_entries(samples.meta.get("sources", []), root),
         "meta": _json_meta(samples.meta),
     }
