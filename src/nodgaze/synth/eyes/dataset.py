@@ -61,7 +61,7 @@ DEFAULT_EFFECTS = {
     "real_like": {"blur_sigma": (0.0, 0.8), "noise_std": (1.0, 4.0), "jpeg_quality": (60.0, 95.0),
                   "gamma": (0.8, 1.25)},
 }
-CACHE_VERSION = "eyes-v1"
+CACHE_VERSION = "eyes-v2"
 CHUNK = 128
 NUM_LM = NUM_MARGIN + NUM_CARUNCLE + NUM_LIMBUS
 
@@ -287,6 +287,15 @@ def asdict_shallow(p: EyeParams) -> dict:
     return {f: getattr(p, f) for f in p.__dataclass_fields__}
 
 
+def _code_fingerprint() -> str:
+    """Hash of the modules that decide the pixels and labels: a code change never serves stale caches."""
+    here = Path(__file__).resolve().parent
+    h = hashlib.sha256()
+    for name in ("assets.py", "render.py", "dataset.py", "effects.py", "crop.py"):
+        h.update((here / name).read_bytes())
+    return h.hexdigest()[:12]
+
+
 def _hash(obj) -> str:
     return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:20]
 
@@ -332,7 +341,7 @@ def render_samples(num_samples: int | None = None, domain: str = "real_like", nu
     eff = check_effects({**DEFAULT_EFFECTS[domain], **effects})
     shared = resolve_shared_dir(shared_dir)
     assets = load_assets(shared)
-    key_obj = dict(version=CACHE_VERSION, domain=domain, n=n_total, num_subjects=int(num_subjects),
+    key_obj = dict(version=CACHE_VERSION, code=_code_fingerprint(), domain=domain, n=n_total, num_subjects=int(num_subjects),
                    samples_per_subject=int(samples_per_subject), height=int(height), width=int(width),
                    gaze_range=[float(v) for v in gaze_range_deg], head_range=[float(v) for v in head_range_deg],
                    seed=int(seed), groups=None if groups is None else int(groups), color=bool(color),

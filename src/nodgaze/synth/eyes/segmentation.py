@@ -1,8 +1,8 @@
 """Deterministic eye segmentation from landmark polygons (thesis §6.4.2).
 
 Classes: 0 background/skin, 1 sclera (inside the lid polygon), 2 iris+pupil (lid polygon ∩ limbus
-polygon). Polygons are rasterised with cv2.fillPoly at 1/16-pixel precision, pixel centres at
-``i + 0.5`` (the convention of :mod:`nodgaze.synth.eyes.crop`).
+polygon). A pixel belongs to a polygon when its centre ``(i + 0.5, j + 0.5)`` (the convention of
+:mod:`nodgaze.synth.eyes.crop`) is inside it (skimage's exact point-in-polygon fill).
 """
 
 from __future__ import annotations
@@ -12,17 +12,16 @@ import numpy as np
 __all__ = ["SKIN", "SCLERA", "IRIS", "segmentation_from_landmarks"]
 
 SKIN, SCLERA, IRIS = 0, 1, 2
-_SHIFT = 4
 
 
 def _poly_mask(points: np.ndarray, hw) -> np.ndarray:
-    import cv2
+    from skimage.draw import polygon
 
-    mask = np.zeros(hw, np.uint8)
-    # fillPoly treats integer coordinates as pixel centres; ours have centres at i + 0.5.
-    pts = np.rint((np.asarray(points, dtype=np.float64) - 0.5) * (1 << _SHIFT)).astype(np.int32)
-    cv2.fillPoly(mask, [pts.reshape(-1, 1, 2)], 1, lineType=cv2.LINE_8, shift=_SHIFT)
-    return mask.astype(bool)
+    pts = np.asarray(points, dtype=np.float64) - 0.5  # skimage puts pixel centres at integers
+    mask = np.zeros(hw, bool)
+    rr, cc = polygon(pts[:, 1], pts[:, 0], shape=hw)
+    mask[rr, cc] = True
+    return mask
 
 
 def segmentation_from_landmarks(landmarks, hw, margin=slice(0, 16), limbus=slice(23, 55)) -> np.ndarray:
