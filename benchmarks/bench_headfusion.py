@@ -17,8 +17,8 @@ trajectory, textured, in front of a static background plane (``nodgaze.headpose.
 - ``icp_ms_median`` / ``open3d_icp_ms_median`` and ``icp_error_deg`` / ``open3d_icp_error_deg``: the same
   3DMM subset registered from the same perturbed poses (3°, 10 mm) to the same frames by our
   projective point-to-plane ICP and by ``o3d.pipelines.registration.registration_icp`` point-to-plane
-  (target: the frame's face points with normals estimated beforehand, not timed; max correspondence
-  distance 40 mm as our weights' cut).
+  (target: the frame's face points with normals estimated beforehand, not timed; source: the subset
+  points facing the camera at the initial pose; max correspondence distance 40 mm as our weights' cut).
 - BLAS runs with one thread (threadpoolctl) for the whole benchmark.
 - ``tsdf_fuse_ms_median`` / ``open3d_tsdf_fuse_ms_median``: our eq. 3.10-3.13 fusion vs Open3D's
   ``UniformTSDFVolume.integrate`` (a 28 cm cube, 128^3, same truncation) on the same frames.
@@ -109,8 +109,11 @@ def bench_icp(fm, seq):
         target = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts.astype(np.float64)))
         target.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=8.0, max_nn=20))
         target.orient_normals_towards_camera_location(np.zeros(3))
-        source = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(P))
-        source.normals = o3d.utility.Vector3dVector(N)
+        # Open3D has no visibility test: give it the points facing the camera at the initial pose (what
+        # our ICP knows at its start); with all points its error is ~1° (back-facing points pull)
+        front = np.sum((P @ R0.T + t0) * (N @ R0.T), axis=1) < 0
+        source = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(P[front]))
+        source.normals = o3d.utility.Vector3dVector(N[front])
         T0 = np.eye(4)
         T0[:3, :3], T0[:3, 3] = R0, t0
         a = time.perf_counter()
