@@ -24,6 +24,7 @@ source:
     focal_norm: 960.0
     distance_norm: 600.0
     head_axes: [1.0, 1.0, 1.0]
+    extrinsics: camera_to_world   # X_cam = R^T (X_world - T); checked by eye_reprojection_px_median
 test_source:
   _target_: nodgaze.data.sources.load_dataset
   _partial_: true

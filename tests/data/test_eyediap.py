@@ -8,6 +8,7 @@ from writers import write_eyediap_session
 
 from nodgaze.core.errors import ConfigError, DataError
 from nodgaze.data.eyediap import parse_session_kinds, read_calibration, read_eyediap
+from nodgaze.geometry import rot_x, rot_y
 
 
 def test_calibration_sections(tmp_path):
@@ -27,6 +28,7 @@ def test_rectified_gaze_and_head_known_values(tmp_path):
     assert np.allclose(s.gaze, 0.0, atol=1e-6)
     assert np.allclose(s.head[:, 0], 0.0, atol=1e-6)
     assert np.allclose(np.degrees(s.head[:, 1]), -np.degrees(np.arctan2(30.0, 600.0)), atol=1e-4)
+    assert s.meta["eye_reprojection_px_median"] < 0.01  # 3D eyes project onto the 2D annotations
     # the eye (a dark disc in the video) lands in the centre of the 36x60 patch
     left = s.images[0].astype(float)
     assert left[14:22, 26:34].mean() < 40 and left[:, :10].mean() > 150
@@ -76,3 +78,18 @@ def test_short_video_names_video_and_frame(tmp_path):
         read_eyediap(tmp_path, frame_step=1)
     s = read_eyediap(tmp_path, frame_step=1, on_error="skip")
     assert len(s) == 4 and s.meta["num_skipped"] == 3 * 2  # frames 2, 4, 5 (3 is unlabelled), both eyes
+
+
+def test_rotated_world_frame_and_extrinsics_check(tmp_path, caplog):
+    # the world frame is rotated against the camera: labels must not change, since they are taken
+    # back to the camera frame first (X_cam = R^T (X_world - T))
+    R = rot_y(0.4) @ rot_x(-0.2)
+    write_eyediap_session(tmp_path, frames=3, target_m=(0.0, 0.0, 0.0), cam_R=R, cam_T_m=(0.2, -0.1, 0.3))
+    s = read_eyediap(tmp_path, frame_step=1)
+    assert np.allclose(s.gaze, 0.0, atol=1e-6)
+    assert np.allclose(np.degrees(s.head[:, 1]), -np.degrees(np.arctan2(30.0, 600.0)), atol=1e-3)
+    assert s.meta["eye_reprojection_px_median"] < 0.01
+    w = read_eyediap(tmp_path, frame_step=1, extrinsics="world_to_camera")  # the other reading is caught
+    assert w.meta["eye_reprojection_px_median"] > 10 and "check data.extrinsics" in caplog.text
+    with pytest.raises(ConfigError, match="data.extrinsics"):
+        read_eyediap(tmp_path, extrinsics="guess")

@@ -70,36 +70,42 @@ def write_utmultiview(root: Path, people=("s00", "s01", "s02"), folder="test", g
 
 
 def write_eyediap_session(root: Path, name="1_A_CS_S", frames=6, size=(640, 480), eye_left_m=(0.03, 0.0, 0.6),
-                          eye_right_m=(-0.03, 0.0, 0.6), target_m=None, R_head=None, cam_T_m=(0.0, 0.0, -0.1)) -> Path:
+                          eye_right_m=(-0.03, 0.0, 0.6), target_m=None, R_head=None, cam_T_m=(0.0, 0.0, -0.1),
+                          cam_R=None) -> Path:
     """A session with a frontal head, eyes 60 cm away; positions are given in the RGB camera frame (m).
 
-    The world frame is the camera shifted by ``cam_T_m`` (calibration R = I, T = cam_T_m), so that the
-    camera centre is not the all-zero "unlabelled" marker.
+    The calibration places the camera in the world, ``X_world = cam_R X_cam + cam_T_m`` (EYEDIAP's
+    camera-to-world reading); T is non-zero so the camera centre is not the all-zero "unlabelled" marker.
+    eye_tracking.txt carries the eyes' true 2D projections in its first 4 values.
     The left eye's projection is marked by a black disc in every frame; the target defaults to a point
     straight ahead of the left eye towards the camera (gaze (0, 0) after normalisation).
     """
     d = root / "Data" / name
     d.mkdir(parents=True, exist_ok=True)
+    cR = np.eye(3) if cam_R is None else np.asarray(cam_R, dtype=np.float64)
     w, h = size
     f = 500.0
     K = np.array([[f, 0, w / 2], [0, f, h / 2], [0, 0, 1.0]])
     (d / "rgb_vga_calibration.txt").write_text(
         f"[resolution]\n{w};{h}\n[intrinsics]\n" + "\n".join(";".join(f"{v:.6f}" for v in r) for r in K)
-        + "\n[R]\n1;0;0\n0;1;0\n0;0;1\n[T]\n" + "\n".join(f"{v:.6f}" for v in cam_T_m) + "\n")
+        + "\n[R]\n" + "\n".join(";".join(f"{v:.9f}" for v in r) for r in cR) + "\n[T]\n" + "\n".join(f"{v:.6f}" for v in cam_T_m) + "\n")
     R_head = FRONTAL_R if R_head is None else R_head
+    R_head_world = cR @ R_head
     el, er = np.array(eye_left_m), np.array(eye_right_m)
     target = el * np.array([1, 1, 0]) if target_m is None else np.array(target_m)  # on the camera plane
     off = np.array(cam_T_m)
-    elw, erw, tw = el + off, er + off, target + off
+    elw, erw, tw = cR @ el + off, cR @ er + off, cR @ target + off
+    proj = [(K @ (x * 1000.0))[:2] / (x[2] * 1000.0) for x in (el, er)]
     hp = ["frame;rot[0];rot[1];rot[2];rot[3];rot[4];rot[5];rot[6];rot[7];rot[8];trans[0];trans[1];trans[2]"]
     et = ["frame;left_x;left_y;right_x;right_y;ld_x;ld_y;rd_x;rd_y;lh_x;lh_y;rh_x;rh_y;l3x;l3y;l3z;r3x;r3y;r3z"]
     tg = ["frame;x;y;x3;y3;z3"]
     for fr in range(frames):
-        hp.append(";".join([str(fr), *(f"{v:.6f}" for v in R_head.reshape(-1)), "0", "0", "0.6"]))
+        hp.append(";".join([str(fr), *(f"{v:.9f}" for v in R_head_world.reshape(-1)), "0", "0", "0.6"]))
         zero = fr == 3  # an unlabelled frame
         e3 = [0.0] * 6 if zero else [*elw, *erw]
-        et.append(";".join([str(fr)] + ["0"] * 12 + [f"{v:.6f}" for v in e3]))
-        tg.append(";".join([str(fr), "0", "0", *(f"{v:.6f}" for v in tw)]))
+        e2 = ["0"] * 4 if zero else [f"{v:.4f}" for v in (*proj[0], *proj[1])]
+        et.append(";".join([str(fr)] + e2 + ["0"] * 8 + [f"{v:.9f}" for v in e3]))
+        tg.append(";".join([str(fr), "0", "0", *(f"{v:.9f}" for v in tw)]))
     (d / "head_pose.txt").write_text("\n".join(hp) + "\n")
     (d / "eye_tracking.txt").write_text("\n".join(et) + "\n")
     tname = "ball_tracking.txt" if "_FT_" in name else "screen_coordinates.txt"

@@ -12,8 +12,12 @@ screen) / DS (discrete screen) / FT (floating ball), head S (static) / M (mobile
     <root>/Data/P_C_T_H/ball_tracking.txt         header, then "frame;...;x;y;z" (FT target, last 3 = 3D)
 
 All files are ``;``-separated with the frame number first. 3D quantities are in the world (depth camera)
-frame; the RGB calibration's ``R, T`` give the camera in that frame, ``X_cam = R^T (X_world - T)`` (as in
-the EYEDIAP scripts). A label row of zeros marks a frame without annotation; such frames are counted in
+frame; the RGB calibration's ``R, T`` give the camera in that frame, ``X_cam = R^T (X_world - T)``
+(``extrinsics="camera_to_world"``, as in the scripts adapted from EYEDIAP's; ``"world_to_camera"`` reads
+``X_cam = R X_world + T``). Every session checks this: the 3D eyeball centres are projected into the
+RGB image and compared with the 2D eye positions of eye_tracking.txt (its first 4 values); the median
+error is ``meta["eye_reprojection_px_median"]`` (reported by ``inspect_data``, a warning above 10 px).
+A label row of zeros marks a frame without annotation; such frames are counted in
 ``meta["num_unlabelled"]``, not read.
 
 Rectification (§5.7.1): every eye is warped by data normalisation (:mod:`nodgaze.data.normalize`) so the
@@ -26,6 +30,7 @@ ahead of the eye gives gaze (0, 0) and head (0, 0) after rectification.
 
 from __future__ import annotations
 
+import logging
 import re
 from pathlib import Path
 
@@ -37,11 +42,15 @@ from nodgaze.data.common import EYE_HW, SampleCollector, check_eyes, mirror_eye,
 from nodgaze.data.normalize import normalize_eye
 from nodgaze.geometry import rotation_to_head_pitchyaw, vector_to_pitchyaw
 
+log = logging.getLogger(__name__)
+
 LAYOUT = """\
 <root>/Data/1_A_CS_S/{rgb_vga.mov, rgb_vga_calibration.txt, head_pose.txt, eye_tracking.txt,
                       screen_coordinates.txt}   (FT sessions: ball_tracking.txt)
 ... one folder per session P_C_T_H (participant, condition A|B, target CS|DS|FT, head S|M)"""
 
+EXTRINSICS = ("camera_to_world", "world_to_camera")
+REPROJECTION_WARN_PX = 10.0
 SESSION_RE = re.compile(r"^(\d+)_([AB])_(CS|DS|FT)_([SM])$")
 SESSION_KIND_RE = re.compile(r"^([SM])P-(CS|DS|FT)$")
 
@@ -138,7 +147,8 @@ def _sessions(root: Path, kinds, subjects, conditions) -> list[Path]:
 
 def read_eyediap(root, sessions=("SP-CS",), subjects=None, conditions=None, eyes=("left", "right"),
                  frame_step: int = 15, mirror_right: bool = True, focal_norm: float = 960.0,
-                 distance_norm: float = 600.0, head_axes=(1.0, 1.0, 1.0), on_error: str = "raise"):
+                 distance_norm: float = 600.0, head_axes=(1.0, 1.0, 1.0), extrinsics: str = "camera_to_world",
+                 on_error: str = "raise"):
     """Read Eyediap sessions of the given kinds (``SP-CS`` ...) as rectified 36x60 eye samples.
 
     Subjects are named ``pNN`` (participant number). ``frame_step``: every n-th labelled video frame.
@@ -153,22 +163,40 @@ def read_eyediap(root, sessions=("SP-CS",), subjects=None, conditions=None, eyes
     axes = np.diag(np.asarray(head_axes, dtype=np.float64).reshape(3))
     if not np.allclose(np.abs(np.diag(axes)), 1.0) or np.linalg.det(axes) < 0:
         raise ConfigError("data.head_axes", f"must be three +-1 values with an even number of -1, got {head_axes}")
+    if extrinsics not in EXTRINSICS:
+        raise ConfigError("data.extrinsics", f"must be one of {list(EXTRINSICS)}, got {extrinsics!r}")
     conditions = None if conditions is None else [str(c) for c in conditions]
     col = SampleCollector(on_error=on_error)
-    unlabelled = 0
+    unlabelled, reproj = 0, []
     for folder in _sessions(root, kinds, subjects, conditions):
         try:
-            unlabelled += _read_session(folder, eyes, int(frame_step), mirror_right, focal_norm, distance_norm,
-                                        axes, col)
+            n, errs = _read_session(folder, eyes, int(frame_step), mirror_right, focal_norm, distance_norm,
+                                    axes, extrinsics, col)
+            unlabelled += n
+            reproj += errs
+            med = float(np.median(errs)) if errs else float("nan")
+            if med > REPROJECTION_WARN_PX:
+                log.warning("%s: the 3D eye positions reproject %.1f px (median) from the 2D annotations; "
+                            "check data.extrinsics (now %s)", folder, med, extrinsics)
         except DataError as e:
             col.fail(e)
     return col.build("eyediap", EYE_HW, f" under {root} for sessions {list(sessions)}", root=str(root),
                      sessions=",".join(map(str, sessions)), num_unlabelled=int(unlabelled),
-                     frame_step=int(frame_step), eyes=",".join(eyes), mirror_right=bool(mirror_right))
+                     frame_step=int(frame_step), eyes=",".join(eyes), mirror_right=bool(mirror_right),
+                     extrinsics=extrinsics,
+                     eye_reprojection_px_median=float(np.median(reproj)) if reproj else float("nan"))
 
 
-def _read_session(folder: Path, eyes, frame_step, mirror_right, focal_norm, distance_norm, axes,
-                  col: SampleCollector) -> int:
+def camera_from_world(cal: dict, extrinsics: str = "camera_to_world") -> tuple[np.ndarray, np.ndarray]:
+    """``(R_cam_world, t_cam_world)`` (mm) from a calibration's ``R, T`` (module docstring)."""
+    R, T = cal["R"], cal["T"] * 1000.0
+    if extrinsics == "camera_to_world":  # R, T place the camera in the world: X_w = R X_cam + T
+        return R.T, -R.T @ T
+    return R, T  # world_to_camera: X_cam = R X_w + T
+
+
+def _read_session(folder: Path, eyes, frame_step, mirror_right, focal_norm, distance_norm, axes, extrinsics,
+                  col: SampleCollector) -> tuple[int, list[float]]:
     pid, _, target, _ = SESSION_RE.match(folder.name).groups()
     person = f"p{int(pid):02d}"
     files = {k: folder / k for k in ("rgb_vga_calibration.txt", "head_pose.txt", "eye_tracking.txt", "rgb_vga.mov")}
@@ -183,12 +211,12 @@ def _read_session(folder: Path, eyes, frame_step, mirror_right, focal_norm, dist
                                 for k, n in (("head_pose.txt", 12), ("eye_tracking.txt", 6), ("target", 3)))
     for e in bad_rows:  # a bad label row is one skipped frame (both eyes), reported, never silent
         col.fail(e, count=len(eyes))
-    R_world_cam, T_world_cam = cal["R"], cal["T"] * 1000.0
+    R_cw, t_cw = camera_from_world(cal, extrinsics)
 
     def to_cam(x_world_m):
-        return R_world_cam.T @ (np.asarray(x_world_m) * 1000.0 - T_world_cam)
+        return R_cw @ (np.asarray(x_world_m) * 1000.0) + t_cw
 
-    wanted, unlabelled = {}, 0
+    wanted, unlabelled, reproj = {}, 0, []
     for frame in sorted(eyes_tab):
         if frame % frame_step:
             continue
@@ -199,8 +227,13 @@ def _read_session(folder: Path, eyes, frame_step, mirror_right, focal_norm, dist
             unlabelled += 1
             continue
         wanted[frame] = (e[-6:], t[-3:], h[:12])
+        if len(e) >= 10 and np.all(e[:4]):  # 2D eye centres in the RGB image: check the 3D ones project there
+            for xy, x3 in ((e[0:2], e[-6:-3]), (e[2:4], e[-3:])):
+                p = cal["K"] @ to_cam(x3)
+                if p[2] > 0:
+                    reproj.append(float(np.hypot(*(p[:2] / p[2] - xy))))
     if not wanted:
-        return unlabelled
+        return unlabelled, reproj
     cap = cv2.VideoCapture(str(files["rgb_vga.mov"]))
     if not cap.isOpened():
         raise DataError(files["rgb_vga.mov"], "cannot open video")
@@ -212,7 +245,7 @@ def _read_session(folder: Path, eyes, frame_step, mirror_right, focal_norm, dist
                 break
             if index in wanted:
                 e, t, h = wanted.pop(index)
-                _add_frame(frame_img, index, e, t, h, to_cam, R_world_cam, cal, eyes, person, mirror_right,
+                _add_frame(frame_img, index, e, t, h, to_cam, R_cw, cal, eyes, person, mirror_right,
                            focal_norm, distance_norm, axes, files["rgb_vga.mov"], col)
             index += 1
     finally:
@@ -220,17 +253,17 @@ def _read_session(folder: Path, eyes, frame_step, mirror_right, focal_norm, dist
     for frame in sorted(wanted):
         col.fail(DataError(files["rgb_vga.mov"], f"video ends after {index} frames; labelled frame {frame} missing",
                            frame), count=len(eyes))
-    return unlabelled
+    return unlabelled, reproj
 
 
-def _add_frame(frame_img, frame, e, t, h, to_cam, R_world_cam, cal, eyes, person, mirror_right, focal_norm,
+def _add_frame(frame_img, frame, e, t, h, to_cam, R_cw, cal, eyes, person, mirror_right, focal_norm,
                distance_norm, axes, video, col: SampleCollector) -> None:
     if frame_img.shape[1::-1] != cal["size"]:
         col.fail(DataError(video, f"frame is {frame_img.shape[1]}x{frame_img.shape[0]}, calibration says "
                                   f"{cal['size'][0]}x{cal['size'][1]}", frame), count=len(eyes))
         return
     gray = to_gray(frame_img)
-    R_cam_head = R_world_cam.T @ h[:9].reshape(3, 3) @ axes
+    R_cam_head = R_cw @ h[:9].reshape(3, 3) @ axes
     target_cam = to_cam(t)
     for eye in eyes:
         center = to_cam(e[:3] if eye == "left" else e[3:6])

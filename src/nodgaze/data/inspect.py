@@ -67,6 +67,9 @@ def summarize(samples: GazeSamples) -> dict:
     for k in ("dataset", "cache"):
         if k in s.meta:
             out[k] = str(s.meta[k])
+    for k in ("num_unlabelled", "eye_reprojection_px_median"):  # dataset-specific checks (Eyediap)
+        if k in s.meta:
+            out[k] = float(s.meta[k])
     return out
 
 
