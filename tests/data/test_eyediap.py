@@ -29,6 +29,7 @@ def test_rectified_gaze_and_head_known_values(tmp_path):
     assert np.allclose(s.head[:, 0], 0.0, atol=1e-6)
     assert np.allclose(np.degrees(s.head[:, 1]), -np.degrees(np.arctan2(30.0, 600.0)), atol=1e-4)
     assert s.meta["eye_reprojection_px_median"] < 0.01  # 3D eyes project onto the 2D annotations
+    assert s.meta["head_x_to_left_eye"] == 1.0  # the head frame agrees with the eye positions
     # the eye (a dark disc in the video) lands in the centre of the 36x60 patch
     left = s.images[0].astype(float)
     assert left[14:22, 26:34].mean() < 40 and left[:, :10].mean() > 150
@@ -91,5 +92,7 @@ def test_rotated_world_frame_and_extrinsics_check(tmp_path, caplog):
     assert s.meta["eye_reprojection_px_median"] < 0.01
     w = read_eyediap(tmp_path, frame_step=1, extrinsics="world_to_camera")  # the other reading is caught
     assert w.meta["eye_reprojection_px_median"] > 10 and "check data.extrinsics" in caplog.text
+    f = read_eyediap(tmp_path, frame_step=1, head_axes=[-1, 1, -1])  # a flipped head frame is caught too
+    assert f.meta["head_x_to_left_eye"] == 0.0 and "check data.head_axes" in caplog.text
     with pytest.raises(ConfigError, match="data.extrinsics"):
         read_eyediap(tmp_path, extrinsics="guess")

@@ -17,6 +17,8 @@ frame; the RGB calibration's ``R, T`` give the camera in that frame, ``X_cam = R
 ``X_cam = R X_world + T``). Every session checks this: the 3D eyeball centres are projected into the
 RGB image and compared with the 2D eye positions of eye_tracking.txt (its first 4 values); the median
 error is ``meta["eye_reprojection_px_median"]`` (reported by ``inspect_data``, a warning above 10 px).
+Likewise the head frame: SPEC's head x axis points from the right eye to the left one, and
+``meta["head_x_to_left_eye"]`` is the share of frames where it does (a warning below one half).
 A label row of zeros marks a frame without annotation; such frames are counted in
 ``meta["num_unlabelled"]``, not read.
 
@@ -167,13 +169,17 @@ def read_eyediap(root, sessions=("SP-CS",), subjects=None, conditions=None, eyes
         raise ConfigError("data.extrinsics", f"must be one of {list(EXTRINSICS)}, got {extrinsics!r}")
     conditions = None if conditions is None else [str(c) for c in conditions]
     col = SampleCollector(on_error=on_error)
-    unlabelled, reproj = 0, []
+    unlabelled, reproj, axis_ok = 0, [], []
     for folder in _sessions(root, kinds, subjects, conditions):
         try:
-            n, errs = _read_session(folder, eyes, int(frame_step), mirror_right, focal_norm, distance_norm,
-                                    axes, extrinsics, col)
+            n, errs, oks = _read_session(folder, eyes, int(frame_step), mirror_right, focal_norm, distance_norm,
+                                         axes, extrinsics, col)
             unlabelled += n
             reproj += errs
+            axis_ok += oks
+            if oks and np.mean(oks) < 0.5:
+                log.warning("%s: the head x axis points to the right eye in %.0f%% of frames; check data.head_axes",
+                            folder, 100 * (1 - np.mean(oks)))
             med = float(np.median(errs)) if errs else float("nan")
             if med > REPROJECTION_WARN_PX:
                 log.warning("%s: the 3D eye positions reproject %.1f px (median) from the 2D annotations; "
@@ -184,7 +190,8 @@ def read_eyediap(root, sessions=("SP-CS",), subjects=None, conditions=None, eyes
                      sessions=",".join(map(str, sessions)), num_unlabelled=int(unlabelled),
                      frame_step=int(frame_step), eyes=",".join(eyes), mirror_right=bool(mirror_right),
                      extrinsics=extrinsics,
-                     eye_reprojection_px_median=float(np.median(reproj)) if reproj else float("nan"))
+                     eye_reprojection_px_median=float(np.median(reproj)) if reproj else float("nan"),
+                     head_x_to_left_eye=float(np.mean(axis_ok)) if axis_ok else float("nan"))
 
 
 def camera_from_world(cal: dict, extrinsics: str = "camera_to_world") -> tuple[np.ndarray, np.ndarray]:
@@ -196,7 +203,7 @@ def camera_from_world(cal: dict, extrinsics: str = "camera_to_world") -> tuple[n
 
 
 def _read_session(folder: Path, eyes, frame_step, mirror_right, focal_norm, distance_norm, axes, extrinsics,
-                  col: SampleCollector) -> tuple[int, list[float]]:
+                  col: SampleCollector) -> tuple[int, list[float], list[float]]:
     pid, _, target, _ = SESSION_RE.match(folder.name).groups()
     person = f"p{int(pid):02d}"
     files = {k: folder / k for k in ("rgb_vga_calibration.txt", "head_pose.txt", "eye_tracking.txt", "rgb_vga.mov")}
@@ -216,7 +223,7 @@ def _read_session(folder: Path, eyes, frame_step, mirror_right, focal_norm, dist
     def to_cam(x_world_m):
         return R_cw @ (np.asarray(x_world_m) * 1000.0) + t_cw
 
-    wanted, unlabelled, reproj = {}, 0, []
+    wanted, unlabelled, reproj, axis_ok = {}, 0, [], []
     for frame in sorted(eyes_tab):
         if frame % frame_step:
             continue
@@ -227,13 +234,15 @@ def _read_session(folder: Path, eyes, frame_step, mirror_right, focal_norm, dist
             unlabelled += 1
             continue
         wanted[frame] = (e[-6:], t[-3:], h[:12])
+        x_head = R_cw @ h[:9].reshape(3, 3) @ axes[:, 0]
+        axis_ok.append(float(np.dot(x_head, to_cam(e[-6:-3]) - to_cam(e[-3:])) > 0))
         if len(e) >= 10 and np.all(e[:4]):  # 2D eye centres in the RGB image: check the 3D ones project there
             for xy, x3 in ((e[0:2], e[-6:-3]), (e[2:4], e[-3:])):
                 p = cal["K"] @ to_cam(x3)
                 if p[2] > 0:
                     reproj.append(float(np.hypot(*(p[:2] / p[2] - xy))))
     if not wanted:
-        return unlabelled, reproj
+        return unlabelled, reproj, axis_ok
     cap = cv2.VideoCapture(str(files["rgb_vga.mov"]))
     if not cap.isOpened():
         raise DataError(files["rgb_vga.mov"], "cannot open video")
@@ -253,7 +262,7 @@ def _read_session(folder: Path, eyes, frame_step, mirror_right, focal_norm, dist
     for frame in sorted(wanted):
         col.fail(DataError(files["rgb_vga.mov"], f"video ends after {index} frames; labelled frame {frame} missing",
                            frame), count=len(eyes))
-    return unlabelled, reproj
+    return unlabelled, reproj, axis_ok
 
 
 def _add_frame(frame_img, frame, e, t, h, to_cam, R_cw, cal, eyes, person, mirror_right, focal_norm,

@@ -67,7 +67,7 @@ def summarize(samples: GazeSamples) -> dict:
     for k in ("dataset", "cache"):
         if k in s.meta:
             out[k] = str(s.meta[k])
-    for k in ("num_unlabelled", "eye_reprojection_px_median"):  # dataset-specific checks (Eyediap)
+    for k in ("num_unlabelled", "eye_reprojection_px_median", "head_x_to_left_eye"):  # dataset-specific checks (Eyediap)
         if k in s.meta:
             out[k] = float(s.meta[k])
     return out
