@@ -85,13 +85,16 @@ class DepthMap:
         self.normal_step = int(normal_step)
         self.max_jump_mm = float(max_jump_mm)
         self._fx, self._fy, self._cx, self._cy = self.K[0, 0], self.K[1, 1], self.K[0, 2], self.K[1, 2]
+        self._flat = self.depth.reshape(-1)
+        self._xf = (np.arange(self.W) - self._cx) / self._fx  # x = xf[u] z, y = yf[v] z
+        self._yf = (np.arange(self.H) - self._cy) / self._fy
 
     def _point(self, ui: np.ndarray, vi: np.ndarray) -> np.ndarray:
-        z = self.depth[vi, ui].astype(np.float64)
-        out = np.empty((len(z), 3))
-        np.multiply((ui - self._cx) * (1.0 / self._fx), z, out=out[:, 0])
-        np.multiply((vi - self._cy) * (1.0 / self._fy), z, out=out[:, 1])
-        out[:, 2] = z
+        out = np.empty((len(ui), 3))
+        z = out[:, 2]
+        z[:] = np.take(self._flat, vi * self.W + ui)
+        np.multiply(np.take(self._xf, ui), z, out=out[:, 0])
+        np.multiply(np.take(self._yf, vi), z, out=out[:, 1])
         return out
 
     def pixels(self, uv: np.ndarray, margin: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
