@@ -190,7 +190,7 @@ class HeadFusionTracker:
         self.tracking = False
         self.R = np.full((3, 3), np.nan)
         self.t = np.full(3, np.nan)
-        self._pyr = None
+        self._prev_gray = None
         self._set_shape(self.fm.mean.copy())
         self.C_R, self.C_t = np.eye(3), np.zeros(3)  # reconstruction frame -> 3DMM head frame (§3.5.4)
         self._rec_points = np.zeros((0, 3))
@@ -229,12 +229,14 @@ class HeadFusionTracker:
         problem, depth = _check_frame(frame)
         if problem:
             self.tracking = False
-            self._pyr = None
+            self._prev_gray = None
             return self._result(frame, False, f"bad_frame: {problem}", timings)
         K = np.asarray(frame.K, dtype=np.float64)
         dm = DepthMap(depth, K)
         gray = cv2.cvtColor(np.ascontiguousarray(frame.rgb, dtype=np.uint8), cv2.COLOR_RGB2GRAY)
-        pyr = gray if self.flags["use_klt"] else None  # the previous image of the next KLT step
+        gray_klt = gray if self.flags["use_klt"] else None  # the previous image of the next KLT step
+        if self._prev_gray is not None and self._prev_gray.shape != gray.shape:
+            self._prev_gray = None  # the frame size changed: no KLT step across it
 
         self._poll_fitting()
         P, N = self._head_model()
@@ -244,22 +246,22 @@ class HeadFusionTracker:
             init = self._initialise(frame, depth, K, dm)
             clock.stop(timings, "detection")
             if init is None:
-                self._pyr = pyr
+                self._prev_gray = gray_klt
                 return self._result(frame, False, "no_face", timings)
             R0, t0_ = init
             status = "init" if self._n_init == 0 else "redetected"
         else:
             R0, t0_ = self.R, self.t
-            if self.flags["use_klt"] and self._pyr is not None:
+            if self.flags["use_klt"] and self._prev_gray is not None:
                 clock = _Clock()
-                coarse = self._klt(pyr, dm, P, N)
+                coarse = self._klt(gray_klt, dm, P, N)
                 clock.stop(timings, "klt")
                 if coarse is not None:
                     R0, t0_ = coarse
         clock = _Clock()
         res = icp_point_to_plane(P, N, dm, R0, t0_, self.cfg.icp)
         clock.stop(timings, "icp")
-        self._pyr = pyr
+        self._prev_gray = gray_klt
         if is_tracking_failure(res, self.cfg.icp.failure_ratio) or not np.all(np.isfinite(res.t)):
             self.tracking = False
             return self._result(frame, False, "lost" if status == "tracked" else "no_face", timings)
@@ -288,7 +290,7 @@ class HeadFusionTracker:
             return None
         return init.R, init.t
 
-    def _klt(self, pyr, dm, P, N):
+    def _klt(self, gray, dm, P, N):
         kc = self.cfg.klt
         fv = self._feature_vertices
         pts, nrm = [self.vertices[fv]], [self.vnormals[fv]]
@@ -296,7 +298,7 @@ class HeadFusionTracker:
             pick = self.rng.choice(len(P), size=min(kc.n_random, len(P)), replace=False)
             pts.append(P[pick])
             nrm.append(N[pick])
-        res = klt_align(self._pyr, pyr, dm, self.R, self.t, np.concatenate(pts), np.concatenate(nrm), kc)
+        res = klt_align(self._prev_gray, gray, dm, self.R, self.t, np.concatenate(pts), np.concatenate(nrm), kc)
         return None if res is None else (res.R, res.t)
 
     def _poll_fitting(self) -> None:
@@ -366,14 +368,14 @@ class HeadFusionTracker:
             try:
                 frame = sequence.frames[i]
             except Exception as e:  # a lazily read frame may fail to load
-                self.tracking, self._pyr = False, None
+                self.tracking, self._prev_gray = False, None
                 out.append(FrameResult(index=i, time_s=i / sequence.fps, tracked=False, R_cam_head=np.full((3, 3), np.nan),
                                        t_cam_head=np.full(3, np.nan), status=f"bad_frame: {e}"))
                 continue
             try:
                 out.append(self.process(frame))
             except Exception as e:
-                self.tracking, self._pyr = False, None
+                self.tracking, self._prev_gray = False, None
                 out.append(FrameResult(index=getattr(frame, "index", i), time_s=getattr(frame, "time_s", i / sequence.fps),
                                        tracked=False, R_cam_head=np.full((3, 3), np.nan), t_cam_head=np.full(3, np.nan),
                                        status=f"bad_frame: {type(e).__name__}: {e}"))
