@@ -25,7 +25,8 @@ Eye model, per sample
       rotated by the optical axis ``R_eye = Rz(-yaw) @ Rx(-pitch)`` (asset frame), textured through
       the disc UV mapping of eyeball.obj with the pupil and iris radii rescaled in texture space.
     - Shading: ambient + directional Lambert, Blinn-Phong specular (strong and sharp on the cornea,
-      weak on skin), lid shadows on the eyeball by shadow rays against the skin mesh.
+      weak on skin), lid shadows on the eyeball by shadow rays against the skin mesh. The skin is lit
+      per vertex (Gouraud: 872 vertices, finer than the output pixels) and textured per ray.
 
 Rasterisation
     Skin by ray casting the deformed, subdivided mesh with Open3D's ``RaycastingScene`` (a BVH built
@@ -242,12 +243,12 @@ class EyeRenderer:
         # Normals must face out of the face (-y) for shading.
         self.normal_sign = -1.0 if np.sum(fn[:, 1]) > 0 else 1.0
         self.tris_u32 = np.ascontiguousarray(tris.astype(np.uint32))
-        # Per-face corner rows (normal xyz, texture map x, y); the texture part is fixed by the UVs.
+        # Per-face corner rows (diffuse, specular, texture map x, y); the texture part is fixed by the UVs.
         tsize = next(iter(a.skin.values()))[0].shape[0]
         mx, my = self._tex_maps(self.fine_uv[:, 0], self.fine_uv[:, 1], tsize)
-        self.face_attr = np.zeros((len(tris), 3, 5), np.float32)
-        self.face_attr[:, :, 3] = mx.ravel()[tris]
-        self.face_attr[:, :, 4] = my.ravel()[tris]
+        self.face_attr = np.zeros((len(tris), 3, 4), np.float32)
+        self.face_attr[:, :, 2] = mx.ravel()[tris]
+        self.face_attr[:, :, 3] = my.ravel()[tris]
         self.rho_limbus = float(np.interp(a.limbus_theta, a.uv_theta, a.uv_rho))
         self.iris_plane = float(np.mean(-self.limbus_points(1.0)[:, 1]))  # axial depth of the limbus ring
         self.skin_mean = {k: v[0].reshape(-1, 3).mean(axis=0).astype(np.float32) for k, v in a.skin.items()}
@@ -352,10 +353,16 @@ class EyeRenderer:
             box = self.crop_box(g.full_landmarks_2d, p.crop_jitter)
         box = np.asarray(box, dtype=np.float64)
         h, w, ss = self.height, self.width, self.supersample
-        scene = o3d.t.geometry.RaycastingScene()
         fine32 = np.ascontiguousarray(g.fine, dtype=np.float32)
-        scene.add_triangles(o3d.core.Tensor.from_numpy(fine32), o3d.core.Tensor.from_numpy(self.tris_u32))
-        ctx = self._shading_context(p, g, fine32)
+        # Only triangles that reach into the window (plus a margin) go into the BVH.
+        q = self.project(g.fine @ R_ca.T + t)[self.assets.tris]
+        pad = 0.05 * box[2]
+        keep = np.nonzero((q[:, :, 0].max(1) > box[0] - pad) & (q[:, :, 0].min(1) < box[0] + box[2] + pad)
+                          & (q[:, :, 1].max(1) > box[1] - pad) & (q[:, :, 1].min(1) < box[1] + box[3] + pad))[0]
+        scene = o3d.t.geometry.RaycastingScene()
+        scene.add_triangles(o3d.core.Tensor.from_numpy(fine32),
+                            o3d.core.Tensor.from_numpy(np.ascontiguousarray(self.tris_u32[keep])))
+        ctx = self._shading_context(p, g, fine32, keep)
         if self.antialias == "uniform" or ss == 1:
             rgb, cls = self._trace(scene, ctx, self._pixel_rays(box, R_ca, t, h * ss, w * ss))
             img = np.clip(rgb, 0.0, 1.0).reshape(h * ss, w * ss, 3)
@@ -422,19 +429,29 @@ class EyeRenderer:
         rays[:, 3:] = d_cam @ R_ca.astype(np.float32)
         return rays
 
-    def _shading_context(self, p: EyeParams, g: "EyeGeometry", fine32: np.ndarray) -> dict:
-        """Per-sample shading constants: light, per-face corner normals + texture coordinates."""
+    def _shading_context(self, p: EyeParams, g: "EyeGeometry", fine32: np.ndarray, keep: np.ndarray) -> dict:
+        """Per-sample shading constants: light and, per visible face, its corners' (diffuse, specular,
+        texture x, texture y) — the skin is Gouraud-lit per vertex, textured per ray."""
         a = self.assets
         e1 = fine32[a.tris[:, 1]] - fine32[a.tris[:, 0]]
         e2 = fine32[a.tris[:, 2]] - fine32[a.tris[:, 0]]
         vn = (self.vf_incidence @ np.cross(e1, e2)).astype(np.float32) * self.normal_sign
         vn /= np.sqrt(np.einsum("ij,ij->i", vn, vn))[:, None] + 1e-12
-        face = self.face_attr.copy()
-        face[:, :, :3] = vn[a.tris]
         l_dir = np.asarray(p.light_dir, dtype=np.float64)
+        l_dir = (l_dir / np.linalg.norm(l_dir)).astype(np.float32)
+        cam = (-(g.R_ca.T @ g.t)).astype(np.float32)
+        view = cam - fine32
+        view /= np.sqrt(np.einsum("ij,ij->i", view, view))[:, None]
+        hv = view + l_dir
+        hv /= np.sqrt(np.einsum("ij,ij->i", hv, hv))[:, None]
+        diffuse = p.ambient + p.light_intensity * np.maximum(vn @ l_dir, 0.0)
+        spec = 0.06 * p.light_intensity * np.maximum(np.einsum("ij,ij->i", vn, hv), 0.0) ** 16
+        tris = a.tris[keep]
+        face = self.face_attr[keep].copy()
+        face[:, :, 0] = diffuse[tris]
+        face[:, :, 1] = spec[tris]
         pitch_o = float(p.eye_pitchyaw[0])
-        return dict(p=p, face=face, R_eye=g.R_eye.astype(np.float32),
-                    l_dir=(l_dir / np.linalg.norm(l_dir)).astype(np.float32),
+        return dict(p=p, face=face, R_eye=g.R_eye.astype(np.float32), l_dir=l_dir,
                     gain=np.asarray(p.skin_gain, np.float32),
                     w_down=float(np.clip(-pitch_o / np.radians(LOOK_DOWN_FULL_DEG), 0.0, 1.0)))
 
@@ -470,21 +487,15 @@ class EyeRenderer:
             bary = np.empty((len(idx), 3), np.float32)
             bary[:, 1:] = buv
             bary[:, 0] = 1.0 - buv[:, 0] - buv[:, 1]
-            # One gather of per-corner (normal, texture coordinate) rows, one barycentric contraction.
+            # One gather of per-corner (diffuse, specular, texture x, y) rows, one barycentric contraction.
             vals = np.einsum("ni,nik->nk", bary, ctx["face"][prim])
-            nrm = vals[:, :3]
-            nrm /= np.sqrt(np.einsum("ij,ij->i", nrm, nrm))[:, None] + 1e-12
-            mx = np.ascontiguousarray(vals[:, 3]).reshape(1, -1)
-            my = np.ascontiguousarray(vals[:, 4]).reshape(1, -1)
+            mx = np.ascontiguousarray(vals[:, 2]).reshape(1, -1)
+            my = np.ascontiguousarray(vals[:, 3]).reshape(1, -1)
             tex_up, tex_down = a.skin[p.skin]
             albedo = _remap(tex_up, mx, my)
             if ctx["w_down"] > 0:
                 albedo = albedo * (1 - ctx["w_down"]) + _remap(tex_down, mx, my) * ctx["w_down"]
-            ndl = np.maximum(nrm @ l_dir, 0.0)
-            hv = l_dir - d[idx]
-            hv /= np.sqrt(np.einsum("ij,ij->i", hv, hv))[:, None]
-            spec = 0.06 * p.light_intensity * np.maximum(np.einsum("ij,ij->i", nrm, hv), 0.0) ** 16
-            rgb[idx] = albedo * ctx["gain"] * (p.ambient + p.light_intensity * ndl)[:, None] + spec[:, None]
+            rgb[idx] = albedo * ctx["gain"] * vals[:, 0:1] + vals[:, 1:2]
 
         if on_ball.any():
             idx = np.nonzero(on_ball)[0]
