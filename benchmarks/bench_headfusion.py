@@ -37,7 +37,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
-from nodgaze.geometry import euler_to_rotation_matrix, relative_rotation_angle_deg, rodrigues_to_rotation_matrix  # noqa: E402
+from nodgaze.geometry import (euler_to_rotation_matrix, relative_rotation_angle_deg,  # noqa: E402
+                              rodrigues_to_rotation_matrix)
 from nodgaze.headpose.depth import DepthMap, backproject  # noqa: E402
 from nodgaze.headpose.facemodel import load_face_model  # noqa: E402
 from nodgaze.headpose.icp import ICPConfig, icp_point_to_plane  # noqa: E402

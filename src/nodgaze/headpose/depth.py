@@ -6,16 +6,15 @@ Camera frame and units follow SPEC §1 (OpenCV, mm). A depth image ``(H, W)`` ho
   points and normals at given pixels (the normals are the cross product of the back-projections of the
   left/right and up/down neighbours, so only the pixels ICP asks for are computed).
 - :func:`backproject`, :func:`depth_normals`: the dense versions over the whole image.
-- :func:`splat_depth`: z-buffered point projection (the synthetic depth image **s** of §3.5.4).
-- :func:`render_mesh`: ray-cast a triangle mesh (Open3D ``RaycastingScene``) to depth + colour, for the
-  benchmark and the tests.
+- :func:`render_mesh`: ray-cast a triangle mesh (Open3D ``RaycastingScene``) to depth + colour: the
+  synthetic depth image **s** of the pose bias correction (§3.5.4), the tests and the benchmark.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["DepthMap", "backproject", "depth_normals", "project", "splat_depth", "render_mesh", "valid_intrinsics"]
+__all__ = ["DepthMap", "backproject", "depth_normals", "project", "render_mesh", "valid_intrinsics"]
 
 
 def valid_intrinsics(K) -> bool:
@@ -129,22 +128,6 @@ class DepthMap:
 
     def valid_fraction(self) -> float:
         return float(np.count_nonzero(self.depth > 0)) / self.depth.size
-
-
-def splat_depth(points_cam: np.ndarray, K: np.ndarray, width: int, height: int, radius: int = 1) -> np.ndarray:
-    """Z-buffered projection of camera points ``(M, 3)`` into a depth image ``(H, W)`` float32 (0 = none);
-    each point covers a ``(2 radius + 1)^2`` pixel square so that a vertex cloud renders without holes."""
-    depth = np.full(height * width, np.inf, dtype=np.float64)
-    p = points_cam[points_cam[:, 2] > 0]
-    uv = project(p, K)
-    for du in range(-radius, radius + 1):
-        for dv in range(-radius, radius + 1):
-            u = np.rint(uv[:, 0]).astype(np.int64) + du
-            v = np.rint(uv[:, 1]).astype(np.int64) + dv
-            ok = (u >= 0) & (u < width) & (v >= 0) & (v < height)
-            np.minimum.at(depth, v[ok] * width + u[ok], p[ok, 2])
-    depth[~np.isfinite(depth)] = 0.0
-    return depth.reshape(height, width).astype(np.float32)
 
 
 def render_mesh(vertices_cam: np.ndarray, triangles: np.ndarray, K: np.ndarray, width: int, height: int,

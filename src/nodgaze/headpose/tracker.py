@@ -168,6 +168,11 @@ def _check_frame(frame: RGBDFrame) -> tuple[str, np.ndarray | None]:
     return "", depth
 
 
+def _lost(index: int, time_s: float, status: str, timings: dict | None = None) -> FrameResult:
+    return FrameResult(index=index, time_s=time_s, tracked=False, R_cam_head=np.full((3, 3), np.nan),
+                       t_cam_head=np.full(3, np.nan), landmarks_2d=None, timings_ms=dict(timings or {}), status=status)
+
+
 class HeadFusionTracker:
     """HeadFusion (module docstring). ``detector``: a :class:`~nodgaze.headpose.init.LandmarkDetector`."""
 
@@ -353,8 +358,7 @@ class HeadFusionTracker:
     # ---------------------------------------------------------------- outputs
     def _result(self, frame, tracked, status, timings) -> FrameResult:
         if not tracked:
-            return FrameResult(index=frame.index, time_s=frame.time_s, tracked=False, R_cam_head=np.full((3, 3), np.nan),
-                               t_cam_head=np.full(3, np.nan), landmarks_2d=None, timings_ms=timings, status=status)
+            return _lost(frame.index, frame.time_s, status, timings)
         lm3 = self.fm.landmarks_68(self.vertices) @ self.R.T + self.t
         lm2 = project(lm3, np.asarray(frame.K, dtype=np.float64))
         return FrameResult(index=frame.index, time_s=frame.time_s, tracked=True, R_cam_head=self.R.copy(),
@@ -369,16 +373,14 @@ class HeadFusionTracker:
                 frame = sequence.frames[i]
             except Exception as e:  # a lazily read frame may fail to load
                 self.tracking, self._prev_gray = False, None
-                out.append(FrameResult(index=i, time_s=i / sequence.fps, tracked=False, R_cam_head=np.full((3, 3), np.nan),
-                                       t_cam_head=np.full(3, np.nan), status=f"bad_frame: {e}"))
+                out.append(_lost(i, i / sequence.fps, f"bad_frame: {e}"))
                 continue
             try:
                 out.append(self.process(frame))
             except Exception as e:
                 self.tracking, self._prev_gray = False, None
-                out.append(FrameResult(index=getattr(frame, "index", i), time_s=getattr(frame, "time_s", i / sequence.fps),
-                                       tracked=False, R_cam_head=np.full((3, 3), np.nan), t_cam_head=np.full(3, np.nan),
-                                       status=f"bad_frame: {type(e).__name__}: {e}"))
+                out.append(_lost(getattr(frame, "index", i), getattr(frame, "time_s", i / sequence.fps),
+                                 f"bad_frame: {type(e).__name__}: {e}"))
         return out
 
     def mesh(self) -> tuple[np.ndarray, np.ndarray]:
