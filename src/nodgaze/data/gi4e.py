@@ -82,17 +82,17 @@ def read_gi4e(root, subjects=None, eyes=("left", "right"), mirror_right: bool = 
     require_dir(root, "GI4E", LAYOUT)
     images = {p.name: p for p in root.rglob("*") if NAME_RE.match(p.name)}
     col = SampleCollector(on_error=on_error)
-    labels: dict[str, tuple[np.ndarray, Path, int]] = {}
+    labels: dict[str, tuple[np.ndarray, Path]] = {}
     for lf in _label_files(root, labels_file):
         col.add_source(lf)
         try:
             for name, pts in read_gi4e_labels(lf).items():
-                labels[name] = (pts, lf, 0)
+                labels[name] = (pts, lf)
         except DataError as e:
             col.fail(e)
     people = subset(sorted({n[:3] for n in labels}), subjects, "data.subjects")
     for name in sorted(labels):
-        pts, lf, _ = labels[name]
+        pts, lf = labels[name]
         if name[:3] not in people:
             continue
         try:
