@@ -87,35 +87,40 @@ class TSDFVolume:
         H, W = depth.shape
         R = np.asarray(R, dtype=np.float64)
         t = np.asarray(t, dtype=np.float64).reshape(3)
+        # a zero border around the depth image: voxels projecting outside are clamped onto it and read
+        # "no depth", which saves the inside-the-image tests (whole-volume passes are the cost here)
+        Wp = W + 2
+        padded = np.zeros((H + 2, Wp), np.float32)
+        padded[1:-1, 1:-1] = depth
         z = self._camera_coord(R, t, 2)
-        inv_z = np.reciprocal(np.maximum(z, np.float32(1.0)))
-        # whole-volume array operations (no fancy indexing of the 2M voxels): ~2x faster in numpy
+        corners = self.origin + np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)]) * self.size
+        all_in_front = bool(np.all(corners @ R[2] + t[2] > 1.0))
+        inv_z = np.reciprocal(z if all_in_front else np.maximum(z, np.float32(1.0)))
         u = self._camera_coord(R, t, 0)
         u *= inv_z
         u *= np.float32(K[0, 0])
-        u += np.float32(K[0, 2] + 0.5)  # +0.5: the integer conversion below then rounds to nearest
+        u += np.float32(K[0, 2] + 1.5)  # +1: the border; +0.5: truncation below rounds to nearest
         v = self._camera_coord(R, t, 1)
         v *= inv_z
         v *= np.float32(K[1, 1])
-        v += np.float32(K[1, 2] + 0.5)
-        inside = (z > 1.0) & (u >= 0) & (u < W) & (v >= 0) & (v < H)
-        ui = np.clip(u, 0, W - 1, out=u).astype(np.int32)
-        vi = np.clip(v, 0, H - 1, out=v).astype(np.int32)
-        vi *= W
+        v += np.float32(K[1, 2] + 1.5)
+        ui = np.clip(u, 0, W + 1, out=u).astype(np.int32)
+        vi = np.clip(v, 0, H + 1, out=v).astype(np.int32)
+        vi *= Wp
         vi += ui
-        d_obs = np.take(np.ascontiguousarray(depth, dtype=np.float32).reshape(-1), vi)
+        d_obs = np.take(padded.reshape(-1), vi)
+        if not all_in_front:
+            d_obs[z <= 1.0] = 0.0
         sdf = d_obs - z
         sdf *= np.float32(1.0 / self.cfg.tau_mm)  # eq. 3.10
-        ok = inside & (d_obs > 0) & (sdf >= -1.0)  # eq. 3.11
+        ok = (sdf >= -1.0) & (d_obs > 0)  # eq. 3.11
         np.minimum(sdf, np.float32(1.0), out=sdf)
-        w_ts = ok.astype(np.float32)
-        sdf *= w_ts
-        w_new = self.weight + w_ts
-        # eq. 3.12: (W T + w_ts tsdf) / (W + w_ts), only where w_ts = 1 (elsewhere T is unchanged)
-        num = self.tsdf * self.weight
-        num += sdf
-        np.divide(num, w_new, out=self.tsdf, where=ok)
-        self.weight = w_new  # eq. 3.13
+        # eq. 3.12-3.13 as T += w_ts (tsdf - T) / (W + w_ts), W += w_ts
+        self.weight += ok
+        sdf -= self.tsdf
+        np.divide(sdf, self.weight, out=sdf, where=ok)
+        sdf *= ok
+        self.tsdf += sdf
         n_updated = int(np.count_nonzero(ok))
         self.num_fused += 1
         return n_updated
