@@ -245,6 +245,10 @@ class GazeDataModule(L.LightningDataModule):
         present = {s.subject_names[i] for i in set(s.subject.tolist()) if i >= 0}
         if t is not None:
             present |= {t.subject_names[i] for i in set(t.subject.tolist()) if i >= 0}
+        for src in (s, t):
+            if src is not None and src.meta.get("num_skipped"):
+                log.warning("%s: %d bad records skipped (data.on_error=skip), e.g. %s", src.meta.get("dataset", "data"),
+                            src.meta["num_skipped"], (src.meta.get("skipped") or ["?"])[0])
         names = sorted(present)
         train, val, test = self._split_names(names)
         self.split_subject_names = {"train": train, "val": val, "test": test}
