@@ -7,6 +7,10 @@ sweep:
 job:
   chdir: false
 job_logging:
+  loggers:
+    # Lightning prints its own console lines; don't print them twice through Hydra's root handler
+    lightning.pytorch:
+      propagate: false
   handlers:
     file:
       filename: ${hydra.runtime.output_dir}/${task_name}.log
