@@ -53,7 +53,7 @@ klt:                      # KLT coarse alignment (eq. 3.2-3.3)
   fb_max_px: 2.0          # forward-backward error cut, px (ours)
   fb_sigma_px: 1.0        # confidence exp(-(fb/sigma)^2) (ours)
   max_depth_jump_mm: 80.0 # drop a feature whose lifted depth jumps more (ours)
-  gamma: 2.0e4            # rotation regulariser gamma ||R - I||^2, mm^2 (ours)
+  gamma: 20000.0          # rotation regulariser gamma ||R - I||^2, mm^2 (ours)
   iterations: 6           # Gauss-Newton iterations (ours)
   min_features: 8         # fewer surviving features -> keep the previous pose (ours)
 

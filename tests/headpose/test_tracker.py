@@ -135,6 +135,18 @@ def test_config_and_variants(compose_cfg):
         tracker_config({"icp": {"max_iter": 3}})
     with pytest.raises(ConfigError, match="eta"):
         tracker_config({"eta": -1})
+    with pytest.raises(ConfigError, match="icp.max_iterations"):
+        tracker_config({"icp": {"max_iterations": 2.5}})
+    assert tracker_config({"klt": {"gamma": "2.0e4"}}).klt.gamma == 2.0e4  # YAML 1.1 string float
+    # the YAML file and the dataclass defaults agree
+    from pathlib import Path
+
+    import yaml
+
+    from nodgaze.headpose.tracker import TrackerConfig
+
+    conf = Path(__file__).resolve().parents[2] / "conf" / "headpose" / "default.yaml"
+    assert tracker_config(yaml.safe_load(conf.read_text())) == TrackerConfig()
     cfg = compose_cfg("evaluate", ["+headpose=default", "headpose.variant=no_sym", "headpose.eta=0.5",
                                    "headpose.c=10"])
     tc = tracker_config(cfg.headpose)

@@ -93,8 +93,19 @@ def _section(cls, values, prefix):
     for f in dataclasses.fields(cls):
         if f.name in values:
             v = values[f.name]
+            default = f.default
             if isinstance(v, (list, tuple)):
                 v = tuple(v)
+            elif isinstance(default, bool) and not isinstance(v, bool):
+                raise ConfigError(f"{prefix}.{f.name}", f"must be true or false, got {v!r}")
+            elif isinstance(default, (int, float)) and not isinstance(default, bool):
+                try:  # YAML 1.1 reads "2.0e4" as a string
+                    num = float(v)
+                except (TypeError, ValueError):
+                    raise ConfigError(f"{prefix}.{f.name}", f"must be a number, got {v!r}") from None
+                if isinstance(default, int) and not num.is_integer():
+                    raise ConfigError(f"{prefix}.{f.name}", f"must be an integer, got {v!r}")
+                v = int(num) if isinstance(default, int) else num
             out[f.name] = v
     try:
         return cls(**out)
