@@ -32,6 +32,7 @@ test_source:
   overrides:
     jitter: null
     crops_per_image: 1
+val_from: test_source   # validate on fixed crops, like the test split
 protocol: random
 val_subjects: 2
 test_subjects: 4

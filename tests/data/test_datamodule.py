@@ -55,6 +55,11 @@ def test_test_source_gives_the_test_split_cross_session():
     assert dm.split_subject_names["test"] == ["p02"] and len(dm.splits["test"]) == 6
     assert (dm.splits["test"].images == 200).all() and (dm.splits["train"].images == 10).all()
     assert "p02" not in {dm.splits["train"].subject_names[i] for i in set(dm.splits["train"].subject.tolist())}
+    assert (dm.splits["val"].images == 10).all()
+    dm2 = GazeDataModule(source=lambda: train_src, test_source=lambda: test_src, protocol="loso", fold=2,
+                         val_subjects=1, val_from="test_source")
+    dm2.setup()
+    assert (dm2.splits["val"].images == 200).all() and len(dm2.splits["val"]) == 6
 
 
 def test_mixed_batches_m_real_plus_m_synthetic_with_loss_tags():

@@ -176,6 +176,8 @@ class GazeDataModule(L.LightningDataModule):
     ``source``: a callable returning GazeSamples (Hydra ``_partial_: true`` config of a reader or
     generator), called once in :meth:`setup`; ``test_source`` likewise for the test split (optional);
     ``synthetic``: the auxiliary synthetic source of mixed batches, used when ``mix`` is true (or None).
+    ``val_from``: ``source`` (validation subjects read like training, e.g. Eyediap's training sessions) or
+    ``test_source`` (read like the test split, e.g. UnityEyes' fixed evaluation crops).
     """
 
     def __init__(self, source: Callable[[], GazeSamples], val_subjects: int | Sequence = 2,
@@ -186,10 +188,12 @@ class GazeDataModule(L.LightningDataModule):
                  synthetic: Callable[[], GazeSamples] | None = None, mix: bool | None = None,
                  mix_m: int | None = None,
                  real_feeds: Sequence[str] = ("gaze",), synthetic_feeds: Sequence[str] = ("landmarks",),
-                 refine: str = "none", blur_sigma: float = 1.0, **_ignored):
+                 refine: str = "none", blur_sigma: float = 1.0, val_from: str = "source", **_ignored):
         super().__init__()
         if batch_size <= 0:
             raise ConfigError("data.batch_size", f"must be positive, got {batch_size}")
+        if val_from not in ("source", "test_source"):
+            raise ConfigError("data.val_from", f"must be 'source' or 'test_source', got {val_from!r}")
         if protocol not in PROTOCOLS:
             raise ConfigError("data.protocol", f"must be one of {list(PROTOCOLS)}, got {protocol!r}")
         self.source = source
@@ -212,6 +216,7 @@ class GazeDataModule(L.LightningDataModule):
         self.synthetic_feeds = list(synthetic_feeds)
         self.refine = refine
         self.blur_sigma = blur_sigma
+        self.val_from = val_from
         self.samples: GazeSamples | None = None
         self.test_samples: GazeSamples | None = None
         self.synthetic_samples: GazeSamples | None = None
@@ -252,7 +257,8 @@ class GazeDataModule(L.LightningDataModule):
         names = sorted(present)
         train, val, test = self._split_names(names)
         self.split_subject_names = {"train": train, "val": val, "test": test}
-        self.splits = {"train": self._by_names(s, train), "val": self._by_names(s, val),
+        val_src = t if (t is not None and self.val_from == "test_source") else s
+        self.splits = {"train": self._by_names(s, train), "val": self._by_names(val_src, val),
                        "test": self._by_names(t if t is not None else s, test)}
         for name, ids in self.split_subject_names.items():
             log.info("%s: %d samples from subjects %s", name, len(self.splits[name]), ids)
