@@ -1,8 +1,10 @@
 """Speed of nodgaze.synth.eyes: 36x60 real_like samples per second on all cores (make bench).
 
 Writes outputs/bench/eyes.json: samples_per_s (all cores, wall clock, images + labels + landmarks, cache off),
-the single-process time per sample split into geometry / render / effects, the machine's load average before
-the run (the machine is shared: read the number with it), and the settings.
+the CPU seconds the run used (parent + pool workers) and what they give on idle cores
+(``samples_per_s_cpu_bound`` = cores / CPU seconds per sample), the single-process CPU time per sample
+split into geometry / render / effects, the machine's load average around the run (the machine is
+shared: read the wall-clock number with it), and the settings. BENCH_EYES_SAMPLES sets the size (3000).
 """
 
 from __future__ import annotations
@@ -34,34 +36,45 @@ def _single_process_breakdown(n: int = 200) -> dict:
     for p in plan["params"][:10]:
         r.render(p)
     t_geo = t_ren = t_eff = 0.0
+    # CPU time of this thread: on a shared machine wall time measures the neighbours too.
+    clock = time.thread_time
     for i, p in enumerate(plan["params"]):
-        t0 = time.perf_counter()
+        t0 = clock()
         g = r.geometry(p)
-        t1 = time.perf_counter()
+        t1 = clock()
         img = r.render(p, geometry=g).image
-        t2 = time.perf_counter()
+        t2 = clock()
         apply_effects(cv2.cvtColor(img, cv2.COLOR_RGB2GRAY), eff, np.random.default_rng(i))
-        t3 = time.perf_counter()
+        t3 = clock()
         t_geo, t_ren, t_eff = t_geo + t1 - t0, t_ren + t2 - t1, t_eff + t3 - t2
-    return {"single_geometry_ms": 1e3 * t_geo / n, "single_render_ms": 1e3 * t_ren / n,
-            "single_effects_ms": 1e3 * t_eff / n, "single_total_ms": 1e3 * (t_geo + t_ren + t_eff) / n,
-            "single_samples_per_s": n / (t_geo + t_ren + t_eff)}
+    return {"single_cpu_geometry_ms": 1e3 * t_geo / n, "single_cpu_render_ms": 1e3 * t_ren / n,
+            "single_cpu_effects_ms": 1e3 * t_eff / n, "single_cpu_total_ms": 1e3 * (t_geo + t_ren + t_eff) / n}
 
 
 def main() -> dict:
+    import cv2
+    from threadpoolctl import threadpool_limits
+
     from nodgaze.synth.eyes import render_samples
     from nodgaze.synth.eyes.assets import load_assets
 
+    cv2.setNumThreads(1)   # as in the pool workers
+    threadpool_limits(1)
     load_assets()  # read once in the parent; the forked workers inherit it
     workers = os.cpu_count() or 1
     load_before = os.getloadavg()
     spp = max(1, NUM_SAMPLES // 12)
+    c0 = os.times()
     t0 = time.perf_counter()
     s = render_samples(domain="real_like", num_subjects=12, samples_per_subject=spp, seed=123, cache=False,
                        num_workers=workers)
     wall = time.perf_counter() - t0
+    c1 = os.times()
+    cpu = (c1.user - c0.user) + (c1.system - c0.system) + (c1.children_user - c0.children_user) + (
+        c1.children_system - c0.children_system)
     n = len(s.samples)
     out = {"samples_per_s": n / wall, "num_samples": n, "wall_s": wall, "num_workers": workers,
+           "cpu_s": cpu, "cpu_ms_per_sample": 1e3 * cpu / n, "samples_per_s_cpu_bound": workers * n / cpu,
            "cpu_count": os.cpu_count(), "image_hw": list(s.samples.image_shape), "supersample": 2,
            "domain": "real_like", "load_avg_before_1min": load_before[0], "load_avg_after_1min": os.getloadavg()[0],
            "command": "make bench ARGS=eyes  (= .venv/bin/python benchmarks/run.py eyes)"}

@@ -63,6 +63,7 @@ DEFAULT_EFFECTS = {
 }
 CACHE_VERSION = "eyes-v2"
 CHUNK = 128
+RENDER_BATCH = 32
 NUM_LM = NUM_MARGIN + NUM_CARUNCLE + NUM_LIMBUS
 
 
@@ -254,6 +255,7 @@ def _render_chunk(job):
     full = np.zeros((n, NUM_LM, 2), np.float32)
     import cv2
 
+    geoms, boxes = [], []
     for i, p in enumerate(params):
         g = r.geometry(p)
         box = groups_box[i] if groups_box is not None else r.crop_box(g.full_landmarks_2d, p.crop_jitter)
@@ -263,11 +265,16 @@ def _render_chunk(job):
         lm3[i] = g.landmarks_3d
         iris3[i] = g.landmarks_3d[NUM_MARGIN + NUM_CARUNCLE:].mean(axis=0)
         full[i] = g.full_landmarks_2d
-        if images:
-            img = r.render(p, box=box, geometry=g).image
-            if not color:
-                img = cv2.cvtColor(img, cv2.COLOR_RGB2GRAY)
-            out_img[i] = apply_effects(img, effects, np.random.default_rng(int(seeds[i])))
+        geoms.append(g)
+        boxes.append(box)
+    if images:
+        # Batches of a fixed size inside a fixed-size chunk: the pixels never depend on the worker count.
+        for s in range(0, n, RENDER_BATCH):
+            sl = slice(s, s + RENDER_BATCH)
+            for j, img in enumerate(r.render_batch(params[sl], geoms[sl], boxes[sl]), start=s):
+                if not color:
+                    img = cv2.cvtColor(img, cv2.COLOR_RGB2GRAY)
+                out_img[j] = apply_effects(img, effects, np.random.default_rng(int(seeds[j])))
     return out_img, lm, iris, lm3, iris3, full
 
 

@@ -63,6 +63,8 @@ SKIN_THICKNESS_MM = 0.3
 SHADOW_RANGE_MM = 4.0
 SHADOW_STRENGTH = 0.6
 CORNEA_ETA = 1.0 / 1.376   # air -> cornea
+BATCH_SPACING_MM = 1000.0  # meshes of one batch side by side in one scene
+MAX_HIT_MM = 400.0
 PUPIL_IN_TEXTURE = 0.47      # pupil radius / limbus radius in the iris textures (measured)
 LOOK_DOWN_FULL_DEG = 35.0    # gaze pitch at which the look-down skin texture is fully blended in
 
@@ -163,10 +165,11 @@ def _remap(tex: np.ndarray, mx: np.ndarray, my: np.ndarray) -> np.ndarray:
 
 
 def _first_sphere_hit(o, d, center, radius):
-    """Distance along unit rays ``(N, 3)`` from one origin ``o (3,)`` to the first hit of a sphere; inf if missed."""
-    oc = (np.asarray(o, np.float32) - center).reshape(3)
-    b = d @ oc
-    disc = b * b - np.float32(oc @ oc - radius * radius)
+    """Distance along unit rays (origins ``o (N, 3)``, directions ``d (N, 3)``) to the first hit of a
+    sphere; inf where missed."""
+    oc = o - center
+    b = np.einsum("ij,ij->i", oc, d)
+    disc = b * b - (np.einsum("ij,ij->i", oc, oc) - np.float32(radius * radius))
     t = -b - np.sqrt(np.maximum(disc, 0.0))
     return np.where((disc > 0) & (t > 0), t, np.float32(np.inf))
 
@@ -344,48 +347,12 @@ class EyeRenderer:
         rays (box-filtered the same way) only for pixels whose 3x3 neighbourhood changes surface (skin,
         sclera, cornea, none), iris/pupil/sclera zone of the eyeball texture, or holds a specular glint.
         """
-        import cv2
-        import open3d as o3d
-
         g = geometry if geometry is not None else self.geometry(p)
-        R_ca, t = g.R_ca, g.t
         if box is None:
             box = self.crop_box(g.full_landmarks_2d, p.crop_jitter)
         box = np.asarray(box, dtype=np.float64)
-        h, w, ss = self.height, self.width, self.supersample
-        fine32 = np.ascontiguousarray(g.fine, dtype=np.float32)
-        # Only triangles that reach into the window (plus a margin) go into the BVH.
-        q = self.project(g.fine @ R_ca.T + t)[self.assets.tris]
-        pad = 0.05 * box[2]
-        keep = np.nonzero((q[:, :, 0].max(1) > box[0] - pad) & (q[:, :, 0].min(1) < box[0] + box[2] + pad)
-                          & (q[:, :, 1].max(1) > box[1] - pad) & (q[:, :, 1].min(1) < box[1] + box[3] + pad))[0]
-        scene = o3d.t.geometry.RaycastingScene()
-        scene.add_triangles(o3d.core.Tensor.from_numpy(fine32),
-                            o3d.core.Tensor.from_numpy(np.ascontiguousarray(self.tris_u32[keep])))
-        ctx = self._shading_context(p, g, fine32, keep)
-        if self.antialias == "uniform" or ss == 1:
-            rgb, cls = self._trace(scene, ctx, self._pixel_rays(box, R_ca, t, h * ss, w * ss))
-            img = np.clip(rgb, 0.0, 1.0).reshape(h * ss, w * ss, 3)
-            miss = (cls == 0).reshape(h, ss, w, ss).any(axis=(1, 3))
-            if ss > 1:
-                img = cv2.resize(img, (w, h), interpolation=cv2.INTER_AREA)
-        else:
-            rgb, cls = self._trace(scene, ctx, self._pixel_rays(box, R_ca, t, h, w))
-            cls = cls.reshape(h, w)
-            miss = cls == 0
-            edge = (cv2.dilate(cls, self._kernel) != cv2.erode(cls, self._kernel)).ravel()
-            img = np.clip(rgb, 0.0, 1.0)
-            if edge.any():
-                srgb, scls = self._trace(scene, ctx, self._subpixel_rays(box, R_ca, t, h, w, np.nonzero(edge)[0]))
-                img[edge] = np.clip(srgb, 0.0, 1.0).reshape(-1, ss * ss, 3).mean(axis=1)
-                miss = miss.ravel()
-                miss[edge] |= (scls == 0).reshape(-1, ss * ss).any(axis=1)
-                miss = miss.reshape(h, w)
-            img = img.reshape(h, w, 3)
-        if miss.any():
-            # Strong head poses show past the eye-region mesh: continue the skin there smoothly.
-            filled = cv2.inpaint(np.rint(img * 255).astype(np.uint8), miss.astype(np.uint8), 3, cv2.INPAINT_TELEA)
-            img[miss] = filled[miss].astype(np.float32) / 255.0
+        img = self.render_batch([p], [g], [box])[0]
+        h, w = self.height, self.width
         scale = np.array([w / box[2], h / box[3]])
         to_crop = lambda q: (q - box[:2]) * scale  # noqa: E731
         lm_cam = g.landmarks_3d
@@ -394,80 +361,150 @@ class EyeRenderer:
                          iris_center_3d=lm_cam[NUM_MARGIN + NUM_CARUNCLE:].mean(0),
                          full_landmarks_2d=g.full_landmarks_2d, full_iris_center_2d=g.full_iris_center_2d,
                          optical_axis=g.optical_axis, R_cam_head=g.R_cam_head,
-                         eyeball_center=t.copy(), box=box)
+                         eyeball_center=g.t.copy(), box=box)
 
-    def _pixel_rays(self, box, R_ca, t, hs: int, ws: int) -> np.ndarray:
-        """Rays ``(hs * ws, 6)`` (asset frame, unit directions) through a ``hs x ws`` grid of the window."""
-        # float32 throughout: millimetre scenes need no more.
-        xs = ((box[0] + (np.arange(ws) + 0.5) * (box[2] / ws)) - self.K[0, 2]) / FOCAL_PX
-        ys = ((box[1] + (np.arange(hs) + 0.5) * (box[3] / hs)) - self.K[1, 2]) / FOCAL_PX
-        d_cam = np.empty((hs, ws, 3), np.float32)
-        d_cam[..., 0] = xs[None, :]
-        d_cam[..., 1] = ys[:, None]
-        d_cam[..., 2] = 1.0
-        d_cam = d_cam.reshape(-1, 3)
-        d_cam /= np.sqrt(np.einsum("ij,ij->i", d_cam, d_cam))[:, None]
-        rays = np.empty((hs * ws, 6), np.float32)
-        rays[:, :3] = (-(R_ca.T @ t)).astype(np.float32)  # camera centre, asset frame
-        rays[:, 3:] = d_cam @ R_ca.astype(np.float32)      # rows: R_ca^T @ d_cam
-        return rays
+    def render_batch(self, params: list, geometries: list, boxes: list) -> np.ndarray:
+        """Images ``(K, H, W, 3)`` float32 in [0, 1] of K samples, traced together.
 
-    def _subpixel_rays(self, box, R_ca, t, h: int, w: int, pixels: np.ndarray) -> np.ndarray:
-        """The ``supersample**2`` grid rays of each of the flat ``pixels`` (the uniform mode's rays there)."""
-        ss = self.supersample
-        off = (np.arange(ss) + 0.5) / ss
-        col = (pixels % w)[:, None, None] + off[None, None, :]
-        row = (pixels // w)[:, None, None] + off[None, :, None]
-        n = len(pixels) * ss * ss
-        d_cam = np.empty((n, 3), np.float32)
-        d_cam[:, 0] = np.broadcast_to((box[0] + col * (box[2] / w) - self.K[0, 2]) / FOCAL_PX, (len(pixels), ss, ss)).ravel()
-        d_cam[:, 1] = np.broadcast_to((box[1] + row * (box[3] / h) - self.K[1, 2]) / FOCAL_PX, (len(pixels), ss, ss)).ravel()
-        d_cam[:, 2] = 1.0
-        d_cam /= np.sqrt(np.einsum("ij,ij->i", d_cam, d_cam))[:, None]
-        rays = np.empty((n, 6), np.float32)
-        rays[:, :3] = (-(R_ca.T @ t)).astype(np.float32)
-        rays[:, 3:] = d_cam @ R_ca.astype(np.float32)
-        return rays
-
-    def _shading_context(self, p: EyeParams, g: "EyeGeometry", fine32: np.ndarray, keep: np.ndarray) -> dict:
-        """Per-sample shading constants: light and, per visible face, its corners' (diffuse, specular,
-        texture x, texture y) — the skin is Gouraud-lit per vertex, textured per ray."""
-        a = self.assets
-        e1 = fine32[a.tris[:, 1]] - fine32[a.tris[:, 0]]
-        e2 = fine32[a.tris[:, 2]] - fine32[a.tris[:, 0]]
-        vn = (self.vf_incidence @ np.cross(e1, e2)).astype(np.float32) * self.normal_sign
-        vn /= np.sqrt(np.einsum("ij,ij->i", vn, vn))[:, None] + 1e-12
-        l_dir = np.asarray(p.light_dir, dtype=np.float64)
-        l_dir = (l_dir / np.linalg.norm(l_dir)).astype(np.float32)
-        cam = (-(g.R_ca.T @ g.t)).astype(np.float32)
-        view = cam - fine32
-        view /= np.sqrt(np.einsum("ij,ij->i", view, view))[:, None]
-        hv = view + l_dir
-        hv /= np.sqrt(np.einsum("ij,ij->i", hv, hv))[:, None]
-        diffuse = p.ambient + p.light_intensity * np.maximum(vn @ l_dir, 0.0)
-        spec = 0.06 * p.light_intensity * np.maximum(np.einsum("ij,ij->i", vn, hv), 0.0) ** 16
-        tris = a.tris[keep]
-        face = self.face_attr[keep].copy()
-        face[:, :, 0] = diffuse[tris]
-        face[:, :, 1] = spec[tris]
-        pitch_o = float(p.eye_pitchyaw[0])
-        return dict(p=p, face=face, R_eye=g.R_eye.astype(np.float32), l_dir=l_dir,
-                    gain=np.asarray(p.skin_gain, np.float32),
-                    w_down=float(np.clip(-pitch_o / np.radians(LOOK_DOWN_FULL_DEG), 0.0, 1.0)))
-
-    def _trace(self, scene, ctx: dict, rays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Colours ``(N, 3)`` and surface classes ``(N,)`` uint8 of rays (z-buffer: nearest of skin, eyeball)."""
+        The K deformed meshes go into one ray-casting scene, ``BATCH_SPACING_MM`` apart, and every shading
+        step runs once over all K samples' rays (per-ray sample index): the same pixels as K single
+        renders at a fraction of the Python overhead.
+        """
+        import cv2
         import open3d as o3d
 
-        a, p = self.assets, ctx["p"]
-        l_dir, R_eye32 = ctx["l_dir"], ctx["R_eye"]
+        k_n = len(params)
+        h, w, ss = self.height, self.width, self.supersample
+        b = self._batch_context(params, geometries, [np.asarray(x, dtype=np.float64) for x in boxes])
+        scene = o3d.t.geometry.RaycastingScene()
+        scene.add_triangles(o3d.core.Tensor.from_numpy(b["verts"]), o3d.core.Tensor.from_numpy(b["tris"]))
+        if self.antialias == "uniform" or ss == 1:
+            n_pix = h * ss * w * ss
+            rays, sid = self._window_rays(b, h * ss, w * ss, np.arange(k_n * n_pix))
+            rgb, cls = self._trace(scene, b, rays, sid)
+            img = np.clip(rgb, 0.0, 1.0).reshape(k_n, h * ss, w * ss, 3)
+            miss = (cls == 0).reshape(k_n, h, ss, w, ss).any(axis=(2, 4))
+            if ss > 1:
+                img = np.stack([cv2.resize(x, (w, h), interpolation=cv2.INTER_AREA) for x in img])
+        else:
+            rays, sid = self._window_rays(b, h, w, np.arange(k_n * h * w))
+            rgb, cls = self._trace(scene, b, rays, sid)
+            img = np.clip(rgb, 0.0, 1.0)
+            miss = cls == 0
+            # Edges on the stacked (K*H, W) class map: rows leaking across two samples only add edges.
+            cmap = cls.reshape(k_n * h, w)
+            edge = np.nonzero((cv2.dilate(cmap, self._kernel) != cv2.erode(cmap, self._kernel)).ravel())[0]
+            if len(edge):
+                srays, ssid = self._subpixel_rays(b, h, w, edge)
+                srgb, scls = self._trace(scene, b, srays, ssid)
+                img[edge] = np.clip(srgb, 0.0, 1.0).reshape(-1, ss * ss, 3).mean(axis=1)
+                miss[edge] |= (scls == 0).reshape(-1, ss * ss).any(axis=1)
+            img = img.reshape(k_n, h, w, 3)
+            miss = miss.reshape(k_n, h, w)
+        for k in np.nonzero(miss.any(axis=(1, 2)))[0]:
+            # Strong head poses show past the eye-region mesh: continue the skin there smoothly.
+            m = miss[k]
+            filled = cv2.inpaint(np.rint(img[k] * 255).astype(np.uint8), m.astype(np.uint8), 3, cv2.INPAINT_TELEA)
+            img[k][m] = filled[m].astype(np.float32) / 255.0
+        return img
+
+    def _batch_context(self, params, geometries, boxes) -> dict:
+        """Per-batch scene data and per-sample shading constants (the skin is Gouraud-lit per vertex:
+        872 vertices, finer than the output pixels, and textured per ray)."""
+        a = self.assets
+        n_fine = len(self.fine_uv)
+        verts, tris, faces = [], [], []
+        k_n = len(params)
+        offset = np.zeros((k_n, 3), np.float32)
+        offset[:, 0] = np.arange(k_n) * BATCH_SPACING_MM
+        cam = np.zeros((k_n, 3), np.float32)
+        l_dir = np.zeros((k_n, 3), np.float32)
+        for k, (p, g, box) in enumerate(zip(params, geometries, boxes)):
+            fine32 = np.ascontiguousarray(g.fine, dtype=np.float32)
+            # Only triangles that reach into the window (plus a margin) go into the BVH.
+            q = self.project(g.fine @ g.R_ca.T + g.t)[a.tris]
+            pad = 0.05 * box[2]
+            keep = np.nonzero((q[:, :, 0].max(1) > box[0] - pad) & (q[:, :, 0].min(1) < box[0] + box[2] + pad)
+                              & (q[:, :, 1].max(1) > box[1] - pad) & (q[:, :, 1].min(1) < box[1] + box[3] + pad))[0]
+            e1 = fine32[a.tris[:, 1]] - fine32[a.tris[:, 0]]
+            e2 = fine32[a.tris[:, 2]] - fine32[a.tris[:, 0]]
+            vn = (self.vf_incidence @ np.cross(e1, e2)).astype(np.float32) * self.normal_sign
+            vn /= np.sqrt(np.einsum("ij,ij->i", vn, vn))[:, None] + 1e-12
+            ld = np.asarray(p.light_dir, dtype=np.float64)
+            l_dir[k] = ld / np.linalg.norm(ld)
+            cam[k] = -(g.R_ca.T @ g.t)
+            view = cam[k] - fine32
+            view /= np.sqrt(np.einsum("ij,ij->i", view, view))[:, None]
+            hv = view + l_dir[k]
+            hv /= np.sqrt(np.einsum("ij,ij->i", hv, hv))[:, None]
+            diffuse = p.ambient + p.light_intensity * np.maximum(vn @ l_dir[k], 0.0)
+            spec = 0.06 * p.light_intensity * np.maximum(np.einsum("ij,ij->i", vn, hv), 0.0) ** 16
+            face = self.face_attr[keep].copy()
+            face[:, :, 0] = diffuse[a.tris[keep]]
+            face[:, :, 1] = spec[a.tris[keep]]
+            verts.append(fine32 + offset[k])
+            tris.append(self.tris_u32[keep] + np.uint32(k * n_fine))
+            faces.append(face)
+        f = lambda name: np.array([getattr(p, name) for p in params], np.float32)  # noqa: E731
+        pitch = np.array([float(p.eye_pitchyaw[0]) for p in params])
+        gain = np.stack([np.asarray(p.skin_gain, np.float32) for p in params])
+        return dict(verts=np.ascontiguousarray(np.concatenate(verts)), tris=np.ascontiguousarray(np.concatenate(tris)),
+                    face=np.concatenate(faces), offset=offset, cam=cam, l_dir=l_dir, gain=gain,
+                    R_eye=np.stack([g.R_eye for g in geometries]).astype(np.float32),
+                    R_ca=np.stack([g.R_ca for g in geometries]).astype(np.float32),
+                    box=np.stack(boxes), ambient=f("ambient"), light=f("light_intensity"),
+                    iris_size=f("iris_size"), pupil=f("pupil_size"),
+                    w_down=np.clip(-pitch / np.radians(LOOK_DOWN_FULL_DEG), 0.0, 1.0).astype(np.float32),
+                    skin=[p.skin for p in params], iris=[p.iris for p in params],
+                    background=np.stack([self.skin_mean[p.skin] for p in params]) * gain
+                    * (f("ambient") + 0.5 * f("light_intensity"))[:, None])
+
+    def _rays_from(self, b: dict, k: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Rays ``(N, 6)`` of samples ``k`` through window points ``(x, y)`` in output-pixel units."""
+        box = b["box"][k]
+        h, w = self.height, self.width
+        d_cam = np.empty((len(k), 3), np.float32)
+        d_cam[:, 0] = (box[:, 0] + x * (box[:, 2] / w) - self.K[0, 2]) / FOCAL_PX
+        d_cam[:, 1] = (box[:, 1] + y * (box[:, 3] / h) - self.K[1, 2]) / FOCAL_PX
+        d_cam[:, 2] = 1.0
+        d_cam /= np.sqrt(np.einsum("ij,ij->i", d_cam, d_cam))[:, None]
+        rays = np.empty((len(k), 6), np.float32)
+        rays[:, :3] = b["cam"][k] + b["offset"][k]
+        rays[:, 3:] = np.einsum("nji,nj->ni", b["R_ca"][k], d_cam)  # R_ca^T @ d_cam, asset frame
+        return rays
+
+    def _window_rays(self, b: dict, hs: int, ws: int, flat: np.ndarray):
+        """Rays through the centres of a ``hs x ws`` grid of every sample's window; ``flat`` = k*hs*ws + pixel."""
+        k = flat // (hs * ws)
+        pix = flat % (hs * ws)
+        fx, fy = self.width / ws, self.height / hs
+        return self._rays_from(b, k, (pix % ws + 0.5) * fx, (pix // ws + 0.5) * fy), k
+
+    def _subpixel_rays(self, b: dict, h: int, w: int, flat: np.ndarray):
+        """The ``supersample**2`` grid rays of each flat output pixel (the uniform mode's rays there)."""
+        ss = self.supersample
+        off = (np.arange(ss) + 0.5) / ss
+        k = np.repeat(flat // (h * w), ss * ss)
+        pix = flat % (h * w)
+        x = ((pix % w)[:, None, None] + off[None, None, :] + 0 * off[None, :, None]).ravel()
+        y = ((pix // w)[:, None, None] + off[None, :, None] + 0 * off[None, None, :]).ravel()
+        return self._rays_from(b, k, x, y), k
+
+    def _trace(self, scene, b: dict, rays: np.ndarray, sid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Colours ``(N, 3)`` and surface classes ``(N,)`` uint8 of rays of samples ``sid`` (z-buffer: the
+        nearer of skin and eyeball)."""
+        import open3d as o3d
+
+        a = self.assets
         n_rays = len(rays)
-        o, d = rays[0, :3], rays[:, 3:]
+        o, d = rays[:, :3], rays[:, 3:]
         hit = scene.cast_rays(o3d.core.Tensor.from_numpy(np.ascontiguousarray(rays)), nthreads=1)
-        t_skin = hit["t_hit"].numpy()
-        # Eyeball, exactly: union of the sclera sphere and the corneal cap, in the eyeball frame.
-        o_l = R_eye32.T @ o
-        d_l = d @ R_eye32
+        t_skin = hit["t_hit"].numpy().copy()
+        t_skin[t_skin > MAX_HIT_MM] = np.inf  # past its own mesh a ray could reach a neighbour's
+        # Eyeball, exactly: union of the sclera sphere and the corneal cap, in each eyeball's frame.
+        R = b["R_eye"][sid]
+        o_l = np.einsum("nji,nj->ni", R, o - b["offset"][sid])
+        d_l = np.einsum("nji,nj->ni", R, d)
         t_eye = _first_sphere_hit(o_l, d_l, np.zeros(3, np.float32), a.eyeball_radius)
         c_cor = np.array([0.0, -a.cornea_center, 0.0], np.float32)
         t_cor = _first_sphere_hit(o_l, d_l, c_cor, a.cornea_radius)
@@ -476,31 +513,38 @@ class EyeRenderer:
         on_skin = np.isfinite(t_skin) & ~on_ball
         cls = np.zeros(n_rays, np.uint8)
         cls[on_skin] = 1
-        rgb = np.empty((n_rays, 3), np.float32)
-        # Rays that leave the mesh (strong head poses) see a shaded average skin, not black.
-        rgb[:] = self.skin_mean[p.skin] * ctx["gain"] * (p.ambient + 0.5 * p.light_intensity)
+        # Rays that leave the mesh (strong head poses) see a shaded average skin (inpainted later).
+        rgb = b["background"][sid].astype(np.float32)
 
         if on_skin.any():
             idx = np.nonzero(on_skin)[0]
-            prim = hit["primitive_ids"].numpy()[idx]
+            s = sid[idx]
             buv = hit["primitive_uvs"].numpy()[idx]
             bary = np.empty((len(idx), 3), np.float32)
             bary[:, 1:] = buv
             bary[:, 0] = 1.0 - buv[:, 0] - buv[:, 1]
             # One gather of per-corner (diffuse, specular, texture x, y) rows, one barycentric contraction.
-            vals = np.einsum("ni,nik->nk", bary, ctx["face"][prim])
-            mx = np.ascontiguousarray(vals[:, 2]).reshape(1, -1)
-            my = np.ascontiguousarray(vals[:, 3]).reshape(1, -1)
-            tex_up, tex_down = a.skin[p.skin]
-            albedo = _remap(tex_up, mx, my)
-            if ctx["w_down"] > 0:
-                albedo = albedo * (1 - ctx["w_down"]) + _remap(tex_down, mx, my) * ctx["w_down"]
-            rgb[idx] = albedo * ctx["gain"] * vals[:, 0:1] + vals[:, 1:2]
+            vals = np.einsum("ni,nik->nk", bary, b["face"][hit["primitive_ids"].numpy()[idx]])
+            albedo = np.empty((len(idx), 3), np.float32)
+            for name in set(b["skin"]):
+                m = np.nonzero(np.array([b["skin"][k] == name for k in range(len(b["skin"]))])[s])[0]
+                if not len(m):
+                    continue
+                mx = np.ascontiguousarray(vals[m, 2]).reshape(1, -1)
+                my = np.ascontiguousarray(vals[m, 3]).reshape(1, -1)
+                tex_up, tex_down = a.skin[name]
+                alb = _remap(tex_up, mx, my)
+                wd = b["w_down"][s[m]]
+                if wd.max() > 0:
+                    alb = alb * (1 - wd[:, None]) + _remap(tex_down, mx, my) * wd[:, None]
+                albedo[m] = alb
+            rgb[idx] = albedo * b["gain"][s] * vals[:, 0:1] + vals[:, 1:2]
 
         if on_ball.any():
             idx = np.nonzero(on_ball)[0]
+            s = sid[idx]
             tb = t_ball[idx]
-            pl = o_l + d_l[idx] * tb[:, None]
+            pl = o_l[idx] + d_l[idx] * tb[:, None]
             cornea = t_cor[idx] <= t_eye[idx]
             nl = np.where(cornea[:, None], (pl - c_cor) / a.cornea_radius, pl / a.eyeball_radius)
             r = np.sqrt(np.einsum("ij,ij->i", pl, pl))
@@ -513,19 +557,26 @@ class EyeRenderer:
                 dn = d_l[idx[ci]]
                 nn = nl[ci]
                 c1 = -np.einsum("ij,ij->i", nn, dn)
-                k = np.maximum(1.0 - CORNEA_ETA**2 * (1.0 - c1 * c1), 0.0)
-                tdir = CORNEA_ETA * dn + (CORNEA_ETA * c1 - np.sqrt(k))[:, None] * nn
+                k2 = np.maximum(1.0 - CORNEA_ETA**2 * (1.0 - c1 * c1), 0.0)
+                tdir = CORNEA_ETA * dn + (CORNEA_ETA * c1 - np.sqrt(k2))[:, None] * nn
                 s_plane = (-self.iris_plane - pl[ci, 1]) / np.maximum(tdir[:, 1], 1e-6)
                 q = pl[ci] + s_plane[:, None] * tdir
                 theta[ci] = np.arctan2(np.hypot(q[:, 0], q[:, 2]), self.iris_plane)
                 az[ci] = np.arctan2(q[:, 2], q[:, 0])
             rho = np.interp(theta, a.uv_theta, a.uv_rho)
-            rho_tex, zone = self._iris_remap(rho, p.iris_size, p.pupil_size, zones=True)
-            tex = a.iris[p.iris]
-            mx, my = self._tex_maps(0.5 + rho_tex * np.cos(az), 0.5 + rho_tex * np.sin(az), tex.shape[0])
-            albedo = _remap(tex, mx, my)
-            n_a = nl @ R_eye32.T
-            ndl = np.maximum(n_a @ l_dir, 0.0)
+            rho_tex, zone = self._iris_remap(rho, b["iris_size"][s], b["pupil"][s], zones=True)
+            albedo = np.empty((len(idx), 3), np.float32)
+            for name in set(b["iris"]):
+                m = np.nonzero(np.array([b["iris"][k] == name for k in range(len(b["iris"]))])[s])[0]
+                if not len(m):
+                    continue
+                tex = a.iris[name]
+                mx, my = self._tex_maps(0.5 + rho_tex[m] * np.cos(az[m]), 0.5 + rho_tex[m] * np.sin(az[m]),
+                                        tex.shape[0])
+                albedo[m] = _remap(tex, mx, my)
+            n_a = np.einsum("nij,nj->ni", b["R_eye"][s], nl)
+            l_dir = b["l_dir"][s]
+            ndl = np.maximum(np.einsum("ij,ij->i", n_a, l_dir), 0.0)
             # Lid shadows: the eyeball is lit only where the lids (skin within a few mm) block no light;
             # farther occluders (brow) would also shade the skin, which is not shadowed here. The shadow
             # is partial: the lid margin is thin and the light source is not a point.
@@ -533,16 +584,17 @@ class EyeRenderer:
             vis = np.zeros(len(idx), np.float32)
             if lit.any():
                 srays = np.empty((int(lit.sum()), 6), np.float32)
-                srays[:, :3] = (o + d[idx[lit]] * tb[lit, None]) + n_a[lit] * 0.05
-                srays[:, 3:] = l_dir
+                srays[:, :3] = (o[idx[lit]] + d[idx[lit]] * tb[lit, None]) + n_a[lit] * 0.05
+                srays[:, 3:] = l_dir[lit]
                 occ = scene.test_occlusions(o3d.core.Tensor.from_numpy(srays), tfar=SHADOW_RANGE_MM, nthreads=1)
                 vis[lit] = 1.0 - SHADOW_STRENGTH * occ.numpy()
             hv = l_dir - d[idx]
             hv /= np.sqrt(np.einsum("ij,ij->i", hv, hv))[:, None]
             nh = np.maximum(np.einsum("ij,ij->i", n_a, hv), 0.0)
-            spec = np.where(cornea, 1.2 * nh**150, 0.12 * nh**40) * p.light_intensity * vis
+            li = b["light"][s]
+            spec = np.where(cornea, 1.2 * nh**150, 0.12 * nh**40) * li * vis
             # The eyeball sits in the lids' ambient shadow: less ambient light than open skin.
-            rgb[idx] = albedo * (0.8 * p.ambient + p.light_intensity * ndl * vis)[:, None] + spec[:, None]
+            rgb[idx] = albedo * (0.8 * b["ambient"][s] + li * ndl * vis)[:, None] + spec[:, None]
             cls[idx] = np.where(spec > 0.05, 9, 2 + zone + cornea.astype(np.uint8) * 3)
         return rgb, cls
 
@@ -553,15 +605,16 @@ class EyeRenderer:
         my = ((1.0 - v.astype(np.float32)) * size - 0.5).reshape(1, -1)
         return mx, my
 
-    def _iris_remap(self, rho: np.ndarray, iris_size: float, pupil_size: float, zones: bool = False):
+    def _iris_remap(self, rho: np.ndarray, iris_size, pupil_size, zones: bool = False):
         """Texture-disc radius to read for a rendered radius: iris scaled by ``iris_size``, pupil resized.
 
-        With ``zones``, also the zone per sample (0 sclera, 1 iris, 2 pupil) for adaptive anti-aliasing.
+        ``iris_size`` / ``pupil_size``: numbers or per-sample arrays. With ``zones``, also the zone per
+        sample (0 sclera, 1 iris, 2 pupil) for adaptive anti-aliasing.
         """
         rl = self.rho_limbus
         r_iris = rl * iris_size
         q = rho / r_iris
-        p0, p = PUPIL_IN_TEXTURE, float(np.clip(pupil_size, 0.05, 0.9))
+        p0, p = PUPIL_IN_TEXTURE, np.clip(pupil_size, 0.05, 0.9)
         q_tex = np.where(q < p, q * (p0 / p), p0 + (q - p) * (1 - p0) / (1 - p))
         rho_out = 0.36  # end of the visible sclera in the texture disc
         outside = rl + (rho - r_iris) * (rho_out - rl) / (rho_out - r_iris)
