@@ -182,3 +182,15 @@ def test_headpose_imports_no_torch():
     code = ("import sys, nodgaze.headpose.tracker, nodgaze.headpose.render; "
             "sys.exit(1 if 'torch' in sys.modules else 0)")
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
+
+
+def test_correction_runs_on_its_own_schedule(sequence, monkeypatch):
+    """The correction period (frames) is independent of the fusion schedule (every frame, then every 5th)."""
+    cfg = {**SMALL, "variant": "headfusion", "use_fitting": False,
+           "schedule": {"fuse_all_until": 6, "fuse_every": 5, "correction_every": 4}}
+    calls = []
+    with build_tracker(cfg) as tr:
+        monkeypatch.setattr(tr, "_correct_bias", lambda K, W, H: calls.append(tr._n_frames))
+        tr.volume.cfg = type(tr.volume.cfg)(**{**tr.volume.cfg.__dict__, "min_weight": 1.0})
+        tr.run(RGBDSequence("s", sequence.frames[:17]))
+    assert calls == [4, 8, 12, 16]

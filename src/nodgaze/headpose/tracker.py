@@ -326,24 +326,25 @@ class HeadFusionTracker:
 
     # ---------------------------------------------------------------- reconstruction
     def _reconstruct(self, depth, K, dm) -> None:
+        """Fusion on the §3.5.2 schedule, meshing and head-model resampling after each fusion, and the
+        bias correction every ``correction_every`` tracked frames (independent of the fusion schedule)."""
         sc = self.cfg.schedule
         n = self._n_recon
         self._n_recon += 1
-        if not (n < sc.fuse_all_until or n % sc.fuse_every == 0):
-            return
-        R_map = self.R @ self.C_R  # volumetric mapping = pose composed with the correction (§3.5.4)
-        t_map = self.R @ self.C_t + self.t
-        self.volume.fuse(depth, K, R_map, t_map)
-        mesh = self.volume.mesh()
-        if mesh is not None:
-            self._rec_mesh = mesh
-            n_r = int(round(self.cfg.eta * len(self.fm.subset)))
-            if n_r > 0:
-                pick = self.rng.choice(len(mesh.vertices), size=min(n_r, len(mesh.vertices)), replace=False)
-                self._rec_points, self._rec_normals = mesh.vertices[pick], mesh.normals[pick]
-            if (self.flags["use_correction"] and not self.flags["fhm"] and self._n_frames >= sc.correction_every
-                    and self._n_frames % sc.correction_every == 0):
-                self._correct_bias(K, dm.W, dm.H)
+        if n < sc.fuse_all_until or n % sc.fuse_every == 0:
+            R_map = self.R @ self.C_R  # volumetric mapping = pose composed with the correction (§3.5.4)
+            t_map = self.R @ self.C_t + self.t
+            self.volume.fuse(depth, K, R_map, t_map)
+            mesh = self.volume.mesh()
+            if mesh is not None:
+                self._rec_mesh = mesh
+                n_r = int(round(self.cfg.eta * len(self.fm.subset)))
+                if n_r > 0:
+                    pick = self.rng.choice(len(mesh.vertices), size=min(n_r, len(mesh.vertices)), replace=False)
+                    self._rec_points, self._rec_normals = mesh.vertices[pick], mesh.normals[pick]
+        if (self.flags["use_correction"] and not self.flags["fhm"] and self._rec_mesh is not None
+                and self._n_frames % sc.correction_every == 0):
+            self._correct_bias(K, dm.W, dm.H)
 
     def _correct_bias(self, K, W, H) -> None:
         """§3.5.4: render **r** into the camera with its volumetric mapping, ICP the 3DMM to that depth
