@@ -276,6 +276,9 @@ class HeadFusionTracker:
                     R0, t0_ = coarse
         clock = _Clock()
         res = icp_point_to_plane(P, N, dm, R0, t0_, self.cfg.icp)
+        if status == "tracked" and R0 is not self.R and is_tracking_failure(res, self.cfg.icp.failure_ratio):
+            # a wrong KLT prediction (ours): retry from the previous pose before declaring the track lost
+            res = icp_point_to_plane(P, N, dm, self.R, self.t, self.cfg.icp)
         clock.stop(timings, "icp")
         self._prev_gray = gray_klt
         if is_tracking_failure(res, self.cfg.icp.failure_ratio) or not np.all(np.isfinite(res.t)):
