@@ -164,6 +164,20 @@ def _remap(tex: np.ndarray, mx: np.ndarray, my: np.ndarray) -> np.ndarray:
     return out.reshape(-1, tex.shape[2])[:n]
 
 
+def _rot_rows(R: np.ndarray, k: np.ndarray, v: np.ndarray, transpose: bool = False) -> np.ndarray:
+    """``R[k[n]] @ v[n]`` (or ``R[k[n]].T @ v[n]``) for rows ``v (N, 3)``, per-sample matrices ``R (K, 3, 3)``.
+
+    Nine column products instead of a batched einsum: several times faster at these sizes.
+    """
+    Rk = R[k]
+    if transpose:
+        Rk = Rk.transpose(0, 2, 1)
+    out = np.empty_like(v)
+    for i in range(3):
+        out[:, i] = Rk[:, i, 0] * v[:, 0] + Rk[:, i, 1] * v[:, 1] + Rk[:, i, 2] * v[:, 2]
+    return out
+
+
 def _first_sphere_hit(o, d, center, radius):
     """Distance along unit rays (origins ``o (N, 3)``, directions ``d (N, 3)``) to the first hit of a
     sphere; inf where missed."""
@@ -470,7 +484,7 @@ class EyeRenderer:
         d_cam /= np.sqrt(np.einsum("ij,ij->i", d_cam, d_cam))[:, None]
         rays = np.empty((len(k), 6), np.float32)
         rays[:, :3] = b["cam"][k] + b["offset"][k]
-        rays[:, 3:] = np.einsum("nji,nj->ni", b["R_ca"][k], d_cam)  # R_ca^T @ d_cam, asset frame
+        rays[:, 3:] = _rot_rows(b["R_ca"], k, d_cam, transpose=True)  # R_ca^T @ d_cam, asset frame
         return rays
 
     def _window_rays(self, b: dict, hs: int, ws: int, flat: np.ndarray):
@@ -502,9 +516,8 @@ class EyeRenderer:
         t_skin = hit["t_hit"].numpy().copy()
         t_skin[t_skin > MAX_HIT_MM] = np.inf  # past its own mesh a ray could reach a neighbour's
         # Eyeball, exactly: union of the sclera sphere and the corneal cap, in each eyeball's frame.
-        R = b["R_eye"][sid]
-        o_l = np.einsum("nji,nj->ni", R, o - b["offset"][sid])
-        d_l = np.einsum("nji,nj->ni", R, d)
+        o_l = _rot_rows(b["R_eye"], sid, o - b["offset"][sid], transpose=True)
+        d_l = _rot_rows(b["R_eye"], sid, d, transpose=True)
         t_eye = _first_sphere_hit(o_l, d_l, np.zeros(3, np.float32), a.eyeball_radius)
         c_cor = np.array([0.0, -a.cornea_center, 0.0], np.float32)
         t_cor = _first_sphere_hit(o_l, d_l, c_cor, a.cornea_radius)
@@ -574,7 +587,7 @@ class EyeRenderer:
                 mx, my = self._tex_maps(0.5 + rho_tex[m] * np.cos(az[m]), 0.5 + rho_tex[m] * np.sin(az[m]),
                                         tex.shape[0])
                 albedo[m] = _remap(tex, mx, my)
-            n_a = np.einsum("nij,nj->ni", b["R_eye"][s], nl)
+            n_a = _rot_rows(b["R_eye"], s, nl)
             l_dir = b["l_dir"][s]
             ndl = np.maximum(np.einsum("ij,ij->i", n_a, l_dir), 0.0)
             # Lid shadows: the eyeball is lit only where the lids (skin within a few mm) block no light;
