@@ -31,7 +31,7 @@ def loso_metrics(records):
 def test_training_selection_section_4_5_6(records):
     r = records[0]
     n = len(r.pose)
-    y, obvious, _, annotated = frame_labels(0, n, r.gestures)
+    y, obvious, annotated = frame_labels(0, n, r.gestures)
     ok = training_mask(0, n, r.gestures, 7)
     g = next(g for g in r.gestures if g.label == "nod")
     assert not ok[g.start_frame - 7:g.start_frame + 8].any() and not ok[g.end_frame - 7:g.end_frame + 8].any()

@@ -109,3 +109,14 @@ def test_untracked_stretch_never_detected(folder):
     seq.R[~seq.tracked], seq.t[~seq.tracked] = np.nan, np.nan
     pred = det.predict(seq)
     assert not pred[~seq.tracked].any()
+
+
+def test_apply_trains_from_folder(compose_cfg, tmp_path, folder):
+    a, d = _run(compose_cfg, tmp_path, ["experiment=nod_apply", f"nod.train_root={folder}",
+                                        f"nod.input={folder / 'p01.pose.csv'}", "nod.grid.rbf.C=[1.0]",
+                                        "nod.grid.rbf.gamma=[0.01]", "nod.max_pos=300"], "apply_train")
+    from nodgaze.core.pose_csv import read_gestures_csv
+
+    events = read_gestures_csv(d / "p01.gestures.csv")
+    assert len(events) == a["n_detected_nods"] + a["n_detected_shakes"] >= 1
+    assert (d / "nod_model.joblib").exists()

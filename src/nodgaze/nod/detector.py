@@ -37,10 +37,9 @@ DEFAULT_GRID = {"linear": {"C": [0.01, 0.1, 1.0]}, "rbf": {"C": [1.0, 10.0], "ga
 def frame_labels(first_frame: int, n: int, gestures, classes=("nod",)):
     """Per-frame targets from annotations (SPEC §8 intervals, end inclusive).
 
-    Returns ``(y (N,) int, obvious (N,) bool, transition (N,) bool, annotated (N,) bool)``: ``y`` is
-    ``1 + classes.index(label)`` inside a gesture of a listed class and 0 elsewhere; ``obvious`` marks
-    frames of obvious gestures; ``transition`` the 7-frame zones around onsets/offsets (filled later by
-    :func:`training_mask`); ``annotated`` any gesture of any label.
+    Returns ``(y (N,) int, obvious (N,) bool, annotated (N,) bool)``: ``y`` is ``1 + classes.index(label)``
+    inside a gesture of a listed class and 0 elsewhere; ``obvious`` marks frames of obvious gestures of a
+    listed class; ``annotated`` any gesture of any label (the transition zones: :func:`training_mask`).
     """
     y = np.zeros(n, dtype=np.int64)
     obvious = np.zeros(n, dtype=bool)
@@ -54,7 +53,7 @@ def frame_labels(first_frame: int, n: int, gestures, classes=("nod",)):
             y[s:e + 1] = 1 + classes.index(g.label)
             if g.strength == "obvious":
                 obvious[s:e + 1] = True
-    return y, obvious, np.zeros(n, dtype=bool), annotated
+    return y, obvious, annotated
 
 
 def training_mask(first_frame: int, n: int, gestures, transition: int = 7) -> np.ndarray:
@@ -121,7 +120,7 @@ class NodDetector(BaseEstimator, ClassifierMixin):
         pos_X, pos_y, pos_g, neg_X, neg_g = [], [], [], [], []
         for i, (b, seq, ges) in enumerate(zip(banks, sequences, gestures)):
             n = len(b.X)
-            y, obvious, _, annotated = frame_labels(int(seq.frame[0]), n, ges, classes)
+            y, obvious, annotated = frame_labels(int(seq.frame[0]), n, ges, classes)
             ok = b.valid & training_mask(int(seq.frame[0]), n, ges, self.transition)
             pos = ok & (y > 0) & obvious
             neg = ok & ~annotated

@@ -161,7 +161,7 @@ def _truth(rec: Record, label: str):
     f0 = int(rec.pose.frame[0])
     gt = np.array([(g.start_frame - f0, g.end_frame - f0) for g in rec.gestures if g.label == label],
                   dtype=np.int64).reshape(-1, 2)
-    y, _, _, _ = frame_labels(f0, n, rec.gestures, (label,))
+    y, _, _ = frame_labels(f0, n, rec.gestures, (label,))
     return gt, y > 0
 
 
