@@ -205,7 +205,8 @@ class EyeRenderer:
         self.supersample = int(supersample)
         self.eye_width_frac = float(eye_width_frac)
         self.K = np.array([[FOCAL_PX, 0.0, FULL_HW[1] / 2.0], [0.0, FOCAL_PX, FULL_HW[0] / 2.0], [0, 0, 1.0]])
-        self._kernel = np.ones((3, 3), np.uint8)
+        # 4-neighbourhood: every class change between two pixels is seen by both of them.
+        self._kernel = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], np.uint8)
         self._precompute()
 
     # -- precomputation --------------------------------------------------------------------------
@@ -358,7 +359,7 @@ class EyeRenderer:
 
         ``antialias="uniform"``: ``supersample`` x ``supersample`` rays per pixel, box-filtered with
         ``cv2.INTER_AREA``. ``"adaptive"``: one ray per pixel, then the same ``supersample`` x ``supersample``
-        rays (box-filtered the same way) only for pixels whose 3x3 neighbourhood changes surface (skin,
+        rays (box-filtered the same way) only for pixels whose 4-neighbourhood changes surface (skin,
         sclera, cornea, none), iris/pupil/sclera zone of the eyeball texture, or holds a specular glint.
         """
         g = geometry if geometry is not None else self.geometry(p)
