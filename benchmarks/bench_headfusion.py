@@ -19,7 +19,8 @@ trajectory, textured, in front of a static background plane (``nodgaze.headpose.
   projective point-to-plane ICP and by ``o3d.pipelines.registration.registration_icp`` point-to-plane
   (target: the frame's face points with normals estimated beforehand, not timed; source: the subset
   points facing the camera at the initial pose; max correspondence distance 40 mm as our weights' cut).
-- BLAS runs with one thread (threadpoolctl) for the whole benchmark.
+- BLAS runs with one thread (threadpoolctl) for the whole benchmark. ``*_cpu_ms_median`` of the side by
+  side comparisons are process CPU times (all threads, so Open3D's OpenMP workers count).
 - ``tsdf_fuse_ms_median`` / ``open3d_tsdf_fuse_ms_median``: our eq. 3.10-3.13 fusion vs Open3D's
   ``UniformTSDFVolume.integrate`` (a 28 cm cube, 128^3, same truncation) on the same frames.
 """
@@ -89,7 +90,7 @@ def bench_icp(fm, seq):
     rng = np.random.default_rng(0)
     P, N = fm.mean[fm.subset], fm.normals()[fm.subset]
     K = seq.frames[0].K
-    ours_ms, o3d_ms, ours_err, o3d_err, ours_mm, o3d_mm = [], [], [], [], [], []
+    ours_ms, o3d_ms, ours_err, o3d_err, ours_mm, o3d_mm, ours_cpu, o3d_cpu = [], [], [], [], [], [], [], []
     for k in range(N_ICP):
         f = seq.frames[(k * 3) % len(seq)]
         R, t = seq.gt_R[f.index], seq.gt_t[f.index]
@@ -99,9 +100,10 @@ def bench_icp(fm, seq):
         R0 = rodrigues_to_rotation_matrix(axis * np.radians(3.0)) @ R
         t0 = t + 10.0 * d / np.linalg.norm(d)
         dm = DepthMap(f.depth, K)
-        a = time.perf_counter()
+        a, c = time.perf_counter(), time.process_time()
         res = icp_point_to_plane(P, N, dm, R0, t0, ICPConfig(max_iterations=30))
         ours_ms.append((time.perf_counter() - a) * 1e3)
+        ours_cpu.append((time.process_time() - c) * 1e3)
         ours_err.append(relative_rotation_angle_deg(res.R, R))
         ours_mm.append(np.linalg.norm(res.t - t))
 
@@ -117,11 +119,12 @@ def bench_icp(fm, seq):
         source.normals = o3d.utility.Vector3dVector(N[front])
         T0 = np.eye(4)
         T0[:3, :3], T0[:3, 3] = R0, t0
-        a = time.perf_counter()
+        a, c = time.perf_counter(), time.process_time()
         reg = o3d.pipelines.registration.registration_icp(
             source, target, 40.0, T0, o3d.pipelines.registration.TransformationEstimationPointToPlane(),
             o3d.pipelines.registration.ICPConvergenceCriteria(max_iteration=30))
         o3d_ms.append((time.perf_counter() - a) * 1e3)
+        o3d_cpu.append((time.process_time() - c) * 1e3)
         T = np.asarray(reg.transformation)
         o3d_err.append(relative_rotation_angle_deg(T[:3, :3], R))
         o3d_mm.append(np.linalg.norm(T[:3, 3] - t))
@@ -129,6 +132,7 @@ def bench_icp(fm, seq):
         "icp_ms_median": float(np.median(ours_ms)), "open3d_icp_ms_median": float(np.median(o3d_ms)),
         "icp_error_deg": float(np.median(ours_err)), "open3d_icp_error_deg": float(np.median(o3d_err)),
         "icp_error_mm": float(np.median(ours_mm)), "open3d_icp_error_mm": float(np.median(o3d_mm)),
+        "icp_cpu_ms_median": float(np.median(ours_cpu)), "open3d_icp_cpu_ms_median": float(np.median(o3d_cpu)),
         "icp_cases": N_ICP, "icp_model_points": int(len(P)),
     }
 
@@ -138,29 +142,33 @@ def bench_tsdf(seq):
 
     vol = TSDFVolume()
     K = seq.frames[0].K
-    ours, theirs, mesh_ms = [], [], []
+    ours, theirs, mesh_ms, ours_cpu, theirs_cpu = [], [], [], [], []
     ov = o3d.pipelines.integration.UniformTSDFVolume(
         length=280.0, resolution=128, sdf_trunc=vol.cfg.tau_mm,
         color_type=o3d.pipelines.integration.TSDFVolumeColorType.NoColor, origin=np.array([-140.0, -130.0, -250.0]))
     intr = o3d.camera.PinholeCameraIntrinsic(W, H, K[0, 0], K[1, 1], K[0, 2], K[1, 2])
     for f in seq.frames[:40]:
         R, t = seq.gt_R[f.index], seq.gt_t[f.index]
-        a = time.perf_counter()
+        a, c = time.perf_counter(), time.process_time()
         vol.fuse(f.depth, K, R, t)
         ours.append((time.perf_counter() - a) * 1e3)
+        ours_cpu.append((time.process_time() - c) * 1e3)
         rgbd = o3d.geometry.RGBDImage.create_from_color_and_depth(
             o3d.geometry.Image(np.ascontiguousarray(f.rgb)), o3d.geometry.Image(f.depth), depth_scale=1.0,
             depth_trunc=5000.0, convert_rgb_to_intensity=False)
         T = np.eye(4)
         T[:3, :3], T[:3, 3] = R, t
-        a = time.perf_counter()
+        a, c = time.perf_counter(), time.process_time()
         ov.integrate(rgbd, intr, T)
         theirs.append((time.perf_counter() - a) * 1e3)
+        theirs_cpu.append((time.process_time() - c) * 1e3)  # all threads (Open3D may use OpenMP)
     for _ in range(5):
         a = time.perf_counter()
         vol.mesh()
         mesh_ms.append((time.perf_counter() - a) * 1e3)
     return {"tsdf_fuse_ms_median": float(np.median(ours)), "open3d_tsdf_fuse_ms_median": float(np.median(theirs)),
+            "tsdf_fuse_cpu_ms_median": float(np.median(ours_cpu)),
+            "open3d_tsdf_fuse_cpu_ms_median": float(np.median(theirs_cpu)),
             "marching_cubes_ms_median": float(np.median(mesh_ms))}
 
 
