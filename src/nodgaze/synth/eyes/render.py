@@ -434,32 +434,45 @@ class EyeRenderer:
         offset[:, 0] = np.arange(k_n) * BATCH_SPACING_MM
         cam = np.zeros((k_n, 3), np.float32)
         l_dir = np.zeros((k_n, 3), np.float32)
-        for k, (p, g, box) in enumerate(zip(params, geometries, boxes)):
-            fine32 = np.ascontiguousarray(g.fine, dtype=np.float32)
-            # Only triangles that reach into the window (plus a margin) go into the BVH.
-            q = self.project(g.fine @ g.R_ca.T + g.t)[a.tris]
-            pad = 0.05 * box[2]
-            keep = np.nonzero((q[:, :, 0].max(1) > box[0] - pad) & (q[:, :, 0].min(1) < box[0] + box[2] + pad)
-                              & (q[:, :, 1].max(1) > box[1] - pad) & (q[:, :, 1].min(1) < box[1] + box[3] + pad))[0]
-            e1 = fine32[a.tris[:, 1]] - fine32[a.tris[:, 0]]
-            e2 = fine32[a.tris[:, 2]] - fine32[a.tris[:, 0]]
-            vn = (self.vf_incidence @ np.cross(e1, e2)).astype(np.float32) * self.normal_sign
-            vn /= np.sqrt(np.einsum("ij,ij->i", vn, vn))[:, None] + 1e-12
-            ld = np.asarray(p.light_dir, dtype=np.float64)
-            l_dir[k] = ld / np.linalg.norm(ld)
-            cam[k] = -(g.R_ca.T @ g.t)
-            view = cam[k] - fine32
-            view /= np.sqrt(np.einsum("ij,ij->i", view, view))[:, None]
-            hv = view + l_dir[k]
-            hv /= np.sqrt(np.einsum("ij,ij->i", hv, hv))[:, None]
-            diffuse = p.ambient + p.light_intensity * np.maximum(vn @ l_dir[k], 0.0)
-            spec = 0.06 * p.light_intensity * np.maximum(np.einsum("ij,ij->i", vn, hv), 0.0) ** 16
-            face = self.face_attr[keep].copy()
-            face[:, :, 0] = diffuse[a.tris[keep]]
-            face[:, :, 1] = spec[a.tris[keep]]
-            verts.append(fine32 + offset[k])
-            tris.append(self.tris_u32[keep] + np.uint32(k * n_fine))
-            faces.append(face)
+        tri = a.tris
+        fine = np.stack([g.fine for g in geometries])                       # (K, V, 3) asset frame
+        R_ca = np.stack([g.R_ca for g in geometries])
+        t = np.stack([g.t for g in geometries])
+        box = np.stack(boxes)
+        # Only triangles that reach into the window (plus a margin) go into the BVH.
+        X = np.einsum("kvj,kij->kvi", fine, R_ca) + t[:, None]
+        uv = X[..., :2] / X[..., 2:3] * FOCAL_PX + self.K[:2, 2]
+        q = uv[:, tri]                                                     # (K, F, 3, 2)
+        pad = 0.05 * box[:, 2:3]
+        lo, hi = q.min(axis=2), q.max(axis=2)
+        keep = ((hi[..., 0] > box[:, 0:1] - pad) & (lo[..., 0] < box[:, 0:1] + box[:, 2:3] + pad)
+                & (hi[..., 1] > box[:, 1:2] - pad) & (lo[..., 1] < box[:, 1:2] + box[:, 3:4] + pad))
+        fine32 = fine.astype(np.float32)
+        e1 = fine32[:, tri[:, 1]] - fine32[:, tri[:, 0]]
+        e2 = fine32[:, tri[:, 2]] - fine32[:, tri[:, 0]]
+        fn = np.cross(e1, e2)                                              # (K, F, 3)
+        n_f = len(tri)
+        vn = (self.vf_incidence @ fn.transpose(1, 0, 2).reshape(n_f, -1)).reshape(n_fine, k_n, 3)
+        vn = vn.transpose(1, 0, 2).astype(np.float32) * self.normal_sign
+        vn /= np.sqrt((vn * vn).sum(-1, keepdims=True)) + 1e-12
+        ld = np.stack([np.asarray(p.light_dir, dtype=np.float64) for p in params])
+        l_dir[:] = ld / np.linalg.norm(ld, axis=1, keepdims=True)
+        cam[:] = -np.einsum("kji,kj->ki", R_ca, t)
+        view = cam[:, None] - fine32
+        view /= np.sqrt((view * view).sum(-1, keepdims=True))
+        hv = view + l_dir[:, None]
+        hv /= np.sqrt((hv * hv).sum(-1, keepdims=True))
+        amb = np.array([p.ambient for p in params], np.float32)[:, None]
+        li = np.array([p.light_intensity for p in params], np.float32)[:, None]
+        diffuse = amb + li * np.maximum((vn * l_dir[:, None]).sum(-1), 0.0)   # (K, V)
+        spec = 0.06 * li * np.maximum((vn * hv).sum(-1), 0.0) ** 16
+        kk, ff = np.nonzero(keep)
+        face = self.face_attr[ff].copy()
+        face[:, :, 0] = diffuse[kk[:, None], tri[ff]]
+        face[:, :, 1] = spec[kk[:, None], tri[ff]]
+        verts = [(fine32 + offset[:, None]).reshape(-1, 3)]
+        tris = [self.tris_u32[ff] + (kk * n_fine).astype(np.uint32)[:, None]]
+        faces = [face]
         f = lambda name: np.array([getattr(p, name) for p in params], np.float32)  # noqa: E731
         pitch = np.array([float(p.eye_pitchyaw[0]) for p in params])
         gain = np.stack([np.asarray(p.skin_gain, np.float32) for p in params])
