@@ -25,7 +25,7 @@ def test_train_writes_metrics_and_tensorboard(tmp_path):
     m = json.loads((run_dir / "metrics.json").read_text())
     # a real error on held-out subjects: finite, positive, far below chance for +-30/40 deg labels
     assert 0.0 < m["test/angular_error_deg"] < 60.0
-    assert m["num_test_subjects"] == 1 and m["num_train_subjects"] == 3
+    assert m["num_test_subjects"] == 1 and m["num_train_subjects"] == 3 and m["num_skipped"] == 0
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
     acc = EventAccumulator(str(run_dir / "tensorboard"))

@@ -80,6 +80,8 @@ def fit_and_test(cfg: DictConfig, writer: ResultsWriter) -> dict:
             log.warning("no best checkpoint (fast_dev_run or no validation): testing the current weights")
         trainer.test(model=model, datamodule=datamodule, ckpt_path=ckpt, weights_only=False)
         metrics.update(_float_metrics(trainer.callback_metrics))
+    skipped = [getattr(datamodule, a, None) for a in ("samples", "test_samples")]
+    metrics["num_skipped"] = int(sum(int(x.meta.get("num_skipped", 0)) for x in skipped if x is not None))
     if hasattr(datamodule, "splits"):
         for split, samples in datamodule.splits.items():
             metrics[f"num_{split}_samples"] = len(samples)
