@@ -33,7 +33,7 @@ from nodgaze.core.pose_csv import Gesture, PoseSequence, write_gestures_csv, wri
 from nodgaze.geometry import euler_to_rotation_matrix, rodrigues_to_rotation_matrix, rot_x, rot_y, rot_z
 
 __all__ = ["MotionConfig", "TrackerNoise", "ConversationSequence", "generate_conversation",
-           "generate_dataset", "write_dataset", "cached_dataset"]
+           "motion_config_from_dict", "generate_dataset", "write_dataset", "cached_dataset"]
 
 
 @dataclass
@@ -117,7 +117,8 @@ def _band_noise(rng, n: int, fps: float, lo: float, hi: float) -> np.ndarray:
 
 
 def generate_conversation(cfg: MotionConfig | None = None, seed: int = 0, person: str = "p00") -> ConversationSequence:
-    """One conversation sequence (see the module docstring)."""
+    """One person's conversation: noisy tracked poses + annotated nods/shakes (SPEC §7; thesis §4.5-4.6;
+    behaviours and noise model in the module docstring)."""
     cfg = cfg or MotionConfig()
     rng = np.random.default_rng(seed)
     fps = cfg.fps
@@ -259,13 +260,18 @@ def cached_dataset(cache_dir: str | Path, n_persons: int = 8, cfg: MotionConfig 
     folder = Path(cache_dir) / "nod_synthetic" / key
     done = folder / ".complete"
     if not done.exists():
-        tmp = folder.with_name(folder.name + ".tmp")
+        import os
+        import shutil
+
+        # a private temporary folder, renamed into place: concurrent jobs never see half a dataset
+        tmp = folder.with_name(f"{folder.name}.tmp{os.getpid()}")
         write_dataset(tmp, generate_dataset(n_persons, cfg, seed))
         (tmp / "generator.json").write_text(key_src + "\n")
         (tmp / ".complete").write_text("")
-        if folder.exists():
-            import shutil
-
-            shutil.rmtree(folder)
-        tmp.replace(folder)
+        if folder.exists() and not done.exists():
+            shutil.rmtree(folder, ignore_errors=True)
+        try:
+            tmp.replace(folder)
+        except OSError:  # another job finished first
+            shutil.rmtree(tmp, ignore_errors=True)
     return folder
