@@ -22,6 +22,7 @@ eta: 1.5                  # N_r / N_m, reconstruction samples per 3DMM vertex in
 c: 1.0                    # stiffness factor on gamma_1..3 (thesis sweep 0.001 .. 1000, §3.7.3)
 seed: 0                   # random feature/sample choices
 fitting_synchronous: false  # true: fit in the tracking thread (reproducible; the thesis runs it in a separate thread)
+blas_threads: 1           # BLAS threads while a tracker lives (null = leave as is); small matrices, threads only spin (ours)
 
 detector: dlib            # landmark detector for (re)initialisation: dlib (§3.4.2) | oracle (synthetic landmarks + noise)
 oracle_noise_px: 2.0      # oracle detector's Gaussian pixel noise (ours)

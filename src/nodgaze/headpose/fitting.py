@@ -105,6 +105,28 @@ def _basis_blocks(fm: FaceModel, cfg: FittingConfig):
     return B, np.concatenate(reg)
 
 
+_OPERATORS: dict = {}
+
+
+def _operators(fm: FaceModel, cfg: FittingConfig):
+    """Basis, regulariser diagonal and the symmetry normal equations ``S^T S, S^T s0`` (eq. 3.9's last
+    terms as ``|S c + s0|^2``), cached per face model and basis choice: they do not change between fits."""
+    key = (id(fm), cfg.use_laplacian, cfg.use_expressions, cfg.gamma1, cfg.gamma2, cfg.gamma_exp)
+    hit = _OPERATORS.get(key)
+    if hit is not None and hit[0] is fm:
+        return hit[1:]
+    B_all, reg = _basis_blocks(fm, cfg)
+    C = B_all.shape[2]
+    M = np.array([-1.0, 1.0, 1.0])
+    S = (B_all * M[None, :, None] - B_all[fm.symmetry]).reshape(-1, C)
+    s0 = (fm.mean * M - fm.mean[fm.symmetry]).reshape(-1)
+    out = (B_all, reg, S.T @ S, S.T @ s0)
+    if len(_OPERATORS) > 8:
+        _OPERATORS.clear()
+    _OPERATORS[key] = (fm,) + out
+    return out
+
+
 def _split(c: np.ndarray, fm: FaceModel, cfg: FittingConfig):
     nb, nl = fm.n_shape, fm.n_laplacian if cfg.use_laplacian else 0
     alpha = c[:nb]
@@ -132,18 +154,11 @@ def fit_multi_instance(fm: FaceModel, samples: list, cfg: FittingConfig = Fittin
     docstring). ``vertex_subset``: the vertices of the data term (default ``fm.subset``); ``init``: a
     starting coefficient vector. The symmetry term runs over all vertices."""
     idx = fm.subset if vertex_subset is None else np.asarray(vertex_subset)
-    B_all, reg = _basis_blocks(fm, cfg)
+    B_all, reg, StS, Sts0 = _operators(fm, cfg)
     C = B_all.shape[2]
     c = np.zeros(C) if init is None or len(init) != C else np.asarray(init, dtype=np.float64).copy()
     B = B_all[idx]
     mean = fm.mean
-    if cfg.use_symmetry and cfg.gamma3 > 0:
-        M = np.array([-1.0, 1.0, 1.0])
-        S = (B_all * M[None, :, None] - B_all[fm.symmetry]).reshape(-1, C)  # residual = S c + s0
-        s0 = (mean * M - mean[fm.symmetry]).reshape(-1)
-        StS, Sts0 = S.T @ S, S.T @ s0
-    else:
-        StS, Sts0 = np.zeros((C, C)), np.zeros(C)
     samples = [FitSample(s.depth_map, np.asarray(s.R, float), np.asarray(s.t, float)) for s in samples]
     pose_cfg = ICPConfig(**{**icp_cfg.__dict__, "max_iterations": cfg.pose_iterations})
 

@@ -78,6 +78,7 @@ class TrackerConfig:
     fitting: FittingConfig = FittingConfig()
     tsdf: TSDFConfig = TSDFConfig()
     schedule: ScheduleConfig = ScheduleConfig()
+    blas_threads: int | None = 1  # BLAS threads while the tracker lives (None = leave as is); see HeadFusionTracker
     detector: str = "dlib"  # "dlib" | "oracle"
     oracle_noise_px: float = 2.0
     dlib_upsample: int = 1
@@ -189,6 +190,17 @@ class HeadFusionTracker:
 
     def __init__(self, config: TrackerConfig, face_model: FaceModel, detector: LandmarkDetector):
         self.cfg = config
+        # The tracker's matrices are small (6x6 to 9000x206): multi-threaded BLAS only synchronises, and
+        # on a loaded machine its spinning threads made a 3DMM fit 9x slower (1.75 s vs 0.2 s measured).
+        # Set once here, before the fitting thread starts, and restored by close().
+        self._blas_limit = None
+        if config.blas_threads is not None:
+            try:
+                from threadpoolctl import threadpool_limits
+
+                self._blas_limit = threadpool_limits(limits=int(config.blas_threads), user_api="blas")
+            except ImportError:  # threadpoolctl comes with scikit-learn; without it BLAS is left alone
+                pass
         self.fm = face_model
         self.detector = detector
         self.flags = dict(config.flags)
@@ -416,8 +428,12 @@ class HeadFusionTracker:
                 self._set_shape(fit.vertices)
 
     def close(self) -> None:
+        """Stop the fitting thread and restore the BLAS thread count."""
         if self.worker is not None:
             self.worker.close()
+        if self._blas_limit is not None:
+            self._blas_limit.restore_original_limits()
+            self._blas_limit = None
 
     def __enter__(self):
         return self
