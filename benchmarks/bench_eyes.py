@@ -3,7 +3,7 @@
 Writes outputs/bench/eyes.json: samples_per_s (all cores, wall clock, images + labels + landmarks, cache off),
 the CPU seconds the run used (parent + pool workers) and what they give on idle cores
 (``samples_per_s_cpu_bound`` = cores / CPU seconds per sample), the single-process CPU time per sample
-split into geometry / render / effects, the machine's load average around the run (the machine is
+split into geometry / render (batches of 32, as the workers do) / effects, the machine's load average around the run (the machine is
 shared: read the wall-clock number with it), and the settings. BENCH_EYES_SAMPLES sets the size (3000).
 """
 
@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parents[1]
 NUM_SAMPLES = int(os.environ.get("BENCH_EYES_SAMPLES", "3000"))
 
 
-def _single_process_breakdown(n: int = 200) -> dict:
+def _single_process_breakdown(n: int = 256) -> dict:
     from nodgaze.synth.eyes.dataset import _plan
     from nodgaze.synth.eyes.assets import load_assets
     from nodgaze.synth.eyes.effects import apply_effects, check_effects
@@ -35,18 +35,20 @@ def _single_process_breakdown(n: int = 200) -> dict:
     eff = check_effects(DEFAULT_EFFECTS["real_like"])
     for p in plan["params"][:10]:
         r.render(p)
-    t_geo = t_ren = t_eff = 0.0
     # CPU time of this thread: on a shared machine wall time measures the neighbours too.
     clock = time.thread_time
-    for i, p in enumerate(plan["params"]):
-        t0 = clock()
-        g = r.geometry(p)
-        t1 = clock()
-        img = r.render(p, geometry=g).image
-        t2 = clock()
+    params = plan["params"]
+    t0 = clock()
+    geoms = [r.geometry(p) for p in params]
+    boxes = [r.crop_box(g.full_landmarks_2d, p.crop_jitter) for p, g in zip(params, geoms)]
+    t1 = clock()
+    imgs = np.concatenate([r.render_batch(params[i:i + 32], geoms[i:i + 32], boxes[i:i + 32])
+                           for i in range(0, n, 32)])
+    t2 = clock()
+    for i, img in enumerate(imgs):
         apply_effects(cv2.cvtColor(img, cv2.COLOR_RGB2GRAY), eff, np.random.default_rng(i))
-        t3 = clock()
-        t_geo, t_ren, t_eff = t_geo + t1 - t0, t_ren + t2 - t1, t_eff + t3 - t2
+    t3 = clock()
+    t_geo, t_ren, t_eff = t1 - t0, t2 - t1, t3 - t2
     return {"single_cpu_geometry_ms": 1e3 * t_geo / n, "single_cpu_render_ms": 1e3 * t_ren / n,
             "single_cpu_effects_ms": 1e3 * t_eff / n, "single_cpu_total_ms": 1e3 * (t_geo + t_ren + t_eff) / n}
 

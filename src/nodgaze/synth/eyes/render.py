@@ -167,15 +167,18 @@ def _remap(tex: np.ndarray, mx: np.ndarray, my: np.ndarray) -> np.ndarray:
 def _rot_rows(R: np.ndarray, k: np.ndarray, v: np.ndarray, transpose: bool = False) -> np.ndarray:
     """``R[k[n]] @ v[n]`` (or ``R[k[n]].T @ v[n]``) for rows ``v (N, 3)``, per-sample matrices ``R (K, 3, 3)``.
 
-    Nine column products instead of a batched einsum: several times faster at these sizes.
+    Rays come grouped by sample (``k`` non-decreasing), so one small matrix product per run of equal
+    ``k``; any other order falls back to a gather.
     """
-    Rk = R[k]
-    if transpose:
-        Rk = Rk.transpose(0, 2, 1)
-    out = np.empty_like(v)
-    for i in range(3):
-        out[:, i] = Rk[:, i, 0] * v[:, 0] + Rk[:, i, 1] * v[:, 1] + Rk[:, i, 2] * v[:, 2]
-    return out
+    if len(k) and np.all(k[1:] >= k[:-1]):
+        out = np.empty_like(v)
+        cuts = np.concatenate([[0], np.flatnonzero(np.diff(k)) + 1, [len(k)]])
+        for a, b in zip(cuts[:-1], cuts[1:]):
+            M = R[k[a]]
+            out[a:b] = v[a:b] @ (M if transpose else M.T)
+        return out
+    Rk = R[k].transpose(0, 2, 1) if transpose else R[k]
+    return np.einsum("nij,nj->ni", Rk, v)
 
 
 def _first_sphere_hit(o, d, center, radius):
