@@ -167,3 +167,19 @@ def test_relative_euler_signs():
     R0 = euler_to_rotation_matrix(0.0, 0.0, 0.0)
     ang = relative_euler((R0.T @ R)[None])[0]
     np.testing.assert_allclose(ang, [0.0, 0.2, 0.0], atol=1e-12)  # (roll, pitch, yaw): face turned up
+
+
+def test_causal_features_use_past_frames_only():
+    R, t = nod_about_pivot(n=200)
+    tracked = np.ones(200, dtype=bool)
+    tracked[100:102] = False
+    Rn, tn = R.copy(), t.copy()
+    Rn[~tracked], tn[~tracked] = np.nan, np.nan
+    a = feature_bank(Rn, tn, tracked, m=3, causal=True)
+    # changing the future (frames > 90) does not change the causal features up to frame 90
+    R2, t2 = Rn.copy(), tn.copy()
+    R2[91:] = R2[91:] @ rot_z(0.3)
+    b = feature_bank(R2, t2, tracked, m=3, causal=True)
+    np.testing.assert_array_equal(a.X[:91], b.X[:91])
+    assert not a.valid[100:102].any() and a.valid[102]  # no decision on bridged frames
+    assert not a.valid[:30 + 3].any() and a.valid[33]

@@ -22,7 +22,8 @@ a longer untracked stretch (or the sequence ends) has no features (NaN row, ``va
 stretches never produce detections.
 
 Causal (online) mode puts the window at ``[t - 2ΔT, t]`` (only past frames) and uses a half-Gaussian
-whose peak is on the newest frame.
+whose peak is on the newest frame; it makes no decision on untracked (bridged) frames, whose
+interpolation uses the next tracked frame.
 """
 
 from __future__ import annotations
@@ -287,6 +288,10 @@ def feature_bank(R: np.ndarray, t: np.ndarray, tracked: np.ndarray | None = None
     base = windowed_dft_magnitudes(cam, half_window, sigma, causal).reshape(len(R), -1)
     X = np.concatenate([rot, axis, base], axis=1)
     valid = np.isfinite(X).all(axis=1)
+    if causal:
+        # a bridged frame is interpolated towards the next tracked frame, i.e. from the future: the online
+        # detector makes no decision on it (later frames may use it, the next tracked frame being past)
+        valid &= np.asarray(tracked, dtype=bool)
     X[~valid] = np.nan
     return FeatureBank(X, valid)
 
