@@ -62,6 +62,8 @@ def main() -> dict:
 
     cv2.setNumThreads(1)   # as in the pool workers
     threadpool_limits(1)
+    import open3d  # noqa: F401  (import cost, ~0.5 s once per process, is not per-sample work)
+
     load_assets()  # read once in the parent; the forked workers inherit it
     workers = os.cpu_count() or 1
     load_before = os.getloadavg()

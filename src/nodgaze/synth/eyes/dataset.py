@@ -383,6 +383,8 @@ def render_samples(num_samples: int | None = None, domain: str = "real_like", nu
     else:
         import multiprocessing as mp
 
+        if images:
+            import open3d  # noqa: F401  (imported once here, inherited by the forked workers: ~0.5 s each otherwise)
         ctx = mp.get_context("fork")
         with ctx.Pool(workers, initializer=_worker_init, initargs=init + (True,)) as pool:
             results = pool.map(_render_chunk, jobs, chunksize=1)
