@@ -108,3 +108,16 @@ def test_background_worker(fm, truth):
         assert worker.poll() is None
     finally:
         worker.close()
+
+
+def test_expression_blendshapes_are_recovered(fm):
+    """SFM-EXP: a face with a known expression (happiness = blendshape 3) is fitted with the expression
+    coefficients switched on."""
+    delta = np.zeros(6)
+    delta[3] = 1.0
+    V = fm.shape(delta=delta)
+    samples = _samples(fm, V, [(0, 0), (20, 0)])
+    cfg = FittingConfig(use_expressions=True, use_laplacian=False, schedule=(8.0, 2.0, 1.0, 1.0))
+    res = fit_multi_instance(fm, samples, cfg)
+    assert res.delta[3] > 0.5 and np.abs(np.delete(res.delta, 3)).max() < 0.5 * res.delta[3]
+    assert res.rms_after < 0.5 * res.rms_before

@@ -8,7 +8,9 @@ minimising eq. 3.9:
     sum_j E_j(alpha, beta, R^j, t^j) + gamma_1 |alpha|^2 + gamma_2 |beta|^2
         + gamma_3 sum_k (v_x[k] + v_x[s(k)])^2 + (v_y[k] - v_y[s(k)])^2 + (v_z[k] - v_z[s(k)])^2
 
-with ``E_j`` the robust point-to-plane cost of eq. 3.8 (normal-shooting correspondences and weights of
+(the symmetry term on the identity part; expression coefficients, SFM-EXP only, are regularised by
+``gamma_exp |delta|^2`` alone because the SFM blendshapes are asymmetric captured expressions), with
+``E_j`` the robust point-to-plane cost of eq. 3.8 (normal-shooting correspondences and weights of
 §3.4.1). Gauss-Newton alternates, per iteration, (a) a rigid ICP refinement of every sample pose with the
 current shape and (b) one Gauss-Newton step on the coefficients: with the correspondences and normals
 fixed the residual ``(R n_k)^T (R v_k(c) + t - q)`` is linear in the coefficients, with the Jacobian row
@@ -119,6 +121,10 @@ def _operators(fm: FaceModel, cfg: FittingConfig):
     C = B_all.shape[2]
     M = np.array([-1.0, 1.0, 1.0])
     S = (B_all * M[None, :, None] - B_all[fm.symmetry]).reshape(-1, C)
+    if cfg.use_expressions and fm.n_expression:
+        # the symmetry term constrains the identity (alpha, beta) only: the SFM expression blendshapes are
+        # captured expressions, ~20% asymmetric, and penalising them kept a smile at 0.28 of its value
+        S[:, C - fm.n_expression:] = 0.0
     s0 = (fm.mean * M - fm.mean[fm.symmetry]).reshape(-1)
     out = (B_all, reg, S.T @ S, S.T @ s0)
     if len(_OPERATORS) > 8:
