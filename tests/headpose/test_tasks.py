@@ -39,6 +39,12 @@ def test_headfusion_synthetic_tiny_run_writes_everything(compose_cfg, tmp_path):
 
     table = compare_runs([run])
     assert "| headfusion |" in table
+    from nodgaze.headpose.tasks import compare_plots
+
+    figs = compare_plots([run], tmp_path)
+    assert [p.name for p in figs] == ["compare_error_cdf.png", "compare_error_per_pose_bin.png"]
+    header = (run / f"{seq}.errors.csv").read_text().splitlines()[0]
+    assert header.startswith("frame,tracked,yaw_err_deg") and "pose_deg" in header
 
 
 def test_rgbd_folder_with_a_zero_depth_frame_and_no_gt(compose_cfg, tmp_path):

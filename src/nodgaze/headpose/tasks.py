@@ -35,7 +35,7 @@ from nodgaze.headpose.types import FrameResult, RGBDSequence, Segment
 
 log = logging.getLogger(__name__)
 
-__all__ = ["load_sequences", "headfusion", "igt_task", "compare_runs", "track_sequence"]
+__all__ = ["load_sequences", "headfusion", "igt_task", "compare_runs", "compare_plots", "track_sequence"]
 
 
 # ------------------------------------------------------------------------------------------ data
@@ -92,12 +92,15 @@ def load_sequences(cfg: DictConfig) -> list[RGBDSequence]:
 
 
 # ------------------------------------------------------------------------------------------ outputs
-def _write_errors_csv(path: Path, frames, tracked, err, status) -> None:
+def _write_errors_csv(path: Path, frames, tracked, err, status, pose_deg) -> None:
+    """Per-frame errors; ``pose_deg`` = the GT pose indicator max(|yaw|, |pitch|, |roll|) of Fig. 3.10b."""
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["frame", "tracked", "yaw_err_deg", "pitch_err_deg", "roll_err_deg", "mean_err_deg", "status"])
-        for f, tr, e, s in zip(frames, tracked, err, status):
-            w.writerow([int(f), int(tr)] + [f"{x:.4f}" if np.isfinite(x) else "nan" for x in (*e, np.mean(e))] + [s])
+        w.writerow(["frame", "tracked", "yaw_err_deg", "pitch_err_deg", "roll_err_deg", "mean_err_deg", "pose_deg",
+                    "status"])
+        for f, tr, e, p, s in zip(frames, tracked, err, pose_deg, status):
+            w.writerow([int(f), int(tr)] + [f"{x:.4f}" if np.isfinite(x) else "nan" for x in (*e, np.mean(e), p)]
+                       + [s])
 
 
 def _write_ply(path: Path, vertices: np.ndarray, triangles: np.ndarray) -> bool:
@@ -222,7 +225,7 @@ def track_sequence(seq: RGBDSequence, tracker, out_dir: Path, writer: ResultsWri
             overlay.close()
     flush(n)
     err = M.euler_errors_deg(np.where(tracked[:, None, None], R, np.nan), gt_R)
-    _write_errors_csv(out_dir / f"{seq.name}.errors.csv", frames_idx, tracked, err, status)
+    _write_errors_csv(out_dir / f"{seq.name}.errors.csv", frames_idx, tracked, err, status, M.pose_indicator_deg(gt_R))
     if hasattr(tracker, "wait_for_fitting"):
         tracker.wait_for_fitting()
     rv, rf = tracker.mesh()
@@ -389,13 +392,48 @@ def igt_task(cfg: DictConfig, writer: ResultsWriter) -> dict:
 
 
 # ------------------------------------------------------------------------------------------ comparisons
-def _read_errors(run_dir: Path) -> dict:
+def _read_errors(run_dir: Path, column: str = "mean_err_deg") -> dict:
+    """``{(sequence, frame): value}`` of one column of a run's ``*.errors.csv`` files."""
     out = {}
     for p in sorted(run_dir.glob("*.errors.csv")):
         seq = p.name[: -len(".errors.csv")]
         with open(p) as fh:
             for row in csv.DictReader(fh):
-                out[(seq, int(row["frame"]))] = float(row["mean_err_deg"])
+                if column in row:
+                    out[(seq, int(row["frame"]))] = float(row[column])
+    return out
+
+
+def compare_plots(run_dirs: list[Path], out_dir: Path, label_key: str = "variant") -> list[Path]:
+    """Fig. 3.10a,b,d across runs: error CDF and mean error / lost ratio per 10° pose bin, one curve per
+    run, written as ``out_dir/compare_error_cdf.png`` and ``compare_error_per_pose_bin.png``."""
+    curves, bins = {}, {}
+    for d in run_dirs:
+        mp = Path(d) / "metrics.json"
+        if not mp.is_file():
+            continue
+        m = json.loads(mp.read_text())
+        label = f"eta={m.get('eta')}" if label_key == "eta" else str(m.get(label_key, Path(d).name))
+        err, pose, tr = _read_errors(Path(d)), _read_errors(Path(d), "pose_deg"), _read_errors(Path(d), "tracked")
+        if not err:
+            continue
+        keys = sorted(err)
+        e = np.array([err[k] for k in keys])
+        curves[label] = e
+        if pose:
+            bins[label] = M.error_per_pose_bin(e, np.array([pose.get(k, np.nan) for k in keys]),
+                                               np.array([tr.get(k, 0.0) > 0 for k in keys]))
+    out = []
+    if curves:
+        import matplotlib.pyplot as plt
+
+        for name, fig in (("compare_error_cdf.png", M.plot_error_cdf(curves)),
+                          ("compare_error_per_pose_bin.png", M.plot_error_per_bin(bins) if bins else None)):
+            if fig is None:
+                continue
+            fig.savefig(out_dir / name, dpi=120, bbox_inches="tight")
+            plt.close(fig)
+            out.append(out_dir / name)
     return out
 
 
@@ -418,8 +456,9 @@ def compare_runs(run_dirs: list[Path], reference: str = "headfusion", label_key:
     if not rows:
         raise DataError(str(run_dirs[0]) if run_dirs else ".", "no HeadFusion run with metrics.json found")
     ref = next((r for r in rows if r[0] == reference or r[0] == f"eta={reference}"), rows[-1])
-    lines = ["| approach | yaw | pitch | roll | mean (std) | S-mean | ACC10 | LR | O-LR | z vs " + ref[0] + " | fps |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    lines = ["| approach | yaw | pitch | roll | mean (std) | S-mean | ACC10 | LR | O-LR | landmarks px (6) | z vs "
+             + ref[0] + " | fps |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
 
     def f(x, fmt="{:.2f}"):
         return "n/a" if x is None or (isinstance(x, float) and not np.isfinite(x)) else fmt.format(x)
@@ -435,14 +474,16 @@ def compare_runs(run_dirs: list[Path], reference: str = "headfusion", label_key:
         lines.append(f"| {label} | {f(m.get('yaw_error_deg'))} | {f(m.get('pitch_error_deg'))} | "
                      f"{f(m.get('roll_error_deg'))} | {f(m.get('mean_error_deg'))} ({f(m.get('std_error_deg'), '{:.1f}')}){mark} | "
                      f"{f(m.get('speaking_mean_error_deg'))} | {f(m.get('acc10'), '{:.1%}')} | "
-                     f"{f(m.get('lost_ratio'), '{:.1%}')} | {f(m.get('occlusion_lost_ratio'), '{:.1%}')} | {zs} | "
+                     f"{f(m.get('lost_ratio'), '{:.1%}')} | {f(m.get('occlusion_lost_ratio'), '{:.1%}')} | "
+                     f"{f(m.get('landmark6_error_px'))} | {zs} | "
                      f"{f(m.get('fps'), '{:.1f}')} |")
     return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m nodgaze.headpose.tasks compare <sweep_dir> [--reference headfusion] [--by variant|eta]``:
-    print (and write ``<sweep_dir>/headfusion_table.md``) the comparison table of a multirun."""
+    print (and write ``<sweep_dir>/headfusion_table.md``) the comparison table of a multirun, and the
+    CDF / per-pose-bin comparison figures."""
     import argparse
 
     ap = argparse.ArgumentParser(prog="python -m nodgaze.headpose.tasks")
@@ -458,6 +499,8 @@ def main(argv: list[str] | None = None) -> int:
     table = compare_runs(dirs, a.reference, a.by)
     (sweep / "headfusion_table.md").write_text(table + "\n")
     print(table)
+    for p in compare_plots(dirs, sweep, a.by):
+        print(f"wrote {p}")
     return 0
 
 
