@@ -61,9 +61,9 @@ def test_stiffness_factor_keeps_the_mean(fm, truth):
     soft = fit_multi_instance(fm, samples, FittingConfig(c=1.0, use_symmetry=False, schedule=quick))
     assert np.abs(stiff.coeffs).max() < 0.01
     assert soft.rms_after < 0.5 * stiff.rms_after
-    # with the symmetry term the stiff limit is the nearest symmetric shape, not far from the mean
+    # the symmetry term penalises the deformation's asymmetry: the stiff limit is still the mean
     sym = fit_multi_instance(fm, samples, FittingConfig(c=1e6, schedule=quick))
-    assert np.sqrt(np.mean(np.sum((sym.vertices - fm.mean) ** 2, 1))) < 2.0
+    assert np.abs(sym.coeffs).max() < 0.01
 
 
 def test_symmetry_regulariser_against_a_profile_sample(fm, truth):

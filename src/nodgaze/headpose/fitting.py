@@ -8,7 +8,8 @@ minimising eq. 3.9:
     sum_j E_j(alpha, beta, R^j, t^j) + gamma_1 |alpha|^2 + gamma_2 |beta|^2
         + gamma_3 sum_k (v_x[k] + v_x[s(k)])^2 + (v_y[k] - v_y[s(k)])^2 + (v_z[k] - v_z[s(k)])^2
 
-(the symmetry term on the identity part; expression coefficients, SFM-EXP only, are regularised by
+(the symmetry term on the identity deformation ``v - v_mu``, which is eq. 3.9 for a symmetric mean; the
+SFM mean's pairs are 0.4 mm off; expression coefficients, SFM-EXP only, are regularised by
 ``gamma_exp |delta|^2`` alone because the SFM blendshapes are asymmetric captured expressions), with
 ``E_j`` the robust point-to-plane cost of eq. 3.8 (normal-shooting correspondences and weights of
 §3.4.1). Gauss-Newton alternates, per iteration, (a) a rigid ICP refinement of every sample pose with the
@@ -111,8 +112,8 @@ _OPERATORS: dict = {}
 
 
 def _operators(fm: FaceModel, cfg: FittingConfig):
-    """Basis, regulariser diagonal and the symmetry normal equations ``S^T S, S^T s0`` (eq. 3.9's last
-    terms as ``|S c + s0|^2``), cached per face model and basis choice: they do not change between fits."""
+    """Basis, regulariser diagonal and the symmetry normal equations ``S^T S`` and right-hand side (eq.
+    3.9's last terms as ``|S c|^2``), cached per face model and basis choice: they do not change between fits."""
     key = (id(fm), cfg.use_laplacian, cfg.use_expressions, cfg.gamma1, cfg.gamma2, cfg.gamma_exp)
     hit = _OPERATORS.get(key)
     if hit is not None and hit[0] is fm:
@@ -125,8 +126,10 @@ def _operators(fm: FaceModel, cfg: FittingConfig):
         # the symmetry term constrains the identity (alpha, beta) only: the SFM expression blendshapes are
         # captured expressions, ~20% asymmetric, and penalising them kept a smile at 0.28 of its value
         S[:, C - fm.n_expression:] = 0.0
-    s0 = (fm.mean * M - fm.mean[fm.symmetry]).reshape(-1)
-    out = (B_all, reg, S.T @ S, S.T @ s0)
+    # the deformation's asymmetry S c is penalised, not the mean's: under the symmetry map the SFM mean
+    # is off by 0.4 mm (median) per pair, which the fit should not "repair"; for a symmetric mean (the
+    # thesis's BFM) this is eq. 3.9 exactly
+    out = (B_all, reg, S.T @ S, np.zeros(C))
     if len(_OPERATORS) > 8:
         _OPERATORS.clear()
     _OPERATORS[key] = (fm,) + out
