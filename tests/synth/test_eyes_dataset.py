@@ -118,3 +118,12 @@ def test_renderer_landmarks_are_projections(shared_dir):
     out = r.render(EyeParams(shape=np.zeros(20), head_pitchyaw=np.radians([10.0, -15.0])))
     np.testing.assert_allclose(r.project(out.landmarks_3d), out.full_landmarks_2d, atol=1e-9)
     assert np.all(out.landmarks_3d[:, 2] > 80) and np.all(out.landmarks_3d[:, 2] < 100)
+
+
+def test_real_like_groups_share_person_light_and_head():
+    e = render_samples(domain="real_like", num_subjects=1, samples_per_subject=6, groups=3, seed=9,
+                       cache=False, num_workers=1, blur_sigma=None, noise_std=None, jpeg_quality=None, gamma=None)
+    np.testing.assert_allclose(e.samples.head[0], e.samples.head[2])
+    assert not np.allclose(e.samples.head[0], e.samples.head[3])
+    # same crop within a group: the eye corners land on the same output pixels
+    np.testing.assert_allclose(e.landmarks55[0, [0, 8]], e.landmarks55[2, [0, 8]], atol=0.3)

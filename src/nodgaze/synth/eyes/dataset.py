@@ -37,7 +37,7 @@ import hashlib
 import json
 import os
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -46,11 +46,11 @@ from nodgaze.core.errors import ConfigError, DataError
 from nodgaze.core.samples import GazeSamples
 from nodgaze.geometry import vector_to_pitchyaw
 from nodgaze.synth.eyes.assets import IRIS_NAMES, SKIN_NAMES, load_assets, resolve_shared_dir
+from nodgaze.synth.eyes.crop import sample_crop_jitter
 from nodgaze.synth.eyes.effects import apply_effects, check_effects
 from nodgaze.synth.eyes.render import (NUM_CARUNCLE, NUM_LIMBUS, NUM_MARGIN, EyeParams, EyeRenderer,
                                        eyeball_rotation)
 from nodgaze.synth.eyes.segmentation import segmentation_from_landmarks
-from nodgaze.synth.eyes.crop import sample_crop_jitter
 
 __all__ = ["DOMAINS", "DEFAULT_EFFECTS", "Subject", "EyeSampleSet", "render_samples", "make_gaze_set",
            "default_cache_dir", "draw_subjects"]
@@ -195,21 +195,22 @@ def _plan(domain, num_samples, num_subjects, samples_per_subject, gaze_range, he
             jit = jit[group * int(groups)]
     effect_seeds = rng.integers(0, 2**63 - 1, n)
     params, kappa = [], np.zeros((n, 2))
-    person = None
+    base: dict = {}
     for i in range(n):
+        first_of_group = not groups or i % int(groups) == 0  # a §6.4.1 group keeps its first draw
         if domain == "real_like":
-            s = subjects[subj[i]]
-            base = dict(shape=s.shape, skin=s.skin, iris=s.iris, iris_size=s.iris_size,
-                        pupil_size=float(np.clip(s.pupil_size + rng.uniform(-0.05, 0.05), 0.2, 0.55)),
-                        skin_gain=s.skin_gain,
-                        light_elev=s.light_elev + np.radians(rng.uniform(-10, 10)),
-                        light_azim=s.light_azim + np.radians(rng.uniform(-10, 10)),
-                        light_intensity=s.light_intensity * rng.uniform(0.9, 1.1), ambient=s.ambient)
-            kappa[i] = s.kappa
+            if first_of_group:
+                s = subjects[subj[i]]
+                base = dict(shape=s.shape, skin=s.skin, iris=s.iris, iris_size=s.iris_size,
+                            pupil_size=float(np.clip(s.pupil_size + rng.uniform(-0.05, 0.05), 0.2, 0.55)),
+                            skin_gain=s.skin_gain,
+                            light_elev=s.light_elev + np.radians(rng.uniform(-10, 10)),
+                            light_azim=s.light_azim + np.radians(rng.uniform(-10, 10)),
+                            light_intensity=s.light_intensity * rng.uniform(0.9, 1.1), ambient=s.ambient)
+            kappa[i] = subjects[subj[i]].kappa
         else:
-            if not groups or i % int(groups) == 0:
-                person = _draw_person(rng, assets)
-            base = person
+            if first_of_group:
+                base = _draw_person(rng, assets)
         params.append(EyeParams(shape=base["shape"], skin=base["skin"], iris=base["iris"],
                                 iris_size=base["iris_size"], pupil_size=base["pupil_size"],
                                 eye_pitchyaw=visual[i] - kappa[i], head_pitchyaw=head[i],
@@ -284,13 +285,14 @@ def _group_boxes(plan, renderer, groups):
     k = int(groups)
     for start in range(0, len(boxes), k):
         p = plan["params"][start]
-        neutral = EyeParams(**{**asdict_shallow(p), "eye_pitchyaw": np.zeros(2)})
+        neutral = EyeParams(**{**_fields(p), "eye_pitchyaw": np.zeros(2)})
         g = renderer.geometry(neutral)
         boxes[start:start + k] = renderer.crop_box(g.full_landmarks_2d, p.crop_jitter)
     return boxes
 
 
-def asdict_shallow(p: EyeParams) -> dict:
+def _fields(p: EyeParams) -> dict:
+    """The fields of ``p`` as a dict (no deep copy, unlike dataclasses.asdict)."""
     return {f: getattr(p, f) for f in p.__dataclass_fields__}
 
 
