@@ -213,9 +213,9 @@ def _read_ibug_map(path: Path, n: int) -> tuple[np.ndarray, np.ndarray]:
 
 def _rigid_subset(mean: np.ndarray, ibug: np.ndarray, vert: np.ndarray, n_target: int, seed: int) -> np.ndarray:
     """Vertex subset for ICP, denser on rigid regions (§3.6.5): ``n_target`` vertices drawn without
-    replacement, those above the nose bottom (forehead, eyes, nose, cheekbones) ~3x as likely as the
-    mouth and jaw (weights 1 and 0.35; the keys ``u / w`` of weighted reservoir sampling). Deterministic
-    from ``seed``."""
+    replacement, favouring those above the nose bottom (forehead, eyes, nose, cheekbones; weight 1) over
+    the mouth and jaw (weight 0.35): the ``n_target`` smallest random keys ``u / w``, u ~ U(0, 1).
+    Deterministic from ``seed``."""
     lm = dict(zip(ibug.tolist(), vert.tolist()))
     y_nose_bottom = mean[lm[33], 1]  # iBUG 34 (0-based 33): nose bottom centre
     keep_p = np.where(mean[:, 1] > y_nose_bottom, 1.0, 0.35)
