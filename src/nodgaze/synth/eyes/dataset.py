@@ -9,7 +9,8 @@ What is drawn (all angles uniform unless said otherwise)
     - Head pose: the camera on a sphere around the eyeball centre, head pitch in ``±head_range_deg[0]``,
       yaw in ``±head_range_deg[1]``, no roll. Labels (gaze and head) are in that camera's frame (SPEC §1).
     - Person: 20 shape coefficients ``mean + N(0, 1) * std`` (clipped at 3 std), one of the 20 skin and
-      5 iris textures, iris size ``U(0.9, 1.05)``, pupil/iris radius ``U(0.25, 0.5)``, skin tint.
+      5 iris textures, iris size ``U(0.9, 1.05)``, pupil/iris radius ``U(0.25, 0.5)``, skin tint, lash
+      darkness ``U(0.3, 0.7)``.
     - Lighting: direction towards the light at elevation ``U(-5°, 40°)``, azimuth ``U(-60°, 60°)`` about
       the face direction (head-fixed), intensity ``U(0.35, 0.85)``, ambient ``U(0.35, 0.7)``.
 
@@ -81,6 +82,7 @@ class Subject:
     light_azim: float
     light_intensity: float
     ambient: float
+    lash: float = 0.5
     kappa: np.ndarray = field(default_factory=lambda: np.zeros(2))       # visual - optical (pitch, yaw)
     bias_slope: np.ndarray = field(default_factory=lambda: np.ones(2))   # label = slope * true + offset
     bias_offset: np.ndarray = field(default_factory=lambda: np.zeros(2))
@@ -133,7 +135,8 @@ def _draw_person(rng: np.random.Generator, assets) -> dict:
                 skin_gain=rng.uniform(0.85, 1.15) * rng.uniform(0.95, 1.05, 3),
                 light_elev=float(np.radians(rng.uniform(-5.0, 40.0))),
                 light_azim=float(np.radians(rng.uniform(-60.0, 60.0))),
-                light_intensity=float(rng.uniform(0.35, 0.85)), ambient=float(rng.uniform(0.35, 0.7)))
+                light_intensity=float(rng.uniform(0.35, 0.85)), ambient=float(rng.uniform(0.35, 0.7)),
+                lash=float(rng.uniform(0.3, 0.7)))
 
 
 def draw_subjects(num_subjects: int, seed: int, domain: str, assets=None) -> list[Subject]:
@@ -206,7 +209,8 @@ def _plan(domain, num_samples, num_subjects, samples_per_subject, gaze_range, he
                             skin_gain=s.skin_gain,
                             light_elev=s.light_elev + np.radians(rng.uniform(-10, 10)),
                             light_azim=s.light_azim + np.radians(rng.uniform(-10, 10)),
-                            light_intensity=s.light_intensity * rng.uniform(0.9, 1.1), ambient=s.ambient)
+                            light_intensity=s.light_intensity * rng.uniform(0.9, 1.1), ambient=s.ambient,
+                            lash=s.lash)
             kappa[i] = subjects[subj[i]].kappa
         else:
             if first_of_group:
@@ -215,7 +219,7 @@ def _plan(domain, num_samples, num_subjects, samples_per_subject, gaze_range, he
                                 iris_size=base["iris_size"], pupil_size=base["pupil_size"],
                                 eye_pitchyaw=visual[i] - kappa[i], head_pitchyaw=head[i],
                                 light_dir=_light_dir(base["light_elev"], base["light_azim"]),
-                                light_intensity=base["light_intensity"], ambient=base["ambient"],
+                                light_intensity=base["light_intensity"], ambient=base["ambient"], lash=base["lash"],
                                 skin_gain=np.asarray(base["skin_gain"]), crop_jitter=jit[i]))
     R = euler_to_rotation_matrix(head[:, 1], head[:, 0], 0.0)
     gaze_true = _camera_pitchyaw(R, visual)

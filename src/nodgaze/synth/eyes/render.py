@@ -25,7 +25,8 @@ Eye model, per sample
       rotated by the optical axis ``R_eye = Rz(-yaw) @ Rx(-pitch)`` (asset frame), textured through
       the disc UV mapping of eyeball.obj with the pupil and iris radii rescaled in texture space.
     - Shading: ambient + directional Lambert, Blinn-Phong specular (strong and sharp on the cornea,
-      weak on skin), lid shadows on the eyeball by shadow rays against the skin mesh. The skin is lit
+      weak on skin), lid shadows on the eyeball by shadow rays against the skin mesh, lashes as a
+      darkening of the lid rims (strongest on the upper lid). The skin is lit
       per vertex (Gouraud: 872 vertices, finer than the output pixels) and textured per ray.
 
 Rasterisation
@@ -62,6 +63,7 @@ UPWARD_DAMPING = 0.5
 SKIN_THICKNESS_MM = 0.3
 SHADOW_RANGE_MM = 4.0
 SHADOW_STRENGTH = 0.6
+LASH_WEIGHTS = ((1.0, 0.25), (1.0, 0.25), (0.35, 0.0))  # (upper, lower) for loops 0, 1, 2
 CORNEA_ETA = 1.0 / 1.376   # air -> cornea
 BATCH_SPACING_MM = 1000.0  # meshes of one batch side by side in one scene
 MAX_HIT_MM = 400.0
@@ -83,7 +85,7 @@ class EyeParams:
     """Everything that defines one render (all angles radians).
 
     ``eye_pitchyaw`` is the *optical* axis relative to the head (what is rendered); labels are made from
-    it by the dataset layer (kappa, label bias). ``light_dir`` is a unit vector towards the light, in the
+    it by the dataset layer (kappa, label bias). ``lash``: how much the lashes darken the lid rims (0..1). ``light_dir`` is a unit vector towards the light, in the
     asset (head-fixed) frame. ``crop_jitter`` = (dx, dy, log_scale): crop-centre shift in eye widths and
     log of the crop-size factor (zeros = the fixed evaluation crop, thesis §5.6.4).
     """
@@ -97,6 +99,7 @@ class EyeParams:
     head_pitchyaw: np.ndarray = field(default_factory=lambda: np.zeros(2))
     light_dir: np.ndarray = field(default_factory=lambda: np.array([0.3, -0.9, 0.3]))
     light_intensity: float = 0.7
+    lash: float = 0.5
     ambient: float = 0.55
     skin_gain: np.ndarray = field(default_factory=lambda: np.ones(3))
     crop_jitter: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -224,7 +227,8 @@ class EyeRenderer:
         self.pivot = int(a.margin[0])  # inner corner of the lid margin (the caruncle side, x < 0)
         seen: set[int] = set()
         loop_idx, loop_outer, loop_gain_up, loop_gain_low = [], [], [], []
-        for strength, loop in zip(LOOP_STRENGTHS, a.loops):
+        lash_coarse = np.zeros(n)
+        for loop_no, (strength, loop) in enumerate(zip(LOOP_STRENGTHS, a.loops)):
             outer = int(loop[np.argmax(mean[loop, 0])])
             p0, p1 = mean[self.pivot], mean[outer]
             keep = [int(i) for i in loop if int(i) not in seen and int(i) != self.pivot]
@@ -236,6 +240,8 @@ class EyeRenderer:
             loop_outer.append(np.full(len(keep), outer))
             loop_gain_up.append(np.where(upper, strength, 0.0))
             loop_gain_low.append(np.where(upper, 0.0, strength * LOWER_LID_FACTOR))
+            if loop_no < len(LASH_WEIGHTS):
+                lash_coarse[keep] = np.where(upper, LASH_WEIGHTS[loop_no][0], LASH_WEIGHTS[loop_no][1])
         margin_set = set(a.margin.tolist())
         self.anterior_idx = np.asarray([int(i) for i in a.loops[1] if int(i) not in margin_set])
         dist = np.linalg.norm(mean[self.anterior_idx][:, None] - mean[a.margin][None], axis=2)
@@ -267,9 +273,11 @@ class EyeRenderer:
         # Per-face corner rows (diffuse, specular, texture map x, y); the texture part is fixed by the UVs.
         tsize = next(iter(a.skin.values()))[0].shape[0]
         mx, my = self._tex_maps(self.fine_uv[:, 0], self.fine_uv[:, 1], tsize)
-        self.face_attr = np.zeros((len(tris), 3, 4), np.float32)
+        self.face_attr = np.zeros((len(tris), 3, 5), np.float32)
         self.face_attr[:, :, 2] = mx.ravel()[tris]
         self.face_attr[:, :, 3] = my.ravel()[tris]
+        # Lashes are sub-pixel strands at 36x60: rendered as the darkening they cause along the lid rims.
+        self.face_attr[:, :, 4] = np.asarray(a.subdiv @ lash_coarse)[tris]
         self.rho_limbus = float(np.interp(a.limbus_theta, a.uv_theta, a.uv_rho))
         self.iris_plane = float(np.mean(-self.limbus_points(1.0)[:, 1]))  # axial depth of the limbus ring
         self.skin_mean = {k: v[0].reshape(-1, 3).mean(axis=0).astype(np.float32) for k, v in a.skin.items()}
@@ -484,7 +492,7 @@ class EyeRenderer:
                     R_eye=np.stack([g.R_eye for g in geometries]).astype(np.float32),
                     R_ca=np.stack([g.R_ca for g in geometries]).astype(np.float32),
                     box=np.stack(boxes), ambient=f("ambient"), light=f("light_intensity"),
-                    iris_size=f("iris_size"), pupil=f("pupil_size"),
+                    iris_size=f("iris_size"), pupil=f("pupil_size"), lash=f("lash"),
                     w_down=np.clip(-pitch / np.radians(LOOK_DOWN_FULL_DEG), 0.0, 1.0).astype(np.float32),
                     skin=[p.skin for p in params], iris=[p.iris for p in params],
                     background=np.stack([self.skin_mean[p.skin] for p in params]) * gain
@@ -568,6 +576,7 @@ class EyeRenderer:
                 if wd.max() > 0:
                     alb = alb * (1 - wd[:, None]) + _remap(tex_down, mx, my) * wd[:, None]
                 albedo[m] = alb
+            albedo *= (1.0 - b["lash"][s] * vals[:, 4])[:, None]
             rgb[idx] = albedo * b["gain"][s] * vals[:, 0:1] + vals[:, 1:2]
 
         if on_ball.any():
