@@ -381,14 +381,16 @@ def render_samples(num_samples: int | None = None, domain: str = "real_like", nu
         sl = slice(s, s + CHUNK)
         jobs.append((plan["params"][sl], plan["effect_seeds"][sl], None if boxes is None else boxes[sl],
                      bool(color), eff, bool(images)))
+    import multiprocessing as mp
+
     workers = int(num_workers) if num_workers else (os.cpu_count() or 1)
     workers = max(1, min(workers, len(jobs)))
+    if mp.current_process().daemon:
+        workers = 1  # a daemonic process (e.g. a DataLoader worker) may not start a pool
     if workers == 1:
         _worker_init(*init)
         results = [_render_chunk(j) for j in jobs]
     else:
-        import multiprocessing as mp
-
         if images:
             import open3d  # noqa: F401  (imported once here, inherited by the forked workers: ~0.5 s each otherwise)
         ctx = mp.get_context("fork")
