@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from nodgaze.core.errors import DataError
+from nodgaze.core.paths import default_cache_dir, resolve_shared_dir
 
 __all__ = [
     "FaceModel",
@@ -42,16 +43,6 @@ __all__ = [
     "graph_laplacian",
     "laplacian_eigenbasis",
 ]
-
-REPO_ROOT = Path(__file__).resolve().parents[3]
-
-
-def resolve_shared_dir(shared_dir: str | Path | None = None) -> Path:
-    """The shared data folder: ``shared_dir``, else env ``NODGAZE_SHARED``, else ``<repo>/../shared``."""
-    if shared_dir is None:
-        shared_dir = os.environ.get("NODGAZE_SHARED", REPO_ROOT.parent / "shared")
-    return Path(shared_dir)
-
 
 def mesh_vertex_normals(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """Unit vertex normals ``(N, 3)`` of a triangle mesh: sum of the adjacent faces' area-weighted normals."""
@@ -239,7 +230,7 @@ def load_face_model(
     Raises :class:`DataError` naming the missing or unreadable file.
     """
     shared = resolve_shared_dir(shared_dir)
-    cache = Path(cache_dir) if cache_dir is not None else REPO_ROOT / "data" / "cache"
+    cache = Path(cache_dir) if cache_dir is not None else default_cache_dir()
     return _load_face_model(str(shared), n_shape, n_laplacian, float(laplacian_scale_mm), n_subset,
                             with_expressions, str(cache), seed)
 

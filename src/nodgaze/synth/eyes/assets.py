@@ -18,7 +18,6 @@ Derived tables built here, once:
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -26,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from nodgaze.core.errors import DataError
+from nodgaze.core.paths import resolve_shared_dir
 
 __all__ = ["EyeAssets", "load_assets", "resolve_shared_dir", "SKIN_NAMES", "IRIS_NAMES"]
 
@@ -34,18 +34,6 @@ IRIS_NAMES = ("amber", "brown", "green", "grey", "grey_1")
 # Textures are minified about 3x at the 72x120 supersampled resolution: pre-filtering to 256 px avoids
 # aliasing and halves the lookup cost.
 TEXTURE_SIZE = 256
-
-
-def resolve_shared_dir(shared_dir: str | Path | None = None) -> Path:
-    """``shared_dir`` if given, else ``$NODGAZE_SHARED``, else ``<repo>/../shared`` (conf/paths)."""
-    if shared_dir is not None:
-        return Path(shared_dir)
-    env = os.environ.get("NODGAZE_SHARED")
-    if env:
-        return Path(env)
-    root = os.environ.get("PROJECT_ROOT")
-    base = Path(root) if root else Path(__file__).resolve().parents[4]
-    return base.parent / "shared"
 
 
 def _required_files() -> list[str]:

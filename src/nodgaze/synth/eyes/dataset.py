@@ -46,6 +46,7 @@ import numpy as np
 from nodgaze.core.errors import ConfigError, DataError
 from nodgaze.core.samples import GazeSamples
 from nodgaze.geometry import vector_to_pitchyaw
+from nodgaze.core.paths import default_cache_dir as _default_cache_dir
 from nodgaze.synth.eyes.assets import IRIS_NAMES, SKIN_NAMES, load_assets, resolve_shared_dir
 from nodgaze.synth.eyes.crop import sample_crop_jitter
 from nodgaze.synth.eyes.effects import apply_effects, check_effects
@@ -116,14 +117,9 @@ class EyeSampleSet:
         return np.stack([segmentation_from_landmarks(x, (h, w)) for x in lm])
 
 
-def _repo_root() -> Path:
-    root = os.environ.get("PROJECT_ROOT")
-    return Path(root) if root else Path(__file__).resolve().parents[4]
-
-
 def default_cache_dir() -> Path:
     """``<repo>/data/cache/synth_eyes`` (conf/paths: ``cache_dir`` = ``data/cache``)."""
-    return _repo_root() / "data" / "cache" / "synth_eyes"
+    return _default_cache_dir("synth_eyes")
 
 
 def _draw_person(rng: np.random.Generator, assets) -> dict:
