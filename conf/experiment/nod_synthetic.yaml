@@ -14,7 +14,8 @@ nod:
     n_persons: 8
     duration_s: 120.0
     seed: 0
-    params: {}             # any MotionConfig field, added with +: +nod.generator.params.rock_rate=[6.0,6.0]
+    noise: headfusion      # tracker-noise preset: headfusion (measured from HeadFusion on the synthetic RGB-D benchmark, default) | assumed (the earlier assumption); nodgaze.synth.motion.noise_presets
+    params: {}             # any MotionConfig field, added with +: +nod.generator.params.rock_rate=[6.0,6.0]; noise fields: +nod.generator.params.noise.rot_jitter_deg=0.5
   m: 3                     # frame gap of the relative transform (thesis best: 3 and 5, §4.6.1)
   half_window: 15          # 2*15+1 = 31-frame Gaussian window (§4.5.3)
   sigma: null              # Gaussian sigma in frames; null = half_window / 2 (not given in the thesis)

@@ -120,3 +120,20 @@ def test_apply_trains_from_folder(compose_cfg, tmp_path, folder):
     events = read_gestures_csv(d / "p01.gestures.csv")
     assert len(events) == a["n_detected_nods"] + a["n_detected_shakes"] >= 1
     assert (d / "nod_model.joblib").exists()
+
+
+def test_generator_noise_preset(compose_cfg, tmp_path):
+    """``nod.generator.noise`` picks the tracker-noise preset (headfusion = measured default, assumed)."""
+    from nodgaze.core.errors import ConfigError
+    from nodgaze.nod.tasks import synthetic_records
+
+    base = ["nod.generator.n_persons=2", "nod.generator.duration_s=20", f"paths.cache_dir={tmp_path}"]
+    cfg = compose_cfg("evaluate", ["experiment=nod_synthetic"] + base)
+    assert cfg.nod.generator.noise == "headfusion"
+    _, measured = synthetic_records(cfg)
+    _, assumed = synthetic_records(compose_cfg("evaluate", ["experiment=nod_synthetic", "nod.generator.noise=assumed"] + base))
+    assert measured != assumed
+    assert json.loads((assumed / "generator.json").read_text())["cfg"]["noise"]["rot_jitter_deg"] == 0.25
+    assert json.loads((measured / "generator.json").read_text())["cfg"]["noise"]["lost_per_min"] == 0.0
+    with pytest.raises(ConfigError, match="nod.generator.noise"):
+        synthetic_records(compose_cfg("evaluate", ["experiment=nod_synthetic", "nod.generator.noise=kinect"] + base))

@@ -8,7 +8,7 @@ from nodgaze.core.pose_csv import read_gestures_csv, read_pose_csv
 from nodgaze.geometry import is_rotation_matrix, rotation_matrix_to_euler
 from nodgaze.nod.features import axis_distance, relative_transform
 from nodgaze.synth.motion import (MotionConfig, TrackerNoise, cached_dataset, generate_conversation,
-                                  motion_config_from_dict)
+                                  motion_config_from_dict, noise_preset)
 
 QUIET = TrackerNoise(rot_jitter_deg=0.0, trans_jitter_mm=0.0, rot_drift_deg=0.0, trans_drift_mm=0.0, lost_per_min=0.0)
 
@@ -25,11 +25,13 @@ def test_deterministic_and_valid_poses():
 
 
 def test_behaviours_present():
-    s = generate_conversation(MotionConfig(duration_s=300.0), seed=1)
+    # the ``assumed`` noise preset has lost stretches; the measured ``headfusion`` default has none
+    s = generate_conversation(MotionConfig(duration_s=300.0, noise=noise_preset("assumed")), seed=1)
     labels = {(g.label, g.strength) for g in s.gestures}
     assert {("nod", "obvious"), ("nod", "subtle")} <= labels and "shake" in {g.label for g in s.gestures}
     assert 0.2 < s.speaking.mean() < 0.8   # listener and speaker turns
     assert 0.97 < s.pose.tracked.mean() < 1.0  # occasional lost frames
+    assert generate_conversation(MotionConfig(duration_s=300.0), seed=1).pose.tracked.all()
     multi = [g for g in s.gestures if g.label == "nod" and g.end_frame - g.start_frame > 35]
     assert multi  # multi-nods are longer than single nods
 
@@ -50,7 +52,7 @@ def test_nod_is_pitch_about_neck_and_lean_about_pelvis():
 
 def test_cache_and_config(tmp_path):
     cfg = motion_config_from_dict({"duration_s": 30.0, "noise": {"lost_frames": [1, 3]}})
-    assert cfg.noise.lost_frames == (1, 3)
+    assert cfg.noise.lost_frames == (1, 3) and cfg.noise == noise_preset("headfusion", lost_frames=(1, 3))
     f = cached_dataset(tmp_path, 2, cfg, seed=0)
     assert f == cached_dataset(tmp_path, 2, cfg, seed=0)
     assert sorted(p.name for p in f.glob("*.csv")) == ["manifest.csv", "p00.gestures.csv", "p00.pose.csv",

@@ -48,10 +48,16 @@ def synthetic_records(cfg):
         raise ConfigError("nod.generator.duration_s", "must be >= 20 s")
     params = dict(g.get("params") or {})
     params["duration_s"] = float(g.get("duration_s", 120.0))
+    preset = g.get("noise")  # tracker-noise preset: headfusion (measured, default) | assumed
+    if preset is not None:
+        if not isinstance(preset, str):
+            raise ConfigError("nod.generator.noise", f"must be a preset name, got {preset!r}")
+        extra = params.get("noise")
+        params["noise"] = {**dict(extra), "preset": preset} if isinstance(extra, dict) else (extra or preset)
     try:
         mcfg = motion_config_from_dict(params)
     except (TypeError, ValueError) as e:
-        raise ConfigError("nod.generator.params", str(e)) from None
+        raise ConfigError("nod.generator.noise" if "preset" in str(e) else "nod.generator.params", str(e)) from None
     cache = Path(_get(cfg, "paths.cache_dir", "data/cache"))
     folder = cached_dataset(cache, n, mcfg, int(g.get("seed", 0)))
     log.info("synthetic conversations in %s", folder)

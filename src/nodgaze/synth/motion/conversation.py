@@ -10,10 +10,12 @@ body moved by two joints:
 - the pelvis (pivot ``pelvis_pivot_mm``): body leaning and back-and-forth rocking, whose pitch looks like a
   nod in the angles but whose rotation axis is far from the face (§4.4.2, Fig. 4.5).
 
-The camera sees the body from a per-person viewpoint (yaw, pitch, roll, distance). Tracker noise is a
-documented model, NOT measured from HeadFusion (which is built in parallel): per-frame rotation and
-translation jitter (white Gaussian), drift (Gaussian random walk), and occasional lost stretches
-(Poisson bursts) written as ``tracked = 0``.
+The camera sees the body from a per-person viewpoint (yaw, pitch, roll, distance). Tracker noise:
+per-frame rotation and translation jitter (white Gaussian), drift (Gaussian random walk), and occasional
+lost stretches (Poisson bursts) written as ``tracked = 0``. Its parameters are a named preset of
+:mod:`nodgaze.synth.motion.noise_presets`: by default ``headfusion``, measured from our HeadFusion on the
+synthetic RGB-D benchmark by :mod:`nodgaze.synth.motion.noise_fit`; ``assumed`` is the earlier
+documented assumption.
 
 Poses follow SPEC §1 (``X_cam = R @ X_head + t``, head frame x across, y up, z out of the face, mm).
 Gestures are annotated from the generated motion itself (start/end frames of the nod/shake, strength
@@ -31,26 +33,45 @@ import numpy as np
 
 from nodgaze.core.pose_csv import Gesture, PoseSequence, write_gestures_csv, write_pose_csv
 from nodgaze.geometry import euler_to_rotation_matrix, rodrigues_to_rotation_matrix, rot_x, rot_y, rot_z
+from nodgaze.synth.motion.noise_presets import DEFAULT_NOISE, NOISE_PRESETS
 
-__all__ = ["MotionConfig", "TrackerNoise", "ConversationSequence", "generate_conversation",
+__all__ = ["MotionConfig", "TrackerNoise", "noise_preset", "ConversationSequence", "generate_conversation",
            "motion_config_from_dict", "generate_dataset", "write_dataset", "cached_dataset"]
+
+
+_DEF = NOISE_PRESETS[DEFAULT_NOISE]
 
 
 @dataclass
 class TrackerNoise:
-    """Tracker-noise model (a documented assumption, not yet measured from HeadFusion).
+    """Tracker-noise model; the defaults are the ``headfusion`` preset (measured from HeadFusion on the
+    synthetic RGB-D benchmark, :mod:`nodgaze.synth.motion.noise_presets`; SPEC §7, thesis §4.6.1).
 
-    rot_jitter_deg / trans_jitter_mm: std of white per-frame noise (rotation about a random head axis).
-    rot_drift_deg / trans_drift_mm: std of the per-frame step of a random-walk drift.
+    rot_jitter_deg / trans_jitter_mm: std per axis of white per-frame noise (rotation vector in head
+    axes, right-multiplied; translation in camera axes).
+    rot_drift_deg / trans_drift_mm: std per axis of the per-frame step of a random-walk drift.
     lost_per_min: rate of lost stretches; lost_frames: (min, max) length in frames.
     """
 
-    rot_jitter_deg: float = 0.25
-    trans_jitter_mm: float = 1.0
-    rot_drift_deg: float = 0.02
-    trans_drift_mm: float = 0.05
-    lost_per_min: float = 0.5
-    lost_frames: tuple = (1, 20)
+    rot_jitter_deg: float = _DEF["rot_jitter_deg"]
+    trans_jitter_mm: float = _DEF["trans_jitter_mm"]
+    rot_drift_deg: float = _DEF["rot_drift_deg"]
+    trans_drift_mm: float = _DEF["trans_drift_mm"]
+    lost_per_min: float = _DEF["lost_per_min"]
+    lost_frames: tuple = tuple(_DEF["lost_frames"])
+
+
+def noise_preset(name: str = DEFAULT_NOISE, **overrides) -> TrackerNoise:
+    """The named :class:`TrackerNoise` preset (``headfusion``: measured, the default; ``assumed``), with
+    field ``overrides``; unknown names or fields raise ``ValueError``."""
+    if name not in NOISE_PRESETS:
+        raise ValueError(f"unknown tracker-noise preset {name!r}; known: {sorted(NOISE_PRESETS)}")
+    fields = set(TrackerNoise.__dataclass_fields__)
+    bad = set(overrides) - fields
+    if bad:
+        raise ValueError(f"unknown tracker-noise parameter(s): {sorted(bad)}")
+    d = {**NOISE_PRESETS[name], **overrides}
+    return TrackerNoise(**{k: tuple(v) if isinstance(v, (list, tuple)) else v for k, v in d.items()})
 
 
 @dataclass
@@ -204,7 +225,7 @@ def generate_conversation(cfg: MotionConfig | None = None, seed: int = 0, person
     R = R_cb @ R_bh
     t = (R_cb @ t_bh[..., None])[..., 0] + t_cb
 
-    # Tracker noise (documented model; not measured from HeadFusion).
+    # Tracker noise (white jitter + random-walk drift + Poisson lost stretches; parameters: cfg.noise).
     nz = cfg.noise
     rv = np.radians(nz.rot_jitter_deg) * rng.standard_normal((n, 3)) \
         + np.cumsum(np.radians(nz.rot_drift_deg) * rng.standard_normal((n, 3)), axis=0)
@@ -223,9 +244,17 @@ def generate_conversation(cfg: MotionConfig | None = None, seed: int = 0, person
 
 
 def motion_config_from_dict(d: dict | None) -> MotionConfig:
-    """Build a :class:`MotionConfig` from a plain (Hydra) mapping; unknown keys raise ``ValueError``."""
+    """Build a :class:`MotionConfig` from a plain (Hydra) mapping; unknown keys raise ``ValueError``.
+
+    ``noise`` is a preset name (``headfusion``, the default, or ``assumed``) or a mapping of
+    :class:`TrackerNoise` fields applied on top of the preset named by its optional ``preset`` key."""
     d = dict(d or {})
-    noise = TrackerNoise(**{k: tuple(v) if isinstance(v, list) else v for k, v in dict(d.pop("noise", {}) or {}).items()})
+    nz = d.pop("noise", None)
+    if nz is None or isinstance(nz, str):
+        noise = noise_preset(nz or DEFAULT_NOISE)
+    else:
+        nz = dict(nz)
+        noise = noise_preset(nz.pop("preset", None) or DEFAULT_NOISE, **nz)
     known = {f for f in MotionConfig.__dataclass_fields__}
     bad = set(d) - known
     if bad:

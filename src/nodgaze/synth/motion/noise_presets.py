@@ -1,0 +1,67 @@
+"""Named tracker-noise parameter sets of the conversation generator (SPEC §7; thesis §4.5.1, §4.6.1).
+
+Plain dictionaries of :class:`~nodgaze.synth.motion.conversation.TrackerNoise` fields, with where each
+number comes from. These are generator *parameters*, not results:
+
+- ``headfusion`` (the default): measured by :mod:`nodgaze.synth.motion.noise_fit` from our HeadFusion
+  (SPEC §6, thesis §3) on the embedded synthetic RGB-D benchmark (3 sequences x 150 frames, Kinect-v1
+  depth noise, oracle landmarks + 2 px noise) against its ground truth. The synthetic RGB-D data are
+  far easier than real recordings (rigid skull, clean geometry; docs/headpose.md), so this is the noise
+  of *our tracker on our synthetic data*, probably milder than a real Kinect tracker's on UBImpressed or
+  KTH-Idiap (§4.5.1: people far from the sensor and seen from the side give noisier poses, §4.6.2).
+  No tracking loss was observed in those 450 frames, so the measured loss rate is 0 (95 % upper bound in
+  ``PROVENANCE``); ``lost_frames`` is then unused and kept at the assumed range.
+- ``assumed``: the documented assumption used before HeadFusion existed (0.25° + 1 mm white jitter,
+  random-walk drift 0.02° / 0.05 mm per frame, 0.5 lost stretches per minute of 1-20 frames).
+"""
+
+from __future__ import annotations
+
+__all__ = ["NOISE_PRESETS", "PROVENANCE", "DEFAULT_NOISE"]
+
+DEFAULT_NOISE = "headfusion"
+
+NOISE_PRESETS: dict[str, dict] = {
+    "assumed": {
+        "rot_jitter_deg": 0.25,
+        "trans_jitter_mm": 1.0,
+        "rot_drift_deg": 0.02,
+        "trans_drift_mm": 0.05,
+        "lost_per_min": 0.5,
+        "lost_frames": (1, 20),
+    },
+    "headfusion": {                      # measured: PROVENANCE["headfusion"]
+        "rot_jitter_deg": 0.2076,
+        "trans_jitter_mm": 0.2996,
+        "rot_drift_deg": 0.06505,
+        "trans_drift_mm": 0.07899,
+        "lost_per_min": 0.0,             # no loss in 450 frames (95 % upper bound 14.8 per min)
+        "lost_frames": (1, 20),          # not measured (no stretch observed), unused at rate 0
+    },
+}
+
+PROVENANCE: dict[str, dict] = {
+    "assumed": {
+        "source": "documented assumption (no tracker available when the generator was written)",
+    },
+    "headfusion": {
+        "source": "nodgaze.synth.motion.noise_fit on HeadFusion (variant headfusion, eta 1.5) vs the synthetic "
+                  "RGB-D ground truth",
+        "command": "python -m nodgaze.synth.motion.noise_fit --tracked outputs/headfusion_synthetic/runs/check "
+                   "--truth data/cache/rgbd_synthetic/591b7706b183 --max-pose-deg 60 "
+                   "--out outputs/noise_fit/headfusion_synthetic.json",
+        "source_run": "python evaluate.py experiment=headfusion_synthetic "
+                      "hydra.run.dir=outputs/headfusion_synthetic/runs/check (2026-12-14 07:17 UTC, git 7b07ee0; "
+                      "3 sequences x 150 frames: speech, profile_back, fast; mean error 1.15 deg)",
+        "date_utc": "2026-12-14",
+        "git_commit": "7b07ee0",
+        "frames": "450 (0.25 min): 377 fitted, 52 with ground-truth pose > 60 deg, 21 gross failures "
+                  "(> 10 deg, 01_profile_back frames 95-115, back view, max 47.0 deg), 0 lost",
+        "per_axis": "rotation jitter 0.233/0.227/0.153 deg, drift 0.031/0.108/0.009 deg/frame (head x/y/z); "
+                    "translation jitter 0.387/0.261/0.226 mm, drift 0.111/0.058/0.055 mm/frame (camera x/y/z)",
+        "first_difference_jitter": "0.163 deg, 0.216 mm (std of first differences / sqrt 2)",
+        "variogram_rot_deg2": "lag 1: 0.053, 3: 0.099, 5: 0.104, 7: 0.103, 30: 0.196 (model: 0.090, 0.099, "
+                              "0.107, 0.116, 0.213)",
+        "lost_per_min_upper95": 14.756,
+    },
+}
