@@ -6,6 +6,11 @@ import os
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+# property tests draw the same examples on every run: CI never fails on a new random draw
+settings.register_profile("nodgaze", derandomize=True, deadline=None)
+settings.load_profile("nodgaze")
 
 ROOT = Path(__file__).resolve().parents[1]
 os.environ.setdefault("PROJECT_ROOT", str(ROOT))

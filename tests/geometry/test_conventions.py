@@ -141,3 +141,9 @@ def test_torch_matches_numpy_and_has_gradients():
     assert torch.autograd.gradcheck(lambda x: GT.pitchyaw_angular_error_deg(x, target), (py,))
     with pytest.raises(ValueError):
         GT.pitchyaw_to_vector(torch.zeros(3))
+
+
+def test_rotation_angle_precise_near_zero_and_pi():
+    for a in (3.5e-9, 1e-5, 0.3, np.pi - 1e-6):
+        R = G.rodrigues_to_rotation_matrix([0.0, a, 0.0])
+        assert np.isclose(G.rotation_angle_deg(R), np.degrees(a), rtol=1e-6, atol=1e-12)

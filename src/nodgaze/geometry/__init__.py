@@ -192,10 +192,15 @@ def is_rotation_matrix(R, atol: float = 1e-4) -> np.ndarray:
 
 
 def rotation_angle_deg(R) -> np.ndarray:
-    """Rotation angle in degrees of ``R`` ``(..., 3, 3)`` (geodesic distance to the identity)."""
+    """Rotation angle in degrees of ``R`` ``(..., 3, 3)`` (geodesic distance to the identity).
+
+    ``atan2(|axis part|, cos part)`` keeps full precision near 0° and 180°, where ``acos`` of the trace
+    loses it.
+    """
     R = _as_array(R, (3, 3), "R")
     c = (np.trace(R, axis1=-2, axis2=-1) - 1.0) / 2.0
-    return np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
+    skew = np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]], -1)
+    return np.degrees(np.arctan2(np.linalg.norm(skew, axis=-1) / 2.0, c))
 
 
 def relative_rotation_angle_deg(R_a, R_b) -> np.ndarray:
