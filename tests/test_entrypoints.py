@@ -46,3 +46,11 @@ def test_bad_config_value_is_one_clear_line(tmp_path):
 def test_evaluate_without_checkpoint_says_what_to_give(tmp_path):
     r = _run("evaluate.py", [f"hydra.run.dir={tmp_path / 'ev'}"], tmp_path)
     assert r.returncode == 2 and "ckpt_path" in r.stderr
+
+
+def test_debug_fdr_runs_one_batch_of_each_stage(tmp_path):
+    run_dir = tmp_path / "fdr"
+    r = _run("train.py", ["debug=fdr", f"hydra.run.dir={run_dir}", "callbacks.rich_progress_bar=null", *TINY], tmp_path)
+    assert r.returncode == 0, r.stderr[-3000:]
+    m = json.loads((run_dir / "metrics.json").read_text())
+    assert m["test/angular_error_deg"] > 0 and "best_ckpt" not in m  # fast_dev_run saves no checkpoint

@@ -67,3 +67,14 @@ def test_bad_input(tmp_path, ue_root):
     (ue_root / "imgs" / "3.json").write_text("{}")
     s = read_unityeyes(ue_root, on_error="skip")
     assert len(s) == 1 and s.meta["num_skipped"] == 2
+
+
+def test_unreadable_image_names_the_file(tmp_path, ue_root):
+    import shutil
+
+    bad = tmp_path / "bad"
+    shutil.copytree(ue_root, bad)
+    first = sorted((bad / "imgs").glob("*.jpg"))[0]
+    first.write_bytes(first.read_bytes()[:40])  # a truncated JPEG
+    with pytest.raises(DataError, match=rf"{first.name}: not a decodable image"):
+        read_unityeyes(bad)
