@@ -131,7 +131,8 @@ def test_generator_noise_preset(compose_cfg, tmp_path):
     cfg = compose_cfg("evaluate", ["experiment=nod_synthetic"] + base)
     assert cfg.nod.generator.noise == "headfusion"
     _, measured = synthetic_records(cfg)
-    _, assumed = synthetic_records(compose_cfg("evaluate", ["experiment=nod_synthetic", "nod.generator.noise=assumed"] + base))
+    _, assumed = synthetic_records(compose_cfg("evaluate", ["experiment=nod_synthetic",
+                                                            "nod.generator.noise=assumed"] + base))
     assert measured != assumed
     assert json.loads((assumed / "generator.json").read_text())["cfg"]["noise"]["rot_jitter_deg"] == 0.25
     assert json.loads((measured / "generator.json").read_text())["cfg"]["noise"]["lost_per_min"] == 0.0

@@ -160,7 +160,8 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(d[::2].tolist(), d[1::2].tolist()))
 
 
-def variogram(signals: Sequence[np.ndarray], valid: Sequence[np.ndarray], max_lag: int) -> tuple[np.ndarray, np.ndarray]:
+def variogram(signals: Sequence[np.ndarray], valid: Sequence[np.ndarray],
+              max_lag: int) -> tuple[np.ndarray, np.ndarray]:
     """Pooled structure function per axis: ``(max_lag, 3)`` mean squared lag-L differences over pairs
     inside uninterrupted valid runs, and ``(max_lag,)`` pair counts."""
     ss = np.zeros((max_lag, 3))
@@ -236,7 +237,8 @@ def _r(x, nd=4):
 
 
 def fit_tracker_noise(tracked: list[PoseSequence], truth: list[PoseSequence], *, gross_deg: float = 10.0,
-                      max_lag: int = 30, max_pose_deg: float | None = None, lost_frames_default: tuple = ASSUMED_LOST_FRAMES) -> NoiseFit:
+                      max_lag: int = 30, max_pose_deg: float | None = None,
+                      lost_frames_default: tuple = ASSUMED_LOST_FRAMES) -> NoiseFit:
     """Fit :class:`TrackerNoise` from tracker poses and the ground truth of the same frames (estimators
     and their rationale in the module docstring; thesis §4.6.1, SPEC §7).
 
@@ -278,8 +280,10 @@ def fit_tracker_noise(tracked: list[PoseSequence], truth: list[PoseSequence], *,
         }
     return NoiseFit(
         noise=noise,
-        rot_jitter_deg_axis=tuple(_r(w) for w, _ in core["rw"]), rot_drift_deg_axis=tuple(_r(d, 5) for _, d in core["rw"]),
-        trans_jitter_mm_axis=tuple(_r(w) for w, _ in core["tw"]), trans_drift_mm_axis=tuple(_r(d, 5) for _, d in core["tw"]),
+        rot_jitter_deg_axis=tuple(_r(w) for w, _ in core["rw"]),
+        rot_drift_deg_axis=tuple(_r(d, 5) for _, d in core["rw"]),
+        trans_jitter_mm_axis=tuple(_r(w) for w, _ in core["tw"]),
+        trans_drift_mm_axis=tuple(_r(d, 5) for _, d in core["tw"]),
         rot_first_diff_jitter_deg=_r(np.sqrt(core["g_r"][0].mean() / 2)),
         trans_first_diff_jitter_mm=_r(np.sqrt(core["g_t"][0].mean() / 2)),
         rot_variogram_deg2=_r(core["g_r"].mean(axis=1), 6), trans_variogram_mm2=_r(core["g_t"].mean(axis=1), 6),
