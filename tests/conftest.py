@@ -9,11 +9,13 @@ import pytest
 from hypothesis import settings
 
 # property tests draw the same examples on every run: CI never fails on a new random draw
-settings.register_profile("nodgaze", derandomize=True, deadline=None)
+settings.register_profile("nodgaze", derandomize=True, deadline=None, database=None)
 settings.load_profile("nodgaze")
 
 ROOT = Path(__file__).resolve().parents[1]
 os.environ.setdefault("PROJECT_ROOT", str(ROOT))
+# hypothesis keeps its files under outputs/ like everything else a run writes
+os.environ.setdefault("HYPOTHESIS_STORAGE_DIRECTORY", str(ROOT / "outputs" / "hypothesis"))
 SHARED = Path(os.environ.get("NODGAZE_SHARED", ROOT.parent / "shared"))
 
 
