@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 from nodgaze.core.errors import ConfigError
-from nodgaze.synth.eyes import EyeParams, EyeRenderer, crop_eye, eye_crop_box, render_samples
+from nodgaze.eyes import crop_eye, eye_crop_box
+from nodgaze.synth.eyes import EyeParams, EyeRenderer, render_samples
 from nodgaze.synth.eyes.dataset import draw_subjects
 from nodgaze.synth.eyes.effects import apply_effects, check_effects
-from nodgaze.synth.eyes.segmentation import IRIS, SCLERA, SKIN, segmentation_from_landmarks
+from nodgaze.eyes.segmentation import IRIS, SCLERA, SKIN, segmentation_from_landmarks
 
 
 def _landmarks():

@@ -9,8 +9,8 @@ from nodgaze.core.errors import ConfigError, DataError
 from nodgaze.geometry import rotation_to_head_pitchyaw, vector_to_pitchyaw
 from nodgaze.synth.eyes import EyeParams, EyeRenderer, make_gaze_set, render_samples
 from nodgaze.synth.eyes.assets import load_assets
-from nodgaze.synth.eyes.render import R_ASSET_HEAD, eyeball_rotation
-from nodgaze.synth.eyes.segmentation import IRIS, SCLERA
+from nodgaze.eyes.eyeball import R_ASSET_HEAD, eyeball_rotation
+from nodgaze.eyes.segmentation import IRIS, SCLERA
 
 
 @pytest.fixture(scope="module")

@@ -8,7 +8,7 @@ Format::
 
 Eyes are found with dlib (frontal face detector + the 68-point predictor of the face-recognition-models
 package, located without importing that package) and cropped with the project's one crop function
-(:func:`nodgaze.synth.eyes.crop.crop_eye`: eye centred, eye width half the crop width, aspect 0.6,
+(:func:`nodgaze.eyes.crop.crop_eye`: eye centred, eye width half the crop width, aspect 0.6,
 thesis §5.7.4) around points 36-41 (the person's right eye) and 42-47 (the person's left eye).
 
 Sign conventions (chosen here, pinned in ``tests/data/test_columbiagaze.py``): the set was recorded for
@@ -101,7 +101,7 @@ def read_columbiagaze(root, subjects=None, eyes=("left", "right"), mirror_right:
                       yaw_sign: float = 1.0, pitch_sign: float = 1.0, predictor_path=None, upsample: int = 1,
                       on_error: str = "raise"):
     """Read ColumbiaGaze images as 36x60 eye crops with labels from the filenames (subjects ``SSSS``)."""
-    from nodgaze.synth.eyes.crop import crop_eye
+    from nodgaze.eyes.crop import crop_eye
 
     root = Path(root)
     eyes = check_eyes(eyes)

@@ -130,7 +130,7 @@ def mirror_eye(image: np.ndarray, gaze, head, landmarks=None):
 
     Mirroring about the camera's y-z plane maps a vector (x, y, z) to (-x, y, z), so pitch is kept and
     yaw = atan2(-x, -z) changes sign; landmark x becomes ``W - x`` (pixel-corner coordinates, origin at the
-    top-left corner of the top-left pixel, as :mod:`nodgaze.synth.eyes.crop`).
+    top-left corner of the top-left pixel, as :mod:`nodgaze.eyes.crop`).
     """
     img = np.ascontiguousarray(image[:, ::-1])
     g = np.array([gaze[0], -gaze[1]], dtype=np.float64)

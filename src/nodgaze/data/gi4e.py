@@ -7,7 +7,7 @@ Format::
                                     (12 coordinates, whitespace-separated: 6 points, 3 per eye, the
                                     iris centre between the two corners of its eye)
 
-Each eye is cropped with the project's one crop function (:func:`nodgaze.synth.eyes.crop.crop_eye`: eye
+Each eye is cropped with the project's one crop function (:func:`nodgaze.eyes.crop.crop_eye`: eye
 centred between its corners, eye width half the crop width, aspect 0.6, thesis §5.7.4) and histogram
 equalised (§5.7.4). Which triple is which eye is decided by the image position: the eye on the image
 right is the person's left. Landmarks in the crop: index 16 = iris centre, 0 and 8 = the eye corners
@@ -75,7 +75,7 @@ def _label_files(root: Path, labels_file) -> list[Path]:
 def read_gi4e(root, subjects=None, eyes=("left", "right"), mirror_right: bool = True, labels_file=None,
               equalize: bool = True, on_error: str = "raise"):
     """Read GI4E as 36x60 eye crops with the iris centre at landmark 16 (subjects ``xxx``)."""
-    from nodgaze.synth.eyes.crop import crop_eye
+    from nodgaze.eyes.crop import crop_eye
 
     root = Path(root)
     eyes = check_eyes(eyes)

@@ -42,7 +42,7 @@ READERS = {
 }
 # modules (relative to src/nodgaze) whose code decides the samples, besides the reader's own
 COMMON_CODE = ["data/common.py", "data/normalize.py", "data/sources.py", "geometry/__init__.py",
-               "core/samples.py", "synth/eyes/crop.py", "synth/eyes/unityeyes_json.py"]
+               "core/samples.py", "eyes/crop.py", "eyes/unityeyes_json.py"]
 MANIFEST_VERSION = 1
 
 

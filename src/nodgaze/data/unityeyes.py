@@ -5,9 +5,9 @@ Format::
     <root>/imgs/N.jpg + <root>/imgs/N.json     (or the pairs directly in <root>), N = 1, 2, ...
 
 The JSON is read by the project's one UnityEyes parser
-(:func:`nodgaze.synth.eyes.unityeyes_json.read_unityeyes_json`, exact format and SPEC §1 conversions:
+(:func:`nodgaze.eyes.unityeyes_json.read_unityeyes_json`, exact format and SPEC §1 conversions:
 look_vec with y flipped, head_pose camera Euler angles -> head pitch/yaw, 2D landmarks with y from the
-bottom), the eye crop by the project's one crop function (:func:`nodgaze.synth.eyes.crop.crop_eye`,
+bottom), the eye crop by the project's one crop function (:func:`nodgaze.eyes.crop.crop_eye`,
 centred between the corners 0 and 8 of the 16 interior-margin landmarks, eye width half the crop width).
 
 - Evaluation: ``jitter=None``, one fixed crop per image. Training (§5.6.4, "random cropping centers and
@@ -50,8 +50,8 @@ def _pairs(root: Path) -> list[tuple[Path, Path]]:
 def read_unityeyes(root, jitter=None, crops_per_image: int = 1, seed: int = 0, color: bool = False,
                    fallback_eye_width: float = 0.45, max_images: int | None = None, on_error: str = "raise"):
     """Read UnityEyes ``N.jpg`` + ``N.json`` pairs as 36x60 eye crops with landmarks (module docstring)."""
-    from nodgaze.synth.eyes.crop import crop_eye
-    from nodgaze.synth.eyes.unityeyes_json import read_unityeyes_json
+    from nodgaze.eyes.crop import crop_eye
+    from nodgaze.eyes.unityeyes_json import read_unityeyes_json
 
     root = Path(root)
     require_dir(root, "UnityEyes", LAYOUT)

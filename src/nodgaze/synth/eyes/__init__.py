@@ -4,15 +4,14 @@ Public API
     :func:`make_gaze_set` — the gaze-set contract (``GazeSamples``, 36x60, 16 lid landmarks + iris centre);
     :func:`render_samples` — the same with groups, 55 landmarks, 3D, segmentation (:class:`EyeSampleSet`);
     :class:`EyeRenderer` / :class:`EyeParams` — one render at a time;
-    :func:`crop_eye` — the project's eye crop; UnityEyes JSON in :mod:`nodgaze.synth.eyes.unityeyes_json`.
+    the eye model they share (landmark layout, eyeball, crop, UnityEyes JSON, segmentation) is
+    :mod:`nodgaze.eyes`.
 Conventions and what the ``real_like`` domain injects: docs/eyes.md.
 """
 
-from nodgaze.synth.eyes.crop import crop_eye, eye_crop_box
 from nodgaze.synth.eyes.dataset import (DOMAINS, EyeSampleSet, Subject, draw_subjects, make_gaze_set,
                                         render_samples)
 from nodgaze.synth.eyes.render import EyeParams, EyeRender, EyeRenderer
-from nodgaze.synth.eyes.segmentation import segmentation_from_landmarks
 
-__all__ = ["DOMAINS", "EyeParams", "EyeRender", "EyeRenderer", "EyeSampleSet", "Subject", "crop_eye",
-           "draw_subjects", "eye_crop_box", "make_gaze_set", "render_samples", "segmentation_from_landmarks"]
+__all__ = ["DOMAINS", "EyeParams", "EyeRender", "EyeRenderer", "EyeSampleSet", "Subject", "draw_subjects",
+           "make_gaze_set", "render_samples"]

@@ -104,7 +104,7 @@ def _figure_c(aligned: np.ndarray, gaze: np.ndarray):
 def run(cfg: DictConfig, writer: ResultsWriter) -> dict:
     """Task ``landmark_gaze_correlation``: metrics of Fig. 5.1(b), figures fig5_1b.png / fig5_1c.png (§5.3)."""
     from nodgaze.synth.eyes.dataset import render_samples
-    from nodgaze.synth.eyes.render import CAMERA_DISTANCE_MM, FOCAL_PX, FULL_HW
+    from nodgaze.eyes.eyeball import CAMERA_DISTANCE_MM, FOCAL_PX, FULL_HW
 
     e = cfg.get("eyes")
     if e is None:

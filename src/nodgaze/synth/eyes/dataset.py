@@ -45,14 +45,15 @@ import numpy as np
 
 from nodgaze.core.errors import ConfigError, DataError
 from nodgaze.core.samples import GazeSamples
-from nodgaze.geometry import vector_to_pitchyaw
+
 from nodgaze.core.paths import default_cache_dir as _default_cache_dir
 from nodgaze.synth.eyes.assets import IRIS_NAMES, SKIN_NAMES, load_assets, resolve_shared_dir
-from nodgaze.synth.eyes.crop import sample_crop_jitter
+from nodgaze.eyes.crop import sample_crop_jitter
 from nodgaze.synth.eyes.effects import apply_effects, check_effects
-from nodgaze.synth.eyes.render import (NUM_CARUNCLE, NUM_LIMBUS, NUM_MARGIN, EyeParams, EyeRenderer,
-                                       eyeball_rotation)
-from nodgaze.synth.eyes.segmentation import segmentation_from_landmarks
+from nodgaze.eyes.eyeball import optical_axis_pitchyaw
+from nodgaze.eyes.layout import NUM_CARUNCLE, NUM_LIMBUS, NUM_MARGIN
+from nodgaze.synth.eyes.render import EyeParams, EyeRenderer
+from nodgaze.eyes.segmentation import segmentation_from_landmarks
 
 __all__ = ["DOMAINS", "DEFAULT_EFFECTS", "Subject", "EyeSampleSet", "render_samples", "make_gaze_set",
            "default_cache_dir", "draw_subjects"]
@@ -157,11 +158,7 @@ def _light_dir(elev: float, azim: float) -> np.ndarray:
 
 def _camera_pitchyaw(R_cam_head: np.ndarray, eye_pitchyaw: np.ndarray) -> np.ndarray:
     """Camera-frame pitch/yaw of an eye-in-head direction (eyeball rotation convention of render.py)."""
-    from nodgaze.synth.eyes.render import R_ASSET_HEAD
-
-    R_ca = R_cam_head @ R_ASSET_HEAD.T
-    v = R_ca @ eyeball_rotation(eye_pitchyaw[..., 0], eye_pitchyaw[..., 1]) @ np.array([0.0, -1.0, 0.0])
-    return vector_to_pitchyaw(v)
+    return optical_axis_pitchyaw(R_cam_head, eye_pitchyaw)
 
 
 def _plan(domain, num_samples, num_subjects, samples_per_subject, gaze_range, head_range, seed, groups,
@@ -300,8 +297,9 @@ def _code_fingerprint() -> str:
     """Hash of the modules that decide the pixels and labels: a code change never serves stale caches."""
     here = Path(__file__).resolve().parent
     h = hashlib.sha256()
-    for name in ("assets.py", "render.py", "dataset.py", "effects.py", "crop.py"):
-        h.update((here / name).read_bytes())
+    for name in ("assets.py", "render.py", "dataset.py", "effects.py", "../../eyes/crop.py",
+                 "../../eyes/eyeball.py", "../../eyes/layout.py"):
+        h.update((here / name).resolve().read_bytes())
     return h.hexdigest()[:12]
 
 

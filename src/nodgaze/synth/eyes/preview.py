@@ -39,7 +39,7 @@ def make_grid(seed: int = 7, shared_dir=None) -> np.ndarray:
     import cv2
 
     from nodgaze.synth.eyes.dataset import render_samples
-    from nodgaze.synth.eyes.segmentation import IRIS, SCLERA
+    from nodgaze.eyes.segmentation import IRIS, SCLERA
 
     big = dict(height=72, width=120, cache=False, num_workers=1, shared_dir=shared_dir)
     syn = render_samples(domain="synthetic", num_samples=2 * COLS, seed=seed, color=True, **big)

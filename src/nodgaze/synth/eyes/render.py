@@ -43,20 +43,14 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 import numpy as np
 
-from nodgaze.geometry import euler_to_rotation_matrix, rot_x, rot_z
+from nodgaze.eyes.crop import eye_crop_box
+from nodgaze.eyes.eyeball import CAMERA_DISTANCE_MM, FOCAL_PX, FULL_HW, R_ASSET_HEAD, eyeball_rotation
+from nodgaze.eyes.layout import NUM_CARUNCLE, NUM_LIMBUS, NUM_MARGIN
+from nodgaze.geometry import euler_to_rotation_matrix
 from nodgaze.synth.eyes.assets import EyeAssets, load_assets
-from nodgaze.synth.eyes.crop import eye_crop_box
 
-__all__ = [
-    "CAMERA_DISTANCE_MM", "FULL_HW", "FOCAL_PX", "R_ASSET_HEAD", "NUM_MARGIN", "NUM_CARUNCLE", "NUM_LIMBUS",
-    "EyeParams", "EyeGeometry", "EyeRender", "EyeRenderer", "eyeball_rotation",
-]
+__all__ = ["EyeParams", "EyeGeometry", "EyeRender", "EyeRenderer"]
 
-CAMERA_DISTANCE_MM = 100.0  # UnityEyes: 10 units (cm) from the eyeball centre
-FULL_HW = (480, 640)        # UnityEyes default capture size
-FOCAL_PX = 500.0            # eye width ~120 px in the full image, like UnityEyes renders
-R_ASSET_HEAD = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
-NUM_MARGIN, NUM_CARUNCLE, NUM_LIMBUS = 16, 7, 32
 LOOP_STRENGTHS = (1.0, 1.0, 1.0, 0.8, 0.4, 0.2)
 LOWER_LID_FACTOR = 1.0 / 3.0
 UPWARD_DAMPING = 0.5
@@ -69,15 +63,6 @@ BATCH_SPACING_MM = 1000.0  # meshes of one batch side by side in one scene
 MAX_HIT_MM = 400.0
 PUPIL_IN_TEXTURE = 0.47      # pupil radius / limbus radius in the iris textures (measured)
 LOOK_DOWN_FULL_DEG = 35.0    # gaze pitch at which the look-down skin texture is fully blended in
-
-
-def eyeball_rotation(pitch, yaw) -> np.ndarray:
-    """Eyeball rotation ``(..., 3, 3)`` in the asset frame for an eye-in-head pitch/yaw (radians).
-
-    ``R_eye @ (0, -1, 0)`` is the optical axis; seen by a frontal camera it has exactly this pitch/yaw
-    in the SPEC §1 convention (tested).
-    """
-    return rot_z(-np.asarray(yaw, dtype=np.float64)) @ rot_x(-np.asarray(pitch, dtype=np.float64))
 
 
 @dataclass

@@ -2,7 +2,7 @@
 
 Classes: 0 background/skin, 1 sclera (inside the lid polygon), 2 iris+pupil (lid polygon ∩ limbus
 polygon). A pixel belongs to a polygon when its centre ``(i + 0.5, j + 0.5)`` (the convention of
-:mod:`nodgaze.synth.eyes.crop`) is inside it (skimage's exact point-in-polygon fill).
+:mod:`nodgaze.eyes.crop`) is inside it (skimage's exact point-in-polygon fill).
 """
 
 from __future__ import annotations

@@ -302,7 +302,7 @@ def record_from_render(render, params, image_height: int = DEFAULT_HEIGHT) -> Un
     Landmarks in the 640x480 virtual image, depths in Unity units (cm), look_vec = the rendered optical
     axis, head_pose from the camera pose, lighting as the renderer used it.
     """
-    from nodgaze.synth.eyes.render import NUM_CARUNCLE, NUM_MARGIN
+    from nodgaze.eyes.layout import NUM_CARUNCLE, NUM_MARGIN
 
     lm = render.full_landmarks_2d
     depth = render.landmarks_3d[:, 2] / 10.0
