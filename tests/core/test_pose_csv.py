@@ -107,3 +107,15 @@ def test_pose_sequence_fps_and_select():
     R, t = _seq()
     s = PoseSequence(np.arange(6), np.arange(6) / 25.0, np.ones(6, bool), R, t)
     assert abs(s.fps - 25.0) < 1e-9 and len(s.select(slice(1, 3))) == 2
+
+
+def test_a_mistyped_frame_number_is_refused_not_filled(tmp_path):
+    """Regression: one frame number of 1e9 used to ask for a row per missing frame (gigabytes)."""
+    path = tmp_path / "x.pose.csv"
+    path.write_text("\n".join([HEADER, _row(0), _row(1), _row(1_000_000_000, time=2.0)]) + "\n")
+    with pytest.raises(DataError, match=r"x\.pose\.csv \(row 4\): frame number jumps by more than 16384"):
+        read_pose_csv(path)
+    path.write_text("\n".join([HEADER, _row(0), _row(101, time=2.0)]) + "\n")
+    with pytest.raises(DataError, match="more than 100 frames"):
+        read_pose_csv(path, max_gap=100)
+    assert len(read_pose_csv(path, max_gap=101).frame) == 102

@@ -63,3 +63,43 @@ def test_wrong_image_size_and_escaping_entry(tmp_path):
         zf.writestr("00000000.bmp", cv2.imencode(".bmp", eye_image(0))[1].tobytes())
     with pytest.raises(DataError, match=r"zip entry '\.\./\.\./evil\.bmp' escapes its folder"):
         read_utmultiview(tmp_path, eyes=["left"])
+
+
+def _deflated_archive(z, images):
+    with zipfile.ZipFile(z, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+        for r, img in enumerate(images):
+            zf.writestr(f"{r:08d}.bmp", img)
+
+
+def test_corrupt_deflate_stream_is_a_data_error_and_skippable(tmp_path):
+    write_utmultiview(tmp_path, people=("s00",), groups=1)
+    z = tmp_path / "s00" / "test" / "000_left.zip"
+    _deflated_archive(z, [cv2.imencode(".bmp", eye_image(r))[1].tobytes() for r in range(3)])
+    with zipfile.ZipFile(z) as zf:
+        info = zf.getinfo("00000001.bmp")
+    raw = bytearray(z.read_bytes())
+    start = info.header_offset + 30 + len(info.filename.encode()) + int.from_bytes(raw[info.header_offset + 28:
+                                                                                       info.header_offset + 30], "little")
+    raw[start] = 0x07  # BFINAL=1, BTYPE=11: a reserved deflate block type -> zlib.error
+    z.write_bytes(bytes(raw))
+    with pytest.raises(DataError, match=r"000_left\.zip \(row 2\): 00000001\.bmp: damaged entry \(error"):
+        read_utmultiview(tmp_path, eyes=["left"])
+    s = read_utmultiview(tmp_path, eyes=["left"], on_error="skip")
+    assert len(s) == 2 and s.meta["num_skipped"] == 1
+
+
+def test_zip_bomb_entry_is_refused_before_it_is_inflated(tmp_path, monkeypatch):
+    import nodgaze.data.common as common
+
+    write_utmultiview(tmp_path, people=("s00",), groups=1)
+    z = tmp_path / "s00" / "test" / "000_left.zip"
+    good = cv2.imencode(".bmp", eye_image(0))[1].tobytes()
+    _deflated_archive(z, [good, b"\0" * (common.MAX_ZIP_ENTRY_BYTES + 1), good])
+    assert z.stat().st_size < 100_000  # 16 MB of zeros deflate to a few kB
+    with pytest.raises(DataError, match=r"00000001\.bmp: declared size 16777217 bytes exceeds the limit"):
+        read_utmultiview(tmp_path, eyes=["left"])
+    # a header that lies about its size: zipfile stops at the declared size and the CRC check fails
+    with zipfile.ZipFile(z) as zf:
+        monkeypatch.setattr(zf.getinfo("00000001.bmp"), "file_size", 10)
+        with pytest.raises(DataError, match=r"00000001\.bmp: damaged entry \(BadZipFile: Bad CRC-32"):
+            common.read_zip_entry(zf, "00000001.bmp", z, max_bytes=1000)

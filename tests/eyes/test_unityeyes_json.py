@@ -96,3 +96,16 @@ def test_bad_json_names_the_file(tmp_path):
         read_unityeyes_json(tmp_path / "hp.json")
     with pytest.raises(DataError, match="missing.json"):
         read_unityeyes_json(tmp_path / "missing.json")
+
+
+def test_malformed_numbers_fail_fast_without_backtracking(tmp_path):
+    """Regression: the tuple regex backtracked exponentially (6 bad items took ~2 s)."""
+    import time
+
+    bad = "(" + ", ".join(["123456789012"] * 200) + ", 1.2.3)"
+    path = tmp_path / "1.json"
+    path.write_text('{"interior_margin_2d": ["%s"]}' % bad)
+    t0 = time.perf_counter()
+    with pytest.raises(DataError, match=r"1\.json: interior_margin_2d.*expected a string '\(x, y, \.\.\.\)'"):
+        read_unityeyes_json(path)
+    assert time.perf_counter() - t0 < 0.5

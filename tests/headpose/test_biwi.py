@@ -97,6 +97,8 @@ def test_sequence_lazy_and_bad_frames(seq_dir, tmp_path):
     (np.array([640, 480, 10, 5], "<i4").tobytes(), "truncated at byte 16"),
     (np.array([640, 480, 307199, 5], "<i4").tobytes(), "bad run at byte 8"),
     (np.array([-1, 480], "<i4").tobytes(), "implausible size"),
+    (np.array([10000, 10000, 0, 1], "<i4").tobytes(), "implausible size 10000x10000"),
+    (np.array([640, 480, 0, 0], "<i4").tobytes(), "an empty run"),
 ])
 def test_depth_bad_bytes(tmp_path, content, match):
     p = tmp_path / "frame_00001_depth.bin"
@@ -133,3 +135,17 @@ def test_all_zero_depth_frame_is_lost_not_a_crash(seq_dir, tmp_path):
     assert not np.any(frame.depth)
     problem, _ = _check_frame(frame)
     assert "no valid pixel" in problem
+
+
+def test_huge_header_is_refused_before_any_allocation(tmp_path, monkeypatch):
+    """Regression: a 10000x10000 header used to allocate 400 MB before any other check."""
+    p = tmp_path / "frame_00001_depth.bin"
+    p.write_bytes(np.array([4000, 1000, 0, 4_000_000], "<i4").tobytes())  # within the pixel cap, truncated
+    zeros = np.zeros
+    calls = []
+    monkeypatch.setattr(np, "zeros", lambda *a, **k: calls.append(a) or zeros(*a, **k))
+    with pytest.raises(DataError, match="truncated at byte 16: 4000000 depth values announced"):
+        read_biwi_depth(p)
+    assert calls == []  # the run table was checked first
+    with pytest.raises(DataError, match=r"header size 4000x1000 \(byte 0\) differs from the calibration's 640x480"):
+        read_biwi_depth(p, expected_hw=(480, 640))

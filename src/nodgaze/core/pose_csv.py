@@ -54,6 +54,7 @@ __all__ = [
     "write_gestures_csv",
 ]
 
+MAX_GAP_FRAMES = 16_384  # frames between two rows of a pose CSV, at most (module docstring)
 POSE_COLUMNS = ("frame", "time_s", "tracked",
                 "r00", "r01", "r02", "r10", "r11", "r12", "r20", "r21", "r22",
                 "tx", "ty", "tz")
@@ -166,9 +167,11 @@ def _parse_numeric(path: Path, text: str, ncols: int) -> tuple[np.ndarray, np.nd
     return out, np.asarray(lineno, dtype=np.int64)
 
 
-def read_pose_csv(path: str | Path, gaps: str = "fill", rot_atol: float = 1e-3) -> PoseSequence:
+def read_pose_csv(path: str | Path, gaps: str = "fill", rot_atol: float = 1e-3,
+                  max_gap: int | None = None) -> PoseSequence:
     """Read a ``*.pose.csv`` (SPEC §8) into a :class:`PoseSequence`; see the module docstring for the
-    handling of untracked rows, rounding and gaps (``gaps`` = "fill" | "error")."""
+    handling of untracked rows, rounding and gaps (``gaps`` = "fill" | "error"; ``max_gap`` frames at
+    most between two rows, default ``MAX_GAP_FRAMES``)."""
     path = Path(path)
     if gaps not in ("fill", "error"):
         raise ValueError(f"gaps must be 'fill' or 'error', got {gaps!r}")
@@ -194,6 +197,9 @@ def read_pose_csv(path: str | Path, gaps: str = "fill", rot_atol: float = 1e-3) 
     fail(bad_order, "frame numbers must be strictly ascending (duplicate or earlier frame)")
     if gaps == "error":
         fail(np.concatenate([[False], d > 1]), "gap in frame numbers (frames are missing before this row)")
+    limit = MAX_GAP_FRAMES if max_gap is None else int(max_gap)
+    fail(np.concatenate([[False], d > limit]),
+         f"frame number jumps by more than {limit} frames (max_gap); a mistyped frame number?")
     tracked = tracked_f == 1.0
     R = a[:, 3:12].reshape(-1, 3, 3).copy()
     t = a[:, 12:15].copy()

@@ -154,6 +154,33 @@ def safe_zip_names(zf: zipfile.ZipFile, path: Path) -> list[str]:
     return names
 
 
+MAX_ZIP_ENTRY_BYTES = 16 * 1024 * 1024  # an eye image is a few kB; larger entries are refused
+
+
+def read_zip_entry(zf: zipfile.ZipFile, name: str, path: Path, row: int | None = None,
+                   max_bytes: int = MAX_ZIP_ENTRY_BYTES) -> bytes:
+    """One entry's bytes, bounded: the declared size is checked before reading and the actual size while
+    reading (a zip bomb or a lying header stops at ``max_bytes``); a damaged entry (bad CRC, corrupt
+    deflate stream, truncation) becomes a :class:`DataError` naming the archive, the entry and ``row``."""
+    import zlib
+
+    try:
+        info = zf.getinfo(name)
+    except KeyError:
+        raise DataError(path, f"no entry {name!r}", row) from None
+    if info.file_size > max_bytes:
+        raise DataError(path, f"{name}: declared size {info.file_size} bytes exceeds the limit {max_bytes}", row)
+    try:
+        with zf.open(info) as f:
+            data = f.read(max_bytes + 1)
+    except (zipfile.BadZipFile, zlib.error, OSError, EOFError, ValueError, NotImplementedError) as e:
+        raise DataError(path, f"{name}: damaged entry ({type(e).__name__}: {e})", row) from None
+    if len(data) > max_bytes:
+        raise DataError(path, f"{name}: more than {max_bytes} bytes when decompressed (declared "
+                              f"{info.file_size}); refusing it", row)
+    return data
+
+
 def decode_image(data: bytes, gray: bool = True) -> np.ndarray | None:
     """Decode image bytes with OpenCV (None if they are not an image)."""
     buf = np.frombuffer(data, dtype=np.uint8)

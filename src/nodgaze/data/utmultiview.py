@@ -24,7 +24,8 @@ import numpy as np
 
 from nodgaze.core.errors import ConfigError, DataError
 from nodgaze.data.common import (EYE_HW, SampleCollector, check_eyes, check_image_hw, decode_image,
-                                 mirror_eye, parse_floats, require_dir, safe_zip_names, subset)
+                                 mirror_eye, parse_floats, read_zip_entry, require_dir, safe_zip_names,
+                                 subset)
 from nodgaze.data.mpiigaze import mpiigaze_head_pitchyaw
 from nodgaze.geometry import vector_to_pitchyaw
 
@@ -109,7 +110,7 @@ def _read_pair(csv_path: Path, person: str, eye: str, mirror_right: bool, col: S
         return
     try:
         zf = zipfile.ZipFile(zip_path)
-    except (OSError, zipfile.BadZipFile) as e:
+    except (OSError, zipfile.BadZipFile, EOFError, ValueError, NotImplementedError) as e:
         col.fail(DataError(zip_path, f"not a readable zip archive ({e})"), count=len(labels))
         return
     with zf:
@@ -126,10 +127,7 @@ def _read_pair(csv_path: Path, person: str, eye: str, mirror_right: bool, col: S
             try:
                 if entry not in names:
                     raise DataError(zip_path, f"no {entry} for csv row {row} of {csv_path.name}", row)
-                try:
-                    data = zf.read(names[entry])
-                except (zipfile.BadZipFile, OSError, EOFError, ValueError) as e:
-                    raise DataError(zip_path, f"{entry}: damaged entry ({e})", row) from None
+                data = read_zip_entry(zf, names[entry], zip_path, row)
                 img = check_image_hw(decode_image(data), EYE_HW, f"{zip_path}:{entry}", row)
                 g = vector_to_pitchyaw(lab[:3])
                 h = mpiigaze_head_pitchyaw(lab[3:6])

@@ -35,8 +35,10 @@ __all__ = ["UnityEyesRecord", "read_unityeyes_json", "write_unityeyes_json", "du
            "record_from_render", "unity_head_pose_to_pitchyaw", "pitchyaw_to_unity_head_pose"]
 
 DEFAULT_HEIGHT = 480
-_NUM = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
-_TUPLE = re.compile(rf"^\(\s*({_NUM})\s*(?:,\s*({_NUM})\s*)*\)$")
+# one number, matched on its own (never a whole tuple at once: that regex backtracks exponentially on
+# malformed input); unambiguous, so it runs in linear time
+_NUM = re.compile(r"[-+]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?")
+MAX_TUPLE_CHARS = 4096
 _LANDMARK_KEYS = (("interior_margin_2d", "interior_margin"), ("caruncle_2d", "caruncle"), ("iris_2d", "iris"))
 
 
@@ -190,9 +192,14 @@ def write_unityeyes_json(path, record: UnityEyesRecord) -> Path:
 
 
 def _tuple(path, key, text, n: int | None = None) -> np.ndarray:
-    if not isinstance(text, str) or not _TUPLE.match(text.strip()):
-        raise DataError(path, f"{key}: expected a string '(x, y, ...)', got {text!r}")
-    vals = np.array([float(v) for v in text.strip()[1:-1].split(",")])
+    """``"(x, y, ...)"`` -> floats; split on commas, each item matched alone (linear time)."""
+    body = text.strip() if isinstance(text, str) else ""
+    items = body[1:-1].split(",") if len(body) >= 2 and body[0] == "(" and body[-1] == ")" else []
+    if (not items or len(body) > MAX_TUPLE_CHARS
+            or not all(_NUM.fullmatch(item.strip()) for item in items)):
+        shown = text if not isinstance(text, str) or len(text) <= 80 else text[:80] + "..."
+        raise DataError(path, f"{key}: expected a string '(x, y, ...)', got {shown!r}")
+    vals = np.array([float(v) for v in items])
     if n is not None and len(vals) != n:
         raise DataError(path, f"{key}: expected {n} numbers, got {len(vals)}")
     return vals

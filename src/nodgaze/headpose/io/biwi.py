@@ -44,6 +44,8 @@ from nodgaze.headpose.types import RGBDFrame, RGBDSequence
 
 log = logging.getLogger(__name__)
 
+MAX_DEPTH_PIXELS = 2048 * 2048  # a BIWI frame is 640x480; anything past this is a damaged header
+
 __all__ = [
     "BIWI_TO_SFM",
     "BIWI_FPS",
@@ -115,18 +117,22 @@ def read_calibration(path: str | Path) -> BiwiCalibration:
     if abs(np.linalg.det(R) - 1.0) > 1e-3:
         raise DataError(path, f"R is not a rotation (det {np.linalg.det(R):.4f})", row=rows[4][0])
     w, h = v[8]
-    if w <= 0 or h <= 0 or w != int(w) or h != int(h):
-        raise DataError(path, f"bad image size {w} {h}", row=rows[8][0])
+    if w <= 0 or h <= 0 or w != int(w) or h != int(h) or w * h > MAX_DEPTH_PIXELS:
+        raise DataError(path, f"bad image size {w} {h} (positive integers, at most {MAX_DEPTH_PIXELS} pixels)",
+                        row=rows[8][0])
     return BiwiCalibration(K, v[3], R, v[7], int(w), int(h))
 
 
-def read_biwi_depth(path: str | Path, return_runs: bool = False):
+def read_biwi_depth(path: str | Path, return_runs: bool = False, expected_hw: tuple[int, int] | None = None):
     """Decode a run-length ``frame_XXXXX_depth.bin`` -> ``(H, W)`` float32 mm in the depth camera, 0 = none.
 
-    With ``return_runs`` returns ``(depth, number of (empty, full) runs)``.
+    With ``return_runs`` returns ``(depth, number of (empty, full) runs)``. ``expected_hw``: the size the
+    calibration announces; a header that differs is refused before decoding.
 
-    Raises :class:`DataError` naming the file and the byte offset for a missing, truncated or
-    inconsistent file.
+    Nothing is allocated before the whole run table has been checked against the header and the file
+    length (a first pass reads only the 8-byte run headers), and the header may announce at most
+    ``MAX_DEPTH_PIXELS``. Raises :class:`DataError` naming the file and the byte offset for a missing,
+    truncated or inconsistent file.
     """
     path = Path(path)
     if not path.is_file():
@@ -135,12 +141,15 @@ def read_biwi_depth(path: str | Path, return_runs: bool = False):
     if len(buf) < 8:
         raise DataError(path, f"truncated: {len(buf)} bytes, the 8-byte width/height header is incomplete")
     width, height = (int(x) for x in np.frombuffer(buf, dtype="<i4", count=2))
-    if not (0 < width <= 10000 and 0 < height <= 10000):
-        raise DataError(path, f"implausible size {width}x{height} in the header (byte 0)")
+    if not (0 < width and 0 < height and width * height <= MAX_DEPTH_PIXELS):
+        raise DataError(path, f"implausible size {width}x{height} in the header (byte 0; at most "
+                              f"{MAX_DEPTH_PIXELS} pixels)")
+    if expected_hw is not None and (height, width) != tuple(int(v) for v in expected_hw):
+        raise DataError(path, f"header size {width}x{height} (byte 0) differs from the calibration's "
+                              f"{expected_hw[1]}x{expected_hw[0]}")
     n_pix = width * height
-    out = np.zeros(n_pix, dtype=np.float32)
-    pos, p, runs = 8, 0, 0
-    while p < n_pix:
+    pos, p, runs, full_runs = 8, 0, 0, []
+    while p < n_pix:  # pass 1: the run table only
         if pos + 8 > len(buf):
             raise DataError(path, f"truncated at byte {pos}: run header missing after {p} of {n_pix} pixels "
                                   f"(file has {len(buf)} bytes)")
@@ -148,6 +157,8 @@ def read_biwi_depth(path: str | Path, return_runs: bool = False):
         if n_empty < 0 or n_full < 0 or p + n_empty + n_full > n_pix:
             raise DataError(path, f"bad run at byte {pos}: {n_empty} empty + {n_full} full pixels from pixel "
                                   f"{p} overflow the {width}x{height} image")
+        if n_empty + n_full == 0:
+            raise DataError(path, f"bad run at byte {pos}: an empty run (0 + 0 pixels) never ends the image")
         pos += 8
         runs += 1
         p += n_empty
@@ -155,11 +166,14 @@ def read_biwi_depth(path: str | Path, return_runs: bool = False):
             if pos + 2 * n_full > len(buf):
                 raise DataError(path, f"truncated at byte {pos}: {n_full} depth values announced, "
                                       f"{(len(buf) - pos) // 2} present")
-            out[p:p + n_full] = np.frombuffer(buf, dtype="<i2", count=n_full, offset=pos)
+            full_runs.append((p, pos, n_full))
             pos += 2 * n_full
             p += n_full
     if pos != len(buf):
         log.warning("%s: %d trailing bytes after the last run", path, len(buf) - pos)
+    out = np.zeros(n_pix, dtype=np.float32)  # pass 2: every run is known to fit
+    for p, off, n_full in full_runs:
+        out[p:p + n_full] = np.frombuffer(buf, dtype="<i2", count=n_full, offset=off)
     out[out < 0] = 0.0
     depth = out.reshape(height, width)
     return (depth, runs) if return_runs else depth
@@ -215,7 +229,7 @@ def _frame(seq_dir: Path, frame_number: int, index: int, cals) -> tuple[RGBDFram
     depth_cal, rgb_cal = cals
     stem = seq_dir / f"frame_{frame_number:05d}"
     rgb = _read_rgb(Path(f"{stem}_rgb.png"))
-    depth = read_biwi_depth(f"{stem}_depth.bin")
+    depth = read_biwi_depth(f"{stem}_depth.bin", expected_hw=(depth_cal.height, depth_cal.width))
     if depth.shape != (depth_cal.height, depth_cal.width):
         raise DataError(f"{stem}_depth.bin", f"size {depth.shape[1]}x{depth.shape[0]} differs from depth.cal's "
                                              f"{depth_cal.width}x{depth_cal.height}")
