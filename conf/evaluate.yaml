@@ -14,5 +14,8 @@ defaults:
 
 task_name: evaluate
 tags: [dev]
-ckpt_path: null
+ckpt_path: null   # a checkpoint to start from / test; "last" resumes this run folder's last.ckpt
+# a multirun job whose folder already holds a complete metrics.json with the same overrides is skipped,
+# so rerunning an interrupted sweep with the same hydra.sweep.dir finishes only what is missing
+skip_finished: true
 seed: 42

@@ -17,7 +17,10 @@ task_name: train
 tags: [dev]
 train: true
 test: true
-ckpt_path: null
+ckpt_path: null   # a checkpoint to start from / test; "last" resumes this run folder's last.ckpt
+# a multirun job whose folder already holds a complete metrics.json with the same overrides is skipped,
+# so rerunning an interrupted sweep with the same hydra.sweep.dir finishes only what is missing
+skip_finished: true
 seed: 42
 # the metric the checkpoint callback, early stopping and Hydra sweepers optimise
 optimized_metric: val/angular_error_deg

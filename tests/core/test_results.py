@@ -54,3 +54,24 @@ def test_runner_writes_metrics_and_turns_errors_into_one_line(tmp_path, capsys):
     with pytest.raises(SystemExit):
         run_task(cfg, lambda c, w: (_ for _ in ()).throw(ConfigError("nod.m", "must be >= 1")), run_dir=tmp_path / "c")
     assert "config value 'nod.m': must be >= 1" in capsys.readouterr().err
+
+
+def test_sigterm_keeps_partial_results_marked_incomplete(tmp_path):
+    import os
+    import signal
+
+    def long_task(c, w):
+        w.write_metrics({"frames_done": 12}, tensorboard=False)
+        os.kill(os.getpid(), signal.SIGTERM)  # what a scheduler or `kill` sends mid-run
+        raise AssertionError("not reached")
+
+    previous = signal.getsignal(signal.SIGTERM)
+    with pytest.raises(SystemExit) as e:
+        run_task(OmegaConf.create({"seed": 0}), long_task, run_dir=tmp_path / "killed")
+    assert e.value.code == 130
+    saved = json.loads((tmp_path / "killed" / "metrics.json").read_text())
+    assert saved["frames_done"] == 12 and saved["complete"] is False and saved["interrupted"] is True
+    assert saved["provenance/commit"] and saved["provenance/version"]
+    assert signal.getsignal(signal.SIGTERM) == previous  # the handler is only ours while a task runs
+    ok = run_task(OmegaConf.create({"seed": 0}), lambda c, w: {"m": 1.0}, run_dir=tmp_path / "killed")
+    assert ok["complete"] is True and ok["m"] == 1.0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -29,3 +30,12 @@ def test_loso_sweep_then_aggregate(tmp_path):
     mean = next(row for row in rows if row["kind"] == "mean")
     assert mean["n_runs"] in ("3", "3.0") and float(mean["test/angular_error_deg"]) > 0
     assert "±" in (sweep / "summary.md").read_text()
+    # rerunning the same sweep skips the finished jobs and runs only the unfinished one
+    (sweep / "1" / "metrics.json").write_text('{"complete": false}')
+    before = {n: (sweep / n / "metrics.json").read_text() for n in ("0", "2")}
+    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=240)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert (r.stdout + r.stderr).count("already finished") == 2
+    assert {n: (sweep / n / "metrics.json").read_text() for n in ("0", "2")} == before
+    redone = json.loads((sweep / "1" / "metrics.json").read_text())
+    assert redone["complete"] is True and redone["test/angular_error_deg"] > 0

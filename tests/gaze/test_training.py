@@ -59,7 +59,8 @@ def test_baseline_learns_and_reports_test_error(tmp_path):
     L.seed_everything(0)
     dm = GazeDataModule(source=_bar_samples, val_subjects=1, test_subjects=1, batch_size=32)
     net = BaselineGazeNet(hidden=64, channels=(8, 8, 16, 16), dropout=0.0)
-    model = GazeRegressionModule(net, optimizer=lambda params: torch.optim.Adam(params, lr=3e-3))
+    # lr 1e-3: at 3e-3 some batch orders stall near the mean predictor (12 deg), which made the bound flaky
+    model = GazeRegressionModule(net, optimizer=lambda params: torch.optim.Adam(params, lr=1e-3))
     trainer = L.Trainer(max_epochs=25, accelerator="cpu", logger=False, enable_checkpointing=False,
                         enable_progress_bar=False, enable_model_summary=False, default_root_dir=tmp_path)
     trainer.fit(model, dm)

@@ -44,11 +44,22 @@ def seed_everything(seed: int | None) -> None:
         pass
 
 
+class Interrupted(KeyboardInterrupt):
+    """SIGTERM, turned into an exception so that ``finally`` blocks flush what a task has written."""
+
+
+def _on_sigterm(signum, frame):  # noqa: ARG001 — signal handler signature
+    raise Interrupted(f"signal {signum}")
+
+
 def run_task(cfg: DictConfig, fn: TaskFn | str, run_dir: str | Path | None = None) -> dict:
     """Run ``fn(cfg, writer)`` (a callable or a dotted path) and write its metrics to ``metrics.json``.
 
-    A :class:`NodgazeError` (bad file, bad config value) is printed as one line and the process exits
-    with status 2; partial results the task wrote before failing stay in ``metrics.json``.
+    ``metrics.json`` is written first with what will run (:func:`nodgaze.core.provenance.run_provenance`)
+    and ``"complete": false``; ``"complete": true`` only once the task returned. A :class:`NodgazeError`
+    (bad file, bad config value) is printed as one line and the process exits with status 2; an
+    interrupt (Ctrl-C, SIGTERM) exits with status 130; in both cases what the task wrote before stays
+    in ``metrics.json``, still marked incomplete.
     """
     if isinstance(fn, str):
         from hydra.utils import get_method
@@ -57,12 +68,27 @@ def run_task(cfg: DictConfig, fn: TaskFn | str, run_dir: str | Path | None = Non
     run_dir = Path(run_dir) if run_dir is not None else run_dir_from_hydra()
     writer = ResultsWriter(run_dir)
     seed_everything(cfg.get("seed"))
+    previous = _install_sigterm()
     try:
         OmegaConf.resolve(cfg)
+        from nodgaze.core.provenance import run_provenance
+
+        facts = run_provenance(cfg)
+        done = _finished(writer.metrics_path, facts) if cfg.get("skip_finished", False) else None
+        if done is not None:
+            log.info("%s: this sweep job already finished (complete, same overrides); skipping it "
+                     "(skip_finished=false reruns it)", writer.metrics_path)
+            return done
+        writer.write_metrics({**facts, "complete": False}, tensorboard=False)
         metrics = fn(cfg, writer) or {}
-        out = writer.write_metrics(metrics)
+        out = writer.write_metrics({**metrics, "complete": True})
         log.info("metrics written to %s", writer.metrics_path)
         return out
+    except KeyboardInterrupt as exc:
+        log.error("interrupted (%s): partial results kept in %s, marked incomplete", exc or "Ctrl-C",
+                  writer.metrics_path)
+        writer.write_metrics({"complete": False, "interrupted": True}, tensorboard=False)
+        raise SystemExit(130) from None
     except Exception as exc:  # noqa: BLE001 — config errors from Hydra/OmegaConf get the same one-line treatment
         e = _as_user_error(exc)
         if e is None:
@@ -73,6 +99,37 @@ def run_task(cfg: DictConfig, fn: TaskFn | str, run_dir: str | Path | None = Non
         raise SystemExit(2) from None
     finally:
         writer.close()
+        _restore_sigterm(previous)
+
+
+def _finished(metrics_path: Path, facts: dict) -> dict | None:
+    """The metrics of a multirun job that already completed with the same overrides, else None."""
+    import json
+
+    if "provenance/overrides" not in facts or not metrics_path.is_file():
+        return None  # only sweep jobs are skipped: a single run with the same folder runs again
+    try:
+        old = json.loads(metrics_path.read_text())
+    except (OSError, json.JSONDecodeError):
+        return None
+    same = old.get("provenance/overrides") == facts["provenance/overrides"]
+    return old if old.get("complete") is True and same else None
+
+
+def _install_sigterm():
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    return signal.signal(signal.SIGTERM, _on_sigterm)
+
+
+def _restore_sigterm(previous) -> None:
+    import signal
+
+    if previous is not None:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _as_user_error(e: Exception) -> NodgazeError | None:

@@ -2,6 +2,11 @@
 
 Everything is built from the config by ``hydra.utils.instantiate`` (``cfg.data``, ``cfg.model``,
 ``cfg.callbacks``, ``cfg.logger``, ``cfg.trainer``), lightning-hydra-template style.
+
+Checkpoints are read only through :func:`nodgaze.core.checkpoints.read_checkpoint` and Lightning's
+``weights_only=True`` path (no pickled code from a user's file). ``ckpt_path=last`` resumes a run from
+``<run dir>/checkpoints/last.ckpt`` (with the same ``hydra.run.dir``) to the same final metrics as an
+uninterrupted run (:class:`nodgaze.core.callbacks.EpochSeed`); with no last checkpoint yet it starts fresh.
 """
 
 from __future__ import annotations
@@ -61,12 +66,38 @@ def build(cfg: DictConfig):
     return datamodule, model, trainer
 
 
+def resolve_ckpt_path(cfg: DictConfig, model) -> str | None:
+    """``cfg.ckpt_path`` checked (:func:`~nodgaze.core.checkpoints.read_checkpoint` against ``model``'s
+    class); ``last`` = ``<output_dir>/checkpoints/last.ckpt``, or None (a fresh start) while there is none."""
+    from nodgaze.core.checkpoints import read_checkpoint
+
+    ckpt = cfg.get("ckpt_path")
+    if not ckpt:
+        return None
+    if str(ckpt) == "last":
+        last = Path(cfg.paths.output_dir) / "checkpoints" / "last.ckpt"
+        if not last.is_file():
+            log.info("ckpt_path=last: no %s yet, starting from scratch", last)
+            return None
+        ckpt = last
+    if not Path(ckpt).is_file():
+        raise ConfigError("ckpt_path", f"no such file: {ckpt}")
+    try:
+        read_checkpoint(ckpt, type(model))
+    except NodgazeError as e:
+        raise ConfigError("ckpt_path", str(e)) from None
+    return str(ckpt)
+
+
 def fit_and_test(cfg: DictConfig, writer: ResultsWriter) -> dict:
     """Fit, then test the best checkpoint on the held-out split; metrics from ``trainer.callback_metrics``."""
     datamodule, model, trainer = build(cfg)
     metrics: dict = {}
     if cfg.get("train", True):
-        trainer.fit(model=model, datamodule=datamodule, ckpt_path=cfg.get("ckpt_path"))
+        ckpt_path = resolve_ckpt_path(cfg, model)
+        if ckpt_path is not None:
+            metrics["resumed_from"] = ckpt_path
+        trainer.fit(model=model, datamodule=datamodule, ckpt_path=ckpt_path, weights_only=True)
         metrics.update(_float_metrics(trainer.callback_metrics))
         # partial results survive a crash in testing
         writer.write_metrics(metrics, tensorboard=False)
@@ -78,7 +109,11 @@ def fit_and_test(cfg: DictConfig, writer: ResultsWriter) -> dict:
             metrics["best_ckpt"] = str(Path(ckpt))
         else:
             log.warning("no best checkpoint (fast_dev_run or no validation): testing the current weights")
-        trainer.test(model=model, datamodule=datamodule, ckpt_path=ckpt, weights_only=False)
+        if ckpt is not None:
+            from nodgaze.core.checkpoints import read_checkpoint
+
+            read_checkpoint(ckpt, type(model))
+        trainer.test(model=model, datamodule=datamodule, ckpt_path=ckpt, weights_only=True)
         metrics.update(_float_metrics(trainer.callback_metrics))
     skipped = [getattr(datamodule, a, None) for a in ("samples", "test_samples")]
     metrics["num_skipped"] = int(sum(int(x.meta.get("num_skipped", 0)) for x in skipped if x is not None))
@@ -94,8 +129,9 @@ def test_checkpoint(cfg: DictConfig, writer: ResultsWriter) -> dict:
     ckpt = cfg.get("ckpt_path")
     if not ckpt:
         raise ConfigError("ckpt_path", "give the checkpoint to test: ckpt_path=outputs/train/runs/<stamp>/checkpoints/best.ckpt")
-    if not Path(ckpt).is_file():
-        raise ConfigError("ckpt_path", f"no such file: {ckpt}")
     datamodule, model, trainer = build(cfg)
-    trainer.test(model=model, datamodule=datamodule, ckpt_path=ckpt, weights_only=False)
+    ckpt = resolve_ckpt_path(cfg, model)
+    if ckpt is None:
+        raise ConfigError("ckpt_path", f"no checkpoint to test at {cfg.get('ckpt_path')}")
+    trainer.test(model=model, datamodule=datamodule, ckpt_path=ckpt, weights_only=True)
     return _float_metrics(trainer.callback_metrics)

@@ -159,6 +159,10 @@ class MixedBatchSampler(Sampler):
     def __len__(self) -> int:
         return max(1, self.n_real // self.m)
 
+    def set_epoch(self, epoch: int) -> None:
+        """Called by Lightning before each epoch, so a resumed run draws the same batches."""
+        self.epoch = int(epoch)
+
     def __iter__(self):
         rng = np.random.default_rng([self.seed, self.epoch])
         self.epoch += 1
@@ -168,6 +172,28 @@ class MixedBatchSampler(Sampler):
             r = real[b * self.m:(b + 1) * self.m]
             sy = synth[b * self.m:b * self.m + len(r)] + self.n_real
             yield [int(i) for i in np.concatenate([r, sy])]
+
+
+class EpochShuffleSampler(Sampler):
+    """A permutation of ``range(n)`` per epoch from ``(seed, epoch)``, independent of the global RNG.
+
+    Lightning calls :meth:`set_epoch` before each epoch, so a run resumed from a checkpoint sees the same
+    order as one that was never interrupted.
+    """
+
+    def __init__(self, n: int, seed: int = 0):
+        self.n, self.seed, self.epoch = int(n), int(seed), 0
+
+    def __len__(self) -> int:
+        return self.n
+
+    def set_epoch(self, epoch: int) -> None:
+        self.epoch = int(epoch)
+
+    def __iter__(self):
+        rng = np.random.default_rng([self.seed, self.epoch, 1])
+        self.epoch += 1
+        return iter(int(i) for i in rng.permutation(self.n))
 
 
 class GazeDataModule(L.LightningDataModule):
@@ -288,12 +314,15 @@ class GazeDataModule(L.LightningDataModule):
 
     def _loader(self, split: str, shuffle: bool) -> DataLoader:
         ds = self._datasets[split]
+        # a private generator: creating an iterator never draws from the global RNG (resumable runs)
+        common = dict(num_workers=self.num_workers, pin_memory=self.pin_memory,
+                      persistent_workers=self.num_workers > 0,
+                      generator=torch.Generator().manual_seed(int(self.split_seed)))
         if split == "train" and self.synthetic is not None:
-            return DataLoader(ds, batch_sampler=self._mixed_sampler, num_workers=self.num_workers,
-                              pin_memory=self.pin_memory, persistent_workers=self.num_workers > 0)
-        return DataLoader(ds, batch_size=self.batch_size, shuffle=shuffle, num_workers=self.num_workers,
-                          pin_memory=self.pin_memory, persistent_workers=self.num_workers > 0,
-                          drop_last=shuffle and len(ds) > self.batch_size)
+            return DataLoader(ds, batch_sampler=self._mixed_sampler, **common)
+        sampler = EpochShuffleSampler(len(ds), self.split_seed) if shuffle else None
+        return DataLoader(ds, batch_size=self.batch_size, sampler=sampler,
+                          drop_last=shuffle and len(ds) > self.batch_size, **common)
 
     def train_dataloader(self) -> DataLoader:
         return self._loader("train", True)
