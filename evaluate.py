@@ -8,6 +8,10 @@ os.environ.setdefault("PROJECT_ROOT", str(Path(__file__).resolve().parent))
 import hydra  # noqa: E402
 from omegaconf import DictConfig  # noqa: E402
 
+from nodgaze.configs import register_configs  # noqa: E402
+
+register_configs()  # the typed schemas the YAML groups extend (nodgaze/configs.py)
+
 
 @hydra.main(version_base="1.3", config_path="conf", config_name="evaluate")
 def main(cfg: DictConfig) -> None:

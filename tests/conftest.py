@@ -33,6 +33,10 @@ def compose_cfg(tmp_path):
     from hydra.core.global_hydra import GlobalHydra
     from omegaconf import open_dict
 
+    from nodgaze.configs import register_configs
+
+    register_configs()
+
     def _compose(config_name: str = "train", overrides: list[str] | None = None):
         GlobalHydra.instance().clear()
         with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):

@@ -1,4 +1,5 @@
-"""Every experiment file composes with the entry point its first comment names, and the defaults resolve."""
+"""Every experiment and every data= choice composes and resolves; a wrong key or a bad value fails when
+the job starts, naming the config path (and, for a choice, the allowed values)."""
 
 from __future__ import annotations
 
@@ -8,8 +9,13 @@ from pathlib import Path
 import pytest
 from omegaconf import OmegaConf
 
+from nodgaze.core.errors import ConfigError
+
 ROOT = Path(__file__).resolve().parents[1]
 EXPERIMENTS = sorted(p.stem for p in (ROOT / "conf" / "experiment").glob("*.yaml"))
+DATA = sorted(p.stem for p in (ROOT / "conf" / "data").glob("*.yaml"))
+HEADPOSE_DATA = ("rgbd_synthetic", "biwi", "rgbd_folder")
+NOD_DATA = ("pose_sequences",)
 
 
 def _entry_point(name: str) -> str:
@@ -20,16 +26,34 @@ def _entry_point(name: str) -> str:
 
 
 @pytest.mark.parametrize("name", EXPERIMENTS)
-def test_experiment_composes(name, compose_cfg):
+def test_experiment_composes_and_resolves(name, compose_cfg):
     cfg = compose_cfg(_entry_point(name), [f"experiment={name}"])
     assert cfg.task.fn and cfg.task_name
-    # the task function exists
     from hydra.utils import get_method
 
     assert callable(get_method(cfg.task.fn))
-    # interpolations resolve (paths, data roots, schedules), except the Hydra-runtime ones
-    container = OmegaConf.to_container(cfg, resolve=False)
+    # every interpolation resolves (paths, data roots, schedules)
+    container = OmegaConf.to_container(cfg, resolve=True)
     assert container["task_name"] == cfg.task_name
+    # an experiment that trains no Lightning model carries no model / trainer config
+    if cfg.task.fn.startswith(("nodgaze.headpose.", "nodgaze.synth.")):
+        assert cfg.get("model") is None and cfg.get("trainer") is None, name
+
+
+@pytest.mark.parametrize("data", DATA)
+def test_every_data_choice_resolves(data, compose_cfg):
+    cfg = compose_cfg("train", [f"data={data}"])
+    d = OmegaConf.to_container(cfg.data, resolve=True)
+    if data in HEADPOSE_DATA:
+        from nodgaze.headpose.io.sequences import sequence_source
+
+        src = sequence_source(cfg.data)
+        assert src.name in ("synthetic", "biwi", "rgbd_folder") and str(src.root) == d["root"]
+    elif data not in NOD_DATA:
+        assert d["_target_"] == "nodgaze.data.GazeDataModule" and d["source"]["_target_"]
+        for key in ("source", "test_source"):
+            if key in d and d[key]["_target_"].endswith("load_dataset"):
+                assert d[key]["name"] == data and d[key]["root"] == d["root"]
 
 
 def test_default_train_config_is_the_baseline_on_the_embedded_set(compose_cfg):
@@ -39,3 +63,56 @@ def test_default_train_config_is_the_baseline_on_the_embedded_set(compose_cfg):
     assert cfg.logger.tensorboard._target_.endswith("TensorBoardLogger")
     assert cfg.callbacks.rich_progress_bar._target_.endswith("RichProgressBar")
     assert cfg.optimized_metric == "val/angular_error_deg"
+
+
+def _compose_error(compose_cfg, entry, overrides) -> str:
+    from hydra.errors import ConfigCompositionException
+
+    with pytest.raises(ConfigCompositionException) as e:
+        compose_cfg(entry, overrides)
+    text, cause = str(e.value), e.value.__cause__
+    while cause is not None:
+        text += "\n" + str(cause)
+        cause = cause.__cause__
+    return text
+
+
+def test_headpose_group_rejects_a_wrong_key_and_a_bad_choice_at_start(compose_cfg):
+    text = _compose_error(compose_cfg, "evaluate", ["experiment=headfusion_synthetic", "headpose.icp.max_iter=3"])
+    assert "headpose.icp.max_iter" in text
+    text = _compose_error(compose_cfg, "evaluate", ["experiment=headfusion_synthetic", "headpose.detector=haar"])
+    assert "headpose.detector" in text and "expected one of [auto, dlib, oracle]" in text
+    text = _compose_error(compose_cfg, "evaluate", ["experiment=headfusion_synthetic", "headpose.eta=lots"])
+    assert "headpose.eta" in text
+    # a value the type allows but the method does not: the task's first step, before any data is read
+    from nodgaze.headpose.tracker import tracker_config
+
+    cfg = compose_cfg("evaluate", ["experiment=headfusion_synthetic", "headpose.variant=fast"])
+    with pytest.raises(ConfigError, match=r"headpose.variant.*one of mean_shape, 3dmm"):
+        tracker_config(cfg.headpose)
+
+
+def test_data_group_rejects_a_wrong_key_and_a_bad_value_at_start(compose_cfg):
+    text = _compose_error(compose_cfg, "evaluate", ["experiment=headfusion_synthetic", "data.frame=10"])
+    assert "data.frame" in text
+    text = _compose_error(compose_cfg, "evaluate", ["experiment=headfusion_synthetic", "data.frames=many"])
+    assert "data.frames" in text
+    # a gaze data config: a wrong protocol is named by the DataModule with the allowed values
+    from nodgaze.core.training import instantiate
+
+    cfg = compose_cfg("train", ["data.protocol=bogus"])
+    with pytest.raises(ConfigError, match="protocol"):
+        instantiate(cfg.data, "data")
+
+
+def test_eyes_group_rejects_a_wrong_key_and_a_bad_value_at_start(compose_cfg):
+    text = _compose_error(compose_cfg, "evaluate", ["experiment=landmark_gaze_correlation", "eyes.num_sample=10"])
+    assert "eyes.num_sample" in text
+    text = _compose_error(compose_cfg, "evaluate", ["experiment=landmark_gaze_correlation", "eyes.render_images=maybe"])
+    assert "eyes.render_images" in text
+    from nodgaze.core.config import structured_config
+    from nodgaze.synth.eyes.tasks import EyeSetConfig
+
+    cfg = compose_cfg("evaluate", ["experiment=landmark_gaze_correlation", "eyes.domain=cartoon"])
+    with pytest.raises(ConfigError, match=r"eyes.domain.*synthetic, real_like"):
+        structured_config(EyeSetConfig, cfg.eyes, "eyes")

@@ -1,2 +1,2 @@
-# A folder of <name>.pose.csv + <name>.gestures.csv pairs (SPEC §8), optional manifest.csv (file,person).
+# A folder of <name>.pose.csv + <name>.gestures.csv pairs (format: docs/conventions.md), optional manifest.csv (file,person).
 root: null

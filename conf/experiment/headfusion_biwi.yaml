@@ -4,6 +4,10 @@
 defaults:
   - /headpose: default
   - override /task: headfusion
+  - override /model: null
+  - override /trainer: null
+  - override /callbacks: null
+  - override /logger: null
   - override /data: biwi
 task_name: headfusion_biwi
 tags: [headpose, biwi]

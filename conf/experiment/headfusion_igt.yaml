@@ -3,6 +3,10 @@
 defaults:
   - /headpose: default
   - override /task: igt
+  - override /model: null
+  - override /trainer: null
+  - override /callbacks: null
+  - override /logger: null
   - override /data: rgbd_synthetic
 task_name: headfusion_igt
 tags: [headpose, igt]

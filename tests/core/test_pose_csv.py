@@ -1,4 +1,4 @@
-"""Pose-sequence and gesture CSVs in the exact SPEC §8 format; bad input names file and row."""
+"""Pose-sequence and gesture CSVs in the exact docs/conventions.md format; bad input names file and row."""
 
 from __future__ import annotations
 

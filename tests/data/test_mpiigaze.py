@@ -1,4 +1,4 @@
-"""MPIIGaze Data/Normalized .mat + evaluation lists: decoded values, conventions, bad input (SPEC §3)."""
+"""MPIIGaze Data/Normalized .mat + evaluation lists: decoded values, conventions, bad input (docs/datasets.md)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""SPEC §1 conventions: known values, round trips, bad shapes, torch twins and their gradients."""
+"""docs/conventions.md conventions: known values, round trips, bad shapes, torch twins and their gradients."""
 
 from __future__ import annotations
 

@@ -35,11 +35,11 @@ def test_headfusion_synthetic_tiny_run_writes_everything(compose_cfg, tmp_path):
     assert (run / "error_cdf.png").is_file() and (run / "error_per_pose_bin.png").is_file()
     assert any((run / "tensorboard").iterdir())
     # the comparison table reads runs back (one run -> no z-test, still a row)
-    from nodgaze.headpose.tasks import compare_runs
+    from nodgaze.headpose.report import compare_runs
 
     table = compare_runs([run])
     assert "| headfusion |" in table
-    from nodgaze.headpose.tasks import compare_plots
+    from nodgaze.headpose.report import compare_plots
 
     figs = compare_plots([run], tmp_path)
     assert [p.name for p in figs] == ["compare_error_cdf.png", "compare_error_per_pose_bin.png"]
@@ -52,9 +52,9 @@ def test_rgbd_folder_with_a_zero_depth_frame_and_no_gt(compose_cfg, tmp_path):
     finishes, that frame is lost, lost_ratio is over all frames."""
     cfg = compose_cfg("evaluate", ["experiment=headfusion_synthetic", f"data.root={tmp_path / 'cache'}",
                                    *TINY[:-2], "data.max_frames=8", "data.scripts=[fast]"])
-    from nodgaze.headpose.tasks import load_sequences
+    from nodgaze.headpose.io.sequences import load_sequences
 
-    src = load_sequences(cfg)[0].frames.seq_dir
+    src = load_sequences(cfg.data, cfg.paths.shared_dir)[0].frames.seq_dir
     folder = tmp_path / "rgbd" / "clip"
     shutil.copytree(src, folder)
     (folder / "00_fast.pose.csv").unlink()

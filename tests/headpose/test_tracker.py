@@ -72,14 +72,21 @@ def test_dlib_initialisation_on_the_biwi_frame(biwi, fm):
 @pytest.mark.parametrize("variant", ["headfusion", "mean_shape"])
 def test_tracks_a_rendered_sequence(sequence, variant):
     with build_tracker({**SMALL, "variant": variant}) as tr:
-        res = tr.run(sequence)
+        res = tr.run(sequence).frames
         vertices, triangles = tr.mesh()
     assert all(r.tracked for r in res)
     assert res[0].status == "init" and {r.status for r in res[1:]} == {"tracked"}
     err = _errors(res, sequence)
-    assert np.mean(err) < 3.0 and np.max(err) < 4.5
     terr = np.linalg.norm(np.stack([r.t_cam_head for r in res]) - sequence.gt_t, axis=1)
+    assert np.mean(err) < 3.0 and np.max(err) < 4.5
     assert np.mean(terr) < 5.0
+    # bounds that tell the variants apart on the second half, once the fit has adapted to the (non-mean)
+    # face: measured headfusion 1.63° / 0.52 mm, mean_shape 2.52° / 0.98 mm (fitting synchronous)
+    late_r, late_t = np.mean(err[15:]), np.mean(terr[15:])
+    if variant == "headfusion":
+        assert late_r < 2.0 and late_t < 0.75
+    else:
+        assert late_r > 2.2 and late_t > 0.8
     assert set(res[5].timings_ms) >= {"klt", "icp", "reconstruction", "detection"}
     assert res[5].timings_ms["klt"] > 0 and res[5].timings_ms["icp"] > 0
     if variant == "headfusion":
@@ -102,7 +109,7 @@ def test_bad_frames_are_lost_not_fatal(sequence):
     frames[6] = Broken()  # anything that makes the tracker raise
     seq = RGBDSequence("bad", frames, gt_R=sequence.gt_R[:8], gt_t=sequence.gt_t[:8])
     with build_tracker({**SMALL, "variant": "mean_shape"}) as tr:
-        res = tr.run(seq)
+        res = tr.run(seq).frames
     assert len(res) == 8
     assert [r.tracked for r in res] == [True, True, True, False, True, False, False, True]
     assert res[3].status.startswith("bad_frame") and "depth" in res[3].status
@@ -120,7 +127,7 @@ def test_lost_when_the_face_leaves(sequence):
     frames[2] = RGBDFrame(f.index, f.time_s, np.zeros_like(f.rgb), np.where(f.depth < 1000, 1300.0, f.depth)
                           .astype(np.float32), f.K, None)
     with build_tracker({**SMALL, "variant": "mean_shape", "use_klt": False}) as tr:
-        res = tr.run(RGBDSequence("leave", frames))
+        res = tr.run(RGBDSequence("leave", frames)).frames
     assert [r.status for r in res] == ["init", "tracked", "lost", "redetected"]
 
 
@@ -138,7 +145,7 @@ def test_config_and_variants(compose_cfg):
     with pytest.raises(ConfigError, match="icp.max_iterations"):
         tracker_config({"icp": {"max_iterations": 2.5}})
     assert tracker_config({"klt": {"gamma": "2.0e4"}}).klt.gamma == 2.0e4  # YAML 1.1 string float
-    # the YAML file and the dataclass defaults agree
+    # every default lives in the dataclass: the YAML file only selects the schema
     from pathlib import Path
 
     import yaml
@@ -146,7 +153,8 @@ def test_config_and_variants(compose_cfg):
     from nodgaze.headpose.tracker import TrackerConfig
 
     conf = Path(__file__).resolve().parents[2] / "conf" / "headpose" / "default.yaml"
-    assert tracker_config(yaml.safe_load(conf.read_text())) == TrackerConfig()
+    assert yaml.safe_load(conf.read_text()) == {"defaults": ["tracker_schema", "_self_"]}
+    assert tracker_config({}) == TrackerConfig() and tracker_config(None).detector == "auto"
     cfg = compose_cfg("evaluate", ["+headpose=default", "headpose.variant=no_sym", "headpose.eta=0.5",
                                    "headpose.c=10"])
     tc = tracker_config(cfg.headpose)
@@ -165,7 +173,7 @@ def test_pose_bias_correction_recovers_a_misaligned_reconstruction(sequence, fm)
     seq = render_face_sequence(fm, fm.mean, list(zip(sequence.gt_R[:20], sequence.gt_t[:20])), K, W, H)
     cfg = {**SMALL, "variant": "headfusion", "use_fitting": False, "schedule": {"correction_every": 10}}
     with build_tracker(cfg) as tr:
-        res = tr.run(seq)
+        res = tr.run(seq).frames
         assert all(r.tracked for r in res)
         assert relative_rotation_angle_deg(tr.C_R, np.eye(3)) < 0.3 and np.linalg.norm(tr.C_t) < 1.0
         dR = rodrigues_to_rotation_matrix(np.radians(4.0) * np.array([0.6, 0.8, 0.0]))

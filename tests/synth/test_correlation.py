@@ -39,14 +39,14 @@ def test_task_on_the_renderer(compose_cfg, tmp_path):
     assert m["corr_lid_x_yaw_mean"] < 0.3
     assert m["corr_lid_y_pitch_mean"] > 2 * m["corr_lid_x_yaw_mean"]
     assert 0 <= m["corr_y_pitch_l04"] <= 1 and "signed_r_x_yaw_l17" in m
-    assert m["signed_r_x_yaw_l17"] < 0  # positive yaw = towards image left (SPEC §1)
+    assert m["signed_r_x_yaw_l17"] < 0  # positive yaw = towards image left (docs/conventions.md)
     assert (tmp_path / "run" / "fig5_1b.png").stat().st_size > 5000
 
 
 def test_task_rejects_bad_config(compose_cfg, tmp_path):
-    cfg = compose_cfg("evaluate", ["experiment=landmark_gaze_correlation", "eyes.align=nose"])
-    from nodgaze.synth.eyes.correlation import run
+    cfg = compose_cfg("evaluate", ["experiment=landmark_gaze_correlation", "task.align=nose"])
+    from nodgaze.synth.eyes.tasks import correlate_landmarks_gaze as run
     from nodgaze.core.results import ResultsWriter
 
-    with pytest.raises(ConfigError, match="eyes.align"):
+    with pytest.raises(ConfigError, match="task.align"):
         run(cfg, ResultsWriter(tmp_path, tensorboard=False))

@@ -1,4 +1,4 @@
-"""Synthetic eye renderer and the gaze-set contract (thesis §5.3, §6.4.1; SPEC §1, §2)."""
+"""Synthetic eye renderer and the gaze-set contract (thesis §5.3, §6.4.1; docs/conventions.md, §2)."""
 
 from __future__ import annotations
 

@@ -1,11 +1,11 @@
-"""Pose-sequence and gesture-annotation CSV files, exactly as SPEC §8 fixes them.
+"""Pose-sequence and gesture-annotation CSV files, exactly as docs/conventions.md fixes them.
 
 Pose CSV (``*.pose.csv``), one row per frame, frames ascending::
 
     frame,time_s,tracked,r00,r01,r02,r10,r11,r12,r20,r21,r22,tx,ty,tz
 
 ``R = [[r00, r01, r02], [r10, r11, r12], [r20, r21, r22]]`` maps head to camera coordinates
-(``X_cam = R @ X_head + t``, SPEC §1), ``t`` in millimetres, ``tracked`` 0/1. Any tracker writes it
+(``X_cam = R @ X_head + t``, docs/conventions.md), ``t`` in millimetres, ``tracked`` 0/1. Any tracker writes it
 (HeadFusion calls :func:`write_pose_csv`); the nod detector reads it (thesis §4).
 
 Gesture CSV (``*.gestures.csv``)::
@@ -64,7 +64,7 @@ GESTURE_STRENGTHS = ("obvious", "subtle")
 
 @dataclass
 class PoseSequence:
-    """A head-pose sequence (SPEC §8).
+    """A head-pose sequence (docs/conventions.md).
 
     frame:   ``(N,)`` int64 frame numbers, strictly ascending.
     time_s:  ``(N,)`` float64 seconds.
@@ -107,7 +107,7 @@ class PoseSequence:
 
 
 class Gesture(NamedTuple):
-    """One annotated or detected gesture; ``end_frame`` inclusive (SPEC §8)."""
+    """One annotated or detected gesture; ``end_frame`` inclusive (docs/conventions.md)."""
 
     start_frame: int
     end_frame: int
@@ -167,7 +167,7 @@ def _parse_numeric(path: Path, text: str, ncols: int) -> tuple[np.ndarray, np.nd
 
 
 def read_pose_csv(path: str | Path, gaps: str = "fill", rot_atol: float = 1e-3) -> PoseSequence:
-    """Read a ``*.pose.csv`` (SPEC §8) into a :class:`PoseSequence`; see the module docstring for the
+    """Read a ``*.pose.csv`` (docs/conventions.md) into a :class:`PoseSequence`; see the module docstring for the
     handling of untracked rows, rounding and gaps (``gaps`` = "fill" | "error")."""
     path = Path(path)
     if gaps not in ("fill", "error"):
@@ -229,7 +229,7 @@ def _fill_gaps(seq: PoseSequence) -> PoseSequence:
 
 def write_pose_csv(path: str | Path, frame=None, time_s=None, tracked=None, R=None, t=None, *,
                    fps: float = 30.0) -> Path:
-    """Write a pose sequence in the exact SPEC §8 format.
+    """Write a pose sequence in the exact docs/conventions.md format.
 
     Either ``write_pose_csv(path, seq)`` with a :class:`PoseSequence`, or arrays:
     ``write_pose_csv(path, frame=(N,), time_s=(N,), tracked=(N,), R=(N, 3, 3), t=(N, 3))``. Only ``R``
@@ -273,7 +273,7 @@ def write_pose_csv(path: str | Path, frame=None, time_s=None, tracked=None, R=No
 
 
 def read_gestures_csv(path: str | Path) -> list[Gesture]:
-    """Read a ``*.gestures.csv`` (SPEC §8) -> list of :class:`Gesture`, sorted by start frame.
+    """Read a ``*.gestures.csv`` (docs/conventions.md) -> list of :class:`Gesture`, sorted by start frame.
 
     Errors (:class:`DataError` with the 1-based file line): missing columns, non-integer frames,
     ``end_frame < start_frame``, unknown label or strength.
@@ -304,7 +304,7 @@ def read_gestures_csv(path: str | Path) -> list[Gesture]:
 
 
 def write_gestures_csv(path: str | Path, gestures: Iterable[Gesture | tuple]) -> Path:
-    """Write gestures (``Gesture`` or ``(start, end, label, strength)`` tuples) in the SPEC §8 format."""
+    """Write gestures (``Gesture`` or ``(start, end, label, strength)`` tuples) in the docs/conventions.md format."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     rows = [Gesture(*g) for g in gestures]

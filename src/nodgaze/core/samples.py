@@ -1,4 +1,4 @@
-"""The container every gaze reader and generator returns (SPEC §1 conventions)."""
+"""The container every gaze reader and generator returns (docs/conventions.md conventions)."""
 
 from __future__ import annotations
 

@@ -16,7 +16,7 @@ def to_bgr(image: np.ndarray) -> np.ndarray:
 
 def draw_gaze(image: np.ndarray, pitchyaw, origin=None, length: float | None = None,
               color=(0, 255, 0), thickness: int = 1) -> np.ndarray:
-    """Draw the image-plane projection of a gaze (pitch, yaw radians, SPEC §1) as an arrow.
+    """Draw the image-plane projection of a gaze (pitch, yaw radians, docs/conventions.md) as an arrow.
 
     The arrow follows the gaze vector's x (right) and y (down) components, so a gaze up and to the
     camera's left points up-left. ``origin`` defaults to the image centre.

@@ -19,7 +19,7 @@ gaze pitch/yaw in the camera frame, and P is the head's yaw in that camera:
 
     gaze = (p V, s H),  head = (0, s P)      (radians; s = ``yaw_sign``, p = ``pitch_sign``)
 
-with positive V = up and, for s = +1, positive H and P towards the camera's -x (SPEC's positive yaw).
+with positive V = up and, for s = +1, positive H and P towards the camera's -x (positive yaw of docs/conventions.md).
 The dataset documentation fixes the magnitudes, not the mapping of its signs to a camera frame, so
 ``yaw_sign`` flips H and P together (a public loader negates both) and ``pitch_sign`` flips V.
 """
@@ -56,14 +56,14 @@ def parse_name(name: str):
 
 
 def columbia_labels(P, V, H, yaw_sign: float = 1.0, pitch_sign: float = 1.0):
-    """Filename angles (degrees) -> (gaze, head) pitch/yaw radians, SPEC §1 (module docstring)."""
+    """Filename angles (degrees) -> (gaze, head) pitch/yaw radians, docs/conventions.md (module docstring)."""
     head = np.radians([0.0, yaw_sign * P])
     gaze = np.radians([pitch_sign * V, yaw_sign * H])
     return gaze, head
 
 
 def default_predictor_path() -> Path:
-    """The 68-point model in face-recognition-models, found without importing the package (SPEC §9)."""
+    """The 68-point model in face-recognition-models, found without importing the package (scripts/install.sh)."""
     spec = importlib.util.find_spec("face_recognition_models")
     if spec is None or spec.origin is None:
         raise ConfigError("data.predictor_path", "package face-recognition-models not installed; give the path "

@@ -1,6 +1,6 @@
 """What every dataset reader shares: layout checks, the on-error policy, safe zip access, eye images.
 
-Readers convert each dataset's own convention to SPEC §1 (gaze pitch/yaw in the (normalized) camera
+Readers convert each dataset's own convention to docs/conventions.md (gaze pitch/yaw in the (normalized) camera
 frame, head pose as the face direction's pitch/yaw) and return :class:`~nodgaze.core.GazeSamples`.
 Bad input raises :class:`~nodgaze.core.errors.DataError` naming the file and, where there is one, the
 row; with ``on_error="skip"`` a bad record (one sample, or a whole file that cannot be opened) is

@@ -1,7 +1,7 @@
 """Lightning DataModule over any :class:`~nodgaze.core.GazeSamples` source, split by subject.
 
 Batches are dicts: ``image (B, C, H, W)`` float in [0, 1], ``gaze (B, 2)``, ``head (B, 2)`` (pitch/yaw
-radians, SPEC §1), ``landmarks (B, 17, 2)`` pixels (NaN where absent), ``has_gaze (B,)``,
+radians, docs/conventions.md), ``landmarks (B, 17, 2)`` pixels (NaN where absent), ``has_gaze (B,)``,
 ``has_landmarks (B,)`` (which losses a sample feeds, thesis §5.6.4), ``subject (B,)``.
 
 Protocols (config ``data.protocol``), all subject-disjoint:

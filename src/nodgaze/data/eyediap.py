@@ -17,7 +17,7 @@ frame; the RGB calibration's ``R, T`` give the camera in that frame, ``X_cam = R
 ``X_cam = R X_world + T``). Every session checks this: the 3D eyeball centres are projected into the
 RGB image and compared with the 2D eye positions of eye_tracking.txt (its first 4 values); the median
 error is ``meta["eye_reprojection_px_median"]`` (reported by ``inspect_data``, a warning above 10 px).
-Likewise the head frame: SPEC's head x axis points from the right eye to the left one, and
+Likewise the head frame: our head x axis (docs/conventions.md) points from the right eye to the left one, and
 ``meta["head_x_to_left_eye"]`` is the share of frames where it does (a warning below one half).
 A label row of zeros marks a frame without annotation; such frames are counted in
 ``meta["num_unlabelled"]``, not read.
@@ -25,7 +25,7 @@ A label row of zeros marks a frame without annotation; such frames are counted i
 Rectification (§5.7.1): every eye is warped by data normalisation (:mod:`nodgaze.data.normalize`) so the
 virtual camera looks at the eyeball centre from ``distance_norm`` mm with no head roll; gaze
 ``= target - eye`` and head pose rotate with it. Head frame: Eyediap's head model frame is taken as a
-3DMM frame (x across the face, y up, z out of the face, as SPEC §1); ``head_axes`` flips its axes if a
+3DMM frame (x across the face, y up, z out of the face, as docs/conventions.md); ``head_axes`` flips its axes if a
 release differs. Pinned in ``tests/data/test_eyediap.py``: a frontal head looking at a target straight
 ahead of the eye gives gaze (0, 0) and head (0, 0) after rectification.
 """

@@ -1,9 +1,9 @@
-"""``task=inspect_data``: check that a dataset reads, and what it holds (SPEC §3, data/README.md).
+"""What a dataset holds: the summary and the sample grid of ``task=inspect_data`` (:mod:`nodgaze.data.tasks`; data/README.md).
 
 ``python evaluate.py task=inspect_data data=<name> data.root=<path> hydra.run.dir=D`` reads
 ``cfg.data.source`` (any reader or generator, through the verified cache) and writes ``D/metrics.json``:
 ``num_samples``, ``num_subjects``, ``image_height``, ``image_width``, the mean gaze and head pitch/yaw in
-degrees (SPEC §1; over samples with a gaze label, null when there is none), ``num_skipped`` (bad records
+degrees (docs/conventions.md; over samples with a gaze label, null when there is none), ``num_skipped`` (bad records
 skipped with ``data.on_error=skip``), ``num_with_landmarks``, ``cache``; and ``D/samples.png``, a grid of
 samples with the gaze drawn as an arrow (also in TensorBoard as ``inspect/samples``).
 """
@@ -17,7 +17,6 @@ import numpy as np
 from omegaconf import DictConfig
 
 from nodgaze.core.errors import ConfigError
-from nodgaze.core.results import ResultsWriter
 from nodgaze.core.samples import GazeSamples
 
 log = logging.getLogger(__name__)
@@ -92,19 +91,3 @@ def sample_grid(samples: GazeSamples, num_images: int = 32, seed: int = 0, scale
             cv2.circle(big, (int(iris[0] * scale), int(iris[1] * scale)), 3, (0, 0, 255), -1)
         tiles.append(big)
     return image_grid(tiles, ncols=8)
-
-
-def inspect_data(cfg: DictConfig, writer: ResultsWriter) -> dict:
-    """Task: read ``cfg.data.source``, write the summary and the sample grid (module docstring)."""
-    samples = load_source(cfg)
-    metrics = summarize(samples)
-    task = cfg.get("task") or {}
-    grid = sample_grid(samples, int(task.get("num_images", 32)), int(task.get("seed", 0)))
-    path = writer.run_dir / "samples.png"
-    cv2.imwrite(str(path), grid)
-    writer.add_image("inspect/samples", cv2.cvtColor(grid, cv2.COLOR_BGR2RGB))
-    metrics["samples_png"] = str(path)
-    for msg in samples.meta.get("skipped", [])[:10]:
-        log.warning("skipped: %s", msg)
-    log.info("%s", {k: v for k, v in metrics.items() if k != "samples_png"})
-    return metrics

@@ -12,10 +12,10 @@ Format (MATLAB v5 ``.mat``, read with :func:`scipy.io.loadmat`)::
 
 Conventions (pinned in ``tests/data/test_mpiigaze.py``):
 
-- gaze: MPIIGaze's own ``theta = asin(-g_y), phi = atan2(-g_x, -g_z)`` is SPEC §1's gaze pitch/yaw.
+- gaze: MPIIGaze's own ``theta = asin(-g_y), phi = atan2(-g_x, -g_z)`` is docs/conventions.md's gaze pitch/yaw.
 - head: ``M = Rodrigues(pose)``; MPIIGaze's head z axis ``M[:, 2]`` points *into* the face (a frontal
   head has M = I), so the face direction is ``-M[:, 2]`` and ``R_cam_head = M @ diag(1, -1, -1)`` in
-  SPEC §1's head frame: pitch = asin(M[1, 2]), yaw = atan2(M[0, 2], M[2, 2]), 0 for a frontal head.
+  docs/conventions.md's head frame: pitch = asin(M[1, 2]), yaw = atan2(M[0, 2], M[2, 2]), 0 for a frontal head.
 - right eyes are mirrored (image flipped, gaze and head yaw negated) with ``mirror_right=True``, as is
   customary, so that one model sees left-eye appearance only.
 """
@@ -40,7 +40,7 @@ EVAL_DIR = Path("Evaluation Subset") / "sample list for eye image"
 
 
 def mpiigaze_head_pitchyaw(pose) -> np.ndarray:
-    """MPIIGaze head rotation vectors ``(..., 3)`` -> SPEC §1 head pitch/yaw ``(..., 2)`` (module docstring)."""
+    """MPIIGaze head rotation vectors ``(..., 3)`` -> docs/conventions.md head pitch/yaw ``(..., 2)`` (module docstring)."""
     M = rodrigues_to_rotation_matrix(pose)
     return rotation_to_head_pitchyaw(M @ FRONTAL_R)
 

@@ -5,7 +5,7 @@ Format::
     <root>/imgs/N.jpg + <root>/imgs/N.json     (or the pairs directly in <root>), N = 1, 2, ...
 
 The JSON is read by the project's one UnityEyes parser
-(:func:`nodgaze.eyes.unityeyes_json.read_unityeyes_json`, exact format and SPEC §1 conversions:
+(:func:`nodgaze.eyes.unityeyes_json.read_unityeyes_json`, exact format and docs/conventions.md conversions:
 look_vec with y flipped, head_pose camera Euler angles -> head pitch/yaw, 2D landmarks with y from the
 bottom), the eye crop by the project's one crop function (:func:`nodgaze.eyes.crop.crop_eye`,
 centred between the corners 0 and 8 of the 16 interior-margin landmarks, eye width half the crop width).

@@ -1,4 +1,4 @@
-"""Conventions of the whole project, in one place (SPEC §1). Everything else imports these.
+"""Conventions of the whole project, in one place (docs/conventions.md). Everything else imports these.
 
 Camera frame
     OpenCV: x right, y down, z forward; 3D positions in millimetres.
@@ -70,14 +70,14 @@ def _as_array(x, last: tuple[int, ...], name: str) -> np.ndarray:
 
 
 def pitchyaw_to_vector(pitchyaw) -> np.ndarray:
-    """Gaze (or face direction) pitch/yaw in radians ``(..., 2)`` -> unit vector ``(..., 3)`` (SPEC §1)."""
+    """Gaze (or face direction) pitch/yaw in radians ``(..., 2)`` -> unit vector ``(..., 3)`` (docs/conventions.md)."""
     py = _as_array(pitchyaw, (2,), "pitchyaw")
     p, y = py[..., 0], py[..., 1]
     return np.stack([-np.cos(p) * np.sin(y), -np.sin(p), -np.cos(p) * np.cos(y)], axis=-1)
 
 
 def vector_to_pitchyaw(vector) -> np.ndarray:
-    """Vector ``(..., 3)`` (any non-zero length) -> pitch/yaw ``(..., 2)`` radians (SPEC §1)."""
+    """Vector ``(..., 3)`` (any non-zero length) -> pitch/yaw ``(..., 2)`` radians (docs/conventions.md)."""
     v = _as_array(vector, (3,), "vector")
     n = np.linalg.norm(v, axis=-1, keepdims=True)
     if np.any(n == 0) or not np.all(np.isfinite(n)):

@@ -1,6 +1,6 @@
 """Depth-image geometry shared by ICP, KLT, fitting and reconstruction (thesis §3.4-3.5).
 
-Camera frame and units follow SPEC §1 (OpenCV, mm). A depth image ``(H, W)`` holds z in mm, 0 = none.
+Camera frame and units follow docs/conventions.md (OpenCV, mm). A depth image ``(H, W)`` holds z in mm, 0 = none.
 
 - :class:`DepthMap`: a depth image with its intrinsics and sparse, vectorised look-ups of back-projected
   points and normals at given pixels (the normals are the cross product of the back-projections of the

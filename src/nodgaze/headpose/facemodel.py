@@ -1,7 +1,7 @@
 """The 3D morphable face model **m** of HeadFusion (thesis §3.5.1, eq. 3.5-3.6, 3.9).
 
 The Surrey Face Model (SFM, ``<shared>/facemodel/sfm/``) stands in for the Basel Face Model of the thesis
-(SPEC §6). Everything is in the SFM head frame (x across the face, y up, z out of the face, mm; SPEC §1).
+(docs/headpose.md). Everything is in the SFM head frame (x across the face, y up, z out of the face, mm; docs/conventions.md).
 
 What is built here:
 
@@ -243,7 +243,7 @@ def _load_face_model(shared, n_shape, n_laplacian, laplacian_scale_mm, n_subset,
         if name.startswith("expression") and not with_expressions:
             continue
         if not p.is_file():
-            raise DataError(p, "missing: the SFM face model files are expected here (SPEC §6, facemodel/README.md)")
+            raise DataError(p, "missing: the SFM face model files are expected here (docs/headpose.md, facemodel/README.md)")
     import eos
 
     try:

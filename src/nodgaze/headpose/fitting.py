@@ -30,7 +30,7 @@ from __future__ import annotations
 
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import NamedTuple, Tuple
 
 import numpy as np
 
@@ -48,7 +48,7 @@ PREDEFINED_POSES_DEG = np.array([(0, 0, 0), (-25, 0, 0), (25, 0, 0), (0, -15, 0)
                                  (-25, -15, 0), (25, -15, 0), (-25, 15, 0), (25, 15, 0)], dtype=np.float64)
 
 
-@dataclass(frozen=True)
+@dataclass
 class FittingConfig:
     """Fitting parameters (ours where the thesis gives no value; the thesis fixes N_b = N_l = 50)."""
 
@@ -57,13 +57,16 @@ class FittingConfig:
     gamma3: float = 5.0  # symmetry regulariser, per vertex pair and axis (mm^-2 units of the data term)
     gamma_exp: float = 100.0  # expression coefficients (SFM-EXP)
     c: float = 1.0  # stiffness factor of the §3.7.3 sweep, multiplies gamma1..3
-    schedule: tuple = (16.0, 8.0, 4.0, 2.0, 1.0, 1.0)  # stiffness multipliers along Gauss-Newton iterations
+    schedule: Tuple[float, ...] = (16.0, 8.0, 4.0, 2.0, 1.0, 1.0)  # stiffness multipliers along Gauss-Newton iterations
     pose_iterations: int = 3  # rigid ICP iterations per sample per Gauss-Newton iteration
     use_laplacian: bool = True
     use_symmetry: bool = True
     use_expressions: bool = False
     neighbourhood_deg: float = 8.0  # a frame within this of an empty predefined pose joins the sample set
     min_fitness_ratio: float = 0.5  # ... if its tracking weights average at least this
+
+    def __post_init__(self):
+        self.schedule = tuple(float(v) for v in self.schedule)
 
 
 class FitSample(NamedTuple):

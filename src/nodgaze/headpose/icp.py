@@ -30,7 +30,7 @@ __all__ = ["ICPConfig", "ICPResult", "robust_weights", "correspondences", "icp_p
            "is_tracking_failure", "so3_exp"]
 
 
-@dataclass(frozen=True)
+@dataclass
 class ICPConfig:
     """ICP parameters (thesis values where the thesis gives one)."""
 

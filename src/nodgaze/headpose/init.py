@@ -35,7 +35,7 @@ class LandmarkDetector(Protocol):
 
 def dlib_predictor_path() -> Path:
     """``shape_predictor_68_face_landmarks.dat`` of the face-recognition-models package, located without
-    importing it (its ``__init__`` needs ``pkg_resources``; SPEC §9)."""
+    importing it (its ``__init__`` needs ``pkg_resources``; scripts/install.sh)."""
     spec = importlib.util.find_spec("face_recognition_models")
     if spec is None or spec.origin is None:
         raise DataError("face_recognition_models", "package not installed (pip install face-recognition-models)")

@@ -30,7 +30,7 @@ from nodgaze.headpose.icp import so3_exp
 __all__ = ["KLTConfig", "KLTResult", "landmark_feature_vertices", "klt_align"]
 
 
-@dataclass(frozen=True)
+@dataclass
 class KLTConfig:
     """KLT coarse-alignment parameters (thesis values where given)."""
 

@@ -20,11 +20,14 @@ from __future__ import annotations
 import dataclasses
 import time
 from dataclasses import dataclass, field
+from enum import Enum
 from pathlib import Path
+from typing import Callable, Iterable, NamedTuple, Optional
 
 import cv2
 import numpy as np
 
+from nodgaze.core.config import structured_config
 from nodgaze.core.errors import ConfigError
 from nodgaze.geometry import relative_rotation_angle_deg
 from nodgaze.headpose.depth import DepthMap, project, render_mesh, valid_intrinsics
@@ -37,20 +40,21 @@ from nodgaze.headpose.tsdf import TSDFConfig, TSDFVolume
 from nodgaze.headpose.types import FrameResult, RGBDFrame, RGBDSequence
 from nodgaze.headpose.variants import FLAGS, resolve_variant
 
-__all__ = ["ModelConfig", "ScheduleConfig", "TrackerConfig", "HeadFusionTracker", "build_tracker", "tracker_config"]
+__all__ = ["ModelConfig", "ScheduleConfig", "Detector", "TrackerConfig", "TrackResult", "HeadFusionTracker",
+           "build_tracker", "build_detector", "tracker_config"]
 
 
-@dataclass(frozen=True)
+@dataclass
 class ModelConfig:
     """3DMM construction (§3.5.1, §3.6.5)."""
 
     n_shape: int = 50  # N_b identity bases (thesis)
     n_laplacian: int = 50  # N_l Laplacian bases (thesis)
-    laplacian_scale_mm: float = 1.0  # RMS displacement of beta = 1 (ours)
+    laplacian_scale_mm: float = 1.0  # lambda_l: RMS vertex displacement of beta = 1 (ours)
     n_subset: int = 1000  # N_m: 3DMM vertices of the head model, denser on rigid regions (ours)
 
 
-@dataclass(frozen=True)
+@dataclass
 class ScheduleConfig:
     """When reconstruction and correction run (§3.5.2, §3.5.4)."""
 
@@ -58,97 +62,77 @@ class ScheduleConfig:
     fuse_every: int = 5  # then every 5th frame (thesis)
     correction_every: int = 100  # pose bias correction period, frames (thesis)
     correction_max_deg: float = 10.0  # larger estimated biases are rejected as failed registrations (ours)
-    correction_max_mm: float = 30.0
+    correction_max_mm: float = 30.0  # (ours)
     fhm_init_frames: int = 25  # FHM: 3DMM only during the first 25 frames (thesis)
     init_min_points: int = 6  # landmark pairs needed for an initial rigid fit (ours)
 
 
-@dataclass(frozen=True)
+class Detector(str, Enum):
+    """``headpose.detector``: the landmark detector for (re)initialisation (§3.4.2)."""
+
+    auto = "auto"  # oracle where the frames carry ground-truth landmarks (synthetic), else dlib
+    dlib = "dlib"  # dlib's 68-landmark detector (§3.4.2)
+    oracle = "oracle"  # the frames' ground-truth landmarks + Gaussian pixel noise (synthetic data)
+
+
+@dataclass
 class TrackerConfig:
-    """Everything the tracker needs; ``flags`` are resolved from ``variant`` (see :mod:`.variants`)."""
+    """The ``headpose`` config group (registered in Hydra's ConfigStore as its schema, so every default
+    lives here; ``conf/headpose/default.yaml`` selects it). ``flags`` are resolved from ``variant`` and
+    the component flags set to true/false (null = the variant's value; :mod:`.variants`)."""
 
+    # system preset (§3.6.5, Tab. 3.2-3.6): mean_shape | 3dmm | sfm_id | sfm_exp | fhm | headfusion |
+    # no_correction | no_klt | no_sym | no_fitting | no_klt_lap_sym
     variant: str = "headfusion"
-    flags: dict = field(default_factory=lambda: resolve_variant("headfusion"))
-    eta: float = 1.5  # N_r / N_m of the head model (thesis default 1.5)
-    seed: int = 0
-    fitting_synchronous: bool = False  # True: fit in the tracking thread (reproducible, for tests)
-    model: ModelConfig = ModelConfig()
-    icp: ICPConfig = ICPConfig()
-    klt: KLTConfig = KLTConfig()
-    fitting: FittingConfig = FittingConfig()
-    tsdf: TSDFConfig = TSDFConfig()
-    schedule: ScheduleConfig = ScheduleConfig()
-    blas_threads: int | None = 1  # BLAS threads while the tracker lives (None = leave as is); see HeadFusionTracker
-    detector: str = "dlib"  # "dlib" | "oracle"
-    oracle_noise_px: float = 2.0
-    dlib_upsample: int = 1
+    use_fitting: Optional[bool] = None  # online multi-instance 3DMM fitting (§3.5.1)
+    use_laplacian: Optional[bool] = None  # 50 Laplacian eigenvector bases in the fit (eq. 3.6)
+    use_symmetry: Optional[bool] = None  # symmetry regulariser (eq. 3.9)
+    use_expressions: Optional[bool] = None  # SFM expression blendshapes in the fit (SFM-EXP, FWH-EXP's role)
+    use_reconstruction: Optional[bool] = None  # TSDF head reconstruction in the head model (§3.5.2-3.5.3)
+    use_correction: Optional[bool] = None  # pose bias correction between reconstruction and 3DMM (§3.5.4)
+    use_klt: Optional[bool] = None  # KLT coarse temporal alignment (eq. 3.2-3.3)
+    fhm: Optional[bool] = None  # head model from the reconstruction only after schedule.fhm_init_frames
+    eta: float = 1.5  # N_r / N_m, reconstruction samples per 3DMM vertex in the head model (thesis 1.5)
+    c: Optional[float] = None  # stiffness factor on gamma_1..3 (thesis sweep 0.001 .. 1000, §3.7.3); null = fitting.c
+    seed: int = 0  # random feature/sample choices
+    fitting_synchronous: bool = False  # True: fit in the tracking thread (reproducible; the thesis uses a thread)
+    # BLAS threads while a tracker lives (None = leave as is); small matrices, threads only spin (ours)
+    blas_threads: Optional[int] = 1
+    detector: Detector = Detector.auto
+    oracle_noise_px: float = 2.0  # oracle detector's Gaussian pixel noise (ours)
+    dlib_upsample: int = 1  # dlib detector upsampling passes (ours)
+    model: ModelConfig = field(default_factory=ModelConfig)
+    icp: ICPConfig = field(default_factory=ICPConfig)
+    klt: KLTConfig = field(default_factory=KLTConfig)
+    fitting: FittingConfig = field(default_factory=FittingConfig)
+    tsdf: TSDFConfig = field(default_factory=TSDFConfig)
+    schedule: ScheduleConfig = field(default_factory=ScheduleConfig)
+
+    def __post_init__(self):
+        self.detector = Detector(self.detector) if not isinstance(self.detector, Detector) else self.detector
+        if self.eta < 0:
+            raise ConfigError("headpose.eta", f"must be >= 0, got {self.eta}")
+        c = self.fitting.c if self.c is None else float(self.c)
+        if c <= 0:
+            raise ConfigError("headpose.c", f"must be > 0, got {c}")
+        flags = self.flags  # checks the variant name
+        # the fit follows the flags and the stiffness factor
+        self.fitting = dataclasses.replace(self.fitting, use_laplacian=flags["use_laplacian"],
+                                           use_symmetry=flags["use_symmetry"],
+                                           use_expressions=flags["use_expressions"], c=c)
+
+    @property
+    def flags(self) -> dict:
+        return resolve_variant(self.variant, {k: getattr(self, k) for k in FLAGS})
 
 
-def _section(cls, values, prefix):
-    values = dict(values or {})
-    names = {f.name for f in dataclasses.fields(cls)}
-    unknown = sorted(set(values) - names)
-    if unknown:
-        raise ConfigError(f"{prefix}.{unknown[0]}", f"unknown key; known: {', '.join(sorted(names))}")
-    out = {}
-    for f in dataclasses.fields(cls):
-        if f.name in values:
-            v = values[f.name]
-            default = f.default
-            if isinstance(v, (list, tuple)):
-                v = tuple(v)
-            elif isinstance(default, bool) and not isinstance(v, bool):
-                raise ConfigError(f"{prefix}.{f.name}", f"must be true or false, got {v!r}")
-            elif isinstance(default, (int, float)) and not isinstance(default, bool):
-                try:  # YAML 1.1 reads "2.0e4" as a string
-                    num = float(v)
-                except (TypeError, ValueError):
-                    raise ConfigError(f"{prefix}.{f.name}", f"must be a number, got {v!r}") from None
-                if isinstance(default, int) and not num.is_integer():
-                    raise ConfigError(f"{prefix}.{f.name}", f"must be an integer, got {v!r}")
-                v = int(num) if isinstance(default, int) else num
-            out[f.name] = v
-    try:
-        return cls(**out)
-    except TypeError as e:
-        raise ConfigError(prefix, str(e)) from None
-
-
-def tracker_config(cfg: dict | None) -> TrackerConfig:
-    """Build a :class:`TrackerConfig` from the ``headpose`` config section (a dict or DictConfig), as laid
-    out in ``conf/headpose/default.yaml``. The stiffness factor ``c`` goes to the fitting section."""
-    try:
-        from omegaconf import DictConfig, OmegaConf
-
-        if isinstance(cfg, DictConfig):
-            cfg = OmegaConf.to_container(cfg, resolve=True)
-    except ImportError:  # omegaconf is optional for library use
-        pass
-    cfg = dict(cfg or {})
-    variant = str(cfg.pop("variant", "headfusion"))
-    flag_overrides = {k: cfg.pop(k) for k in list(cfg) if k in FLAGS}
-    flags = resolve_variant(variant, flag_overrides)
-    c = cfg.pop("c", None)
-    sections = {"model": ModelConfig, "icp": ICPConfig, "klt": KLTConfig, "fitting": FittingConfig,
-                "tsdf": TSDFConfig, "schedule": ScheduleConfig}
-    built = {name: _section(cls, cfg.pop(name, None), f"headpose.{name}") for name, cls in sections.items()}
-    fit = built["fitting"]
-    fit = dataclasses.replace(fit, use_laplacian=flags["use_laplacian"], use_symmetry=flags["use_symmetry"],
-                              use_expressions=flags["use_expressions"],
-                              c=float(c) if c is not None else fit.c)
-    built["fitting"] = fit
-    top = {f.name for f in dataclasses.fields(TrackerConfig)} - set(sections) - {"variant", "flags"}
-    unknown = sorted(set(cfg) - top)
-    if unknown:
-        raise ConfigError(f"headpose.{unknown[0]}", "unknown key")
-    out = TrackerConfig(variant=variant, flags=flags, **built, **cfg)
-    if out.eta < 0:
-        raise ConfigError("headpose.eta", f"must be >= 0, got {out.eta}")
-    if out.fitting.c <= 0:
-        raise ConfigError("headpose.c", f"must be > 0, got {out.fitting.c}")
-    if out.detector not in ("dlib", "oracle"):
-        raise ConfigError("headpose.detector", f"must be 'dlib' or 'oracle', got {out.detector!r}")
-    return out
+def tracker_config(cfg=None) -> TrackerConfig:
+    """A :class:`TrackerConfig` from the ``headpose`` section (a dict, a DictConfig or a TrackerConfig),
+    validated against the schema: an unknown key or a value of the wrong type raises
+    :class:`~nodgaze.core.errors.ConfigError` naming ``headpose.<key>``."""
+    if isinstance(cfg, TrackerConfig):
+        return cfg
+    return structured_config(TrackerConfig, cfg, "headpose")
 
 
 class _Clock:
@@ -391,24 +375,37 @@ class HeadFusionTracker:
         return FrameResult(index=frame.index, time_s=frame.time_s, tracked=True, R_cam_head=self.R.copy(),
                            t_cam_head=self.t.copy(), landmarks_2d=lm2, timings_ms=timings, status=status)
 
-    def run(self, sequence: RGBDSequence) -> list[FrameResult]:
-        """Track every frame of ``sequence``; a frame that cannot be read or processed gives a lost result
-        with ``status="bad_frame: <reason>"`` and tracking restarts from detection."""
-        out = []
+    def run(self, sequence: RGBDSequence, observers: Iterable[Callable] = ()) -> "TrackResult":
+        """Track every frame of ``sequence`` — the one frame loop of the package. A frame that cannot be
+        read or processed gives a lost result with ``status="bad_frame: <reason>"`` and tracking restarts
+        from detection; a frame the reader marked bad (``frame.source = "bad_frame: ..."``) keeps that
+        status. After each frame every ``observer(index, frame or None, result)`` is called (the task's
+        writers: pose CSV, overlay video, TensorBoard). Returns a :class:`TrackResult`; ``wall_s`` is the
+        time spent in :meth:`process`."""
+        out: list[FrameResult] = []
+        wall = 0.0
         for i in range(len(sequence.frames)):
             try:
                 frame = sequence.frames[i]
-            except Exception as e:  # a lazily read frame may fail to load
+            except Exception as e:  # a lazily read frame may fail to load in ways the reader did not foresee
+                frame, res = None, _lost(i, i / sequence.fps, f"bad_frame: {type(e).__name__}: {e}")
+            if frame is not None:
+                t0 = time.perf_counter()
+                try:
+                    res = self.process(frame)
+                except Exception as e:
+                    res = _lost(getattr(frame, "index", i), getattr(frame, "time_s", i / sequence.fps),
+                                f"bad_frame: {type(e).__name__}: {e}")
+                    frame = None
+                wall += time.perf_counter() - t0
+                if frame is not None and str(frame.source).startswith("bad_frame"):
+                    res.status = frame.source
+            if frame is None:
                 self.tracking, self._prev_gray = False, None
-                out.append(_lost(i, i / sequence.fps, f"bad_frame: {e}"))
-                continue
-            try:
-                out.append(self.process(frame))
-            except Exception as e:
-                self.tracking, self._prev_gray = False, None
-                out.append(_lost(getattr(frame, "index", i), getattr(frame, "time_s", i / sequence.fps),
-                                 f"bad_frame: {type(e).__name__}: {e}"))
-        return out
+            out.append(res)
+            for observe in observers:
+                observe(i, frame, res)
+        return TrackResult(out, wall)
 
     def mesh(self) -> tuple[np.ndarray, np.ndarray]:
         """The reconstruction **r** as ``(vertices (V, 3), triangles (T, 3))`` in the 3DMM head frame
@@ -442,17 +439,67 @@ class HeadFusionTracker:
         self.close()
 
 
-def build_tracker(cfg_headpose: dict | None, shared_dir: str | Path | None = None,
+class TrackResult(NamedTuple):
+    """What :meth:`HeadFusionTracker.run` returns: one :class:`FrameResult` per frame and the tracking
+    time; the per-frame arrays are derived from them."""
+
+    frames: list
+    wall_s: float
+
+    @property
+    def tracked(self) -> np.ndarray:
+        """``(N,)`` bool: tracked with a finite pose."""
+        return np.array([bool(r.tracked) and np.isfinite(r.R_cam_head).all() and np.isfinite(r.t_cam_head).all()
+                         for r in self.frames], dtype=bool)
+
+    @property
+    def R(self) -> np.ndarray:
+        """``(N, 3, 3)`` R_cam_head, NaN where not tracked."""
+        tr = self.tracked
+        return np.stack([r.R_cam_head if ok else np.full((3, 3), np.nan) for r, ok in zip(self.frames, tr)]) \
+            if self.frames else np.zeros((0, 3, 3))
+
+    @property
+    def t(self) -> np.ndarray:
+        """``(N, 3)`` t_cam_head mm, NaN where not tracked."""
+        tr = self.tracked
+        return np.stack([r.t_cam_head if ok else np.full(3, np.nan) for r, ok in zip(self.frames, tr)]) \
+            if self.frames else np.zeros((0, 3))
+
+    @property
+    def landmarks_2d(self) -> np.ndarray:
+        """``(N, 68, 2)`` the model's landmarks projected with the estimated pose, NaN where not tracked."""
+        return np.stack([r.landmarks_2d if ok and r.landmarks_2d is not None else np.full((68, 2), np.nan)
+                         for r, ok in zip(self.frames, self.tracked)]) if self.frames else np.zeros((0, 68, 2))
+
+    @property
+    def status(self) -> list:
+        return [r.status for r in self.frames]
+
+    @property
+    def timings(self) -> list:
+        return [dict(r.timings_ms or {}) for r in self.frames]
+
+
+def build_detector(cfg: TrackerConfig, has_landmarks: bool = False, seed: int | None = None) -> LandmarkDetector:
+    """The detector of ``cfg.detector``: ``auto`` = the oracle where the frames carry ground-truth
+    landmarks (``has_landmarks``, synthetic data), else dlib. The oracle's noise generator is seeded with
+    ``seed`` (default ``cfg.seed``)."""
+    choice = cfg.detector
+    if choice == Detector.auto:
+        choice = Detector.oracle if has_landmarks else Detector.dlib
+    if choice == Detector.oracle:
+        return OracleLandmarkDetector(cfg.oracle_noise_px, np.random.default_rng(cfg.seed if seed is None else seed))
+    return DlibLandmarkDetector(upsample=cfg.dlib_upsample)
+
+
+def build_tracker(cfg_headpose=None, shared_dir: str | Path | None = None,
                   detector: LandmarkDetector | None = None, cache_dir: str | Path | None = None) -> HeadFusionTracker:
-    """A tracker from the ``headpose`` config section (``conf/headpose/default.yaml``); the face model is
-    loaded from ``<shared_dir>/facemodel/sfm``; ``detector`` overrides the configured one."""
+    """A tracker from the ``headpose`` config section (:class:`TrackerConfig`; a dict, a DictConfig or the
+    dataclass); the face model is loaded from ``<shared_dir>/facemodel/sfm``; ``detector`` overrides the
+    configured one (:func:`build_detector`)."""
     cfg = tracker_config(cfg_headpose)
     fm = load_face_model(shared_dir, n_shape=cfg.model.n_shape, n_laplacian=cfg.model.n_laplacian,
                          laplacian_scale_mm=cfg.model.laplacian_scale_mm, n_subset=cfg.model.n_subset,
                          with_expressions=cfg.flags["use_expressions"], cache_dir=cache_dir, seed=cfg.seed)
-    if detector is None:
-        if cfg.detector == "oracle":
-            detector = OracleLandmarkDetector(cfg.oracle_noise_px, np.random.default_rng(cfg.seed))
-        else:
-            detector = DlibLandmarkDetector(upsample=cfg.dlib_upsample)
-    return HeadFusionTracker(cfg, fm, detector)
+    return HeadFusionTracker(cfg, fm, detector if detector is not None else build_detector(cfg))

@@ -26,22 +26,27 @@ grid instead (voxel camera coordinates are sums of three per-axis terms).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import NamedTuple, Tuple
 
 import numpy as np
 
 __all__ = ["TSDFConfig", "TSDFVolume", "ReconstructionMesh"]
 
 
-@dataclass(frozen=True)
+@dataclass
 class TSDFConfig:
     """Volume geometry and fusion parameters; (x, y, z) order = (width, height, depth) in the head frame."""
 
-    size_mm: tuple = (190.0, 280.0, 280.0)  # 19 x 28 x 28 cm (thesis)
-    resolution: tuple = (128, 128, 128)  # steps per axis (thesis)
-    origin_mm: tuple = (-95.0, -130.0, -250.0)  # lower corner; SFM origin near the nose tip (ours)
+    size_mm: Tuple[float, float, float] = (190.0, 280.0, 280.0)  # 19 x 28 x 28 cm (thesis)
+    resolution: Tuple[int, int, int] = (128, 128, 128)  # steps per axis (thesis)
+    origin_mm: Tuple[float, float, float] = (-95.0, -130.0, -250.0)  # lower corner; SFM origin near the nose tip (ours)
     tau_mm: float = 10.0  # truncation thickness tau of eq. 3.10 (ours; the thesis gives no value)
     min_weight: float = 25.0  # marching cubes on voxels observed > 25 times (thesis)
+
+    def __post_init__(self):
+        self.size_mm = tuple(float(v) for v in self.size_mm)
+        self.resolution = tuple(int(v) for v in self.resolution)
+        self.origin_mm = tuple(float(v) for v in self.origin_mm)
 
 
 class ReconstructionMesh(NamedTuple):

@@ -2,7 +2,7 @@
 
 Shared contract of ``nodgaze.headpose``: readers and the synthetic generator yield :class:`RGBDFrame`s
 inside a :class:`RGBDSequence`; the tracker returns one :class:`FrameResult` per frame. Poses follow
-SPEC §1: ``X_cam = R_cam_head @ X_head + t_cam_head``, head frame = the SFM 3DMM's, millimetres, the
+docs/conventions.md: ``X_cam = R_cam_head @ X_head + t_cam_head``, head frame = the SFM 3DMM's, millimetres, the
 camera being the RGB camera (depth registered to it).
 """
 

@@ -1,2 +1,2 @@
-"""Generators of our own over real models (SPEC §2): ``eyes`` (UnityEyes-style eye images), ``rgbd``
+"""Generators of our own over real models (docs/eyes.md): ``eyes`` (UnityEyes-style eye images), ``rgbd``
 (RGB-D head sequences), ``motion`` (conversation head motion)."""

@@ -12,7 +12,7 @@ Layout of one sequence folder ``hpdb/XX/``::
 ``depth.bin``: little-endian int32 width, int32 height, then until width*height pixels are filled:
 int32 number of empty (zero) pixels, int32 number of full pixels, that many int16 depths; row-major.
 
-Registration. The tracker works in the RGB camera (SPEC §1, :mod:`nodgaze.headpose.types`), so every
+Registration. The tracker works in the RGB camera (docs/conventions.md, :mod:`nodgaze.headpose.types`), so every
 valid depth pixel is back-projected with the depth K, moved into the RGB camera with rgb.cal's R, t,
 projected with the RGB K and z-buffered (nearest surface wins) into the RGB pixel grid. Lens distortion
 is zero in the BIWI calibration files and is ignored.

@@ -1,4 +1,4 @@
-"""A generic RGB-D sequence folder (SPEC §6 "Data"; what any RGB-D camera recording can be turned into).
+"""A generic RGB-D sequence folder (docs/headpose.md "Data"; what any RGB-D camera recording can be turned into).
 
 Layout::
 
@@ -11,9 +11,9 @@ Layout::
                            (needed when depth_registered is false; registration as for BIWI)
       rgb/<stem>.png       8-bit colour frames; frame order = sorted file names
       depth/<stem>.png     16-bit depth in millimetres, 0 = no measurement, same stems as rgb/
-      *.pose.csv           optional ground truth, SPEC §8 format (``nodgaze.core.pose_csv``); ``frame`` =
+      *.pose.csv           optional ground truth, docs/conventions.md format (``nodgaze.core.pose_csv``); ``frame`` =
                            0-based position in the sorted frame list; rows with tracked = 0 mean "no GT";
-                           R, t map the SFM head frame to the RGB camera (SPEC §1)
+                           R, t map the SFM head frame to the RGB camera (docs/conventions.md)
       segments.csv         optional annotations ``start_frame,end_frame,label`` (end inclusive), label e.g.
                            ``occlusion`` (at least half of the face hidden, thesis §3.6.3) or ``speaking``
       landmarks_2d.npy     optional ``(N, 68, 2)`` float iBUG landmarks in pixels, NaN = not visible

@@ -1,4 +1,4 @@
-"""Sensor effects that make synthetic eyes look like webcam eyes (thesis §5.7.2, SPEC §2).
+"""Sensor effects that make synthetic eyes look like webcam eyes (thesis §5.7.2, docs/eyes.md).
 
 Each effect value is either a number (always that value) or a ``(low, high)`` range sampled uniformly
 per image. Order: low resolution (down- then up-sampling by ``downscale``), Gaussian ``blur_sigma``

@@ -2,8 +2,8 @@
 
 Frames
     *Asset frame*: that of the UnityEyes files (z up, the eye looks along -y, eyeball centre at the
-    origin), millimetres. *Head frame*: SPEC §1 (x across the face, y up, z out of the face), related by
-    ``X_asset = R_ASSET_HEAD @ X_head``. *Camera frame*: SPEC §1 (x right, y down, z forward), the
+    origin), millimetres. *Head frame*: docs/conventions.md (x across the face, y up, z out of the face), related by
+    ``X_asset = R_ASSET_HEAD @ X_head``. *Camera frame*: docs/conventions.md (x right, y down, z forward), the
     camera of the eye image, i.e. the normalized camera of the eye: it sits on a sphere of radius
     ``CAMERA_DISTANCE_MM`` around the eyeball centre and looks at it, so the eyeball centre projects to
     the centre of the full (UnityEyes-sized, 640x480) virtual image.

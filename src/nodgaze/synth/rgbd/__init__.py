@@ -1,4 +1,4 @@
-"""Synthetic RGB-D head sequences with ground truth for HeadFusion (SPEC §6, thesis §3.6)."""
+"""Synthetic RGB-D head sequences with ground truth for HeadFusion (docs/headpose.md, thesis §3.6)."""
 
 from nodgaze.synth.rgbd.generator import (RGBDSynthConfig, SCRIPTS, ensure_synthetic_sequences, generate_sequence,
                                           make_trajectory)

@@ -1,4 +1,4 @@
-"""Synthetic RGB-D head sequences with ground truth (SPEC §6; the embedded stand-in for BIWI/UbiPose, §3.6.1).
+"""Synthetic RGB-D head sequences with ground truth (docs/headpose.md; the embedded stand-in for BIWI/UbiPose, §3.6.1).
 
 A sequence = one random SFM identity (:mod:`nodgaze.synth.rgbd.head`) with skull, hair and neck, a torso,
 a textured back wall, a Kinect-like depth sensor (:mod:`nodgaze.synth.rgbd.render`), and a scripted
@@ -10,14 +10,14 @@ trajectory. The three default scripts cover what §3.6-§3.7 stress:
   case HeadFusion's reconstruction is for), with speaking at the start;
 - ``fast``: fast accelerations (up to ~300°/s turns, translation jumps) and two hand occlusions.
 
-Ground truth per frame: ``R_cam_head, t_cam_head`` in the SFM head frame (SPEC §1; the head rotates
+Ground truth per frame: ``R_cam_head, t_cam_head`` in the SFM head frame (docs/conventions.md; the head rotates
 about a neck pivot, so translation follows rotation as on a real body), the 68 iBUG landmarks projected
 into the image (NaN where self-occluded, hidden by the hand, or outside the image), segments
 "occlusion" (a hand covers the face centre; at least half of the face hidden, §3.6.3) and "speaking".
 
 Every sequence is written as a generic RGB-D folder (:mod:`nodgaze.headpose.io.rgbd_folder` reads it):
 ``intrinsics.yaml``, ``rgb/%06d.png``, ``depth/%06d.png`` (uint16 mm, registered), ``<name>.pose.csv``
-(SPEC §8), ``segments.csv``, ``landmarks_2d.npy`` ``(N, 68, 2)``, ``landmarks_3d_head.npy`` ``(68, 3)``
+(docs/conventions.md), ``segments.csv``, ``landmarks_2d.npy`` ``(N, 68, 2)``, ``landmarks_3d_head.npy`` ``(68, 3)``
 (the person's neutral landmarks in the head frame), ``meta.json``. Deterministic from
 the seed; :func:`ensure_synthetic_sequences` caches the set under ``data/cache/rgbd_synthetic/<key>/``
 keyed by the configuration and the generator's code (:mod:`nodgaze.core.cache`).
@@ -30,6 +30,7 @@ import logging
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Tuple
 
 import numpy as np
 
@@ -53,16 +54,16 @@ class RGBDSynthConfig:
     """What a synthetic set is made of (the cache key is a hash of this)."""
 
     seed: int = 0
-    scripts: tuple = ("speech", "profile_back", "fast")
-    frames: int = 150
+    scripts: Tuple[str, ...] = ("speech", "profile_back", "fast")  # see SCRIPTS
+    frames: int = 150  # per sequence
     width: int = 640
     height: int = 480
     focal: float = 525.0  # at 640 px width (Kinect-like); scaled with the width
     fps: float = 30.0
-    distance_mm: float = 950.0
-    noise_scale: float = 1.0
-    hole_scale: float = 1.0
-    shape_std: float = 0.8
+    distance_mm: float = 950.0  # camera to head
+    noise_scale: float = 1.0  # x Kinect axial noise 1.425e-6 z^2 mm
+    hole_scale: float = 1.0  # x hole probabilities (edges, grazing angles, hair, dropouts)
+    shape_std: float = 0.8  # identity coefficient std (in units of the SFM eigenvalues)
     version: int = 2  # bump when the generator changes what it writes
 
 

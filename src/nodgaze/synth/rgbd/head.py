@@ -1,4 +1,4 @@
-"""A full synthetic head built around the SFM 3DMM (thesis §3.5.1 eq. 3.5; SPEC §6 synthetic RGB-D).
+"""A full synthetic head built around the SFM 3DMM (thesis §3.5.1 eq. 3.5; docs/headpose.md synthetic RGB-D).
 
 The SFM covers only the face (facemodel/README.md: x -74..74, y -83..105, z -104..3 mm, nose tip near
 z = 0), like the BFM of the thesis (Fig. 3.1a). The synthetic head completes it the way a real head
@@ -25,7 +25,7 @@ __all__ = ["SFMData", "load_sfm", "ibug68_vertex_indices", "HeadModel", "make_he
 
 @dataclass(frozen=True)
 class SFMData:
-    """The SFM arrays (SPEC §6): mean ``(V, 3)``, basis ``(3V, K)`` orthonormal, eigenvalues ``(K,)``,
+    """The SFM arrays (docs/headpose.md): mean ``(V, 3)``, basis ``(3V, K)`` orthonormal, eigenvalues ``(K,)``,
     triangles ``(T, 3)``, blendshapes ``(B, V, 3)`` and their names."""
 
     mean: np.ndarray

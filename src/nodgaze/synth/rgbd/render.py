@@ -1,4 +1,4 @@
-"""Ray-cast RGB-D rendering and a Kinect-like depth sensor model (SPEC §6 synthetic RGB-D).
+"""Ray-cast RGB-D rendering and a Kinect-like depth sensor model (docs/headpose.md synthetic RGB-D).
 
 Rendering casts one ray per pixel through Open3D's RaycastingScene (a BVH over the frame's triangles;
 640x480 in tens of milliseconds on a CPU). Rays have unit z component, so the hit distance *is* the
