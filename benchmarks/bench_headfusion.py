@@ -62,7 +62,7 @@ def trajectory(n):
 def bench_tracker(fm, seq):
     cfg = {"variant": "headfusion", "detector": "oracle", "oracle_noise_px": 1.0, "fitting_synchronous": True}
     with build_tracker(cfg) as tr:
-        res = tr.run(seq)
+        res = tr.run(seq).frames
     err = [relative_rotation_angle_deg(r.R_cam_head, g) for r, g in zip(res, seq.gt_R) if r.tracked]
     # frames where the head model already holds reconstruction samples (mesh needs > 25 observations)
     late = [r for r in res[30:] if r.tracked]

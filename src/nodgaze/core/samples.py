@@ -1,4 +1,4 @@
-"""The container every gaze reader and generator returns (docs/conventions.md conventions)."""
+"""The container every gaze reader and generator returns (conventions: docs/conventions.md)."""
 
 from __future__ import annotations
 

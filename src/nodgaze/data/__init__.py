@@ -1,6 +1,6 @@
 """Gaze datasets: exact-format readers, subject-aware protocols, Lightning DataModules (docs/datasets.md).
 
-Readers (each returns :class:`~nodgaze.core.GazeSamples` in docs/conventions.md conventions; docs/datasets.md):
+Readers (each returns :class:`~nodgaze.core.GazeSamples` in the conventions of docs/conventions.md; docs/datasets.md):
 :func:`read_unityeyes`, :func:`read_mpiigaze`, :func:`read_utmultiview`, :func:`read_columbiagaze`,
 :func:`read_eyediap`, :func:`read_gi4e`. :func:`load_dataset` runs one by name through the verified cache
 under ``data/cache``. :class:`GazeDataModule` splits by subject (random, leave-one-subject-out, k-fold,

@@ -1,6 +1,6 @@
 """RGB-D sequence sources for HeadFusion (thesis §3.6.1): the BIWI Kinect Head Pose Database, a generic
 RGB-D folder (which the synthetic generator also writes). Each yields an
-:class:`~nodgaze.headpose.types.RGBDSequence` in the docs/conventions.md conventions (RGB camera frame, depth
+:class:`~nodgaze.headpose.types.RGBDSequence` in the conventions of docs/conventions.md (RGB camera frame, depth
 registered to it, ground truth in the SFM head frame)."""
 
 from nodgaze.headpose.io.biwi import read_biwi_depth, read_biwi_frame, read_biwi_sequence, read_calibration

@@ -53,9 +53,15 @@ class SequenceSource:
     sequences: Optional[List[str]] = None  # null = all; or folder names, e.g. [00_speech]
     max_frames: Optional[int] = None  # trim each sequence (tests, quick looks)
     name: ClassVar[str] = ""
+    marker: ClassVar[str] = "intrinsics.yaml"  # the file that makes a folder a sequence
+
+    def read(self, folder: Path) -> RGBDSequence:
+        from nodgaze.headpose.io.rgbd_folder import read_rgbd_folder
+
+        return read_rgbd_folder(folder, max_frames=self.max_frames)
 
     def load(self, shared_dir: str | Path | None = None) -> list[RGBDSequence]:
-        raise NotImplementedError
+        return [self.read(d) for d in sequence_dirs(Path(str(self.root)), self.marker, self.sequences)]
 
 
 @dataclass
@@ -65,12 +71,12 @@ class BiwiSequences(SequenceSource):
 
     _target_: str = "nodgaze.headpose.io.sequences.BiwiSequences"
     name: ClassVar[str] = "biwi"
+    marker: ClassVar[str] = "depth.cal"
 
-    def load(self, shared_dir=None) -> list[RGBDSequence]:
+    def read(self, folder: Path) -> RGBDSequence:
         from nodgaze.headpose.io.biwi import read_biwi_sequence
 
-        return [read_biwi_sequence(d, max_frames=self.max_frames)
-                for d in sequence_dirs(Path(str(self.root)), "depth.cal", self.sequences)]
+        return read_biwi_sequence(folder, max_frames=self.max_frames)
 
 
 @dataclass
@@ -79,12 +85,6 @@ class RGBDFolderSequences(SequenceSource):
 
     _target_: str = "nodgaze.headpose.io.sequences.RGBDFolderSequences"
     name: ClassVar[str] = "rgbd_folder"
-
-    def load(self, shared_dir=None) -> list[RGBDSequence]:
-        from nodgaze.headpose.io.rgbd_folder import read_rgbd_folder
-
-        return [read_rgbd_folder(d, max_frames=self.max_frames)
-                for d in sequence_dirs(Path(str(self.root)), "intrinsics.yaml", self.sequences)]
 
 
 @dataclass
@@ -104,13 +104,12 @@ class SyntheticSequences(RGBDSynthConfig, SequenceSource):
 
     def load(self, shared_dir=None) -> list[RGBDSequence]:
         from nodgaze.core.paths import resolve_shared_dir
-        from nodgaze.headpose.io.rgbd_folder import read_rgbd_folder
         from nodgaze.synth.rgbd import ensure_synthetic_sequences
 
         dirs = ensure_synthetic_sequences(Path(str(self.root)), str(resolve_shared_dir(shared_dir)), self.synth_config())
         if self.sequences:
             dirs = [d for d in dirs if d.name in [str(n) for n in self.sequences]]
-        return [read_rgbd_folder(d, max_frames=self.max_frames) for d in dirs]
+        return [self.read(d) for d in dirs]
 
 
 SOURCES = (SyntheticSequences, BiwiSequences, RGBDFolderSequences)
