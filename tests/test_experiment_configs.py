@@ -100,7 +100,7 @@ def test_data_group_rejects_a_wrong_key_and_a_bad_value_at_start(compose_cfg):
     # a gaze data config: a wrong protocol is named by the DataModule with the allowed values
     from nodgaze.core.training import instantiate
 
-    cfg = compose_cfg("train", ["data.protocol=bogus"])
+    cfg = compose_cfg("train", ["data=mpiigaze", "data.protocol=bogus"])
     with pytest.raises(ConfigError, match="protocol"):
         instantiate(cfg.data, "data")
 
