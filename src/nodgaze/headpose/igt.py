@@ -5,7 +5,7 @@ frames whenever visible — the corners of both eyes, the nose tip and the nasal
 with the depth image, paired with the same landmarks of a 3DMM fitted to the person beforehand, and the
 rigid transform fitted to the pairs (Besl & McKay 1992). §3.6.4 measured the IGT against BIWI's ground
 truth (Tab. 3.1: ~3° mean error). :func:`igt_pose` is that inference; the ``igt`` task
-(:func:`nodgaze.headpose.tasks.igt_task`) repeats the §3.6.4 evaluation on the embedded synthetic
+(:func:`nodgaze.headpose.tasks.evaluate_igt`) repeats the §3.6.4 evaluation on the embedded synthetic
 sequences (annotations = projected ground-truth landmarks + annotation noise) or on BIWI (annotations
 = dlib's landmarks).
 
