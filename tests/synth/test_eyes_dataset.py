@@ -110,6 +110,12 @@ def test_cache_key_follows_parameters(tmp_path):
     again = render_samples(domain="synthetic", num_samples=3, seed=0, cache_dir=tmp_path, num_workers=1)
     assert again.samples.meta["key"] == a.samples.meta["key"] and "cache" in again.samples.meta
     np.testing.assert_array_equal(again.landmarks55, a.landmarks55)
+    # a damaged entry is not served: it is rendered again, with the same result
+    extra = next((tmp_path / "synthetic").glob(f"{a.samples.meta['key']}/extra.npz"))
+    extra.write_bytes(extra.read_bytes()[:-8] + b"01234567")
+    fresh = render_samples(domain="synthetic", num_samples=3, seed=0, cache_dir=tmp_path, num_workers=1)
+    assert "cache" not in fresh.samples.meta
+    np.testing.assert_array_equal(fresh.landmarks55, a.landmarks55)
     with pytest.raises(ConfigError, match="groups"):
         render_samples(domain="synthetic", num_samples=5, groups=2, cache=False)
 
