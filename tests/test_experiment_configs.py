@@ -65,54 +65,46 @@ def test_default_train_config_is_the_baseline_on_the_embedded_set(compose_cfg):
     assert cfg.optimized_metric == "val/angular_error_deg"
 
 
-def _compose_error(compose_cfg, entry, overrides) -> str:
+START_ERRORS = [  # (group, experiment, override, what the error names)
+    ("headpose", "headfusion_synthetic", "headpose.icp.max_iter=3", ["headpose.icp.max_iter"]),
+    ("headpose", "headfusion_synthetic", "headpose.detector=haar",
+     ["headpose.detector", "expected one of [auto, dlib, oracle]"]),
+    ("headpose", "headfusion_synthetic", "headpose.eta=lots", ["headpose.eta"]),
+    ("data", "headfusion_synthetic", "data.frame=10", ["data.frame"]),
+    ("data", "headfusion_synthetic", "data.frames=many", ["data.frames"]),
+    ("eyes", "landmark_gaze_correlation", "eyes.num_sample=10", ["eyes.num_sample"]),
+    ("eyes", "landmark_gaze_correlation", "eyes.render_images=maybe", ["eyes.render_images"]),
+]
+
+
+@pytest.mark.parametrize("group,experiment,override,names", START_ERRORS)
+def test_a_wrong_key_or_type_fails_when_composing(group, experiment, override, names, compose_cfg):
     from hydra.errors import ConfigCompositionException
 
     with pytest.raises(ConfigCompositionException) as e:
-        compose_cfg(entry, overrides)
+        compose_cfg("evaluate", [f"experiment={experiment}", override])
     text, cause = str(e.value), e.value.__cause__
     while cause is not None:
         text += "\n" + str(cause)
         cause = cause.__cause__
-    return text
+    for name in names:
+        assert name in text, (group, text)
 
 
-def test_headpose_group_rejects_a_wrong_key_and_a_bad_choice_at_start(compose_cfg):
-    text = _compose_error(compose_cfg, "evaluate", ["experiment=headfusion_synthetic", "headpose.icp.max_iter=3"])
-    assert "headpose.icp.max_iter" in text
-    text = _compose_error(compose_cfg, "evaluate", ["experiment=headfusion_synthetic", "headpose.detector=haar"])
-    assert "headpose.detector" in text and "expected one of [auto, dlib, oracle]" in text
-    text = _compose_error(compose_cfg, "evaluate", ["experiment=headfusion_synthetic", "headpose.eta=lots"])
-    assert "headpose.eta" in text
-    # a value the type allows but the method does not: the task's first step, before any data is read
+def test_a_bad_value_fails_at_the_tasks_first_step(compose_cfg):
+    """Values the type allows but the method does not: named with the allowed values, before any data
+    is generated or read (one per group)."""
+    from nodgaze.core.config import structured_config
+    from nodgaze.core.training import instantiate
     from nodgaze.headpose.tracker import tracker_config
+    from nodgaze.synth.eyes.tasks import EyeSetConfig
 
     cfg = compose_cfg("evaluate", ["experiment=headfusion_synthetic", "headpose.variant=fast"])
     with pytest.raises(ConfigError, match=r"headpose.variant.*one of mean_shape, 3dmm"):
         tracker_config(cfg.headpose)
-
-
-def test_data_group_rejects_a_wrong_key_and_a_bad_value_at_start(compose_cfg):
-    text = _compose_error(compose_cfg, "evaluate", ["experiment=headfusion_synthetic", "data.frame=10"])
-    assert "data.frame" in text
-    text = _compose_error(compose_cfg, "evaluate", ["experiment=headfusion_synthetic", "data.frames=many"])
-    assert "data.frames" in text
-    # a gaze data config: a wrong protocol is named by the DataModule with the allowed values
-    from nodgaze.core.training import instantiate
-
-    cfg = compose_cfg("train", ["data=mpiigaze", "data.protocol=bogus"])
-    with pytest.raises(ConfigError, match="protocol"):
-        instantiate(cfg.data, "data")
-
-
-def test_eyes_group_rejects_a_wrong_key_and_a_bad_value_at_start(compose_cfg):
-    text = _compose_error(compose_cfg, "evaluate", ["experiment=landmark_gaze_correlation", "eyes.num_sample=10"])
-    assert "eyes.num_sample" in text
-    text = _compose_error(compose_cfg, "evaluate", ["experiment=landmark_gaze_correlation", "eyes.render_images=maybe"])
-    assert "eyes.render_images" in text
-    from nodgaze.core.config import structured_config
-    from nodgaze.synth.eyes.tasks import EyeSetConfig
-
     cfg = compose_cfg("evaluate", ["experiment=landmark_gaze_correlation", "eyes.domain=cartoon"])
     with pytest.raises(ConfigError, match=r"eyes.domain.*synthetic, real_like"):
         structured_config(EyeSetConfig, cfg.eyes, "eyes")
+    cfg = compose_cfg("train", ["data=mpiigaze", "data.protocol=bogus"])
+    with pytest.raises(ConfigError, match=r"data.protocol.*random"):
+        instantiate(cfg.data, "data")
