@@ -8,12 +8,13 @@ loaded) with :func:`file_provenance`.
 from __future__ import annotations
 
 import functools
-import hashlib
 import os
 import subprocess
 import sys
 from pathlib import Path
 from typing import Any
+
+from nodgaze.core.cache import sha256_file, tree_hash
 
 __all__ = ["package_version", "git_commit", "git_dirty", "file_provenance", "run_provenance"]
 
@@ -57,26 +58,12 @@ def git_dirty() -> bool | None:
     return None if status is None else bool(status)
 
 
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
 def file_provenance(prefix: str, path: str | Path | None) -> dict[str, Any]:
     """``{prefix: path, prefix_sha256: hash}`` for a model or data file that a run read."""
     if path is None:
         return {}
     p = Path(path)
-    return {prefix: str(p), f"{prefix}_sha256": _sha256(p) if p.is_file() else "missing"}
-
-
-def _data_fingerprint(root: Path) -> str:
-    from nodgaze.data.sources import tree_hash
-
-    return tree_hash(root)[:16]
+    return {prefix: str(p), f"{prefix}_sha256": sha256_file(p) if p.is_file() else "missing"}
 
 
 def run_provenance(cfg) -> dict[str, Any]:
@@ -103,7 +90,7 @@ def run_provenance(cfg) -> dict[str, Any]:
     if root:
         out["provenance/data_root"] = str(root)
         if Path(root).is_dir():
-            out["provenance/data_fingerprint"] = _data_fingerprint(Path(root))
+            out["provenance/data_fingerprint"] = tree_hash(root)[:16]  # names and sizes, not contents
     ckpt = cfg.get("ckpt_path") if hasattr(cfg, "get") else None
     if ckpt and Path(str(ckpt)).is_file():
         out.update(file_provenance("provenance/ckpt", ckpt))
