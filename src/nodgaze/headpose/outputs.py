@@ -140,6 +140,8 @@ class SequenceWriter:
 
     def close(self) -> None:
         self._flush(self.done)
+        if self.writer is not None:  # an interrupted run still says how far it got
+            self.writer.write_metrics({f"{self.seq.name}/frames_done": self.done}, tensorboard=False)
         if self.overlay is not None:
             self.overlay.close()
             self.overlay = None
