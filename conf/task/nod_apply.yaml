@@ -1,3 +1,3 @@
-# Apply a trained nod/shake detector to one pose CSV (nod.input): writes <name>.gestures.csv + a plot.
+# Apply a nod/shake detector (nod.model, default: the shipped one) to one pose CSV (nod.input): writes <name>.gestures.csv + a plot.
 name: nod_apply
-fn: nodgaze.nod.tasks.apply
+fn: nodgaze.nod.tasks.detect_gestures

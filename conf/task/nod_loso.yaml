@@ -1,3 +1,3 @@
 # Nod detection, leave-one-person-out (thesis §4.6.1) on synthetic conversations or a CSV folder.
 name: nod_loso
-fn: nodgaze.nod.tasks.loso
+fn: nodgaze.nod.tasks.evaluate_persons

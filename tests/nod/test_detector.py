@@ -8,7 +8,8 @@ import pytest
 from nodgaze.core.errors import ConfigError
 from nodgaze.nod.data import Record
 from nodgaze.nod.detector import NodDetector, frame_labels, training_mask
-from nodgaze.nod.protocols import NodSettings, loso_folds, rotate_viewpoint, run_folds, settings_from_cfg
+from nodgaze.nod.protocols import loso_folds, rotate_viewpoint, run_folds
+from .helpers import nod_defaults
 from nodgaze.synth.motion import MotionConfig, generate_dataset
 
 SMALL_GRID = {"linear": {"C": [0.01, 0.1]}, "rbf": {"C": [1.0], "gamma": [0.005, 0.02]}}
@@ -22,7 +23,7 @@ def records():
 
 @pytest.fixture(scope="module")
 def loso_metrics(records):
-    s = NodSettings(feature_sets=("baseline", "relrot_axisdist"), kernels=("linear",), primary_kernel="linear",
+    s = nod_defaults(feature_sets=("baseline", "relrot_axisdist"), kernels=("linear",), primary_kernel="linear",
                     grid=SMALL_GRID, viewpoint_angles=(20.0,), viewpoint_axes=("pitch",), max_pos=600)
     metrics, outs = run_folds(loso_folds(records), s, log=lambda *_: None)
     return metrics, outs
@@ -82,6 +83,6 @@ def test_bad_settings_raise_config_error():
     for bad in ({"m": 0}, {"kernels": ["poly"]}, {"neg_ratio": -1}, {"feature_sets": ["x"]},
                 {"thresholds": [0.5]}, {"grid": {"linear": {"C": []}, "rbf": {"C": [1], "gamma": [1]}}}):
         with pytest.raises(ConfigError) as e:
-            settings_from_cfg(bad)
+            nod_defaults(**bad)
         assert "nod." in str(e.value)
 

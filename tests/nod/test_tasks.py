@@ -1,4 +1,4 @@
-"""Hydra targets nod_loso / nod_cross / nod_apply end to end on tiny data (keys of the issue)."""
+"""Hydra targets nod_loso / nod_cross / nod_apply / nod_test / nod_crossgen end to end on tiny data (keys of the issue)."""
 
 from __future__ import annotations
 
@@ -45,7 +45,7 @@ def test_nod_synthetic_keys(compose_cfg, tmp_path):
     assert m["n_persons"] == 3 and m["m"] == 3
     for png in ("svm_weights.png", "pr_curves.png", "viewpoint_change.png", "detections_example.png"):
         assert (run_dir / png).stat().st_size > 1000
-    assert (run_dir / "nod_model.joblib").exists()
+    assert (run_dir / "nod_model.skops").exists()
 
 
 def test_nod_detect_folder_with_manifest_then_apply(compose_cfg, tmp_path, folder):
@@ -54,7 +54,7 @@ def test_nod_detect_folder_with_manifest_then_apply(compose_cfg, tmp_path, folde
                           "nod.viewpoint_angles=[]", "nod.plots=false"])
     assert m["n_persons"] == 2 and m["n_sequences"] == 4 and m["n_folds"] == 2
     assert "relrot_axisdist_rbf_event_f1" in m
-    a, apply_dir = _run(compose_cfg, tmp_path, ["experiment=nod_apply", f"nod.model={run_dir / 'nod_model.joblib'}",
+    a, apply_dir = _run(compose_cfg, tmp_path, ["experiment=nod_apply", f"nod.model={run_dir / 'nod_model.skops'}",
                                                 f"nod.input={folder / 'p02.pose.csv'}"], "apply")
     out = apply_dir / "p02.gestures.csv"
     assert out.exists() and (apply_dir / "p02.detections.png").exists()
@@ -119,7 +119,7 @@ def test_apply_trains_from_folder(compose_cfg, tmp_path, folder):
 
     events = read_gestures_csv(d / "p01.gestures.csv")
     assert len(events) == a["n_detected_nods"] + a["n_detected_shakes"] >= 1
-    assert (d / "nod_model.joblib").exists()
+    assert (d / "nod_model.skops").exists()
 
 
 def test_generator_noise_preset(compose_cfg, tmp_path):

@@ -6,7 +6,9 @@ offset dropped, ``neg_ratio`` times more random negatives than positives), and g
 scikit-learn ``Pipeline([FeatureSelector, StandardScaler (z-normalisation), SVC])`` by 5-fold CV on the
 training set (``GroupKFold`` over the training sequences when there are at least ``cv`` of them, so that
 frames of one person never sit on both sides of a CV split; ``StratifiedKFold`` otherwise). Prediction is
-per frame, then detections shorter than ``min_len`` (7) frames are removed (§4.4.3).
+per frame, then decoded into events (:mod:`nodgaze.nod.decoding`: optional smoothing and hysteresis
+of the margins, detections shorter than ``min_len`` (7) frames removed, §4.4.3). Sequences at another
+frame rate than ``fps`` are resampled for the features (:meth:`PoseFeatures.bank`).
 
 Beyond the thesis:
 
@@ -27,7 +29,8 @@ from sklearn.svm import SVC
 
 from nodgaze.core.pose_csv import Gesture
 from nodgaze.nod.features import FEATURE_SETS, FeatureBank, FeatureSelector, PoseFeatures
-from nodgaze.nod.metrics import mask_to_intervals, remove_short
+from nodgaze.nod.decoding import Decoder, causal_min_length, class_margins
+from nodgaze.nod.metrics import mask_to_intervals
 
 __all__ = ["DEFAULT_GRID", "frame_labels", "training_mask", "causal_min_length", "NodDetector"]
 
@@ -65,14 +68,6 @@ def training_mask(first_frame: int, n: int, gestures, transition: int = 7) -> np
     return ~bad
 
 
-def causal_min_length(mask, min_len: int = 7) -> np.ndarray:
-    """Causal smoothing: frame t is positive iff the positive run ending at t has >= ``min_len`` frames."""
-    mask = np.asarray(mask, dtype=bool)
-    idx = np.arange(len(mask))
-    last_neg = np.maximum.accumulate(np.where(~mask, idx, -1))
-    return mask & (idx - last_neg >= min_len)
-
-
 class NodDetector(BaseEstimator, ClassifierMixin):
     """Head-nod (and shake) detector from pose sequences (thesis §4.4.3, §4.5.6).
 
@@ -85,7 +80,9 @@ class NodDetector(BaseEstimator, ClassifierMixin):
                  sigma: float | None = None, eps: float = 1e-4, d_max: float = 1000.0, max_gap: int = 3,
                  causal: bool = False, classes: tuple = ("nod",), grid: dict | None = None, cv: int = 5,
                  neg_ratio: float = 3.2, transition: int = 7, min_len: int = 7, max_pos: int = 2000,
-                 random_state: int = 0, n_jobs: int = 1):
+                 random_state: int = 0, n_jobs: int = 1, smooth: int = 1, threshold_on: float = 0.0,
+                 threshold_off: float = 0.0,
+                 fps: float = 30.0):
         self.features = features
         self.kernel = kernel
         self.m = m
@@ -104,10 +101,15 @@ class NodDetector(BaseEstimator, ClassifierMixin):
         self.max_pos = max_pos
         self.random_state = random_state
         self.n_jobs = n_jobs
+        self.smooth = smooth
+        self.threshold_on = threshold_on
+        self.threshold_off = threshold_off
+        self.fps = fps
 
     # -- features -------------------------------------------------------------------------------
     def featurizer(self) -> PoseFeatures:
-        return PoseFeatures(self.m, self.half_window, self.sigma, self.eps, self.d_max, self.max_gap, self.causal)
+        return PoseFeatures(self.m, self.half_window, self.sigma, self.eps, self.d_max, self.max_gap, self.causal,
+                            self.fps)
 
     def bank(self, seq) -> FeatureBank:
         return self.featurizer().bank(seq)
@@ -195,17 +197,18 @@ class NodDetector(BaseEstimator, ClassifierMixin):
             out[b.valid] = self.classifier_.predict(b.X[b.valid])
         return out
 
-    def smooth(self, raw: np.ndarray) -> np.ndarray:
-        """Remove detections shorter than ``min_len`` per class (§4.4.3); causal variant when online."""
-        out = np.zeros_like(raw)
-        for c in np.unique(raw[raw > 0]):
-            m = raw == c
-            m = causal_min_length(m, self.min_len) if self.causal else remove_short(m, self.min_len)
-            out[m] = c
-        return out
+    def decoder(self) -> Decoder:
+        """The event decoder (smoothing, hysteresis, minimum length; :mod:`nodgaze.nod.decoding`)."""
+        return Decoder(self.smooth, self.threshold_on, self.threshold_off, self.min_len, self.causal)
+
+    def margins(self, seq, bank: FeatureBank | None = None) -> np.ndarray:
+        """Per-frame margins ``(N, n_gesture_classes)`` of the gesture classes (column k: SVC class k + 1)."""
+        return class_margins(self.decision_function(seq, bank))
 
     def predict(self, seq, bank: FeatureBank | None = None) -> np.ndarray:
-        return self.smooth(self.predict_raw(seq, bank))
+        """Per-frame labels (0 none, 1 nod, 2 shake) after event decoding (:meth:`decoder`)."""
+        b = bank if bank is not None else self.bank(seq)
+        return self.decoder().decode(self.margins(seq, b), b.rate_ratio)
 
     def detect(self, seq, bank: FeatureBank | None = None) -> list[Gesture]:
         """Detected events as :class:`Gesture` (frame numbers of ``seq``). ``strength`` is "obvious" when

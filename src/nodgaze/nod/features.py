@@ -48,6 +48,8 @@ __all__ = [
     "axis_distance",
     "window_max_mean",
     "FeatureBank",
+    "sequence_fps",
+    "resample_pose",
     "feature_bank",
     "feature_columns",
     "PoseFeatures",
@@ -251,6 +253,39 @@ class FeatureBank(NamedTuple):
 
     X: np.ndarray
     valid: np.ndarray
+    rate_ratio: float = 1.0  # sequence fps / model fps (features were computed at the model rate)
+
+
+def sequence_fps(time_s: np.ndarray, default: float) -> float:
+    """Frame rate from timestamps (median step); ``default`` when they do not define one."""
+    d = np.diff(np.asarray(time_s, dtype=np.float64))
+    d = d[np.isfinite(d) & (d > 0)]
+    return float(1.0 / np.median(d)) if len(d) else float(default)
+
+
+def resample_pose(R: np.ndarray, t: np.ndarray, tracked: np.ndarray, time_s: np.ndarray, fps: float):
+    """Poses at ``fps`` over the span of ``time_s``: SLERP of R and linear t between tracked frames;
+    a resampled instant is tracked iff its nearest original frame is (so lost stretches stay lost).
+    Returns ``(R, t, tracked, new_times)``."""
+    from scipy.spatial.transform import Rotation, Slerp
+
+    tracked = np.asarray(tracked, dtype=bool)
+    time_s = np.asarray(time_s, dtype=np.float64)
+    new_t = np.arange(time_s[0], time_s[-1] + 0.5 / fps, 1.0 / fps)
+    near = np.clip(np.searchsorted(time_s, new_t), 1, len(time_s) - 1)
+    near = np.where(np.abs(time_s[near - 1] - new_t) <= np.abs(time_s[near] - new_t), near - 1, near)
+    ok = tracked[near]
+    R2 = np.full((len(new_t), 3, 3), np.nan)
+    t2 = np.full((len(new_t), 3), np.nan)
+    if tracked.sum() >= 2:
+        ti = time_s[tracked]
+        q = np.clip(new_t[ok], ti[0], ti[-1])
+        R2[ok] = Slerp(ti, Rotation.from_matrix(R[tracked]))(q).as_matrix()
+        for k in range(3):
+            t2[ok, k] = np.interp(q, ti, t[tracked, k])
+    else:
+        ok[:] = False
+    return R2, t2, ok, new_t
 
 
 def feature_columns(feature_set: str, half_window: int = 15) -> np.ndarray:
@@ -315,7 +350,8 @@ class PoseFeatures(BaseEstimator, TransformerMixin):
     """
 
     def __init__(self, m: int = 3, half_window: int = 15, sigma: float | None = None, eps: float = 1e-4,
-                 d_max: float = 1000.0, max_gap: int = 3, causal: bool = False):
+                 d_max: float = 1000.0, max_gap: int = 3, causal: bool = False, fps: float = 30.0):
+        self.fps = fps
         self.m = m
         self.half_window = half_window
         self.sigma = sigma
@@ -328,9 +364,27 @@ class PoseFeatures(BaseEstimator, TransformerMixin):
         return self
 
     def bank(self, X) -> FeatureBank:
+        """Features of a sequence. A ``PoseSequence`` whose frame rate (from ``time_s``) differs from the
+        model rate ``fps`` by more than 5 % is resampled to ``fps`` (:func:`resample_pose`), the features
+        are computed there and each original frame takes those of the nearest resampled instant (in causal
+        mode the latest instant not after it), so ``m``, the window and ``min_len`` keep their duration."""
         R, t, tracked = _pose_arrays(X)
-        return feature_bank(R, t, tracked, self.m, self.half_window, self.sigma, self.eps, self.d_max,
-                            self.max_gap, self.causal)
+        args = (self.m, self.half_window, self.sigma, self.eps, self.d_max, self.max_gap, self.causal)
+        time_s = getattr(X, "time_s", None)
+        rate = sequence_fps(time_s, self.fps) if time_s is not None and len(time_s) > 1 else float(self.fps)
+        if abs(rate / self.fps - 1.0) <= 0.05:
+            return feature_bank(R, t, tracked, *args)
+        R2, t2, tr2, new_t = resample_pose(R, t, tracked, time_s, self.fps)
+        b = feature_bank(R2, t2, tr2, *args)
+        pos = np.searchsorted(new_t, np.asarray(time_s) + 1e-9, side="right") - 1
+        if not self.causal:
+            nxt = np.clip(pos + 1, 0, len(new_t) - 1)
+            pos = np.where(np.abs(new_t[nxt] - time_s) < np.abs(new_t[np.clip(pos, 0, None)] - time_s), nxt, pos)
+        pos = np.clip(pos, 0, len(new_t) - 1)
+        valid = b.valid[pos] & (np.asarray(tracked, dtype=bool) if self.causal else True)
+        Xo = b.X[pos].copy()
+        Xo[~valid] = np.nan
+        return FeatureBank(Xo, valid, rate / self.fps)
 
     def transform(self, X):
         return self.bank(X).X

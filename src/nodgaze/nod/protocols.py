@@ -20,88 +20,11 @@ from nodgaze.core.errors import ConfigError
 from nodgaze.core.pose_csv import PoseSequence
 from nodgaze.geometry import rot_x, rot_z
 from nodgaze.nod.data import Record
-from nodgaze.nod.detector import DEFAULT_GRID, NodDetector, frame_labels
-from nodgaze.nod.features import FEATURE_SETS
+from nodgaze.nod.detector import frame_labels
 from nodgaze.nod.metrics import event_counts, frame_prf, mask_to_intervals, onset_latency, prf_from_counts
 
-__all__ = ["NodSettings", "settings_from_cfg", "loso_folds", "rotate_viewpoint", "run_folds", "FoldOutputs"]
-
-
-@dataclass
-class NodSettings:
-    """The ``nod:`` config group, validated (see conf/experiment/nod_synthetic.yaml)."""
-
-    m: int = 3
-    half_window: int = 15
-    sigma: float | None = None
-    eps: float = 1e-4
-    d_max: float = 1000.0
-    max_gap: int = 3
-    feature_sets: tuple = FEATURE_SETS
-    kernels: tuple = ("linear", "rbf")
-    primary_features: str = "relrot_axisdist"
-    primary_kernel: str = "rbf"
-    grid: dict = field(default_factory=lambda: {k: dict(v) for k, v in DEFAULT_GRID.items()})
-    cv: int = 5
-    neg_ratio: float = 3.2
-    transition: int = 7
-    min_len: int = 7
-    max_pos: int = 2000
-    thresholds: tuple = (0.1, 0.25, 0.5)
-    viewpoint_angles: tuple = (10.0, 20.0, 30.0)
-    viewpoint_axes: tuple = ("pitch", "roll")
-    shake: bool = True
-    online: bool = True
-    save_model: bool = True
-    plots: bool = True
-    random_state: int = 0
-
-    def detector(self, features: str | None = None, kernel: str | None = None, **kw) -> NodDetector:
-        return NodDetector(features=features or self.primary_features, kernel=kernel or self.primary_kernel,
-                           m=self.m, half_window=self.half_window, sigma=self.sigma, eps=self.eps,
-                           d_max=self.d_max, max_gap=self.max_gap, grid=self.grid, cv=self.cv,
-                           neg_ratio=self.neg_ratio, transition=self.transition, min_len=self.min_len,
-                           max_pos=self.max_pos, random_state=self.random_state, **kw)
-
-
-def settings_from_cfg(nod_cfg) -> NodSettings:
-    """Validate the ``nod:`` mapping -> :class:`NodSettings`; bad values raise :class:`ConfigError`."""
-    from omegaconf import OmegaConf
-
-    d = OmegaConf.to_container(nod_cfg, resolve=True) if not isinstance(nod_cfg, dict) else dict(nod_cfg)
-    known = set(NodSettings.__dataclass_fields__)
-    kw = {k: (tuple(v) if isinstance(v, list) else v) for k, v in d.items() if k in known}
-    s = NodSettings(**kw)
-
-    def req(ok, key, msg):
-        if not ok:
-            raise ConfigError(f"nod.{key}", msg)
-
-    req(isinstance(s.m, int) and s.m >= 1, "m", f"must be an integer >= 1, got {s.m!r}")
-    req(isinstance(s.half_window, int) and s.half_window >= 2, "half_window", f"must be an integer >= 2, got {s.half_window!r}")
-    req(s.m <= 2 * s.half_window, "m", f"must be <= the window length 2*half_window, got {s.m}")
-    req(s.sigma is None or float(s.sigma) > 0, "sigma", "must be null or > 0")
-    req(all(f in FEATURE_SETS for f in s.feature_sets) and len(s.feature_sets) > 0, "feature_sets",
-        f"must be a non-empty subset of {list(FEATURE_SETS)}, got {list(s.feature_sets)}")
-    req(all(k in ("linear", "rbf") for k in s.kernels) and len(s.kernels) > 0, "kernels",
-        f"must be a non-empty subset of [linear, rbf], got {list(s.kernels)}")
-    req(s.primary_features in FEATURE_SETS, "primary_features", f"must be one of {list(FEATURE_SETS)}")
-    req(s.primary_kernel in ("linear", "rbf"), "primary_kernel", "must be linear or rbf")
-    req(isinstance(s.grid, dict) and all(k in s.grid and len(s.grid[k].get("C", [])) > 0 for k in s.kernels),
-        "grid", "needs a non-empty C list for every kernel")
-    req(all(len(s.grid[k].get("gamma", [1])) > 0 for k in s.kernels if k == "rbf"), "grid", "rbf needs gamma values")
-    req(all(float(c) > 0 for k in s.grid for c in s.grid[k].get("C", [])), "grid", "C values must be > 0")
-    req(isinstance(s.cv, int) and s.cv >= 2, "cv", "must be an integer >= 2")
-    req(float(s.neg_ratio) > 0, "neg_ratio", f"must be > 0, got {s.neg_ratio}")
-    req(isinstance(s.transition, int) and s.transition >= 0, "transition", "must be an integer >= 0")
-    req(isinstance(s.min_len, int) and s.min_len >= 1, "min_len", "must be an integer >= 1")
-    req(isinstance(s.max_pos, int) and s.max_pos >= 10, "max_pos", "must be an integer >= 10")
-    req(all(0 <= float(t) < 1 for t in s.thresholds) and 0.1 in [float(t) for t in s.thresholds], "thresholds",
-        "must be in [0, 1) and include the thesis's 0.1")
-    req(all(a in ("pitch", "roll") for a in s.viewpoint_axes), "viewpoint_axes", "must be a subset of [pitch, roll]")
-    req(float(s.d_max) > 0 and float(s.eps) > 0, "d_max", "d_max and eps must be > 0")
-    req(isinstance(s.max_gap, int) and s.max_gap >= 0, "max_gap", "must be an integer >= 0")
-    return s
+__all__ = ["loso_folds", "setting_folds", "person_folds", "rotate_viewpoint", "run_folds", "FoldOutputs",
+           "tune_decoder"]
 
 
 def loso_folds(records: list[Record]) -> list[tuple[list[Record], list[Record]]]:
@@ -110,6 +33,31 @@ def loso_folds(records: list[Record]) -> list[tuple[list[Record], list[Record]]]
     if len(persons) < 2:
         raise ConfigError("data.root", f"leave-one-person-out needs >= 2 persons, found {len(persons)}")
     return [([r for r in records if r.person != p], [r for r in records if r.person == p]) for p in persons]
+
+
+def setting_folds(records: list[Record], settings) -> list[tuple[list[Record], list[Record]]]:
+    """Leave-one-generator-setting-out: one fold per setting (records named ``<setting>/<name>``), all of
+    its persons held out and the model trained on the other settings only (docs/nod.md, "Cross-generator")."""
+    folds = []
+    for h in settings:
+        test = [r for r in records if r.name.split("/")[0] == h]
+        train = [r for r in records if r.name.split("/")[0] != h]
+        if test and train:
+            folds.append((train, test))
+    if not folds:
+        raise ConfigError("nod.holdout_settings", "needs >= 2 settings with records")
+    return folds
+
+
+def person_folds(records: list[Record], k: int) -> list[tuple[list[Record], list[Record]]]:
+    """``k`` person-held-out folds (GroupKFold over persons; settings mixed on both sides)."""
+    from sklearn.model_selection import GroupKFold
+
+    persons = np.array([r.person for r in records])
+    k = min(k, len(set(persons)))
+    idx = np.arange(len(records))
+    return [([records[i] for i in tr], [records[i] for i in te])
+            for tr, te in GroupKFold(n_splits=k).split(idx, groups=persons)]
 
 
 def rotate_viewpoint(seq: PoseSequence, axis: str, angle_deg: float) -> PoseSequence:
@@ -173,9 +121,11 @@ class FoldOutputs:
     linear_coefs: dict = field(default_factory=dict)  # features -> list of (D,) z-space weights per fold
     best_params: dict = field(default_factory=dict)   # (features, kernel) -> list of dicts per fold
     example: dict = field(default_factory=dict)   # a test record and its detections for the detection plot
+    margins: dict = field(default_factory=dict)   # (features, kernel) -> [(fold, record, margins, rate_ratio)]
+    fold_events: dict = field(default_factory=dict)  # (features, kernel) -> {fold: event counts at 0.1}
 
 
-def run_folds(folds, s: NodSettings, log=print) -> tuple[dict, FoldOutputs]:
+def run_folds(folds, s, log=print) -> tuple[dict, FoldOutputs]:
     """Train on each fold's training records, test on its test records; returns pooled metrics
     (keys ``<features>_<kernel>_event_f1`` ..., ``viewpoint<angle>_<features>_event_f1`` (pitch, primary
     kernel), ``viewpoint_<axis><angle>_<features>_<kernel>_event_f1``, ``shake_*``, ``online_*``)."""
@@ -210,8 +160,12 @@ def run_folds(folds, s: NodSettings, log=print) -> tuple[dict, FoldOutputs]:
                 for ti, rec in enumerate(test):
                     gt, gmask = _truth(rec, "nod")
                     b = bank(rec)
-                    pred = det.predict(rec.pose, b) == 1
+                    mg = det.margins(rec.pose, b)
+                    pred = det.decoder().decode(mg, b.rate_ratio) == 1
                     pools[(f, k)].add(gt, gmask, pred)
+                    out.margins.setdefault((f, k), []).append((fi, rec, mg, b.rate_ratio))
+                    fe = out.fold_events.setdefault((f, k), {}).setdefault(fi, np.zeros(4, dtype=np.int64))
+                    fe += np.asarray(event_counts(gt, mask_to_intervals(pred), 0.1))
                     dec = det.decision_function(rec.pose, b)
                     yt, sc = out.scores.get((f, k), (np.zeros(0, bool), np.zeros(0)))
                     ok = np.isfinite(dec)
@@ -260,3 +214,29 @@ def run_folds(folds, s: NodSettings, log=print) -> tuple[dict, FoldOutputs]:
             vals = [p[name] for p in ps]
             metrics[f"{f}_{k}_best_{name}"] = float(np.median(vals))
     return metrics, out
+
+
+def tune_decoder(entries, decoder_grid: dict, base, label: str = "nod") -> tuple[dict, float]:
+    """Grid search of the event decoder (``smooth``, ``threshold_on``, ``threshold_off``; :mod:`nodgaze.nod.decoding`) on
+    held-out margins ``entries = [(fold, record, margins, rate_ratio)]`` (from :func:`run_folds`):
+    pooled event F at overlap 0.1. ``base`` is a :class:`~nodgaze.nod.decoding.Decoder` giving the
+    other values. Returns ``(best {smooth, threshold_on, threshold_off}, its F)``; only off <= on pairs are tried."""
+    import itertools
+
+    from nodgaze.nod.decoding import Decoder
+
+    keys = ("smooth", "threshold_on", "threshold_off")
+    grid = {k: list(decoder_grid.get(k, [getattr(base, k)])) for k in keys}
+    truths = [_truth(rec, label) for _, rec, _, _ in entries]
+    best, best_f = {k: getattr(base, k) for k in keys}, -1.0
+    for sm, on, off in itertools.product(*(grid[k] for k in keys)):
+        if off > on:
+            continue
+        dec = Decoder(int(sm), float(on), float(off), base.min_len, base.causal)
+        c = np.zeros(4, dtype=np.int64)
+        for (_, _, mg, rr), (gt, _) in zip(entries, truths):
+            c += np.asarray(event_counts(gt, mask_to_intervals(dec.decode(mg, rr) == 1), 0.1))
+        f = prf_from_counts(*c).f1
+        if f > best_f + 1e-12:
+            best, best_f = {"smooth": int(sm), "threshold_on": float(on), "threshold_off": float(off)}, f
+    return best, best_f

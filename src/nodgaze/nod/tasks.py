@@ -1,76 +1,70 @@
 """Hydra evaluation targets of nod detection (thesis §4.5-4.6), each ``fn(cfg, writer) -> dict``.
 
-- :func:`loso` (task ``nod_loso``): leave-one-person-out on the embedded synthetic conversations
-  (``nod.source: synthetic``, generated from ``nod.generator`` and cached under ``paths.cache_dir``) or on
-  a folder of pose/gesture CSV pairs (``nod.source: folder``, ``data.root``);
-- :func:`cross_dataset` (task ``nod_cross``): train on ``nod.train_root``, test on ``nod.test_root``;
-- :func:`apply` (task ``nod_apply``): train on a folder or load a saved model, detect on ``nod.input``
-  and write ``<name>.gestures.csv`` and ``<name>.detections.png`` in the run folder.
+The ``nod:`` config is built once by :func:`nodgaze.nod.config.nod_settings` (``hydra.utils.instantiate``
+of conf/nod/default.yaml and its diffs); the tasks read no other key with an in-code default.
+
+- :func:`evaluate_persons` (task ``nod_loso``): leave-one-person-out on the embedded synthetic
+  conversations (``nod.source: synthetic``) or on a folder of pose/gesture CSV pairs (``data.root``);
+- :func:`evaluate_cross_dataset` (task ``nod_cross``): train on ``nod.train_root``, test on ``nod.test_root``;
+- :func:`evaluate_settings` (task ``nod_crossgen``): cross-generator validation — each generator setting of
+  ``nod.holdout_settings`` held out in turn, plus person-held-out folds; selects the features, kernel and
+  event decoder on the held-out settings, trains the selected detector (nod + shake, offline + online) on
+  all of them and saves it (``nod.export``: the shipped default model);
+- :func:`test_model` (task ``nod_test``): a saved model (default: the shipped one) on a folder, no training;
+- :func:`detect_gestures` (task ``nod_apply``): detect on ``nod.input`` with a saved model (default: the
+  shipped one) or one trained on ``nod.train_root``; writes ``<name>.gestures.csv`` and a plot.
 """
 
 from __future__ import annotations
 
 import logging
-from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
-from nodgaze.core.errors import ConfigError, DataError
+from nodgaze.core.errors import ConfigError
 from nodgaze.core.pose_csv import read_gestures_csv, read_pose_csv, write_gestures_csv
-from nodgaze.nod.data import load_folder
-from nodgaze.nod.protocols import NodSettings, loso_folds, run_folds, settings_from_cfg
+from nodgaze.nod.config import NodSettings, nod_settings
+from nodgaze.nod.data import Record, load_folder
+from nodgaze.nod.model_io import load_model, save_model, shipped_model_path
+from nodgaze.nod.protocols import loso_folds, person_folds, run_folds, setting_folds, tune_decoder
 
-__all__ = ["loso", "cross_dataset", "apply", "synthetic_records", "train_final", "save_model", "load_model"]
+__all__ = ["evaluate_persons", "evaluate_cross_dataset", "evaluate_settings", "test_model", "detect_gestures",
+           "synthetic_records", "setting_records", "train_final"]
 
 log = logging.getLogger("nodgaze.nod")
 
 
-def _get(cfg, dotted: str, default=None):
-    from omegaconf import OmegaConf
-
-    v = OmegaConf.select(cfg, dotted, default=default)
-    return default if v is None else v
+def _cache_dir(cfg) -> Path:
+    return Path(cfg.paths.cache_dir)
 
 
-def synthetic_records(cfg):
-    """The embedded synthetic dataset: generated once from ``nod.generator`` (seeded), cached as CSV pairs."""
-    from omegaconf import OmegaConf
+def setting_records(cfg, s: NodSettings, setting: str) -> tuple[list[Record], Path]:
+    """The persons of one generator setting (``nod.generator``, seed derived per setting), cached as CSV pairs;
+    records are named ``<setting>/<name>`` and their persons ``<setting>/<person>``."""
+    from nodgaze.synth.motion import cached_dataset
 
-    from nodgaze.synth.motion import cached_dataset, motion_config_from_dict
+    g = s.generator
+    folder = cached_dataset(_cache_dir(cfg), g.n_persons, g.motion_config(setting), g.seed_for(setting))
+    recs = [Record(f"{setting}/{r.name}", f"{setting}/{r.person}", r.pose, r.gestures) for r in load_folder(folder)]
+    return recs, folder
 
-    g = _get(cfg, "nod.generator", {})
-    g = OmegaConf.to_container(g, resolve=True) if not isinstance(g, dict) else dict(g)
-    n = g.get("n_persons", 8)
-    if not isinstance(n, int) or n < 2:
-        raise ConfigError("nod.generator.n_persons", f"must be an integer >= 2, got {n!r}")
-    if float(g.get("duration_s", 120)) < 20:
-        raise ConfigError("nod.generator.duration_s", "must be >= 20 s")
-    params = dict(g.get("params") or {})
-    params["duration_s"] = float(g.get("duration_s", 120.0))
-    preset = g.get("noise")  # tracker-noise preset: headfusion (measured, default) | assumed
-    if preset is not None:
-        if not isinstance(preset, str):
-            raise ConfigError("nod.generator.noise", f"must be a preset name, got {preset!r}")
-        extra = params.get("noise")
-        params["noise"] = {**dict(extra), "preset": preset} if isinstance(extra, dict) else (extra or preset)
-    try:
-        mcfg = motion_config_from_dict(params)
-    except (TypeError, ValueError) as e:
-        raise ConfigError("nod.generator.noise" if "preset" in str(e) else "nod.generator.params", str(e)) from None
-    cache = Path(_get(cfg, "paths.cache_dir", "data/cache"))
-    folder = cached_dataset(cache, n, mcfg, int(g.get("seed", 0)))
+
+def synthetic_records(cfg, s: NodSettings | None = None):
+    """The embedded synthetic dataset of ``nod.generator`` (setting ``nod.generator.setting``)."""
+    s = s or nod_settings(cfg)
+    from nodgaze.synth.motion import cached_dataset
+
+    g = s.generator
+    folder = cached_dataset(_cache_dir(cfg), g.n_persons, g.motion_config(), int(g.seed))
     log.info("synthetic conversations in %s", folder)
     return load_folder(folder), folder
 
 
-def _records(cfg):
-    source = _get(cfg, "nod.source", "folder")
-    if source == "synthetic":
-        return synthetic_records(cfg)
-    if source != "folder":
-        raise ConfigError("nod.source", f"must be 'synthetic' or 'folder', got {source!r}")
-    root = _get(cfg, "data.root")
+def _records(cfg, s: NodSettings):
+    if s.source == "synthetic":
+        return synthetic_records(cfg, s)
+    root = cfg.data.root
     if not root:
         raise ConfigError("data.root", "set data.root=<folder of <name>.pose.csv + <name>.gestures.csv pairs>")
     return load_folder(root), Path(root)
@@ -114,31 +108,12 @@ def _figures(writer, s: NodSettings, metrics: dict, outs) -> None:
         writer.save_figure(fig, "detections_example.png", tag="nod/detections")
 
 
-def train_final(records, s: NodSettings):
+def train_final(records, s: NodSettings, **kw):
     """The deployable detector: primary features and kernel, nod + shake classes, trained on all records."""
-    return s.detector(classes=("nod", "shake")).fit([r.pose for r in records], [r.gestures for r in records])
+    return s.detector(classes=("nod", "shake"), **kw).fit([r.pose for r in records], [r.gestures for r in records])
 
 
-def save_model(path: Path, det, s: NodSettings) -> Path:
-    import joblib
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    joblib.dump({"detector": det, "settings": asdict(s), "format": "nodgaze.nod/1"}, path)
-    return path
-
-
-def load_model(path: str | Path):
-    import joblib
-
-    path = Path(path)
-    try:
-        obj = joblib.load(path)
-        return obj["detector"]
-    except (OSError, KeyError, TypeError, EOFError, ValueError) as e:
-        raise DataError(path, f"not a saved nod model ({e})") from None
-
-
-def _evaluate(cfg, writer, folds, records, s: NodSettings, extra: dict) -> dict:
+def _evaluate(writer, folds, records, s: NodSettings, extra: dict) -> dict:
     metrics = dict(extra)
     metrics.update(_dataset_metrics(records))
     metrics.update({"m": s.m, "window_frames": 2 * s.half_window + 1, "primary_features": s.primary_features,
@@ -149,59 +124,175 @@ def _evaluate(cfg, writer, folds, records, s: NodSettings, extra: dict) -> dict:
     if s.plots:
         _figures(writer, s, metrics, outs)
     if s.save_model:
-        path = save_model(writer.run_dir / "nod_model.joblib", train_final(records, s), s)
+        path = save_model(writer.run_dir / "nod_model.skops", train_final(records, s), s)
         metrics["model_path"] = str(path)
     return metrics
 
 
-def loso(cfg, writer) -> dict:
+def evaluate_persons(cfg, writer) -> dict:
     """Leave-one-person-out evaluation (thesis §4.6.1) -> metrics (see :func:`run_folds`)."""
-    s = settings_from_cfg(_get(cfg, "nod", {}))
-    records, root = _records(cfg)
-    return _evaluate(cfg, writer, loso_folds(records), records, s,
-                     {"protocol": "leave_one_person_out", "data_root": str(root)})
+    s = nod_settings(cfg)
+    records, root = _records(cfg, s)
+    return _evaluate(writer, loso_folds(records), records, s, {"protocol": "leave_one_person_out", "data_root": str(root)})
 
 
-def cross_dataset(cfg, writer) -> dict:
+def evaluate_cross_dataset(cfg, writer) -> dict:
     """Cross-dataset evaluation (thesis §4.6.2): train on ``nod.train_root``, test on ``nod.test_root``."""
-    s = settings_from_cfg(_get(cfg, "nod", {}))
-    tr, te = _get(cfg, "nod.train_root"), _get(cfg, "nod.test_root")
-    if not tr or not te:
+    s = nod_settings(cfg)
+    if not s.train_root or not s.test_root:
         raise ConfigError("nod.train_root", "set nod.train_root=<folder> and nod.test_root=<folder>")
-    train, test = load_folder(tr), load_folder(te)
-    metrics = _evaluate(cfg, writer, [(train, test)], train + test, s,
-                        {"protocol": "cross_dataset", "train_root": str(tr), "test_root": str(te)})
+    train, test = load_folder(s.train_root), load_folder(s.test_root)
+    return _evaluate(writer, [(train, test)], train + test, s,
+                     {"protocol": "cross_dataset", "train_root": str(s.train_root), "test_root": str(s.test_root)})
+
+
+def _prefixed(results: dict, prefix: str, keep=("_event_f1", "_event_precision", "_event_recall", "_frame_f1",
+                                                "_n_true_events", "_n_detected_events", "_latency_frames")) -> dict:
+    return {f"{prefix}_{k}": v for k, v in results.items() if k.endswith(keep)}
+
+
+def evaluate_settings(cfg, writer) -> dict:
+    """Cross-generator validation (docs/nod.md, "Cross-generator validation") and the shipped model.
+
+    1. one fold per setting of ``nod.holdout_settings`` (trained on the others, tested on it), pooled
+       (``setting_*``) and per held-out setting (``holdout_<setting>_<features>_<kernel>_event_f1/_precision/
+       _recall``); 2. ``nod.person_folds`` person-held-out folds (``person_*``); 3. the features and kernel
+       with the best pooled setting-held-out event F, then the event decoder (``nod.decoder_grid``) with the
+       best pooled setting-held-out event F of that detector (offline and online separately); 4. that
+       detector (nod + shake) and its online twin trained on all settings, saved as ``nod_model.skops`` in
+       the run folder and at ``nod.export`` when given."""
+    from nodgaze.nod.metrics import prf_from_counts
+
+    s = nod_settings(cfg)
+    records, folders = [], {}
+    for name in s.holdout_settings:
+        recs, folder = setting_records(cfg, s, name)
+        records += recs
+        folders[name] = str(folder)
+    metrics = {"protocol": "cross_generator", "holdout_settings": list(s.holdout_settings),
+               "setting_folders": folders, **_dataset_metrics(records)}
+    writer.write_metrics(metrics, tensorboard=False)
+    sfolds = setting_folds(records, s.holdout_settings)
+    res, outs = run_folds(sfolds, s, log=log.info)
+    metrics.update(_prefixed(res, "setting"))
+    for (f, k), per in outs.fold_events.items():
+        for fi, c in per.items():
+            e = prf_from_counts(*c)
+            h = sfolds[fi][1][0].name.split("/")[0]
+            metrics.update({f"holdout_{h}_{f}_{k}_event_f1": e.f1, f"holdout_{h}_{f}_{k}_event_precision": e.precision,
+                            f"holdout_{h}_{f}_{k}_event_recall": e.recall})
+    pres, _ = run_folds(person_folds(records, s.person_folds), s, log=log.info)
+    metrics.update(_prefixed(pres, "person"))
+
+    # model selection on the held-out settings
+    cands = {(f, k): metrics[f"setting_{f}_{k}_event_f1"] for f in s.feature_sets for k in s.kernels}
+    (bf, bk), _ = max(cands.items(), key=lambda kv: kv[1])
+    base = s.detector(bf, bk).decoder()
+    dec, f_dec = tune_decoder(outs.margins[(bf, bk)], s.decoder_grid, base)
+    metrics.update({"selected_features": bf, "selected_kernel": bk, "selected_smooth": dec["smooth"],
+                    "selected_threshold_on": dec["threshold_on"], "selected_threshold_off": dec["threshold_off"],
+                    "selected_setting_event_f1_before_decoder": cands[(bf, bk)],
+                    "selected_setting_event_f1": f_dec})
+    log.info("selected %s / %s, decoder %s: setting-held-out event F %.3f -> %.3f", bf, bk, dec, cands[(bf, bk)], f_dec)
+    if s.save_model:
+        det = train_final(records, s, features=bf, kernel=bk, **dec)
+        online = s.detector(bf, bk, causal=True, **dec).fit([r.pose for r in records], [r.gestures for r in records])
+        info = {"trained_on": {"settings": list(s.holdout_settings), "n_persons_per_setting": s.generator.n_persons,
+                               "duration_s": s.generator.duration_s, "seed": s.generator.seed},
+                "selection": {k: metrics[k] for k in metrics if k.startswith("selected_")}}
+        path = save_model(writer.run_dir / "nod_model.skops", det, s, online=online, info=info)
+        metrics["model_path"] = str(path)
+        if s.export:
+            metrics["exported_model"] = str(save_model(Path(s.export), det, s, online=online, info=info))
     return metrics
 
 
-def apply(cfg, writer) -> dict:
-    """Detect nods and shakes on ``nod.input`` with a saved model (``nod.model``) or one trained on
-    ``nod.train_root``; writes ``<name>.gestures.csv`` and ``<name>.detections.png`` in the run folder.
-    When ``<name>.gestures.csv`` sits next to the input, event F-scores against it are reported too."""
+def _file_metrics(rec: Record, events, label: str) -> dict:
+    from nodgaze.nod.metrics import event_prf, frame_prf
+
+    f0 = int(rec.pose.frame[0])
+    gt = [(g.start_frame - f0, g.end_frame - f0) for g in rec.gestures if g.label == label]
+    dd = [(g.start_frame - f0, g.end_frame - f0) for g in events if g.label == label]
+    return {"gt": gt, "det": dd, "event": event_prf(gt, dd, 0.1)}
+
+
+def test_model(cfg, writer) -> dict:
+    """Test a saved model (``nod.model``, default: the shipped one) on ``data.root`` (or the synthetic
+    ``nod.generator`` setting with ``nod.source=synthetic``) **without training on it**: pooled
+    ``event_f1/_precision/_recall`` (nods, overlap 0.1), ``frame_f1``, ``shake_event_f1``, the online
+    detector's ``online_event_f1``, and the per-file table (``per_file.csv``, ``per_file`` in metrics.json)."""
+    import csv
+
+    from nodgaze.nod.metrics import event_counts, frame_prf, intervals_to_mask, prf_from_counts
+
+    s = nod_settings(cfg)
+    model_path = Path(s.model) if s.model else shipped_model_path()
+    bundle = load_model(model_path, bundle=True)
+    det, online = bundle["detector"], bundle.get("online")
+    records, root = _records(cfg, s)
+    counts = {k: np.zeros(4, dtype=np.int64) for k in ("nod", "shake", "online")}
+    frames_t, frames_p, rows = [], [], []
+    for rec in records:
+        events = det.detect(rec.pose)
+        row = {"file": rec.name, "n_frames": len(rec.pose)}
+        for label in ("nod", "shake"):
+            fm = _file_metrics(rec, events, label)
+            counts[label] += np.asarray(event_counts(fm["gt"], fm["det"], 0.1))
+            row.update({f"{label}_true": len(fm["gt"]), f"{label}_detected": len(fm["det"]),
+                        f"{label}_event_f1": fm["event"].f1})
+            if label == "nod":
+                n = len(rec.pose)
+                frames_t.append(intervals_to_mask(fm["gt"], n))
+                frames_p.append(intervals_to_mask(fm["det"], n))
+        if online is not None:
+            fm = _file_metrics(rec, online.detect(rec.pose), "nod")
+            counts["online"] += np.asarray(event_counts(fm["gt"], fm["det"], 0.1))
+            row["online_nod_event_f1"] = fm["event"].f1
+        rows.append(row)
+    e, sh, on = (prf_from_counts(*counts[k]) for k in ("nod", "shake", "online"))
+    fr = frame_prf(np.concatenate(frames_t), np.concatenate(frames_p))
+    with open(writer.run_dir / "per_file.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    return {"protocol": "test_only", "model_path": str(model_path), "model_version": bundle.get("version"),
+            "data_root": str(root), **_dataset_metrics(records),
+            "event_f1": e.f1, "event_precision": e.precision, "event_recall": e.recall,
+            "n_true_events": e.n_true, "n_detected_events": e.n_pred,
+            "frame_f1": fr.f1, "frame_precision": fr.precision, "frame_recall": fr.recall,
+            "shake_event_f1": sh.f1, "shake_event_precision": sh.precision, "shake_event_recall": sh.recall,
+            "online_event_f1": on.f1 if online is not None else None,
+            "online_event_precision": on.precision if online is not None else None,
+            "online_event_recall": on.recall if online is not None else None,
+            "per_file": rows}
+
+
+def detect_gestures(cfg, writer) -> dict:
+    """Detect nods and shakes on ``nod.input`` with a saved model (``nod.model``; default: the shipped
+    one) or one trained on ``nod.train_root``; writes ``<name>.gestures.csv`` and ``<name>.detections.png``
+    in the run folder. When ``<name>.gestures.csv`` sits next to the input, event F-scores against it are
+    reported too."""
     from nodgaze.nod import plots
     from nodgaze.nod.metrics import event_prf
 
-    inp = _get(cfg, "nod.input")
-    if not inp:
+    s = nod_settings(cfg)
+    if not s.input:
         raise ConfigError("nod.input", "set nod.input=<file.pose.csv>")
-    model, train_root = _get(cfg, "nod.model"), _get(cfg, "nod.train_root")
-    if model:
-        det = load_model(model)
-    elif train_root:
-        s = settings_from_cfg(_get(cfg, "nod", {}))
-        det = train_final(load_folder(train_root), s)
-        save_model(writer.run_dir / "nod_model.joblib", det, s)
+    if s.train_root and not s.model:
+        det = train_final(load_folder(s.train_root), s)
+        model_path = save_model(writer.run_dir / "nod_model.skops", det, s)
     else:
-        raise ConfigError("nod.model", "set nod.model=<nod_model.joblib> or nod.train_root=<folder>")
-    seq = read_pose_csv(inp)
+        model_path = Path(s.model) if s.model else shipped_model_path()
+        det = load_model(model_path)
+    seq = read_pose_csv(s.input)
     events = det.detect(seq)
     out_csv = write_gestures_csv(writer.run_dir / f"{seq.name}.gestures.csv", events)
-    truth_path = Path(inp).with_name(f"{seq.name}.gestures.csv")
+    truth_path = Path(s.input).with_name(f"{seq.name}.gestures.csv")
     truth = read_gestures_csv(truth_path) if truth_path.exists() else None
     fig = plots.detection_figure(seq, events, truth, title=f"{seq.name}: detected events")
     writer.save_figure(fig, f"{seq.name}.detections.png", tag="nod/apply")
-    metrics = {"input": str(inp), "gestures_csv": str(out_csv), "n_frames": len(seq),
-               "n_detected_nods": sum(e.label == "nod" for e in events),
+    metrics = {"input": str(s.input), "model_path": str(model_path), "gestures_csv": str(out_csv),
+               "n_frames": len(seq), "n_detected_nods": sum(e.label == "nod" for e in events),
                "n_detected_shakes": sum(e.label == "shake" for e in events)}
     if truth is not None:
         for label in ("nod", "shake"):

@@ -87,6 +87,13 @@ class MotionConfig:
     stroke_rate: tuple = (1.5, 3.0)
     rock_rate: tuple = (1.0, 1.0)
     multi_nod_p: float = 0.4
+    multi_nod_cycles: tuple = (2, 4)   # cycles of a multi nod (inclusive); a single nod has 1
+    up_first_p: float = 0.0            # share of nods that go up first (then down, back to rest)
+    ack_p: float = 0.0                 # share of single nods that are acknowledgement dips (fast down, hold, slow up)
+    nod_in_turn_p: float = 0.0         # share of nods made during a slow head turn (yaw ramp under the nod)
+    shake_cycles: tuple = (2, 3)       # cycles of a shake (inclusive)
+    turn_rate: tuple = (0.0, 0.0)      # turns to a second person (yaw 20-60 deg, hold, return) per minute
+    posture_rate: tuple = (0.0, 0.0)   # posture shifts (a lasting lean and yaw step) per minute
     obvious_p: float = 0.5
     obvious_amp_deg: tuple = (5.0, 12.0)
     subtle_amp_deg: tuple = (1.5, 4.0)
@@ -100,6 +107,7 @@ class MotionConfig:
     neck_pivot_mm: tuple = (0.0, -100.0, -90.0)
     pelvis_pivot_mm: tuple = (0.0, -650.0, -150.0)
     view_yaw_deg: tuple = (-35.0, 35.0)
+    view_yaw_mirror: bool = False      # draw |view yaw| from view_yaw_deg and a random side (side views)
     view_pitch_deg: tuple = (-25.0, 5.0)
     view_roll_deg: tuple = (-5.0, 5.0)
     distance_mm: tuple = (800.0, 1300.0)
@@ -137,6 +145,38 @@ def _band_noise(rng, n: int, fps: float, lo: float, hi: float) -> np.ndarray:
     return y / (y.std() + 1e-12)
 
 
+def _gesture_profile(rng, kind: int, cycles: int, hz: float, fps: float, f: int, n: int, ack: bool):
+    """``(end, profile)`` of a nod (kind 0: unit ``0.5 (1 - cos)`` per cycle, amplitude declining over the
+    cycles, Mori et al. 2025) or shake (kind 1: sine under a half-sine envelope) starting at frame ``f``;
+    ``ack``: a single acknowledgement dip — a fast down stroke (35 % of the time), a short hold (15 %)
+    and a slower return (50 %)."""
+    L = max(int(round(cycles / hz * fps)), 6)
+    tau = np.arange(L) / (L - 1)
+    end = min(f + L, n)
+    env = 1.0 - 0.5 * tau if cycles > 1 else np.ones(L)
+    if kind == 1:
+        return end, (env * np.sin(2 * np.pi * cycles * tau) * np.sin(np.pi * tau) ** 0.5)[:end - f]
+    if ack:
+        L = max(int(round(1.5 / hz * fps)), 8)
+        tau = np.arange(L) / (L - 1)
+        down = 0.5 * (1 - np.cos(np.pi * np.clip(tau / 0.35, 0, 1)))
+        up = 0.5 * (1 - np.cos(np.pi * np.clip((tau - 0.5) / 0.5, 0, 1)))
+        end = min(f + L, n)
+        return end, (down * (1 - up))[:end - f]
+    return end, (env * 0.5 * (1 - np.cos(2 * np.pi * cycles * tau)))[:end - f]
+
+
+def _add_turn(rng, yaw: np.ndarray, a: int, b: int, amp: float) -> None:
+    """A slow head turn of ``amp`` degrees (random side) spread over frames ``a..b``, held afterwards."""
+    a, b = max(a, 0), min(b, len(yaw))
+    if b - a < 2:
+        return
+    sgn = 1 if rng.random() < 0.5 else -1
+    ramp = 0.5 * (1 - np.cos(np.pi * np.arange(b - a) / (b - a - 1)))
+    yaw[a:b] += sgn * amp * ramp
+    yaw[b:] += sgn * amp
+
+
 def generate_conversation(cfg: MotionConfig | None = None, seed: int = 0, person: str = "p00") -> ConversationSequence:
     """One person's conversation: noisy tracked poses + annotated nods/shakes (SPEC §7; thesis §4.5-4.6;
     behaviours and noise model in the module docstring)."""
@@ -166,25 +206,29 @@ def generate_conversation(cfg: MotionConfig | None = None, seed: int = 0, person
     f = int(rng.integers(int(fps), int(3 * fps)))
     while f < n - 2 * fps:
         sp = int(speaking[f])
-        rates = np.array([cfg.nod_rate[sp], cfg.shake_rate[sp], cfg.stroke_rate[sp], cfg.rock_rate[sp]])
-        kind = int(rng.choice(4, p=rates / rates.sum()))
+        rates = np.array([cfg.nod_rate[sp], cfg.shake_rate[sp], cfg.stroke_rate[sp], cfg.rock_rate[sp],
+                          cfg.turn_rate[sp], cfg.posture_rate[sp]])
+        kind = int(rng.choice(len(rates), p=rates / rates.sum()))
         if kind in (0, 1):  # nod or shake, annotated
             obvious = rng.random() < cfg.obvious_p
             amp = u(cfg.obvious_amp_deg if obvious else cfg.subtle_amp_deg)
+            ack = False
             if kind == 0:
-                cycles = int(rng.integers(2, 5)) if rng.random() < cfg.multi_nod_p else 1
+                multi = rng.random() < cfg.multi_nod_p
+                cycles = int(rng.integers(cfg.multi_nod_cycles[0], cfg.multi_nod_cycles[1] + 1)) if multi else 1
                 hz = u(cfg.nod_hz)
+                ack = cycles == 1 and cfg.ack_p > 0 and rng.random() < cfg.ack_p
             else:
-                cycles = int(rng.integers(2, 4))
+                cycles = int(rng.integers(cfg.shake_cycles[0], cfg.shake_cycles[1] + 1))
                 hz = u(cfg.shake_hz)
-            L = max(int(round(cycles / hz * fps)), 6)
-            tau = np.arange(L) / (L - 1)
-            env = 1.0 - 0.5 * tau if cycles > 1 else np.ones(L)
-            end = min(f + L, n)
-            if kind == 0:  # down first, back up: (1 - cos) per cycle
-                pitch[f:end] -= (amp * env * 0.5 * (1 - np.cos(2 * np.pi * cycles * tau)))[:end - f]
+            end, prof = _gesture_profile(rng, kind, cycles, hz, fps, f, n, ack)
+            if kind == 0:
+                sign = 1.0 if (cfg.up_first_p > 0 and rng.random() < cfg.up_first_p) else -1.0
+                pitch[f:end] += sign * amp * prof  # -1: down first, back up: (1 - cos) per cycle
+                if cfg.nod_in_turn_p > 0 and rng.random() < cfg.nod_in_turn_p:
+                    _add_turn(rng, yaw, f - int(0.3 * fps), end + int(0.3 * fps), u((10.0, 30.0)))
             else:
-                yaw[f:end] += (amp * env * np.sin(2 * np.pi * cycles * tau) * np.sin(np.pi * tau) ** 0.5)[:end - f]
+                yaw[f:end] += amp * prof
             gestures.append(Gesture(f, end - 1, "nod" if kind == 0 else "shake", "obvious" if obvious else "subtle"))
         elif kind == 2:  # look-down / look-up stroke: ramp with a damped overshoot, hold, slow return
             amp = u(cfg.stroke_amp_deg) * (1 if rng.random() < 0.5 else -1)
@@ -201,13 +245,28 @@ def generate_conversation(cfg: MotionConfig | None = None, seed: int = 0, person
             prof = prof * (1 - 0.5 * (1 - np.cos(np.pi * ret)))
             end = min(f + L, n)
             pitch[f:end] -= (amp * prof)[:end - f]
-        else:  # body rocking about the pelvis
+        elif kind == 3:  # body rocking about the pelvis
             cycles = int(rng.integers(2, 5))
             hz = u(cfg.rock_hz)
             L = int(round(cycles / hz * fps))
             tau = np.arange(L) / max(L - 1, 1)
             end = min(f + L, n)
             lean[f:end] += u(cfg.rock_amp_deg) * (0.5 * (1 - np.cos(2 * np.pi * cycles * tau)))[:end - f]
+        elif kind == 4:  # turn to a second person: yaw 20-60 deg in 0.4-1 s, hold 1-4 s, turn back
+            a = u((20.0, 60.0)) * (1 if rng.random() < 0.5 else -1)
+            up, hold, back = int(u((0.4, 1.0)) * fps), int(u((1.0, 4.0)) * fps), int(u((0.5, 1.2)) * fps)
+            end = min(f + up + hold + back, n)
+            tt = np.arange(end - f, dtype=np.float64)
+            prof = 0.5 * (1 - np.cos(np.pi * np.clip(tt / up, 0, 1)))
+            prof *= 1 - 0.5 * (1 - np.cos(np.pi * np.clip((tt - up - hold) / back, 0, 1)))
+            yaw[f:end] += a * prof
+            pitch[f:end] += u((-5.0, 5.0)) * prof
+        else:  # posture shift: a lasting lean and yaw step over 0.6-1.5 s
+            L = int(u((0.6, 1.5)) * fps)
+            end = min(f + L, n)
+            step = 0.5 * (1 - np.cos(np.pi * np.clip(np.arange(n - f) / L, 0, 1)))
+            lean[f:] += u((3.0, 8.0)) * (1 if rng.random() < 0.5 else -1) * step
+            yaw[f:] += u((-8.0, 8.0)) * step
         f = end + int(rng.exponential(60.0 * fps / rates.sum() * 0.5)) + int(0.5 * fps)
 
     # Rigid composition: neck rotation about its pivot, then body lean about the pelvis.
@@ -219,7 +278,10 @@ def generate_conversation(cfg: MotionConfig | None = None, seed: int = 0, person
     R_bh = R_l @ R_n
     t_bh = (R_l @ (c_n - (R_n @ c_n) - c_p)[..., None])[..., 0] + c_p
 
-    vp = (u(cfg.view_yaw_deg), u(cfg.view_pitch_deg), u(cfg.view_roll_deg))
+    vy = u(cfg.view_yaw_deg)
+    if cfg.view_yaw_mirror and rng.random() < 0.5:
+        vy = -vy
+    vp = (vy, u(cfg.view_pitch_deg), u(cfg.view_roll_deg))
     R_cb = euler_to_rotation_matrix(*np.radians(vp))
     t_cb = np.array([rng.uniform(-150, 150), rng.uniform(-100, 100), u(cfg.distance_mm)])
     R = R_cb @ R_bh

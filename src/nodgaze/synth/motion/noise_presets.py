@@ -13,6 +13,10 @@ number comes from. These are generator *parameters*, not results:
   ``PROVENANCE``); ``lost_frames`` is then unused and kept at the assumed range.
 - ``assumed``: the documented assumption used before HeadFusion existed (0.25° + 1 mm white jitter,
   random-walk drift 0.02° / 0.05 mm per frame, 0.5 lost stretches per minute of 1-20 frames).
+- ``noisy``: an *assumed* far/side-view tracker for the cross-generator validation (docs/nod.md): 2.4x
+  the measured rotation jitter, 6x the translation jitter, the measured drift, and 2 lost stretches per
+  minute of 3-30 frames — what §4.5.1 describes for people far from the sensor and seen from the side.
+  Not measured (we have no real-recording tracker run).
 """
 
 from __future__ import annotations
@@ -30,6 +34,14 @@ NOISE_PRESETS: dict[str, dict] = {
         "lost_per_min": 0.5,
         "lost_frames": (1, 20),
     },
+    "noisy": {                           # assumed: PROVENANCE["noisy"]
+        "rot_jitter_deg": 0.5,
+        "trans_jitter_mm": 2.0,
+        "rot_drift_deg": 0.065,
+        "trans_drift_mm": 0.08,
+        "lost_per_min": 2.0,
+        "lost_frames": (3, 30),
+    },
     "headfusion": {                      # measured: PROVENANCE["headfusion"]
         "rot_jitter_deg": 0.2076,
         "trans_jitter_mm": 0.2996,
@@ -43,6 +55,9 @@ NOISE_PRESETS: dict[str, dict] = {
 PROVENANCE: dict[str, dict] = {
     "assumed": {
         "source": "documented assumption (no tracker available when the generator was written)",
+    },
+    "noisy": {
+        "source": "assumption for cross-generator validation (far / side views, thesis §4.5.1); not measured",
     },
     "headfusion": {
         "source": "nodgaze.synth.motion.noise_fit on HeadFusion (variant headfusion, eta 1.5) vs the synthetic "

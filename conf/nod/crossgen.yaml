@@ -1,0 +1,9 @@
+# Cross-generator validation (nod_crossgen): one generator setting held out at a time, 4 persons x 90 s each.
+defaults:
+  - synthetic
+  - _self_
+generator:
+  n_persons: 4
+  duration_s: 90.0
+  noise: null              # each setting's own tracker noise
+viewpoint_angles: []       # relative features are viewpoint-invariant; the side_view setting tests the camera

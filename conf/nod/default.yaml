@@ -1,0 +1,54 @@
+# The nod detector, its event decoding and its evaluation protocols (thesis ch. 4; docs/nod.md).
+# Every default of the nod experiments lives here; conf/nod/<name>.yaml and conf/experiment/nod_*.yaml are
+# diffs of it. Built by hydra.utils.instantiate (nodgaze.nod.config.nod_settings): a wrong key or value
+# fails at start naming the config path and the allowed values.
+_target_: nodgaze.nod.config.NodSettings
+source: folder             # folder (data.root holds <name>.pose.csv + <name>.gestures.csv pairs) | synthetic
+generator:                 # synthetic conversations (nodgaze.synth.motion), cached under paths.cache_dir
+  n_persons: 8
+  duration_s: 120.0
+  seed: 0
+  setting: classic         # named generator setting: nodgaze.synth.motion.settings (classic = the thesis-style benchmark)
+  noise: headfusion        # tracker-noise preset: headfusion (measured from HeadFusion) | assumed | noisy; null = the setting's
+  params: {}               # any MotionConfig field, added with +: +nod.generator.params.rock_rate=[6.0,6.0]
+input: null                # nod_apply: the <name>.pose.csv to annotate
+model: null                # nod_apply / nod_test: a saved nod model (.skops); null = the shipped default model
+train_root: null           # nod_apply: train on this folder instead; nod_cross: the training folder
+test_root: null            # nod_cross: the test folder
+export: null               # nod_crossgen: also write the selected model here (the shipped one: src/nodgaze/nod/models/nod_default.skops)
+m: 3                       # frame gap of the relative transform (thesis best: 3 and 5, §4.6.1)
+half_window: 15            # 2*15+1 = 31-frame Gaussian window (§4.5.3)
+sigma: null                # Gaussian sigma in frames; null = half_window / 2 (not given in the thesis)
+eps: 1.0e-4                # stabiliser of ((I - R) + eps I) X = T (§4.4.2)
+d_max: 1000.0              # axis distance (mm) for R = I, T != 0 and the clip of huge distances
+max_gap: 3                 # untracked runs up to this length are interpolated for the features
+fps: 30.0                  # model rate: sequences at other rates are resampled for the features
+feature_sets: [baseline, relrot, relrot_axisdist]
+kernels: [linear, rbf]
+primary_features: relrot_axisdist   # used for shake, online and the saved model
+primary_kernel: rbf
+grid:                      # grid search, 5-fold CV on the training set (§4.5.3)
+  linear: {C: [0.01, 0.1, 1.0]}
+  rbf: {C: [1.0, 10.0], gamma: [0.005, 0.02]}
+cv: 5
+neg_ratio: 3.2             # negatives per positive (thesis: 10000 / 3100)
+transition: 7              # frames dropped around onsets/offsets for training (§4.5.6)
+min_len: 7                 # detections shorter than this are removed (§4.4.3)
+max_pos: 2000              # cap on positive training frames per fold (speed)
+smooth: 1                  # event decoding (nodgaze.nod.decoding): moving average of the margins, frames
+threshold_on: 0.0          #   hysteresis: an event needs margin > threshold_on somewhere ...
+threshold_off: 0.0         #   ... and lasts while margin > threshold_off; smooth 1 and both 0 is the thesis's rule
+decoder_grid:              # nod_crossgen: decoder values tried on the held-out settings
+  smooth: [1, 5, 9]
+  threshold_on: [0.0, 0.25, 0.5]
+  threshold_off: [-0.5, -0.25, 0.0]
+thresholds: [0.1, 0.25, 0.5]   # event-matching overlap F thresholds (eq. 4.12); 0.1 is the thesis's
+viewpoint_angles: [10.0, 20.0, 30.0]   # simulated camera change (Fig. 4.12)
+viewpoint_axes: [pitch, roll]
+holdout_settings: [conversation, fast_small, slow_large, side_view, busy, noisy, fps15, fps60]   # nod_crossgen
+person_folds: 4            # nod_crossgen: person-held-out folds beside the setting-held-out ones
+shake: true                # nod / shake / none detector (beyond the thesis)
+online: true               # causal detector + latency (beyond the thesis)
+save_model: true           # <run dir>/nod_model.skops
+plots: true
+random_state: 0

@@ -1,0 +1,5 @@
+# The embedded synthetic conversations (nod.generator) instead of a folder.
+defaults:
+  - default
+  - _self_
+source: synthetic

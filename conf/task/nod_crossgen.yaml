@@ -1,0 +1,3 @@
+# Cross-generator validation of the nod detector: generator settings held out in turn; selects, trains and saves the shipped model.
+name: nod_crossgen
+fn: nodgaze.nod.tasks.evaluate_settings

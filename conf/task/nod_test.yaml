@@ -1,0 +1,3 @@
+# Test a saved nod model (default: the shipped one) on a folder of pose/gesture pairs, without training on it.
+name: nod_test
+fn: nodgaze.nod.tasks.test_model

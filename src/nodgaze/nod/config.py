@@ -1,0 +1,215 @@
+"""The ``nod:`` config group as typed dataclasses built by ``hydra.utils.instantiate`` (docs/nod.md, "Config").
+
+``conf/nod/default.yaml`` holds every default of the nod experiments (the one place), with
+``_target_: nodgaze.nod.config.NodSettings``; ``conf/nod/<name>.yaml`` are diffs of it and the
+experiments pick one (``- /nod: synthetic``). :func:`nod_settings` instantiates ``cfg.nod``: an unknown key
+or a bad value raises :class:`~nodgaze.core.errors.ConfigError` naming the config path (``nod.kernels``,
+``nod.generator.setting``) and the allowed values, before any work starts. The dataclasses carry no
+defaults of their own, so a value cannot be set in two places.
+"""
+
+from __future__ import annotations
+
+import zlib
+from dataclasses import dataclass, fields
+
+from nodgaze.core.errors import ConfigError
+from nodgaze.nod.features import FEATURE_SETS
+
+__all__ = ["NodSettings", "GeneratorSettings", "nod_settings", "check_keys"]
+
+KERNELS = ("linear", "rbf")
+SOURCES = ("folder", "synthetic")
+
+
+def _req(ok: bool, key: str, msg: str) -> None:
+    if not ok:
+        raise ConfigError(key, msg)
+
+
+def check_keys(node, cls, path: str) -> None:
+    """Unknown keys of a mapping destined for dataclass ``cls`` -> ConfigError listing the allowed keys."""
+    allowed = {f.name for f in fields(cls)}
+    for k in node:
+        if k not in allowed and not str(k).startswith("_"):
+            raise ConfigError(f"{path}.{k}", f"unknown key; allowed: {sorted(allowed)}")
+
+
+@dataclass
+class GeneratorSettings:
+    """``nod.generator``: the embedded synthetic conversations (:mod:`nodgaze.synth.motion`)."""
+
+    n_persons: int
+    duration_s: float
+    seed: int
+    setting: str            # a named generator setting, nodgaze.synth.motion.settings.GENERATOR_SETTINGS
+    noise: str | None       # tracker-noise preset, None = the setting's
+    params: dict            # MotionConfig field overrides on top of the setting
+
+    def __post_init__(self):
+        from nodgaze.synth.motion.settings import GENERATOR_SETTINGS
+        from nodgaze.synth.motion.noise_presets import NOISE_PRESETS
+
+        p = "nod.generator"
+        _req(isinstance(self.n_persons, int) and self.n_persons >= 2, f"{p}.n_persons",
+             f"must be an integer >= 2, got {self.n_persons!r}")
+        _req(float(self.duration_s) >= 20, f"{p}.duration_s", f"must be >= 20 s, got {self.duration_s!r}")
+        _req(self.setting in GENERATOR_SETTINGS, f"{p}.setting",
+             f"must be one of {sorted(GENERATOR_SETTINGS)}, got {self.setting!r}")
+        _req(self.noise is None or self.noise in NOISE_PRESETS, f"{p}.noise",
+             f"must be null or one of {sorted(NOISE_PRESETS)}, got {self.noise!r}")
+        self.params = dict(self.params or {})
+        self.motion_config()  # unknown or bad generator parameters fail here, at start
+
+    def motion_config(self, setting: str | None = None):
+        """The :class:`~nodgaze.synth.motion.MotionConfig` of ``setting`` (default: ``self.setting``)."""
+        from nodgaze.synth.motion.settings import setting_config
+
+        try:
+            return setting_config(setting or self.setting, duration_s=float(self.duration_s), noise=self.noise,
+                                  params=self.params)
+        except (TypeError, ValueError) as e:
+            key = "noise" if "noise" in str(e) else "params"
+            raise ConfigError(f"nod.generator.{key}", str(e)) from None
+
+    def seed_for(self, setting: str) -> int:
+        """Seed of one setting's persons: ``seed`` for ``self.setting``, a stable derivation otherwise, so
+        that persons of different settings are different people."""
+        return int(self.seed) if setting == self.setting else int(self.seed) + zlib.crc32(setting.encode()) % 100_000
+
+
+@dataclass
+class NodSettings:
+    """``nod:`` — detector, decoding, protocols and task inputs (values and their thesis sections:
+    conf/nod/default.yaml)."""
+
+    source: str
+    generator: GeneratorSettings
+    input: str | None
+    model: str | None
+    train_root: str | None
+    test_root: str | None
+    export: str | None
+    m: int
+    half_window: int
+    sigma: float | None
+    eps: float
+    d_max: float
+    max_gap: int
+    fps: float
+    feature_sets: tuple
+    kernels: tuple
+    primary_features: str
+    primary_kernel: str
+    grid: dict
+    cv: int
+    neg_ratio: float
+    transition: int
+    min_len: int
+    max_pos: int
+    smooth: int
+    threshold_on: float
+    threshold_off: float
+    decoder_grid: dict
+    thresholds: tuple
+    viewpoint_angles: tuple
+    viewpoint_axes: tuple
+    holdout_settings: tuple
+    person_folds: int
+    shake: bool
+    online: bool
+    save_model: bool
+    plots: bool
+    random_state: int
+
+    def __post_init__(self):
+        for k in ("feature_sets", "kernels", "thresholds", "viewpoint_angles", "viewpoint_axes", "holdout_settings"):
+            setattr(self, k, tuple(getattr(self, k) or ()))
+        self.grid = {k: {kk: list(vv) for kk, vv in dict(v).items()} for k, v in dict(self.grid).items()}
+        self.decoder_grid = {k: list(v) for k, v in dict(self.decoder_grid or {}).items()}
+        if isinstance(self.generator, dict):
+            check_keys(self.generator, GeneratorSettings, "nod.generator")
+            self.generator = GeneratorSettings(**self.generator)
+        self.validate()
+
+    def validate(self) -> None:
+        from nodgaze.synth.motion.settings import GENERATOR_SETTINGS
+
+        def req(ok, key, msg):
+            _req(ok, f"nod.{key}", msg)
+
+        req(self.source in SOURCES, "source", f"must be one of {list(SOURCES)}, got {self.source!r}")
+        req(isinstance(self.m, int) and self.m >= 1, "m", f"must be an integer >= 1, got {self.m!r}")
+        req(isinstance(self.half_window, int) and self.half_window >= 2, "half_window",
+            f"must be an integer >= 2, got {self.half_window!r}")
+        req(self.m <= 2 * self.half_window, "m", f"must be <= the window length 2*half_window, got {self.m}")
+        req(self.sigma is None or float(self.sigma) > 0, "sigma", "must be null or > 0")
+        req(float(self.fps) > 0, "fps", f"must be > 0, got {self.fps!r}")
+        req(len(self.feature_sets) > 0 and all(f in FEATURE_SETS for f in self.feature_sets), "feature_sets",
+            f"must be a non-empty subset of {list(FEATURE_SETS)}, got {list(self.feature_sets)}")
+        req(len(self.kernels) > 0 and all(k in KERNELS for k in self.kernels), "kernels",
+            f"must be a non-empty subset of {list(KERNELS)}, got {list(self.kernels)}")
+        req(self.primary_features in FEATURE_SETS, "primary_features",
+            f"must be one of {list(FEATURE_SETS)}, got {self.primary_features!r}")
+        req(self.primary_kernel in KERNELS, "primary_kernel", f"must be one of {list(KERNELS)}, got {self.primary_kernel!r}")
+        req(all(k in self.grid and len(self.grid[k].get("C", [])) > 0 for k in set(self.kernels) | {self.primary_kernel}),
+            "grid", "needs a non-empty C list for every kernel")
+        req(all(len(self.grid[k].get("gamma", [])) > 0 for k in self.grid if k == "rbf"), "grid", "rbf needs gamma values")
+        req(all(float(c) > 0 for k in self.grid for c in self.grid[k].get("C", [])), "grid", "C values must be > 0")
+        req(isinstance(self.cv, int) and self.cv >= 2, "cv", f"must be an integer >= 2, got {self.cv!r}")
+        req(float(self.neg_ratio) > 0, "neg_ratio", f"must be > 0, got {self.neg_ratio}")
+        req(isinstance(self.transition, int) and self.transition >= 0, "transition", "must be an integer >= 0")
+        req(isinstance(self.min_len, int) and self.min_len >= 1, "min_len", "must be an integer >= 1")
+        req(isinstance(self.max_pos, int) and self.max_pos >= 10, "max_pos", "must be an integer >= 10")
+        req(isinstance(self.smooth, int) and self.smooth >= 1, "smooth", f"must be an integer >= 1, got {self.smooth!r}")
+        req(float(self.threshold_off) <= float(self.threshold_on), "threshold_off",
+            f"must be <= nod.threshold_on ({self.threshold_on}), got {self.threshold_off}")
+        req(set(self.decoder_grid) <= {"smooth", "threshold_on", "threshold_off"}, "decoder_grid",
+            f"keys must be among [smooth, threshold_on, threshold_off], got {sorted(self.decoder_grid)}")
+        req(all(0 <= float(t) < 1 for t in self.thresholds) and 0.1 in [float(t) for t in self.thresholds],
+            "thresholds", "must be in [0, 1) and include the thesis's 0.1")
+        req(all(a in ("pitch", "roll") for a in self.viewpoint_axes), "viewpoint_axes",
+            f"must be a subset of [pitch, roll], got {list(self.viewpoint_axes)}")
+        req(float(self.d_max) > 0 and float(self.eps) > 0, "d_max", "d_max and eps must be > 0")
+        req(isinstance(self.max_gap, int) and self.max_gap >= 0, "max_gap", "must be an integer >= 0")
+        req(all(s in GENERATOR_SETTINGS for s in self.holdout_settings), "holdout_settings",
+            f"must be a subset of {sorted(GENERATOR_SETTINGS)}, got {list(self.holdout_settings)}")
+        req(isinstance(self.person_folds, int) and self.person_folds >= 2, "person_folds", "must be an integer >= 2")
+
+    def detector(self, features: str | None = None, kernel: str | None = None, **kw):
+        """A :class:`~nodgaze.nod.detector.NodDetector` with these settings (``kw`` overrides)."""
+        from nodgaze.nod.detector import NodDetector
+
+        args = dict(features=features or self.primary_features, kernel=kernel or self.primary_kernel, m=self.m,
+                    half_window=self.half_window, sigma=self.sigma, eps=self.eps, d_max=self.d_max,
+                    max_gap=self.max_gap, grid=self.grid, cv=self.cv, neg_ratio=self.neg_ratio,
+                    transition=self.transition, min_len=self.min_len, max_pos=self.max_pos,
+                    random_state=self.random_state, smooth=self.smooth, threshold_on=self.threshold_on,
+                    threshold_off=self.threshold_off, fps=self.fps)
+        args.update(kw)
+        return NodDetector(**args)
+
+
+def nod_settings(cfg) -> NodSettings:
+    """``cfg.nod`` -> :class:`NodSettings` via ``hydra.utils.instantiate``; errors name the config path."""
+    from hydra.errors import InstantiationException
+    from hydra.utils import instantiate
+    from omegaconf import DictConfig, OmegaConf
+
+    node = cfg.get("nod") if isinstance(cfg, DictConfig) else cfg
+    if node is None:
+        raise ConfigError("nod", "missing: the experiment must select a nod config (- /nod: default)")
+    check_keys(node, NodSettings, "nod")
+    if "generator" in node and node["generator"] is not None:
+        check_keys(node["generator"], GeneratorSettings, "nod.generator")
+    if isinstance(node, dict):
+        node = OmegaConf.create(node)
+    try:
+        return instantiate(node, _convert_="all")
+    except InstantiationException as e:
+        cause = e
+        while cause is not None and not isinstance(cause, ConfigError):
+            cause = cause.__cause__ or cause.__context__
+        if cause is not None:
+            raise cause from None
+        raise ConfigError("nod", str(e)) from None

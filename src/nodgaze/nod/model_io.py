@@ -1,0 +1,105 @@
+"""Saving and loading nod models with ``skops.io`` — no pickle (the hardening issue: a model file must not
+be able to run code when it is loaded).
+
+A model file is a skops archive of a plain dictionary::
+
+    {"format": "nodgaze.nod/2", "version": <model version>, "detector": NodDetector (offline, nod + shake),
+     "online": NodDetector (causal) or None, "settings": the nod settings it was trained with,
+     "info": what it was trained on and how it was selected}
+
+Loading checks every type the archive would construct against :data:`TRUSTED_TYPES` (our detector, its
+feature selector, the scikit-learn pipeline parts, NumPy); anything else — or a file that is not a skops
+archive, or an old ``.joblib`` pickle — raises :class:`~nodgaze.core.errors.DataError` naming the file and
+the refused types, before anything is constructed.
+
+The shipped default model is ``nodgaze/nod/models/nod_default.skops`` (package data), trained and
+selected by ``python evaluate.py experiment=nod_crossgen nod.export=src/nodgaze/nod/models/nod_default.skops``
+(docs/nod.md, "The shipped model").
+"""
+
+from __future__ import annotations
+
+import zipfile
+from dataclasses import asdict, is_dataclass
+from pathlib import Path
+
+from nodgaze.core.errors import DataError
+
+__all__ = ["FORMAT", "MODEL_VERSION", "TRUSTED_TYPES", "save_model", "load_model", "shipped_model_path"]
+
+FORMAT = "nodgaze.nod/2"
+MODEL_VERSION = "2026.12.1"   # version of the shipped model; bump when nod_default.skops is retrained
+
+TRUSTED_TYPES = frozenset({
+    "nodgaze.nod.detector.NodDetector",
+    "nodgaze.nod.features.FeatureSelector",
+    "sklearn.pipeline.Pipeline",
+    "sklearn.preprocessing._data.StandardScaler",
+    "sklearn.svm._classes.SVC",
+    "numpy.ndarray",
+    "numpy.dtype",
+    "numpy.float64",
+    "numpy.int64",
+    "numpy.int32",
+    "numpy.str_",
+    "numpy.bool_",
+    "builtins.tuple",
+    "builtins.NoneType",
+})
+
+
+def shipped_model_path() -> Path:
+    """The shipped default detector (package data)."""
+    p = Path(__file__).resolve().parent / "models" / "nod_default.skops"
+    if not p.exists():
+        raise DataError(p, "the shipped nod model is missing from the package; set nod.model=<file.skops>")
+    return p
+
+
+def _plain(x):
+    if is_dataclass(x):
+        return _plain(asdict(x))
+    if isinstance(x, dict):
+        return {str(k): _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    return x
+
+
+def save_model(path: str | Path, detector, settings=None, online=None, info: dict | None = None,
+               version: str = MODEL_VERSION) -> Path:
+    """Write a model file (the module docstring's layout) with ``skops.io.dump``."""
+    import skops.io as sio
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    obj = {"format": FORMAT, "version": version, "detector": detector, "online": online,
+           "settings": _plain(settings) if settings is not None else {}, "info": _plain(info or {})}
+    sio.dump(obj, path)
+    return path
+
+
+def load_model(path: str | Path, bundle: bool = False):
+    """The offline detector of a model file (``bundle=True``: the whole dictionary); only
+    :data:`TRUSTED_TYPES` are constructed, anything else raises :class:`DataError`."""
+    import skops.io as sio
+
+    path = Path(path)
+    if not path.is_file():
+        raise DataError(path, "no such model file")
+    if not zipfile.is_zipfile(path):
+        raise DataError(path, "not a skops model archive (old .joblib pickles are refused: retrain, or "
+                              "use the shipped model)")
+    try:
+        untrusted = set(sio.get_untrusted_types(file=path))
+        refused = sorted(untrusted - TRUSTED_TYPES)
+        if refused:
+            raise DataError(path, f"refusing to load types outside the trusted list: {refused}")
+        obj = sio.load(path, trusted=sorted(untrusted))
+    except DataError:
+        raise
+    except Exception as e:  # noqa: BLE001 — a corrupt or foreign archive, whatever skops raises
+        raise DataError(path, f"not a readable nod model ({type(e).__name__}: {e})") from None
+    if not isinstance(obj, dict) or obj.get("format") != FORMAT or "detector" not in obj:
+        raise DataError(path, f"not a nod model file (expected format {FORMAT!r})")
+    return obj if bundle else obj["detector"]
