@@ -1,12 +1,13 @@
-"""Nod detection speed: features + prediction for one hour of 30 fps poses (108,000 frames).
+"""Nod detection speed: features + prediction + event decoding for one hour of 30 fps poses (108,000 frames).
 
 Writes outputs/bench/nod.json:
-- ``hour_total_s``: vectorised features (:func:`nodgaze.nod.features.feature_bank`) + SVM prediction +
-  smoothing for the hour, with the default detector (RelRot-AxisDist, RBF, m = 3) trained on a small
-  generated set; ``hour_total_linear_s`` the same with the linear kernel;
-- ``naive_ratio``: speed-up over the NAIVE per-frame reference (tests/nod/naive_reference.py: one frame
-  at a time, one ``rfft`` per window, ``np.linalg.eig`` per frame, one ``predict`` call per frame),
-  measured in this run on ``naive_frames`` frames and scaled to the hour (its per-frame cost is constant).
+- ``hour_total_s``: the **shipped default model** (nodgaze/nod/models/nod_default.skops: features, SVM,
+  event decoder, nod + shake) on the hour; ``hour_total_linear_s`` the same with a linear-kernel twin
+  (same features and decoder, trained on the same settings) for the kernel contrast;
+- ``naive_ratio``: speed-up over the NAIVE reference (tests/nod/naive_reference.py): a straightforward
+  per-window implementation — one frame at a time, one ``rfft`` per window, ``np.linalg.eig`` per frame —
+  followed by one batch prediction and the same decoder, measured in this run on ``naive_frames`` frames
+  and scaled to the hour (its per-frame cost is constant).
 Wall-clock (``*_s``, best of 3) and process CPU time (``*_cpu_s``) are both written, with the load
 average: on a shared machine the wall clock mostly measures the other jobs.
 """
@@ -33,18 +34,28 @@ def _naive_module():
 
 
 def main() -> dict:
-    from nodgaze.nod.detector import NodDetector
-    from nodgaze.synth.motion import MotionConfig, TrackerNoise, generate_conversation, generate_dataset
+    from nodgaze.nod.model_io import load_model, shipped_model_path
+    from nodgaze.synth.motion import TrackerNoise, generate_conversation
+    from nodgaze.synth.motion.settings import setting_config
 
-    train = generate_dataset(4, MotionConfig(duration_s=120.0), seed=0)
-    hour = generate_conversation(MotionConfig(duration_s=3600.0, noise=TrackerNoise(lost_per_min=0.0)), seed=99).pose
+    bundle = load_model(shipped_model_path(), bundle=True)
+    shipped = bundle["detector"]
+    hour = generate_conversation(setting_config("conversation", duration_s=3600.0, params={"noise": TrackerNoise(
+        lost_per_min=0.0).__dict__}), seed=99).pose
     n = len(hour)
-    out: dict = {"n_frames": n, "cpu_count": os.cpu_count(), "machine": platform.processor() or platform.machine()}
-    dets = {}
-    for kernel in ("rbf", "linear"):
-        det = NodDetector(features="relrot_axisdist", kernel=kernel, m=3)
-        det.fit([d.pose for d in train], [d.gestures for d in train])
-        dets[kernel] = det
+    out: dict = {"n_frames": n, "cpu_count": os.cpu_count(), "machine": platform.processor() or platform.machine(),
+                 "model": str(shipped_model_path()), "model_version": bundle.get("version"),
+                 "model_features": shipped.features, "model_kernel": shipped.kernel}
+    from sklearn.base import clone
+
+    from nodgaze.synth.motion import generate_dataset
+
+    train = generate_dataset(4, setting_config("conversation", duration_s=120.0), seed=0)
+    twin = shipped.get_params()
+    twin.update(kernel="linear" if shipped.kernel == "rbf" else "rbf", grid=None)
+    other = clone(shipped).set_params(**twin).fit([d.pose for d in train], [d.gestures for d in train])
+    dets = {"": shipped, "_" + other.kernel: other}
+    for sfx, det in dets.items():
         times = []
         for _ in range(3):  # best of 3: the machine is shared
             c0, t0 = time.process_time(), time.perf_counter()
@@ -54,7 +65,6 @@ def main() -> dict:
             t2, c2 = time.perf_counter(), time.process_time()
             times.append((t2 - t0, t1 - t0, t2 - t1, c2 - c0))
         tot, feat, pred, cpu = min(times)
-        sfx = "" if kernel == "rbf" else "_linear"
         out[f"hour_total{sfx}_s"] = tot
         out[f"hour_total{sfx}_cpu_s"] = min(t[3] for t in times)
         out[f"hour_features{sfx}_s"] = feat
@@ -64,13 +74,15 @@ def main() -> dict:
     naive = _naive_module()
     k = 1500
     sub_R, sub_t = hour.R[:k], hour.t[:k]
-    det = dets["rbf"]
+    det = shipped
     c0, t0 = time.process_time(), time.perf_counter()
-    X = naive.naive_feature_bank(sub_R, sub_t, m=3)
-    labels = np.zeros(k, dtype=np.int64)
-    for i in range(k):  # one classifier call per frame, as a frame-by-frame loop would do
-        if np.isfinite(X[i]).all():
-            labels[i] = det.classifier_.predict(X[i:i + 1])[0]
+    X = naive.naive_feature_bank(sub_R, sub_t, m=det.m)
+    ok = np.isfinite(X).all(axis=1)
+    dec = np.full((k, len(det.classifier_[-1].classes_)), np.nan)
+    dec[ok] = det.classifier_.decision_function(X[ok])  # one batch call over the per-window features
+    from nodgaze.nod.decoding import class_margins
+
+    det.decoder().decode(class_margins(dec))
     naive_s = time.perf_counter() - t0
     out["naive_cpu_s"] = time.process_time() - c0
     out["naive_frames"] = k

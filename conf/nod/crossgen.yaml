@@ -7,3 +7,6 @@ generator:
   duration_s: 90.0
   noise: null              # each setting's own tracker noise
 viewpoint_angles: []       # relative features are viewpoint-invariant; the side_view setting tests the camera
+cv: 3                      # CPU size: 3-fold CV for the grid search (8 settings x 8 detectors per fold)
+max_pos: 1500
+person_folds: 2

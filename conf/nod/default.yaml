@@ -47,6 +47,14 @@ viewpoint_angles: [10.0, 20.0, 30.0]   # simulated camera change (Fig. 4.12)
 viewpoint_axes: [pitch, roll]
 holdout_settings: [conversation, fast_small, slow_large, side_view, busy, noisy, fps15, fps60]   # nod_crossgen
 person_folds: 4            # nod_crossgen: person-held-out folds beside the setting-held-out ones
+learned: []                # nod_crossgen: learned contrasts under the same protocols: [cnn] (nodgaze.nod.temporal)
+cnn:                       # the temporal CNN over the relative-rotation signals (beyond the thesis)
+  channels: 32
+  epochs: 15
+  crop: 256                # frames per training crop
+  batch_size: 16
+  lr: 3.0e-3
+  augment: false           # amplitude scaling x0.6-1.6 of the angle signals
 shake: true                # nod / shake / none detector (beyond the thesis)
 online: true               # causal detector + latency (beyond the thesis)
 save_model: true           # <run dir>/nod_model.skops

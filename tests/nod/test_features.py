@@ -183,3 +183,21 @@ def test_causal_features_use_past_frames_only():
     np.testing.assert_array_equal(a.X[:91], b.X[:91])
     assert not a.valid[100:102].any() and a.valid[102]  # no decision on bridged frames
     assert not a.valid[:30 + 3].any() and a.valid[33]
+
+
+def test_other_frame_rates_are_resampled_to_the_model_rate():
+    """A 30 fps sequence upsampled to 60 fps gives (nearly) the 30 fps features on the matching frames."""
+    from nodgaze.core.pose_csv import PoseSequence
+    from nodgaze.nod.features import PoseFeatures, resample_pose
+    from nodgaze.synth.motion import MotionConfig, generate_conversation
+
+    seq = generate_conversation(MotionConfig(duration_s=30.0), seed=4).pose
+    R2, t2, tr2, tt = resample_pose(seq.R, seq.t, seq.tracked, seq.time_s, 60.0)
+    s60 = PoseSequence(np.arange(len(tt)), tt, tr2, R2, t2, "x60")
+    feat = PoseFeatures(m=3)
+    b30, b60 = feat.bank(seq), feat.bank(s60)
+    assert b30.rate_ratio == 1.0 and b60.rate_ratio == pytest.approx(2.0)
+    ok = b30.valid & b60.valid[::2][:len(seq)]
+    assert ok.mean() > 0.9
+    a, b = b30.X[ok], b60.X[::2][:len(seq)][ok]
+    assert np.median(np.abs(a - b) / (np.abs(a) + 1e-3)) < 0.02

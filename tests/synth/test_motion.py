@@ -65,3 +65,85 @@ def test_cache_and_config(tmp_path):
         assert "bogus" in str(e)
     else:
         raise AssertionError("unknown parameter accepted")
+
+
+# -- widened generator and named settings (issue: a nod detector that carries over) -------------------
+
+def _quiet(**kw):
+    """A setting's config without tracker noise, so the clean motion can be read back from the poses."""
+    from nodgaze.synth.motion.settings import setting_config
+
+    params = {"noise": {"rot_jitter_deg": 0.0, "trans_jitter_mm": 0.0, "rot_drift_deg": 0.0,
+                        "trans_drift_mm": 0.0, "lost_per_min": 0.0}, **kw.pop("params", {})}
+    return setting_config(kw.pop("setting", "conversation"), duration_s=kw.pop("duration_s", 120.0), params=params)
+
+
+def _nod_pitch(seq, g):
+    """Relative pitch (deg) over a nod, from the frame before it."""
+    R = seq.pose.R[g.start_frame - 1:g.end_frame + 1]
+    rel = np.einsum("ji,njk->nik", R[0], R)
+    return np.degrees(np.arcsin(np.clip(rel[:, 1, 2], -1, 1)))  # about the head x axis, + = face up
+
+
+def test_classic_setting_is_the_embedded_benchmark_generator():
+    from nodgaze.synth.motion.settings import setting_config
+
+    a = generate_conversation(setting_config("classic", duration_s=60.0), seed=3)
+    b = generate_conversation(MotionConfig(duration_s=60.0), seed=3)
+    np.testing.assert_array_equal(a.pose.R, b.pose.R)
+    assert a.gestures == b.gestures
+
+
+def test_settings_cover_frequency_amplitude_and_cycle_ranges():
+    durs = {}
+    for name in ("fast_small", "slow_large"):
+        seqs = [generate_conversation(_quiet(setting=name, params={"multi_nod_p": 0.0, "ack_p": 0.0}), seed=s)
+                for s in range(3)]
+        nods = [(q, g) for q in seqs for g in q.gestures if g.label == "nod"]
+        assert len(nods) >= 10
+        durs[name] = np.array([(g.end_frame - g.start_frame + 1) / 30.0 for _, g in nods])
+        amps = np.array([np.ptp(_nod_pitch(q, g)) for q, g in nods])
+        if name == "fast_small":  # single nods at 2.5-4 Hz last 0.25-0.4 s; 2-8 deg
+            assert durs[name].max() <= 0.45 and amps.max() <= 8.5
+        else:                     # 1.5-2 Hz: 0.5-0.67 s; obvious ones up to 20 deg
+            assert durs[name].min() >= 0.45 and amps.max() >= 10.0
+    multi = generate_conversation(_quiet(params={"multi_nod_p": 1.0, "multi_nod_cycles": (5, 5), "nod_hz": (2.0, 2.0)}), 1)
+    lens = [(g.end_frame - g.start_frame + 1) / 30.0 for g in multi.gestures if g.label == "nod"]
+    np.testing.assert_allclose(lens, 2.5, atol=0.05)  # 5 cycles at 2 Hz
+
+
+def test_up_first_nods_and_acknowledgement_dips():
+    still = {"ack_p": 0.0, "nod_in_turn_p": 0.0, "jitter_deg": 0.0}  # no speech motion on top
+    up = generate_conversation(_quiet(params={"up_first_p": 1.0, **still}), 2)
+    down = generate_conversation(_quiet(params={"up_first_p": 0.0, **still}), 2)
+    first = lambda q: [np.sign(_nod_pitch(q, g)[np.argmax(np.abs(_nod_pitch(q, g)) > 1.0)])  # noqa: E731
+                       for g in q.gestures if g.label == "nod"]
+    assert set(first(up)) == {1.0} and set(first(down)) == {-1.0}
+    ack = generate_conversation(_quiet(params={**still, "ack_p": 1.0, "multi_nod_p": 0.0, "up_first_p": 0.0}), 4)
+    for g in [g for g in ack.gestures if g.label == "nod"][:5]:
+        p = _nod_pitch(ack, g)
+        low = np.flatnonzero(p <= 0.9 * p.min())
+        assert p.min() < -1.0 and low[0] < len(p) - low[-1]  # a dip: fast down, (hold,) slower return
+
+
+def test_side_views_turns_and_frame_rates():
+    side = [generate_conversation(_quiet(setting="side_view"), seed=s).viewpoint_deg[0] for s in range(8)]
+    assert all(45 <= abs(v) <= 75 for v in side) and min(side) < 0 < max(side)
+    busy = generate_conversation(_quiet(setting="busy"), 0)
+    yaw = np.degrees(np.arctan2(busy.pose.R[:, 0, 2], busy.pose.R[:, 2, 2]))
+    assert np.ptp(yaw) > 30  # turns to a second person
+    for name, fps in (("fps15", 15.0), ("fps60", 60.0)):
+        q = generate_conversation(_quiet(setting=name, duration_s=30.0), 0)
+        np.testing.assert_allclose(np.diff(q.pose.time_s), 1 / fps)
+        assert len(q.pose) == int(30 * fps)
+
+
+def test_unknown_setting_or_parameter_is_refused():
+    import pytest
+
+    from nodgaze.synth.motion.settings import setting_config
+
+    with pytest.raises(ValueError, match="unknown generator setting"):
+        setting_config("kinect")
+    with pytest.raises(ValueError, match="nod_rte"):
+        setting_config("conversation", params={"nod_rte": (1.0, 1.0)})

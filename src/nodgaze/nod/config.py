@@ -116,6 +116,8 @@ class NodSettings:
     viewpoint_axes: tuple
     holdout_settings: tuple
     person_folds: int
+    learned: tuple
+    cnn: dict
     shake: bool
     online: bool
     save_model: bool
@@ -123,10 +125,12 @@ class NodSettings:
     random_state: int
 
     def __post_init__(self):
-        for k in ("feature_sets", "kernels", "thresholds", "viewpoint_angles", "viewpoint_axes", "holdout_settings"):
+        for k in ("feature_sets", "kernels", "thresholds", "viewpoint_angles", "viewpoint_axes", "holdout_settings",
+                  "learned"):
             setattr(self, k, tuple(getattr(self, k) or ()))
         self.grid = {k: {kk: list(vv) for kk, vv in dict(v).items()} for k, v in dict(self.grid).items()}
         self.decoder_grid = {k: list(v) for k, v in dict(self.decoder_grid or {}).items()}
+        self.cnn = dict(self.cnn or {})
         if isinstance(self.generator, dict):
             check_keys(self.generator, GeneratorSettings, "nod.generator")
             self.generator = GeneratorSettings(**self.generator)
@@ -175,6 +179,23 @@ class NodSettings:
         req(all(s in GENERATOR_SETTINGS for s in self.holdout_settings), "holdout_settings",
             f"must be a subset of {sorted(GENERATOR_SETTINGS)}, got {list(self.holdout_settings)}")
         req(isinstance(self.person_folds, int) and self.person_folds >= 2, "person_folds", "must be an integer >= 2")
+        req(all(x in ("cnn",) for x in self.learned), "learned", f"must be a subset of [cnn], got {list(self.learned)}")
+        import inspect
+
+        from nodgaze.nod.temporal import TemporalNodDetector
+
+        cnn_keys = set(inspect.signature(TemporalNodDetector).parameters) - {"m", "max_gap", "fps", "transition",
+                                                                            "min_len", "random_state", "classes"}
+        req(set(self.cnn) <= cnn_keys, "cnn", f"keys must be among {sorted(cnn_keys)}, got {sorted(self.cnn)}")
+
+    def temporal_detector(self, **kw):
+        """A :class:`~nodgaze.nod.temporal.TemporalNodDetector` with these settings (``nod.cnn`` + ``kw``)."""
+        from nodgaze.nod.temporal import TemporalNodDetector
+
+        args = dict(m=self.m, max_gap=self.max_gap, fps=self.fps, transition=self.transition, min_len=self.min_len,
+                    random_state=self.random_state, **self.cnn)
+        args.update(kw)
+        return TemporalNodDetector(**args)
 
     def detector(self, features: str | None = None, kernel: str | None = None, **kw):
         """A :class:`~nodgaze.nod.detector.NodDetector` with these settings (``kw`` overrides)."""

@@ -23,7 +23,7 @@ from nodgaze.nod.data import Record
 from nodgaze.nod.detector import frame_labels
 from nodgaze.nod.metrics import event_counts, frame_prf, mask_to_intervals, onset_latency, prf_from_counts
 
-__all__ = ["loso_folds", "setting_folds", "person_folds", "rotate_viewpoint", "run_folds", "FoldOutputs",
+__all__ = ["run_learned_folds", "loso_folds", "setting_folds", "person_folds", "rotate_viewpoint", "run_folds", "FoldOutputs",
            "tune_decoder"]
 
 
@@ -240,3 +240,25 @@ def tune_decoder(entries, decoder_grid: dict, base, label: str = "nod") -> tuple
         if f > best_f + 1e-12:
             best, best_f = {"smooth": int(sm), "threshold_on": float(on), "threshold_off": float(off)}, f
     return best, best_f
+
+
+def run_learned_folds(folds, make_detector, thresholds=(0.1, 0.25, 0.5), log=print) -> tuple[dict, FoldOutputs]:
+    """:func:`run_folds` for one detector built by ``make_detector()`` (e.g. the temporal CNN): nod metrics
+    pooled over the folds (prefix ``learned``), per-fold event counts and held-out margins (for
+    :func:`tune_decoder`) in the returned :class:`FoldOutputs` under the key ``("learned", "")``."""
+    pool = _Pool(thresholds)
+    out = FoldOutputs()
+    key = ("learned", "")
+    for fi, (train, test) in enumerate(folds):
+        det = make_detector().fit([r.pose for r in train], [r.gestures for r in train])
+        for rec in test:
+            gt, gmask = _truth(rec, "nod")
+            b = det.bank(rec.pose)
+            mg = det.margins(rec.pose, b)
+            pred = det.decoder().decode(mg, b.rate_ratio) == 1
+            pool.add(gt, gmask, pred)
+            out.margins.setdefault(key, []).append((fi, rec, mg, b.rate_ratio))
+            fe = out.fold_events.setdefault(key, {}).setdefault(fi, np.zeros(4, dtype=np.int64))
+            fe += np.asarray(event_counts(gt, mask_to_intervals(pred), 0.1))
+        log(f"learned fold {fi + 1}/{len(folds)} done")
+    return pool.metrics("learned"), out

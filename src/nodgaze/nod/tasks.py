@@ -27,7 +27,8 @@ from nodgaze.core.pose_csv import read_gestures_csv, read_pose_csv, write_gestur
 from nodgaze.nod.config import NodSettings, nod_settings
 from nodgaze.nod.data import Record, load_folder
 from nodgaze.nod.model_io import load_model, save_model, shipped_model_path
-from nodgaze.nod.protocols import loso_folds, person_folds, run_folds, setting_folds, tune_decoder
+from nodgaze.nod.protocols import (loso_folds, person_folds, run_folds, run_learned_folds, setting_folds,
+                                   tune_decoder)
 
 __all__ = ["evaluate_persons", "evaluate_cross_dataset", "evaluate_settings", "test_model", "detect_gestures",
            "synthetic_records", "setting_records", "train_final"]
@@ -148,7 +149,7 @@ def evaluate_cross_dataset(cfg, writer) -> dict:
 
 def _prefixed(results: dict, prefix: str, keep=("_event_f1", "_event_precision", "_event_recall", "_frame_f1",
                                                 "_n_true_events", "_n_detected_events", "_latency_frames")) -> dict:
-    return {f"{prefix}_{k}": v for k, v in results.items() if k.endswith(keep)}
+    return {(f"{prefix}_{k}" if prefix else k): v for k, v in results.items() if k.endswith(keep)}
 
 
 def evaluate_settings(cfg, writer) -> dict:
@@ -181,8 +182,11 @@ def evaluate_settings(cfg, writer) -> dict:
             h = sfolds[fi][1][0].name.split("/")[0]
             metrics.update({f"holdout_{h}_{f}_{k}_event_f1": e.f1, f"holdout_{h}_{f}_{k}_event_precision": e.precision,
                             f"holdout_{h}_{f}_{k}_event_recall": e.recall})
-    pres, _ = run_folds(person_folds(records, s.person_folds), s, log=log.info)
+    pfolds = person_folds(records, s.person_folds)
+    pres, _ = run_folds(pfolds, s, log=log.info)
     metrics.update(_prefixed(pres, "person"))
+    if "cnn" in s.learned:
+        metrics.update(_learned_metrics(s, sfolds, pfolds))
 
     # model selection on the held-out settings
     cands = {(f, k): metrics[f"setting_{f}_{k}_event_f1"] for f in s.feature_sets for k in s.kernels}
@@ -205,6 +209,27 @@ def evaluate_settings(cfg, writer) -> dict:
         if s.export:
             metrics["exported_model"] = str(save_model(Path(s.export), det, s, online=online, info=info))
     return metrics
+
+
+def _learned_metrics(s: NodSettings, sfolds, pfolds) -> dict:
+    """The temporal CNN (``nod.learned: [cnn]``) under the same setting- and person-held-out folds, with its
+    decoder tuned on the held-out settings like the SVMs'."""
+    from nodgaze.nod.metrics import prf_from_counts
+
+    out = {}
+    res, outs = run_learned_folds(sfolds, s.temporal_detector, s.thresholds, log=log.info)
+    out.update({k.replace("learned_", "setting_cnn_", 1): v for k, v in _prefixed(res, "").items()})
+    for fi, c in outs.fold_events[("learned", "")].items():
+        e = prf_from_counts(*c)
+        h = sfolds[fi][1][0].name.split("/")[0]
+        out.update({f"holdout_{h}_cnn_event_f1": e.f1, f"holdout_{h}_cnn_event_precision": e.precision,
+                    f"holdout_{h}_cnn_event_recall": e.recall})
+    dec, f = tune_decoder(outs.margins[("learned", "")], s.decoder_grid, s.temporal_detector().decoder())
+    out.update({"cnn_tuned_smooth": dec["smooth"], "cnn_tuned_threshold_on": dec["threshold_on"],
+                "cnn_tuned_threshold_off": dec["threshold_off"], "cnn_tuned_setting_event_f1": f})
+    pres, _ = run_learned_folds(pfolds, s.temporal_detector, s.thresholds, log=log.info)
+    out.update({k.replace("learned_", "person_cnn_", 1): v for k, v in _prefixed(pres, "").items()})
+    return out
 
 
 def _file_metrics(rec: Record, events, label: str) -> dict:

@@ -36,6 +36,7 @@ from nodgaze.geometry import euler_to_rotation_matrix, rodrigues_to_rotation_mat
 from nodgaze.synth.motion.noise_presets import DEFAULT_NOISE, NOISE_PRESETS
 
 __all__ = ["MotionConfig", "TrackerNoise", "noise_preset", "ConversationSequence", "generate_conversation",
+           "body_head_pose",
            "motion_config_from_dict", "generate_dataset", "write_dataset", "cached_dataset"]
 
 
@@ -143,6 +144,20 @@ def _band_noise(rng, n: int, fps: float, lo: float, hi: float) -> np.ndarray:
     X[(f < lo) | (f > hi)] = 0
     y = np.fft.irfft(X, n)
     return y / (y.std() + 1e-12)
+
+
+def body_head_pose(yaw, pitch, roll, lean, neck_pivot_mm=(0.0, -100.0, -90.0), pelvis_pivot_mm=(0.0, -650.0, -150.0)):
+    """Rigid composition of the generator: neck rotation (yaw, pitch, roll in degrees, the head-pose
+    decomposition, positive pitch = face up) about the neck pivot, then body lean (degrees, about x) about
+    the pelvis pivot. Returns ``(R (N, 3, 3), t (N, 3))`` of the head in the body frame (mm)."""
+    yaw, pitch, roll, lean = (np.asarray(a, dtype=np.float64) for a in (yaw, pitch, roll, lean))
+    R_n = rot_y(-np.radians(yaw)) @ rot_x(-np.radians(pitch)) @ rot_z(np.radians(roll))
+    R_l = rot_x(np.radians(lean))
+    c_n = np.asarray(neck_pivot_mm, dtype=np.float64)
+    c_p = np.asarray(pelvis_pivot_mm, dtype=np.float64)
+    R_bh = R_l @ R_n
+    t_bh = (R_l @ (c_n - (R_n @ c_n) - c_p)[..., None])[..., 0] + c_p
+    return R_bh, t_bh
 
 
 def _gesture_profile(rng, kind: int, cycles: int, hz: float, fps: float, f: int, n: int, ack: bool):
@@ -269,14 +284,7 @@ def generate_conversation(cfg: MotionConfig | None = None, seed: int = 0, person
             yaw[f:] += u((-8.0, 8.0)) * step
         f = end + int(rng.exponential(60.0 * fps / rates.sum() * 0.5)) + int(0.5 * fps)
 
-    # Rigid composition: neck rotation about its pivot, then body lean about the pelvis.
-    # Angles are degrees up to here; same decomposition as the head pose (positive pitch = face up).
-    R_n = rot_y(-np.radians(yaw)) @ rot_x(-np.radians(pitch)) @ rot_z(np.radians(roll))
-    R_l = rot_x(np.radians(lean))
-    c_n = np.asarray(cfg.neck_pivot_mm, dtype=np.float64)
-    c_p = np.asarray(cfg.pelvis_pivot_mm, dtype=np.float64)
-    R_bh = R_l @ R_n
-    t_bh = (R_l @ (c_n - (R_n @ c_n) - c_p)[..., None])[..., 0] + c_p
+    R_bh, t_bh = body_head_pose(yaw, pitch, roll, lean, cfg.neck_pivot_mm, cfg.pelvis_pivot_mm)
 
     vy = u(cfg.view_yaw_deg)
     if cfg.view_yaw_mirror and rng.random() < 0.5:

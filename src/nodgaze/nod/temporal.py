@@ -1,0 +1,198 @@
+"""A learned contrast beyond the thesis: a small temporal CNN over the relative-rotation signals.
+
+The SVMs of §4.4.3 see a fixed 31-frame window through its DFT magnitudes (eq. 4.5-4.9). Here a 1-D
+convolutional network reads the **same per-frame signals before the DFT** — the Euler angles of the
+relative transform ``R_{t-m,t}`` (eq. 4.4; roll, pitch, yaw in degrees) and the log-scaled rotation-axis
+distance (eq. 4.10-4.11) — and learns its own filters: four dilated convolutions (kernel 9, dilations
+1, 2, 4, 8: a 121-frame receptive field, 4 s at 30 fps), 32 channels, ReLU, then a per-frame linear
+layer to none / nod / shake. Trained as a :class:`lightning.LightningModule` with Adam on random
+256-frame crops, cross-entropy on the frames the SVMs train on (obvious gestures, transition frames
+around onsets and offsets and subtle gestures ignored, §4.5.6), classes weighted by inverse frequency;
+amplitude-scaling augmentation (x 0.6-1.6 on the angles) is optional (``augment``). CPU, a couple of
+minutes.
+
+:class:`TemporalNodDetector` has the interface of :class:`~nodgaze.nod.detector.NodDetector` that the
+protocols use (``fit``, ``bank``, ``margins``, ``decoder``, ``predict``, ``detect``); margins are logit
+differences, decoded by the same :class:`~nodgaze.nod.decoding.Decoder`. Sequences at other frame rates
+are resampled to ``fps`` like the SVM features.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from nodgaze.core.pose_csv import Gesture
+from nodgaze.nod.decoding import Decoder
+from nodgaze.nod.features import (axis_distance, bridge_gaps, relative_euler, relative_transform, resample_pose,
+                                  sequence_fps)
+from nodgaze.nod.metrics import mask_to_intervals
+
+__all__ = ["relrot_signals", "TemporalBank", "TemporalNodDetector", "build_net"]
+
+CHANNELS = 4
+
+
+def relrot_signals(R, t, tracked, m: int = 3, max_gap: int = 3, eps: float = 1e-4, d_max: float = 1000.0):
+    """Per-frame ``(N, 4)`` [relative roll, pitch, yaw (deg), log1p(axis distance / 10 mm)] and ``valid (N,)``."""
+    R, t, _ = bridge_gaps(R, t, tracked, max_gap)
+    R_rel, T_rel = relative_transform(R, t, m)
+    ok = np.isfinite(R_rel).all(axis=(1, 2))
+    ang = np.degrees(relative_euler(np.where(np.isfinite(R_rel), R_rel, 0.0)))
+    d = axis_distance(R_rel, T_rel, eps, d_max)
+    X = np.concatenate([ang, np.log1p(np.nan_to_num(d, nan=0.0) / 10.0)[:, None]], axis=1)
+    X[~ok] = 0.0
+    return X.astype(np.float32), ok
+
+
+class TemporalBank(NamedTuple):
+    X: np.ndarray          # (N, 4) signals at the model rate
+    valid: np.ndarray      # (N,) at the model rate
+    index: np.ndarray      # (N_seq,) model-rate index of each original frame
+    rate_ratio: float
+
+
+def build_net(channels: int = 32, n_classes: int = 3):
+    import torch.nn as nn
+
+    layers, c_in = [], CHANNELS
+    for dil in (1, 2, 4, 8):
+        layers += [nn.Conv1d(c_in, channels, 9, padding=4 * dil, dilation=dil), nn.ReLU()]
+        c_in = channels
+    layers.append(nn.Conv1d(channels, n_classes, 1))
+    return nn.Sequential(*layers)
+
+
+def _module(net, lr, weights):
+    import lightning as L
+    import torch
+
+    class TemporalNodModule(L.LightningModule):
+        def __init__(self):
+            super().__init__()
+            self.net = net
+            self.register_buffer("w", torch.as_tensor(weights, dtype=torch.float32))
+
+        def training_step(self, batch, _):
+            x, y = batch
+            loss = torch.nn.functional.cross_entropy(self.net(x), y, weight=self.w, ignore_index=-1)
+            self.log("train/loss", loss, prog_bar=False)
+            return loss
+
+        def configure_optimizers(self):
+            return torch.optim.Adam(self.parameters(), lr=lr)
+
+    return TemporalNodModule()
+
+
+class TemporalNodDetector:
+    """1-D CNN nod / shake detector (module docstring)."""
+
+    def __init__(self, m: int = 3, max_gap: int = 3, fps: float = 30.0, channels: int = 32, epochs: int = 40,
+                 crop: int = 256, batch_size: int = 16, lr: float = 3e-3, transition: int = 7, augment: bool = False,
+                 smooth: int = 1, threshold_on: float = 0.0, threshold_off: float = 0.0, min_len: int = 7,
+                 classes: tuple = ("nod", "shake"), random_state: int = 0):
+        self.m, self.max_gap, self.fps, self.channels, self.epochs = m, max_gap, fps, channels, epochs
+        self.crop, self.batch_size, self.lr, self.transition, self.augment = crop, batch_size, lr, transition, augment
+        self.smooth, self.threshold_on, self.threshold_off, self.min_len = smooth, threshold_on, threshold_off, min_len
+        self.classes, self.random_state = tuple(classes), random_state
+        self.causal = False
+
+    # -- signals --------------------------------------------------------------------------------
+    def bank(self, seq) -> TemporalBank:
+        rate = sequence_fps(seq.time_s, self.fps) if len(seq.time_s) > 1 else self.fps
+        if abs(rate / self.fps - 1.0) <= 0.05:
+            X, ok = relrot_signals(seq.R, seq.t, seq.tracked, self.m, self.max_gap)
+            return TemporalBank(X, ok, np.arange(len(X)), 1.0)
+        R2, t2, tr2, new_t = resample_pose(seq.R, seq.t, seq.tracked, seq.time_s, self.fps)
+        X, ok = relrot_signals(R2, t2, tr2, self.m, self.max_gap)
+        idx = np.clip(np.searchsorted(new_t, seq.time_s - 0.5 / self.fps), 0, len(new_t) - 1)
+        return TemporalBank(X, ok, idx, rate / self.fps)
+
+    def _targets(self, seq, gestures, b: TemporalBank) -> np.ndarray:
+        """Per model-rate frame: class index, or -1 (ignored: invalid, transition, subtle, other labels)."""
+        from nodgaze.nod.detector import frame_labels, training_mask
+
+        n = len(seq)
+        f0 = int(seq.frame[0])
+        y, obvious, annotated = frame_labels(f0, n, gestures, self.classes)
+        ok = training_mask(f0, n, gestures, self.transition)
+        yy = np.where(ok & ((y > 0) & obvious | ~annotated), y, -1)
+        out = np.full(len(b.X), -1, dtype=np.int64)
+        out[b.index] = yy  # model-rate frames take the label of the original frame mapped onto them
+        out[~b.valid] = -1
+        return out
+
+    # -- training -------------------------------------------------------------------------------
+    def fit(self, sequences, gestures, banks=None):
+        import lightning as L
+        import torch
+
+        torch.manual_seed(self.random_state)
+        torch.set_num_threads(1)  # a tiny network: threads cost more than they give (and the machine is shared)
+        rng = np.random.default_rng(self.random_state)
+        banks = [self.bank(s) for s in sequences]
+        ys = [self._targets(s, g, b) for s, g, b in zip(sequences, gestures, banks)]
+        counts = np.bincount(np.concatenate([y[y >= 0] for y in ys]), minlength=1 + len(self.classes))
+        if (counts[1:] == 0).all():
+            raise ValueError("training data holds no obvious gesture of the requested classes")
+        weights = counts.sum() / np.maximum(counts, 1) / len(counts)
+        weights[counts == 0] = 0.0
+        self.norm_ = np.std(np.concatenate([b.X[b.valid] for b in banks]), axis=0).astype(np.float32) + 1e-6
+        n_crops = max(8, int(4 * sum(len(b.X) for b in banks) / self.crop))  # each frame in ~4 crops per epoch
+        X_all, Y_all = [], []
+        for _ in range(n_crops):
+            i = int(rng.integers(len(banks)))
+            b, y = banks[i], ys[i]
+            L_ = min(self.crop, len(b.X))
+            s0 = int(rng.integers(0, len(b.X) - L_ + 1))
+            x = b.X[s0:s0 + L_] / self.norm_
+            if self.augment:
+                x = x.copy()
+                x[:, :3] *= rng.uniform(0.6, 1.6)
+            pad = self.crop - L_
+            X_all.append(np.pad(x, ((0, pad), (0, 0))).T)
+            Y_all.append(np.pad(y[s0:s0 + L_], (0, pad), constant_values=-1))
+        ds = torch.utils.data.TensorDataset(torch.as_tensor(np.stack(X_all)), torch.as_tensor(np.stack(Y_all)))
+        dl = torch.utils.data.DataLoader(ds, batch_size=self.batch_size, shuffle=True)
+        net = build_net(self.channels, 1 + len(self.classes))
+        module = _module(net, self.lr, weights)
+        trainer = L.Trainer(max_epochs=self.epochs, accelerator="cpu", devices=1, logger=False,
+                            enable_checkpointing=False, enable_progress_bar=False, enable_model_summary=False)
+        trainer.fit(module, dl)
+        self.net_ = net.eval()
+        self.classes_ = np.array(["none", *self.classes])
+        return self
+
+    # -- prediction -----------------------------------------------------------------------------
+    def logits(self, seq, bank: TemporalBank | None = None) -> np.ndarray:
+        """Per original frame ``(N, 1 + n_classes)`` logits; NaN where the signals are not valid."""
+        import torch
+
+        b = bank if bank is not None else self.bank(seq)
+        with torch.no_grad():
+            z = self.net_(torch.as_tensor((b.X / self.norm_).T[None]))[0].numpy().T.astype(np.float64)
+        z[~b.valid] = np.nan
+        return z[b.index]
+
+    def decoder(self) -> Decoder:
+        return Decoder(self.smooth, self.threshold_on, self.threshold_off, self.min_len, False)
+
+    def margins(self, seq, bank: TemporalBank | None = None) -> np.ndarray:
+        z = self.logits(seq, bank)
+        out = np.empty((len(z), z.shape[1] - 1))
+        for c in range(1, z.shape[1]):
+            out[:, c - 1] = z[:, c] - np.delete(z, c, axis=1).max(axis=1)
+        return out
+
+    def predict(self, seq, bank: TemporalBank | None = None) -> np.ndarray:
+        b = bank if bank is not None else self.bank(seq)
+        return self.decoder().decode(self.margins(seq, b), b.rate_ratio)
+
+    def detect(self, seq, bank: TemporalBank | None = None) -> list[Gesture]:
+        lab = self.predict(seq, bank)
+        f0 = int(seq.frame[0])
+        out = [Gesture(f0 + int(s), f0 + int(e), self.classes[c - 1], "obvious")
+               for c in np.unique(lab[lab > 0]) for s, e in mask_to_intervals(lab == c)]
+        return sorted(out, key=lambda g: g.start_frame)
