@@ -1,4 +1,4 @@
-"""The synthetic conversation-motion generator (SPEC §7)."""
+"""The synthetic conversation-motion generator."""
 
 from __future__ import annotations
 

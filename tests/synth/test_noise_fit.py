@@ -1,4 +1,4 @@
-"""Fitting the conversation generator's tracker-noise model back from known noise (SPEC §7)."""
+"""Fitting the conversation generator's tracker-noise model back from known noise."""
 
 from __future__ import annotations
 

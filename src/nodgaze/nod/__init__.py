@@ -1,4 +1,4 @@
-"""Head nod (and shake) detection from head-pose sequences (thesis chapter 4; SPEC §7).
+"""Head nod (and shake) detection from head-pose sequences (thesis chapter 4; docs/nod.md).
 
 No torch, no tracker: it reads pose CSVs (:mod:`nodgaze.core.pose_csv`) from any tracker.
 

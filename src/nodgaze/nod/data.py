@@ -1,4 +1,4 @@
-"""Folders of pose/gesture CSV pairs for nod detection (SPEC §8).
+"""Folders of pose/gesture CSV pairs for nod detection (formats: docs/ARCHITECTURE.md).
 
 A folder holds ``<name>.pose.csv`` + ``<name>.gestures.csv`` pairs. Each pair is one person, unless an
 optional ``manifest.csv`` (header ``file,person``; ``file`` = ``<name>`` or ``<name>.pose.csv``) groups

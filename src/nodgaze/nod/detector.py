@@ -38,7 +38,7 @@ DEFAULT_GRID = {"linear": {"C": [0.01, 0.1, 1.0]}, "rbf": {"C": [1.0, 10.0], "ga
 
 
 def frame_labels(first_frame: int, n: int, gestures, classes=("nod",)):
-    """Per-frame targets from annotations (SPEC §8 intervals, end inclusive).
+    """Per-frame targets from annotations (the gestures CSV intervals of docs/ARCHITECTURE.md, end inclusive).
 
     Returns ``(y (N,) int, obvious (N,) bool, annotated (N,) bool)``: ``y`` is ``1 + classes.index(label)``
     inside a gesture of a listed class and 0 elsewhere; ``obvious`` marks frames of obvious gestures of a

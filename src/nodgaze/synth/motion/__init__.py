@@ -1,4 +1,4 @@
-"""Synthetic conversation head motion with annotated nods and shakes (SPEC §7; thesis §4)."""
+"""Synthetic conversation head motion with annotated nods and shakes (docs/nod.md; thesis §4)."""
 
 from nodgaze.synth.motion.conversation import (ConversationSequence, MotionConfig, TrackerNoise, cached_dataset,
                                                generate_conversation, generate_dataset, motion_config_from_dict,

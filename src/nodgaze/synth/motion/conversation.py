@@ -1,14 +1,23 @@
-"""Synthetic conversation head motion with annotated nods and shakes (SPEC §7, behaviours of thesis §4.5-4.6).
+"""Synthetic conversation head motion with annotated nods and shakes (docs/nod.md; behaviours of thesis §4.5-4.6).
 
 One person sits in front of a camera and alternates listener and speaker turns. The head is a rigid
 body moved by two joints:
 
 - the neck (pivot ``neck_pivot_mm`` in the rest head frame, below and behind the face origin): slow
-  look-around, nods (pitch; single or multi, obvious or subtle), shakes (yaw), look-down / look-up
-  strokes (a single pitch stroke with a small damped overshoot, held, then a slow return — the false
-  positives of §4.6.1's error analysis), speech jitter (small 2-8 Hz motion while speaking);
+  look-around, nods (pitch; 1 cycle or ``multi_nod_cycles``, amplitude declining over the cycles; down
+  first, or up first with ``up_first_p``; single "acknowledgement" dips — fast down, hold, slow return —
+  with ``ack_p``; made during a slow head turn with ``nod_in_turn_p``; obvious or subtle), shakes (yaw,
+  ``shake_cycles``), look-down / look-up strokes (a single pitch stroke with a small damped overshoot,
+  held, then a slow return — the false positives of §4.6.1's error analysis), turns to a second person
+  (``turn_rate``: yaw 20-60° in 0.4-1 s, held 1-4 s, turned back), speech jitter (small 2-8 Hz motion
+  while speaking);
 - the pelvis (pivot ``pelvis_pivot_mm``): body leaning and back-and-forth rocking, whose pitch looks like a
-  nod in the angles but whose rotation axis is far from the face (§4.4.2, Fig. 4.5).
+  nod in the angles but whose rotation axis is far from the face (§4.4.2, Fig. 4.5), and posture shifts
+  (``posture_rate``: a lasting lean and yaw step).
+
+With the default :class:`MotionConfig` (the ``classic`` setting) the new behaviours are off and the
+random draws are those of the original generator, so the embedded benchmark is unchanged; the named
+settings of :mod:`nodgaze.synth.motion.settings` switch them on (docs/nod.md, "Training data").
 
 The camera sees the body from a per-person viewpoint (yaw, pitch, roll, distance). Tracker noise:
 per-frame rotation and translation jitter (white Gaussian), drift (Gaussian random walk), and occasional
@@ -17,7 +26,7 @@ lost stretches (Poisson bursts) written as ``tracked = 0``. Its parameters are a
 synthetic RGB-D benchmark by :mod:`nodgaze.synth.motion.noise_fit`; ``assumed`` is the earlier
 documented assumption.
 
-Poses follow SPEC §1 (``X_cam = R @ X_head + t``, head frame x across, y up, z out of the face, mm).
+Poses follow the project conventions (nodgaze.geometry, docs/ARCHITECTURE.md) (``X_cam = R @ X_head + t``, head frame x across, y up, z out of the face, mm).
 Gestures are annotated from the generated motion itself (start/end frames of the nod/shake, strength
 from the drawn class). Deterministic given the seed.
 """
@@ -46,7 +55,7 @@ _DEF = NOISE_PRESETS[DEFAULT_NOISE]
 @dataclass
 class TrackerNoise:
     """Tracker-noise model; the defaults are the ``headfusion`` preset (measured from HeadFusion on the
-    synthetic RGB-D benchmark, :mod:`nodgaze.synth.motion.noise_presets`; SPEC §7, thesis §4.6.1).
+    synthetic RGB-D benchmark, :mod:`nodgaze.synth.motion.noise_presets`; thesis §4.6.1).
 
     rot_jitter_deg / trans_jitter_mm: std per axis of white per-frame noise (rotation vector in head
     axes, right-multiplied; translation in camera axes).
@@ -193,7 +202,7 @@ def _add_turn(rng, yaw: np.ndarray, a: int, b: int, amp: float) -> None:
 
 
 def generate_conversation(cfg: MotionConfig | None = None, seed: int = 0, person: str = "p00") -> ConversationSequence:
-    """One person's conversation: noisy tracked poses + annotated nods/shakes (SPEC §7; thesis §4.5-4.6;
+    """One person's conversation: noisy tracked poses + annotated nods/shakes (docs/nod.md; thesis §4.5-4.6;
     behaviours and noise model in the module docstring)."""
     cfg = cfg or MotionConfig()
     rng = np.random.default_rng(seed)
@@ -340,7 +349,7 @@ def generate_dataset(n_persons: int = 8, cfg: MotionConfig | None = None, seed: 
 
 
 def write_dataset(folder: str | Path, sequences: list[ConversationSequence]) -> Path:
-    """Write ``<person>.pose.csv`` + ``<person>.gestures.csv`` pairs (SPEC §8) and a ``manifest.csv``."""
+    """Write ``<person>.pose.csv`` + ``<person>.gestures.csv`` pairs (formats: docs/ARCHITECTURE.md) and a ``manifest.csv``."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     for s in sequences:

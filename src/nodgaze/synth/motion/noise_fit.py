@@ -1,10 +1,10 @@
 """Measure the conversation generator's tracker-noise model from a tracker run against ground truth.
 
-SPEC §7 asks for "tracker noise" in the synthetic conversations; thesis §4.6.1 attributes the lower
+docs/nod.md asks for "tracker noise" in the synthetic conversations; thesis §4.6.1 attributes the lower
 results at m = 1 to "potential tracker instability", so the noise that matters is the tracker's
 frame-to-frame behaviour at the time scales the nod features see. This module fits the parameters of
-:class:`~nodgaze.synth.motion.conversation.TrackerNoise` from pose CSVs (SPEC §8) of a tracker (here
-HeadFusion, SPEC §6) and of the ground truth of the same frames. It reads files only through
+:class:`~nodgaze.synth.motion.conversation.TrackerNoise` from pose CSVs (formats: docs/ARCHITECTURE.md) of a tracker (here
+HeadFusion, docs/headfusion_tracker.md) and of the ground truth of the same frames. It reads files only through
 :mod:`nodgaze.core.pose_csv`; it does not import the tracker.
 
 Error signals (per frame where both are tracked):
@@ -240,7 +240,7 @@ def fit_tracker_noise(tracked: list[PoseSequence], truth: list[PoseSequence], *,
                       max_lag: int = 30, max_pose_deg: float | None = None,
                       lost_frames_default: tuple = ASSUMED_LOST_FRAMES) -> NoiseFit:
     """Fit :class:`TrackerNoise` from tracker poses and the ground truth of the same frames (estimators
-    and their rationale in the module docstring; thesis §4.6.1, SPEC §7).
+    and their rationale in the module docstring; thesis §4.6.1, docs/nod.md).
 
     ``tracked[i]`` and ``truth[i]`` must hold the same frame numbers. Raises :class:`DataError` on
     mismatched lists or frames, NaN/inf in a tracked row, or when no two consecutive frames are valid."""
@@ -341,7 +341,7 @@ def _git_commit() -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     """CLI: fit, print a summary and write the JSON (module docstring)."""
     ap = argparse.ArgumentParser(prog="python -m nodgaze.synth.motion.noise_fit",
-                                 description="Fit the conversation generator's tracker-noise model (SPEC §7) "
+                                 description="Fit the conversation generator's tracker-noise model "
                                              "from tracker pose CSVs against ground-truth pose CSVs.")
     ap.add_argument("--tracked", nargs="+", required=True, help="tracker run folder(s) or *.pose.csv file(s)")
     ap.add_argument("--truth", nargs="+", required=True, help="ground-truth folder(s) (searched recursively) or files")

@@ -1,10 +1,10 @@
-"""Named tracker-noise parameter sets of the conversation generator (SPEC §7; thesis §4.5.1, §4.6.1).
+"""Named tracker-noise parameter sets of the conversation generator (docs/nod.md; thesis §4.5.1, §4.6.1).
 
 Plain dictionaries of :class:`~nodgaze.synth.motion.conversation.TrackerNoise` fields, with where each
 number comes from. These are generator *parameters*, not results:
 
 - ``headfusion`` (the default): measured by :mod:`nodgaze.synth.motion.noise_fit` from our HeadFusion
-  (SPEC §6, thesis §3) on the embedded synthetic RGB-D benchmark (3 sequences x 150 frames, Kinect-v1
+  (docs/headfusion_tracker.md, thesis §3) on the embedded synthetic RGB-D benchmark (3 sequences x 150 frames, Kinect-v1
   depth noise, oracle landmarks + 2 px noise) against its ground truth. The synthetic RGB-D data are
   far easier than real recordings (rigid skull, clean geometry; docs/headpose.md), so this is the noise
   of *our tracker on our synthetic data*, probably milder than a real Kinect tracker's on UBImpressed or
