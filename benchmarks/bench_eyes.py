@@ -21,10 +21,10 @@ NUM_SAMPLES = int(os.environ.get("BENCH_EYES_SAMPLES", "3000"))
 
 
 def _single_process_breakdown(n: int = 256) -> dict:
-    from nodgaze.synth.eyes.dataset import _plan
+    from nodgaze.synth.eyes.sampling import plan_samples as _plan
     from nodgaze.synth.eyes.assets import load_assets
     from nodgaze.synth.eyes.effects import apply_effects, check_effects
-    from nodgaze.synth.eyes.dataset import DEFAULT_EFFECTS
+    from nodgaze.synth.eyes.sampling import DEFAULT_EFFECTS
     from nodgaze.synth.eyes.render import EyeRenderer
 
     import cv2

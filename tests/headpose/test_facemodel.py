@@ -32,12 +32,16 @@ def test_shapes_and_scaled_orthonormal_bases(fm):
 def test_laplacian_eigenvectors_and_cache(fm, tmp_path):
     Lap = graph_laplacian(fm.triangles, fm.n_vertices)
     vecs, vals = laplacian_eigenbasis(fm.triangles, fm.n_vertices, 10, tmp_path)
-    assert len(list(tmp_path.glob("*.npz"))) == 1
+    (entry,) = list((tmp_path / "sfm_laplacian").iterdir())
+    assert (entry / "basis.npz").is_file() and (entry / "manifest.json").is_file()
     # eigen-equation, ascending non-zero eigenvalues (the constant vector is left out)
     np.testing.assert_allclose(Lap @ vecs, vecs * vals, atol=1e-8)
     assert np.all(vals > 1e-6) and np.all(np.diff(vals) >= 0)
     vecs2, vals2 = laplacian_eigenbasis(fm.triangles, fm.n_vertices, 10, tmp_path)  # from the cache
     np.testing.assert_array_equal(vecs, vecs2)
+    np.savez(entry / "basis.npz", vectors=vecs2 * 0, values=vals2)  # a damaged entry is not served
+    vecs3, _ = laplacian_eigenbasis(fm.triangles, fm.n_vertices, 10, tmp_path)
+    np.testing.assert_array_equal(vecs, vecs3)
     # the model's own first 10 bases are these eigenvectors
     np.testing.assert_allclose(np.abs(fm.laplacian_basis[:, :10] / np.sqrt(fm.n_vertices)), np.abs(vecs), atol=1e-6)
 

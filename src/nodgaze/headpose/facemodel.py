@@ -12,7 +12,7 @@ What is built here:
   shared by x, y and z; the constant eigenvector (a translation) is left out because the pose absorbs
   it. Scale ``lambda_l = laplacian_scale_mm * sqrt(N)`` so that ``beta = 1`` moves vertices by
   ``laplacian_scale_mm`` RMS. The eigen-decomposition (scipy ``eigsh``, shift-invert) is cached in
-  ``data/cache/``;
+  ``data/cache/sfm_laplacian/`` (:mod:`nodgaze.core.cache`);
 - the symmetry map ``s(k)`` of eq. 3.9 from ``sfm_reference_symmetry.txt``; the file covers the 845
   vertices of the reference resolution only, so the others are completed with the nearest vertex to the
   mirror image ``(-x, y, z)`` of the mean shape;
@@ -24,7 +24,6 @@ What is built here:
 from __future__ import annotations
 
 import hashlib
-import os
 import tomllib
 from dataclasses import dataclass
 from functools import lru_cache
@@ -33,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from nodgaze.core.errors import DataError
+from nodgaze.core.cache import CacheEntry, code_fingerprint
 from nodgaze.core.paths import default_cache_dir, resolve_shared_dir
 
 __all__ = [
@@ -72,12 +72,13 @@ def graph_laplacian(triangles: np.ndarray, n_vertices: int):
 def laplacian_eigenbasis(triangles: np.ndarray, n_vertices: int, k: int, cache_dir: Path | None = None):
     """The ``k`` eigenvectors ``(N, k)`` and eigenvalues ``(k,)`` of the graph Laplacian with the smallest
     non-zero eigenvalues (eq. 3.6), via ``scipy.sparse.linalg.eigsh`` in shift-invert mode; cached."""
-    key = hashlib.sha1(np.ascontiguousarray(triangles, dtype=np.int64).tobytes()).hexdigest()[:12]
-    path = None
+    entry = None
     if cache_dir is not None:
-        path = Path(cache_dir) / f"sfm_laplacian_{n_vertices}_{k}_{key}.npz"
-        if path.exists():
-            with np.load(path) as z:
+        tri_hash = hashlib.sha256(np.ascontiguousarray(triangles, dtype=np.int64).tobytes()).hexdigest()[:16]
+        entry = CacheEntry(cache_dir, "sfm_laplacian", {"n_vertices": int(n_vertices), "k": int(k)},
+                           [tri_hash, code_fingerprint("headpose/facemodel.py")], key_length=12)
+        if entry.verify() is None:
+            with np.load(entry.path("basis.npz")) as z:
                 return z["vectors"], z["values"]
     from scipy.sparse.linalg import eigsh
 
@@ -88,11 +89,9 @@ def laplacian_eigenbasis(triangles: np.ndarray, n_vertices: int, k: int, cache_d
     vals, vecs = vals[order][1:], vecs[:, order][:, 1:]  # drop the constant (translation) eigenvector
     # fix the arbitrary sign so that cached and fresh results agree
     vecs = vecs * np.sign(vecs[np.argmax(np.abs(vecs), axis=0), np.arange(k)])
-    if path is not None:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".tmp.npz")
-        np.savez(tmp, vectors=vecs, values=vals)
-        os.replace(tmp, path)
+    if entry is not None:
+        with entry.build() as tmp:
+            np.savez(tmp / "basis.npz", vectors=vecs, values=vals)
     return vecs, vals
 
 

@@ -20,12 +20,11 @@ Every sequence is written as a generic RGB-D folder (:mod:`nodgaze.headpose.io.r
 (SPEC §8), ``segments.csv``, ``landmarks_2d.npy`` ``(N, 68, 2)``, ``landmarks_3d_head.npy`` ``(68, 3)``
 (the person's neutral landmarks in the head frame), ``meta.json``. Deterministic from
 the seed; :func:`ensure_synthetic_sequences` caches the set under ``data/cache/rgbd_synthetic/<key>/``
-keyed by the configuration.
+keyed by the configuration and the generator's code (:mod:`nodgaze.core.cache`).
 """
 
 from __future__ import annotations
 
-import hashlib
 import json
 import logging
 import time
@@ -34,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from nodgaze.core.cache import CacheEntry, code_fingerprint
 from nodgaze.geometry import FRONTAL_R, euler_to_rotation_matrix, rot_y
 from nodgaze.synth.rgbd.head import (HeadModel, cylinder_mesh, ellipsoid_mesh, load_sfm, make_head,
                                      vertex_normals)
@@ -42,7 +42,7 @@ from nodgaze.synth.rgbd.render import Camera, Mesh, kinect_depth, point_visibili
 log = logging.getLogger(__name__)
 
 __all__ = ["RGBDSynthConfig", "Trajectory", "SCRIPTS", "make_trajectory", "generate_sequence",
-           "ensure_synthetic_sequences", "LABEL_FACE", "LABEL_SKULL", "LABEL_HAND"]
+           "ensure_synthetic_sequences", "cache_entry", "LABEL_FACE", "LABEL_SKULL", "LABEL_HAND"]
 
 LABEL_FACE, LABEL_SKULL, LABEL_NECK, LABEL_TORSO, LABEL_HAND, LABEL_WALL = 1, 2, 3, 4, 5, 6
 NECK_PIVOT_HEAD = np.array([0.0, -95.0, -95.0])  # head-frame point the head turns about (neck joint)
@@ -283,21 +283,29 @@ def generate_sequence(out_dir: str | Path, script: str, cfg: RGBDSynthConfig, sh
     return out
 
 
-def config_key(cfg: RGBDSynthConfig) -> str:
-    return hashlib.sha1(json.dumps(asdict(cfg), sort_keys=True, default=list).encode()).hexdigest()[:12]
+# modules (relative to src/nodgaze) whose code decides the generated sequences
+CODE = ("synth/rgbd/generator.py", "synth/rgbd/head.py", "synth/rgbd/render.py", "geometry/__init__.py",
+        "core/pose_csv.py")
+
+
+def cache_entry(cache_dir: str | Path, cfg: RGBDSynthConfig) -> CacheEntry:
+    """The cache entry ``cache_dir/rgbd_synthetic/<key>/`` of the set ``cfg``: keyed by the configuration
+    and the generator's code (:mod:`nodgaze.core.cache`)."""
+    return CacheEntry(cache_dir, "rgbd_synthetic", asdict(cfg), [code_fingerprint(*CODE)], key_length=12)
 
 
 def ensure_synthetic_sequences(cache_dir: str | Path, shared_dir: str | Path,
                                cfg: RGBDSynthConfig | None = None) -> list[Path]:
     """Generate (once) and return the folders of the synthetic set ``cfg`` under
-    ``cache_dir/rgbd_synthetic/<key>/<k>_<script>/`` (a ``done`` marker makes reuse safe)."""
+    ``cache_dir/rgbd_synthetic/<key>/<k>_<script>/`` (built in a staging folder and verified on reuse)."""
     cfg = cfg or RGBDSynthConfig()
-    root = Path(cache_dir) / "rgbd_synthetic" / config_key(cfg)
-    out = []
-    for k, script in enumerate(cfg.scripts):
-        d = root / f"{k:02d}_{script}"
-        if not (d / "done").is_file():
-            generate_sequence(d, script, cfg, shared_dir, seq_seed=cfg.seed * 1000 + k)
-            (d / "done").write_text("ok\n")
-        out.append(d)
-    return out
+    entry = cache_entry(cache_dir, cfg)
+    names = [f"{k:02d}_{script}" for k, script in enumerate(cfg.scripts)]
+    reason = entry.verify()
+    if reason is not None:
+        if reason != "no cache":
+            log.warning("synthetic RGB-D cache %s rebuilt: %s", entry.folder, reason)
+        with entry.build(sequences=names) as tmp:
+            for k, (name, script) in enumerate(zip(names, cfg.scripts)):
+                generate_sequence(tmp / name, script, cfg, shared_dir, seq_seed=cfg.seed * 1000 + k)
+    return [entry.folder / name for name in names]

@@ -1,0 +1,116 @@
+"""The worker pool that renders a planned eye set (:func:`nodgaze.synth.eyes.sampling.plan_samples`).
+
+Chunks of ``CHUNK`` samples are rendered by a process pool (fork), each worker holding one
+:class:`~nodgaze.synth.eyes.render.EyeRenderer`; inside a chunk, render batches have a fixed size, so the
+pixels never depend on the worker count. Per-sample effect seeds come from the plan.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from nodgaze.eyes.layout import NUM_CARUNCLE, NUM_LIMBUS, NUM_MARGIN
+from nodgaze.synth.eyes.effects import apply_effects
+from nodgaze.synth.eyes.render import EyeParams, EyeRenderer
+from nodgaze.synth.eyes.sampling import eye_params_fields
+
+__all__ = ["CHUNK", "RENDER_BATCH", "NUM_LM", "render_plan"]
+
+CHUNK = 128
+RENDER_BATCH = 32
+NUM_LM = NUM_MARGIN + NUM_CARUNCLE + NUM_LIMBUS
+
+
+_WORKER: dict = {}
+
+
+def _worker_init(shared_dir, height, width, supersample, eye_width_frac, antialias, pool=False):
+    if pool:
+        # One process per core: library thread pools would only oversubscribe the cores.
+        import cv2
+        from threadpoolctl import threadpool_limits
+
+        cv2.setNumThreads(1)
+        threadpool_limits(1)
+    _WORKER["renderer"] = EyeRenderer(shared_dir, height, width, supersample, eye_width_frac, antialias=antialias)
+
+
+def _render_chunk(job):
+    params, seeds, groups_box, color, effects, images = job
+    r: EyeRenderer = _WORKER["renderer"]
+    n = len(params)
+    h, w = r.height, r.width
+    out_img = np.zeros((n, h, w, 3) if color else (n, h, w), np.uint8) if images else None
+    lm = np.zeros((n, NUM_LM, 2), np.float32)
+    iris = np.zeros((n, 2), np.float32)
+    lm3 = np.zeros((n, NUM_LM, 3), np.float32)
+    iris3 = np.zeros((n, 3), np.float32)
+    full = np.zeros((n, NUM_LM, 2), np.float32)
+    import cv2
+
+    geoms, boxes = [], []
+    for i, p in enumerate(params):
+        g = r.geometry(p)
+        box = groups_box[i] if groups_box is not None else r.crop_box(g.full_landmarks_2d, p.crop_jitter)
+        scale = np.array([w / box[2], h / box[3]])
+        lm[i] = (g.full_landmarks_2d - box[:2]) * scale
+        iris[i] = (g.full_iris_center_2d - box[:2]) * scale
+        lm3[i] = g.landmarks_3d
+        iris3[i] = g.landmarks_3d[NUM_MARGIN + NUM_CARUNCLE:].mean(axis=0)
+        full[i] = g.full_landmarks_2d
+        geoms.append(g)
+        boxes.append(box)
+    if images:
+        # Batches of a fixed size inside a fixed-size chunk: the pixels never depend on the worker count.
+        for s in range(0, n, RENDER_BATCH):
+            sl = slice(s, s + RENDER_BATCH)
+            for j, img in enumerate(r.render_batch(params[sl], geoms[sl], boxes[sl]), start=s):
+                if not color:
+                    img = cv2.cvtColor(img, cv2.COLOR_RGB2GRAY)
+                out_img[j] = apply_effects(img, effects, np.random.default_rng(int(seeds[j])))
+    return out_img, lm, iris, lm3, iris3, full
+
+
+def _group_boxes(plan, renderer, groups):
+    """One crop per group, from the landmarks at the group's neutral gaze (aligned pairs, §6.4.1)."""
+    boxes = np.zeros((len(plan["params"]), 4))
+    k = int(groups)
+    for start in range(0, len(boxes), k):
+        p = plan["params"][start]
+        neutral = EyeParams(**{**eye_params_fields(p), "eye_pitchyaw": np.zeros(2)})
+        g = renderer.geometry(neutral)
+        boxes[start:start + k] = renderer.crop_box(g.full_landmarks_2d, p.crop_jitter)
+    return boxes
+
+
+def render_plan(plan: dict, init: tuple, groups, color: bool, effects: dict, images: bool,
+                num_workers: int | None) -> list[tuple]:
+    """Render every sample of ``plan``; ``init`` = the renderer's ``(shared_dir, height, width,
+    supersample, eye_width_frac, antialias)``. Returns per chunk ``(images, landmarks55, iris, landmarks3d,
+    iris3d, full_landmarks55)``."""
+    n_total = len(plan["params"])
+    boxes = None
+    if groups:
+        _worker_init(*init)
+        boxes = _group_boxes(plan, _WORKER["renderer"], groups)
+    jobs = []
+    for s in range(0, n_total, CHUNK):
+        sl = slice(s, s + CHUNK)
+        jobs.append((plan["params"][sl], plan["effect_seeds"][sl], None if boxes is None else boxes[sl],
+                     bool(color), effects, bool(images)))
+    import multiprocessing as mp
+
+    workers = int(num_workers) if num_workers else (os.cpu_count() or 1)
+    workers = max(1, min(workers, len(jobs)))
+    if mp.current_process().daemon:
+        workers = 1  # a daemonic process (e.g. a DataLoader worker) may not start a pool
+    if workers == 1:
+        _worker_init(*init)
+        return [_render_chunk(j) for j in jobs]
+    if images:
+        import open3d  # noqa: F401  (imported once here, inherited by the forked workers: ~0.5 s each otherwise)
+    ctx = mp.get_context("fork")
+    with ctx.Pool(workers, initializer=_worker_init, initargs=init + (True,)) as pool:
+        return pool.map(_render_chunk, jobs, chunksize=1)
