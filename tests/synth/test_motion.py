@@ -59,6 +59,15 @@ def test_cache_and_config(tmp_path):
                                                      "p01.gestures.csv", "p01.pose.csv"]
     assert len(read_pose_csv(f / "p00.pose.csv")) == 900
     read_gestures_csv(f / "p01.gestures.csv")
+    # the one cache (nodgaze.core.cache): a manifest, verified on reuse; a damaged file rebuilds the entry
+    import json
+
+    man = json.loads((f / "manifest.json").read_text())
+    assert man["kind"] == "nod_synthetic" and {"p00.pose.csv", "generator.json"} <= {o["path"] for o in man["outputs"]}
+    good = (f / "p00.pose.csv").read_text()
+    (f / "p00.pose.csv").write_text(good[: len(good) // 2])
+    assert cached_dataset(tmp_path, 2, cfg, seed=0) == f and (f / "p00.pose.csv").read_text() == good
+    assert cached_dataset(tmp_path, 2, cfg, seed=1) != f
     try:
         motion_config_from_dict({"bogus": 1})
     except ValueError as e:

@@ -33,7 +33,6 @@ from the drawn class). Deterministic given the seed.
 
 from __future__ import annotations
 
-import hashlib
 import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -359,27 +358,22 @@ def write_dataset(folder: str | Path, sequences: list[ConversationSequence]) -> 
     return folder
 
 
-def cached_dataset(cache_dir: str | Path, n_persons: int = 8, cfg: MotionConfig | None = None, seed: int = 0) -> Path:
-    """Generate (once) and cache a dataset folder under ``cache_dir/nod_synthetic/<key>/``, the key being
-    a hash of the generator parameters and seed; returns the folder."""
-    cfg = cfg or MotionConfig()
-    key_src = json.dumps({"n": n_persons, "seed": seed, "cfg": asdict(cfg), "v": 1}, sort_keys=True, default=str)
-    key = hashlib.sha1(key_src.encode()).hexdigest()[:12]
-    folder = Path(cache_dir) / "nod_synthetic" / key
-    done = folder / ".complete"
-    if not done.exists():
-        import os
-        import shutil
+# modules (relative to src/nodgaze) whose code decides the generated conversations
+CODE = ("synth/motion/conversation.py", "synth/motion/noise_presets.py", "geometry/__init__.py", "core/pose_csv.py")
 
-        # a private temporary folder, renamed into place: concurrent jobs never see half a dataset
-        tmp = folder.with_name(f"{folder.name}.tmp{os.getpid()}")
-        write_dataset(tmp, generate_dataset(n_persons, cfg, seed))
-        (tmp / "generator.json").write_text(key_src + "\n")
-        (tmp / ".complete").write_text("")
-        if folder.exists() and not done.exists():
-            shutil.rmtree(folder, ignore_errors=True)
-        try:
-            tmp.replace(folder)
-        except OSError:  # another job finished first
-            shutil.rmtree(tmp, ignore_errors=True)
-    return folder
+
+def cached_dataset(cache_dir: str | Path, n_persons: int = 8, cfg: MotionConfig | None = None, seed: int = 0) -> Path:
+    """Generate (once) and cache a dataset folder under ``cache_dir/nod_synthetic/<key>/`` with
+    :class:`nodgaze.core.cache.CacheEntry`: the key is a hash of the generator parameters, the seed and the
+    generator's code; the manifest is verified on reuse (a changed or truncated file rebuilds the entry)."""
+    from nodgaze.core.cache import CacheEntry, code_fingerprint
+
+    cfg = cfg or MotionConfig()
+    config = {"n": n_persons, "seed": seed, "cfg": asdict(cfg), "v": 1}
+    entry = CacheEntry(cache_dir, "nod_synthetic", config, [code_fingerprint(*CODE)], key_length=12)
+    reason = entry.verify()
+    if reason is not None:
+        with entry.build(n_persons=n_persons) as tmp:
+            write_dataset(tmp, generate_dataset(n_persons, cfg, seed))
+            (tmp / "generator.json").write_text(json.dumps(config, sort_keys=True, default=str) + "\n")
+    return entry.folder
