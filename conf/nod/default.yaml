@@ -40,8 +40,8 @@ threshold_on: 0.0          #   hysteresis: an event needs margin > threshold_on 
 threshold_off: 0.0         #   ... and lasts while margin > threshold_off; smooth 1 and both 0 is the thesis's rule
 decoder_grid:              # nod_crossgen: decoder values tried on the held-out settings
   smooth: [1, 5, 9]
-  threshold_on: [0.0, 0.25, 0.5]
-  threshold_off: [-0.5, -0.25, 0.0]
+  threshold_on: [-0.5, -0.25, 0.0, 0.25, 0.5]
+  threshold_off: [-1.0, -0.5, -0.25, 0.0]
 thresholds: [0.1, 0.25, 0.5]   # event-matching overlap F thresholds (eq. 4.12); 0.1 is the thesis's
 viewpoint_angles: [10.0, 20.0, 30.0]   # simulated camera change (Fig. 4.12)
 viewpoint_axes: [pitch, roll]

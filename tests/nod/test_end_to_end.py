@@ -50,5 +50,8 @@ def test_rgbd_frames_through_headfusion_and_the_shipped_detector(shared_dir, com
     run_task(cfg, cfg.task.fn, run_dir=tmp_path / "run")
     m = json.loads((tmp_path / "run" / "metrics.json").read_text())
     assert m["model_path"].endswith("nod_default.skops") and m["n_true_events"] == 2
-    assert m["event_recall"] == 1.0 and m["event_f1"] >= 0.8, m["per_file"]
-    assert m["per_file"][0]["shake_detected"] == 0
+    import csv
+
+    rows = list(csv.DictReader(open(m["per_file_csv"])))
+    assert m["event_recall"] == 1.0 and m["event_f1"] >= 0.8, rows
+    assert [r["file"] for r in rows] == ["face"] and rows[0]["shake_detected"] == "0"

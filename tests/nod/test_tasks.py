@@ -138,3 +138,38 @@ def test_generator_noise_preset(compose_cfg, tmp_path):
     assert json.loads((measured / "generator.json").read_text())["cfg"]["noise"]["lost_per_min"] == 0.0
     with pytest.raises(ConfigError, match="nod.generator.noise"):
         synthetic_records(compose_cfg("evaluate", ["experiment=nod_synthetic", "nod.generator.noise=kinect"] + base))
+
+
+def test_crossgen_selects_trains_and_exports(compose_cfg, tmp_path):
+    """nod_crossgen on two tiny settings: held-out-setting and person metrics, a selected decoder, a model."""
+    m, run_dir = _run(compose_cfg, tmp_path, [
+        "experiment=nod_crossgen", "nod.generator.n_persons=2", "nod.generator.duration_s=40",
+        "nod.holdout_settings=[conversation,fps15]", "nod.person_folds=2", "nod.cv=2", "nod.max_pos=300",
+        "nod.feature_sets=[relrot_axisdist]", "nod.kernels=[linear]", "nod.primary_kernel=linear",
+        "nod.grid.linear.C=[0.1]", "nod.decoder_grid.smooth=[1,5]", "nod.decoder_grid.threshold_on=[0.0]",
+        "nod.decoder_grid.threshold_off=[-0.5,0.0]", f"nod.export={tmp_path / 'export.skops'}"])
+    for h in ("conversation", "fps15"):
+        assert 0.0 <= m[f"holdout_{h}_relrot_axisdist_linear_event_f1"] <= 1.0
+    assert m["setting_relrot_axisdist_linear_n_true_events"] > 5 and "person_relrot_axisdist_linear_event_f1" in m
+    assert m["selected_setting_event_f1"] >= m["selected_setting_event_f1_before_decoder"] - 1e-12
+    assert m["selected_smooth"] in (1, 5) and m["selected_threshold_off"] in (-0.5, 0.0)
+    from nodgaze.nod.model_io import load_model
+
+    b = load_model(tmp_path / "export.skops", bundle=True)
+    assert b["detector"].smooth == m["selected_smooth"] and b["online"].causal
+    assert b["info"]["trained_on"]["settings"] == ["conversation", "fps15"]
+
+
+def test_nod_test_and_apply_default_to_the_shipped_model(compose_cfg, tmp_path, folder):
+    import csv
+
+    m, run_dir = _run(compose_cfg, tmp_path, ["experiment=nod_test", f"data.root={folder}"], "test")
+    assert m["model_path"].endswith("nod_default.skops") and m["protocol"] == "test_only"
+    for key in ("event_f1", "event_precision", "event_recall", "frame_f1", "shake_event_f1", "online_event_f1"):
+        assert 0.0 <= m[key] <= 1.0
+    assert m["event_f1"] > 0.5  # classic motion, never seen by the shipped model
+    rows = list(csv.DictReader(open(run_dir / "per_file.csv")))
+    assert [r["file"] for r in rows] == ["p00", "p01", "p02", "p03"]
+    assert sum(int(r["nod_true"]) for r in rows) == m["n_true_events"]
+    a, d = _run(compose_cfg, tmp_path, ["experiment=nod_apply", f"nod.input={folder / 'p02.pose.csv'}"], "apply_default")
+    assert a["model_path"].endswith("nod_default.skops") and (d / "p02.gestures.csv").exists()

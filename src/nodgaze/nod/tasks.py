@@ -157,9 +157,9 @@ def evaluate_settings(cfg, writer) -> dict:
 
     1. one fold per setting of ``nod.holdout_settings`` (trained on the others, tested on it), pooled
        (``setting_*``) and per held-out setting (``holdout_<setting>_<features>_<kernel>_event_f1/_precision/
-       _recall``); 2. ``nod.person_folds`` person-held-out folds (``person_*``); 3. the features and kernel
-       with the best pooled setting-held-out event F, then the event decoder (``nod.decoder_grid``) with the
-       best pooled setting-held-out event F of that detector (offline and online separately); 4. that
+       _recall``); 2. ``nod.person_folds`` person-held-out folds (``person_*``); 3. for every features and
+       kernel pair the event decoder (``nod.decoder_grid``) with the best pooled setting-held-out event F
+       (``setting_<f>_<k>_tuned_event_f1``), and the pair with the best of those; 4. that
        detector (nod + shake) and its online twin trained on all settings, saved as ``nod_model.skops`` in
        the run folder and at ``nod.export`` when given."""
     from nodgaze.nod.metrics import prf_from_counts
@@ -189,15 +189,20 @@ def evaluate_settings(cfg, writer) -> dict:
         metrics.update(_learned_metrics(s, sfolds, pfolds))
 
     # model selection on the held-out settings
-    cands = {(f, k): metrics[f"setting_{f}_{k}_event_f1"] for f in s.feature_sets for k in s.kernels}
-    (bf, bk), _ = max(cands.items(), key=lambda kv: kv[1])
-    base = s.detector(bf, bk).decoder()
-    dec, f_dec = tune_decoder(outs.margins[(bf, bk)], s.decoder_grid, base)
+    # each (features, kernel) with its decoder tuned on the held-out margins; the best pair is shipped
+    cands = {}
+    for f in s.feature_sets:
+        for k in s.kernels:
+            d, fd = tune_decoder(outs.margins[(f, k)], s.decoder_grid, s.detector(f, k).decoder())
+            cands[(f, k)] = (fd, d)
+            metrics[f"setting_{f}_{k}_tuned_event_f1"] = fd
+    (bf, bk), (f_dec, dec) = max(cands.items(), key=lambda kv: kv[1][0])
     metrics.update({"selected_features": bf, "selected_kernel": bk, "selected_smooth": dec["smooth"],
                     "selected_threshold_on": dec["threshold_on"], "selected_threshold_off": dec["threshold_off"],
-                    "selected_setting_event_f1_before_decoder": cands[(bf, bk)],
+                    "selected_setting_event_f1_before_decoder": metrics[f"setting_{bf}_{bk}_event_f1"],
                     "selected_setting_event_f1": f_dec})
-    log.info("selected %s / %s, decoder %s: setting-held-out event F %.3f -> %.3f", bf, bk, dec, cands[(bf, bk)], f_dec)
+    log.info("selected %s / %s, decoder %s: setting-held-out event F %.3f -> %.3f", bf, bk, dec,
+             metrics[f"setting_{bf}_{bk}_event_f1"], f_dec)
     if s.save_model:
         det = train_final(records, s, features=bf, kernel=bk, **dec)
         online = s.detector(bf, bk, causal=True, **dec).fit([r.pose for r in records], [r.gestures for r in records])
@@ -245,7 +250,7 @@ def test_model(cfg, writer) -> dict:
     """Test a saved model (``nod.model``, default: the shipped one) on ``data.root`` (or the synthetic
     ``nod.generator`` setting with ``nod.source=synthetic``) **without training on it**: pooled
     ``event_f1/_precision/_recall`` (nods, overlap 0.1), ``frame_f1``, ``shake_event_f1``, the online
-    detector's ``online_event_f1``, and the per-file table (``per_file.csv``, ``per_file`` in metrics.json)."""
+    detector's ``online_event_f1``, and the per-file table ``per_file.csv`` (path in ``per_file_csv``)."""
     import csv
 
     from nodgaze.nod.metrics import event_counts, frame_prf, intervals_to_mask, prf_from_counts
@@ -289,7 +294,7 @@ def test_model(cfg, writer) -> dict:
             "online_event_f1": on.f1 if online is not None else None,
             "online_event_precision": on.precision if online is not None else None,
             "online_event_recall": on.recall if online is not None else None,
-            "per_file": rows}
+            "per_file_csv": str(writer.run_dir / "per_file.csv")}
 
 
 def detect_gestures(cfg, writer) -> dict:
