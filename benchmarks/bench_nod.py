@@ -4,6 +4,7 @@ Writes outputs/bench/nod.json:
 - ``hour_total_s``: the **shipped default model** (nodgaze/nod/models/nod_default.skops: features, SVM,
   event decoder, nod + shake) on the hour; ``hour_total_linear_s`` the same with a linear-kernel twin
   (same features and decoder, trained on the same settings) for the kernel contrast;
+- ``hour_total_cnn_s``: the temporal CNN contrast (nodgaze.nod.temporal, one CPU thread) on the hour;
 - ``naive_ratio``: speed-up over the NAIVE reference (tests/nod/naive_reference.py): a straightforward
   per-window implementation — one frame at a time, one ``rfft`` per window, ``np.linalg.eig`` per frame —
   followed by one batch prediction and the same decoder, measured in this run on ``naive_frames`` frames
@@ -70,6 +71,18 @@ def main() -> dict:
         out[f"hour_features{sfx}_s"] = feat
         out[f"hour_predict{sfx}_s"] = pred
         out[f"n_support_vectors{sfx}"] = int(det.classifier_[-1].support_vectors_.shape[0])
+
+    # the temporal CNN (nodgaze.nod.temporal): inference time for the hour (weights from a short training:
+    # the cost of a forward pass does not depend on how well it was trained)
+    from nodgaze.nod.temporal import TemporalNodDetector
+
+    cnn = TemporalNodDetector(epochs=2).fit([d.pose for d in train], [d.gestures for d in train])
+    times = []
+    for _ in range(3):
+        c0, t0 = time.process_time(), time.perf_counter()
+        cnn.predict(hour)
+        times.append((time.perf_counter() - t0, time.process_time() - c0))
+    out["hour_total_cnn_s"], out["hour_total_cnn_cpu_s"] = min(t[0] for t in times), min(t[1] for t in times)
 
     naive = _naive_module()
     k = 1500
