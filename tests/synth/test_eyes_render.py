@@ -65,7 +65,9 @@ def test_gaze_set_contract_and_determinism(tmp_path):
     np.testing.assert_allclose(s.landmarks, s2.landmarks)
     cached = make_gaze_set(**kw)  # from the cache
     np.testing.assert_array_equal(cached.images, s.images)
-    assert len(list(tmp_path.glob("real_like_*.npz"))) == 2
+    (entry,) = list((tmp_path / "real_like").iterdir())  # one nodgaze.core.cache entry
+    assert {p.name for p in entry.iterdir()} == {"samples.npz", "extra.npz", "manifest.json"}
+    assert cached.meta["cache"] == str(entry)
 
 
 def test_groups_and_segmentation(tmp_path):
