@@ -1,14 +1,23 @@
-"""Synthetic conversation head motion with annotated nods and shakes (SPEC §7, behaviours of thesis §4.5-4.6).
+"""Synthetic conversation head motion with annotated nods and shakes (docs/nod.md; behaviours of thesis §4.5-4.6).
 
 One person sits in front of a camera and alternates listener and speaker turns. The head is a rigid
 body moved by two joints:
 
 - the neck (pivot ``neck_pivot_mm`` in the rest head frame, below and behind the face origin): slow
-  look-around, nods (pitch; single or multi, obvious or subtle), shakes (yaw), look-down / look-up
-  strokes (a single pitch stroke with a small damped overshoot, held, then a slow return — the false
-  positives of §4.6.1's error analysis), speech jitter (small 2-8 Hz motion while speaking);
+  look-around, nods (pitch; 1 cycle or ``multi_nod_cycles``, amplitude declining over the cycles; down
+  first, or up first with ``up_first_p``; single "acknowledgement" dips — fast down, hold, slow return —
+  with ``ack_p``; made during a slow head turn with ``nod_in_turn_p``; obvious or subtle), shakes (yaw,
+  ``shake_cycles``), look-down / look-up strokes (a single pitch stroke with a small damped overshoot,
+  held, then a slow return — the false positives of §4.6.1's error analysis), turns to a second person
+  (``turn_rate``: yaw 20-60° in 0.4-1 s, held 1-4 s, turned back), speech jitter (small 2-8 Hz motion
+  while speaking);
 - the pelvis (pivot ``pelvis_pivot_mm``): body leaning and back-and-forth rocking, whose pitch looks like a
-  nod in the angles but whose rotation axis is far from the face (§4.4.2, Fig. 4.5).
+  nod in the angles but whose rotation axis is far from the face (§4.4.2, Fig. 4.5), and posture shifts
+  (``posture_rate``: a lasting lean and yaw step).
+
+With the default :class:`MotionConfig` (the ``classic`` setting) the new behaviours are off and the
+random draws are those of the original generator, so the embedded benchmark is unchanged; the named
+settings of :mod:`nodgaze.synth.motion.settings` switch them on (docs/nod.md, "Training data").
 
 The camera sees the body from a per-person viewpoint (yaw, pitch, roll, distance). Tracker noise:
 per-frame rotation and translation jitter (white Gaussian), drift (Gaussian random walk), and occasional
@@ -17,14 +26,13 @@ lost stretches (Poisson bursts) written as ``tracked = 0``. Its parameters are a
 synthetic RGB-D benchmark by :mod:`nodgaze.synth.motion.noise_fit`; ``assumed`` is the earlier
 documented assumption.
 
-Poses follow SPEC §1 (``X_cam = R @ X_head + t``, head frame x across, y up, z out of the face, mm).
+Poses follow the project conventions (nodgaze.geometry, docs/ARCHITECTURE.md) (``X_cam = R @ X_head + t``, head frame x across, y up, z out of the face, mm).
 Gestures are annotated from the generated motion itself (start/end frames of the nod/shake, strength
 from the drawn class). Deterministic given the seed.
 """
 
 from __future__ import annotations
 
-import hashlib
 import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -36,6 +44,7 @@ from nodgaze.geometry import euler_to_rotation_matrix, rodrigues_to_rotation_mat
 from nodgaze.synth.motion.noise_presets import DEFAULT_NOISE, NOISE_PRESETS
 
 __all__ = ["MotionConfig", "TrackerNoise", "noise_preset", "ConversationSequence", "generate_conversation",
+           "body_head_pose",
            "motion_config_from_dict", "generate_dataset", "write_dataset", "cached_dataset"]
 
 
@@ -45,7 +54,7 @@ _DEF = NOISE_PRESETS[DEFAULT_NOISE]
 @dataclass
 class TrackerNoise:
     """Tracker-noise model; the defaults are the ``headfusion`` preset (measured from HeadFusion on the
-    synthetic RGB-D benchmark, :mod:`nodgaze.synth.motion.noise_presets`; SPEC §7, thesis §4.6.1).
+    synthetic RGB-D benchmark, :mod:`nodgaze.synth.motion.noise_presets`; thesis §4.6.1).
 
     rot_jitter_deg / trans_jitter_mm: std per axis of white per-frame noise (rotation vector in head
     axes, right-multiplied; translation in camera axes).
@@ -87,6 +96,13 @@ class MotionConfig:
     stroke_rate: tuple = (1.5, 3.0)
     rock_rate: tuple = (1.0, 1.0)
     multi_nod_p: float = 0.4
+    multi_nod_cycles: tuple = (2, 4)   # cycles of a multi nod (inclusive); a single nod has 1
+    up_first_p: float = 0.0            # share of nods that go up first (then down, back to rest)
+    ack_p: float = 0.0                 # share of single nods that are acknowledgement dips (fast down, hold, slow up)
+    nod_in_turn_p: float = 0.0         # share of nods made during a slow head turn (yaw ramp under the nod)
+    shake_cycles: tuple = (2, 3)       # cycles of a shake (inclusive)
+    turn_rate: tuple = (0.0, 0.0)      # turns to a second person (yaw 20-60 deg, hold, return) per minute
+    posture_rate: tuple = (0.0, 0.0)   # posture shifts (a lasting lean and yaw step) per minute
     obvious_p: float = 0.5
     obvious_amp_deg: tuple = (5.0, 12.0)
     subtle_amp_deg: tuple = (1.5, 4.0)
@@ -100,6 +116,7 @@ class MotionConfig:
     neck_pivot_mm: tuple = (0.0, -100.0, -90.0)
     pelvis_pivot_mm: tuple = (0.0, -650.0, -150.0)
     view_yaw_deg: tuple = (-35.0, 35.0)
+    view_yaw_mirror: bool = False      # draw |view yaw| from view_yaw_deg and a random side (side views)
     view_pitch_deg: tuple = (-25.0, 5.0)
     view_roll_deg: tuple = (-5.0, 5.0)
     distance_mm: tuple = (800.0, 1300.0)
@@ -137,8 +154,54 @@ def _band_noise(rng, n: int, fps: float, lo: float, hi: float) -> np.ndarray:
     return y / (y.std() + 1e-12)
 
 
+def body_head_pose(yaw, pitch, roll, lean, neck_pivot_mm=(0.0, -100.0, -90.0), pelvis_pivot_mm=(0.0, -650.0, -150.0)):
+    """Rigid composition of the generator: neck rotation (yaw, pitch, roll in degrees, the head-pose
+    decomposition, positive pitch = face up) about the neck pivot, then body lean (degrees, about x) about
+    the pelvis pivot. Returns ``(R (N, 3, 3), t (N, 3))`` of the head in the body frame (mm)."""
+    yaw, pitch, roll, lean = (np.asarray(a, dtype=np.float64) for a in (yaw, pitch, roll, lean))
+    R_n = rot_y(-np.radians(yaw)) @ rot_x(-np.radians(pitch)) @ rot_z(np.radians(roll))
+    R_l = rot_x(np.radians(lean))
+    c_n = np.asarray(neck_pivot_mm, dtype=np.float64)
+    c_p = np.asarray(pelvis_pivot_mm, dtype=np.float64)
+    R_bh = R_l @ R_n
+    t_bh = (R_l @ (c_n - (R_n @ c_n) - c_p)[..., None])[..., 0] + c_p
+    return R_bh, t_bh
+
+
+def _gesture_profile(rng, kind: int, cycles: int, hz: float, fps: float, f: int, n: int, ack: bool):
+    """``(end, profile)`` of a nod (kind 0: unit ``0.5 (1 - cos)`` per cycle, amplitude declining over the
+    cycles, Mori et al. 2025) or shake (kind 1: sine under a half-sine envelope) starting at frame ``f``;
+    ``ack``: a single acknowledgement dip — a fast down stroke (35 % of the time), a short hold (15 %)
+    and a slower return (50 %)."""
+    L = max(int(round(cycles / hz * fps)), 6)
+    tau = np.arange(L) / (L - 1)
+    end = min(f + L, n)
+    env = 1.0 - 0.5 * tau if cycles > 1 else np.ones(L)
+    if kind == 1:
+        return end, (env * np.sin(2 * np.pi * cycles * tau) * np.sin(np.pi * tau) ** 0.5)[:end - f]
+    if ack:
+        L = max(int(round(1.5 / hz * fps)), 8)
+        tau = np.arange(L) / (L - 1)
+        down = 0.5 * (1 - np.cos(np.pi * np.clip(tau / 0.35, 0, 1)))
+        up = 0.5 * (1 - np.cos(np.pi * np.clip((tau - 0.5) / 0.5, 0, 1)))
+        end = min(f + L, n)
+        return end, (down * (1 - up))[:end - f]
+    return end, (env * 0.5 * (1 - np.cos(2 * np.pi * cycles * tau)))[:end - f]
+
+
+def _add_turn(rng, yaw: np.ndarray, a: int, b: int, amp: float) -> None:
+    """A slow head turn of ``amp`` degrees (random side) spread over frames ``a..b``, held afterwards."""
+    a, b = max(a, 0), min(b, len(yaw))
+    if b - a < 2:
+        return
+    sgn = 1 if rng.random() < 0.5 else -1
+    ramp = 0.5 * (1 - np.cos(np.pi * np.arange(b - a) / (b - a - 1)))
+    yaw[a:b] += sgn * amp * ramp
+    yaw[b:] += sgn * amp
+
+
 def generate_conversation(cfg: MotionConfig | None = None, seed: int = 0, person: str = "p00") -> ConversationSequence:
-    """One person's conversation: noisy tracked poses + annotated nods/shakes (SPEC §7; thesis §4.5-4.6;
+    """One person's conversation: noisy tracked poses + annotated nods/shakes (docs/nod.md; thesis §4.5-4.6;
     behaviours and noise model in the module docstring)."""
     cfg = cfg or MotionConfig()
     rng = np.random.default_rng(seed)
@@ -166,25 +229,29 @@ def generate_conversation(cfg: MotionConfig | None = None, seed: int = 0, person
     f = int(rng.integers(int(fps), int(3 * fps)))
     while f < n - 2 * fps:
         sp = int(speaking[f])
-        rates = np.array([cfg.nod_rate[sp], cfg.shake_rate[sp], cfg.stroke_rate[sp], cfg.rock_rate[sp]])
-        kind = int(rng.choice(4, p=rates / rates.sum()))
+        rates = np.array([cfg.nod_rate[sp], cfg.shake_rate[sp], cfg.stroke_rate[sp], cfg.rock_rate[sp],
+                          cfg.turn_rate[sp], cfg.posture_rate[sp]])
+        kind = int(rng.choice(len(rates), p=rates / rates.sum()))
         if kind in (0, 1):  # nod or shake, annotated
             obvious = rng.random() < cfg.obvious_p
             amp = u(cfg.obvious_amp_deg if obvious else cfg.subtle_amp_deg)
+            ack = False
             if kind == 0:
-                cycles = int(rng.integers(2, 5)) if rng.random() < cfg.multi_nod_p else 1
+                multi = rng.random() < cfg.multi_nod_p
+                cycles = int(rng.integers(cfg.multi_nod_cycles[0], cfg.multi_nod_cycles[1] + 1)) if multi else 1
                 hz = u(cfg.nod_hz)
+                ack = cycles == 1 and cfg.ack_p > 0 and rng.random() < cfg.ack_p
             else:
-                cycles = int(rng.integers(2, 4))
+                cycles = int(rng.integers(cfg.shake_cycles[0], cfg.shake_cycles[1] + 1))
                 hz = u(cfg.shake_hz)
-            L = max(int(round(cycles / hz * fps)), 6)
-            tau = np.arange(L) / (L - 1)
-            env = 1.0 - 0.5 * tau if cycles > 1 else np.ones(L)
-            end = min(f + L, n)
-            if kind == 0:  # down first, back up: (1 - cos) per cycle
-                pitch[f:end] -= (amp * env * 0.5 * (1 - np.cos(2 * np.pi * cycles * tau)))[:end - f]
+            end, prof = _gesture_profile(rng, kind, cycles, hz, fps, f, n, ack)
+            if kind == 0:
+                sign = 1.0 if (cfg.up_first_p > 0 and rng.random() < cfg.up_first_p) else -1.0
+                pitch[f:end] += sign * amp * prof  # -1: down first, back up: (1 - cos) per cycle
+                if cfg.nod_in_turn_p > 0 and rng.random() < cfg.nod_in_turn_p:
+                    _add_turn(rng, yaw, f - int(0.3 * fps), end + int(0.3 * fps), u((10.0, 30.0)))
             else:
-                yaw[f:end] += (amp * env * np.sin(2 * np.pi * cycles * tau) * np.sin(np.pi * tau) ** 0.5)[:end - f]
+                yaw[f:end] += amp * prof
             gestures.append(Gesture(f, end - 1, "nod" if kind == 0 else "shake", "obvious" if obvious else "subtle"))
         elif kind == 2:  # look-down / look-up stroke: ramp with a damped overshoot, hold, slow return
             amp = u(cfg.stroke_amp_deg) * (1 if rng.random() < 0.5 else -1)
@@ -201,25 +268,36 @@ def generate_conversation(cfg: MotionConfig | None = None, seed: int = 0, person
             prof = prof * (1 - 0.5 * (1 - np.cos(np.pi * ret)))
             end = min(f + L, n)
             pitch[f:end] -= (amp * prof)[:end - f]
-        else:  # body rocking about the pelvis
+        elif kind == 3:  # body rocking about the pelvis
             cycles = int(rng.integers(2, 5))
             hz = u(cfg.rock_hz)
             L = int(round(cycles / hz * fps))
             tau = np.arange(L) / max(L - 1, 1)
             end = min(f + L, n)
             lean[f:end] += u(cfg.rock_amp_deg) * (0.5 * (1 - np.cos(2 * np.pi * cycles * tau)))[:end - f]
+        elif kind == 4:  # turn to a second person: yaw 20-60 deg in 0.4-1 s, hold 1-4 s, turn back
+            a = u((20.0, 60.0)) * (1 if rng.random() < 0.5 else -1)
+            up, hold, back = int(u((0.4, 1.0)) * fps), int(u((1.0, 4.0)) * fps), int(u((0.5, 1.2)) * fps)
+            end = min(f + up + hold + back, n)
+            tt = np.arange(end - f, dtype=np.float64)
+            prof = 0.5 * (1 - np.cos(np.pi * np.clip(tt / up, 0, 1)))
+            prof *= 1 - 0.5 * (1 - np.cos(np.pi * np.clip((tt - up - hold) / back, 0, 1)))
+            yaw[f:end] += a * prof
+            pitch[f:end] += u((-5.0, 5.0)) * prof
+        else:  # posture shift: a lasting lean and yaw step over 0.6-1.5 s
+            L = int(u((0.6, 1.5)) * fps)
+            end = min(f + L, n)
+            step = 0.5 * (1 - np.cos(np.pi * np.clip(np.arange(n - f) / L, 0, 1)))
+            lean[f:] += u((3.0, 8.0)) * (1 if rng.random() < 0.5 else -1) * step
+            yaw[f:] += u((-8.0, 8.0)) * step
         f = end + int(rng.exponential(60.0 * fps / rates.sum() * 0.5)) + int(0.5 * fps)
 
-    # Rigid composition: neck rotation about its pivot, then body lean about the pelvis.
-    # Angles are degrees up to here; same decomposition as the head pose (positive pitch = face up).
-    R_n = rot_y(-np.radians(yaw)) @ rot_x(-np.radians(pitch)) @ rot_z(np.radians(roll))
-    R_l = rot_x(np.radians(lean))
-    c_n = np.asarray(cfg.neck_pivot_mm, dtype=np.float64)
-    c_p = np.asarray(cfg.pelvis_pivot_mm, dtype=np.float64)
-    R_bh = R_l @ R_n
-    t_bh = (R_l @ (c_n - (R_n @ c_n) - c_p)[..., None])[..., 0] + c_p
+    R_bh, t_bh = body_head_pose(yaw, pitch, roll, lean, cfg.neck_pivot_mm, cfg.pelvis_pivot_mm)
 
-    vp = (u(cfg.view_yaw_deg), u(cfg.view_pitch_deg), u(cfg.view_roll_deg))
+    vy = u(cfg.view_yaw_deg)
+    if cfg.view_yaw_mirror and rng.random() < 0.5:
+        vy = -vy
+    vp = (vy, u(cfg.view_pitch_deg), u(cfg.view_roll_deg))
     R_cb = euler_to_rotation_matrix(*np.radians(vp))
     t_cb = np.array([rng.uniform(-150, 150), rng.uniform(-100, 100), u(cfg.distance_mm)])
     R = R_cb @ R_bh
@@ -270,7 +348,7 @@ def generate_dataset(n_persons: int = 8, cfg: MotionConfig | None = None, seed: 
 
 
 def write_dataset(folder: str | Path, sequences: list[ConversationSequence]) -> Path:
-    """Write ``<person>.pose.csv`` + ``<person>.gestures.csv`` pairs (SPEC §8) and a ``manifest.csv``."""
+    """Write ``<person>.pose.csv`` + ``<person>.gestures.csv`` pairs (formats: docs/ARCHITECTURE.md) and a ``manifest.csv``."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     for s in sequences:
@@ -280,27 +358,22 @@ def write_dataset(folder: str | Path, sequences: list[ConversationSequence]) -> 
     return folder
 
 
-def cached_dataset(cache_dir: str | Path, n_persons: int = 8, cfg: MotionConfig | None = None, seed: int = 0) -> Path:
-    """Generate (once) and cache a dataset folder under ``cache_dir/nod_synthetic/<key>/``, the key being
-    a hash of the generator parameters and seed; returns the folder."""
-    cfg = cfg or MotionConfig()
-    key_src = json.dumps({"n": n_persons, "seed": seed, "cfg": asdict(cfg), "v": 1}, sort_keys=True, default=str)
-    key = hashlib.sha1(key_src.encode()).hexdigest()[:12]
-    folder = Path(cache_dir) / "nod_synthetic" / key
-    done = folder / ".complete"
-    if not done.exists():
-        import os
-        import shutil
+# modules (relative to src/nodgaze) whose code decides the generated conversations
+CODE = ("synth/motion/conversation.py", "synth/motion/noise_presets.py", "geometry/__init__.py", "core/pose_csv.py")
 
-        # a private temporary folder, renamed into place: concurrent jobs never see half a dataset
-        tmp = folder.with_name(f"{folder.name}.tmp{os.getpid()}")
-        write_dataset(tmp, generate_dataset(n_persons, cfg, seed))
-        (tmp / "generator.json").write_text(key_src + "\n")
-        (tmp / ".complete").write_text("")
-        if folder.exists() and not done.exists():
-            shutil.rmtree(folder, ignore_errors=True)
-        try:
-            tmp.replace(folder)
-        except OSError:  # another job finished first
-            shutil.rmtree(tmp, ignore_errors=True)
-    return folder
+
+def cached_dataset(cache_dir: str | Path, n_persons: int = 8, cfg: MotionConfig | None = None, seed: int = 0) -> Path:
+    """Generate (once) and cache a dataset folder under ``cache_dir/nod_synthetic/<key>/`` with
+    :class:`nodgaze.core.cache.CacheEntry`: the key is a hash of the generator parameters, the seed and the
+    generator's code; the manifest is verified on reuse (a changed or truncated file rebuilds the entry)."""
+    from nodgaze.core.cache import CacheEntry, code_fingerprint
+
+    cfg = cfg or MotionConfig()
+    config = {"n": n_persons, "seed": seed, "cfg": asdict(cfg), "v": 1}
+    entry = CacheEntry(cache_dir, "nod_synthetic", config, [code_fingerprint(*CODE)], key_length=12)
+    reason = entry.verify()
+    if reason is not None:
+        with entry.build(n_persons=n_persons) as tmp:
+            write_dataset(tmp, generate_dataset(n_persons, cfg, seed))
+            (tmp / "generator.json").write_text(json.dumps(config, sort_keys=True, default=str) + "\n")
+    return entry.folder

@@ -1,10 +1,10 @@
-"""Named tracker-noise parameter sets of the conversation generator (SPEC §7; thesis §4.5.1, §4.6.1).
+"""Named tracker-noise parameter sets of the conversation generator (docs/nod.md; thesis §4.5.1, §4.6.1).
 
 Plain dictionaries of :class:`~nodgaze.synth.motion.conversation.TrackerNoise` fields, with where each
 number comes from. These are generator *parameters*, not results:
 
 - ``headfusion`` (the default): measured by :mod:`nodgaze.synth.motion.noise_fit` from our HeadFusion
-  (SPEC §6, thesis §3) on the embedded synthetic RGB-D benchmark (3 sequences x 150 frames, Kinect-v1
+  (docs/headfusion_tracker.md, thesis §3) on the embedded synthetic RGB-D benchmark (3 sequences x 150 frames, Kinect-v1
   depth noise, oracle landmarks + 2 px noise) against its ground truth. The synthetic RGB-D data are
   far easier than real recordings (rigid skull, clean geometry; docs/headpose.md), so this is the noise
   of *our tracker on our synthetic data*, probably milder than a real Kinect tracker's on UBImpressed or
@@ -13,6 +13,10 @@ number comes from. These are generator *parameters*, not results:
   ``PROVENANCE``); ``lost_frames`` is then unused and kept at the assumed range.
 - ``assumed``: the documented assumption used before HeadFusion existed (0.25° + 1 mm white jitter,
   random-walk drift 0.02° / 0.05 mm per frame, 0.5 lost stretches per minute of 1-20 frames).
+- ``noisy``: an *assumed* far/side-view tracker for the cross-generator validation (docs/nod.md): 2.4x
+  the measured rotation jitter, 6x the translation jitter, the measured drift, and 2 lost stretches per
+  minute of 3-30 frames — what §4.5.1 describes for people far from the sensor and seen from the side.
+  Not measured (we have no real-recording tracker run).
 """
 
 from __future__ import annotations
@@ -30,6 +34,14 @@ NOISE_PRESETS: dict[str, dict] = {
         "lost_per_min": 0.5,
         "lost_frames": (1, 20),
     },
+    "noisy": {                           # assumed: PROVENANCE["noisy"]
+        "rot_jitter_deg": 0.5,
+        "trans_jitter_mm": 2.0,
+        "rot_drift_deg": 0.065,
+        "trans_drift_mm": 0.08,
+        "lost_per_min": 2.0,
+        "lost_frames": (3, 30),
+    },
     "headfusion": {                      # measured: PROVENANCE["headfusion"]
         "rot_jitter_deg": 0.2076,
         "trans_jitter_mm": 0.2996,
@@ -43,6 +55,9 @@ NOISE_PRESETS: dict[str, dict] = {
 PROVENANCE: dict[str, dict] = {
     "assumed": {
         "source": "documented assumption (no tracker available when the generator was written)",
+    },
+    "noisy": {
+        "source": "assumption for cross-generator validation (far / side views, thesis §4.5.1); not measured",
     },
     "headfusion": {
         "source": "nodgaze.synth.motion.noise_fit on HeadFusion (variant headfusion, eta 1.5) vs the synthetic "
