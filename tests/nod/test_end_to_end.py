@@ -37,13 +37,11 @@ def test_rgbd_frames_through_headfusion_and_the_shipped_detector(shared_dir, com
     seq = render_face_sequence(fm, fm.mean, _nodding_poses(), default_intrinsics(W, H), W, H)
     with build_tracker(TRACKER) as tr:
         res = tr.run(seq)
-    assert sum(r.tracked for r in res) >= N - 2
+    assert res.tracked.sum() >= N - 2
     f = np.arange(N)
-    R = np.stack([r.R_cam_head if r.tracked else np.full((3, 3), np.nan) for r in res])
-    t = np.stack([r.t_cam_head if r.tracked else np.full(3, np.nan) for r in res])
     folder = tmp_path / "tracked"
     folder.mkdir()
-    write_pose_csv(folder / "face.pose.csv", PoseSequence(f, f / 30.0, [r.tracked for r in res], R, t, "face"))
+    write_pose_csv(folder / "face.pose.csv", PoseSequence(f, f / 30.0, res.tracked, res.R, res.t, "face"))
     write_gestures_csv(folder / "face.gestures.csv", [Gesture(a, b, "nod", "obvious") for a, b in NODS])
 
     cfg = compose_cfg("evaluate", ["experiment=nod_test", f"data.root={folder}"])
