@@ -38,7 +38,7 @@ from typing import Iterable, NamedTuple, Sequence
 
 import numpy as np
 
-from nodgaze.core.errors import DataError
+from nodgaze.core.errors import DataError, read_text
 from nodgaze.geometry import is_rotation_matrix, orthonormalize
 
 __all__ = [
@@ -117,10 +117,7 @@ class Gesture(NamedTuple):
 
 
 def _read_text(path: Path) -> str:
-    try:
-        return path.read_text()
-    except (OSError, UnicodeDecodeError) as e:
-        raise DataError(path, f"cannot read ({e})") from e
+    return read_text(path)
 
 
 def _header(path: Path, text: str, required: Sequence[str]) -> tuple[list[str], dict[str, int]]:

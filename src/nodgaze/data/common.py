@@ -182,11 +182,19 @@ def read_zip_entry(zf: zipfile.ZipFile, name: str, path: Path, row: int | None =
 
 
 def decode_image(data: bytes, gray: bool = True) -> np.ndarray | None:
-    """Decode image bytes with OpenCV (None if they are not an image)."""
+    """Decode image bytes with OpenCV (None if they are not an image).
+
+    OpenCV checks the header's size before allocating (at most 2^30 pixels) and raises ``cv2.error`` for
+    a header past it, as for some damaged files: all of them are "not an image" here.
+    """
     buf = np.frombuffer(data, dtype=np.uint8)
     if buf.size == 0:
         return None
-    return cv2.imdecode(buf, cv2.IMREAD_GRAYSCALE if gray else cv2.IMREAD_COLOR)
+    try:
+        img = cv2.imdecode(buf, cv2.IMREAD_GRAYSCALE if gray else cv2.IMREAD_COLOR)
+    except cv2.error:
+        return None
+    return img if img is not None and img.size > 0 else None
 
 
 def read_image(path: Path, gray: bool = True, row: int | None = None) -> np.ndarray:

@@ -39,7 +39,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from nodgaze.core.errors import ConfigError, DataError
+from nodgaze.core.errors import ConfigError, DataError, read_text
 from nodgaze.data.common import EYE_HW, SampleCollector, check_eyes, mirror_eye, parse_floats, require_dir, subset, to_gray
 from nodgaze.data.normalize import normalize_eye
 from nodgaze.geometry import rotation_to_head_pitchyaw, vector_to_pitchyaw
@@ -73,10 +73,7 @@ def parse_session_kinds(sessions) -> list[tuple[str, str]]:
 
 def read_calibration(path: Path) -> dict:
     """``{"size": (w, h), "K": (3,3), "R": (3,3), "T": (3,)}`` from a ``[section]`` calibration file."""
-    try:
-        lines = [ln.strip() for ln in path.read_text().splitlines()]
-    except (OSError, UnicodeDecodeError) as e:
-        raise DataError(path, f"cannot read calibration ({e})") from None
+    lines = [ln.strip() for ln in read_text(path, "calibration").splitlines()]
     sections: dict[str, list[tuple[int, np.ndarray]]] = {}
     current = None
     for row, line in enumerate(lines, start=1):
@@ -106,10 +103,7 @@ def read_frame_table(path: Path, min_values: int, on_bad_row=None) -> dict[int, 
 
     A bad row raises :class:`DataError` (file and row), or is passed to ``on_bad_row`` and left out.
     """
-    try:
-        lines = path.read_text().splitlines()
-    except (OSError, UnicodeDecodeError) as e:
-        raise DataError(path, f"cannot read ({e})") from None
+    lines = read_text(path).splitlines()
     if not lines:
         raise DataError(path, "empty file (expected a header line and ';'-separated rows)")
     table: dict[int, np.ndarray] = {}

@@ -25,7 +25,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from nodgaze.core.errors import DataError
+from nodgaze.core.errors import DataError, read_text
 from nodgaze.core.samples import NUM_LANDMARKS
 from nodgaze.data.common import EYE_HW, SampleCollector, check_eyes, mirror_eye, parse_floats, read_image, require_dir, subset
 
@@ -40,10 +40,7 @@ NAME_RE = re.compile(r"^(\d{3})_(\d{2})\.png$", re.IGNORECASE)
 def read_gi4e_labels(path: Path) -> dict[str, np.ndarray]:
     """``{"xxx_yy.png": points (6, 2)}`` in image pixels (pixel-corner convention: file value + 0.5)."""
     out = {}
-    try:
-        lines = Path(path).read_text().splitlines()
-    except (OSError, UnicodeDecodeError) as e:
-        raise DataError(path, f"cannot read labels ({e})") from None
+    lines = read_text(path, "labels file").splitlines()
     for row, line in enumerate(lines, start=1):
         parts = line.split()
         if not parts:

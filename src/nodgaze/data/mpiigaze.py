@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from nodgaze.core.errors import DataError
+from nodgaze.core.errors import DataError, read_text
 from nodgaze.data.common import (EYE_HW, SampleCollector, check_eyes, check_image_hw, mirror_eye,
                                  require_dir, subset)
 from nodgaze.geometry import FRONTAL_R, rodrigues_to_rotation_matrix, rotation_to_head_pitchyaw, vector_to_pitchyaw
@@ -161,7 +161,12 @@ def read_mpiigaze(root, subjects=None, eyes=("left", "right"), use_eval_subset: 
         if not list_path.is_file():
             col.fail(DataError(list_path, "evaluation list missing"))
             continue
-        for row, line in enumerate(list_path.read_text().splitlines(), start=1):
+        try:
+            list_lines = read_text(list_path, "evaluation list").splitlines()
+        except DataError as e:
+            col.fail(e)
+            continue
+        for row, line in enumerate(list_lines, start=1):
             if not line.strip():
                 continue
             try:

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from nodgaze.core.errors import ConfigError, DataError
+from nodgaze.core.errors import ConfigError, DataError, read_text
 from nodgaze.data.common import (EYE_HW, SampleCollector, check_eyes, check_image_hw, decode_image,
                                  mirror_eye, parse_floats, read_zip_entry, require_dir, safe_zip_names,
                                  subset)
@@ -43,10 +43,7 @@ def read_label_csv(path: Path, on_bad_row=None) -> np.ndarray:
     With ``on_bad_row`` a bad row is passed to it and kept as a NaN row, so row i still pairs with
     image ``%08d.bmp`` i.
     """
-    try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as e:
-        raise DataError(path, f"cannot read csv ({e})") from None
+    text = read_text(path, "label csv")
     rows = []
     for row, line in enumerate(text.splitlines(), start=1):
         if not line.strip():

@@ -28,7 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
-from nodgaze.core.errors import DataError
+from nodgaze.core.errors import DataError, read_text
+from nodgaze.eyes.layout import NUM_CARUNCLE, NUM_LIMBUS, NUM_MARGIN
 from nodgaze.geometry import vector_to_pitchyaw
 
 __all__ = ["UnityEyesRecord", "read_unityeyes_json", "write_unityeyes_json", "dumps_unityeyes",
@@ -40,6 +41,7 @@ DEFAULT_HEIGHT = 480
 _NUM = re.compile(r"[-+]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?")
 MAX_TUPLE_CHARS = 4096
 _LANDMARK_KEYS = (("interior_margin_2d", "interior_margin"), ("caruncle_2d", "caruncle"), ("iris_2d", "iris"))
+_COUNTS = {"interior_margin_2d": NUM_MARGIN, "caruncle_2d": NUM_CARUNCLE, "iris_2d": NUM_LIMBUS}  # as UnityEyes writes
 
 
 @dataclass
@@ -202,14 +204,27 @@ def _tuple(path, key, text, n: int | None = None) -> np.ndarray:
     vals = np.array([float(v) for v in items])
     if n is not None and len(vals) != n:
         raise DataError(path, f"{key}: expected {n} numbers, got {len(vals)}")
+    if not np.isfinite(vals).all():  # e.g. 1e999
+        raise DataError(path, f"{key}: a number out of range in {text[:80]!r}")
     return vals
 
 
 def _scalar(path, key, text) -> float:
     try:
-        return float(text)
-    except (TypeError, ValueError):
-        raise DataError(path, f"{key}: expected a number string, got {text!r}") from None
+        v = float(text)
+    except (TypeError, ValueError, OverflowError):
+        v = None
+    if v is None or not np.isfinite(v):
+        shown = text if not isinstance(text, str) or len(text) <= 80 else text[:80] + "..."
+        raise DataError(path, f"{key}: expected a finite number string, got {shown!r}")
+    return v
+
+
+def _look_vec(path, key, v) -> np.ndarray:
+    """Unity camera (y up) -> SPEC §1 (y down); a zero vector has no direction."""
+    if np.linalg.norm(v) < 1e-9:
+        raise DataError(path, f"{key}: a zero vector has no gaze direction")
+    return np.array([v[0], -v[1], v[2]])
 
 
 def _sibling_height(path: Path) -> int | None:
@@ -233,12 +248,12 @@ def read_unityeyes_json(path, image_height: int | None = None) -> UnityEyesRecor
     JSON, or a value in the wrong form, raises ``DataError`` naming the file (and the key).
     """
     path = Path(path)
+    text = read_text(path, "UnityEyes JSON")
     try:
-        obj = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise DataError(path, "UnityEyes JSON not found") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise DataError(path, f"not a valid UnityEyes JSON ({e})") from e
+        obj = json.loads(text)
+    except (ValueError, RecursionError) as e:  # JSONDecodeError, a number too long for int(), deep nesting
+        msg = "nested too deeply" if isinstance(e, RecursionError) else str(e)[:200]
+        raise DataError(path, f"not a valid UnityEyes JSON ({msg})") from None
     if not isinstance(obj, dict):
         raise DataError(path, "not a UnityEyes JSON (top level is not an object)")
     h = int(image_height) if image_height is not None else (_sibling_height(path) or DEFAULT_HEIGHT)
@@ -252,7 +267,7 @@ def read_unityeyes_json(path, image_height: int | None = None) -> UnityEyesRecor
             rec.iris_center_raw = _tuple(path, "ground_truth.iris_center", gt["iris_center"], 3)
         if "gaze_vec" in gt:
             v = _tuple(path, "ground_truth.gaze_vec", gt["gaze_vec"], 4)[:3]
-            rec.look_vec = np.array([v[0], -v[1], v[2]])
+            rec.look_vec = _look_vec(path, "ground_truth.gaze_vec", v)
         rec.extra = {k: v for k, v in obj.items() if k != "ground_truth"}
         if rec.look_vec is None:
             raise DataError(path, "ground_truth has no gaze_vec")
@@ -268,6 +283,8 @@ def read_unityeyes_json(path, image_height: int | None = None) -> UnityEyesRecor
         if not isinstance(items, list) or not items:
             raise DataError(path, f"{key}: expected a non-empty list of '(x, y, z)' strings")
         pts = np.stack([_tuple(path, f"{key}[{i}]", s, 3) for i, s in enumerate(items)])
+        if len(items) != _COUNTS[key]:
+            raise DataError(path, f"{key}: expected {_COUNTS[key]} points, got {len(items)}")
         setattr(rec, attr, np.stack([pts[:, 0], h - pts[:, 1]], axis=1))
         setattr(rec, attr + "_depth", pts[:, 2])
     det = obj.get("eye_details", {})
@@ -275,7 +292,7 @@ def read_unityeyes_json(path, image_height: int | None = None) -> UnityEyesRecor
         raise DataError(path, "eye_details: expected an object")
     if "look_vec" in det:
         v = _tuple(path, "eye_details.look_vec", det["look_vec"], 4)[:3]
-        rec.look_vec = np.array([v[0], -v[1], v[2]])
+        rec.look_vec = _look_vec(path, "eye_details.look_vec", v)
     if "pupil_size" in det:
         rec.pupil_size = _scalar(path, "eye_details.pupil_size", det["pupil_size"])
     if "iris_size" in det:

@@ -38,7 +38,8 @@ from pathlib import Path
 
 import numpy as np
 
-from nodgaze.core.errors import DataError
+from nodgaze.core.errors import DataError, read_text
+from nodgaze.geometry import is_rotation_matrix
 from nodgaze.headpose.io.registration import register_depth
 from nodgaze.headpose.types import RGBDFrame, RGBDSequence
 
@@ -86,7 +87,7 @@ def _read_rows(path: Path) -> list[tuple[int, list[float]]]:
     if not path.is_file():
         raise DataError(path, "file not found")
     rows = []
-    for n, line in enumerate(path.read_text().splitlines(), start=1):
+    for n, line in enumerate(read_text(path).splitlines(), start=1):
         if not line.strip():
             continue
         try:
@@ -114,8 +115,9 @@ def read_calibration(path: str | Path) -> BiwiCalibration:
     R = np.array(v[4:7])
     if K[0, 0] <= 0 or K[1, 1] <= 0:
         raise DataError(path, "focal lengths must be positive", row=rows[0][0])
-    if abs(np.linalg.det(R) - 1.0) > 1e-3:
-        raise DataError(path, f"R is not a rotation (det {np.linalg.det(R):.4f})", row=rows[4][0])
+    if not is_rotation_matrix(R, atol=1e-3):  # det alone passes a shear
+        raise DataError(path, f"R is not a rotation (orthonormal, det +1; det {np.linalg.det(R):.4f})",
+                        row=rows[4][0])
     w, h = v[8]
     if w <= 0 or h <= 0 or w != int(w) or h != int(h) or w * h > MAX_DEPTH_PIXELS:
         raise DataError(path, f"bad image size {w} {h} (positive integers, at most {MAX_DEPTH_PIXELS} pixels)",
@@ -186,8 +188,9 @@ def read_biwi_pose(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     if len(rows) != 4 or any(len(r[1]) != 3 for r in rows):
         raise DataError(path, "expected 3 rows of R and one row of T, 3 numbers each")
     R = np.array([r[1] for r in rows[:3]])
-    if abs(np.linalg.det(R) - 1.0) > 1e-2:
-        raise DataError(path, f"R is not a rotation (det {np.linalg.det(R):.4f})", row=rows[0][0])
+    if not is_rotation_matrix(R, atol=1e-2):  # det alone passes a shear
+        raise DataError(path, f"R is not a rotation (orthonormal, det +1; det {np.linalg.det(R):.4f})",
+                        row=rows[0][0])
     return R, np.array(rows[3][1])
 
 
@@ -215,7 +218,10 @@ def _read_rgb(path: Path) -> np.ndarray:
 
     if not path.is_file():
         raise DataError(path, "RGB image not found")
-    bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    try:
+        bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    except cv2.error as e:  # e.g. a header announcing more pixels than OpenCV allows
+        raise DataError(path, f"not a readable image ({str(e).strip().splitlines()[-1][:120]})") from None
     if bgr is None:
         raise DataError(path, "not a readable image")
     return np.ascontiguousarray(bgr[:, :, ::-1])

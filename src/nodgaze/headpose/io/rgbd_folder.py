@@ -32,11 +32,14 @@ from pathlib import Path
 
 import numpy as np
 
-from nodgaze.core.errors import DataError
+from nodgaze.core.errors import DataError, read_text
+from nodgaze.geometry import is_rotation_matrix
 from nodgaze.headpose.io.registration import register_depth
 from nodgaze.headpose.types import RGBDFrame, RGBDSequence, Segment
 
 log = logging.getLogger(__name__)
+
+MAX_PIXELS = 1 << 26  # width x height of intrinsics.yaml at most (an 8K frame is 2^25)
 
 __all__ = ["RGBDFolderIntrinsics", "read_intrinsics", "read_segments", "write_segments", "read_rgbd_folder",
            "write_rgbd_frame"]
@@ -57,8 +60,8 @@ def _num(path, d, key, positive=False):
         raise DataError(path, f"missing key '{key}'")
     try:
         v = float(d[key])
-    except (TypeError, ValueError):
-        raise DataError(path, f"'{key}' is not a number: {d[key]!r}") from None
+    except (TypeError, ValueError, OverflowError):
+        raise DataError(path, f"'{key}' is not a number: {str(d[key])[:80]!r}") from None
     if not np.isfinite(v) or (positive and v <= 0):
         raise DataError(path, f"'{key}' must be {'positive and ' if positive else ''}finite, got {d[key]!r}")
     return v
@@ -68,6 +71,8 @@ def _pinhole(path, d):
     fx, fy = _num(path, d, "fx", True), _num(path, d, "fy", True)
     cx, cy = _num(path, d, "cx"), _num(path, d, "cy")
     w, h = _num(path, d, "width", True), _num(path, d, "height", True)
+    if w != int(w) or h != int(h) or w * h > MAX_PIXELS:
+        raise DataError(path, f"width, height must be whole pixels, at most {MAX_PIXELS} in all; got {w} x {h}")
     return np.array([[fx, 0, cx], [0, fy, cy], [0, 0, 1.0]]), int(w), int(h)
 
 
@@ -79,9 +84,9 @@ def read_intrinsics(path: str | Path) -> RGBDFolderIntrinsics:
     if not path.is_file():
         raise DataError(path, "intrinsics file not found")
     try:
-        d = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as e:
-        raise DataError(path, f"not valid YAML ({e})") from None
+        d = yaml.safe_load(read_text(path, "intrinsics file"))
+    except (yaml.YAMLError, ValueError, RecursionError) as e:  # ValueError: an int too long for int()
+        raise DataError(path, f"not valid YAML ({str(e)[:300] or type(e).__name__})") from None
     if not isinstance(d, dict):
         raise DataError(path, "expected a mapping fx, fy, cx, cy, width, height")
     K, w, h = _pinhole(path, d)
@@ -96,7 +101,7 @@ def read_intrinsics(path: str | Path) -> RGBDFolderIntrinsics:
         t = np.asarray(d["depth_to_rgb"]["t"], dtype=np.float64).reshape(3)
     except (KeyError, TypeError, ValueError):
         raise DataError(path, "depth_to_rgb needs R (3x3) and t (3 values)") from None
-    if not (np.isfinite(R).all() and np.isfinite(t).all()) or abs(np.linalg.det(R) - 1) > 1e-3:
+    if not (np.isfinite(R).all() and np.isfinite(t).all()) or not is_rotation_matrix(R, atol=1e-3):
         raise DataError(path, "depth_to_rgb R must be a finite rotation and t finite")
     return RGBDFolderIntrinsics(K, w, h, fps, False, Kd, (hd, wd), R, t)
 
@@ -104,7 +109,7 @@ def read_intrinsics(path: str | Path) -> RGBDFolderIntrinsics:
 def read_segments(path: str | Path) -> list[Segment]:
     """``segments.csv`` (``start_frame,end_frame,label``, end inclusive) -> list of :class:`Segment`."""
     path = Path(path)
-    lines = path.read_text().splitlines()
+    lines = read_text(path, "segments file").splitlines()
     if not lines or [c.strip() for c in lines[0].split(",")][:3] != ["start_frame", "end_frame", "label"]:
         raise DataError(path, "header must be start_frame,end_frame,label", row=1)
     segs = []
@@ -143,6 +148,16 @@ def write_rgbd_frame(seq_dir: str | Path, stem: str, rgb: np.ndarray, depth_mm: 
     cv2.imwrite(str(seq_dir / "depth" / f"{stem}.png"), np.round(d).astype(np.uint16))
 
 
+def _imread(path: Path, flags: int, row: int):
+    """cv2.imread, with OpenCV's refusals (a header past its pixel limit, ...) as a DataError."""
+    import cv2
+
+    try:
+        return cv2.imread(str(path), flags)
+    except cv2.error as e:
+        raise DataError(path, f"unreadable image ({str(e).strip().splitlines()[-1][:120]})", row=row) from None
+
+
 class FolderFrames:
     """Lazily loading frames of an RGB-D folder (``len``, ``[i]``)."""
 
@@ -160,13 +175,13 @@ class FolderFrames:
 
         stem = self.stems[i]
         rp, dp = self.seq_dir / "rgb" / f"{stem}.png", self.seq_dir / "depth" / f"{stem}.png"
-        bgr = cv2.imread(str(rp), cv2.IMREAD_COLOR)
+        bgr = _imread(rp, cv2.IMREAD_COLOR, i)
         if bgr is None:
             raise DataError(rp, "missing or unreadable RGB image", row=i)
         if bgr.shape[:2] != (self.intr.height, self.intr.width):
             raise DataError(rp, f"size {bgr.shape[1]}x{bgr.shape[0]} differs from intrinsics.yaml's "
                                 f"{self.intr.width}x{self.intr.height}", row=i)
-        d = cv2.imread(str(dp), cv2.IMREAD_UNCHANGED)
+        d = _imread(dp, cv2.IMREAD_UNCHANGED, i)
         if d is None:
             raise DataError(dp, "missing or unreadable depth image", row=i)
         if d.dtype != np.uint16 or d.ndim != 2:
