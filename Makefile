@@ -1,12 +1,14 @@
 # make train  — install if needed, run the main job (Baseline gaze regressor on the embedded synthetic set)
 # make test   — install if needed, run the test suite (CPU, tiny data; slow full-size tests excluded)
 # make bench  — speed benchmarks, results in outputs/bench/*.json
+# make fuzz   — atheris coverage-guided fuzzing of every reader, FUZZ_SECONDS per target, outputs/fuzz/
 VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.nodgaze-installed
 ARGS ?=
+FUZZ_SECONDS ?= 60
 
-.PHONY: install train test test-all bench clean
+.PHONY: install train test test-all bench clean fuzz
 
 $(STAMP): pyproject.toml scripts/install.sh
 	VENV=$(VENV) bash scripts/install.sh
@@ -25,6 +27,10 @@ test-all: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/run.py $(ARGS)
+
+fuzz: $(STAMP)
+	$(PY) -c "import atheris" 2>/dev/null || $(PY) -m pip install -q -e '.[test,fuzz]'
+	$(PY) fuzz/run.py --seconds $(FUZZ_SECONDS) $(ARGS)
 
 clean:
 	rm -rf outputs/*/ .pytest_cache

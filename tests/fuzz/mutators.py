@@ -25,6 +25,7 @@ The mutation classes (named in docs/RELIABILITY.md) are:
 
 from __future__ import annotations
 
+import functools
 import io
 import json
 import re
@@ -327,20 +328,24 @@ def zip_entry(data, kind, src, bfun=None):
     return out
 
 
-def zip_bomb(data, kind, src, bfun=None):
+@functools.lru_cache(maxsize=32)
+def _bomb(data: bytes, k: int) -> bytes:
     try:
         entries = _entries(data)
     except Exception:  # noqa: BLE001
-        entries = [("00000000.bmp", b"")]
-    if not entries:
-        entries = [("00000000.bmp", b"")]
-    k = src.int(0, len(entries) - 1)
+        entries = []
+    entries = entries or [("00000000.bmp", b"")]
+    k = min(k, len(entries) - 1)
     entries[k] = (entries[k][0], b"\0" * (20 * 1024 * 1024))  # 20 MB of zeros deflate to ~20 kB
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as zf:
         for n, c in entries:
             zf.writestr(n, c)
-    out = bytearray(buf.getvalue())
+    return buf.getvalue()
+
+
+def zip_bomb(data, kind, src, bfun=None):
+    out = bytearray(_bomb(data, src.int(0, 2)))
     if src.int(0, 1):  # and lie about its size in the central directory (declared small, actual large)
         for m in re.finditer(re.escape(b"PK\x01\x02"), out):
             out[m.start() + 24:m.start() + 28] = struct.pack("<I", 1000)

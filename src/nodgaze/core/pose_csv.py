@@ -186,6 +186,7 @@ def read_pose_csv(path: str | Path, gaps: str = "fill", rot_atol: float = 1e-3,
 
     frame_f, time_s, tracked_f = a[:, 0], a[:, 1], a[:, 2]
     fail(~np.isfinite(frame_f) | (frame_f != np.round(frame_f)), "frame is not an integer")
+    fail(np.abs(frame_f) > 2.0**53, "frame number out of range (|frame| > 2^53)")
     fail(~np.isfinite(time_s), "time_s is not a finite number")
     fail(~np.isin(tracked_f, (0.0, 1.0)), "tracked must be 0 or 1")
     frame = frame_f.astype(np.int64)

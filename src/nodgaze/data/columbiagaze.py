@@ -118,6 +118,8 @@ def read_columbiagaze(root, subjects=None, eyes=("left", "right"), mirror_right:
             continue
         col.add_source(path)
         try:
+            if max(abs(P), abs(V), abs(H)) > 90:
+                raise DataError(path, f"angles in the file name out of range (P {P}, V {V}, H {H}; at most 90 degrees)")
             gray = read_image(path)
             lm68 = dlib_landmarks(gray, predictor, upsample, path)
         except DataError as e:

@@ -97,6 +97,12 @@ def read_gi4e(root, subjects=None, eyes=("left", "right"), mirror_right: bool = 
                 raise DataError(lf, f"image {name} not found under {root}")
             col.add_source(images[name])
             gray = read_image(images[name])
+            h, w = gray.shape[:2]
+            if not (np.all((pts >= 0) & (pts <= (w, h)))):  # also bounds the crop's border padding
+                raise DataError(lf, f"{name}: a labelled point lies outside the {w}x{h} image")
+            for a, b in ((0, 2), (3, 5)):
+                if np.hypot(*(pts[a] - pts[b])) < 1.0:
+                    raise DataError(lf, f"{name}: the two corners of an eye coincide")
         except DataError as e:
             col.fail(e, count=len(eyes))
             continue

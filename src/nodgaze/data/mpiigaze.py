@@ -22,7 +22,10 @@ Conventions (pinned in ``tests/data/test_mpiigaze.py``):
 
 from __future__ import annotations
 
+import io
 import re
+import struct
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -37,6 +40,8 @@ LAYOUT = """\
 <root>/Evaluation Subset/sample list for eye image/p00.txt ... p14.txt   ("day01/0001.jpg left")"""
 
 EVAL_DIR = Path("Evaluation Subset") / "sample list for eye image"
+MAX_MAT_BYTES = 512 * 1024 * 1024  # a day file is a few MB
+MAX_MAT_INFLATED = 128 * 1024 * 1024  # all compressed variables of one file together, inflated
 
 
 def mpiigaze_head_pitchyaw(pose) -> np.ndarray:
@@ -71,6 +76,92 @@ def _filenames(mat: dict, n: int, path: Path) -> list[str] | None:
     return [Path(s.strip()).name for s in names]
 
 
+def _mat_in_memory(path: Path) -> io.BytesIO:
+    """The file's bytes, its compressed (miCOMPRESSED) variables inflated, with bounds checked first.
+
+    scipy allocates what an element's tag announces before reading it; from memory (not a file) a read
+    never returns more than there is, so a lying tag cannot allocate past the file, and compressed
+    variables are inflated here at most ``MAX_MAT_INFLATED`` bytes (a zlib bomb stops there).
+    """
+    size = path.stat().st_size
+    if size > MAX_MAT_BYTES:
+        raise DataError(path, f"{size} bytes; a MPIIGaze day file is a few MB (limit {MAX_MAT_BYTES})")
+    data = path.read_bytes()
+    endian = {b"IM": "<", b"MI": ">"}.get(data[126:128])
+    if len(data) < 128 or endian is None:  # not a v5 file: scipy reads v4 from memory the same bounded way
+        return io.BytesIO(data)
+    out, pos, inflated = [data[:128]], 128, 0
+    while pos + 8 <= len(data):
+        kind, n = struct.unpack(endian + "II", data[pos:pos + 8])
+        end = pos + 8 + (0 if kind >> 16 else n)
+        if kind == 15:  # miCOMPRESSED: one zlib stream holding one whole element
+            z = zlib.decompressobj()
+            try:
+                body = z.decompress(data[pos + 8:end], MAX_MAT_INFLATED - inflated + 1)
+            except zlib.error as e:
+                raise DataError(path, f"corrupt compressed variable at byte {pos} ({e})") from None
+            inflated += len(body)
+            if inflated > MAX_MAT_INFLATED:
+                raise DataError(path, f"compressed variable at byte {pos} inflates past {MAX_MAT_INFLATED} bytes")
+            if len(body) >= 8:
+                _check_element(body, 0, endian, path, f"in the compressed variable at byte {pos}: ")
+            out.append(body)
+        else:
+            _check_element(data, pos, endian, path, "")
+            out.append(data[pos:end])
+        pos = end
+    out.append(data[pos:])
+    return io.BytesIO(b"".join(out))
+
+
+def _check_element(buf: bytes, pos: int, endian: str, path: Path, where: str) -> None:
+    """The top-level data element at ``pos`` fits the data, and so does everything inside it.
+
+    scipy allocates what a tag announces before reading it (MAT-file v5: 8-byte tags ``type, size``,
+    or 4-byte "small" tags; ``miMATRIX`` = flags, dims, name, then data or child arrays)."""
+    kind, n = struct.unpack(endian + "II", buf[pos:pos + 8])
+    if kind >> 16:
+        return
+    if n > len(buf) - pos - 8:
+        raise DataError(path, f"{where}element at byte {pos} declares {n} bytes, {len(buf) - pos - 8} are left")
+    if kind == 14:
+        _check_matrix(buf, pos + 8, pos + 8 + n, endian, path, where, 1)
+
+
+def _check_matrix(buf: bytes, start: int, end: int, endian: str, path: Path, where: str, depth: int) -> None:
+    pos, subs = start, []
+    while pos + 8 <= end:
+        kind, n = struct.unpack(endian + "II", buf[pos:pos + 8])
+        if kind >> 16:
+            subs.append((kind & 0xFFFF, pos + 4, kind >> 16, pos))
+            pos += 8
+            continue
+        if n > end - pos - 8:
+            raise DataError(path, f"{where}element at byte {pos} declares {n} bytes, {end - pos - 8} are left "
+                                  "in its array")
+        subs.append((kind, pos + 8, n, pos))
+        if kind == 14:
+            _check_matrix(buf, pos + 8, pos + 8 + n, endian, path, where, depth + 1)
+        pos += 8 + n + (-n % 8)
+    if depth > 32:
+        raise DataError(path, f"{where}arrays nested more than 32 deep at byte {start}")
+    if len(subs) >= 2 and subs[1][0] == 5:  # array flags, then int32 dims
+        (flags,) = struct.unpack(endian + "I", buf[subs[0][1]:subs[0][1] + 4]) if subs[0][2] >= 4 else (0,)
+        k, off, n, at = subs[1]
+        dims = np.frombuffer(buf, dtype=endian + "i4", count=n // 4, offset=off)
+        count = int(np.prod(dims.astype(object))) if len(dims) else 0
+        if (dims < 0).any() or ((flags & 0xFF) != 5 and count > end - start):  # 5 = sparse: no dense array
+            raise DataError(path, f"{where}array at byte {at} declares dimensions {dims.tolist()}, more elements "
+                                  f"than its {end - start} bytes can hold")
+
+
+def _real(x, path: Path, what: str) -> np.ndarray:
+    arr = np.asarray(x)
+    if arr.dtype.kind not in "biuf":
+        raise DataError(path, f"{what} is not a real numeric array (got {arr.dtype} {arr.shape})")
+    return arr.astype(np.float64)
+
+
 def load_day(path: Path) -> dict:
     """One ``dayYY.mat`` as ``{"left"|"right": (images (N,36,60) uint8, gaze (N,3), pose (N,3)), "filenames"}``.
 
@@ -80,7 +171,9 @@ def load_day(path: Path) -> dict:
     import scipy.io
 
     try:
-        mat = scipy.io.loadmat(str(path), struct_as_record=False, squeeze_me=False)
+        mat = scipy.io.loadmat(_mat_in_memory(path), struct_as_record=False, squeeze_me=False)
+    except DataError as e:  # a bound of _mat_in_memory
+        raise DataError(path, f"not a readable MATLAB .mat file ({e.message})") from None
     except Exception as e:  # noqa: BLE001 — scipy raises many types for a damaged file
         raise DataError(path, f"not a readable MATLAB .mat file ({type(e).__name__}: {e})") from None
     if "data" not in mat:
@@ -90,8 +183,8 @@ def load_day(path: Path) -> dict:
     for eye in ("left", "right"):
         node = _field(mat["data"], eye, path)
         img = np.asarray(_field(node, "image", path))
-        gaze = np.asarray(_field(node, "gaze", path), dtype=np.float64)
-        pose = np.asarray(_field(node, "pose", path), dtype=np.float64)
+        gaze = _real(_field(node, "gaze", path), path, f"data.{eye}.gaze")
+        pose = _real(_field(node, "pose", path), path, f"data.{eye}.pose")
         if img.ndim == 2:  # a one-sample day
             img, gaze, pose = img[None], gaze.reshape(1, -1), pose.reshape(1, -1)
         if img.ndim != 3 or img.shape[1:] != EYE_HW:
@@ -166,6 +259,7 @@ def read_mpiigaze(root, subjects=None, eyes=("left", "right"), use_eval_subset: 
         except DataError as e:
             col.fail(e)
             continue
+        seen: dict[tuple[str, str], int] = {}
         for row, line in enumerate(list_lines, start=1):
             if not line.strip():
                 continue
@@ -177,6 +271,10 @@ def read_mpiigaze(root, subjects=None, eyes=("left", "right"), use_eval_subset: 
                 eye = parts[1]
                 if eye not in eyes:
                     continue
+                if (parts[0], eye) in seen:  # a sample counted twice would bias the evaluation
+                    raise DataError(list_path, f"{parts[0]} {eye} is listed twice (first at row {seen[parts[0], eye]})",
+                                    row)
+                seen[parts[0], eye] = row
                 if day_name not in loaded:
                     raise DataError(list_path, f"{day_name}.mat missing or unreadable for {parts[0]}", row)
                 day = loaded[day_name]

@@ -78,12 +78,18 @@ def read_unityeyes(root, jitter=None, crops_per_image: int = 1, seed: int = 0, c
             rec = read_unityeyes_json(js, image_height=image.shape[0])
             if rec.look_vec is None:
                 raise DataError(js, "no look_vec (eye_details.look_vec or ground_truth.gaze_vec)")
+            lm = rec.landmarks17
+            if lm is not None:
+                h, w = image.shape[:2]
+                if not np.all((lm >= 0) & (lm <= (w, h))):  # also bounds the crop's border padding
+                    raise DataError(js, f"a landmark lies outside the {w}x{h} image {img_path.name}")
+                if np.hypot(*(lm[0] - lm[8])) < 1.0:
+                    raise DataError(js, "the eye corners (interior_margin_2d 0 and 8) coincide")
         except DataError as e:
             col.fail(e, count=int(crops_per_image))
             continue
         gaze = rec.gaze
         head = rec.head if rec.head is not None else np.full(2, np.nan)
-        lm = rec.landmarks17
         if lm is None:  # unityeyes2: corners stand-ins around the image centre (module docstring)
             h, w = image.shape[:2]
             half = 0.5 * fallback_eye_width * w
