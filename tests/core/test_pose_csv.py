@@ -119,3 +119,21 @@ def test_a_mistyped_frame_number_is_refused_not_filled(tmp_path):
     with pytest.raises(DataError, match="more than 100 frames"):
         read_pose_csv(path, max_gap=100)
     assert len(read_pose_csv(path, max_gap=101).frame) == 102
+
+
+# ---- regressions found by the fuzz suite (tests/fuzz/test_fuzz_pose_csv.py)
+
+def test_fuzz_regression_frame_beyond_int64_and_bad_encodings(tmp_path):
+    p = tmp_path / "a.pose.csv"
+    p.write_text("\n".join([HEADER, _row(0), _row("1e300", time=1.0)]) + "\n")  # as int64 it wrapped to -2^63
+    with pytest.raises(DataError, match=r"a.pose.csv \(row 3\): frame number out of range"):
+        read_pose_csv(p)
+    p.write_bytes(("\n".join([HEADER, _row(0)]) + "\n").encode("utf-16"))
+    with pytest.raises(DataError, match=r"a.pose.csv \(row 1\): UTF-16"):
+        read_pose_csv(p)
+    g = tmp_path / "a.gestures.csv"
+    g.write_bytes(b"start_frame,end_frame,label,strength\n1,2,nod,obvious\n3,4,n\x00d,subtle\n")
+    with pytest.raises(DataError, match=r"a.gestures.csv \(row 3\): NUL byte at byte 58"):
+        read_gestures_csv(g)
+    g.write_bytes(b"\xef\xbb\xbfstart_frame,end_frame,label,strength\n1,2,nod,obvious\n")  # a BOM is fine
+    assert read_gestures_csv(g) == [Gesture(1, 2, "nod", "obvious")]

@@ -64,3 +64,24 @@ def test_no_face_and_skip(columbia_root, tmp_path):
     assert any("0P_0V_5H.jpg: not a decodable image" in m for m in s.meta["skipped"])
     with pytest.raises(DataError, match="(?s)ColumbiaGaze folder not found. Expected layout:.*_2m_"):
         read_columbiagaze(tmp_path / "missing")
+
+
+# ---- regressions found by the fuzz suite (tests/fuzz/test_fuzz_columbiagaze.py)
+
+def test_fuzz_regression_angles_out_of_range_and_undecodable_image(tmp_path, shared_dir):
+    """A file name with 999P was read as a 999-degree head pose; a header past OpenCV's pixel limit
+    made cv2.imdecode raise cv2.error."""
+    from writers import write_columbia
+
+    write_columbia(tmp_path, shared_dir, name="0001_2m_999P_0V_0H.jpg")
+    with pytest.raises(DataError, match=r"0001_2m_999P_0V_0H.jpg: angles in the file name out of range"):
+        read_columbiagaze(tmp_path)
+    (tmp_path / "0001" / "0001_2m_999P_0V_0H.jpg").unlink()
+    ok, bmp = cv2.imencode(".bmp", np.zeros((4, 4), np.uint8))
+    bmp = bmp.tobytes()
+    import struct
+
+    (tmp_path / "0001" / "0001_2m_0P_0V_0H.jpg").write_bytes(bmp[:18] + struct.pack("<ii", 2**31 - 1, 2**31 - 1)
+                                                            + bmp[26:])
+    with pytest.raises(DataError, match=r"0001_2m_0P_0V_0H.jpg: not a decodable image"):
+        read_columbiagaze(tmp_path)

@@ -96,3 +96,28 @@ def test_rotated_world_frame_and_extrinsics_check(tmp_path, caplog):
     assert f.meta["head_x_to_left_eye"] == 0.0 and "check data.head_axes" in caplog.text
     with pytest.raises(ConfigError, match="data.extrinsics"):
         read_eyediap(tmp_path, extrinsics="guess")
+
+
+# ---- regressions found by the fuzz suite (tests/fuzz/test_fuzz_eyediap.py)
+
+def test_fuzz_regression_target_on_the_eye_is_a_skipped_frame(tmp_path):
+    """A target at the eyeball centre (or at 1e300 m: inf in mm) made vector_to_pitchyaw raise ValueError."""
+    d = write_eyediap_session(tmp_path, frames=3)
+    et = (d / "eye_tracking.txt").read_text().splitlines()
+    left = et[2].split(";")[-6:-3]  # frame 1's left eyeball centre (world frame, metres)
+    sc = (d / "screen_coordinates.txt").read_text().splitlines()
+    sc[2] = ";".join(["1", "0", "0", *left])
+    sc[3] = ";".join(["2", "0", "0", "1e300", "0", "1"])
+    (d / "screen_coordinates.txt").write_text("\n".join(sc) + "\n")
+    with pytest.raises(DataError, match=r"screen_coordinates.txt \(row 1\): frame 1: the target is not a finite point"):
+        read_eyediap(tmp_path, frame_step=1)
+    s = read_eyediap(tmp_path, frame_step=1, on_error="skip")
+    assert len(s) == 2 and s.meta["num_skipped"] == 4  # frames 1 and 2, both eyes
+
+
+def test_fuzz_regression_utf16_calibration(tmp_path):
+    d = write_eyediap_session(tmp_path, frames=2)
+    p = d / "rgb_vga_calibration.txt"
+    p.write_bytes(p.read_text().encode("utf-16"))
+    with pytest.raises(DataError, match=r"rgb_vga_calibration.txt \(row 1\): UTF-16"):
+        read_calibration(p)

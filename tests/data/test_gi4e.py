@@ -38,3 +38,20 @@ def test_bad_label_line_and_missing_image(tmp_path):
         read_gi4e(tmp_path)
     s = read_gi4e(tmp_path, on_error="skip")
     assert len(s) == 2 and s.meta["num_skipped"] == 2
+
+
+# ---- regressions found by the fuzz suite (tests/fuzz/test_fuzz_gi4e.py)
+
+@pytest.mark.parametrize("pts,match", [
+    ("280 299.5 305 299.5 1e9 299.5 520 299.5 495 299.5 480 299.5", "outside the 800x600 image"),  # cv2.error
+    ("280 299.5 305 299.5 280 299.5 520 299.5 495 299.5 480 299.5", "corners of an eye coincide"),  # ValueError
+])
+def test_fuzz_regression_points_outside_the_image_or_coinciding(tmp_path, pts, match):
+    """A coordinate of 1e9 asked copyMakeBorder for a 1e9-pixel border (cv2.error); equal corners raised
+    a raw ValueError in the crop."""
+    write_gi4e(tmp_path, names=("001_01.png",))
+    (tmp_path / "labels" / "image_labels.txt").write_text(f"001_01.png {pts}\n")
+    with pytest.raises(DataError, match=r"image_labels.txt: 001_01.png: .*" + match):
+        read_gi4e(tmp_path)
+    with pytest.raises(DataError, match=r"no gi4e samples.*\(2 skipped: .*image_labels.txt: 001_01.png"):
+        read_gi4e(tmp_path, on_error="skip")

@@ -78,3 +78,20 @@ def test_unreadable_image_names_the_file(tmp_path, ue_root):
     first.write_bytes(first.read_bytes()[:40])  # a truncated JPEG
     with pytest.raises(DataError, match=rf"{first.name}: not a decodable image"):
         read_unityeyes(bad)
+
+
+# ---- regressions found by the fuzz suite (tests/fuzz/test_fuzz_unityeyes.py)
+
+@pytest.mark.parametrize("old,new,match", [
+    ("(371.4855, 296.4230, 8.8595)", "(1000000000.0, 296.4230, 8.8595)", "a landmark lies outside the 640x480"),
+    ("(489.8072, 291.6013, 10.0333)", "(371.4855, 296.4230, 8.8595)", "the eye corners .* coincide"),
+])
+def test_fuzz_regression_landmarks_outside_the_image(ue_root, old, new, match):
+    """A landmark at x = 1e9 asked the crop for a 1e9-pixel border; equal corners raised ValueError."""
+    js = ue_root / "imgs" / "1.json"
+    js.chmod(0o644)
+    js.write_text(js.read_text().replace(old, new, 1))
+    with pytest.raises(DataError, match=r"1\.json: " + match):
+        read_unityeyes(ue_root)
+    with pytest.raises(DataError, match=r"no unityeyes samples.*1 skipped"):
+        read_unityeyes(ue_root, on_error="skip")

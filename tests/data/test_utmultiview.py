@@ -103,3 +103,39 @@ def test_zip_bomb_entry_is_refused_before_it_is_inflated(tmp_path, monkeypatch):
         monkeypatch.setattr(zf.getinfo("00000001.bmp"), "file_size", 10)
         with pytest.raises(DataError, match=r"00000001\.bmp: damaged entry \(BadZipFile: Bad CRC-32"):
             common.read_zip_entry(zf, "00000001.bmp", z, max_bytes=1000)
+
+
+# ---- regressions found by the fuzz suite (tests/fuzz/test_fuzz_utmultiview.py)
+
+@pytest.mark.parametrize("col,value,match", [
+    (0, "1e300", "zero or out-of-range gaze vector"),  # its norm overflowed: raw ValueError in the conversion
+    (4, "1e300", "head rotation vector longer than 2 pi"),  # gave a NaN head pose
+])
+def test_fuzz_regression_out_of_range_labels(tmp_path, col, value, match):
+    write_utmultiview(tmp_path, people=("s00",), groups=1, rows=2)
+    p = tmp_path / "s00" / "test" / "000_left.csv"
+    lines = p.read_text().splitlines()
+    cells = lines[1].split(",")
+    cells[col] = value
+    lines[1] = ",".join(cells)
+    p.write_text("\n".join(lines) + "\n")
+    with pytest.raises(DataError, match=r"000_left.csv \(row 2\): " + match):
+        read_utmultiview(tmp_path, eyes=("left",))
+    s = read_utmultiview(tmp_path, eyes=("left",), on_error="skip")
+    assert len(s) == 1 and s.meta["num_skipped"] == 1 and np.isfinite(s.head).all()
+
+
+def test_fuzz_regression_entry_with_a_huge_image_header(tmp_path):
+    """A BMP entry announcing 2^31-1 x 2^31-1 pixels made cv2.imdecode raise cv2.error (raw)."""
+    import struct
+    import zipfile
+
+    import cv2
+
+    write_utmultiview(tmp_path, people=("s00",), groups=1, rows=1)
+    ok, bmp = cv2.imencode(".bmp", eye_image(0))
+    bmp = bmp.tobytes()
+    with zipfile.ZipFile(tmp_path / "s00" / "test" / "000_left.zip", "w") as zf:
+        zf.writestr("00000000.bmp", bmp[:18] + struct.pack("<ii", 2**31 - 1, 2**31 - 1) + bmp[26:])
+    with pytest.raises(DataError, match=r"000_left.zip:00000000.bmp \(row 1\): eye image is undecodable"):
+        read_utmultiview(tmp_path, eyes=("left",))

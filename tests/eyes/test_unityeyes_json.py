@@ -109,3 +109,28 @@ def test_malformed_numbers_fail_fast_without_backtracking(tmp_path):
     with pytest.raises(DataError, match=r"1\.json: interior_margin_2d.*expected a string '\(x, y, \.\.\.\)'"):
         read_unityeyes_json(path)
     assert time.perf_counter() - t0 < 0.5
+
+
+# ---- regressions found by the fuzz suite (tests/fuzz/test_fuzz_unityeyes.py)
+
+@pytest.mark.parametrize("text,match", [
+    ("[" * 100_000 + "]" * 100_000, "nested too deeply"),  # was a raw RecursionError
+    ('{"head_pose": ' + "9" * 5000 + "}", "Exceeds the limit"),  # was a raw ValueError (int digits)
+    ('{"eye_details": {"look_vec": "(1e999, 0, 0, 0)"}}', r"look_vec: a number out of range"),  # was inf
+    ('{"eye_details": {"look_vec": "(0, 0, 0, 0)"}}', r"look_vec: a zero vector"),  # was gaze NaN
+    ('{"ground_truth": {"gaze_vec": "(0.0000, 0.0000, 0.0000, 0.0000)"}}', r"gaze_vec: a zero vector"),
+    ('{"eye_details": {"pupil_size": "NaN"}}', r"pupil_size: expected a finite number"),
+    ('{"iris_2d": ["(1, 2, 3)"]}', r"iris_2d: expected 32 points, got 1"),  # made landmarks17 (2, 2)
+])
+def test_fuzz_regression_bad_values(tmp_path, text, match):
+    p = tmp_path / "1.json"
+    p.write_text(text)
+    with pytest.raises(DataError, match=r"1\.json: .*" + match):
+        read_unityeyes_json(p)
+
+
+def test_fuzz_regression_latin1_json(tmp_path):
+    p = tmp_path / "1.json"
+    p.write_bytes(b'{"eye_details": {"iris_texture": "\xe9"}}')
+    with pytest.raises(DataError, match=r"1\.json \(row 1\): not UTF-8 text: byte 34 is 0xe9"):
+        read_unityeyes_json(p)

@@ -149,3 +149,54 @@ def test_huge_header_is_refused_before_any_allocation(tmp_path, monkeypatch):
     assert calls == []  # the run table was checked first
     with pytest.raises(DataError, match=r"header size 4000x1000 \(byte 0\) differs from the calibration's 640x480"):
         read_biwi_depth(p, expected_hw=(480, 640))
+
+
+# ---- regressions found by the fuzz suite (tests/fuzz/test_fuzz_biwi.py)
+
+def _copy_seq(seq_dir, tmp_path):
+    bad = tmp_path / "01"
+    shutil.copytree(seq_dir, bad)
+    for p in bad.iterdir():
+        p.chmod(0o644)
+    return bad
+
+
+def test_fuzz_regression_latin1_calibration_is_a_data_error_with_byte_and_row(seq_dir, tmp_path):
+    """Was a raw UnicodeDecodeError from Path.read_text."""
+    bad = _copy_seq(seq_dir, tmp_path)
+    data = (seq_dir / "rgb.cal").read_bytes()
+    (bad / "rgb.cal").write_bytes(data.replace(b"0 0 1", b"0 0 1\xe9", 1))
+    with pytest.raises(DataError, match=r"rgb.cal \(row 3\): not UTF-8 text: byte \d+ is 0xe9"):
+        read_calibration(bad / "rgb.cal")
+    (bad / "frame_00003_pose.txt").write_bytes((seq_dir / "frame_00003_pose.txt").read_text().encode("utf-16"))
+    with pytest.raises(DataError, match=r"frame_00003_pose.txt \(row 1\): UTF-16"):
+        read_biwi_pose(bad / "frame_00003_pose.txt")
+
+
+def test_fuzz_regression_a_shear_with_det_1_is_not_a_rotation(seq_dir, tmp_path):
+    """det(R) = 1 passed a shear [[1, 99999, 0], [0, 1, 0], [0, 0, 1]] as a rotation."""
+    bad = _copy_seq(seq_dir, tmp_path)
+    lines = (seq_dir / "frame_00003_pose.txt").read_text().splitlines()
+    lines[:3] = ["1 99999 0", "0 1 0", "0 0 1"]
+    (bad / "frame_00003_pose.txt").write_text("\n".join(lines) + "\n")
+    with pytest.raises(DataError, match=r"pose.txt \(row 1\): R is not a rotation \(orthonormal"):
+        read_biwi_pose(bad / "frame_00003_pose.txt")
+    cal = (seq_dir / "depth.cal").read_text().replace("1 0 0 \n0 1 0", "1 99999 0 \n0 1 0")
+    (bad / "depth.cal").write_text(cal)
+    with pytest.raises(DataError, match=r"depth.cal \(row 7\): R is not a rotation"):
+        read_calibration(bad / "depth.cal")
+
+
+def test_fuzz_regression_rgb_header_past_opencv_limit_is_a_lost_frame(seq_dir, tmp_path):
+    """A PNG whose IHDR announces 65535x65535 made cv2.imread raise cv2.error (not return None)."""
+    import struct
+    import zlib
+
+    bad = _copy_seq(seq_dir, tmp_path)
+    png = (seq_dir / "frame_00003_rgb.png").read_bytes()
+    ihdr = struct.pack(">II", 65535, 65535) + png[24:29]
+    png = png[:8] + struct.pack(">I", 13) + b"IHDR" + ihdr + struct.pack(">I", zlib.crc32(b"IHDR" + ihdr)) + png[33:]
+    (bad / "frame_00003_rgb.png").write_bytes(png)
+    with pytest.raises(DataError, match=r"frame_00003_rgb.png: not a readable image"):
+        read_biwi_frame(bad, 3)
+    assert read_biwi_sequence(bad).frames[0].source.startswith("bad_frame:")

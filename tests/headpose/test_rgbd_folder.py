@@ -100,3 +100,49 @@ def test_folder_level_errors(tmp_path):
     np.save(d2 / "landmarks_2d.npy", np.zeros((1, 5, 2)))
     with pytest.raises(DataError, match="landmarks"):
         read_rgbd_folder(d2)
+
+
+# ---- regressions found by the fuzz suite (tests/fuzz/test_fuzz_rgbd_folder.py)
+
+@pytest.mark.parametrize("intr,match", [
+    ("fx: " + "9" * 5000 + "\n", "not valid YAML"),  # was a raw ValueError (int max str digits)
+    (INTR.replace("width: 64", "width: +.5"), "whole pixels"),  # was read as width 0
+    (INTR.replace("width: 64", "width: 1e12"), "at most"),  # a lost frame then allocated 1e12 x 48 x 3
+    (INTR + "depth_registered: false\ndepth_intrinsics: {fx: 1, fy: 1, cx: 1, cy: 1, width: 64, height: 48}\n"
+     "depth_to_rgb: {R: [[1, 5, 0], [0, 1, 0], [0, 0, 1]], t: [0, 0, 0]}\n", "must be a finite rotation"),  # shear
+    ("fx: \xe9\n".encode("latin-1"), r"row 1\): not UTF-8 text: byte 4"),  # was UnicodeDecodeError
+])
+def test_fuzz_regression_bad_intrinsics(tmp_path, intr, match):
+    d = _make(tmp_path, 1)
+    p = d / "intrinsics.yaml"
+    p.write_bytes(intr if isinstance(intr, bytes) else intr.encode())
+    with pytest.raises(DataError, match=match):
+        read_rgbd_folder(d)
+
+
+def test_fuzz_regression_segments_and_landmarks_bytes(tmp_path):
+    d = _make(tmp_path, 2)
+    (d / "segments.csv").write_bytes("start_frame,end_frame,label\n0,1,occlusion\n".encode("utf-16"))
+    with pytest.raises(DataError, match=r"segments.csv \(row 1\): UTF-16"):  # was UnicodeDecodeError
+        read_rgbd_folder(d)
+    (d / "segments.csv").unlink()
+    np.save(d / "landmarks_2d.npy", np.zeros((2, 68, 2)))
+    good = (d / "landmarks_2d.npy").read_bytes()
+    for data in (b"", good.replace(b"}", b"(", 1)):  # EOFError; tokenize.TokenError from a broken header
+        (d / "landmarks_2d.npy").write_bytes(data)
+        with pytest.raises(DataError, match="landmarks_2d.npy: not a readable .npy"):
+            read_rgbd_folder(d)
+
+
+def test_fuzz_regression_frame_header_past_opencv_limit_is_lost(tmp_path):
+    """A BMP announcing 2^31-1 x 2^31-1 pixels made cv2.imread raise cv2.error inside the frame loader."""
+    import struct
+
+    d = _make(tmp_path, 1)
+    ok, bmp = cv2.imencode(".bmp", np.zeros((48, 64, 3), np.uint8))
+    bmp = bmp.tobytes()
+    (d / "rgb" / "0000.png").write_bytes(bmp[:18] + struct.pack("<ii", 2**31 - 1, 2**31 - 1) + bmp[26:])
+    f = read_rgbd_folder(d).frames[0]
+    assert f.source.startswith("bad_frame:") and "0000.png" in f.source and f.rgb.shape == (48, 64, 3)
+    with pytest.raises(DataError, match="0000.png"):
+        read_rgbd_folder(d, on_error="raise").frames[0]

@@ -53,6 +53,7 @@ LAYOUT = """\
 
 EXTRINSICS = ("camera_to_world", "world_to_camera")
 REPROJECTION_WARN_PX = 10.0
+MAX_DISTANCE_MM = 100_000.0  # eyes and targets are within a few metres of the camera
 SESSION_RE = re.compile(r"^(\d+)_([AB])_(CS|DS|FT)_([SM])$")
 SESSION_KIND_RE = re.compile(r"^([SM])P-(CS|DS|FT)$")
 
@@ -226,6 +227,13 @@ def _read_session(folder: Path, eyes, frame_step, mirror_right, focal_norm, dist
             continue  # its row in another table was bad: already counted as skipped
         if not np.any(e[-6:]) or not np.any(t[-3:]) or not np.any(h[:12]):
             unlabelled += 1
+            continue
+        eyes_cam, target_cam = (to_cam(e[-6:-3]), to_cam(e[-3:])), to_cam(t[-3:])
+        if not all(np.all(np.abs(x) < MAX_DISTANCE_MM) for x in (target_cam, *eyes_cam)) or not all(
+                np.linalg.norm(target_cam - x) > 1e-6 for x in eyes_cam):
+            col.fail(DataError(files["target"], f"frame {frame}: the target is not a finite point apart from the "
+                                                f"eyes (eye_tracking.txt), within {MAX_DISTANCE_MM / 1000:.0f} m",
+                               frame), count=len(eyes))
             continue
         wanted[frame] = (e[-6:], t[-3:], h[:12])
         x_head = R_cw @ h[:9].reshape(3, 3) @ axes[:, 0]

@@ -148,10 +148,12 @@ def _check_matrix(buf: bytes, start: int, end: int, endian: str, path: Path, whe
     if len(subs) >= 2 and subs[1][0] == 5:  # array flags, then int32 dims
         (flags,) = struct.unpack(endian + "I", buf[subs[0][1]:subs[0][1] + 4]) if subs[0][2] >= 4 else (0,)
         k, off, n, at = subs[1]
-        dims = np.frombuffer(buf, dtype=endian + "i4", count=n // 4, offset=off)
-        count = int(np.prod(dims.astype(object))) if len(dims) else 0
-        if (dims < 0).any() or ((flags & 0xFF) != 5 and count > end - start):  # 5 = sparse: no dense array
-            raise DataError(path, f"{where}array at byte {at} declares dimensions {dims.tolist()}, more elements "
+        dims = struct.unpack(f"{endian}{n // 4}i", buf[off:off + 4 * (n // 4)])
+        count = 1
+        for v in dims:
+            count *= v
+        if min(dims, default=0) < 0 or ((flags & 0xFF) != 5 and count > end - start):  # 5 = sparse: no dense array
+            raise DataError(path, f"{where}array at byte {at} declares dimensions {list(dims)}, more elements "
                                   f"than its {end - start} bytes can hold")
 
 
@@ -193,9 +195,12 @@ def load_day(path: Path) -> dict:
             raise DataError(path, f"data.{eye}.image is {img.dtype}, expected uint8")
         if gaze.shape != (len(img), 3) or pose.shape != (len(img), 3):
             raise DataError(path, f"data.{eye}: gaze {gaze.shape} and pose {pose.shape} must be ({len(img)}, 3)")
-        bad = ~np.isfinite(gaze).all(1) | ~np.isfinite(pose).all(1) | (np.linalg.norm(gaze, axis=1) < 1e-9)
+        with np.errstate(over="ignore"):
+            gn, pn = np.linalg.norm(gaze, axis=1), np.linalg.norm(pose, axis=1)
+        bad = ~np.isfinite(gaze).all(1) | ~np.isfinite(pose).all(1) | ~((gn > 1e-9) & (gn < 1e100)) | ~(pn <= 2 * np.pi)
         if bad.any():
-            raise DataError(path, f"data.{eye}: non-finite or zero gaze/pose", int(np.argmax(bad)) + 1)
+            raise DataError(path, f"data.{eye}: non-finite, zero or out-of-range gaze/pose (a rotation vector "
+                                  "is at most 2 pi long)", int(np.argmax(bad)) + 1)
         if n is not None and len(img) != n:
             raise DataError(path, f"left has {n} samples, right has {len(img)}")
         n = len(img)

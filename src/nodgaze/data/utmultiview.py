@@ -50,8 +50,10 @@ def read_label_csv(path: Path, on_bad_row=None) -> np.ndarray:
             continue
         try:
             vals = parse_floats(line, ",", path, row, minimum=9)
-            if np.linalg.norm(vals[:3]) < 1e-9:
-                raise DataError(path, "zero gaze vector", row)
+            if not 1e-9 < np.linalg.norm(vals[:3]) < 1e100:  # a huge one overflows the angle conversion
+                raise DataError(path, "zero or out-of-range gaze vector", row)
+            if not np.linalg.norm(vals[3:6]) <= 2 * np.pi:
+                raise DataError(path, "head rotation vector longer than 2 pi", row)
         except DataError as e:
             if on_bad_row is None:
                 raise
