@@ -85,3 +85,10 @@ def test_fuzz_regression_angles_out_of_range_and_undecodable_image(tmp_path, sha
                                                             + bmp[26:])
     with pytest.raises(DataError, match=r"0001_2m_0P_0V_0H.jpg: not a decodable image"):
         read_columbiagaze(tmp_path)
+
+
+def test_fuzz_regression_file_name_with_a_5000_digit_number():
+    """parse_name raised a raw ValueError (int() refuses more than 4300 digits); Unicode digits matched."""
+    assert parse_name("0001_2m_" + "9" * 5000 + "P_0V_0H.jpg") is None
+    assert parse_name("0001_2m_\u0661\u0665P_0V_0H.jpg") is None
+    assert parse_name("0001_2m_999P_0V_0H.jpg") == ("0001", 2, 999, 0, 0)  # refused by the reader (range)

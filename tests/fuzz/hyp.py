@@ -41,7 +41,7 @@ def seed_test(name: str):
     def test():
         for i, files in enumerate(target.seed_files):
             out = targets.run_case(target, targets.Case(name, i, dict(files), []))
-            assert out.label == "valid", (name, i, out)
+            assert set(out.label.split("|")) == {"valid"}, (name, i, out)
 
     test.__name__ = f"test_seeds_of_{name}_are_valid"
     return test

@@ -252,23 +252,33 @@ def check_samples(s, folder: Path, max_n: int, gaze_nan_ok: bool = False, head_n
 
 
 def _skip_then_raise(fn: Callable[[str], Any]):
-    """Read with on_error="skip" (must return samples or raise DataError), then with "raise"."""
-    try:
-        skipped = fn("skip")
-    except DataError as e:
-        skipped = e
-    return skipped, fn("raise")
+    """Read with on_error="skip" and with "raise"; each returns samples or raises DataError."""
+    out = []
+    for mode in ("skip", "raise"):
+        try:
+            out.append(fn(mode))
+        except DataError as e:
+            out.append(e)
+    return tuple(out)
+
+
+def _error_label(e: DataError, folder: Path) -> str:
+    if str(folder) not in str(e):
+        raise AssertionError(f"DataError does not name the input: {e}")
+    return "error_located" if e.row is not None or " byte " in str(e) else "error"
 
 
 def _check_skip_raise(check_one):
+    """Outcome ``"<raise-mode outcome>|<skip-mode outcome>"``, e.g. ``error_located|skip``."""
     def check(res, folder):
         skipped, raised = res
-        if not isinstance(skipped, DataError):
-            check_one(skipped, folder)
-        elif str(folder) not in str(skipped):
-            raise AssertionError(f"skip-mode DataError does not name the input: {skipped}")
-        label = check_one(raised, folder)
-        return label
+        s = "error" if isinstance(skipped, DataError) else check_one(skipped, folder)
+        if isinstance(skipped, DataError):
+            _error_label(skipped, folder)
+        r = _error_label(raised, folder) if isinstance(raised, DataError) else check_one(raised, folder)
+        if s == "error" and r == "valid":
+            raise AssertionError("skip mode failed where raise mode read everything")
+        return f"{r}|{s}"
     return check
 
 
@@ -815,7 +825,7 @@ def _targets() -> dict[str, Target]:
                _biwi_seeds, {"frame_00003_depth.bin": "binary", "depth.cal": "text", "rgb.cal": "text",
                              "frame_00003_pose.txt": "text", "frame_00003_rgb.png": "image"},
                _read_biwi_frame, _check_biwi_frame, optional=("frame_00003_pose.txt", "frame_00003_depth.bin"),
-               examples=120, boundaries={"frame_00003_depth.bin": biwi_run_boundaries}),
+               examples=200, boundaries={"frame_00003_depth.bin": biwi_run_boundaries}),
         Target("rgbd_intrinsics", "headpose.io.rgbd_folder.read_intrinsics (intrinsics.yaml)",
                lambda: [{"intrinsics.yaml": s["intrinsics.yaml"]} for s in _rgbd_seeds()],
                {"intrinsics.yaml": "text"}, _read_intrinsics, _check_intrinsics, examples=250),
@@ -825,13 +835,13 @@ def _targets() -> dict[str, Target]:
         Target("rgbd_folder", "headpose.io.rgbd_folder.read_rgbd_folder + every frame",
                _rgbd_seeds, rgbd_kinds, _read_rgbd, _check_rgbd,
                optional=("seq.pose.csv", "segments.csv", "landmarks_2d.npy", "depth/0001.png", "rgb/0000.png"),
-               examples=150),
+               examples=250),
         Target("mpiigaze_mat", "data.mpiigaze.load_day (dayYY.mat)",
                lambda: [{MPII_MAT: s[MPII_MAT]} for s in _mpii_seeds()], {MPII_MAT: "mat"},
                _read_mat, _check_mat, examples=250),
         Target("mpiigaze", "data.mpiigaze.read_mpiigaze (day .mat + evaluation list), skip and raise",
                _mpii_seeds, {MPII_MAT: "mat", MPII_LIST: "text"}, _read_mpii, mp_check,
-               optional=(MPII_LIST,), examples=150),
+               optional=(MPII_LIST,), examples=200),
         Target("utmultiview", "data.utmultiview.read_utmultiview (csv + zip), skip and raise",
                _ut_seeds, {UT_CSV: "text", UT_ZIP: "zip"}, _read_ut, ut_check, optional=(UT_ZIP,), examples=250),
         Target("eyediap_calibration", "data.eyediap.read_calibration (rgb_vga_calibration.txt)",
@@ -844,22 +854,22 @@ def _targets() -> dict[str, Target]:
                _eyediap_seeds, {EYEDIAP + n: "text" for n in ("rgb_vga_calibration.txt", "head_pose.txt",
                                                               "eye_tracking.txt", "screen_coordinates.txt")}
                | {EYEDIAP + "rgb_vga.mov": "binary"}, _read_eyediap, ed_check,
-               optional=(EYEDIAP + "screen_coordinates.txt",), examples=80),
+               optional=(EYEDIAP + "screen_coordinates.txt",), examples=150),
         Target("gi4e_labels", "data.gi4e.read_gi4e_labels (labels/*.txt)",
                lambda: [{GI4E_LABELS: s[GI4E_LABELS]} for s in _gi4e_seeds()], {GI4E_LABELS: "text"},
                _read_gi4e_labels, _check_gi4e_labels, examples=200),
         Target("gi4e", "data.gi4e.read_gi4e (labels + images), skip and raise",
                _gi4e_seeds, {GI4E_LABELS: "text", GI4E_IMAGE: "image"}, _read_gi4e, gi_check,
-               optional=(GI4E_IMAGE,), examples=120),
+               optional=(GI4E_IMAGE,), examples=200),
         Target("columbiagaze", "data.columbiagaze.read_columbiagaze (image mutations; dlib is slow)",
                _columbia_seeds, {COLUMBIA_IMAGE: "image"}, _read_columbia,
-               lambda s, f: check_samples(s, f, 2), examples=6),
+               lambda s, f: check_samples(s, f, 2), examples=15),
         Target("unityeyes_json", "eyes.unityeyes_json.read_unityeyes_json (N.json)",
                lambda: [{"imgs/1.json": s["imgs/1.json"]} for s in _unity_seeds()], {"imgs/1.json": "json"},
                _read_unity_json, _check_unity_json, examples=300),
         Target("unityeyes", "data.unityeyes.read_unityeyes (N.json + N.jpg), skip and raise",
                _unity_seeds, {"imgs/1.json": "json", "imgs/1.jpg": "image"}, _read_unity, ue_check,
-               optional=("imgs/1.jpg",), examples=120),
+               optional=("imgs/1.jpg",), examples=250),
         Target("pose_csv", "core.pose_csv.read_pose_csv (*.pose.csv)",
                lambda: [{"a.pose.csv": s["a.pose.csv"]} for s in _pose_seeds()], {"a.pose.csv": "text"},
                _read_pose_csv, _check_pose_csv, located=_row_located, examples=300),

@@ -41,7 +41,8 @@ LAYOUT = """\
 <root>/0001/0001_2m_-15P_10V_-5H.jpg ... <root>/0056/0056_2m_30P_-10V_15H.jpg
 (SSSS_2m_{P}P_{V}V_{H}H.jpg: head pose P, vertical gaze V, horizontal gaze H, degrees)"""
 
-NAME_RE = re.compile(r"^(\d{4})_(\d+)m_(-?\d+)P_(-?\d+)V_(-?\d+)H$")
+# ASCII digits, at most 3 per number (int() refuses 5000-digit strings; angles are checked in the reader)
+NAME_RE = re.compile(r"^(\d{4})_(\d{1,3})m_(-?\d{1,3})P_(-?\d{1,3})V_(-?\d{1,3})H$", re.ASCII)
 # dlib 68-point indices: 36-41 the right eye of the person (image left), 42-47 the left eye
 DLIB_EYE = {"right": (slice(36, 42), (0, 3)), "left": (slice(42, 48), (3, 0))}
 DETECT_MAX_SIDE = 1600  # full 5184x3456 frames are searched at this size, landmarks fitted at full size
