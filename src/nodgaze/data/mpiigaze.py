@@ -129,6 +129,8 @@ def _check_element(buf: bytes, pos: int, endian: str, path: Path, where: str) ->
 
 
 def _check_matrix(buf: bytes, start: int, end: int, endian: str, path: Path, where: str, depth: int) -> None:
+    if depth > 32:
+        raise DataError(path, f"{where}arrays nested more than 32 deep at byte {start}")
     pos, subs = start, []
     while pos + 8 <= end:
         kind, n = struct.unpack(endian + "II", buf[pos:pos + 8])
@@ -143,8 +145,6 @@ def _check_matrix(buf: bytes, start: int, end: int, endian: str, path: Path, whe
         if kind == 14:
             _check_matrix(buf, pos + 8, pos + 8 + n, endian, path, where, depth + 1)
         pos += 8 + n + (-n % 8)
-    if depth > 32:
-        raise DataError(path, f"{where}arrays nested more than 32 deep at byte {start}")
     if len(subs) >= 2 and subs[1][0] == 5:  # array flags, then int32 dims
         (flags,) = struct.unpack(endian + "I", buf[subs[0][1]:subs[0][1] + 4]) if subs[0][2] >= 4 else (0,)
         k, off, n, at = subs[1]
