@@ -128,7 +128,8 @@ def test_fuzz_regression_segments_and_landmarks_bytes(tmp_path):
     (d / "segments.csv").unlink()
     np.save(d / "landmarks_2d.npy", np.zeros((2, 68, 2)))
     good = (d / "landmarks_2d.npy").read_bytes()
-    for data in (b"", good.replace(b"}", b"(", 1)):  # EOFError; tokenize.TokenError from a broken header
+    # EOFError; tokenize.TokenError from a broken header; OverflowError from mmap for a negative shape
+    for data in (b"", good.replace(b"}", b"(", 1), good.replace(b"(2, 68, 2), }" + b" " * 10, b"(-2147483648, 68, 2), }", 1)):
         (d / "landmarks_2d.npy").write_bytes(data)
         with pytest.raises(DataError, match="landmarks_2d.npy: not a readable .npy"):
             read_rgbd_folder(d)

@@ -251,7 +251,7 @@ def read_rgbd_folder(seq_dir: str | Path, on_error: str = "lost", max_frames: in
     if lp.is_file():
         try:
             landmarks = np.load(lp, mmap_mode="r", allow_pickle=False)
-        except (OSError, ValueError, EOFError, SyntaxError, TypeError, tokenize.TokenError) as e:  # a bad header
+        except (OSError, ValueError, EOFError, OverflowError, SyntaxError, TypeError, tokenize.TokenError) as e:
             raise DataError(lp, f"not a readable .npy ({str(e)[:200] or type(e).__name__})") from None
         if landmarks.ndim != 3 or landmarks.shape[1:] != (68, 2) or len(landmarks) < n:
             raise DataError(lp, f"expected ({n}, 68, 2) landmarks, got {landmarks.shape}")
