@@ -28,10 +28,11 @@ WORDS = {"valid": "valid data", "error": "DataError(file)", "error_located": "Da
          "skip": "skipped+counted", "lost": "frame lost", "FAIL": "**FAIL**"}
 
 
-def _words(label: str) -> str:
+def _words(label: str, target: str) -> str:
     if "|" in label:
         r, s = label.split("|")
-        return f"{WORDS[r]}; skip mode: {WORDS[s]}"
+        mode = "sequence" if target == "biwi_frame" else "skip mode"
+        return f"{WORDS[r]}; {mode}: {WORDS[s]}"
     return WORDS.get(label, label)
 
 
@@ -39,11 +40,15 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", type=int, default=10)
     ap.add_argument("--targets", nargs="*", default=None)
+    ap.add_argument("--format-only", action="store_true", help="rewrite outcomes.md from outcomes.json")
     args = ap.parse_args(argv)
     logging.disable(logging.WARNING)
+    out = ROOT / "outputs" / "fuzz"
     table: dict = {}
+    if (args.targets or args.format_only) and (out / "outcomes.json").is_file():  # remeasure some targets, keep the others
+        table = json.loads((out / "outcomes.json").read_text())
     for name, t in targets.TARGETS.items():
-        if args.targets and name not in args.targets:
+        if args.format_only or (args.targets and name not in args.targets):
             continue
         for fname, kind in sorted(t.kinds.items()):
             ops = mutators.OPS[kind] + ((mutators.delete,) if fname in t.optional else ())
@@ -61,17 +66,19 @@ def main(argv=None) -> int:
                         counts["FAIL"] += 1
                         print(str(e).splitlines()[0], flush=True)
                 table.setdefault(name, {}).setdefault(fname, {})[op.__name__] = dict(counts)
+        table[name] = {f: table[name][f] for f in sorted(table[name])}
         print(f"{name}: done", flush=True)
-    out = ROOT / "outputs" / "fuzz"
     out.mkdir(parents=True, exist_ok=True)
+    table = {n: table[n] for n in targets.TARGETS if n in table}
     (out / "outcomes.json").write_text(json.dumps(table, indent=1) + "\n")
-    lines = ["| reader (target) | file | mutation class | result (of %d inputs each) |" % args.cases,
-             "|---|---|---|---|"]
+    lines = ["| target | reader |", "|---|---|"]
+    lines += [f"| {n} | `{targets.TARGETS[n].reader}` |" for n in table]
+    lines += ["", "| target | file | mutation class | result (of %d inputs each) |" % args.cases, "|---|---|---|---|"]
     for name, files in table.items():
         for fname, ops in files.items():
             for op, counts in ops.items():
-                res = ", ".join(f"{_words(k)} {v}" for k, v in sorted(counts.items(), key=lambda kv: -kv[1]))
-                lines.append(f"| {targets.TARGETS[name].reader} | `{Path(fname).name}` | {op} | {res} |")
+                res = ", ".join(f"{_words(k, name)} {v}" for k, v in sorted(counts.items(), key=lambda kv: -kv[1]))
+                lines.append(f"| {name} | `{fname}` | {op} | {res} |")
     (out / "outcomes.md").write_text("\n".join(lines) + "\n")
     fails = sum(c.get("FAIL", 0) for f in table.values() for o in f.values() for c in o.values())
     print(f"{fails} property failures")

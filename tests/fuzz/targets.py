@@ -396,31 +396,39 @@ def _check_frame_obj(f, shape):
 def _read_biwi_frame(d: Path):
     from nodgaze.headpose.io.biwi import read_biwi_frame, read_biwi_sequence
 
-    try:
-        seq = read_biwi_sequence(d, on_error="lost")
-        seq_out = (seq, seq.frames[0])
-    except DataError as e:
-        seq_out = e
-    return seq_out, read_biwi_frame(d, 3)
+    out = []
+    for fn in (lambda: read_biwi_frame(d, 3), lambda: (lambda s: (s, s.frames[0]))(read_biwi_sequence(d))):
+        try:
+            out.append(fn())
+        except DataError as e:
+            out.append(e)
+    return tuple(out)
 
 
 def _check_biwi_frame(res, folder):
-    seq_out, (frame, gt_R, gt_t) = res
-    _check_frame_obj(frame, frame.depth.shape)
-    assert frame.depth.shape == frame.rgb.shape[:2]
-    assert np.isnan(gt_R).all() or np.isfinite(gt_R).all()
-    label = "valid"
+    """Outcome ``"<read_biwi_frame outcome>|<sequence (on_error='lost') outcome>"``."""
+    frame_out, seq_out = res
+    if isinstance(frame_out, DataError):
+        r = _error_label(frame_out, folder)
+    else:
+        frame, gt_R, gt_t = frame_out
+        _check_frame_obj(frame, frame.depth.shape)
+        assert frame.depth.shape == frame.rgb.shape[:2]
+        assert np.isnan(gt_R).all() or np.isfinite(gt_R).all()
+        r = "valid"
     if isinstance(seq_out, DataError):
-        assert str(folder) in str(seq_out), f"sequence error does not name the input: {seq_out}"
+        s = _error_label(seq_out, folder)
     else:
         seq, f = seq_out
         assert seq.gt_R.shape == (1, 3, 3)
+        s = "valid"
         if f.source.startswith("bad_frame:"):
-            assert str(folder) in f.source
-            assert not f.depth.any()
-            label = "lost"
+            assert str(folder) in f.source and not f.depth.any()
+            s = "lost"
         _check_frame_obj(f, f.depth.shape)
-    return label
+    if r == "valid":
+        assert s == "valid", "the sequence lost a frame that read_biwi_frame reads"
+    return f"{r}|{s}"
 
 
 # ---------------------------------------------------------------- RGB-D folder
