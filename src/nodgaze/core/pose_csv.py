@@ -38,7 +38,7 @@ from typing import Iterable, NamedTuple, Sequence
 
 import numpy as np
 
-from nodgaze.core.errors import DataError
+from nodgaze.core.errors import DataError, read_text
 from nodgaze.geometry import is_rotation_matrix, orthonormalize
 
 __all__ = [
@@ -117,10 +117,7 @@ class Gesture(NamedTuple):
 
 
 def _read_text(path: Path) -> str:
-    try:
-        return path.read_text()
-    except (OSError, UnicodeDecodeError) as e:
-        raise DataError(path, f"cannot read ({e})") from e
+    return read_text(path)
 
 
 def _header(path: Path, text: str, required: Sequence[str]) -> tuple[list[str], dict[str, int]]:
@@ -189,6 +186,7 @@ def read_pose_csv(path: str | Path, gaps: str = "fill", rot_atol: float = 1e-3,
 
     frame_f, time_s, tracked_f = a[:, 0], a[:, 1], a[:, 2]
     fail(~np.isfinite(frame_f) | (frame_f != np.round(frame_f)), "frame is not an integer")
+    fail(np.abs(frame_f) > 2.0**53, "frame number out of range (|frame| > 2^53)")
     fail(~np.isfinite(time_s), "time_s is not a finite number")
     fail(~np.isin(tracked_f, (0.0, 1.0)), "tracked must be 0 or 1")
     frame = frame_f.astype(np.int64)

@@ -39,7 +39,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from nodgaze.core.errors import ConfigError, DataError
+from nodgaze.core.errors import ConfigError, DataError, read_text
 from nodgaze.data.common import EYE_HW, SampleCollector, check_eyes, mirror_eye, parse_floats, require_dir, subset, to_gray
 from nodgaze.data.normalize import normalize_eye
 from nodgaze.geometry import rotation_to_head_pitchyaw, vector_to_pitchyaw
@@ -53,6 +53,7 @@ LAYOUT = """\
 
 EXTRINSICS = ("camera_to_world", "world_to_camera")
 REPROJECTION_WARN_PX = 10.0
+MAX_DISTANCE_MM = 100_000.0  # eyes and targets are within a few metres of the camera
 SESSION_RE = re.compile(r"^(\d+)_([AB])_(CS|DS|FT)_([SM])$")
 SESSION_KIND_RE = re.compile(r"^([SM])P-(CS|DS|FT)$")
 
@@ -73,10 +74,7 @@ def parse_session_kinds(sessions) -> list[tuple[str, str]]:
 
 def read_calibration(path: Path) -> dict:
     """``{"size": (w, h), "K": (3,3), "R": (3,3), "T": (3,)}`` from a ``[section]`` calibration file."""
-    try:
-        lines = [ln.strip() for ln in path.read_text().splitlines()]
-    except (OSError, UnicodeDecodeError) as e:
-        raise DataError(path, f"cannot read calibration ({e})") from None
+    lines = [ln.strip() for ln in read_text(path, "calibration").splitlines()]
     sections: dict[str, list[tuple[int, np.ndarray]]] = {}
     current = None
     for row, line in enumerate(lines, start=1):
@@ -106,10 +104,7 @@ def read_frame_table(path: Path, min_values: int, on_bad_row=None) -> dict[int, 
 
     A bad row raises :class:`DataError` (file and row), or is passed to ``on_bad_row`` and left out.
     """
-    try:
-        lines = path.read_text().splitlines()
-    except (OSError, UnicodeDecodeError) as e:
-        raise DataError(path, f"cannot read ({e})") from None
+    lines = read_text(path).splitlines()
     if not lines:
         raise DataError(path, "empty file (expected a header line and ';'-separated rows)")
     table: dict[int, np.ndarray] = {}
@@ -232,6 +227,13 @@ def _read_session(folder: Path, eyes, frame_step, mirror_right, focal_norm, dist
             continue  # its row in another table was bad: already counted as skipped
         if not np.any(e[-6:]) or not np.any(t[-3:]) or not np.any(h[:12]):
             unlabelled += 1
+            continue
+        eyes_cam, target_cam = (to_cam(e[-6:-3]), to_cam(e[-3:])), to_cam(t[-3:])
+        if not all(np.all(np.abs(x) < MAX_DISTANCE_MM) for x in (target_cam, *eyes_cam)) or not all(
+                np.linalg.norm(target_cam - x) > 1e-6 for x in eyes_cam):
+            col.fail(DataError(files["target"], f"frame {frame}: the target is not a finite point apart from the "
+                                                f"eyes (eye_tracking.txt), within {MAX_DISTANCE_MM / 1000:.0f} m",
+                               frame), count=len(eyes))
             continue
         wanted[frame] = (e[-6:], t[-3:], h[:12])
         x_head = R_cw @ h[:9].reshape(3, 3) @ axes[:, 0]
