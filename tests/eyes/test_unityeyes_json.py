@@ -1,4 +1,4 @@
-"""UnityEyes JSON: exact write/read, the real fixtures, conversions to SPEC §1 (thesis §5.3)."""
+"""UnityEyes JSON: exact write/read, the real fixtures, conversions to the project conventions (thesis §5.3)."""
 
 from __future__ import annotations
 

@@ -6,9 +6,9 @@ Format facts (checked on ``fixtures/unityeyes/1.json`` and ``fixtures/unityeyes2
   with 4 decimals: x right, y counted from the image *bottom* (``y_image = H - y``), z the depth from the
   camera in Unity units (cm; the camera is 10 units from the eyeball centre).
 - ``eye_details.look_vec`` is ``"(x, y, z, 0.0000)"`` in Unity camera coordinates (x right, y up, z forward);
-  SPEC §1 wants y down, so the reader flips y. Scalars are C# float strings (7 significant digits).
+  the project (docs/conventions.md) wants y down, so the reader flips y. Scalars are C# float strings (7 significant digits).
 - ``head_pose`` is the camera's Euler angles ``"(x, y, z)"`` in degrees in [0, 360); the frontal camera is
-  (0, 180, 0). As a SPEC §1 head pose: ``pitch = -wrap(x)``, ``yaw = -wrap(y - 180)`` (wrap to (-180, 180];
+  (0, 180, 0). As a head pose (docs/conventions.md): ``pitch = -wrap(x)``, ``yaw = -wrap(y - 180)`` (wrap to (-180, 180];
   the convention the public UnityEyes readers use: a camera below the eye, x < 0, sees the face turned up).
 - Layout: ``"{ \\n"``, items joined by ``", \\n"``, two spaces more per level, closing bracket at the items'
   indentation, no final newline.
@@ -46,11 +46,11 @@ _COUNTS = {"interior_margin_2d": NUM_MARGIN, "caruncle_2d": NUM_CARUNCLE, "iris_
 
 @dataclass
 class UnityEyesRecord:
-    """One UnityEyes JSON, converted to SPEC §1 (angles radians, 2D in image pixels, y down).
+    """One UnityEyes JSON, converted to the project conventions (docs/conventions.md; angles radians, 2D in image pixels, y down).
 
     interior_margin / caruncle / iris: ``(N, 2)`` image coordinates (None if absent), with their Unity
     depths in ``*_depth`` ``(N,)``. look_vec: ``(3,)`` unit-ish gaze vector in the camera frame, y down;
-    gaze: its pitch/yaw. head_pose_deg: the raw camera Euler angles in [0, 360); head: SPEC head
+    gaze: its pitch/yaw. head_pose_deg: the raw camera Euler angles in [0, 360); head: the project head
     pitch/yaw. lighting: the ``lighting_details`` strings as written. iris_center_raw: the unityeyes2
     ``ground_truth.iris_center`` triple as given (its frame is not documented). extra: other keys, raw.
     """
@@ -77,12 +77,12 @@ class UnityEyesRecord:
 
     @property
     def gaze(self) -> np.ndarray | None:
-        """Gaze pitch/yaw (radians, SPEC §1) of ``look_vec``."""
+        """Gaze pitch/yaw (radians, docs/conventions.md) of ``look_vec``."""
         return None if self.look_vec is None else vector_to_pitchyaw(self.look_vec)
 
     @property
     def head(self) -> np.ndarray | None:
-        """Head pitch/yaw (radians, SPEC §1) of ``head_pose_deg``."""
+        """Head pitch/yaw (radians, docs/conventions.md) of ``head_pose_deg``."""
         return None if self.head_pose_deg is None else unity_head_pose_to_pitchyaw(self.head_pose_deg)
 
     @property
@@ -103,13 +103,13 @@ def _wrap180(deg):
 
 
 def unity_head_pose_to_pitchyaw(head_pose_deg) -> np.ndarray:
-    """UnityEyes camera Euler angles (degrees) -> SPEC head pitch/yaw (radians) (module docstring)."""
+    """UnityEyes camera Euler angles (degrees) -> head pitch/yaw (radians) (module docstring)."""
     h = np.asarray(head_pose_deg, dtype=np.float64)
     return np.radians(np.array([-_wrap180(h[0]), -_wrap180(h[1] - 180.0)]))
 
 
 def pitchyaw_to_unity_head_pose(head_pitchyaw) -> np.ndarray:
-    """SPEC head pitch/yaw (radians) -> UnityEyes camera Euler angles in [0, 360) degrees (no roll)."""
+    """Head pitch/yaw (radians) -> UnityEyes camera Euler angles in [0, 360) degrees (no roll)."""
     p, y = np.degrees(np.asarray(head_pitchyaw, dtype=np.float64))
     out = np.array([(-p) % 360.0, (180.0 - y) % 360.0, 0.0])
     out[out >= 360.0] -= 360.0
@@ -221,7 +221,7 @@ def _scalar(path, key, text) -> float:
 
 
 def _look_vec(path, key, v) -> np.ndarray:
-    """Unity camera (y up) -> SPEC §1 (y down); a zero vector has no direction."""
+    """Unity camera (y up) -> the project camera frame (y down); a zero vector has no direction."""
     if np.linalg.norm(v) < 1e-9:
         raise DataError(path, f"{key}: a zero vector has no gaze direction")
     return np.array([v[0], -v[1], v[2]])
@@ -242,7 +242,7 @@ def _sibling_height(path: Path) -> int | None:
 
 
 def read_unityeyes_json(path, image_height: int | None = None) -> UnityEyesRecord:
-    """Read a UnityEyes (or unityeyes2) JSON into a :class:`UnityEyesRecord` (SPEC §1 conventions).
+    """Read a UnityEyes (or unityeyes2) JSON into a :class:`UnityEyesRecord` (docs/conventions.md).
 
     ``image_height``: for the y flip; default from a sibling image, else 480. A file that is not valid
     JSON, or a value in the wrong form, raises ``DataError`` naming the file (and the key).

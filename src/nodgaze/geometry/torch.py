@@ -14,14 +14,14 @@ def _check(x: torch.Tensor, last: int, name: str) -> None:
 
 
 def pitchyaw_to_vector(pitchyaw: torch.Tensor) -> torch.Tensor:
-    """``(..., 2)`` pitch/yaw radians -> ``(..., 3)`` unit vectors (SPEC §1)."""
+    """``(..., 2)`` pitch/yaw radians -> ``(..., 3)`` unit vectors (docs/conventions.md)."""
     _check(pitchyaw, 2, "pitchyaw")
     p, y = pitchyaw[..., 0], pitchyaw[..., 1]
     return torch.stack([-torch.cos(p) * torch.sin(y), -torch.sin(p), -torch.cos(p) * torch.cos(y)], dim=-1)
 
 
 def vector_to_pitchyaw(vector: torch.Tensor, eps: float = 1e-9) -> torch.Tensor:
-    """``(..., 3)`` vectors -> ``(..., 2)`` pitch/yaw radians (SPEC §1)."""
+    """``(..., 3)`` vectors -> ``(..., 2)`` pitch/yaw radians (docs/conventions.md)."""
     _check(vector, 3, "vector")
     v = vector / vector.norm(dim=-1, keepdim=True).clamp_min(eps)
     pitch = torch.asin((-v[..., 1]).clamp(-1 + 1e-7, 1 - 1e-7))
