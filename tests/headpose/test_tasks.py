@@ -24,6 +24,10 @@ def test_headfusion_synthetic_tiny_run_writes_everything(compose_cfg, tmp_path):
               "reconstruction_ms"):
         assert k in m, k
     assert m["frames"] == 14 and m["variant"] == "headfusion"
+    # what actually ran: the oracle (the synthetic frames carry landmarks, headpose.detector=auto), the model file
+    assert m["detector"] == "oracle(noise_px=2)" and m["00_speech/detector"] == m["detector"]
+    assert m["face_model"].endswith("sfm_shape_3448.bin") and len(m["face_model_sha256"]) == 64
+    assert m["complete"] is True and m["provenance/data_fingerprint"]
     assert m["mean_error_deg"] < 5.0 and m["lost_ratio"] < 0.5 and out["acc10"] > 0.5
     seq = "00_speech"
     from nodgaze.core.pose_csv import read_pose_csv

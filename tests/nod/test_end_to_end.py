@@ -48,6 +48,7 @@ def test_rgbd_frames_through_headfusion_and_the_shipped_detector(shared_dir, com
     run_task(cfg, cfg.task.fn, run_dir=tmp_path / "run")
     m = json.loads((tmp_path / "run" / "metrics.json").read_text())
     assert m["model_path"].endswith("nod_default.skops") and m["n_true_events"] == 2
+    assert len(m["model_path_sha256"]) == 64  # metrics.json names the model file that ran, and its hash
     import csv
 
     rows = list(csv.DictReader(open(m["per_file_csv"])))

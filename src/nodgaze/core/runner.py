@@ -81,7 +81,9 @@ def run_task(cfg: DictConfig, fn: TaskFn | str, run_dir: str | Path | None = Non
             return done
         writer.write_metrics({**facts, "complete": False}, tensorboard=False)
         metrics = fn(cfg, writer) or {}
-        out = writer.write_metrics({**metrics, "complete": True})
+        # data a task generated (a synthetic set) exists only now: fingerprint it at the end as well
+        data_facts = {k: v for k, v in run_provenance(cfg).items() if k.startswith("provenance/data_")}
+        out = writer.write_metrics({**data_facts, **metrics, "complete": True})
         log.info("metrics written to %s", writer.metrics_path)
         return out
     except KeyboardInterrupt as exc:

@@ -60,6 +60,10 @@ class DlibLandmarkDetector:
         self._predictor = dlib.shape_predictor(str(self.predictor_path))
         self.last_box: tuple[int, int, int, int] | None = None
 
+    def describe(self) -> str:
+        """What ran, for metrics.json."""
+        return f"dlib(upsample={self.upsample}, predictor={self.predictor_path.name})"
+
     def detect(self, frame: RGBDFrame) -> np.ndarray | None:
         rgb = np.ascontiguousarray(frame.rgb, dtype=np.uint8)
         boxes = self._detector(rgb, self.upsample)
@@ -80,6 +84,10 @@ class OracleLandmarkDetector:
         self.noise_px = float(noise_px)
         self.rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
         self.min_points = int(min_points)
+
+    def describe(self) -> str:
+        """What ran, for metrics.json: ground-truth landmarks, not a detector."""
+        return f"oracle(noise_px={self.noise_px:g})"
 
     def detect(self, frame: RGBDFrame) -> np.ndarray | None:
         lm = frame.landmarks_2d

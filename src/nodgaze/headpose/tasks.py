@@ -54,13 +54,21 @@ def track_sequences(cfg: DictConfig, writer: ResultsWriter) -> dict:
     seqs = source.load(cfg.paths.shared_dir)
     base = {"variant": tc.variant, "eta": float(tc.eta), "sequences": ",".join(s.name for s in seqs),
             "data_source": source.name}
+    from nodgaze.core.provenance import file_provenance
+
+    model_file = Path(cfg.paths.shared_dir) / "facemodel" / "sfm" / "sfm_shape_3448.bin"
+    base.update(file_provenance("face_model", model_file))
     writer.write_metrics(base, tensorboard=False)
+    detectors: list[str] = []
     all_R, all_gt, all_tr, all_segs, all_lm, all_lmgt, all_timings = [], [], [], [], [], [], []
     offset, wall = 0, 0.0
     for seq in seqs:
         # the oracle detector draws its noise from the run's seed
         detector = build_detector(tc, getattr(seq.frames, "landmarks", None) is not None, seed=int(cfg.seed))
         tracker = build_tracker(tc, str(cfg.paths.shared_dir), detector=detector, cache_dir=str(cfg.paths.cache_dir))
+        ran = getattr(detector, "describe", lambda: type(detector).__name__)()
+        detectors.append(ran)
+        writer.write_metrics({f"{seq.name}/detector": ran}, tensorboard=False)
         sw = SequenceWriter(seq, tracker, out_dir, writer, flush_every=int(task.flush_every), video=bool(task.video),
                             video_every=int(task.video_every))
         try:
@@ -90,6 +98,7 @@ def track_sequences(cfg: DictConfig, writer: ResultsWriter) -> dict:
     if out["frames_with_gt"] == 0:
         out["lost_ratio"] = M.lost_ratio(tr)
     out.update(base)
+    out["detector"] = ",".join(sorted(set(detectors)))  # what initialised the tracker: dlib or the oracle
     out["fps"] = len(tr) / wall if wall > 0 else float("nan")
     for key in ("klt", "icp", "reconstruction", "detection"):
         out[f"{key}_ms"] = _median_ms(all_timings, key, tr)

@@ -26,6 +26,7 @@ from nodgaze.core.errors import ConfigError
 from nodgaze.core.pose_csv import read_gestures_csv, read_pose_csv, write_gestures_csv
 from nodgaze.nod.config import NodSettings, nod_settings
 from nodgaze.nod.data import Record, load_folder
+from nodgaze.core.provenance import file_provenance
 from nodgaze.nod.model_io import load_model, save_model, shipped_model_path
 from nodgaze.nod.protocols import (loso_folds, person_folds, run_folds, run_learned_folds, setting_folds,
                                    tune_decoder)
@@ -285,7 +286,7 @@ def test_model(cfg, writer) -> dict:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    return {"protocol": "test_only", "model_path": str(model_path), "model_version": bundle.get("version"),
+    return {"protocol": "test_only", **file_provenance("model_path", model_path), "model_version": bundle.get("version"),
             "data_root": str(root), **_dataset_metrics(records),
             "event_f1": e.f1, "event_precision": e.precision, "event_recall": e.recall,
             "n_true_events": e.n_true, "n_detected_events": e.n_pred,
@@ -321,7 +322,7 @@ def detect_gestures(cfg, writer) -> dict:
     truth = read_gestures_csv(truth_path) if truth_path.exists() else None
     fig = plots.detection_figure(seq, events, truth, title=f"{seq.name}: detected events")
     writer.save_figure(fig, f"{seq.name}.detections.png", tag="nod/apply")
-    metrics = {"input": str(s.input), "model_path": str(model_path), "gestures_csv": str(out_csv),
+    metrics = {"input": str(s.input), **file_provenance("model_path", model_path), "gestures_csv": str(out_csv),
                "n_frames": len(seq), "n_detected_nods": sum(e.label == "nod" for e in events),
                "n_detected_shakes": sum(e.label == "shake" for e in events)}
     if truth is not None:
