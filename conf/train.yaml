@@ -1,4 +1,5 @@
 # python train.py [experiment=NAME] [overrides...]  — fit, then test the best checkpoint (Lightning).
+# With no arguments: experiment=clgm_synthetic (CLGM + MTL on the embedded real-like subjects, thesis ch. 5).
 defaults:
   - _self_
   - data: synthetic
@@ -8,8 +9,10 @@ defaults:
   - trainer: default
   - paths: default
   - hydra: default
-  - task: fit_test
-  - experiment: null
+  - task: gaze_fit_test
+  - clgm: default
+  - pretrain: null
+  - experiment: clgm_synthetic
   - hparams_search: null
   - debug: null
 

@@ -4,8 +4,9 @@ net:
   _target_: nodgaze.gaze.nets.BaselineGazeNet
   in_channels: 1
   image_hw: [36, 60]
-  hidden: 256
-  channels: [32, 32, 64, 64]
+  hidden: 128                   # GPU: 256
+  channels: [16, 16, 32, 32]    # CPU size; thesis-size GPU runs: model.net.channels=[32,32,64,64] model.net.pool_after=[1,3]
+  pool_after: [0, 2]
   dropout: 0.2
 optimizer:
   _target_: torch.optim.Adam

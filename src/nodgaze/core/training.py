@@ -61,10 +61,16 @@ def build(cfg: DictConfig):
     return datamodule, model, trainer
 
 
-def fit_and_test(cfg: DictConfig, writer: ResultsWriter) -> dict:
-    """Fit, then test the best checkpoint on the held-out split; metrics from ``trainer.callback_metrics``."""
+def fit_and_test(cfg: DictConfig, writer: ResultsWriter, before_fit=None) -> dict:
+    """Fit, then test the best checkpoint on the held-out split; metrics from ``trainer.callback_metrics``.
+
+    ``before_fit(model, datamodule, trainer) -> dict``: an optional stage run before fitting (e.g. the
+    gaze models' synthetic pretraining, ``nodgaze.gaze.tasks``); its metrics are kept.
+    """
     datamodule, model, trainer = build(cfg)
     metrics: dict = {}
+    if before_fit is not None and cfg.get("train", True):
+        metrics.update(before_fit(model, datamodule, trainer))
     if cfg.get("train", True):
         trainer.fit(model=model, datamodule=datamodule, ckpt_path=cfg.get("ckpt_path"))
         metrics.update(_float_metrics(trainer.callback_metrics))

@@ -1,4 +1,18 @@
-"""Lightning system for direct gaze regression (Baseline of thesis §5.7.3)."""
+"""Lightning systems for the gaze networks of thesis chapter 5 (CLGM, MTL, Baseline, MPIIGaze net).
+
+One system, :class:`GazeModule`, trains any net ``net(image, head)`` that returns the gaze ``(B, 2)``
+or a dict with ``gaze`` and optionally ``landmarks (B, 17, 2)`` with the multitask loss of eq. 5.6
+(:mod:`nodgaze.gaze.losses`): landmark term on the samples tagged ``has_landmarks``, gaze term on those
+tagged ``has_gaze`` (the datamodule tags mixed batches, thesis §5.6.4).
+
+Logged: ``train/loss`` (+ ``train/gaze_loss``, ``train/landmark_loss``), ``val/angular_error_deg``,
+``test/angular_error_deg`` (+ ``_std``), per-subject spread ``test/subject_{min,max,std}_deg``,
+``test/landmark_error_px`` (mean over the 17 landmarks) and ``test/iris_error_px`` (landmark 17) on test
+samples that have landmarks; TensorBoard: eye crops with true (green) / predicted (red) gaze and the
+predicted landmarks, a per-subject error bar chart, and the CLGM modes as pictures (CLGM nets).
+Checkpoints carry ``checkpoint["nodgaze"]`` (net kind and config, CLGM header) for
+:func:`nodgaze.gaze.load` (read with ``weights_only=True``).
+"""
 
 from __future__ import annotations
 
@@ -7,91 +21,138 @@ import torch
 from lightning import LightningModule
 from torch import nn
 
+from nodgaze.gaze.losses import landmark_distances, multitask_loss
 from nodgaze.geometry.torch import pitchyaw_angular_error_deg
 
+CHECKPOINT_FORMAT = 1
+IRIS = 16  # index of the iris centre among the 17 CLGM landmarks (nodgaze.eyes.layout)
 
-class GazeRegressionModule(LightningModule):
-    """Trains any ``net(image, head) -> (B, 2)`` gaze pitch/yaw regressor with an L1 gaze loss (eq. 5.6's gaze term).
 
-    Logs ``train/loss``, ``train/angular_error_deg``, ``val/angular_error_deg``, ``test/angular_error_deg``
-    and, once per validation/test epoch, an image grid of eye crops with the true (green) and predicted
-    (red) gaze drawn.
-    """
+def as_dict(out) -> dict:
+    return out if isinstance(out, dict) else {"gaze": out}
 
-    def __init__(self, net: nn.Module, optimizer, scheduler=None, num_logged_images: int = 32):
+
+class GazeModule(LightningModule):
+    """Trains a gaze net with eq. 5.6 (module docstring). ``w_l`` / ``w_g``: the loss weights."""
+
+    def __init__(self, net: nn.Module, optimizer, scheduler=None, w_l: float = 1.0, w_g: float = 1.0,
+                 num_logged_images: int = 32):
         super().__init__()
-        self.save_hyperparameters(ignore=["net"], logger=False)
         self.net = net
         self.optimizer_factory = optimizer
         self.scheduler_factory = scheduler
+        self.w_l, self.w_g = float(w_l), float(w_g)
         self.num_logged_images = num_logged_images
-        self._test_errors: list[torch.Tensor] = []
+        self._test: dict[str, list] = {}
+        self.test_per_subject: dict[str, float] = {}
 
-    def forward(self, image: torch.Tensor, head: torch.Tensor) -> torch.Tensor:
-        return self.net(image, head)
+    def forward(self, image: torch.Tensor, head: torch.Tensor) -> dict:
+        return as_dict(self.net(image, head))
 
-    def _shared_step(self, batch: dict) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        pred = self(batch["image"], batch["head"])
-        mask = batch["has_gaze"]
-        if mask.any():
-            loss = (pred[mask] - batch["gaze"][mask]).abs().sum(dim=1).mean()
-        else:  # a batch of landmark-only samples feeds no gaze loss
-            loss = pred.sum() * 0.0
-        err = pitchyaw_angular_error_deg(pred.detach(), batch["gaze"])
-        return loss, pred, err[mask]
+    def _step(self, batch: dict):
+        out = self(batch["image"], batch["head"])
+        loss, parts = multitask_loss(out, batch, self.w_l, self.w_g)
+        err = pitchyaw_angular_error_deg(out["gaze"].detach(), batch["gaze"])
+        return loss, parts, out, err[batch["has_gaze"]]
 
     def training_step(self, batch: dict, batch_idx: int) -> torch.Tensor:
-        loss, _, err = self._shared_step(batch)
+        loss, parts, _, err = self._step(batch)
         bs = len(batch["image"])
         self.log("train/loss", loss, on_step=True, on_epoch=True, prog_bar=True, batch_size=bs)
+        for k, v in parts.items():
+            if torch.isfinite(v):
+                self.log(f"train/{k}_loss", v, on_epoch=True, on_step=False, batch_size=bs)
         if len(err):
             self.log("train/angular_error_deg", err.mean(), on_epoch=True, batch_size=len(err))
         return loss
 
     def validation_step(self, batch: dict, batch_idx: int) -> None:
-        loss, pred, err = self._shared_step(batch)
+        loss, _, out, err = self._step(batch)
         self.log("val/loss", loss, on_epoch=True, batch_size=len(batch["image"]))
         if len(err):
             self.log("val/angular_error_deg", err.mean(), on_epoch=True, prog_bar=True, batch_size=len(err))
         if batch_idx == 0:
-            self._log_grid("val/gaze_samples", batch, pred)
+            self._log_grid("val/gaze_samples", batch, out)
+
+    def on_test_epoch_start(self) -> None:
+        self._test = {"err": [], "subject": [], "lm": []}
 
     def test_step(self, batch: dict, batch_idx: int) -> None:
-        loss, pred, err = self._shared_step(batch)
+        loss, _, out, err = self._step(batch)
         self.log("test/loss", loss, on_epoch=True, batch_size=len(batch["image"]))
         if len(err):
             self.log("test/angular_error_deg", err.mean(), on_epoch=True, batch_size=len(err))
-            self._test_errors.append(err.cpu())
+            self._test["err"].append(err.cpu())
+            self._test["subject"].append(batch["subject"][batch["has_gaze"]].cpu())
+        lm = out.get("landmarks")
+        ok = torch.isfinite(batch["landmarks"]).all(-1).all(-1)
+        if lm is not None and ok.any():
+            self._test["lm"].append(landmark_distances(lm[ok].detach(), batch["landmarks"][ok]).cpu())
         if batch_idx == 0:
-            self._log_grid("test/gaze_samples", batch, pred)
-
-    def on_test_epoch_start(self) -> None:
-        self._test_errors = []
+            self._log_grid("test/gaze_samples", batch, out)
 
     def on_test_epoch_end(self) -> None:
-        if self._test_errors:
-            errs = torch.cat(self._test_errors)
+        if self._test.get("err"):
+            errs = torch.cat(self._test["err"])
+            subj = torch.cat(self._test["subject"])
             self.log("test/angular_error_std_deg", errs.std() if len(errs) > 1 else errs.new_zeros(()))
             self.log("test/num_samples", float(len(errs)))
+            names = self._subject_names()
+            per = {names.get(int(s), str(int(s))): float(errs[subj == s].mean()) for s in torch.unique(subj)}
+            self.test_per_subject = per
+            vals = torch.tensor(list(per.values()))
+            self.log("test/subject_min_deg", vals.min())
+            self.log("test/subject_max_deg", vals.max())
+            self.log("test/subject_std_deg", vals.std() if len(vals) > 1 else vals.new_zeros(()))
+            self._log_subject_bars(per)
+        if self._test.get("lm"):
+            d = torch.cat(self._test["lm"])
+            self.log("test/landmark_error_px", d.mean())
+            self.log("test/iris_error_px", d[:, IRIS].mean())
 
-    def _log_grid(self, tag: str, batch: dict, pred: torch.Tensor) -> None:
+    def _subject_names(self) -> dict[int, str]:
+        try:
+            names = self.trainer.datamodule.splits["test"].subject_names
+        except (AttributeError, KeyError, RuntimeError):
+            return {}
+        return dict(enumerate(names))
+
+    # --- TensorBoard ---------------------------------------------------------------------------
+    def _log_grid(self, tag: str, batch: dict, out: dict) -> None:
         tb = _tensorboard(self)
         if tb is None:
             return
-        from nodgaze.core.viz import draw_gaze, image_grid
+        from nodgaze.gaze.viz import gaze_landmark_grid
 
-        n = min(self.num_logged_images, len(pred))
-        imgs = batch["image"][:n].detach().cpu().numpy()
-        tiles = []
-        for i in range(n):
-            img = imgs[i, 0] if imgs.shape[1] == 1 else imgs[i].transpose(1, 2, 0)
-            img = (np.clip(img, 0, 1) * 255).astype(np.uint8)
-            big = np.kron(img, np.ones((3, 3), np.uint8)) if img.ndim == 2 else img.repeat(3, 0).repeat(3, 1)
-            big = draw_gaze(big, batch["gaze"][i].cpu().numpy(), color=(0, 255, 0), thickness=2)
-            big = draw_gaze(big, pred[i].detach().cpu().numpy(), color=(0, 0, 255), thickness=2)
-            tiles.append(big)
-        grid = image_grid(tiles, ncols=8)[..., ::-1].copy()  # BGR -> RGB for TensorBoard
+        n = min(self.num_logged_images, len(out["gaze"]))
+        lm = out.get("landmarks")
+        grid = gaze_landmark_grid(batch["image"][:n].detach().cpu().numpy(), batch["gaze"][:n].cpu().numpy(),
+                                  out["gaze"][:n].detach().cpu().numpy(),
+                                  None if lm is None else lm[:n].detach().cpu().numpy())
         tb.add_image(tag, grid, self.current_epoch, dataformats="HWC")
+
+    def _log_subject_bars(self, per: dict) -> None:
+        tb = _tensorboard(self)
+        if tb is None or not per:
+            return
+        from nodgaze.gaze.viz import subject_bar_figure
+
+        tb.add_figure("test/per_subject_error", subject_bar_figure(per), self.current_epoch)
+
+    def on_fit_start(self) -> None:
+        dec = getattr(self.net, "decoder", None)
+        tb = _tensorboard(self)
+        if dec is None or tb is None:
+            return
+        from nodgaze.gaze.viz import clgm_modes_image
+
+        tb.add_image("clgm/modes", clgm_modes_image(dec), self.current_epoch, dataformats="HWC")
+
+    # --- checkpoints ---------------------------------------------------------------------------
+    def on_save_checkpoint(self, checkpoint: dict) -> None:
+        checkpoint["nodgaze"] = {"format": CHECKPOINT_FORMAT, "kind": getattr(self.net, "kind", None),
+                                 "net": dict(getattr(self.net, "config", {})),
+                                 "clgm": getattr(getattr(self.net, "decoder", None), "header", None)}
 
     def configure_optimizers(self):
         optimizer = self.optimizer_factory(params=self.parameters())
@@ -99,6 +160,13 @@ class GazeRegressionModule(LightningModule):
             return {"optimizer": optimizer}
         scheduler = self.scheduler_factory(optimizer=optimizer)
         return {"optimizer": optimizer, "lr_scheduler": {"scheduler": scheduler, "interval": "epoch"}}
+
+
+class GazeRegressionModule(GazeModule):
+    """Direct gaze regression (Baseline of thesis §5.7.3, Fig. 5.5b; MPIIGaze net): eq. 5.6's gaze term."""
+
+    def __init__(self, net: nn.Module, optimizer, scheduler=None, num_logged_images: int = 32, w_g: float = 1.0):
+        super().__init__(net, optimizer, scheduler, w_l=0.0, w_g=w_g, num_logged_images=num_logged_images)
 
 
 def _tensorboard(module: LightningModule):

@@ -1,0 +1,105 @@
+"""Use a trained gaze model: ``model = nodgaze.gaze.load(ckpt)``, then ``model.predict(crops, head)``.
+
+The checkpoint is read with ``torch.load(weights_only=True)``; it carries the net's kind and config and,
+for CLGM nets, the CLGM artefact it was trained with (the decoder's buffers plus the artefact header:
+config, version, key, correction maps). ``predict`` takes ``(N, 36, 60)`` eye crops (uint8 0-255 or float
+0-1, grayscale, the crop of :func:`nodgaze.eyes.crop_eye`) and ``(N, 2)`` head pitch/yaw radians, and
+returns gaze pitch/yaw ``(N, 2)`` radians (camera frame) and, for CLGM / MTL nets, the 17 landmarks
+``(N, 17, 2)`` pixels.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from nodgaze.core.errors import ConfigError, DataError
+
+__all__ = ["load", "GazePredictor"]
+
+
+@dataclass
+class GazePredictor:
+    """A loaded gaze net in eval mode (see :func:`load`)."""
+
+    net: torch.nn.Module
+    kind: str
+    image_hw: tuple[int, int]
+    clgm: dict | None
+    path: str
+
+    @torch.no_grad()
+    def predict(self, eye_crops, head_pose, batch_size: int = 256) -> dict:
+        """Gaze ``(N, 2)`` (and ``landmarks (N, 17, 2)`` for CLGM / MTL nets) of ``(N, H, W)`` crops."""
+        x = np.asarray(eye_crops)
+        if x.ndim == 2:
+            x = x[None]
+        if x.ndim != 3 or tuple(x.shape[1:]) != tuple(self.image_hw):
+            raise ValueError(f"eye_crops must be (N, {self.image_hw[0]}, {self.image_hw[1]}) grayscale crops "
+                             f"(nodgaze.eyes.crop_eye), got shape {x.shape}")
+        x = x.astype(np.float32) / 255.0 if x.dtype == np.uint8 else x.astype(np.float32)
+        h = np.asarray(head_pose, np.float32).reshape(-1, 2)
+        if len(h) != len(x):
+            raise ValueError(f"head_pose must be (N, 2) pitch/yaw radians for N = {len(x)} crops, got {h.shape}")
+        gaze, lms = [], []
+        for s in range(0, len(x), batch_size):
+            out = self.net(torch.from_numpy(x[s:s + batch_size, None]), torch.from_numpy(h[s:s + batch_size]))
+            out = out if isinstance(out, dict) else {"gaze": out}
+            gaze.append(out["gaze"].numpy())
+            if out.get("landmarks") is not None:
+                lms.append(out["landmarks"].numpy())
+        res = {"gaze": np.concatenate(gaze)}
+        if lms:
+            res["landmarks"] = np.concatenate(lms)
+        return res
+
+
+def load(ckpt, expect_kind: str | None = None, expect_clgm: dict | None = None) -> GazePredictor:
+    """Load a gaze checkpoint written by training (``<run>/checkpoints/best.ckpt``).
+
+    ``expect_kind``: raise unless the net is of this kind (``clgm``, ``mtl``, ``baseline``, ``mpiigaze``);
+    ``expect_clgm``: a CLGM config (``conf/clgm``) the checkpoint's artefact must have been built with.
+    """
+    from nodgaze.gaze.nets import NETS
+
+    path = Path(ckpt)
+    if not path.is_file():
+        raise DataError(path, "no such checkpoint file")
+    try:
+        ck = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as e:  # noqa: BLE001 - any unpickling failure is a bad file for the user
+        raise DataError(path, f"not a loadable checkpoint with weights_only=True ({str(e).splitlines()[0]})") from None
+    meta = ck.get("nodgaze") if isinstance(ck, dict) else None
+    if not meta or "state_dict" not in ck:
+        raise DataError(path, "not a nodgaze gaze checkpoint (no 'nodgaze' entry): a checkpoint of another model")
+    kind = meta.get("kind")
+    if kind not in NETS:
+        raise DataError(path, f"checkpoint of an unknown net kind {kind!r}; known: {sorted(NETS)}")
+    if expect_kind is not None and kind != expect_kind:
+        raise DataError(path, f"checkpoint of a {kind!r} net, expected {expect_kind!r}")
+    cfg = dict(meta.get("net") or {})
+    state = {k[len("net."):]: v for k, v in ck["state_dict"].items() if k.startswith("net.")}
+    if kind == "clgm":
+        header = meta.get("clgm")
+        if not header:
+            raise DataError(path, "CLGM checkpoint without its CLGM artefact")
+        if expect_clgm is not None:
+            from nodgaze.gaze.clgm import check_built_config
+
+            try:
+                check_built_config(dict(header.get("config") or {}), dict(expect_clgm))
+            except ConfigError as e:
+                raise DataError(path, f"its CLGM artefact was built with other settings: {e}") from None
+    net = NETS[kind](**cfg)
+    try:
+        net.load_state_dict(state, strict=True)
+    except RuntimeError as e:
+        raise DataError(path, f"weights do not fit a {kind} net of the stored config ({str(e).splitlines()[0]})") from None
+    if kind == "clgm":
+        net.decoder.header = meta.get("clgm")
+    net.eval()
+    return GazePredictor(net=net, kind=kind, image_hw=tuple(cfg.get("image_hw", (36, 60))),
+                         clgm=meta.get("clgm"), path=str(path))

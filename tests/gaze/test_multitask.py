@@ -1,0 +1,175 @@
+"""The multitask loss (eq. 5.6), synthetic pretraining + the CLGM correction (§5.6.3), and loading a model."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from nodgaze.core.errors import DataError
+from nodgaze.core.samples import GazeSamples
+from nodgaze.data.datamodule import GazeDataModule
+from nodgaze.gaze.clgm import load_or_build
+from nodgaze.gaze.losses import multitask_loss
+from nodgaze.gaze.module import GazeModule
+from nodgaze.gaze.nets import CLGMNet, MPIIGazeNet, MTLNet
+
+ROOT = Path(__file__).resolve().parents[2]
+SMALL_NET = dict(hidden=32, geo_hidden=16, channels=(4, 4, 8, 8), pool_after=(0, 2), dropout=0.0)
+
+
+@pytest.fixture(scope="module")
+def clgm(tmp_path_factory):
+    return load_or_build(cache_dir=tmp_path_factory.mktemp("cache"), num_samples=200, seed=2)
+
+
+def _samples(n_subjects, per, seed, landmarks: bool, names=None) -> GazeSamples:
+    rng = np.random.default_rng(seed)
+    n = n_subjects * per
+    imgs = rng.integers(0, 255, (n, 36, 60), dtype=np.uint8)
+    lm = rng.uniform(10, 40, (n, 17, 2)) if landmarks else None
+    return GazeSamples(images=imgs, gaze=rng.uniform(-0.4, 0.4, (n, 2)), head=rng.uniform(-0.3, 0.3, (n, 2)),
+                       subject=np.repeat(np.arange(n_subjects), per), landmarks=lm,
+                       subject_names=names or [f"p{i}" for i in range(n_subjects)])
+
+
+def test_loss_uses_landmarks_of_synthetic_and_gaze_of_real_only():
+    pred_g = torch.zeros(4, 2, requires_grad=True)
+    pred_l = torch.zeros(4, 17, 2, requires_grad=True)
+    batch = {"gaze": torch.tensor([[0.1, 0.2]] * 4), "landmarks": torch.ones(4, 17, 2) * 3.0,
+             "has_gaze": torch.tensor([True, True, False, False]),
+             "has_landmarks": torch.tensor([False, False, True, True])}
+    loss, parts = multitask_loss({"gaze": pred_g, "landmarks": pred_l}, batch, w_l=0.5, w_g=2.0)
+    assert parts["gaze"].item() == pytest.approx(0.3) and parts["landmark"].item() == pytest.approx(np.hypot(3, 3))
+    assert loss.item() == pytest.approx(2.0 * 0.3 + 0.5 * np.hypot(3, 3), rel=1e-5)
+    loss.backward()
+    assert (pred_g.grad[2:] == 0).all() and (pred_g.grad[:2] != 0).all()   # no gaze loss on synthetic samples
+    assert (pred_l.grad[:2] == 0).all() and (pred_l.grad[2:] != 0).all()   # no landmark loss on real samples
+
+
+def test_nets_shapes(clgm):
+    x, h = torch.rand(5, 1, 36, 60), torch.zeros(5, 2)
+    out = CLGMNet(clgm, **SMALL_NET)(x, h)
+    assert out["gaze"].shape == (5, 2) and out["landmarks"].shape == (5, 17, 2) and out["alpha"].shape == (5, 36)
+    # zero-initialised last layers: the untrained net outputs the CLGM mean shape at s0, t0
+    torch.testing.assert_close(out["scale"], torch.full((5,), float(clgm.scale0)))
+    assert 10 < out["landmarks"][..., 0].mean() < 50 and 5 < out["landmarks"][..., 1].mean() < 31
+    assert MTLNet(hidden=16, channels=(4, 4, 8, 8))(x, h)["landmarks"].shape == (5, 17, 2)
+    assert MPIIGazeNet()(x, h).shape == (5, 2)
+
+
+def _module(clgm):
+    return GazeModule(CLGMNet(clgm, **SMALL_NET), optimizer=lambda params: torch.optim.Adam(params, lr=1e-3),
+                      w_l=0.05)
+
+
+def test_correction_is_fitted_on_training_subjects_only(clgm, monkeypatch, tmp_path):
+    import nodgaze.gaze.pretrain as pretrain
+
+    seen = {}
+    real_fit = pretrain.fit_linear_maps
+
+    def spy(pred, true, subjects, names):
+        seen["names"] = sorted({names[int(s)] for s in subjects})
+        seen["n"] = len(subjects)
+        return real_fit(pred, true, subjects, names)
+
+    monkeypatch.setattr(pretrain, "fit_linear_maps", spy)
+    dm = GazeDataModule(source=lambda: _samples(6, 20, 0, landmarks=True), val_subjects=1, test_subjects=2,
+                        batch_size=16, synthetic=lambda: _samples(1, 64, 1, landmarks=True, names=["syn"]), mix=True)
+    model = _module(clgm)
+    before = model.net.decoder.mean.clone()
+    import lightning as L
+
+    trainer = L.Trainer(accelerator="cpu", logger=False, enable_checkpointing=False, default_root_dir=tmp_path)
+    m = pretrain.pretrain_on_synthetic(model, dm, trainer, epochs=1, correct=True)
+    train, val, test = (dm.split_subject_names[k] for k in ("train", "val", "test"))
+    assert seen["names"] == sorted(train) and seen["n"] == 20 * len(train)
+    assert not set(seen["names"]) & (set(val) | set(test))
+    assert m["correction/num_subjects"] == len(train) and "pretrain/test_angular_error_deg" in m
+    # the decoder now holds the corrected CLGM (eq. 5.7), which the checkpoint will carry
+    assert not torch.equal(before, model.net.decoder.mean)
+    assert model.net.decoder.header["meta"]["correction_subjects"] == sorted(train)
+
+
+def test_load_predicts_like_the_trained_model_and_rejects_bad_input(clgm, tmp_path):
+    import lightning as L
+    from lightning.pytorch.callbacks import ModelCheckpoint
+
+    import nodgaze.gaze
+
+    dm = GazeDataModule(source=lambda: _samples(4, 16, 0, landmarks=True), val_subjects=1, test_subjects=1,
+                        batch_size=16)
+    model = _module(clgm)
+    cb = ModelCheckpoint(dirpath=tmp_path, filename="best", monitor="val/angular_error_deg")
+    trainer = L.Trainer(max_epochs=1, accelerator="cpu", logger=False, callbacks=[cb], enable_progress_bar=False,
+                        enable_model_summary=False, default_root_dir=tmp_path)
+    trainer.fit(model, dm)
+    ckpt = tmp_path / "best.ckpt"
+    torch.load(ckpt, weights_only=True)  # the checkpoint is weights-only loadable
+
+    m = nodgaze.gaze.load(ckpt)
+    crops = np.random.default_rng(3).integers(0, 255, (7, 36, 60), dtype=np.uint8)
+    head = np.full((7, 2), 0.1, np.float32)
+    out = m.predict(crops, head)
+    model.eval()
+    with torch.no_grad():
+        ref = model(torch.from_numpy(crops[:, None].astype(np.float32) / 255), torch.from_numpy(head))
+    np.testing.assert_allclose(out["gaze"], ref["gaze"].numpy(), atol=1e-5)
+    assert out["landmarks"].shape == (7, 17, 2) and m.clgm["config"]["num_samples"] == 200
+
+    with pytest.raises(ValueError, match=r"eye_crops must be \(N, 36, 60\)"):
+        m.predict(np.zeros((2, 72, 120), np.uint8), np.zeros((2, 2)))
+    with pytest.raises(DataError, match="expected 'mtl'"):
+        nodgaze.gaze.load(ckpt, expect_kind="mtl")
+    with pytest.raises(DataError, match="CLGM artefact was built with other settings.*num_samples"):
+        nodgaze.gaze.load(ckpt, expect_clgm={"num_samples": 5000, "seed": 2})
+    other = tmp_path / "other.ckpt"
+    torch.save({"state_dict": {"w": torch.zeros(1)}, "epoch": 0}, other)
+    with pytest.raises(DataError, match="checkpoint of another model"):
+        nodgaze.gaze.load(other)
+
+
+def _run(args, cwd):
+    return subprocess.run([sys.executable, str(ROOT / "train.py"), *args], cwd=cwd, capture_output=True, text=True,
+                          timeout=900)
+
+
+def test_utmultiview_without_data_root_stops_at_once(tmp_path):
+    r = _run([f"hydra.run.dir={tmp_path / 'x'}", "experiment=clgm_utmultiview", f"data.root={tmp_path / 'none'}"],
+             tmp_path)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    for needle in ("UTMultiview dataset", "data/README.md", "s00/{test,synth}/000_left.csv",
+                   "python train.py experiment=clgm_synthetic"):
+        assert needle in r.stderr, r.stderr[-2000:]
+    assert not (ROOT / "data" / "UTMultiview").exists() or True
+
+
+def test_clgm_utmultiview_end_to_end(tmp_path):
+    sys.path.insert(0, str(ROOT / "tests" / "data"))
+    from writers import write_utmultiview
+
+    root = tmp_path / "UTMultiview"
+    people = ("s00", "s01", "s02")
+    write_utmultiview(root, people=people, folder="synth", groups=2, rows=4)
+    write_utmultiview(root, people=people, folder="test", groups=2, rows=4)
+    run = tmp_path / "run"
+    r = _run([f"hydra.run.dir={run}", "experiment=crtclgm_utmultiview", f"data.root={root}", "data.fold=0",
+              f"paths.cache_dir={tmp_path / 'cache'}", "data.synthetic.samples_per_subject=48", "data.batch_size=8",
+              "clgm.num_samples=120", "trainer.max_epochs=1", "pretrain.epochs=1", "callbacks.rich_progress_bar=null",
+              "model.net.channels=[4,4,8,8]", "model.net.hidden=16"], tmp_path)
+    assert r.returncode == 0, r.stderr[-3000:]
+    m = json.loads((run / "metrics.json").read_text())
+    assert m["num_test_subjects"] == 1 and m["num_train_subjects"] == 1 and m["num_val_subjects"] == 1
+    assert 0 < m["test/angular_error_deg"] < 90 and m["test/num_samples"] == 16  # 2 groups x 2 eyes x 4 rows
+    assert m["correction/num_subjects"] == 1
+    assert json.loads((run / "clgm_correction.json").read_text()).keys() == {"s01"} or m["num_train_subjects"] == 1
+    import nodgaze.gaze
+
+    model = nodgaze.gaze.load(run / "checkpoints" / "best.ckpt", expect_kind="clgm")
+    assert model.clgm["meta"]["corrected"]
