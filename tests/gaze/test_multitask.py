@@ -97,22 +97,28 @@ def test_correction_is_fitted_on_training_subjects_only(clgm, monkeypatch, tmp_p
     assert model.net.decoder.header["meta"]["correction_subjects"] == sorted(train)
 
 
-def test_load_predicts_like_the_trained_model_and_rejects_bad_input(clgm, tmp_path):
+@pytest.fixture(scope="module")
+def trained_ckpt(clgm, tmp_path_factory):
+    """A CLGM model trained one epoch by Lightning with a checkpoint callback, and its checkpoint path."""
     import lightning as L
     from lightning.pytorch.callbacks import ModelCheckpoint
 
-    import nodgaze.gaze
-
+    tmp = tmp_path_factory.mktemp("ckpt")
     dm = GazeDataModule(source=lambda: _samples(4, 16, 0, landmarks=True), val_subjects=1, test_subjects=1,
                         batch_size=16)
     model = _module(clgm)
-    cb = ModelCheckpoint(dirpath=tmp_path, filename="best", monitor="val/angular_error_deg")
+    cb = ModelCheckpoint(dirpath=tmp, filename="best", monitor="val/angular_error_deg")
     trainer = L.Trainer(max_epochs=1, accelerator="cpu", logger=False, callbacks=[cb], enable_progress_bar=False,
-                        enable_model_summary=False, default_root_dir=tmp_path)
+                        enable_model_summary=False, default_root_dir=tmp)
     trainer.fit(model, dm)
-    ckpt = tmp_path / "best.ckpt"
-    torch.load(ckpt, weights_only=True)  # the checkpoint is weights-only loadable
+    model.load_state_dict(torch.load(tmp / "best.ckpt", weights_only=True)["state_dict"])
+    return model, tmp / "best.ckpt"
 
+
+def test_load_predicts_like_the_trained_model_and_rejects_bad_input(trained_ckpt, tmp_path):
+    import nodgaze.gaze
+
+    model, ckpt = trained_ckpt
     m = nodgaze.gaze.load(ckpt)
     crops = np.random.default_rng(3).integers(0, 255, (7, 36, 60), dtype=np.uint8)
     head = np.full((7, 2), 0.1, np.float32)
@@ -173,3 +179,33 @@ def test_clgm_utmultiview_end_to_end(tmp_path):
 
     model = nodgaze.gaze.load(run / "checkpoints" / "best.ckpt", expect_kind="clgm")
     assert model.clgm["meta"]["corrected"]
+
+
+def test_max_normalised_error():
+    from nodgaze.gaze.tasks import max_normalised_error
+
+    pred = np.array([[0.0, 0.0], [3.0, 4.0], [1.0, 0.0], [0.0, 0.0]])
+    true = np.zeros((4, 2))
+    # image 0: eyes err 0 and 5 px, inter-ocular 100 -> 0.05; image 1: 1 px and 0 px, 10 -> 0.1
+    d = max_normalised_error(pred, true, np.array([0, 0, 1, 1]), np.array([100.0, 100.0, 10.0, 10.0]))
+    np.testing.assert_allclose(d, [0.05, 0.1])
+
+
+def test_iris_gi4e_end_to_end(trained_ckpt, tmp_path):
+    sys.path.insert(0, str(ROOT / "tests" / "data"))
+    from writers import write_gi4e
+
+    _, ckpt = trained_ckpt
+    root = tmp_path / "GI4E"
+    write_gi4e(root, names=("001_01.png", "001_02.png", "002_01.png"))
+    run = tmp_path / "iris"
+    r = subprocess.run([sys.executable, str(ROOT / "evaluate.py"), "experiment=iris_gi4e", f"data.root={root}",
+                        f"ckpt_path={ckpt}", f"hydra.run.dir={run}", f"paths.cache_dir={tmp_path / 'cache'}"],
+                       cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    m = json.loads((run / "metrics.json").read_text())
+    assert m["iris/num_images"] == 3 and m["iris/model_kind"] == "clgm"
+    assert 0 <= m["iris/d_eye_le_0.05_pct"] <= m["iris/d_eye_le_0.1_pct"] <= m["iris/d_eye_le_0.25_pct"] <= 100
+    # the normalised error is the crop error scaled to the image (eye width 40 px = 30 crop px) over the
+    # inter-ocular distance (190 px): for the worse eye of each face, so its mean is at least the scaled mean error
+    assert m["iris/d_eye_mean"] >= 0.99 * m["iris/error_px"] * (40 / 30) / 190
