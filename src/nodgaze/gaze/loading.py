@@ -18,7 +18,27 @@ import torch
 
 from nodgaze.core.errors import ConfigError, DataError
 
-__all__ = ["load", "GazePredictor"]
+__all__ = ["load", "GazePredictor", "inference_net"]
+
+
+def inference_net(net: torch.nn.Module) -> torch.nn.Module:
+    """An eval-mode copy of ``net`` for fast CPU inference: each conv-BN-ReLU of the encoder fused into one
+    conv (``torch.ao.quantization.fuse_modules``, exact up to float rounding) and channels-last memory
+    layout (about 2.4x faster on this CPU, docs/BENCHMARKS.md)."""
+    import copy
+
+    from torch.ao.quantization import fuse_modules
+
+    net = copy.deepcopy(net).eval()
+    enc = getattr(net, "encoder", None)
+    if enc is not None:
+        seq = enc.features
+        groups = [[str(i), str(i + 1), str(i + 2)] for i, m in enumerate(seq) if isinstance(m, torch.nn.Conv2d)
+                  and i + 2 < len(seq) and isinstance(seq[i + 1], torch.nn.BatchNorm2d)
+                  and isinstance(seq[i + 2], torch.nn.ReLU)]
+        if groups:
+            fuse_modules(seq, groups, inplace=True)
+    return net.to(memory_format=torch.channels_last)
 
 
 @dataclass
@@ -46,7 +66,8 @@ class GazePredictor:
             raise ValueError(f"head_pose must be (N, 2) pitch/yaw radians for N = {len(x)} crops, got {h.shape}")
         gaze, lms = [], []
         for s in range(0, len(x), batch_size):
-            out = self.net(torch.from_numpy(x[s:s + batch_size, None]), torch.from_numpy(h[s:s + batch_size]))
+            img = torch.from_numpy(x[s:s + batch_size, None]).contiguous(memory_format=torch.channels_last)
+            out = self.net(img, torch.from_numpy(h[s:s + batch_size]))
             out = out if isinstance(out, dict) else {"gaze": out}
             gaze.append(out["gaze"].numpy())
             if out.get("landmarks") is not None:
@@ -100,6 +121,5 @@ def load(ckpt, expect_kind: str | None = None, expect_clgm: dict | None = None) 
         raise DataError(path, f"weights do not fit a {kind} net of the stored config ({str(e).splitlines()[0]})") from None
     if kind == "clgm":
         net.decoder.header = meta.get("clgm")
-    net.eval()
-    return GazePredictor(net=net, kind=kind, image_hw=tuple(cfg.get("image_hw", (36, 60))),
+    return GazePredictor(net=inference_net(net), kind=kind, image_hw=tuple(cfg.get("image_hw", (36, 60))),
                          clgm=meta.get("clgm"), path=str(path))
