@@ -9,7 +9,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = ["data.source.num_subjects=5", "data.source.samples_per_subject=24", "data.val_subjects=1",
-        "data.test_subjects=1", "data.batch_size=16"]
+        "data.test_subjects=1", "data.batch_size=16", "data.synthetic.samples_per_subject=64"]
 
 
 def _run(script: str, args: list[str], tmp_path: Path) -> subprocess.CompletedProcess:

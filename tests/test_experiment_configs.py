@@ -32,10 +32,11 @@ def test_experiment_composes(name, compose_cfg):
     assert container["task_name"] == cfg.task_name
 
 
-def test_default_train_config_is_the_baseline_on_the_embedded_set(compose_cfg):
+def test_default_train_config_is_the_clgm_on_the_embedded_set(compose_cfg):
     cfg = compose_cfg("train")
-    assert cfg.data.source._target_ == "nodgaze.synth.eyes.make_gaze_set"
-    assert cfg.model.net._target_.endswith("BaselineGazeNet")
+    assert cfg.task_name == "clgm_synthetic"
+    assert cfg.data.source._target_ == "nodgaze.synth.eyes.make_gaze_set" and cfg.data.mix
+    assert cfg.model.net._target_.endswith("CLGMNet") and cfg.pretrain._target_.endswith("pretrain_on_synthetic")
     assert cfg.logger.tensorboard._target_.endswith("TensorBoardLogger")
     assert cfg.callbacks.rich_progress_bar._target_.endswith("RichProgressBar")
     assert cfg.optimized_metric == "val/angular_error_deg"

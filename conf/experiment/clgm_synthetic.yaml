@@ -11,6 +11,6 @@ tags: [clgm, synthetic]
 clgm:
   gaze_range_deg: ${data.source.gaze_range_deg}
 trainer:
-  max_epochs: 3
+  max_epochs: 2
 pretrain:
-  epochs: 2
+  epochs: 1
