@@ -209,3 +209,16 @@ def test_iris_gi4e_end_to_end(trained_ckpt, tmp_path):
     # the normalised error is the crop error scaled to the image (eye width 40 px = 30 crop px) over the
     # inter-ocular distance (190 px): for the worse eye of each face, so its mean is at least the scaled mean error
     assert m["iris/d_eye_mean"] >= 0.99 * m["iris/error_px"] * (40 / 30) / 190
+
+
+def test_readme_example_runs(trained_ckpt):
+    """The README's three-line example, executed on a trained checkpoint."""
+    import re
+
+    _, ckpt = trained_ckpt
+    text = (ROOT / "README.md").read_text()
+    block = next(b for b in re.findall(r"```python\n(.*?)```", text, re.S) if "nodgaze.gaze.load(" in b)
+    code = re.sub(r'load\("[^"]+"\)', f'load("{ckpt}")', block)
+    env = {"eye_crops_36x60": np.zeros((3, 36, 60), np.uint8), "head_pose": np.zeros((3, 2), np.float32)}
+    exec(compile(code, "README.md", "exec"), env)  # noqa: S102 - our own documentation
+    assert env["out"]["gaze"].shape == (3, 2) and env["out"]["landmarks"].shape == (3, 17, 2)
