@@ -153,7 +153,6 @@ def test_utmultiview_without_data_root_stops_at_once(tmp_path):
     for needle in ("UTMultiview dataset", "data/README.md", "s00/{test,synth}/000_left.csv",
                    "python train.py experiment=clgm_synthetic"):
         assert needle in r.stderr, r.stderr[-2000:]
-    assert not (ROOT / "data" / "UTMultiview").exists() or True
 
 
 def test_clgm_utmultiview_end_to_end(tmp_path):
@@ -174,11 +173,17 @@ def test_clgm_utmultiview_end_to_end(tmp_path):
     assert m["num_test_subjects"] == 1 and m["num_train_subjects"] == 1 and m["num_val_subjects"] == 1
     assert 0 < m["test/angular_error_deg"] < 90 and m["test/num_samples"] == 16  # 2 groups x 2 eyes x 4 rows
     assert m["correction/num_subjects"] == 1
-    assert json.loads((run / "clgm_correction.json").read_text()).keys() == {"s01"} or m["num_train_subjects"] == 1
+    assert len(json.loads((run / "clgm_correction.json").read_text())) == 1
     import nodgaze.gaze
 
     model = nodgaze.gaze.load(run / "checkpoints" / "best.ckpt", expect_kind="clgm")
     assert model.clgm["meta"]["corrected"]
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    acc = EventAccumulator(str(run / "tensorboard"))
+    acc.Reload()
+    assert {"clgm/modes", "val/gaze_samples", "test/gaze_samples", "test/per_subject_error"} <= set(acc.Tags()["images"])
+    assert json.loads((run / "per_subject.json").read_text()).keys() == {"s00"}  # fold 0 tests the first third
 
 
 def test_max_normalised_error():
