@@ -83,9 +83,10 @@ def pretrain_on_synthetic(model, datamodule, trainer, writer=None, epochs: int =
     metrics: dict = {}
     if int(epochs) > 0:
         loader = DataLoader(GazeTorchDataset(pre), batch_size=bs, shuffle=True, drop_last=len(pre) > bs)
+        fast = bool(getattr(trainer, "fast_dev_run", False))  # debug=fdr: one batch here too
         pt = L.Trainer(max_epochs=int(epochs), accelerator=trainer.accelerator, devices=1, logger=False,
                        enable_checkpointing=False, enable_progress_bar=False, enable_model_summary=False,
-                       limit_val_batches=0, num_sanity_val_steps=0)
+                       limit_val_batches=0, num_sanity_val_steps=0, fast_dev_run=fast)
         pt.fit(model, train_dataloaders=loader)
     for split in ("val", "test"):
         s = datamodule.splits.get(split)
