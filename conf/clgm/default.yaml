@@ -6,7 +6,8 @@ source: renderer
 root: null
 path: null            # an explicit artefact file (.npz); checked against the settings below
 num_samples: 5000
-gaze_range_deg: [30.0, 40.0]   # max |pitch|, |yaw| eye-in-head of the setting (§5.7.2)
+# max |pitch|, |yaw| eye-in-head of the setting (§5.7.2): that of the auxiliary synthetic eyes, else 30/40
+gaze_range_deg: ${oc.select:data.synthetic.gaze_range_deg,[30.0, 40.0]}
 frontal_tol_deg: 5.0  # unityeyes source: max |head pitch|, |yaw| of a "frontal" sample
 n_components: null    # null: all 36 (eq. 5.3)
 height: 36

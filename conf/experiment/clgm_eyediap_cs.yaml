@@ -17,8 +17,6 @@ data:
   target: CS
   mix: true
   refine: blur
-clgm:
-  gaze_range_deg: ${data.synthetic.gaze_range_deg}
 trainer:
   max_epochs: 10
 pretrain:

@@ -20,8 +20,6 @@ data:
   synthetic:   # FT: the larger gaze and head ranges of the floating target (§5.7.1)
     gaze_range_deg: [45.0, 50.0]
     head_range_deg: [30.0, 40.0]
-clgm:
-  gaze_range_deg: ${data.synthetic.gaze_range_deg}
 trainer:
   max_epochs: 10
 pretrain:

@@ -8,8 +8,6 @@ defaults:
   - override /pretrain: synthetic
 task_name: clgm_synthetic
 tags: [clgm, synthetic]
-clgm:
-  gaze_range_deg: ${data.source.gaze_range_deg}
 trainer:
   max_epochs: 2
 pretrain:

@@ -16,8 +16,6 @@ requires:
 data:
   mix: true
   refine: histeq
-clgm:
-  gaze_range_deg: ${data.synthetic.gaze_range_deg}
 trainer:
   max_epochs: 10
 pretrain:

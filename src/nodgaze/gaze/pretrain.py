@@ -74,8 +74,11 @@ def pretrain_on_synthetic(model, datamodule, trainer, writer=None, epochs: int =
     datamodule.setup("fit")
     syn = datamodule.synthetic_samples
     if syn is None:
-        raise ConfigError("data.synthetic", "synthetic pretraining needs an auxiliary synthetic source "
-                                            "(data.synthetic, data.mix=true)")
+        if correct:
+            raise ConfigError("data.mix", "the CLGM correction needs synthetic pretraining, i.e. an auxiliary synthetic "
+                                          "source (data.synthetic with data.mix=true)")
+        log.warning("no auxiliary synthetic source (data.mix=false): synthetic pretraining skipped")
+        return {"pretrain/skipped": 1}
     pre = syn.select(np.arange(len(syn)))
     pre.has_gaze = np.isfinite(pre.gaze).all(1)
     pre.has_landmarks = np.isfinite(pre.landmarks).all((1, 2))
