@@ -247,8 +247,10 @@ def _frontal_renderer(cfg: dict, cache_dir) -> tuple[np.ndarray, np.ndarray, np.
 
     s = render_samples(num_samples=cfg["num_samples"], domain="synthetic", gaze_range_deg=cfg["gaze_range_deg"],
                        head_range_deg=(0.0, 0.0), seed=cfg["seed"], images=False, height=cfg["height"],
-                       width=cfg["width"], eye_width_frac=cfg["eye_width_frac"],
+                       width=cfg["width"], eye_width_frac=cfg["eye_width_frac"], num_workers=1,
                        cache_dir=None if cache_dir is None else Path(cache_dir) / "synth_eyes")
+    # num_workers=1: landmarks only (no pixels) are cheap, and no process pool is forked from a process that
+    # may already hold torch / OpenMP threads (the artefact is built inside training runs and tests)
     full = np.asarray(s.arrays["full_landmarks55"], np.float64)
     lm = np.concatenate([full[:, MARGIN], full[:, LIMBUS].mean(1, keepdims=True)], axis=1)
     centre = np.array([FULL_HW[1] / 2.0, FULL_HW[0] / 2.0])
