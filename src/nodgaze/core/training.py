@@ -89,14 +89,21 @@ def resolve_ckpt_path(cfg: DictConfig, model) -> str | None:
     return str(ckpt)
 
 
-def fit_and_test(cfg: DictConfig, writer: ResultsWriter) -> dict:
-    """Fit, then test the best checkpoint on the held-out split; metrics from ``trainer.callback_metrics``."""
+def fit_and_test(cfg: DictConfig, writer: ResultsWriter, before_fit=None) -> dict:
+    """Fit, then test the best checkpoint on the held-out split; metrics from ``trainer.callback_metrics``.
+
+    ``before_fit(model, datamodule, trainer) -> dict``: an optional stage run before fitting (e.g. the
+    gaze models' synthetic pretraining, ``nodgaze.gaze.tasks``); its metrics are kept. A run resumed
+    from a checkpoint (``ckpt_path``) skips it: the checkpoint holds its result.
+    """
     datamodule, model, trainer = build(cfg)
     metrics: dict = {}
     if cfg.get("train", True):
         ckpt_path = resolve_ckpt_path(cfg, model)
         if ckpt_path is not None:
             metrics["resumed_from"] = ckpt_path
+        elif before_fit is not None:
+            metrics.update(before_fit(model, datamodule, trainer))
         trainer.fit(model=model, datamodule=datamodule, ckpt_path=ckpt_path, weights_only=True)
         metrics.update(_float_metrics(trainer.callback_metrics))
         # partial results survive a crash in testing
