@@ -22,6 +22,8 @@ class GazeSamples:
     has_gaze:      ``(N,)`` bool: the gaze label may feed a gaze loss.
     has_landmarks: ``(N,)`` bool: the landmarks may feed a landmark loss.
     subject_names: names of the subjects, indexed by ``subject``.
+    group:         ``(N,)`` int64 group index (thesis §6.4.1: samples of one group share person, lighting,
+                   head pose and crop and differ in gaze); -1 outside groups (the default).
     meta:          free-form strings/numbers (source, domain, ...), copied into reports.
     """
 
@@ -34,6 +36,7 @@ class GazeSamples:
     has_landmarks: np.ndarray | None = None
     subject_names: list[str] = field(default_factory=list)
     meta: dict = field(default_factory=dict)
+    group: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = len(self.images)
@@ -52,6 +55,8 @@ class GazeSamples:
             self.has_landmarks = np.isfinite(self.landmarks).all(axis=(1, 2))
         self.has_gaze = np.asarray(self.has_gaze, dtype=bool).reshape(n)
         self.has_landmarks = np.asarray(self.has_landmarks, dtype=bool).reshape(n)
+        self.group = (np.full(n, -1, dtype=np.int64) if self.group is None
+                      else np.asarray(self.group, dtype=np.int64).reshape(n))
         if not self.subject_names and n:
             self.subject_names = [str(i) for i in range(int(self.subject.max()) + 1)]
 
@@ -83,7 +88,24 @@ class GazeSamples:
         return GazeSamples(images=cat("images"), gaze=cat("gaze"), head=cat("head"),
                            subject=np.concatenate(subjects), landmarks=cat("landmarks"),
                            has_gaze=cat("has_gaze"), has_landmarks=cat("has_landmarks"),
-                           subject_names=names, meta=dict(parts[0].meta))
+                           subject_names=names, meta=dict(parts[0].meta), group=_rebased_groups(parts))
+
+    def pairs(self, num_pairs: int, seed: int = 0) -> np.ndarray:
+        """``(num_pairs, 2)`` indices ``(i, j)``, ``i != j``, of two samples of one group (thesis §6.4.1:
+        the aligned pairs of gaze redirection), drawn uniformly over groups then members, seeded."""
+        from nodgaze.core.errors import DataError
+
+        ids, inverse = np.unique(self.group, return_inverse=True)
+        members = [np.flatnonzero(inverse == k) for k in range(len(ids))]
+        members = [m for k, m in enumerate(members) if ids[k] >= 0 and len(m) >= 2]
+        if not members:
+            raise DataError(self.meta.get("source", "samples"), "no group with two or more samples to pair")
+        rng = np.random.default_rng(seed)
+        g = rng.integers(len(members), size=int(num_pairs))
+        out = np.empty((int(num_pairs), 2), dtype=np.int64)
+        for k, gi in enumerate(g):
+            out[k] = rng.choice(members[gi], size=2, replace=False)
+        return out
 
     def save_npz(self, path) -> None:
         np.savez_compressed(path, images=self.images, gaze=self.gaze, head=self.head, subject=self.subject,
@@ -101,3 +123,12 @@ class GazeSamples:
                                has_landmarks=z["has_landmarks"], subject_names=[str(s) for s in z["subject_names"]])
         except (OSError, KeyError, ValueError) as e:
             raise DataError(path, f"not a readable GazeSamples cache ({e})") from e
+
+
+def _rebased_groups(parts: list["GazeSamples"]) -> np.ndarray:
+    """Group ids of concatenated parts, offset so that groups of different parts never merge."""
+    out, offset = [], 0
+    for p in parts:
+        out.append(np.where(p.group >= 0, p.group + offset, -1))
+        offset += int(p.group.max()) + 1 if len(p.group) and p.group.max() >= 0 else 0
+    return np.concatenate(out)

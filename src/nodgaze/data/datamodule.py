@@ -303,3 +303,32 @@ class GazeDataModule(L.LightningDataModule):
 
     def test_dataloader(self) -> DataLoader:
         return self._loader("test", False)
+
+
+class GazePairDataset(Dataset):
+    """Aligned pairs ``(i, j)`` of one group (thesis §6.4.1; :meth:`GazeSamples.pairs`) as torch items.
+
+    Item: ``image``/``target (C, H, W)`` in [0, 1], ``head``/``target_head (2,)``, ``gaze (2,)`` of the input, ``dg (2,)`` = gaze_j - gaze_i
+    (the redirection angle, radians), and with ``segmentation (N, H, W)`` class maps (0 skin, 1 sclera,
+    2 iris+pupil, :mod:`nodgaze.eyes.segmentation`) ``seg``/``target_seg (3, H, W)`` one-hot.
+    """
+
+    def __init__(self, samples: GazeSamples, pairs: np.ndarray, segmentation: np.ndarray | None = None):
+        self.base = GazeTorchDataset(samples)
+        self.pairs = torch.as_tensor(np.asarray(pairs, dtype=np.int64).reshape(-1, 2))
+        self.seg = None
+        if segmentation is not None:
+            seg = torch.as_tensor(np.asarray(segmentation, dtype=np.int64))
+            self.seg = torch.nn.functional.one_hot(seg, 3).permute(0, 3, 1, 2).float()
+
+    def __len__(self) -> int:
+        return len(self.pairs)
+
+    def __getitem__(self, k: int) -> dict:
+        i, j = int(self.pairs[k, 0]), int(self.pairs[k, 1])
+        b = self.base
+        item = {"image": b.images[i], "target": b.images[j], "head": b.head[i], "target_head": b.head[j],
+                "dg": b.gaze[j] - b.gaze[i], "gaze": b.gaze[i]}
+        if self.seg is not None:
+            item["seg"], item["target_seg"] = self.seg[i], self.seg[j]
+        return item

@@ -1,0 +1,31 @@
+# Few-shot person-specific adaptation protocol (thesis §6.5-6.6; docs/adaptation.md)
+ns: [1, 5, 9]            # reference samples per person
+rounds: 10               # random draws of references per person (errors averaged)
+t: 10                    # redirected samples per reference (RedFTAdap)
+seed: 0
+methods: [linadap, svradap, ftadap, diffnet, redftadap, redftadap_noda]
+t_curve: null            # e.g. [0, 5, 10, 25, 50, 100]: RedFTAdap at n = max(ns) for each t (Fig. 6.6)
+dg:                      # redirection angles (thesis §6.6.4), degrees
+  mode: continuous       # continuous (MPIIGaze-like labels) | discrete (ColumbiaGaze-like)
+  pitch_deg: [-10.0, 10.0]
+  yaw_deg: [-15.0, 15.0]
+  steps_deg: [-15.0, -10.0, -5.0, 0.0, 5.0, 10.0, 15.0]   # discrete mode only
+ftadap:                  # full-batch gradient descent (also RedFTAdap's)
+  epochs: 10
+  lr: 0.01
+  momentum: 0.9
+redftadap:
+  epochs_mixed: 5        # originals + t*n redirected
+  epochs_original: 5     # then originals only
+linadap:
+  ridge: 1.0e-4
+svradap:
+  C: 1.0
+  epsilon: 0.01          # radians
+diffnet:
+  num_pairs: 20000       # same-subject training pairs
+  val_pairs: 2000
+  epochs: 4
+  lr: 1.0e-3
+  batch_size: 64
+  hidden: 256

@@ -1,0 +1,39 @@
+# Gaze redirection net (thesis §6.4.2, App. A2) pre-trained on aligned synthetic pairs (§6.4.1, eq. 6.4),
+# then adapted to the real data of cfg.data (§6.4.3). CPU sizes; the thesis: 3K groups x 10 gazes, 10K pairs.
+net:
+  _target_: nodgaze.redirection.net.RedirectionNet
+  in_channels: 1
+  channels: 16
+  cond_features: 16
+  padding: border        # border | zeros (zeros is eq. 6.2 literally)
+data:
+  _target_: nodgaze.redirection.data.RedirectionDataModule
+  source:
+    _target_: nodgaze.redirection.data.render_groups
+    _partial_: true
+    num_groups: 400
+    group_size: 10
+    domain: synthetic
+    height: 36
+    width: 60
+    gaze_range_deg: [25.0, 35.0]
+    head_range_deg: [20.0, 30.0]
+    seed: 1
+    cache_dir: ${paths.cache_dir}/synth_eyes
+  num_pairs: 6000
+  val_pairs: 512
+  val_groups: 40
+  batch_size: 64
+  seed: 0
+optimizer:
+  _target_: torch.optim.Adam
+  _partial_: true
+  lr: 1.0e-3
+seg_weight: 1.0
+epochs: 8
+domain_adaptation:
+  enabled: true
+  epochs: 3
+  lr: 0.01
+  momentum: 0.9
+  batch_size: 32

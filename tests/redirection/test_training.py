@@ -1,0 +1,104 @@
+"""Redirection net: an untrained net is the identity; eq. 6.4 training on renderer groups lowers the loss;
+the domain-adaptation steps change exactly the parameters of thesis §6.4.3."""
+
+import numpy as np
+import pytest
+import torch
+from torch.utils.data import DataLoader
+
+from nodgaze.data.datamodule import GazePairDataset
+from nodgaze.gaze.gazenet import GazeNet
+from nodgaze.redirection.angles import dg_range
+from nodgaze.redirection.data import render_groups
+from nodgaze.redirection.module import RedirectionDAModule, redirection_loss
+from nodgaze.redirection.net import RedirectionNet
+
+
+def test_untrained_net_redirects_nothing():
+    torch.manual_seed(0)
+    net = RedirectionNet(channels=4, cond_features=4)
+    img = torch.rand(2, 1, 36, 60)
+    out, _ = net.redirect(img, torch.full((2, 2), 0.2), torch.zeros(2, 2))
+    assert torch.allclose(out, img, atol=1e-5)
+
+
+@pytest.fixture(scope="module")
+def groups(shared_dir, tmp_path_factory):
+    return render_groups(num_groups=12, group_size=4, domain="synthetic", seed=3, shared_dir=shared_dir,
+                         cache=False, num_workers=1)
+
+
+def test_groups_share_head_pose_and_differ_in_gaze(groups):
+    samples, seg = groups
+    assert seg.shape == samples.images.shape and set(np.unique(seg)) <= {0, 1, 2}
+    for g in np.unique(samples.group):
+        m = samples.group == g
+        assert m.sum() == 4
+        assert np.ptp(samples.head[m], axis=0).max() < 1e-6
+        assert np.ptp(samples.gaze[m], axis=0).max() > np.radians(1)
+
+
+def test_training_on_a_tiny_group_set_lowers_the_loss(groups):
+    samples, seg = groups
+    torch.manual_seed(0)
+    ds = GazePairDataset(samples, samples.pairs(96, seed=0), seg)
+    batch = next(iter(DataLoader(ds, batch_size=96)))
+    net = RedirectionNet(channels=8, cond_features=8)
+    opt = torch.optim.Adam(net.parameters(), lr=2e-3)
+    first = redirection_loss(net, batch)
+    for _ in range(60):
+        opt.zero_grad()
+        loss = redirection_loss(net, batch)["loss"]
+        loss.backward()
+        opt.step()
+    last = redirection_loss(net, batch)
+    assert float(first["loss"].detach()) == pytest.approx(float(first["identity_l1"] + first["seg_l1"].detach()), rel=1e-4)
+    # measured: 0.20 -> ~0.13; both terms of eq. 6.4 fall
+    assert float(last["loss"]) < 0.85 * float(first["loss"])
+    assert float(last["seg_l1"]) < float(first["seg_l1"])
+    assert float(last["image_l1"]) < float(first["image_l1"])
+
+
+def _snapshot(module):
+    return {k: v.detach().clone() for k, v in module.state_dict().items()}
+
+
+def _changed(before, module):
+    return {k for k, v in module.state_dict().items() if not torch.equal(before[k], v)}
+
+
+def test_domain_adaptation_steps_change_exactly_their_parameters():
+    torch.manual_seed(0)
+    net = RedirectionNet(channels=4, cond_features=4)
+    torch.nn.init.normal_(net.to_field.weight, std=0.5)  # a "pre-trained" net with a non-zero field
+    est = GazeNet(width=0.0625, hidden=16)
+    est.eval()
+    module = RedirectionDAModule(net, est, dg_range(), lr=100.0, momentum=0.0)  # large: every touched weight moves
+    module.train()
+    assert not est.training and all(not p.requires_grad for p in est.parameters())
+    opts = module.configure_optimizers()
+    module.optimizers = lambda: opts  # the two optimisers Lightning would hand back
+    module.manual_backward = lambda loss: loss.backward()
+    module.log = lambda *a, **k: None
+    yy, xx = torch.meshgrid(torch.arange(36.0), torch.arange(60.0), indexing="ij")
+    blob = torch.exp(-((xx - 30) ** 2 + (yy - 18) ** 2) / 40.0)
+    batch = {"image": (blob + 0.1 * torch.rand(4, 1, 36, 60)).clamp(0, 1), "head": 0.3 * torch.randn(4, 2),
+             "gaze": 0.3 * torch.randn(4, 2)}
+    names = {id(p): n for n, p in net.named_parameters()}
+    enc = {names[id(p)] for p in net.image_encoder_parameters()}
+    cond = {names[id(p)] for p in net.condition_parameters()}
+    est_before = _snapshot(est)
+
+    before = _snapshot(net)
+    module.training_step(batch, 0)  # even batch: cycle loss (eq. 6.5)
+    changed = _changed(before, net)
+    assert changed and changed <= enc
+    assert {n.split(".")[0] for n in changed} == {"image_encoder"}
+
+    before = _snapshot(net)
+    module.training_step(batch, 1)  # odd batch: gaze loss (eq. 6.6)
+    changed = _changed(before, net)
+    assert changed and changed <= cond
+    assert {n.split(".")[0] for n in changed} == {"head_branch", "dg_branch"}
+    assert len(changed) >= len(cond) - 2
+    assert not _changed(est_before, est)  # weights and BN statistics of the frozen estimator
