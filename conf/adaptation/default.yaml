@@ -23,9 +23,9 @@ svradap:
   C: 1.0
   epsilon: 0.01          # radians
 diffnet:
-  num_pairs: 20000       # same-subject training pairs
-  val_pairs: 2000
-  epochs: 4
+  num_pairs: 6000        # same-subject training pairs
+  val_pairs: 1000
+  epochs: 3
   lr: 1.0e-3
   batch_size: 64
   hidden: 256

@@ -3,7 +3,7 @@
 net:
   _target_: nodgaze.redirection.net.RedirectionNet
   in_channels: 1
-  channels: 16
+  channels: 8
   cond_features: 16
   padding: border        # border | zeros (zeros is eq. 6.2 literally)
 data:
@@ -11,7 +11,7 @@ data:
   source:
     _target_: nodgaze.redirection.data.render_groups
     _partial_: true
-    num_groups: 400
+    num_groups: 300
     group_size: 10
     domain: synthetic
     height: 36
@@ -20,9 +20,9 @@ data:
     head_range_deg: [20.0, 30.0]
     seed: 1
     cache_dir: ${paths.cache_dir}/synth_eyes
-  num_pairs: 6000
+  num_pairs: 4000
   val_pairs: 512
-  val_groups: 40
+  val_groups: 30
   batch_size: 64
   seed: 0
 optimizer:
@@ -30,10 +30,10 @@ optimizer:
   _partial_: true
   lr: 1.0e-3
 seg_weight: 1.0
-epochs: 8
+epochs: 6
 domain_adaptation:
   enabled: true
-  epochs: 3
+  epochs: 2
   lr: 0.01
   momentum: 0.9
   batch_size: 32

@@ -138,7 +138,7 @@ def fine_tune(net: nn.Module, images: torch.Tensor, head: torch.Tensor, gaze: to
         loss = (net(images, head) - gaze).abs().sum(1).mean()
         loss.backward()
         optimizer.step()
-        losses.append(float(loss))
+        losses.append(float(loss.detach()))
     return losses
 
 

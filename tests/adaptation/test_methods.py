@@ -1,0 +1,106 @@
+"""Adaptation methods on a generic estimator with known, injected person-specific errors."""
+
+import numpy as np
+import pytest
+import torch
+
+from nodgaze.adaptation.methods import (DiffNet, DiffNetAdap, FTAdap, LinAdap, RedFTAdap, SVRAdap, as_tensors,
+                                        predict_net)
+from nodgaze.core.samples import GazeSamples
+from nodgaze.geometry import pitchyaw_angular_error_deg
+from nodgaze.redirection.angles import dg_range
+from nodgaze.redirection.net import RedirectionNet
+
+
+@pytest.fixture(scope="module")
+def estimator():
+    from nodgaze.gaze.gazenet import GazeNet
+
+    torch.manual_seed(0)
+    return GazeNet(width=0.0625, hidden=32).eval()
+
+
+def _person(estimator, n=60, offset_deg=(5.0, -5.0), seed=0, linear=None):
+    """Samples whose labels are the estimator's output + a person-specific offset (or a linear map)."""
+    rng = np.random.default_rng(seed)
+    images = rng.integers(0, 255, size=(n, 36, 60), dtype=np.uint8)
+    head = rng.uniform(-0.2, 0.2, size=(n, 2)).astype(np.float32)
+    s = GazeSamples(images=images, gaze=np.zeros((n, 2)), head=head, subject=np.zeros(n))
+    img, h, _ = as_tensors(s)
+    pred = predict_net(estimator, img, h)
+    s.gaze = (pred @ linear[0].T + linear[1] if linear is not None else pred + np.radians(offset_deg)).astype(np.float32)
+    return s
+
+
+def _err(pred, s):
+    return float(np.mean(pitchyaw_angular_error_deg(pred, s.gaze)))
+
+
+def test_linadap_recovers_a_linear_person_bias(estimator):
+    A, b = np.array([[1.1, 0.0], [0.05, 0.9]]), np.radians([3.0, -4.0])
+    s = _person(estimator, linear=(A, b))
+    refs, rest = s.select(np.arange(5)), s.select(np.arange(5, 60))
+    cross = _err(predict_net(estimator, *as_tensors(rest)[:2]), rest)
+    assert cross > 3.0
+    assert _err(LinAdap(estimator, ridge=1e-8).fit(refs).predict(rest), rest) < 0.05
+
+
+def test_ftadap_fine_tunes_a_copy_towards_the_person(estimator):
+    s = _person(estimator)
+    refs, rest = s.select(np.arange(9)), s.select(np.arange(9, 60))
+    before = {k: v.clone() for k, v in estimator.state_dict().items()}
+    cross = _err(predict_net(estimator, *as_tensors(rest)[:2]), rest)
+    ft = FTAdap(estimator, epochs=10, lr=0.002, momentum=0.9).fit(refs)
+    adapted = _err(ft.predict(rest), rest)
+    assert cross == pytest.approx(7.07, abs=0.05)  # the injected (5, -5) degree offset
+    assert adapted < 0.6 * cross
+    assert len(ft.losses) == 10 and ft.losses[-1] < ft.losses[0]
+    assert all(torch.equal(before[k], v) for k, v in estimator.state_dict().items())  # generic one untouched
+
+
+def test_redftadap_with_t0_is_ftadap_and_its_redirected_labels_are_g_plus_dg(estimator):
+    s = _person(estimator)
+    refs, rest = s.select(np.arange(5)), s.select(np.arange(5, 60))
+    redirector = RedirectionNet(channels=4, cond_features=4)  # untrained: identity field
+    rng = dg_range()
+    red0 = RedFTAdap(estimator, redirector, rng, t=0, lr=0.002).fit(refs)
+    ft = FTAdap(estimator, epochs=10, lr=0.002).fit(refs)
+    np.testing.assert_allclose(red0.predict(rest), ft.predict(rest), atol=1e-6)
+    red = RedFTAdap(estimator, redirector, rng, t=10, lr=0.002, seed=1).fit(refs)
+    img_r, head_r, gaze_r = red.redirected
+    assert len(img_r) == 50
+    img, head, gaze = as_tensors(refs)
+    torch.testing.assert_close(img_r, img.repeat_interleave(10, 0), atol=1e-5, rtol=0)  # identity redirector
+    dg = np.degrees((gaze_r - gaze.repeat_interleave(10, 0)).numpy())
+    assert (np.abs(dg[:, 0]) <= 10 + 1e-4).all() and (np.abs(dg[:, 1]) <= 15 + 1e-4).all()
+    assert dg[:, 1].std() > 5  # spread over the yaw range
+    assert len(red.losses) == 10
+
+
+def test_discrete_redirection_angles():
+    rng = dg_range(mode="discrete")
+    dg = np.degrees(rng.sample(500, np.random.default_rng(0)))
+    assert set(np.round(dg[:, 0]).tolist()) <= {-10, -5, 0, 5, 10}
+    assert set(np.round(dg[:, 1]).tolist()) == {-15, -10, -5, 0, 5, 10, 15}
+    assert not ((dg[:, 0] == 0) & (dg[:, 1] == 0)).any()
+
+
+def test_svradap_learns_from_features(estimator):
+    s = _person(estimator, n=120)
+    feat = SVRAdap(estimator)._features(s)
+    w = np.random.default_rng(1).normal(size=(feat.shape[1], 2)) / np.sqrt(feat.shape[1])
+    z = (feat - feat.mean(0)) / (feat.std(0) + 1e-6)
+    s.gaze = (0.2 * np.tanh(z @ w)).astype(np.float32)
+    refs, rest = s.select(np.arange(60)), s.select(np.arange(60, 120))
+    mean_err = _err(np.repeat(refs.gaze.mean(0, keepdims=True), len(rest), 0), rest)
+    assert _err(SVRAdap(estimator, C=10.0).fit(refs).predict(rest), rest) < 0.7 * mean_err
+
+
+def test_diffnet_prediction_is_the_mean_over_references(estimator):
+    s = _person(estimator)
+    net = DiffNet.from_estimator(estimator, hidden=8)
+    torch.nn.init.zeros_(net.fc[-1].weight)
+    torch.nn.init.constant_(net.fc[-1].bias, 0.01)  # D == 0.01 rad for every pair
+    refs, rest = s.select(np.arange(5)), s.select(np.arange(5, 60))
+    pred = DiffNetAdap(net).fit(refs).predict(rest)
+    np.testing.assert_allclose(pred, np.repeat(refs.gaze.mean(0, keepdims=True) + 0.01, len(rest), 0), atol=1e-6)
