@@ -37,7 +37,7 @@ def test_errors_skips_and_paired_draws():
     assert np.isnan(res.errors["b"][1]).all()  # n = 1 < min_references: "-" in Tab. 6.1
     assert "b_n1_deg" not in res.metrics() and "a_n5_deg" in res.metrics()
     assert logs["a"][1::2] == logs["b"]  # the same references for every method (n = 5 draws)
-    assert len(set(logs["a"])) == len(logs["a"])  # new draws every round and subject
+    assert len(set(logs["b"])) == len(logs["b"])  # new n = 5 draws every round and subject
 
 
 def test_improved_share_counts_subjects_below_the_best_of_ftadap_and_diffnet():
