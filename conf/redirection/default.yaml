@@ -14,6 +14,7 @@ data:
     num_groups: 300
     group_size: 10
     domain: synthetic
+    refine: none         # none | histeq (MPIIGaze, thesis §6.7.5) | blur
     height: 36
     width: 60
     gaze_range_deg: [25.0, 35.0]

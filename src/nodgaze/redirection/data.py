@@ -18,8 +18,14 @@ from nodgaze.data.datamodule import GazePairDataset
 
 
 def render_groups(num_groups: int = 300, group_size: int = 10, domain: str = "synthetic", seed: int = 1,
-                  **render_kwargs) -> tuple[GazeSamples, np.ndarray]:
-    """``(samples with .group set, segmentation (N, H, W) uint8)`` of ``num_groups`` groups of ``group_size``."""
+                  refine: str = "none", **render_kwargs) -> tuple[GazeSamples, np.ndarray]:
+    """``(samples with .group set, segmentation (N, H, W) uint8)`` of ``num_groups`` groups of ``group_size``.
+
+    ``refine``: ``none``, ``histeq`` (to match MPIIGaze, as the thesis's synthetic pairs, §6.7.5) or
+    ``blur`` (:func:`nodgaze.data.datamodule.refine_images`); the segmentation is not refined.
+    """
+    from nodgaze.data.datamodule import refine_images
+
     from nodgaze.synth.eyes import render_samples
 
     if int(num_groups) < 2 or int(group_size) < 2:
@@ -33,6 +39,7 @@ def render_groups(num_groups: int = 300, group_size: int = 10, domain: str = "sy
                               seed=seed, **render_kwargs)
     samples = eyes.samples
     samples.group = np.asarray(eyes.arrays["group"], dtype=np.int64)
+    samples.images = refine_images(samples.images, refine)
     return samples, eyes.segmentation()
 
 
