@@ -13,6 +13,15 @@ if ! ldconfig -p 2>/dev/null | grep -q 'libusb-1.0.so.0'; then
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq libusb-1.0-0 >/dev/null
 fi
 
+# the realism test of redirected eyes is checked in a real headless browser: Debian's chromium and its
+# driver (set NODGAZE_NO_BROWSER=1 to skip; that one test is then skipped)
+if [ -z "${NODGAZE_NO_BROWSER:-}" ] && ! command -v chromedriver >/dev/null 2>&1; then
+  echo "[install] chromium + chromium-driver (headless browser for the realism-test check) with apt-get"
+  if [ "$(id -u)" = 0 ]; then SUDO=""; else SUDO="sudo"; fi
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq chromium chromium-driver >/dev/null
+fi
+
 if [ ! -x "$VENV/bin/python" ]; then
   echo "[install] creating $VENV"
   "$PYTHON" -m venv "$VENV"

@@ -1,0 +1,22 @@
+# @package _global_
+# python evaluate.py experiment=realism_test realism.net=<run>/redirection_da_net.pt hydra.run.dir=D  — subjective test (thesis §6.7.6, Fig. 6.7): open the printed http://127.0.0.1:<port>/ page, pick the real eye of each pair; D/realism_responses.json, D/realism_report.png (accuracy and decision time vs |dg|); python -m nodgaze.redirection.realism D re-makes the report
+# without realism.net the redirection net is first pre-trained on synthetic pairs (redirection.*)
+defaults:
+  - /adaptation: default
+  - /redirection: default
+  - override /task: realism_test
+  - override /callbacks: none
+task_name: realism_test
+tags: [redirection, realism]
+model: null
+data:
+  source:
+    num_subjects: 16
+    samples_per_subject: 200
+  val_subjects: 2
+  test_subjects: 6
+realism:
+  net: null          # a state dict written by a redftadap_* / redirection_da_* run
+  num_trials: 50     # the thesis: 50 pairs per participant
+  port: 0            # 0: a free port (the URL is printed and written to D/server.json)
+  timeout_s: 3600    # stop serving after this long (null: until every trial is answered)
