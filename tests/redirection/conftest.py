@@ -1,12 +1,11 @@
-"""One torch thread for these tests: the CI machine is shared, and two threads on two busy cores are slower."""
+"""One torch thread for these tests: the machine is shared, and two threads on two busy cores are slower."""
 
 import pytest
-import torch
+
+from nodgaze.redirection.threads import torch_threads
 
 
 @pytest.fixture(autouse=True)
 def _one_torch_thread():
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
+    with torch_threads(1):
+        yield
