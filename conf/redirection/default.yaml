@@ -32,6 +32,7 @@ optimizer:
   lr: 1.0e-3
 seg_weight: 1.0
 epochs: 6
+init: null             # a run's redirection_net.pt to start from (epochs: 0 uses it as it is)
 domain_adaptation:
   enabled: true
   epochs: 2

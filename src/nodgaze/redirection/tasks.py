@@ -14,6 +14,7 @@ import numpy as np
 import torch
 from omegaconf import DictConfig
 
+from nodgaze.core.errors import ConfigError
 from nodgaze.core.results import ResultsWriter
 from nodgaze.core.training import instantiate
 
@@ -36,12 +37,20 @@ def pretrain_redirection(cfg: DictConfig, writer: ResultsWriter):
 
     rc = cfg.redirection
     net = instantiate(rc.net, "redirection.net")
+    if rc.get("init"):  # continue from a run's redirection_net.pt
+        p = Path(rc.init)
+        if not p.is_file():
+            raise ConfigError("redirection.init", f"no such file: {p} (a run's redirection_net.pt)")
+        net.load_state_dict(torch.load(p, map_location="cpu", weights_only=True))
     dm = instantiate(rc.data, "redirection.data")
     module = RedirectionModule(net, instantiate(rc.optimizer, "redirection.optimizer"), seg_weight=rc.seg_weight)
-    trainer = _trainer(cfg, writer, "redirection", rc.epochs)
+    trainer = _trainer(cfg, writer, "redirection", max(1, int(rc.epochs)))
     trainer.validate(module, datamodule=dm, verbose=False)
     before = {k: float(v) for k, v in trainer.callback_metrics.items()}
-    trainer.fit(module, datamodule=dm)
+    if int(rc.epochs) > 0:
+        trainer.fit(module, datamodule=dm)
+    else:
+        trainer.validate(module, datamodule=dm, verbose=False)
     after = {k: float(v) for k, v in trainer.callback_metrics.items()}
     m = {"redirection_num_pairs": len(dm.parts["train"]),
          "redirection_num_groups": int(len(np.unique(dm.samples.group))),
