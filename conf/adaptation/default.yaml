@@ -12,8 +12,10 @@ dg:                      # redirection angles (thesis §6.6.4), degrees
   steps_deg: [-15.0, -10.0, -5.0, 0.0, 5.0, 10.0, 15.0]   # discrete mode only
 ftadap:                  # full-batch gradient descent (also RedFTAdap's)
   epochs: 10
-  lr: 0.01
+  lr: 0.01               # used as it is when lr_select is null
   momentum: 0.9
+  lr_select: [0.01, 0.003, 0.001, 0.0003]   # chosen by FTAdap at n = max(ns) on the validation subjects
+  select_rounds: 3
 redftadap:
   epochs_mixed: 5        # originals + t*n redirected
   epochs_original: 5     # then originals only

@@ -54,7 +54,29 @@ def train_diffnet(cfg: DictConfig, writer: ResultsWriter, estimator, datamodule)
     return net.eval(), m
 
 
-def method_factories(cfg: DictConfig, estimator, redirector, redirector_noda, diffnet, t: int | None = None) -> dict:
+def select_ft_lr(cfg: DictConfig, estimator, val) -> tuple[float, dict]:
+    """The fine-tuning learning rate of FTAdap (and RedFTAdap) chosen on the validation subjects.
+
+    FTAdap at n = max(ns) for every rate of ``adaptation.ftadap.lr_select`` on ``val`` (never a test
+    subject), ``adaptation.ftadap.select_rounds`` rounds; the rate of the lowest mean error wins.
+    """
+    from nodgaze.adaptation.methods import FTAdap
+    from nodgaze.adaptation.protocol import run_protocol
+
+    ac = cfg.adaptation
+    n = max(int(v) for v in ac.ns)
+    grid = [float(v) for v in ac.ftadap.lr_select]
+    fac = {f"lr{lr:g}": (lambda lr: lambda s: FTAdap(estimator, epochs=ac.ftadap.epochs, lr=lr,
+                                                     momentum=ac.ftadap.momentum))(lr) for lr in grid}
+    res = run_protocol(val, fac, ns=[n], rounds=int(ac.ftadap.select_rounds), seed=int(ac.seed) + 1000)
+    errs = {lr: res.mean(f"lr{lr:g}", n) for lr in grid}
+    best = min(errs, key=errs.get)
+    log.info("FTAdap learning rate on the validation subjects: %s -> %g", errs, best)
+    return best, {f"ftadap_select_lr{lr:g}_val_deg": e for lr, e in errs.items()}
+
+
+def method_factories(cfg: DictConfig, estimator, redirector, redirector_noda, diffnet, t: int | None = None,
+                     ft_lr: float | None = None) -> dict:
     """``{name: factory(seed) -> Adapter}`` for the methods named in ``adaptation.methods``."""
     from nodgaze.adaptation import methods as M
     from nodgaze.redirection.angles import dg_range
@@ -62,7 +84,7 @@ def method_factories(cfg: DictConfig, estimator, redirector, redirector_noda, di
     ac = cfg.adaptation
     dg = dg_range(**ac.dg)
     t = int(ac.t if t is None else t)
-    ft = dict(lr=float(ac.ftadap.lr), momentum=float(ac.ftadap.momentum))
+    ft = dict(lr=float(ac.ftadap.lr if ft_lr is None else ft_lr), momentum=float(ac.ftadap.momentum))
     red = dict(t=t, epochs_mixed=int(ac.redftadap.epochs_mixed), epochs_original=int(ac.redftadap.epochs_original), **ft)
     all_f = {
         "linadap": lambda s: M.LinAdap(estimator, ridge=ac.linadap.ridge),
@@ -116,7 +138,14 @@ def evaluate_adaptation(cfg: DictConfig, writer: ResultsWriter) -> dict:
         diffnet, m = train_diffnet(cfg, writer, estimator, datamodule)
         metrics.update(m)
     test = datamodule.splits["test"]
-    factories = method_factories(cfg, estimator, red_da, red_noda, diffnet)
+    ft_lr = float(ac.ftadap.lr)
+    if ac.ftadap.get("lr_select"):
+        if not len(datamodule.splits["val"]):
+            raise ConfigError("adaptation.ftadap.lr_select", "needs validation subjects (data.val_subjects > 0)")
+        ft_lr, m = select_ft_lr(cfg, estimator, datamodule.splits["val"])
+        metrics.update(m)
+    metrics["ftadap_lr"] = ft_lr
+    factories = method_factories(cfg, estimator, red_da, red_noda, diffnet, ft_lr=ft_lr)
     res = run_protocol(test, factories, ns=ns, rounds=int(ac.rounds), seed=int(ac.seed))
     metrics.update(res.metrics())
     metrics["num_protocol_subjects"] = len(res.subjects)
@@ -126,12 +155,12 @@ def evaluate_adaptation(cfg: DictConfig, writer: ResultsWriter) -> dict:
     rows = res.rows()
     writer.write_metrics(metrics, tensorboard=False)
     if ac.t_curve:
-        metrics.update(_t_curve(cfg, writer, estimator, red_da, test, rows))
+        metrics.update(_t_curve(cfg, writer, estimator, red_da, test, rows, ft_lr))
     _write_per_subject(Path(writer.run_dir) / "per_subject.csv", rows)
     return metrics
 
 
-def _t_curve(cfg, writer, estimator, redirector, test, rows) -> dict:
+def _t_curve(cfg, writer, estimator, redirector, test, rows, ft_lr) -> dict:
     """RedFTAdap at n = max(ns) for every t of ``adaptation.t_curve`` on paired draws (thesis Fig. 6.6)."""
     import matplotlib
 
@@ -143,7 +172,8 @@ def _t_curve(cfg, writer, estimator, redirector, test, rows) -> dict:
     ac = cfg.adaptation
     n = max(int(v) for v in ac.ns)
     ts = [int(t) for t in ac.t_curve]
-    factories = {f"t{t}": method_factories(cfg, estimator, redirector, redirector, None, t=t)["redftadap"] for t in ts}
+    factories = {f"t{t}": method_factories(cfg, estimator, redirector, redirector, None, t=t, ft_lr=ft_lr)["redftadap"]
+                 for t in ts}
     res = run_protocol(test, factories, ns=[n], rounds=int(ac.rounds), seed=int(ac.seed))
     out = {}
     for t in ts:
