@@ -31,11 +31,11 @@ optimizer:
   _partial_: true
   lr: 1.0e-3
 seg_weight: 1.0
-epochs: 6
+epochs: 12
 init: null             # a run's redirection_net.pt to start from (epochs: 0 uses it as it is)
 domain_adaptation:
   enabled: true
   epochs: 2
-  lr: 0.01
+  lr: 0.001              # 0.01 pushed the net towards the identity (cycle loss down, gaze loss up): docs/RESULTS.md
   momentum: 0.9
   batch_size: 32
