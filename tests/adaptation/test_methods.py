@@ -104,3 +104,17 @@ def test_diffnet_prediction_is_the_mean_over_references(estimator):
     refs, rest = s.select(np.arange(5)), s.select(np.arange(5, 60))
     pred = DiffNetAdap(net).fit(refs).predict(rest)
     np.testing.assert_allclose(pred, np.repeat(refs.gaze.mean(0, keepdims=True) + 0.01, len(rest), 0), atol=1e-6)
+
+
+def test_fine_tuning_rate_is_chosen_on_validation_subjects(estimator):
+    from omegaconf import OmegaConf
+
+    from nodgaze.adaptation.tasks import select_ft_lr
+
+    val = _person(estimator, n=30)
+    cfg = OmegaConf.create({"adaptation": {"ns": [9], "seed": 0, "ftadap": {
+        "epochs": 10, "momentum": 0.9, "lr_select": [1e-6, 0.002], "select_rounds": 2}}})
+    lr, m = select_ft_lr(cfg, estimator, val)
+    assert lr == 0.002
+    assert m["ftadap_select_lr1e-06_val_deg"] == pytest.approx(7.07, abs=0.1)  # no change: the injected offset
+    assert m["ftadap_select_lr0.002_val_deg"] < 0.6 * m["ftadap_select_lr1e-06_val_deg"]
