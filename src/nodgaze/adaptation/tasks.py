@@ -101,6 +101,20 @@ def method_factories(cfg: DictConfig, estimator, redirector, redirector_noda, di
     return {m: all_f[m] for m in names}
 
 
+def _commit() -> str:
+    """The git commit of the checkout that ran (empty outside a git checkout)."""
+    import subprocess
+
+    from nodgaze.core.paths import repo_root
+
+    try:
+        out = subprocess.run(["git", "-C", str(repo_root()), "rev-parse", "HEAD"], capture_output=True, text=True,
+                             timeout=10)
+        return out.stdout.strip() if out.returncode == 0 else ""
+    except (OSError, subprocess.SubprocessError):
+        return ""
+
+
 def _write_per_subject(path: Path, rows: list[dict]) -> None:
     with open(path, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=["method", "n", "subject", "error_deg"])
@@ -118,7 +132,7 @@ def evaluate_adaptation(cfg: DictConfig, writer: ResultsWriter) -> dict:
     ns = [int(n) for n in ac.ns]
     if not ns or min(ns) < 1:
         raise ConfigError("adaptation.ns", f"must be a list of reference counts >= 1, got {list(ac.ns)}")
-    metrics: dict = {"adaptation_config": OmegaConf.to_yaml(ac).strip().replace("\n", "; ")}
+    metrics: dict = {"adaptation_config": OmegaConf.to_yaml(ac).strip().replace("\n", "; "), "commit": _commit()}
     module, datamodule, m = train_estimator(cfg, writer)
     estimator = module.net.eval()
     metrics.update(m)
