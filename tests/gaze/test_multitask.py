@@ -137,7 +137,7 @@ def test_load_predicts_like_the_trained_model_and_rejects_bad_input(trained_ckpt
         nodgaze.gaze.load(ckpt, expect_clgm={"num_samples": 5000, "seed": 2})
     other = tmp_path / "other.ckpt"
     torch.save({"state_dict": {"w": torch.zeros(1)}, "epoch": 0}, other)
-    with pytest.raises(DataError, match="checkpoint of another model"):
+    with pytest.raises(DataError, match=r"other\.ckpt: not a nodgaze checkpoint"):
         nodgaze.gaze.load(other)
 
 

@@ -79,7 +79,7 @@ class CheckpointProvenance(_lightning_callback_base()):
         checkpoint[SECTION] = {
             "format": CHECKPOINT_FORMAT,
             "module": class_path(pl_module),
-            "net": class_path(getattr(pl_module, "net", None)),
+            "net_class": class_path(getattr(pl_module, "net", None)),
             "version": package_version(),
             "commit": git_commit(),
             "model_config": self.model_config,
@@ -118,6 +118,6 @@ def read_checkpoint(path: str | Path, module: str | type | None = None) -> dict:
                               f"nodgaze reads format {CHECKPOINT_FORMAT}")
     want = module if isinstance(module, str) or module is None else class_path(module)
     if want is not None and info.get("module") != want:
-        raise DataError(path, f"checkpoint of {info.get('module')} (network {info.get('net')}), but the "
+        raise DataError(path, f"checkpoint of {info.get('module')} (network {info.get('net_class')}), but the "
                               f"configured model is {want}")
     return ckpt

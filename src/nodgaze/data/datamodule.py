@@ -163,6 +163,11 @@ class MixedBatchSampler(Sampler):
         """Called by Lightning before each epoch, so a resumed run draws the same batches."""
         self.epoch = int(epoch)
 
+    @property
+    def sampler(self) -> "MixedBatchSampler":
+        """Lightning calls ``set_epoch`` on ``batch_sampler.sampler``, not on the batch sampler: this one."""
+        return self
+
     def __iter__(self):
         rng = np.random.default_rng([self.seed, self.epoch])
         self.epoch += 1

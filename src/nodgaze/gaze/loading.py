@@ -84,19 +84,15 @@ def load(ckpt, expect_kind: str | None = None, expect_clgm: dict | None = None) 
     ``expect_kind``: raise unless the net is of this kind (``clgm``, ``mtl``, ``baseline``, ``mpiigaze``);
     ``expect_clgm``: a CLGM config (``conf/clgm``) the checkpoint's artefact must have been built with.
     """
+    from nodgaze.core.checkpoints import read_checkpoint
     from nodgaze.gaze.nets import NETS
 
     path = Path(ckpt)
-    if not path.is_file():
-        raise DataError(path, "no such checkpoint file")
-    try:
-        ck = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as e:  # noqa: BLE001 - any unpickling failure is a bad file for the user
-        raise DataError(path, f"not a loadable checkpoint with weights_only=True ({str(e).splitlines()[0]})") from None
-    meta = ck.get("nodgaze") if isinstance(ck, dict) else None
-    if not meta or "state_dict" not in ck:
-        raise DataError(path, "not a nodgaze gaze checkpoint (no 'nodgaze' entry): a checkpoint of another model")
+    ck = read_checkpoint(path)  # weights_only=True, the "nodgaze" section and its format checked
+    meta = ck["nodgaze"]
     kind = meta.get("kind")
+    if kind is None:
+        raise DataError(path, f"a checkpoint of {meta.get('module')}, not of a gaze model")
     if kind not in NETS:
         raise DataError(path, f"checkpoint of an unknown net kind {kind!r}; known: {sorted(NETS)}")
     if expect_kind is not None and kind != expect_kind:

@@ -21,10 +21,10 @@ import torch
 from lightning import LightningModule
 from torch import nn
 
+from nodgaze.core.checkpoints import CHECKPOINT_FORMAT, SECTION, class_path
 from nodgaze.gaze.losses import landmark_distances, multitask_loss
 from nodgaze.geometry.torch import pitchyaw_angular_error_deg
 
-CHECKPOINT_FORMAT = 1
 IRIS = 16  # index of the iris centre among the 17 CLGM landmarks (nodgaze.eyes.layout)
 
 
@@ -150,9 +150,13 @@ class GazeModule(LightningModule):
 
     # --- checkpoints ---------------------------------------------------------------------------
     def on_save_checkpoint(self, checkpoint: dict) -> None:
-        checkpoint["nodgaze"] = {"format": CHECKPOINT_FORMAT, "kind": getattr(self.net, "kind", None),
-                                 "net": dict(getattr(self.net, "config", {})),
-                                 "clgm": getattr(getattr(self.net, "decoder", None), "header", None)}
+        # one "nodgaze" section per checkpoint (nodgaze.core.checkpoints): the callback writes the
+        # provenance, the module adds what nodgaze.gaze.load needs to rebuild the net
+        section = checkpoint.setdefault(SECTION, {})
+        section.setdefault("format", CHECKPOINT_FORMAT)
+        section.setdefault("module", class_path(self))
+        section.update({"kind": getattr(self.net, "kind", None), "net": dict(getattr(self.net, "config", {})),
+                        "clgm": getattr(getattr(self.net, "decoder", None), "header", None)})
 
     def configure_optimizers(self):
         optimizer = self.optimizer_factory(params=self.parameters())
