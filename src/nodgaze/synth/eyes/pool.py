@@ -109,8 +109,11 @@ def render_plan(plan: dict, init: tuple, groups, color: bool, effects: dict, ima
     if workers == 1:
         _worker_init(*init)
         return [_render_chunk(j) for j in jobs]
-    if images:
-        import open3d  # noqa: F401  (imported once here, inherited by the forked workers: ~0.5 s each otherwise)
-    ctx = mp.get_context("fork")
+    # forkserver, not fork: a process that has already run OpenCV, OpenMP (torch) or BLAS thread pools
+    # (a training job, the test suite) leaves their locks held in a forked child, which then hangs
+    # (cv2.setNumThreads in the child deadlocked in pthread_cond_destroy). The server process imports the
+    # renderer (and Open3D) once, with no thread pools running, and every worker is forked from it.
+    ctx = mp.get_context("forkserver")
+    ctx.set_forkserver_preload(["nodgaze.synth.eyes.pool"] + (["open3d"] if images else []))
     with ctx.Pool(workers, initializer=_worker_init, initargs=init + (True,)) as pool:
         return pool.map(_render_chunk, jobs, chunksize=1)
