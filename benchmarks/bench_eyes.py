@@ -77,8 +77,9 @@ def main() -> dict:
     cpu = (c1.user - c0.user) + (c1.system - c0.system) + (c1.children_user - c0.children_user) + (
         c1.children_system - c0.children_system)
     n = len(s.samples)
+    # the workers are children of the forkserver, not of this process: their CPU time is not in os.times()
     out = {"samples_per_s": n / wall, "num_samples": n, "wall_s": wall, "num_workers": workers,
-           "cpu_s": cpu, "cpu_ms_per_sample": 1e3 * cpu / n, "samples_per_s_cpu_bound": workers * n / cpu,
+           "parent_cpu_s": cpu,
            "cpu_count": os.cpu_count(), "image_hw": list(s.samples.image_shape), "supersample": 2,
            "domain": "real_like", "load_avg_before_1min": load_before[0], "load_avg_after_1min": os.getloadavg()[0],
            "command": "make bench ARGS=eyes  (= .venv/bin/python benchmarks/run.py eyes)"}
