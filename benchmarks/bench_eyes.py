@@ -1,8 +1,7 @@
 """Speed of nodgaze.synth.eyes: 36x60 real_like samples per second on all cores (make bench).
 
-Writes outputs/bench/eyes.json: samples_per_s (all cores, wall clock, images + labels + landmarks, cache off),
-the CPU seconds the run used (parent + pool workers) and what they give on idle cores
-(``samples_per_s_cpu_bound`` = cores / CPU seconds per sample), the single-process CPU time per sample
+Writes outputs/bench/eyes.json: samples_per_s (all cores, wall clock, images + labels + landmarks, cache off,
+including the forkserver pool's start-up), the parent's CPU seconds, the single-process CPU time per sample
 split into geometry / render (batches of 32, as the workers do) / effects, the machine's load average around the run (the machine is
 shared: read the wall-clock number with it), and the settings. BENCH_EYES_SAMPLES sets the size (3000).
 """
