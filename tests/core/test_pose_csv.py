@@ -137,3 +137,21 @@ def test_fuzz_regression_frame_beyond_int64_and_bad_encodings(tmp_path):
         read_gestures_csv(g)
     g.write_bytes(b"\xef\xbb\xbfstart_frame,end_frame,label,strength\n1,2,nod,obvious\n")  # a BOM is fine
     assert read_gestures_csv(g) == [Gesture(1, 2, "nod", "obvious")]
+
+
+def test_appended_pose_csv_is_the_written_one(tmp_path):
+    from nodgaze.core.pose_csv import PoseCsvAppender, write_pose_csv
+
+    R, t = _seq(7)
+    tracked = np.array([1, 1, 0, 1, 1, 1, 0], bool)
+    R[~tracked], t[~tracked] = np.nan, np.nan
+    f = np.arange(7)
+    whole = write_pose_csv(tmp_path / "whole.pose.csv", frame=f, time_s=f / 30, tracked=tracked, R=R, t=t)
+    app = PoseCsvAppender(tmp_path / "parts.pose.csv")
+    assert (tmp_path / "parts.pose.csv").read_text() == HEADER + "\n"  # the header is there at once
+    for a, b in ((0, 3), (3, 3), (3, 7)):
+        app.append(f[a:b], f[a:b] / 30, tracked[a:b], R[a:b], t[a:b])
+    with pytest.raises(ValueError, match="ascending"):
+        app.append([6], [0.2], [True], R[:1], t[:1])
+    app.close()
+    assert (tmp_path / "parts.pose.csv").read_text() == whole.read_text()

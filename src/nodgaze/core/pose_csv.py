@@ -50,6 +50,7 @@ __all__ = [
     "Gesture",
     "read_pose_csv",
     "write_pose_csv",
+    "PoseCsvAppender",
     "read_gestures_csv",
     "write_gestures_csv",
 ]
@@ -261,19 +262,55 @@ def write_pose_csv(path: str | Path, frame=None, time_s=None, tracked=None, R=No
     if np.any(tracked & ~(np.isfinite(R).all(axis=(1, 2)) & np.isfinite(t).all(axis=1))):
         raise ValueError("tracked rows must have finite R and t")
     path.parent.mkdir(parents=True, exist_ok=True)
-    table = np.column_stack([R.reshape(n, 9), t])
-    buf = io.StringIO()
-    buf.write(",".join(POSE_COLUMNS) + "\n")
+    path.write_text(",".join(POSE_COLUMNS) + "\n" + _format_rows(frame, time_s, tracked, R, t))
+    return path
+
+
+def _format_rows(frame, time_s, tracked, R, t) -> str:
+    """Data rows of a pose CSV (checked arrays; ``R (n, 3, 3)``, ``t (n, 3)``)."""
+    n = len(frame)
+    table = np.column_stack([np.asarray(R, dtype=np.float64).reshape(n, 9), np.asarray(t, dtype=np.float64)])
     # One vectorised formatting pass per column group keeps HeadFusion's per-sequence write cheap.
-    fr = frame.astype(str)
-    ts = np.char.mod("%.6f", time_s)
-    tr = tracked.astype(np.int64).astype(str)
+    fr = np.asarray(frame, dtype=np.int64).astype(str)
+    ts = np.char.mod("%.6f", np.asarray(time_s, dtype=np.float64))
+    tr = np.asarray(tracked, dtype=bool).astype(np.int64).astype(str)
     rs = np.char.mod("%.9g", table[:, :9])
     txs = np.char.mod("%.4f", table[:, 9:])
-    for i in range(n):
-        buf.write(f"{fr[i]},{ts[i]},{tr[i]},{','.join(rs[i])},{','.join(txs[i])}\n")
-    path.write_text(buf.getvalue())
-    return path
+    return "".join(f"{fr[i]},{ts[i]},{tr[i]},{','.join(rs[i])},{','.join(txs[i])}\n" for i in range(n))
+
+
+class PoseCsvAppender:
+    """A ``*.pose.csv`` written as a tracker goes: the header at once, then :meth:`append` adds rows and
+    flushes them, so the file holds every frame appended so far (a killed run keeps them) without being
+    rewritten. Rows are checked as in :func:`write_pose_csv` (frames strictly ascending across calls)."""
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._fh = open(self.path, "w", newline="")
+        self._fh.write(",".join(POSE_COLUMNS) + "\n")
+        self._fh.flush()
+        self._last: int | None = None
+
+    def append(self, frame, time_s, tracked, R, t) -> None:
+        frame = np.asarray(frame, dtype=np.int64).reshape(-1)
+        n = len(frame)
+        if n == 0:
+            return
+        R = np.asarray(R, dtype=np.float64).reshape(n, 3, 3)
+        t = np.asarray(t, dtype=np.float64).reshape(n, 3)
+        tracked = np.asarray(tracked, dtype=bool).reshape(n)
+        if np.any(np.diff(frame) <= 0) or (self._last is not None and frame[0] <= self._last):
+            raise ValueError("frame numbers must be strictly ascending")
+        if np.any(tracked & ~(np.isfinite(R).all(axis=(1, 2)) & np.isfinite(t).all(axis=1))):
+            raise ValueError("tracked rows must have finite R and t")
+        self._fh.write(_format_rows(frame, time_s, tracked, R, t))
+        self._fh.flush()
+        self._last = int(frame[-1])
+
+    def close(self) -> None:
+        if not self._fh.closed:
+            self._fh.close()
 
 
 def read_gestures_csv(path: str | Path) -> list[Gesture]:

@@ -1,6 +1,6 @@
 """What a HeadFusion run writes per sequence (thesis §3.6.3): poses, per-frame errors, meshes, overlay video.
 
-- ``<seq>.pose.csv`` (format in docs/conventions.md), rewritten every ``flush_every`` frames, so a
+- ``<seq>.pose.csv`` (format in docs/conventions.md), appended and flushed every ``flush_every`` frames, so a
   failure keeps the frames done;
 - ``<seq>.errors.csv``: per-frame yaw/pitch/roll/mean errors, the GT pose indicator and the status (read
   back by :mod:`nodgaze.headpose.report` for the paired z-tests);
@@ -114,6 +114,8 @@ class SequenceWriter:
         self.gt_R = seq.gt_R if seq.gt_R is not None else np.full((n, 3, 3), np.nan)
         self.overlay = Overlay(self.out_dir / f"{seq.name}_overlay.mp4", seq.fps, video_every) if video else None
         self.done = 0
+        self.written = 0  # rows already in the pose CSV (appended, never rewritten)
+        self.poses = None  # the pose CSV appender, opened at the first flush
 
     def __call__(self, i: int, frame, res: FrameResult) -> None:
         ok = bool(res.tracked) and np.isfinite(res.R_cam_head).all() and np.isfinite(res.t_cam_head).all()
@@ -132,14 +134,17 @@ class SequenceWriter:
             self._flush(self.done)
 
     def _flush(self, upto: int) -> None:
-        from nodgaze.core.pose_csv import write_pose_csv
+        from nodgaze.core.pose_csv import PoseCsvAppender
 
-        idx = np.arange(upto)
-        write_pose_csv(self.out_dir / f"{self.seq.name}.pose.csv", frame=idx, time_s=idx / self.seq.fps,
-                       tracked=self.tracked[:upto], R=self.R[:upto], t=self.t[:upto])
+        if self.poses is None:
+            self.poses = PoseCsvAppender(self.out_dir / f"{self.seq.name}.pose.csv")
+        idx = np.arange(self.written, upto)
+        self.poses.append(idx, idx / self.seq.fps, self.tracked[idx], self.R[idx], self.t[idx])
+        self.written = upto
 
     def close(self) -> None:
         self._flush(self.done)
+        self.poses.close()
         if self.writer is not None:  # an interrupted run still says how far it got
             self.writer.write_metrics({f"{self.seq.name}/frames_done": self.done}, tensorboard=False)
         if self.overlay is not None:
