@@ -1,4 +1,4 @@
-# make train  — install if needed, run the main job (Baseline gaze regressor on the embedded synthetic set)
+# make train  — install if needed, run the main job (CLGM multitask gaze network, experiment=clgm_synthetic, on the embedded synthetic default)
 # make test   — install if needed, run the test suite (CPU, tiny data; slow full-size tests excluded)
 # make bench  — speed benchmarks, results in outputs/bench/*.json
 # make fuzz   — atheris coverage-guided fuzzing of every reader, FUZZ_SECONDS per target, outputs/fuzz/
