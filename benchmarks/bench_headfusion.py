@@ -50,6 +50,7 @@ from nodgaze.headpose.tsdf import TSDFVolume  # noqa: E402
 W, H = 640, 480
 N_FRAMES = int(os.environ.get("BENCH_HEADFUSION_FRAMES", "60"))
 N_ICP = 20
+N_DENSE = 15_000  # source points of the dense ICP case
 
 
 def trajectory(n):
@@ -76,6 +77,8 @@ def bench_tracker(fm, seq):
         "klt_ms_median": med(["klt"]),
         "tracker_icp_ms_median": med(["icp"]),
         "reconstruction_ms_median": med(["reconstruction"], only_run=True),
+        "reconstruction_ms_p90": float(np.percentile([r.timings_ms["reconstruction"] for r in late
+                                                      if r.timings_ms["reconstruction"] > 0], 90)),
         # the same stages in this thread's CPU time: what they cost without the other processes
         "tracking_cpu_ms_median": med(["klt_cpu", "icp_cpu"]),
         "reconstruction_cpu_ms_median": med(["reconstruction_cpu"], only_run=True),
@@ -84,13 +87,33 @@ def bench_tracker(fm, seq):
     }
 
 
-def bench_icp(fm, seq):
+def surface_samples(fm, n, rng):
+    """``n`` points uniformly on the mean face mesh (area-weighted triangles, uniform barycentric
+    coordinates) with interpolated vertex normals: the dense model of the 15k-point case."""
+    V, T, Nv = fm.mean, fm.triangles, fm.normals()
+    area = 0.5 * np.linalg.norm(np.cross(V[T[:, 1]] - V[T[:, 0]], V[T[:, 2]] - V[T[:, 0]]), axis=1)
+    tri = T[rng.choice(len(T), size=n, p=area / area.sum())]
+    a, b = rng.random(n), rng.random(n)
+    flip = a + b > 1
+    a[flip], b[flip] = 1 - a[flip], 1 - b[flip]
+    bary = np.stack([1 - a - b, a, b], axis=1)[:, :, None]
+    P = np.sum(V[tri] * bary, axis=1)
+    N = np.sum(Nv[tri] * bary, axis=1)
+    return P, N / np.linalg.norm(N, axis=1, keepdims=True)
+
+
+def bench_icp(fm, seq, P_all, N_all, n_source=None, key=""):
+    """Our ICP and Open3D's ``registration_icp`` (point-to-plane) from the same perturbed poses (3°, 10 mm)
+    on the same frames with the same source points: those of ``P_all`` facing the camera at the initial
+    pose (Open3D has no visibility test; with all points its error is ~1°, back-facing points pull), or
+    ``n_source`` of them drawn at random. Open3D's target: the frame's face points (z < 1.2 m) with
+    normals estimated beforehand (not timed); max correspondence distance 40 mm as our weights' cut."""
     import open3d as o3d
 
     rng = np.random.default_rng(0)
-    P, N = fm.mean[fm.subset], fm.normals()[fm.subset]
     K = seq.frames[0].K
-    ours_ms, o3d_ms, ours_err, o3d_err, ours_mm, o3d_mm, ours_cpu, o3d_cpu = [], [], [], [], [], [], [], []
+    rows = {k: [] for k in ("ours_ms", "o3d_ms", "ours_err", "o3d_err", "ours_mm", "o3d_mm", "ours_cpu", "o3d_cpu",
+                            "n_source", "n_target")}
     for k in range(N_ICP):
         f = seq.frames[(k * 3) % len(seq)]
         R, t = seq.gt_R[f.index], seq.gt_t[f.index]
@@ -99,41 +122,47 @@ def bench_icp(fm, seq):
         d = rng.normal(size=3)
         R0 = rodrigues_to_rotation_matrix(axis * np.radians(3.0)) @ R
         t0 = t + 10.0 * d / np.linalg.norm(d)
+        front = np.flatnonzero(np.sum((P_all @ R0.T + t0) * (N_all @ R0.T), axis=1) < 0)
+        if n_source is not None:
+            front = rng.choice(front, size=min(n_source, len(front)), replace=False)
+        P, N = P_all[front], N_all[front]
         dm = DepthMap(f.depth, K)
         a, c = time.perf_counter(), time.process_time()
         res = icp_point_to_plane(P, N, dm, R0, t0, ICPConfig(max_iterations=30))
-        ours_ms.append((time.perf_counter() - a) * 1e3)
-        ours_cpu.append((time.process_time() - c) * 1e3)
-        ours_err.append(relative_rotation_angle_deg(res.R, R))
-        ours_mm.append(np.linalg.norm(res.t - t))
+        rows["ours_ms"].append((time.perf_counter() - a) * 1e3)
+        rows["ours_cpu"].append((time.process_time() - c) * 1e3)
+        rows["ours_err"].append(relative_rotation_angle_deg(res.R, R))
+        rows["ours_mm"].append(np.linalg.norm(res.t - t))
 
         pts = backproject(f.depth, K).reshape(-1, 3)
         pts = pts[(pts[:, 2] > 0) & (pts[:, 2] < 1200)]  # the face only: generous to Open3D
         target = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts.astype(np.float64)))
         target.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=8.0, max_nn=20))
         target.orient_normals_towards_camera_location(np.zeros(3))
-        # Open3D has no visibility test: give it the points facing the camera at the initial pose (what
-        # our ICP knows at its start); with all points its error is ~1° (back-facing points pull)
-        front = np.sum((P @ R0.T + t0) * (N @ R0.T), axis=1) < 0
-        source = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(P[front]))
-        source.normals = o3d.utility.Vector3dVector(N[front])
+        source = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(P))
+        source.normals = o3d.utility.Vector3dVector(N)
         T0 = np.eye(4)
         T0[:3, :3], T0[:3, 3] = R0, t0
         a, c = time.perf_counter(), time.process_time()
         reg = o3d.pipelines.registration.registration_icp(
             source, target, 40.0, T0, o3d.pipelines.registration.TransformationEstimationPointToPlane(),
             o3d.pipelines.registration.ICPConvergenceCriteria(max_iteration=30))
-        o3d_ms.append((time.perf_counter() - a) * 1e3)
-        o3d_cpu.append((time.process_time() - c) * 1e3)
+        rows["o3d_ms"].append((time.perf_counter() - a) * 1e3)
+        rows["o3d_cpu"].append((time.process_time() - c) * 1e3)
         T = np.asarray(reg.transformation)
-        o3d_err.append(relative_rotation_angle_deg(T[:3, :3], R))
-        o3d_mm.append(np.linalg.norm(T[:3, 3] - t))
+        rows["o3d_err"].append(relative_rotation_angle_deg(T[:3, :3], R))
+        rows["o3d_mm"].append(np.linalg.norm(T[:3, 3] - t))
+        rows["n_source"].append(len(P))
+        rows["n_target"].append(len(pts))
+    med = {k: float(np.median(v)) for k, v in rows.items()}
     return {
-        "icp_ms_median": float(np.median(ours_ms)), "open3d_icp_ms_median": float(np.median(o3d_ms)),
-        "icp_error_deg": float(np.median(ours_err)), "open3d_icp_error_deg": float(np.median(o3d_err)),
-        "icp_error_mm": float(np.median(ours_mm)), "open3d_icp_error_mm": float(np.median(o3d_mm)),
-        "icp_cpu_ms_median": float(np.median(ours_cpu)), "open3d_icp_cpu_ms_median": float(np.median(o3d_cpu)),
-        "icp_cases": N_ICP, "icp_model_points": int(len(P)),
+        f"icp{key}_ms_median": med["ours_ms"], f"open3d_icp{key}_ms_median": med["o3d_ms"],
+        f"icp{key}_error_deg": med["ours_err"], f"open3d_icp{key}_error_deg": med["o3d_err"],
+        f"icp{key}_error_mm": med["ours_mm"], f"open3d_icp{key}_error_mm": med["o3d_mm"],
+        f"icp{key}_cpu_ms_median": med["ours_cpu"], f"open3d_icp{key}_cpu_ms_median": med["o3d_cpu"],
+        f"icp{key}_speedup_vs_open3d": med["o3d_ms"] / med["ours_ms"],
+        f"icp{key}_cases": N_ICP, f"icp{key}_source_points_median": int(med["n_source"]),
+        f"icp{key}_model_points": int(len(P_all)), f"icp{key}_target_points_median": int(med["n_target"]),
     }
 
 
@@ -162,14 +191,21 @@ def bench_tsdf(seq):
         ov.integrate(rgbd, intr, T)
         theirs.append((time.perf_counter() - a) * 1e3)
         theirs_cpu.append((time.process_time() - c) * 1e3)  # all threads (Open3D may use OpenMP)
+    surf_ms = []
     for _ in range(5):
         a = time.perf_counter()
         vol.mesh()
         mesh_ms.append((time.perf_counter() - a) * 1e3)
+        a = time.perf_counter()
+        vol.surface_points()
+        surf_ms.append((time.perf_counter() - a) * 1e3)
     return {"tsdf_fuse_ms_median": float(np.median(ours)), "open3d_tsdf_fuse_ms_median": float(np.median(theirs)),
             "tsdf_fuse_cpu_ms_median": float(np.median(ours_cpu)),
             "open3d_tsdf_fuse_cpu_ms_median": float(np.median(theirs_cpu)),
-            "marching_cubes_ms_median": float(np.median(mesh_ms))}
+            "tsdf_fuse_ratio_vs_open3d": float(np.median(ours) / np.median(theirs)),
+            "tsdf_voxels": int(np.prod(vol.res)), "open3d_tsdf_voxels": 128 ** 3,
+            "marching_cubes_ms_median": float(np.median(mesh_ms)),
+            "surface_points_ms_median": float(np.median(surf_ms))}
 
 
 def main() -> int:
@@ -188,10 +224,14 @@ def _main() -> int:
     out = {"width": W, "height": H, "frames": N_FRAMES, "cpu_count": os.cpu_count(),
            "load_avg_1min_start": os.getloadavg()[0]}
     out.update(bench_tracker(fm, seq))
-    out.update(bench_icp(fm, seq))
+    # the 3DMM subset of the head model (N_m = 1000) and a dense 15k-point model, same frames and poses
+    out.update(bench_icp(fm, seq, fm.mean[fm.subset], fm.normals()[fm.subset]))
+    P15, N15 = surface_samples(fm, 40_000, np.random.default_rng(1))
+    out.update(bench_icp(fm, seq, P15, N15, n_source=N_DENSE, key="_15k"))
     out.update(bench_tsdf(seq))
     out["load_avg_1min_end"] = os.getloadavg()[0]
-    out["targets"] = "tracking_ms_median <= 20, reconstruction_ms_median <= 60 (thesis: 69 and 250)"
+    out["targets"] = ("tracking_ms_median <= 10, reconstruction_ms_median <= 35 (thesis: 69 and 250); "
+                      "icp[_15k]_ms_median <= open3d_icp[_15k]_ms_median at icp[_15k]_error_deg <= open3d_...")
     out["wall_s"] = time.perf_counter() - t_start
     path = ROOT / "outputs" / "bench" / "headfusion.json"
     path.parent.mkdir(parents=True, exist_ok=True)

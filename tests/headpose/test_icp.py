@@ -80,3 +80,37 @@ def test_failure_when_the_model_is_far_from_the_data(fm, scene):
     res = icp_point_to_plane(fm.mean[fm.subset], fm.normals()[fm.subset], empty, R, t)
     assert is_tracking_failure(res) and res.num_valid == 0
     np.testing.assert_allclose(res.R, R)  # nothing to register: the pose is left alone
+
+
+def test_compiled_pass_matches_the_numpy_correspondences_and_weights(fm, scene):
+    """The compiled ICP pass gives the weights of ``correspondences`` + ``robust_weights`` + the visibility
+    test, and the eq. 3.1 normal equations built from them in numpy, at a perturbed pose."""
+    from nodgaze.headpose.depth import project
+    from nodgaze.headpose.icp import _icp_pass, correspondences
+
+    R, t, dm = scene
+    cfg = ICPConfig()
+    R0 = rodrigues_to_rotation_matrix(np.radians(3.0) * np.array([0.6, 0.0, 0.8])) @ R
+    t0 = t + np.array([4.0, -6.0, 9.0])
+    P, N = fm.mean, fm.normals()  # all 3448 vertices: back-facing and off-surface ones too
+    Pc, Nc = P @ R0.T + t0, N @ R0.T
+    uv = project(Pc, K)
+    vis = (Pc[:, 2] > 1) & (uv[:, 0] >= 0) & (uv[:, 0] <= 639) & (uv[:, 1] >= 0) & (uv[:, 1] <= 479) \
+        & (np.sum(Nc * Pc, axis=1) < 0)
+    q, nq, ok = correspondences(Pc, Nc, dm, cfg.shooting_steps)
+    ok &= vis
+    w_ref = np.where(ok, robust_weights(np.linalg.norm(Pc - q, axis=1), np.sum(Nc * nq, axis=1), cfg), 0.0)
+    sel = w_ref > 0
+    r = np.sum(Nc[sel] * (Pc[sel] - q[sel]), axis=1)
+    J = np.concatenate([np.cross(q[sel], Nc[sel]), Nc[sel]], axis=1)
+    w = np.zeros(len(P))
+    H, g, fitness, n_vis, n_valid, wr2 = _icp_pass(
+        P, N, R0, t0, dm.depth, dm._xf, dm._yf, dm._fx, dm._fy, dm._cx, dm._cy, dm.normal_step, dm.max_jump_mm,
+        cfg.shooting_steps, cfg.d_full_mm, cfg.d_max_mm, cfg.r2_mm, (cfg.d_full_mm - cfg.r2_mm) ** 2,
+        np.cos(np.radians(cfg.max_normal_angle_deg)), w)
+    assert n_vis == np.count_nonzero(vis) and n_valid == np.count_nonzero(sel) > 500
+    assert 0 < np.count_nonzero(w_ref < 1.0)  # some points in the decaying part of the weight
+    np.testing.assert_allclose(w, w_ref, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(H, (J * w_ref[sel, None]).T @ J, rtol=1e-8)
+    np.testing.assert_allclose(g, (J * w_ref[sel, None]).T @ r, rtol=1e-8, atol=1e-6)
+    assert fitness == pytest.approx(w_ref.sum()) and wr2 == pytest.approx(np.sum(w_ref[sel] * r**2))

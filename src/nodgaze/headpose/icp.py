@@ -22,6 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import NamedTuple
 
+import numba
 import numpy as np
 
 from nodgaze.headpose.depth import DepthMap, project
@@ -105,45 +106,30 @@ def correspondences(points_cam: np.ndarray, normals_cam: np.ndarray, depth_map: 
     return q, nq, ok & valid
 
 
-def _visible(points_cam: np.ndarray, normals_cam: np.ndarray, depth_map: DepthMap) -> np.ndarray:
-    uv = project(points_cam, depth_map.K)
-    with np.errstate(invalid="ignore"):
-        inside = (points_cam[:, 2] > 1.0) & (uv[:, 0] >= 0) & (uv[:, 0] <= depth_map.W - 1) \
-            & (uv[:, 1] >= 0) & (uv[:, 1] <= depth_map.H - 1)
-    return inside & (np.sum(normals_cam * points_cam, axis=1) < 0)
-
-
-def _evaluate(Pc, Nc, depth_map, cfg):
-    vis = _visible(Pc, Nc, depth_map)
-    q, nq, ok = correspondences(Pc, Nc, depth_map, cfg.shooting_steps)
-    ok &= vis
-    delta = np.linalg.norm(Pc - q, axis=1)
-    w = np.where(ok, robust_weights(delta, np.sum(Nc * nq, axis=1), cfg), 0.0)
-    return vis, q, w
-
-
 def icp_point_to_plane(model_points: np.ndarray, model_normals: np.ndarray, depth_map: DepthMap,
                        R0: np.ndarray, t0: np.ndarray, cfg: ICPConfig = ICPConfig()) -> ICPResult:
     """Register model points/normals ``(M, 3)`` (head frame) to ``depth_map`` from the pose ``R0, t0``
-    by minimising eq. 3.1 with the robust weights, re-finding correspondences at every iteration."""
-    P = np.asarray(model_points, dtype=np.float64)
-    N = np.asarray(model_normals, dtype=np.float64)
+    by minimising eq. 3.1 with the robust weights, re-finding correspondences at every iteration.
+
+    Each iteration is one compiled pass over the points (:func:`_icp_pass`: visibility, the
+    correspondences of :func:`correspondences`, the weights of :func:`robust_weights` and the 6x6 normal
+    equations), so the cost is linear in M with no per-iteration array temporaries (docs/headpose.md,
+    "Speed")."""
+    P = np.ascontiguousarray(model_points, dtype=np.float64)
+    N = np.ascontiguousarray(model_normals, dtype=np.float64)
     R = np.asarray(R0, dtype=np.float64).copy()
     t = np.asarray(t0, dtype=np.float64).reshape(3).copy()
+    w = np.zeros(len(P))
+    r2 = float(cfg.r2_mm)
+    args = (depth_map.depth, depth_map._xf, depth_map._yf, float(depth_map._fx), float(depth_map._fy),
+            float(depth_map._cx), float(depth_map._cy), int(depth_map.normal_step), float(depth_map.max_jump_mm),
+            int(cfg.shooting_steps), float(cfg.d_full_mm), float(cfg.d_max_mm), r2, float((cfg.d_full_mm - r2) ** 2),
+            float(np.cos(np.radians(cfg.max_normal_angle_deg))), w)
     it = 0
     for it in range(1, cfg.max_iterations + 1):
-        Pc = P @ R.T + t
-        Nc = N @ R.T
-        vis, q, w = _evaluate(Pc, Nc, depth_map, cfg)
-        sel = w > 0
-        if np.count_nonzero(sel) < cfg.min_valid:
+        H, g, _, _, n_valid, _ = _icp_pass(P, N, R, t, *args)
+        if n_valid < cfg.min_valid:
             break
-        n_s, q_s, w_s = Nc[sel], q[sel], w[sel]
-        r = np.sum(n_s * (Pc[sel] - q_s), axis=1)
-        J = np.concatenate([np.cross(q_s, n_s), n_s], axis=1)
-        Jw = J * w_s[:, None]
-        H = Jw.T @ J
-        g = Jw.T @ r
         try:
             dx = -np.linalg.solve(H + 1e-9 * np.trace(H) * np.eye(6), g)
         except np.linalg.LinAlgError:
@@ -153,14 +139,105 @@ def icp_point_to_plane(model_points: np.ndarray, model_normals: np.ndarray, dept
         t = dR @ t + dx[3:]
         if np.linalg.norm(dx[:3]) < cfg.tol_rad and np.linalg.norm(dx[3:]) < cfg.tol_mm:
             break
-    Pc = P @ R.T + t
-    Nc = N @ R.T
-    vis, q, w = _evaluate(Pc, Nc, depth_map, cfg)
-    sel = w > 0
-    r = np.sum(Nc[sel] * (Pc[sel] - q[sel]), axis=1)
-    rmse = float(np.sqrt(np.sum(w[sel] * r**2) / np.sum(w[sel]))) if np.any(sel) else float("inf")
-    return ICPResult(R=R, t=t, fitness=float(np.sum(w[vis])), num_visible=int(np.count_nonzero(vis)),
-                     num_valid=int(np.count_nonzero(sel)), rmse=rmse, iterations=it, weights=w)
+    _, _, fitness, n_vis, n_valid, wr2 = _icp_pass(P, N, R, t, *args)
+    rmse = float(np.sqrt(wr2 / fitness)) if n_valid > 0 else float("inf")
+    return ICPResult(R=R, t=t, fitness=float(fitness), num_visible=int(n_vis), num_valid=int(n_valid), rmse=rmse,
+                     iterations=it, weights=w)
+
+
+@numba.njit(cache=True, nogil=True)
+def _icp_pass(P, N, R, t, depth, xf, yf, fx, fy, cx, cy, margin, max_jump, steps, d_full, d_max, r2, r1, cos_min,
+              w_out):  # pragma: no cover (compiled)
+    """One ICP evaluation at the pose ``(R, t)``, per point: visible (in front, facing the camera,
+    projecting into the image), the normal-shooting correspondence of :func:`correspondences` (``steps``
+    rounds) and its data normal (``DepthMap.normals_at_pixels``: neighbours ``margin`` pixels away,
+    rejected across ``max_jump`` mm), the §3.4.1 weight into ``w_out``, and the weighted Gauss-Newton sums
+    of eq. 3.1. Returns ``(H (6, 6), g (6,), weight sum, number visible, number weighted, sum w r^2)``."""
+    H_img, W_img = depth.shape
+    Hm = np.zeros((6, 6))
+    g = np.zeros(6)
+    J = np.empty(6)
+    fitness, wr2 = 0.0, 0.0
+    n_vis, n_valid = 0, 0
+    for m in range(P.shape[0]):
+        w_out[m] = 0.0
+        px, py, pz = P[m, 0], P[m, 1], P[m, 2]
+        mx, my, mz = N[m, 0], N[m, 1], N[m, 2]
+        x = R[0, 0] * px + R[0, 1] * py + R[0, 2] * pz + t[0]
+        y = R[1, 0] * px + R[1, 1] * py + R[1, 2] * pz + t[1]
+        z = R[2, 0] * px + R[2, 1] * py + R[2, 2] * pz + t[2]
+        nx = R[0, 0] * mx + R[0, 1] * my + R[0, 2] * mz
+        ny = R[1, 0] * mx + R[1, 1] * my + R[1, 2] * mz
+        nz = R[2, 0] * mx + R[2, 1] * my + R[2, 2] * mz
+        # visible: in front, inside the image, facing the camera
+        if not (z > 1.0):
+            continue
+        u = fx * x / z + cx
+        v = fy * y / z + cy
+        if not (u >= 0.0 and u <= W_img - 1 and v >= 0.0 and v <= H_img - 1) or nx * x + ny * y + nz * z >= 0.0:
+            continue
+        n_vis += 1
+        # projective correspondence, refined by normal shooting
+        uf, vf = np.rint(u), np.rint(v)
+        if not (uf >= margin and uf < W_img - margin and vf >= margin and vf < H_img - margin):
+            continue
+        ui, vi = int(uf), int(vf)
+        qz = depth[vi, ui]
+        if not (qz > 0.0):
+            continue
+        qx, qy = xf[ui] * qz, yf[vi] * qz
+        for _ in range(steps):
+            s = (qx - x) * nx + (qy - y) * ny + (qz - z) * nz
+            fz = max(z + s * nz, 1.0)
+            u2 = np.rint(fx * (x + s * nx) / fz + cx)
+            v2 = np.rint(fy * (y + s * ny) / fz + cy)
+            if not (u2 >= margin and u2 < W_img - margin and v2 >= margin and v2 < H_img - margin):
+                continue
+            z2 = depth[int(v2), int(u2)]
+            if z2 > 0.0:
+                ui, vi, qz = int(u2), int(v2), z2
+                qx, qy = xf[ui] * qz, yf[vi] * qz
+        # data normal: (right - left) x (down - up), oriented towards the camera
+        zl, zr = depth[vi, ui - margin], depth[vi, ui + margin]
+        zu, zd = depth[vi - margin, ui], depth[vi + margin, ui]
+        if not (min(min(zl, zr), min(zu, zd)) > 0.0):
+            continue
+        ax, ay, az = xf[ui + margin] * zr - xf[ui - margin] * zl, yf[vi] * (zr - zl), zr - zl
+        bx, by, bz = xf[ui] * (zd - zu), yf[vi + margin] * zd - yf[vi - margin] * zu, zd - zu
+        if not (abs(az) < max_jump and abs(bz) < max_jump):
+            continue
+        cnx, cny, cnz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+        norm = np.sqrt(cnx * cnx + cny * cny + cnz * cnz)
+        if not (norm > 0.0):
+            continue
+        if cnx * qx + cny * qy + cnz * qz > 0.0:
+            norm = -norm
+        cnx, cny, cnz = cnx / norm, cny / norm, cnz / norm
+        # robust weight (§3.4.1)
+        dx, dy, dz = x - qx, y - qy, z - qz
+        delta = np.sqrt(dx * dx + dy * dy + dz * dz)
+        if not (delta <= d_max) or nx * cnx + ny * cny + nz * cnz < cos_min:
+            continue
+        w = 1.0 if delta < d_full else r1 / ((delta - r2) * (delta - r2))
+        if not (w > 0.0):
+            continue
+        w_out[m] = w
+        n_valid += 1
+        fitness += w
+        # eq. 3.1 residual (R n)^T (R v + t - q) and its Jacobian [q x (R n), R n]
+        r = nx * dx + ny * dy + nz * dz
+        J[0], J[1], J[2] = qy * nz - qz * ny, qz * nx - qx * nz, qx * ny - qy * nx
+        J[3], J[4], J[5] = nx, ny, nz
+        for a in range(6):
+            wa = w * J[a]
+            g[a] += wa * r
+            for b in range(a, 6):
+                Hm[a, b] += wa * J[b]
+        wr2 += w * r * r
+    for a in range(6):
+        for b in range(a):
+            Hm[a, b] = Hm[b, a]
+    return Hm, g, fitness, n_vis, n_valid, wr2
 
 
 def is_tracking_failure(result: ICPResult, ratio: float = 0.01) -> bool:

@@ -207,7 +207,7 @@ class HeadFusionTracker:
         self.C_R, self.C_t = np.eye(3), np.zeros(3)  # reconstruction frame -> 3DMM head frame (§3.5.4)
         self._rec_points = np.zeros((0, 3))
         self._rec_normals = np.zeros((0, 3))
-        self._rec_mesh = None
+        self._has_reconstruction = False  # r has an observed surface (the volume only grows)
         self._n_frames = 0  # tracked frames since the first initialisation
         self._n_recon = 0  # frames considered for fusion
         self._n_init = 0
@@ -334,14 +334,17 @@ class HeadFusionTracker:
             R_map = self.R @ self.C_R  # volumetric mapping = pose composed with the correction (§3.5.4)
             t_map = self.R @ self.C_t + self.t
             self.volume.fuse(depth, K, R_map, t_map)
-            mesh = self.volume.mesh()
-            if mesh is not None:
-                self._rec_mesh = mesh
+            # the head model samples r's surface points (the marching-cubes vertex set, without the
+            # triangles); the mesh itself is extracted only where it is used (correction, outputs)
+            surface = self.volume.surface_points()
+            if surface is not None:
+                self._has_reconstruction = True
                 n_r = int(round(self.cfg.eta * len(self.fm.subset)))
                 if n_r > 0:
-                    pick = self.rng.choice(len(mesh.vertices), size=min(n_r, len(mesh.vertices)), replace=False)
-                    self._rec_points, self._rec_normals = mesh.vertices[pick], mesh.normals[pick]
-        if (self.flags["use_correction"] and not self.flags["fhm"] and self._rec_mesh is not None
+                    points, normals = surface
+                    pick = self.rng.choice(len(points), size=min(n_r, len(points)), replace=False)
+                    self._rec_points, self._rec_normals = points[pick], normals[pick]
+        if (self.flags["use_correction"] and not self.flags["fhm"] and self._has_reconstruction
                 and self._n_frames % sc.correction_every == 0):
             self._correct_bias(K, dm.W, dm.H)
 
@@ -351,7 +354,9 @@ class HeadFusionTracker:
 
         The thesis projects the reconstruction's vertices; we ray-cast its marching-cubes mesh instead
         (Open3D), because a z-buffer of vertex splats is biased towards the camera by the splat size."""
-        mesh = self._rec_mesh
+        mesh = self.volume.mesh()
+        if mesh is None:
+            return
         R_map, t_map = self.R @ self.C_R, self.R @ self.C_t + self.t
         synth, _ = render_mesh(mesh.vertices @ R_map.T + t_map, mesh.triangles, K, W, H)
         res = icp_point_to_plane(self._m_points, self._m_normals, DepthMap(synth, K), self.R, self.t,

@@ -28,6 +28,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import NamedTuple, Tuple
 
+import numba
 import numpy as np
 
 __all__ = ["TSDFConfig", "TSDFVolume", "ReconstructionMesh"]
@@ -70,6 +71,7 @@ class TSDFVolume:
         self.tsdf = np.ones(self.res, dtype=np.float32)
         self.weight = np.zeros(self.res, dtype=np.float32)
         self.num_fused = 0
+        self._neg_box = np.array([self.res, [-1, -1, -1]], dtype=np.int64)  # index box of negative voxels
         # voxel centre coordinates per axis, head frame
         self._axes = [(self.origin[a] + (np.arange(self.res[a]) + 0.5) * self.voxel[a]).astype(np.float32)
                       for a in range(3)]
@@ -78,57 +80,32 @@ class TSDFVolume:
         self.tsdf.fill(1.0)
         self.weight.fill(0.0)
         self.num_fused = 0
-
-    def _camera_coord(self, R: np.ndarray, t: np.ndarray, row: int) -> np.ndarray:
-        """Camera coordinate ``row`` of every voxel centre, ``(nx, ny, nz)`` float32, as a separable sum."""
-        ax, ay, az = self._axes
-        Rr = R[row].astype(np.float32)
-        return ((ax * Rr[0] + np.float32(t[row]))[:, None, None] + (ay * Rr[1])[None, :, None]
-                + (az * Rr[2])[None, None, :])
+        self._neg_box[:] = [self.res, [-1, -1, -1]]
 
     def fuse(self, depth: np.ndarray, K: np.ndarray, R: np.ndarray, t: np.ndarray) -> int:
         """Fuse a depth image ``(H, W)`` mm seen with the volumetric mapping ``X_cam = R X_head + t``
         (eq. 3.10-3.13). Returns the number of voxels updated."""
-        H, W = depth.shape
         R = np.asarray(R, dtype=np.float64)
         t = np.asarray(t, dtype=np.float64).reshape(3)
-        # a zero border around the depth image: voxels projecting outside are clamped onto it and read
-        # "no depth", which saves the inside-the-image tests (whole-volume passes are the cost here)
-        Wp = W + 2
-        padded = np.zeros((H + 2, Wp), np.float32)
-        padded[1:-1, 1:-1] = depth
-        z = self._camera_coord(R, t, 2)
-        corners = self.origin + np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)]) * self.size
-        all_in_front = bool(np.all(corners @ R[2] + t[2] > 1.0))
-        inv_z = np.reciprocal(z if all_in_front else np.maximum(z, np.float32(1.0)))
-        u = self._camera_coord(R, t, 0)
-        u *= inv_z
-        u *= np.float32(K[0, 0])
-        u += np.float32(K[0, 2] + 1.5)  # +1: the border; +0.5: truncation below rounds to nearest
-        v = self._camera_coord(R, t, 1)
-        v *= inv_z
-        v *= np.float32(K[1, 1])
-        v += np.float32(K[1, 2] + 1.5)
-        ui = np.clip(u, 0, W + 1, out=u).astype(np.int32)
-        vi = np.clip(v, 0, H + 1, out=v).astype(np.int32)
-        vi *= Wp
-        vi += ui
-        d_obs = np.take(padded.reshape(-1), vi)
-        if not all_in_front:
-            d_obs[z <= 1.0] = 0.0
-        sdf = d_obs - z
-        sdf *= np.float32(1.0 / self.cfg.tau_mm)  # eq. 3.10
-        ok = (sdf >= -1.0) & (d_obs > 0)  # eq. 3.11
-        np.minimum(sdf, np.float32(1.0), out=sdf)
-        # eq. 3.12-3.13 as T += w_ts (tsdf - T) / (W + w_ts), W += w_ts
-        self.weight += ok
-        sdf -= self.tsdf
-        np.divide(sdf, self.weight, out=sdf, where=ok)
-        sdf *= ok
-        self.tsdf += sdf
-        n_updated = int(np.count_nonzero(ok))
+        K = np.asarray(K, dtype=np.float64)
+        d = np.ascontiguousarray(depth, dtype=np.float32)
+        ax, ay, az = self._axes
+        n_updated = _fuse_kernel(self.tsdf, self.weight, d, ax, ay, az, R, t, K[0, 0], K[1, 1], K[0, 2], K[1, 2],
+                                 1.0 / float(self.cfg.tau_mm), self._neg_box)
         self.num_fused += 1
-        return n_updated
+        return int(n_updated)
+
+    def surface_points(self, min_weight: float | None = None) -> tuple[np.ndarray, np.ndarray] | None:
+        """The zero crossings of the TSDF, ``(points (V, 3) mm, outward unit normals (V, 3))`` in the head
+        frame: the vertex set of :meth:`mesh` without its triangles (one point per voxel edge with a sign
+        change inside a cube whose 8 corners were observed more than ``min_weight`` times, linearly
+        interpolated), normals from the TSDF gradient in mm. None when no surface has been observed that
+        often yet. What the tracker samples the head model from (docs/headpose.md, "Speed")."""
+        mw = self.cfg.min_weight if min_weight is None else min_weight
+        pts, nrm = _surface_kernel(self.tsdf, self.weight, float(mw), self.voxel, self.origin, self._neg_box)
+        if len(pts) == 0:
+            return None
+        return pts, nrm
 
     def voxel_to_head(self, ijk: np.ndarray) -> np.ndarray:
         """Continuous voxel indices ``(..., 3)`` (0 = first voxel centre) -> head-frame mm."""
@@ -173,3 +150,150 @@ class TSDFVolume:
         normals = -normals / np.where(nrm > 0, nrm, 1.0)
         return ReconstructionMesh(vertices=verts.astype(np.float64), triangles=faces.astype(np.int64),
                                   normals=normals.astype(np.float64))
+
+
+# ---------------------------------------------------------------- compiled kernels (numba)
+# One pass over the voxels instead of ~20 whole-volume numpy passes (docs/headpose.md, "Speed"); cached
+# on disk (cache=True), so only the first call on a machine compiles; nogil, so the fitting thread runs
+# meanwhile.
+
+@numba.njit(cache=True, nogil=True, fastmath=True)
+def _fuse_kernel(tsdf, weight, depth, ax, ay, az, R, t, fx, fy, cx, cy, inv_tau, neg_box):  # pragma: no cover
+    """Eq. 3.10-3.13 for every voxel, in float32: camera coordinates as sums of the per-axis terms, the
+    nearest pixel's depth, ``tsdf = min((z_obs - z) / tau, 1)``, ``w_ts = 1`` where ``tsdf >= -1`` and
+    the pixel has depth, running average. ``neg_box (2, 3)`` grows to the index box of every voxel given
+    a negative value (where the zero crossings can be). Returns the number of voxels updated."""
+    nx, ny, nz = tsdf.shape
+    H, W = depth.shape
+    one = np.float32(1.0)
+    r = R.astype(np.float32)
+    tt = t.astype(np.float32)
+    fx, fy = np.float32(fx), np.float32(fy)
+    cu, cv = np.float32(cx + 0.5), np.float32(cy + 0.5)  # nearest pixel = floor(u + 0.5)
+    inv_tau = np.float32(inv_tau)
+    n = 0
+    for i in range(nx):
+        for j in range(ny):
+            x1 = ax[i] * r[0, 0] + tt[0] + ay[j] * r[0, 1]
+            y1 = ax[i] * r[1, 0] + tt[1] + ay[j] * r[1, 1]
+            z1 = ax[i] * r[2, 0] + tt[2] + ay[j] * r[2, 1]
+            ts = tsdf[i, j]
+            ws = weight[i, j]
+            for k in range(nz):
+                z = z1 + az[k] * r[2, 2]
+                if not (z > one):
+                    continue
+                inv_z = one / z
+                u = (x1 + az[k] * r[0, 2]) * inv_z * fx + cu
+                v = (y1 + az[k] * r[1, 2]) * inv_z * fy + cv
+                if not (u >= 0 and u < W and v >= 0 and v < H):
+                    continue
+                d = depth[np.int32(v), np.int32(u)]
+                if not (d > 0):
+                    continue
+                sdf = (d - z) * inv_tau  # eq. 3.10
+                if sdf < -one:  # eq. 3.11: more than tau behind the observed surface
+                    continue
+                sdf = min(sdf, one)
+                w = ws[k] + one  # eq. 3.12-3.13
+                ts[k] += (sdf - ts[k]) / w
+                ws[k] = w
+                n += 1
+                if ts[k] < 0:
+                    neg_box[0, 0], neg_box[1, 0] = min(neg_box[0, 0], i), max(neg_box[1, 0], i)
+                    neg_box[0, 1], neg_box[1, 1] = min(neg_box[0, 1], j), max(neg_box[1, 1], j)
+                    neg_box[0, 2], neg_box[1, 2] = min(neg_box[0, 2], k), max(neg_box[1, 2], k)
+    return n
+
+
+@numba.njit(cache=True, nogil=True)
+def _observed_cube(weight, mw, i, j, k):  # pragma: no cover (compiled)
+    nx, ny, nz = weight.shape
+    if i < 0 or j < 0 or k < 0 or i + 1 >= nx or j + 1 >= ny or k + 1 >= nz:
+        return False
+    for a in range(2):
+        for b in range(2):
+            for c in range(2):
+                if not (weight[i + a, j + b, k + c] > mw):
+                    return False
+    return True
+
+
+@numba.njit(cache=True, nogil=True)
+def _gradient(tsdf, i, j, k, voxel, g):  # pragma: no cover (compiled)
+    """TSDF gradient per mm at a voxel (central differences, one-sided at the border), into ``g``."""
+    for a in range(3):
+        c = i if a == 0 else (j if a == 1 else k)
+        lo = c - 1 if c > 0 else c
+        hi = c + 1 if c < tsdf.shape[a] - 1 else c
+        if hi == lo:
+            g[a] = 0.0
+        elif a == 0:
+            g[a] = (tsdf[hi, j, k] - tsdf[lo, j, k]) / ((hi - lo) * voxel[a])
+        elif a == 1:
+            g[a] = (tsdf[i, hi, k] - tsdf[i, lo, k]) / ((hi - lo) * voxel[a])
+        else:
+            g[a] = (tsdf[i, j, hi] - tsdf[i, j, lo]) / ((hi - lo) * voxel[a])
+
+
+@numba.njit(cache=True, nogil=True)
+def _surface_kernel(tsdf, weight, mw, voxel, origin, neg_box):  # pragma: no cover (compiled)
+    """Zero crossings of the TSDF on the voxel edges of fully observed cubes (marching cubes' vertices),
+    searched in the box of the negative voxels (every crossing has a negative end) grown by one."""
+    nx, ny, nz = tsdf.shape
+    cap = 16384
+    pts = np.empty((cap, 3))
+    nrm = np.empty((cap, 3))
+    n = 0
+    g0 = np.empty(3)
+    g1 = np.empty(3)
+    for i in range(max(neg_box[0, 0] - 1, 0), min(neg_box[1, 0] + 1, nx)):
+        for j in range(max(neg_box[0, 1] - 1, 0), min(neg_box[1, 1] + 1, ny)):
+            for k in range(max(neg_box[0, 2] - 1, 0), min(neg_box[1, 2] + 1, nz)):
+                T0 = tsdf[i, j, k]
+                neg = T0 < 0.0
+                # the common case first: no sign change towards any of the 3 upper neighbours
+                if (k + 1 >= nz or (tsdf[i, j, k + 1] < 0.0) == neg) and (j + 1 >= ny or (tsdf[i, j + 1, k] < 0.0) == neg) \
+                        and (i + 1 >= nx or (tsdf[i + 1, j, k] < 0.0) == neg):
+                    continue
+                if not (weight[i, j, k] > mw):
+                    continue
+                for a in range(3):
+                    i1, j1, k1 = i + (a == 0), j + (a == 1), k + (a == 2)
+                    if i1 >= nx or j1 >= ny or k1 >= nz:
+                        continue
+                    T1 = tsdf[i1, j1, k1]
+                    if (T1 < 0.0) == neg or not (weight[i1, j1, k1] > mw):
+                        continue
+                    # the edge is meshed if one of the 4 cubes sharing it has all 8 corners observed
+                    full = False
+                    b, c = (a + 1) % 3, (a + 2) % 3
+                    for p in range(4):
+                        db, dc = p & 1, p >> 1
+                        if _observed_cube(weight, mw, i - db * (b == 0) - dc * (c == 0),
+                                          j - db * (b == 1) - dc * (c == 1), k - db * (b == 2) - dc * (c == 2)):
+                            full = True
+                            break
+                    if not full:
+                        continue
+                    s = T0 / (T0 - T1)
+                    if n == cap:
+                        cap *= 2
+                        pts2 = np.empty((cap, 3))
+                        nrm2 = np.empty((cap, 3))
+                        pts2[:n] = pts[:n]
+                        nrm2[:n] = nrm[:n]
+                        pts, nrm = pts2, nrm2
+                    _gradient(tsdf, i, j, k, voxel, g0)
+                    _gradient(tsdf, i1, j1, k1, voxel, g1)
+                    norm = 0.0
+                    for b in range(3):
+                        g0[b] = (1.0 - s) * g0[b] + s * g1[b]  # outward: the TSDF grows outside the head
+                        norm += g0[b] * g0[b]
+                    norm = np.sqrt(norm)
+                    ijk = (i, j, k)
+                    for b in range(3):
+                        pts[n, b] = origin[b] + (ijk[b] + 0.5 + (s if b == a else 0.0)) * voxel[b]
+                        nrm[n, b] = g0[b] / norm if norm > 0 else 0.0
+                    n += 1
+    return pts[:n].copy(), nrm[:n].copy()
