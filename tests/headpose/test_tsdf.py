@@ -48,6 +48,38 @@ def test_sphere_surface_within_one_voxel():
     assert np.median(np.sum(mesh.normals * mesh.vertices / r[:, None], 1)) > 0.95
 
 
+def test_surface_points_are_the_marching_cubes_vertices():
+    """The head model's samples (``surface_points``) are the marching-cubes vertex set of ``mesh`` (same
+    edges, same interpolation), with outward normals from the TSDF gradient in mm; anisotropic voxels."""
+    cfg = TSDFConfig(size_mm=(90.0, 120.0, 120.0), resolution=(36, 40, 48), origin_mm=(-45.0, -60.0, -60.0),
+                     tau_mm=8.0, min_weight=5.0)
+    vol = TSDFVolume(cfg)
+    assert vol.surface_points() is None
+    radius, t = 35.0, np.array([0.0, 0.0, 400.0])
+    for pitch in (-55, 0, 55):
+        for yaw in range(-180, 180, 45):
+            R = euler_to_rotation_matrix(np.radians(yaw + pitch / 5), np.radians(pitch), 0.0)
+            vol.fuse(sphere_depth(t, radius), K, R, t)
+    mesh = vol.mesh()
+    assert mesh is not None
+    pts, nrm = vol.surface_points()
+    assert len(pts) == len(mesh.vertices) > 500
+    from scipy.spatial import cKDTree
+
+    dist, idx = cKDTree(mesh.vertices).query(pts)
+    assert dist.max() < 1e-4  # mm
+    assert len(np.unique(idx)) == len(pts)
+    r = np.linalg.norm(pts, axis=1)
+    assert np.abs(r - radius).max() < max(vol.voxel)
+    # outward unit normals, radial on a sphere
+    np.testing.assert_allclose(np.linalg.norm(nrm, axis=1), 1.0, atol=1e-9)
+    assert np.median(np.sum(nrm * pts / r[:, None], 1)) > 0.99
+    # a higher weight threshold keeps a subset; reset forgets everything
+    assert len(vol.surface_points(min_weight=9.0)[0]) < len(pts)
+    vol.reset()
+    assert vol.surface_points(min_weight=0.0) is None
+
+
 def test_update_rule_eq_3_10_to_3_13():
     vol = TSDFVolume(CFG)
     R, t = np.diag([1.0, -1.0, -1.0]), np.array([0.0, 0.0, 400.0])
