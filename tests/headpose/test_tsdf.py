@@ -93,9 +93,10 @@ def test_update_rule_eq_3_10_to_3_13():
     # tsdf = (plane - z)/tau: +0.5, -0.25, -2.5 (not fused: behind by more than tau), +3.75 -> 1 (truncated)
     assert vol.weight[i, j, k] == 3
     assert vol.tsdf[i, j, k] == pytest.approx((0.5 - 0.25 + 1.0) / 3, abs=0.02)
-    # all-zero depth fuses nothing
+    # all-zero or NaN depth fuses nothing
     assert vol.fuse(np.zeros((H, W), np.float32), K, R, t) == 0
-    assert vol.num_fused == 5
+    assert vol.fuse(np.full((H, W), np.nan, np.float32), K, R, t) == 0
+    assert vol.num_fused == 6 and vol.weight[i, j, k] == 3 and np.isfinite(vol.tsdf).all()
 
 
 def test_mesh_needs_observations():

@@ -15,6 +15,13 @@ thesis). Default ``r2 = 5 mm`` gives ``w(4 cm) = 0.02``.
 Optimisation: Gauss-Newton on a left SE(3) increment ``(omega, dt)``, ``R <- exp(omega) R``,
 ``t <- exp(omega) t + dt``, of the eq. 3.1 residual ``(R n)^T (R v + t - q)``; with the model normal
 rotated too, its Jacobian w.r.t. ``omega`` is ``q x (R n)``.
+
+Each iteration's visibility test, correspondences, weights and 6x6 normal equations are one compiled
+pass over the points (:func:`_icp_pass`, numba); :func:`correspondences` and :func:`robust_weights` are
+the same steps vectorised in numpy (used by the fitting, and the reference the tests compare the pass
+with). Projective look-ups need no nearest-neighbour search, so the cost is linear in the number of
+points: on the benchmark frames faster than Open3D's ``registration_icp`` at 1k and 15k points, at a
+lower error (docs/headpose.md, "Speed").
 """
 
 from __future__ import annotations

@@ -7,9 +7,10 @@ Per frame (:meth:`HeadFusionTracker.process`):
 2. tracking: KLT coarse alignment from the previous frame (eq. 3.2-3.3), then point-to-plane ICP of the
    head model **h** (eq. 3.1); eq. 3.4 -> lost, and detection runs again from the next frame (§3.4.3);
 3. tracked frames: sample-set selection and background 3DMM fitting (§3.5.1); TSDF fusion in the head
-   frame every frame for the first 300 reconstruction frames, then every 5 (§3.5.2), marching cubes ->
-   **r**; head model **h** = the fitted 3DMM's vertex subset + eta x N_m samples of **r** (§3.5.3); pose
-   bias correction every 100 frames (§3.5.4, eq. 3.14).
+   frame every frame for the first 300 reconstruction frames, then every 5 (§3.5.2) -> **r**; head model
+   **h** = the fitted 3DMM's vertex subset + eta x N_m samples of **r**'s surface points (§3.5.3; the
+   marching-cubes vertices, :meth:`TSDFVolume.surface_points`; the mesh is extracted only for the
+   correction and the outputs); pose bias correction every 100 frames (§3.5.4, eq. 3.14).
 
 Frames are never fatal: an unusable frame gives ``FrameResult(tracked=False, status="bad_frame: ...")``
 and tracking restarts with detection. Component flags come from a variant preset (:mod:`.variants`).

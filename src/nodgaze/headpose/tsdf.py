@@ -14,13 +14,17 @@ mapping ``(R, t)`` (head -> camera; after §3.5.4 the pose composed with the bia
 - eq. 3.12-3.13: running average ``TSDF <- (W TSDF + w_ts tsdf) / (W + w_ts)``, ``W <- W + w_ts``.
 
 The reconstruction mesh is marching cubes (``skimage.measure.marching_cubes``) at TSDF = 0 over the
-voxels observed more than ``min_weight`` = 25 times.
+voxels observed more than ``min_weight`` = 25 times. The tracker samples its head model from
+:meth:`TSDFVolume.surface_points` instead: the same vertex set (one linearly interpolated zero crossing
+per meshed voxel edge) with TSDF-gradient normals, without building triangles; the mesh is extracted
+only where it is used (bias correction, outputs).
 
-Why numpy and not Open3D: Open3D's ``UniformTSDFVolume`` runs the same average in C++ and is faster
-(see ``benchmarks/bench_headfusion.py`` for both timings), but it only supports a cubic volume with
-cubic voxels and measures the SDF along the ray (z difference x ray length), so it cannot express the
-thesis's 28 x 28 x 19 cm volume and eq. 3.10; the update here is vectorised over the separable voxel
-grid instead (voxel camera coordinates are sums of three per-axis terms).
+Why a compiled kernel and not Open3D: Open3D's ``UniformTSDFVolume`` runs a running average in C++, but
+it only supports a cubic volume with cubic voxels and measures the SDF along the ray (z difference x
+ray length), so it cannot express the thesis's 28 x 28 x 19 cm volume and eq. 3.10. Fusion and the
+surface extraction are numba kernels (one pass over the voxels, float32 as before; the numpy version
+made ~20 whole-volume passes and was memory-bound): 3-4x faster than that numpy update and faster than
+Open3D's on the same 128^3 voxels (docs/headpose.md, "Speed"; ``benchmarks/bench_headfusion.py``).
 """
 
 from __future__ import annotations
@@ -157,7 +161,7 @@ class TSDFVolume:
 # on disk (cache=True), so only the first call on a machine compiles; nogil, so the fitting thread runs
 # meanwhile.
 
-@numba.njit(cache=True, nogil=True, fastmath=True)
+@numba.njit(cache=True, nogil=True, fastmath={"arcp", "contract", "afn", "nsz"})
 def _fuse_kernel(tsdf, weight, depth, ax, ay, az, R, t, fx, fy, cx, cy, inv_tau, neg_box):  # pragma: no cover
     """Eq. 3.10-3.13 for every voxel, in float32: camera coordinates as sums of the per-axis terms, the
     nearest pixel's depth, ``tsdf = min((z_obs - z) / tau, 1)``, ``w_ts = 1`` where ``tsdf >= -1`` and
