@@ -79,3 +79,14 @@ def test_too_few_features_gives_none(fm, pair):
     P, N = _features(fm, np.random.default_rng(0))
     dm = DepthMap(np.zeros((H, W), np.float32), K)
     assert klt_align(blank, blank, dm, pair.gt_R[0], pair.gt_t[0], P, N) is None
+
+
+def test_closed_form_rotation_log_matches_scipy():
+    from nodgaze.geometry import rodrigues_to_rotation_matrix
+    from nodgaze.headpose.klt import _so3_log
+
+    rng = np.random.default_rng(3)
+    for angle in (0.0, 1e-8, 1e-4, 0.05, 1.0, 2.5, 3.1, np.pi - 1e-3):
+        w = rng.normal(size=3)
+        w *= angle / np.linalg.norm(w)
+        np.testing.assert_allclose(_so3_log(rodrigues_to_rotation_matrix(w)), w, atol=1e-9)

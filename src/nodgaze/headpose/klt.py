@@ -70,6 +70,17 @@ def landmark_feature_vertices(face_model, n: int = 70) -> np.ndarray:
     return np.concatenate([lm, extra])
 
 
+def _so3_log(R: np.ndarray) -> np.ndarray:
+    """Rotation vector of ``R`` in closed form (``theta / (2 sin theta)`` times the skew part; scipy's
+    ``from_matrix`` costs ~60 us a call, 6 calls a frame); near 180° scipy's robust path."""
+    c = 0.5 * (np.trace(R) - 1.0)
+    if c < -0.99:
+        return rotation_matrix_to_rodrigues(R)
+    th = np.arccos(min(c, 1.0))
+    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    return v * (0.5 if th < 1e-6 else th / (2.0 * np.sin(th)))
+
+
 def _lk(img_a, img_b, pts, cfg):
     # OpenCV 5's Python binding no longer takes prebuilt pyramids (buildOpticalFlowPyramid's tuple), so
     # each call builds its own
@@ -123,7 +134,7 @@ def klt_align(gray_prev: np.ndarray, gray_cur: np.ndarray, depth_map: DepthMap, 
         Jw = J * w[:, None]
         H = Jw.T @ J
         g = Jw.T @ r
-        omega = rotation_matrix_to_rodrigues(R)
+        omega = _so3_log(R)
         H[:3, :3] += 2.0 * cfg.gamma * np.eye(3)
         g[:3] += 2.0 * cfg.gamma * omega
         try:
