@@ -241,13 +241,21 @@ def _gradient(tsdf, i, j, k, voxel, g):  # pragma: no cover (compiled)
 
 
 @numba.njit(cache=True, nogil=True)
+def _grow(x):  # pragma: no cover (compiled)
+    """``x (n, 3)`` copied into an array twice as long (a separate function: inlined, it tripled the
+    surface kernel's compile time)."""
+    y = np.empty((2 * x.shape[0], 3))
+    y[: x.shape[0]] = x
+    return y
+
+
+@numba.njit(cache=True, nogil=True)
 def _surface_kernel(tsdf, weight, mw, voxel, origin, neg_box):  # pragma: no cover (compiled)
     """Zero crossings of the TSDF on the voxel edges of fully observed cubes (marching cubes' vertices),
     searched in the box of the negative voxels (every crossing has a negative end) grown by one."""
     nx, ny, nz = tsdf.shape
-    cap = 16384
-    pts = np.empty((cap, 3))
-    nrm = np.empty((cap, 3))
+    pts = np.empty((16384, 3))
+    nrm = np.empty((16384, 3))
     n = 0
     g0 = np.empty(3)
     g1 = np.empty(3)
@@ -281,13 +289,8 @@ def _surface_kernel(tsdf, weight, mw, voxel, origin, neg_box):  # pragma: no cov
                     if not full:
                         continue
                     s = T0 / (T0 - T1)
-                    if n == cap:
-                        cap *= 2
-                        pts2 = np.empty((cap, 3))
-                        nrm2 = np.empty((cap, 3))
-                        pts2[:n] = pts[:n]
-                        nrm2[:n] = nrm[:n]
-                        pts, nrm = pts2, nrm2
+                    if n == pts.shape[0]:
+                        pts, nrm = _grow(pts), _grow(nrm)
                     _gradient(tsdf, i, j, k, voxel, g0)
                     _gradient(tsdf, i1, j1, k1, voxel, g1)
                     norm = 0.0
@@ -295,9 +298,10 @@ def _surface_kernel(tsdf, weight, mw, voxel, origin, neg_box):  # pragma: no cov
                         g0[b] = (1.0 - s) * g0[b] + s * g1[b]  # outward: the TSDF grows outside the head
                         norm += g0[b] * g0[b]
                     norm = np.sqrt(norm)
-                    ijk = (i, j, k)
-                    for b in range(3):
-                        pts[n, b] = origin[b] + (ijk[b] + 0.5 + (s if b == a else 0.0)) * voxel[b]
-                        nrm[n, b] = g0[b] / norm if norm > 0 else 0.0
+                    pts[n, 0] = origin[0] + (i + 0.5 + (s if a == 0 else 0.0)) * voxel[0]
+                    pts[n, 1] = origin[1] + (j + 0.5 + (s if a == 1 else 0.0)) * voxel[1]
+                    pts[n, 2] = origin[2] + (k + 0.5 + (s if a == 2 else 0.0)) * voxel[2]
+                    inv = 1.0 / norm if norm > 0 else 0.0
+                    nrm[n, 0], nrm[n, 1], nrm[n, 2] = g0[0] * inv, g0[1] * inv, g0[2] * inv
                     n += 1
     return pts[:n].copy(), nrm[:n].copy()
