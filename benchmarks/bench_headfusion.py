@@ -11,18 +11,24 @@ trajectory, textured, in front of a static background plane (``nodgaze.headpose.
   ``load_avg_1min_*``).
 - ``tracking_ms_median``: KLT + ICP per frame of the full HeadFusion tracker (production settings:
   128^3 TSDF, N_m = 1000, eta = 1.5), frames after the reconstruction joined the head model; thesis
-  ~69 ms (60 KLT + 9 ICP). ``reconstruction_ms_median``: TSDF fusion + marching cubes + head-model
-  resampling on frames where it runs; thesis ~250 ms. 3DMM fitting runs synchronously here so that its
+  ~69 ms (60 KLT + 9 ICP). ``reconstruction_ms_median`` (and ``_p90``): TSDF fusion + surface-point
+  extraction + head-model resampling on frames where it runs (marching cubes only on bias-correction
+  frames, none in these 60); thesis ~250 ms. 3DMM fitting runs synchronously here so that its
   time does not leak into these (it is off the tracking thread in normal runs).
-- ``icp_ms_median`` / ``open3d_icp_ms_median`` and ``icp_error_deg`` / ``open3d_icp_error_deg``: the same
-  3DMM subset registered from the same perturbed poses (3°, 10 mm) to the same frames by our
-  projective point-to-plane ICP and by ``o3d.pipelines.registration.registration_icp`` point-to-plane
-  (target: the frame's face points with normals estimated beforehand, not timed; source: the subset
-  points facing the camera at the initial pose; max correspondence distance 40 mm as our weights' cut).
+- ``icp_ms_median`` / ``open3d_icp_ms_median`` and ``icp_error_deg`` / ``open3d_icp_error_deg``: the
+  3DMM subset (N_m = 1000) registered from the same perturbed poses (3°, 10 mm) to the same frames by our
+  projective point-to-plane ICP and by ``o3d.pipelines.registration.registration_icp`` point-to-plane,
+  both given the same source points (those facing the camera at the initial pose,
+  ``icp_source_points_median``; Open3D has no visibility test); Open3D's target: the frame's face
+  points (``icp_target_points_median``) with normals estimated beforehand, not timed; max
+  correspondence distance 40 mm as our weights' cut. ``icp_15k_*``: the same with 15,000 source points
+  drawn from 40,000 sampled on the mean face mesh.
 - BLAS runs with one thread (threadpoolctl) for the whole benchmark. ``*_cpu_ms_median`` of the side by
   side comparisons are process CPU times (all threads, so Open3D's OpenMP workers count).
 - ``tsdf_fuse_ms_median`` / ``open3d_tsdf_fuse_ms_median``: our eq. 3.10-3.13 fusion vs Open3D's
-  ``UniformTSDFVolume.integrate`` (a 28 cm cube, 128^3, same truncation) on the same frames.
+  ``UniformTSDFVolume.integrate`` (a 28 cm cube, 128^3, same truncation) on the same frames;
+  ``marching_cubes_ms_median`` / ``surface_points_ms_median``: the full mesh vs the zero crossings the
+  tracker samples, on the volume after 40 fusions.
 """
 
 from __future__ import annotations
