@@ -265,7 +265,8 @@ def _surface_kernel(tsdf, weight, mw, voxel, origin, neg_box):  # pragma: no cov
                 T0 = tsdf[i, j, k]
                 neg = T0 < 0.0
                 # the common case first: no sign change towards any of the 3 upper neighbours
-                if (k + 1 >= nz or (tsdf[i, j, k + 1] < 0.0) == neg) and (j + 1 >= ny or (tsdf[i, j + 1, k] < 0.0) == neg) \
+                if (k + 1 >= nz or (tsdf[i, j, k + 1] < 0.0) == neg) \
+                        and (j + 1 >= ny or (tsdf[i, j + 1, k] < 0.0) == neg) \
                         and (i + 1 >= nx or (tsdf[i + 1, j, k] < 0.0) == neg):
                     continue
                 if not (weight[i, j, k] > mw):
