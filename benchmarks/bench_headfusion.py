@@ -236,6 +236,14 @@ def _main() -> int:
     out.update(bench_icp(fm, seq, P15, N15, n_source=N_DENSE, key="_15k"))
     out.update(bench_tsdf(seq))
     out["load_avg_1min_end"] = os.getloadavg()[0]
+    # the "must show" conditions as measured in this run (wall clock: meaningful on an idle machine)
+    out["checks"] = {
+        "tracking_ms_median<=10": out["tracking_ms_median"] <= 10.0,
+        "reconstruction_ms_median<=35": out["reconstruction_ms_median"] <= 35.0,
+        **{f"icp{k}_ms_median<=open3d and error<=open3d": bool(
+            out[f"icp{k}_ms_median"] <= out[f"open3d_icp{k}_ms_median"]
+            and out[f"icp{k}_error_deg"] <= out[f"open3d_icp{k}_error_deg"]) for k in ("", "_15k")},
+    }
     out["targets"] = ("tracking_ms_median <= 10, reconstruction_ms_median <= 35 (thesis: 69 and 250); "
                       "icp[_15k]_ms_median <= open3d_icp[_15k]_ms_median at icp[_15k]_error_deg <= open3d_...")
     out["wall_s"] = time.perf_counter() - t_start
