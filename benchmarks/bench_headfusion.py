@@ -29,6 +29,7 @@ trajectory, textured, in front of a static background plane (``nodgaze.headpose.
   ``UniformTSDFVolume.integrate`` (a 28 cm cube, 128^3, same truncation) on the same frames;
   ``marching_cubes_ms_median`` / ``surface_points_ms_median``: the full mesh vs the zero crossings the
   tracker samples, on the volume after 40 fusions.
+- ``checks``: the speed conditions of the issue (wall-clock medians) as they came out in this run.
 """
 
 from __future__ import annotations
