@@ -12,6 +12,7 @@ full config path and, for a choice, the allowed values.
 | ``data`` | ``biwi_schema`` | :class:`nodgaze.headpose.io.sequences.BiwiSequences` |
 | ``data`` | ``rgbd_folder_schema`` | :class:`nodgaze.headpose.io.sequences.RGBDFolderSequences` |
 | ``eyes`` | ``eye_set_schema`` | :class:`nodgaze.synth.eyes.tasks.EyeSetConfig` |
+| ``analysis`` | ``analysis_schema`` | :class:`nodgaze.analysis.config.AnalysisConfig` |
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ def register_configs() -> None:
         return
     from hydra.core.config_store import ConfigStore
 
+    from nodgaze.analysis.config import AnalysisConfig
     from nodgaze.headpose.io.sequences import BiwiSequences, RGBDFolderSequences, SyntheticSequences
     from nodgaze.headpose.tracker import TrackerConfig
     from nodgaze.synth.eyes.tasks import EyeSetConfig
@@ -38,4 +40,5 @@ def register_configs() -> None:
     cs.store(group="data", name="biwi_schema", node=BiwiSequences)
     cs.store(group="data", name="rgbd_folder_schema", node=RGBDFolderSequences)
     cs.store(group="eyes", name="eye_set_schema", node=EyeSetConfig)
+    cs.store(group="analysis", name="analysis_schema", node=AnalysisConfig)
     _DONE = True

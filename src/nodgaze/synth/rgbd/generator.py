@@ -200,8 +200,10 @@ def _torso_mesh():
 
 
 def generate_sequence(out_dir: str | Path, script: str, cfg: RGBDSynthConfig, shared_dir: str | Path,
-                      seq_seed: int) -> Path:
-    """Render one scripted sequence into ``out_dir`` (layout in the module docstring); returns ``out_dir``."""
+                      seq_seed: int, trajectory: Trajectory | None = None) -> Path:
+    """Render one scripted sequence into ``out_dir`` (layout in the module docstring); returns ``out_dir``.
+    ``trajectory``: a motion made elsewhere (``cfg.frames`` frames; e.g. the conversation of
+    :mod:`nodgaze.analysis.conversation`) instead of the script's; ``script`` then only names it."""
     import cv2
 
     from nodgaze.core.pose_csv import write_pose_csv
@@ -214,7 +216,8 @@ def generate_sequence(out_dir: str | Path, script: str, cfg: RGBDSynthConfig, sh
     sfm = load_sfm(str(Path(shared_dir) / "facemodel" / "sfm"))
     head: HeadModel = make_head(sfm, rng, cfg.shape_std)
     n = int(cfg.frames)
-    traj = make_trajectory(script, n, cfg.fps, rng, sfm.blendshapes.shape[0], cfg.distance_mm)
+    traj = trajectory if trajectory is not None else make_trajectory(script, n, cfg.fps, rng, sfm.blendshapes.shape[0],
+                                                                     cfg.distance_mm)
     scale = cfg.width / 640.0
     cam = Camera(cfg.focal * scale, cfg.focal * scale, (cfg.width - 1) / 2.0, (cfg.height - 1) / 2.0,
                  cfg.width, cfg.height)

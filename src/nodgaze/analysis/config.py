@@ -1,0 +1,52 @@
+"""The ``analysis`` config section (``conf/analysis/default.yaml`` selects it): every default lives here."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Optional
+
+from nodgaze.analysis.conversation import ConversationConfig
+from nodgaze.core.config import structured_config
+from nodgaze.core.errors import ConfigError
+
+__all__ = ["CameraConfig", "AnalysisConfig", "analysis_config"]
+
+
+@dataclass
+class CameraConfig:
+    """Intrinsics of a video file's camera (pixels); ``fx: null`` = focal length equal to the image width,
+    principal point at the image centre (a ~53° horizontal field of view, a typical webcam)."""
+
+    fx: Optional[float] = None
+    fy: Optional[float] = None
+    cx: Optional[float] = None
+    cy: Optional[float] = None
+
+
+@dataclass
+class AnalysisConfig:
+    gaze_model: Optional[str] = None  # a gaze checkpoint (nodgaze.gaze.load); null = the shipped CLGM
+    nod_model: Optional[str] = None  # a nod model file (.skops); null = the shipped nod_default.skops
+    max_frames: Optional[int] = None  # analyse the first N frames only
+    fps: Optional[float] = None  # a video's frame rate when its container does not say (null = the file's)
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    rgb_max_rms_px: float = 8.0  # RGB-only pose: landmark reprojection RMS above which a frame is lost
+    video: bool = True  # the annotated MP4
+    video_every: int = 1  # every N-th frame in the MP4
+    snapshot_frame: Optional[int] = None  # the frame saved as analysis_frame.png (null: inside the first nod)
+    flush_every: int = 25  # the pose CSV is appended every N frames (a failure keeps the frames done)
+    progress: bool = True  # a progress bar on the console
+    conversation: ConversationConfig = field(default_factory=ConversationConfig)  # the embedded input
+
+    def __post_init__(self):
+        if self.video_every < 1:
+            raise ConfigError("analysis.video_every", f"must be >= 1, got {self.video_every}")
+        if self.max_frames is not None and self.max_frames < 1:
+            raise ConfigError("analysis.max_frames", f"must be >= 1 or null, got {self.max_frames}")
+        if self.conversation.duration_s <= 0 or self.conversation.fps <= 0:
+            raise ConfigError("analysis.conversation", "duration_s and fps must be > 0")
+
+
+def analysis_config(cfg=None) -> AnalysisConfig:
+    """:class:`AnalysisConfig` from the ``analysis`` section; a wrong key or type names ``analysis.<key>``."""
+    return structured_config(AnalysisConfig, cfg, "analysis")

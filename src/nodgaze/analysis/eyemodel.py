@@ -1,0 +1,139 @@
+"""Where the eyes are on a tracked head, and the eye crops a gaze model reads (docs/analysis.md).
+
+Eye model (ours; the thesis's analysis pipeline, §1.1 / §5.8, takes eye crops from a head tracker but
+gives no eyeball placement): each eyeball centre sits at a fixed offset from the midpoint of its two
+eye-corner landmarks of the tracked 3DMM (iBUG 36/39 for the person's right eye, 42/45 for the left),
+the offset being the one of the eye-region model of :mod:`nodgaze.synth.eyes` (its eyeball centre
+relative to its lid corners, measured on the mean shape at frontal pose and scaled by the ratio of the
+two models' eye widths). The crop a gaze model reads is then the project's normalised eye image:
+
+1. a virtual camera looks at the eyeball centre from ``distance_norm`` mm with its x axis in the plane of
+   the head's x axis (data normalisation of Sugano et al. 2014 / Zhang et al. 2018,
+   :func:`nodgaze.data.normalize.normalize_eye`, thesis §5.7.1): head roll is removed and the eye
+   images look like the renderer's, whose camera also looks at the eyeball centre (docs/eyes.md);
+2. the one crop function (:func:`nodgaze.eyes.crop.crop_eye`, eye width half the crop, §5.7.4) around the
+   two corners warped into that image; the person's right eye is mirrored to look like a left one, as
+   the dataset readers do (docs/datasets.md), its yaw negated.
+
+The gaze model returns pitch/yaw in the normalised camera; :func:`gaze_to_camera` rotates it back.
+The same geometry composites rendered eyes into the embedded synthetic conversation
+(:mod:`nodgaze.analysis.conversation`), so that there the gaze has a ground truth.
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import NamedTuple
+
+import numpy as np
+
+from nodgaze.data.normalize import normalize_eye
+from nodgaze.eyes.crop import crop_eye
+from nodgaze.eyes.layout import EYE_CORNERS, NUM_MARGIN
+from nodgaze.geometry import FRONTAL_R, pitchyaw_to_vector, rotation_to_head_pitchyaw, vector_to_pitchyaw
+
+__all__ = ["EYES", "MIRROR", "NormalizedCrop", "eye_corners_head", "eyeball_centres_head", "asset_eye_offset",
+           "normalized_crop", "gaze_to_camera", "eye_in_head_to_head_vector", "head_vector_to_eye_in_head"]
+
+# (name, iBUG outer corner, iBUG inner corner, mirrored): the person's right eye is on the image left
+EYES = (("right", 36, 39, True), ("left", 45, 42, False))
+MIRROR = np.diag([-1.0, 1.0, 1.0])
+NORM_HW = (120, 200)  # normalised eye image before the crop (ours)
+FOCAL_NORM = 500.0  # the renderer's focal length (docs/eyes.md) ...
+DISTANCE_NORM = 200.0  # ... at twice its 100 mm distance: an eye ~75 px wide, a 150 px crop window
+
+
+def eye_in_head_to_head_vector(pitchyaw) -> np.ndarray:
+    """Eye-in-head pitch/yaw ``(..., 2)`` -> unit direction in the head frame: a frontal camera
+    (``FRONTAL_R``) sees exactly that pitch/yaw (docs/eyes.md, "Gaze")."""
+    return pitchyaw_to_vector(pitchyaw) @ FRONTAL_R.T
+
+
+def head_vector_to_eye_in_head(v_head) -> np.ndarray:
+    """Inverse of :func:`eye_in_head_to_head_vector`."""
+    v = np.asarray(v_head, dtype=np.float64)
+    return vector_to_pitchyaw(v @ FRONTAL_R.T)
+
+
+def eye_corners_head(landmarks68_head: np.ndarray) -> np.ndarray:
+    """``(2, 2, 3)`` head-frame (outer, inner) corners of the (right, left) eye from 68 iBUG points."""
+    lm = np.asarray(landmarks68_head, dtype=np.float64)
+    return np.stack([lm[[outer, inner]] for _, outer, inner, _ in EYES])
+
+
+@functools.lru_cache(maxsize=2)
+def asset_eye_offset(shared_dir: str | None = None) -> tuple[np.ndarray, float]:
+    """The renderer's eyeball centre minus its corner midpoint, head frame mm, and its eye width (mm):
+    mean eye shape, frontal head, gaze straight ahead."""
+    from nodgaze.synth.eyes.assets import load_assets
+    from nodgaze.synth.eyes.render import EyeParams, EyeRenderer
+
+    assets = load_assets(shared_dir)
+    r = EyeRenderer(assets=assets)
+    g = r.geometry(EyeParams(shape=np.asarray(assets.coeff_mean, dtype=np.float64)))
+    corners = g.landmarks_3d[list(EYE_CORNERS)]
+    mid = corners.mean(0)
+    offset_cam = g.t - mid  # camera frame of the frontal render: R_cam_head = FRONTAL_R
+    return FRONTAL_R.T @ offset_cam, float(np.linalg.norm(corners[0] - corners[1]))
+
+
+def eyeball_centres_head(landmarks68_head: np.ndarray, shared_dir: str | None = None) -> np.ndarray:
+    """``(2, 3)`` head-frame eyeball centres of the (right, left) eye (module docstring)."""
+    off, width = asset_eye_offset(shared_dir)
+    c = eye_corners_head(landmarks68_head)
+    out = []
+    for k, (_, _, _, mirrored) in enumerate(EYES):
+        w = float(np.linalg.norm(c[k, 0] - c[k, 1]))
+        o = off * (w / width)
+        if mirrored:  # the asset is a left eye; the right one is its mirror image across the face
+            o = MIRROR @ o
+        out.append(c[k].mean(0) + o)
+    return np.stack(out)
+
+
+class NormalizedCrop(NamedTuple):
+    crop: np.ndarray  # (36, 60) uint8, a left-eye-looking crop
+    head: np.ndarray  # (2,) head pitch/yaw in the (mirrored) normalised camera
+    R_norm: np.ndarray  # (3, 3) camera -> normalised camera
+    mirrored: bool
+
+
+def _project(K, X):
+    x = np.asarray(X, dtype=np.float64) @ np.asarray(K, dtype=np.float64).T
+    return x[..., :2] / x[..., 2:3]
+
+
+def normalized_crop(gray: np.ndarray, K, R_cam_head, centre_cam, corners_cam, mirrored: bool,
+                    out_hw=(36, 60)) -> NormalizedCrop | None:
+    """The gaze model's input for one eye (module docstring); None if the eye is behind the camera or the
+    corners do not project."""
+    if centre_cam[2] <= 1 or (corners_cam[:, 2] <= 1).any():
+        return None
+    ne = normalize_eye(gray, K, centre_cam, R_cam_head, out_hw=NORM_HW, focal_norm=FOCAL_NORM,
+                       distance_norm=DISTANCE_NORM)
+    uv = _project(K, corners_cam)
+    h = np.c_[uv, np.ones(2)] @ ne.warp.T
+    pts = h[:, :2] / h[:, 2:3]
+    img = ne.image
+    R_v = ne.R_norm_cam @ np.asarray(R_cam_head, dtype=np.float64)
+    if mirrored:
+        img = img[:, ::-1]
+        pts = np.c_[NORM_HW[1] - pts[:, 0], pts[:, 1]]
+        R_v = MIRROR @ R_v @ MIRROR
+    if not np.isfinite(pts).all() or np.linalg.norm(pts[0] - pts[1]) < 2:
+        return None
+    crop, _ = crop_eye(np.ascontiguousarray(img), pts, out_hw=out_hw, corners=(0, 1))
+    return NormalizedCrop(crop, rotation_to_head_pitchyaw(R_v), ne.R_norm_cam, mirrored)
+
+
+def gaze_to_camera(pitchyaw_norm, R_norm, mirrored: bool) -> np.ndarray:
+    """A gaze model's pitch/yaw in the (mirrored) normalised camera -> unit vector in the camera frame."""
+    g = pitchyaw_to_vector(np.asarray(pitchyaw_norm, dtype=np.float64))
+    if mirrored:
+        g = MIRROR @ g
+    return np.asarray(R_norm).T @ g
+
+
+def margin_corners(full_landmarks_2d: np.ndarray) -> np.ndarray:
+    """The renderer's two lid corners (margin landmarks 0 and 8) of 55 full-image landmarks."""
+    return np.asarray(full_landmarks_2d)[:NUM_MARGIN][list(EYE_CORNERS)]

@@ -1,0 +1,134 @@
+"""What ``analyze.py input=...`` reads (docs/analysis.md): an RGB-D sequence folder, a BIWI sequence
+folder, or a video file, with the ground truth a folder may carry.
+
+- a folder with ``intrinsics.yaml``: the generic RGB-D layout (:mod:`nodgaze.headpose.io.rgbd_folder`);
+  ground truth from its ``*.pose.csv`` (head pose), ``<name>.gestures.csv`` (nods, shakes) and
+  ``gaze.csv`` (the embedded conversation's gaze, :mod:`nodgaze.analysis.conversation`);
+- a folder with ``depth.cal``: a BIWI sequence (:mod:`nodgaze.headpose.io.biwi`; head-pose truth, rotation
+  only);
+- a file (``.mp4 .avi .mov .mkv .webm .m4v``): frames through OpenCV's ``VideoCapture``, no depth; the
+  camera intrinsics are ``analysis.camera`` (default: focal length = image width, centred principal point).
+
+Unreadable frames are not fatal: the readers turn them into frames marked ``bad_frame: ...`` (RGB-D,
+BIWI) or the video reader raises for that frame, which the frame loop records as lost.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from nodgaze.core.errors import ConfigError, DataError
+from nodgaze.headpose.types import RGBDFrame, RGBDSequence
+
+__all__ = ["Recording", "VideoFrames", "open_input", "VIDEO_SUFFIXES"]
+
+VIDEO_SUFFIXES = (".mp4", ".avi", ".mov", ".mkv", ".webm", ".m4v")
+
+
+@dataclass
+class Recording:
+    """An opened input: the frames (an :class:`RGBDSequence`), whether they carry depth, and the truth."""
+
+    name: str
+    kind: str  # "rgbd_folder" | "biwi" | "video"
+    path: Path
+    sequence: RGBDSequence
+    has_depth: bool
+    gestures: list | None = None  # annotated nods / shakes (nodgaze.core.pose_csv.Gesture)
+    gaze_folder: Path | None = None  # holds gaze.csv
+    extra: dict = field(default_factory=dict)
+
+
+class VideoFrames:
+    """Frames of a video file, read in order through ``cv2.VideoCapture`` (random access seeks)."""
+
+    def __init__(self, path: Path, K: np.ndarray | None, max_frames: int | None = None, fps: float | None = None):
+        import cv2
+
+        self.path = Path(path)
+        cap = cv2.VideoCapture(str(self.path))
+        if not cap.isOpened():
+            raise DataError(self.path, "OpenCV cannot open this video file")
+        ok, first = cap.read()
+        if not ok or first is None:
+            cap.release()
+            raise DataError(self.path, "no frame could be decoded")
+        self.height, self.width = first.shape[:2]
+        n = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
+        if n <= 0:  # some containers do not say: count by decoding
+            n = 1
+            while cap.grab():
+                n += 1
+        self.fps = float(fps or cap.get(cv2.CAP_PROP_FPS) or 30.0)
+        cap.release()
+        self.n = min(n, int(max_frames)) if max_frames else n
+        f = float(self.width)
+        self.K = np.asarray(K, dtype=np.float64) if K is not None else \
+            np.array([[f, 0.0, self.width / 2.0], [0.0, f, self.height / 2.0], [0.0, 0.0, 1.0]])
+        self._cap, self._next = None, 0
+
+    def __len__(self) -> int:
+        return self.n
+
+    def __getitem__(self, i: int) -> RGBDFrame:
+        import cv2
+
+        if not 0 <= i < self.n:
+            raise IndexError(i)
+        if self._cap is None or i != self._next:
+            if self._cap is None:
+                self._cap = cv2.VideoCapture(str(self.path))
+            self._cap.set(cv2.CAP_PROP_POS_FRAMES, i)
+        ok, bgr = self._cap.read()
+        self._next = i + 1
+        if not ok or bgr is None:
+            raise DataError(self.path, f"frame {i} could not be decoded")
+        return RGBDFrame(index=i, time_s=i / self.fps, rgb=np.ascontiguousarray(bgr[:, :, ::-1]),
+                         depth=np.zeros(bgr.shape[:2], np.float32), K=self.K, source=f"{self.path.name}#{i}")
+
+    def close(self) -> None:
+        if self._cap is not None:
+            self._cap.release()
+            self._cap = None
+
+
+def _camera_K(camera) -> np.ndarray | None:
+    if camera is None or camera.get("fx") is None:
+        return None
+    vals = {k: camera.get(k) for k in ("fx", "fy", "cx", "cy")}
+    if any(v is None for v in vals.values()):
+        raise ConfigError("analysis.camera", "give all of fx, fy, cx, cy (pixels), or fx: null for the default")
+    return np.array([[vals["fx"], 0.0, vals["cx"]], [0.0, vals["fy"], vals["cy"]], [0.0, 0.0, 1.0]], dtype=np.float64)
+
+
+def open_input(path: str | Path, max_frames: int | None = None, camera=None, fps: float | None = None) -> Recording:
+    """The :class:`Recording` of ``path`` (module docstring); a :class:`DataError` naming it otherwise."""
+    from nodgaze.core.pose_csv import read_gestures_csv
+
+    p = Path(str(path)).expanduser()
+    if not p.exists():
+        raise DataError(p, "input not found (an RGB-D folder with intrinsics.yaml, a BIWI sequence folder with "
+                           "depth.cal, or a video file)")
+    if p.is_dir() and (p / "intrinsics.yaml").is_file():
+        from nodgaze.headpose.io.rgbd_folder import read_rgbd_folder
+
+        seq = read_rgbd_folder(p, max_frames=max_frames)
+        g = p / f"{seq.name}.gestures.csv"
+        return Recording(seq.name, "rgbd_folder", p, seq, True, read_gestures_csv(g) if g.is_file() else None,
+                         p if (p / "gaze.csv").is_file() else None)
+    if p.is_dir() and (p / "depth.cal").is_file():
+        from nodgaze.headpose.io.biwi import read_biwi_sequence
+
+        seq = read_biwi_sequence(p, max_frames=max_frames)
+        return Recording(seq.name, "biwi", p, seq, True)
+    if p.is_file() and p.suffix.lower() in VIDEO_SUFFIXES:
+        frames = VideoFrames(p, _camera_K(camera), max_frames, fps)
+        seq = RGBDSequence(name=p.stem, frames=frames, fps=frames.fps)
+        return Recording(p.stem, "video", p, seq, False)
+    if p.is_dir():
+        raise DataError(p, "not a sequence folder: neither intrinsics.yaml (RGB-D layout, docs/headpose.md) nor "
+                           "depth.cal (BIWI) is in it")
+    raise DataError(p, f"unknown input type {p.suffix!r}: expected a folder or a video file ({', '.join(VIDEO_SUFFIXES)})")

@@ -1,0 +1,410 @@
+"""``python analyze.py [input=PATH] hydra.run.dir=D`` — from a recording to a timeline (docs/analysis.md).
+
+:func:`analyze_recording` (the task ``fn(cfg, writer)`` of :mod:`nodgaze.core.runner`):
+
+1. the input (:mod:`nodgaze.analysis.inputs`): an RGB-D folder, a BIWI sequence, a video file, or with no
+   ``input`` the embedded synthetic conversation (:mod:`nodgaze.analysis.conversation`, generated once);
+2. head pose per frame: HeadFusion (:class:`~nodgaze.headpose.tracker.HeadFusionTracker`, thesis ch. 3)
+   where there is depth, else dlib landmarks + a PnP fit of the SFM mean face
+   (:mod:`nodgaze.analysis.rgbpose`, less accurate); the pose CSV through the tracker's own writer;
+3. per-eye gaze: the eye crops normalised with the head pose (:mod:`nodgaze.analysis.eyemodel`) through
+   the gaze model (``analysis.gaze_model``, default the shipped CLGM of ``src/nodgaze/gaze/models``; thesis
+   ch. 5), rotated back into the camera frame;
+4. nods and shakes: the nod model (``analysis.nod_model``, default the shipped ``nod_default.skops``,
+   thesis ch. 4), offline and online, on the tracked poses;
+5. outputs in the run folder: ``timeline.json`` / ``timeline.csv`` (:mod:`nodgaze.analysis.timeline`),
+   ``<name>.pose.csv``, ``<name>.gestures.csv`` (offline events; ``<name>.online.gestures.csv`` the online
+   ones), ``<name>_analysis.mp4``, ``summary.png``, ``analysis_frame.png`` and ``metrics.json``.
+
+Robustness: a frame that cannot be read or processed, or has no face, is a lost frame (timeline
+``tracked: false`` with its ``status``) and the loop carries on; interrupted (Ctrl-C, SIGTERM) or failing
+mid-way, everything above is still written from the frames done (``complete: false`` in the timeline,
+and the runner keeps ``metrics.json`` marked incomplete).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+from omegaconf import DictConfig
+
+from nodgaze.analysis.eyemodel import EYES, eye_corners_head, eyeball_centres_head, gaze_to_camera, normalized_crop
+from nodgaze.core.results import ResultsWriter
+
+log = logging.getLogger(__name__)
+
+__all__ = ["analyze_recording", "shipped_gaze_model_path", "FrameCollector"]
+
+SHIPPED_GAZE_MODEL = "clgm_synthetic.pt"
+
+
+def shipped_gaze_model_path() -> Path:
+    """The shipped default gaze model (package data; docs/analysis.md says how it was trained)."""
+    from nodgaze.core.errors import DataError
+
+    p = Path(__file__).resolve().parents[1] / "gaze" / "models" / SHIPPED_GAZE_MODEL
+    if not p.is_file():
+        raise DataError(p, "the shipped gaze model is missing from the package; set analysis.gaze_model=<ckpt>")
+    return p
+
+
+class FrameCollector:
+    """Frame-loop observer: keeps the pose, status and landmarks of every frame and the two normalised eye
+    crops of every tracked one (gaze is predicted in one batch afterwards)."""
+
+    def __init__(self, n: int, tracker, shared_dir: str | None):
+        self.n, self.tracker, self.shared_dir = n, tracker, shared_dir
+        self.R = np.full((n, 3, 3), np.nan)
+        self.t = np.full((n, 3), np.nan)
+        self.tracked = np.zeros(n, bool)
+        self.status = ["not processed"] * n
+        self.time_s = np.full(n, np.nan)
+        self.landmarks = np.full((n, 68, 2), np.nan)
+        self.origin = np.full((n, 2, 3), np.nan)
+        self.crops: list[tuple[int, int, object]] = []  # (frame, eye, NormalizedCrop)
+        self.done = 0
+        self.width = self.height = 0
+
+    def __call__(self, i: int, frame, res) -> None:
+        import cv2
+
+        self.status[i] = str(res.status)
+        self.time_s[i] = float(res.time_s)
+        ok = bool(res.tracked) and np.isfinite(res.R_cam_head).all() and np.isfinite(res.t_cam_head).all()
+        self.tracked[i] = ok
+        self.done = i + 1
+        if frame is not None and not self.width:
+            self.height, self.width = np.asarray(frame.rgb).shape[:2]
+        if not ok:
+            return
+        R, t = np.asarray(res.R_cam_head, float), np.asarray(res.t_cam_head, float)
+        self.R[i], self.t[i] = R, t
+        if res.landmarks_2d is not None:
+            self.landmarks[i] = res.landmarks_2d
+        vertices = getattr(self.tracker, "vertices", None)
+        if frame is None or vertices is None:
+            return
+        try:
+            lm_head = self.tracker.fm.landmarks_68(vertices)
+            centres = eyeball_centres_head(lm_head, self.shared_dir) @ R.T + t
+            corners = eye_corners_head(lm_head)
+            gray = cv2.cvtColor(np.ascontiguousarray(frame.rgb, dtype=np.uint8), cv2.COLOR_RGB2GRAY)
+            for k, (_, _, _, mirrored) in enumerate(EYES):
+                nc = normalized_crop(gray, frame.K, R, centres[k], corners[k] @ R.T + t, mirrored)
+                if nc is not None:
+                    self.origin[i, k] = centres[k]
+                    self.crops.append((i, k, nc))
+        except Exception as e:  # noqa: BLE001 — an eye that cannot be cropped has no gaze; the frame stays tracked
+            log.debug("frame %d: no eye crops (%s)", i, e)
+
+    def predict_gaze(self, model) -> np.ndarray:
+        """``(n, 2, 3)`` camera-frame gaze directions (NaN where no crop)."""
+        G = np.full((self.n, 2, 3), np.nan)
+        if not self.crops:
+            return G
+        out = model.predict(np.stack([c.crop for _, _, c in self.crops]), np.stack([c.head for _, _, c in self.crops]))
+        for (i, k, c), py in zip(self.crops, out["gaze"]):
+            G[i, k] = gaze_to_camera(py, c.R_norm, c.mirrored)
+        return G
+
+
+class _Progress:
+    """A rich progress bar over the frame loop (a no-op when ``enabled`` is false)."""
+
+    def __init__(self, n: int, name: str, enabled: bool):
+        self.bar = None
+        if enabled:
+            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+            self.bar = Progress(TextColumn(f"analyse {name}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[fps]}"),
+                                TimeRemainingColumn(), transient=False)
+            self.task = self.bar.add_task("frames", total=n, fps="")
+            self.t0 = time.perf_counter()
+            self.bar.start()
+
+    def __call__(self, i, frame, res) -> None:
+        if self.bar is not None:
+            fps = (i + 1) / max(time.perf_counter() - self.t0, 1e-6)
+            self.bar.update(self.task, completed=i + 1, fps=f"{fps:.1f} fps")
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.stop()
+            self.bar = None
+
+
+def _events(det, seq, mode: str) -> list:
+    return [{"label": g.label, "start_frame": int(g.start_frame), "end_frame": int(g.end_frame), "mode": mode}
+            for g in det.detect(seq)]
+
+
+def _detect_gestures(pose_csv: Path, bundle: dict, tracked: np.ndarray) -> tuple[list, str]:
+    """Offline and online events on the tracked poses (lost stretches filled by the CSV reader)."""
+    from nodgaze.core.pose_csv import read_pose_csv
+
+    det = bundle["detector"]
+    need = 2 * int(getattr(det, "half_window", 15)) + 1
+    if tracked.sum() < need:
+        return [], f"skipped: {int(tracked.sum())} tracked frames, the nod detector needs at least {need}"
+    seq = read_pose_csv(pose_csv)
+    events = _events(det, seq, "offline")
+    if bundle.get("online") is not None:
+        events += _events(bundle["online"], seq, "online")
+    return events, "ran"
+
+
+def _gaze_truth_metrics(G, truth_dir: Path, n: int) -> tuple[dict, tuple]:
+    """Gaze error against the embedded conversation's truth; also returns the true (origins, directions)."""
+    from nodgaze.analysis.conversation import read_gaze_truth
+    from nodgaze.geometry import angular_error_deg
+
+    O, Gt, vis = read_gaze_truth(truth_dir, n)
+    have = vis & np.isfinite(G).all(-1)
+    out = {"gaze_truth_eye_frames": int(vis.sum()), "gaze_coverage": float(have.sum() / max(vis.sum(), 1))}
+    if have.any():
+        err = angular_error_deg(G[have], Gt[have])
+        out.update({"gaze_mean_error_deg": float(err.mean()), "gaze_median_error_deg": float(np.median(err)),
+                    "gaze_std_error_deg": float(err.std())})
+        for k, (name, *_) in enumerate(EYES):
+            hk = have[:, k]
+            if hk.any():
+                out[f"gaze_{name}_mean_error_deg"] = float(angular_error_deg(G[hk, k], Gt[hk, k]).mean())
+    return out, (np.where(vis[..., None], O, np.nan), np.where(vis[..., None], Gt, np.nan))
+
+
+def _gesture_metrics(events: list, truth: list, prefix: str = "") -> dict:
+    from nodgaze.nod.metrics import event_prf
+
+    out = {}
+    for label in ("nod", "shake"):
+        gt = [(g.start_frame, g.end_frame) for g in truth if g.label == label]
+        for mode in ("offline", "online"):
+            dd = [(e["start_frame"], e["end_frame"]) for e in events if e["label"] == label and e["mode"] == mode]
+            e = event_prf(gt, dd, 0.1)
+            key = f"{label}_event" if mode == "offline" else f"online_{label}_event"
+            out.update({f"{prefix}{key}_f1": e.f1, f"{prefix}{key}_precision": e.precision,
+                        f"{prefix}{key}_recall": e.recall})
+        out[f"{prefix}true_{label}_events"] = len(gt)
+    return out
+
+
+def _input_fingerprint(path: Path) -> str:
+    from nodgaze.core.cache import sha256_file, tree_hash
+
+    return tree_hash(path)[:16] if path.is_dir() else sha256_file(path)[:16]
+
+
+def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
+    """The analysis (module docstring)."""
+    import nodgaze.gaze
+    from nodgaze.analysis.config import analysis_config
+    from nodgaze.analysis.conversation import ensure_conversation
+    from nodgaze.analysis.inputs import open_input
+    from nodgaze.core.provenance import file_provenance
+    from nodgaze.headpose.outputs import SequenceWriter
+    from nodgaze.headpose.tracker import build_detector, build_tracker, tracker_config
+    from nodgaze.nod.model_io import load_model, shipped_model_path
+
+    a = analysis_config(cfg.get("analysis"))
+    tc = tracker_config(cfg.headpose)
+    shared, cache = str(cfg.paths.shared_dir), str(cfg.paths.cache_dir)
+    out_dir = writer.run_dir
+    inp = cfg.get("input")
+    if inp:
+        rec = open_input(inp, a.max_frames, dataclasses.asdict(a.camera), a.fps)
+    else:
+        folder = ensure_conversation(cache, shared, a.conversation)
+        rec = open_input(folder, a.max_frames)
+        rec.kind = "embedded"
+    seq = rec.sequence
+    n = len(seq)
+    gaze_path = Path(a.gaze_model) if a.gaze_model else shipped_gaze_model_path()
+    gaze_model = nodgaze.gaze.load(gaze_path)
+    nod_path = Path(a.nod_model) if a.nod_model else shipped_model_path()
+    bundle = load_model(nod_path, bundle=True)
+    if rec.has_depth:
+        has_lm = getattr(seq.frames, "landmarks", None) is not None
+        detector = build_detector(tc, has_lm, seed=int(cfg.seed))
+        tracker = build_tracker(tc, shared, detector=detector, cache_dir=cache)
+        method = "headfusion"
+        ran = getattr(detector, "describe", lambda: type(detector).__name__)()
+    else:
+        from nodgaze.analysis.rgbpose import RGBPoseTracker
+        from nodgaze.headpose.facemodel import load_face_model
+        from nodgaze.headpose.init import DlibLandmarkDetector
+
+        fm = load_face_model(shared, n_laplacian=0, with_expressions=False, cache_dir=cache)
+        tracker = RGBPoseTracker(fm, DlibLandmarkDetector(upsample=tc.dlib_upsample), a.rgb_max_rms_px)
+        method = "rgb_pnp"
+        ran = tracker.describe()
+    models = {"nod": {"path": str(nod_path), "sha256": file_provenance("m", nod_path)["m_sha256"],
+                      "version": str(bundle.get("version"))},
+              "gaze": {"path": str(gaze_path), "sha256": file_provenance("m", gaze_path)["m_sha256"],
+                       "kind": gaze_model.kind,
+                       "version": str((gaze_model.clgm or {}).get("version")) if gaze_model.clgm else None}}
+    facts = {"input": str(rec.path), "input_kind": rec.kind, "input_name": rec.name, "frames_in_input": n,
+             "pose_method": method, "detector": ran, "provenance/data_fingerprint": _input_fingerprint(rec.path),
+             **file_provenance("nod_model", nod_path), "nod_model_version": models["nod"]["version"],
+             **file_provenance("gaze_model", gaze_path), "gaze_model_kind": gaze_model.kind,
+             **file_provenance("face_model", Path(shared) / "facemodel" / "sfm" / "sfm_shape_3448.bin")}
+    if method == "rgb_pnp":
+        facts["pose_note"] = "RGB only: dlib landmarks + PnP of the SFM mean face, less accurate than HeadFusion"
+    writer.write_metrics(facts, tensorboard=False)
+    log.info("analysing %s (%s, %d frames) with %s", rec.path, rec.kind, n, method)
+
+    col = FrameCollector(n, tracker, shared)
+    sw = SequenceWriter(seq, tracker, out_dir, writer, flush_every=a.flush_every, video=False)
+    bar = _Progress(n, rec.name, a.progress)
+    t0 = time.perf_counter()
+    complete = False
+    try:
+        try:
+            tracker.run(seq, observers=[sw, col, bar])
+            complete = col.done == n
+        finally:
+            bar.close()
+            sw.close()  # the poses of the frames done so far are in <name>.pose.csv
+            wall = time.perf_counter() - t0
+            if hasattr(tracker, "wait_for_fitting"):
+                tracker.wait_for_fitting()
+    finally:
+        try:
+            metrics = _finish(cfg, a, writer, rec, tracker, col, bundle, gaze_model, models, method, wall, complete)
+        finally:
+            tracker.close()
+            close = getattr(seq.frames, "close", None)
+            if close is not None:
+                close()
+    return metrics
+
+
+def _finish(cfg, a, writer, rec, tracker, col: FrameCollector, bundle, gaze_model, models, method, wall, complete):
+    """Everything written from the frames done (also after an interrupt or a failure)."""
+    from nodgaze.analysis.render import summary_figure
+    from nodgaze.analysis.timeline import build_timeline, write_timeline, write_timeline_csv
+    from nodgaze.core.pose_csv import Gesture, write_gestures_csv
+    from nodgaze.geometry import rotation_matrix_to_euler, vector_to_pitchyaw
+    from nodgaze.headpose import metrics as HM
+
+    out_dir = writer.run_dir
+    seq = rec.sequence
+    m = col.done  # frames processed
+    fps_in = float(seq.fps)
+    G = col.predict_gaze(gaze_model)[:m]
+    O = col.origin[:m]
+    O = np.where(np.isfinite(G), O, np.nan)
+    tracked = col.tracked[:m]
+    pose_csv = out_dir / f"{rec.name}.pose.csv"
+    events, nod_state = ([], "no frames") if m == 0 else _detect_gestures(pose_csv, bundle, tracked)
+    events = [e for e in events if e["start_frame"] < m]
+    write_gestures_csv(out_dir / f"{rec.name}.gestures.csv",
+                       [Gesture(e["start_frame"], e["end_frame"], e["label"], "obvious") for e in events
+                        if e["mode"] == "offline"])
+    write_gestures_csv(out_dir / f"{rec.name}.online.gestures.csv",
+                       [Gesture(e["start_frame"], e["end_frame"], e["label"], "obvious") for e in events
+                        if e["mode"] == "online"])
+    time_s = np.where(np.isfinite(col.time_s[:m]), col.time_s[:m], np.arange(m) / fps_in)
+    tl = build_timeline(name=rec.name, kind=rec.kind, path=str(rec.path), fps=fps_in, width=col.width,
+                        height=col.height, pose_method=method, time_s=time_s, tracked=tracked,
+                        status=col.status[:m], R=col.R[:m], t=col.t[:m], gaze_origin=O, gaze_dir=G, events=events,
+                        models=models, complete=complete, frames_total=len(seq))
+    write_timeline(out_dir / "timeline.json", tl)
+    write_timeline_csv(out_dir / "timeline.csv", tl)
+
+    bad = [s for s in col.status[:m] if s.startswith("bad_frame")]
+    off = [e for e in events if e["mode"] == "offline"]
+    on = [e for e in events if e["mode"] == "online"]
+    gaze_ok = np.isfinite(G).all(-1)
+    metrics = {"frames": m, "tracked_frames": int(tracked.sum()),
+               "tracked_ratio": float(tracked.mean()) if m else 0.0, "lost_frames": int(m - tracked.sum()),
+               "bad_frames": len(bad), "no_face_frames": int(sum(s == "no_face" for s in col.status[:m])),
+               "nod_events": sum(e["label"] == "nod" for e in off), "shake_events": sum(e["label"] == "shake" for e in off),
+               "online_nod_events": sum(e["label"] == "nod" for e in on),
+               "online_shake_events": sum(e["label"] == "shake" for e in on), "nod_detection": nod_state,
+               "gaze_eye_frames": int(gaze_ok.sum()), "fps": m / wall if wall > 0 else float("nan"),
+               "wall_s": wall, "input_fps": fps_in, "timeline_complete": complete}
+    gt_R = seq.gt_R[:m] if seq.gt_R is not None else None
+    true_euler = None
+    if gt_R is not None and np.isfinite(gt_R).all(axis=(1, 2)).any():
+        hm = HM.headpose_metrics(col.R[:m], tracked, gt_R, [])
+        metrics.update({"pose_mean_error_deg": hm["mean_error_deg"], "pose_yaw_error_deg": hm["yaw_error_deg"],
+                        "pose_pitch_error_deg": hm["pitch_error_deg"], "pose_roll_error_deg": hm["roll_error_deg"],
+                        "pose_acc10": hm["acc10"], "pose_frames_with_gt": hm["frames_with_gt"]})
+        ok = np.isfinite(gt_R).all(axis=(1, 2))
+        Rg = np.where(ok[:, None, None], gt_R, np.eye(3))
+        true_euler = np.where(ok[:, None], np.degrees(rotation_matrix_to_euler(Rg)), np.nan)
+    true_events = None
+    if rec.gestures is not None:
+        truth = [g for g in rec.gestures if g.start_frame < m]
+        metrics.update(_gesture_metrics(events, truth))
+        true_events = [{"label": g.label, "start_frame": g.start_frame, "end_frame": g.end_frame, "mode": "truth"}
+                       for g in truth]
+    truth_gaze = None
+    if rec.gaze_folder is not None:
+        gm, truth_gaze = _gaze_truth_metrics(G, rec.gaze_folder, m)
+        metrics.update(gm)
+    Gt = truth_gaze[1] if truth_gaze is not None else None
+    # figures
+    Rf = np.where(tracked[:, None, None], col.R[:m], np.eye(3))
+    euler = np.where(tracked[:, None], np.degrees(rotation_matrix_to_euler(Rf)), np.nan)
+
+    def mean_py(Gx):
+        if Gx is None:
+            return None
+        g = np.nanmean(Gx, axis=1) if np.isfinite(Gx).any() else Gx[:, 0]
+        return np.degrees(vector_to_pitchyaw(g / np.linalg.norm(g, axis=-1, keepdims=True)))
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # nanmean of frames without gaze
+        fig = summary_figure(time_s, tracked, euler, mean_py(G), events, fps_in, true_euler, mean_py(Gt), true_events,
+                             title=f"{rec.name} ({rec.kind}, {method}): {metrics['nod_events']} nods, "
+                                   f"{metrics['shake_events']} shakes, tracked {100 * metrics['tracked_ratio']:.0f}%")
+    writer.save_figure(fig, "summary.png", tag="analysis/summary")
+    if a.video and m:
+        try:
+            metrics.update(_write_video(a, rec, tracker, col, G, O, truth_gaze, events, method, out_dir, m))
+        except Exception as e:  # noqa: BLE001 — a video failure must not lose the timeline and metrics
+            log.error("annotated video not written: %s", e)
+            metrics["video_error"] = str(e)
+    return metrics
+
+
+def _write_video(a, rec, tracker, col, G, O, truth_gaze, events, method, out_dir: Path, m: int) -> dict:
+    import cv2
+
+    from nodgaze.analysis.render import EVENT_COLOURS, AnnotatedVideo
+
+    seq = rec.sequence
+    path = out_dir / f"{rec.name}_analysis.mp4"
+    vid = AnnotatedVideo(path, float(seq.fps), a.video_every)
+    vertices = getattr(tracker, "vertices", None)
+    snap = a.snapshot_frame
+    if snap is None:
+        nods = [e for e in events if e["mode"] == "offline" and e["label"] == "nod"]
+        snap = (nods[0]["start_frame"] + nods[0]["end_frame"]) // 2 if nods else m // 2
+    snap = int(np.clip(snap, 0, m - 1))
+    legend = f"{method}: head axes x/y/z red/green/blue, model green, gaze yellow" + \
+             (", true gaze white" if truth_gaze is not None else "")
+    K0 = None
+    for i in range(m):
+        try:
+            frame = seq.frames[i]
+            rgb, K = frame.rgb, frame.K
+            K0 = K
+        except Exception:  # noqa: BLE001 — drawn as a black "lost" frame
+            rgb, K = None, K0 if K0 is not None else np.eye(3)
+        labels = [(f"{e['label'].upper()}{'' if e['mode'] == 'offline' else ' (online)'}", EVENT_COLOURS[e["label"]])
+                  for e in events if e["start_frame"] <= i <= e["end_frame"]]
+        vid.add(rgb, K, index=i, time_s=i / float(seq.fps), tracked=bool(col.tracked[i]), status=col.status[i],
+                R=col.R[i], t=col.t[i], vertices=vertices, landmarks=col.landmarks[i], gaze_origin=O[i],
+                gaze_dir=G[i], true_gaze=(truth_gaze[0][i], truth_gaze[1][i]) if truth_gaze is not None else None,
+                labels=labels, legend=legend)
+        if i == snap and getattr(vid, "last", None) is not None and i % vid.every == 0:
+            cv2.imwrite(str(out_dir / "analysis_frame.png"), vid.last)
+    vid.close()
+    return {"video": str(path), "video_frames": vid.frames, "snapshot_frame": snap}
