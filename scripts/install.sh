@@ -22,6 +22,15 @@ if [ -z "${NODGAZE_NO_BROWSER:-}" ] && ! command -v chromedriver >/dev/null 2>&1
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq chromium chromium-driver >/dev/null
 fi
 
+# ffprobe (Debian ffmpeg) checks that the annotated MP4 of `python analyze.py` plays (the analysis itself
+# writes it with OpenCV and needs no ffmpeg; NODGAZE_NO_FFMPEG=1 skips; the test then reads it with OpenCV)
+if [ -z "${NODGAZE_NO_FFMPEG:-}" ] && ! command -v ffprobe >/dev/null 2>&1; then
+  echo "[install] ffmpeg (ffprobe checks the analysis video) with apt-get"
+  if [ "$(id -u)" = 0 ]; then SUDO=""; else SUDO="sudo"; fi
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq ffmpeg >/dev/null
+fi
+
 if [ ! -x "$VENV/bin/python" ]; then
   echo "[install] creating $VENV"
   "$PYTHON" -m venv "$VENV"

@@ -43,8 +43,10 @@ class AnalysisConfig:
             raise ConfigError("analysis.video_every", f"must be >= 1, got {self.video_every}")
         if self.max_frames is not None and self.max_frames < 1:
             raise ConfigError("analysis.max_frames", f"must be >= 1 or null, got {self.max_frames}")
-        if self.conversation.duration_s <= 0 or self.conversation.fps <= 0:
-            raise ConfigError("analysis.conversation", "duration_s and fps must be > 0")
+        if self.conversation.duration_s < 10 or self.conversation.fps <= 0:
+            # the motion generator's slow look-around (0.1-0.15 Hz) is undefined on shorter sequences
+            raise ConfigError("analysis.conversation", f"duration_s must be >= 10 and fps > 0, got "
+                                                       f"{self.conversation.duration_s} s at {self.conversation.fps} fps")
 
 
 def analysis_config(cfg=None) -> AnalysisConfig:

@@ -53,12 +53,12 @@ EYE_RENDER_HW = (72, 120)  # the rendered eye region: 4 eye widths wide (ours)
 class ConversationConfig:
     """What the embedded conversation is made of (its cache key is a hash of this)."""
 
-    seed: int = 0
+    seed: int = 1  # the 24-s draw with 4 nods and a shake (seed 0: 2 nods, 2 shakes)
     duration_s: float = 24.0
     fps: float = 15.0
     width: int = 640
     height: int = 480
-    distance_mm: float = 650.0  # camera to head: eyes ~25 px wide at 640x480
+    distance_mm: float = 550.0  # camera to head: eyes ~20 px wide at 640x480 (a webcam at arm's length)
     nod_rate: Tuple[float, float] = (14.0, 5.0)  # per minute, as listener / speaker
     shake_rate: Tuple[float, float] = (4.0, 3.0)
     obvious_p: float = 1.0  # every gesture clearly visible (subtle ones: nod benchmark, docs/nod.md)

@@ -105,8 +105,10 @@ def _shade(ax, events, n_frames, fps, truth=False):
         if truth:
             ax.axvspan(a, b, ymin=0.0, ymax=0.06, color=col, alpha=0.9, lw=0)
         else:
-            ax.axvspan(a, b, color=col, alpha=0.18 if e["mode"] == "offline" else 0.0, lw=0,
-                       hatch=None if e["mode"] == "offline" else "///", edgecolor=col)
+            if e["mode"] == "offline":
+                ax.axvspan(a, b, facecolor=col, alpha=0.18, lw=0)
+            else:
+                ax.axvspan(a, b, facecolor="none", hatch="///", edgecolor=col, alpha=0.5, lw=0)
 
 
 def summary_figure(time_s, tracked, euler_deg, gaze_pitchyaw_deg, events, fps, true_euler_deg=None,

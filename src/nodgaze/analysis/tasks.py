@@ -144,7 +144,7 @@ def _events(det, seq, mode: str) -> list:
 
 
 def _detect_gestures(pose_csv: Path, bundle: dict, tracked: np.ndarray) -> tuple[list, str]:
-    """Offline and online events on the tracked poses (lost stretches filled by the CSV reader)."""
+    """Offline and online events on the tracked poses (lost frames are NaN rows, as in the nod benchmark's "noisy" setting)."""
     from nodgaze.core.pose_csv import read_pose_csv
 
     det = bundle["detector"]
@@ -353,11 +353,15 @@ def _finish(cfg, a, writer, rec, tracker, col: FrameCollector, bundle, gaze_mode
     Rf = np.where(tracked[:, None, None], col.R[:m], np.eye(3))
     euler = np.where(tracked[:, None], np.degrees(rotation_matrix_to_euler(Rf)), np.nan)
 
-    def mean_py(Gx):
+    def mean_py(Gx):  # pitch/yaw (deg) of the mean of the two eyes' directions, NaN where neither has one
         if Gx is None:
             return None
-        g = np.nanmean(Gx, axis=1) if np.isfinite(Gx).any() else Gx[:, 0]
-        return np.degrees(vector_to_pitchyaw(g / np.linalg.norm(g, axis=-1, keepdims=True)))
+        g = np.nanmean(Gx, axis=1)
+        ok = np.isfinite(g).all(-1) & (np.linalg.norm(np.nan_to_num(g), axis=-1) > 1e-9)
+        out = np.full((len(g), 2), np.nan)
+        if ok.any():
+            out[ok] = np.degrees(vector_to_pitchyaw(g[ok]))
+        return out
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # nanmean of frames without gaze
@@ -371,6 +375,7 @@ def _finish(cfg, a, writer, rec, tracker, col: FrameCollector, bundle, gaze_mode
         except Exception as e:  # noqa: BLE001 — a video failure must not lose the timeline and metrics
             log.error("annotated video not written: %s", e)
             metrics["video_error"] = str(e)
+    writer.write_metrics(metrics, tensorboard=False)  # also when interrupted: the runner then re-raises
     return metrics
 
 

@@ -27,7 +27,7 @@ SCHEMA_ID = "nodgaze.timeline/1"
 SCHEMA_PATH = Path(__file__).with_name("timeline.schema.json")
 SCHEMA = json.loads(SCHEMA_PATH.read_text())
 EYE_NAMES = ("right", "left")
-CSV_COLUMNS = (["frame", "time_s", "tracked", "status", "yaw_deg", "pitch_deg", "roll_deg", "tx_mm", "ty_mm", "tz_mm"]
+CSV_COLUMNS = tuple(["frame", "time_s", "tracked", "status", "yaw_deg", "pitch_deg", "roll_deg", "tx_mm", "ty_mm", "tz_mm"]
                + [f"{e}_{k}" for e in EYE_NAMES for k in ("ox_mm", "oy_mm", "oz_mm", "gx", "gy", "gz", "pitch_deg",
                                                            "yaw_deg")]
                + ["event_offline", "event_online"])

@@ -1,0 +1,254 @@
+"""python analyze.py end to end on a short embedded conversation (10 s at 10 fps, cached under data/cache),
+the real BIWI frame, a video file, a corrupt frame and an interrupt (docs/analysis.md).
+
+The bounds come from measured runs with margin (docs/analysis.md, "Tests"); the shuffled-truth checks show
+that the same numbers fail when estimate and truth do not belong together."""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from nodgaze.core.runner import run_task
+
+ROOT = Path(__file__).resolve().parents[2]
+CONV = ["analysis.conversation.duration_s=10", "analysis.conversation.fps=10", "analysis.conversation.seed=3"]
+FAST = ["headpose.fitting_synchronous=true", "analysis.progress=false"]
+
+
+def _compose(overrides, out_dir: Path):
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+    from omegaconf import open_dict
+
+    from nodgaze.configs import register_configs
+
+    register_configs()
+    GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
+        cfg = compose(config_name="analyze", overrides=list(overrides))
+    GlobalHydra.instance().clear()
+    with open_dict(cfg):
+        cfg.paths.output_dir = str(out_dir)
+    return cfg
+
+
+def _analyze(overrides, out_dir: Path) -> dict:
+    cfg = _compose(overrides, out_dir)
+    run_task(cfg, cfg.task.fn, run_dir=out_dir)
+    return json.loads((out_dir / "metrics.json").read_text())
+
+
+@pytest.fixture(scope="module")
+def embedded(tmp_path_factory, shared_dir):
+    out = tmp_path_factory.mktemp("embedded")
+    m = _analyze(CONV + FAST, out)
+    return out, m
+
+
+def _timeline(run: Path) -> dict:
+    return json.loads((run / "timeline.json").read_text())
+
+
+def test_embedded_conversation_numbers(embedded):
+    run, m = embedded
+    assert m["complete"] is True and m["input_kind"] == "embedded" and m["pose_method"] == "headfusion"
+    assert m["frames"] == 100 and m["tracked_ratio"] >= 0.95
+    # measured (docs/analysis.md): nod F1 1.0, pose 0.3 deg, gaze ~10 deg
+    assert m["true_nod_events"] == 2 and m["nod_event_f1"] >= 0.66
+    assert m["pose_mean_error_deg"] < 1.5
+    assert m["gaze_coverage"] >= 0.9 and m["gaze_mean_error_deg"] < 16.0
+    assert m["nod_events"] + m["shake_events"] >= 2
+    for name in ("timeline.json", "timeline.csv", "conversation.pose.csv", "conversation.gestures.csv",
+                 "conversation_analysis.mp4", "summary.png", "analysis_frame.png"):
+        assert (run / name).is_file() and (run / name).stat().st_size > 0, name
+    assert len(m["gaze_model_sha256"]) == 64 and len(m["nod_model_sha256"]) == 64
+    assert m["gaze_model"].endswith("clgm_synthetic.pt") and m["nod_model"].endswith("nod_default.skops")
+    assert "provenance/commit" in m and "provenance/data_fingerprint" in m
+
+
+def test_numbers_fail_when_estimate_and_truth_do_not_belong_together(embedded):
+    """The same error measures on time-shuffled truth: far worse, so the bounds above can fail."""
+    from nodgaze.analysis.conversation import read_gaze_truth
+    from nodgaze.geometry import angular_error_deg
+    from nodgaze.nod.metrics import event_prf
+
+    run, m = embedded
+    tl = _timeline(run)
+    n = len(tl["frames"])
+    _, G, vis = read_gaze_truth(Path(m["input"]), n)
+    est = np.array([[f["gaze"][e]["direction"] if f["gaze"][e] else [np.nan] * 3 for e in ("right", "left")]
+                    for f in tl["frames"]])
+    ok = vis & np.isfinite(est).all(-1)
+    err = angular_error_deg(est[ok], G[ok]).mean()
+    assert abs(err - m["gaze_mean_error_deg"]) < 1e-6  # the metric is what the timeline says
+    perm = np.random.default_rng(0).permutation(n)
+    ok2 = vis[perm] & np.isfinite(est).all(-1)
+    shuffled = angular_error_deg(est[ok2], G[perm][ok2]).mean()
+    assert shuffled > err + 5.0, (err, shuffled)
+    # events shifted by 3 s no longer match the annotations
+    gt = [(int(r["start_frame"]), int(r["end_frame"])) for r in csv.DictReader(open(Path(m["input"]) / "conversation.gestures.csv"))
+          if r["label"] == "nod"]
+    det = [(e["start_frame"] + 30, e["end_frame"] + 30) for e in tl["events"] if e["label"] == "nod" and e["mode"] == "offline"]
+    assert event_prf(gt, det).f1 < m["nod_event_f1"]
+
+
+def test_timeline_follows_the_schema(embedded):
+    jsonschema = pytest.importorskip("jsonschema")
+    from nodgaze.analysis.timeline import CSV_COLUMNS, SCHEMA
+
+    run, m = embedded
+    tl = _timeline(run)
+    jsonschema.validate(tl, SCHEMA)
+    assert tl["complete"] is True and len(tl["frames"]) == m["frames"] == tl["input"]["frames"]
+    f0 = next(f for f in tl["frames"] if f["tracked"])
+    R = np.array(f0["head"]["R"])
+    assert np.allclose(R @ R.T, np.eye(3), atol=1e-4)
+    g = np.array(f0["gaze"]["left"]["direction"])
+    assert abs(np.linalg.norm(g) - 1) < 1e-3 and g[2] < 0  # a gaze towards the camera side
+    off = [e for e in tl["events"] if e["mode"] == "offline"]
+    rows = list(csv.DictReader(open(run / "conversation.gestures.csv")))
+    assert [(int(r["start_frame"]), int(r["end_frame"]), r["label"]) for r in rows] == \
+        [(e["start_frame"], e["end_frame"], e["label"]) for e in off]
+    with open(run / "timeline.csv") as fh:
+        table = list(csv.reader(fh))
+    assert tuple(table[0]) == CSV_COLUMNS and len(table) == m["frames"] + 1
+    bad = dict(tl, frames=[dict(f0, tracked="yes")])
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate(bad, SCHEMA)
+
+
+def _video_frames(path: Path) -> int:
+    if shutil.which("ffprobe"):
+        out = subprocess.run(["ffprobe", "-v", "error", "-count_frames", "-select_streams", "v:0", "-show_entries",
+                              "stream=nb_read_frames,codec_name", "-of", "json", str(path)],
+                             capture_output=True, text=True, check=True)
+        return int(json.loads(out.stdout)["streams"][0]["nb_read_frames"])
+    import cv2
+
+    cap = cv2.VideoCapture(str(path))
+    n = 0
+    while cap.read()[0]:
+        n += 1
+    return n
+
+
+def test_the_annotated_video_plays(embedded):
+    run, m = embedded
+    assert _video_frames(run / "conversation_analysis.mp4") == m["frames"] == m["video_frames"]
+
+
+def _short_copy(src: Path, dst: Path, n: int) -> Path:
+    dst.mkdir(parents=True)
+    for name in ("intrinsics.yaml", "conversation.pose.csv", "conversation.gestures.csv", "gaze.csv",
+                 "landmarks_2d.npy", "segments.csv"):
+        shutil.copy(src / name, dst / name)
+    for sub in ("rgb", "depth"):
+        (dst / sub).mkdir()
+        for i in range(n):
+            shutil.copy(src / sub / f"{i:06d}.png", dst / sub / f"{i:06d}.png")
+    return dst
+
+
+def test_a_corrupt_frame_is_lost_and_the_run_completes(embedded, tmp_path):
+    _, m0 = embedded
+    folder = _short_copy(Path(m0["input"]), tmp_path / "conversation", 30)
+    (folder / "rgb" / "000010.png").write_bytes(b"\x89PNG\r\n\x1a\n this is not an image")
+    run = tmp_path / "run"
+    m = _analyze([f"input={folder}", "analysis.video=false"] + FAST, run)
+    tl = _timeline(run)
+    assert m["complete"] is True and m["frames"] == 30 and m["bad_frames"] == 1
+    f10 = tl["frames"][10]
+    assert f10["tracked"] is False and f10["status"].startswith("bad_frame") and f10["head"] is None
+    assert f10["gaze"] == {"right": None, "left": None}
+    assert all(f["tracked"] for f in tl["frames"][12:])  # re-detected after the bad frame
+    assert m["tracked_ratio"] >= 0.9 and m["pose_mean_error_deg"] < 1.5
+
+
+def test_an_interrupt_writes_what_was_done(embedded, tmp_path, monkeypatch):
+    import nodgaze.analysis.tasks as T
+
+    _, m0 = embedded
+    orig = T.FrameCollector.__call__
+
+    def interrupted(self, i, frame, res):
+        orig(self, i, frame, res)
+        if i == 11:
+            raise KeyboardInterrupt("test")
+
+    monkeypatch.setattr(T.FrameCollector, "__call__", interrupted)
+    run = tmp_path / "run"
+    cfg = _compose([f"input={m0['input']}", "analysis.max_frames=40", "analysis.video=false"] + FAST, run)
+    with pytest.raises(SystemExit) as e:
+        run_task(cfg, cfg.task.fn, run_dir=run)
+    assert e.value.code == 130
+    tl = _timeline(run)
+    m = json.loads((run / "metrics.json").read_text())
+    assert tl["complete"] is False and len(tl["frames"]) == 12 and tl["input"]["frames"] == 40
+    assert m["complete"] is False and m["interrupted"] is True and m["frames"] == 12
+    assert sum(1 for _ in open(run / "conversation.pose.csv")) == 12 + 1
+
+
+def test_the_real_biwi_frame(shared_dir, tmp_path):
+    jsonschema = pytest.importorskip("jsonschema")
+    from nodgaze.analysis.timeline import SCHEMA
+
+    run = tmp_path / "run"
+    m = _analyze([f"input={shared_dir / 'fixtures' / 'biwi' / 'hpdb' / '01'}"] + FAST, run)
+    assert m["input_kind"] == "biwi" and m["frames"] == 1 and m["tracked_ratio"] == 1.0
+    assert m["detector"].startswith("dlib")
+    assert m["pose_mean_error_deg"] < 5.0  # measured 1.4 deg (docs/headpose.md: 1.36)
+    assert m["nod_detection"].startswith("skipped") and m["nod_events"] == 0
+    assert m["gaze_eye_frames"] == 2  # both eyes of the real face get a gaze
+    tl = _timeline(run)
+    jsonschema.validate(tl, SCHEMA)
+    g = tl["frames"][0]["gaze"]
+    assert all(abs(g[e]["pitch_deg"]) < 45 and abs(g[e]["yaw_deg"]) < 60 for e in ("right", "left"))
+    assert _video_frames(run / "biwi_01_analysis.mp4") == 1
+
+
+def test_a_video_file_goes_through_the_rgb_only_pose(embedded, tmp_path):
+    import cv2
+
+    from nodgaze.core.pose_csv import read_pose_csv
+    from nodgaze.headpose.metrics import euler_errors_deg
+
+    _, m0 = embedded
+    src = Path(m0["input"])
+    path = tmp_path / "talk.mp4"
+    w = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), 10.0, (640, 480))
+    for i in range(30):
+        w.write(cv2.imread(str(src / "rgb" / f"{i:06d}.png")))
+    w.release()
+    run = tmp_path / "run"
+    m = _analyze([f"input={path}", "analysis.camera.fx=525", "analysis.camera.fy=525", "analysis.camera.cx=319.5",
+                  "analysis.camera.cy=239.5", "analysis.video=false"] + FAST, run)
+    assert m["input_kind"] == "video" and m["pose_method"] == "rgb_pnp" and m["frames"] == 30
+    assert m["tracked_ratio"] >= 0.8 and "less accurate" in m["pose_note"]
+    est, gt = read_pose_csv(run / "talk.pose.csv"), read_pose_csv(src / "conversation.pose.csv")
+    ok = est.tracked
+    err = euler_errors_deg(est.R[ok], gt.R[:30][ok]).mean()
+    assert err < 8.0, err  # measured ~3 deg: RGB only, mean face, dlib landmarks
+    assert m["gaze_eye_frames"] >= 40
+
+
+def test_bad_input_and_bad_config(tmp_path, shared_dir):
+    from nodgaze.analysis.config import analysis_config
+    from nodgaze.analysis.inputs import open_input
+    from nodgaze.core.errors import ConfigError, DataError
+
+    with pytest.raises(DataError, match="nope"):
+        open_input(tmp_path / "nope")
+    (tmp_path / "notes.txt").write_text("x")
+    with pytest.raises(DataError, match="unknown input type"):
+        open_input(tmp_path / "notes.txt")
+    with pytest.raises(ConfigError, match="analysis.video_every"):
+        analysis_config({"video_every": 0})
+    with pytest.raises(ConfigError, match="analysis"):
+        analysis_config({"vidoe": True})
