@@ -19,7 +19,9 @@ from nodgaze.core.runner import run_task
 
 ROOT = Path(__file__).resolve().parents[2]
 CONV = ["analysis.conversation.duration_s=10", "analysis.conversation.fps=10", "analysis.conversation.seed=3"]
-FAST = ["headpose.fitting_synchronous=true", "analysis.progress=false"]
+# reproducible fitting; a 64^3 TSDF (as tests/nod/test_end_to_end.py) keeps the default suite short
+FAST = ["headpose.fitting_synchronous=true", "analysis.progress=false", "headpose.tsdf.resolution=[64,64,64]",
+        "headpose.tsdf.min_weight=5"]
 
 
 def _compose(overrides, out_dir: Path):
@@ -223,19 +225,19 @@ def test_a_video_file_goes_through_the_rgb_only_pose(embedded, tmp_path):
     src = Path(m0["input"])
     path = tmp_path / "talk.mp4"
     w = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), 10.0, (640, 480))
-    for i in range(30):
+    for i in range(20):
         w.write(cv2.imread(str(src / "rgb" / f"{i:06d}.png")))
     w.release()
     run = tmp_path / "run"
     m = _analyze([f"input={path}", "analysis.camera.fx=525", "analysis.camera.fy=525", "analysis.camera.cx=319.5",
-                  "analysis.camera.cy=239.5", "analysis.video=false"] + FAST, run)
-    assert m["input_kind"] == "video" and m["pose_method"] == "rgb_pnp" and m["frames"] == 30
+                  "analysis.camera.cy=239.5", "analysis.video=false", "headpose.dlib_upsample=0"] + FAST, run)
+    assert m["input_kind"] == "video" and m["pose_method"] == "rgb_pnp" and m["frames"] == 20
     assert m["tracked_ratio"] >= 0.8 and "less accurate" in m["pose_note"]
     est, gt = read_pose_csv(run / "talk.pose.csv"), read_pose_csv(src / "conversation.pose.csv")
     ok = est.tracked
-    err = euler_errors_deg(est.R[ok], gt.R[:30][ok]).mean()
-    assert err < 8.0, err  # measured ~3 deg: RGB only, mean face, dlib landmarks
-    assert m["gaze_eye_frames"] >= 40
+    err = euler_errors_deg(est.R[ok], gt.R[:20][ok]).mean()
+    assert err < 5.0, err  # measured 1.5 deg on 100 frames (HeadFusion 0.2): RGB only, mean face, dlib landmarks
+    assert m["gaze_eye_frames"] >= 30
 
 
 def test_bad_input_and_bad_config(tmp_path, shared_dir):

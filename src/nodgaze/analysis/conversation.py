@@ -13,8 +13,8 @@ Built from the project's generators, nothing new is rendered by hand:
   :class:`nodgaze.synth.eyes.render.EyeRenderer` (one person of its ``synthetic`` domain, no kappa, no
   label bias) composited at the head's eye positions with the geometry of :mod:`nodgaze.analysis.eyemodel`:
   the eye is rendered by a virtual camera looking at its eyeball centre with the head pose seen from there,
-  warped into the frame by the homography of the plane through the eyeball centre, its lid corners
-  aligned to the head's projected eye corners, and blended in with a feathered ellipse (skin colour
+  warped into the frame by the homography of the plane through the eyeball centre, scaled and shifted so
+  that its lid corners' midpoint and distance are those of the head's projected eye corners, and blended in with a feathered ellipse (skin colour
   matched to the face around it). **Gaze truth** = the rendered visual axis (eye-in-head direction
   rotated by the true head pose), per eye, from the eyeball centre; the eyes fixate a sequence of
   targets (the camera, a partner to the side, notes below the camera, ...) held for
@@ -222,10 +222,15 @@ class _EyeCompositor:
         if not self.inner_first:
             mc_real = mc_real[::-1]
         tgt = _project(K, corners[::-1])  # (inner, outer)
-        S, _ = cv2.estimateAffinePartial2D(mc_real.astype(np.float32), tgt.astype(np.float32))
-        if S is None:
+        # scale and shift only (no rotation): the corners' midpoint and distance -- what the analysis's crop
+        # is made of -- become the head's; the eye keeps the tilt the renderer gave it for this head pose
+        d_r = float(np.linalg.norm(mc_real[1] - mc_real[0]))
+        if not np.isfinite(mc_real).all() or d_r < 1e-6:
             return False
-        Hs = np.vstack([S, [0, 0, 1]]) @ H
+        s = float(np.linalg.norm(tgt[1] - tgt[0])) / d_r
+        shift = tgt.mean(0) - s * mc_real.mean(0)
+        Hs = np.array([[s, 0.0, shift[0]], [0.0, s, shift[1]], [0.0, 0.0, 1.0]]) @ H
+        self.last = {"H": Hs, "out_to_virtual": out_to_virtual, "render": out}  # for inspection and tests
         Hh, Ww = rgb.shape[:2]
         warped = cv2.warpPerspective(img, Hs, (Ww, Hh), flags=cv2.INTER_AREA if np.abs(np.linalg.det(Hs[:2, :2])) < 1
                                      else cv2.INTER_LINEAR)

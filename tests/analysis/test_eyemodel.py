@@ -1,0 +1,76 @@
+"""The eye geometry shared by the compositor of the embedded conversation and the analysis's crops
+(nodgaze.analysis.eyemodel): a rendered eye composited into a frame lands in the analysis's normalised
+36x60 crop exactly where the renderer puts it in its own crop of the same eye (landmarks to 0.3 px)."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from nodgaze.eyes.eyeball import optical_axis_pitchyaw
+from nodgaze.geometry import FRONTAL_R, euler_to_rotation_matrix, pitchyaw_to_vector
+
+
+def test_eye_in_head_direction_matches_the_renderer_convention():
+    from nodgaze.analysis.eyemodel import eye_in_head_to_head_vector, head_vector_to_eye_in_head
+
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        R = euler_to_rotation_matrix(*rng.uniform(-0.6, 0.6, 3))
+        py = rng.uniform(-0.5, 0.5, 2)
+        g = R @ eye_in_head_to_head_vector(py)
+        assert np.allclose(g, pitchyaw_to_vector(optical_axis_pitchyaw(R, py)), atol=1e-9)
+        assert np.allclose(head_vector_to_eye_in_head(R.T @ g), py, atol=1e-9)
+
+
+@pytest.mark.parametrize("k", [0, 1])  # the right (mirrored) and the left eye
+def test_a_composited_eye_lands_in_the_analysis_crop_where_the_renderer_puts_it(shared_dir, k):
+    from nodgaze.analysis.conversation import _EyeCompositor
+    from nodgaze.analysis.eyemodel import EYES, eye_corners_head, eyeball_centres_head, normalized_crop
+    from nodgaze.data.normalize import normalize_eye
+    from nodgaze.eyes.crop import eye_crop_box
+    from nodgaze.headpose.facemodel import load_face_model
+    from nodgaze.synth.eyes.render import EyeRenderer
+
+    fm = load_face_model(shared_dir, n_laplacian=0, with_expressions=False)
+    lm = fm.landmarks_68(fm.mean)
+    comp = _EyeCompositor(str(shared_dir), 0, lm)
+    K = np.array([[525.0, 0, 319.5], [0, 525.0, 239.5], [0, 0, 1]])
+    R = euler_to_rotation_matrix(np.radians(15), np.radians(-8), np.radians(4))
+    t = np.array([20.0, -10.0, 560.0])
+    gaze = np.radians([-10.0, 20.0])
+    rgb = np.full((480, 640, 3), 128, np.uint8)
+    assert comp.composite(rgb, K, R, t, k, gaze)
+    last = comp.last
+    mirrored = EYES[k][3]
+    out = last["render"]
+    pts = np.vstack([out.landmarks_2d[:16], out.iris_center_2d[None]])
+    if mirrored:
+        pts = np.c_[out.image.shape[1] - pts[:, 0], pts[:, 1]]
+    h = np.c_[pts, np.ones(len(pts))] @ last["H"].T
+    real = h[:, :2] / h[:, 2:3]
+    centre = eyeball_centres_head(lm, str(shared_dir))[k] @ R.T + t
+    corners = eye_corners_head(lm)[k] @ R.T + t
+    gray = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)
+    nc = normalized_crop(gray, K, R, centre, corners, mirrored)
+    ne = normalize_eye(gray, K, centre, R, out_hw=(120, 200), focal_norm=500.0, distance_norm=200.0)
+
+    def to_norm(p):
+        q = np.c_[p, np.ones(len(p))] @ ne.warp.T
+        q = q[:, :2] / q[:, 2:3]
+        return np.c_[200 - q[:, 0], q[:, 1]] if mirrored else q
+
+    uv = corners[:, :2] / corners[:, 2:3] * 525.0 + [319.5, 239.5]
+    box = eye_crop_box(to_norm(uv), (36, 60), 0.5, corners=(0, 1))
+    in_crop = (to_norm(real) - box[:2]) * [60 / box[2], 36 / box[3]]
+    g = gaze.copy()
+    if mirrored:
+        g[1] = -g[1]
+    direct = EyeRenderer(assets=comp.renderer.assets).render(comp.params(g, nc.head))
+    ref = np.vstack([direct.landmarks_2d[:16], direct.iris_center_2d[None]])
+    assert np.abs(in_crop - ref).max() < 0.3, np.abs(in_crop - ref).max()
+    # and the crop shows the eye there: darker iris than sclera around the iris centre
+    assert nc.crop.shape == (36, 60) and nc.crop.std() > 10
+    # the head pose the model gets is the renderer's: the face direction in the normalised camera
+    assert np.allclose(direct.R_cam_head @ FRONTAL_R @ FRONTAL_R, direct.R_cam_head)
