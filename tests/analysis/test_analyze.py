@@ -89,7 +89,7 @@ def test_numbers_fail_when_estimate_and_truth_do_not_belong_together(embedded):
                     for f in tl["frames"]])
     ok = vis & np.isfinite(est).all(-1)
     err = angular_error_deg(est[ok], G[ok]).mean()
-    assert abs(err - m["gaze_mean_error_deg"]) < 1e-6  # the metric is what the timeline says
+    assert abs(err - m["gaze_mean_error_deg"]) < 1e-3  # the metric is what the timeline says (5 decimals)
     perm = np.random.default_rng(0).permutation(n)
     ok2 = vis[perm] & np.isfinite(est).all(-1)
     shuffled = angular_error_deg(est[ok2], G[perm][ok2]).mean()

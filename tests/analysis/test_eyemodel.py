@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from nodgaze.eyes.eyeball import optical_axis_pitchyaw
-from nodgaze.geometry import FRONTAL_R, euler_to_rotation_matrix, pitchyaw_to_vector
+from nodgaze.geometry import euler_to_rotation_matrix, pitchyaw_to_vector
 
 
 def test_eye_in_head_direction_matches_the_renderer_convention():
@@ -24,18 +24,24 @@ def test_eye_in_head_direction_matches_the_renderer_convention():
         assert np.allclose(head_vector_to_eye_in_head(R.T @ g), py, atol=1e-9)
 
 
-@pytest.mark.parametrize("k", [0, 1])  # the right (mirrored) and the left eye
-def test_a_composited_eye_lands_in_the_analysis_crop_where_the_renderer_puts_it(shared_dir, k):
+@pytest.fixture(scope="module")
+def compositor(shared_dir):
     from nodgaze.analysis.conversation import _EyeCompositor
-    from nodgaze.analysis.eyemodel import EYES, eye_corners_head, eyeball_centres_head, normalized_crop
-    from nodgaze.data.normalize import normalize_eye
-    from nodgaze.eyes.crop import eye_crop_box
     from nodgaze.headpose.facemodel import load_face_model
-    from nodgaze.synth.eyes.render import EyeRenderer
 
     fm = load_face_model(shared_dir, n_laplacian=0, with_expressions=False)
     lm = fm.landmarks_68(fm.mean)
-    comp = _EyeCompositor(str(shared_dir), 0, lm)
+    return _EyeCompositor(str(shared_dir), 0, lm), lm
+
+
+@pytest.mark.parametrize("k", [0, 1])  # the right (mirrored) and the left eye
+def test_a_composited_eye_lands_in_the_analysis_crop_where_the_renderer_puts_it(shared_dir, compositor, k):
+    from nodgaze.analysis.eyemodel import EYES, eye_corners_head, eyeball_centres_head, normalized_crop
+    from nodgaze.data.normalize import normalize_eye
+    from nodgaze.eyes.crop import eye_crop_box
+    from nodgaze.synth.eyes.render import EyeRenderer
+
+    comp, lm = compositor
     K = np.array([[525.0, 0, 319.5], [0, 525.0, 239.5], [0, 0, 1]])
     R = euler_to_rotation_matrix(np.radians(15), np.radians(-8), np.radians(4))
     t = np.array([20.0, -10.0, 560.0])
@@ -70,7 +76,9 @@ def test_a_composited_eye_lands_in_the_analysis_crop_where_the_renderer_puts_it(
     direct = EyeRenderer(assets=comp.renderer.assets).render(comp.params(g, nc.head))
     ref = np.vstack([direct.landmarks_2d[:16], direct.iris_center_2d[None]])
     assert np.abs(in_crop - ref).max() < 0.3, np.abs(in_crop - ref).max()
-    # and the crop shows the eye there: darker iris than sclera around the iris centre
-    assert nc.crop.shape == (36, 60) and nc.crop.std() > 10
-    # the head pose the model gets is the renderer's: the face direction in the normalised camera
-    assert np.allclose(direct.R_cam_head @ FRONTAL_R @ FRONTAL_R, direct.R_cam_head)
+    # the crop shows that eye: its pixels follow the direct render's (grey background aside)
+    ref_img = cv2.cvtColor(np.clip(np.rint(direct.image * 255), 0, 255).astype(np.uint8), cv2.COLOR_RGB2GRAY)
+    iris = np.rint(ref[16]).astype(int)
+    assert nc.crop.shape == (36, 60)
+    assert np.corrcoef(nc.crop[8:28, 15:45].ravel(), ref_img[8:28, 15:45].ravel())[0, 1] > 0.6
+    assert nc.crop[iris[1] - 1:iris[1] + 2, iris[0] - 1:iris[0] + 2].mean() < nc.crop[8:28, 15:45].mean()

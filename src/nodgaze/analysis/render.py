@@ -153,8 +153,9 @@ def summary_figure(time_s, tracked, euler_deg, gaze_pitchyaw_deg, events, fps, t
     if any(t is not None for t in truths):
         handles += [plt.Line2D([], [], color="tab:red", label="estimated"),
                     plt.Line2D([], [], color="k", ls="--", label="truth")]
-    axes[0].legend(handles=handles, loc="upper right", ncol=4, fontsize=7, framealpha=0.85)
+    fig.legend(handles=handles, loc="upper center", ncol=len(handles), fontsize=7, frameon=False,
+               bbox_to_anchor=(0.5, 0.965))
     if title:
-        axes[0].set_title(title, fontsize=10)
-    fig.tight_layout()
+        fig.suptitle(title, fontsize=10, y=0.995)
+    fig.tight_layout(rect=(0, 0, 1, 0.95))
     return fig
