@@ -72,6 +72,7 @@ def test_embedded_conversation_numbers(embedded):
         assert (run / name).is_file() and (run / name).stat().st_size > 0, name
     assert len(m["gaze_model_sha256"]) == 64 and len(m["nod_model_sha256"]) == 64
     assert m["gaze_model"].endswith("clgm_synthetic.pt") and m["nod_model"].endswith("nod_default.skops")
+    assert m["gaze_model_version"] == "2026.12.1" and m["nod_model_version"]
     assert "provenance/commit" in m and "provenance/data_fingerprint" in m
 
 

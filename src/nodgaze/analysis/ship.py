@@ -13,10 +13,12 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["ship_gaze_model"]
+__all__ = ["ship_gaze_model", "GAZE_MODEL_VERSION"]
+
+GAZE_MODEL_VERSION = "2026.12.1"  # bump when the shipped gaze model is retrained
 
 
-def ship_gaze_model(ckpt: str | Path, out: str | Path) -> dict:
+def ship_gaze_model(ckpt: str | Path, out: str | Path, version: str = GAZE_MODEL_VERSION) -> dict:
     import torch
 
     import nodgaze.gaze
@@ -24,7 +26,7 @@ def ship_gaze_model(ckpt: str | Path, out: str | Path) -> dict:
     from nodgaze.core.checkpoints import read_checkpoint
 
     ck = read_checkpoint(ckpt)
-    slim = {"nodgaze": ck["nodgaze"], "state_dict": {k: v for k, v in ck["state_dict"].items() if k.startswith("net.")}}
+    slim = {"nodgaze": {**ck["nodgaze"], "shipped_version": str(version)}, "state_dict": {k: v for k, v in ck["state_dict"].items() if k.startswith("net.")}}
     for key in ("epoch", "global_step", "pytorch-lightning_version"):
         if key in ck:
             slim[key] = ck[key]
@@ -38,7 +40,7 @@ def ship_gaze_model(ckpt: str | Path, out: str | Path) -> dict:
     diff = float(np.abs(a.predict(x, h)["gaze"] - b.predict(x, h)["gaze"]).max())
     if diff > 1e-6:
         raise RuntimeError(f"the shipped file predicts differently from {ckpt} (max |diff| {diff:g} rad)")
-    return {"path": str(out), "bytes": out.stat().st_size, "sha256": sha256_file(out), "kind": b.kind,
+    return {"path": str(out), "version": str(version), "bytes": out.stat().st_size, "sha256": sha256_file(out), "kind": b.kind,
             "epoch": slim.get("epoch"), "max_abs_diff_rad": diff}
 
 
@@ -48,6 +50,7 @@ def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("ckpt")
     p.add_argument("out", nargs="?", default=str(Path(__file__).resolve().parents[1] / "gaze" / "models" / SHIPPED_GAZE_MODEL))
+    p.add_argument("--version", default=GAZE_MODEL_VERSION)
     info = ship_gaze_model(**vars(p.parse_args(argv)))
     for k, v in info.items():
         print(f"{k}: {v}")

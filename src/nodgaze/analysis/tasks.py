@@ -193,6 +193,15 @@ def _gesture_metrics(events: list, truth: list, prefix: str = "") -> dict:
     return out
 
 
+def _gaze_model_version(path: Path) -> str | None:
+    """The shipped model's version (``nodgaze.analysis.ship``), else the CLGM artefact's, else None."""
+    from nodgaze.core.checkpoints import read_checkpoint
+
+    meta = read_checkpoint(path)["nodgaze"]
+    v = meta.get("shipped_version") or (meta.get("clgm") or {}).get("version")
+    return None if v is None else str(v)
+
+
 def _input_fingerprint(path: Path) -> str:
     from nodgaze.core.cache import sha256_file, tree_hash
 
@@ -245,12 +254,12 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
     models = {"nod": {"path": str(nod_path), "sha256": file_provenance("m", nod_path)["m_sha256"],
                       "version": str(bundle.get("version"))},
               "gaze": {"path": str(gaze_path), "sha256": file_provenance("m", gaze_path)["m_sha256"],
-                       "kind": gaze_model.kind,
-                       "version": str((gaze_model.clgm or {}).get("version")) if gaze_model.clgm else None}}
+                       "kind": gaze_model.kind, "version": _gaze_model_version(gaze_path)}}
     facts = {"input": str(rec.path), "input_kind": rec.kind, "input_name": rec.name, "frames_in_input": n,
              "pose_method": method, "detector": ran, "provenance/data_fingerprint": _input_fingerprint(rec.path),
              **file_provenance("nod_model", nod_path), "nod_model_version": models["nod"]["version"],
              **file_provenance("gaze_model", gaze_path), "gaze_model_kind": gaze_model.kind,
+             "gaze_model_version": models["gaze"]["version"],
              **file_provenance("face_model", Path(shared) / "facemodel" / "sfm" / "sfm_shape_3448.bin")}
     if method == "rgb_pnp":
         facts["pose_note"] = "RGB only: dlib landmarks + PnP of the SFM mean face, less accurate than HeadFusion"
