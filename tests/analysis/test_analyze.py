@@ -255,3 +255,17 @@ def test_bad_input_and_bad_config(tmp_path, shared_dir):
         analysis_config({"video_every": 0})
     with pytest.raises(ConfigError, match="analysis"):
         analysis_config({"vidoe": True})
+
+
+def test_the_command_line_says_what_is_wrong(tmp_path):
+    import sys
+
+    def run(*args):
+        return subprocess.run([sys.executable, str(ROOT / "analyze.py"), f"hydra.run.dir={tmp_path / 'run'}", *args],
+                              cwd=tmp_path, capture_output=True, text=True, timeout=600)
+
+    r = run(f"input={tmp_path / 'missing.mp4'}")
+    assert r.returncode == 2 and "missing.mp4" in r.stderr and "input not found" in r.stderr
+    assert "Traceback" not in r.stderr
+    r = run("analysis.video_every=0")
+    assert r.returncode == 2 and "analysis.video_every" in r.stderr and "Traceback" not in r.stderr
