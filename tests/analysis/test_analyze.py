@@ -264,8 +264,7 @@ def test_the_command_line_says_what_is_wrong(tmp_path):
         return subprocess.run([sys.executable, str(ROOT / "analyze.py"), f"hydra.run.dir={tmp_path / 'run'}", *args],
                               cwd=tmp_path, capture_output=True, text=True, timeout=600)
 
+    # one process start (a wrong analysis.* value is checked in-process above)
     r = run(f"input={tmp_path / 'missing.mp4'}")
     assert r.returncode == 2 and "missing.mp4" in r.stderr and "input not found" in r.stderr
     assert "Traceback" not in r.stderr
-    r = run("analysis.video_every=0")
-    assert r.returncode == 2 and "analysis.video_every" in r.stderr and "Traceback" not in r.stderr
