@@ -4,7 +4,9 @@
 ``python evaluate.py -m experiment=headfusion_synthetic headpose.variant=mean_shape,3dmm,fhm,headfusion``:
 writes ``headfusion_table.md`` (one row per run: yaw/pitch/roll, mean (std), S-mean, ACC10, LR, O-LR,
 landmark error, paired z-test of the per-frame errors against the reference run, §3.6.3) and
-``compare_error_cdf.png`` / ``compare_error_per_pose_bin.png`` into the sweep folder.
+``compare_error_cdf.png`` / ``compare_error_per_pose_bin.png`` into the sweep folder, after the generic
+tables and plots of every metric against the swept parameters (``summary.md`` / ``summary.csv`` /
+``plots/``, mean ± std over seeds or sequences) of :mod:`nodgaze.report`, the one implementation.
 """
 
 from __future__ import annotations
@@ -109,6 +111,9 @@ def headfusion_table(sweep_dir: str | Path, reference: str = "headfusion", by: s
                   key=lambda p: (len(p.name), p.name))
     table = compare_runs(dirs, reference, by)
     (sweep / "headfusion_table.md").write_text(table + "\n")
+    from nodgaze.core.aggregate import aggregate_multirun
+
+    aggregate_multirun(sweep)
     for p in compare_plots(dirs, sweep, by):
         print(f"wrote {p}", file=sys.stderr)
     return table

@@ -1,0 +1,5 @@
+import sys
+
+from nodgaze.report import main
+
+sys.exit(main())
