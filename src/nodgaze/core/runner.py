@@ -27,6 +27,24 @@ def run_dir_from_hydra(default: str = "outputs/run") -> Path:
         return Path(default)
 
 
+def process_rank() -> str:
+    """Which process of a multi-process (DDP) run this is: ``""`` for the main one (global rank 0, or a
+    single process), else a name such as ``rank1`` / ``node1-local0`` — from the launcher's environment:
+    ``RANK`` (torchrun), ``NODE_RANK`` + ``LOCAL_RANK`` (Lightning's script launcher sets
+    ``LOCAL_RANK`` in the processes it starts), ``SLURM_PROCID`` of a multi-task SLURM job."""
+    import os
+
+    env = os.environ
+    if env.get("RANK"):
+        return "" if int(env["RANK"]) == 0 else f"rank{int(env['RANK'])}"
+    node, local = int(env.get("NODE_RANK") or 0), int(env.get("LOCAL_RANK") or 0)
+    if node or local:
+        return f"node{node}-local{local}" if node else f"rank{local}"
+    if env.get("SLURM_PROCID") and int(env.get("SLURM_NTASKS") or 1) > 1 and int(env["SLURM_PROCID"]) != 0:
+        return f"rank{int(env['SLURM_PROCID'])}"
+    return ""
+
+
 def seed_everything(seed: int | None) -> None:
     if seed is None:
         return
@@ -66,7 +84,12 @@ def run_task(cfg: DictConfig, fn: TaskFn | str, run_dir: str | Path | None = Non
 
         fn = get_method(fn)
     run_dir = Path(run_dir) if run_dir is not None else run_dir_from_hydra()
-    writer = ResultsWriter(run_dir)
+    rank = process_rank()
+    if rank:
+        # the other processes of a DDP run share the run folder: only rank 0 writes metrics.json and
+        # TensorBoard; theirs go to a hidden <run>/.<rank>/ (nodgaze.report skips hidden folders)
+        run_dir = run_dir / f".{rank}"
+    writer = ResultsWriter(run_dir, tensorboard=not rank)
     seed_everything(cfg.get("seed"))
     previous = _install_sigterm()
     try:

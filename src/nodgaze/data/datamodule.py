@@ -19,6 +19,13 @@ Mixed batches (thesis §5.6.4): with a ``synthetic`` source each training batch 
 ``mix_m`` synthetic samples; real samples feed ``real_feeds`` losses, synthetic ones ``synthetic_feeds``
 (default: gaze loss on real only, landmark loss on synthetic only); the synthetic images are refined
 (``refine``: ``histeq`` for UTMultiview, ``blur`` for Eyediap, §5.7.2).
+
+Several processes (``trainer=ddp``, docs/scaling.md): every loader is a plain ``sampler=`` loader, so
+Lightning's ``use_distributed_sampler`` shards it by rank — the training permutation
+(:class:`EpochShuffleSampler`) and the mixed batches alike: :class:`MixedBatchSampler` yields whole
+batches (lists of indices, the loader runs with ``batch_size=None``), and Lightning's
+``DistributedSamplerWrapper`` hands each rank its own batches, each still ``mix_m`` real + ``mix_m``
+synthetic (a custom *batch* sampler would not be sharded by Lightning).
 """
 
 from __future__ import annotations
@@ -29,7 +36,7 @@ from typing import Callable, Sequence
 import lightning as L
 import numpy as np
 import torch
-from torch.utils.data import ConcatDataset, DataLoader, Dataset, Sampler
+from torch.utils.data import DataLoader, Dataset, Sampler
 
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.samples import GazeSamples
@@ -54,10 +61,26 @@ class GazeTorchDataset(Dataset):
     def __len__(self) -> int:
         return len(self.samples)
 
-    def __getitem__(self, i: int) -> dict:
+    KEYS = ("images", "gaze", "head", "landmarks", "has_gaze", "has_landmarks", "subject")
+
+    def __getitem__(self, i) -> dict:
+        """One sample (an int) or a whole batch (a list of indices: the tensors stacked in that order)."""
         return {"image": self.images[i], "gaze": self.gaze[i], "head": self.head[i],
                 "landmarks": self.landmarks[i], "has_gaze": self.has_gaze[i],
                 "has_landmarks": self.has_landmarks[i], "subject": self.subject[i]}
+
+
+class _ConcatGazeDataset(GazeTorchDataset):
+    """Several :class:`GazeTorchDataset` end to end (real then synthetic), indexable by a list of indices
+    like its parts (a ``ConcatDataset`` is not): the mixed batches are fetched whole."""
+
+    def __init__(self, parts: Sequence[GazeTorchDataset]):  # noqa: super().__init__ converts GazeSamples
+        for k in self.KEYS:
+            setattr(self, k, torch.cat([getattr(p, k) for p in parts]))
+        self.samples = None
+
+    def __len__(self) -> int:
+        return len(self.gaze)
 
 
 def split_subjects(subjects: Sequence[int], val_subjects: int | Sequence, test_subjects: int | Sequence,
@@ -147,7 +170,9 @@ class MixedBatchSampler(Sampler):
     """Batches of ``m`` indices into ``[0, n_real)`` then ``m`` into ``[n_real, n_real + n_synthetic)``.
 
     One epoch is one pass over the real samples (shuffled); synthetic samples are drawn without
-    replacement from a reshuffled cycle. Deterministic from ``seed`` and the epoch count.
+    replacement from a reshuffled cycle. Deterministic from ``seed`` and the epoch count. Each item is a
+    whole batch (a list of indices): used as the ``sampler`` of a ``batch_size=None`` loader, so that under
+    DDP Lightning's ``DistributedSamplerWrapper`` gives each rank a disjoint share of the batches.
     """
 
     def __init__(self, n_real: int, n_synthetic: int, m: int, seed: int = 0):
@@ -311,8 +336,8 @@ class GazeDataModule(L.LightningDataModule):
         self.synthetic_samples = _tag(syn, self.synthetic_feeds, "data.synthetic_feeds")
         self.splits["train"] = _tag(real, self.real_feeds, "data.real_feeds")
         self._datasets = {k: GazeTorchDataset(v) for k, v in self.splits.items()}
-        self._datasets["train"] = ConcatDataset([GazeTorchDataset(self.splits["train"]),
-                                                 GazeTorchDataset(self.synthetic_samples)])
+        self._datasets["train"] = _ConcatGazeDataset([self._datasets["train"],
+                                                      GazeTorchDataset(self.synthetic_samples)])
         m = int(self.mix_m) if self.mix_m else max(1, self.batch_size // 2)
         self._mixed_sampler = MixedBatchSampler(len(self.splits["train"]), len(self.synthetic_samples), m,
                                                 self.split_seed)
@@ -324,7 +349,8 @@ class GazeDataModule(L.LightningDataModule):
                       persistent_workers=self.num_workers > 0,
                       generator=torch.Generator().manual_seed(int(self.split_seed)))
         if split == "train" and self.synthetic is not None:
-            return DataLoader(ds, batch_sampler=self._mixed_sampler, **common)
+            # whole batches from the sampler (batch_size=None): Lightning can shard it by rank (module docstring)
+            return DataLoader(ds, sampler=self._mixed_sampler, batch_size=None, **common)
         sampler = EpochShuffleSampler(len(ds), self.split_seed) if shuffle else None
         return DataLoader(ds, batch_size=self.batch_size, sampler=sampler,
                           drop_last=shuffle and len(ds) > self.batch_size, **common)

@@ -68,9 +68,12 @@ class GazeModule(LightningModule):
 
     def validation_step(self, batch: dict, batch_idx: int) -> None:
         loss, _, out, err = self._step(batch)
-        self.log("val/loss", loss, on_epoch=True, batch_size=len(batch["image"]))
+        # sync_dist: under DDP the epoch value is reduced over the ranks (checkpointing and early stopping
+        # see one value); a no-op in one process
+        self.log("val/loss", loss, on_epoch=True, batch_size=len(batch["image"]), sync_dist=True)
         if len(err):
-            self.log("val/angular_error_deg", err.mean(), on_epoch=True, prog_bar=True, batch_size=len(err))
+            self.log("val/angular_error_deg", err.mean(), on_epoch=True, prog_bar=True, batch_size=len(err),
+                     sync_dist=True)
         if batch_idx == 0:
             self._log_grid("val/gaze_samples", batch, out)
 
@@ -79,9 +82,8 @@ class GazeModule(LightningModule):
 
     def test_step(self, batch: dict, batch_idx: int) -> None:
         loss, _, out, err = self._step(batch)
-        self.log("test/loss", loss, on_epoch=True, batch_size=len(batch["image"]))
+        self.log("test/loss", loss, on_epoch=True, batch_size=len(batch["image"]), sync_dist=True)
         if len(err):
-            self.log("test/angular_error_deg", err.mean(), on_epoch=True, batch_size=len(err))
             self._test["err"].append(err.cpu())
             self._test["subject"].append(batch["subject"][batch["has_gaze"]].cpu())
         lm = out.get("landmarks")
@@ -91,10 +93,24 @@ class GazeModule(LightningModule):
         if batch_idx == 0:
             self._log_grid("test/gaze_samples", batch, out)
 
+    def _gathered(self, key: str) -> list:
+        """``self._test[key]`` of every process (DDP: ``all_gather_object``), so that the test metrics are
+        computed over all test samples, not one rank's shard."""
+        mine = self._test.get(key, [])
+        if self.trainer.world_size <= 1 or not torch.distributed.is_initialized():
+            return mine
+        out = [None] * torch.distributed.get_world_size()
+        torch.distributed.all_gather_object(out, mine)
+        return [t for part in out for t in part]
+
     def on_test_epoch_end(self) -> None:
+        for key in ("err", "subject", "lm"):
+            self._test[key] = self._gathered(key)
         if self._test.get("err"):
             errs = torch.cat(self._test["err"])
             subj = torch.cat(self._test["subject"])
+            # the mean over all test samples with a gaze label (= Lightning's batch-size-weighted epoch mean)
+            self.log("test/angular_error_deg", errs.mean())
             self.log("test/angular_error_std_deg", errs.std() if len(errs) > 1 else errs.new_zeros(()))
             self.log("test/num_samples", float(len(errs)))
             names = self._subject_names()

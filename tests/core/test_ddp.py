@@ -1,0 +1,55 @@
+"""``trainer=ddp`` for real: ``train.py`` with Lightning DDP on CPU, 2 processes, gloo backend.
+
+The run is the project's mixed-batch gaze training (Baseline, synthetic pretraining, mixed batches of real-like
+and synthetic eyes) at a tiny size. Asserted: two ranks trained (DDPStrategy, gloo), each on its own
+disjoint half of the real training samples every epoch (the mixed batches sharded by Lightning's
+DistributedSamplerWrapper), each batch still half real half synthetic; the loss went down; one checkpoint
+set written (rank 0); metrics.json written once, by rank 0, with the test error over *all* test samples
+(gathered from both ranks).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+TINY = ["experiment=baseline_synthetic", "trainer=ddp_cpu", "data.source.num_subjects=4",
+        "data.source.samples_per_subject=64", "data.val_subjects=1", "data.test_subjects=1",
+        "data.synthetic.samples_per_subject=256", "data.batch_size=32", "trainer.max_epochs=3", "pretrain.epochs=1",
+        "callbacks.rich_progress_bar=null", "callbacks.model_summary=null", "logger=csv"]
+
+
+def test_ddp_two_cpu_processes_gloo(tmp_path):
+    run = tmp_path / "run"
+    cmd = [sys.executable, "train.py", *TINY, f"hydra.run.dir={run}", f"paths.cache_dir={tmp_path / 'cache'}",
+           "+callbacks.probe._target_=ddp_probe.ShardProbe", f"+callbacks.probe.dirpath={run / 'probe'}"]
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "tests" / "core")}
+    env.pop("MASTER_PORT", None)
+    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300, env=env)
+    assert r.returncode == 0, (r.stdout + r.stderr)[-3000:]
+    probes = [json.loads((run / "probe" / f"probe_{k}.json").read_text()) for k in (0, 1)]
+    for k, p in enumerate(probes):
+        assert (p["rank"], p["world_size"], p["strategy"]) == (k, 2, "DDPStrategy") and p["backend"] == "gloo"
+        assert p["sampler"] == "DistributedSamplerWrapper"
+    m = json.loads((run / "metrics.json").read_text())
+    n_train = m["num_train_samples"]
+    assert n_train == 2 * 64
+    for epoch in ("0", "1", "2"):
+        a, b = ({tuple(g) for batch in p["epochs"][epoch] for g in batch["real"]} for p in probes)
+        assert len(a) == len(b) == n_train // 2 and not (a & b)  # disjoint halves of the real samples
+        for p in probes:
+            assert all(batch["n_real"] == batch["n_synthetic"] == 16 for batch in p["epochs"][epoch])
+    # both ranks saw the same epoch losses (reduced) and training reduced it
+    losses = probes[0]["losses"]
+    assert len(losses) == 3 and losses[-1] < losses[0]
+    # one writer: rank 0's metrics.json; rank 1 kept its own in a hidden folder
+    assert m["complete"] is True and (run / ".rank1" / "metrics.json").is_file()
+    assert sorted(p.name for p in (run / "checkpoints").iterdir()) == ["best.ckpt", "last.ckpt"]
+    assert math.isfinite(m["test/angular_error_deg"]) and 0 < m["test/angular_error_deg"] < 60
+    assert m["test/num_samples"] == m["num_test_samples"] == 64  # gathered over both ranks' shards
