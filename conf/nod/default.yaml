@@ -60,3 +60,4 @@ online: true               # causal detector + latency (beyond the thesis)
 save_model: true           # <run dir>/nod_model.skops
 plots: true
 random_state: 0
+fold: null                 # nod_loso: only this leave-one-person-out fold (persons sorted); -m nod.fold=0,1,... hydra/launcher=joblib runs the folds in parallel (docs/scaling.md)

@@ -26,7 +26,15 @@ def register_configs() -> None:
     global _DONE
     if _DONE:
         return
+    import warnings
+
     from hydra.core.config_store import ConfigStore
+
+    # conf/hydra/launcher/{joblib,submitit_slurm,submitit_local}.yaml give the launcher plugins' options this
+    # project's defaults and are validated against the plugins' schemas of the same names (typos fail at
+    # start); Hydra 1.3 warns on every such match
+    warnings.filterwarnings("ignore", message=r"\s*'hydra/launcher/\w+' is validated against ConfigStore schema",
+                            category=UserWarning)
 
     from nodgaze.headpose.io.sequences import BiwiSequences, RGBDFolderSequences, SyntheticSequences
     from nodgaze.headpose.tracker import TrackerConfig

@@ -1,7 +1,7 @@
 """``trainer=ddp`` for real: ``train.py`` with Lightning DDP on CPU, 2 processes, gloo backend.
 
-The run is the project's mixed-batch gaze training (Baseline, synthetic pretraining, mixed batches of real-like
-and synthetic eyes) at a tiny size. Asserted: two ranks trained (DDPStrategy, gloo), each on its own
+The run is the project's mixed-batch gaze training (Baseline on mixed batches of real-like and synthetic
+eyes; the synthetic pretraining stage is left out here, it runs on one device in each process) at a tiny size. Asserted: two ranks trained (DDPStrategy, gloo), each on its own
 disjoint half of the real training samples every epoch (the mixed batches sharded by Lightning's
 DistributedSamplerWrapper), each batch still half real half synthetic; the loss went down; one checkpoint
 set written (rank 0); metrics.json written once, by rank 0, with the test error over *all* test samples
@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 TINY = ["experiment=baseline_synthetic", "trainer=ddp_cpu", "data.source.num_subjects=4",
         "data.source.samples_per_subject=64", "data.val_subjects=1", "data.test_subjects=1",
-        "data.synthetic.samples_per_subject=256", "data.batch_size=32", "trainer.max_epochs=3", "pretrain.epochs=1",
+        "data.synthetic.samples_per_subject=256", "data.batch_size=32", "trainer.max_epochs=3", "pretrain.epochs=0",
         "callbacks.rich_progress_bar=null", "callbacks.model_summary=null", "logger=csv"]
 
 
@@ -45,7 +45,7 @@ def test_ddp_two_cpu_processes_gloo(tmp_path):
         assert len(a) == len(b) == n_train // 2 and not (a & b)  # disjoint halves of the real samples
         for p in probes:
             assert all(batch["n_real"] == batch["n_synthetic"] == 16 for batch in p["epochs"][epoch])
-    # both ranks saw the same epoch losses (reduced) and training reduced it
+    # training reduced the loss (rank 0's epoch means)
     losses = probes[0]["losses"]
     assert len(losses) == 3 and losses[-1] < losses[0]
     # one writer: rank 0's metrics.json; rank 1 kept its own in a hidden folder

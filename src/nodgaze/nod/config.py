@@ -123,6 +123,7 @@ class NodSettings:
     save_model: bool
     plots: bool
     random_state: int
+    fold: int | None = None  # nod_loso: run only this leave-one-person-out fold (persons sorted), one per sweep job
 
     def __post_init__(self):
         for k in ("feature_sets", "kernels", "thresholds", "viewpoint_angles", "viewpoint_axes", "holdout_settings",
@@ -179,6 +180,8 @@ class NodSettings:
         req(all(s in GENERATOR_SETTINGS for s in self.holdout_settings), "holdout_settings",
             f"must be a subset of {sorted(GENERATOR_SETTINGS)}, got {list(self.holdout_settings)}")
         req(isinstance(self.person_folds, int) and self.person_folds >= 2, "person_folds", "must be an integer >= 2")
+        req(self.fold is None or (isinstance(self.fold, int) and self.fold >= 0), "fold",
+            f"must be null or an integer >= 0, got {self.fold!r}")
         req(all(x in ("cnn",) for x in self.learned), "learned", f"must be a subset of [cnn], got {list(self.learned)}")
         import inspect
 

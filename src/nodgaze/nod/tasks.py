@@ -135,7 +135,17 @@ def evaluate_persons(cfg, writer) -> dict:
     """Leave-one-person-out evaluation (thesis §4.6.1) -> metrics (see :func:`run_folds`)."""
     s = nod_settings(cfg)
     records, root = _records(cfg, s)
-    return _evaluate(writer, loso_folds(records), records, s, {"protocol": "leave_one_person_out", "data_root": str(root)})
+    folds = loso_folds(records)
+    extra = {"protocol": "leave_one_person_out", "data_root": str(root)}
+    if s.fold is not None:  # one fold per sweep job (nod.fold=0,1,... hydra/launcher=joblib; docs/scaling.md)
+        if s.fold >= len(folds):
+            raise ConfigError("nod.fold", f"must be in 0..{len(folds) - 1} ({len(folds)} persons), got {s.fold}")
+        folds = [folds[s.fold]]
+        extra.update({"fold": s.fold, "held_out_person": folds[0][1][0].person})
+        if s.save_model:
+            log.info("nod.fold=%d: one fold only, the deployable model (nod.save_model) is not trained", s.fold)
+            s.save_model = False
+    return _evaluate(writer, folds, records, s, extra)
 
 
 def evaluate_cross_dataset(cfg, writer) -> dict:

@@ -234,10 +234,11 @@ def write_md(path: Path, t: SweepTable, title: str | None = None, runs_first: bo
     for g in t.groups:
         cells = [fmt(g.get(k, "")) for k in t.group_keys] + [str(g["n_runs"])]
         groups.append("| " + " | ".join(cells + [_mean_std(g, k) for k in t.metric_keys]) + " |")
-    runs = ["## Runs", "", "| " + " | ".join(["run"] + t.override_keys + t.metric_keys) + " |",
-            "|" + "---|" * (1 + len(t.override_keys) + len(t.metric_keys))]
+    okeys = [k for k in t.override_keys if k not in t.constant]  # the constant ones are listed once above
+    runs = ["## Runs", "", "| " + " | ".join(["run"] + okeys + t.metric_keys) + " |",
+            "|" + "---|" * (1 + len(okeys) + len(t.metric_keys))]
     for r in t.runs:
-        runs.append("| " + " | ".join(fmt(r.get(k, "")) for k in ["run"] + t.override_keys + t.metric_keys) + " |")
+        runs.append("| " + " | ".join(fmt(r.get(k, "")) for k in ["run"] + okeys + t.metric_keys) + " |")
     lines = [f"# {title}", ""] if title else []
     lines += (runs + [""] + groups) if runs_first else (groups + [""] + runs)
     if t.incomplete:

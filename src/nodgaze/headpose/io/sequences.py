@@ -9,7 +9,8 @@ gives the source object and :meth:`SequenceSource.load` the sequences:
 - :class:`RGBDFolderSequences` — generic RGB-D folders (:mod:`nodgaze.headpose.io.rgbd_folder`).
 
 ``root`` is one sequence folder or a folder of them; ``sequences`` picks folders by name (null = all);
-``max_frames`` trims each sequence.
+``sequence_index`` keeps only the i-th of them (sorted by name), so that a sweep runs one sequence per job
+(``-m data.sequence_index=0,1,2 hydra/launcher=joblib``, docs/scaling.md); ``max_frames`` trims each sequence.
 """
 
 from __future__ import annotations
@@ -52,6 +53,7 @@ class SequenceSource:
     root: str = "???"
     sequences: Optional[List[str]] = None  # null = all; or folder names, e.g. [00_speech]
     max_frames: Optional[int] = None  # trim each sequence (tests, quick looks)
+    sequence_index: Optional[int] = None  # only the i-th sequence (sorted by name): one sequence per sweep job
     name: ClassVar[str] = ""
     marker: ClassVar[str] = "intrinsics.yaml"  # the file that makes a folder a sequence
 
@@ -60,8 +62,20 @@ class SequenceSource:
 
         return read_rgbd_folder(folder, max_frames=self.max_frames)
 
+    def pick(self, dirs: list[Path]) -> list[Path]:
+        """``dirs`` (sorted) or, with ``sequence_index``, the one at that index."""
+        if self.sequence_index is None:
+            return dirs
+        from nodgaze.core.errors import ConfigError
+
+        i = self.sequence_index
+        if not 0 <= i < len(dirs):
+            raise ConfigError("data.sequence_index", f"must be in 0..{len(dirs) - 1} ({len(dirs)} sequences: "
+                                                     f"{', '.join(d.name for d in dirs)}), got {i}")
+        return [sorted(dirs, key=lambda d: d.name)[i]]
+
     def load(self, shared_dir: str | Path | None = None) -> list[RGBDSequence]:
-        return [self.read(d) for d in sequence_dirs(Path(str(self.root)), self.marker, self.sequences)]
+        return [self.read(d) for d in self.pick(sequence_dirs(Path(str(self.root)), self.marker, self.sequences))]
 
 
 @dataclass
@@ -109,7 +123,7 @@ class SyntheticSequences(RGBDSynthConfig, SequenceSource):
         dirs = ensure_synthetic_sequences(Path(str(self.root)), str(resolve_shared_dir(shared_dir)), self.synth_config())
         if self.sequences:
             dirs = [d for d in dirs if d.name in [str(n) for n in self.sequences]]
-        return [self.read(d) for d in dirs]
+        return [self.read(d) for d in self.pick(dirs)]
 
 
 SOURCES = (SyntheticSequences, BiwiSequences, RGBDFolderSequences)
