@@ -37,7 +37,7 @@ from torch import nn
 
 from nodgaze.core.errors import ConfigError, DataError
 
-__all__ = ["ExportedNet", "load_gaze_net", "export_onnx", "onnx_session", "check_onnx", "main"]
+__all__ = ["ExportedNet", "load_gaze_net", "export_net", "export_onnx", "onnx_session", "check_onnx", "main"]
 
 FORMATS = ("onnx",)
 OPSET = 17
@@ -153,6 +153,24 @@ def check_onnx(path: str | Path, exported: ExportedNet, n: int = 64, seed: int =
     return {k: float(np.abs(g - r.numpy()).max()) for k, g, r in zip(exported.outputs, got, ref)}
 
 
+def export_net(ex: ExportedNet, out: str | Path, opset: int = OPSET) -> Path:
+    """Trace ``ex.net`` (its fused inference copy) into ``out`` (module docstring: inputs, outputs, axes)."""
+    import warnings
+
+    from nodgaze.gaze.loading import inference_net
+
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    graph = _Graph(inference_net(ex.net).to(memory_format=torch.contiguous_format), ex.outputs).eval()
+    img, head = _example(2, ex.image_hw)
+    axes = {"image": {0: "batch"}, "head": {0: "batch"}, **{k: {0: "batch"} for k in ex.outputs}}
+    with warnings.catch_warnings():  # the TorchScript exporter's deprecation and tracer notes
+        warnings.simplefilter("ignore")
+        torch.onnx.export(graph, (torch.from_numpy(img), torch.from_numpy(head)), str(out), input_names=["image", "head"],
+                          output_names=list(ex.outputs), dynamic_axes=axes, opset_version=int(opset), dynamo=False)
+    return out
+
+
 def export_onnx(ckpt: str | Path, out: str | Path | None = None, opset: int = OPSET, check: bool = True,
                 atol: float = 1e-4) -> dict:
     """Export ``ckpt`` to ONNX (module docstring). Returns ``{"out", "kind", "outputs", "max_abs_diff"}``."""
@@ -160,22 +178,12 @@ def export_onnx(ckpt: str | Path, out: str | Path | None = None, opset: int = OP
 
     from nodgaze.core.cache import sha256_file
     from nodgaze.core.provenance import package_version
-    from nodgaze.gaze.loading import inference_net
 
     ex = load_gaze_net(ckpt)
     out = Path(out) if out else default_out(ex.path)
     if out.suffix != ".onnx":
         raise ConfigError("out", f"must name a .onnx file, got {out}")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    graph = _Graph(inference_net(ex.net).to(memory_format=torch.contiguous_format), ex.outputs).eval()
-    img, head = _example(2, ex.image_hw)
-    axes = {"image": {0: "batch"}, "head": {0: "batch"}, **{k: {0: "batch"} for k in ex.outputs}}
-    import warnings
-
-    with warnings.catch_warnings():  # the TorchScript exporter's deprecation and tracer notes
-        warnings.simplefilter("ignore")
-        torch.onnx.export(graph, (torch.from_numpy(img), torch.from_numpy(head)), str(out), input_names=["image", "head"],
-                          output_names=list(ex.outputs), dynamic_axes=axes, opset_version=int(opset), dynamo=False)
+    export_net(ex, out, opset)
     diff = check_onnx(out, ex) if check else {}
     if diff and max(diff.values()) > atol:
         raise DataError(out, f"onnxruntime differs from PyTorch by {diff} (> atol {atol})")
