@@ -7,7 +7,9 @@ CLGM with its decoder) into ``outputs/bench/export/<net>.onnx``, then timed at b
 - ``<net>_torch_eyes_per_s``: the PyTorch path of ``nodgaze.gaze.load(...).predict`` (conv-BN fused,
   channels-last, ``torch.inference_mode``);
 - ``<net>_onnxruntime_eyes_per_s``: an onnxruntime CPU session with as many intra-op threads as torch uses;
-- ``<net>_ort_over_torch``: the ratio; ``<net>_max_abs_diff``: the largest output difference of the two.
+- ``<net>_ort_over_torch``: the ratio; ``<net>_max_abs_diff``: the largest output difference of the two;
+- ``clgm_1thread_*``: the CLGM pair again with one thread each (``OMP_NUM_THREADS=1``-style; on a loaded
+  machine two spinning threads lose, docs/BENCHMARKS.md).
 
 The two are timed in alternation (A, B, A, B, ...), best of ``repeats`` passes of 8 batches after a warm-up,
 so that load from other jobs affects both alike; CPU-time figures (``*_per_cpu_s``) are given too.
@@ -60,11 +62,13 @@ def main(repeats: int = 5, batch: int = 256) -> dict:
     rng = np.random.default_rng(0)
     x = rng.random((batch, 1, 36, 60), dtype=np.float32)
     h = (rng.uniform(-1, 1, (batch, 2)) * np.deg2rad([30, 40])).astype(np.float32)
-    for name in NETS:
-        net = _net(name, clgm)
-        outputs = ("gaze", "landmarks") if name in ("clgm", "mtl") else ("gaze",)
+    for name in NETS + ("clgm_1thread",):
+        one = name.endswith("_1thread")
+        torch.set_num_threads(1 if one else threads)
+        net = _net(name.removesuffix("_1thread"), clgm)
+        outputs = ("gaze", "landmarks") if name.startswith(("clgm", "mtl")) else ("gaze",)
         path = export_net(ExportedNet(net, name, (36, 60), outputs, None), ROOT / "outputs" / "bench" / "export" / f"{name}.onnx")
-        sess = onnx_session(path, threads=threads)
+        sess = onnx_session(path, threads=1 if one else threads)
         tnet = inference_net(net)
         xt = torch.from_numpy(x).contiguous(memory_format=torch.channels_last)
         ht = torch.from_numpy(h)
@@ -88,6 +92,7 @@ def main(repeats: int = 5, batch: int = 256) -> dict:
         print(f"{name}: torch {out[f'{name}_torch_eyes_per_s']:.0f} eyes/s, onnxruntime "
               f"{out[f'{name}_onnxruntime_eyes_per_s']:.0f} eyes/s (x{out[f'{name}_ort_over_torch']:.2f}), "
               f"max diff {out[f'{name}_max_abs_diff']:.1e}", flush=True)
+    torch.set_num_threads(threads)
     out["loadavg_after"] = os.getloadavg()[0]
     dest = ROOT / "outputs" / "bench" / "export.json"
     dest.parent.mkdir(parents=True, exist_ok=True)
