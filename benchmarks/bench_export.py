@@ -94,10 +94,10 @@ def main(repeats: int = 5, batch: int = 256) -> dict:
               f"max diff {out[f'{name}_max_abs_diff']:.1e}", flush=True)
     torch.set_num_threads(threads)
     out["loadavg_after"] = os.getloadavg()[0]
-    dest = ROOT / "outputs" / "bench" / "export.json"
-    dest.parent.mkdir(parents=True, exist_ok=True)
-    dest.write_text(json.dumps(out, indent=1) + "\n")
-    print(json.dumps(out, indent=1))
+    text = json.dumps(out, indent=1)
+    (ROOT / "outputs" / "bench").mkdir(parents=True, exist_ok=True)
+    (ROOT / "outputs" / "bench" / "export.json").write_text(text + "\n")
+    print(text)
     return out
 
 

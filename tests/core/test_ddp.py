@@ -50,6 +50,7 @@ def test_ddp_two_cpu_processes_gloo(tmp_path):
     assert len(losses) == 3 and losses[-1] < losses[0]
     # one writer: rank 0's metrics.json; rank 1 kept its own in a hidden folder
     assert m["complete"] is True and (run / ".rank1" / "metrics.json").is_file()
+    assert (m["trainer/world_size"], m["trainer/strategy"]) == (2, "DDPStrategy")
     assert sorted(p.name for p in (run / "checkpoints").iterdir()) == ["best.ckpt", "last.ckpt"]
     assert math.isfinite(m["test/angular_error_deg"]) and 0 < m["test/angular_error_deg"] < 60
     assert m["test/num_samples"] == m["num_test_samples"] == 64  # gathered over both ranks' shards

@@ -122,6 +122,9 @@ def fit_and_test(cfg: DictConfig, writer: ResultsWriter, before_fit=None) -> dic
             read_checkpoint(ckpt, type(model))
         trainer.test(model=model, datamodule=datamodule, ckpt_path=ckpt, weights_only=True)
         metrics.update(_float_metrics(trainer.callback_metrics))
+    # what ran: one process or DDP over several (docs/scaling.md)
+    metrics["trainer/world_size"] = int(trainer.world_size)
+    metrics["trainer/strategy"] = type(trainer.strategy).__name__
     skipped = [getattr(datamodule, a, None) for a in ("samples", "test_samples")]
     metrics["num_skipped"] = int(sum(int(x.meta.get("num_skipped", 0)) for x in skipped if x is not None))
     if hasattr(datamodule, "splits"):
