@@ -30,13 +30,10 @@ def _sweep(tmp_path, launcher_args, folds="0,1"):
     sweep = tmp_path / "sweep"
     cmd = [sys.executable, "evaluate.py", "-m", *NOD_TINY, f"nod.fold={folds}", *launcher_args,
            f"hydra.sweep.dir={sweep}", f"paths.cache_dir={tmp_path / 'cache'}"]
-    # the conversations are generated once before the sweep, so the parallel jobs only read the cache
-    prep = [sys.executable, "evaluate.py", *NOD_TINY, "nod.fold=0", f"hydra.run.dir={tmp_path / 'prep'}",
-            f"paths.cache_dir={tmp_path / 'cache'}"]
+    # both jobs build the same conversations cache at once: core.cache stages and renames, one copy wins
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
-    for c in (prep, cmd):
-        r = subprocess.run(c, cwd=ROOT, capture_output=True, text=True, timeout=300, env=env)
-        assert r.returncode == 0, (r.stdout + r.stderr)[-3000:]
+    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300, env=env)
+    assert r.returncode == 0, (r.stdout + r.stderr)[-3000:]
     return sweep, r
 
 
