@@ -54,3 +54,46 @@ def test_ddp_two_cpu_processes_gloo(tmp_path):
     assert sorted(p.name for p in (run / "checkpoints").iterdir()) == ["best.ckpt", "last.ckpt"]
     assert math.isfinite(m["test/angular_error_deg"]) and 0 < m["test/angular_error_deg"] < 60
     assert m["test/num_samples"] == m["num_test_samples"] == 64  # gathered over both ranks' shards
+
+
+def _gaze_samples(n_subjects=4, per=24, seed=0, landmarks=False):
+    import numpy as np
+
+    from nodgaze.core.samples import GazeSamples
+
+    rng = np.random.default_rng(seed)
+    n = n_subjects * per
+    return GazeSamples(images=rng.integers(0, 255, (n, 36, 60), dtype=np.uint8), gaze=rng.uniform(-0.4, 0.4, (n, 2)),
+                       head=np.zeros((n, 2)), subject=np.repeat(np.arange(n_subjects), per),
+                       landmarks=rng.uniform(10, 40, (n, 17, 2)) if landmarks else None)
+
+
+def test_lightning_shards_both_train_loaders_by_rank():
+    """In-process: the sampler Lightning puts into each rank's train loader (its own
+    ``_get_distributed_sampler``) splits the epoch into disjoint halves — the plain shuffled loader and the
+    mixed batches alike (each mixed batch stays m real + m synthetic)."""
+    from lightning.pytorch.trainer.connectors.data_connector import _get_distributed_sampler
+    from lightning.pytorch.utilities.data import _update_dataloader
+
+    from nodgaze.data.datamodule import GazeDataModule
+
+    for mixed in (False, True):
+        dm = GazeDataModule(source=_gaze_samples, val_subjects=1, test_subjects=1, batch_size=8,
+                            synthetic=(lambda: _gaze_samples(1, 40, 1, landmarks=True)) if mixed else None, mix_m=4)
+        dm.setup()
+        n_real = len(dm.splits["train"])
+        seen = []
+        for rank in (0, 1):
+            loader = dm.train_dataloader()
+            sampler = _get_distributed_sampler(loader, shuffle=True, overfit_batches=0, num_replicas=2, rank=rank)
+            sampler.set_epoch(3)
+            ranked = _update_dataloader(loader, sampler)
+            real = set()
+            for b in ranked:
+                g = b["gaze"][b["has_gaze"]] if mixed else b["gaze"]
+                real |= {tuple(round(v, 6) for v in row) for row in g.tolist()}
+                if mixed:
+                    assert int(b["has_gaze"].sum()) == int((~b["has_gaze"]).sum()) == 4
+            seen.append(real)
+        assert not (seen[0] & seen[1]), mixed
+        assert len(seen[0] | seen[1]) >= n_real - 8  # all real samples but the last incomplete batch

@@ -4,8 +4,6 @@ onnxruntime gives the PyTorch outputs to 1e-4 on random crops and head poses; ba
 from __future__ import annotations
 
 import functools
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +15,6 @@ from nodgaze.core.samples import GazeSamples
 from nodgaze.data.datamodule import GazeDataModule
 from nodgaze.export import default_out, export_onnx, load_gaze_net, main, onnx_session
 
-ROOT = Path(__file__).resolve().parents[2]
 ATOL = 1e-4
 
 
@@ -138,9 +135,7 @@ def test_default_output_stays_under_outputs(tmp_path):
     assert default_out(tmp_path / "elsewhere" / "best.ckpt", outputs) == outputs.resolve() / "export" / "best.onnx"
 
 
-def test_cli(ckpts, tmp_path):
+def test_cli(ckpts, tmp_path, capsys):
     out = tmp_path / "b.onnx"
-    r = subprocess.run([sys.executable, "-m", "nodgaze.export", f"ckpt={ckpts['baseline']}", "format=onnx", f"out={out}"],
-                       cwd=ROOT, capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0, r.stderr[-2000:]
-    assert out.stat().st_size > 10_000 and '"kind": "baseline"' in r.stdout
+    assert main([f"ckpt={ckpts['baseline']}", "format=onnx", f"out={out}"]) == 0
+    assert out.stat().st_size > 10_000 and '"kind": "baseline"' in capsys.readouterr().out

@@ -97,3 +97,20 @@ def test_cli(tmp_path, capsys):
     (tmp_path / "empty").mkdir()
     assert main([str(tmp_path / "empty")]) == 2
     assert "no run folder" in capsys.readouterr().err
+
+
+def test_part_commands_share_the_implementation(tmp_path):
+    """python -m nodgaze.headpose.report on an eta sweep: its Tab. 3.2-style table plus the shared summary
+    table and the plot against eta (the same numbers as nodgaze.report)."""
+    from nodgaze.headpose.report import main as headpose_main
+
+    for i, eta in enumerate((0.5, 1.0, 1.5)):
+        _job(tmp_path / str(i), ["experiment=headfusion_synthetic", f"headpose.eta={eta}"],
+             {"eta": eta, "mean_error_deg": 1.0 + eta, "acc10": 0.9, "variant": "headfusion"})
+    assert headpose_main([str(tmp_path), "--by", "eta", "--reference", "1.5"]) == 0
+    assert "| eta=1.0 |" in (tmp_path / "headfusion_table.md").read_text()
+    md = (tmp_path / "summary.md").read_text()
+    assert "| 1.0 | 1 | 0.900 ± 0.000 | 1.000 ± 0.000 | 2.000 ± 0.000 |" in md  # acc10, eta, mean_error_deg
+    assert (tmp_path / "plots" / "headpose.eta.png").is_file()
+    t = report(tmp_path, write=False)
+    assert [g["mean_error_deg"] for g in t.groups] == [1.5, 2.0, 2.5]

@@ -74,7 +74,7 @@ class _ConcatGazeDataset(GazeTorchDataset):
     """Several :class:`GazeTorchDataset` end to end (real then synthetic), indexable by a list of indices
     like its parts (a ``ConcatDataset`` is not): the mixed batches are fetched whole."""
 
-    def __init__(self, parts: Sequence[GazeTorchDataset]):  # noqa: super().__init__ converts GazeSamples
+    def __init__(self, parts: Sequence[GazeTorchDataset]):  # not GazeTorchDataset.__init__: the parts hold the tensors
         for k in self.KEYS:
             setattr(self, k, torch.cat([getattr(p, k) for p in parts]))
         self.samples = None

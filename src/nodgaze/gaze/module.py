@@ -97,7 +97,8 @@ class GazeModule(LightningModule):
         """``self._test[key]`` of every process (DDP: ``all_gather_object``), so that the test metrics are
         computed over all test samples, not one rank's shard."""
         mine = self._test.get(key, [])
-        if self.trainer.world_size <= 1 or not torch.distributed.is_initialized():
+        if not (torch.distributed.is_available() and torch.distributed.is_initialized()) \
+                or torch.distributed.get_world_size() <= 1:
             return mine
         out = [None] * torch.distributed.get_world_size()
         torch.distributed.all_gather_object(out, mine)
