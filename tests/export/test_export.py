@@ -4,7 +4,6 @@ onnxruntime gives the PyTorch outputs to 1e-4 on random crops and head poses; ba
 from __future__ import annotations
 
 import functools
-from pathlib import Path
 
 import numpy as np
 import pytest
