@@ -1,8 +1,8 @@
 """Tab. 4.2-style table and Fig. 4.10 (event F against m) from an m sweep.
 
 ``python -m nodgaze.nod.report <sweep_dir>`` after ``python evaluate.py -m experiment=nod_synthetic
-nod.m=1,3,5,7``: runs :func:`nodgaze.core.aggregate.aggregate_multirun` (``summary.csv``/``summary.md``),
-then writes ``nod_table.md`` (per m, kernel and feature set: event P/R/F and frame P/R/F, mean ± std when
+nod.m=1,3,5,7``: runs :func:`nodgaze.core.aggregate.aggregate_multirun` (the shared tables of
+:mod:`nodgaze.report`: ``summary.csv``/``summary.md``, ``plots/nod.m.png``), then writes ``nod_table.md`` (per m, kernel and feature set: event P/R/F and frame P/R/F, mean ± std when
 a group holds several runs) and ``f_vs_m.png``.
 """
 
