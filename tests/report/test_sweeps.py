@@ -95,3 +95,26 @@ def test_launcher_configs_compose(compose_cfg):
                 assert la.timeout_min == 30 and la.gpus_per_node == 1 and la.tasks_per_node == 1
                 assert "partition" in la and str(la.submitit_folder).endswith("/.submitit/%j")
     GlobalHydra.instance().clear()
+
+
+def test_a_parallel_job_finishing_second_keeps_the_first_cache_entry(tmp_path):
+    """Two sweep jobs build the same cache entry at once: the one finishing second must not delete the
+    finished entry the first is already reading (the joblib sweep above failed that way:
+    'p01.gestures.csv: missing')."""
+    from nodgaze.core.cache import CacheEntry
+
+    a, b = (CacheEntry(tmp_path, "demo", {"n": 1}) for _ in range(2))
+    with a.build() as tmp:
+        (tmp / "x.txt").write_text("first")
+    handle = (a.folder / "x.txt").open()  # job A reads its entry
+    with b.build() as tmp:  # job B, which started before A finished, now finishes
+        (tmp / "x.txt").write_text("second")
+    assert (a.folder / "x.txt").read_text() == "first" and a.verify() is None
+    assert handle.read() == "first"
+    handle.close()
+    assert not list(tmp_path.glob("demo/*.tmp*"))  # B's staging folder is gone
+    # a stale entry (a file changed) is still replaced by a rebuild
+    (a.folder / "x.txt").write_text("stale!")
+    with b.build() as tmp:
+        (tmp / "x.txt").write_text("rebuilt")
+    assert (a.folder / "x.txt").read_text() == "rebuilt"

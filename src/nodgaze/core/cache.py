@@ -234,6 +234,10 @@ class CacheEntry:
                 man["tree"] = tree_hash(source_root, exclude)
             (tmp / MANIFEST).write_text(json.dumps(man, indent=1, sort_keys=True, default=str) + "\n")
             if self.folder.exists():
+                if self.verify(source_root=source_root, exclude=exclude) is None:
+                    # another job (a parallel sweep job) finished the same entry first and may be reading
+                    # it now: keep theirs, which is as good as ours, rather than delete it under the reader
+                    return
                 shutil.rmtree(self.folder, ignore_errors=True)
             try:
                 tmp.replace(self.folder)
