@@ -85,7 +85,6 @@ def test_launcher_configs_compose(compose_cfg):
     GlobalHydra.instance().clear()
     with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
         for name in ("joblib", "submitit_slurm", "submitit_local"):
-            pytest.importorskip("hydra_plugins.hydra_submitit_launcher") if "submitit" in name else None
             cfg = compose("train", [f"hydra/launcher={name}", "hydra.launcher.timeout_min=30"] if "submitit" in name
                           else ["hydra/launcher=joblib"], return_hydra_config=True)
             la = cfg.hydra.launcher
