@@ -63,6 +63,10 @@ BATCH_SPACING_MM = 1000.0  # meshes of one batch side by side in one scene
 MAX_HIT_MM = 400.0
 PUPIL_IN_TEXTURE = 0.47      # pupil radius / limbus radius in the iris textures (measured)
 LOOK_DOWN_FULL_DEG = 35.0    # gaze pitch at which the look-down skin texture is fully blended in
+# "compiled": skin rasterised and every ray shaded by the numba kernels of nodgaze.synth.eyes.kernels (default);
+# "open3d": the previous path, skin by Open3D ray casting and numpy shading (kept as the reference of the
+# speed and fidelity comparisons, docs/eyes.md "Speed")
+BACKENDS = ("compiled", "open3d")
 
 
 @dataclass
@@ -187,10 +191,14 @@ class EyeRenderer:
     """
 
     def __init__(self, shared_dir=None, height: int = 36, width: int = 60, supersample: int = 2,
-                 eye_width_frac: float = 0.5, assets: EyeAssets | None = None, antialias: str = "adaptive"):
+                 eye_width_frac: float = 0.5, assets: EyeAssets | None = None, antialias: str = "adaptive",
+                 backend: str = "compiled"):
         if antialias not in ("adaptive", "uniform"):
             raise ValueError(f"antialias must be 'adaptive' or 'uniform', got {antialias!r}")
+        if backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
         self.antialias = antialias
+        self.backend = backend
         self.assets = assets if assets is not None else load_assets(shared_dir)
         self.height, self.width = int(height), int(width)
         self.supersample = int(supersample)
@@ -266,6 +274,17 @@ class EyeRenderer:
         self.rho_limbus = float(np.interp(a.limbus_theta, a.uv_theta, a.uv_rho))
         self.iris_plane = float(np.mean(-self.limbus_points(1.0)[:, 1]))  # axial depth of the limbus ring
         self.skin_mean = {k: v[0].reshape(-1, 3).mean(axis=0).astype(np.float32) for k, v in a.skin.items()}
+        # compiled backend: stacked textures, per-corner (texture x, y, lash) rows, constants
+        self.tris_i64 = np.ascontiguousarray(tris, dtype=np.int64)
+        self.face_tex = np.ascontiguousarray(self.face_attr[:, :, 2:5], dtype=np.float64)
+        self.skin_names = list(a.skin)
+        self.skin_tex = np.ascontiguousarray(np.stack([np.stack(a.skin[k]) for k in self.skin_names]), np.float32)
+        self.iris_names = list(a.iris)
+        self.iris_tex = np.ascontiguousarray(np.stack([a.iris[k] for k in self.iris_names]), np.float32)
+        self.kernel_consts = np.array([FOCAL_PX, self.K[0, 2], self.K[1, 2], self.height, self.width,
+                                       a.eyeball_radius, a.cornea_center, a.cornea_radius, self.iris_plane,
+                                       self.rho_limbus, PUPIL_IN_TEXTURE, CORNEA_ETA, SHADOW_RANGE_MM,
+                                       SHADOW_STRENGTH], np.float64)
 
     # -- geometry --------------------------------------------------------------------------------
     def eyeball_surface_radius(self, directions_local: np.ndarray) -> np.ndarray:
@@ -375,7 +394,123 @@ class EyeRenderer:
                          eyeball_center=g.t.copy(), box=box)
 
     def render_batch(self, params: list, geometries: list, boxes: list) -> np.ndarray:
-        """Images ``(K, H, W, 3)`` float32 in [0, 1] of K samples, traced together.
+        """Images ``(K, H, W, 3)`` float32 in [0, 1] of K samples (``backend``: see :data:`BACKENDS`)."""
+        boxes = [np.asarray(x, dtype=np.float64) for x in boxes]
+        if self.backend == "open3d":
+            return self._render_batch_open3d(params, geometries, boxes)
+        return self._render_batch_compiled(params, geometries, boxes)
+
+    def _render_batch_compiled(self, params: list, geometries: list, boxes: list) -> np.ndarray:
+        """The compiled path: per sample, the skin rasterised onto the ray grid(s) of the window
+        (:func:`~nodgaze.synth.eyes.kernels.raster_skin`, the same hits as casting those rays), then every
+        ray shaded by :func:`~nodgaze.synth.eyes.kernels.shade_rays`; anti-aliasing and hole filling as in
+        :meth:`render`."""
+        import cv2
+
+        from nodgaze.synth.eyes import kernels
+
+        k_n = len(params)
+        h, w, ss = self.height, self.width, self.supersample
+        c = self._compiled_context(params, geometries, boxes)
+
+        def raster(s, need):
+            tri = np.empty((k_n, h * s, w * s), np.int32)
+            bary = np.empty((k_n, h * s, w * s, 2), np.float64)
+            z = np.empty((k_n, h * s, w * s), np.float64)
+            kernels.raster_skin(c["fine"], c["R_ca"], c["t"], c["box"], c["keep"], need, self.tris_i64, FOCAL_PX,
+                                self.K[0, 2], self.K[1, 2], h, w, s, tri, bary, z)
+            return tri.reshape(-1), bary.reshape(-1, 2), z.reshape(-1)
+
+        def shade(flat, s, grid):
+            """Rays through grid points ``flat`` (= k * (h s) * (w s) + row * (w s) + col) of the ``s`` grid."""
+            tri, bary, z = grid
+            n_pix = h * s * w * s
+            ks = (flat // n_pix).astype(np.int64)
+            pix = flat % n_pix
+            xs = (pix % (w * s) + 0.5) / s
+            ys = (pix // (w * s) + 0.5) / s
+            rgb = np.empty((len(flat), 3), np.float64)
+            cls = np.empty(len(flat), np.uint8)
+            kernels.shade_rays(ks, xs, ys, tri[flat], bary[flat], z[flat], c["box"], c["R_ca"], c["cam"],
+                               c["R_eye"], c["fine"], c["keep"], self.tris_i64, c["vdiff"], c["vspec"],
+                               self.face_tex, self.skin_tex, c["skin_idx"], self.iris_tex, c["iris_idx"],
+                               c["l_dir"], c["ambient"], c["light"], c["iris_size"], c["pupil"], c["lash"],
+                               c["w_down"], c["gain"], c["background"], self.assets.uv_theta,
+                               self.assets.uv_rho, self.kernel_consts, rgb, cls)
+            return np.clip(rgb, 0.0, 1.0).astype(np.float32), cls
+
+        if self.antialias == "uniform" or ss == 1:
+            rgb, cls = shade(np.arange(k_n * h * ss * w * ss), ss, raster(ss, np.ones((k_n, h, w), bool)))
+            img = rgb.reshape(k_n, h * ss, w * ss, 3)
+            miss = (cls == 0).reshape(k_n, h, ss, w, ss).any(axis=(2, 4))
+            if ss > 1:
+                img = np.stack([cv2.resize(x, (w, h), interpolation=cv2.INTER_AREA) for x in img])
+        else:
+            img, cls = shade(np.arange(k_n * h * w), 1, raster(1, np.ones((k_n, h, w), bool)))
+            miss = cls == 0
+            # Edges on the stacked (K*H, W) class map: rows leaking across two samples only add edges.
+            cmap = cls.reshape(k_n * h, w)
+            edge = np.nonzero((cv2.dilate(cmap, self._kernel) != cv2.erode(cmap, self._kernel)).ravel())[0]
+            if len(edge):
+                k, pix = edge // (h * w), edge % (h * w)
+                a, b = np.meshgrid(np.arange(ss), np.arange(ss), indexing="ij")  # sub-row, sub-column
+                row = (pix // w)[:, None] * ss + a.ravel()[None]
+                col = (pix % w)[:, None] * ss + b.ravel()[None]
+                flat = ((k[:, None] * (h * ss) + row) * (w * ss) + col).ravel()
+                need = np.zeros(k_n * h * w, bool)
+                need[edge] = True
+                srgb, scls = shade(flat, ss, raster(ss, need.reshape(k_n, h, w)))
+                img[edge] = srgb.reshape(-1, ss * ss, 3).mean(axis=1)
+                miss[edge] |= (scls == 0).reshape(-1, ss * ss).any(axis=1)
+            img = img.reshape(k_n, h, w, 3)
+            miss = miss.reshape(k_n, h, w)
+        return self._fill_misses(img, miss)
+
+    def _fill_misses(self, img: np.ndarray, miss: np.ndarray) -> np.ndarray:
+        import cv2
+
+        for k in np.nonzero(miss.any(axis=(1, 2)))[0]:
+            # Strong head poses show past the eye-region mesh: continue the skin there smoothly.
+            m = miss[k]
+            filled = cv2.inpaint(np.rint(img[k] * 255).astype(np.uint8), m.astype(np.uint8), 3, cv2.INPAINT_TELEA)
+            img[k][m] = filled[m].astype(np.float32) / 255.0
+        return img
+
+    def _compiled_context(self, params, geometries, boxes) -> dict:
+        """Per-batch arrays of the compiled path: meshes, poses, windows, the triangles reaching into each
+        window and the per-vertex (Gouraud) terms (:func:`~nodgaze.synth.eyes.kernels.vertex_shading`, the
+        same quantities as :meth:`_shading_context`), per-sample shading constants."""
+        from nodgaze.synth.eyes import kernels
+
+        f64 = lambda x: np.ascontiguousarray(x, dtype=np.float64)  # noqa: E731
+        f = lambda name: f64([getattr(p, name) for p in params])  # noqa: E731
+        k_n = len(params)
+        fine = f64(np.stack([g.fine for g in geometries]))
+        R_ca = f64(np.stack([g.R_ca for g in geometries]))
+        t = f64(np.stack([g.t for g in geometries]))
+        box = f64(np.stack(boxes))
+        ld = np.stack([np.asarray(p.light_dir, dtype=np.float64) for p in params])
+        l_dir = f64(ld / np.linalg.norm(ld, axis=1, keepdims=True))
+        cam = f64(-np.einsum("kji,kj->ki", R_ca, t))
+        ambient, light = f("ambient"), f("light_intensity")
+        n_v, n_f = fine.shape[1], len(self.tris_i64)
+        keep = np.empty((k_n, n_f), np.bool_)
+        vdiff, vspec = np.empty((k_n, n_v)), np.empty((k_n, n_v))
+        kernels.vertex_shading(fine, self.tris_i64, float(self.normal_sign), R_ca, t, box, cam, l_dir, ambient,
+                               light, FOCAL_PX, self.K[0, 2], self.K[1, 2], 0.05, keep, vdiff, vspec)
+        pitch = np.array([float(p.eye_pitchyaw[0]) for p in params])
+        gain = f64(np.stack([np.asarray(p.skin_gain, np.float64) for p in params]))
+        skin_mean = np.stack([self.skin_mean[p.skin] for p in params]).astype(np.float64)
+        return dict(fine=fine, R_ca=R_ca, t=t, box=box, l_dir=l_dir, cam=cam, keep=keep, vdiff=vdiff, vspec=vspec,
+                    ambient=ambient, light=light, iris_size=f("iris_size"), pupil=f("pupil_size"), lash=f("lash"),
+                    w_down=f64(np.clip(-pitch / np.radians(LOOK_DOWN_FULL_DEG), 0.0, 1.0)), gain=gain,
+                    background=f64(skin_mean * gain * (ambient + 0.5 * light)[:, None]),
+                    R_eye=f64(np.stack([g.R_eye for g in geometries])),
+                    skin_idx=np.array([self.skin_names.index(p.skin) for p in params], np.int64),
+                    iris_idx=np.array([self.iris_names.index(p.iris) for p in params], np.int64))
+
+    def _render_batch_open3d(self, params: list, geometries: list, boxes: list) -> np.ndarray:
+        """Images ``(K, H, W, 3)`` float32 in [0, 1] of K samples, traced together (the "open3d" backend).
 
         The K deformed meshes go into one ray-casting scene, ``BATCH_SPACING_MM`` apart, and every shading
         step runs once over all K samples' rays (per-ray sample index): the same pixels as K single
@@ -412,30 +547,19 @@ class EyeRenderer:
                 miss[edge] |= (scls == 0).reshape(-1, ss * ss).any(axis=1)
             img = img.reshape(k_n, h, w, 3)
             miss = miss.reshape(k_n, h, w)
-        for k in np.nonzero(miss.any(axis=(1, 2)))[0]:
-            # Strong head poses show past the eye-region mesh: continue the skin there smoothly.
-            m = miss[k]
-            filled = cv2.inpaint(np.rint(img[k] * 255).astype(np.uint8), m.astype(np.uint8), 3, cv2.INPAINT_TELEA)
-            img[k][m] = filled[m].astype(np.float32) / 255.0
-        return img
+        return self._fill_misses(img, miss)
 
-    def _batch_context(self, params, geometries, boxes) -> dict:
-        """Per-batch scene data and per-sample shading constants (the skin is Gouraud-lit per vertex:
-        872 vertices, finer than the output pixels, and textured per ray)."""
-        a = self.assets
-        n_fine = len(self.fine_uv)
-        verts, tris, faces = [], [], []
+    def _shading_context(self, params, geometries, boxes) -> dict:
+        """Per-batch data both backends use: meshes (asset frame), poses, windows, the triangles that reach
+        into each window (plus a margin), per-vertex shading (the skin is Gouraud-lit per vertex: 872
+        vertices, finer than the output pixels, and textured per ray) and per-sample constants."""
         k_n = len(params)
-        offset = np.zeros((k_n, 3), np.float32)
-        offset[:, 0] = np.arange(k_n) * BATCH_SPACING_MM
-        cam = np.zeros((k_n, 3), np.float32)
-        l_dir = np.zeros((k_n, 3), np.float32)
-        tri = a.tris
+        tri = self.assets.tris
         fine = np.stack([g.fine for g in geometries])                       # (K, V, 3) asset frame
         R_ca = np.stack([g.R_ca for g in geometries])
         t = np.stack([g.t for g in geometries])
         box = np.stack(boxes)
-        # Only triangles that reach into the window (plus a margin) go into the BVH.
+        # Only triangles that reach into the window (plus a margin) are traced.
         X = np.einsum("kvj,kij->kvi", fine, R_ca) + t[:, None]
         uv = X[..., :2] / X[..., 2:3] * FOCAL_PX + self.K[:2, 2]
         q = uv[:, tri]                                                     # (K, F, 3, 2)
@@ -447,13 +571,13 @@ class EyeRenderer:
         e1 = fine32[:, tri[:, 1]] - fine32[:, tri[:, 0]]
         e2 = fine32[:, tri[:, 2]] - fine32[:, tri[:, 0]]
         fn = np.cross(e1, e2)                                              # (K, F, 3)
-        n_f = len(tri)
+        n_f, n_fine = len(tri), fine.shape[1]
         vn = (self.vf_incidence @ fn.transpose(1, 0, 2).reshape(n_f, -1)).reshape(n_fine, k_n, 3)
         vn = vn.transpose(1, 0, 2).astype(np.float32) * self.normal_sign
         vn /= np.sqrt((vn * vn).sum(-1, keepdims=True)) + 1e-12
         ld = np.stack([np.asarray(p.light_dir, dtype=np.float64) for p in params])
-        l_dir[:] = ld / np.linalg.norm(ld, axis=1, keepdims=True)
-        cam[:] = -np.einsum("kji,kj->ki", R_ca, t)
+        l_dir = (ld / np.linalg.norm(ld, axis=1, keepdims=True)).astype(np.float32)
+        cam = (-np.einsum("kji,kj->ki", R_ca, t)).astype(np.float32)
         view = cam[:, None] - fine32
         view /= np.sqrt((view * view).sum(-1, keepdims=True))
         hv = view + l_dir[:, None]
@@ -462,26 +586,35 @@ class EyeRenderer:
         li = np.array([p.light_intensity for p in params], np.float32)[:, None]
         diffuse = amb + li * np.maximum((vn * l_dir[:, None]).sum(-1), 0.0)   # (K, V)
         spec = 0.06 * li * np.maximum((vn * hv).sum(-1), 0.0) ** 16
-        kk, ff = np.nonzero(keep)
-        face = self.face_attr[ff].copy()
-        face[:, :, 0] = diffuse[kk[:, None], tri[ff]]
-        face[:, :, 1] = spec[kk[:, None], tri[ff]]
-        verts = [(fine32 + offset[:, None]).reshape(-1, 3)]
-        tris = [self.tris_u32[ff] + (kk * n_fine).astype(np.uint32)[:, None]]
-        faces = [face]
         f = lambda name: np.array([getattr(p, name) for p in params], np.float32)  # noqa: E731
         pitch = np.array([float(p.eye_pitchyaw[0]) for p in params])
         gain = np.stack([np.asarray(p.skin_gain, np.float32) for p in params])
-        return dict(verts=np.ascontiguousarray(np.concatenate(verts)), tris=np.ascontiguousarray(np.concatenate(tris)),
-                    face=np.concatenate(faces), offset=offset, cam=cam, l_dir=l_dir, gain=gain,
-                    R_eye=np.stack([g.R_eye for g in geometries]).astype(np.float32),
-                    R_ca=np.stack([g.R_ca for g in geometries]).astype(np.float32),
-                    box=np.stack(boxes), ambient=f("ambient"), light=f("light_intensity"),
+        return dict(fine=fine, keep=keep, vdiff=diffuse, vspec=spec, cam=cam, l_dir=l_dir, gain=gain,
+                    R_ca=R_ca, box=box, ambient=f("ambient"), light=f("light_intensity"),
                     iris_size=f("iris_size"), pupil=f("pupil_size"), lash=f("lash"),
                     w_down=np.clip(-pitch / np.radians(LOOK_DOWN_FULL_DEG), 0.0, 1.0).astype(np.float32),
                     skin=[p.skin for p in params], iris=[p.iris for p in params],
                     background=np.stack([self.skin_mean[p.skin] for p in params]) * gain
                     * (f("ambient") + 0.5 * f("light_intensity"))[:, None])
+
+    def _batch_context(self, params, geometries, boxes) -> dict:
+        """The open3d backend's scene data: the K meshes side by side, ``BATCH_SPACING_MM`` apart, only the
+        kept triangles, with per-corner (diffuse, specular, texture x, y, lash) rows."""
+        c = self._shading_context(params, geometries, boxes)
+        k_n, n_fine = len(params), c["fine"].shape[1]
+        tri = self.assets.tris
+        offset = np.zeros((k_n, 3), np.float32)
+        offset[:, 0] = np.arange(k_n) * BATCH_SPACING_MM
+        kk, ff = np.nonzero(c["keep"])
+        face = self.face_attr[ff].copy()
+        face[:, :, 0] = c["vdiff"][kk[:, None], tri[ff]]
+        face[:, :, 1] = c["vspec"][kk[:, None], tri[ff]]
+        verts = (c["fine"].astype(np.float32) + offset[:, None]).reshape(-1, 3)
+        tris = self.tris_u32[ff] + (kk * n_fine).astype(np.uint32)[:, None]
+        c.update(verts=np.ascontiguousarray(verts), tris=np.ascontiguousarray(tris), face=face, offset=offset,
+                 R_eye=np.stack([g.R_eye for g in geometries]).astype(np.float32),
+                 R_ca=c["R_ca"].astype(np.float32))
+        return c
 
     def _rays_from(self, b: dict, k: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Rays ``(N, 6)`` of samples ``k`` through window points ``(x, y)`` in output-pixel units."""

@@ -1,0 +1,468 @@
+"""Compiled (numba) per-pixel kernels of the eye renderer: skin rasterisation, eyeball intersection and
+shading, lid shadows (thesis §5.3; the model is described in :mod:`nodgaze.synth.eyes.render` and
+docs/eyes.md, "What the renderer does").
+
+Hand-written because no library does this job at this size: a 36x60 crop holds ~2,000 pixels, so the
+per-call overhead of a general ray caster or of numpy temporaries dominates (docs/eyes.md, "Speed").
+
+- :func:`raster_skin` finds, for every point of a regular grid in the output window, the nearest skin
+  triangle along the camera ray through it: the projected triangle contains the point (edge functions),
+  depth = the perspective-correct interpolation of ``1/z``, and the barycentrics are the ray-triangle
+  hit's (``b_i = (l_i / z_i) * z``, ``l`` the screen-space barycentrics). This is exactly ray casting
+  from the camera centre (the same hit, triangle and barycentrics), computed triangle by triangle.
+- :func:`shade_rays` shades a list of window points: ray-sphere hits of the sclera and the corneal
+  cap, the z-buffer test against the skin hit, Gouraud-lit textured skin, the refracted iris lookup,
+  Lambert + Blinn-Phong, and lid shadows. A shadow ray along the (directional) light is a single point
+  in the light's orthographic view, so the shadow test is a 2D point-in-triangle test there against
+  the skin triangles binned in a small grid, with the hit distance from the interpolated depth along
+  the light (exact, like a ray-triangle test: no shadow map resolution).
+- Texture lookups are bilinear with replicated borders, texel centres at +0.5 (what ``cv2.remap``
+  with ``INTER_LINEAR`` and ``BORDER_REPLICATE`` computes, without its 1/32-texel weight quantisation).
+
+Compiled with ``cache=True``: the machine code is kept in ``__pycache__`` next to this file and loaded by
+later processes (the first call of a fresh install compiles, ~10-20 s).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["vertex_shading", "raster_skin", "shade_rays"]
+
+SHADOW_GRID = 16
+
+
+@njit(cache=True, fastmath=False)
+def _edge(ax, ay, bx, by, px, py):
+    return (bx - ax) * (py - ay) - (by - ay) * (px - ax)
+
+
+@njit(cache=True)
+def vertex_shading(verts, tris, normal_sign, R_ca, t, box, cam, l_dir, ambient, light, focal, cx, cy, pad_frac,
+                   keep, vdiff, vspec):
+    """Per sample: ``keep (K, F)`` = triangles whose projected bounding box reaches into the window
+    ``box`` widened by ``pad_frac`` of its width; Gouraud terms per vertex ``vdiff, vspec (K, V)``:
+    ``ambient + light * max(n.l, 0)`` and ``0.06 * light * max(n.h, 0)**16`` with the vertex normal ``n``
+    (sum of the incident faces' cross products, pointing out of the face: ``normal_sign``) and the
+    Blinn-Phong half vector ``h`` of the view and light directions (thesis-free shading model, docs/eyes.md)."""
+    k_n, n_v = verts.shape[0], verts.shape[1]
+    n_f = tris.shape[0]
+    nrm = np.empty((n_v, 3))
+    su = np.empty(n_v)
+    sv = np.empty(n_v)
+    for k in range(k_n):
+        for v in range(n_v):
+            nrm[v, 0] = 0.0
+            nrm[v, 1] = 0.0
+            nrm[v, 2] = 0.0
+            X = R_ca[k, 0, 0] * verts[k, v, 0] + R_ca[k, 0, 1] * verts[k, v, 1] + R_ca[k, 0, 2] * verts[k, v, 2] + t[k, 0]
+            Y = R_ca[k, 1, 0] * verts[k, v, 0] + R_ca[k, 1, 1] * verts[k, v, 1] + R_ca[k, 1, 2] * verts[k, v, 2] + t[k, 1]
+            Z = R_ca[k, 2, 0] * verts[k, v, 0] + R_ca[k, 2, 1] * verts[k, v, 1] + R_ca[k, 2, 2] * verts[k, v, 2] + t[k, 2]
+            su[v] = X / Z * focal + cx
+            sv[v] = Y / Z * focal + cy
+        pad = pad_frac * box[k, 2]
+        xlo, xhi = box[k, 0] - pad, box[k, 0] + box[k, 2] + pad
+        ylo, yhi = box[k, 1] - pad, box[k, 1] + box[k, 3] + pad
+        for f in range(n_f):
+            i0, i1, i2 = tris[f, 0], tris[f, 1], tris[f, 2]
+            keep[k, f] = (max(su[i0], su[i1], su[i2]) > xlo and min(su[i0], su[i1], su[i2]) < xhi
+                          and max(sv[i0], sv[i1], sv[i2]) > ylo and min(sv[i0], sv[i1], sv[i2]) < yhi)
+            ax = verts[k, i1, 0] - verts[k, i0, 0]
+            ay = verts[k, i1, 1] - verts[k, i0, 1]
+            az = verts[k, i1, 2] - verts[k, i0, 2]
+            bx = verts[k, i2, 0] - verts[k, i0, 0]
+            by = verts[k, i2, 1] - verts[k, i0, 1]
+            bz = verts[k, i2, 2] - verts[k, i0, 2]
+            nx, ny, nz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+            for i in (i0, i1, i2):
+                nrm[i, 0] += nx
+                nrm[i, 1] += ny
+                nrm[i, 2] += nz
+        lx, ly, lz = l_dir[k, 0], l_dir[k, 1], l_dir[k, 2]
+        for v in range(n_v):
+            nn = math.sqrt(nrm[v, 0] ** 2 + nrm[v, 1] ** 2 + nrm[v, 2] ** 2) + 1e-12
+            nx, ny, nz = normal_sign * nrm[v, 0] / nn, normal_sign * nrm[v, 1] / nn, normal_sign * nrm[v, 2] / nn
+            wx, wy, wz = cam[k, 0] - verts[k, v, 0], cam[k, 1] - verts[k, v, 1], cam[k, 2] - verts[k, v, 2]
+            wn = math.sqrt(wx * wx + wy * wy + wz * wz)
+            hx, hy, hz = wx / wn + lx, wy / wn + ly, wz / wn + lz
+            hn = math.sqrt(hx * hx + hy * hy + hz * hz)
+            vdiff[k, v] = ambient[k] + light[k] * max(nx * lx + ny * ly + nz * lz, 0.0)
+            vspec[k, v] = 0.06 * light[k] * max((nx * hx + ny * hy + nz * hz) / hn, 0.0) ** 16
+
+
+@njit(cache=True)
+def raster_skin(verts, R_ca, t, box, keep, need, tris, focal, cx, cy, out_h, out_w, s, tri_out, bary_out, z_out):
+    """Nearest skin hit per grid point of every sample's window (module docstring); only grid points in
+    output pixels with ``need (K, out_h, out_w)`` are computed (the others keep tri -1).
+
+    verts ``(K, V, 3)`` asset frame; ``R_ca (K, 3, 3)``, ``t (K, 3)``: asset -> camera; ``box (K, 4)`` the
+    full-image window ``(x0, y0, w, h)``; ``keep (K, F)`` triangles to consider; grid points at
+    ``((j + 0.5) / s, (i + 0.5) / s)`` output pixels, ``i < out_h * s``, ``j < out_w * s``. Writes
+    ``tri_out (K, gh, gw)`` int32 (-1 = no skin), ``bary_out (K, gh, gw, 2)`` (``b1, b2`` of the hit
+    ``(1 - b1 - b2) v0 + b1 v1 + b2 v2``) and ``z_out (K, gh, gw)`` camera depth (inf = none).
+    """
+    k_n, n_v = verts.shape[0], verts.shape[1]
+    gh, gw = out_h * s, out_w * s
+    sx = np.empty(n_v)
+    sy = np.empty(n_v)
+    iz = np.empty(n_v)
+    for k in range(k_n):
+        ax = out_w / box[k, 2]
+        ay = out_h / box[k, 3]
+        for v in range(n_v):
+            X = R_ca[k, 0, 0] * verts[k, v, 0] + R_ca[k, 0, 1] * verts[k, v, 1] + R_ca[k, 0, 2] * verts[k, v, 2] + t[k, 0]
+            Y = R_ca[k, 1, 0] * verts[k, v, 0] + R_ca[k, 1, 1] * verts[k, v, 1] + R_ca[k, 1, 2] * verts[k, v, 2] + t[k, 1]
+            Z = R_ca[k, 2, 0] * verts[k, v, 0] + R_ca[k, 2, 1] * verts[k, v, 1] + R_ca[k, 2, 2] * verts[k, v, 2] + t[k, 2]
+            iz[v] = 1.0 / Z if Z > 1e-6 else -1.0
+            sx[v] = (focal * X / Z + cx - box[k, 0]) * ax
+            sy[v] = (focal * Y / Z + cy - box[k, 1]) * ay
+        for i in range(gh):
+            for j in range(gw):
+                tri_out[k, i, j] = -1
+                z_out[k, i, j] = np.inf
+        for f in range(tris.shape[0]):
+            if not keep[k, f]:
+                continue
+            i0, i1, i2 = tris[f, 0], tris[f, 1], tris[f, 2]
+            if iz[i0] <= 0 or iz[i1] <= 0 or iz[i2] <= 0:
+                continue
+            x0, y0, x1, y1, x2, y2 = sx[i0], sy[i0], sx[i1], sy[i1], sx[i2], sy[i2]
+            area = _edge(x0, y0, x1, y1, x2, y2)
+            if area == 0.0:
+                continue
+            jmin = max(0, int(math.ceil(min(x0, x1, x2) * s - 0.5)))
+            jmax = min(gw - 1, int(math.floor(max(x0, x1, x2) * s - 0.5)))
+            imin = max(0, int(math.ceil(min(y0, y1, y2) * s - 0.5)))
+            imax = min(gh - 1, int(math.floor(max(y0, y1, y2) * s - 0.5)))
+            inv = 1.0 / area
+            for i in range(imin, imax + 1):
+                py = (i + 0.5) / s
+                for j in range(jmin, jmax + 1):
+                    if not need[k, i // s, j // s]:
+                        continue
+                    px = (j + 0.5) / s
+                    l0 = _edge(x1, y1, x2, y2, px, py) * inv
+                    l1 = _edge(x2, y2, x0, y0, px, py) * inv
+                    l2 = 1.0 - l0 - l1
+                    if l0 < 0.0 or l1 < 0.0 or l2 < 0.0:
+                        continue
+                    z = 1.0 / (l0 * iz[i0] + l1 * iz[i1] + l2 * iz[i2])
+                    if z < z_out[k, i, j]:
+                        z_out[k, i, j] = z
+                        tri_out[k, i, j] = f
+                        bary_out[k, i, j, 0] = l1 * iz[i1] * z
+                        bary_out[k, i, j, 1] = l2 * iz[i2] * z
+
+
+@njit(cache=True)
+def _bilinear(tex, mx, my, out):
+    """``out[:] = tex`` at remap coordinates (texel centres at integers), bilinear, replicated borders."""
+    n = tex.shape[0]
+    m = tex.shape[1]
+    fx = math.floor(mx)
+    fy = math.floor(my)
+    ax = mx - fx
+    ay = my - fy
+    x0 = min(max(int(fx), 0), m - 1)
+    x1 = min(max(int(fx) + 1, 0), m - 1)
+    y0 = min(max(int(fy), 0), n - 1)
+    y1 = min(max(int(fy) + 1, 0), n - 1)
+    for c in range(3):
+        top = tex[y0, x0, c] * (1.0 - ax) + tex[y0, x1, c] * ax
+        bot = tex[y1, x0, c] * (1.0 - ax) + tex[y1, x1, c] * ax
+        out[c] = top * (1.0 - ay) + bot * ay
+
+
+@njit(cache=True)
+def _interp(x, xp, fp):
+    """``np.interp`` for one value (clamped at the ends)."""
+    n = xp.shape[0]
+    if x <= xp[0]:
+        return fp[0]
+    if x >= xp[n - 1]:
+        return fp[n - 1]
+    lo, hi = 0, n - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if xp[mid] <= x:
+            lo = mid
+        else:
+            hi = mid
+    w = (x - xp[lo]) / (xp[hi] - xp[lo])
+    return fp[lo] + w * (fp[hi] - fp[lo])
+
+
+@njit(cache=True)
+def _sphere_hit(ox, oy, oz, dx, dy, dz, cy_, r):
+    """First hit distance of a unit ray with the sphere of centre ``(0, cy_, 0)``, radius ``r``; inf if none."""
+    px, py, pz = ox, oy - cy_, oz
+    b = px * dx + py * dy + pz * dz
+    disc = b * b - (px * px + py * py + pz * pz - r * r)
+    if disc <= 0.0:
+        return np.inf
+    tt = -b - math.sqrt(disc)
+    return tt if tt > 0.0 else np.inf
+
+
+@njit(cache=True)
+def _light_basis(lx, ly, lz):
+    """Two unit vectors completing the light direction to an orthonormal basis."""
+    if abs(lx) < 0.9:
+        ax, ay, az = 1.0, 0.0, 0.0
+    else:
+        ax, ay, az = 0.0, 1.0, 0.0
+    # e1 = normalize(l x a), e2 = l x e1
+    e1x, e1y, e1z = ly * az - lz * ay, lz * ax - lx * az, lx * ay - ly * ax
+    nn = math.sqrt(e1x * e1x + e1y * e1y + e1z * e1z)
+    e1x, e1y, e1z = e1x / nn, e1y / nn, e1z / nn
+    e2x, e2y, e2z = ly * e1z - lz * e1y, lz * e1x - lx * e1z, lx * e1y - ly * e1x
+    return e1x, e1y, e1z, e2x, e2y, e2z
+
+
+@njit(cache=True)
+def _shadows(verts_k, tris, keep_k, l, qpos, qidx, n_q, tfar, occluded):
+    """``occluded[qidx[i]] = True`` where the ray ``qpos[i] + s * l``, ``0 < s < tfar``, hits a kept
+    skin triangle (module docstring: the test in the light's orthographic view)."""
+    if n_q == 0:
+        return
+    lx, ly, lz = l[0], l[1], l[2]
+    e1x, e1y, e1z, e2x, e2y, e2z = _light_basis(lx, ly, lz)
+    qa = np.empty(n_q)
+    qb = np.empty(n_q)
+    qc = np.empty(n_q)
+    for i in range(n_q):
+        x, y, z = qpos[i, 0], qpos[i, 1], qpos[i, 2]
+        qa[i] = x * e1x + y * e1y + z * e1z
+        qb[i] = x * e2x + y * e2y + z * e2z
+        qc[i] = x * lx + y * ly + z * lz
+    amin, amax = qa.min(), qa.max()
+    bmin, bmax = qb.min(), qb.max()
+    cmin, cmax = qc.min(), qc.max() + tfar
+    G = SHADOW_GRID
+    da = (amax - amin) / G + 1e-9
+    db = (bmax - bmin) / G + 1e-9
+    n_v = verts_k.shape[0]
+    va = np.empty(n_v)
+    vb = np.empty(n_v)
+    vc = np.empty(n_v)
+    for v in range(n_v):
+        x, y, z = verts_k[v, 0], verts_k[v, 1], verts_k[v, 2]
+        va[v] = x * e1x + y * e1y + z * e1z
+        vb[v] = x * e2x + y * e2y + z * e2z
+        vc[v] = x * lx + y * ly + z * lz
+    n_f = tris.shape[0]
+    counts = np.zeros(G * G + 1, np.int64)
+    cell_lo = np.empty((n_f, 4), np.int64)
+    use = np.zeros(n_f, np.bool_)
+    for f in range(n_f):
+        if not keep_k[f]:
+            continue
+        i0, i1, i2 = tris[f, 0], tris[f, 1], tris[f, 2]
+        if max(vc[i0], vc[i1], vc[i2]) <= cmin or min(vc[i0], vc[i1], vc[i2]) >= cmax:
+            continue
+        a0, a1 = min(va[i0], va[i1], va[i2]), max(va[i0], va[i1], va[i2])
+        b0, b1 = min(vb[i0], vb[i1], vb[i2]), max(vb[i0], vb[i1], vb[i2])
+        if a1 < amin or a0 > amax or b1 < bmin or b0 > bmax:
+            continue
+        ja0 = min(max(int((a0 - amin) / da), 0), G - 1)
+        ja1 = min(max(int((a1 - amin) / da), 0), G - 1)
+        jb0 = min(max(int((b0 - bmin) / db), 0), G - 1)
+        jb1 = min(max(int((b1 - bmin) / db), 0), G - 1)
+        cell_lo[f, 0], cell_lo[f, 1], cell_lo[f, 2], cell_lo[f, 3] = ja0, ja1, jb0, jb1
+        use[f] = True
+        for ia in range(ja0, ja1 + 1):
+            for ib in range(jb0, jb1 + 1):
+                counts[ia * G + ib + 1] += 1
+    for c in range(G * G):
+        counts[c + 1] += counts[c]
+    fill = counts[:-1].copy()
+    cells = np.empty(counts[G * G], np.int64)
+    for f in range(n_f):
+        if not use[f]:
+            continue
+        for ia in range(cell_lo[f, 0], cell_lo[f, 1] + 1):
+            for ib in range(cell_lo[f, 2], cell_lo[f, 3] + 1):
+                c = ia * G + ib
+                cells[fill[c]] = f
+                fill[c] += 1
+    for i in range(n_q):
+        ia = min(max(int((qa[i] - amin) / da), 0), G - 1)
+        ib = min(max(int((qb[i] - bmin) / db), 0), G - 1)
+        c = ia * G + ib
+        for p in range(counts[c], counts[c + 1]):
+            f = cells[p]
+            i0, i1, i2 = tris[f, 0], tris[f, 1], tris[f, 2]
+            area = _edge(va[i0], vb[i0], va[i1], vb[i1], va[i2], vb[i2])
+            if area == 0.0:
+                continue
+            l0 = _edge(va[i1], vb[i1], va[i2], vb[i2], qa[i], qb[i]) / area
+            l1 = _edge(va[i2], vb[i2], va[i0], vb[i0], qa[i], qb[i]) / area
+            l2 = 1.0 - l0 - l1
+            if l0 < 0.0 or l1 < 0.0 or l2 < 0.0:
+                continue
+            sd = l0 * vc[i0] + l1 * vc[i1] + l2 * vc[i2] - qc[i]
+            if sd > 0.0 and sd < tfar:
+                occluded[qidx[i]] = True
+                break
+
+
+@njit(cache=True)
+def _iris_remap(rho, iris_size, pupil_size, rho_limbus, pupil_in_texture):
+    """Scalar version of ``EyeRenderer._iris_remap`` with zones (0 sclera, 1 iris, 2 pupil)."""
+    r_iris = rho_limbus * iris_size
+    q = rho / r_iris
+    p0 = pupil_in_texture
+    p = min(max(pupil_size, 0.05), 0.9)
+    if q < 1.0:
+        if q < p:
+            return q * (p0 / p) * rho_limbus, 2
+        return (p0 + (q - p) * (1 - p0) / (1 - p)) * rho_limbus, 1
+    rho_out = 0.36
+    return rho_limbus + (rho - r_iris) * (rho_out - rho_limbus) / (rho_out - r_iris), 0
+
+
+@njit(cache=True)
+def shade_rays(ks, xs, ys, tri, bary, zs, box, R_ca, cam, R_eye, verts, keep, tris, vdiff, vspec, face_tex,
+               skin_tex, skin_idx, iris_tex, iris_idx, l_dir, ambient, light, iris_size, pupil, lash, w_down,
+               gain, background, uv_theta, uv_rho, consts, rgb_out, cls_out):
+    """Colour ``rgb_out (N, 3)`` and surface class ``cls_out (N,)`` of the camera rays through window points
+    ``(xs, ys)`` (output pixels) of samples ``ks`` (grouped: non-decreasing), given each point's skin hit
+    (``tri``, ``bary``, camera depth ``zs``; :func:`raster_skin`). Classes: 0 none, 1 skin, 2-4 sclera /
+    iris / pupil seen directly, 5-7 the same through the cornea, 9 specular glint.
+
+    ``consts`` = (focal, cx, cy, out_h, out_w, eyeball_radius, cornea_center, cornea_radius, iris_plane,
+    rho_limbus, pupil_in_texture, cornea_eta, shadow_range, shadow_strength).
+    """
+    focal, cx, cy, out_h, out_w = consts[0], consts[1], consts[2], consts[3], consts[4]
+    r_e, c_cor, r_c, iris_plane, rho_limbus = consts[5], consts[6], consts[7], consts[8], consts[9]
+    p0_tex, eta, tfar, s_strength = consts[10], consts[11], consts[12], consts[13]
+    n = ks.shape[0]
+    T = iris_tex.shape[1]
+    alb = np.empty(3)
+    alb2 = np.empty(3)
+    # per ray, kept between the passes: eyeball albedo, Lambert term, specular base, shadow-ray origin
+    e_alb = np.zeros((n, 3))
+    e_ndl = np.zeros(n)
+    e_spec = np.zeros(n)
+    e_cls = np.zeros(n, np.uint8)
+    qpos = np.empty((n, 3))
+    qidx = np.empty(n, np.int64)
+    occluded = np.zeros(n, np.bool_)
+    start = 0
+    while start < n:
+        k = ks[start]
+        stop = start
+        while stop < n and ks[stop] == k:
+            stop += 1
+        bx0, by0, bw, bh = box[k, 0], box[k, 1], box[k, 2], box[k, 3]
+        lx, ly, lz = l_dir[k, 0], l_dir[k, 1], l_dir[k, 2]
+        ox, oy, oz = cam[k, 0], cam[k, 1], cam[k, 2]
+        # camera centre in the eyeball frame (R_eye^T o)
+        olx = R_eye[k, 0, 0] * ox + R_eye[k, 1, 0] * oy + R_eye[k, 2, 0] * oz
+        oly = R_eye[k, 0, 1] * ox + R_eye[k, 1, 1] * oy + R_eye[k, 2, 1] * oz
+        olz = R_eye[k, 0, 2] * ox + R_eye[k, 1, 2] * oy + R_eye[k, 2, 2] * oz
+        n_q = 0
+        for r in range(start, stop):
+            dcx = (bx0 + xs[r] * (bw / out_w) - cx) / focal
+            dcy = (by0 + ys[r] * (bh / out_h) - cy) / focal
+            norm = math.sqrt(dcx * dcx + dcy * dcy + 1.0)
+            # ray direction in the asset frame: R_ca^T d_cam
+            ex, ey, ez = dcx / norm, dcy / norm, 1.0 / norm
+            dx = R_ca[k, 0, 0] * ex + R_ca[k, 1, 0] * ey + R_ca[k, 2, 0] * ez
+            dy = R_ca[k, 0, 1] * ex + R_ca[k, 1, 1] * ey + R_ca[k, 2, 1] * ez
+            dz = R_ca[k, 0, 2] * ex + R_ca[k, 1, 2] * ey + R_ca[k, 2, 2] * ez
+            t_skin = zs[r] * norm if tri[r] >= 0 else np.inf
+            dlx = R_eye[k, 0, 0] * dx + R_eye[k, 1, 0] * dy + R_eye[k, 2, 0] * dz
+            dly = R_eye[k, 0, 1] * dx + R_eye[k, 1, 1] * dy + R_eye[k, 2, 1] * dz
+            dlz = R_eye[k, 0, 2] * dx + R_eye[k, 1, 2] * dy + R_eye[k, 2, 2] * dz
+            t_eye = _sphere_hit(olx, oly, olz, dlx, dly, dlz, 0.0, r_e)
+            t_cor = _sphere_hit(olx, oly, olz, dlx, dly, dlz, -c_cor, r_c)
+            t_ball = min(t_eye, t_cor)
+            if t_ball < t_skin:
+                cornea = t_cor <= t_eye
+                plx, ply, plz = olx + dlx * t_ball, oly + dly * t_ball, olz + dlz * t_ball
+                if cornea:
+                    nlx, nly, nlz = plx / r_c, (ply + c_cor) / r_c, plz / r_c
+                else:
+                    nlx, nly, nlz = plx / r_e, ply / r_e, plz / r_e
+                if cornea:
+                    # refracted (Snell) to the limbus plane: the iris is seen on its own plane
+                    c1 = -(nlx * dlx + nly * dly + nlz * dlz)
+                    k2 = max(1.0 - eta * eta * (1.0 - c1 * c1), 0.0)
+                    f2 = eta * c1 - math.sqrt(k2)
+                    tx, ty, tz = eta * dlx + f2 * nlx, eta * dly + f2 * nly, eta * dlz + f2 * nlz
+                    s_plane = (-iris_plane - ply) / max(ty, 1e-6)
+                    qx, qz = plx + s_plane * tx, plz + s_plane * tz
+                    theta = math.atan2(math.hypot(qx, qz), iris_plane)
+                    az = math.atan2(qz, qx)
+                else:
+                    rr = math.sqrt(plx * plx + ply * ply + plz * plz)
+                    theta = math.acos(min(max(-ply / rr, -1.0), 1.0))
+                    az = math.atan2(plz, plx)
+                rho = _interp(theta, uv_theta, uv_rho)
+                rho_tex, zone = _iris_remap(rho, iris_size[k], pupil[k], rho_limbus, p0_tex)
+                _bilinear(iris_tex[iris_idx[k]], (0.5 + rho_tex * math.cos(az)) * T - 0.5,
+                          (1.0 - (0.5 + rho_tex * math.sin(az))) * T - 0.5, alb)
+                nax = R_eye[k, 0, 0] * nlx + R_eye[k, 0, 1] * nly + R_eye[k, 0, 2] * nlz
+                nay = R_eye[k, 1, 0] * nlx + R_eye[k, 1, 1] * nly + R_eye[k, 1, 2] * nlz
+                naz = R_eye[k, 2, 0] * nlx + R_eye[k, 2, 1] * nly + R_eye[k, 2, 2] * nlz
+                ndl = max(nax * lx + nay * ly + naz * lz, 0.0)
+                hx, hy, hz = lx - dx, ly - dy, lz - dz
+                hn = math.sqrt(hx * hx + hy * hy + hz * hz)
+                nh = max((nax * hx + nay * hy + naz * hz) / hn, 0.0)
+                sp = (1.2 * nh ** 150 if cornea else 0.12 * nh ** 40) * light[k]
+                e_alb[r, 0], e_alb[r, 1], e_alb[r, 2] = alb[0], alb[1], alb[2]
+                e_ndl[r] = ndl
+                e_spec[r] = sp
+                e_cls[r] = 2 + zone + (3 if cornea else 0)
+                cls_out[r] = 2
+                if ndl > 0.0:
+                    qpos[n_q, 0] = ox + dx * t_ball + nax * 0.05
+                    qpos[n_q, 1] = oy + dy * t_ball + nay * 0.05
+                    qpos[n_q, 2] = oz + dz * t_ball + naz * 0.05
+                    qidx[n_q] = r
+                    n_q += 1
+            elif tri[r] >= 0:
+                f = tri[r]
+                b1, b2 = bary[r, 0], bary[r, 1]
+                b0 = 1.0 - b1 - b2
+                i0, i1, i2 = tris[f, 0], tris[f, 1], tris[f, 2]
+                diff = b0 * vdiff[k, i0] + b1 * vdiff[k, i1] + b2 * vdiff[k, i2]
+                spec = b0 * vspec[k, i0] + b1 * vspec[k, i1] + b2 * vspec[k, i2]
+                mx = b0 * face_tex[f, 0, 0] + b1 * face_tex[f, 1, 0] + b2 * face_tex[f, 2, 0]
+                my = b0 * face_tex[f, 0, 1] + b1 * face_tex[f, 1, 1] + b2 * face_tex[f, 2, 1]
+                lv = b0 * face_tex[f, 0, 2] + b1 * face_tex[f, 1, 2] + b2 * face_tex[f, 2, 2]
+                s_i = skin_idx[k]
+                _bilinear(skin_tex[s_i, 0], mx, my, alb)
+                wd = w_down[k]
+                if wd > 0.0:
+                    _bilinear(skin_tex[s_i, 1], mx, my, alb2)
+                    for c in range(3):
+                        alb[c] = alb[c] * (1.0 - wd) + alb2[c] * wd
+                dark = 1.0 - lash[k] * lv
+                for c in range(3):
+                    rgb_out[r, c] = alb[c] * dark * gain[k, c] * diff + spec
+                cls_out[r] = 1
+            else:
+                for c in range(3):
+                    rgb_out[r, c] = background[k, c]
+                cls_out[r] = 0
+        # lid shadows on the lit eyeball rays of this sample
+        _shadows(verts[k], tris, keep[k], l_dir[k], qpos, qidx, n_q, tfar, occluded)
+        amb = 0.8 * ambient[k]
+        li = light[k]
+        for r in range(start, stop):
+            if cls_out[r] != 2:
+                continue
+            vis = 0.0
+            if e_ndl[r] > 0.0:
+                vis = 1.0 - s_strength if occluded[r] else 1.0
+            sp = e_spec[r] * vis
+            shade = amb + li * e_ndl[r] * vis
+            for c in range(3):
+                rgb_out[r, c] = e_alb[r, c] * shade + sp
+            cls_out[r] = 9 if sp > 0.05 else e_cls[r]
+        start = stop
