@@ -1,9 +1,18 @@
 """Speed of nodgaze.synth.eyes: 36x60 real_like samples per second on all cores (make bench).
 
-Writes outputs/bench/eyes.json: samples_per_s (all cores, wall clock, images + labels + landmarks, cache off,
-including the forkserver pool's start-up), the parent's CPU seconds, the single-process CPU time per sample
-split into geometry / render (batches of 32, as the workers do) / effects, the machine's load average around the run (the machine is
-shared: read the wall-clock number with it), and the settings. BENCH_EYES_SAMPLES sets the size (3000).
+Writes outputs/bench/eyes.json. Both renderer backends (docs/eyes.md, "Speed") render the same
+``BENCH_EYES_SAMPLES`` (6000) real_like samples (images, labels, 55 landmarks 2D + 3D, sensor effects,
+cache off) with one worker per core, side by side in this run:
+
+- ``samples_per_s``: the default ``compiled`` backend, wall clock including the pool's start-up;
+  ``samples_per_s_reference``: the previous ``open3d`` backend (Open3D ray casting + numpy shading, the
+  real previous code path, still selectable with ``backend="open3d"``); ``speedup`` = their ratio.
+- ``*_cpu_bound``: cores / (worker CPU seconds per sample), what the cores give when they are ours (the
+  machine is shared: read the wall-clock figures with the load average, also recorded).
+- ``single_cpu_*_ms``: one process, CPU time per sample split into geometry / render (one batch of 128,
+  as the workers do) / effects, for both backends.
+- ``first_call_s``: loading the compiled kernels in a fresh process (from numba's cache; a fresh install
+  compiles them once, ~10-40 s, which is not counted here: the bench warms the cache first).
 """
 
 from __future__ import annotations
@@ -16,73 +25,91 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-NUM_SAMPLES = int(os.environ.get("BENCH_EYES_SAMPLES", "3000"))
+NUM_SAMPLES = int(os.environ.get("BENCH_EYES_SAMPLES", "6000"))
+BATCH = 128
 
 
-def _single_process_breakdown(n: int = 256) -> dict:
-    from nodgaze.synth.eyes.sampling import plan_samples as _plan
-    from nodgaze.synth.eyes.assets import load_assets
-    from nodgaze.synth.eyes.effects import apply_effects, check_effects
-    from nodgaze.synth.eyes.sampling import DEFAULT_EFFECTS
-    from nodgaze.synth.eyes.render import EyeRenderer
-
+def _single_process_breakdown(backend: str, n: int = 256) -> dict:
     import cv2
 
+    from nodgaze.synth.eyes.assets import load_assets
+    from nodgaze.synth.eyes.effects import apply_effects, check_effects
+    from nodgaze.synth.eyes.render import EyeRenderer
+    from nodgaze.synth.eyes.sampling import DEFAULT_EFFECTS, plan_samples
+
     assets = load_assets()
-    r = EyeRenderer(assets=assets)
-    plan = _plan("real_like", n, 4, n // 4, (30.0, 40.0), (20.0, 30.0), 1, None, None, assets)
+    r = EyeRenderer(assets=assets, backend=backend)
+    plan = plan_samples("real_like", n, 4, n // 4, (30.0, 40.0), (20.0, 30.0), 1, None, None, assets)
     eff = check_effects(DEFAULT_EFFECTS["real_like"])
-    for p in plan["params"][:10]:
-        r.render(p)
+    params = plan["params"]
+    g = r.geometries(params[:8])
+    r.render_batch(params[:8], g, [r.crop_box(x.full_landmarks_2d) for x in g])
     # CPU time of this thread: on a shared machine wall time measures the neighbours too.
     clock = time.thread_time
-    params = plan["params"]
     t0 = clock()
-    geoms = [r.geometry(p) for p in params]
+    geoms = r.geometries(params)
     boxes = [r.crop_box(g.full_landmarks_2d, p.crop_jitter) for p, g in zip(params, geoms)]
     t1 = clock()
-    imgs = np.concatenate([r.render_batch(params[i:i + 32], geoms[i:i + 32], boxes[i:i + 32])
-                           for i in range(0, n, 32)])
+    imgs = np.concatenate([r.render_batch(params[i:i + BATCH], geoms[i:i + BATCH], boxes[i:i + BATCH])
+                           for i in range(0, n, BATCH)])
     t2 = clock()
     for i, img in enumerate(imgs):
         apply_effects(cv2.cvtColor(img, cv2.COLOR_RGB2GRAY), eff, np.random.default_rng(i))
     t3 = clock()
+    sfx = "" if backend == "compiled" else "_reference"
     t_geo, t_ren, t_eff = t1 - t0, t2 - t1, t3 - t2
-    return {"single_cpu_geometry_ms": 1e3 * t_geo / n, "single_cpu_render_ms": 1e3 * t_ren / n,
-            "single_cpu_effects_ms": 1e3 * t_eff / n, "single_cpu_total_ms": 1e3 * (t_geo + t_ren + t_eff) / n}
+    return {f"single_cpu_geometry_ms{sfx}": 1e3 * t_geo / n, f"single_cpu_render_ms{sfx}": 1e3 * t_ren / n,
+            f"single_cpu_effects_ms{sfx}": 1e3 * t_eff / n,
+            f"single_cpu_total_ms{sfx}": 1e3 * (t_geo + t_ren + t_eff) / n}
+
+
+def _pool_run(backend: str, workers: int) -> dict:
+    from nodgaze.synth.eyes import render_samples
+
+    spp = max(1, NUM_SAMPLES // 12)
+    t0 = time.perf_counter()
+    s = render_samples(domain="real_like", num_subjects=12, samples_per_subject=spp, seed=123, cache=False,
+                       num_workers=workers, backend=backend)
+    wall = time.perf_counter() - t0
+    n = len(s.samples)
+    cpu = float(s.arrays["render_cpu_seconds"])
+    sfx = "" if backend == "compiled" else "_reference"
+    return {f"samples_per_s{sfx}": n / wall, f"wall_s{sfx}": wall, f"worker_cpu_s{sfx}": cpu,
+            f"cpu_ms_per_sample{sfx}": 1e3 * cpu / n, f"samples_per_s_cpu_bound{sfx}": workers * n / cpu,
+            "num_samples": n, "image_hw": list(s.samples.image_shape)}
 
 
 def main() -> dict:
+    import subprocess
+    import sys
+
     import cv2
     from threadpoolctl import threadpool_limits
 
-    from nodgaze.synth.eyes import render_samples
+    from nodgaze.synth.eyes import kernels
     from nodgaze.synth.eyes.assets import load_assets
 
     cv2.setNumThreads(1)   # as in the pool workers
     threadpool_limits(1)
-    import open3d  # noqa: F401  (import cost, ~0.5 s once per process, is not per-sample work)
-
-    load_assets()  # read once in the parent; the forked workers inherit it
+    kernels.warm()         # compiles once on a fresh install (numba cache), then loads from the cache
+    code = "import time; t = time.perf_counter(); from nodgaze.synth.eyes import kernels; kernels.warm(); " \
+           "print(time.perf_counter() - t)"
+    first_call = float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                                      check=True).stdout.strip().splitlines()[-1])
+    load_assets()
     workers = os.cpu_count() or 1
     load_before = os.getloadavg()
-    spp = max(1, NUM_SAMPLES // 12)
-    c0 = os.times()
-    t0 = time.perf_counter()
-    s = render_samples(domain="real_like", num_subjects=12, samples_per_subject=spp, seed=123, cache=False,
-                       num_workers=workers)
-    wall = time.perf_counter() - t0
-    c1 = os.times()
-    cpu = (c1.user - c0.user) + (c1.system - c0.system) + (c1.children_user - c0.children_user) + (
-        c1.children_system - c0.children_system)
-    n = len(s.samples)
-    # the workers are children of the forkserver, not of this process: their CPU time is not in os.times()
-    out = {"samples_per_s": n / wall, "num_samples": n, "wall_s": wall, "num_workers": workers,
-           "parent_cpu_s": cpu,
-           "cpu_count": os.cpu_count(), "image_hw": list(s.samples.image_shape), "supersample": 2,
-           "domain": "real_like", "load_avg_before_1min": load_before[0], "load_avg_after_1min": os.getloadavg()[0],
-           "command": "make bench ARGS=eyes  (= .venv/bin/python benchmarks/run.py eyes)"}
-    out.update(_single_process_breakdown())
+    out = {"num_workers": workers, "cpu_count": os.cpu_count(), "supersample": 2, "domain": "real_like",
+           "backend": "compiled", "reference_backend": "open3d", "first_call_s": first_call}
+    out.update(_pool_run("compiled", workers))
+    out.update(_pool_run("open3d", workers))
+    out["speedup"] = out["samples_per_s"] / out["samples_per_s_reference"]
+    out["speedup_cpu"] = out["cpu_ms_per_sample_reference"] / out["cpu_ms_per_sample"]
+    out["load_avg_before_1min"] = load_before[0]
+    out["load_avg_after_1min"] = os.getloadavg()[0]
+    out.update(_single_process_breakdown("compiled"))
+    out.update(_single_process_breakdown("open3d"))
+    out["command"] = "make bench ARGS=eyes  (= .venv/bin/python benchmarks/run.py eyes)"
     path = ROOT / "outputs" / "bench" / "eyes.json"
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(out, indent=2, sort_keys=True) + "\n")

@@ -24,9 +24,10 @@ log = logging.getLogger(__name__)
 
 __all__ = ["CACHE_VERSION", "CODE", "default_cache_dir", "cache_entry", "load_cached", "save_cached"]
 
-CACHE_VERSION = "eyes-v3"
+CACHE_VERSION = "eyes-v4"  # v4: compiled renderer backend (images differ from v3 by ~0.01-0.08 grey levels)
 # modules (relative to src/nodgaze) that decide the pixels and labels of a set
-CODE = ("synth/eyes/assets.py", "synth/eyes/render.py", "synth/eyes/sampling.py", "synth/eyes/pool.py",
+CODE = ("synth/eyes/assets.py", "synth/eyes/render.py", "synth/eyes/kernels.py", "synth/eyes/sampling.py",
+        "synth/eyes/pool.py",
         "synth/eyes/effects.py", "synth/eyes/dataset.py", "eyes/crop.py", "eyes/eyeball.py", "eyes/layout.py")
 
 

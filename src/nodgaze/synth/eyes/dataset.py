@@ -61,14 +61,16 @@ def render_samples(num_samples: int | None = None, domain: str = "real_like", nu
                    groups: int | None = None, cache_dir=None, cache: bool = True, color: bool = False,
                    num_workers: int | None = None, crop_jitter=None, supersample: int = 2,
                    eye_width_frac: float = 0.5, images: bool = True, shared_dir=None,
-                   antialias: str = "adaptive", **effects) -> EyeSampleSet:
+                   antialias: str = "adaptive", backend: str = "compiled", **effects) -> EyeSampleSet:
     """Render a synthetic eye set with everything per sample (module docstring; thesis §5.3, §6.4.1).
 
     ``num_samples`` is used by ``synthetic`` (default ``num_subjects * samples_per_subject``); ``real_like``
     renders ``samples_per_subject`` per subject. ``groups=K``: consecutive runs of K samples share person,
     lighting, head pose and crop and differ in gaze (thesis §6.4.1). ``crop_jitter``: None (fixed crop) or
     ``(center, scale)`` amplitudes (thesis §5.6.4). ``images=False`` skips the pixels (landmarks and
-    labels only). ``antialias``: ``adaptive`` (default) or ``uniform`` supersampling (:class:`EyeRenderer`). ``effects``: sensor effects (:mod:`nodgaze.synth.eyes.effects`) over the domain defaults.
+    labels only). ``antialias``: ``adaptive`` (default) or ``uniform`` supersampling (:class:`EyeRenderer`). ``backend``:
+    ``compiled`` (default; numba kernels) or ``open3d`` (the previous Open3D ray-casting path, kept as the
+    reference; the two agree to 0.01 grey levels on average, docs/eyes.md). ``effects``: sensor effects (:mod:`nodgaze.synth.eyes.effects`) over the domain defaults.
     """
     try:
         gaze_range_deg = tuple(float(v) for v in gaze_range_deg)
@@ -77,6 +79,10 @@ def render_samples(num_samples: int | None = None, domain: str = "real_like", nu
         raise ConfigError("eyes.gaze_range_deg", "gaze/head ranges must be pairs of numbers (degrees)") from None
     if antialias not in ("adaptive", "uniform"):
         raise ConfigError("eyes.antialias", f"must be 'adaptive' or 'uniform', got {antialias!r}")
+    from nodgaze.synth.eyes.render import BACKENDS
+
+    if backend not in BACKENDS:
+        raise ConfigError("eyes.backend", f"must be one of {', '.join(BACKENDS)}, got {backend!r}")
     if domain not in DOMAINS:
         raise ConfigError("eyes.domain", f"must be one of {DOMAINS}, got {domain!r}")
     if int(height) < 4 or int(width) < 4:
@@ -102,7 +108,7 @@ def render_samples(num_samples: int | None = None, domain: str = "real_like", nu
                   seed=int(seed), groups=None if groups is None else int(groups), color=bool(color),
                   crop_jitter=None if crop_jitter is None else np.atleast_1d(crop_jitter).tolist(),
                   supersample=int(supersample), eye_width_frac=float(eye_width_frac), images=bool(images),
-                  antialias=str(antialias), effects=eff)
+                  antialias=str(antialias), backend=str(backend), effects=eff)
     entry = cache_entry(cache_dir, domain, params)
     key = entry.key
     if cache:
@@ -113,7 +119,8 @@ def render_samples(num_samples: int | None = None, domain: str = "real_like", nu
     t0 = time.perf_counter()
     plan = plan_samples(domain, n_total, int(num_subjects), int(samples_per_subject), gaze_range_deg,
                         head_range_deg, seed, groups, crop_jitter, assets)
-    init = (str(shared), int(height), int(width), int(supersample), float(eye_width_frac), str(antialias))
+    init = (str(shared), int(height), int(width), int(supersample), float(eye_width_frac), str(antialias),
+            str(backend))
     results = render_plan(plan, init, groups, color, eff, images, num_workers)
     cat = lambda i: np.concatenate([r[i] for r in results])  # noqa: E731
     imgs = cat(0) if images else np.zeros((n_total, int(height), int(width)) + ((3,) if color else ()), np.uint8)
@@ -134,7 +141,8 @@ def render_samples(num_samples: int | None = None, domain: str = "real_like", nu
                   kappa=np.array([s.kappa for s in subs]).reshape(-1, 2),
                   bias_slope=np.array([s.bias_slope for s in subs]).reshape(-1, 2),
                   bias_offset=np.array([s.bias_offset for s in subs]).reshape(-1, 2),
-                  render_seconds=np.array(time.perf_counter() - t0))
+                  render_seconds=np.array(time.perf_counter() - t0),
+                  render_cpu_seconds=np.array(sum(r[6] for r in results)))  # in the workers, chunks only
     out = EyeSampleSet(samples=samples, arrays=arrays)
     if cache:
         save_cached(entry, out)

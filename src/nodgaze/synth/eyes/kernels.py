@@ -109,7 +109,11 @@ def raster_skin(verts, R_ca, t, box, keep, need, tris, focal, cx, cy, out_h, out
     sx = np.empty(n_v)
     sy = np.empty(n_v)
     iz = np.empty(n_v)
+    sat = np.zeros((out_h + 1, out_w + 1), np.int64)  # summed-area table of ``need``
     for k in range(k_n):
+        for i in range(out_h):
+            for j in range(out_w):
+                sat[i + 1, j + 1] = sat[i, j + 1] + sat[i + 1, j] - sat[i, j] + (1 if need[k, i, j] else 0)
         ax = out_w / box[k, 2]
         ay = out_h / box[k, 3]
         for v in range(n_v):
@@ -137,6 +141,12 @@ def raster_skin(verts, R_ca, t, box, keep, need, tris, focal, cx, cy, out_h, out
             jmax = min(gw - 1, int(math.floor(max(x0, x1, x2) * s - 0.5)))
             imin = max(0, int(math.ceil(min(y0, y1, y2) * s - 0.5)))
             imax = min(gh - 1, int(math.floor(max(y0, y1, y2) * s - 0.5)))
+            if jmin > jmax or imin > imax:
+                continue
+            # no needed output pixel under the bounding box: nothing to do
+            pi0, pi1, pj0, pj1 = imin // s, imax // s + 1, jmin // s, jmax // s + 1
+            if sat[pi1, pj1] - sat[pi0, pj1] - sat[pi1, pj0] + sat[pi0, pj0] == 0:
+                continue
             inv = 1.0 / area
             for i in range(imin, imax + 1):
                 py = (i + 0.5) / s
@@ -325,13 +335,14 @@ def _iris_remap(rho, iris_size, pupil_size, rho_limbus, pupil_in_texture):
 
 
 @njit(cache=True)
-def shade_rays(ks, xs, ys, tri, bary, zs, box, R_ca, cam, R_eye, verts, keep, tris, vdiff, vspec, face_tex,
+def shade_rays(flat, s, tri_g, bary_g, z_g, box, R_ca, cam, R_eye, verts, keep, tris, vdiff, vspec, face_tex,
                skin_tex, skin_idx, iris_tex, iris_idx, l_dir, ambient, light, iris_size, pupil, lash, w_down,
                gain, background, uv_theta, uv_rho, consts, rgb_out, cls_out):
-    """Colour ``rgb_out (N, 3)`` and surface class ``cls_out (N,)`` of the camera rays through window points
-    ``(xs, ys)`` (output pixels) of samples ``ks`` (grouped: non-decreasing), given each point's skin hit
-    (``tri``, ``bary``, camera depth ``zs``; :func:`raster_skin`). Classes: 0 none, 1 skin, 2-4 sclera /
-    iris / pupil seen directly, 5-7 the same through the cornea, 9 specular glint.
+    """Colour ``rgb_out (N, 3)`` float32, clipped to [0, 1], and surface class ``cls_out (N,)`` of the camera
+    rays through the points ``flat`` (grouped by sample) of the ``s`` grid of :func:`raster_skin`:
+    ``flat = (k * out_h * s + i) * out_w * s + j`` is the point ``((j + 0.5) / s, (i + 0.5) / s)`` (output
+    pixels) of sample ``k``, whose skin hit is ``tri_g, bary_g, z_g`` (flattened raster outputs). Classes:
+    0 none, 1 skin, 2-4 sclera / iris / pupil seen directly, 5-7 the same through the cornea, 9 specular glint.
 
     ``consts`` = (focal, cx, cy, out_h, out_w, eyeball_radius, cornea_center, cornea_radius, iris_plane,
     rho_limbus, pupil_in_texture, cornea_eta, shadow_range, shadow_strength).
@@ -339,24 +350,33 @@ def shade_rays(ks, xs, ys, tri, bary, zs, box, R_ca, cam, R_eye, verts, keep, tr
     focal, cx, cy, out_h, out_w = consts[0], consts[1], consts[2], consts[3], consts[4]
     r_e, c_cor, r_c, iris_plane, rho_limbus = consts[5], consts[6], consts[7], consts[8], consts[9]
     p0_tex, eta, tfar, s_strength = consts[10], consts[11], consts[12], consts[13]
-    n = ks.shape[0]
+    n = flat.shape[0]
+    gw = int(out_w) * s
+    n_pix = int(out_h) * s * gw
+    ks = flat // n_pix
     T = iris_tex.shape[1]
     alb = np.empty(3)
     alb2 = np.empty(3)
-    # per ray, kept between the passes: eyeball albedo, Lambert term, specular base, shadow-ray origin
-    e_alb = np.zeros((n, 3))
-    e_ndl = np.zeros(n)
-    e_spec = np.zeros(n)
-    e_cls = np.zeros(n, np.uint8)
-    qpos = np.empty((n, 3))
-    qidx = np.empty(n, np.int64)
-    occluded = np.zeros(n, np.bool_)
+    # per ray of one sample (index r - start), kept between the passes: eyeball albedo, Lambert term,
+    # specular base, class, shadow-ray origin
+    longest, run = 0, 0
+    for r in range(n):
+        run = run + 1 if r > 0 and ks[r] == ks[r - 1] else 1
+        longest = max(longest, run)
+    e_alb = np.empty((longest, 3))
+    e_ndl = np.empty(longest)
+    e_spec = np.empty(longest)
+    e_cls = np.empty(longest, np.uint8)
+    qpos = np.empty((longest, 3))
+    qidx = np.empty(longest, np.int64)
+    occluded = np.empty(longest, np.bool_)
     start = 0
     while start < n:
         k = ks[start]
         stop = start
         while stop < n and ks[stop] == k:
             stop += 1
+        occluded[:stop - start] = False
         bx0, by0, bw, bh = box[k, 0], box[k, 1], box[k, 2], box[k, 3]
         lx, ly, lz = l_dir[k, 0], l_dir[k, 1], l_dir[k, 2]
         ox, oy, oz = cam[k, 0], cam[k, 1], cam[k, 2]
@@ -366,15 +386,20 @@ def shade_rays(ks, xs, ys, tri, bary, zs, box, R_ca, cam, R_eye, verts, keep, tr
         olz = R_eye[k, 0, 2] * ox + R_eye[k, 1, 2] * oy + R_eye[k, 2, 2] * oz
         n_q = 0
         for r in range(start, stop):
-            dcx = (bx0 + xs[r] * (bw / out_w) - cx) / focal
-            dcy = (by0 + ys[r] * (bh / out_h) - cy) / focal
+            g = flat[r]
+            pix = g - k * n_pix
+            xr = (pix % gw + 0.5) / s
+            yr = (pix // gw + 0.5) / s
+            dcx = (bx0 + xr * (bw / out_w) - cx) / focal
+            dcy = (by0 + yr * (bh / out_h) - cy) / focal
             norm = math.sqrt(dcx * dcx + dcy * dcy + 1.0)
             # ray direction in the asset frame: R_ca^T d_cam
             ex, ey, ez = dcx / norm, dcy / norm, 1.0 / norm
             dx = R_ca[k, 0, 0] * ex + R_ca[k, 1, 0] * ey + R_ca[k, 2, 0] * ez
             dy = R_ca[k, 0, 1] * ex + R_ca[k, 1, 1] * ey + R_ca[k, 2, 1] * ez
             dz = R_ca[k, 0, 2] * ex + R_ca[k, 1, 2] * ey + R_ca[k, 2, 2] * ez
-            t_skin = zs[r] * norm if tri[r] >= 0 else np.inf
+            f = tri_g[g]
+            t_skin = z_g[g] * norm if f >= 0 else np.inf
             dlx = R_eye[k, 0, 0] * dx + R_eye[k, 1, 0] * dy + R_eye[k, 2, 0] * dz
             dly = R_eye[k, 0, 1] * dx + R_eye[k, 1, 1] * dy + R_eye[k, 2, 1] * dz
             dlz = R_eye[k, 0, 2] * dx + R_eye[k, 1, 2] * dy + R_eye[k, 2, 2] * dz
@@ -396,16 +421,19 @@ def shade_rays(ks, xs, ys, tri, bary, zs, box, R_ca, cam, R_eye, verts, keep, tr
                     tx, ty, tz = eta * dlx + f2 * nlx, eta * dly + f2 * nly, eta * dlz + f2 * nlz
                     s_plane = (-iris_plane - ply) / max(ty, 1e-6)
                     qx, qz = plx + s_plane * tx, plz + s_plane * tz
-                    theta = math.atan2(math.hypot(qx, qz), iris_plane)
-                    az = math.atan2(qz, qx)
+                    rq = math.hypot(qx, qz)
+                    theta = math.atan2(rq, iris_plane)
                 else:
+                    qx, qz = plx, plz
+                    rq = math.hypot(qx, qz)
                     rr = math.sqrt(plx * plx + ply * ply + plz * plz)
                     theta = math.acos(min(max(-ply / rr, -1.0), 1.0))
-                    az = math.atan2(plz, plx)
+                # azimuth about the optical axis: (cos, sin) of atan2(qz, qx)
+                ca, sa = (qx / rq, qz / rq) if rq > 0.0 else (1.0, 0.0)
                 rho = _interp(theta, uv_theta, uv_rho)
                 rho_tex, zone = _iris_remap(rho, iris_size[k], pupil[k], rho_limbus, p0_tex)
-                _bilinear(iris_tex[iris_idx[k]], (0.5 + rho_tex * math.cos(az)) * T - 0.5,
-                          (1.0 - (0.5 + rho_tex * math.sin(az))) * T - 0.5, alb)
+                _bilinear(iris_tex[iris_idx[k]], (0.5 + rho_tex * ca) * T - 0.5,
+                          (1.0 - (0.5 + rho_tex * sa)) * T - 0.5, alb)
                 nax = R_eye[k, 0, 0] * nlx + R_eye[k, 0, 1] * nly + R_eye[k, 0, 2] * nlz
                 nay = R_eye[k, 1, 0] * nlx + R_eye[k, 1, 1] * nly + R_eye[k, 1, 2] * nlz
                 naz = R_eye[k, 2, 0] * nlx + R_eye[k, 2, 1] * nly + R_eye[k, 2, 2] * nlz
@@ -414,20 +442,20 @@ def shade_rays(ks, xs, ys, tri, bary, zs, box, R_ca, cam, R_eye, verts, keep, tr
                 hn = math.sqrt(hx * hx + hy * hy + hz * hz)
                 nh = max((nax * hx + nay * hy + naz * hz) / hn, 0.0)
                 sp = (1.2 * nh ** 150 if cornea else 0.12 * nh ** 40) * light[k]
-                e_alb[r, 0], e_alb[r, 1], e_alb[r, 2] = alb[0], alb[1], alb[2]
-                e_ndl[r] = ndl
-                e_spec[r] = sp
-                e_cls[r] = 2 + zone + (3 if cornea else 0)
+                q = r - start
+                e_alb[q, 0], e_alb[q, 1], e_alb[q, 2] = alb[0], alb[1], alb[2]
+                e_ndl[q] = ndl
+                e_spec[q] = sp
+                e_cls[q] = 2 + zone + (3 if cornea else 0)
                 cls_out[r] = 2
                 if ndl > 0.0:
                     qpos[n_q, 0] = ox + dx * t_ball + nax * 0.05
                     qpos[n_q, 1] = oy + dy * t_ball + nay * 0.05
                     qpos[n_q, 2] = oz + dz * t_ball + naz * 0.05
-                    qidx[n_q] = r
+                    qidx[n_q] = q
                     n_q += 1
-            elif tri[r] >= 0:
-                f = tri[r]
-                b1, b2 = bary[r, 0], bary[r, 1]
+            elif f >= 0:
+                b1, b2 = bary_g[g, 0], bary_g[g, 1]
                 b0 = 1.0 - b1 - b2
                 i0, i1, i2 = tris[f, 0], tris[f, 1], tris[f, 2]
                 diff = b0 * vdiff[k, i0] + b1 * vdiff[k, i1] + b2 * vdiff[k, i2]
@@ -444,11 +472,11 @@ def shade_rays(ks, xs, ys, tri, bary, zs, box, R_ca, cam, R_eye, verts, keep, tr
                         alb[c] = alb[c] * (1.0 - wd) + alb2[c] * wd
                 dark = 1.0 - lash[k] * lv
                 for c in range(3):
-                    rgb_out[r, c] = alb[c] * dark * gain[k, c] * diff + spec
+                    rgb_out[r, c] = min(max(alb[c] * dark * gain[k, c] * diff + spec, 0.0), 1.0)
                 cls_out[r] = 1
             else:
                 for c in range(3):
-                    rgb_out[r, c] = background[k, c]
+                    rgb_out[r, c] = min(max(background[k, c], 0.0), 1.0)
                 cls_out[r] = 0
         # lid shadows on the lit eyeball rays of this sample
         _shadows(verts[k], tris, keep[k], l_dir[k], qpos, qidx, n_q, tfar, occluded)
@@ -457,12 +485,48 @@ def shade_rays(ks, xs, ys, tri, bary, zs, box, R_ca, cam, R_eye, verts, keep, tr
         for r in range(start, stop):
             if cls_out[r] != 2:
                 continue
+            q = r - start
             vis = 0.0
-            if e_ndl[r] > 0.0:
-                vis = 1.0 - s_strength if occluded[r] else 1.0
-            sp = e_spec[r] * vis
-            shade = amb + li * e_ndl[r] * vis
+            if e_ndl[q] > 0.0:
+                vis = 1.0 - s_strength if occluded[q] else 1.0
+            sp = e_spec[q] * vis
+            shade = amb + li * e_ndl[q] * vis
             for c in range(3):
-                rgb_out[r, c] = e_alb[r, c] * shade + sp
-            cls_out[r] = 9 if sp > 0.05 else e_cls[r]
+                rgb_out[r, c] = min(max(e_alb[q, c] * shade + sp, 0.0), 1.0)
+            cls_out[r] = 9 if sp > 0.05 else e_cls[q]
         start = stop
+
+
+def warm() -> None:
+    """Call every kernel once on a one-triangle scene with the argument types the renderer uses, so that
+    the compiled code is loaded (from the cache, or compiled) in this process: the render pool's
+    forkserver calls it once and every worker forked from it starts with the kernels ready."""
+    f8, i8 = np.float64, np.int64
+    verts = np.array([[[-1.0, -1.0, 20.0], [1.0, -1.0, 20.0], [0.0, 1.0, 20.0]]])
+    R = np.eye(3)[None].copy()
+    t = np.array([[0.0, 0.0, 100.0]])
+    box = np.array([[300.0, 220.0, 40.0, 24.0]])
+    tris = np.array([[0, 1, 2]], i8)
+    keep = np.ones((1, 1), np.bool_)
+    vdiff, vspec = np.zeros((1, 3)), np.zeros((1, 3))
+    cam = np.array([[0.0, 0.0, -100.0]])
+    l_dir = np.array([[0.0, -1.0, 0.0]])
+    one = np.ones(1)
+    vertex_shading(verts, tris, 1.0, R, t, box, cam, l_dir, one, one, 500.0, 320.0, 240.0, 0.05, keep, vdiff, vspec)
+    h, w = 2, 3
+    tri = np.empty((1, h, w), np.int32)
+    bary = np.empty((1, h, w, 2))
+    z = np.empty((1, h, w))
+    raster_skin(verts, R, t, box, keep, np.ones((1, h, w), np.bool_), tris, 500.0, 320.0, 240.0, h, w, 1, tri, bary,
+                z)
+    n = h * w
+    consts = np.array([500.0, 320.0, 240.0, h, w, 12.0, 4.3, 8.7, 9.0, 0.2, 0.47, 0.73, 4.0, 0.6])
+    rgb = np.empty((n, 3), np.float32)
+    cls = np.empty(n, np.uint8)
+    tex5 = np.zeros((1, 2, 4, 4, 3), np.float32)
+    tex4 = np.zeros((1, 4, 4, 3), np.float32)
+    theta = np.linspace(0.0, 1.5, 8)
+    shade_rays(np.arange(n, dtype=i8), 1, tri.reshape(-1), bary.reshape(-1, 2), z.reshape(-1), box, R, cam, R, verts, keep, tris,
+               vdiff, vspec, np.zeros((1, 3, 3)), tex5, np.zeros(1, i8), tex4, np.zeros(1, i8), l_dir, one, one, one,
+               one, one, np.zeros(1), one.reshape(1, 1) * np.ones((1, 3)), np.ones((1, 3)), theta, theta * 0.3, consts,
+               rgb, cls)

@@ -1,8 +1,11 @@
 """The worker pool that renders a planned eye set (:func:`nodgaze.synth.eyes.sampling.plan_samples`).
 
-Chunks of ``CHUNK`` samples are rendered by a process pool (fork), each worker holding one
-:class:`~nodgaze.synth.eyes.render.EyeRenderer`; inside a chunk, render batches have a fixed size, so the
-pixels never depend on the worker count. Per-sample effect seeds come from the plan.
+Chunks of ``CHUNK`` samples are rendered by a process pool (workers forked from a forkserver), each
+worker holding one :class:`~nodgaze.synth.eyes.render.EyeRenderer` built from the parent's assets (sent
+once per worker: unpickling them is ~10x faster than decoding the textures again); a chunk is one render
+batch, so the pixels never depend on the worker count. Per-sample effect seeds come from the plan. The
+forkserver imports this module and loads the compiled kernels once (:func:`_server_preload`), so every
+worker starts with numba and the kernels ready.
 """
 
 from __future__ import annotations
@@ -19,14 +22,16 @@ from nodgaze.synth.eyes.sampling import eye_params_fields
 __all__ = ["CHUNK", "RENDER_BATCH", "NUM_LM", "render_plan"]
 
 CHUNK = 128
-RENDER_BATCH = 32
+RENDER_BATCH = 128
+PRELOAD_MODULE = "nodgaze.synth.eyes.server"
 NUM_LM = NUM_MARGIN + NUM_CARUNCLE + NUM_LIMBUS
 
 
 _WORKER: dict = {}
 
 
-def _worker_init(shared_dir, height, width, supersample, eye_width_frac, antialias, pool=False):
+def _worker_init(shared_dir, height, width, supersample, eye_width_frac, antialias, backend="compiled", pool=False,
+                 assets=None):
     if pool:
         # One process per core: library thread pools would only oversubscribe the cores.
         import cv2
@@ -34,10 +39,14 @@ def _worker_init(shared_dir, height, width, supersample, eye_width_frac, antiali
 
         cv2.setNumThreads(1)
         threadpool_limits(1)
-    _WORKER["renderer"] = EyeRenderer(shared_dir, height, width, supersample, eye_width_frac, antialias=antialias)
+    _WORKER["renderer"] = EyeRenderer(shared_dir, height, width, supersample, eye_width_frac, antialias=antialias,
+                                      backend=backend, assets=assets)
 
 
 def _render_chunk(job):
+    import time
+
+    c0 = time.process_time()
     params, seeds, groups_box, color, effects, images = job
     r: EyeRenderer = _WORKER["renderer"]
     n = len(params)
@@ -50,9 +59,8 @@ def _render_chunk(job):
     full = np.zeros((n, NUM_LM, 2), np.float32)
     import cv2
 
-    geoms, boxes = [], []
-    for i, p in enumerate(params):
-        g = r.geometry(p)
+    geoms, boxes = r.geometries(params), []
+    for i, (p, g) in enumerate(zip(params, geoms)):
         box = groups_box[i] if groups_box is not None else r.crop_box(g.full_landmarks_2d, p.crop_jitter)
         scale = np.array([w / box[2], h / box[3]])
         lm[i] = (g.full_landmarks_2d - box[:2]) * scale
@@ -60,7 +68,6 @@ def _render_chunk(job):
         lm3[i] = g.landmarks_3d
         iris3[i] = g.landmarks_3d[NUM_MARGIN + NUM_CARUNCLE:].mean(axis=0)
         full[i] = g.full_landmarks_2d
-        geoms.append(g)
         boxes.append(box)
     if images:
         # Batches of a fixed size inside a fixed-size chunk: the pixels never depend on the worker count.
@@ -70,7 +77,7 @@ def _render_chunk(job):
                 if not color:
                     img = cv2.cvtColor(img, cv2.COLOR_RGB2GRAY)
                 out_img[j] = apply_effects(img, effects, np.random.default_rng(int(seeds[j])))
-    return out_img, lm, iris, lm3, iris3, full
+    return out_img, lm, iris, lm3, iris3, full, time.process_time() - c0
 
 
 def _group_boxes(plan, renderer, groups):
@@ -88,8 +95,8 @@ def _group_boxes(plan, renderer, groups):
 def render_plan(plan: dict, init: tuple, groups, color: bool, effects: dict, images: bool,
                 num_workers: int | None) -> list[tuple]:
     """Render every sample of ``plan``; ``init`` = the renderer's ``(shared_dir, height, width,
-    supersample, eye_width_frac, antialias)``. Returns per chunk ``(images, landmarks55, iris, landmarks3d,
-    iris3d, full_landmarks55)``."""
+    supersample, eye_width_frac, antialias, backend)``. Returns per chunk ``(images, landmarks55, iris, landmarks3d,
+    iris3d, full_landmarks55, cpu_seconds)`` (the CPU time the chunk took in its worker)."""
     n_total = len(plan["params"])
     boxes = None
     if groups:
@@ -112,8 +119,11 @@ def render_plan(plan: dict, init: tuple, groups, color: bool, effects: dict, ima
     # forkserver, not fork: a process that has already run OpenCV, OpenMP (torch) or BLAS thread pools
     # (a training job, the test suite) leaves their locks held in a forked child, which then hangs
     # (cv2.setNumThreads in the child deadlocked in pthread_cond_destroy). The server process imports the
-    # renderer (and Open3D) once, with no thread pools running, and every worker is forked from it.
+    # renderer and loads the compiled kernels once (Open3D too for the open3d backend), with no thread
+    # pools running, and every worker is forked from it.
+    from nodgaze.synth.eyes.assets import load_assets
+
     ctx = mp.get_context("forkserver")
-    ctx.set_forkserver_preload(["nodgaze.synth.eyes.pool"] + (["open3d"] if images else []))
-    with ctx.Pool(workers, initializer=_worker_init, initargs=init + (True,)) as pool:
+    ctx.set_forkserver_preload([PRELOAD_MODULE] + (["open3d"] if images and init[6] == "open3d" else []))
+    with ctx.Pool(workers, initializer=_worker_init, initargs=init + (True, load_assets(init[0]))) as pool:
         return pool.map(_render_chunk, jobs, chunksize=1)

@@ -133,10 +133,10 @@ class EyeGeometry:
 
 
 def _rodrigues_points(points, pivot, axis, angles):
-    """Rotate ``points (N, 3)`` about the line (pivot, unit axis ``(N, 3)``) by per-point angles."""
+    """Rotate ``points (..., N, 3)`` about the lines (pivot, unit axis ``(..., N, 3)``) by per-point angles."""
     v = points - pivot
-    c, s = np.cos(angles)[:, None], np.sin(angles)[:, None]
-    return pivot + v * c + np.cross(axis, v) * s + axis * np.sum(axis * v, axis=1, keepdims=True) * (1 - c)
+    c, s = np.cos(angles)[..., None], np.sin(angles)[..., None]
+    return pivot + v * c + np.cross(axis, v) * s + axis * np.sum(axis * v, axis=-1, keepdims=True) * (1 - c)
 
 
 _REMAP_COLS = 8192
@@ -288,81 +288,101 @@ class EyeRenderer:
 
     # -- geometry --------------------------------------------------------------------------------
     def eyeball_surface_radius(self, directions_local: np.ndarray) -> np.ndarray:
-        """Radius of the eyeball surface (sclera or cornea) along unit directions ``(N, 3)``, eyeball frame."""
+        """Radius of the eyeball surface (sclera or cornea) along unit directions ``(..., 3)``, eyeball frame."""
         a = self.assets
         q = np.array([0.0, -a.cornea_center, 0.0])
         dq = directions_local @ q
         t_c = dq + np.sqrt(np.maximum(dq * dq - (q @ q - a.cornea_radius**2), 0.0))
         return np.maximum(a.eyeball_radius, t_c)
 
-    def limbus_points(self, iris_size: float) -> np.ndarray:
-        """The 32 limbus points ``(32, 3)`` in the eyeball frame for an iris-size factor (texture scaling)."""
+    def limbus_points(self, iris_size) -> np.ndarray:
+        """The 32 limbus points ``(32, 3)`` in the eyeball frame for an iris-size factor (texture scaling);
+        ``(K, 32, 3)`` for K factors."""
         a = self.assets
-        theta = float(np.interp(self.rho_limbus * iris_size, a.uv_rho, a.uv_theta))
-        d = a.limbus_dir.copy()
+        theta = np.interp(self.rho_limbus * np.asarray(iris_size, dtype=np.float64), a.uv_rho, a.uv_theta)[..., None]
+        d = a.limbus_dir
         az = np.arctan2(d[:, 2], d[:, 0])
-        d = np.stack([np.sin(theta) * np.cos(az), -np.full_like(az, np.cos(theta)), np.sin(theta) * np.sin(az)], 1)
-        return d * self.eyeball_surface_radius(d)[:, None]
+        d = np.stack(np.broadcast_arrays(np.sin(theta) * np.cos(az), -np.cos(theta), np.sin(theta) * np.sin(az)), -1)
+        return d * self.eyeball_surface_radius(d)[..., None]
 
-    def eye_region(self, shape: np.ndarray, eye_pitch: float, R_eye: np.ndarray) -> np.ndarray:
-        """Deformed, subdivided, shrink-wrapped eye-region vertices ``(872, 3)`` in the asset frame."""
+    def eye_region(self, shape: np.ndarray, eye_pitch, R_eye: np.ndarray) -> np.ndarray:
+        """Deformed, subdivided, shrink-wrapped eye-region vertices ``(872, 3)`` in the asset frame; with
+        ``shape (K, 20)``, ``eye_pitch (K,)``, ``R_eye (K, 3, 3)``: ``(K, 872, 3)``, all samples at once."""
         a = self.assets
-        coarse = a.mesh_mean + (a.components @ np.asarray(shape, dtype=np.float64)).reshape(-1, 3)
-        gain = self.loop_gain_up * (UPWARD_DAMPING if eye_pitch > 0 else 1.0) + self.loop_gain_low
-        angles = -eye_pitch * gain
-        pts = coarse[self.loop_idx]
-        p0 = coarse[self.pivot]
-        axis = coarse[self.loop_outer] - p0
-        axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+        shape = np.asarray(shape, dtype=np.float64)
+        single = shape.ndim == 1
+        shape, pitch, R_eye = np.atleast_2d(shape), np.atleast_1d(np.asarray(eye_pitch, dtype=np.float64)), \
+            np.asarray(R_eye, dtype=np.float64).reshape(-1, 3, 3)
+        k_n, n_c = len(shape), len(a.mesh_mean)
+        coarse = a.mesh_mean + (shape @ a.components.T).reshape(k_n, n_c, 3)
+        gain = self.loop_gain_up * np.where(pitch > 0, UPWARD_DAMPING, 1.0)[:, None] + self.loop_gain_low
+        angles = -pitch[:, None] * gain                                    # (K, L)
+        pts = coarse[:, self.loop_idx]
+        p0 = coarse[:, self.pivot][:, None]
+        axis = coarse[:, self.loop_outer] - p0
+        axis /= np.linalg.norm(axis, axis=-1, keepdims=True)
         moved = _rodrigues_points(pts, p0, axis, angles)
         # The corner axis lies behind the lid, so a pure rotation swings the lid off the globe; keeping
         # each vertex's distance to the eyeball centre makes it slide over the eyeball instead.
-        moved *= (np.linalg.norm(pts, axis=1) / np.linalg.norm(moved, axis=1))[:, None]
+        moved *= (np.linalg.norm(pts, axis=-1) / np.linalg.norm(moved, axis=-1))[..., None]
         offset = np.zeros_like(coarse)
-        offset[self.loop_idx] = moved - pts
-        coarse = coarse + offset + self.ring @ offset
+        offset[:, self.loop_idx] = moved - pts
+        ring = (self.ring @ offset.transpose(1, 0, 2).reshape(n_c, -1)).reshape(n_c, k_n, 3).transpose(1, 0, 2)
+        coarse = coarse + offset + ring
         # Shrink-wrap the margin onto the eyeball (plus the skin thickness) on the coarse mesh; the
         # anterior-margin loop follows with half the radial change so the lid rim does not fold.
-        mv = coarse[a.margin]
-        r = np.linalg.norm(mv, axis=1, keepdims=True)
-        target = self.eyeball_surface_radius((mv / r) @ R_eye)[:, None] + SKIN_THICKNESS_MM
-        coarse[a.margin] = mv / r * target
-        av = coarse[self.anterior_idx]
-        ra = np.linalg.norm(av, axis=1, keepdims=True)
-        coarse[self.anterior_idx] = av / ra * (ra + 0.5 * (target - r)[self.anterior_near])
-        fine = np.asarray(a.subdiv @ coarse)
+        mv = coarse[:, a.margin]
+        r = np.linalg.norm(mv, axis=-1, keepdims=True)
+        target = self.eyeball_surface_radius((mv / r) @ R_eye)[..., None] + SKIN_THICKNESS_MM
+        coarse[:, a.margin] = mv / r * target
+        av = coarse[:, self.anterior_idx]
+        ra = np.linalg.norm(av, axis=-1, keepdims=True)
+        coarse[:, self.anterior_idx] = av / ra * (ra + 0.5 * (target - r)[:, self.anterior_near])
+        n_f = a.subdiv.shape[0]
+        fine = np.asarray(a.subdiv @ coarse.transpose(1, 0, 2).reshape(n_c, -1)).reshape(n_f, k_n, 3)
+        fine = np.ascontiguousarray(fine.transpose(1, 0, 2))
         # Subdivision smooths the rim inwards a little: push margin vertices back out of the eyeball.
-        mv = fine[a.margin_fine]
-        r = np.linalg.norm(mv, axis=1, keepdims=True)
-        floor = self.eyeball_surface_radius((mv / r) @ R_eye)[:, None] + 0.5 * SKIN_THICKNESS_MM
-        fine[a.margin_fine] = mv / r * np.maximum(r, floor)
-        return fine
+        mv = fine[:, a.margin_fine]
+        r = np.linalg.norm(mv, axis=-1, keepdims=True)
+        floor = self.eyeball_surface_radius((mv / r) @ R_eye)[..., None] + 0.5 * SKIN_THICKNESS_MM
+        fine[:, a.margin_fine] = mv / r * np.maximum(r, floor)
+        return fine[0] if single else fine
 
     def pose(self, head_pitchyaw) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``R_cam_head``, ``R_cam_asset`` and ``t`` (camera frame, mm) for a head pitch/yaw."""
-        R_cam_head = euler_to_rotation_matrix(head_pitchyaw[1], head_pitchyaw[0], 0.0)
+        """``R_cam_head``, ``R_cam_asset`` and ``t`` (camera frame, mm) for a head pitch/yaw (or ``(K, 2)``
+        of them: ``(K, 3, 3)`` rotations)."""
+        hp = np.asarray(head_pitchyaw, dtype=np.float64)
+        R_cam_head = euler_to_rotation_matrix(hp[..., 1], hp[..., 0], 0.0)
         return R_cam_head, R_cam_head @ R_ASSET_HEAD.T, np.array([0.0, 0.0, CAMERA_DISTANCE_MM])
 
     def project(self, X_cam: np.ndarray) -> np.ndarray:
-        """Camera-frame points ``(N, 3)`` -> full-image pixels ``(N, 2)``."""
+        """Camera-frame points ``(..., 3)`` -> full-image pixels ``(..., 2)``."""
         x = X_cam @ self.K.T
-        return x[:, :2] / x[:, 2:3]
+        return x[..., :2] / x[..., 2:3]
 
     # -- rendering -------------------------------------------------------------------------------
     def geometry(self, p: EyeParams) -> "EyeGeometry":
         """Deformed mesh and the 55 landmarks of one sample, no pixels (thesis §5.3 uses only these)."""
+        return self.geometries([p])[0]
+
+    def geometries(self, params: list) -> list:
+        """:meth:`geometry` of many samples, computed together (the same numbers, vectorised over them)."""
         a = self.assets
-        pitch_o, yaw_o = float(p.eye_pitchyaw[0]), float(p.eye_pitchyaw[1])
-        R_eye = eyeball_rotation(pitch_o, yaw_o)
-        R_cam_head, R_ca, t = self.pose(p.head_pitchyaw)
-        fine = self.eye_region(p.shape, pitch_o, R_eye)
-        limbus = self.limbus_points(p.iris_size) @ R_eye.T
-        lm_asset = np.concatenate([fine[a.vertex_point[a.margin]], fine[a.vertex_point[a.caruncle]], limbus])
-        lm_cam = lm_asset @ R_ca.T + t
+        eye = np.array([np.asarray(p.eye_pitchyaw, dtype=np.float64) for p in params]).reshape(-1, 2)
+        R_eye = eyeball_rotation(eye[:, 0], eye[:, 1])
+        R_cam_head, R_ca, t = self.pose(np.array([np.asarray(p.head_pitchyaw, dtype=np.float64)
+                                                  for p in params]).reshape(-1, 2))
+        fine = self.eye_region(np.stack([np.asarray(p.shape, dtype=np.float64) for p in params]), eye[:, 0], R_eye)
+        limbus = self.limbus_points(np.array([float(p.iris_size) for p in params])) @ R_eye.transpose(0, 2, 1)
+        lm_asset = np.concatenate([fine[:, a.vertex_point[a.margin]], fine[:, a.vertex_point[a.caruncle]], limbus],
+                                  axis=1)
+        lm_cam = lm_asset @ R_ca.transpose(0, 2, 1) + t
         full2d = self.project(lm_cam)
-        return EyeGeometry(fine=fine, R_eye=R_eye, R_cam_head=R_cam_head, R_ca=R_ca, t=t, landmarks_3d=lm_cam,
-                           full_landmarks_2d=full2d, full_iris_center_2d=full2d[NUM_MARGIN + NUM_CARUNCLE:].mean(0),
-                           optical_axis=R_ca @ R_eye @ np.array([0.0, -1.0, 0.0]))
+        axis = R_ca @ R_eye @ np.array([0.0, -1.0, 0.0])
+        return [EyeGeometry(fine=fine[k], R_eye=R_eye[k], R_cam_head=R_cam_head[k], R_ca=R_ca[k], t=t.copy(),
+                            landmarks_3d=lm_cam[k], full_landmarks_2d=full2d[k],
+                            full_iris_center_2d=full2d[k, NUM_MARGIN + NUM_CARUNCLE:].mean(0),
+                            optical_axis=axis[k]) for k in range(len(params))]
 
     def crop_box(self, full_landmarks_2d: np.ndarray, jitter=None) -> np.ndarray:
         """The crop window of :func:`eye_crop_box` for full-image landmarks (margin corners 0 and 8)."""
@@ -424,20 +444,15 @@ class EyeRenderer:
         def shade(flat, s, grid):
             """Rays through grid points ``flat`` (= k * (h s) * (w s) + row * (w s) + col) of the ``s`` grid."""
             tri, bary, z = grid
-            n_pix = h * s * w * s
-            ks = (flat // n_pix).astype(np.int64)
-            pix = flat % n_pix
-            xs = (pix % (w * s) + 0.5) / s
-            ys = (pix // (w * s) + 0.5) / s
-            rgb = np.empty((len(flat), 3), np.float64)
+            rgb = np.empty((len(flat), 3), np.float32)
             cls = np.empty(len(flat), np.uint8)
-            kernels.shade_rays(ks, xs, ys, tri[flat], bary[flat], z[flat], c["box"], c["R_ca"], c["cam"],
+            kernels.shade_rays(flat, s, tri, bary, z, c["box"], c["R_ca"], c["cam"],
                                c["R_eye"], c["fine"], c["keep"], self.tris_i64, c["vdiff"], c["vspec"],
                                self.face_tex, self.skin_tex, c["skin_idx"], self.iris_tex, c["iris_idx"],
                                c["l_dir"], c["ambient"], c["light"], c["iris_size"], c["pupil"], c["lash"],
                                c["w_down"], c["gain"], c["background"], self.assets.uv_theta,
                                self.assets.uv_rho, self.kernel_consts, rgb, cls)
-            return np.clip(rgb, 0.0, 1.0).astype(np.float32), cls
+            return rgb, cls
 
         if self.antialias == "uniform" or ss == 1:
             rgb, cls = shade(np.arange(k_n * h * ss * w * ss), ss, raster(ss, np.ones((k_n, h, w), bool)))
