@@ -1,14 +1,19 @@
 """Nod detection speed: features + prediction + event decoding for one hour of 30 fps poses (108,000 frames).
 
 Writes outputs/bench/nod.json:
-- ``hour_total_s``: the **shipped default model** (nodgaze/nod/models/nod_default.skops: features, SVM,
-  event decoder, nod + shake) on the hour; ``hour_total_linear_s`` the same with a linear-kernel twin
-  (same features and decoder, trained on the same settings) for the kernel contrast;
-- ``hour_total_cnn_s``: the temporal CNN contrast (nodgaze.nod.temporal, one CPU thread) on the hour;
-- ``naive_ratio``: speed-up over the NAIVE reference (tests/nod/naive_reference.py): a straightforward
-  per-window implementation — one frame at a time, one ``rfft`` per window, ``np.linalg.eig`` per frame —
-  followed by one batch prediction and the same decoder, measured in this run on ``naive_frames`` frames
-  and scaled to the hour (its per-frame cost is constant).
+- ``hour_total_s``: the **shipped default model** — the file ``nodgaze.nod.model_io.shipped_model_path()``
+  loaded with ``load_model`` as ``nod_apply`` does (its path, sha256, version and training recipe are
+  recorded: a retrained ``nod_default.skops`` is benchmarked automatically) — offline detector (features,
+  SVM, event decoder, nod + shake) on the hour; ``hour_total_online_s`` the same for its causal (online)
+  detector;
+- ``hour_total_cnn_s``: the temporal CNN contrast (nodgaze.nod.temporal, one CPU thread) on the hour; its
+  weights come from a short fit (the cost of a forward pass does not depend on them);
+- ``naive_ratio``: speed-up of the shipped offline detector over the NAIVE reference
+  (tests/nod/naive_reference.py): a straightforward per-window streaming implementation — frame by frame,
+  each frame's relative pose / Euler angles / axis distance (``np.linalg.eig``) once, then each window's
+  features by one ``np.fft.rfft`` per signal and its SVM scores computed from the support vectors — with
+  the same event decoder; measured in this run on ``naive_frames`` frames and scaled to the hour (its cost
+  per frame is constant; tests/nod/test_naive_reference.py checks that both give the same decisions).
 Wall-clock (``*_s``, best of 3) and process CPU time (``*_cpu_s``) are both written, with the load
 average: on a shared machine the wall clock mostly measures the other jobs.
 """
@@ -34,48 +39,52 @@ def _naive_module():
     return mod
 
 
+def _time_detector(det, hour) -> tuple:
+    times = []
+    for _ in range(3):  # best of 3: the machine is shared
+        c0, t0 = time.process_time(), time.perf_counter()
+        bank = det.bank(hour)
+        t1 = time.perf_counter()
+        det.predict(hour, bank)
+        t2, c2 = time.perf_counter(), time.process_time()
+        times.append((t2 - t0, t1 - t0, t2 - t1, c2 - c0))
+    tot, feat, pred, _ = min(times)
+    return tot, min(t[3] for t in times), feat, pred
+
+
 def main() -> dict:
+    import hashlib
+
     from nodgaze.nod.model_io import load_model, shipped_model_path
-    from nodgaze.synth.motion import TrackerNoise, generate_conversation
+    from nodgaze.synth.motion import TrackerNoise, generate_conversation, generate_dataset
     from nodgaze.synth.motion.settings import setting_config
 
-    bundle = load_model(shipped_model_path(), bundle=True)
-    shipped = bundle["detector"]
+    path = shipped_model_path()
+    bundle = load_model(path, bundle=True)   # the nod_apply route: the default model file
+    shipped, online = bundle["detector"], bundle.get("online")
     hour = generate_conversation(setting_config("conversation", duration_s=3600.0, params={"noise": TrackerNoise(
         lost_per_min=0.0).__dict__}), seed=99).pose
     n = len(hour)
+    trained = (bundle.get("info") or {}).get("trained_on", {})
     out: dict = {"n_frames": n, "cpu_count": os.cpu_count(), "machine": platform.processor() or platform.machine(),
-                 "model": str(shipped_model_path()), "model_version": bundle.get("version"),
-                 "model_features": shipped.features, "model_kernel": shipped.kernel}
-    from sklearn.base import clone
-
-    from nodgaze.synth.motion import generate_dataset
-
-    train = generate_dataset(4, setting_config("conversation", duration_s=120.0), seed=0)
-    twin = shipped.get_params()
-    twin.update(kernel="linear" if shipped.kernel == "rbf" else "rbf", grid=None)
-    other = clone(shipped).set_params(**twin).fit([d.pose for d in train], [d.gestures for d in train])
-    dets = {"": shipped, "_" + other.kernel: other}
-    for sfx, det in dets.items():
-        times = []
-        for _ in range(3):  # best of 3: the machine is shared
-            c0, t0 = time.process_time(), time.perf_counter()
-            bank = det.bank(hour)
-            t1 = time.perf_counter()
-            det.predict(hour, bank)
-            t2, c2 = time.perf_counter(), time.process_time()
-            times.append((t2 - t0, t1 - t0, t2 - t1, c2 - c0))
-        tot, feat, pred, cpu = min(times)
-        out[f"hour_total{sfx}_s"] = tot
-        out[f"hour_total{sfx}_cpu_s"] = min(t[3] for t in times)
-        out[f"hour_features{sfx}_s"] = feat
-        out[f"hour_predict{sfx}_s"] = pred
-        out[f"n_support_vectors{sfx}"] = int(det.classifier_[-1].support_vectors_.shape[0])
+                 "model": str(path), "model_sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
+                 "model_version": bundle.get("version"), "model_trained_on": trained,
+                 "model_training_sequences": len(trained.get("settings", [])) * int(trained.get("n_persons_per_setting", 0)),
+                 "model_features": shipped.features, "model_kernel": shipped.kernel,
+                 "model_classes": list(shipped.classes_),
+                 "n_support_vectors": int(shipped.classifier_[-1].support_vectors_.shape[0])}
+    tot, cpu, feat, pred = _time_detector(shipped, hour)
+    out.update(hour_total_s=tot, hour_total_cpu_s=cpu, hour_features_s=feat, hour_predict_s=pred)
+    if online is not None:
+        tot, cpu, feat, pred = _time_detector(online, hour)
+        out.update(hour_total_online_s=tot, hour_total_online_cpu_s=cpu, hour_features_online_s=feat,
+                   hour_predict_online_s=pred)
 
     # the temporal CNN (nodgaze.nod.temporal): inference time for the hour (weights from a short training:
     # the cost of a forward pass does not depend on how well it was trained)
     from nodgaze.nod.temporal import TemporalNodDetector
 
+    train = generate_dataset(4, setting_config("conversation", duration_s=120.0), seed=0)
     cnn = TemporalNodDetector(epochs=2).fit([d.pose for d in train], [d.gestures for d in train])
     times = []
     for _ in range(3):
@@ -85,17 +94,10 @@ def main() -> dict:
     out["hour_total_cnn_s"], out["hour_total_cnn_cpu_s"] = min(t[0] for t in times), min(t[1] for t in times)
 
     naive = _naive_module()
-    k = 1500
-    sub_R, sub_t = hour.R[:k], hour.t[:k]
-    det = shipped
+    k = int(os.environ.get("BENCH_NOD_NAIVE_FRAMES", "3000"))
+    sub = hour.select(slice(0, k))
     c0, t0 = time.process_time(), time.perf_counter()
-    X = naive.naive_feature_bank(sub_R, sub_t, m=det.m)
-    ok = np.isfinite(X).all(axis=1)
-    dec = np.full((k, len(det.classifier_[-1].classes_)), np.nan)
-    dec[ok] = det.classifier_.decision_function(X[ok])  # one batch call over the per-window features
-    from nodgaze.nod.decoding import class_margins
-
-    det.decoder().decode(class_margins(dec))
+    lab_naive = naive.naive_predict(shipped, sub.R, sub.t)
     naive_s = time.perf_counter() - t0
     out["naive_cpu_s"] = time.process_time() - c0
     out["naive_frames"] = k
@@ -103,14 +105,17 @@ def main() -> dict:
     out["naive_hour_est_s"] = naive_s * n / k
     out["naive_ratio"] = out["naive_hour_est_s"] / out["hour_total_s"]
     out["naive_ratio_cpu"] = out["naive_cpu_s"] * n / k / out["hour_total_cpu_s"]
+    out["naive_ratio_extrapolated_from_frames"] = k
+    # the same decisions on the same frames (also a unit test)
+    lab_fast = shipped.predict(sub)
+    out["naive_same_labels"] = bool(np.array_equal(lab_naive, lab_fast))
+    out["naive_max_abs_score_diff"] = float(np.nanmax(np.abs(naive.naive_decisions(shipped, sub.R[:600], sub.t[:600])
+                                                            - shipped.decision_function(sub.select(slice(0, 600))))))
     out["load_average_1min"] = os.getloadavg()[0]
-    # the vectorised and the naive features agree on the same frames
-    fast = det.bank(hour.select(slice(0, k))).X
-    ok = np.isfinite(X).all(1) & np.isfinite(fast).all(1)
-    out["naive_max_abs_diff"] = float(np.abs(fast[ok] - X[ok]).max())
-    path = ROOT / "outputs" / "bench" / "nod.json"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(out, indent=2) + "\n")
+    out["command"] = "make bench ARGS=nod  (= .venv/bin/python benchmarks/run.py nod)"
+    dest = ROOT / "outputs" / "bench" / "nod.json"
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    dest.write_text(json.dumps(out, indent=2) + "\n")
     print(json.dumps(out, indent=2))
     return out
 
