@@ -30,12 +30,20 @@ Eye model, per sample
       per vertex (Gouraud: 872 vertices, finer than the output pixels) and textured per ray.
 
 Rasterisation
-    Skin by ray casting the deformed, subdivided mesh with Open3D's ``RaycastingScene`` (a BVH built
-    per sample), eyeball by exact ray-sphere intersection; the z-buffer is the per-ray minimum of both
-    hit distances. Rays are cast only through the output crop window (the crop of a 640x480 image,
-    ``crop.eye_crop_box``), supersampled ``supersample`` x ``supersample`` per output pixel and
-    box-filtered with ``cv2.INTER_AREA`` (anti-aliasing). docs/eyes.md has the measurements behind
-    this choice.
+    Rays are cast only through the output crop window (the crop of a 640x480 image,
+    ``crop.eye_crop_box``); adaptive anti-aliasing re-samples pixels on surface edges with
+    ``supersample`` x ``supersample`` rays, box-filtered (the ``INTER_AREA`` box). Two backends compute the
+    same model (``backend``):
+
+    - ``"compiled"`` (default): the numba kernels of :mod:`nodgaze.synth.eyes.kernels` — the skin
+      rasterised onto each ray grid of the window (exactly the camera rays' nearest hits, with their
+      barycentrics), the eyeball by exact ray-sphere intersection, the z-buffer per ray, all shading and
+      the lid-shadow test per ray in compiled loops.
+    - ``"open3d"``: the previous path, kept as the reference — skin by Open3D's ``RaycastingScene`` (one
+      BVH per batch of samples, their meshes side by side), shading vectorised in numpy.
+
+    They agree to ~0.005 grey levels per pixel on average (tests/synth/test_eyes_kernels.py); landmarks
+    do not depend on the backend. docs/eyes.md has the measurements behind this choice.
 """
 
 from __future__ import annotations
