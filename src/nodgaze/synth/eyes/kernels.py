@@ -33,14 +33,17 @@ from numba import njit
 __all__ = ["vertex_shading", "raster_skin", "shade_rays"]
 
 SHADOW_GRID = 16
+# LLVM fast-math without the no-NaN / no-inf assumptions (inf marks "no hit" here): reassociation,
+# contraction to FMA, reciprocal and approximate-function rewrites (~10% faster, results change by rounding)
+FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=FASTMATH)
 def _edge(ax, ay, bx, by, px, py):
     return (bx - ax) * (py - ay) - (by - ay) * (px - ax)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def vertex_shading(verts, tris, normal_sign, R_ca, t, box, cam, l_dir, ambient, light, focal, cx, cy, pad_frac,
                    keep, vdiff, vspec):
     """Per sample: ``keep (K, F)`` = triangles whose projected bounding box reaches into the window
@@ -93,7 +96,7 @@ def vertex_shading(verts, tris, normal_sign, R_ca, t, box, cam, l_dir, ambient, 
             vspec[k, v] = 0.06 * light[k] * max((nx * hx + ny * hy + nz * hz) / hn, 0.0) ** 16
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def raster_skin(verts, R_ca, t, box, keep, need, tris, focal, cx, cy, out_h, out_w, s, tri_out, bary_out, z_out):
     """Nearest skin hit per grid point of every sample's window (module docstring); only grid points in
     output pixels with ``need (K, out_h, out_w)`` are computed (the others keep tri -1).
@@ -167,7 +170,7 @@ def raster_skin(verts, R_ca, t, box, keep, need, tris, focal, cx, cy, out_h, out
                         bary_out[k, i, j, 1] = l2 * iz[i2] * z
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def _bilinear(tex, mx, my, out):
     """``out[:] = tex`` at remap coordinates (texel centres at integers), bilinear, replicated borders."""
     n = tex.shape[0]
@@ -186,7 +189,7 @@ def _bilinear(tex, mx, my, out):
         out[c] = top * (1.0 - ay) + bot * ay
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def _interp(x, xp, fp):
     """``np.interp`` for one value (clamped at the ends)."""
     n = xp.shape[0]
@@ -205,7 +208,7 @@ def _interp(x, xp, fp):
     return fp[lo] + w * (fp[hi] - fp[lo])
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def _sphere_hit(ox, oy, oz, dx, dy, dz, cy_, r):
     """First hit distance of a unit ray with the sphere of centre ``(0, cy_, 0)``, radius ``r``; inf if none."""
     px, py, pz = ox, oy - cy_, oz
@@ -217,7 +220,7 @@ def _sphere_hit(ox, oy, oz, dx, dy, dz, cy_, r):
     return tt if tt > 0.0 else np.inf
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def _light_basis(lx, ly, lz):
     """Two unit vectors completing the light direction to an orthonormal basis."""
     if abs(lx) < 0.9:
@@ -232,7 +235,7 @@ def _light_basis(lx, ly, lz):
     return e1x, e1y, e1z, e2x, e2y, e2z
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def _shadows(verts_k, tris, keep_k, l, qpos, qidx, n_q, tfar, occluded):
     """``occluded[qidx[i]] = True`` where the ray ``qpos[i] + s * l``, ``0 < s < tfar``, hits a kept
     skin triangle (module docstring: the test in the light's orthographic view)."""
@@ -319,7 +322,7 @@ def _shadows(verts_k, tris, keep_k, l, qpos, qidx, n_q, tfar, occluded):
                 break
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def _iris_remap(rho, iris_size, pupil_size, rho_limbus, pupil_in_texture):
     """Scalar version of ``EyeRenderer._iris_remap`` with zones (0 sclera, 1 iris, 2 pupil)."""
     r_iris = rho_limbus * iris_size
@@ -334,7 +337,7 @@ def _iris_remap(rho, iris_size, pupil_size, rho_limbus, pupil_in_texture):
     return rho_limbus + (rho - r_iris) * (rho_out - rho_limbus) / (rho_out - r_iris), 0
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def shade_rays(flat, s, tri_g, bary_g, z_g, box, R_ca, cam, R_eye, verts, keep, tris, vdiff, vspec, face_tex,
                skin_tex, skin_idx, iris_tex, iris_idx, l_dir, ambient, light, iris_size, pupil, lash, w_down,
                gain, background, uv_theta, uv_rho, consts, rgb_out, cls_out):
