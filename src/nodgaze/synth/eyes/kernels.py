@@ -171,10 +171,11 @@ def raster_skin(verts, R_ca, t, box, keep, need, tris, focal, cx, cy, out_h, out
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _bilinear(tex, mx, my, out):
-    """``out[:] = tex`` at remap coordinates (texel centres at integers), bilinear, replicated borders."""
-    n = tex.shape[0]
-    m = tex.shape[1]
+def _bilinear(tex, i, layer, mx, my, out):
+    """``out[:] = tex[i, layer]`` (``tex (N, L, T, T, 3)``) at remap coordinates (texel centres at integers),
+    bilinear, replicated borders; indexed in place (no per-call array view)."""
+    n = tex.shape[2]
+    m = tex.shape[3]
     fx = math.floor(mx)
     fy = math.floor(my)
     ax = mx - fx
@@ -184,8 +185,8 @@ def _bilinear(tex, mx, my, out):
     y0 = min(max(int(fy), 0), n - 1)
     y1 = min(max(int(fy) + 1, 0), n - 1)
     for c in range(3):
-        top = tex[y0, x0, c] * (1.0 - ax) + tex[y0, x1, c] * ax
-        bot = tex[y1, x0, c] * (1.0 - ax) + tex[y1, x1, c] * ax
+        top = tex[i, layer, y0, x0, c] * (1.0 - ax) + tex[i, layer, y0, x1, c] * ax
+        bot = tex[i, layer, y1, x0, c] * (1.0 - ax) + tex[i, layer, y1, x1, c] * ax
         out[c] = top * (1.0 - ay) + bot * ay
 
 
@@ -357,7 +358,7 @@ def shade_rays(flat, s, tri_g, bary_g, z_g, box, R_ca, cam, R_eye, verts, keep, 
     gw = int(out_w) * s
     n_pix = int(out_h) * s * gw
     ks = flat // n_pix
-    T = iris_tex.shape[1]
+    T = iris_tex.shape[2]
     alb = np.empty(3)
     alb2 = np.empty(3)
     # per ray of one sample (index r - start), kept between the passes: eyeball albedo, Lambert term,
@@ -435,7 +436,7 @@ def shade_rays(flat, s, tri_g, bary_g, z_g, box, R_ca, cam, R_eye, verts, keep, 
                 ca, sa = (qx / rq, qz / rq) if rq > 0.0 else (1.0, 0.0)
                 rho = _interp(theta, uv_theta, uv_rho)
                 rho_tex, zone = _iris_remap(rho, iris_size[k], pupil[k], rho_limbus, p0_tex)
-                _bilinear(iris_tex[iris_idx[k]], (0.5 + rho_tex * ca) * T - 0.5,
+                _bilinear(iris_tex, iris_idx[k], 0, (0.5 + rho_tex * ca) * T - 0.5,
                           (1.0 - (0.5 + rho_tex * sa)) * T - 0.5, alb)
                 nax = R_eye[k, 0, 0] * nlx + R_eye[k, 0, 1] * nly + R_eye[k, 0, 2] * nlz
                 nay = R_eye[k, 1, 0] * nlx + R_eye[k, 1, 1] * nly + R_eye[k, 1, 2] * nlz
@@ -467,10 +468,10 @@ def shade_rays(flat, s, tri_g, bary_g, z_g, box, R_ca, cam, R_eye, verts, keep, 
                 my = b0 * face_tex[f, 0, 1] + b1 * face_tex[f, 1, 1] + b2 * face_tex[f, 2, 1]
                 lv = b0 * face_tex[f, 0, 2] + b1 * face_tex[f, 1, 2] + b2 * face_tex[f, 2, 2]
                 s_i = skin_idx[k]
-                _bilinear(skin_tex[s_i, 0], mx, my, alb)
+                _bilinear(skin_tex, s_i, 0, mx, my, alb)
                 wd = w_down[k]
                 if wd > 0.0:
-                    _bilinear(skin_tex[s_i, 1], mx, my, alb2)
+                    _bilinear(skin_tex, s_i, 1, mx, my, alb2)
                     for c in range(3):
                         alb[c] = alb[c] * (1.0 - wd) + alb2[c] * wd
                 dark = 1.0 - lash[k] * lv
@@ -527,7 +528,7 @@ def warm() -> None:
     rgb = np.empty((n, 3), np.float32)
     cls = np.empty(n, np.uint8)
     tex5 = np.zeros((1, 2, 4, 4, 3), np.float32)
-    tex4 = np.zeros((1, 4, 4, 3), np.float32)
+    tex4 = np.zeros((1, 1, 4, 4, 3), np.float32)
     theta = np.linspace(0.0, 1.5, 8)
     shade_rays(np.arange(n, dtype=i8), 1, tri.reshape(-1), bary.reshape(-1, 2), z.reshape(-1), box, R, cam, R, verts, keep, tris,
                vdiff, vspec, np.zeros((1, 3, 3)), tex5, np.zeros(1, i8), tex4, np.zeros(1, i8), l_dir, one, one, one,

@@ -288,7 +288,7 @@ class EyeRenderer:
         self.skin_names = list(a.skin)
         self.skin_tex = np.ascontiguousarray(np.stack([np.stack(a.skin[k]) for k in self.skin_names]), np.float32)
         self.iris_names = list(a.iris)
-        self.iris_tex = np.ascontiguousarray(np.stack([a.iris[k] for k in self.iris_names]), np.float32)
+        self.iris_tex = np.ascontiguousarray(np.stack([a.iris[k] for k in self.iris_names])[:, None], np.float32)
         self.kernel_consts = np.array([FOCAL_PX, self.K[0, 2], self.K[1, 2], self.height, self.width,
                                        a.eyeball_radius, a.cornea_center, a.cornea_radius, self.iris_plane,
                                        self.rho_limbus, PUPIL_IN_TEXTURE, CORNEA_ETA, SHADOW_RANGE_MM,
