@@ -1,7 +1,7 @@
 """Speed of nodgaze.synth.eyes: 36x60 real_like samples per second on all cores (make bench).
 
 Writes outputs/bench/eyes.json. Both renderer backends (docs/eyes.md, "Speed") render the same
-``BENCH_EYES_SAMPLES`` (6000) real_like samples (images, labels, 55 landmarks 2D + 3D, sensor effects,
+``BENCH_EYES_SAMPLES`` (12,000) real_like samples (images, labels, 55 landmarks 2D + 3D, sensor effects,
 cache off) with one worker per core, side by side in this run:
 
 - ``samples_per_s``: the default ``compiled`` backend, wall clock including the pool's start-up;
@@ -12,7 +12,9 @@ cache off) with one worker per core, side by side in this run:
 - ``single_cpu_*_ms``: one process, CPU time per sample split into geometry / render (one batch of 128,
   as the workers do) / effects, for both backends.
 - ``first_call_s``: loading the compiled kernels in a fresh process (from numba's cache; a fresh install
-  compiles them once, ~10-40 s, which is not counted here: the bench warms the cache first).
+  compiles them once, ~10-40 s, which is not counted here: the bench warms the cache first);
+  ``pool_start_s``: a 2-sample set once the forkserver runs (the per-set cost of starting the workers;
+  the first set of a process also starts the forkserver, which ``samples_per_s`` includes).
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-NUM_SAMPLES = int(os.environ.get("BENCH_EYES_SAMPLES", "6000"))
+NUM_SAMPLES = int(os.environ.get("BENCH_EYES_SAMPLES", "12000"))
 BATCH = 128
 
 
@@ -86,7 +88,7 @@ def main() -> dict:
     import cv2
     from threadpoolctl import threadpool_limits
 
-    from nodgaze.synth.eyes import kernels
+    from nodgaze.synth.eyes import kernels, render_samples
     from nodgaze.synth.eyes.assets import load_assets
 
     cv2.setNumThreads(1)   # as in the pool workers
@@ -103,6 +105,9 @@ def main() -> dict:
            "backend": "compiled", "reference_backend": "open3d", "first_call_s": first_call}
     out.update(_pool_run("compiled", workers))
     out.update(_pool_run("open3d", workers))
+    t0 = time.perf_counter()
+    render_samples(domain="real_like", num_subjects=2, samples_per_subject=1, seed=5, cache=False, num_workers=workers)
+    out["pool_start_s"] = time.perf_counter() - t0
     out["speedup"] = out["samples_per_s"] / out["samples_per_s_reference"]
     out["speedup_cpu"] = out["cpu_ms_per_sample_reference"] / out["cpu_ms_per_sample"]
     out["load_avg_before_1min"] = load_before[0]
