@@ -237,36 +237,34 @@ def _light_basis(lx, ly, lz):
 
 
 @njit(cache=True, fastmath=FASTMATH)
+def _to_light_view(p, n, l):
+    """Coordinates ``(a, b, c)`` of the first ``n`` points ``p`` in the light's orthonormal frame (c along ``l``)."""
+    e1x, e1y, e1z, e2x, e2y, e2z = _light_basis(l[0], l[1], l[2])
+    a = np.empty(n)
+    b = np.empty(n)
+    c = np.empty(n)
+    for i in range(n):
+        x, y, z = p[i, 0], p[i, 1], p[i, 2]
+        a[i] = x * e1x + y * e1y + z * e1z
+        b[i] = x * e2x + y * e2y + z * e2z
+        c[i] = x * l[0] + y * l[1] + z * l[2]
+    return a, b, c
+
+
+@njit(cache=True, fastmath=FASTMATH)
 def _shadows(verts_k, tris, keep_k, l, qpos, qidx, n_q, tfar, occluded):
     """``occluded[qidx[i]] = True`` where the ray ``qpos[i] + s * l``, ``0 < s < tfar``, hits a kept
     skin triangle (module docstring: the test in the light's orthographic view)."""
     if n_q == 0:
         return
-    lx, ly, lz = l[0], l[1], l[2]
-    e1x, e1y, e1z, e2x, e2y, e2z = _light_basis(lx, ly, lz)
-    qa = np.empty(n_q)
-    qb = np.empty(n_q)
-    qc = np.empty(n_q)
-    for i in range(n_q):
-        x, y, z = qpos[i, 0], qpos[i, 1], qpos[i, 2]
-        qa[i] = x * e1x + y * e1y + z * e1z
-        qb[i] = x * e2x + y * e2y + z * e2z
-        qc[i] = x * lx + y * ly + z * lz
+    qa, qb, qc = _to_light_view(qpos, n_q, l)
     amin, amax = qa.min(), qa.max()
     bmin, bmax = qb.min(), qb.max()
     cmin, cmax = qc.min(), qc.max() + tfar
     G = SHADOW_GRID
     da = (amax - amin) / G + 1e-9
     db = (bmax - bmin) / G + 1e-9
-    n_v = verts_k.shape[0]
-    va = np.empty(n_v)
-    vb = np.empty(n_v)
-    vc = np.empty(n_v)
-    for v in range(n_v):
-        x, y, z = verts_k[v, 0], verts_k[v, 1], verts_k[v, 2]
-        va[v] = x * e1x + y * e1y + z * e1z
-        vb[v] = x * e2x + y * e2y + z * e2z
-        vc[v] = x * lx + y * ly + z * lz
+    va, vb, vc = _to_light_view(verts_k, verts_k.shape[0], l)
     n_f = tris.shape[0]
     counts = np.zeros(G * G + 1, np.int64)
     cell_lo = np.empty((n_f, 4), np.int64)
