@@ -11,8 +11,8 @@ cache off) with one worker per core, side by side in this run:
   machine is shared: read the wall-clock figures with the load average, also recorded).
 - ``single_cpu_*_ms``: one process, CPU time per sample split into geometry / render (one batch of 128,
   as the workers do) / effects, for both backends.
-- ``first_call_s``: loading the compiled kernels in a fresh process (from numba's cache; a fresh install
-  compiles them once, ~10-40 s, which is not counted here: the bench warms the cache first);
+- ``first_call_s``: loading the compiled kernels in a fresh process (from numba's cache, which
+  ``scripts/install.sh`` fills; the bench warms it first, so a compilation is never counted);
   ``pool_start_s``: a 2-sample set once the forkserver runs (the per-set cost of starting the workers;
   the first set of a process also starts the forkserver, which ``samples_per_s`` includes).
 """

@@ -20,7 +20,9 @@ per-call overhead of a general ray caster or of numpy temporaries dominates (doc
   with ``INTER_LINEAR`` and ``BORDER_REPLICATE`` computes, without its 1/32-texel weight quantisation).
 
 Compiled with ``cache=True``: the machine code is kept in ``__pycache__`` next to this file and loaded by
-later processes (the first call of a fresh install compiles, ~10-20 s).
+later processes (~0.5 s idle, 4.8 s measured at load average 15). ``scripts/install.sh`` compiles them
+once (:func:`warm`; 84 s measured at load average 15 on the shared 2 cores, far less on a free core), so
+the first render of a fresh install does not pay it; an edit of this file recompiles on the next call.
 """
 
 from __future__ import annotations
