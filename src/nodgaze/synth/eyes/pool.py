@@ -124,6 +124,11 @@ def render_plan(plan: dict, init: tuple, groups, color: bool, effects: dict, ima
     from nodgaze.synth.eyes.assets import load_assets
 
     ctx = mp.get_context("forkserver")
-    ctx.set_forkserver_preload([PRELOAD_MODULE] + (["open3d"] if images and init[6] == "open3d" else []))
+    # (landmark-only sets need no pixels: then the server only imports the pool; the forkserver starts
+    # once per process, so a later set with pixels has its workers load the kernels themselves)
+    if images:
+        ctx.set_forkserver_preload([PRELOAD_MODULE] if init[6] == "compiled" else [__name__, "open3d"])
+    else:
+        ctx.set_forkserver_preload([__name__])
     with ctx.Pool(workers, initializer=_worker_init, initargs=init + (True, load_assets(init[0]))) as pool:
         return pool.map(_render_chunk, jobs, chunksize=1)
