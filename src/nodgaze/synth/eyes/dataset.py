@@ -70,7 +70,7 @@ def render_samples(num_samples: int | None = None, domain: str = "real_like", nu
     ``(center, scale)`` amplitudes (thesis §5.6.4). ``images=False`` skips the pixels (landmarks and
     labels only). ``antialias``: ``adaptive`` (default) or ``uniform`` supersampling (:class:`EyeRenderer`). ``backend``:
     ``compiled`` (default; numba kernels) or ``open3d`` (the previous Open3D ray-casting path, kept as the
-    reference; the two agree to 0.01 grey levels on average, docs/eyes.md). ``effects``: sensor effects (:mod:`nodgaze.synth.eyes.effects`) over the domain defaults.
+    reference; they agree to 0.005 grey levels on average, 0.08 after the real_like JPEG, docs/eyes.md). ``effects``: sensor effects (:mod:`nodgaze.synth.eyes.effects`) over the domain defaults.
     """
     try:
         gaze_range_deg = tuple(float(v) for v in gaze_range_deg)
