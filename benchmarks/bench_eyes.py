@@ -9,8 +9,8 @@ cache off) with one worker per core, side by side in this run:
   real previous code path, still selectable with ``backend="open3d"``); ``speedup`` = their ratio.
 - ``*_cpu_bound``: cores / (worker CPU seconds per sample), what the cores give when they are ours (the
   machine is shared: read the wall-clock figures with the load average, also recorded).
-- ``single_cpu_*_ms``: one process, CPU time per sample split into geometry / render (one batch of 128,
-  as the workers do) / effects, for both backends.
+- ``single_cpu_*_ms``: one process, CPU time per sample split into geometry / render (in the workers'
+  batches: 128 compiled, 32 open3d) / effects, for both backends.
 - ``first_call_s``: loading the compiled kernels in a fresh process (from numba's cache, which
   ``scripts/install.sh`` fills; the bench warms it first, so a compilation is never counted);
   ``pool_start_s``: a 2-sample set once the forkserver runs (the per-set cost of starting the workers;
@@ -28,7 +28,6 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 NUM_SAMPLES = int(os.environ.get("BENCH_EYES_SAMPLES", "12000"))
-BATCH = 128
 
 
 def _single_process_breakdown(backend: str, n: int = 256) -> dict:
@@ -36,6 +35,7 @@ def _single_process_breakdown(backend: str, n: int = 256) -> dict:
 
     from nodgaze.synth.eyes.assets import load_assets
     from nodgaze.synth.eyes.effects import apply_effects, check_effects
+    from nodgaze.synth.eyes.pool import RENDER_BATCH
     from nodgaze.synth.eyes.render import EyeRenderer
     from nodgaze.synth.eyes.sampling import DEFAULT_EFFECTS, plan_samples
 
@@ -52,8 +52,9 @@ def _single_process_breakdown(backend: str, n: int = 256) -> dict:
     geoms = r.geometries(params)
     boxes = [r.crop_box(g.full_landmarks_2d, p.crop_jitter) for p, g in zip(params, geoms)]
     t1 = clock()
-    imgs = np.concatenate([r.render_batch(params[i:i + BATCH], geoms[i:i + BATCH], boxes[i:i + BATCH])
-                           for i in range(0, n, BATCH)])
+    bs = RENDER_BATCH[backend]
+    imgs = np.concatenate([r.render_batch(params[i:i + bs], geoms[i:i + bs], boxes[i:i + bs])
+                           for i in range(0, n, bs)])
     t2 = clock()
     for i, img in enumerate(imgs):
         apply_effects(cv2.cvtColor(img, cv2.COLOR_RGB2GRAY), eff, np.random.default_rng(i))

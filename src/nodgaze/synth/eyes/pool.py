@@ -22,7 +22,10 @@ from nodgaze.synth.eyes.sampling import eye_params_fields
 __all__ = ["CHUNK", "RENDER_BATCH", "NUM_LM", "render_plan"]
 
 CHUNK = 128
-RENDER_BATCH = 128
+# samples per render_batch call, per backend: the compiled one renders a chunk at once; the open3d one
+# keeps its previous 32 (its batch shares one ray-casting scene, meshes 1 m apart in float32, so larger
+# batches would cost precision far from the origin)
+RENDER_BATCH = {"compiled": 128, "open3d": 32}
 PRELOAD_MODULE = "nodgaze.synth.eyes.server"
 NUM_LM = NUM_MARGIN + NUM_CARUNCLE + NUM_LIMBUS
 
@@ -71,8 +74,9 @@ def _render_chunk(job):
         boxes.append(box)
     if images:
         # Batches of a fixed size inside a fixed-size chunk: the pixels never depend on the worker count.
-        for s in range(0, n, RENDER_BATCH):
-            sl = slice(s, s + RENDER_BATCH)
+        batch = RENDER_BATCH[r.backend]
+        for s in range(0, n, batch):
+            sl = slice(s, s + batch)
             for j, img in enumerate(r.render_batch(params[sl], geoms[sl], boxes[sl]), start=s):
                 if not color:
                     img = cv2.cvtColor(img, cv2.COLOR_RGB2GRAY)
