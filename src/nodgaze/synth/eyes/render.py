@@ -30,12 +30,20 @@ Eye model, per sample
       per vertex (Gouraud: 872 vertices, finer than the output pixels) and textured per ray.
 
 Rasterisation
-    Skin by ray casting the deformed, subdivided mesh with Open3D's ``RaycastingScene`` (a BVH built
-    per sample), eyeball by exact ray-sphere intersection; the z-buffer is the per-ray minimum of both
-    hit distances. Rays are cast only through the output crop window (the crop of a 640x480 image,
-    ``crop.eye_crop_box``), supersampled ``supersample`` x ``supersample`` per output pixel and
-    box-filtered with ``cv2.INTER_AREA`` (anti-aliasing). docs/eyes.md has the measurements behind
-    this choice.
+    Rays are cast only through the output crop window (the crop of a 640x480 image,
+    ``crop.eye_crop_box``); adaptive anti-aliasing re-samples pixels on surface edges with
+    ``supersample`` x ``supersample`` rays, box-filtered (the ``INTER_AREA`` box). Two backends compute the
+    same model (``backend``):
+
+    - ``"compiled"`` (default): the numba kernels of :mod:`nodgaze.synth.eyes.kernels` — the skin
+      rasterised onto each ray grid of the window (exactly the camera rays' nearest hits, with their
+      barycentrics), the eyeball by exact ray-sphere intersection, the z-buffer per ray, all shading and
+      the lid-shadow test per ray in compiled loops.
+    - ``"open3d"``: the previous path, kept as the reference — skin by Open3D's ``RaycastingScene`` (one
+      BVH per batch of samples, their meshes side by side), shading vectorised in numpy.
+
+    They agree to ~0.005 grey levels per pixel on average (tests/synth/test_eyes_kernels.py); landmarks
+    do not depend on the backend. docs/eyes.md has the measurements behind this choice.
 """
 
 from __future__ import annotations
@@ -63,6 +71,10 @@ BATCH_SPACING_MM = 1000.0  # meshes of one batch side by side in one scene
 MAX_HIT_MM = 400.0
 PUPIL_IN_TEXTURE = 0.47      # pupil radius / limbus radius in the iris textures (measured)
 LOOK_DOWN_FULL_DEG = 35.0    # gaze pitch at which the look-down skin texture is fully blended in
+# "compiled": skin rasterised and every ray shaded by the numba kernels of nodgaze.synth.eyes.kernels (default);
+# "open3d": the previous path, skin by Open3D ray casting and numpy shading (kept as the reference of the
+# speed and fidelity comparisons, docs/eyes.md "Speed")
+BACKENDS = ("compiled", "open3d")
 
 
 @dataclass
@@ -129,10 +141,10 @@ class EyeGeometry:
 
 
 def _rodrigues_points(points, pivot, axis, angles):
-    """Rotate ``points (N, 3)`` about the line (pivot, unit axis ``(N, 3)``) by per-point angles."""
+    """Rotate ``points (..., N, 3)`` about the lines (pivot, unit axis ``(..., N, 3)``) by per-point angles."""
     v = points - pivot
-    c, s = np.cos(angles)[:, None], np.sin(angles)[:, None]
-    return pivot + v * c + np.cross(axis, v) * s + axis * np.sum(axis * v, axis=1, keepdims=True) * (1 - c)
+    c, s = np.cos(angles)[..., None], np.sin(angles)[..., None]
+    return pivot + v * c + np.cross(axis, v) * s + axis * np.sum(axis * v, axis=-1, keepdims=True) * (1 - c)
 
 
 _REMAP_COLS = 8192
@@ -187,10 +199,14 @@ class EyeRenderer:
     """
 
     def __init__(self, shared_dir=None, height: int = 36, width: int = 60, supersample: int = 2,
-                 eye_width_frac: float = 0.5, assets: EyeAssets | None = None, antialias: str = "adaptive"):
+                 eye_width_frac: float = 0.5, assets: EyeAssets | None = None, antialias: str = "adaptive",
+                 backend: str = "compiled"):
         if antialias not in ("adaptive", "uniform"):
             raise ValueError(f"antialias must be 'adaptive' or 'uniform', got {antialias!r}")
+        if backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
         self.antialias = antialias
+        self.backend = backend
         self.assets = assets if assets is not None else load_assets(shared_dir)
         self.height, self.width = int(height), int(width)
         self.supersample = int(supersample)
@@ -266,84 +282,115 @@ class EyeRenderer:
         self.rho_limbus = float(np.interp(a.limbus_theta, a.uv_theta, a.uv_rho))
         self.iris_plane = float(np.mean(-self.limbus_points(1.0)[:, 1]))  # axial depth of the limbus ring
         self.skin_mean = {k: v[0].reshape(-1, 3).mean(axis=0).astype(np.float32) for k, v in a.skin.items()}
+        # compiled backend: stacked textures, per-corner (texture x, y, lash) rows, constants
+        self.tris_i64 = np.ascontiguousarray(tris, dtype=np.int64)
+        self.face_tex = np.ascontiguousarray(self.face_attr[:, :, 2:5], dtype=np.float64)
+        self.skin_names = list(a.skin)
+        self.skin_tex = np.ascontiguousarray(np.stack([np.stack(a.skin[k]) for k in self.skin_names]), np.float32)
+        self.iris_names = list(a.iris)
+        self.iris_tex = np.ascontiguousarray(np.stack([a.iris[k] for k in self.iris_names])[:, None], np.float32)
+        self.kernel_consts = np.array([FOCAL_PX, self.K[0, 2], self.K[1, 2], self.height, self.width,
+                                       a.eyeball_radius, a.cornea_center, a.cornea_radius, self.iris_plane,
+                                       self.rho_limbus, PUPIL_IN_TEXTURE, CORNEA_ETA, SHADOW_RANGE_MM,
+                                       SHADOW_STRENGTH], np.float64)
 
     # -- geometry --------------------------------------------------------------------------------
     def eyeball_surface_radius(self, directions_local: np.ndarray) -> np.ndarray:
-        """Radius of the eyeball surface (sclera or cornea) along unit directions ``(N, 3)``, eyeball frame."""
+        """Radius of the eyeball surface (sclera or cornea) along unit directions ``(..., 3)``, eyeball frame."""
         a = self.assets
         q = np.array([0.0, -a.cornea_center, 0.0])
         dq = directions_local @ q
         t_c = dq + np.sqrt(np.maximum(dq * dq - (q @ q - a.cornea_radius**2), 0.0))
         return np.maximum(a.eyeball_radius, t_c)
 
-    def limbus_points(self, iris_size: float) -> np.ndarray:
-        """The 32 limbus points ``(32, 3)`` in the eyeball frame for an iris-size factor (texture scaling)."""
+    def limbus_points(self, iris_size) -> np.ndarray:
+        """The 32 limbus points ``(32, 3)`` in the eyeball frame for an iris-size factor (texture scaling);
+        ``(K, 32, 3)`` for K factors."""
         a = self.assets
-        theta = float(np.interp(self.rho_limbus * iris_size, a.uv_rho, a.uv_theta))
-        d = a.limbus_dir.copy()
+        theta = np.interp(self.rho_limbus * np.asarray(iris_size, dtype=np.float64), a.uv_rho, a.uv_theta)[..., None]
+        d = a.limbus_dir
         az = np.arctan2(d[:, 2], d[:, 0])
-        d = np.stack([np.sin(theta) * np.cos(az), -np.full_like(az, np.cos(theta)), np.sin(theta) * np.sin(az)], 1)
-        return d * self.eyeball_surface_radius(d)[:, None]
+        d = np.stack(np.broadcast_arrays(np.sin(theta) * np.cos(az), -np.cos(theta), np.sin(theta) * np.sin(az)), -1)
+        return d * self.eyeball_surface_radius(d)[..., None]
 
-    def eye_region(self, shape: np.ndarray, eye_pitch: float, R_eye: np.ndarray) -> np.ndarray:
-        """Deformed, subdivided, shrink-wrapped eye-region vertices ``(872, 3)`` in the asset frame."""
+    def eye_region(self, shape: np.ndarray, eye_pitch, R_eye: np.ndarray) -> np.ndarray:
+        """Deformed, subdivided, shrink-wrapped eye-region vertices ``(872, 3)`` in the asset frame; with
+        ``shape (K, 20)``, ``eye_pitch (K,)``, ``R_eye (K, 3, 3)``: ``(K, 872, 3)``, all samples at once."""
         a = self.assets
-        coarse = a.mesh_mean + (a.components @ np.asarray(shape, dtype=np.float64)).reshape(-1, 3)
-        gain = self.loop_gain_up * (UPWARD_DAMPING if eye_pitch > 0 else 1.0) + self.loop_gain_low
-        angles = -eye_pitch * gain
-        pts = coarse[self.loop_idx]
-        p0 = coarse[self.pivot]
-        axis = coarse[self.loop_outer] - p0
-        axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+        shape = np.asarray(shape, dtype=np.float64)
+        single = shape.ndim == 1
+        shape, pitch, R_eye = np.atleast_2d(shape), np.atleast_1d(np.asarray(eye_pitch, dtype=np.float64)), \
+            np.asarray(R_eye, dtype=np.float64).reshape(-1, 3, 3)
+        k_n, n_c = len(shape), len(a.mesh_mean)
+        coarse = a.mesh_mean + (shape @ a.components.T).reshape(k_n, n_c, 3)
+        gain = self.loop_gain_up * np.where(pitch > 0, UPWARD_DAMPING, 1.0)[:, None] + self.loop_gain_low
+        angles = -pitch[:, None] * gain                                    # (K, L)
+        pts = coarse[:, self.loop_idx]
+        p0 = coarse[:, self.pivot][:, None]
+        axis = coarse[:, self.loop_outer] - p0
+        axis /= np.linalg.norm(axis, axis=-1, keepdims=True)
         moved = _rodrigues_points(pts, p0, axis, angles)
         # The corner axis lies behind the lid, so a pure rotation swings the lid off the globe; keeping
         # each vertex's distance to the eyeball centre makes it slide over the eyeball instead.
-        moved *= (np.linalg.norm(pts, axis=1) / np.linalg.norm(moved, axis=1))[:, None]
+        moved *= (np.linalg.norm(pts, axis=-1) / np.linalg.norm(moved, axis=-1))[..., None]
         offset = np.zeros_like(coarse)
-        offset[self.loop_idx] = moved - pts
-        coarse = coarse + offset + self.ring @ offset
+        offset[:, self.loop_idx] = moved - pts
+        ring = (self.ring @ offset.transpose(1, 0, 2).reshape(n_c, -1)).reshape(n_c, k_n, 3).transpose(1, 0, 2)
+        coarse = coarse + offset + ring
         # Shrink-wrap the margin onto the eyeball (plus the skin thickness) on the coarse mesh; the
         # anterior-margin loop follows with half the radial change so the lid rim does not fold.
-        mv = coarse[a.margin]
-        r = np.linalg.norm(mv, axis=1, keepdims=True)
-        target = self.eyeball_surface_radius((mv / r) @ R_eye)[:, None] + SKIN_THICKNESS_MM
-        coarse[a.margin] = mv / r * target
-        av = coarse[self.anterior_idx]
-        ra = np.linalg.norm(av, axis=1, keepdims=True)
-        coarse[self.anterior_idx] = av / ra * (ra + 0.5 * (target - r)[self.anterior_near])
-        fine = np.asarray(a.subdiv @ coarse)
+        mv = coarse[:, a.margin]
+        r = np.linalg.norm(mv, axis=-1, keepdims=True)
+        target = self.eyeball_surface_radius((mv / r) @ R_eye)[..., None] + SKIN_THICKNESS_MM
+        coarse[:, a.margin] = mv / r * target
+        av = coarse[:, self.anterior_idx]
+        ra = np.linalg.norm(av, axis=-1, keepdims=True)
+        coarse[:, self.anterior_idx] = av / ra * (ra + 0.5 * (target - r)[:, self.anterior_near])
+        n_f = a.subdiv.shape[0]
+        fine = np.asarray(a.subdiv @ coarse.transpose(1, 0, 2).reshape(n_c, -1)).reshape(n_f, k_n, 3)
+        fine = np.ascontiguousarray(fine.transpose(1, 0, 2))
         # Subdivision smooths the rim inwards a little: push margin vertices back out of the eyeball.
-        mv = fine[a.margin_fine]
-        r = np.linalg.norm(mv, axis=1, keepdims=True)
-        floor = self.eyeball_surface_radius((mv / r) @ R_eye)[:, None] + 0.5 * SKIN_THICKNESS_MM
-        fine[a.margin_fine] = mv / r * np.maximum(r, floor)
-        return fine
+        mv = fine[:, a.margin_fine]
+        r = np.linalg.norm(mv, axis=-1, keepdims=True)
+        floor = self.eyeball_surface_radius((mv / r) @ R_eye)[..., None] + 0.5 * SKIN_THICKNESS_MM
+        fine[:, a.margin_fine] = mv / r * np.maximum(r, floor)
+        return fine[0] if single else fine
 
     def pose(self, head_pitchyaw) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``R_cam_head``, ``R_cam_asset`` and ``t`` (camera frame, mm) for a head pitch/yaw."""
-        R_cam_head = euler_to_rotation_matrix(head_pitchyaw[1], head_pitchyaw[0], 0.0)
+        """``R_cam_head``, ``R_cam_asset`` and ``t`` (camera frame, mm) for a head pitch/yaw (or ``(K, 2)``
+        of them: ``(K, 3, 3)`` rotations)."""
+        hp = np.asarray(head_pitchyaw, dtype=np.float64)
+        R_cam_head = euler_to_rotation_matrix(hp[..., 1], hp[..., 0], 0.0)
         return R_cam_head, R_cam_head @ R_ASSET_HEAD.T, np.array([0.0, 0.0, CAMERA_DISTANCE_MM])
 
     def project(self, X_cam: np.ndarray) -> np.ndarray:
-        """Camera-frame points ``(N, 3)`` -> full-image pixels ``(N, 2)``."""
+        """Camera-frame points ``(..., 3)`` -> full-image pixels ``(..., 2)``."""
         x = X_cam @ self.K.T
-        return x[:, :2] / x[:, 2:3]
+        return x[..., :2] / x[..., 2:3]
 
     # -- rendering -------------------------------------------------------------------------------
     def geometry(self, p: EyeParams) -> "EyeGeometry":
         """Deformed mesh and the 55 landmarks of one sample, no pixels (thesis §5.3 uses only these)."""
+        return self.geometries([p])[0]
+
+    def geometries(self, params: list) -> list:
+        """:meth:`geometry` of many samples, computed together (the same numbers, vectorised over them)."""
         a = self.assets
-        pitch_o, yaw_o = float(p.eye_pitchyaw[0]), float(p.eye_pitchyaw[1])
-        R_eye = eyeball_rotation(pitch_o, yaw_o)
-        R_cam_head, R_ca, t = self.pose(p.head_pitchyaw)
-        fine = self.eye_region(p.shape, pitch_o, R_eye)
-        limbus = self.limbus_points(p.iris_size) @ R_eye.T
-        lm_asset = np.concatenate([fine[a.vertex_point[a.margin]], fine[a.vertex_point[a.caruncle]], limbus])
-        lm_cam = lm_asset @ R_ca.T + t
+        eye = np.array([np.asarray(p.eye_pitchyaw, dtype=np.float64) for p in params]).reshape(-1, 2)
+        R_eye = eyeball_rotation(eye[:, 0], eye[:, 1])
+        R_cam_head, R_ca, t = self.pose(np.array([np.asarray(p.head_pitchyaw, dtype=np.float64)
+                                                  for p in params]).reshape(-1, 2))
+        fine = self.eye_region(np.stack([np.asarray(p.shape, dtype=np.float64) for p in params]), eye[:, 0], R_eye)
+        limbus = self.limbus_points(np.array([float(p.iris_size) for p in params])) @ R_eye.transpose(0, 2, 1)
+        lm_asset = np.concatenate([fine[:, a.vertex_point[a.margin]], fine[:, a.vertex_point[a.caruncle]], limbus],
+                                  axis=1)
+        lm_cam = lm_asset @ R_ca.transpose(0, 2, 1) + t
         full2d = self.project(lm_cam)
-        return EyeGeometry(fine=fine, R_eye=R_eye, R_cam_head=R_cam_head, R_ca=R_ca, t=t, landmarks_3d=lm_cam,
-                           full_landmarks_2d=full2d, full_iris_center_2d=full2d[NUM_MARGIN + NUM_CARUNCLE:].mean(0),
-                           optical_axis=R_ca @ R_eye @ np.array([0.0, -1.0, 0.0]))
+        axis = R_ca @ R_eye @ np.array([0.0, -1.0, 0.0])
+        return [EyeGeometry(fine=fine[k], R_eye=R_eye[k], R_cam_head=R_cam_head[k], R_ca=R_ca[k], t=t.copy(),
+                            landmarks_3d=lm_cam[k], full_landmarks_2d=full2d[k],
+                            full_iris_center_2d=full2d[k, NUM_MARGIN + NUM_CARUNCLE:].mean(0),
+                            optical_axis=axis[k]) for k in range(len(params))]
 
     def crop_box(self, full_landmarks_2d: np.ndarray, jitter=None) -> np.ndarray:
         """The crop window of :func:`eye_crop_box` for full-image landmarks (margin corners 0 and 8)."""
@@ -375,7 +422,118 @@ class EyeRenderer:
                          eyeball_center=g.t.copy(), box=box)
 
     def render_batch(self, params: list, geometries: list, boxes: list) -> np.ndarray:
-        """Images ``(K, H, W, 3)`` float32 in [0, 1] of K samples, traced together.
+        """Images ``(K, H, W, 3)`` float32 in [0, 1] of K samples (``backend``: see :data:`BACKENDS`)."""
+        boxes = [np.asarray(x, dtype=np.float64) for x in boxes]
+        if self.backend == "open3d":
+            return self._render_batch_open3d(params, geometries, boxes)
+        return self._render_batch_compiled(params, geometries, boxes)
+
+    def _render_batch_compiled(self, params: list, geometries: list, boxes: list) -> np.ndarray:
+        """The compiled path: per sample, the skin rasterised onto the ray grid(s) of the window
+        (:func:`~nodgaze.synth.eyes.kernels.raster_skin`, the same hits as casting those rays), then every
+        ray shaded by :func:`~nodgaze.synth.eyes.kernels.shade_rays`; anti-aliasing and hole filling as in
+        :meth:`render`."""
+        import cv2
+
+        from nodgaze.synth.eyes import kernels
+
+        k_n = len(params)
+        h, w, ss = self.height, self.width, self.supersample
+        c = self._compiled_context(params, geometries, boxes)
+
+        def raster(s, need):
+            tri = np.empty((k_n, h * s, w * s), np.int32)
+            bary = np.empty((k_n, h * s, w * s, 2), np.float64)
+            z = np.empty((k_n, h * s, w * s), np.float64)
+            kernels.raster_skin(c["fine"], c["R_ca"], c["t"], c["box"], c["keep"], need, self.tris_i64, FOCAL_PX,
+                                self.K[0, 2], self.K[1, 2], h, w, s, tri, bary, z)
+            return tri.reshape(-1), bary.reshape(-1, 2), z.reshape(-1)
+
+        def shade(flat, s, grid):
+            """Rays through grid points ``flat`` (= k * (h s) * (w s) + row * (w s) + col) of the ``s`` grid."""
+            tri, bary, z = grid
+            rgb = np.empty((len(flat), 3), np.float32)
+            cls = np.empty(len(flat), np.uint8)
+            kernels.shade_rays(flat, s, tri, bary, z, c["box"], c["R_ca"], c["cam"],
+                               c["R_eye"], c["fine"], c["keep"], self.tris_i64, c["vdiff"], c["vspec"],
+                               self.face_tex, self.skin_tex, c["skin_idx"], self.iris_tex, c["iris_idx"],
+                               c["l_dir"], c["ambient"], c["light"], c["iris_size"], c["pupil"], c["lash"],
+                               c["w_down"], c["gain"], c["background"], self.assets.uv_theta,
+                               self.assets.uv_rho, self.kernel_consts, rgb, cls)
+            return rgb, cls
+
+        if self.antialias == "uniform" or ss == 1:
+            rgb, cls = shade(np.arange(k_n * h * ss * w * ss), ss, raster(ss, np.ones((k_n, h, w), bool)))
+            img = rgb.reshape(k_n, h * ss, w * ss, 3)
+            miss = (cls == 0).reshape(k_n, h, ss, w, ss).any(axis=(2, 4))
+            if ss > 1:
+                img = np.stack([cv2.resize(x, (w, h), interpolation=cv2.INTER_AREA) for x in img])
+        else:
+            img, cls = shade(np.arange(k_n * h * w), 1, raster(1, np.ones((k_n, h, w), bool)))
+            miss = cls == 0
+            # Edges on the stacked (K*H, W) class map: rows leaking across two samples only add edges.
+            cmap = cls.reshape(k_n * h, w)
+            edge = np.nonzero((cv2.dilate(cmap, self._kernel) != cv2.erode(cmap, self._kernel)).ravel())[0]
+            if len(edge):
+                k, pix = edge // (h * w), edge % (h * w)
+                a, b = np.meshgrid(np.arange(ss), np.arange(ss), indexing="ij")  # sub-row, sub-column
+                row = (pix // w)[:, None] * ss + a.ravel()[None]
+                col = (pix % w)[:, None] * ss + b.ravel()[None]
+                flat = ((k[:, None] * (h * ss) + row) * (w * ss) + col).ravel()
+                need = np.zeros(k_n * h * w, bool)
+                need[edge] = True
+                srgb, scls = shade(flat, ss, raster(ss, need.reshape(k_n, h, w)))
+                img[edge] = srgb.reshape(-1, ss * ss, 3).mean(axis=1)
+                miss[edge] |= (scls == 0).reshape(-1, ss * ss).any(axis=1)
+            img = img.reshape(k_n, h, w, 3)
+            miss = miss.reshape(k_n, h, w)
+        return self._fill_misses(img, miss)
+
+    def _fill_misses(self, img: np.ndarray, miss: np.ndarray) -> np.ndarray:
+        import cv2
+
+        for k in np.nonzero(miss.any(axis=(1, 2)))[0]:
+            # Strong head poses show past the eye-region mesh: continue the skin there smoothly.
+            m = miss[k]
+            filled = cv2.inpaint(np.rint(img[k] * 255).astype(np.uint8), m.astype(np.uint8), 3, cv2.INPAINT_TELEA)
+            img[k][m] = filled[m].astype(np.float32) / 255.0
+        return img
+
+    def _compiled_context(self, params, geometries, boxes) -> dict:
+        """Per-batch arrays of the compiled path: meshes, poses, windows, the triangles reaching into each
+        window and the per-vertex (Gouraud) terms (:func:`~nodgaze.synth.eyes.kernels.vertex_shading`, the
+        same quantities as :meth:`_shading_context`), per-sample shading constants."""
+        from nodgaze.synth.eyes import kernels
+
+        f64 = lambda x: np.ascontiguousarray(x, dtype=np.float64)  # noqa: E731
+        f = lambda name: f64([getattr(p, name) for p in params])  # noqa: E731
+        k_n = len(params)
+        fine = f64(np.stack([g.fine for g in geometries]))
+        R_ca = f64(np.stack([g.R_ca for g in geometries]))
+        t = f64(np.stack([g.t for g in geometries]))
+        box = f64(np.stack(boxes))
+        ld = np.stack([np.asarray(p.light_dir, dtype=np.float64) for p in params])
+        l_dir = f64(ld / np.linalg.norm(ld, axis=1, keepdims=True))
+        cam = f64(-np.einsum("kji,kj->ki", R_ca, t))
+        ambient, light = f("ambient"), f("light_intensity")
+        n_v, n_f = fine.shape[1], len(self.tris_i64)
+        keep = np.empty((k_n, n_f), np.bool_)
+        vdiff, vspec = np.empty((k_n, n_v)), np.empty((k_n, n_v))
+        kernels.vertex_shading(fine, self.tris_i64, float(self.normal_sign), R_ca, t, box, cam, l_dir, ambient,
+                               light, FOCAL_PX, self.K[0, 2], self.K[1, 2], 0.05, keep, vdiff, vspec)
+        pitch = np.array([float(p.eye_pitchyaw[0]) for p in params])
+        gain = f64(np.stack([np.asarray(p.skin_gain, np.float64) for p in params]))
+        skin_mean = np.stack([self.skin_mean[p.skin] for p in params]).astype(np.float64)
+        return dict(fine=fine, R_ca=R_ca, t=t, box=box, l_dir=l_dir, cam=cam, keep=keep, vdiff=vdiff, vspec=vspec,
+                    ambient=ambient, light=light, iris_size=f("iris_size"), pupil=f("pupil_size"), lash=f("lash"),
+                    w_down=f64(np.clip(-pitch / np.radians(LOOK_DOWN_FULL_DEG), 0.0, 1.0)), gain=gain,
+                    background=f64(skin_mean * gain * (ambient + 0.5 * light)[:, None]),
+                    R_eye=f64(np.stack([g.R_eye for g in geometries])),
+                    skin_idx=np.array([self.skin_names.index(p.skin) for p in params], np.int64),
+                    iris_idx=np.array([self.iris_names.index(p.iris) for p in params], np.int64))
+
+    def _render_batch_open3d(self, params: list, geometries: list, boxes: list) -> np.ndarray:
+        """Images ``(K, H, W, 3)`` float32 in [0, 1] of K samples, traced together (the "open3d" backend).
 
         The K deformed meshes go into one ray-casting scene, ``BATCH_SPACING_MM`` apart, and every shading
         step runs once over all K samples' rays (per-ray sample index): the same pixels as K single
@@ -412,30 +570,19 @@ class EyeRenderer:
                 miss[edge] |= (scls == 0).reshape(-1, ss * ss).any(axis=1)
             img = img.reshape(k_n, h, w, 3)
             miss = miss.reshape(k_n, h, w)
-        for k in np.nonzero(miss.any(axis=(1, 2)))[0]:
-            # Strong head poses show past the eye-region mesh: continue the skin there smoothly.
-            m = miss[k]
-            filled = cv2.inpaint(np.rint(img[k] * 255).astype(np.uint8), m.astype(np.uint8), 3, cv2.INPAINT_TELEA)
-            img[k][m] = filled[m].astype(np.float32) / 255.0
-        return img
+        return self._fill_misses(img, miss)
 
-    def _batch_context(self, params, geometries, boxes) -> dict:
-        """Per-batch scene data and per-sample shading constants (the skin is Gouraud-lit per vertex:
-        872 vertices, finer than the output pixels, and textured per ray)."""
-        a = self.assets
-        n_fine = len(self.fine_uv)
-        verts, tris, faces = [], [], []
+    def _shading_context(self, params, geometries, boxes) -> dict:
+        """Per-batch data both backends use: meshes (asset frame), poses, windows, the triangles that reach
+        into each window (plus a margin), per-vertex shading (the skin is Gouraud-lit per vertex: 872
+        vertices, finer than the output pixels, and textured per ray) and per-sample constants."""
         k_n = len(params)
-        offset = np.zeros((k_n, 3), np.float32)
-        offset[:, 0] = np.arange(k_n) * BATCH_SPACING_MM
-        cam = np.zeros((k_n, 3), np.float32)
-        l_dir = np.zeros((k_n, 3), np.float32)
-        tri = a.tris
+        tri = self.assets.tris
         fine = np.stack([g.fine for g in geometries])                       # (K, V, 3) asset frame
         R_ca = np.stack([g.R_ca for g in geometries])
         t = np.stack([g.t for g in geometries])
         box = np.stack(boxes)
-        # Only triangles that reach into the window (plus a margin) go into the BVH.
+        # Only triangles that reach into the window (plus a margin) are traced.
         X = np.einsum("kvj,kij->kvi", fine, R_ca) + t[:, None]
         uv = X[..., :2] / X[..., 2:3] * FOCAL_PX + self.K[:2, 2]
         q = uv[:, tri]                                                     # (K, F, 3, 2)
@@ -447,13 +594,13 @@ class EyeRenderer:
         e1 = fine32[:, tri[:, 1]] - fine32[:, tri[:, 0]]
         e2 = fine32[:, tri[:, 2]] - fine32[:, tri[:, 0]]
         fn = np.cross(e1, e2)                                              # (K, F, 3)
-        n_f = len(tri)
+        n_f, n_fine = len(tri), fine.shape[1]
         vn = (self.vf_incidence @ fn.transpose(1, 0, 2).reshape(n_f, -1)).reshape(n_fine, k_n, 3)
         vn = vn.transpose(1, 0, 2).astype(np.float32) * self.normal_sign
         vn /= np.sqrt((vn * vn).sum(-1, keepdims=True)) + 1e-12
         ld = np.stack([np.asarray(p.light_dir, dtype=np.float64) for p in params])
-        l_dir[:] = ld / np.linalg.norm(ld, axis=1, keepdims=True)
-        cam[:] = -np.einsum("kji,kj->ki", R_ca, t)
+        l_dir = (ld / np.linalg.norm(ld, axis=1, keepdims=True)).astype(np.float32)
+        cam = (-np.einsum("kji,kj->ki", R_ca, t)).astype(np.float32)
         view = cam[:, None] - fine32
         view /= np.sqrt((view * view).sum(-1, keepdims=True))
         hv = view + l_dir[:, None]
@@ -462,26 +609,35 @@ class EyeRenderer:
         li = np.array([p.light_intensity for p in params], np.float32)[:, None]
         diffuse = amb + li * np.maximum((vn * l_dir[:, None]).sum(-1), 0.0)   # (K, V)
         spec = 0.06 * li * np.maximum((vn * hv).sum(-1), 0.0) ** 16
-        kk, ff = np.nonzero(keep)
-        face = self.face_attr[ff].copy()
-        face[:, :, 0] = diffuse[kk[:, None], tri[ff]]
-        face[:, :, 1] = spec[kk[:, None], tri[ff]]
-        verts = [(fine32 + offset[:, None]).reshape(-1, 3)]
-        tris = [self.tris_u32[ff] + (kk * n_fine).astype(np.uint32)[:, None]]
-        faces = [face]
         f = lambda name: np.array([getattr(p, name) for p in params], np.float32)  # noqa: E731
         pitch = np.array([float(p.eye_pitchyaw[0]) for p in params])
         gain = np.stack([np.asarray(p.skin_gain, np.float32) for p in params])
-        return dict(verts=np.ascontiguousarray(np.concatenate(verts)), tris=np.ascontiguousarray(np.concatenate(tris)),
-                    face=np.concatenate(faces), offset=offset, cam=cam, l_dir=l_dir, gain=gain,
-                    R_eye=np.stack([g.R_eye for g in geometries]).astype(np.float32),
-                    R_ca=np.stack([g.R_ca for g in geometries]).astype(np.float32),
-                    box=np.stack(boxes), ambient=f("ambient"), light=f("light_intensity"),
+        return dict(fine=fine, keep=keep, vdiff=diffuse, vspec=spec, cam=cam, l_dir=l_dir, gain=gain,
+                    R_ca=R_ca, box=box, ambient=f("ambient"), light=f("light_intensity"),
                     iris_size=f("iris_size"), pupil=f("pupil_size"), lash=f("lash"),
                     w_down=np.clip(-pitch / np.radians(LOOK_DOWN_FULL_DEG), 0.0, 1.0).astype(np.float32),
                     skin=[p.skin for p in params], iris=[p.iris for p in params],
                     background=np.stack([self.skin_mean[p.skin] for p in params]) * gain
                     * (f("ambient") + 0.5 * f("light_intensity"))[:, None])
+
+    def _batch_context(self, params, geometries, boxes) -> dict:
+        """The open3d backend's scene data: the K meshes side by side, ``BATCH_SPACING_MM`` apart, only the
+        kept triangles, with per-corner (diffuse, specular, texture x, y, lash) rows."""
+        c = self._shading_context(params, geometries, boxes)
+        k_n, n_fine = len(params), c["fine"].shape[1]
+        tri = self.assets.tris
+        offset = np.zeros((k_n, 3), np.float32)
+        offset[:, 0] = np.arange(k_n) * BATCH_SPACING_MM
+        kk, ff = np.nonzero(c["keep"])
+        face = self.face_attr[ff].copy()
+        face[:, :, 0] = c["vdiff"][kk[:, None], tri[ff]]
+        face[:, :, 1] = c["vspec"][kk[:, None], tri[ff]]
+        verts = (c["fine"].astype(np.float32) + offset[:, None]).reshape(-1, 3)
+        tris = self.tris_u32[ff] + (kk * n_fine).astype(np.uint32)[:, None]
+        c.update(verts=np.ascontiguousarray(verts), tris=np.ascontiguousarray(tris), face=face, offset=offset,
+                 R_eye=np.stack([g.R_eye for g in geometries]).astype(np.float32),
+                 R_ca=c["R_ca"].astype(np.float32))
+        return c
 
     def _rays_from(self, b: dict, k: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Rays ``(N, 6)`` of samples ``k`` through window points ``(x, y)`` in output-pixel units."""
