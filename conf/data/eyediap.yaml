@@ -10,7 +10,8 @@ defaults:
   - common/mix@_here_
   - _self_
 root: ${paths.data_dir}/EYEDIAP
-target: CS
+target: CS   # CS | FT: the sessions' condition (read by the interpolations below, not by the DataModule)
+_vars_: [target]
 source:
   name: eyediap
   reader:

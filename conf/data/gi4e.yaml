@@ -13,4 +13,6 @@ source:
     mirror_right: true
     labels_file: null   # null: any .txt under root whose lines are "xxx_yy.png" + 12 coordinates
     equalize: true
+    crop_from: dlib     # dlib: dlib's 68-point eye corners place the crops (thesis §5.7.4) | labels: the labelled corners
+    predictor_path: null   # null: shape_predictor_68_face_landmarks.dat of the face-recognition-models package
 protocol: test_only

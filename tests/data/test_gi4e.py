@@ -14,7 +14,7 @@ def test_reads_crops_and_iris_centre(tmp_path):
     write_gi4e(tmp_path)
     pts = read_gi4e_labels(tmp_path / "labels" / "image_labels.txt")
     assert pts["001_01.png"].shape == (6, 2) and np.allclose(pts["001_01.png"][1], [305.5, 300.0])
-    s = read_gi4e(tmp_path)
+    s = read_gi4e(tmp_path, crop_from="labels")
     assert len(s) == 4 and s.subject_names == ["001", "002"] and not s.has_gaze.any()
     # left eye (image right): corners 480.5 / 520.5 -> eye width 40 = half the 60 px crop (scale 0.75);
     # iris 495.5 is 5 px left of the eye centre 500.5 -> 30 - 3.75 = 26.25 in the crop
@@ -32,11 +32,11 @@ def test_bad_label_line_and_missing_image(tmp_path):
     lf = tmp_path / "labels" / "image_labels.txt"
     lf.write_text(lf.read_text() + "003_01.png 1 2 3\n")
     with pytest.raises(DataError, match=r"image_labels\.txt \(row 3\): expected 12 values, found 3"):
-        read_gi4e(tmp_path)
+        read_gi4e(tmp_path, crop_from="labels")
     lf.write_text(lf.read_text().splitlines()[0] + "\n004_02.png " + " ".join(["300"] * 12) + "\n")
     with pytest.raises(DataError, match=r"image 004_02\.png not found"):
-        read_gi4e(tmp_path)
-    s = read_gi4e(tmp_path, on_error="skip")
+        read_gi4e(tmp_path, crop_from="labels")
+    s = read_gi4e(tmp_path, on_error="skip", crop_from="labels")
     assert len(s) == 2 and s.meta["num_skipped"] == 2
 
 
@@ -52,6 +52,6 @@ def test_fuzz_regression_points_outside_the_image_or_coinciding(tmp_path, pts, m
     write_gi4e(tmp_path, names=("001_01.png",))
     (tmp_path / "labels" / "image_labels.txt").write_text(f"001_01.png {pts}\n")
     with pytest.raises(DataError, match=r"image_labels.txt: 001_01.png: .*" + match):
-        read_gi4e(tmp_path)
+        read_gi4e(tmp_path, crop_from="labels")
     with pytest.raises(DataError, match=r"no gi4e samples.*\(2 skipped: .*image_labels.txt: 001_01.png"):
-        read_gi4e(tmp_path, on_error="skip")
+        read_gi4e(tmp_path, on_error="skip", crop_from="labels")

@@ -652,7 +652,9 @@ def _check_gi4e_labels(labels, folder):
 def _read_gi4e(d: Path):
     from nodgaze.data.gi4e import read_gi4e
 
-    return _skip_then_raise(lambda oe: read_gi4e(d, on_error=oe))
+    # the seed images are drawn eyes, not faces: the labelled corners place the crops (the dlib path
+    # shares its detector with the ColumbiaGaze target)
+    return _skip_then_raise(lambda oe: read_gi4e(d, on_error=oe, crop_from="labels"))
 
 
 # ---------------------------------------------------------------- ColumbiaGaze

@@ -1,19 +1,42 @@
-"""Typed configs: a config section checked against its dataclass schema, errors naming the config key.
+"""Typed configs: a config section checked against its schema, errors naming the config key.
 
-Hydra composes a group against the schema registered in its ConfigStore (:mod:`nodgaze.configs`), so a
-wrong key or a value of the wrong type fails when the job starts; :func:`structured_config` does the same
-check for a plain dict (library use, tests) and turns OmegaConf's errors into
-:class:`~nodgaze.core.errors.ConfigError` with the full key path and what is allowed.
+Three checks, all raising :class:`~nodgaze.core.errors.ConfigError` with the full key path and what is allowed:
+
+- **Typed groups** (``headpose``, the head-pose ``data`` choices, ``eyes``): Hydra composes the group against
+  the dataclass registered in its ConfigStore (:mod:`nodgaze.configs`), so a wrong key or a value of the
+  wrong type fails while composing; :func:`structured_config` does the same for a plain dict.
+- **Every ``_target_`` node** (``data``, ``model``, ``trainer``, ``callbacks``, ``logger``, ``clgm``,
+  ``pretrain``, ``redirection.net`` ...): :func:`validate_config` checks each key against the signature of
+  the target (an unexpected keyword names the target's parameters), each value against the parameter's
+  annotation (``int``, ``float``, ``bool``, ``str``, ``Literal`` choices, ``Optional``, sequences), NaN
+  and inf (refused unless the parameter's default is infinite), and the ranges and choices of
+  :data:`nodgaze.configs.BOUNDS` / :data:`nodgaze.configs.CHOICES`. Keyword arguments a target forwards
+  (``load_dataset``'s ``reader`` to the dataset's reader, ``make_gaze_set``'s to ``render_samples``) are
+  checked against the function they reach (:data:`nodgaze.configs.FORWARDS`).
+- **Plain groups** (``task``, ``paths``, ``adaptation``, ``redirection``, top-level keys): the group's own
+  YAML file is its schema: a key it does not have is refused (the keys it has are listed) and a value
+  must keep the type of the file's value (an int stays an int, a number a finite number, a list a list).
+
+:func:`validate_config` runs in :func:`nodgaze.core.runner.run_task` before any task, so a bad value stops
+a run at once, before data is read or generated; :func:`compose` composes a config like the entry points
+and validates it (Hydra's own override errors become ``ConfigError`` naming the key and the keys allowed).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import inspect
+import math
+import os
+import typing
+from collections.abc import Mapping, Sequence
+from functools import lru_cache
+from pathlib import Path
 from typing import Any, TypeVar
 
 from nodgaze.core.errors import ConfigError
 
-__all__ = ["structured_config", "config_error"]
+__all__ = ["structured_config", "config_error", "validate_config", "check_target_node", "compose"]
 
 T = TypeVar("T")
 
@@ -24,7 +47,9 @@ def config_error(e: Exception, prefix: str) -> ConfigError:
     msg = str(getattr(e, "msg", None) or e).splitlines()[0]
     if "not in" in msg and getattr(e, "object_type", None) is not None and dataclasses.is_dataclass(e.object_type):
         msg += f"; known: {', '.join(f.name for f in dataclasses.fields(e.object_type))}"
-    return ConfigError(f"{prefix}.{key}" if key else prefix, msg)
+    if prefix and key:
+        return ConfigError(f"{prefix}.{key}", msg)
+    return ConfigError(key or prefix or "?", msg)
 
 
 def structured_config(schema: type[T], cfg: Any = None, prefix: str = "") -> T:
@@ -38,3 +63,544 @@ def structured_config(schema: type[T], cfg: Any = None, prefix: str = "") -> T:
         return OmegaConf.to_object(merged)
     except OmegaConfBaseException as e:
         raise config_error(e, prefix) from None
+
+
+# --------------------------------------------------------------------------------------------------
+# values against annotations
+
+_NOTHING = object()
+
+
+def _plain(value):
+    """A DictConfig / ListConfig as dict / list (unresolved interpolations were resolved by the caller)."""
+    from omegaconf import DictConfig, ListConfig, OmegaConf
+
+    if isinstance(value, (DictConfig, ListConfig)):
+        return OmegaConf.to_container(value, resolve=True)
+    return value
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _describe(hint) -> str:
+    origin = typing.get_origin(hint)
+    if origin is typing.Literal:
+        return "one of " + ", ".join(repr(a) for a in typing.get_args(hint))
+    if origin is typing.Union:
+        return " or ".join(_describe(a) for a in typing.get_args(hint))
+    if hint is type(None):
+        return "null"
+    if origin in (list, tuple, Sequence, typing.List, typing.Tuple):
+        args = [a for a in typing.get_args(hint) if a is not Ellipsis]
+        inner = f" of {_describe(args[0])}" if args and len(set(args)) == 1 else ""
+        return f"a list{inner}"
+    return getattr(hint, "__name__", str(hint))
+
+
+def _mismatch(value, hint) -> str | None:
+    """Why ``value`` does not fit ``hint`` (an annotation), or None (fits, or the hint is not checkable)."""
+    if hint is inspect.Parameter.empty or hint is Any or isinstance(hint, (str, typing.ForwardRef, TypeVar)):
+        return None
+    origin = typing.get_origin(hint)
+    args = typing.get_args(hint)
+    if origin is typing.Union or (origin is not None and type(hint).__name__ == "UnionType"):
+        reasons = [_mismatch(value, a) for a in args]
+        return None if any(r is None for r in reasons) else f"expected {_describe(hint)}"
+    if hint is type(None):
+        return None if value is None else "expected null"
+    if origin is typing.Literal:
+        return None if value in args else f"expected {_describe(hint)}"
+    if dataclasses.is_dataclass(value) or (isinstance(value, dict) and "_target_" in value):
+        return None  # an object built by Hydra: not checkable here
+    if hint is bool:
+        return None if isinstance(value, bool) else "expected true or false"
+    if hint is int:
+        return None if isinstance(value, int) and not isinstance(value, bool) else "expected a whole number"
+    if hint is float:
+        return None if _is_number(value) else "expected a number"
+    if hint is str:
+        return None if isinstance(value, str) else "expected a string"
+    if hint in (Path, os.PathLike):
+        return None if isinstance(value, str) else "expected a path (string)"
+    if origin in (list, tuple, Sequence) or hint in (list, tuple):
+        if isinstance(value, str) or not isinstance(value, (list, tuple)):
+            return f"expected {_describe(hint)}"
+        if origin is tuple and args and Ellipsis not in args and len(args) != len(value):
+            return f"expected a list of {len(args)} values, got {len(value)}"
+        elem = [a for a in args if a is not Ellipsis]
+        for i, v in enumerate(value):
+            h = elem[i] if (origin is tuple and len(elem) == len(value) and Ellipsis not in args) else (
+                elem[0] if elem else Any)
+            r = _mismatch(v, h)
+            if r is not None:
+                return f"item {i}: {r}"
+        return None
+    if origin in (dict, Mapping) or hint in (dict, Mapping):
+        return None if isinstance(value, dict) else "expected a mapping"
+    return None  # a class (nn.Module, Callable, Accelerator ...): not checkable from the config alone
+
+
+def _non_finite(value) -> bool:
+    if isinstance(value, float):
+        return not math.isfinite(value)
+    if isinstance(value, (list, tuple)):
+        return any(_non_finite(v) for v in value)
+    return False
+
+
+def _check_bound(key: str, value, rule) -> None:
+    """``rule``: a :class:`nodgaze.configs.Bound`, a tuple of choices, or a callable(value) -> message | None."""
+    from nodgaze.configs import Bound
+
+    if value is None:
+        return
+    if isinstance(rule, Bound):
+        for v in (value if isinstance(value, (list, tuple)) else [value]):
+            if _is_number(v) and not rule.contains(v):
+                raise ConfigError(key, f"must be {rule.describe()}, got {v!r}")
+    elif isinstance(rule, tuple):
+        vals = value if isinstance(value, (list, tuple)) else [value]
+        bad = [v for v in vals if v not in rule]
+        if bad:
+            raise ConfigError(key, f"must be {'among' if isinstance(value, (list, tuple)) else 'one of'} "
+                                   f"{', '.join(map(str, rule))}; got {bad[0]!r}")
+    elif callable(rule):
+        msg = rule(value)
+        if msg:
+            raise ConfigError(key, msg)
+
+
+def _rule(table: Mapping, target: str, name: str):
+    return table.get(f"{target}.{name}", table.get(name))
+
+
+# --------------------------------------------------------------------------------------------------
+# _target_ nodes against the target's signature
+
+
+@lru_cache(maxsize=256)
+def _signature(target: str):
+    """``(callable, {name: (hint, default)}, accepts_var_kwargs)`` of a dotted ``_target_``."""
+    from hydra._internal.utils import _locate
+
+    obj = _locate(target)
+    fn = obj.__init__ if inspect.isclass(obj) else obj
+    try:
+        sig = inspect.signature(obj)
+    except (TypeError, ValueError):
+        return obj, {}, True
+    try:
+        hints = typing.get_type_hints(fn)
+    except Exception:  # noqa: BLE001 — an annotation naming a TYPE_CHECKING-only import: check the others
+        hints = {}
+        glb = getattr(inspect.unwrap(fn), "__globals__", {})
+        for n, p in sig.parameters.items():
+            try:
+                hints[n] = eval(p.annotation, glb) if isinstance(p.annotation, str) else p.annotation  # noqa: S307
+            except Exception:  # noqa: BLE001
+                hints[n] = inspect.Parameter.empty
+    params, var_kw = {}, False
+    for n, p in sig.parameters.items():
+        if p.kind is p.VAR_KEYWORD:
+            var_kw = True
+        elif p.kind is not p.VAR_POSITIONAL:
+            params[n] = (hints.get(n, inspect.Parameter.empty), p.default)
+    return obj, params, var_kw
+
+
+def _last_line(e: Exception) -> str:
+    """The most specific line of an import error (hydra puts the cause last)."""
+    lines = [ln.strip() for ln in str(e).splitlines() if ln.strip()]
+    cause = [ln for ln in lines if "Error(" in ln or "No module" in ln]
+    return (cause or lines or [type(e).__name__])[0]
+
+
+def _allowed(params: Mapping) -> str:
+    return ", ".join(params) if params else "(none)"
+
+
+def _node_value(node, k: str, key: str):
+    from omegaconf.errors import OmegaConfBaseException
+
+    try:
+        return _plain(node[k])
+    except OmegaConfBaseException as e:
+        raise ConfigError(key, str(getattr(e, "msg", None) or e).splitlines()[0]) from None
+
+
+def check_target_node(node, key: str) -> None:
+    """Check one ``_target_`` node (module docstring): keys against the target's signature, values
+    against the annotations, NaN/inf, ranges and choices. Nested ``_target_`` nodes are checked too."""
+    from nodgaze.configs import FORWARDS
+
+    target = node.get("_target_")
+    if not isinstance(target, str) or not target:
+        raise ConfigError(f"{key}._target_", f"must be a dotted name of a class or function, got {target!r}")
+    params, var_kw = _target_params(target, key)
+    forwarded = FORWARDS.get(target)
+    if forwarded is not None and var_kw:  # the keyword arguments reach these functions: only theirs
+        for n, spec in forwarded(node).items():
+            params.setdefault(n, spec)
+        var_kw = False
+    _check_params(node, key, target, params, var_kw)
+
+
+def _variables(node, key: str) -> list[str]:
+    """The node's ``_vars_``: keys that only the config's interpolations read (e.g. Eyediap's
+    ``data.target``, interpolated into its sessions); :func:`nodgaze.core.training.instantiate` does not
+    pass them to the target."""
+    if "_vars_" not in node:
+        return []
+    v = _plain(node.get("_vars_"))
+    if not isinstance(v, list) or not all(isinstance(x, str) and x in node for x in v):
+        raise ConfigError(f"{key}._vars_", f"must list keys of {key}, got {v!r}")
+    return list(v)
+
+
+def without_variables(node):
+    """A copy of a ``_target_`` node, resolved, without ``_vars_`` and the keys it lists (what the
+    target receives)."""
+    from omegaconf import OmegaConf
+
+    if "_vars_" not in node:
+        return node
+    names = set(_variables(node, "?")) | {"_vars_"}
+    data = OmegaConf.to_container(node, resolve=True)
+    return OmegaConf.create({k: v for k, v in data.items() if k not in names})
+
+
+def _target_params(target: str, key: str) -> tuple[dict, bool]:
+    try:
+        _, params, var_kw = _signature(target)
+    except Exception as e:  # noqa: BLE001 — hydra's _locate raises ImportError or its own errors
+        raise ConfigError(f"{key}._target_", f"cannot import {target!r} ({_last_line(e)})") from None
+    return dict(params), var_kw
+
+
+def _check_params(node, key: str, target: str, params: dict, var_kw: bool) -> None:
+    from omegaconf import DictConfig
+
+    from nodgaze.configs import BOUNDS, CHOICES, NESTED
+
+    variables = _variables(node, key)
+    for k in node.keys():
+        k = str(k)
+        if (k.startswith("_") and k.endswith("_")) or k in variables:
+            continue
+        sub = f"{key}.{k}"
+        if k not in params:
+            if var_kw:
+                continue
+            raise ConfigError(sub, f"unexpected key for {target}; its parameters: {_allowed(params)}")
+        raw = node._get_node(k)
+        if isinstance(raw, DictConfig) and "_target_" in raw:
+            check_target_node(raw, sub)
+            continue
+        value = _node_value(node, k, sub)
+        hint, default = params[k]
+        if _non_finite(value) and not (isinstance(default, float) and math.isinf(default)):
+            raise ConfigError(sub, f"must be a finite number, got {value!r}")
+        why = _mismatch(value, hint)
+        if why is not None:
+            raise ConfigError(sub, f"{why}, got {value!r} (parameter {k} of {target})")
+        choices = _rule(CHOICES, target, k)
+        if choices is not None:
+            _check_bound(sub, value, tuple(choices()) if callable(choices) else choices)
+        bound = _rule(BOUNDS, target, k)
+        if bound is not None:
+            _check_bound(sub, value, bound)
+        inner = NESTED.get(target, {}).get(k)
+        if inner is not None and isinstance(raw, DictConfig):
+            fn = inner(node)
+            if fn is not None:
+                p2, v2 = _target_params(fn, sub)
+                _check_params(raw, sub, fn, p2, v2)
+        elif isinstance(raw, DictConfig):
+            _walk(raw, sub)
+
+
+def _walk(node, key: str) -> None:
+    """Every ``_target_`` node below ``node``."""
+    from omegaconf import DictConfig, ListConfig
+
+    if isinstance(node, DictConfig):
+        if "_target_" in node:
+            check_target_node(node, key)
+            return
+        for k in node.keys():
+            child = node._get_node(k)
+            if isinstance(child, (DictConfig, ListConfig)):
+                _walk(child, f"{key}.{k}" if key else str(k))
+    elif isinstance(node, ListConfig):
+        for i, child in enumerate(node._iter_ex(resolve=False) if hasattr(node, "_iter_ex") else node):
+            if isinstance(child, (DictConfig, ListConfig)):
+                _walk(child, f"{key}[{i}]")
+
+
+# --------------------------------------------------------------------------------------------------
+# plain groups against their YAML file
+
+
+def conf_dir() -> Path | None:
+    """The repository's ``conf/`` folder (``$PROJECT_ROOT/conf``, else beside ``src/``), or None."""
+    for base in (os.environ.get("PROJECT_ROOT"), Path(__file__).resolve().parents[3]):
+        if base and (Path(base) / "conf" / "train.yaml").is_file():
+            return Path(base) / "conf"
+    return None
+
+
+@lru_cache(maxsize=64)
+def _yaml(path: str):
+    from omegaconf import OmegaConf
+
+    node = OmegaConf.load(path)
+    return OmegaConf.to_container(node, resolve=False)
+
+
+def _group_file(group: str, node, choices: Mapping | None) -> Path | None:
+    d = conf_dir()
+    if d is None or not (d / group).is_dir():
+        return None
+    files = sorted((d / group).glob("*.yaml"))
+    if choices and choices.get(group) and (d / group / f"{choices[group]}.yaml").is_file():
+        return d / group / f"{choices[group]}.yaml"
+    if group == "task":  # the task's option file is the one with its function
+        fn = node.get("fn") if hasattr(node, "get") else None
+        for f in files:
+            if (_yaml(str(f)) or {}).get("fn") == fn:
+                return f
+        return None
+    return files[0] if len(files) == 1 else None
+
+
+def _schema_of(path: Path, seen=()) -> dict:
+    """The keys and values of a group file, with the files of its ``defaults`` list merged in."""
+    data = dict(_yaml(str(path)) or {})
+    out: dict = {}
+    for d in data.pop("defaults", []) or []:
+        name = d if isinstance(d, str) else None
+        if name and name != "_self_" and (path.parent / f"{name}.yaml").is_file() and name not in seen:
+            out = _merge(out, _schema_of(path.parent / f"{name}.yaml", (*seen, name)))
+    return _merge(out, data)
+
+
+def _merge(a: dict, b: dict) -> dict:
+    out = dict(a)
+    for k, v in b.items():
+        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def _type_of(v) -> str | None:
+    if isinstance(v, bool):
+        return "bool"
+    if isinstance(v, int):
+        return "int"
+    if isinstance(v, float):
+        return "float"
+    if isinstance(v, str) and not v.startswith("${"):
+        return "str"
+    if isinstance(v, list):
+        return "list"
+    if isinstance(v, dict):
+        return "dict"
+    return None  # null or an interpolation: any value
+
+
+_NAMES = {"bool": "true or false", "int": "a whole number", "float": "a number", "str": "a string",
+          "list": "a list", "dict": "a mapping"}
+
+
+def _fits(value, kind: str) -> bool:
+    if kind == "float":
+        return _is_number(value)
+    if kind == "int":
+        return isinstance(value, int) and not isinstance(value, bool)
+    return {"bool": bool, "str": str, "list": list, "dict": dict}[kind] is type(value) or (
+        kind == "list" and isinstance(value, tuple))
+
+
+def check_plain_node(node, schema: Mapping | None, key: str) -> None:
+    """``node`` (a plain group) against ``schema`` (its YAML file's content): keys, types, finiteness,
+    :data:`~nodgaze.configs.BOUNDS` and :data:`~nodgaze.configs.CHOICES` (by full key or by name).
+    ``schema=None`` (a section an experiment adds, e.g. ``iris``): finiteness and the rules of its full keys."""
+    from omegaconf import DictConfig
+
+    from nodgaze.configs import BOUNDS, CHOICES
+
+    for k in node.keys():
+        k = str(k)
+        sub = f"{key}.{k}"
+        if schema is not None and k not in schema:
+            raise ConfigError(sub, f"unknown key; {key} has: {', '.join(map(str, schema))}")
+        raw = node._get_node(k)
+        if isinstance(raw, DictConfig) and "_target_" in raw:
+            check_target_node(raw, sub)
+            continue
+        ref = schema.get(k) if schema is not None else None
+        value = _node_value(node, k, sub)
+        if isinstance(raw, DictConfig) and (schema is None or (isinstance(ref, dict) and "_target_" not in ref)):
+            check_plain_node(raw, ref, sub)
+            continue
+        if _non_finite(value):
+            raise ConfigError(sub, f"must be a finite number, got {value!r}")
+        kind = _type_of(ref)
+        if kind is not None and value is not None and not _fits(value, kind):
+            raise ConfigError(sub, f"expected {_NAMES[kind]} (as in conf/{key.split('.')[0]}), got {value!r}")
+        if kind == "list" and ref and value:
+            kinds = {_type_of(x) for x in ref}
+            if len(kinds) == 1 and None not in kinds:
+                k0 = kinds.pop()
+                bad = [x for x in value if not _fits(x, k0)]
+                if bad:
+                    raise ConfigError(sub, f"items must be {_NAMES[k0]}, got {bad[0]!r}")
+        choices = CHOICES.get(sub, CHOICES.get(k) if schema is not None else None)
+        if choices is not None:
+            _check_bound(sub, value, tuple(choices()) if callable(choices) else choices)
+        bound = BOUNDS.get(sub, BOUNDS.get(k) if schema is not None else None)
+        if bound is not None:
+            _check_bound(sub, value, bound)
+
+
+# --------------------------------------------------------------------------------------------------
+# the whole config
+
+
+def validate_config(cfg, choices: Mapping | None = None) -> None:
+    """Check a composed config (module docstring); raise :class:`ConfigError` naming the first bad key.
+
+    ``choices``: Hydra's ``runtime.choices`` (group -> option), to find a plain group's file when the
+    group has several; read from the running Hydra job when not given.
+    """
+    from omegaconf import DictConfig, OmegaConf
+
+    from nodgaze.configs import PLAIN_GROUPS, TOP_LEVEL
+
+    if choices is None:
+        try:
+            from hydra.core.hydra_config import HydraConfig
+
+            choices = dict(HydraConfig.get().runtime.choices)
+        except (ValueError, ImportError):
+            choices = {}
+    for k, rule in TOP_LEVEL.items():
+        if k in cfg:
+            value = _node_value(cfg, k, k)
+            kind, extra = rule
+            if value is not None and not _fits(value, kind):
+                raise ConfigError(k, f"expected {_NAMES[kind]}, got {value!r}")
+            if extra is not None:
+                _check_bound(k, value, extra)
+    for k in cfg.keys():
+        k = str(k)
+        raw = cfg._get_node(k)
+        if not isinstance(raw, DictConfig):
+            continue
+        if OmegaConf.get_type(raw) not in (dict, None) and "_target_" not in raw:
+            continue  # a typed group: Hydra checked it against its dataclass
+        if "_target_" in raw:
+            check_target_node(raw, k)
+        elif k in PLAIN_GROUPS:
+            f = _group_file(k, raw, choices)
+            check_plain_node(raw, _schema_of(f) if f is not None else None, k)
+        else:
+            check_plain_node(raw, None, k)
+    fn = cfg.get("task", {}).get("fn") if isinstance(cfg.get("task"), DictConfig) else None
+    if fn:
+        from hydra._internal.utils import _locate
+
+        try:
+            obj = _locate(fn)
+        except Exception as e:  # noqa: BLE001 — hydra's _locate raises ImportError or its own errors
+            raise ConfigError("task.fn", f"cannot import {fn!r} ({_last_line(e)})") from None
+        if not callable(obj):
+            raise ConfigError("task.fn", f"{fn!r} is not a function")
+
+
+def compose(config_name: str = "train", overrides: Sequence[str] = (), validate: bool = True, output_dir=None):
+    """A config composed as ``train.py`` / ``evaluate.py`` compose it (conf/, typed schemas registered),
+    and :func:`validate_config` passed; ``paths.output_dir`` is ``output_dir`` (default: the folder the
+    run would write to, ``hydra.run.dir``), so interpolations resolve outside a run.
+
+    Hydra's override errors (an unknown key, a value a typed group refuses, a bad override string)
+    become :class:`ConfigError` naming the key; an unknown key lists the keys its parent has.
+    """
+    from hydra import compose as _compose
+    from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.errors import HydraException
+    from omegaconf import OmegaConf
+    from omegaconf.errors import OmegaConfBaseException
+
+    from nodgaze.configs import register_configs
+
+    d = conf_dir()
+    if d is None:
+        raise ConfigError("conf", "the repository's conf/ folder was not found (set PROJECT_ROOT)")
+    os.environ.setdefault("PROJECT_ROOT", str(d.parent))
+    register_configs()
+    overrides = list(overrides)
+
+    def run(ovr):
+        GlobalHydra.instance().clear()
+        try:
+            with initialize_config_dir(config_dir=str(d), version_base="1.3"):
+                return _compose(config_name=config_name, overrides=ovr, return_hydra_config=True)
+        finally:
+            GlobalHydra.instance().clear()
+
+    try:
+        cfg = run(overrides)
+    except (HydraException, OmegaConfBaseException, ValueError) as e:
+        raise _composition_error(e, overrides, run) from None
+    from omegaconf import open_dict
+
+    choices = dict(cfg.hydra.runtime.choices) if "hydra" in cfg else {}
+    with open_dict(cfg):
+        if "hydra" in cfg and "paths" in cfg:  # outside a run: the folder the run would write to
+            cfg.paths.output_dir = str(output_dir) if output_dir is not None else cfg.hydra.run.dir
+        cfg.pop("hydra", None)
+    if validate:
+        validate_config(cfg, choices)
+    return cfg
+
+
+def _composition_error(e: Exception, overrides: list[str], run) -> ConfigError:
+    """A ConfigError from a Hydra composition failure (see :func:`compose`)."""
+    from omegaconf.errors import OmegaConfBaseException
+
+    chain, c = [], e
+    while c is not None:
+        chain.append(c)
+        c = c.__cause__ or c.__context__
+    for c in chain:
+        if isinstance(c, OmegaConfBaseException) and getattr(c, "full_key", None):
+            err = config_error(c, "")
+            msg = str(getattr(c, "msg", None) or c).splitlines()[0]
+            if "not in struct" in msg or "not in" in msg:
+                return ConfigError(err.key, _with_siblings(err.key, msg, overrides, run))
+            return err
+    lines = [ln.strip() for ln in str(e).split("Config search path")[0].splitlines() if ln.strip()]
+    text = "; ".join(lines[:1] + [" ".join(lines[1:])] if len(lines) > 1 else lines) or type(e).__name__
+    for o in overrides:  # a parse error or a missing group option names the override
+        key = o.lstrip("+~").split("=", 1)[0]
+        if key and key in str(e):
+            return ConfigError(key, text)
+    return ConfigError("overrides", text)
+
+
+def _with_siblings(key: str, msg: str, overrides: list[str], run) -> str:
+    """``msg`` + the keys the parent of ``key`` has (composed without the offending override)."""
+    parent = key.rsplit(".", 1)[0] if "." in key else ""
+    rest = [o for o in overrides if o.lstrip("+~").split("=", 1)[0] != key]
+    try:
+        base = run(rest)
+        from omegaconf import OmegaConf
+
+        node = OmegaConf.select(base, parent) if parent else base
+        keys = [str(k) for k in node.keys() if not str(k).startswith("_")] if hasattr(node, "keys") else []
+    except Exception:  # noqa: BLE001 — only an addition to the message
+        keys = []
+    return f"{msg}; {parent or 'the config'} has: {', '.join(keys)}" if keys else msg

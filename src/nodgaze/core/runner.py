@@ -70,6 +70,9 @@ def run_task(cfg: DictConfig, fn: TaskFn | str, run_dir: str | Path | None = Non
     seed_everything(cfg.get("seed"))
     previous = _install_sigterm()
     try:
+        from nodgaze.core.config import validate_config
+
+        validate_config(cfg)  # a bad key or value stops the run here, named (nodgaze.core.config)
         OmegaConf.resolve(cfg)
         from nodgaze.core.provenance import run_provenance
 

@@ -23,10 +23,22 @@ log = logging.getLogger(__name__)
 
 
 def instantiate(node: DictConfig, key: str, **kwargs):
-    """``hydra.utils.instantiate`` whose failures name the config key (and keep our own errors)."""
+    """``hydra.utils.instantiate`` of a config node, checked first and with failures naming the config key.
+
+    The node is checked by :func:`nodgaze.core.config.check_target_node` (every key a parameter of the
+    ``_target_``, values of the annotated types, finite, within :data:`nodgaze.configs.BOUNDS`), so a
+    typo or a bad value is a :class:`ConfigError` naming ``<key>.<name>`` and what is allowed before
+    anything is built; the node's ``_vars_`` (interpolation-only keys) are not passed to the target.
+    Errors of the target itself keep their own type when they are ours (DataError, ConfigError).
+    """
     from hydra.errors import InstantiationException
     from hydra.utils import instantiate as _instantiate
 
+    from nodgaze.core.config import check_target_node, without_variables
+
+    if isinstance(node, DictConfig) and "_target_" in node:
+        check_target_node(node, key)
+        node = without_variables(node)
     try:
         return _instantiate(node, **kwargs)
     except InstantiationException as e:

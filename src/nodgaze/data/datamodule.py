@@ -209,6 +209,9 @@ class GazeDataModule(L.LightningDataModule):
     ``synthetic``: the auxiliary synthetic source of mixed batches, used when ``mix`` is true (or None).
     ``val_from``: ``source`` (validation subjects read like training, e.g. Eyediap's training sessions) or
     ``test_source`` (read like the test split, e.g. UnityEyes' fixed evaluation crops).
+    ``root`` and ``on_error``: the data root and the bad-record policy the sources read with (the config
+    hands them to the sources by interpolation); kept for the record. Any other keyword is an error
+    naming it (``data.<key>``) and the parameters allowed.
     """
 
     def __init__(self, source: Callable[[], GazeSamples], val_subjects: int | Sequence = 2,
@@ -219,8 +222,12 @@ class GazeDataModule(L.LightningDataModule):
                  synthetic: Callable[[], GazeSamples] | None = None, mix: bool | None = None,
                  mix_m: int | None = None,
                  real_feeds: Sequence[str] = ("gaze",), synthetic_feeds: Sequence[str] = ("landmarks",),
-                 refine: str = "none", blur_sigma: float = 1.0, val_from: str = "source", **_ignored):
+                 refine: str = "none", blur_sigma: float = 1.0, val_from: str = "source",
+                 root: str | None = None, on_error: str = "raise"):
         super().__init__()
+        if on_error not in ("raise", "skip"):
+            raise ConfigError("data.on_error", f"must be 'raise' or 'skip', got {on_error!r}")
+        self.root, self.on_error = root, on_error
         if batch_size <= 0:
             raise ConfigError("data.batch_size", f"must be positive, got {batch_size}")
         if val_from not in ("source", "test_source"):
