@@ -29,6 +29,10 @@ def _entry_point(name: str) -> str:
 def test_experiment_composes_and_resolves(name, compose_cfg):
     cfg = compose_cfg(_entry_point(name), [f"experiment={name}"])
     assert cfg.task.fn and cfg.task_name
+    # the checks every run starts with pass (so they refuse only what is wrong: tests/test_config_groups.py)
+    from nodgaze.core.config import validate_config
+
+    validate_config(cfg)
     from hydra.utils import get_method
 
     assert callable(get_method(cfg.task.fn))

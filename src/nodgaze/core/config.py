@@ -498,8 +498,11 @@ def validate_config(cfg, choices: Mapping | None = None) -> None:
         raw = cfg._get_node(k)
         if not isinstance(raw, DictConfig):
             continue
-        if OmegaConf.get_type(raw) not in (dict, None) and "_target_" not in raw:
-            continue  # a typed group: Hydra checked it against its dataclass
+        schema = OmegaConf.get_type(raw)
+        if dataclasses.is_dataclass(schema) and "_target_" not in raw:
+            # a typed group: Hydra composed it against its dataclass, but a +key added a field it lacks
+            structured_config(schema, OmegaConf.to_container(raw, resolve=True), k)
+            continue
         if "_target_" in raw:
             check_target_node(raw, k)
         elif k in PLAIN_GROUPS:

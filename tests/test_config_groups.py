@@ -1,0 +1,120 @@
+"""A wrong key or a bad value in any config group fails at start with one ConfigError that names the full
+key and what is allowed (nodgaze.core.config; compose + validate only, nothing is built or trained)."""
+
+from __future__ import annotations
+
+import pytest
+
+from nodgaze.core.config import compose, validate_config
+from nodgaze.core.errors import ConfigError
+
+# (group, entry point, overrides, the key named, what the message must list as allowed)
+CASES = [
+    ("model", "train", ["+model.net.hiden=3"], "model.net.hiden", ["hidden", "geo_hidden", "channels"]),
+    ("model", "train", ["model.net.dropout=1.5"], "model.net.dropout", ["[0, 1)"]),
+    ("model", "train", ["model.net.channels=[16,16,abc,32]"], "model.net.channels", ["whole number"]),
+    ("model", "train", ["model.optimizer.lr=nan"], "model.optimizer.lr", ["finite"]),
+    ("model", "train", ["model=nosuch"], "model", ["baseline", "clgm", "mtl"]),
+    ("trainer", "train", ["trainer.accelerator=tpux"], "trainer.accelerator", ["cpu", "gpu", "auto"]),
+    ("trainer", "train", ["+trainer.max_epoch=3"], "trainer.max_epoch", ["max_epochs", "min_epochs"]),
+    ("trainer", "train", ["+trainer.precision=17"], "trainer.precision", ["16-mixed", "32"]),
+    ("callbacks", "train", ["callbacks.early_stopping.mode=up"], "callbacks.early_stopping.mode", ["min, max"]),
+    ("callbacks", "train", ["+callbacks.model_checkpoint.every=2"], "callbacks.model_checkpoint.every",
+     ["every_n_epochs", "save_top_k"]),
+    ("logger", "train", ["+logger.tensorboard.logdir=x"], "logger.tensorboard.logdir", ["save_dir", "log_dir"]),
+    ("clgm", "train", ["clgm.source=blender"], "clgm.source", ["renderer, unityeyes"]),
+    ("clgm", "train", ["+clgm.num_sample=100"], "clgm.num_sample", ["num_samples", "gaze_range_deg"]),
+    ("pretrain", "train", ["pretrain.epochs=-1"], "pretrain.epochs", ["[0, 1e+09]"]),
+    ("pretrain", "train", ["+pretrain.epoch=1"], "pretrain.epoch", ["epochs", "correct", "batch_size"]),
+    ("data", "train", ["+data.batchsize=3"], "data.batchsize", ["batch_size", "protocol"]),
+    ("data", "train", ["data.source.domain=cartoon"], "data.source.domain", ["synthetic, real_like"]),
+    ("data", "train", ["data.source.samples_per_subject=100000000000"], "data.source.samples_per_subject",
+     ["[1, 1e+09]"]),
+    ("data", "train", ["data=mpiigaze", "data.refine=sharpen"], "data.refine", ["none, histeq, blur"]),
+    ("data", "train", ["data=mpiigaze", "data.source.reader.eye=left"], "data.source.reader.eye", ["eyes"]),
+    ("data", "evaluate", ["experiment=iris_gi4e", "data.source.reader.crop_from=eyes"],
+     "data.source.reader.crop_from", ["'dlib', 'labels'"]),
+    ("adaptation", "evaluate", ["experiment=redftadap_synthetic", "adaptation.methods=[linadap,magic]"],
+     "adaptation.methods", ["linadap", "redftadap"]),
+    ("adaptation", "evaluate", ["experiment=redftadap_synthetic", "+adaptation.round=3"], "adaptation.round",
+     ["rounds", "methods"]),
+    ("adaptation", "evaluate", ["experiment=redftadap_synthetic", "adaptation.dg.mode=wild"], "adaptation.dg.mode",
+     ["continuous, discrete"]),
+    ("redirection", "evaluate", ["experiment=redftadap_synthetic", "redirection.net.padding=mirror"],
+     "redirection.net.padding", ["border, zeros"]),
+    ("redirection", "evaluate", ["experiment=redftadap_synthetic", "redirection.epochs=abc"], "redirection.epochs",
+     ["whole number"]),
+    ("redirection", "evaluate", ["experiment=redftadap_synthetic", "+redirection.domain_adaptation.step=1"],
+     "redirection.domain_adaptation.step", ["enabled", "epochs", "lr"]),
+    ("task", "evaluate", ["experiment=headfusion_synthetic", "+task.flush_evry=5"], "task.flush_evry",
+     ["flush_every", "video"]),
+    ("task", "evaluate", ["experiment=headfusion_synthetic", "task.flush_every=0"], "task.flush_every", ["[1, "]),
+    ("task", "train", ["task.fn=nodgaze.nope.fn"], "task.fn", ["No module named 'nodgaze.nope'"]),
+    ("paths", "train", ["+paths.outdir=x"], "paths.outdir", ["output_dir", "cache_dir"]),
+    ("debug", "train", ["debug=nosuch"], "debug", ["fdr", "limit", "overfit"]),
+    ("hydra", "train", ["hydra/launcher=nosuch"], "hydra/launcher", ["basic"]),
+    ("iris", "evaluate", ["experiment=iris_synthetic", "iris.mode=x"], "iris.mode", ["gi4e, synthetic"]),
+    ("top-level", "train", ["seed=-1"], "seed", ["[0, "]),
+    ("top-level", "train", ["train=maybe"], "train", ["true or false"]),
+    ("nod", "evaluate", ["experiment=nod_synthetic", "nod.m=abc"], "nod.m", ["whole number"]),
+    ("headpose", "evaluate", ["experiment=headfusion_synthetic", "headpose.detector=haar"], "headpose.detector",
+     ["auto, dlib, oracle"]),
+    ("eyes", "evaluate", ["experiment=landmark_gaze_correlation", "+eyes.num_sample=10"], "eyes.num_sample",
+     ["num_samples"]),
+]
+
+
+@pytest.mark.parametrize("group,entry,overrides,key,allowed", CASES,
+                         ids=[f"{c[0]}:{c[2][-1]}" for c in CASES])
+def test_a_bad_key_or_value_names_the_key_and_what_is_allowed(group, entry, overrides, key, allowed):
+    with pytest.raises(ConfigError) as e:
+        compose(entry, overrides)
+    assert e.value.key == key, (group, str(e.value))
+    for a in allowed:
+        assert a in str(e.value), (group, a, str(e.value))
+
+
+def test_every_group_has_a_case():
+    """The table covers every group folder of conf/ (hparams_search is a sweeper grid, nothing to validate)."""
+    from nodgaze.core.config import conf_dir
+
+    groups = {p.name for p in conf_dir().iterdir() if p.is_dir()} - {"experiment", "hparams_search"}
+    covered = {c[0] for c in CASES}
+    assert groups <= covered, sorted(groups - covered)
+
+
+def test_the_check_runs_before_the_task(tmp_path):
+    """run_task stops at the bad key, before the task runs, exit status 2, the error in metrics.json."""
+    import json
+
+    from omegaconf import open_dict
+
+    from nodgaze.core.runner import run_task
+
+    cfg = compose("train", ["+model.net.hiden=3"], validate=False, output_dir=tmp_path)
+    ran = []
+    with pytest.raises(SystemExit) as e:
+        run_task(cfg, lambda c, w: ran.append(1) or {}, run_dir=tmp_path)
+    assert e.value.code == 2 and not ran
+    assert "model.net.hiden" in json.loads((tmp_path / "metrics.json").read_text())["error"]
+    with open_dict(cfg):
+        del cfg.model.net["hiden"]
+    validate_config(cfg)
+
+
+def test_instantiate_and_the_datamodule_refuse_unknown_keywords():
+    """GazeDataModule no longer swallows unknown keywords; instantiate names the key before building."""
+    from omegaconf import OmegaConf
+
+    from nodgaze.core.training import instantiate
+    from nodgaze.data import GazeDataModule
+
+    with pytest.raises(TypeError, match="batchsize"):
+        GazeDataModule(source=None, batchsize=3)
+    node = OmegaConf.create({"_target_": "nodgaze.data.GazeDataModule", "source": None, "batchsize": 3})
+    with pytest.raises(ConfigError, match=r"'data.batchsize'.*its parameters: source, .*batch_size"):
+        instantiate(node, "data")
+    # an interpolation-only key declared in _vars_ is not passed on (Eyediap's data.target)
+    node = OmegaConf.create({"_target_": "nodgaze.data.GazeDataModule", "source": None, "target": "CS",
+                             "_vars_": ["target"], "batch_size": 8})
+    assert instantiate(node, "data").batch_size == 8
