@@ -190,7 +190,28 @@ NESTED: dict[str, dict[str, Callable]] = {
 }
 
 #: groups without ``_target_`` whose YAML file is their schema (nodgaze.core.config.check_plain_node)
-PLAIN_GROUPS = ("task", "paths", "adaptation", "redirection")
+PLAIN_GROUPS = ("task", "paths", "adaptation", "redirection", "data")
+
+#: groups that are a mapping of named ``_target_`` nodes (or null to drop one)
+NAMED_GROUPS = ("callbacks", "logger")
+
+#: sections an experiment adds beside the groups: their keys and the type of each (a value of that type)
+SECTIONS = {
+    "iris": {"mode": "gi4e", "synthetic_norm_eye_widths": 2.0},
+    "requires": {"name": "", "layout": "", "command": "", "instead": ""},
+}
+
+
+def _nod_settings(node) -> None:
+    from omegaconf import OmegaConf
+
+    from nodgaze.nod.config import nod_settings
+
+    nod_settings(OmegaConf.create({"nod": OmegaConf.to_container(node, resolve=True)}))
+
+
+#: targets that check their own settings (nested mappings the signature cannot see): node -> None or raise
+SELF_CHECKS: dict[str, Callable] = {"nodgaze.nod.config.NodSettings": _nod_settings}
 
 #: top-level keys: (type, extra rule)
 TOP_LEVEL = {"seed": ("int", BOUNDS["seed"]), "train": ("bool", None), "test": ("bool", None),

@@ -24,6 +24,7 @@ and validates it (Hydra's own override errors become ``ConfigError`` naming the 
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import inspect
 import math
@@ -245,6 +246,28 @@ def check_target_node(node, key: str) -> None:
             params.setdefault(n, spec)
         var_kw = False
     _check_params(node, key, target, params, var_kw)
+    from nodgaze.configs import SELF_CHECKS
+
+    if target in SELF_CHECKS:
+        SELF_CHECKS[target](node)
+
+
+@contextlib.contextmanager
+def _naming_the_origin(node, k: str, sub: str):
+    """A ConfigError for ``sub`` whose value is an interpolation also names what it interpolates (a bad
+    ``trainer.max_epochs`` read by ``model.scheduler.T_max: ${trainer.max_epochs}`` names both)."""
+    try:
+        yield
+    except ConfigError as e:
+        try:
+            raw = node._get_node(k)
+            expr = raw._value() if raw is not None and raw._is_interpolation() else None
+        except Exception:  # noqa: BLE001 — only an addition to the message
+            expr = None
+        if e.key != sub or not isinstance(expr, str):
+            raise
+        msg = str(e).split("': ", 1)[-1]
+        raise ConfigError(sub, f"{msg} (its value is {expr})") from None
 
 
 def _variables(node, key: str) -> list[str]:
@@ -285,6 +308,10 @@ def _check_params(node, key: str, target: str, params: dict, var_kw: bool) -> No
     from nodgaze.configs import BOUNDS, CHOICES, NESTED
 
     variables = _variables(node, key)
+    for flag, ok in (("_partial_", (True, False)), ("_recursive_", (True, False)),
+                     ("_convert_", ("none", "partial", "object", "all"))):
+        if flag in node and _node_value(node, flag, f"{key}.{flag}") not in ok:
+            raise ConfigError(f"{key}.{flag}", f"must be one of {', '.join(map(str, ok))}, got {node[flag]!r}")
     for k in node.keys():
         k = str(k)
         if (k.startswith("_") and k.endswith("_")) or k in variables:
@@ -298,19 +325,20 @@ def _check_params(node, key: str, target: str, params: dict, var_kw: bool) -> No
         if isinstance(raw, DictConfig) and "_target_" in raw:
             check_target_node(raw, sub)
             continue
-        value = _node_value(node, k, sub)
-        hint, default = params[k]
-        if _non_finite(value) and not (isinstance(default, float) and math.isinf(default)):
-            raise ConfigError(sub, f"must be a finite number, got {value!r}")
-        why = _mismatch(value, hint)
-        if why is not None:
-            raise ConfigError(sub, f"{why}, got {value!r} (parameter {k} of {target})")
-        choices = _rule(CHOICES, target, k)
-        if choices is not None:
-            _check_bound(sub, value, tuple(choices()) if callable(choices) else choices)
-        bound = _rule(BOUNDS, target, k)
-        if bound is not None:
-            _check_bound(sub, value, bound)
+        with _naming_the_origin(node, k, sub):
+            value = _node_value(node, k, sub)
+            hint, default = params[k]
+            if _non_finite(value) and not (isinstance(default, float) and math.isinf(default)):
+                raise ConfigError(sub, f"must be a finite number, got {value!r}")
+            why = _mismatch(value, hint)
+            if why is not None:
+                raise ConfigError(sub, f"{why}, got {value!r} (parameter {k} of {target})")
+            choices = _rule(CHOICES, target, k)
+            if choices is not None:
+                _check_bound(sub, value, tuple(choices()) if callable(choices) else choices)
+            bound = _rule(BOUNDS, target, k)
+            if bound is not None:
+                _check_bound(sub, value, bound)
         inner = NESTED.get(target, {}).get(k)
         if inner is not None and isinstance(raw, DictConfig):
             fn = inner(node)
@@ -440,32 +468,49 @@ def check_plain_node(node, schema: Mapping | None, key: str) -> None:
             check_target_node(raw, sub)
             continue
         ref = schema.get(k) if schema is not None else None
-        value = _node_value(node, k, sub)
         if isinstance(raw, DictConfig) and (schema is None or (isinstance(ref, dict) and "_target_" not in ref)):
             check_plain_node(raw, ref, sub)
             continue
-        if _non_finite(value):
-            raise ConfigError(sub, f"must be a finite number, got {value!r}")
-        kind = _type_of(ref)
-        if kind is not None and value is not None and not _fits(value, kind):
-            raise ConfigError(sub, f"expected {_NAMES[kind]} (as in conf/{key.split('.')[0]}), got {value!r}")
-        if kind == "list" and ref and value:
-            kinds = {_type_of(x) for x in ref}
-            if len(kinds) == 1 and None not in kinds:
-                k0 = kinds.pop()
-                bad = [x for x in value if not _fits(x, k0)]
-                if bad:
-                    raise ConfigError(sub, f"items must be {_NAMES[k0]}, got {bad[0]!r}")
-        choices = CHOICES.get(sub, CHOICES.get(k) if schema is not None else None)
-        if choices is not None:
-            _check_bound(sub, value, tuple(choices()) if callable(choices) else choices)
-        bound = BOUNDS.get(sub, BOUNDS.get(k) if schema is not None else None)
-        if bound is not None:
-            _check_bound(sub, value, bound)
+        with _naming_the_origin(node, k, sub):
+            value = _node_value(node, k, sub)
+            if _non_finite(value):
+                raise ConfigError(sub, f"must be a finite number, got {value!r}")
+            kind = _type_of(ref)
+            if kind is not None and value is not None and not _fits(value, kind):
+                raise ConfigError(sub, f"expected {_NAMES[kind]} (as in conf/{key.split('.')[0]}), got {value!r}")
+            if kind == "list" and ref and value:
+                kinds = {_type_of(x) for x in ref}
+                if len(kinds) == 1 and None not in kinds:
+                    k0 = kinds.pop()
+                    bad = [x for x in value if not _fits(x, k0)]
+                    if bad:
+                        raise ConfigError(sub, f"items must be {_NAMES[k0]}, got {bad[0]!r}")
+            choices = CHOICES.get(sub, CHOICES.get(k) if schema is not None else None)
+            if choices is not None:
+                _check_bound(sub, value, tuple(choices()) if callable(choices) else choices)
+            bound = BOUNDS.get(sub, BOUNDS.get(k) if schema is not None else None)
+            if bound is not None:
+                _check_bound(sub, value, bound)
 
 
 # --------------------------------------------------------------------------------------------------
 # the whole config
+
+
+@lru_cache(maxsize=1)
+def _top_level_keys() -> frozenset:
+    """Every top-level key a config may have: the entry configs' keys, the groups, the sections of
+    :data:`nodgaze.configs.SECTIONS` and the top-level keys experiments set (empty without conf/)."""
+    from nodgaze.configs import SECTIONS
+
+    d = conf_dir()
+    if d is None:
+        return frozenset()
+    keys = set(SECTIONS) | {p.name for p in d.iterdir() if p.is_dir()}
+    for f in [d / "train.yaml", d / "evaluate.yaml", *sorted((d / "experiment").glob("*.yaml")),
+              *sorted((d / "debug").glob("*.yaml")), *sorted((d / "hparams_search").glob("*.yaml"))]:
+        keys |= {str(k) for k in (_yaml(str(f)) or {}) if k != "defaults"}
+    return frozenset(keys)
 
 
 def validate_config(cfg, choices: Mapping | None = None) -> None:
@@ -476,7 +521,7 @@ def validate_config(cfg, choices: Mapping | None = None) -> None:
     """
     from omegaconf import DictConfig, OmegaConf
 
-    from nodgaze.configs import PLAIN_GROUPS, TOP_LEVEL
+    from nodgaze.configs import NAMED_GROUPS, PLAIN_GROUPS, SECTIONS, TOP_LEVEL
 
     if choices is None:
         try:
@@ -493,11 +538,20 @@ def validate_config(cfg, choices: Mapping | None = None) -> None:
                 raise ConfigError(k, f"expected {_NAMES[kind]}, got {value!r}")
             if extra is not None:
                 _check_bound(k, value, extra)
+    top = _top_level_keys()
     for k in cfg.keys():
         k = str(k)
+        if top and k not in top:
+            raise ConfigError(k, f"unknown top-level key; the config has: {', '.join(sorted(top))}")
         raw = cfg._get_node(k)
         if not isinstance(raw, DictConfig):
             continue
+        if k in NAMED_GROUPS:
+            for name in raw.keys():
+                entry = raw._get_node(name)
+                if not (entry is None or entry._is_none() or (isinstance(entry, DictConfig) and "_target_" in entry)):
+                    raise ConfigError(f"{k}.{name}", f"must be a config with _target_ (or null to drop it), got "
+                                                     f"{_node_value(raw, name, f'{k}.{name}')!r}")
         schema = OmegaConf.get_type(raw)
         if dataclasses.is_dataclass(schema) and "_target_" not in raw:
             # a typed group: Hydra composed it against its dataclass, but a +key added a field it lacks
@@ -505,6 +559,8 @@ def validate_config(cfg, choices: Mapping | None = None) -> None:
             continue
         if "_target_" in raw:
             check_target_node(raw, k)
+        elif k in SECTIONS:
+            check_plain_node(raw, SECTIONS[k], k)
         elif k in PLAIN_GROUPS:
             f = _group_file(k, raw, choices)
             check_plain_node(raw, _schema_of(f) if f is not None else None, k)
@@ -522,10 +578,12 @@ def validate_config(cfg, choices: Mapping | None = None) -> None:
             raise ConfigError("task.fn", f"{fn!r} is not a function")
 
 
-def compose(config_name: str = "train", overrides: Sequence[str] = (), validate: bool = True, output_dir=None):
+def compose(config_name: str = "train", overrides: Sequence[str] = (), validate: bool = True, output_dir=None,
+            choices: dict | None = None):
     """A config composed as ``train.py`` / ``evaluate.py`` compose it (conf/, typed schemas registered),
     and :func:`validate_config` passed; ``paths.output_dir`` is ``output_dir`` (default: the folder the
-    run would write to, ``hydra.run.dir``), so interpolations resolve outside a run.
+    run would write to, ``hydra.run.dir``), so interpolations resolve outside a run; ``choices`` (a dict)
+    receives Hydra's group options, for a later :func:`validate_config` of a changed copy.
 
     Hydra's override errors (an unknown key, a value a typed group refuses, a bad override string)
     become :class:`ConfigError` naming the key; an unknown key lists the keys its parent has.
@@ -560,13 +618,15 @@ def compose(config_name: str = "train", overrides: Sequence[str] = (), validate:
         raise _composition_error(e, overrides, run) from None
     from omegaconf import open_dict
 
-    choices = dict(cfg.hydra.runtime.choices) if "hydra" in cfg else {}
+    picked = dict(cfg.hydra.runtime.choices) if "hydra" in cfg else {}
+    if choices is not None:  # the caller's dict receives the group options (group -> option)
+        choices.update(picked)
     with open_dict(cfg):
         if "hydra" in cfg and "paths" in cfg:  # outside a run: the folder the run would write to
             cfg.paths.output_dir = str(output_dir) if output_dir is not None else cfg.hydra.run.dir
         cfg.pop("hydra", None)
     if validate:
-        validate_config(cfg, choices)
+        validate_config(cfg, picked)
     return cfg
 
 

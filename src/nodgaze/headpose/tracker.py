@@ -18,6 +18,7 @@ and tracking restarts with detection. Component flags come from a variant preset
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from dataclasses import dataclass, field
 from enum import Enum
@@ -113,8 +114,9 @@ class TrackerConfig:
         if self.eta < 0:
             raise ConfigError("headpose.eta", f"must be >= 0, got {self.eta}")
         c = self.fitting.c if self.c is None else float(self.c)
-        if c <= 0:
-            raise ConfigError("headpose.c", f"must be > 0, got {c}")
+        if not (c > 0 and math.isfinite(c)):  # NaN compares False: refused too (found by tests/fuzz/test_fuzz_configs.py)
+            raise ConfigError("headpose.c" if self.c is not None else "headpose.fitting.c",
+                              f"must be a finite number > 0, got {c}")
         flags = self.flags  # checks the variant name
         # the fit follows the flags and the stiffness factor
         self.fitting = dataclasses.replace(self.fitting, use_laplacian=flags["use_laplacian"],
