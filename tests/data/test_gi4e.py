@@ -55,3 +55,38 @@ def test_fuzz_regression_points_outside_the_image_or_coinciding(tmp_path, pts, m
         read_gi4e(tmp_path, crop_from="labels")
     with pytest.raises(DataError, match=r"no gi4e samples.*\(2 skipped: .*image_labels.txt: 001_01.png"):
         read_gi4e(tmp_path, on_error="skip", crop_from="labels")
+
+
+# ---- dlib eye crops (thesis §5.7.4), on the real BIWI fixture face
+
+def test_dlib_crops_are_placed_by_dlib_and_map_back_to_the_image(tmp_path, shared_dir):
+    import cv2
+
+    from writers import write_gi4e_faces
+
+    from nodgaze.data.common import read_image
+    from nodgaze.data.gi4e import read_gi4e_eyes
+    from nodgaze.eyes.crop import crop_eye
+
+    shift = np.array([3.0, 2.0])  # the labels sit 3 px right and 2 px below dlib's corners
+    w = write_gi4e_faces(tmp_path, shared_dir, shift=shift)
+    d = read_gi4e_eyes(tmp_path, crop_from="dlib")
+    lab = read_gi4e_eyes(tmp_path, crop_from="labels")
+    # the face-less image has no dlib crop and is counted; the labels path crops it
+    assert d.missed == ["002_01.png"] and d.names == ["001_01.png"] * 2 and d.eyes == ["left", "right"]
+    assert lab.missed == [] and len(lab.crops) == 4
+    # the dlib crop is the one crop function on dlib's corners (42/45 for the left eye), then equalised
+    gray = read_image(tmp_path / "images" / "001_01.png")
+    ref, _ = crop_eye(gray, w["lm68"][[42, 45]], out_hw=(36, 60), corners=(0, 1))
+    np.testing.assert_array_equal(d.crops[0], cv2.equalizeHist(ref))
+    assert d.crops[0].min() == 0 and d.crops[0].max() == 255
+    # placed by dlib, not by the labels: the labelled-corner crops sit `shift` further (snapped to pixels)
+    np.testing.assert_allclose(lab.origin[:2] - d.origin, np.tile(shift, (2, 1)), atol=1.0)
+    # every crop maps its labelled iris back to the labelled image point (mirrored right eye included)
+    np.testing.assert_allclose(d.to_image(d.landmarks[:, 16]), d.iris, atol=0.01)  # float32 crop coordinates
+    np.testing.assert_allclose(d.iris, w["labels"][[4, 1]], atol=1e-6)
+    # the labelled iris lies `shift` from the dlib eye centre: in the crop, shift * scale off its centre
+    centre = d.to_image(np.tile([[30.0, 18.0]], (2, 1)))
+    np.testing.assert_allclose(d.iris - centre, np.tile(shift, (2, 1)), atol=1.0)
+    s = read_gi4e(tmp_path, crop_from="dlib")
+    assert len(s) == 2 and s.meta["dlib_miss_count"] == 1 and s.meta["crop_from"] == "dlib"

@@ -145,3 +145,30 @@ def write_columbia(root: Path, shared_dir: Path, name="0001_2m_15P_10V_-5H.jpg")
     (root / name[:4]).mkdir(parents=True, exist_ok=True)
     face = shared_dir / "fixtures" / "biwi" / "hpdb" / "01" / "frame_00003_rgb.png"
     cv2.imwrite(str(root / name[:4] / name), cv2.imread(str(face)))
+
+
+def write_gi4e_faces(root: Path, shared_dir: Path, shift=(0.0, 0.0), blank: str | None = "002_01.png") -> dict:
+    """GI4E layout with the real BIWI fixture face (dlib finds it) as ``001_01.png``, labelled at dlib's own
+    eye corners moved by ``shift`` pixels, the iris centres between them; ``blank`` (a face-less grey image,
+    dlib finds nothing) labelled like it. Returns ``{"lm68": dlib's 68 points, "labels": (6, 2) points}``
+    in the reader's pixel-corner convention."""
+    from nodgaze.data.columbiagaze import default_predictor_path, dlib_landmarks
+    from nodgaze.data.common import read_image
+
+    (root / "images").mkdir(parents=True)
+    (root / "labels").mkdir()
+    face = cv2.imread(str(shared_dir / "fixtures" / "biwi" / "hpdb" / "01" / "frame_00003_rgb.png"))
+    cv2.imwrite(str(root / "images" / "001_01.png"), face)
+    lm68 = dlib_landmarks(read_image(root / "images" / "001_01.png"), default_predictor_path())
+    pts = []
+    for a, b in ((36, 39), (42, 45)):  # the person's right eye (image left), then the left one
+        c0, c1 = lm68[a] + shift, lm68[b] + shift
+        pts += [c0, 0.5 * (c0 + c1), c1]
+    pts = np.array(pts)
+    line = " ".join(f"{v:.3f}" for v in (pts - 0.5).ravel())  # the file's pixel-centre convention
+    lines = [f"001_01.png {line}"]
+    if blank:
+        cv2.imwrite(str(root / "images" / blank), np.full(face.shape[:2], 128, np.uint8))
+        lines.append(f"{blank} {line}")
+    (root / "labels" / "image_labels.txt").write_text("\n".join(lines) + "\n")
+    return {"lm68": lm68, "labels": pts}

@@ -196,24 +196,59 @@ def test_max_normalised_error():
     np.testing.assert_allclose(d, [0.05, 0.1])
 
 
-def test_iris_gi4e_end_to_end(trained_ckpt, tmp_path):
+def test_iris_gi4e_end_to_end(trained_ckpt, tmp_path, shared_dir):
+    """python evaluate.py experiment=iris_gi4e on a GI4E-format folder of a real face (dlib's eye crops, the
+    default) and a face-less image (a dlib miss, counted); the metric recomputed here from the model."""
     sys.path.insert(0, str(ROOT / "tests" / "data"))
-    from writers import write_gi4e
+    from writers import write_gi4e_faces
+
+    import nodgaze.gaze
+    from nodgaze.data.gi4e import read_gi4e_eyes
 
     _, ckpt = trained_ckpt
     root = tmp_path / "GI4E"
-    write_gi4e(root, names=("001_01.png", "001_02.png", "002_01.png"))
+    w = write_gi4e_faces(root, shared_dir, shift=(1.0, 0.5))
     run = tmp_path / "iris"
     r = subprocess.run([sys.executable, str(ROOT / "evaluate.py"), "experiment=iris_gi4e", f"data.root={root}",
                         f"ckpt_path={ckpt}", f"hydra.run.dir={run}", f"paths.cache_dir={tmp_path / 'cache'}"],
                        cwd=tmp_path, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-3000:]
     m = json.loads((run / "metrics.json").read_text())
-    assert m["iris/num_images"] == 3 and m["iris/model_kind"] == "clgm"
+    assert m["iris/model_kind"] == "clgm" and m["iris/crop_from"] == "dlib" and "dlib 68-point" in m["iris/detector"]
+    assert m["dlib_miss_count"] == 1 and m["iris/dlib_missed"] == "002_01.png"
+    assert m["iris/num_images"] == 2 and m["iris/num_faces_found"] == 1
+    # the error in image pixels, over the labelled inter-ocular distance, worse eye of the face
+    e = read_gi4e_eyes(root, crop_from="dlib")
+    pred = nodgaze.gaze.load(ckpt).predict(e.crops, np.zeros((2, 2), np.float32))["landmarks"][:, 16]
+    err = np.linalg.norm(e.to_image(pred) - w["labels"][[4, 1]], axis=1)
+    d = err.max() / np.linalg.norm(w["labels"][1] - w["labels"][4])
+    assert m["iris/d_eye_mean"] == pytest.approx(d, rel=1e-4)
+    assert m["iris/error_px_image"] == pytest.approx(err.mean(), rel=1e-4)
+    for t in (0.05, 0.1, 0.25):  # the missed face fails every threshold
+        assert m[f"iris/d_eye_le_{t:g}_pct"] == (50.0 if d <= t else 0.0)
+
+
+def test_iris_gi4e_from_the_labelled_corners(trained_ckpt, tmp_path):
+    """data.source.reader.crop_from=labels: the labelled corners place the crops; no dlib, no miss."""
+    sys.path.insert(0, str(ROOT / "tests" / "data"))
+    from writers import write_gi4e
+
+    from nodgaze.core.config import compose
+    from nodgaze.gaze.tasks import evaluate_iris
+
+    _, ckpt = trained_ckpt
+    root = tmp_path / "GI4E"
+    write_gi4e(root, names=("001_01.png", "001_02.png", "002_01.png"))
+    cfg = compose("evaluate", ["experiment=iris_gi4e", f"data.root={root}", f"ckpt_path={ckpt}",
+                               "data.source.reader.crop_from=labels", f"paths.cache_dir={tmp_path / 'cache'}"],
+                  output_dir=tmp_path / "run")
+    m = evaluate_iris(cfg, None)
+    assert m["iris/num_images"] == 3 and m["dlib_miss_count"] == 0 and m["iris/crop_from"] == "labels"
     assert 0 <= m["iris/d_eye_le_0.05_pct"] <= m["iris/d_eye_le_0.1_pct"] <= m["iris/d_eye_le_0.25_pct"] <= 100
-    # the normalised error is the crop error scaled to the image (eye width 40 px = 30 crop px) over the
-    # inter-ocular distance (190 px): for the worse eye of each face, so its mean is at least the scaled mean error
-    assert m["iris/d_eye_mean"] >= 0.99 * m["iris/error_px"] * (40 / 30) / 190
+    # image error = crop error scaled to the image (eye width 40 px = 30 crop px); normalised by the
+    # inter-ocular distance (190 px) for the worse eye of each face: its mean is at least the mean error's
+    assert m["iris/error_px_image"] == pytest.approx(m["iris/error_px"] * 40 / 30, rel=1e-3)
+    assert m["iris/d_eye_mean"] >= 0.99 * m["iris/error_px_image"] / 190
 
 
 def test_readme_example_runs(trained_ckpt):

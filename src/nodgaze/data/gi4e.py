@@ -101,6 +101,7 @@ class GI4EEyes:
     scale: np.ndarray
     mirrored: np.ndarray
     labels: dict
+    iris: np.ndarray = None  # (N, 2) the labelled iris centre of each crop's eye, image pixels
     missed: list = field(default_factory=list)
     crop_from: str = "dlib"
     predictor: str | None = None
@@ -162,7 +163,7 @@ def read_gi4e_eyes(root, subjects=None, eyes=("left", "right"), mirror_right: bo
         except DataError as e:
             col.fail(e)
     people = subset(sorted({n[:3] for n in labels}), subjects, "data.subjects")
-    out = dict(crops=[], names=[], eyes=[], landmarks=[], origin=[], scale=[], mirrored=[])
+    out = dict(crops=[], names=[], eyes=[], landmarks=[], origin=[], scale=[], mirrored=[], iris=[])
     missed: list[str] = []
     unit = np.array([[0.0, 0.0], [1.0, 1.0]])
     for name in sorted(labels):
@@ -210,7 +211,7 @@ def read_gi4e_eyes(root, subjects=None, eyes=("left", "right"), mirror_right: bo
             if mirrored:
                 crop, _, _, full = mirror_eye(crop, (np.nan, np.nan), (0.0, 0.0), full)
             for k, v in (("crops", crop), ("names", name), ("eyes", eye), ("landmarks", full),
-                         ("origin", origin), ("scale", scale), ("mirrored", mirrored)):
+                         ("origin", origin), ("scale", scale), ("mirrored", mirrored), ("iris", t[1])):
                 out[k].append(v)
             col.add(crop, (np.nan, np.nan), (0.0, 0.0), subject=name[:3], landmarks=full)
     if missed:
@@ -221,6 +222,7 @@ def read_gi4e_eyes(root, subjects=None, eyes=("left", "right"), mirror_right: bo
                     eyes=out["eyes"], landmarks=np.array(out["landmarks"]).reshape(n, NUM_LANDMARKS, 2),
                     origin=np.array(out["origin"]).reshape(n, 2), scale=np.array(out["scale"]).reshape(n, 2),
                     mirrored=np.array(out["mirrored"], dtype=bool).reshape(n),
+                    iris=np.array(out["iris"], dtype=np.float64).reshape(n, 2),
                     labels={k: v[0] for k, v in labels.items() if k[:3] in people}, missed=missed,
                     crop_from=crop_from, predictor=str(predictor) if predictor else None, collector=col)
 

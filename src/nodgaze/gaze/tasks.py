@@ -89,12 +89,18 @@ def _iris_rates(d: np.ndarray, prefix: str) -> dict:
 def evaluate_iris(cfg: DictConfig, writer: ResultsWriter) -> dict:
     """Iris-centre localisation of a trained CLGM / MTL model (thesis §5.7.4, Tab. 5.1).
 
-    ``cfg.iris.mode``: ``gi4e`` — GI4E faces (the reader's crops: eye centred between its corners, eye width
-    half the crop, aspect 0.6, histogram equalised, frontal head assumed), maximum normalised error over
-    the two eyes with the inter-ocular distance (between the labelled iris centres) as normaliser;
+    ``cfg.iris.mode``: ``gi4e`` — GI4E faces (:func:`nodgaze.data.gi4e.read_gi4e_eyes`: eye crops placed by
+    dlib's eye corners, ``data.source.reader.crop_from=dlib``, the thesis's protocol, or by the labelled
+    ones, ``=labels``; eye centred between its corners, eye width half the crop, aspect 0.6, histogram
+    equalised, frontal head assumed). The predicted iris centres are mapped back to image pixels through
+    each crop's transform and compared with the labelled ones there; the normaliser is the labelled
+    inter-ocular distance (between the two labelled iris centres, image pixels), never a size of the
+    crop; the maximum normalised error over the two eyes of a face (Jesorsky et al. 2001). An image where
+    dlib finds no face counts as a failure at every threshold and in ``dlib_miss_count``.
     ``synthetic`` — the test subjects of ``cfg.data`` (single eyes), the error normalised by
     ``iris.synthetic_norm_eye_widths`` eye widths (corner distance), an inter-ocular stand-in.
-    Writes ``iris/d_eye_le_{0.05,0.1,0.25}_pct``, ``iris/d_eye_mean``, ``iris/error_px`` (crop pixels).
+    Writes ``iris/d_eye_le_{0.05,0.1,0.25}_pct``, ``iris/d_eye_mean`` (over the faces found),
+    ``iris/error_px`` (crop pixels) and, for GI4E, ``iris/error_px_image``, ``dlib_miss_count``.
     """
     from nodgaze.core.training import instantiate
     from nodgaze.gaze.loading import load
@@ -107,46 +113,65 @@ def evaluate_iris(cfg: DictConfig, writer: ResultsWriter) -> dict:
     model = load(ckpt)
     if model.kind not in ("clgm", "mtl"):
         raise ConfigError("ckpt_path", f"a {model.kind!r} net predicts no landmarks; the iris evaluation needs clgm or mtl")
-    dm = instantiate(cfg.data, "data")
-    dm.setup("test")
-    s = dm.splits["test"]
-    pred = model.predict(s.images, s.head)["landmarks"]
-    ok = np.isfinite(s.landmarks[:, 16]).all(1)
-    if not ok.any():
-        raise ConfigError("data", "no test sample has an iris-centre label (landmark 17)")
-    corner_crop = np.linalg.norm(s.landmarks[:, 0] - s.landmarks[:, 8], axis=1)
-    err_crop = np.linalg.norm(pred[:, 16] - s.landmarks[:, 16], axis=1)
     mode = cfg.iris.mode
     if mode == "gi4e":
-        from nodgaze.data.gi4e import _label_files, read_gi4e_labels
-
-        root = Path(str(cfg.data.root))
-        labels = {}
-        for lf in _label_files(root, cfg.data.source.reader.get("labels_file")):
-            labels.update(read_gi4e_labels(lf))
-        names = sorted(labels)
-        eyes = list(cfg.data.source.reader.eyes)
-        if len(s) != len(names) * len(eyes):
-            raise ConfigError("data.on_error", f"{len(s)} crops for {len(names)} labelled images x {len(eyes)} eyes: "
-                                               "the iris evaluation needs every labelled image read (on_error=raise)")
-        pts = np.array([labels[n] for n in names]).reshape(-1, 6, 2)
-        iod = np.repeat(np.linalg.norm(pts[:, 1] - pts[:, 4], axis=1), len(eyes))
-        img_corner = []
-        for p in pts:  # the reader's eye assignment: the triple on the image right is the person's left eye
-            tri = sorted([p[0:3], p[3:6]], key=lambda t: t[1, 0])
-            img_corner += [np.linalg.norm((tri[1] if e == "left" else tri[0])[0] - (tri[1] if e == "left" else tri[0])[2])
-                           for e in eyes]
-        img_corner = np.array(img_corner)
-        scale = img_corner / corner_crop  # image px per crop px
-        d = max_normalised_error(pred[:, 16] * scale[:, None], s.landmarks[:, 16] * scale[:, None],
-                                 np.repeat(np.arange(len(names)), len(eyes)), iod)
+        m = _iris_gi4e(cfg, model)
     elif mode == "synthetic":
+        dm = instantiate(cfg.data, "data")
+        dm.setup("test")
+        s = dm.splits["test"]
+        pred = model.predict(s.images, s.head)["landmarks"]
+        ok = np.isfinite(s.landmarks[:, 16]).all(1)
+        if not ok.any():
+            raise ConfigError("data", "no test sample has an iris-centre label (landmark 17)")
+        corner_crop = np.linalg.norm(s.landmarks[:, 0] - s.landmarks[:, 8], axis=1)
+        err_crop = np.linalg.norm(pred[:, 16] - s.landmarks[:, 16], axis=1)
         d = err_crop[ok] / (float(cfg.iris.synthetic_norm_eye_widths) * corner_crop[ok])
+        m = _iris_rates(d, "iris")
+        m["iris/error_px"] = float(err_crop[ok].mean())
     else:
         raise ConfigError("iris.mode", f"must be gi4e or synthetic, got {mode!r}")
-    m = _iris_rates(d, "iris")
-    m["iris/error_px"] = float(err_crop[ok].mean())
     m["iris/model_kind"] = model.kind
     m["iris/ckpt"] = str(ckpt)
     m["iris/clgm_corrected"] = bool((model.clgm or {}).get("meta", {}).get("corrected", False))
+    return m
+
+
+def _iris_gi4e(cfg: DictConfig, model) -> dict:
+    """The GI4E branch of :func:`evaluate_iris` (its docstring)."""
+    from omegaconf import OmegaConf
+
+    from nodgaze.data.gi4e import read_gi4e_eyes
+
+    reader = OmegaConf.to_container(cfg.data.source.reader, resolve=True) if cfg.data.get("source") else {}
+    e = read_gi4e_eyes(cfg.data.root, on_error=str(cfg.data.get("on_error", "raise")), **(reader or {}))
+    names = sorted(e.labels)
+    if not names:
+        raise ConfigError("data.root", f"no labelled GI4E image under {cfg.data.root}")
+    d_face = {}
+    err_img = np.zeros(0)
+    err_crop = np.zeros(0)
+    if len(e.crops):
+        pred = model.predict(e.crops, np.zeros((len(e.crops), 2), np.float32))["landmarks"]
+        pred_img = e.to_image(pred[:, 16])
+        err_img = np.linalg.norm(pred_img - e.iris, axis=1)
+        err_crop = np.linalg.norm(pred[:, 16] - e.landmarks[:, 16], axis=1)
+        iod = {n: float(np.linalg.norm(e.labels[n][1] - e.labels[n][4])) for n in names}
+        for n, err in zip(e.names, err_img):
+            d_face[n] = max(d_face.get(n, 0.0), float(err) / iod[n])
+    missed = set(e.missed)
+    skipped = int(getattr(e.collector, "num_skipped", 0))
+    d_found = np.array([d_face[n] for n in names if n in d_face])
+    d_all = np.array([d_face.get(n, np.inf) for n in names if n in d_face or n in missed])
+    m = {f"iris/d_eye_le_{t:g}_pct": float(100.0 * (d_all <= t).mean()) if len(d_all) else 0.0 for t in THRESHOLDS}
+    m["iris/d_eye_mean"] = float(d_found.mean()) if len(d_found) else float("nan")
+    m["iris/num_images"] = int(len(d_all))
+    m["iris/num_faces_found"] = int(len(d_found))
+    m["dlib_miss_count"] = int(len(missed))
+    m["iris/dlib_missed"] = ",".join(sorted(missed)[:50])  # the first 50 images dlib found no face in
+    m["iris/num_skipped_images"] = skipped
+    m["iris/error_px_image"] = float(err_img.mean()) if len(err_img) else float("nan")
+    m["iris/error_px"] = float(err_crop.mean()) if len(err_crop) else float("nan")
+    m["iris/crop_from"] = e.crop_from
+    m["iris/detector"] = f"dlib 68-point ({Path(e.predictor).name})" if e.predictor else "labelled eye corners"
     return m
