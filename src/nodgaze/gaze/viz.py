@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+import functools
+import logging
+
 import numpy as np
 import torch
 
 from nodgaze.core.viz import draw_gaze, image_grid
+
+log = logging.getLogger(__name__)
 
 UP = 3  # crops are drawn 3x enlarged
 
@@ -58,10 +63,37 @@ def subject_bar_figure(per_subject: dict):
     return fig
 
 
-def clgm_modes_image(decoder, k: float = 2.0, num_modes: int = 6, hw=(36, 60)) -> np.ndarray:
-    """RGB picture of the first CLGM modes: rows = components, columns = mean - k sd, mean, mean + k sd,
-    each decoded (frontal head, the artefact's s0 and t0) to landmarks on a blank eye crop with its gaze."""
-    tiles = []
+@functools.lru_cache(maxsize=2)
+def _eye_renderer(height: int, width: int):
+    """The project's eye renderer (:class:`nodgaze.synth.eyes.EyeRenderer`, the UnityEyes assets), once."""
+    from nodgaze.synth.eyes import EyeRenderer
+
+    return EyeRenderer(height=height, width=width)
+
+
+def _rendered_eye(pitchyaw, hw) -> np.ndarray | None:
+    """A frontal mean-shape eye (head pitch/yaw 0) looking at ``pitchyaw`` (radians), grey uint8 ``hw``;
+    None when the renderer's assets are not available."""
+    import cv2
+
+    from nodgaze.synth.eyes import EyeParams
+
+    try:
+        r = _eye_renderer(int(hw[0]), int(hw[1]))
+    except Exception as e:  # noqa: BLE001 — a picture only: fall back to a plain background, say why
+        log.warning("CLGM modes drawn on a plain background: the eye renderer is not available (%s)", e)
+        return None
+    img = r.render(EyeParams(shape=r.assets.coeff_mean, eye_pitchyaw=np.asarray(pitchyaw, np.float64))).image
+    return cv2.cvtColor((np.clip(img, 0, 1) * 255).astype(np.uint8), cv2.COLOR_RGB2GRAY)
+
+
+def clgm_mode_tiles(decoder, k: float = 2.0, num_modes: int = 6, hw=(36, 60)) -> list[dict]:
+    """The CLGM modes (thesis §5.5, eq. 5.3-5.5): for components ``j < num_modes`` and
+    ``c`` in (-k, 0, +k), alpha = c·e_j (alpha is in units of sqrt(eigenvalue), so c = ±k is the mean ± k
+    standard deviations of the mode), decoded at frontal head with the artefact's s0 and t0 to landmarks
+    ``(17, 2)`` and a gaze; ``background``: the project's renderer's frontal mean-shape eye at that gaze
+    (:mod:`nodgaze.synth.eyes`), grey ``hw`` uint8 (None without the renderer's assets)."""
+    out = []
     n = min(num_modes, decoder.n_components)
     with torch.no_grad():
         for j in range(n):
@@ -69,9 +101,22 @@ def clgm_modes_image(decoder, k: float = 2.0, num_modes: int = 6, hw=(36, 60)) -
                 alpha = torch.zeros(1, decoder.n_components)
                 alpha[0, j] = c
                 lm, g = decoder(alpha, decoder.scale0.reshape(1), decoder.translation0[None], torch.zeros(1, 2))
-                big = np.full((hw[0] * UP, hw[1] * UP, 3), 90, np.uint8)
-                big = _draw_landmarks(big, lm[0].numpy())
-                big = draw_gaze(big, g[0].numpy(), origin=tuple(lm[0, 16].numpy() * UP), color=(0, 255, 0),
-                                thickness=2)
-                tiles.append(big)
+                g = g[0].numpy().astype(np.float64)
+                out.append({"component": j, "coef": c, "landmarks": lm[0].numpy(), "gaze": g,
+                            "background": _rendered_eye(g, hw)})
+    return out
+
+
+def clgm_modes_image(decoder, k: float = 2.0, num_modes: int = 6, hw=(36, 60)) -> np.ndarray:
+    """RGB picture of the first CLGM modes (:func:`clgm_mode_tiles`): rows = components, columns = mean - k sd,
+    mean, mean + k sd; each a rendered eye at the mode's gaze with the decoded landmarks (yellow, iris
+    centre red) and the decoded gaze (green) drawn on it."""
+    tiles = []
+    for t in clgm_mode_tiles(decoder, k, num_modes, hw):
+        bg = t["background"]
+        big = (np.repeat(np.kron(bg, np.ones((UP, UP), np.uint8))[..., None], 3, axis=2) if bg is not None
+               else np.full((hw[0] * UP, hw[1] * UP, 3), 90, np.uint8))
+        big = _draw_landmarks(np.ascontiguousarray(big), t["landmarks"])
+        big = draw_gaze(big, t["gaze"], origin=tuple(t["landmarks"][16] * UP), color=(0, 255, 0), thickness=2)
+        tiles.append(big)
     return image_grid(tiles, ncols=3)[..., ::-1].copy()
