@@ -118,3 +118,25 @@ def test_instantiate_and_the_datamodule_refuse_unknown_keywords():
     node = OmegaConf.create({"_target_": "nodgaze.data.GazeDataModule", "source": None, "target": "CS",
                              "_vars_": ["target"], "batch_size": 8})
     assert instantiate(node, "data").batch_size == 8
+
+
+# ---- regressions found by the config fuzz property (tests/fuzz/test_fuzz_configs.py)
+
+@pytest.mark.parametrize("value,key", [("nan", "headpose.fitting.c"), ("-inf", "headpose.fitting.c"),
+                                       ("nan", "headpose.c")])
+def test_fuzz_regression_headpose_stiffness(value, key):
+    """NaN stiffness was accepted (NaN <= 0 is False); a bad fitting.c was reported as headpose.c."""
+    with pytest.raises(ConfigError, match="finite number > 0") as e:
+        compose("evaluate", ["experiment=headfusion_synthetic", f"{key}={value}"])
+    assert e.value.key == key
+
+
+@pytest.mark.parametrize("override,key", [
+    ("nod.grid.rbf.gamma=[nan]", "nod.grid.rbf.gamma"), ("nod.decoder_grid.smooth=null", "nod.decoder_grid.smooth"),
+    ("nod.grid.linear.C=abc", "nod.grid.linear.C"), ("nod.generator.duration_s=-5", "nod.generator.duration_s"),
+])
+def test_fuzz_regression_nod_nested_mappings(override, key):
+    """Values inside the nod settings' mappings raised raw TypeError / ValueError from NodSettings."""
+    with pytest.raises(ConfigError) as e:
+        compose("evaluate", ["experiment=nod_synthetic", override])
+    assert e.value.key == key, str(e.value)

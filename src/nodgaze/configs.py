@@ -90,6 +90,12 @@ BOUNDS: dict[str, Bound] = {
     "flush_every": Bound(1, BIG), "video_every": Bound(1, BIG), "num_images": Bound(0, 100_000),
     "every": Bound(1, BIG), "min_points": Bound(3, 68), "max_rmse_mm": POSITIVE,
     "annotation_noise_px": Bound(0, 1000), "synthetic_norm_eye_widths": Bound(0, 100, lo_open=True),
+    # nod settings (thesis ch. 4): the nested mappings' items by name, the rest checked by NodSettings
+    "nodgaze.nod.config.NodSettings.eps": POSITIVE, "nodgaze.nod.config.NodSettings.d_max": POSITIVE,
+    "nod.generator.duration_s": POSITIVE, "nod.generator.n_persons": Bound(1, 100_000),
+    "nod.grid.linear.C": POSITIVE, "nod.grid.rbf.C": POSITIVE, "nod.grid.rbf.gamma": POSITIVE,
+    "nod.decoder_grid.smooth": Bound(1, 10_000), "nod.decoder_grid.threshold_on": Bound(-1e6, 1e6),
+    "nod.decoder_grid.threshold_off": Bound(-1e6, 1e6),
 }
 
 

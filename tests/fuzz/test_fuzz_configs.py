@@ -188,3 +188,72 @@ def test_the_property_fails_on_what_it_must_refuse():
 @pytest.mark.parametrize("name", sorted(EXPERIMENTS))
 def test_the_fuzzed_experiments_validate_unmutated(name):
     validate_config(copy.deepcopy(_base(name)), CHOICES[name])
+
+
+def outcomes(cases: int = 10, seed: int = 0) -> dict:
+    """``{(experiment, mutation class): {outcome: count}}``: ``cases`` seeded mutations of each class per
+    experiment through the property (the docs/RELIABILITY.md table:
+    ``.venv/bin/python tests/fuzz/test_fuzz_configs.py --cases 10``)."""
+    import numpy as np
+    from omegaconf import OmegaConf, open_dict
+    from omegaconf.errors import OmegaConfBaseException
+
+    rng = np.random.default_rng(seed)
+    classes = sorted(set(CLASS_OF.values()) | {"unknown key", "wrong enum string"})
+    out: dict = {}
+    for name in sorted(EXPERIMENTS):
+        leaves = _leaves(name)
+        strings = [kv for kv in leaves if isinstance(kv[1], str)]
+        for cls in classes:
+            tally = out.setdefault((name, cls), {})
+            for _ in range(cases):
+                key, old = (strings or leaves)[rng.integers(len(strings or leaves))] if cls == "wrong enum string" \
+                    else leaves[rng.integers(len(leaves))]
+                add = cls == "unknown key"
+                if add:
+                    parent = key.rsplit(".", 1)[0] if "." in key else ""
+                    key, value = (f"{parent}.zz_typo" if parent else "zz_typo"), 1
+                elif cls == "wrong enum string":
+                    value = "bogus_" + "".join(c for c in str(old)[:8] if c.isalnum())
+                else:
+                    labels = [lab for lab, c in CLASS_OF.items() if c == cls]
+                    pick = labels[rng.integers(len(labels))]
+                    value = next(v for lab, v, _ in BAD_VALUES if lab == pick)
+                cfg = copy.deepcopy(_base(name))
+                t0 = time.process_time()
+                try:
+                    try:
+                        if add:
+                            with open_dict(cfg):
+                                OmegaConf.update(cfg, key, value, merge=False, force_add=True)
+                        else:
+                            OmegaConf.update(cfg, key, value, merge=False)
+                    except OmegaConfBaseException as e:
+                        raise config_error(e, "") from None
+                    validate_config(cfg, CHOICES[name])
+                    label = "valid"
+                except ConfigError as e:
+                    label = "ConfigError(key)" if _names_the_key(e, key) else "FAILURE: another key"
+                except Exception as e:  # noqa: BLE001 — a failure of the property, tallied
+                    label = f"FAILURE: {type(e).__name__}"
+                if time.process_time() - t0 >= TIME_LIMIT_S:
+                    label = "FAILURE: slow"
+                tally[label] = tally.get(label, 0) + 1
+    return out
+
+
+if __name__ == "__main__":
+    import argparse
+    import os
+    import sys
+    from pathlib import Path
+
+    ap = argparse.ArgumentParser(description=outcomes.__doc__)
+    ap.add_argument("--cases", type=int, default=10)
+    args = ap.parse_args()
+    os.environ.setdefault("PROJECT_ROOT", str(Path(__file__).resolve().parents[2]))
+    rows = outcomes(args.cases)
+    for (name, cls), tally in sorted(rows.items()):
+        res = ", ".join(f"{k} {v}" for k, v in sorted(tally.items(), key=lambda kv: -kv[1]))
+        print(f"| configs | `{name}` | {cls} | {res} |")
+    sys.exit(any(k.startswith("FAILURE") for t in rows.values() for k in t))

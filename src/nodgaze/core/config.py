@@ -231,9 +231,11 @@ def _node_value(node, k: str, key: str):
         raise ConfigError(key, str(getattr(e, "msg", None) or e).splitlines()[0]) from None
 
 
-def check_target_node(node, key: str) -> None:
+def check_target_node(node, key: str, schema: Mapping | None = None) -> None:
     """Check one ``_target_`` node (module docstring): keys against the target's signature, values
-    against the annotations, NaN/inf, ranges and choices. Nested ``_target_`` nodes are checked too."""
+    against the annotations, NaN/inf, ranges and choices. Nested ``_target_`` nodes are checked too;
+    a mapping parameter (a plain dict the signature cannot type) against ``schema``, the YAML file the
+    node came from, like a plain group."""
     from nodgaze.configs import FORWARDS
 
     target = node.get("_target_")
@@ -245,11 +247,16 @@ def check_target_node(node, key: str) -> None:
         for n, spec in forwarded(node).items():
             params.setdefault(n, spec)
         var_kw = False
-    _check_params(node, key, target, params, var_kw)
+    _check_params(node, key, target, params, var_kw, schema)
     from nodgaze.configs import SELF_CHECKS
 
     if target in SELF_CHECKS:
-        SELF_CHECKS[target](node)
+        try:
+            SELF_CHECKS[target](node)
+        except ConfigError:
+            raise
+        except Exception as e:  # noqa: BLE001 — the target's own check failed on a value ours let through
+            raise ConfigError(key, f"{target} refused its settings: {type(e).__name__}: {e}") from None
 
 
 @contextlib.contextmanager
@@ -302,7 +309,7 @@ def _target_params(target: str, key: str) -> tuple[dict, bool]:
     return dict(params), var_kw
 
 
-def _check_params(node, key: str, target: str, params: dict, var_kw: bool) -> None:
+def _check_params(node, key: str, target: str, params: dict, var_kw: bool, schema: Mapping | None = None) -> None:
     from omegaconf import DictConfig
 
     from nodgaze.configs import BOUNDS, CHOICES, NESTED
@@ -345,6 +352,8 @@ def _check_params(node, key: str, target: str, params: dict, var_kw: bool) -> No
             if fn is not None:
                 p2, v2 = _target_params(fn, sub)
                 _check_params(raw, sub, fn, p2, v2)
+        elif isinstance(raw, DictConfig) and isinstance(schema, Mapping) and isinstance(schema.get(k), dict):
+            check_plain_node(raw, schema[k], sub, strict_null=True)
         elif isinstance(raw, DictConfig):
             _walk(raw, sub)
 
@@ -450,10 +459,11 @@ def _fits(value, kind: str) -> bool:
         kind == "list" and isinstance(value, tuple))
 
 
-def check_plain_node(node, schema: Mapping | None, key: str) -> None:
+def check_plain_node(node, schema: Mapping | None, key: str, strict_null: bool = False) -> None:
     """``node`` (a plain group) against ``schema`` (its YAML file's content): keys, types, finiteness,
     :data:`~nodgaze.configs.BOUNDS` and :data:`~nodgaze.configs.CHOICES` (by full key or by name).
-    ``schema=None`` (a section an experiment adds, e.g. ``iris``): finiteness and the rules of its full keys."""
+    ``schema=None`` (a section an experiment adds, e.g. ``iris``): finiteness and the rules of its full keys.
+    ``strict_null``: null only where the file has null (a target's mapping parameter, read as it is)."""
     from omegaconf import DictConfig
 
     from nodgaze.configs import BOUNDS, CHOICES
@@ -469,13 +479,15 @@ def check_plain_node(node, schema: Mapping | None, key: str) -> None:
             continue
         ref = schema.get(k) if schema is not None else None
         if isinstance(raw, DictConfig) and (schema is None or (isinstance(ref, dict) and "_target_" not in ref)):
-            check_plain_node(raw, ref, sub)
+            check_plain_node(raw, ref, sub, strict_null)
             continue
         with _naming_the_origin(node, k, sub):
             value = _node_value(node, k, sub)
             if _non_finite(value):
                 raise ConfigError(sub, f"must be a finite number, got {value!r}")
             kind = _type_of(ref)
+            if strict_null and value is None and kind is not None:
+                raise ConfigError(sub, f"expected {_NAMES[kind]} (as in conf/{key.split('.')[0]}), got null")
             if kind is not None and value is not None and not _fits(value, kind):
                 raise ConfigError(sub, f"expected {_NAMES[kind]} (as in conf/{key.split('.')[0]}), got {value!r}")
             if kind == "list" and ref and value:
@@ -558,7 +570,8 @@ def validate_config(cfg, choices: Mapping | None = None) -> None:
             structured_config(schema, OmegaConf.to_container(raw, resolve=True), k)
             continue
         if "_target_" in raw:
-            check_target_node(raw, k)
+            f = _group_file(k, raw, choices) if k in choices else None
+            check_target_node(raw, k, _schema_of(f) if f is not None else None)
         elif k in SECTIONS:
             check_plain_node(raw, SECTIONS[k], k)
         elif k in PLAIN_GROUPS:
