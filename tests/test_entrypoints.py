@@ -39,7 +39,8 @@ def test_train_writes_metrics_and_tensorboard(tmp_path):
 def test_bad_config_value_is_one_clear_line(tmp_path):
     r = _run("train.py", [f"hydra.run.dir={tmp_path / 'bad'}", "data.batch_size=-4", *TINY[:2]], tmp_path)
     assert r.returncode == 2
-    assert "config value 'data.batch_size': must be positive, got -4" in r.stderr
+    # the start-of-run check (nodgaze.core.config) names the key and the range allowed
+    assert "config value 'data.batch_size': must be in [1, 1e+06], got -4" in r.stderr
     assert "Traceback" not in r.stderr
 
 

@@ -62,7 +62,8 @@ def test_inspect_eyediap(compose_cfg, tmp_path):
 
 def test_inspect_gi4e(compose_cfg, tmp_path):
     write_gi4e(tmp_path / "gi")
-    m = _inspect(compose_cfg, tmp_path, "gi4e", tmp_path / "gi")
+    # drawn eyes, not faces: the labelled corners place the crops (the dlib default: tests/data/test_gi4e.py)
+    m = _inspect(compose_cfg, tmp_path, "gi4e", tmp_path / "gi", ["data.source.reader.crop_from=labels"])
     assert m["num_samples"] == 4 and m["gaze_pitch_mean_deg"] is None  # no gaze labels: null, not 0
 
 

@@ -69,9 +69,6 @@ def structured_config(schema: type[T], cfg: Any = None, prefix: str = "") -> T:
 # --------------------------------------------------------------------------------------------------
 # values against annotations
 
-_NOTHING = object()
-
-
 def _plain(value):
     """A DictConfig / ListConfig as dict / list (unresolved interpolations were resolved by the caller)."""
     from omegaconf import DictConfig, ListConfig, OmegaConf
@@ -371,7 +368,8 @@ def _walk(node, key: str) -> None:
             if isinstance(child, (DictConfig, ListConfig)):
                 _walk(child, f"{key}.{k}" if key else str(k))
     elif isinstance(node, ListConfig):
-        for i, child in enumerate(node._iter_ex(resolve=False) if hasattr(node, "_iter_ex") else node):
+        for i in range(len(node)):
+            child = node._get_node(i)
             if isinstance(child, (DictConfig, ListConfig)):
                 _walk(child, f"{key}[{i}]")
 
