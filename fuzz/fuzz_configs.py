@@ -32,13 +32,7 @@ def _setup():
 
 
 def one_input(t, data: bytes) -> None:
-    import copy
-
     from hydra.core.override_parser.overrides_parser import OverridesParser
-    from omegaconf import OmegaConf, open_dict
-    from omegaconf.errors import OmegaConfBaseException
-
-    from nodgaze.core.config import config_error, validate_config
 
     head = data[:HEADER] + b"\0" * max(0, HEADER - len(data))
     names = sorted(t.EXPERIMENTS)
@@ -59,19 +53,7 @@ def one_input(t, data: bytes) -> None:
     except Exception:  # noqa: BLE001 — not an override Hydra would accept: compose names it (tested there)
         return
 
-    def run():
-        cfg = copy.deepcopy(t._base(name))
-        try:
-            if add:
-                with open_dict(cfg):
-                    OmegaConf.update(cfg, key, value, merge=False, force_add=True)
-            else:
-                OmegaConf.update(cfg, key, value, merge=False)
-        except OmegaConfBaseException as e:
-            raise config_error(e, "") from None
-        validate_config(cfg, t.CHOICES[name])
-
-    t._check(key, run)
+    t._check(key, lambda: t.mutate_and_validate(name, key, value, add))
 
 
 def seed_corpus(t) -> list[bytes]:

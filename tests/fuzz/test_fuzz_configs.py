@@ -120,6 +120,25 @@ def _event(text: str) -> None:
         pass
 
 
+def mutate_and_validate(name: str, key: str, value, add: bool) -> None:
+    """``key=value`` (``+key=value`` when ``add``) on a copy of the composed experiment ``name``, as Hydra
+    applies an override (a typed group refuses a wrong type on assignment: a ConfigError here), then
+    :func:`~nodgaze.core.config.validate_config`."""
+    from omegaconf import OmegaConf, open_dict
+    from omegaconf.errors import OmegaConfBaseException
+
+    cfg = copy.deepcopy(_base(name))
+    try:
+        if add:  # +key=value: Hydra adds the key with the struct flag off
+            with open_dict(cfg):
+                OmegaConf.update(cfg, key, value, merge=False, force_add=True)
+        else:
+            OmegaConf.update(cfg, key, value, merge=False)
+    except OmegaConfBaseException as e:
+        raise config_error(e, "") from None
+    validate_config(cfg, CHOICES[name])
+
+
 def _check(key: str, run, mutation: str = "") -> None:
     """The property (module docstring); ``mutation`` labels the outcome in hypothesis' statistics."""
     t0 = time.process_time()
@@ -136,24 +155,8 @@ def _check(key: str, run, mutation: str = "") -> None:
 @settings(max_examples=300, suppress_health_check=list(HealthCheck), deadline=None)
 @given(mutations())
 def test_fuzz_config_values(m):
-    from omegaconf import OmegaConf, open_dict
-    from omegaconf.errors import OmegaConfBaseException
-
     name, key, value, _, add, mutation = m
-
-    def run():
-        cfg = copy.deepcopy(_base(name))
-        try:
-            if add:  # +key=value: Hydra adds the key with the struct flag off
-                with open_dict(cfg):
-                    OmegaConf.update(cfg, key, value, merge=False, force_add=True)
-            else:
-                OmegaConf.update(cfg, key, value, merge=False)
-        except OmegaConfBaseException as e:  # a typed group refuses the value while composing
-            raise config_error(e, "") from None
-        validate_config(cfg, CHOICES[name])
-
-    _check(key, run, mutation)
+    _check(key, lambda: mutate_and_validate(name, key, value, add), mutation)
 
 
 @settings(max_examples=10, suppress_health_check=list(HealthCheck), deadline=None)
@@ -195,8 +198,6 @@ def outcomes(cases: int = 10, seed: int = 0) -> dict:
     experiment through the property (the docs/RELIABILITY.md table:
     ``.venv/bin/python tests/fuzz/test_fuzz_configs.py --cases 10``)."""
     import numpy as np
-    from omegaconf import OmegaConf, open_dict
-    from omegaconf.errors import OmegaConfBaseException
 
     rng = np.random.default_rng(seed)
     classes = sorted(set(CLASS_OF.values()) | {"unknown key", "wrong enum string"})
@@ -219,18 +220,9 @@ def outcomes(cases: int = 10, seed: int = 0) -> dict:
                     labels = [lab for lab, c in CLASS_OF.items() if c == cls]
                     pick = labels[rng.integers(len(labels))]
                     value = next(v for lab, v, _ in BAD_VALUES if lab == pick)
-                cfg = copy.deepcopy(_base(name))
                 t0 = time.process_time()
                 try:
-                    try:
-                        if add:
-                            with open_dict(cfg):
-                                OmegaConf.update(cfg, key, value, merge=False, force_add=True)
-                        else:
-                            OmegaConf.update(cfg, key, value, merge=False)
-                    except OmegaConfBaseException as e:
-                        raise config_error(e, "") from None
-                    validate_config(cfg, CHOICES[name])
+                    mutate_and_validate(name, key, value, add)
                     label = "valid"
                 except ConfigError as e:
                     label = "ConfigError(key)" if _names_the_key(e, key) else "FAILURE: another key"
