@@ -262,3 +262,18 @@ def test_readme_example_runs(trained_ckpt):
     env = {"eye_crops_36x60": np.zeros((3, 36, 60), np.uint8), "head_pose": np.zeros((3, 2), np.float32)}
     exec(compile(code, "README.md", "exec"), env)  # noqa: S102 - our own documentation
     assert env["out"]["gaze"].shape == (3, 2) and env["out"]["landmarks"].shape == (3, 17, 2)
+
+
+def test_iris_synthetic(trained_ckpt, tmp_path):
+    """experiment=iris_synthetic: single eyes of the embedded test subjects, error over two eye widths."""
+    from nodgaze.core.config import compose
+    from nodgaze.gaze.tasks import evaluate_iris
+
+    _, ckpt = trained_ckpt
+    cfg = compose("evaluate", ["experiment=iris_synthetic", f"ckpt_path={ckpt}", "data.source.num_subjects=4",
+                               "data.source.samples_per_subject=3", "data.val_subjects=1", "data.test_subjects=2",
+                               f"data.root={tmp_path / 'synth'}"], output_dir=tmp_path / "run")
+    m = evaluate_iris(cfg, None)
+    assert m["iris/num_images"] == 6 and m["iris/error_px"] > 0
+    # d = crop error / (2 x crop eye width = 2 x 30 px at eye_width_frac 0.5): its mean is error_px / ~60
+    assert m["iris/d_eye_mean"] == pytest.approx(m["iris/error_px"] / 60.0, rel=0.25)
