@@ -61,6 +61,8 @@ CASES = [
      ["auto, dlib, oracle"]),
     ("eyes", "evaluate", ["experiment=landmark_gaze_correlation", "+eyes.num_sample=10"], "eyes.num_sample",
      ["num_samples"]),
+    ("analysis", "analyze", ["+analysis.vide=false"], "analysis.vide", ["video", "video_every", "gaze_model"]),
+    ("analysis", "analyze", ["analysis.video_every=0"], "analysis.video_every", [">= 1"]),
 ]
 
 

@@ -517,7 +517,7 @@ def _top_level_keys() -> frozenset:
     if d is None:
         return frozenset()
     keys = set(SECTIONS) | {p.name for p in d.iterdir() if p.is_dir()}
-    for f in [d / "train.yaml", d / "evaluate.yaml", *sorted((d / "experiment").glob("*.yaml")),
+    for f in [d / "train.yaml", d / "evaluate.yaml", d / "analyze.yaml", *sorted((d / "experiment").glob("*.yaml")),
               *sorted((d / "debug").glob("*.yaml")), *sorted((d / "hparams_search").glob("*.yaml"))]:
         keys |= {str(k) for k in (_yaml(str(f)) or {}) if k != "defaults"}
     return frozenset(keys)
