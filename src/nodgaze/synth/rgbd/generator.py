@@ -37,7 +37,7 @@ import numpy as np
 from nodgaze.core.cache import CacheEntry, code_fingerprint
 from nodgaze.geometry import FRONTAL_R, euler_to_rotation_matrix, rot_y
 from nodgaze.synth.rgbd.head import (HeadModel, cylinder_mesh, ellipsoid_mesh, load_sfm, make_head,
-                                     vertex_normals)
+                                     make_scan_head, vertex_normals)
 from nodgaze.synth.rgbd.render import Camera, Mesh, kinect_depth, point_visibility, render
 
 log = logging.getLogger(__name__)
@@ -54,7 +54,8 @@ class RGBDSynthConfig:
     """What a synthetic set is made of (the cache key is a hash of this)."""
 
     seed: int = 0
-    scripts: Tuple[str, ...] = ("speech", "profile_back", "fast")  # see SCRIPTS
+    # see SCRIPTS; "<script>@<scan>" = that script with a scanned (non-SFM) head (identity.SCAN_HEADS)
+    scripts: Tuple[str, ...] = ("speech", "profile_back", "fast", "speech@biwi01")
     frames: int = 150  # per sequence
     width: int = 640
     height: int = 480
@@ -64,7 +65,13 @@ class RGBDSynthConfig:
     noise_scale: float = 1.0  # x Kinect axial noise 1.425e-6 z^2 mm
     hole_scale: float = 1.0  # x hole probabilities (edges, grazing angles, hair, dropouts)
     shape_std: float = 0.8  # identity coefficient std (in units of the SFM eigenvalues)
-    version: int = 2  # bump when the generator changes what it writes
+    # out_of_model (default): SFM sample + a smooth displacement outside the SFM span, asymmetric, skull
+    # with bumps and a hair layer (nodgaze.synth.rgbd.identity); in_model: an exact SFM sample (eq. 3.5)
+    identity: str = "out_of_model"
+    deform_mm: float = 3.0  # RMS of the out-of-span displacement (out_of_model)
+    asymmetry_mm: float = 2.0  # RMS of its one-sided (left/right differing) part (out_of_model)
+    skull_bump_mm: float = 5.0  # RMS of the skull's radial bumps (out_of_model)
+    version: int = 3  # bump when the generator changes what it writes
 
 
 @dataclass
@@ -96,6 +103,18 @@ SCRIPTS = {
         "speaking": [(0.02, 0.22)],
         "occlusion": [],
         "sway": 0.6,
+    },
+    # UbiPose-like (§3.6.1): a seated speaker who turns to a second person on the side and holds the profile
+    # for seconds, fast turns back, a long hand-over-face occlusion, talking throughout; meant for
+    # frames >= 300 (experiment headfusion_ubipose: 2 s profiles, ~1.8 s occlusion at 30 fps)
+    "ubipose": {
+        "keys": [(0.0, 0, 0, 0), (0.05, 0, 0, 0), (0.09, 80, 5, 0), (0.16, 86, 0, 4), (0.28, 84, 6, -3),
+                 (0.32, 0, -5, 0), (0.38, -12, 10, 0), (0.46, 8, -6, 4), (0.54, -6, 4, -4), (0.62, 0, 0, 0),
+                 (0.655, 84, -5, 0), (0.72, 88, 3, 3), (0.82, 86, 6, 0), (0.855, -35, 0, 0), (0.88, -30, 8, 0),
+                 (0.92, 0, 0, 0), (1.0, 0, 0, 0)],
+        "speaking": [(0.02, 0.98)],
+        "occlusion": [(0.40, 0.60)],
+        "sway": 0.5,
     },
     "fast": {
         "keys": [(0.0, 0, 0, 0), (0.10, 0, 0, 0), (0.14, 45, 0, 0), (0.18, -40, 10, 0), (0.22, 0, -25, 0),
@@ -199,6 +218,35 @@ def _torso_mesh():
     return np.vstack([V, sV]), np.vstack([F, sF + len(V)])
 
 
+IDENTITIES = ("out_of_model", "in_model")
+
+
+def split_script(script: str) -> tuple[str, str | None]:
+    """``"speech@biwi01"`` -> ``("speech", "biwi01")``: a script run with a scanned head
+    (:data:`nodgaze.synth.rgbd.identity.SCAN_HEADS`); plain ``"speech"`` -> ``("speech", None)``."""
+    from nodgaze.synth.rgbd.identity import SCAN_HEADS
+
+    name, _, scan = str(script).partition("@")
+    if name not in SCRIPTS:
+        raise ValueError(f"unknown script {name!r}; known: {sorted(SCRIPTS)}")
+    if scan and scan not in SCAN_HEADS:
+        raise ValueError(f"unknown scanned head {scan!r} in script {script!r}; known: {sorted(SCAN_HEADS)}")
+    return name, scan or None
+
+
+def make_identity(cfg: RGBDSynthConfig, sfm, rng: np.random.Generator, shared_dir, scan: str | None = None) -> HeadModel:
+    """The person of one sequence: a scanned head (``scan``), or an SFM sample that is out of the model
+    (``cfg.identity = out_of_model``, the default) or exactly in it (``in_model``)."""
+    if scan:
+        return make_scan_head(scan, shared_dir, sfm, rng)
+    if cfg.identity == "in_model":
+        return make_head(sfm, rng, cfg.shape_std)
+    if cfg.identity == "out_of_model":
+        return make_head(sfm, rng, cfg.shape_std, deform_mm=cfg.deform_mm, asymmetry_mm=cfg.asymmetry_mm,
+                         skull_bump_mm=cfg.skull_bump_mm)
+    raise ValueError(f"data.identity: unknown identity {cfg.identity!r}; one of {', '.join(IDENTITIES)}")
+
+
 def generate_sequence(out_dir: str | Path, script: str, cfg: RGBDSynthConfig, shared_dir: str | Path,
                       seq_seed: int) -> Path:
     """Render one scripted sequence into ``out_dir`` (layout in the module docstring); returns ``out_dir``."""
@@ -212,7 +260,8 @@ def generate_sequence(out_dir: str | Path, script: str, cfg: RGBDSynthConfig, sh
     (out / "depth").mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(seq_seed)
     sfm = load_sfm(str(Path(shared_dir) / "facemodel" / "sfm"))
-    head: HeadModel = make_head(sfm, rng, cfg.shape_std)
+    script, scan = split_script(script)
+    head = make_identity(cfg, sfm, rng, shared_dir, scan)
     n = int(cfg.frames)
     traj = make_trajectory(script, n, cfg.fps, rng, sfm.blendshapes.shape[0], cfg.distance_mm)
     scale = cfg.width / 640.0
@@ -278,21 +327,37 @@ def generate_sequence(out_dir: str | Path, script: str, cfg: RGBDSynthConfig, sh
         f"# pinhole intrinsics of the RGB camera; depth is registered to it\n"
         f"fx: {cam.fx}\nfy: {cam.fy}\ncx: {cam.cx}\ncy: {cam.cy}\nwidth: {cam.width}\nheight: {cam.height}\n"
         f"fps: {cfg.fps}\ndepth_registered: true\n")
-    (out / "meta.json").write_text(json.dumps({"script": script, "seed": seq_seed, "config": asdict(cfg),
-                                               "shape_alpha": head.alpha.tolist()}, indent=1))
+    from nodgaze.synth.rgbd.identity import sfm_fit_residual_mm
+
+    (out / "meta.json").write_text(json.dumps({
+        "script": script, "seed": seq_seed, "config": asdict(cfg), "head": scan or f"sfm:{cfg.identity}",
+        "shape_alpha": head.alpha.tolist(),
+        # how far the neutral face is from the SFM's best reconstruction (0 for in_model; None for a scan)
+        "sfm_fit_residual_mm": None if scan else sfm_fit_residual_mm(head.face_V, sfm.mean, sfm.basis)},
+        indent=1))
     log.info("synthetic sequence %s: %d frames in %.1f s", name, n, time.perf_counter() - t0)
     return out
 
 
 # modules (relative to src/nodgaze) whose code decides the generated sequences
-CODE = ("synth/rgbd/generator.py", "synth/rgbd/head.py", "synth/rgbd/render.py", "geometry/__init__.py",
-        "core/pose_csv.py")
+CODE = ("synth/rgbd/generator.py", "synth/rgbd/head.py", "synth/rgbd/identity.py", "synth/rgbd/render.py",
+        "geometry/__init__.py", "core/pose_csv.py")
 
 
-def cache_entry(cache_dir: str | Path, cfg: RGBDSynthConfig) -> CacheEntry:
+def cache_entry(cache_dir: str | Path, cfg: RGBDSynthConfig, shared_dir: str | Path | None = None) -> CacheEntry:
     """The cache entry ``cache_dir/rgbd_synthetic/<key>/`` of the set ``cfg``: keyed by the configuration
-    and the generator's code (:mod:`nodgaze.core.cache`)."""
-    return CacheEntry(cache_dir, "rgbd_synthetic", asdict(cfg), [code_fingerprint(*CODE)], key_length=12)
+    (identity kind included), the generator's code and, where a script uses a scanned head, that mesh
+    file's SHA-256 (:mod:`nodgaze.core.cache`)."""
+    from nodgaze.core.cache import sha256_file
+    from nodgaze.synth.rgbd.identity import SCAN_HEADS
+
+    prints = [code_fingerprint(*CODE)]
+    scans = sorted({split_script(s)[1] for s in cfg.scripts} - {None})
+    if scans and shared_dir is not None:
+        for name in scans:
+            f = Path(shared_dir) / SCAN_HEADS[name]
+            prints.append(f"{name}:{sha256_file(f) if f.is_file() else 'missing'}")
+    return CacheEntry(cache_dir, "rgbd_synthetic", asdict(cfg), prints, key_length=12)
 
 
 def ensure_synthetic_sequences(cache_dir: str | Path, shared_dir: str | Path,
@@ -300,8 +365,10 @@ def ensure_synthetic_sequences(cache_dir: str | Path, shared_dir: str | Path,
     """Generate (once) and return the folders of the synthetic set ``cfg`` under
     ``cache_dir/rgbd_synthetic/<key>/<k>_<script>/`` (built in a staging folder and verified on reuse)."""
     cfg = cfg or RGBDSynthConfig()
-    entry = cache_entry(cache_dir, cfg)
-    names = [f"{k:02d}_{script}" for k, script in enumerate(cfg.scripts)]
+    if cfg.identity not in IDENTITIES:
+        raise ValueError(f"data.identity: unknown identity {cfg.identity!r}; one of {', '.join(IDENTITIES)}")
+    entry = cache_entry(cache_dir, cfg, shared_dir)
+    names = [f"{k:02d}_{str(script).replace('@', '_')}" for k, script in enumerate(cfg.scripts)]
     reason = entry.verify()
     if reason is not None:
         if reason != "no cache":

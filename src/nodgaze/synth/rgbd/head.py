@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["SFMData", "load_sfm", "ibug68_vertex_indices", "HeadModel", "make_head", "ellipsoid_mesh",
+__all__ = ["SFMData", "load_sfm", "ibug68_vertex_indices", "HeadModel", "make_head", "make_scan_head", "ellipsoid_mesh",
            "cylinder_mesh", "vertex_normals"]
 
 
@@ -183,36 +183,36 @@ def _smoothstep(x):
     return x * x * (3 - 2 * x)
 
 
-def make_head(sfm: SFMData, rng: np.random.Generator, shape_std: float = 0.8, n_coeffs: int = 30) -> HeadModel:
+def make_head(sfm: SFMData, rng: np.random.Generator, shape_std: float = 0.8, n_coeffs: int = 30,
+              deform_mm: float = 0.0, asymmetry_mm: float = 0.0, skull_bump_mm: float = 0.0) -> HeadModel:
     """A random identity (eq. 3.5 with ``alpha ~ N(0, shape_std^2)`` on the first ``n_coeffs`` bases),
-    its skull/hair ellipsoid, neck, albedo and jaw weights."""
+    its skull/hair ellipsoid, neck, albedo and jaw weights.
+
+    Out-of-model identities (:mod:`nodgaze.synth.rgbd.identity`, the benchmark's default): ``deform_mm`` /
+    ``asymmetry_mm`` add a smooth displacement outside the SFM span (symmetric-free / one-sided part, RMS
+    in mm); ``skull_bump_mm`` gives the skull low-frequency bumps and a hair layer. All three 0 = the
+    in-model head of eq. 3.5 (``data.identity=in_model``)."""
+    from nodgaze.synth.rgbd.identity import out_of_model_displacement
+
     k = min(n_coeffs, sfm.basis.shape[1])
     alpha = np.zeros(sfm.basis.shape[1])
     alpha[:k] = rng.normal(0.0, shape_std, k)
     V = sfm.mean + (sfm.basis @ (alpha * np.sqrt(sfm.eigenvalues))).reshape(-1, 3)
+    if deform_mm > 0 or asymmetry_mm > 0:
+        V = V + out_of_model_displacement(sfm.mean, sfm.basis, rng, deform_mm, asymmetry_mm)
     V = V * rng.uniform(0.94, 1.06)  # head size varies more than the PCA's first bases say
-    lm = V[sfm.landmarks68]
-    # skull: ellipsoid behind the face, shrunk until every face vertex is outside (in front of) it
-    lo, hi = V.min(0), V.max(0)
-    centre = np.array([0.0, 0.5 * (lo[1] + hi[1]) + 12.0, lo[2] + 5.0])
-    axes = np.array([0.5 * (hi[0] - lo[0]) + 6.0, 0.5 * (hi[1] - lo[1]) + 22.0, 0.5 * (hi[1] - lo[1]) + 10.0])
-    f = (((V - centre) / axes) ** 2).sum(1)
-    # only the front of the face must stay in front of the skull; the face's side rim (z near its
-    # minimum) may sink into it, as cheeks and temples meet the skull on a real head
-    front = V[:, 2] > lo[2] + 45
-    s = min(1.0, float(f[front].min()) * 0.985)
-    axes = axes * np.array([1.0, 1.0, np.sqrt(s)])  # shrink only along z, keep the head's width
-    sV, sF = ellipsoid_mesh(centre, axes)
-    hair_amount = rng.uniform(0.0, 1.0)
-    rel = (sV - centre) / axes
-    # hair covers the top and the back; skin shows on the lower sides (ears / nape)
-    is_hair = (rel[:, 1] > 0.25 - 0.35 * hair_amount) | ((rel[:, 2] < -0.2) & (rel[:, 1] > -0.45 - 0.3 * hair_amount))
+    return _complete_head(V, sfm.triangles, sfm.landmarks68, sfm.blendshapes, alpha, rng, skull_bump_mm)
+
+
+def _skin_and_hair(rng: np.random.Generator):
     tone = rng.uniform(0.8, 1.1)
     skin = np.clip(SKIN * tone * rng.uniform(0.95, 1.05, 3), 0, 1)
     hair = np.clip(HAIR * rng.uniform(0.6, 2.0), 0, 1)
-    skull_albedo = np.where(is_hair[:, None], hair, skin * 0.97)
-    nV, nF = cylinder_mesh(np.array([0.0, lo[1] + 20.0, centre[2] + 5.0]), (0.62 * axes[0], 0.62 * axes[2]), 170.0)
-    # face albedo: skin with darker brows, eyes and lips (distances to the landmark polylines)
+    return skin, hair
+
+
+def _face_albedo(V: np.ndarray, lm: np.ndarray, skin: np.ndarray, hair: np.ndarray) -> np.ndarray:
+    """Skin with darker brows, eyes and lips (distances to the landmark polylines ``lm (68, 3)``)."""
     alb = np.tile(skin, (len(V), 1))
 
     def darken(points, radius, colour, strength):
@@ -230,10 +230,76 @@ def make_head(sfm: SFMData, rng: np.random.Generator, shape_std: float = 0.8, n_
     for eye in (list(range(36, 42)) + [36], list(range(42, 48)) + [42]):
         darken(polyline(eye), 3.5, np.array([0.25, 0.18, 0.15]), 0.8)
     darken(polyline(list(range(48, 60)) + [48]), 4.5, np.array([0.62, 0.30, 0.30]), 0.7)
-    # jaw: vertices below the mouth follow the jaw rotation
+    return alb
+
+
+def _jaw(V: np.ndarray, lm: np.ndarray):
+    """Jaw weights (vertices below the mouth follow the jaw rotation) and the jaw pivot."""
+    lo = V.min(0)
     y_mouth = lm[[62, 66], 1].mean()
-    jaw_w = _smoothstep((y_mouth + 3.0 - V[:, 1]) / 18.0)
-    pivot = np.array([0.0, y_mouth + 15.0, lo[2] + 10.0])
-    return HeadModel(face_V=V, F=sfm.triangles, face_albedo=alb, skull_V=sV, skull_F=sF,
-                     skull_albedo=skull_albedo, neck_V=nV, neck_F=nF, landmarks68=sfm.landmarks68,
-                     jaw_weight=jaw_w, jaw_pivot=pivot, blendshapes=sfm.blendshapes, alpha=alpha)
+    return _smoothstep((y_mouth + 3.0 - V[:, 1]) / 18.0), np.array([0.0, y_mouth + 15.0, lo[2] + 10.0])
+
+
+def _complete_head(V, F, landmarks68, blendshapes, alpha, rng, skull_bump_mm: float = 0.0) -> HeadModel:
+    from nodgaze.synth.rgbd.identity import perturb_skull
+
+    lm = V[landmarks68]
+    # skull: ellipsoid behind the face, shrunk until every face vertex is outside (in front of) it
+    lo, hi = V.min(0), V.max(0)
+    centre = np.array([0.0, 0.5 * (lo[1] + hi[1]) + 12.0, lo[2] + 5.0])
+    axes = np.array([0.5 * (hi[0] - lo[0]) + 6.0, 0.5 * (hi[1] - lo[1]) + 22.0, 0.5 * (hi[1] - lo[1]) + 10.0])
+    f = (((V - centre) / axes) ** 2).sum(1)
+    # only the front of the face must stay in front of the skull; the face's side rim (z near its
+    # minimum) may sink into it, as cheeks and temples meet the skull on a real head
+    front = V[:, 2] > lo[2] + 45
+    s = min(1.0, float(f[front].min()) * 0.985)
+    axes = axes * np.array([1.0, 1.0, np.sqrt(s)])  # shrink only along z, keep the head's width
+    sV, sF = ellipsoid_mesh(centre, axes)
+    hair_amount = rng.uniform(0.0, 1.0)
+    rel = (sV - centre) / axes
+    # hair covers the top and the back; skin shows on the lower sides (ears / nape)
+    is_hair = (rel[:, 1] > 0.25 - 0.35 * hair_amount) | ((rel[:, 2] < -0.2) & (rel[:, 1] > -0.45 - 0.3 * hair_amount))
+    skin, hair = _skin_and_hair(rng)
+    skull_albedo = np.where(is_hair[:, None], hair, skin * 0.97)
+    nV, nF = cylinder_mesh(np.array([0.0, lo[1] + 20.0, centre[2] + 5.0]), (0.62 * axes[0], 0.62 * axes[2]), 170.0)
+    if skull_bump_mm > 0:
+        # not an exact ellipsoid: bumps on the back of the skull and a hair layer (identity.perturb_skull)
+        score = np.clip(np.maximum(rel[:, 1] - (0.25 - 0.35 * hair_amount),
+                                   np.minimum(-0.2 - rel[:, 2], rel[:, 1] + 0.45 + 0.3 * hair_amount)) / 0.15 + 0.5,
+                        0.0, 1.0)
+        sV = perturb_skull(sV, centre, axes, rng, skull_bump_mm, hair_score=score)
+    alb = _face_albedo(V, lm, skin, hair)
+    jaw_w, pivot = _jaw(V, lm)
+    return HeadModel(face_V=V, F=F, face_albedo=alb, skull_V=sV, skull_F=sF,
+                     skull_albedo=skull_albedo, neck_V=nV, neck_F=nF, landmarks68=landmarks68,
+                     jaw_weight=jaw_w, jaw_pivot=pivot, blendshapes=blendshapes, alpha=alpha)
+
+
+def make_scan_head(name: str, shared_dir, sfm: SFMData, rng: np.random.Generator) -> HeadModel:
+    """A head that does not come from the SFM: the scanned mesh ``name`` of
+    :data:`nodgaze.synth.rgbd.identity.SCAN_HEADS` (the BIWI person-01 template; docs/headpose.md), in the
+    SFM head frame, with its own back of the head (the scan's), skin/hair albedo, a neck and jaw weights
+    restricted to the face region."""
+    from nodgaze.synth.rgbd.identity import scan_head
+
+    sc = scan_head(name, shared_dir, sfm)
+    V, F = sc.V, sc.F
+    lm = V[sc.landmarks68]
+    face_tri = sc.face[F].max(1) > 0.5
+    skin, hair = _skin_and_hair(rng)
+    lo, hi = V.min(0), V.max(0)
+    # hair: the top and back of the scan, away from the face region
+    brow_y = lm[17:27, 1].max()
+    is_hair = (sc.face < 0.5) & ((V[:, 1] > brow_y + 10.0) | ((V[:, 2] < lo[2] + 0.45 * (hi[2] - lo[2]))
+                                                             & (V[:, 1] > lm[30, 1] - 20.0)))
+    alb = _face_albedo(V, lm, skin, hair)
+    alb = np.where(is_hair[:, None], hair, np.where((sc.face < 0.5)[:, None], skin * 0.97, alb))
+    jaw_w, pivot = _jaw(V, lm)
+    jaw_w = jaw_w * sc.face
+    centre_z = 0.5 * (lo[2] + hi[2])
+    nV, nF = cylinder_mesh(np.array([0.0, lm[8, 1] + 10.0, centre_z - 15.0]),
+                           (0.31 * (hi[0] - lo[0]), 0.3 * (hi[2] - lo[2])), 170.0)
+    return HeadModel(face_V=V, F=F[face_tri], face_albedo=alb, skull_V=V, skull_F=F[~face_tri],
+                     skull_albedo=alb, neck_V=nV, neck_F=nF, landmarks68=sc.landmarks68,
+                     jaw_weight=jaw_w, jaw_pivot=pivot, blendshapes=sc.blendshapes,
+                     alpha=np.zeros(sfm.basis.shape[1]))
