@@ -4,7 +4,11 @@
 # (ModelConfig, ICPConfig, KLTConfig, FittingConfig, TSDFConfig, ScheduleConfig), each key documented
 # there with "thesis" (value stated in the thesis) or "ours"; docs/headfusion_tracker.md lists them.
 # Override any key: headpose.variant=no_klt headpose.eta=0.5 headpose.icp.max_iterations=20
-# headpose.detector=auto|dlib|oracle (auto: the oracle where frames carry ground-truth landmarks, else dlib).
+# headpose.detector=dlib|oracle|given: dlib by default on every source (no face -> frame not initialised, retried
+# on the next frame; never a silent switch to ground truth); oracle = ground-truth landmarks + oracle_noise_px
+# (synthetic only), given = a folder's landmarks_2d.npy as they are — both only when named here
+# (nodgaze.headpose.init). headpose.seed follows the run's seed (random KLT features, sample choices).
 defaults:
   - tracker_schema
   - _self_
+seed: ${seed}

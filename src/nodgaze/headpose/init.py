@@ -6,8 +6,21 @@ vertices (``ibug_to_sfm.txt``); the rigid transform is the least-squares fit of 
 (:func:`nodgaze.geometry.rigid_fit`, Besl & McKay 1992), with one round of outlier rejection because a
 landmark on the face contour or a depth hole easily lands on the background.
 
-The landmark detector is pluggable: anything with ``detect(frame) -> (68, 2) array | None``.
-:class:`OracleLandmarkDetector` reads ``frame.landmarks_2d`` (synthetic sequences) and adds pixel noise.
+The landmark detector is pluggable: anything with ``detect(frame) -> (68, 2) array | None``;
+:func:`make_detector` builds the one ``headpose.detector`` names:
+
+- ``dlib`` (default, on every data source): :class:`DlibLandmarkDetector`. Fallback policy: when dlib
+  finds no face (or too few landmarks have depth) the frame is reported not initialised (status
+  ``no_face``, not tracked) and detection runs again on the next frame; there is never a silent
+  switch to ground-truth landmarks.
+- ``oracle`` (explicit only): :class:`OracleLandmarkDetector`, the frames' ground-truth landmarks
+  (synthetic ``landmarks_2d.npy``) + Gaussian pixel noise.
+- ``given`` (explicit only): :class:`GivenLandmarkDetector`, a folder's ``landmarks_2d.npy`` as they are
+  (e.g. landmarks computed beforehand by another detector).
+
+A folder that contains ``landmarks_2d.npy`` is therefore tracked from dlib unless the config asks for
+``oracle`` or ``given``; its landmarks are still used as ground truth for the landmark error.
+Every detector counts its calls and its hits (``calls``, ``found``), so a run can report its detection rate.
 """
 
 from __future__ import annotations
@@ -22,8 +35,11 @@ from nodgaze.core.errors import DataError
 from nodgaze.geometry import rigid_fit
 from nodgaze.headpose.types import RGBDFrame
 
-__all__ = ["LandmarkDetector", "DlibLandmarkDetector", "OracleLandmarkDetector", "InitResult",
-           "landmarks_to_3d", "pose_from_landmarks", "dlib_predictor_path"]
+__all__ = ["LandmarkDetector", "DlibLandmarkDetector", "OracleLandmarkDetector", "GivenLandmarkDetector",
+           "DETECTORS", "make_detector", "InitResult", "landmarks_to_3d", "pose_from_landmarks",
+           "dlib_predictor_path"]
+
+DETECTORS = ("dlib", "oracle", "given")
 
 
 @runtime_checkable
@@ -64,12 +80,17 @@ class DlibLandmarkDetector:
         """What ran, for metrics.json."""
         return f"dlib(upsample={self.upsample}, predictor={self.predictor_path.name})"
 
+    calls = 0
+    found = 0
+
     def detect(self, frame: RGBDFrame) -> np.ndarray | None:
+        self.calls += 1
         rgb = np.ascontiguousarray(frame.rgb, dtype=np.uint8)
         boxes = self._detector(rgb, self.upsample)
         if len(boxes) == 0:
             self.last_box = None
             return None
+        self.found += 1
         box = max(boxes, key=lambda b: b.width() * b.height())
         self.last_box = (box.left(), box.top(), box.right(), box.bottom())
         shape = self._predictor(rgb, box)
@@ -89,14 +110,48 @@ class OracleLandmarkDetector:
         """What ran, for metrics.json: ground-truth landmarks, not a detector."""
         return f"oracle(noise_px={self.noise_px:g})"
 
+    calls = 0
+    found = 0
+
     def detect(self, frame: RGBDFrame) -> np.ndarray | None:
+        self.calls += 1
         lm = frame.landmarks_2d
         if lm is None:
             return None
         lm = np.asarray(lm, dtype=np.float64)
         if lm.shape != (68, 2) or np.count_nonzero(np.all(np.isfinite(lm), axis=1)) < self.min_points:
             return None
-        return lm + self.rng.normal(0.0, self.noise_px, lm.shape)
+        self.found += 1
+        return lm + self.rng.normal(0.0, self.noise_px, lm.shape) if self.noise_px > 0 else lm.copy()
+
+
+class GivenLandmarkDetector(OracleLandmarkDetector):
+    """A folder's own ``landmarks_2d.npy`` as they are (``headpose.detector=given``): no noise."""
+
+    def __init__(self, min_points: int = 20):
+        super().__init__(noise_px=0.0, rng=None, min_points=min_points)
+
+    def describe(self) -> str:
+        return "given(landmarks_2d.npy)"
+
+
+def make_detector(name: str, has_landmarks: bool | None = None, noise_px: float = 2.0, seed: int | None = 0,
+                  dlib_upsample: int = 1) -> LandmarkDetector:
+    """The detector ``name`` of :data:`DETECTORS` (module docstring); ``oracle`` and ``given`` need frames
+    that carry landmarks (``has_landmarks``; None = not known here, not checked), else a ConfigError
+    naming ``headpose.detector``."""
+    from nodgaze.core.errors import ConfigError
+
+    if name not in DETECTORS:
+        raise ConfigError("headpose.detector", f"unknown detector {name!r}; one of {', '.join(DETECTORS)}")
+    if name in ("oracle", "given") and has_landmarks is False:
+        raise ConfigError("headpose.detector", f"{name!r} needs frames with landmarks (landmarks_2d.npy); "
+                                               "this data has none: use headpose.detector=dlib")
+    if name == "oracle":
+        return OracleLandmarkDetector(noise_px, np.random.default_rng(seed))
+    if name == "given":
+        return GivenLandmarkDetector()
+    return DlibLandmarkDetector(upsample=dlib_upsample)
 
 
 def landmarks_to_3d(landmarks_2d: np.ndarray, depth: np.ndarray, K: np.ndarray, radius: int = 2) -> np.ndarray:

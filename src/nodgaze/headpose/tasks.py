@@ -81,6 +81,9 @@ def track_sequences(cfg: DictConfig, writer: ResultsWriter) -> dict:
             tracker.close()
         n = len(seq)
         tracked = r.tracked
+        calls = int(getattr(detector, "calls", 0))  # detection attempts (frames not being tracked) and hits
+        writer.write_metrics({f"{seq.name}/detector_calls": calls,
+                              f"{seq.name}/detector_found": int(getattr(detector, "found", 0))}, tensorboard=False)
         gt = seq.gt_R if seq.gt_R is not None else np.full((n, 3, 3), np.nan)
         m = M.headpose_metrics(r.R, tracked, gt, seq.segments)
         if m["frames_with_gt"] == 0:

@@ -34,7 +34,7 @@ from nodgaze.headpose.depth import DepthMap, project, render_mesh, valid_intrins
 from nodgaze.headpose.facemodel import FaceModel, load_face_model, mesh_vertex_normals
 from nodgaze.headpose.fitting import FittingConfig, FittingWorker, SampleSelector
 from nodgaze.headpose.icp import ICPConfig, icp_point_to_plane, is_tracking_failure
-from nodgaze.headpose.init import DlibLandmarkDetector, LandmarkDetector, OracleLandmarkDetector, pose_from_landmarks
+from nodgaze.headpose.init import LandmarkDetector, make_detector, pose_from_landmarks
 from nodgaze.headpose.klt import KLTConfig, klt_align, landmark_feature_vertices
 from nodgaze.headpose.tsdf import TSDFConfig, TSDFVolume
 from nodgaze.headpose.types import FrameResult, RGBDFrame, RGBDSequence
@@ -70,9 +70,9 @@ class ScheduleConfig:
 class Detector(str, Enum):
     """``headpose.detector``: the landmark detector for (re)initialisation (§3.4.2)."""
 
-    auto = "auto"  # oracle where the frames carry ground-truth landmarks (synthetic), else dlib
-    dlib = "dlib"  # dlib's 68-landmark detector (§3.4.2)
-    oracle = "oracle"  # the frames' ground-truth landmarks + Gaussian pixel noise (synthetic data)
+    dlib = "dlib"  # dlib's 68-landmark detector (§3.4.2), the default everywhere
+    oracle = "oracle"  # the frames' ground-truth landmarks + Gaussian pixel noise (synthetic data; explicit only)
+    given = "given"  # the folder's landmarks_2d.npy as they are (explicit only)
 
 
 @dataclass
@@ -98,7 +98,7 @@ class TrackerConfig:
     fitting_synchronous: bool = False  # True: fit in the tracking thread (reproducible; the thesis uses a thread)
     # BLAS threads while a tracker lives (None = leave as is); small matrices, threads only spin (ours)
     blas_threads: Optional[int] = 1
-    detector: Detector = Detector.auto
+    detector: Detector = Detector.dlib  # no face found -> frame not initialised, retry next frame (init.py)
     oracle_noise_px: float = 2.0  # oracle detector's Gaussian pixel noise (ours)
     dlib_upsample: int = 1  # dlib detector upsampling passes (ours)
     model: ModelConfig = field(default_factory=ModelConfig)
@@ -481,16 +481,12 @@ class TrackResult(NamedTuple):
         return [dict(r.timings_ms or {}) for r in self.frames]
 
 
-def build_detector(cfg: TrackerConfig, has_landmarks: bool = False, seed: int | None = None) -> LandmarkDetector:
-    """The detector of ``cfg.detector``: ``auto`` = the oracle where the frames carry ground-truth
-    landmarks (``has_landmarks``, synthetic data), else dlib. The oracle's noise generator is seeded with
-    ``seed`` (default ``cfg.seed``)."""
-    choice = cfg.detector
-    if choice == Detector.auto:
-        choice = Detector.oracle if has_landmarks else Detector.dlib
-    if choice == Detector.oracle:
-        return OracleLandmarkDetector(cfg.oracle_noise_px, np.random.default_rng(cfg.seed if seed is None else seed))
-    return DlibLandmarkDetector(upsample=cfg.dlib_upsample)
+def build_detector(cfg: TrackerConfig, has_landmarks: bool | None = None, seed: int | None = None) -> LandmarkDetector:
+    """The detector of ``cfg.detector`` (:func:`nodgaze.headpose.init.make_detector`): dlib unless the config
+    names ``oracle`` or ``given``, which need frames that carry landmarks (``has_landmarks``). The
+    oracle's noise generator is seeded with ``seed`` (default ``cfg.seed``)."""
+    return make_detector(cfg.detector.value, has_landmarks, noise_px=cfg.oracle_noise_px,
+                         seed=cfg.seed if seed is None else seed, dlib_upsample=cfg.dlib_upsample)
 
 
 def build_tracker(cfg_headpose=None, shared_dir: str | Path | None = None,
