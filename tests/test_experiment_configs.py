@@ -69,7 +69,7 @@ def test_default_train_config_is_the_clgm_on_the_embedded_set(compose_cfg):
 START_ERRORS = [  # (group, experiment, override, what the error names)
     ("headpose", "headfusion_synthetic", "headpose.icp.max_iter=3", ["headpose.icp.max_iter"]),
     ("headpose", "headfusion_synthetic", "headpose.detector=haar",
-     ["headpose.detector", "expected one of [auto, dlib, oracle]"]),
+     ["headpose.detector", "expected one of [dlib, oracle, given]"]),
     ("headpose", "headfusion_synthetic", "headpose.eta=lots", ["headpose.eta"]),
     ("data", "headfusion_synthetic", "data.frame=10", ["data.frame"]),
     ("data", "headfusion_synthetic", "data.frames=many", ["data.frames"]),

@@ -9,5 +9,7 @@ defaults:
   - override /callbacks: null
   - override /logger: null
   - override /data: biwi
+headpose:
+  seed: ${seed}  # the run's seed: KLT features, sample choices (the oracle's noise too)
 task_name: headfusion_biwi
 tags: [headpose, biwi]

@@ -13,5 +13,7 @@ defaults:
   - override /callbacks: null
   - override /logger: null
   - override /data: rgbd_synthetic
+headpose:
+  seed: ${seed}  # the run's seed: KLT features, sample choices (the oracle's noise too)
 task_name: headfusion_synthetic
 tags: [headpose, synthetic]

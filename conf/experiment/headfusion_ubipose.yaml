@@ -14,5 +14,7 @@ defaults:
 data:
   scripts: [ubipose, ubipose@biwi01]
   frames: 300
+headpose:
+  seed: ${seed}  # the run's seed: KLT features, sample choices (the oracle's noise too)
 task_name: headfusion_ubipose
 tags: [headpose, synthetic, ubipose]

@@ -7,8 +7,7 @@
 # headpose.detector=dlib|oracle|given: dlib by default on every source (no face -> frame not initialised, retried
 # on the next frame; never a silent switch to ground truth); oracle = ground-truth landmarks + oracle_noise_px
 # (synthetic only), given = a folder's landmarks_2d.npy as they are — both only when named here
-# (nodgaze.headpose.init). headpose.seed follows the run's seed (random KLT features, sample choices).
+# (nodgaze.headpose.init). The headfusion_* experiments set headpose.seed: ${seed} (KLT features, sample choices).
 defaults:
   - tracker_schema
   - _self_
-seed: ${seed}

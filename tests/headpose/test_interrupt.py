@@ -25,7 +25,7 @@ def test_sigterm_mid_sequence_keeps_the_frames_done(tmp_path):
     run, cache = tmp_path / "run", tmp_path / "cache"
     cmd = [sys.executable, "evaluate.py", "experiment=headfusion_synthetic", f"data.root={cache}", "data.frames=60",
            "data.max_frames=40", "data.width=320", "data.height=240", "data.scripts=[speech]", "task.flush_every=1",
-           "task.video=false", f"hydra.run.dir={run}"]
+           "headpose.detector=oracle", "task.video=false", f"hydra.run.dir={run}"]
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     pose = run / "00_speech.pose.csv"
     deadline = time.monotonic() + 400

@@ -14,7 +14,10 @@ TINY = ["data.frames=60", "data.max_frames=14", "data.width=320", "data.height=2
 
 
 def test_headfusion_synthetic_tiny_run_writes_everything(compose_cfg, tmp_path):
-    cfg = compose_cfg("evaluate", ["experiment=headfusion_synthetic", f"data.root={tmp_path / 'cache'}", *TINY])
+    # the oracle keeps this test of the run's outputs fast and independent of dlib (test_benchmark_validity.py
+    # covers the dlib default)
+    cfg = compose_cfg("evaluate", ["experiment=headfusion_synthetic", f"data.root={tmp_path / 'cache'}", *TINY,
+                                   "headpose.detector=oracle"])
     assert cfg.task_name == "headfusion_synthetic" and cfg.headpose.variant == "headfusion"
     run = tmp_path / "run"
     out = run_task(cfg, cfg.task.fn, run_dir=run)
@@ -24,7 +27,7 @@ def test_headfusion_synthetic_tiny_run_writes_everything(compose_cfg, tmp_path):
               "reconstruction_ms"):
         assert k in m, k
     assert m["frames"] == 14 and m["variant"] == "headfusion"
-    # what actually ran: the oracle (the synthetic frames carry landmarks, headpose.detector=auto), the model file
+    # what actually ran: the oracle (named by headpose.detector=oracle), the model file
     assert m["detector"] == "oracle(noise_px=2)" and m["00_speech/detector"] == m["detector"]
     assert m["face_model"].endswith("sfm_shape_3448.bin") and len(m["face_model_sha256"]) == 64
     assert m["complete"] is True and m["provenance/data_fingerprint"]

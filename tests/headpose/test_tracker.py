@@ -154,7 +154,7 @@ def test_config_and_variants(compose_cfg):
 
     conf = Path(__file__).resolve().parents[2] / "conf" / "headpose" / "default.yaml"
     assert yaml.safe_load(conf.read_text()) == {"defaults": ["tracker_schema", "_self_"]}
-    assert tracker_config({}) == TrackerConfig() and tracker_config(None).detector == "auto"
+    assert tracker_config({}) == TrackerConfig() and tracker_config(None).detector == "dlib"
     cfg = compose_cfg("evaluate", ["+headpose=default", "headpose.variant=no_sym", "headpose.eta=0.5",
                                    "headpose.c=10"])
     tc = tracker_config(cfg.headpose)

@@ -5,6 +5,8 @@
 writes ``headfusion_table.md`` (one row per run: yaw/pitch/roll, mean (std), S-mean, ACC10, LR, O-LR,
 landmark error, paired z-test of the per-frame errors against the reference run, §3.6.3) and
 ``compare_error_cdf.png`` / ``compare_error_per_pose_bin.png`` into the sweep folder.
+With ``--seeds`` (a sweep over ``seed=0,1,2``): mean ± std over seeds per configuration and a block
+bootstrap over sequences (:mod:`nodgaze.headpose.significance`), written to ``headfusion_seed_table.md``.
 """
 
 from __future__ import annotations
@@ -123,8 +125,23 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("sweep_dir")
     ap.add_argument("--reference", default="headfusion")
     ap.add_argument("--by", default="variant", choices=["variant", "eta"])
+    ap.add_argument("--seeds", action="store_true",
+                    help="group runs by their overrides without seed=: mean ± std over seeds and a block bootstrap "
+                         "over sequences against --reference (nodgaze.headpose.significance; e.g. "
+                         "--reference variant=headfusion); writes headfusion_seed_table.md")
+    ap.add_argument("--with", dest="extra", action="append", default=[],
+                    help="(--seeds) another sweep folder whose runs join the table (e.g. the reference runs)")
     a = ap.parse_args(sys.argv[1:] if argv is None else argv)
     try:
+        if a.seeds:
+            from nodgaze.headpose.significance import seed_table
+
+            dirs = [p for d in [a.sweep_dir, *a.extra] if Path(d).is_dir() for p in sorted(Path(d).iterdir())
+                    if p.is_dir()]
+            table = seed_table(dirs, a.reference)
+            (Path(a.sweep_dir) / "headfusion_seed_table.md").write_text(table + "\n")
+            print(table)
+            return 0
         table = headfusion_table(a.sweep_dir, a.reference, a.by)
     except (FileNotFoundError, DataError) as e:
         print(f"error: {e}", file=sys.stderr)
