@@ -17,8 +17,7 @@ from nodgaze.synth.rgbd.head import load_sfm, make_head, make_scan_head
 from nodgaze.synth.rgbd.identity import out_of_model_displacement, sfm_fit_residual_mm
 
 # small volume keeps the runs fast; production sizes in conf/headpose/default.yaml
-TINY = ["data.width=320", "data.height=240", "task.video=false", "headpose.tsdf.resolution=[64,64,64]",
-        "headpose.fitting_synchronous=true"]
+TINY = ["task.video=false", "headpose.tsdf.resolution=[64,64,64]", "headpose.fitting_synchronous=true"]
 
 
 @pytest.fixture(scope="module")
@@ -70,10 +69,10 @@ def test_scanned_biwi_head_is_a_full_non_sfm_head(sfm, shared_dir):
 
 def test_dlib_is_the_default_and_a_folders_landmarks_are_used_only_on_request(compose_cfg, tmp_path):
     """One short sequence of the BIWI scanned head: tracked from dlib by default (metrics.json says so),
-    with a low error; a copy whose landmarks_2d.npy is garbage still tracks by default (the file is not
-    used), and breaks initialisation only with headpose.detector=given."""
+    with a low error; a copy whose landmarks_2d.npy says "no face" on every frame still tracks by default
+    (the file is not used) and never initialises with headpose.detector=given (the file is used)."""
     cfg = compose_cfg("evaluate", ["experiment=headfusion_synthetic", f"data.root={tmp_path / 'cache'}",
-                                   "data.frames=24", "data.scripts=[speech@biwi01]", *TINY])
+                                   "data.frames=60", "data.max_frames=30", "data.scripts=[speech@biwi01]", *TINY])
     assert cfg.headpose.detector == "dlib"
     run = tmp_path / "run"
     run_task(cfg, cfg.task.fn, run_dir=run)
@@ -86,17 +85,17 @@ def test_dlib_is_the_default_and_a_folders_landmarks_are_used_only_on_request(co
     folder = tmp_path / "folder"
     shutil.copytree(src, folder)
     lm = np.load(folder / "landmarks_2d.npy")
-    np.save(folder / "landmarks_2d.npy", np.where(np.isfinite(lm), 5.0, np.nan))  # every point at the corner
+    np.save(folder / "landmarks_2d.npy", np.full_like(lm, np.nan))  # "no face visible" on every frame
     outs = {}
     for det in ("dlib", "given"):
         c = compose_cfg("evaluate", ["experiment=headfusion_rgbd", f"data.root={folder}", "data.max_frames=6",
-                                     *TINY[:3], f"headpose.detector={det}"])
+                                     *TINY, f"headpose.detector={det}"])
         r = tmp_path / f"run_{det}"
         run_task(c, c.task.fn, run_dir=r)
         outs[det] = json.loads((r / "metrics.json").read_text())
     assert outs["dlib"]["detector"].startswith("dlib(") and outs["dlib"]["lost_ratio"] < 0.2
     assert outs["dlib"]["mean_error_deg"] < 6.0
-    assert outs["given"]["detector"] == "given(landmarks_2d.npy)" and outs["given"]["lost_ratio"] > 0.8
+    assert outs["given"]["detector"] == "given(landmarks_2d.npy)" and outs["given"]["lost_ratio"] == 1.0
 
 
 def test_oracle_and_given_need_landmarks():
