@@ -169,7 +169,8 @@ def seed_table(run_dirs, reference: str = "variant=headfusion", n_boot: int = 10
                 units.update(unit_means(errs[(g.label, s)], errs[(ref.label, s)], seed_a=s))
             c = compare(units, [g.metrics[s]["mean_error_deg"] for s in seeds],
                         [ref.metrics[s]["mean_error_deg"] for s in sorted(ref.metrics)], n_boot=n_boot)
-            cmp_s = f"{c.diff:+.2f} [{c.ci[0]:+.2f}, {c.ci[1]:+.2f}], p={c.p_value:.2g}, n={c.n_units}"
+            p = f"p<{1 / n_boot:.0e}" if c.p_value == 0 else f"p={c.p_value:.2g}"
+            cmp_s = f"{c.diff:+.2f} [{c.ci[0]:+.2f}, {c.ci[1]:+.2f}], {p}, n={c.n_units}"
             verdict = c.verdict if c.verdict == "not distinguishable" else f"{c.verdict} (gap {abs(c.gap):.2f} > spread {c.spread:.2f})"
         det = sorted({str(g.metrics[s].get("detector", "?")).split("(")[0] for s in seeds})
         lines.append(f"| {g.label} [{','.join(det)}] | {','.join(map(str, seeds))} | {' | '.join(cells)} | {cmp_s} | {verdict} |")

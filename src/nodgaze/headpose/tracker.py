@@ -132,6 +132,10 @@ def tracker_config(cfg=None) -> TrackerConfig:
     :class:`~nodgaze.core.errors.ConfigError` naming ``headpose.<key>``."""
     if isinstance(cfg, TrackerConfig):
         return cfg
+    from omegaconf import DictConfig, OmegaConf
+
+    if isinstance(cfg, DictConfig):  # interpolations (headpose.seed: ${seed}) resolve against the whole config
+        cfg = OmegaConf.to_container(cfg, resolve=True)
     return structured_config(TrackerConfig, cfg, "headpose")
 
 
