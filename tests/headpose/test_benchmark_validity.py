@@ -11,7 +11,7 @@ import pytest
 
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.runner import run_task
-from nodgaze.headpose.significance import block_bootstrap, compare, unit_means
+from nodgaze.headpose.significance import block_bootstrap, compare, sign_flip_p, unit_means
 from nodgaze.synth.rgbd import RGBDSynthConfig
 from nodgaze.synth.rgbd.head import load_sfm, make_head, make_scan_head
 from nodgaze.synth.rgbd.identity import out_of_model_displacement, sfm_fit_residual_mm
@@ -109,7 +109,7 @@ def test_oracle_and_given_need_landmarks():
 
 def test_block_bootstrap_known_answers():
     rng = np.random.default_rng(0)
-    base = {("seq%d" % s, f): float(v) for s in range(4) for f, v in enumerate(rng.gamma(2.0, 1.0, 200))}
+    base = {("seq%d" % s, f): float(v) for s in range(12) for f, v in enumerate(rng.gamma(2.0, 1.0, 200))}
     # identical samples: no difference, not distinguishable
     u = unit_means(base, dict(base))
     c = compare(u, [1.0, 1.1, 0.9], [1.0, 1.1, 0.9])
@@ -118,7 +118,11 @@ def test_block_bootstrap_known_answers():
     worse = {k: v + 3.0 for k, v in base.items()}
     u = unit_means(worse, base)
     c = compare(u, [4.0, 4.1, 3.9], [1.0, 1.1, 0.9])
-    assert c.verdict == "worse" and c.ci[0] == pytest.approx(3.0) and c.p_value < 0.01
+    assert c.verdict == "worse" and c.ci[0] == pytest.approx(3.0) and c.p_value == pytest.approx(2 / 2 ** 12)
+    # the same shift on 4 sequences only: the sign-flip test cannot go below 2/16
+    few = {k: v for k, v in u.items() if k[1] in ("seq0", "seq1", "seq2", "seq3")}
+    c = compare(few, [4.0, 4.1, 3.9], [1.0, 1.1, 0.9])
+    assert c.p_value == pytest.approx(2 / 16) and c.verdict == "not distinguishable"
     # a gap below the seed-to-seed spread is not distinguishable, whatever the CI
     c = compare(u, [4.0, 1.1, 0.2], [1.0, 1.1, 0.9])
     assert c.verdict == "not distinguishable"
@@ -140,5 +144,7 @@ def test_block_bootstrap_resamples_sequences_not_frames():
     assert paired_z_test([a[k] for k in keys], [b[k] for k in keys]).p_value < 1e-6
     u = unit_means(a, b)
     assert len(u) == len(offsets)
-    mean, (lo, hi), p = block_bootstrap([x - y for x, y in u.values()])
+    d = [x - y for x, y in u.values()]
+    mean, (lo, hi), p = block_bootstrap(d)
     assert mean == pytest.approx(np.mean(offsets), abs=0.05) and lo < 0 < hi and p > 0.2
+    assert sign_flip_p(d) > 0.2

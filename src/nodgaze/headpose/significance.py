@@ -7,11 +7,15 @@ resampling is a whole sequence: for two configurations ``a`` and ``b`` run on th
 data (same seed -> same sequences), each unit ``u = (seed, sequence)`` gives the paired difference
 ``d_u = mean_f(err_a) - mean_f(err_b)`` over the frames both track; the bootstrap (Efron & Tibshirani
 1993; a block bootstrap whose blocks are the sequences, Künsch 1989) resamples units with replacement
-and gives a percentile confidence interval and a two-sided p for ``mean_u d_u``.
+and gives a percentile confidence interval for ``mean_u d_u``; the p-value is that of the paired
+sign-flip (randomisation) test on the same per-sequence differences (exact over all 2^n sign patterns
+for n <= 16 units), which unlike a bootstrap p does not reach 0 with a handful of units (n = 4 units
+of one sign give p = 2/16).
 
 Verdict (docs/RESULTS.md convention): a gap between the seed-means of the two configurations smaller
 than the seed-to-seed spread (the larger std over seeds of the two) is **not distinguishable**, as is
-a gap whose confidence interval contains 0; otherwise the lower error is significantly better.
+a gap with p >= 0.05 or whose confidence interval contains 0; otherwise the lower error is
+significantly better.
 
 ``seed_table`` builds the markdown table for a sweep folder (``python -m nodgaze.headpose.report
 <sweep_dir> --seeds``): runs are grouped by their Hydra overrides without ``seed=`` (e.g.
@@ -29,7 +33,7 @@ import numpy as np
 
 from nodgaze.core.errors import DataError
 
-__all__ = ["Comparison", "unit_means", "block_bootstrap", "compare", "RunGroup", "group_runs", "seed_table"]
+__all__ = ["Comparison", "unit_means", "block_bootstrap", "sign_flip_p", "compare", "RunGroup", "group_runs", "seed_table"]
 
 
 @dataclass
@@ -78,16 +82,34 @@ def block_bootstrap(diffs, n_boot: int = 10000, alpha: float = 0.05,
     return m, (float(lo), float(hi)), p
 
 
+def sign_flip_p(diffs, n_mc: int = 20000, rng: np.random.Generator | int | None = 0) -> float:
+    """Two-sided p of the paired sign-flip test of mean(``diffs``) = 0: the share of sign patterns whose
+    |mean| reaches the observed one (all 2^n patterns for n <= 16, else ``n_mc`` random ones)."""
+    d = np.asarray(diffs, np.float64)
+    d = d[np.isfinite(d)]
+    n = d.size
+    if n == 0:
+        return float("nan")
+    obs = abs(d.mean()) - 1e-12 * max(1.0, float(np.abs(d).max()))
+    if n <= 16:
+        signs = ((np.arange(2 ** n)[:, None] >> np.arange(n)) & 1) * 2.0 - 1.0
+    else:
+        rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+        signs = rng.choice([-1.0, 1.0], (n_mc, n))
+    return float(np.mean(np.abs(signs @ d) / n >= obs))
+
+
 def compare(units: dict, seed_means_a, seed_means_b, alpha: float = 0.05, n_boot: int = 10000,
             rng=0) -> Comparison:
-    """The :class:`Comparison` of paired ``units`` ``{(seed, seq): (mean_a, mean_b)}`` and the run-level mean
+    """The :class:`Comparison` (bootstrap CI, sign-flip p) of paired ``units`` ``{(seed, seq): (mean_a, mean_b)}`` and the run-level mean
     errors of each seed ``seed_means_a`` / ``seed_means_b`` (module docstring's verdict)."""
     d = [a - b for a, b in units.values()]
-    diff, ci, p = block_bootstrap(d, n_boot, alpha, rng)
+    diff, ci, _ = block_bootstrap(d, n_boot, alpha, rng)
+    p = sign_flip_p(d)
     ma, mb = np.asarray(seed_means_a, float), np.asarray(seed_means_b, float)
     gap = float(np.mean(ma) - np.mean(mb))
     spread = float(max(np.std(ma, ddof=1) if ma.size > 1 else 0.0, np.std(mb, ddof=1) if mb.size > 1 else 0.0))
-    if not np.isfinite(diff) or abs(gap) <= spread or (ci[0] <= 0 <= ci[1]):
+    if not np.isfinite(diff) or abs(gap) <= spread or (ci[0] <= 0 <= ci[1]) or not p < alpha:
         verdict = "not distinguishable"
     else:
         verdict = "better" if diff < 0 else "worse"
@@ -156,7 +178,7 @@ def seed_table(run_dirs, reference: str = "variant=headfusion", n_boot: int = 10
             ("mean", "mean_error_deg", False), ("S-mean", "speaking_mean_error_deg", False),
             ("ACC10", "acc10", True), ("LR", "lost_ratio", True), ("O-LR", "occlusion_lost_ratio", True)]
     lines = [f"| configuration | seeds | {' | '.join(c[0] for c in cols)} | Δmean vs {ref.label} [95% CI], p "
-             "(block bootstrap over sequences) | verdict |",
+             "(per-sequence units: block bootstrap CI, sign-flip p) | verdict |",
              "| --- | --- | " + " | ".join("---" for _ in cols) + " | --- | --- |"]
     for g in groups:
         seeds = sorted(g.metrics)
@@ -169,8 +191,7 @@ def seed_table(run_dirs, reference: str = "variant=headfusion", n_boot: int = 10
                 units.update(unit_means(errs[(g.label, s)], errs[(ref.label, s)], seed_a=s))
             c = compare(units, [g.metrics[s]["mean_error_deg"] for s in seeds],
                         [ref.metrics[s]["mean_error_deg"] for s in sorted(ref.metrics)], n_boot=n_boot)
-            p = f"p<{1 / n_boot:.0e}" if c.p_value == 0 else f"p={c.p_value:.2g}"
-            cmp_s = f"{c.diff:+.2f} [{c.ci[0]:+.2f}, {c.ci[1]:+.2f}], {p}, n={c.n_units}"
+            cmp_s = f"{c.diff:+.2f} [{c.ci[0]:+.2f}, {c.ci[1]:+.2f}], p={c.p_value:.2g}, n={c.n_units}"
             verdict = c.verdict if c.verdict == "not distinguishable" else f"{c.verdict} (gap {abs(c.gap):.2f} > spread {c.spread:.2f})"
         det = sorted({str(g.metrics[s].get("detector", "?")).split("(")[0] for s in seeds})
         lines.append(f"| {g.label} [{','.join(det)}] | {','.join(map(str, seeds))} | {' | '.join(cells)} | {cmp_s} | {verdict} |")
