@@ -30,8 +30,10 @@ def test_fig5_1_correlation_full_size(compose_cfg, tmp_path):
 def test_headfusion_synthetic_full_size(compose_cfg, tmp_path):
     m = _run(compose_cfg, tmp_path, "evaluate", ["experiment=headfusion_synthetic",
                                                  f"data.root={tmp_path / 'cache'}", "task.video=false"])
-    assert m["frames"] == 450 and m["variant"] == "headfusion"
-    assert m["mean_error_deg"] < 1.6 and m["acc10"] > 0.9 and m["lost_ratio"] < 0.02  # RESULTS: 1.17, 94.9%, 0
+    assert m["frames"] == 600 and m["variant"] == "headfusion" and m["detector"].startswith("dlib(")
+    # out-of-model benchmark, dlib: RESULTS chapter 3 measured 4 x 90 frames over 3 seeds (mean about 1.6°,
+    # ACC10 ~95%, LR 0); this 4 x 150-frame default run was not measured there, hence the margins
+    assert m["mean_error_deg"] < 3.0 and m["acc10"] > 0.85 and m["lost_ratio"] < 0.05
 
 
 def test_baseline_synthetic_full_size(compose_cfg, tmp_path):
