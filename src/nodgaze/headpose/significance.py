@@ -33,7 +33,8 @@ import numpy as np
 
 from nodgaze.core.errors import DataError
 
-__all__ = ["Comparison", "unit_means", "block_bootstrap", "sign_flip_p", "compare", "RunGroup", "group_runs", "seed_table"]
+__all__ = ["Comparison", "unit_means", "block_bootstrap", "sign_flip_p", "compare", "RunGroup", "group_runs",
+           "seed_table"]
 
 
 @dataclass
@@ -101,7 +102,8 @@ def sign_flip_p(diffs, n_mc: int = 20000, rng: np.random.Generator | int | None 
 
 def compare(units: dict, seed_means_a, seed_means_b, alpha: float = 0.05, n_boot: int = 10000,
             rng=0) -> Comparison:
-    """The :class:`Comparison` (bootstrap CI, sign-flip p) of paired ``units`` ``{(seed, seq): (mean_a, mean_b)}`` and the run-level mean
+    """The :class:`Comparison` (bootstrap CI, sign-flip p) of paired ``units``
+    ``{(seed, seq): (mean_a, mean_b)}`` and the run-level mean
     errors of each seed ``seed_means_a`` / ``seed_means_b`` (module docstring's verdict)."""
     d = [a - b for a, b in units.values()]
     diff, ci, _ = block_bootstrap(d, n_boot, alpha, rng)
@@ -192,14 +194,17 @@ def seed_table(run_dirs, reference: str = "variant=headfusion", n_boot: int = 10
             c = compare(units, [g.metrics[s]["mean_error_deg"] for s in seeds],
                         [ref.metrics[s]["mean_error_deg"] for s in sorted(ref.metrics)], n_boot=n_boot)
             cmp_s = f"{c.diff:+.2f} [{c.ci[0]:+.2f}, {c.ci[1]:+.2f}], p={c.p_value:.2g}, n={c.n_units}"
-            verdict = c.verdict if c.verdict == "not distinguishable" else f"{c.verdict} (gap {abs(c.gap):.2f} > spread {c.spread:.2f})"
+            verdict = (c.verdict if c.verdict == "not distinguishable"
+                       else f"{c.verdict} (gap {abs(c.gap):.2f} > spread {c.spread:.2f})")
         det = sorted({str(g.metrics[s].get("detector", "?")).split("(")[0] for s in seeds})
-        lines.append(f"| {g.label} [{','.join(det)}] | {','.join(map(str, seeds))} | {' | '.join(cells)} | {cmp_s} | {verdict} |")
+        lines.append(f"| {g.label} [{','.join(det)}] | {','.join(map(str, seeds))} | {' | '.join(cells)} | {cmp_s} "
+                     f"| {verdict} |")
     # per sequence: mean error, mean ± std over seeds
     seqs = sorted({k.split("/", 1)[0] for g in groups for m in g.metrics.values() for k in m
                    if k.endswith("/mean_error_deg")})
     if seqs:
-        lines += ["", "| configuration | " + " | ".join(seqs) + " |", "| --- | " + " | ".join("---" for _ in seqs) + " |"]
+        lines += ["", "| configuration | " + " | ".join(seqs) + " |",
+                  "| --- | " + " | ".join("---" for _ in seqs) + " |"]
         for g in groups:
             seeds = sorted(g.metrics)
             lines.append(f"| {g.label} | " + " | ".join(
