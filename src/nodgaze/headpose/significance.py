@@ -105,7 +105,7 @@ def compare(units: dict, seed_means_a, seed_means_b, alpha: float = 0.05, n_boot
     """The :class:`Comparison` (bootstrap CI, sign-flip p) of paired ``units``
     ``{(seed, seq): (mean_a, mean_b)}`` and the run-level mean
     errors of each seed ``seed_means_a`` / ``seed_means_b`` (module docstring's verdict)."""
-    d = [a - b for a, b in units.values()]
+    d = [units[k][0] - units[k][1] for k in sorted(units, key=str)]  # a fixed order: reproducible resamples
     diff, ci, _ = block_bootstrap(d, n_boot, alpha, rng)
     p = sign_flip_p(d)
     ma, mb = np.asarray(seed_means_a, float), np.asarray(seed_means_b, float)
