@@ -58,7 +58,7 @@ CASES = [
     ("top-level", "train", ["train=maybe"], "train", ["true or false"]),
     ("nod", "evaluate", ["experiment=nod_synthetic", "nod.m=abc"], "nod.m", ["whole number"]),
     ("headpose", "evaluate", ["experiment=headfusion_synthetic", "headpose.detector=haar"], "headpose.detector",
-     ["auto, dlib, oracle"]),
+     ["dlib", "oracle", "given"]),
     ("eyes", "evaluate", ["experiment=landmark_gaze_correlation", "+eyes.num_sample=10"], "eyes.num_sample",
      ["num_samples"]),
     ("analysis", "analyze", ["+analysis.vide=false"], "analysis.vide", ["video", "video_every", "gaze_model"]),

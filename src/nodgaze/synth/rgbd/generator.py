@@ -262,7 +262,11 @@ def generate_sequence(out_dir: str | Path, script: str, cfg: RGBDSynthConfig, sh
     (out / "depth").mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(seq_seed)
     sfm = load_sfm(str(Path(shared_dir) / "facemodel" / "sfm"))
-    script, scan = split_script(script)
+    if trajectory is None:
+        script, scan = split_script(script)
+    else:  # the motion comes from elsewhere: the name only labels it (a scanned head may still be named)
+        script, _, scan = str(script).partition("@")
+        scan = scan or None
     head = make_identity(cfg, sfm, rng, shared_dir, scan)
     n = int(cfg.frames)
     traj = trajectory if trajectory is not None else make_trajectory(script, n, cfg.fps, rng, sfm.blendshapes.shape[0],
