@@ -35,6 +35,12 @@ neg_ratio: 3.2             # negatives per positive (thesis: 10000 / 3100)
 transition: 7              # frames dropped around onsets/offsets for training (§4.5.6)
 min_len: 7                 # detections shorter than this are removed (§4.4.3)
 max_pos: 2000              # cap on positive training frames per fold (speed)
+positives: obvious         # training positives: obvious gestures only (§4.5.6) | all (subtle ones too; beyond the thesis)
+augment:                   # training-data augmentation (nodgaze.nod.augment; beyond the thesis); copies 0 = off
+  copies: 0                #   augmented copies of every training sequence
+  time_warp: [0.8, 1.25]   #   replay slower/faster by a factor drawn from this range
+  amp_scale: [0.7, 1.4]    #   rotation excursions about the mean orientation scaled by this factor
+  axis_jitter_deg: 10.0    #   head frame tilted by a random rotation of up to this angle
 smooth: 1                  # event decoding (nodgaze.nod.decoding): moving average of the margins, frames
 threshold_on: 0.0          #   hysteresis: an event needs margin > threshold_on somewhere ...
 threshold_off: 0.0         #   ... and lasts while margin > threshold_off; smooth 1 and both 0 is the thesis's rule

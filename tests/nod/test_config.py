@@ -59,5 +59,7 @@ def test_detector_keyword_defaults_equal_the_config_defaults():
 
     node = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "nod" / "default.yaml"))
     for name, p in inspect.signature(NodDetector).parameters.items():
-        if name in node and name != "grid":
+        if name == "augment":  # None and copies 0 both mean "off"
+            assert p.default is None and node[name]["copies"] == 0
+        elif name in node and name != "grid":
             assert p.default == node[name], name

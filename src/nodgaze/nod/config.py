@@ -107,6 +107,8 @@ class NodSettings:
     transition: int
     min_len: int
     max_pos: int
+    positives: str
+    augment: dict
     smooth: int
     threshold_on: float
     threshold_off: float
@@ -131,6 +133,7 @@ class NodSettings:
         self.grid = {k: {kk: list(vv) for kk, vv in dict(v).items()} for k, v in dict(self.grid).items()}
         self.decoder_grid = {k: list(v) for k, v in dict(self.decoder_grid or {}).items()}
         self.cnn = dict(self.cnn or {})
+        self.augment = dict(self.augment or {})
         if isinstance(self.generator, dict):
             check_keys(self.generator, GeneratorSettings, "nod.generator")
             self.generator = GeneratorSettings(**self.generator)
@@ -165,6 +168,14 @@ class NodSettings:
         req(isinstance(self.transition, int) and self.transition >= 0, "transition", "must be an integer >= 0")
         req(isinstance(self.min_len, int) and self.min_len >= 1, "min_len", "must be an integer >= 1")
         req(isinstance(self.max_pos, int) and self.max_pos >= 10, "max_pos", "must be an integer >= 10")
+        req(self.positives in ("obvious", "all"), "positives",
+            f"must be 'obvious' (thesis §4.5.6) or 'all' (subtle gestures too), got {self.positives!r}")
+        from nodgaze.nod.augment import Augment
+
+        try:
+            Augment(**self.augment)
+        except (TypeError, ValueError) as e:
+            raise ConfigError("nod.augment", f"{e} (keys: copies, time_warp, amp_scale, axis_jitter_deg)") from None
         req(isinstance(self.smooth, int) and self.smooth >= 1, "smooth", f"must be an integer >= 1, got {self.smooth!r}")
         req(float(self.threshold_off) <= float(self.threshold_on), "threshold_off",
             f"must be <= nod.threshold_on ({self.threshold_on}), got {self.threshold_off}")
@@ -206,7 +217,8 @@ class NodSettings:
                     max_gap=self.max_gap, grid=self.grid, cv=self.cv, neg_ratio=self.neg_ratio,
                     transition=self.transition, min_len=self.min_len, max_pos=self.max_pos,
                     random_state=self.random_state, smooth=self.smooth, threshold_on=self.threshold_on,
-                    threshold_off=self.threshold_off, fps=self.fps)
+                    threshold_off=self.threshold_off, fps=self.fps, positives=self.positives,
+                    augment=dict(self.augment) if int(self.augment.get("copies", 0)) > 0 else None)
         args.update(kw)
         return NodDetector(**args)
 

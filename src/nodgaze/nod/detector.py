@@ -1,7 +1,7 @@
 """The nod (and shake) detector as a scikit-learn estimator (thesis §4.4.3, §4.5.3, §4.5.6).
 
 ``NodDetector`` computes the per-frame feature bank (:class:`~nodgaze.nod.features.PoseFeatures`),
-selects training frames as in §4.5.6 (obvious gestures only, 7 transition frames around every onset and
+selects training frames as in §4.5.6 (obvious gestures only by default, 7 transition frames around every onset and
 offset dropped, ``neg_ratio`` times more random negatives than positives), and grid-searches a
 scikit-learn ``Pipeline([FeatureSelector, StandardScaler (z-normalisation), SVC])`` by 5-fold CV on the
 training set (``GroupKFold`` over the training sequences when there are at least ``cv`` of them, so that
@@ -82,7 +82,7 @@ class NodDetector(BaseEstimator, ClassifierMixin):
                  neg_ratio: float = 3.2, transition: int = 7, min_len: int = 7, max_pos: int = 2000,
                  random_state: int = 0, n_jobs: int = 1, smooth: int = 1, threshold_on: float = 0.0,
                  threshold_off: float = 0.0,
-                 fps: float = 30.0):
+                 fps: float = 30.0, positives: str = "obvious", augment: dict | None = None):
         self.features = features
         self.kernel = kernel
         self.m = m
@@ -105,6 +105,8 @@ class NodDetector(BaseEstimator, ClassifierMixin):
         self.threshold_on = threshold_on
         self.threshold_off = threshold_off
         self.fps = fps
+        self.positives = positives
+        self.augment = augment
 
     # -- features -------------------------------------------------------------------------------
     def featurizer(self) -> PoseFeatures:
@@ -115,8 +117,10 @@ class NodDetector(BaseEstimator, ClassifierMixin):
         return self.featurizer().bank(seq)
 
     # -- training -------------------------------------------------------------------------------
-    def training_samples(self, banks, sequences, gestures):
-        """``(X, y, groups)`` of the frames selected for training (§4.5.6)."""
+    def training_samples(self, banks, sequences, gestures, seq_groups=None):
+        """``(X, y, groups)`` of the frames selected for training (§4.5.6; ``positives="all"`` also takes
+        the subtle gestures as positives). ``seq_groups``: the CV group of each sequence (default: its index;
+        an augmented copy shares its original's group)."""
         rng = np.random.default_rng(self.random_state)
         classes = tuple(self.classes)
         pos_X, pos_y, pos_g, neg_X, neg_g = [], [], [], [], []
@@ -124,10 +128,11 @@ class NodDetector(BaseEstimator, ClassifierMixin):
             n = len(b.X)
             y, obvious, annotated = frame_labels(int(seq.frame[0]), n, ges, classes)
             ok = b.valid & training_mask(int(seq.frame[0]), n, ges, self.transition)
-            pos = ok & (y > 0) & obvious
+            pos = ok & (y > 0) & (obvious if self.positives == "obvious" else True)
             neg = ok & ~annotated
-            pos_X.append(b.X[pos]); pos_y.append(y[pos]); pos_g.append(np.full(pos.sum(), i))
-            neg_X.append(b.X[neg]); neg_g.append(np.full(neg.sum(), i))
+            gi = i if seq_groups is None else seq_groups[i]
+            pos_X.append(b.X[pos]); pos_y.append(y[pos]); pos_g.append(np.full(pos.sum(), gi))
+            neg_X.append(b.X[neg]); neg_g.append(np.full(neg.sum(), gi))
         Xp, yp, gp = np.concatenate(pos_X), np.concatenate(pos_y), np.concatenate(pos_g)
         Xn, gn = np.concatenate(neg_X), np.concatenate(neg_g)
         if len(Xp) > self.max_pos:
@@ -165,7 +170,18 @@ class NodDetector(BaseEstimator, ClassifierMixin):
         """Fit on pose sequences and their gesture lists; ``banks`` (precomputed :meth:`bank` outputs)
         skips the feature computation."""
         banks = banks if banks is not None else [self.bank(s) for s in sequences]
-        X, y, groups = self.training_samples(banks, sequences, gestures)
+        seq_groups = list(range(len(sequences)))
+        if self.positives not in ("obvious", "all"):
+            raise ValueError(f"positives must be 'obvious' or 'all', got {self.positives!r}")
+        if self.augment and int(dict(self.augment).get("copies", 0)) > 0:
+            from nodgaze.nod.augment import Augment, augment_sequences
+
+            aug_s, aug_g = augment_sequences(sequences, gestures, Augment(**dict(self.augment)),
+                                             np.random.default_rng(self.random_state + 7))
+            sequences, gestures = list(sequences) + aug_s, list(gestures) + aug_g
+            banks = list(banks) + [self.bank(s) for s in aug_s]
+            seq_groups = seq_groups * (1 + int(dict(self.augment)["copies"]))
+        X, y, groups = self.training_samples(banks, sequences, gestures, seq_groups)
         if len(np.unique(y)) < 2:
             raise ValueError("training data holds no obvious gesture of the requested classes")
         gs = self._search(X, y, groups)

@@ -204,12 +204,22 @@ def evaluate_settings(cfg, writer) -> dict:
                     "selected_setting_event_f1": f_dec})
     log.info("selected %s / %s, decoder %s: setting-held-out event F %.3f -> %.3f", bf, bk, dec,
              metrics[f"setting_{bf}_{bk}_event_f1"], f_dec)
+    # the online twin (same features and kernel, causal): its own decoder, tuned on the held-out settings
+    ores, oouts = run_learned_folds(sfolds, lambda: s.detector(bf, bk, causal=True), s.thresholds, log=log.info)
+    odec, of = tune_decoder(oouts.margins[("learned", "")], s.decoder_grid, s.detector(bf, bk, causal=True).decoder())
+    metrics.update({"setting_online_selected_event_f1": ores["learned_event_f1"],
+                    "setting_online_selected_event_precision": ores["learned_event_precision"],
+                    "setting_online_selected_event_recall": ores["learned_event_recall"],
+                    "setting_online_tuned_event_f1": of, "online_smooth": odec["smooth"],
+                    "online_threshold_on": odec["threshold_on"], "online_threshold_off": odec["threshold_off"]})
+    log.info("online twin: setting-held-out event F %.3f -> %.3f with decoder %s", ores["learned_event_f1"], of, odec)
     if s.save_model:
         det = train_final(records, s, features=bf, kernel=bk, **dec)
-        online = s.detector(bf, bk, causal=True, **dec).fit([r.pose for r in records], [r.gestures for r in records])
+        online = s.detector(bf, bk, causal=True, **odec).fit([r.pose for r in records], [r.gestures for r in records])
         info = {"trained_on": {"settings": list(s.holdout_settings), "n_persons_per_setting": s.generator.n_persons,
                                "duration_s": s.generator.duration_s, "seed": s.generator.seed},
-                "selection": {k: metrics[k] for k in metrics if k.startswith("selected_")}}
+                "selection": {k: metrics[k] for k in metrics if k.startswith(("selected_", "online_"))},
+                "positives": s.positives, "augment": s.augment}
         path = save_model(writer.run_dir / "nod_model.skops", det, s, online=online, info=info)
         metrics["model_path"] = str(path)
         if s.export:

@@ -60,6 +60,9 @@ class TrackerNoise:
     axes, right-multiplied; translation in camera axes).
     rot_drift_deg / trans_drift_mm: std per axis of the per-frame step of a random-walk drift.
     lost_per_min: rate of lost stretches; lost_frames: (min, max) length in frames.
+    rot_jitter_ar / trans_jitter_ar: lag-one correlation ``a`` of the jitter, a stationary AR(1) process
+    ``w_k = a w_{k-1} + sqrt(1 - a^2) sigma z_k`` of the same std (0 = white; measured from HeadFusion by
+    :func:`nodgaze.synth.motion.noise_fit.fit_ar_variogram`).
     """
 
     rot_jitter_deg: float = _DEF["rot_jitter_deg"]
@@ -68,6 +71,8 @@ class TrackerNoise:
     trans_drift_mm: float = _DEF["trans_drift_mm"]
     lost_per_min: float = _DEF["lost_per_min"]
     lost_frames: tuple = tuple(_DEF["lost_frames"])
+    rot_jitter_ar: float = _DEF.get("rot_jitter_ar", 0.0)
+    trans_jitter_ar: float = _DEF.get("trans_jitter_ar", 0.0)
 
 
 def noise_preset(name: str = DEFAULT_NOISE, **overrides) -> TrackerNoise:
@@ -121,6 +126,7 @@ class MotionConfig:
     view_roll_deg: tuple = (-5.0, 5.0)
     distance_mm: tuple = (800.0, 1300.0)
     noise: TrackerNoise = field(default_factory=TrackerNoise)
+    noise_scale: tuple = (1.0, 1.0)    # per-person factor on jitter and drift, log-uniform in this range (domain randomisation)
 
 
 @dataclass
@@ -152,6 +158,19 @@ def _band_noise(rng, n: int, fps: float, lo: float, hi: float) -> np.ndarray:
     X[(f < lo) | (f > hi)] = 0
     y = np.fft.irfft(X, n)
     return y / (y.std() + 1e-12)
+
+
+def _ar1(z: np.ndarray, a: float) -> np.ndarray:
+    """Unit-std white noise ``z (N, 3)`` -> a stationary unit-std AR(1) process of lag-one correlation ``a``
+    along axis 0 (``a = 0``: ``z`` itself, so white jitter draws exactly what it drew before)."""
+    if a == 0:
+        return z
+    from scipy.signal import lfilter
+
+    out = np.empty_like(z)
+    out[0] = z[0]
+    out[1:] = lfilter([np.sqrt(1.0 - a * a)], [1.0, -a], z[1:], axis=0, zi=a * z[:1])[0]
+    return out
 
 
 def body_head_pose(yaw, pitch, roll, lean, neck_pivot_mm=(0.0, -100.0, -90.0), pelvis_pivot_mm=(0.0, -650.0, -150.0)):
@@ -305,11 +324,13 @@ def generate_conversation(cfg: MotionConfig | None = None, seed: int = 0, person
 
     # Tracker noise (white jitter + random-walk drift + Poisson lost stretches; parameters: cfg.noise).
     nz = cfg.noise
-    rv = np.radians(nz.rot_jitter_deg) * rng.standard_normal((n, 3)) \
-        + np.cumsum(np.radians(nz.rot_drift_deg) * rng.standard_normal((n, 3)), axis=0)
+    lo, hi = cfg.noise_scale
+    sc = float(np.exp(rng.uniform(np.log(lo), np.log(hi)))) if hi > lo else float(lo)
+    rv = sc * np.radians(nz.rot_jitter_deg) * _ar1(rng.standard_normal((n, 3)), nz.rot_jitter_ar) \
+        + np.cumsum(sc * np.radians(nz.rot_drift_deg) * rng.standard_normal((n, 3)), axis=0)
     R = R @ rodrigues_to_rotation_matrix(rv)
-    t = t + nz.trans_jitter_mm * rng.standard_normal((n, 3)) \
-        + np.cumsum(nz.trans_drift_mm * rng.standard_normal((n, 3)), axis=0)
+    t = t + sc * nz.trans_jitter_mm * _ar1(rng.standard_normal((n, 3)), nz.trans_jitter_ar) \
+        + np.cumsum(sc * nz.trans_drift_mm * rng.standard_normal((n, 3)), axis=0)
     tracked = np.ones(n, dtype=bool)
     n_lost = rng.poisson(nz.lost_per_min * cfg.duration_s / 60.0)
     for s in rng.integers(0, n, size=n_lost):

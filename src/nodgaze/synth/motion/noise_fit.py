@@ -34,6 +34,16 @@ non-negative least-squares line: intercept / 2 = ``sigma_w^2``, slope = ``sigma_
 Both are fitted per axis and pooled isotropically (``sigma^2`` = mean of the three axes), as
 ``TrackerNoise`` is isotropic; the per-axis values are reported too.
 
+Correlated jitter (AR(1)): HeadFusion's error is not white — its structure function nearly doubles from
+lag 1 to lag 3 (docs/nod.md). A second model, ``w`` a stationary AR(1) process ``w_k = a w_{k-1} + u_k``
+(std ``sigma_w``, lag-one correlation ``a``) plus the random walk, has ``gamma(L) = 2 sigma_w^2 (1 - a^L)
++ L sigma_d^2`` (:func:`fit_ar_variogram`: a grid over ``a`` in [0, 0.98], NNLS for the two variances at
+each ``a``, least squares over lags 1..max_lag); ``a = 0`` is the white model. The generator draws this
+jitter when ``TrackerNoise.rot_jitter_ar`` / ``trans_jitter_ar`` are set (preset ``headfusion_ar``).
+Spectrum: the power of the rotation error's first differences in the bands 0-1, 1-2, 2-4, 4-8 Hz and
+above (Welch, :func:`band_spectrum`), the share in 1-4 Hz being the part that looks like a nod to the
+features (thesis Fig. 4.13: pitch weights at 1-4 Hz).
+
 Gross failures: frames whose geodesic rotation error exceeds ``gross_deg`` (10°, the ACC10 bound of
 §3.6.3) are a different phenomenon (a wrong pose, e.g. HeadFusion at back views, docs/headpose.md), not
 jitter: they are excluded from the jitter/drift fit (they split the valid stretches) and reported
@@ -79,7 +89,8 @@ from nodgaze.geometry import rotation_matrix_to_euler, rotation_matrix_to_rodrig
 from nodgaze.synth.motion.conversation import TrackerNoise
 from nodgaze.synth.motion.noise_presets import NOISE_PRESETS
 
-__all__ = ["NoiseFit", "fit_tracker_noise", "error_signals", "variogram", "fit_variogram", "pair_files", "main"]
+__all__ = ["NoiseFit", "fit_tracker_noise", "error_signals", "variogram", "fit_variogram", "fit_ar_variogram",
+           "band_spectrum", "pair_files", "main"]
 
 ASSUMED_LOST_FRAMES = tuple(NOISE_PRESETS["assumed"]["lost_frames"])
 
@@ -111,6 +122,8 @@ class NoiseFit(NamedTuple):
     max_pose_deg: float | None       # frames with a larger ground-truth pose left out of the jitter fit
     n_out_of_range_frames: int
     per_sequence: dict               # name -> jitter/drift/gross/lost of that sequence alone
+    ar_noise: dict = {}              # AR(1) jitter + random walk fit (fit_ar_variogram), rotation and translation
+    rot_diff_band_power: dict = {}   # share of the rotation error's first-difference power per band (band_spectrum)
 
     def to_dict(self) -> dict:
         d = self._asdict()
@@ -193,6 +206,57 @@ def fit_variogram(gamma: np.ndarray, counts: np.ndarray) -> tuple[float, float]:
     return float(np.sqrt(w2)), float(np.sqrt(d2))
 
 
+def fit_ar_variogram(gamma: np.ndarray, counts: np.ndarray) -> tuple[float, float, float, float]:
+    """Least-squares fit of ``gamma(L) = 2 sigma_w^2 (1 - a^L) + L sigma_d^2`` (AR(1) jitter + random walk;
+    module docstring): grid over ``a`` in [0, 0.98], NNLS for ``(sigma_w^2, sigma_d^2)``. Returns
+    ``(sigma_w, a, sigma_d, rms relative residual)``."""
+    from scipy.optimize import nnls
+
+    lags = np.arange(1, len(gamma) + 1, dtype=np.float64)
+    ok = (counts > 0) & np.isfinite(gamma)
+    if ok.sum() < 3:
+        w, d = fit_variogram(gamma, counts)
+        return w, 0.0, d, float("nan")
+    g = gamma[ok]
+    best = None
+    for a in np.arange(0.0, 0.985, 0.01):
+        A = np.stack([2.0 * (1.0 - a ** lags[ok]), lags[ok]], axis=1)
+        (w2, d2), res = nnls(A, g)
+        if best is None or res < best[0]:
+            best = (res, w2, a, d2)
+    _, w2, a, d2 = best
+    model = 2 * w2 * (1 - a ** lags[ok]) + lags[ok] * d2
+    rel = float(np.sqrt(np.mean(((model - g) / g) ** 2)))
+    return float(np.sqrt(w2)), float(round(a, 2)), float(np.sqrt(d2)), rel
+
+
+BANDS_HZ = ((0.0, 1.0), (1.0, 2.0), (2.0, 4.0), (4.0, 8.0), (8.0, np.inf))
+
+
+def band_spectrum(signals: Sequence[np.ndarray], valid: Sequence[np.ndarray], fps: float,
+                  nperseg: int = 64) -> dict:
+    """Share of the power of the first differences of ``signals`` (pooled over axes and uninterrupted
+    valid runs of at least ``nperseg`` frames; Welch) in each band of :data:`BANDS_HZ`."""
+    from scipy.signal import welch
+
+    total = None
+    for x, ok in zip(signals, valid):
+        for a, b in _runs(ok):
+            if b - a < nperseg + 1:
+                continue
+            d = np.diff(x[a:b], axis=0)
+            f, p = welch(d, fs=fps, nperseg=nperseg, axis=0)
+            p = p.sum(axis=1) * (b - a)
+            total = p if total is None else total + p
+    if total is None:
+        return {}
+    out = {}
+    for lo, hi in BANDS_HZ:
+        m = (f >= lo) & (f < hi)
+        out[f"{lo:g}-{hi:g}Hz"] = round(float(total[m].sum() / total.sum()), 4)
+    return out
+
+
 def _poisson_upper95(k: int, exposure: float) -> float:
     from scipy.stats import chi2
 
@@ -227,9 +291,22 @@ def _fit_core(pairs, gross_deg: float, max_lag: int, max_pose_deg: float | None 
     tw = [fit_variogram(g_t[:, a], cnt) for a in range(3)]
     pooled_r = fit_variogram(g_r.mean(axis=1), cnt)
     pooled_t = fit_variogram(g_t.mean(axis=1), cnt)
+    ar_r = fit_ar_variogram(g_r.mean(axis=1), cnt)
+    ar_t = fit_ar_variogram(g_t.mean(axis=1), cnt)
+    fps = float(np.median([tr.fps for tr, _ in pairs]))
+    spec = band_spectrum(rots, valids, fps)
     return dict(rw=rw, tw=tw, pooled_r=pooled_r, pooled_t=pooled_t, g_r=g_r, g_t=g_t, cnt=cnt,
+                ar_r=ar_r, ar_t=ar_t, spec=spec,
                 n_gross=n_gross, n_out=n_out, gross_stretches=gross_stretches, lost_lengths=lost_lengths,
                 n_valid=int(sum(v.sum() for v in valids)), n_both=int(sum(b.sum() for b in both_all)))
+
+
+def _white_residual(gamma, counts) -> float:
+    w, d = fit_variogram(gamma, counts)
+    ok = (counts > 0) & np.isfinite(gamma)
+    lags = np.arange(1, len(gamma) + 1)[ok]
+    model = 2 * w ** 2 + lags * d ** 2
+    return float(np.sqrt(np.mean(((model - gamma[ok]) / gamma[ok]) ** 2)))
 
 
 def _r(x, nd=4):
@@ -292,7 +369,14 @@ def fit_tracker_noise(tracked: list[PoseSequence], truth: list[PoseSequence], *,
         lost_per_min_upper95=_r(_poisson_upper95(len(lost), minutes), 3), gross_deg=float(gross_deg),
         n_gross_frames=core["n_gross"], gross_stretches=core["gross_stretches"],
         max_pose_deg=None if max_pose_deg is None else float(max_pose_deg), n_out_of_range_frames=core["n_out"],
-        per_sequence=per_seq)
+        per_sequence=per_seq,
+        ar_noise={"rot_jitter_deg": _r(core["ar_r"][0]), "rot_jitter_ar": core["ar_r"][1],
+                  "rot_drift_deg": _r(core["ar_r"][2], 5), "rot_rel_residual": _r(core["ar_r"][3], 3),
+                  "trans_jitter_mm": _r(core["ar_t"][0]), "trans_jitter_ar": core["ar_t"][1],
+                  "trans_drift_mm": _r(core["ar_t"][2], 5), "trans_rel_residual": _r(core["ar_t"][3], 3),
+                  "white_rot_rel_residual": _r(_white_residual(core["g_r"].mean(axis=1), core["cnt"]), 3),
+                  "white_trans_rel_residual": _r(_white_residual(core["g_t"].mean(axis=1), core["cnt"]), 3)},
+        rot_diff_band_power=core["spec"])
 
 
 def _pose_files(paths: Sequence[str], recursive: bool) -> dict[str, Path]:
@@ -384,6 +468,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"translation: jitter {nz.trans_jitter_mm:.4f} mm (axes {fit.trans_jitter_mm_axis}), drift "
           f"{nz.trans_drift_mm:.5f} mm/frame (axes {fit.trans_drift_mm_axis}); first-diff jitter "
           f"{fit.trans_first_diff_jitter_mm:.4f} mm")
+    print(f"AR(1) jitter + drift: {fit.ar_noise}")
+    print(f"rotation error first-difference power by band: {fit.rot_diff_band_power}")
     print(f"lost: {nz.lost_per_min:.4f} per min (95% upper bound {fit.lost_per_min_upper95:.3f}), lengths "
           f"{fit.lost_lengths or '-'}; lost_frames = {nz.lost_frames}")
     for n, v in fit.per_sequence.items():

@@ -13,6 +13,13 @@ span what people do with their heads in conversation (docs/nod.md, "Training dat
   ``side_view`` (camera 45-75° to the side, either side), ``busy`` (3-4 turns per minute, posture shifts,
   look-downs, nods during turns, strong speech motion), ``noisy`` (the assumed ``noisy`` tracker preset:
   more jitter, lost stretches), ``fps15`` / ``fps60`` (other frame rates; the detector resamples);
+- ``tracker_mix`` (training coverage, issue 14): ``conversation`` with the measured, correlated HeadFusion
+  noise (``headfusion_ar``) scaled per person by a log-uniform factor in 0.5-5 (0.1-1° rotation,
+  0.15-1.5 mm translation jitter) — domain randomisation of the tracker;
+- ``val_mix``: a **validation** combination of several shifted axes at once (20 fps, cameras 20-50° to the
+  side, nods 2-3.5 Hz and 3-14°, 2 turns per minute, 1.5x the measured noise, 1 lost stretch per minute) —
+  held out like the others. It shares the idea of ``test_mix`` (several axes shifted at once), not its
+  values; ``test_mix`` is never used to choose anything;
 - ``test_mix``: the **test** setting, never used for training or tuning — 25 fps, cameras 25-60° to the
   side, nods 1.5-4 Hz and 2-16°, a busy listener with turns, the ``assumed`` tracker noise.
 """
@@ -51,6 +58,12 @@ GENERATOR_SETTINGS: dict[str, dict] = {
     "noisy": {**_CONVERSATION, "noise": "noisy"},
     "fps15": {**_CONVERSATION, "fps": 15.0},
     "fps60": {**_CONVERSATION, "fps": 60.0},
+    "tracker_mix": {**_CONVERSATION, "noise": "headfusion_ar", "noise_scale": (0.5, 5.0)},
+    "val_mix": {**_CONVERSATION, "fps": 20.0, "view_yaw_deg": (20.0, 50.0), "view_yaw_mirror": True,
+                "nod_hz": (2.0, 3.5), "obvious_amp_deg": (5.0, 14.0), "subtle_amp_deg": (2.0, 4.0),
+                "turn_rate": (2.0, 2.0), "posture_rate": (1.0, 1.0), "nod_in_turn_p": 0.25,
+                "noise": {"preset": "headfusion_ar", "rot_jitter_deg": 0.3, "trans_jitter_mm": 0.45,
+                          "lost_per_min": 1.0, "lost_frames": (3, 20)}},
     "test_mix": {**_CONVERSATION, "fps": 25.0, "view_yaw_deg": (25.0, 60.0), "view_yaw_mirror": True,
                  "nod_hz": (1.5, 4.0), "obvious_amp_deg": (4.0, 16.0), "subtle_amp_deg": (2.0, 4.0),
                  "turn_rate": (2.0, 3.0), "posture_rate": (1.0, 1.0), "nod_in_turn_p": 0.3, "noise": "assumed"},
@@ -69,13 +82,15 @@ def setting_config(name: str, duration_s: float | None = None, noise: str | None
     if name not in GENERATOR_SETTINGS:
         raise ValueError(f"unknown generator setting {name!r}; known: {sorted(GENERATOR_SETTINGS)}")
     d = dict(GENERATOR_SETTINGS[name])
+    if isinstance(d.get("noise"), dict):
+        d["noise"] = dict(d["noise"])
     if noise is not None:
         d["noise"] = noise
     extra = dict(params or {})
     if isinstance(extra.get("noise"), dict):
         nz = dict(extra.pop("noise"))
-        nz.setdefault("preset", d.get("noise"))
-        d["noise"] = nz
+        base = d.get("noise")
+        d["noise"] = {**base, **nz} if isinstance(base, dict) else {"preset": base, **nz}
     d.update(extra)
     if duration_s is not None:
         d["duration_s"] = float(duration_s)
