@@ -10,3 +10,5 @@ viewpoint_angles: []       # relative features are viewpoint-invariant; the side
 cv: 3                      # CPU size: 3-fold CV for the grid search (8 settings x 8 detectors per fold)
 max_pos: 1500
 person_folds: 2
+primary_kernel: linear     # the shake folds use the kernel that is shipped (linear carries over better, docs/nod.md)
+online: false              # the online twin is evaluated after selection, with the selected features and kernel

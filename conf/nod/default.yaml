@@ -45,13 +45,13 @@ smooth: 1                  # event decoding (nodgaze.nod.decoding): moving avera
 threshold_on: 0.0          #   hysteresis: an event needs margin > threshold_on somewhere ...
 threshold_off: 0.0         #   ... and lasts while margin > threshold_off; smooth 1 and both 0 is the thesis's rule
 decoder_grid:              # nod_crossgen: decoder values tried on the held-out settings
-  smooth: [1, 5, 9]
-  threshold_on: [-0.5, -0.25, 0.0, 0.25, 0.5]
-  threshold_off: [-1.0, -0.5, -0.25, 0.0]
+  smooth: [1, 5, 9, 15]
+  threshold_on: [-1.0, -0.75, -0.5, -0.25, 0.0, 0.25, 0.5]
+  threshold_off: [-1.5, -1.0, -0.5, -0.25, 0.0]
 thresholds: [0.1, 0.25, 0.5]   # event-matching overlap F thresholds (eq. 4.12); 0.1 is the thesis's
 viewpoint_angles: [10.0, 20.0, 30.0]   # simulated camera change (Fig. 4.12)
 viewpoint_axes: [pitch, roll]
-holdout_settings: [conversation, fast_small, slow_large, side_view, busy, noisy, fps15, fps60]   # nod_crossgen
+holdout_settings: [conversation, fast_small, slow_large, side_view, busy, noisy, fps15, fps60, tracker_mix, val_mix]   # nod_crossgen
 person_folds: 4            # nod_crossgen: person-held-out folds beside the setting-held-out ones
 learned: []                # nod_crossgen: learned contrasts under the same protocols: [cnn] (nodgaze.nod.temporal)
 cnn:                       # the temporal CNN over the relative-rotation signals (beyond the thesis)

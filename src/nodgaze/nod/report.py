@@ -4,6 +4,9 @@
 nod.m=1,3,5,7``: runs :func:`nodgaze.core.aggregate.aggregate_multirun` (``summary.csv``/``summary.md``),
 then writes ``nod_table.md`` (per m, kernel and feature set: event P/R/F and frame P/R/F, mean ± std when
 a group holds several runs) and ``f_vs_m.png``.
+
+``python -m nodgaze.nod.report --seeds <run_dir> ...``: mean ± std over runs that differ only in the seed
+(:func:`seed_table`; the seed spread of the cross-generator and test numbers, docs/nod.md).
 """
 
 from __future__ import annotations
@@ -14,7 +17,7 @@ from pathlib import Path
 from nodgaze.core.aggregate import aggregate_multirun
 from nodgaze.nod.features import FEATURE_SETS
 
-__all__ = ["nod_table", "main"]
+__all__ = ["nod_table", "seed_table", "main"]
 
 COLS = ("event_precision", "event_recall", "event_f1", "frame_precision", "frame_recall", "frame_f1")
 
@@ -52,10 +55,38 @@ def nod_table(sweep_dir: str | Path) -> str:
     return text
 
 
+def seed_table(run_dirs, keys=None) -> str:
+    """Mean ± std (sample std, ddof 1) over runs of the same experiment with different seeds
+    (``nod_crossgen`` or ``nod_test`` run folders, each with a metrics.json) of every numeric metric
+    matching ``keys`` (fnmatch patterns; default: the event and frame F/P/R keys). Markdown."""
+    import fnmatch
+    import json
+
+    import numpy as np
+
+    keys = keys or ["*event_f1", "*event_precision", "*event_recall", "*frame_f1", "*tuned_event_f1"]
+    runs = [json.loads((Path(d) / "metrics.json").read_text()) for d in run_dirs]
+    names = sorted({k for r in runs for k, v in r.items() if isinstance(v, (int, float)) and not isinstance(v, bool)
+                    and any(fnmatch.fnmatch(k, p) for p in keys) and "_ov" not in k})
+    lines = [f"| metric | mean ± std over {len(runs)} runs | runs |", "|---|---|---|"]
+    for k in names:
+        v = np.array([r[k] for r in runs if isinstance(r.get(k), (int, float))], dtype=float)
+        sd = f" ± {v.std(ddof=1):.3f}" if len(v) > 1 else ""
+        lines.append(f"| {k} | {v.mean():.3f}{sd} | {' / '.join(f'{x:.3f}' for x in v)} |")
+    return "\n".join(lines) + "\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["--seeds"] and len(argv) >= 2:
+        try:
+            print(seed_table(argv[1:]))
+        except FileNotFoundError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+        return 0
     if len(argv) != 1:
-        print("usage: python -m nodgaze.nod.report <sweep_dir>", file=sys.stderr)
+        print("usage: python -m nodgaze.nod.report <sweep_dir> | --seeds <run_dir> <run_dir> ...", file=sys.stderr)
         return 2
     try:
         print(nod_table(argv[0]))

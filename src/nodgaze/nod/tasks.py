@@ -18,6 +18,7 @@ of conf/nod/default.yaml and its diffs); the tasks read no other key with an in-
 from __future__ import annotations
 
 import logging
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +27,7 @@ from nodgaze.core.errors import ConfigError
 from nodgaze.core.pose_csv import read_gestures_csv, read_pose_csv, write_gestures_csv
 from nodgaze.nod.config import NodSettings, nod_settings
 from nodgaze.nod.data import Record, load_folder
-from nodgaze.core.provenance import file_provenance
+from nodgaze.core.provenance import file_provenance, git_commit, git_dirty
 from nodgaze.nod.model_io import load_model, save_model, shipped_model_path
 from nodgaze.nod.protocols import (loso_folds, person_folds, run_folds, run_learned_folds, setting_folds,
                                    tune_decoder)
@@ -182,7 +183,8 @@ def evaluate_settings(cfg, writer) -> dict:
             e = prf_from_counts(*c)
             h = sfolds[fi][1][0].name.split("/")[0]
             metrics.update({f"holdout_{h}_{f}_{k}_event_f1": e.f1, f"holdout_{h}_{f}_{k}_event_precision": e.precision,
-                            f"holdout_{h}_{f}_{k}_event_recall": e.recall})
+                            f"holdout_{h}_{f}_{k}_event_recall": e.recall,
+                            f"holdout_{h}_{f}_{k}_event_counts": [int(x) for x in c]})
     pfolds = person_folds(records, s.person_folds)
     pres, _ = run_folds(pfolds, s, log=log.info)
     metrics.update(_prefixed(pres, "person"))
@@ -219,7 +221,9 @@ def evaluate_settings(cfg, writer) -> dict:
         info = {"trained_on": {"settings": list(s.holdout_settings), "n_persons_per_setting": s.generator.n_persons,
                                "duration_s": s.generator.duration_s, "seed": s.generator.seed},
                 "selection": {k: metrics[k] for k in metrics if k.startswith(("selected_", "online_"))},
-                "positives": s.positives, "augment": s.augment}
+                "positives": s.positives, "augment": s.augment,
+                "command": "python evaluate.py " + " ".join(sys.argv[1:]), "git_commit": git_commit(),
+                "git_dirty": git_dirty()}
         path = save_model(writer.run_dir / "nod_model.skops", det, s, online=online, info=info)
         metrics["model_path"] = str(path)
         if s.export:
@@ -239,7 +243,7 @@ def _learned_metrics(s: NodSettings, sfolds, pfolds) -> dict:
         e = prf_from_counts(*c)
         h = sfolds[fi][1][0].name.split("/")[0]
         out.update({f"holdout_{h}_cnn_event_f1": e.f1, f"holdout_{h}_cnn_event_precision": e.precision,
-                    f"holdout_{h}_cnn_event_recall": e.recall})
+                    f"holdout_{h}_cnn_event_recall": e.recall, f"holdout_{h}_cnn_event_counts": [int(x) for x in c]})
     dec, f = tune_decoder(outs.margins[("learned", "")], s.decoder_grid, s.temporal_detector().decoder())
     out.update({"cnn_tuned_smooth": dec["smooth"], "cnn_tuned_threshold_on": dec["threshold_on"],
                 "cnn_tuned_threshold_off": dec["threshold_off"], "cnn_tuned_setting_event_f1": f})

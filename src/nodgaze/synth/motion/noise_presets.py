@@ -11,6 +11,10 @@ number comes from. These are generator *parameters*, not results:
   KTH-Idiap (§4.5.1: people far from the sensor and seen from the side give noisier poses, §4.6.2).
   No tracking loss was observed in those 450 frames, so the measured loss rate is 0 (95 % upper bound in
   ``PROVENANCE``); ``lost_frames`` is then unused and kept at the assumed range.
+- ``headfusion_ar``: the same HeadFusion run fitted with **correlated** jitter (AR(1), lag-one correlation
+  0.70 in rotation, 0.81 in translation) plus the random walk — the error is correlated over a few frames,
+  which the white model cannot reproduce (it overstates lag-1 noise 1.7x); used by the ``tracker_mix`` and
+  ``val_mix`` settings of the cross-generator validation (docs/nod.md, "Tracker noise").
 - ``assumed``: the documented assumption used before HeadFusion existed (0.25° + 1 mm white jitter,
   random-walk drift 0.02° / 0.05 mm per frame, 0.5 lost stretches per minute of 1-20 frames).
 - ``noisy``: an *assumed* far/side-view tracker for the cross-generator validation (docs/nod.md): 2.4x
@@ -42,6 +46,16 @@ NOISE_PRESETS: dict[str, dict] = {
         "lost_per_min": 2.0,
         "lost_frames": (3, 30),
     },
+    "headfusion_ar": {                   # measured: PROVENANCE["headfusion_ar"] (AR(1) jitter + random walk)
+        "rot_jitter_deg": 0.2599,
+        "rot_jitter_ar": 0.70,
+        "trans_jitter_mm": 0.4305,
+        "trans_jitter_ar": 0.81,
+        "rot_drift_deg": 0.05892,
+        "trans_drift_mm": 0.01327,
+        "lost_per_min": 0.0,             # no loss in 450 frames (95 % upper bound 14.8 per min)
+        "lost_frames": (1, 20),
+    },
     "headfusion": {                      # measured: PROVENANCE["headfusion"]
         "rot_jitter_deg": 0.2076,
         "trans_jitter_mm": 0.2996,
@@ -53,6 +67,22 @@ NOISE_PRESETS: dict[str, dict] = {
 }
 
 PROVENANCE: dict[str, dict] = {
+    "headfusion_ar": {
+        "source": "nodgaze.synth.motion.noise_fit (fit_ar_variogram) on HeadFusion (variant headfusion, eta 1.5, "
+                  "oracle landmarks + 2 px noise) vs the synthetic RGB-D ground truth (synthetic SFM heads; the BIWI "
+                  "scanned head is not an identity of nodgaze.synth.rgbd on this branch)",
+        "command": "python -m nodgaze.synth.motion.noise_fit --tracked outputs/headfusion_synthetic/runs/check "
+                   "--truth data/cache/rgbd_synthetic/86e200b66687 --max-pose-deg 60 "
+                   "--out outputs/noise_fit/headfusion_synthetic.json",
+        "source_run": "python evaluate.py experiment=headfusion_synthetic hydra.run.dir=outputs/headfusion_synthetic/runs/check "
+                      "(2026-12-14 23:40 UTC, git ab1474c; 3 x 150 frames; mean error 1.17 deg)",
+        "date_utc": "2026-12-14",
+        "fit": "rotation: jitter 0.260 deg, lag-one correlation 0.70, drift 0.059 deg/frame, variogram rms relative "
+               "residual 0.08 (white model 0.18); translation: 0.43 mm, 0.81, 0.013 mm/frame, 0.08 (white 0.27)",
+        "spectrum": "share of the rotation error's first-difference power: 0-1 Hz 0.012, 1-2 Hz 0.021, 2-4 Hz 0.077, "
+                    "4-8 Hz 0.302, > 8 Hz 0.588",
+        "frames": "450: 377 fitted, 52 with ground-truth pose > 60 deg, 21 gross (01_profile_back 95-115), 0 lost",
+    },
     "assumed": {
         "source": "documented assumption (no tracker available when the generator was written)",
     },

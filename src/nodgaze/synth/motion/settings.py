@@ -70,7 +70,8 @@ GENERATOR_SETTINGS: dict[str, dict] = {
 }
 
 # the families held out one at a time by the cross-generator validation (model selection)
-HOLDOUT_SETTINGS = ("conversation", "fast_small", "slow_large", "side_view", "busy", "noisy", "fps15", "fps60")
+HOLDOUT_SETTINGS = ("conversation", "fast_small", "slow_large", "side_view", "busy", "noisy", "fps15", "fps60",
+                    "tracker_mix", "val_mix")
 
 
 def setting_config(name: str, duration_s: float | None = None, noise: str | None = None, params: dict | None = None):
