@@ -12,3 +12,4 @@ max_pos: 1500
 person_folds: 2
 primary_kernel: linear     # the shake folds use the kernel that is shipped (linear carries over better, docs/nod.md)
 online: false              # the online twin is evaluated after selection, with the selected features and kernel
+positives: all             # subtle nods/shakes are training positives too: selected on the held-out settings (docs/nod.md)

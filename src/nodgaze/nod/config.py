@@ -196,7 +196,8 @@ class NodSettings:
         from nodgaze.nod.temporal import TemporalNodDetector
 
         cnn_keys = set(inspect.signature(TemporalNodDetector).parameters) - {"m", "max_gap", "fps", "transition",
-                                                                            "min_len", "random_state", "classes"}
+                                                                            "min_len", "random_state", "classes",
+                                                                            "positives"}
         req(set(self.cnn) <= cnn_keys, "cnn", f"keys must be among {sorted(cnn_keys)}, got {sorted(self.cnn)}")
 
     def temporal_detector(self, **kw):
@@ -204,7 +205,7 @@ class NodSettings:
         from nodgaze.nod.temporal import TemporalNodDetector
 
         args = dict(m=self.m, max_gap=self.max_gap, fps=self.fps, transition=self.transition, min_len=self.min_len,
-                    random_state=self.random_state, **self.cnn)
+                    random_state=self.random_state, positives=self.positives, **self.cnn)
         args.update(kw)
         return TemporalNodDetector(**args)
 

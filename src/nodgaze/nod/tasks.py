@@ -154,6 +154,12 @@ def _prefixed(results: dict, prefix: str, keep=("_event_f1", "_event_precision",
     return {(f"{prefix}_{k}" if prefix else k): v for k, v in results.items() if k.endswith(keep)}
 
 
+def _counts(prefix: str, c) -> dict:
+    """Event counts of one held-out setting (to pool any subset of settings afterwards, eq. 4.12)."""
+    return {f"{prefix}_correct_detections": int(c[0]), f"{prefix}_n_detected_events": int(c[1]),
+            f"{prefix}_detected_true_events": int(c[2]), f"{prefix}_n_true_events": int(c[3])}
+
+
 def evaluate_settings(cfg, writer) -> dict:
     """Cross-generator validation (docs/nod.md, "Cross-generator validation") and the shipped model.
 
@@ -184,7 +190,7 @@ def evaluate_settings(cfg, writer) -> dict:
             h = sfolds[fi][1][0].name.split("/")[0]
             metrics.update({f"holdout_{h}_{f}_{k}_event_f1": e.f1, f"holdout_{h}_{f}_{k}_event_precision": e.precision,
                             f"holdout_{h}_{f}_{k}_event_recall": e.recall,
-                            f"holdout_{h}_{f}_{k}_event_counts": [int(x) for x in c]})
+                            **_counts(f"holdout_{h}_{f}_{k}", c)})
     pfolds = person_folds(records, s.person_folds)
     pres, _ = run_folds(pfolds, s, log=log.info)
     metrics.update(_prefixed(pres, "person"))
@@ -243,7 +249,7 @@ def _learned_metrics(s: NodSettings, sfolds, pfolds) -> dict:
         e = prf_from_counts(*c)
         h = sfolds[fi][1][0].name.split("/")[0]
         out.update({f"holdout_{h}_cnn_event_f1": e.f1, f"holdout_{h}_cnn_event_precision": e.precision,
-                    f"holdout_{h}_cnn_event_recall": e.recall, f"holdout_{h}_cnn_event_counts": [int(x) for x in c]})
+                    f"holdout_{h}_cnn_event_recall": e.recall, **_counts(f"holdout_{h}_cnn", c)})
     dec, f = tune_decoder(outs.margins[("learned", "")], s.decoder_grid, s.temporal_detector().decoder())
     out.update({"cnn_tuned_smooth": dec["smooth"], "cnn_tuned_threshold_on": dec["threshold_on"],
                 "cnn_tuned_threshold_off": dec["threshold_off"], "cnn_tuned_setting_event_f1": f})

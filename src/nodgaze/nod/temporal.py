@@ -92,11 +92,12 @@ class TemporalNodDetector:
     def __init__(self, m: int = 3, max_gap: int = 3, fps: float = 30.0, channels: int = 32, epochs: int = 40,
                  crop: int = 256, batch_size: int = 16, lr: float = 3e-3, transition: int = 7, augment: bool = False,
                  smooth: int = 1, threshold_on: float = 0.0, threshold_off: float = 0.0, min_len: int = 7,
-                 classes: tuple = ("nod", "shake"), random_state: int = 0):
+                 classes: tuple = ("nod", "shake"), random_state: int = 0, positives: str = "obvious"):
         self.m, self.max_gap, self.fps, self.channels, self.epochs = m, max_gap, fps, channels, epochs
         self.crop, self.batch_size, self.lr, self.transition, self.augment = crop, batch_size, lr, transition, augment
         self.smooth, self.threshold_on, self.threshold_off, self.min_len = smooth, threshold_on, threshold_off, min_len
         self.classes, self.random_state = tuple(classes), random_state
+        self.positives = positives  # "obvious" (the SVMs' §4.5.6 default) or "all" (subtle gestures too)
         self.causal = False
 
     # -- signals --------------------------------------------------------------------------------
@@ -118,7 +119,8 @@ class TemporalNodDetector:
         f0 = int(seq.frame[0])
         y, obvious, annotated = frame_labels(f0, n, gestures, self.classes)
         ok = training_mask(f0, n, gestures, self.transition)
-        yy = np.where(ok & ((y > 0) & obvious | ~annotated), y, -1)
+        pos = (y > 0) & (obvious if self.positives == "obvious" else True)
+        yy = np.where(ok & (pos | ~annotated), y, -1)
         out = np.full(len(b.X), -1, dtype=np.int64)
         out[b.index] = yy  # model-rate frames take the label of the original frame mapped onto them
         out[~b.valid] = -1
