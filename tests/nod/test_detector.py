@@ -43,6 +43,29 @@ def test_training_selection_section_4_5_6(records):
     assert np.isfinite(X).all() and set(np.unique(groups)) == {0, 1}
 
 
+def test_subtle_positives_and_augmented_copies(records):
+    """positives="all" adds exactly the subtle-gesture frames; augmented copies keep their original's CV group."""
+    from nodgaze.nod.detector import frame_labels
+
+    seqs, ges = [x.pose for x in records[:2]], [x.gestures for x in records[:2]]
+    banks = [NodDetector().bank(s) for s in seqs]
+    big = dict(neg_ratio=0.5, max_pos=100_000)
+    _, y_ob, _ = NodDetector(**big).training_samples(banks, seqs, ges)
+    _, y_all, _ = NodDetector(positives="all", **big).training_samples(banks, seqs, ges)
+    n_subtle = 0
+    for b, s, g in zip(banks, seqs, ges):
+        y, obvious, _ = frame_labels(0, len(s), g)
+        ok = b.valid & training_mask(0, len(s), g, 7)
+        n_subtle += int((ok & (y > 0) & ~obvious).sum())
+    assert n_subtle > 50 and (y_all == 1).sum() == (y_ob == 1).sum() + n_subtle
+    plain = NodDetector(kernel="linear", grid=SMALL_GRID, cv=2, max_pos=5000).fit(seqs, ges, banks=banks)
+    det = NodDetector(kernel="linear", grid=SMALL_GRID, cv=2, max_pos=5000,
+                      augment={"copies": 1, "time_warp": (0.8, 1.25), "amp_scale": (0.7, 1.4), "axis_jitter_deg": 10.0})
+    det.fit(seqs, ges, banks=banks)
+    # one copy of every sequence: about twice the positives (time warping changes the gestures' lengths)
+    assert 1.6 < det.n_train_["pos"] / plain.n_train_["pos"] < 2.4, (det.n_train_, plain.n_train_)
+
+
 def test_loso_event_f1_above_bound(loso_metrics):
     m, _ = loso_metrics
     assert m["relrot_axisdist_linear_event_f1"] > 0.6

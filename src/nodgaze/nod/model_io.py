@@ -28,7 +28,7 @@ from nodgaze.core.errors import DataError
 __all__ = ["FORMAT", "MODEL_VERSION", "TRUSTED_TYPES", "save_model", "load_model", "shipped_model_path"]
 
 FORMAT = "nodgaze.nod/2"
-MODEL_VERSION = "2026.12.1"   # version of the shipped model; bump when nod_default.skops is retrained
+MODEL_VERSION = "2026.12.2"   # version of the shipped model; bump when nod_default.skops is retrained
 
 TRUSTED_TYPES = frozenset({
     "nodgaze.nod.detector.NodDetector",
