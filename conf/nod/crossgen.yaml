@@ -13,3 +13,4 @@ person_folds: 2
 primary_kernel: linear     # the shake folds use the kernel that is shipped (linear carries over better, docs/nod.md)
 online: false              # the online twin is evaluated after selection, with the selected features and kernel
 positives: all             # subtle nods/shakes are training positives too: selected on the held-out settings (docs/nod.md)
+kernels: [linear]          # CPU size: RBF carried over worse for every feature set (docs/nod.md); add nod.kernels=[linear,rbf] to compare
