@@ -109,3 +109,13 @@ def test_bad_settings_raise_config_error():
             nod_defaults(**bad)
         assert "nod." in str(e.value)
 
+
+
+def test_linear_fast_decision_equals_the_svc(records):
+    """The primal-weight decision values of a linear detector equal scikit-learn's (binary and 3-class)."""
+    seqs, ges = [x.pose for x in records[:3]], [x.gestures for x in records[:3]]
+    for classes in (("nod",), ("nod", "shake")):
+        det = NodDetector(kernel="linear", grid=SMALL_GRID, cv=2, max_pos=400, classes=classes).fit(seqs, ges)
+        b = det.bank(records[3].pose)
+        ref = det.classifier_.decision_function(b.X[b.valid])
+        np.testing.assert_allclose(det.decision_function(records[3].pose, b)[b.valid], ref, atol=1e-9)

@@ -56,3 +56,14 @@ def test_shipped_model_is_the_selected_one():
     assert list(det.classes_) == ["none", "nod", "shake"] and b["info"]["trained_on"]["settings"]
     assert "test_mix" not in b["info"]["trained_on"]["settings"]
     assert shipped_model_path().stat().st_size < 2_000_000
+
+
+def test_shipped_model_version_hash_and_training_command():
+    """The shipped file is the one docs/nod.md names: its version, sha256 and the command that trained it."""
+    from nodgaze.nod.model_io import MODEL_VERSION, SHIPPED_SHA256, sha256_of
+
+    b = load_model(shipped_model_path(), bundle=True)
+    assert b["version"] == MODEL_VERSION and sha256_of(shipped_model_path()) == SHIPPED_SHA256
+    info = b["info"]
+    assert info["command"].startswith("python evaluate.py experiment=nod_crossgen") and info["git_commit"]
+    assert info["positives"] == b["detector"].positives

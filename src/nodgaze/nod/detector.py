@@ -202,8 +202,23 @@ class NodDetector(BaseEstimator, ClassifierMixin):
         n_cls = len(svc.classes_)
         out = np.full((len(b.X),) if n_cls == 2 else (len(b.X), n_cls), np.nan)
         if b.valid.any():
-            out[b.valid] = self.classifier_.decision_function(b.X[b.valid])
+            out[b.valid] = self._decision(b.X[b.valid])
         return out
+
+    def _decision(self, X: np.ndarray) -> np.ndarray:
+        """The pipeline's decision values; for a linear kernel from the SVC's primal weights (``coef_``:
+        one dot product per pairwise classifier instead of one per support vector, the same values to
+        rounding; the one-vs-one votes are turned into one-vs-rest scores as scikit-learn does)."""
+        svc = self.classifier_[-1]
+        if svc.kernel != "linear":
+            return self.classifier_.decision_function(X)
+        from sklearn.utils.multiclass import _ovr_decision_function
+
+        Z = self.classifier_[:-1].transform(X)
+        ovo = Z @ svc.coef_.T + svc.intercept_
+        if len(svc.classes_) == 2:
+            return ovo.ravel()
+        return _ovr_decision_function(ovo < 0, -ovo, len(svc.classes_))
 
     def predict_raw(self, seq, bank: FeatureBank | None = None) -> np.ndarray:
         """Per-frame labels before smoothing (0 on frames without features)."""

@@ -25,10 +25,12 @@ from pathlib import Path
 
 from nodgaze.core.errors import DataError
 
-__all__ = ["FORMAT", "MODEL_VERSION", "TRUSTED_TYPES", "save_model", "load_model", "shipped_model_path"]
+__all__ = ["FORMAT", "MODEL_VERSION", "SHIPPED_SHA256", "TRUSTED_TYPES", "save_model", "load_model",
+           "shipped_model_path", "sha256_of"]
 
 FORMAT = "nodgaze.nod/2"
 MODEL_VERSION = "2026.12.2"   # version of the shipped model; bump when nod_default.skops is retrained
+SHIPPED_SHA256 = "669b7b0dd4497ab68a0abd88c841c8cdac93b00abb615cfec5ea9cd175ed1951"  # sha256 of the shipped nod_default.skops of MODEL_VERSION (docs/nod.md; a test checks it)
 
 TRUSTED_TYPES = frozenset({
     "nodgaze.nod.detector.NodDetector",
@@ -54,6 +56,17 @@ def shipped_model_path() -> Path:
     if not p.exists():
         raise DataError(p, "the shipped nod model is missing from the package; set nod.model=<file.skops>")
     return p
+
+
+def sha256_of(path: str | Path) -> str:
+    """Hex sha256 of a file (the shipped model's identity, docs/nod.md)."""
+    import hashlib
+
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
 
 
 def _plain(x):
