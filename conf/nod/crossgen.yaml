@@ -14,3 +14,4 @@ primary_kernel: linear     # the shake folds use the kernel that is shipped (lin
 online: false              # the online twin is evaluated after selection, with the selected features and kernel
 positives: all             # subtle nods/shakes are training positives too: selected on the held-out settings (docs/nod.md)
 kernels: [linear]          # CPU size: RBF carried over worse for every feature set (docs/nod.md); add nod.kernels=[linear,rbf] to compare
+decoder_overlaps: [0.1, 0.25, 0.5]   # the decoder must also cover its nods (overlap 0.1 alone chose stretches of seconds)

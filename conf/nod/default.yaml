@@ -48,6 +48,7 @@ decoder_grid:              # nod_crossgen: decoder values tried on the held-out 
   smooth: [1, 5, 9, 15]
   threshold_on: [-1.0, -0.75, -0.5, -0.25, 0.0, 0.25, 0.5]
   threshold_off: [-1.5, -1.0, -0.5, -0.25, 0.0]
+decoder_overlaps: [0.1]    # nod_crossgen: decoder chosen by the mean event F over these overlaps (0.1 = the thesis's F)
 thresholds: [0.1, 0.25, 0.5]   # event-matching overlap F thresholds (eq. 4.12); 0.1 is the thesis's
 viewpoint_angles: [10.0, 20.0, 30.0]   # simulated camera change (Fig. 4.12)
 viewpoint_axes: [pitch, roll]

@@ -113,6 +113,7 @@ class NodSettings:
     threshold_on: float
     threshold_off: float
     decoder_grid: dict
+    decoder_overlaps: tuple
     thresholds: tuple
     viewpoint_angles: tuple
     viewpoint_axes: tuple
@@ -128,7 +129,7 @@ class NodSettings:
 
     def __post_init__(self):
         for k in ("feature_sets", "kernels", "thresholds", "viewpoint_angles", "viewpoint_axes", "holdout_settings",
-                  "learned"):
+                  "learned", "decoder_overlaps"):
             setattr(self, k, tuple(getattr(self, k) or ()))
         self.grid = {k: {kk: list(vv) for kk, vv in dict(v).items()} for k, v in dict(self.grid).items()}
         self.decoder_grid = {k: list(v) for k, v in dict(self.decoder_grid or {}).items()}
@@ -181,6 +182,8 @@ class NodSettings:
             f"must be <= nod.threshold_on ({self.threshold_on}), got {self.threshold_off}")
         req(set(self.decoder_grid) <= {"smooth", "threshold_on", "threshold_off"}, "decoder_grid",
             f"keys must be among [smooth, threshold_on, threshold_off], got {sorted(self.decoder_grid)}")
+        req(len(self.decoder_overlaps) > 0 and all(0 <= float(t) < 1 for t in self.decoder_overlaps), "decoder_overlaps",
+            f"must be a non-empty list of overlaps in [0, 1), got {list(self.decoder_overlaps)}")
         req(all(0 <= float(t) < 1 for t in self.thresholds) and 0.1 in [float(t) for t in self.thresholds],
             "thresholds", "must be in [0, 1) and include the thesis's 0.1")
         req(all(a in ("pitch", "roll") for a in self.viewpoint_axes), "viewpoint_axes",

@@ -216,11 +216,14 @@ def run_folds(folds, s, log=print) -> tuple[dict, FoldOutputs]:
     return metrics, out
 
 
-def tune_decoder(entries, decoder_grid: dict, base, label: str = "nod") -> tuple[dict, float]:
+def tune_decoder(entries, decoder_grid: dict, base, label: str = "nod", overlaps=(0.1,)) -> tuple[dict, float]:
     """Grid search of the event decoder (``smooth``, ``threshold_on``, ``threshold_off``; :mod:`nodgaze.nod.decoding`) on
-    held-out margins ``entries = [(fold, record, margins, rate_ratio)]`` (from :func:`run_folds`):
-    pooled event F at overlap 0.1. ``base`` is a :class:`~nodgaze.nod.decoding.Decoder` giving the
-    other values. Returns ``(best {smooth, threshold_on, threshold_off}, its F)``; only off <= on pairs are tried."""
+    held-out margins ``entries = [(fold, record, margins, rate_ratio)]`` (from :func:`run_folds`). The
+    criterion is the mean pooled event F over the matching ``overlaps`` (eq. 4.12; ``(0.1,)`` is the
+    thesis's F; adding 0.25 and 0.5 also rewards detections that cover their nod rather than a long
+    stretch around it). ``base`` is a :class:`~nodgaze.nod.decoding.Decoder` giving the other values.
+    Returns ``(best {smooth, threshold_on, threshold_off}, its event F at overlap 0.1)``; only off <= on pairs
+    are tried."""
     import itertools
 
     from nodgaze.nod.decoding import Decoder
@@ -228,17 +231,21 @@ def tune_decoder(entries, decoder_grid: dict, base, label: str = "nod") -> tuple
     keys = ("smooth", "threshold_on", "threshold_off")
     grid = {k: list(decoder_grid.get(k, [getattr(base, k)])) for k in keys}
     truths = [_truth(rec, label) for _, rec, _, _ in entries]
-    best, best_f = {k: getattr(base, k) for k in keys}, -1.0
+    ovs = sorted(set(float(o) for o in overlaps) | {0.1})
+    best, best_score, best_f = {k: getattr(base, k) for k in keys}, -1.0, -1.0
     for sm, on, off in itertools.product(*(grid[k] for k in keys)):
         if off > on:
             continue
         dec = Decoder(int(sm), float(on), float(off), base.min_len, base.causal)
-        c = np.zeros(4, dtype=np.int64)
+        c = {o: np.zeros(4, dtype=np.int64) for o in ovs}
         for (_, _, mg, rr), (gt, _) in zip(entries, truths):
-            c += np.asarray(event_counts(gt, mask_to_intervals(dec.decode(mg, rr) == 1), 0.1))
-        f = prf_from_counts(*c).f1
-        if f > best_f + 1e-12:
-            best, best_f = {"smooth": int(sm), "threshold_on": float(on), "threshold_off": float(off)}, f
+            det = mask_to_intervals(dec.decode(mg, rr) == 1)
+            for o in ovs:
+                c[o] += np.asarray(event_counts(gt, det, o))
+        score = float(np.mean([prf_from_counts(*c[o]).f1 for o in overlaps]))
+        if score > best_score + 1e-12:
+            best = {"smooth": int(sm), "threshold_on": float(on), "threshold_off": float(off)}
+            best_score, best_f = score, prf_from_counts(*c[0.1]).f1
     return best, best_f
 
 

@@ -202,7 +202,7 @@ def evaluate_settings(cfg, writer) -> dict:
     cands = {}
     for f in s.feature_sets:
         for k in s.kernels:
-            d, fd = tune_decoder(outs.margins[(f, k)], s.decoder_grid, s.detector(f, k).decoder())
+            d, fd = tune_decoder(outs.margins[(f, k)], s.decoder_grid, s.detector(f, k).decoder(), overlaps=s.decoder_overlaps)
             cands[(f, k)] = (fd, d)
             metrics[f"setting_{f}_{k}_tuned_event_f1"] = fd
     (bf, bk), (f_dec, dec) = max(cands.items(), key=lambda kv: kv[1][0])
@@ -214,7 +214,8 @@ def evaluate_settings(cfg, writer) -> dict:
              metrics[f"setting_{bf}_{bk}_event_f1"], f_dec)
     # the online twin (same features and kernel, causal): its own decoder, tuned on the held-out settings
     ores, oouts = run_learned_folds(sfolds, lambda: s.detector(bf, bk, causal=True), s.thresholds, log=log.info)
-    odec, of = tune_decoder(oouts.margins[("learned", "")], s.decoder_grid, s.detector(bf, bk, causal=True).decoder())
+    odec, of = tune_decoder(oouts.margins[("learned", "")], s.decoder_grid, s.detector(bf, bk, causal=True).decoder(),
+                          overlaps=s.decoder_overlaps)
     metrics.update({"setting_online_selected_event_f1": ores["learned_event_f1"],
                     "setting_online_selected_event_precision": ores["learned_event_precision"],
                     "setting_online_selected_event_recall": ores["learned_event_recall"],
@@ -250,7 +251,8 @@ def _learned_metrics(s: NodSettings, sfolds, pfolds) -> dict:
         h = sfolds[fi][1][0].name.split("/")[0]
         out.update({f"holdout_{h}_cnn_event_f1": e.f1, f"holdout_{h}_cnn_event_precision": e.precision,
                     f"holdout_{h}_cnn_event_recall": e.recall, **_counts(f"holdout_{h}_cnn", c)})
-    dec, f = tune_decoder(outs.margins[("learned", "")], s.decoder_grid, s.temporal_detector().decoder())
+    dec, f = tune_decoder(outs.margins[("learned", "")], s.decoder_grid, s.temporal_detector().decoder(),
+                          overlaps=s.decoder_overlaps)
     out.update({"cnn_tuned_smooth": dec["smooth"], "cnn_tuned_threshold_on": dec["threshold_on"],
                 "cnn_tuned_threshold_off": dec["threshold_off"], "cnn_tuned_setting_event_f1": f})
     pres, _ = run_learned_folds(pfolds, s.temporal_detector, s.thresholds, log=log.info)
