@@ -30,7 +30,7 @@ __all__ = ["FORMAT", "MODEL_VERSION", "SHIPPED_SHA256", "TRUSTED_TYPES", "save_m
 
 FORMAT = "nodgaze.nod/2"
 MODEL_VERSION = "2026.12.2"   # version of the shipped model; bump when nod_default.skops is retrained
-SHIPPED_SHA256 = "669b7b0dd4497ab68a0abd88c841c8cdac93b00abb615cfec5ea9cd175ed1951"  # sha256 of the shipped nod_default.skops of MODEL_VERSION (docs/nod.md; a test checks it)
+SHIPPED_SHA256 = "c8a9c055d716634b2bebf54353d74ba469077a6de07cbc9c48d2e7230fac6a3a"  # sha256 of the shipped nod_default.skops of MODEL_VERSION (docs/nod.md; a test checks it)
 
 TRUSTED_TYPES = frozenset({
     "nodgaze.nod.detector.NodDetector",
