@@ -10,3 +10,8 @@ viewpoint_angles: []       # relative features are viewpoint-invariant; the side
 cv: 3                      # CPU size: 3-fold CV for the grid search (8 settings x 8 detectors per fold)
 max_pos: 1500
 person_folds: 2
+primary_kernel: linear     # the shake folds use the kernel that is shipped (linear carries over better, docs/nod.md)
+online: false              # the online twin is evaluated after selection, with the selected features and kernel
+positives: all             # subtle nods/shakes are training positives too: selected on the held-out settings (docs/nod.md)
+kernels: [linear]          # CPU size: RBF carried over worse for every feature set (docs/nod.md); add nod.kernels=[linear,rbf] to compare
+decoder_overlaps: [0.1, 0.25, 0.5]   # the decoder must also cover its nods (overlap 0.1 alone chose stretches of seconds)

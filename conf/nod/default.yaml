@@ -35,17 +35,24 @@ neg_ratio: 3.2             # negatives per positive (thesis: 10000 / 3100)
 transition: 7              # frames dropped around onsets/offsets for training (§4.5.6)
 min_len: 7                 # detections shorter than this are removed (§4.4.3)
 max_pos: 2000              # cap on positive training frames per fold (speed)
+positives: obvious         # training positives: obvious gestures only (§4.5.6) | all (subtle ones too; beyond the thesis)
+augment:                   # training-data augmentation (nodgaze.nod.augment; beyond the thesis); copies 0 = off
+  copies: 0                #   augmented copies of every training sequence
+  time_warp: [0.8, 1.25]   #   replay slower/faster by a factor drawn from this range
+  amp_scale: [0.7, 1.4]    #   rotation excursions about the mean orientation scaled by this factor
+  axis_jitter_deg: 10.0    #   head frame tilted by a random rotation of up to this angle
 smooth: 1                  # event decoding (nodgaze.nod.decoding): moving average of the margins, frames
 threshold_on: 0.0          #   hysteresis: an event needs margin > threshold_on somewhere ...
 threshold_off: 0.0         #   ... and lasts while margin > threshold_off; smooth 1 and both 0 is the thesis's rule
 decoder_grid:              # nod_crossgen: decoder values tried on the held-out settings
-  smooth: [1, 5, 9]
-  threshold_on: [-0.5, -0.25, 0.0, 0.25, 0.5]
-  threshold_off: [-1.0, -0.5, -0.25, 0.0]
+  smooth: [1, 5, 9, 15]
+  threshold_on: [-1.0, -0.75, -0.5, -0.25, 0.0, 0.25, 0.5]
+  threshold_off: [-1.5, -1.0, -0.5, -0.25, 0.0]
+decoder_overlaps: [0.1]    # nod_crossgen: decoder chosen by the mean event F over these overlaps (0.1 = the thesis's F)
 thresholds: [0.1, 0.25, 0.5]   # event-matching overlap F thresholds (eq. 4.12); 0.1 is the thesis's
 viewpoint_angles: [10.0, 20.0, 30.0]   # simulated camera change (Fig. 4.12)
 viewpoint_axes: [pitch, roll]
-holdout_settings: [conversation, fast_small, slow_large, side_view, busy, noisy, fps15, fps60]   # nod_crossgen
+holdout_settings: [conversation, fast_small, slow_large, side_view, busy, noisy, fps15, fps60, tracker_mix, val_mix]   # nod_crossgen
 person_folds: 4            # nod_crossgen: person-held-out folds beside the setting-held-out ones
 learned: []                # nod_crossgen: learned contrasts under the same protocols: [cnn] (nodgaze.nod.temporal)
 cnn:                       # the temporal CNN over the relative-rotation signals (beyond the thesis)

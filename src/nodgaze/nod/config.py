@@ -107,10 +107,13 @@ class NodSettings:
     transition: int
     min_len: int
     max_pos: int
+    positives: str
+    augment: dict
     smooth: int
     threshold_on: float
     threshold_off: float
     decoder_grid: dict
+    decoder_overlaps: tuple
     thresholds: tuple
     viewpoint_angles: tuple
     viewpoint_axes: tuple
@@ -127,11 +130,12 @@ class NodSettings:
 
     def __post_init__(self):
         for k in ("feature_sets", "kernels", "thresholds", "viewpoint_angles", "viewpoint_axes", "holdout_settings",
-                  "learned"):
+                  "learned", "decoder_overlaps"):
             setattr(self, k, tuple(getattr(self, k) or ()))
         self.grid = {k: {kk: list(vv) for kk, vv in dict(v).items()} for k, v in dict(self.grid).items()}
         self.decoder_grid = {k: list(v) for k, v in dict(self.decoder_grid or {}).items()}
         self.cnn = dict(self.cnn or {})
+        self.augment = dict(self.augment or {})
         if isinstance(self.generator, dict):
             check_keys(self.generator, GeneratorSettings, "nod.generator")
             self.generator = GeneratorSettings(**self.generator)
@@ -166,11 +170,21 @@ class NodSettings:
         req(isinstance(self.transition, int) and self.transition >= 0, "transition", "must be an integer >= 0")
         req(isinstance(self.min_len, int) and self.min_len >= 1, "min_len", "must be an integer >= 1")
         req(isinstance(self.max_pos, int) and self.max_pos >= 10, "max_pos", "must be an integer >= 10")
+        req(self.positives in ("obvious", "all"), "positives",
+            f"must be 'obvious' (thesis §4.5.6) or 'all' (subtle gestures too), got {self.positives!r}")
+        from nodgaze.nod.augment import Augment
+
+        try:
+            Augment(**self.augment)
+        except (TypeError, ValueError) as e:
+            raise ConfigError("nod.augment", f"{e} (keys: copies, time_warp, amp_scale, axis_jitter_deg)") from None
         req(isinstance(self.smooth, int) and self.smooth >= 1, "smooth", f"must be an integer >= 1, got {self.smooth!r}")
         req(float(self.threshold_off) <= float(self.threshold_on), "threshold_off",
             f"must be <= nod.threshold_on ({self.threshold_on}), got {self.threshold_off}")
         req(set(self.decoder_grid) <= {"smooth", "threshold_on", "threshold_off"}, "decoder_grid",
             f"keys must be among [smooth, threshold_on, threshold_off], got {sorted(self.decoder_grid)}")
+        req(len(self.decoder_overlaps) > 0 and all(0 <= float(t) < 1 for t in self.decoder_overlaps), "decoder_overlaps",
+            f"must be a non-empty list of overlaps in [0, 1), got {list(self.decoder_overlaps)}")
         req(all(0 <= float(t) < 1 for t in self.thresholds) and 0.1 in [float(t) for t in self.thresholds],
             "thresholds", "must be in [0, 1) and include the thesis's 0.1")
         req(all(a in ("pitch", "roll") for a in self.viewpoint_axes), "viewpoint_axes",
@@ -188,7 +202,8 @@ class NodSettings:
         from nodgaze.nod.temporal import TemporalNodDetector
 
         cnn_keys = set(inspect.signature(TemporalNodDetector).parameters) - {"m", "max_gap", "fps", "transition",
-                                                                            "min_len", "random_state", "classes"}
+                                                                            "min_len", "random_state", "classes",
+                                                                            "positives"}
         req(set(self.cnn) <= cnn_keys, "cnn", f"keys must be among {sorted(cnn_keys)}, got {sorted(self.cnn)}")
 
     def temporal_detector(self, **kw):
@@ -196,7 +211,7 @@ class NodSettings:
         from nodgaze.nod.temporal import TemporalNodDetector
 
         args = dict(m=self.m, max_gap=self.max_gap, fps=self.fps, transition=self.transition, min_len=self.min_len,
-                    random_state=self.random_state, **self.cnn)
+                    random_state=self.random_state, positives=self.positives, **self.cnn)
         args.update(kw)
         return TemporalNodDetector(**args)
 
@@ -209,7 +224,8 @@ class NodSettings:
                     max_gap=self.max_gap, grid=self.grid, cv=self.cv, neg_ratio=self.neg_ratio,
                     transition=self.transition, min_len=self.min_len, max_pos=self.max_pos,
                     random_state=self.random_state, smooth=self.smooth, threshold_on=self.threshold_on,
-                    threshold_off=self.threshold_off, fps=self.fps)
+                    threshold_off=self.threshold_off, fps=self.fps, positives=self.positives,
+                    augment=dict(self.augment) if int(self.augment.get("copies", 0)) > 0 else None)
         args.update(kw)
         return NodDetector(**args)
 

@@ -18,6 +18,7 @@ of conf/nod/default.yaml and its diffs); the tasks read no other key with an in-
 from __future__ import annotations
 
 import logging
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +27,7 @@ from nodgaze.core.errors import ConfigError
 from nodgaze.core.pose_csv import read_gestures_csv, read_pose_csv, write_gestures_csv
 from nodgaze.nod.config import NodSettings, nod_settings
 from nodgaze.nod.data import Record, load_folder
-from nodgaze.core.provenance import file_provenance
+from nodgaze.core.provenance import file_provenance, git_commit, git_dirty
 from nodgaze.nod.model_io import load_model, save_model, shipped_model_path
 from nodgaze.nod.protocols import (loso_folds, person_folds, run_folds, run_learned_folds, setting_folds,
                                    tune_decoder)
@@ -163,6 +164,12 @@ def _prefixed(results: dict, prefix: str, keep=("_event_f1", "_event_precision",
     return {(f"{prefix}_{k}" if prefix else k): v for k, v in results.items() if k.endswith(keep)}
 
 
+def _counts(prefix: str, c) -> dict:
+    """Event counts of one held-out setting (to pool any subset of settings afterwards, eq. 4.12)."""
+    return {f"{prefix}_correct_detections": int(c[0]), f"{prefix}_n_detected_events": int(c[1]),
+            f"{prefix}_detected_true_events": int(c[2]), f"{prefix}_n_true_events": int(c[3])}
+
+
 def evaluate_settings(cfg, writer) -> dict:
     """Cross-generator validation (docs/nod.md, "Cross-generator validation") and the shipped model.
 
@@ -192,7 +199,8 @@ def evaluate_settings(cfg, writer) -> dict:
             e = prf_from_counts(*c)
             h = sfolds[fi][1][0].name.split("/")[0]
             metrics.update({f"holdout_{h}_{f}_{k}_event_f1": e.f1, f"holdout_{h}_{f}_{k}_event_precision": e.precision,
-                            f"holdout_{h}_{f}_{k}_event_recall": e.recall})
+                            f"holdout_{h}_{f}_{k}_event_recall": e.recall,
+                            **_counts(f"holdout_{h}_{f}_{k}", c)})
     pfolds = person_folds(records, s.person_folds)
     pres, _ = run_folds(pfolds, s, log=log.info)
     metrics.update(_prefixed(pres, "person"))
@@ -204,7 +212,7 @@ def evaluate_settings(cfg, writer) -> dict:
     cands = {}
     for f in s.feature_sets:
         for k in s.kernels:
-            d, fd = tune_decoder(outs.margins[(f, k)], s.decoder_grid, s.detector(f, k).decoder())
+            d, fd = tune_decoder(outs.margins[(f, k)], s.decoder_grid, s.detector(f, k).decoder(), overlaps=s.decoder_overlaps)
             cands[(f, k)] = (fd, d)
             metrics[f"setting_{f}_{k}_tuned_event_f1"] = fd
     (bf, bk), (f_dec, dec) = max(cands.items(), key=lambda kv: kv[1][0])
@@ -214,12 +222,25 @@ def evaluate_settings(cfg, writer) -> dict:
                     "selected_setting_event_f1": f_dec})
     log.info("selected %s / %s, decoder %s: setting-held-out event F %.3f -> %.3f", bf, bk, dec,
              metrics[f"setting_{bf}_{bk}_event_f1"], f_dec)
+    # the online twin (same features and kernel, causal): its own decoder, tuned on the held-out settings
+    ores, oouts = run_learned_folds(sfolds, lambda: s.detector(bf, bk, causal=True), s.thresholds, log=log.info)
+    odec, of = tune_decoder(oouts.margins[("learned", "")], s.decoder_grid, s.detector(bf, bk, causal=True).decoder(),
+                          overlaps=s.decoder_overlaps)
+    metrics.update({"setting_online_selected_event_f1": ores["learned_event_f1"],
+                    "setting_online_selected_event_precision": ores["learned_event_precision"],
+                    "setting_online_selected_event_recall": ores["learned_event_recall"],
+                    "setting_online_tuned_event_f1": of, "online_smooth": odec["smooth"],
+                    "online_threshold_on": odec["threshold_on"], "online_threshold_off": odec["threshold_off"]})
+    log.info("online twin: setting-held-out event F %.3f -> %.3f with decoder %s", ores["learned_event_f1"], of, odec)
     if s.save_model:
         det = train_final(records, s, features=bf, kernel=bk, **dec)
-        online = s.detector(bf, bk, causal=True, **dec).fit([r.pose for r in records], [r.gestures for r in records])
+        online = s.detector(bf, bk, causal=True, **odec).fit([r.pose for r in records], [r.gestures for r in records])
         info = {"trained_on": {"settings": list(s.holdout_settings), "n_persons_per_setting": s.generator.n_persons,
                                "duration_s": s.generator.duration_s, "seed": s.generator.seed},
-                "selection": {k: metrics[k] for k in metrics if k.startswith("selected_")}}
+                "selection": {k: metrics[k] for k in metrics if k.startswith(("selected_", "online_"))},
+                "positives": s.positives, "augment": s.augment,
+                "command": "python evaluate.py " + " ".join(sys.argv[1:]), "git_commit": git_commit(),
+                "git_dirty": git_dirty()}
         path = save_model(writer.run_dir / "nod_model.skops", det, s, online=online, info=info)
         metrics["model_path"] = str(path)
         if s.export:
@@ -239,8 +260,9 @@ def _learned_metrics(s: NodSettings, sfolds, pfolds) -> dict:
         e = prf_from_counts(*c)
         h = sfolds[fi][1][0].name.split("/")[0]
         out.update({f"holdout_{h}_cnn_event_f1": e.f1, f"holdout_{h}_cnn_event_precision": e.precision,
-                    f"holdout_{h}_cnn_event_recall": e.recall})
-    dec, f = tune_decoder(outs.margins[("learned", "")], s.decoder_grid, s.temporal_detector().decoder())
+                    f"holdout_{h}_cnn_event_recall": e.recall, **_counts(f"holdout_{h}_cnn", c)})
+    dec, f = tune_decoder(outs.margins[("learned", "")], s.decoder_grid, s.temporal_detector().decoder(),
+                          overlaps=s.decoder_overlaps)
     out.update({"cnn_tuned_smooth": dec["smooth"], "cnn_tuned_threshold_on": dec["threshold_on"],
                 "cnn_tuned_threshold_off": dec["threshold_off"], "cnn_tuned_setting_event_f1": f})
     pres, _ = run_learned_folds(pfolds, s.temporal_detector, s.thresholds, log=log.info)
