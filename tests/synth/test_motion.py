@@ -156,3 +156,13 @@ def test_unknown_setting_or_parameter_is_refused():
         setting_config("kinect")
     with pytest.raises(ValueError, match="nod_rte"):
         setting_config("conversation", params={"nod_rte": (1.0, 1.0)})
+
+
+def test_short_sequences_keep_plausible_angles():
+    """A sequence shorter than the slow look-around's period (0.1-0.15 Hz) has no slow component to draw;
+    the low-passed noise was divided by its ~0 std and gave head rolls of 100+ degrees (found by analyze.py)."""
+    for seed in range(4):
+        s = generate_conversation(MotionConfig(duration_s=6.0, noise=QUIET), seed=seed)
+        tr = s.pose.tracked
+        euler = np.degrees(rotation_matrix_to_euler(s.pose.R[tr]))
+        assert np.abs(euler).max() < 80.0, (seed, np.abs(euler).max(axis=0))

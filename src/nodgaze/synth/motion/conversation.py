@@ -148,7 +148,10 @@ def _smooth_noise(rng, n: int, fps: float, cutoff_hz: float) -> np.ndarray:
     f = np.fft.rfftfreq(n, 1.0 / fps)
     X[f > cutoff_hz] = 0
     y = np.fft.irfft(X, n)
-    return y / (y.std() + 1e-12)
+    s = y.std()
+    # a sequence shorter than 1 / cutoff_hz keeps only the constant: no slow component to draw (dividing
+    # by its ~0 std blew the rounding error up to angles of 100+ degrees)
+    return y / s if s > 1e-9 * max(1.0, float(np.abs(y).max())) and s > 1e-12 else np.zeros(n)
 
 
 def _band_noise(rng, n: int, fps: float, lo: float, hi: float) -> np.ndarray:
@@ -157,7 +160,8 @@ def _band_noise(rng, n: int, fps: float, lo: float, hi: float) -> np.ndarray:
     f = np.fft.rfftfreq(n, 1.0 / fps)
     X[(f < lo) | (f > hi)] = 0
     y = np.fft.irfft(X, n)
-    return y / (y.std() + 1e-12)
+    s = y.std()
+    return y / s if s > 1e-12 else np.zeros(n)  # no frequency bin inside the band: nothing to draw
 
 
 def _ar1(z: np.ndarray, a: float) -> np.ndarray:
