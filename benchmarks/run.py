@@ -1,11 +1,13 @@
 """make bench — runs every benchmarks/bench_*.py (or those named on the command line) in turn.
 
 Each benchmark writes outputs/bench/<name>.json itself; ratios are measured side by side in one run.
+Each runs in its own Python process, so no state of one (torch's thread count, worker pools, caches
+in memory) changes another's figures.
 """
 
 from __future__ import annotations
 
-import runpy
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -23,13 +25,9 @@ def main(argv: list[str]) -> int:
             return 2
         print(f"== bench {name}", flush=True)
         t0 = time.perf_counter()
-        try:
-            runpy.run_path(str(path), run_name="__main__")
-        except SystemExit as e:
-            if e.code not in (0, None):
-                failed.append(name)
-        except Exception as e:  # one failing benchmark does not lose the others' results
-            print(f"bench {name} failed: {e!r}", file=sys.stderr)
+        rc = subprocess.call([sys.executable, str(path)], cwd=HERE.parent)
+        if rc != 0:  # one failing benchmark does not lose the others' results
+            print(f"bench {name} failed (exit status {rc})", file=sys.stderr)
             failed.append(name)
         print(f"== bench {name} took {time.perf_counter() - t0:.1f} s", flush=True)
     if failed:
