@@ -23,8 +23,8 @@ def _rows(path: Path) -> int:
 
 def test_sigterm_mid_sequence_keeps_the_frames_done(tmp_path):
     run, cache = tmp_path / "run", tmp_path / "cache"
-    cmd = [sys.executable, "evaluate.py", "experiment=headfusion_synthetic", f"data.root={cache}", "data.frames=60",
-           "data.max_frames=40", "data.width=320", "data.height=240", "data.scripts=[speech]", "task.flush_every=1",
+    cmd = [sys.executable, "evaluate.py", "experiment=headfusion_synthetic", f"data.root={cache}", "data.frames=120",
+           "data.max_frames=120", "data.width=320", "data.height=240", "data.scripts=[speech]", "task.flush_every=1",
            "headpose.detector=oracle", "task.video=false", f"hydra.run.dir={run}"]
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     pose = run / "00_speech.pose.csv"
@@ -37,11 +37,11 @@ def test_sigterm_mid_sequence_keeps_the_frames_done(tmp_path):
     assert proc.returncode == 130, out[-3000:]
     m = json.loads((run / "metrics.json").read_text())
     done = m["00_speech/frames_done"]
-    assert m["complete"] is False and m["interrupted"] is True and N <= done < 40
+    assert m["complete"] is False and m["interrupted"] is True and N <= done < 120
     assert _rows(pose) == done  # every frame done is in the pose CSV, nothing more
     assert "mean_error_deg" not in m
     # the rerun (same folder) completes and replaces the partial results
     r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     m = json.loads((run / "metrics.json").read_text())
-    assert m["complete"] is True and m["frames"] == 40 and m["00_speech/frames_done"] == 40 and _rows(pose) == 40
+    assert m["complete"] is True and m["frames"] == 120 and m["00_speech/frames_done"] == 120 and _rows(pose) == 120
