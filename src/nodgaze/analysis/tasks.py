@@ -406,6 +406,8 @@ def _write_video(a, rec, tracker, col, G, O, truth_gaze, events, method, out_dir
              (", true gaze white" if truth_gaze is not None else "")
     K0 = None
     for i in range(m):
+        if i % vid.every:  # not in the video: do not decode the frame at all
+            continue
         try:
             frame = seq.frames[i]
             rgb, K = frame.rgb, frame.K
