@@ -287,8 +287,13 @@ def _add_eyes(folder: Path, cfg: ConversationConfig, shared_dir: str, R: np.ndar
             w.writerow([r[0], r[1], r[2]] + [f"{v:.6f}" for v in r[3:]])
 
 
-CODE = ("analysis/conversation.py", "analysis/eyemodel.py", "synth/motion/conversation.py",
-        "synth/rgbd/generator.py", "synth/rgbd/head.py", "synth/rgbd/render.py", "synth/eyes/render.py")
+def _code() -> tuple[str, ...]:
+    """The files whose change regenerates the conversation: this module, the eye model, the motion
+    generator, and the RGB-D and eye renderers' own cache lists (so a file they add is covered here too)."""
+    from nodgaze.synth.eyes.cache import CODE as EYES_CODE
+    from nodgaze.synth.rgbd.generator import CODE as RGBD_CODE
+
+    return ("analysis/conversation.py", "analysis/eyemodel.py", "synth/motion/conversation.py", *RGBD_CODE, *EYES_CODE)
 
 
 def ensure_conversation(cache_dir: str | Path, shared_dir: str | Path, cfg: ConversationConfig | None = None) -> Path:
@@ -298,7 +303,7 @@ def ensure_conversation(cache_dir: str | Path, shared_dir: str | Path, cfg: Conv
     from nodgaze.synth.rgbd.generator import RGBDSynthConfig, generate_sequence
 
     cfg = cfg or ConversationConfig()
-    entry = CacheEntry(cache_dir, "analysis_conversation", asdict(cfg), [code_fingerprint(*CODE)], key_length=12)
+    entry = CacheEntry(cache_dir, "analysis_conversation", asdict(cfg), [code_fingerprint(*_code())], key_length=12)
     reason = entry.verify()
     if reason is not None:
         if reason != "no cache":
