@@ -55,7 +55,9 @@ def _time_detector(det, hour) -> tuple:
 def main() -> dict:
     import hashlib
 
+    from nodgaze.nod.detector import NodDetector
     from nodgaze.nod.model_io import load_model, shipped_model_path
+    from nodgaze.nod.temporal import TemporalNodDetector
     from nodgaze.synth.motion import TrackerNoise, generate_conversation, generate_dataset
     from nodgaze.synth.motion.settings import setting_config
 
@@ -72,7 +74,9 @@ def main() -> dict:
                  "model_training_sequences": len(trained.get("settings", [])) * int(trained.get("n_persons_per_setting", 0)),
                  "model_features": shipped.features, "model_kernel": shipped.kernel,
                  "model_classes": list(shipped.classes_),
-                 "n_support_vectors": int(shipped.classifier_[-1].support_vectors_.shape[0])}
+                 "online_model_kernel": getattr(online, "kernel", None)}
+    if isinstance(shipped, NodDetector):
+        out["n_support_vectors"] = int(shipped.classifier_[-1].support_vectors_.shape[0])
     tot, cpu, feat, pred = _time_detector(shipped, hour)
     out.update(hour_total_s=tot, hour_total_cpu_s=cpu, hour_features_s=feat, hour_predict_s=pred)
     if online is not None:
@@ -80,37 +84,38 @@ def main() -> dict:
         out.update(hour_total_online_s=tot, hour_total_online_cpu_s=cpu, hour_features_online_s=feat,
                    hour_predict_online_s=pred)
 
-    # the temporal CNN (nodgaze.nod.temporal): inference time for the hour (weights from a short training:
-    # the cost of a forward pass does not depend on how well it was trained)
-    from nodgaze.nod.temporal import TemporalNodDetector
-
+    # both detector families side by side, whichever ships: the temporal CNN (nodgaze.nod.temporal) and the
+    # RelRot-AxisDist linear SVM, each from a short fit here when it is not the shipped one (the cost of a
+    # forward pass / of the primal-weight decisions does not depend on how well they were trained)
     train = generate_dataset(4, setting_config("conversation", duration_s=120.0), seed=0)
-    cnn = TemporalNodDetector(epochs=2).fit([d.pose for d in train], [d.gestures for d in train])
-    times = []
-    for _ in range(3):
-        c0, t0 = time.process_time(), time.perf_counter()
-        cnn.predict(hour)
-        times.append((time.perf_counter() - t0, time.process_time() - c0))
-    out["hour_total_cnn_s"], out["hour_total_cnn_cpu_s"] = min(t[0] for t in times), min(t[1] for t in times)
+    poses, gestures = [d.pose for d in train], [d.gestures for d in train]
+    cnn = shipped if isinstance(shipped, TemporalNodDetector) else TemporalNodDetector(epochs=2).fit(poses, gestures)
+    svm = shipped if isinstance(shipped, NodDetector) else NodDetector(
+        features="relrot_axisdist", kernel="linear", classes=("nod", "shake"), cv=3).fit(poses, gestures)
+    out["cnn_from"] = "shipped" if cnn is shipped else "short fit in the bench"
+    out["svm_from"] = "shipped" if svm is shipped else "short fit in the bench (RelRot-AxisDist linear)"
+    for name, det in (("cnn", cnn), ("svm", svm)):
+        tot, cpu, _, _ = _time_detector(det, hour)
+        out[f"hour_total_{name}_s"], out[f"hour_total_{name}_cpu_s"] = tot, cpu
 
     naive = _naive_module()
     k = int(os.environ.get("BENCH_NOD_NAIVE_FRAMES", "3000"))
     sub = hour.select(slice(0, k))
     c0, t0 = time.process_time(), time.perf_counter()
-    lab_naive = naive.naive_predict(shipped, sub.R, sub.t)
+    lab_naive = naive.naive_predict(svm, sub.R, sub.t)
     naive_s = time.perf_counter() - t0
     out["naive_cpu_s"] = time.process_time() - c0
     out["naive_frames"] = k
     out["naive_s"] = naive_s
     out["naive_hour_est_s"] = naive_s * n / k
-    out["naive_ratio"] = out["naive_hour_est_s"] / out["hour_total_s"]
-    out["naive_ratio_cpu"] = out["naive_cpu_s"] * n / k / out["hour_total_cpu_s"]
+    out["naive_ratio"] = out["naive_hour_est_s"] / out["hour_total_svm_s"]
+    out["naive_ratio_cpu"] = out["naive_cpu_s"] * n / k / out["hour_total_svm_cpu_s"]
     out["naive_ratio_extrapolated_from_frames"] = k
     # the same decisions on the same frames (also a unit test)
-    lab_fast = shipped.predict(sub)
+    lab_fast = svm.predict(sub)
     out["naive_same_labels"] = bool(np.array_equal(lab_naive, lab_fast))
-    out["naive_max_abs_score_diff"] = float(np.nanmax(np.abs(naive.naive_decisions(shipped, sub.R[:600], sub.t[:600])
-                                                            - shipped.decision_function(sub.select(slice(0, 600))))))
+    out["naive_max_abs_score_diff"] = float(np.nanmax(np.abs(naive.naive_decisions(svm, sub.R[:600], sub.t[:600])
+                                                            - svm.decision_function(sub.select(slice(0, 600))))))
     out["load_average_1min"] = os.getloadavg()[0]
     out["command"] = "make bench ARGS=nod  (= .venv/bin/python benchmarks/run.py nod)"
     dest = ROOT / "outputs" / "bench" / "nod.json"

@@ -52,7 +52,7 @@ decoder_overlaps: [0.1]    # nod_crossgen: decoder chosen by the mean event F ov
 thresholds: [0.1, 0.25, 0.5]   # event-matching overlap F thresholds (eq. 4.12); 0.1 is the thesis's
 viewpoint_angles: [10.0, 20.0, 30.0]   # simulated camera change (Fig. 4.12)
 viewpoint_axes: [pitch, roll]
-holdout_settings: [conversation, fast_small, slow_large, side_view, busy, noisy, fps15, fps60, tracker_mix, val_mix]   # nod_crossgen
+holdout_settings: [conversation, fast_small, slow_large, side_view, busy, noisy, fps15, fps60, tracker_mix, tracker_real, val_mix]   # nod_crossgen
 person_folds: 4            # nod_crossgen: person-held-out folds beside the setting-held-out ones
 learned: []                # nod_crossgen: learned contrasts under the same protocols: [cnn] (nodgaze.nod.temporal)
 cnn:                       # the temporal CNN over the relative-rotation signals (beyond the thesis)

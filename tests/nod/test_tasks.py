@@ -160,6 +160,30 @@ def test_crossgen_selects_trains_and_exports(compose_cfg, tmp_path):
     assert b["info"]["trained_on"]["settings"] == ["conversation", "fps15"]
 
 
+def test_crossgen_selects_among_svm_and_cnn(compose_cfg, tmp_path):
+    """With nod.learned=[cnn] the temporal CNN is a candidate offline and online; the exported file holds
+    exactly the selected ones (CNNs stored as plain weights, no pickle)."""
+    m, run_dir = _run(compose_cfg, tmp_path, [
+        "experiment=nod_crossgen", "nod.generator.n_persons=2", "nod.generator.duration_s=40",
+        "nod.holdout_settings=[conversation,fps15]", "nod.person_folds=2", "nod.cv=2", "nod.max_pos=300",
+        "nod.feature_sets=[relrot_axisdist]", "nod.kernels=[linear]", "nod.grid.linear.C=[0.1]",
+        "nod.decoder_grid.smooth=[1,5]", "nod.decoder_grid.threshold_on=[0.0]",
+        "nod.decoder_grid.threshold_off=[-0.5,0.0]", "nod.learned=[cnn]", "nod.cnn.epochs=3",
+        f"nod.export={tmp_path / 'export.skops'}"], "crossgen_cnn")
+    cands = {"svm": m["setting_relrot_axisdist_linear_tuned_event_f1"], "cnn": m["cnn_tuned_setting_event_f1"]}
+    best = max(cands, key=cands.get)
+    assert m["selected_setting_event_f1"] == pytest.approx(cands[best])
+    assert m["selected_kernel"] == ("temporal_cnn" if best == "cnn" else "linear")
+    on = {k: m[f"setting_online_{k}_tuned_event_f1"] for k in ("svm", "cnn")}
+    assert m["online_selected"] == max(on, key=on.get)
+    from nodgaze.nod.model_io import load_model
+
+    b = load_model(tmp_path / "export.skops", bundle=True)
+    assert b["detector"].kernel == m["selected_kernel"] and not b["detector"].causal
+    assert b["online"].causal and (b["online"].kernel == "temporal_cnn_causal") == (m["online_selected"] == "cnn")
+    assert list(b["detector"].classes_) == ["none", "nod", "shake"]
+
+
 def test_nod_test_and_apply_default_to_the_shipped_model(compose_cfg, tmp_path, folder):
     import csv
 

@@ -3,9 +3,15 @@ be able to run code when it is loaded).
 
 A model file is a skops archive of a plain dictionary::
 
-    {"format": "nodgaze.nod/2", "version": <model version>, "detector": NodDetector (offline, nod + shake),
-     "online": NodDetector (causal) or None, "settings": the nod settings it was trained with,
+    {"format": "nodgaze.nod/3", "version": <model version>, "detector": the offline detector (nod + shake),
+     "online": its causal twin or None, "settings": the nod settings it was trained with,
      "info": what it was trained on and how it was selected}
+
+A detector is either a :class:`~nodgaze.nod.detector.NodDetector` (SVM; skops stores the scikit-learn
+objects) or a :class:`~nodgaze.nod.temporal.TemporalNodDetector` (the temporal CNN), stored as the plain
+dictionary of :meth:`~nodgaze.nod.temporal.TemporalNodDetector.to_state` — its parameters and its
+weights as NumPy arrays, no torch object and no pickle — and rebuilt with ``from_state`` (strict: a
+missing, extra or misshapen tensor is refused). Files of format ``nodgaze.nod/2`` (SVM only) still load.
 
 Loading checks every type the archive would construct against :data:`TRUSTED_TYPES` (our detector, its
 feature selector, the scikit-learn pipeline parts, NumPy); anything else — or a file that is not a skops
@@ -28,7 +34,8 @@ from nodgaze.core.errors import DataError
 __all__ = ["FORMAT", "MODEL_VERSION", "SHIPPED_SHA256", "TRUSTED_TYPES", "save_model", "load_model",
            "shipped_model_path", "sha256_of"]
 
-FORMAT = "nodgaze.nod/2"
+FORMAT = "nodgaze.nod/3"
+READABLE_FORMATS = ("nodgaze.nod/2", FORMAT)
 MODEL_VERSION = "2026.12.2"   # version of the shipped model; bump when nod_default.skops is retrained
 SHIPPED_SHA256 = "c8a9c055d716634b2bebf54353d74ba469077a6de07cbc9c48d2e7230fac6a3a"  # sha256 of the shipped nod_default.skops of MODEL_VERSION (docs/nod.md; a test checks it)
 
@@ -79,6 +86,22 @@ def _plain(x):
     return x
 
 
+def _storable(det):
+    """A detector as skops stores it: the temporal CNN as its plain state dictionary, the SVM as is."""
+    return det.to_state() if hasattr(det, "to_state") else det
+
+
+def _rebuilt(path: Path, det):
+    if isinstance(det, dict):
+        from nodgaze.nod.temporal import TemporalNodDetector
+
+        try:
+            return TemporalNodDetector.from_state(det)
+        except Exception as e:  # noqa: BLE001 — a wrong or damaged state, whatever torch raises
+            raise DataError(path, f"not a readable temporal-CNN detector ({type(e).__name__}: {e})") from None
+    return det
+
+
 def save_model(path: str | Path, detector, settings=None, online=None, info: dict | None = None,
                version: str = MODEL_VERSION) -> Path:
     """Write a model file (the module docstring's layout) with ``skops.io.dump``."""
@@ -86,7 +109,7 @@ def save_model(path: str | Path, detector, settings=None, online=None, info: dic
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    obj = {"format": FORMAT, "version": version, "detector": detector, "online": online,
+    obj = {"format": FORMAT, "version": version, "detector": _storable(detector), "online": _storable(online),
            "settings": _plain(settings) if settings is not None else {}, "info": _plain(info or {})}
     sio.dump(obj, path)
     return path
@@ -113,6 +136,7 @@ def load_model(path: str | Path, bundle: bool = False):
         raise
     except Exception as e:  # noqa: BLE001 — a corrupt or foreign archive, whatever skops raises
         raise DataError(path, f"not a readable nod model ({type(e).__name__}: {e})") from None
-    if not isinstance(obj, dict) or obj.get("format") != FORMAT or "detector" not in obj:
+    if not isinstance(obj, dict) or obj.get("format") not in READABLE_FORMATS or "detector" not in obj:
         raise DataError(path, f"not a nod model file (expected format {FORMAT!r})")
+    obj["detector"], obj["online"] = _rebuilt(path, obj["detector"]), _rebuilt(path, obj.get("online"))
     return obj if bundle else obj["detector"]

@@ -37,6 +37,8 @@ __all__ = ["evaluate_persons", "evaluate_cross_dataset", "evaluate_settings", "t
 
 log = logging.getLogger("nodgaze.nod")
 
+CNN_KEY = ("relrot_signals", "temporal_cnn")  # (features, kernel) of the temporal CNN in the selection
+
 
 def _cache_dir(cfg) -> Path:
     return Path(cfg.paths.cache_dir)
@@ -204,37 +206,62 @@ def evaluate_settings(cfg, writer) -> dict:
     pfolds = person_folds(records, s.person_folds)
     pres, _ = run_folds(pfolds, s, log=log.info)
     metrics.update(_prefixed(pres, "person"))
+    cnn_dec = None
     if "cnn" in s.learned:
-        metrics.update(_learned_metrics(s, sfolds, pfolds))
+        lm, cnn_dec = _learned_metrics(s, sfolds, pfolds)
+        metrics.update(lm)
 
     # model selection on the held-out settings
-    # each (features, kernel) with its decoder tuned on the held-out margins; the best pair is shipped
+    # each (features, kernel) with its decoder tuned on the held-out margins, and the temporal CNN with its
+    # own; the best of them (pooled setting-held-out event F with the tuned decoder) is shipped
     cands = {}
     for f in s.feature_sets:
         for k in s.kernels:
             d, fd = tune_decoder(outs.margins[(f, k)], s.decoder_grid, s.detector(f, k).decoder(), overlaps=s.decoder_overlaps)
             cands[(f, k)] = (fd, d)
             metrics[f"setting_{f}_{k}_tuned_event_f1"] = fd
+    if cnn_dec is not None:
+        cands[CNN_KEY] = (metrics["cnn_tuned_setting_event_f1"], cnn_dec)
     (bf, bk), (f_dec, dec) = max(cands.items(), key=lambda kv: kv[1][0])
+    before = metrics["setting_cnn_event_f1"] if (bf, bk) == CNN_KEY else metrics[f"setting_{bf}_{bk}_event_f1"]
     metrics.update({"selected_features": bf, "selected_kernel": bk, "selected_smooth": dec["smooth"],
                     "selected_threshold_on": dec["threshold_on"], "selected_threshold_off": dec["threshold_off"],
-                    "selected_setting_event_f1_before_decoder": metrics[f"setting_{bf}_{bk}_event_f1"],
-                    "selected_setting_event_f1": f_dec})
-    log.info("selected %s / %s, decoder %s: setting-held-out event F %.3f -> %.3f", bf, bk, dec,
-             metrics[f"setting_{bf}_{bk}_event_f1"], f_dec)
-    # the online twin (same features and kernel, causal): its own decoder, tuned on the held-out settings
-    ores, oouts = run_learned_folds(sfolds, lambda: s.detector(bf, bk, causal=True), s.thresholds, log=log.info)
-    odec, of = tune_decoder(oouts.margins[("learned", "")], s.decoder_grid, s.detector(bf, bk, causal=True).decoder(),
-                          overlaps=s.decoder_overlaps)
-    metrics.update({"setting_online_selected_event_f1": ores["learned_event_f1"],
-                    "setting_online_selected_event_precision": ores["learned_event_precision"],
-                    "setting_online_selected_event_recall": ores["learned_event_recall"],
+                    "selected_setting_event_f1_before_decoder": before, "selected_setting_event_f1": f_dec})
+    log.info("selected %s / %s, decoder %s: setting-held-out event F %.3f -> %.3f", bf, bk, dec, before, f_dec)
+
+    # the online twin: the causal version of the best SVM pair and (with nod.learned=[cnn]) the causal CNN,
+    # each with its own decoder tuned on its causal held-out margins; the better one is shipped as online
+    svm_f, svm_k = max(((f, k) for f in s.feature_sets for k in s.kernels), key=lambda fk: cands[fk][0])
+    online_makers = {"svm": lambda: s.detector(svm_f, svm_k, causal=True)}
+    if cnn_dec is not None:
+        online_makers["cnn"] = lambda: s.temporal_detector(causal=True)
+    online_cands = {}
+    for name, make in online_makers.items():
+        ores, oouts = run_learned_folds(sfolds, make, s.thresholds, log=log.info)
+        odec, of = tune_decoder(oouts.margins[("learned", "")], s.decoder_grid, make().decoder(),
+                                overlaps=s.decoder_overlaps)
+        online_cands[name] = (of, odec)
+        metrics.update({f"setting_online_{name}_event_f1": ores["learned_event_f1"],
+                        f"setting_online_{name}_event_precision": ores["learned_event_precision"],
+                        f"setting_online_{name}_event_recall": ores["learned_event_recall"],
+                        f"setting_online_{name}_tuned_event_f1": of})
+        log.info("online %s: setting-held-out event F %.3f -> %.3f with decoder %s", name,
+                 ores["learned_event_f1"], of, odec)
+    oname, (of, odec) = max(online_cands.items(), key=lambda kv: kv[1][0])
+    metrics.update({"online_selected": oname,
+                    "setting_online_selected_event_f1": metrics[f"setting_online_{oname}_event_f1"],
+                    "setting_online_selected_event_precision": metrics[f"setting_online_{oname}_event_precision"],
+                    "setting_online_selected_event_recall": metrics[f"setting_online_{oname}_event_recall"],
                     "setting_online_tuned_event_f1": of, "online_smooth": odec["smooth"],
                     "online_threshold_on": odec["threshold_on"], "online_threshold_off": odec["threshold_off"]})
-    log.info("online twin: setting-held-out event F %.3f -> %.3f with decoder %s", ores["learned_event_f1"], of, odec)
     if s.save_model:
-        det = train_final(records, s, features=bf, kernel=bk, **dec)
-        online = s.detector(bf, bk, causal=True, **odec).fit([r.pose for r in records], [r.gestures for r in records])
+        poses, gestures = [r.pose for r in records], [r.gestures for r in records]
+        if (bf, bk) == CNN_KEY:
+            det = s.temporal_detector(classes=("nod", "shake"), **dec).fit(poses, gestures)
+        else:
+            det = train_final(records, s, features=bf, kernel=bk, **dec)
+        online = (s.temporal_detector(causal=True, **odec) if oname == "cnn"
+                  else s.detector(svm_f, svm_k, causal=True, **odec)).fit(poses, gestures)
         info = {"trained_on": {"settings": list(s.holdout_settings), "n_persons_per_setting": s.generator.n_persons,
                                "duration_s": s.generator.duration_s, "seed": s.generator.seed},
                 "selection": {k: metrics[k] for k in metrics if k.startswith(("selected_", "online_"))},
@@ -248,9 +275,9 @@ def evaluate_settings(cfg, writer) -> dict:
     return metrics
 
 
-def _learned_metrics(s: NodSettings, sfolds, pfolds) -> dict:
+def _learned_metrics(s: NodSettings, sfolds, pfolds) -> tuple[dict, dict]:
     """The temporal CNN (``nod.learned: [cnn]``) under the same setting- and person-held-out folds, with its
-    decoder tuned on the held-out settings like the SVMs'."""
+    decoder tuned on the held-out settings like the SVMs' -> ``(metrics, tuned decoder)``."""
     from nodgaze.nod.metrics import prf_from_counts
 
     out = {}
@@ -267,7 +294,7 @@ def _learned_metrics(s: NodSettings, sfolds, pfolds) -> dict:
                 "cnn_tuned_threshold_off": dec["threshold_off"], "cnn_tuned_setting_event_f1": f})
     pres, _ = run_learned_folds(pfolds, s.temporal_detector, s.thresholds, log=log.info)
     out.update({k.replace("learned_", "person_cnn_", 1): v for k, v in _prefixed(pres, "").items()})
-    return out
+    return out, dec
 
 
 def _file_metrics(rec: Record, events, label: str) -> dict:

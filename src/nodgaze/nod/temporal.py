@@ -53,15 +53,25 @@ class TemporalBank(NamedTuple):
     rate_ratio: float
 
 
-def build_net(channels: int = 32, n_classes: int = 3):
+def build_net(channels: int = 32, n_classes: int = 3, causal: bool = False):
+    """The network: centred convolutions (offline), or left-padded ones (``causal``: the output at frame t
+    depends on frames <= t only — the online twin; a 121-frame past, 4 s at 30 fps)."""
     import torch.nn as nn
 
     layers, c_in = [], CHANNELS
     for dil in (1, 2, 4, 8):
-        layers += [nn.Conv1d(c_in, channels, 9, padding=4 * dil, dilation=dil), nn.ReLU()]
+        if causal:
+            layers += [nn.ConstantPad1d((8 * dil, 0), 0.0), nn.Conv1d(c_in, channels, 9, dilation=dil), nn.ReLU()]
+        else:
+            layers += [nn.Conv1d(c_in, channels, 9, padding=4 * dil, dilation=dil), nn.ReLU()]
         c_in = channels
     layers.append(nn.Conv1d(channels, n_classes, 1))
     return nn.Sequential(*layers)
+
+
+STATE_FORMAT = "nodgaze.nod.temporal/1"
+_PARAMS = ("m", "max_gap", "fps", "channels", "epochs", "crop", "batch_size", "lr", "transition", "augment", "smooth",
+           "threshold_on", "threshold_off", "min_len", "classes", "random_state", "positives", "causal")
 
 
 def _module(net, lr, weights):
@@ -92,13 +102,55 @@ class TemporalNodDetector:
     def __init__(self, m: int = 3, max_gap: int = 3, fps: float = 30.0, channels: int = 32, epochs: int = 40,
                  crop: int = 256, batch_size: int = 16, lr: float = 3e-3, transition: int = 7, augment: bool = False,
                  smooth: int = 1, threshold_on: float = 0.0, threshold_off: float = 0.0, min_len: int = 7,
-                 classes: tuple = ("nod", "shake"), random_state: int = 0, positives: str = "obvious"):
+                 classes: tuple = ("nod", "shake"), random_state: int = 0, positives: str = "obvious",
+                 causal: bool = False):
         self.m, self.max_gap, self.fps, self.channels, self.epochs = m, max_gap, fps, channels, epochs
         self.crop, self.batch_size, self.lr, self.transition, self.augment = crop, batch_size, lr, transition, augment
         self.smooth, self.threshold_on, self.threshold_off, self.min_len = smooth, threshold_on, threshold_off, min_len
         self.classes, self.random_state = tuple(classes), random_state
         self.positives = positives  # "obvious" (the SVMs' §4.5.6 default) or "all" (subtle gestures too)
-        self.causal = False
+        self.causal = bool(causal)  # the online twin: causal convolutions and the causal decoder
+
+    @property
+    def features(self) -> str:
+        """What the detector reads (the name model files, benchmarks and metrics report)."""
+        return "relrot_signals"
+
+    @property
+    def kernel(self) -> str:
+        return "temporal_cnn_causal" if self.causal else "temporal_cnn"
+
+    def get_params(self) -> dict:
+        return {k: getattr(self, k) for k in _PARAMS}
+
+    # -- a model file without pickle (nodgaze.nod.model_io) -----------------------------------
+    def to_state(self) -> dict:
+        """Plain types only (numbers, strings, lists, NumPy arrays): what a skops model file stores."""
+        p = self.get_params()
+        p["classes"] = list(p["classes"])
+        return {"format": STATE_FORMAT, "params": p, "norm": np.asarray(self.norm_, dtype=np.float32),
+                "weights": {k: v.detach().cpu().numpy().copy() for k, v in self.net_.state_dict().items()}}
+
+    @classmethod
+    def from_state(cls, state: dict) -> "TemporalNodDetector":
+        """The detector of :meth:`to_state` (``ValueError`` on a state that is not one)."""
+        import torch
+
+        if not isinstance(state, dict) or state.get("format") != STATE_FORMAT:
+            raise ValueError(f"not a temporal-CNN state (expected format {STATE_FORMAT!r})")
+        p = dict(state["params"])
+        unknown = sorted(set(p) - set(_PARAMS))
+        if unknown:
+            raise ValueError(f"unknown temporal-CNN parameters {unknown}")
+        p["classes"] = tuple(p["classes"])
+        det = cls(**p)
+        net = build_net(det.channels, 1 + len(det.classes), det.causal)
+        weights = {k: torch.as_tensor(np.asarray(v)) for k, v in dict(state["weights"]).items()}
+        net.load_state_dict(weights, strict=True)  # a missing / extra / misshapen tensor raises
+        det.net_ = net.eval()
+        det.norm_ = np.asarray(state["norm"], dtype=np.float32).reshape(CHANNELS)
+        det.classes_ = np.array(["none", *det.classes])
+        return det
 
     # -- signals --------------------------------------------------------------------------------
     def bank(self, seq) -> TemporalBank:
@@ -128,11 +180,20 @@ class TemporalNodDetector:
 
     # -- training -------------------------------------------------------------------------------
     def fit(self, sequences, gestures, banks=None):
+        import torch
+
+        threads = torch.get_num_threads()
+        torch.set_num_threads(1)  # a tiny network: threads cost more than they give (and the machine is shared)
+        try:
+            return self._fit(sequences, gestures)
+        finally:
+            torch.set_num_threads(threads)  # do not leave the caller's torch (e.g. a CLGM) at one thread
+
+    def _fit(self, sequences, gestures):
         import lightning as L
         import torch
 
         torch.manual_seed(self.random_state)
-        torch.set_num_threads(1)  # a tiny network: threads cost more than they give (and the machine is shared)
         rng = np.random.default_rng(self.random_state)
         banks = [self.bank(s) for s in sequences]
         ys = [self._targets(s, g, b) for s, g, b in zip(sequences, gestures, banks)]
@@ -158,7 +219,7 @@ class TemporalNodDetector:
             Y_all.append(np.pad(y[s0:s0 + L_], (0, pad), constant_values=-1))
         ds = torch.utils.data.TensorDataset(torch.as_tensor(np.stack(X_all)), torch.as_tensor(np.stack(Y_all)))
         dl = torch.utils.data.DataLoader(ds, batch_size=self.batch_size, shuffle=True)
-        net = build_net(self.channels, 1 + len(self.classes))
+        net = build_net(self.channels, 1 + len(self.classes), self.causal)
         module = _module(net, self.lr, weights)
         trainer = L.Trainer(max_epochs=self.epochs, accelerator="cpu", devices=1, logger=False,
                             enable_checkpointing=False, enable_progress_bar=False, enable_model_summary=False)
@@ -179,7 +240,7 @@ class TemporalNodDetector:
         return z[b.index]
 
     def decoder(self) -> Decoder:
-        return Decoder(self.smooth, self.threshold_on, self.threshold_off, self.min_len, False)
+        return Decoder(self.smooth, self.threshold_on, self.threshold_off, self.min_len, self.causal)
 
     def margins(self, seq, bank: TemporalBank | None = None) -> np.ndarray:
         z = self.logits(seq, bank)

@@ -15,6 +15,13 @@ number comes from. These are generator *parameters*, not results:
   0.70 in rotation, 0.81 in translation) plus the random walk — the error is correlated over a few frames,
   which the white model cannot reproduce (it overstates lag-1 noise 1.7x); used by the ``tracker_mix`` and
   ``val_mix`` settings of the cross-generator validation (docs/nod.md, "Tracker noise").
+- ``headfusion_biwi_ar``: HeadFusion on renders of a **real scanned head** (the BIWI scan ``biwi01``, a
+  head outside the face model the tracker fits; docs/headpose.md "Out-of-model heads"), initialised by
+  dlib, fitted with the same AR(1) + random-walk model: 11 sequences (speech, fast, profile/back and
+  UbiPose-like scripts, 3 seeds), 2,268 frames within 60°. Jitter 0.27° / 0.39 mm like the synthetic
+  heads', but less correlated (lag-one 0.32 / 0.34) and with more drift in translation (0.09 mm/frame);
+  a larger share of its frame-to-frame power lies at 2-8 Hz (0.52 vs 0.38), where nods live. Used by
+  the ``tracker_real`` setting of the cross-generator validation.
 - ``assumed``: the documented assumption used before HeadFusion existed (0.25° + 1 mm white jitter,
   random-walk drift 0.02° / 0.05 mm per frame, 0.5 lost stretches per minute of 1-20 frames).
 - ``noisy``: an *assumed* far/side-view tracker for the cross-generator validation (docs/nod.md): 2.4x
@@ -56,6 +63,16 @@ NOISE_PRESETS: dict[str, dict] = {
         "lost_per_min": 0.0,             # no loss in 450 frames (95 % upper bound 14.8 per min)
         "lost_frames": (1, 20),
     },
+    "headfusion_biwi_ar": {              # measured: PROVENANCE["headfusion_biwi_ar"] (real scanned head, dlib init)
+        "rot_jitter_deg": 0.2697,
+        "rot_jitter_ar": 0.32,
+        "trans_jitter_mm": 0.3894,
+        "trans_jitter_ar": 0.34,
+        "rot_drift_deg": 0.05651,
+        "trans_drift_mm": 0.09137,
+        "lost_per_min": 0.0,             # no loss in 2,850 frames (95 % upper bound 2.3 per min)
+        "lost_frames": (1, 20),
+    },
     "headfusion": {                      # measured: PROVENANCE["headfusion"]
         "rot_jitter_deg": 0.2076,
         "trans_jitter_mm": 0.2996,
@@ -82,6 +99,25 @@ PROVENANCE: dict[str, dict] = {
         "spectrum": "share of the rotation error's first-difference power: 0-1 Hz 0.012, 1-2 Hz 0.021, 2-4 Hz 0.077, "
                     "4-8 Hz 0.302, > 8 Hz 0.588",
         "frames": "450: 377 fitted, 52 with ground-truth pose > 60 deg, 21 gross (01_profile_back 95-115), 0 lost",
+    },
+    "headfusion_biwi_ar": {
+        "source": "nodgaze.synth.motion.noise_fit (fit_ar_variogram) on HeadFusion (variant headfusion, eta 1.5, dlib "
+                  "initialisation) vs the ground truth of RGB-D renders of the BIWI scanned head biwi01 "
+                  "(../shared/fixtures/biwi/hpdb/01.obj; a real head outside the SFM model)",
+        "source_runs": "python evaluate.py experiment=headfusion_synthetic 'data.scripts=[speech@biwi01,fast@biwi01,"
+                       "profile_back@biwi01]' (seed 42, 150 frames) and seed=1,2 'data.scripts=[speech@biwi01,"
+                       "fast@biwi01,profile_back@biwi01,ubipose@biwi01]' data.frames=300 (2026-12-15, git ac08448; "
+                       "mean errors 0.50 / 0.56 / 0.54 deg)",
+        "command": "python -m nodgaze.synth.motion.noise_fit --tracked <the 11 tracked pose CSVs> --truth <their "
+                   "ground truth> --max-pose-deg 60 --out outputs/noise_fit/headfusion_biwi01.json (files renamed "
+                   "<seed>_<sequence> to pool the three runs)",
+        "date_utc": "2026-12-15",
+        "fit": "rotation: jitter 0.270 deg, lag-one correlation 0.32, drift 0.057 deg/frame, variogram rms relative "
+               "residual 0.16 (white model 0.20); translation: 0.39 mm, 0.34, 0.091 mm/frame, 0.10 (white 0.14)",
+        "spectrum": "share of the rotation error's first-difference power: 0-1 Hz 0.006, 1-2 Hz 0.011, 2-4 Hz 0.104, "
+                    "4-8 Hz 0.417, > 8 Hz 0.462",
+        "frames": "2,850: 2,268 fitted, 582 with ground-truth pose > 60 deg, 0 gross, 0 lost",
+        "per_sequence_rot_jitter_deg": "0.17-0.35 (fast 0.17-0.25, speech 0.25-0.29, UbiPose-like 0.32-0.35)",
     },
     "assumed": {
         "source": "documented assumption (no tracker available when the generator was written)",

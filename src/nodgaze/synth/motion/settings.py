@@ -16,6 +16,8 @@ span what people do with their heads in conversation (docs/nod.md, "Training dat
 - ``tracker_mix`` (training coverage, issue 14): ``conversation`` with the measured, correlated HeadFusion
   noise (``headfusion_ar``) scaled per person by a log-uniform factor in 0.5-5 (0.1-1° rotation,
   0.15-1.5 mm translation jitter) — domain randomisation of the tracker;
+- ``tracker_real``: the same with HeadFusion's noise on renders of a real scanned head (``headfusion_biwi_ar``,
+  BIWI ``biwi01``, dlib initialisation), scaled 0.5-5x per person;
 - ``val_mix``: a **validation** combination of several shifted axes at once (20 fps, cameras 20-50° to the
   side, nods 2-3.5 Hz and 3-14°, 2 turns per minute, 1.5x the measured noise, 1 lost stretch per minute) —
   held out like the others. It shares the idea of ``test_mix`` (several axes shifted at once), not its
@@ -59,6 +61,7 @@ GENERATOR_SETTINGS: dict[str, dict] = {
     "fps15": {**_CONVERSATION, "fps": 15.0},
     "fps60": {**_CONVERSATION, "fps": 60.0},
     "tracker_mix": {**_CONVERSATION, "noise": "headfusion_ar", "noise_scale": (0.5, 5.0)},
+    "tracker_real": {**_CONVERSATION, "noise": "headfusion_biwi_ar", "noise_scale": (0.5, 5.0)},
     "val_mix": {**_CONVERSATION, "fps": 20.0, "view_yaw_deg": (20.0, 50.0), "view_yaw_mirror": True,
                 "nod_hz": (2.0, 3.5), "obvious_amp_deg": (5.0, 14.0), "subtle_amp_deg": (2.0, 4.0),
                 "turn_rate": (2.0, 2.0), "posture_rate": (1.0, 1.0), "nod_in_turn_p": 0.25,
@@ -71,7 +74,7 @@ GENERATOR_SETTINGS: dict[str, dict] = {
 
 # the families held out one at a time by the cross-generator validation (model selection)
 HOLDOUT_SETTINGS = ("conversation", "fast_small", "slow_large", "side_view", "busy", "noisy", "fps15", "fps60",
-                    "tracker_mix", "val_mix")
+                    "tracker_mix", "tracker_real", "val_mix")
 
 
 def setting_config(name: str, duration_s: float | None = None, noise: str | None = None, params: dict | None = None):
