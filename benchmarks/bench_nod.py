@@ -2,13 +2,15 @@
 
 Writes outputs/bench/nod.json:
 - ``hour_total_s``: the **shipped default model** — the file ``nodgaze.nod.model_io.shipped_model_path()``
-  loaded with ``load_model`` as ``nod_apply`` does (its path, sha256, version and training recipe are
-  recorded: a retrained ``nod_default.skops`` is benchmarked automatically) — offline detector (features,
-  SVM, event decoder, nod + shake) on the hour; ``hour_total_online_s`` the same for its causal (online)
-  detector;
-- ``hour_total_cnn_s``: the temporal CNN contrast (nodgaze.nod.temporal, one CPU thread) on the hour; its
-  weights come from a short fit (the cost of a forward pass does not depend on them);
-- ``naive_ratio``: speed-up of the shipped offline detector over the NAIVE reference
+  loaded with ``load_model`` as ``nod_apply`` does (its path, sha256, version, kind and training recipe are
+  recorded: a retrained ``nod_default.skops`` is benchmarked automatically) — offline detector (signals /
+  features, temporal CNN or SVM, event decoder, nod + shake) on the hour; ``hour_total_online_s`` the same
+  for its causal (online) twin;
+- ``hour_total_cnn_s`` / ``hour_total_svm_s``: both detector families side by side on the hour — the
+  temporal CNN (nodgaze.nod.temporal, torch's default threads) and the RelRot-AxisDist linear SVM; the one
+  that is not shipped comes from a short fit in the bench (the cost of a forward pass or of the
+  primal-weight decisions does not depend on how well it was trained; ``cnn_from`` / ``svm_from`` say which);
+- ``naive_ratio``: speed-up of the SVM detector (``hour_total_svm_s``) over the NAIVE reference
   (tests/nod/naive_reference.py): a straightforward per-window streaming implementation — frame by frame,
   each frame's relative pose / Euler angles / axis distance (``np.linalg.eig``) once, then each window's
   features by one ``np.fft.rfft`` per signal and its SVM scores computed from the support vectors — with

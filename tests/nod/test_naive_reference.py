@@ -1,19 +1,23 @@
 """The per-window naive reference (tests/nod/naive_reference.py) and the batched detector give the same
-decisions on the shipped model (the pair whose speed benchmarks/bench_nod.py compares)."""
+decisions on an SVM of the cross-generator recipe (RelRot-AxisDist, linear, nod + shake, a tuned decoder:
+the pair whose speed benchmarks/bench_nod.py compares; the shipped model is the temporal CNN)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from nodgaze.nod.model_io import load_model, shipped_model_path
-from nodgaze.synth.motion import TrackerNoise, generate_conversation
+from nodgaze.nod.detector import NodDetector
+from nodgaze.synth.motion import TrackerNoise, generate_conversation, generate_dataset
 from nodgaze.synth.motion.settings import setting_config
 
 from .naive_reference import naive_decisions, naive_predict
 
 
 def test_naive_per_window_detector_equals_the_batched_one():
-    det = load_model(shipped_model_path())
+    train = generate_dataset(4, setting_config("conversation", duration_s=60.0), seed=1)
+    det = NodDetector(features="relrot_axisdist", kernel="linear", classes=("nod", "shake"), cv=3, positives="all",
+                      smooth=5, threshold_on=0.5, threshold_off=-0.25).fit([d.pose for d in train],
+                                                                           [d.gestures for d in train])
     cfg = setting_config("conversation", duration_s=60.0,
                          params={"noise": TrackerNoise(lost_per_min=0.0).__dict__})
     seq = generate_conversation(cfg, seed=5)

@@ -36,8 +36,8 @@ __all__ = ["FORMAT", "MODEL_VERSION", "SHIPPED_SHA256", "TRUSTED_TYPES", "save_m
 
 FORMAT = "nodgaze.nod/3"
 READABLE_FORMATS = ("nodgaze.nod/2", FORMAT)
-MODEL_VERSION = "2026.12.2"   # version of the shipped model; bump when nod_default.skops is retrained
-SHIPPED_SHA256 = "c8a9c055d716634b2bebf54353d74ba469077a6de07cbc9c48d2e7230fac6a3a"  # sha256 of the shipped nod_default.skops of MODEL_VERSION (docs/nod.md; a test checks it)
+MODEL_VERSION = "2026.12.3"   # version of the shipped model; bump when nod_default.skops is retrained
+SHIPPED_SHA256 = "f408dc231ab3843b06cc42e28d2156fac9581e750f9d98594c484b7c3e1e2e1e"  # sha256 of the shipped nod_default.skops of MODEL_VERSION (docs/nod.md; a test checks it)
 
 TRUSTED_TYPES = frozenset({
     "nodgaze.nod.detector.NodDetector",
