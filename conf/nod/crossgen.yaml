@@ -15,3 +15,4 @@ online: false              # the online twin is evaluated after selection, with 
 positives: all             # subtle nods/shakes are training positives too: selected on the held-out settings (docs/nod.md)
 kernels: [linear]          # CPU size: RBF carried over worse for every feature set (docs/nod.md); add nod.kernels=[linear,rbf] to compare
 decoder_overlaps: [0.1, 0.25, 0.5]   # the decoder must also cover its nods (overlap 0.1 alone chose stretches of seconds)
+learned: [cnn]             # the temporal CNN is a candidate beside the SVMs, offline and online (it is what ships, docs/nod.md)

@@ -18,9 +18,9 @@ feature selector, the scikit-learn pipeline parts, NumPy); anything else — or 
 archive, or an old ``.joblib`` pickle — raises :class:`~nodgaze.core.errors.DataError` naming the file and
 the refused types, before anything is constructed.
 
-The shipped default model is ``nodgaze/nod/models/nod_default.skops`` (package data), trained and
-selected by ``python evaluate.py experiment=nod_crossgen nod.export=src/nodgaze/nod/models/nod_default.skops``
-(docs/nod.md, "The shipped model").
+The shipped default model is ``nodgaze/nod/models/nod_default.skops`` (package data): the temporal CNN
+and its causal twin, trained and selected by ``python evaluate.py experiment=nod_crossgen nod.learned=[cnn]
+nod.export=src/nodgaze/nod/models/nod_default.skops`` (docs/nod.md, "The shipped model").
 """
 
 from __future__ import annotations
