@@ -82,3 +82,39 @@ def test_a_composited_eye_lands_in_the_analysis_crop_where_the_renderer_puts_it(
     assert nc.crop.shape == (36, 60)
     assert np.corrcoef(nc.crop[8:28, 15:45].ravel(), ref_img[8:28, 15:45].ravel())[0, 1] > 0.6
     assert nc.crop[iris[1] - 1:iris[1] + 2, iris[0] - 1:iris[0] + 2].mean() < nc.crop[8:28, 15:45].mean()
+
+
+def test_eye_corners_calibrated_from_detections_are_the_persons_not_the_models(shared_dir):
+    """A head outside the 3DMM's span: its eye corners sit mm away from the fitted model's (measured on the
+    embedded conversation's out-of-model head: 1-5 mm, docs/analysis.md). Noisy 2D detections of the
+    person's corners over tracked frames, lifted at the model's corner depth into the head frame, give the
+    person's corners back; a detector failure is ignored."""
+    from nodgaze.analysis.eyemodel import CORNER_IBUG, EyeCornerCalibration
+    from nodgaze.headpose.facemodel import load_face_model
+
+    fm = load_face_model(shared_dir, n_laplacian=0, with_expressions=False)
+    model = fm.landmarks_68(fm.mean)
+    person = model.copy()
+    idx = list(CORNER_IBUG)
+    offset = np.array([[-1.0, -3.4, 0.0], [-1.9, 2.5, 0.0], [-3.0, -1.7, 0.0], [-3.4, -4.5, 0.0]])
+    person[idx] += offset
+    K = np.array([[525.0, 0, 319.5], [0, 525.0, 239.5], [0, 0, 1]])
+    rng = np.random.default_rng(0)
+    cal = EyeCornerCalibration()
+    for _ in range(40):
+        R = euler_to_rotation_matrix(*np.radians(rng.uniform([-20, -15, -5], [20, 15, 5])))
+        t = np.array([0.0, 20.0, 550.0]) + rng.normal(0, 10, 3)
+        x = (person @ R.T + t) @ K.T
+        det = x[:, :2] / x[:, 2:3] + rng.normal(0.0, 2.0, (68, 2))
+        assert cal.add(det, K, R, t, model)
+    far = det.copy()
+    far[idx] += 40.0  # ~40 mm at 550 mm: a detector failure
+    assert not cal.add(far, K, R, t, model) and cal.rejected == 1
+    got = cal.landmarks(model)
+    err = np.linalg.norm(got[idx] - person[idx], axis=1)
+    assert err.max() < 1.2, err  # measured 0.5-0.9 mm (2 px noise = 2 mm at 550 mm); the model is 3.2-5.6 mm off
+    assert np.linalg.norm(model[idx] - person[idx], axis=1).min() > 3.0
+    # every other landmark is the model's
+    others = np.setdiff1d(np.arange(68), idx)
+    assert np.array_equal(got[others], model[others], equal_nan=True)
+    assert np.array_equal(EyeCornerCalibration().landmarks(model), model, equal_nan=True)

@@ -9,7 +9,9 @@ from nodgaze.analysis.conversation import ConversationConfig
 from nodgaze.core.config import structured_config
 from nodgaze.core.errors import ConfigError
 
-__all__ = ["CameraConfig", "AnalysisConfig", "analysis_config"]
+__all__ = ["CameraConfig", "AnalysisConfig", "analysis_config", "EYE_CORNERS"]
+
+EYE_CORNERS = ("detected", "model")
 
 
 @dataclass
@@ -36,13 +38,25 @@ class AnalysisConfig:
     snapshot_frame: Optional[int] = None  # the frame saved as analysis_frame.png (null: inside the first nod)
     flush_every: int = 25  # the pose CSV is appended every N frames (a failure keeps the frames done)
     progress: bool = True  # a progress bar on the console
+    # where the eye crops sit (docs/analysis.md, "Gaze"): "model" = the tracked 3DMM's eye corners as fitted;
+    # "detected" = replaced by the running median of the landmark detector's (headpose.detector) corners,
+    # lifted into the head frame, one detection every eye_corner_every tracked frames (HeadFusion only)
+    eye_corners: str = "model"
+    eye_corner_every: int = 5
     conversation: ConversationConfig = field(default_factory=ConversationConfig)  # the embedded input
 
     def __post_init__(self):
         if self.video_every < 1:
             raise ConfigError("analysis.video_every", f"must be >= 1, got {self.video_every}")
+        if self.eye_corners not in EYE_CORNERS:
+            raise ConfigError("analysis.eye_corners", f"must be one of {', '.join(EYE_CORNERS)}, got {self.eye_corners!r}")
+        if self.eye_corner_every < 1:
+            raise ConfigError("analysis.eye_corner_every", f"must be >= 1, got {self.eye_corner_every}")
         if self.max_frames is not None and self.max_frames < 1:
             raise ConfigError("analysis.max_frames", f"must be >= 1 or null, got {self.max_frames}")
+        if self.conversation.identity not in ("out_of_model", "in_model"):
+            raise ConfigError("analysis.conversation.identity",
+                              f"must be out_of_model or in_model, got {self.conversation.identity!r}")
         if self.conversation.duration_s < 10 or self.conversation.fps <= 0:
             # the motion generator's slow look-around (0.1-0.15 Hz) is undefined on shorter sequences
             raise ConfigError("analysis.conversation", f"duration_s must be >= 10 and fps > 0, got "

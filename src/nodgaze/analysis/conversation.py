@@ -66,6 +66,10 @@ class ConversationConfig:
     gaze_hold_s: Tuple[float, float] = (0.8, 2.5)
     gaze_range_deg: Tuple[float, float] = (25.0, 35.0)  # |eye-in-head pitch|, |yaw| (inside the model's ±30/±40)
     eyes: bool = True  # composite rendered eyes (gaze truth); false = the bare SFM head
+    # the RGB-D generator's identity (nodgaze.synth.rgbd): out_of_model = an SFM sample + a displacement
+    # outside the SFM span, asymmetry, skull bumps (the tracked 3DMM cannot fit it exactly); in_model = an
+    # exact SFM sample (the head of docs/analysis.md's first measurements)
+    identity: str = "out_of_model"
     version: int = 1  # bump when what this module writes changes
 
 
@@ -313,7 +317,7 @@ def ensure_conversation(cache_dir: str | Path, shared_dir: str | Path, cfg: Conv
         traj, gestures = _trajectory(cfg)
         n = len(traj.R)
         rc = RGBDSynthConfig(seed=cfg.seed, scripts=(NAME,), frames=n, width=cfg.width, height=cfg.height,
-                             fps=cfg.fps, distance_mm=cfg.distance_mm)
+                             fps=cfg.fps, distance_mm=cfg.distance_mm, identity=cfg.identity)
         with entry.build(sequences=[NAME]) as tmp:
             out = generate_sequence(tmp / NAME, NAME, rc, str(shared_dir), seq_seed=cfg.seed * 1000 + 17,
                                     trajectory=traj)

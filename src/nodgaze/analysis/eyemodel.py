@@ -16,6 +16,14 @@ two models' eye widths). The crop a gaze model reads is then the project's norma
    the dataset readers do (docs/datasets.md), its yaw negated.
 
 The gaze model returns pitch/yaw in the normalised camera; :func:`gaze_to_camera` rotates it back.
+
+Eye corners (ours): the tracked 3DMM is fitted to depth and spans only the SFM's shapes, so on a head
+outside that span its corner landmarks can sit 3-5 mm from the person's (docs/analysis.md, "Measured":
+the embedded conversation's out-of-model head). :class:`EyeCornerCalibration` replaces them by the
+person's own corners seen in the image: every detection of the configured landmark detector
+(``headpose.detector``) is lifted onto the ray through each detected corner at the depth of the model's
+corner, taken into the tracked head frame, and the running median of those head-frame points (a rigid
+part of the face) is used from then on.
 The same geometry composites rendered eyes into the embedded synthetic conversation
 (:mod:`nodgaze.analysis.conversation`), so that there the gaze has a ground truth.
 """
@@ -32,12 +40,13 @@ from nodgaze.eyes.crop import crop_eye
 from nodgaze.eyes.layout import EYE_CORNERS, NUM_MARGIN
 from nodgaze.geometry import FRONTAL_R, pitchyaw_to_vector, rotation_to_head_pitchyaw, vector_to_pitchyaw
 
-__all__ = ["EYES", "MIRROR", "NormalizedCrop", "eye_corners_head", "eyeball_centres_head", "asset_eye_offset",
+__all__ = ["EYES", "MIRROR", "CORNER_IBUG", "EyeCornerCalibration", "NormalizedCrop", "eye_corners_head", "eyeball_centres_head", "asset_eye_offset",
            "normalized_crop", "gaze_to_camera", "eye_in_head_to_head_vector", "head_vector_to_eye_in_head"]
 
 # (name, iBUG outer corner, iBUG inner corner, mirrored): the person's right eye is on the image left
 EYES = (("right", 36, 39, True), ("left", 45, 42, False))
 MIRROR = np.diag([-1.0, 1.0, 1.0])
+CORNER_IBUG = (36, 39, 42, 45)  # the four eye-corner landmarks
 NORM_HW = (120, 200)  # normalised eye image before the crop (ours)
 FOCAL_NORM = 500.0  # the renderer's focal length (docs/eyes.md) ...
 DISTANCE_NORM = 200.0  # ... at twice its 100 mm distance: an eye ~75 px wide, a 150 px crop window
@@ -89,6 +98,44 @@ def eyeball_centres_head(landmarks68_head: np.ndarray, shared_dir: str | None = 
             o = MIRROR @ o
         out.append(c[k].mean(0) + o)
     return np.stack(out)
+
+
+class EyeCornerCalibration:
+    """The person's eye corners in the head frame from 2D detections over the frames (module docstring).
+
+    ``max_offset_frac``: a detection whose lifted corner lies farther than this fraction of the model's eye
+    width from the model's corner is a detector failure and is ignored."""
+
+    def __init__(self, max_offset_frac: float = 0.5):
+        self.max_offset_frac = float(max_offset_frac)
+        self.samples: list[np.ndarray] = []  # (4, 3) head-frame corners, CORNER_IBUG order
+        self.rejected = 0
+
+    def add(self, landmarks2d: np.ndarray, K, R_cam_head, t_cam_head, landmarks68_head: np.ndarray) -> bool:
+        """One detection (``(68, 2)`` image landmarks) on a frame tracked at ``R, t`` with the model's
+        ``landmarks68_head``; False when it was not used."""
+        d = np.asarray(landmarks2d, dtype=np.float64)[list(CORNER_IBUG)]
+        model = np.asarray(landmarks68_head, dtype=np.float64)[list(CORNER_IBUG)]
+        R, t = np.asarray(R_cam_head, dtype=np.float64), np.asarray(t_cam_head, dtype=np.float64)
+        z = (model @ R.T + t)[:, 2]
+        if not (np.isfinite(d).all() and np.isfinite(model).all() and (z > 1).all()):
+            return False
+        ray = np.c_[d, np.ones(4)] @ np.linalg.inv(np.asarray(K, dtype=np.float64)).T
+        X = (ray * (z / ray[:, 2])[:, None] - t) @ R  # camera -> head frame
+        width = np.linalg.norm(model[[0, 3]] - model[[1, 2]], axis=1)  # right, left eye widths
+        if (np.linalg.norm(X - model, axis=1) > self.max_offset_frac * np.repeat(width, 2)).any():
+            self.rejected += 1
+            return False
+        self.samples.append(X)
+        return True
+
+    def landmarks(self, landmarks68_head: np.ndarray) -> np.ndarray:
+        """``landmarks68_head`` with the eye corners replaced by the median of the detections so far
+        (unchanged before the first one)."""
+        out = np.array(landmarks68_head, dtype=np.float64)
+        if self.samples:
+            out[list(CORNER_IBUG)] = np.median(np.stack(self.samples), axis=0)
+        return out
 
 
 class NormalizedCrop(NamedTuple):

@@ -33,7 +33,8 @@ from pathlib import Path
 import numpy as np
 from omegaconf import DictConfig
 
-from nodgaze.analysis.eyemodel import EYES, eye_corners_head, eyeball_centres_head, gaze_to_camera, normalized_crop
+from nodgaze.analysis.eyemodel import (EYES, EyeCornerCalibration, eye_corners_head, eyeball_centres_head, gaze_to_camera,
+                                       normalized_crop)
 from nodgaze.core.results import ResultsWriter
 
 log = logging.getLogger(__name__)
@@ -55,10 +56,16 @@ def shipped_gaze_model_path() -> Path:
 
 class FrameCollector:
     """Frame-loop observer: keeps the pose, status and landmarks of every frame and the two normalised eye
-    crops of every tracked one (gaze is predicted in one batch afterwards)."""
+    crops of every tracked one (gaze is predicted in one batch afterwards). With a ``corner_detector``
+    the eye corners are calibrated from its detections every ``corner_every`` tracked frames
+    (:class:`~nodgaze.analysis.eyemodel.EyeCornerCalibration`), else the tracked 3DMM's are used."""
 
-    def __init__(self, n: int, tracker, shared_dir: str | None):
+    def __init__(self, n: int, tracker, shared_dir: str | None, corner_detector=None, corner_every: int = 5):
         self.n, self.tracker, self.shared_dir = n, tracker, shared_dir
+        self.corner_detector, self.corner_every = corner_detector, int(corner_every)
+        self.corners = EyeCornerCalibration()
+        self.corner_calls = 0
+        self._n_tracked = 0
         self.R = np.full((n, 3, 3), np.nan)
         self.t = np.full((n, 3), np.nan)
         self.tracked = np.zeros(n, bool)
@@ -91,6 +98,13 @@ class FrameCollector:
             return
         try:
             lm_head = self.tracker.fm.landmarks_68(vertices)
+            if self.corner_detector is not None and self._n_tracked % self.corner_every == 0:
+                self.corner_calls += 1
+                det = self.corner_detector.detect(frame)
+                if det is not None:
+                    self.corners.add(det, frame.K, R, t, lm_head)
+            self._n_tracked += 1
+            lm_head = self.corners.landmarks(lm_head)
             centres = eyeball_centres_head(lm_head, self.shared_dir) @ R.T + t
             corners = eye_corners_head(lm_head)
             gray = cv2.cvtColor(np.ascontiguousarray(frame.rgb, dtype=np.uint8), cv2.COLOR_RGB2GRAY)
@@ -266,7 +280,10 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
     writer.write_metrics(facts, tensorboard=False)
     log.info("analysing %s (%s, %d frames) with %s", rec.path, rec.kind, n, method)
 
-    col = FrameCollector(n, tracker, shared)
+    corner_detector = None
+    if method == "headfusion" and a.eye_corners == "detected":  # its own detector: the tracker's draws stay as they were
+        corner_detector = build_detector(tc, has_lm, seed=int(cfg.seed) + 1)
+    col = FrameCollector(n, tracker, shared, corner_detector, a.eye_corner_every)
     sw = SequenceWriter(seq, tracker, out_dir, writer, flush_every=a.flush_every, video=False)
     bar = _Progress(n, rec.name, a.progress)
     t0 = time.perf_counter()
@@ -336,7 +353,9 @@ def _finish(cfg, a, writer, rec, tracker, col: FrameCollector, bundle, gaze_mode
                "online_nod_events": sum(e["label"] == "nod" for e in on),
                "online_shake_events": sum(e["label"] == "shake" for e in on), "nod_detection": nod_state,
                "gaze_eye_frames": int(gaze_ok.sum()), "fps": m / wall if wall > 0 else float("nan"),
-               "wall_s": wall, "input_fps": fps_in, "timeline_complete": complete}
+               "wall_s": wall, "input_fps": fps_in, "timeline_complete": complete,
+               "eye_corners": "detected" if col.corner_detector is not None else "model",
+               "eye_corner_detections": len(col.corners.samples), "eye_corner_rejected": col.corners.rejected}
     gt_R = seq.gt_R[:m] if seq.gt_R is not None else None
     true_euler = None
     if gt_R is not None and np.isfinite(gt_R).all(axis=(1, 2)).any():
