@@ -63,6 +63,9 @@ CASES = [
      ["num_samples"]),
     ("analysis", "analyze", ["+analysis.vide=false"], "analysis.vide", ["video", "video_every", "gaze_model"]),
     ("analysis", "analyze", ["analysis.video_every=0"], "analysis.video_every", [">= 1"]),
+    ("analysis", "analyze", ["analysis.eye_corners=dlib"], "analysis.eye_corners", ["detected", "model"]),
+    ("analysis", "analyze", ["analysis.conversation.identity=scan"], "analysis.conversation.identity",
+     ["out_of_model", "in_model"]),
 ]
 
 

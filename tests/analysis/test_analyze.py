@@ -268,3 +268,17 @@ def test_the_command_line_says_what_is_wrong(tmp_path):
     r = run(f"input={tmp_path / 'missing.mp4'}")
     assert r.returncode == 2 and "missing.mp4" in r.stderr and "input not found" in r.stderr
     assert "Traceback" not in r.stderr
+
+
+def test_eye_corners_from_the_detector_undo_the_out_of_model_crop_offset(embedded, tmp_path):
+    """The test conversation's head is out of the 3DMM's span (nodgaze.synth.rgbd, the default identity):
+    the fitted model's eye corners are mm off the person's and the crops with them. Calibrated from the
+    (oracle) detector's corners (analysis.eye_corners=detected) the gaze error drops (docs/analysis.md,
+    "Measured"; on the 24-s conversation 13.1 -> 8.2 deg)."""
+    _, base = embedded
+    m = _analyze(CONV + FAST + ["analysis.video=false", "headpose.detector=oracle", "analysis.eye_corners=detected"],
+                 tmp_path / "detected")
+    assert base["eye_corners"] == "model" and base["eye_corner_detections"] == 0
+    assert m["eye_corners"] == "detected" and m["eye_corner_detections"] >= 15
+    assert m["gaze_coverage"] >= 0.9
+    assert m["gaze_mean_error_deg"] < base["gaze_mean_error_deg"] - 2.0, (m["gaze_mean_error_deg"], base["gaze_mean_error_deg"])

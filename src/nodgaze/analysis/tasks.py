@@ -175,7 +175,7 @@ def _detect_gestures(pose_csv: Path, bundle: dict, tracked: np.ndarray) -> tuple
 def _gaze_truth_metrics(G, truth_dir: Path, n: int) -> tuple[dict, tuple]:
     """Gaze error against the embedded conversation's truth; also returns the true (origins, directions)."""
     from nodgaze.analysis.conversation import read_gaze_truth
-    from nodgaze.geometry import angular_error_deg
+    from nodgaze.geometry import angular_error_deg, vector_to_pitchyaw
 
     O, Gt, vis = read_gaze_truth(truth_dir, n)
     have = vis & np.isfinite(G).all(-1)
@@ -188,6 +188,10 @@ def _gaze_truth_metrics(G, truth_dir: Path, n: int) -> tuple[dict, tuple]:
             hk = have[:, k]
             if hk.any():
                 out[f"gaze_{name}_mean_error_deg"] = float(angular_error_deg(G[hk, k], Gt[hk, k]).mean())
+                # mean signed error, estimate - truth (docs/conventions.md pitch/yaw; yaw wrapped to +-180)
+                d = np.degrees(vector_to_pitchyaw(G[hk, k]) - vector_to_pitchyaw(Gt[hk, k]))
+                d[:, 1] = (d[:, 1] + 180.0) % 360.0 - 180.0
+                out[f"gaze_{name}_pitch_bias_deg"], out[f"gaze_{name}_yaw_bias_deg"] = (float(v) for v in d.mean(0))
     return out, (np.where(vis[..., None], O, np.nan), np.where(vis[..., None], Gt, np.nan))
 
 
