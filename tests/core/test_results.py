@@ -75,3 +75,29 @@ def test_sigterm_keeps_partial_results_marked_incomplete(tmp_path):
     assert signal.getsignal(signal.SIGTERM) == previous  # the handler is only ours while a task runs
     ok = run_task(OmegaConf.create({"seed": 0}), lambda c, w: {"m": 1.0}, run_dir=tmp_path / "killed")
     assert ok["complete"] is True and ok["m"] == 1.0
+
+
+def test_a_sigterm_whose_exception_was_swallowed_still_stops_the_loop():
+    """C code that clears errors can lose the handler's exception; check_interrupt raises it again."""
+    import signal
+
+    import pytest
+
+    from nodgaze.core import runner
+
+    previous = runner._install_sigterm()
+    try:
+        runner.check_interrupt()  # nothing pending: no-op
+        try:
+            runner._on_sigterm(signal.SIGTERM, None)
+        except runner.Interrupted:
+            pass  # what a C extension that clears the error does
+        with pytest.raises(runner.Interrupted, match="signal 15"):
+            runner.check_interrupt()
+    finally:
+        runner._restore_sigterm(previous)
+    again = runner._install_sigterm()
+    try:
+        assert not runner._PENDING  # a new run starts clean
+    finally:
+        runner._restore_sigterm(again)

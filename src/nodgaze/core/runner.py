@@ -66,8 +66,22 @@ class Interrupted(KeyboardInterrupt):
     """SIGTERM, turned into an exception so that ``finally`` blocks flush what a task has written."""
 
 
+_PENDING: list[int] = []  # signals received during this run (see check_interrupt)
+
+
 def _on_sigterm(signum, frame):  # noqa: ARG001 — signal handler signature
+    _PENDING.append(signum)
     raise Interrupted(f"signal {signum}")
+
+
+def check_interrupt() -> None:
+    """Raise :class:`Interrupted` if a SIGTERM arrived during this run. The handler raises at once, but
+    Python runs it at the next bytecode boundary, which can lie inside C code that clears whatever error
+    occurs (an attribute lookup with a fallback in a C extension): the exception is then lost and the run
+    would go on. Long loops (the tracker's frame loop) call this once per iteration so that the signal
+    always stops the run."""
+    if _PENDING:
+        raise Interrupted(f"signal {_PENDING[-1]}")
 
 
 def run_task(cfg: DictConfig, fn: TaskFn | str, run_dir: str | Path | None = None) -> dict:
@@ -150,6 +164,7 @@ def _install_sigterm():
 
     if threading.current_thread() is not threading.main_thread():
         return None
+    _PENDING.clear()
     return signal.signal(signal.SIGTERM, _on_sigterm)
 
 

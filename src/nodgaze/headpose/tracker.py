@@ -31,6 +31,7 @@ import numpy as np
 
 from nodgaze.core.config import structured_config
 from nodgaze.core.errors import ConfigError
+from nodgaze.core.runner import check_interrupt
 from nodgaze.geometry import relative_rotation_angle_deg
 from nodgaze.headpose.depth import DepthMap, project, render_mesh, valid_intrinsics
 from nodgaze.headpose.facemodel import FaceModel, load_face_model, mesh_vertex_normals
@@ -417,6 +418,7 @@ class HeadFusionTracker:
             out.append(res)
             for observe in observers:
                 observe(i, frame, res)
+            check_interrupt()  # a SIGTERM whose exception C code swallowed still stops the run here
         return TrackResult(out, wall)
 
     def mesh(self) -> tuple[np.ndarray, np.ndarray]:
