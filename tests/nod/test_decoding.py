@@ -97,3 +97,19 @@ def test_shake_inside_a_turn(shipped):
     shakes = _events(shipped, seq, "shake")
     assert event_prf([(180, 209)], shakes, 0.1).f1 == 1.0, shakes
     assert _events(shipped, seq, "nod") == []
+
+
+def test_moving_average_on_sequences_shorter_than_the_window():
+    """A 5-frame input with a 9-frame smoothing (the shipped decoder's) used to fail on a shape mismatch."""
+    from nodgaze.nod.decoding import moving_average
+
+    x = np.array([1.0, 2.0, np.nan, 4.0, 5.0])
+    for causal in (False, True):
+        y = moving_average(x, 9, causal)
+        assert y.shape == (5,) and np.isnan(y[2])
+    np.testing.assert_allclose(moving_average(x, 9)[[0, 4]], [3.0, 3.0])  # the window covers all 4 values
+    np.testing.assert_allclose(moving_average(x, 9, True)[[0, 1, 4]], [1.0, 1.5, 3.0])
+    # long inputs: identical to numpy's centred "same" convolution
+    z = np.random.default_rng(0).normal(size=50)
+    np.testing.assert_allclose(moving_average(z, 5), np.convolve(z, np.ones(5), mode="same") / np.convolve(
+        np.ones(50), np.ones(5), mode="same"))

@@ -61,12 +61,10 @@ def moving_average(x: np.ndarray, w: int, causal: bool = False) -> np.ndarray:
     ok = np.isfinite(x)
     v = np.where(ok, x, 0.0)
     k = np.ones(w)
-    if causal:
-        num = np.convolve(v, k)[:len(x)]
-        den = np.convolve(ok.astype(float), k)[:len(x)]
-    else:
-        num = np.convolve(v, k, mode="same")
-        den = np.convolve(ok.astype(float), k, mode="same")
+    # full convolutions cut to len(x) (np.convolve's mode="same" returns w values when w > len(x))
+    start = 0 if causal else (w - 1) // 2
+    num = np.convolve(v, k)[start:start + len(x)]
+    den = np.convolve(ok.astype(float), k)[start:start + len(x)]
     out = np.where(den > 0, num / np.maximum(den, 1), np.nan)
     out[~ok] = np.nan
     return out
