@@ -232,9 +232,9 @@ def evaluate_settings(cfg, writer) -> dict:
     # the online twin: the causal version of the best SVM pair and (with nod.learned=[cnn]) the causal CNN,
     # each with its own decoder tuned on its causal held-out margins; the better one is shipped as online
     svm_f, svm_k = max(((f, k) for f in s.feature_sets for k in s.kernels), key=lambda fk: cands[fk][0])
-    online_makers = {"svm": lambda: s.detector(svm_f, svm_k, causal=True)}
+    online_makers = {"svm": lambda **kw: s.detector(svm_f, svm_k, causal=True, **kw)}
     if cnn_dec is not None:
-        online_makers["cnn"] = lambda: s.temporal_detector(causal=True)
+        online_makers["cnn"] = lambda **kw: s.temporal_detector(causal=True, **kw)
     online_cands = {}
     for name, make in online_makers.items():
         ores, oouts = run_learned_folds(sfolds, make, s.thresholds, log=log.info)
@@ -260,8 +260,7 @@ def evaluate_settings(cfg, writer) -> dict:
             det = s.temporal_detector(classes=("nod", "shake"), **dec).fit(poses, gestures)
         else:
             det = train_final(records, s, features=bf, kernel=bk, **dec)
-        online = (s.temporal_detector(causal=True, **odec) if oname == "cnn"
-                  else s.detector(svm_f, svm_k, causal=True, **odec)).fit(poses, gestures)
+        online = online_makers[oname](**odec).fit(poses, gestures)
         info = {"trained_on": {"settings": list(s.holdout_settings), "n_persons_per_setting": s.generator.n_persons,
                                "duration_s": s.generator.duration_s, "seed": s.generator.seed},
                 "selection": {k: metrics[k] for k in metrics if k.startswith(("selected_", "online_"))},

@@ -19,6 +19,7 @@ are resampled to ``fps`` like the SVM features.
 
 from __future__ import annotations
 
+import inspect
 from typing import NamedTuple
 
 import numpy as np
@@ -70,8 +71,6 @@ def build_net(channels: int = 32, n_classes: int = 3, causal: bool = False):
 
 
 STATE_FORMAT = "nodgaze.nod.temporal/1"
-_PARAMS = ("m", "max_gap", "fps", "channels", "epochs", "crop", "batch_size", "lr", "transition", "augment", "smooth",
-           "threshold_on", "threshold_off", "min_len", "classes", "random_state", "positives", "causal")
 
 
 def _module(net, lr, weights):
@@ -259,3 +258,6 @@ class TemporalNodDetector:
         out = [Gesture(f0 + int(s), f0 + int(e), self.classes[c - 1], "obvious")
                for c in np.unique(lab[lab > 0]) for s, e in mask_to_intervals(lab == c)]
         return sorted(out, key=lambda g: g.start_frame)
+
+
+_PARAMS = tuple(inspect.signature(TemporalNodDetector.__init__).parameters)[1:]  # the constructor's, stored in files
