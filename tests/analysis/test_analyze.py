@@ -169,7 +169,7 @@ def test_a_corrupt_frame_is_lost_and_the_run_completes(embedded, tmp_path):
     assert m["complete"] is True and m["frames"] == 30 and m["bad_frames"] == 1
     f10 = tl["frames"][10]
     assert f10["tracked"] is False and f10["status"].startswith("bad_frame") and f10["head"] is None
-    assert f10["gaze"] == {"right": None, "left": None}
+    assert f10["gaze"] == {"right": None, "left": None, "binocular": None}
     assert all(f["tracked"] for f in tl["frames"][12:])  # re-detected after the bad frame
     assert m["tracked_ratio"] >= 0.9 and m["pose_mean_error_deg"] < 1.5
 

@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 from omegaconf import DictConfig
 
+from nodgaze.analysis.binocular import binocular_gaze
 from nodgaze.analysis.eyemodel import (EYES, EyeCornerCalibration, eye_corners_head, eyeball_centres_head, gaze_to_camera,
                                        normalized_crop)
 from nodgaze.core.results import ResultsWriter
@@ -182,8 +183,20 @@ def _gaze_truth_metrics(G, truth_dir: Path, n: int) -> tuple[dict, tuple]:
     out = {"gaze_truth_eye_frames": int(vis.sum()), "gaze_coverage": float(have.sum() / max(vis.sum(), 1))}
     if have.any():
         err = angular_error_deg(G[have], Gt[have])
+        # the trivial baseline on the same eye-frames: always "looking at the camera" (from the true eyeball)
+        const = angular_error_deg(-O[have] / np.linalg.norm(O[have], axis=-1, keepdims=True), Gt[have])
         out.update({"gaze_mean_error_deg": float(err.mean()), "gaze_median_error_deg": float(np.median(err)),
-                    "gaze_std_error_deg": float(err.std())})
+                    "gaze_std_error_deg": float(err.std()), "gaze_camera_constant_error_deg": float(const.mean())})
+        # the binocular estimate against the binocular truth (both eyes visible in the truth)
+        both = vis.all(1)
+        _, Gb, nb, _ = binocular_gaze(np.where(both[:, None, None], O, np.nan), np.where(both[:, None, None], G, np.nan))
+        _, Gtb, _, _ = binocular_gaze(np.where(both[:, None, None], O, np.nan), np.where(both[:, None, None], Gt, np.nan))
+        hb = both & (nb == 2)
+        if hb.any():
+            out["gaze_binocular_mean_error_deg"] = float(angular_error_deg(Gb[hb], Gtb[hb]).mean())
+            d = np.degrees(vector_to_pitchyaw(Gb[hb]) - vector_to_pitchyaw(Gtb[hb]))
+            d[:, 1] = (d[:, 1] + 180.0) % 360.0 - 180.0
+            out["gaze_binocular_pitch_bias_deg"], out["gaze_binocular_yaw_bias_deg"] = (float(v) for v in d.mean(0))
         for k, (name, *_) in enumerate(EYES):
             hk = have[:, k]
             if hk.any():
@@ -328,6 +341,7 @@ def _finish(cfg, a, writer, rec, tracker, col: FrameCollector, bundle, gaze_mode
     G = col.predict_gaze(gaze_model)[:m]
     O = col.origin[:m]
     O = np.where(np.isfinite(G), O, np.nan)
+    binocular = binocular_gaze(O, G)  # (origin, direction, eyes used, vergence): both eyes' rays combined
     tracked = col.tracked[:m]
     pose_csv = out_dir / f"{rec.name}.pose.csv"
     events, nod_state = ([], "no frames") if m == 0 else _detect_gestures(pose_csv, bundle, tracked)
@@ -342,7 +356,7 @@ def _finish(cfg, a, writer, rec, tracker, col: FrameCollector, bundle, gaze_mode
     tl = build_timeline(name=rec.name, kind=rec.kind, path=str(rec.path), fps=fps_in, width=col.width,
                         height=col.height, pose_method=method, time_s=time_s, tracked=tracked,
                         status=col.status[:m], R=col.R[:m], t=col.t[:m], gaze_origin=O, gaze_dir=G, events=events,
-                        models=models, complete=complete, frames_total=len(seq))
+                        models=models, binocular=binocular, complete=complete, frames_total=len(seq))
     write_timeline(out_dir / "timeline.json", tl)
     write_timeline_csv(out_dir / "timeline.csv", tl)
 
@@ -356,7 +370,8 @@ def _finish(cfg, a, writer, rec, tracker, col: FrameCollector, bundle, gaze_mode
                "nod_events": sum(e["label"] == "nod" for e in off), "shake_events": sum(e["label"] == "shake" for e in off),
                "online_nod_events": sum(e["label"] == "nod" for e in on),
                "online_shake_events": sum(e["label"] == "shake" for e in on), "nod_detection": nod_state,
-               "gaze_eye_frames": int(gaze_ok.sum()), "fps": m / wall if wall > 0 else float("nan"),
+               "gaze_eye_frames": int(gaze_ok.sum()), "gaze_binocular_frames": int((binocular[2] == 2).sum()),
+               "gaze_monocular_frames": int((binocular[2] == 1).sum()), "fps": m / wall if wall > 0 else float("nan"),
                "wall_s": wall, "input_fps": fps_in, "timeline_complete": complete,
                "eye_corners": "detected" if col.corner_detector is not None else "model",
                "eye_corner_detections": len(col.corners.samples), "eye_corner_rejected": col.corners.rejected}

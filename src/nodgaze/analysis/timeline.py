@@ -30,6 +30,8 @@ EYE_NAMES = ("right", "left")
 CSV_COLUMNS = tuple(["frame", "time_s", "tracked", "status", "yaw_deg", "pitch_deg", "roll_deg", "tx_mm", "ty_mm", "tz_mm"]
                + [f"{e}_{k}" for e in EYE_NAMES for k in ("ox_mm", "oy_mm", "oz_mm", "gx", "gy", "gz", "pitch_deg",
                                                            "yaw_deg")]
+               + [f"binocular_{k}" for k in ("ox_mm", "oy_mm", "oz_mm", "gx", "gy", "gz", "pitch_deg", "yaw_deg", "eyes",
+                                             "vergence_deg")]
                + ["event_offline", "event_online"])
 
 
@@ -41,9 +43,16 @@ def _r(x, nd=4):
 def build_timeline(*, name: str, kind: str, path: str, fps: float, width: int, height: int, pose_method: str,
                    time_s: np.ndarray, tracked: np.ndarray, status: list, R: np.ndarray, t: np.ndarray,
                    gaze_origin: np.ndarray, gaze_dir: np.ndarray, events: list, models: dict,
-                   complete: bool, frames_total: int) -> dict:
+                   complete: bool, frames_total: int, binocular=None) -> dict:
     """The ``timeline.json`` object (module docstring). ``gaze_origin``/``gaze_dir``: ``(N, 2, 3)`` NaN where
-    no gaze; ``events``: dicts with ``label, start_frame, end_frame, mode``."""
+    no gaze; ``events``: dicts with ``label, start_frame, end_frame, mode``; ``binocular``: the
+    ``(origin, direction, eyes, vergence_deg)`` of :func:`nodgaze.analysis.binocular.binocular_gaze`
+    (computed from the per-eye rays when not given)."""
+    if binocular is None:
+        from nodgaze.analysis.binocular import binocular_gaze
+
+        binocular = binocular_gaze(gaze_origin, gaze_dir)
+    bo, bd, beyes, bverg = binocular
     n = len(tracked)
     Rf = np.array(R, dtype=np.float64, copy=True)
     Rf[~np.isfinite(Rf).all(axis=(1, 2))] = np.eye(3)
@@ -63,6 +72,13 @@ def build_timeline(*, name: str, kind: str, path: str, fps: float, width: int, h
                              "pitch_deg": _r(py[0], 3), "yaw_deg": _r(py[1], 3)}
             else:
                 gaze[eye] = None
+        if np.isfinite(bd[i]).all():
+            py = np.degrees(vector_to_pitchyaw(bd[i]))
+            gaze["binocular"] = {"origin_mm": [_r(v, 2) for v in bo[i]], "direction": [_r(v, 5) for v in bd[i]],
+                                 "pitch_deg": _r(py[0], 3), "yaw_deg": _r(py[1], 3), "eyes": int(beyes[i]),
+                                 "vergence_deg": _r(bverg[i], 3)}
+        else:
+            gaze["binocular"] = None
         frames.append({"frame": i, "time_s": _r(time_s[i], 4), "tracked": bool(tracked[i]), "status": str(status[i]),
                        "head": head, "gaze": gaze})
     ev = [{"label": e["label"], "mode": e["mode"], "start_frame": int(e["start_frame"]), "end_frame": int(e["end_frame"]),
@@ -108,6 +124,9 @@ def write_timeline_csv(path: str | Path, timeline: dict) -> Path:
                 g = f["gaze"].get(eye) or {}
                 row += [*(g.get("origin_mm") or [None] * 3), *(g.get("direction") or [None] * 3), g.get("pitch_deg"),
                         g.get("yaw_deg")]
+            b = f["gaze"].get("binocular") or {}
+            row += [*(b.get("origin_mm") or [None] * 3), *(b.get("direction") or [None] * 3), b.get("pitch_deg"),
+                    b.get("yaw_deg"), b.get("eyes"), b.get("vergence_deg")]
             row += [off[i], on[i]]
             w.writerow(["" if v is None else v for v in row])
     return path

@@ -18,7 +18,7 @@ import torch
 
 from nodgaze.core.errors import ConfigError, DataError
 
-__all__ = ["load", "GazePredictor", "inference_net"]
+__all__ = ["load", "GazePredictor", "inference_net", "net_from_checkpoint"]
 
 
 def inference_net(net: torch.nn.Module) -> torch.nn.Module:
@@ -119,3 +119,21 @@ def load(ckpt, expect_kind: str | None = None, expect_clgm: dict | None = None) 
         net.decoder.header = meta.get("clgm")
     return GazePredictor(net=inference_net(net), kind=kind, image_hw=tuple(cfg.get("image_hw", (36, 60))),
                          clgm=meta.get("clgm"), path=str(path))
+
+
+def net_from_checkpoint(path: str) -> torch.nn.Module:
+    """The trainable net of a gaze checkpoint (its kind, config and weights; a CLGM net with its artefact
+    header): the initial state of a fine-tuning run (``model=clgm_finetune``). Not fused, train mode."""
+    from nodgaze.core.checkpoints import read_checkpoint
+    from nodgaze.gaze.nets import NETS
+
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError("model.net.path", f"no gaze checkpoint at {p}")
+    load(p)  # the same checks as for inference (kind, artefact, weights fit the stored config)
+    meta = read_checkpoint(p)["nodgaze"]
+    net = NETS[meta["kind"]](**dict(meta.get("net") or {}))
+    net.load_state_dict({k[len("net."):]: v for k, v in read_checkpoint(p)["state_dict"].items() if k.startswith("net.")})
+    if meta["kind"] == "clgm":
+        net.decoder.header = meta.get("clgm")
+    return net

@@ -1,0 +1,23 @@
+# Eye crops made the way python analyze.py makes them (nodgaze.analysis.gazeset, docs/analysis.md): renderer
+# persons of the synthetic domain (seeds >= 100) composited into a frame at a webcam / Kinect distance (eyes
+# 12-30 px wide), sensor effects, cropped through the analysis's data normalisation with tracking errors;
+# gaze labels only (no landmarks); rendered once into data/cache/analysis_eye_set/
+defaults:
+  - common/gaze@_here_
+  - _self_
+root: ${paths.cache_dir}/analysis_eye_set
+source:
+  _target_: nodgaze.analysis.gazeset.analysis_eye_samples
+  _partial_: true
+  num_subjects: 48
+  samples_per_subject: 160
+  seed: 100
+  distance_mm: [400.0, 900.0]
+  corner_noise_mm: 1.5
+  rotation_noise_deg: 1.5
+  shared_dir: ${paths.shared_dir}
+  cache_dir: ${paths.cache_dir}
+  workers: 1
+val_subjects: 3
+test_subjects: 6
+batch_size: 128
