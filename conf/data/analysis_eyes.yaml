@@ -7,17 +7,17 @@ defaults:
   - _self_
 root: ${paths.cache_dir}/analysis_eye_set
 source:
-  _target_: nodgaze.analysis.gazeset.analysis_eye_samples
+  _target_: nodgaze.analysis.eyesets.analysis_eye_sets
   _partial_: true
+  seeds: [100, 148]     # two blocks of 48 persons (each block one cache entry)
   num_subjects: 48
   samples_per_subject: 160
-  seed: 100
   distance_mm: [400.0, 900.0]
   corner_noise_mm: 1.5
   rotation_noise_deg: 1.5
   shared_dir: ${paths.shared_dir}
   cache_dir: ${paths.cache_dir}
   workers: 1
-val_subjects: 3
-test_subjects: 6
+val_subjects: 4
+test_subjects: 8
 batch_size: 128

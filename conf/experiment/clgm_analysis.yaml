@@ -1,7 +1,7 @@
 # @package _global_
 # python train.py experiment=clgm_analysis  — the analysis gaze model (docs/analysis.md): the shipped CLGM + MTL
 # (clgm_synthetic.pt) fine-tuned on eye crops made the way python analyze.py makes them (data=analysis_eyes:
-# 48 renderer persons x 160 eyes composited at 400-900 mm, tracking errors; 39 train / 3 val / 6 test persons)
+# 96 renderer persons x 160 eyes composited at 400-900 mm, tracking errors; 84 train / 4 val / 8 test persons)
 defaults:
   - override /data: analysis_eyes
   - override /model: clgm_finetune
@@ -9,4 +9,4 @@ defaults:
 task_name: clgm_analysis
 tags: [clgm, analysis]
 trainer:
-  max_epochs: 6
+  max_epochs: 8

@@ -18,6 +18,10 @@ import pytest
 from nodgaze.core.runner import run_task
 
 ROOT = Path(__file__).resolve().parents[2]
+# the short test conversation's gaze bounds, from measured runs with margin (docs/analysis.md, "Tests")
+GAZE_MAX_DEG_SHORT = 16.0
+YAW_BIAS_MAX_DEG_SHORT = 4.0
+CORNER_GAIN_MIN_DEG = 1.0
 CONV = ["analysis.conversation.duration_s=10", "analysis.conversation.fps=10", "analysis.conversation.seed=3"]
 # reproducible fitting; a 64^3 TSDF (as tests/nod/test_end_to_end.py) keeps the default suite short
 FAST = ["headpose.fitting_synchronous=true", "analysis.progress=false", "headpose.tsdf.resolution=[64,64,64]",
@@ -71,8 +75,12 @@ def test_embedded_conversation_numbers(embedded):
                  "conversation_analysis.mp4", "summary.png", "analysis_frame.png"):
         assert (run / name).is_file() and (run / name).stat().st_size > 0, name
     assert len(m["gaze_model_sha256"]) == 64 and len(m["nod_model_sha256"]) == 64
-    assert m["gaze_model"].endswith("clgm_synthetic.pt") and m["nod_model"].endswith("nod_default.skops")
-    assert m["gaze_model_version"] == "2026.12.1" and m["nod_model_version"]
+    from nodgaze.analysis.ship import GAZE_MODEL_VERSION
+    from nodgaze.analysis.tasks import SHIPPED_GAZE_MODEL, SHIPPED_GAZE_MODEL_SHA256
+
+    assert m["gaze_model"].endswith(SHIPPED_GAZE_MODEL) and m["nod_model"].endswith("nod_default.skops")
+    assert m["gaze_model_sha256"] == SHIPPED_GAZE_MODEL_SHA256  # the pinned file is the one that ran
+    assert m["gaze_model_version"] == GAZE_MODEL_VERSION and m["nod_model_version"]
     assert "provenance/commit" in m and "provenance/data_fingerprint" in m
 
 
@@ -100,6 +108,57 @@ def test_numbers_fail_when_estimate_and_truth_do_not_belong_together(embedded):
           if r["label"] == "nod"]
     det = [(e["start_frame"] + 30, e["end_frame"] + 30) for e in tl["events"] if e["label"] == "nod" and e["mode"] == "offline"]
     assert event_prf(gt, det).f1 < m["nod_event_f1"]
+
+
+def _gaze_against_truth(run: Path, m: dict):
+    """Per-eye estimates of the timeline, the truth, and the constant 'looking at the camera' predictor
+    (from the true eyeball centre), on the eye-frames where both exist."""
+    from nodgaze.analysis.conversation import read_gaze_truth
+    from nodgaze.geometry import angular_error_deg, vector_to_pitchyaw
+
+    tl = _timeline(run)
+    n = len(tl["frames"])
+    O, G, vis = read_gaze_truth(Path(m["input"]), n)
+    est = np.array([[f["gaze"][e]["direction"] if f["gaze"][e] else [np.nan] * 3 for e in ("right", "left")]
+                    for f in tl["frames"]])
+    ok = vis & np.isfinite(est).all(-1)
+    const = -O / np.linalg.norm(O, axis=-1, keepdims=True)
+    e_model = angular_error_deg(est[ok], G[ok]).mean()
+    e_const = angular_error_deg(const[ok], G[ok]).mean()
+    yaw_bias = []
+    for k in range(2):
+        d = np.degrees(vector_to_pitchyaw(est[ok[:, k], k]) - vector_to_pitchyaw(G[ok[:, k], k]))
+        yaw_bias.append(float(d[:, 1].mean()))
+    return tl, e_model, e_const, yaw_bias
+
+
+def test_gaze_beats_half_the_constant_camera_predictor(embedded):
+    """The analysis guard (issues 19, 23): on the same eye-frames, the gaze model's error is below half the
+    error of always answering 'looking at the camera', computed here; the per-eye yaw biases are small and
+    the binocular ray is no worse than the eyes alone."""
+    run, m = embedded
+    tl, e_model, e_const, yaw_bias = _gaze_against_truth(run, m)
+    assert abs(e_model - m["gaze_mean_error_deg"]) < 1e-3
+    assert abs(e_const - m["gaze_camera_constant_error_deg"]) < 1e-3
+    assert e_model < 0.5 * e_const, (e_model, e_const)
+    assert e_model < GAZE_MAX_DEG_SHORT, e_model
+    assert all(abs(b) < YAW_BIAS_MAX_DEG_SHORT for b in yaw_bias), yaw_bias
+    assert [round(m[f"gaze_{e}_yaw_bias_deg"], 3) for e in ("right", "left")] == [round(b, 3) for b in yaw_bias]
+    assert m["gaze_binocular_frames"] > 0.9 * m["tracked_frames"]
+    assert m["gaze_binocular_mean_error_deg"] <= m["gaze_mean_error_deg"] + 0.5
+    b = next(f["gaze"]["binocular"] for f in tl["frames"] if f["gaze"].get("binocular"))
+    assert b["eyes"] == 2 and abs(np.linalg.norm(b["direction"]) - 1) < 1e-3
+
+
+@pytest.mark.slow
+def test_the_default_conversation_meets_the_gaze_bounds(tmp_path, shared_dir):
+    """``python analyze.py`` with its defaults (the 24-s embedded conversation, HeadFusion, dlib): gaze error
+    at most 8 deg, each per-eye yaw bias within +-2 deg, below half the constant predictor (issue 23)."""
+    run = tmp_path / "run"
+    m = _analyze(["analysis.video=false", "analysis.progress=false"], run)
+    _, e_model, e_const, yaw_bias = _gaze_against_truth(run, m)
+    assert e_model <= 8.0 and e_model < 0.5 * e_const, (e_model, e_const)
+    assert all(abs(b) <= 2.0 for b in yaw_bias), yaw_bias
 
 
 def test_timeline_follows_the_schema(embedded):
@@ -272,13 +331,14 @@ def test_the_command_line_says_what_is_wrong(tmp_path):
 
 def test_eye_corners_from_the_detector_undo_the_out_of_model_crop_offset(embedded, tmp_path):
     """The test conversation's head is out of the 3DMM's span (nodgaze.synth.rgbd, the default identity):
-    the fitted model's eye corners are mm off the person's and the crops with them. Calibrated from the
-    (oracle) detector's corners (analysis.eye_corners=detected) the gaze error drops (docs/analysis.md,
-    "Measured"; on the 24-s conversation 13.1 -> 8.2 deg)."""
+    the fitted model's eye corners are mm off the person's and the crops with them. The default crops sit at
+    the corners measured by the detector (dlib, analysis.eye_corners=detected); with the model's corners
+    (analysis.eye_corners=model) the gaze error is higher (docs/analysis.md, "Measured"; on the 24-s
+    conversation 7.8 -> 4.5 deg)."""
     _, base = embedded
-    m = _analyze(CONV + FAST + ["analysis.video=false", "headpose.detector=oracle", "analysis.eye_corners=detected"],
-                 tmp_path / "detected")
-    assert base["eye_corners"] == "model" and base["eye_corner_detections"] == 0
-    assert m["eye_corners"] == "detected" and m["eye_corner_detections"] >= 15
+    m = _analyze(CONV + FAST + ["analysis.video=false", "analysis.eye_corners=model"], tmp_path / "model")
+    assert base["eye_corners"] == "detected" and base["eye_corner_detections"] >= 15
+    assert m["eye_corners"] == "model" and m["eye_corner_detections"] == 0
     assert m["gaze_coverage"] >= 0.9
-    assert m["gaze_mean_error_deg"] < base["gaze_mean_error_deg"] - 2.0, (m["gaze_mean_error_deg"], base["gaze_mean_error_deg"])
+    assert base["gaze_mean_error_deg"] < m["gaze_mean_error_deg"] - CORNER_GAIN_MIN_DEG, \
+        (base["gaze_mean_error_deg"], m["gaze_mean_error_deg"])

@@ -38,10 +38,11 @@ class AnalysisConfig:
     snapshot_frame: Optional[int] = None  # the frame saved as analysis_frame.png (null: inside the first nod)
     flush_every: int = 25  # the pose CSV is appended every N frames (a failure keeps the frames done)
     progress: bool = True  # a progress bar on the console
-    # where the eye crops sit (docs/analysis.md, "Gaze"): "model" = the tracked 3DMM's eye corners as fitted;
-    # "detected" = replaced by the running median of the landmark detector's (headpose.detector) corners,
-    # lifted into the head frame, one detection every eye_corner_every tracked frames (HeadFusion only)
-    eye_corners: str = "model"
+    # where the eye crops sit (docs/analysis.md, "Gaze"): "detected" = the person's own corners measured by the
+    # landmark detector (headpose.detector), lifted into the head frame, running median of one detection every
+    # eye_corner_every tracked frames (HeadFusion only; the 3DMM's until the first); "model" = the tracked
+    # 3DMM's eye corners as fitted (3-5 px off on a head outside the SFM span)
+    eye_corners: str = "detected"
     eye_corner_every: int = 5
     conversation: ConversationConfig = field(default_factory=ConversationConfig)  # the embedded input
 

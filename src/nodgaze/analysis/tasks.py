@@ -40,9 +40,12 @@ from nodgaze.core.results import ResultsWriter
 
 log = logging.getLogger(__name__)
 
-__all__ = ["analyze_recording", "shipped_gaze_model_path", "FrameCollector"]
+__all__ = ["analyze_recording", "shipped_gaze_model_path", "FrameCollector", "SHIPPED_GAZE_MODEL", "SHIPPED_GAZE_MODEL_SHA256"]
 
-SHIPPED_GAZE_MODEL = "clgm_synthetic.pt"
+# the shipped analysis gaze model (docs/analysis.md, "Shipped models": experiment=clgm_analysis, then
+# python -m nodgaze.analysis.ship) and its SHA-256, pinned: a changed file is a new model
+SHIPPED_GAZE_MODEL = "clgm_analysis.pt"
+SHIPPED_GAZE_MODEL_SHA256 = "aa0212c709c692eb2e7ed6bb5290bace612cde56441b80acf6cec1f2f7163635"
 
 
 def shipped_gaze_model_path() -> Path:
