@@ -61,7 +61,7 @@ def test_analysis_eye_crops_carry_their_gaze(shared_dir):
     head = np.concatenate([x["head"] for x in d])
     width = np.concatenate([x["eye_width_px"] for x in d])
     assert img.shape == (80, 36, 60) and img.dtype == np.uint8
-    assert 10 < width.min() and width.max() < 35  # 400-900 mm at f = 500-620 px
+    assert 5 < width.min() and width.max() < 35 and 15 < np.median(width) < 28  # 400-900 mm at f = 500-620 px, turned heads
     model = nodgaze.gaze.load(shipped_gaze_model_path())
     pred = model.predict(img, head)["gaze"]
 

@@ -45,7 +45,7 @@ __all__ = ["analyze_recording", "shipped_gaze_model_path", "FrameCollector", "SH
 # the shipped analysis gaze model (docs/analysis.md, "Shipped models": experiment=clgm_analysis, then
 # python -m nodgaze.analysis.ship) and its SHA-256, pinned: a changed file is a new model
 SHIPPED_GAZE_MODEL = "clgm_analysis.pt"
-SHIPPED_GAZE_MODEL_SHA256 = "aa0212c709c692eb2e7ed6bb5290bace612cde56441b80acf6cec1f2f7163635"
+SHIPPED_GAZE_MODEL_SHA256 = "a59347878df557e93592eecd46f91b3ff6b36372ad6b007070ab388eecd1b840"
 
 
 def shipped_gaze_model_path() -> Path:
