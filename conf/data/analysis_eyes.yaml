@@ -1,4 +1,4 @@
-# Eye crops made the way python analyze.py makes them (nodgaze.analysis.gazeset, docs/analysis.md): renderer
+# Eye crops made as the analysis (analyze.py) makes them (nodgaze.analysis.gazeset, docs/analysis.md): renderer
 # persons of the synthetic domain (seeds >= 100) composited into a frame at a webcam / Kinect distance (eyes
 # 12-30 px wide), sensor effects, cropped through the analysis's data normalisation with tracking errors;
 # gaze labels only (no landmarks); rendered once into data/cache/analysis_eye_set/
