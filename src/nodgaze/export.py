@@ -36,6 +36,7 @@ import torch
 from torch import nn
 
 from nodgaze.core.errors import ConfigError, DataError
+from nodgaze.core.tensors import as_outputs, net_state_dict
 
 __all__ = ["ExportedNet", "load_gaze_net", "export_net", "export_onnx", "onnx_session", "check_onnx", "main"]
 
@@ -64,7 +65,7 @@ class _Graph(nn.Module):
 
     def forward(self, image: torch.Tensor, head: torch.Tensor):
         out = self.net(image, head)
-        out = out if isinstance(out, dict) else {"gaze": out}
+        out = as_outputs(out)
         return tuple(out[k] for k in self.outputs)
 
 
@@ -92,7 +93,7 @@ def load_gaze_net(ckpt: str | Path) -> ExportedNet:
             net = GazeNet(**cfg)
         except (TypeError, ValueError) as e:
             raise DataError(path, f"GazeNet checkpoint with an unusable net config {cfg} ({e})") from None
-        state = {k[len("net."):]: v for k, v in ck["state_dict"].items() if k.startswith("net.")}
+        state = net_state_dict(ck["state_dict"])
         try:
             net.load_state_dict(state, strict=True)
         except RuntimeError as e:
@@ -108,7 +109,7 @@ def _unfused(p, ck: dict, meta: dict) -> nn.Module:
     from nodgaze.gaze.nets import NETS
 
     net = NETS[p.kind](**dict(meta.get("net") or {}))
-    net.load_state_dict({k[len("net."):]: v for k, v in ck["state_dict"].items() if k.startswith("net.")}, strict=True)
+    net.load_state_dict(net_state_dict(ck["state_dict"]), strict=True)
     if p.kind == "clgm":
         net.decoder.header = meta.get("clgm")
     return net.eval()

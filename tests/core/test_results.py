@@ -83,21 +83,21 @@ def test_a_sigterm_whose_exception_was_swallowed_still_stops_the_loop():
 
     import pytest
 
-    from nodgaze.core import runner
+    from nodgaze.core import signals
 
-    previous = runner._install_sigterm()
+    previous = signals.install_sigterm()
     try:
-        runner.check_interrupt()  # nothing pending: no-op
+        signals.check_interrupt()  # nothing pending: no-op
         try:
-            runner._on_sigterm(signal.SIGTERM, None)
-        except runner.Interrupted:
+            signals._on_sigterm(signal.SIGTERM, None)
+        except signals.Interrupted:
             pass  # what a C extension that clears the error does
-        with pytest.raises(runner.Interrupted, match="signal 15"):
-            runner.check_interrupt()
+        with pytest.raises(signals.Interrupted, match="signal 15"):
+            signals.check_interrupt()
     finally:
-        runner._restore_sigterm(previous)
-    again = runner._install_sigterm()
+        signals.restore_sigterm(previous)
+    again = signals.install_sigterm()
     try:
-        assert not runner._PENDING  # a new run starts clean
+        assert not signals._PENDING  # a new run starts clean
     finally:
-        runner._restore_sigterm(again)
+        signals.restore_sigterm(again)

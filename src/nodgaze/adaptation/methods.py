@@ -30,13 +30,7 @@ from torch import nn
 
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.samples import GazeSamples
-
-
-def as_tensors(samples: GazeSamples) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    """``(images (N, C, H, W) in [0, 1], head (N, 2), gaze (N, 2))`` float32 tensors."""
-    imgs = samples.images.astype(np.float32) / 255.0
-    imgs = imgs[:, None] if imgs.ndim == 3 else imgs.transpose(0, 3, 1, 2)
-    return torch.from_numpy(np.ascontiguousarray(imgs)), torch.from_numpy(samples.head), torch.from_numpy(samples.gaze)
+from nodgaze.core.tensors import as_tensors
 
 
 @torch.no_grad()

@@ -20,8 +20,9 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from nodgaze.core.errors import ConfigError
+from nodgaze.core.provenance import git_commit
 from nodgaze.core.results import ResultsWriter
-from nodgaze.core.training import instantiate
+from nodgaze.core.training import instantiate, make_trainer
 
 log = logging.getLogger(__name__)
 
@@ -35,7 +36,6 @@ def train_diffnet(cfg: DictConfig, writer: ResultsWriter, estimator, datamodule)
     from nodgaze.adaptation.diffnet import DiffNetModule
     from nodgaze.adaptation.methods import DiffNet
     from nodgaze.data.datamodule import GazePairDataset
-    from nodgaze.redirection.tasks import _trainer
 
     dc = cfg.adaptation.diffnet
     loaders = []
@@ -47,7 +47,7 @@ def train_diffnet(cfg: DictConfig, writer: ResultsWriter, estimator, datamodule)
                                   shuffle=split == "train"))
     net = DiffNet.from_estimator(estimator, hidden=int(dc.hidden))
     module = DiffNetModule(net, lr=dc.lr)
-    trainer = _trainer(cfg, writer, "diffnet", dc.epochs)
+    trainer = make_trainer(cfg, writer, "diffnet", dc.epochs)
     trainer.fit(module, train_dataloaders=loaders[0], val_dataloaders=loaders[1])
     m = {"diffnet_val_diff_error_deg": float(trainer.callback_metrics.get("diffnet/val_diff_error_deg", np.nan))}
     writer.write_metrics(m, tensorboard=False)
@@ -101,20 +101,6 @@ def method_factories(cfg: DictConfig, estimator, redirector, redirector_noda, di
     return {m: all_f[m] for m in names}
 
 
-def _commit() -> str:
-    """The git commit of the checkout that ran (empty outside a git checkout)."""
-    import subprocess
-
-    from nodgaze.core.paths import repo_root
-
-    try:
-        out = subprocess.run(["git", "-C", str(repo_root()), "rev-parse", "HEAD"], capture_output=True, text=True,
-                             timeout=10)
-        return out.stdout.strip() if out.returncode == 0 else ""
-    except (OSError, subprocess.SubprocessError):
-        return ""
-
-
 def _write_per_subject(path: Path, rows: list[dict]) -> None:
     with open(path, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=["method", "n", "subject", "error_deg"])
@@ -132,7 +118,7 @@ def evaluate_adaptation(cfg: DictConfig, writer: ResultsWriter) -> dict:
     ns = [int(n) for n in ac.ns]
     if not ns or min(ns) < 1:
         raise ConfigError("adaptation.ns", f"must be a list of reference counts >= 1, got {list(ac.ns)}")
-    metrics: dict = {"adaptation_config": OmegaConf.to_yaml(ac).strip().replace("\n", "; "), "commit": _commit()}
+    metrics: dict = {"adaptation_config": OmegaConf.to_yaml(ac).strip().replace("\n", "; "), "commit": git_commit()}
     module, datamodule, m = train_estimator(cfg, writer)
     estimator = module.net.eval()
     metrics.update(m)

@@ -11,6 +11,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from nodgaze.core.errors import ConfigError, NodgazeError
 from nodgaze.core.results import ResultsWriter
+from nodgaze.core.signals import Interrupted, check_interrupt, install_sigterm, restore_sigterm  # noqa: F401 — re-exported
 
 log = logging.getLogger("nodgaze")
 
@@ -62,28 +63,6 @@ def seed_everything(seed: int | None) -> None:
         pass
 
 
-class Interrupted(KeyboardInterrupt):
-    """SIGTERM, turned into an exception so that ``finally`` blocks flush what a task has written."""
-
-
-_PENDING: list[int] = []  # signals received during this run (see check_interrupt)
-
-
-def _on_sigterm(signum, frame):  # noqa: ARG001 — signal handler signature
-    _PENDING.append(signum)
-    raise Interrupted(f"signal {signum}")
-
-
-def check_interrupt() -> None:
-    """Raise :class:`Interrupted` if a SIGTERM arrived during this run. The handler raises at once, but
-    Python runs it at the next bytecode boundary, which can lie inside C code that clears whatever error
-    occurs (an attribute lookup with a fallback in a C extension): the exception is then lost and the run
-    would go on. Long loops (the tracker's frame loop) call this once per iteration so that the signal
-    always stops the run."""
-    if _PENDING:
-        raise Interrupted(f"signal {_PENDING[-1]}")
-
-
 def run_task(cfg: DictConfig, fn: TaskFn | str, run_dir: str | Path | None = None) -> dict:
     """Run ``fn(cfg, writer)`` (a callable or a dotted path) and write its metrics to ``metrics.json``.
 
@@ -105,7 +84,7 @@ def run_task(cfg: DictConfig, fn: TaskFn | str, run_dir: str | Path | None = Non
         run_dir = run_dir / f".{rank}"
     writer = ResultsWriter(run_dir, tensorboard=not rank)
     seed_everything(cfg.get("seed"))
-    previous = _install_sigterm()
+    previous = install_sigterm()
     try:
         from nodgaze.core.config import validate_config
 
@@ -141,7 +120,7 @@ def run_task(cfg: DictConfig, fn: TaskFn | str, run_dir: str | Path | None = Non
         raise SystemExit(2) from None
     finally:
         writer.close()
-        _restore_sigterm(previous)
+        restore_sigterm(previous)
 
 
 def _finished(metrics_path: Path, facts: dict) -> dict | None:
@@ -156,23 +135,6 @@ def _finished(metrics_path: Path, facts: dict) -> dict | None:
         return None
     same = old.get("provenance/overrides") == facts["provenance/overrides"]
     return old if old.get("complete") is True and same else None
-
-
-def _install_sigterm():
-    import signal
-    import threading
-
-    if threading.current_thread() is not threading.main_thread():
-        return None
-    _PENDING.clear()
-    return signal.signal(signal.SIGTERM, _on_sigterm)
-
-
-def _restore_sigterm(previous) -> None:
-    import signal
-
-    if previous is not None:
-        signal.signal(signal.SIGTERM, previous)
 
 
 def _as_user_error(e: Exception) -> NodgazeError | None:

@@ -68,6 +68,18 @@ def _float_metrics(metrics: dict) -> dict:
     return out
 
 
+def make_trainer(cfg: DictConfig, writer: ResultsWriter, name: str, max_epochs: int):
+    """A Lightning trainer like ``cfg.trainer`` for one stage of a task (a pre-training, a domain
+    adaptation, DiffNet): its own TensorBoard folder ``<run>/tensorboard/<name>``, ``max_epochs`` epochs,
+    no checkpoints, no progress bar."""
+    from lightning.pytorch.loggers import TensorBoardLogger
+
+    logger = TensorBoardLogger(str(writer.run_dir), name="tensorboard", version=name, default_hp_metric=False)
+    return instantiate(cfg.trainer, "trainer", max_epochs=int(max_epochs), min_epochs=1, logger=logger,
+                       callbacks=[], enable_checkpointing=False, enable_progress_bar=False,
+                       enable_model_summary=False)
+
+
 def build(cfg: DictConfig):
     """(datamodule, model, trainer) from the config."""
     datamodule = instantiate(cfg.data, "data")

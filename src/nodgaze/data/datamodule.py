@@ -40,6 +40,7 @@ from torch.utils.data import DataLoader, Dataset, Sampler
 
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.samples import GazeSamples
+from nodgaze.core.tensors import images_to_tensor
 
 log = logging.getLogger(__name__)
 
@@ -49,8 +50,7 @@ class GazeTorchDataset(Dataset):
 
     def __init__(self, samples: GazeSamples):
         self.samples = samples
-        imgs = samples.images.astype(np.float32) / 255.0
-        self.images = torch.from_numpy(imgs[:, None] if imgs.ndim == 3 else imgs.transpose(0, 3, 1, 2).copy())
+        self.images = images_to_tensor(samples.images)
         self.gaze = torch.from_numpy(samples.gaze)
         self.head = torch.from_numpy(samples.head)
         self.landmarks = torch.from_numpy(samples.landmarks)

@@ -17,6 +17,7 @@ import numpy as np
 import torch
 
 from nodgaze.core.errors import ConfigError, DataError
+from nodgaze.core.tensors import as_outputs, images_to_tensor, net_state_dict
 
 __all__ = ["load", "GazePredictor", "inference_net"]
 
@@ -60,15 +61,15 @@ class GazePredictor:
         if x.ndim != 3 or tuple(x.shape[1:]) != tuple(self.image_hw):
             raise ValueError(f"eye_crops must be (N, {self.image_hw[0]}, {self.image_hw[1]}) grayscale crops "
                              f"(nodgaze.eyes.crop_eye), got shape {x.shape}")
-        x = x.astype(np.float32) / 255.0 if x.dtype == np.uint8 else x.astype(np.float32)
+        x = images_to_tensor(x)
         h = np.asarray(head_pose, np.float32).reshape(-1, 2)
         if len(h) != len(x):
             raise ValueError(f"head_pose must be (N, 2) pitch/yaw radians for N = {len(x)} crops, got {h.shape}")
         gaze, lms = [], []
         for s in range(0, len(x), batch_size):
-            img = torch.from_numpy(x[s:s + batch_size, None]).contiguous(memory_format=torch.channels_last)
+            img = x[s:s + batch_size].contiguous(memory_format=torch.channels_last)
             out = self.net(img, torch.from_numpy(h[s:s + batch_size]))
-            out = out if isinstance(out, dict) else {"gaze": out}
+            out = as_outputs(out)
             gaze.append(out["gaze"].numpy())
             if out.get("landmarks") is not None:
                 lms.append(out["landmarks"].numpy())
@@ -98,7 +99,7 @@ def load(ckpt, expect_kind: str | None = None, expect_clgm: dict | None = None) 
     if expect_kind is not None and kind != expect_kind:
         raise DataError(path, f"checkpoint of a {kind!r} net, expected {expect_kind!r}")
     cfg = dict(meta.get("net") or {})
-    state = {k[len("net."):]: v for k, v in ck["state_dict"].items() if k.startswith("net.")}
+    state = net_state_dict(ck["state_dict"])
     if kind == "clgm":
         header = meta.get("clgm")
         if not header:

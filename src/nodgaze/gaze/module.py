@@ -22,14 +22,11 @@ from lightning import LightningModule
 from torch import nn
 
 from nodgaze.core.checkpoints import CHECKPOINT_FORMAT, SECTION, class_path
+from nodgaze.core.tensors import as_outputs
 from nodgaze.gaze.losses import landmark_distances, multitask_loss
 from nodgaze.geometry.torch import pitchyaw_angular_error_deg
 
 IRIS = 16  # index of the iris centre among the 17 CLGM landmarks (nodgaze.eyes.layout)
-
-
-def as_dict(out) -> dict:
-    return out if isinstance(out, dict) else {"gaze": out}
 
 
 class GazeModule(LightningModule):
@@ -47,7 +44,7 @@ class GazeModule(LightningModule):
         self.test_per_subject: dict[str, float] = {}
 
     def forward(self, image: torch.Tensor, head: torch.Tensor) -> dict:
-        return as_dict(self.net(image, head))
+        return as_outputs(self.net(image, head))
 
     def _step(self, batch: dict):
         out = self(batch["image"], batch["head"])

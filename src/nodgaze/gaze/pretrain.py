@@ -33,13 +33,13 @@ __all__ = ["pretrain_on_synthetic", "predict_samples", "correct_clgm"]
 def predict_samples(model, samples: GazeSamples, batch_size: int = 256) -> dict:
     """Gaze (and landmarks, when the net predicts them) for every sample, in eval mode."""
     from nodgaze.data.datamodule import GazeTorchDataset
-    from nodgaze.gaze.module import as_dict
+    from nodgaze.core.tensors import as_outputs
 
     was = model.training
     model.eval()
     gaze, lms = [], []
     for b in DataLoader(GazeTorchDataset(samples), batch_size=batch_size):
-        out = as_dict(model.net(b["image"].to(model.device), b["head"].to(model.device)))
+        out = as_outputs(model.net(b["image"].to(model.device), b["head"].to(model.device)))
         gaze.append(out["gaze"].cpu().numpy())
         if out.get("landmarks") is not None:
             lms.append(out["landmarks"].cpu().numpy())

@@ -31,7 +31,7 @@ import numpy as np
 
 from nodgaze.core.config import structured_config
 from nodgaze.core.errors import ConfigError
-from nodgaze.core.runner import check_interrupt
+from nodgaze.core.signals import check_interrupt
 from nodgaze.geometry import relative_rotation_angle_deg
 from nodgaze.headpose.depth import DepthMap, project, render_mesh, valid_intrinsics
 from nodgaze.headpose.facemodel import FaceModel, load_face_model, mesh_vertex_normals

@@ -67,7 +67,7 @@ def make_trials(samples, net, num_trials: int, pitch_deg=(-10.0, 10.0), yaw_deg=
     """
     import torch
 
-    from nodgaze.adaptation.methods import as_tensors
+    from nodgaze.core.tensors import as_tensors
 
     rng = np.random.default_rng(seed)
     trials = []

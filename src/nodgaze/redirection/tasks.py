@@ -16,19 +16,9 @@ from omegaconf import DictConfig
 
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.results import ResultsWriter
-from nodgaze.core.training import instantiate
+from nodgaze.core.training import instantiate, make_trainer
 
 log = logging.getLogger(__name__)
-
-
-def _trainer(cfg: DictConfig, writer: ResultsWriter, name: str, max_epochs: int):
-    """A Lightning trainer like ``cfg.trainer`` with its own TensorBoard folder and no checkpoints."""
-    from lightning.pytorch.loggers import TensorBoardLogger
-
-    logger = TensorBoardLogger(str(writer.run_dir), name="tensorboard", version=name, default_hp_metric=False)
-    return instantiate(cfg.trainer, "trainer", max_epochs=int(max_epochs), min_epochs=1, logger=logger,
-                       callbacks=[], enable_checkpointing=False, enable_progress_bar=False,
-                       enable_model_summary=False)
 
 
 def pretrain_redirection(cfg: DictConfig, writer: ResultsWriter):
@@ -44,7 +34,7 @@ def pretrain_redirection(cfg: DictConfig, writer: ResultsWriter):
         net.load_state_dict(torch.load(p, map_location="cpu", weights_only=True))
     dm = instantiate(rc.data, "redirection.data")
     module = RedirectionModule(net, instantiate(rc.optimizer, "redirection.optimizer"), seg_weight=rc.seg_weight)
-    trainer = _trainer(cfg, writer, "redirection", max(1, int(rc.epochs)))
+    trainer = make_trainer(cfg, writer, "redirection", max(1, int(rc.epochs)))
     trainer.validate(module, datamodule=dm, verbose=False)
     before = {k: float(v) for k, v in trainer.callback_metrics.items()}
     if int(rc.epochs) > 0:
@@ -103,7 +93,7 @@ def adapt_redirection(cfg: DictConfig, writer: ResultsWriter, net, estimator, da
                        drop_last=True)
     val_split = datamodule.splits["val"] if len(datamodule.splits["val"]) else datamodule.splits["train"]
     val = DataLoader(GazeTorchDataset(val_split), batch_size=int(da.batch_size))
-    trainer = _trainer(cfg, writer, "redirection_da", da.epochs)
+    trainer = make_trainer(cfg, writer, "redirection_da", da.epochs)
     trainer.validate(module, dataloaders=val, verbose=False)
     before = {k: float(v) for k, v in trainer.callback_metrics.items()}
     trainer.fit(module, train_dataloaders=train, val_dataloaders=val)
@@ -119,7 +109,7 @@ def save_redirection_grid(writer: ResultsWriter, net, samples, name: str, num: i
     """A redirection grid (original, then the Δg ladder) of ``num`` samples: PNG in the run folder + TensorBoard."""
     import cv2
 
-    from nodgaze.adaptation.methods import as_tensors
+    from nodgaze.core.tensors import as_tensors
     from nodgaze.redirection.viz import LADDER_DEG, redirection_grid
 
     rng = np.random.default_rng(seed)

@@ -85,6 +85,7 @@ import numpy as np
 
 from nodgaze.core.errors import DataError
 from nodgaze.core.pose_csv import PoseSequence, read_pose_csv
+from nodgaze.core.provenance import git_commit
 from nodgaze.geometry import rotation_matrix_to_euler, rotation_matrix_to_rodrigues
 from nodgaze.synth.motion.conversation import TrackerNoise
 from nodgaze.synth.motion.noise_presets import NOISE_PRESETS
@@ -412,16 +413,6 @@ def pair_files(tracked_paths: Sequence[str], truth_paths: Sequence[str]) -> list
     return [(n, tr[n], gt[n]) for n in sorted(tr)]
 
 
-def _git_commit() -> str:
-    import subprocess
-
-    try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                              timeout=10, check=True).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        return ""
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """CLI: fit, print a summary and write the JSON (module docstring)."""
     ap = argparse.ArgumentParser(prog="python -m nodgaze.synth.motion.noise_fit",
@@ -450,7 +441,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     d["provenance"] = {
         "command": "python -m nodgaze.synth.motion.noise_fit " + " ".join(sys.argv[1:] if argv is None else argv),
         "date_utc": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
-        "git_commit": _git_commit(),
+        "git_commit": git_commit()[:7],  # the short form the presets file records
         "tracked_files": [str(t) for _, t, _ in pairs],
         "truth_files": [str(g) for _, _, g in pairs],
     }
