@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import pytest
 
-from nodgaze.core.config import compose, validate_config
+from nodgaze.configs import compose
+from nodgaze.core.config import validate_config
 from nodgaze.core.errors import ConfigError
 
 # (group, entry point, overrides, the key named, what the message must list as allowed)
@@ -15,8 +16,14 @@ CASES = [
     ("model", "train", ["model.net.channels=[16,16,abc,32]"], "model.net.channels", ["whole number"]),
     ("model", "train", ["model.optimizer.lr=nan"], "model.optimizer.lr", ["finite"]),
     ("model", "train", ["model=nosuch"], "model", ["baseline", "clgm", "mtl"]),
+    ("model", "train", ["model.optimizer.lr=abc"], "model.optimizer.lr", ["a number in (0, 10]", "'abc'"]),
+    ("model", "train", ["model.optimizer.weight_decay=2"], "model.optimizer.weight_decay", ["[0, 1]"]),
+    ("model", "train", ["model.scheduler.T_max=abc"], "model.scheduler.T_max", ["whole number"]),
+    ("model", "train", ["+model.optimizer.lrr=1"], "model.optimizer.lrr", ["lr", "weight_decay"]),
     ("trainer", "train", ["trainer.accelerator=tpux"], "trainer.accelerator", ["cpu", "gpu", "auto"]),
     ("trainer", "train", ["+trainer.max_epoch=3"], "trainer.max_epoch", ["max_epochs", "min_epochs"]),
+    ("trainer", "train", ["trainer.log_every_n_steps=0"], "trainer.log_every_n_steps", ["[1, 1e+09]"]),
+    ("trainer", "train", ["trainer.max_epochs=abc"], "model.scheduler.T_max", ["whole number", "${trainer.max_epochs}"]),
     ("trainer", "train", ["+trainer.precision=17"], "trainer.precision", ["16-mixed", "32"]),
     ("callbacks", "train", ["callbacks.early_stopping.mode=up"], "callbacks.early_stopping.mode", ["min, max"]),
     ("callbacks", "train", ["+callbacks.model_checkpoint.every=2"], "callbacks.model_checkpoint.every",
@@ -40,6 +47,14 @@ CASES = [
      ["rounds", "methods"]),
     ("adaptation", "evaluate", ["experiment=redftadap_synthetic", "adaptation.dg.mode=wild"], "adaptation.dg.mode",
      ["continuous, discrete"]),
+    ("adaptation", "evaluate", ["experiment=redftadap_synthetic", "adaptation.ftadap.lr=0"], "adaptation.ftadap.lr",
+     ["(0, 10]"]),
+    ("adaptation", "evaluate", ["experiment=redftadap_synthetic", "adaptation.svradap.C=-1"], "adaptation.svradap.C",
+     ["(0, inf]"]),
+    ("redirection", "evaluate", ["experiment=redftadap_synthetic", "redirection.optimizer.lr=abc"],
+     "redirection.optimizer.lr", ["(0, 10]"]),
+    ("redirection", "evaluate", ["experiment=redftadap_synthetic", "redirection.domain_adaptation.momentum=2"],
+     "redirection.domain_adaptation.momentum", ["[0, 1]"]),
     ("redirection", "evaluate", ["experiment=redftadap_synthetic", "redirection.net.padding=mirror"],
      "redirection.net.padding", ["border, zeros"]),
     ("redirection", "evaluate", ["experiment=redftadap_synthetic", "redirection.epochs=abc"], "redirection.epochs",
@@ -54,6 +69,10 @@ CASES = [
     ("debug", "train", ["debug=nosuch"], "debug", ["fdr", "limit", "overfit"]),
     ("hydra", "train", ["hydra/launcher=nosuch"], "hydra/launcher", ["basic"]),
     ("iris", "evaluate", ["experiment=iris_synthetic", "iris.mode=x"], "iris.mode", ["gi4e, synthetic"]),
+    ("iris", "evaluate", ["experiment=iris_synthetic", "iris.synthetic_norm_eye_widths=0"],
+     "iris.synthetic_norm_eye_widths", ["(0, 100]"]),
+    ("task", "evaluate", ["experiment=headfusion_igt", "task.min_points=2"], "task.min_points", ["[3, 68]"]),
+    ("nod", "evaluate", ["experiment=nod_synthetic", "nod.grid.rbf.C=[1.0,-1.0]"], "nod.grid.rbf.C", ["(0, inf]"]),
     ("top-level", "train", ["seed=-1"], "seed", ["[0, "]),
     ("top-level", "train", ["train=maybe"], "train", ["true or false"]),
     ("nod", "evaluate", ["experiment=nod_synthetic", "nod.m=abc"], "nod.m", ["whole number"]),

@@ -9,7 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from nodgaze.core.config import compose, conf_dir
+from nodgaze.configs import compose
+from nodgaze.core.config import conf_dir
 
 _CMD = re.compile(r"python (train|evaluate|analyze)\.py (.*?)(?=\s+—|\s+-\s|\s+\(|\s*&&|\s*;|\s*$)")
 

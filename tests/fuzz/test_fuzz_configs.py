@@ -22,7 +22,8 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from nodgaze.core.config import compose, config_error, validate_config
+from nodgaze.configs import compose
+from nodgaze.core.config import config_error, validate_config
 from nodgaze.core.errors import ConfigError
 
 EXPERIMENTS = {  # experiment -> entry point: every gaze-side group, the head-pose, nod, eye and iris ones

@@ -233,7 +233,7 @@ def test_iris_gi4e_from_the_labelled_corners(trained_ckpt, tmp_path):
     sys.path.insert(0, str(ROOT / "tests" / "data"))
     from writers import write_gi4e
 
-    from nodgaze.core.config import compose
+    from nodgaze.configs import compose
     from nodgaze.gaze.tasks import evaluate_iris
 
     _, ckpt = trained_ckpt
@@ -266,7 +266,7 @@ def test_readme_example_runs(trained_ckpt):
 
 def test_iris_synthetic(trained_ckpt, tmp_path):
     """experiment=iris_synthetic: single eyes of the embedded test subjects, error over two eye widths."""
-    from nodgaze.core.config import compose
+    from nodgaze.configs import compose
     from nodgaze.gaze.tasks import evaluate_iris
 
     _, ckpt = trained_ckpt

@@ -23,10 +23,26 @@ from nodgaze.core.errors import ConfigError
 from nodgaze.core.provenance import git_commit
 from nodgaze.core.results import ResultsWriter
 from nodgaze.core.training import instantiate, make_trainer
+from nodgaze.redirection.tasks import REDIRECTION_CONSTRAINTS
+from nodgaze.core.constraints import COUNT0, LR, NONNEG, POSITIVE, SEED, SIZE, UNIT, Interval, Options, reads
 
 log = logging.getLogger(__name__)
 
 METHODS = ("linadap", "svradap", "ftadap", "diffnet", "redftadap", "redftadap_noda")
+
+_COUNT = Interval(1, 100_000)
+#: the ``adaptation`` group's keys (conf/adaptation/default.yaml, thesis §6.5-6.6)
+ADAPTATION_CONSTRAINTS = {
+    "ns": _COUNT, "rounds": _COUNT, "t": Interval(0, 100_000), "t_curve": Interval(0, 100_000), "seed": SEED,
+    "methods": Options(METHODS),
+    "dg": {"mode": Options(("continuous", "discrete"))},
+    "ftadap": {"epochs": COUNT0, "lr": LR, "momentum": UNIT, "lr_select": LR, "select_rounds": _COUNT},
+    "redftadap": {"epochs_mixed": COUNT0, "epochs_original": COUNT0},
+    "linadap": {"ridge": NONNEG},
+    "svradap": {"C": POSITIVE, "epsilon": NONNEG},
+    "diffnet": {"num_pairs": SIZE, "val_pairs": SIZE, "epochs": COUNT0, "lr": LR, "batch_size": Interval(1, 1_000_000),
+                "hidden": Interval(1, 65_536)},
+}
 
 
 def train_diffnet(cfg: DictConfig, writer: ResultsWriter, estimator, datamodule):
@@ -108,6 +124,7 @@ def _write_per_subject(path: Path, rows: list[dict]) -> None:
         w.writerows(rows)
 
 
+@reads(adaptation=ADAPTATION_CONSTRAINTS, redirection=REDIRECTION_CONSTRAINTS)
 def evaluate_adaptation(cfg: DictConfig, writer: ResultsWriter) -> dict:
     from nodgaze.adaptation.protocol import run_protocol
     from nodgaze.redirection.tasks import adapt_redirection, pretrain_redirection, save_redirection_grid, train_estimator

@@ -6,6 +6,7 @@ import random
 
 import numpy as np
 from lightning.pytorch.callbacks import Callback
+from nodgaze.core.constraints import SEED
 
 __all__ = ["EpochSeed"]
 
@@ -18,6 +19,8 @@ class EpochSeed(Callback):
     a run resumed from its last checkpoint (``ckpt_path=last``) ends with the same weights and metrics as
     one that was never interrupted (tests/core/test_training_resume.py).
     """
+
+    _parameter_constraints = {"seed": SEED}
 
     def __init__(self, seed: int = 0):
         super().__init__()

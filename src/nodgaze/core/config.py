@@ -1,25 +1,29 @@
 """Typed configs: a config section checked against its schema, errors naming the config key.
 
-Three checks, all raising :class:`~nodgaze.core.errors.ConfigError` with the full key path and what is allowed:
+One route for every value: the component that uses a parameter declares its range or choices beside itself
+(:mod:`nodgaze.core.constraints`), and :func:`validate_config` reads them from the target when a run starts.
+Every error is one :class:`~nodgaze.core.errors.ConfigError` with the full key path and what is allowed:
 
-- **Typed groups** (``headpose``, the head-pose ``data`` choices, ``eyes``): Hydra composes the group against
-  the dataclass registered in its ConfigStore (:mod:`nodgaze.configs`), so a wrong key or a value of the
-  wrong type fails while composing; :func:`structured_config` does the same for a plain dict.
-- **Every ``_target_`` node** (``data``, ``model``, ``trainer``, ``callbacks``, ``logger``, ``clgm``,
-  ``pretrain``, ``redirection.net`` ...): :func:`validate_config` checks each key against the signature of
-  the target (an unexpected keyword names the target's parameters), each value against the parameter's
-  annotation (``int``, ``float``, ``bool``, ``str``, ``Literal`` choices, ``Optional``, sequences), NaN
-  and inf (refused unless the parameter's default is infinite), and the ranges and choices of
-  :data:`nodgaze.configs.BOUNDS` / :data:`nodgaze.configs.CHOICES`. Keyword arguments a target forwards
-  (``load_dataset``'s ``reader`` to the dataset's reader, ``make_gaze_set``'s to ``render_samples``) are
-  checked against the function they reach (:data:`nodgaze.configs.FORWARDS`).
-- **Plain groups** (``task``, ``paths``, ``adaptation``, ``redirection``, top-level keys): the group's own
-  YAML file is its schema: a key it does not have is refused (the keys it has are listed) and a value
-  must keep the type of the file's value (an int stays an int, a number a finite number, a list a list).
+- **Typed groups** (``headpose``, the head-pose ``data`` choices, ``eyes``, ``analysis``): Hydra composes the
+  group against its dataclass (registered by :mod:`nodgaze.configs`), so a wrong key or a value of the wrong
+  type fails while composing; the dataclass's ``__post_init__`` checks the values (:func:`structured_config`).
+- **Every ``_target_`` node** (``data``, ``model`` with its ``optimizer`` and ``scheduler``, ``trainer``,
+  ``callbacks``, ``logger``, ``clgm``, ``pretrain``, ``redirection.net`` ...): each key against the signature
+  of the target (an unexpected keyword names the target's parameters), each value against the parameter's
+  annotation (``int``, ``float``, ``bool``, ``str``, ``Literal`` choices, ``Optional``, sequences), NaN and
+  inf (refused unless the parameter's default is infinite), and the target's ``_parameter_constraints``
+  (other libraries' targets: :data:`~nodgaze.core.constraints.THIRD_PARTY`). Keyword arguments a target
+  forwards (``_forwards_to``: ``make_gaze_set`` to ``render_samples``) are checked against the function they
+  reach, with its constraints; a mapping parameter whose keys are another function's keywords
+  (``_nested_targets``: ``load_dataset``'s ``reader``) against that function.
+- **Plain groups** (``task``, ``paths``, ``adaptation``, ``redirection``, a plain ``data``) and experiment
+  sections (``iris``): the group's own YAML file is its schema: a key it does not have is refused (the keys
+  it has are listed) and a value must keep the type of the file's value; the ranges and choices are those the
+  run's task function declares for the sections it reads (``@reads(adaptation=...)``).
 
-:func:`validate_config` runs in :func:`nodgaze.core.runner.run_task` before any task, so a bad value stops
-a run at once, before data is read or generated; :func:`compose` composes a config like the entry points
-and validates it (Hydra's own override errors become ``ConfigError`` naming the key and the keys allowed).
+:func:`validate_config` runs in :func:`nodgaze.core.runner.run_task` before any task, so a bad value stops a
+run at once, before data is read or generated; :func:`nodgaze.configs.compose` composes a config like the
+entry points and validates it.
 """
 
 from __future__ import annotations
@@ -35,9 +39,16 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any, TypeVar
 
+from hydra._internal.utils import _locate
+from hydra.core.hydra_config import HydraConfig
+from omegaconf import DictConfig, ListConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
+
+from nodgaze.core.constraints import SEED, THIRD_PARTY_FORWARDS, check_value, constraints_of
 from nodgaze.core.errors import ConfigError
 
-__all__ = ["structured_config", "config_error", "validate_config", "check_target_node", "compose"]
+__all__ = ["structured_config", "config_error", "validate_config", "check_target_node", "check_plain_node",
+           "conf_dir"]
 
 T = TypeVar("T")
 
@@ -56,9 +67,6 @@ def config_error(e: Exception, prefix: str) -> ConfigError:
 def structured_config(schema: type[T], cfg: Any = None, prefix: str = "") -> T:
     """``schema`` (a dataclass) filled from ``cfg`` (a dict, a DictConfig or None), type-checked by
     OmegaConf; the dataclass's ``__post_init__`` checks the values."""
-    from omegaconf import OmegaConf
-    from omegaconf.errors import OmegaConfBaseException
-
     try:
         merged = OmegaConf.merge(OmegaConf.structured(schema), cfg if cfg is not None else {})
         return OmegaConf.to_object(merged)
@@ -71,8 +79,6 @@ def structured_config(schema: type[T], cfg: Any = None, prefix: str = "") -> T:
 
 def _plain(value):
     """A DictConfig / ListConfig as dict / list (unresolved interpolations were resolved by the caller)."""
-    from omegaconf import DictConfig, ListConfig, OmegaConf
-
     if isinstance(value, (DictConfig, ListConfig)):
         return OmegaConf.to_container(value, resolve=True)
     return value
@@ -149,29 +155,11 @@ def _non_finite(value) -> bool:
 
 
 def _check_bound(key: str, value, rule) -> None:
-    """``rule``: a :class:`nodgaze.configs.Bound`, a tuple of choices, or a callable(value) -> message | None."""
-    from nodgaze.configs import Bound
-
-    if value is None:
-        return
-    if isinstance(rule, Bound):
-        for v in (value if isinstance(value, (list, tuple)) else [value]):
-            if _is_number(v) and not rule.contains(v):
-                raise ConfigError(key, f"must be {rule.describe()}, got {v!r}")
-    elif isinstance(rule, tuple):
-        vals = value if isinstance(value, (list, tuple)) else [value]
-        bad = [v for v in vals if v not in rule]
-        if bad:
-            raise ConfigError(key, f"must be {'among' if isinstance(value, (list, tuple)) else 'one of'} "
-                                   f"{', '.join(map(str, rule))}; got {bad[0]!r}")
-    elif callable(rule):
-        msg = rule(value)
-        if msg:
-            raise ConfigError(key, msg)
-
-
-def _rule(table: Mapping, target: str, name: str):
-    return table.get(f"{target}.{name}", table.get(name))
+    """``rule``: an :class:`~nodgaze.core.constraints.Interval`, an :class:`~nodgaze.core.constraints.Options`
+    or a callable(value) -> message | None (:func:`nodgaze.core.constraints.check_value`)."""
+    msg = check_value(value, rule)
+    if msg:
+        raise ConfigError(key, msg)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -181,8 +169,6 @@ def _rule(table: Mapping, target: str, name: str):
 @lru_cache(maxsize=256)
 def _signature(target: str):
     """``(callable, {name: (hint, default)}, accepts_var_kwargs)`` of a dotted ``_target_``."""
-    from hydra._internal.utils import _locate
-
     obj = _locate(target)
     fn = obj.__init__ if inspect.isclass(obj) else obj
     try:
@@ -220,8 +206,6 @@ def _allowed(params: Mapping) -> str:
 
 
 def _node_value(node, k: str, key: str):
-    from omegaconf.errors import OmegaConfBaseException
-
     try:
         return _plain(node[k])
     except OmegaConfBaseException as e:
@@ -230,26 +214,30 @@ def _node_value(node, k: str, key: str):
 
 def check_target_node(node, key: str, schema: Mapping | None = None) -> None:
     """Check one ``_target_`` node (module docstring): keys against the target's signature, values
-    against the annotations, NaN/inf, ranges and choices. Nested ``_target_`` nodes are checked too;
-    a mapping parameter (a plain dict the signature cannot type) against ``schema``, the YAML file the
-    node came from, like a plain group."""
-    from nodgaze.configs import FORWARDS
-
+    against the annotations, NaN/inf, and the target's own constraints (:mod:`nodgaze.core.constraints`).
+    Nested ``_target_`` nodes are checked too; a mapping parameter (a plain dict the signature cannot
+    type) against ``schema``, the YAML file the node came from, like a plain group."""
     target = node.get("_target_")
     if not isinstance(target, str) or not target:
         raise ConfigError(f"{key}._target_", f"must be a dotted name of a class or function, got {target!r}")
-    params, var_kw = _target_params(target, key)
-    forwarded = FORWARDS.get(target)
-    if forwarded is not None and var_kw:  # the keyword arguments reach these functions: only theirs
-        for n, spec in forwarded(node).items():
-            params.setdefault(n, spec)
+    obj, params, var_kw = _target_params(target, key)
+    rules = constraints_of(obj, target)
+    forwards = THIRD_PARTY_FORWARDS.get(target, getattr(obj, "_forwards_to", ()))
+    if forwards and var_kw:  # the keyword arguments reach these functions: only theirs
+        for fwd in forwards:
+            fobj, fparams, _ = _target_params(fwd, key)
+            for n, spec in fparams.items():
+                params.setdefault(n, spec)
+            for n, rule in constraints_of(fobj, fwd).items():
+                rules.setdefault(n, rule)
+        for n in getattr(obj, "_forwarded_names", ()):
+            params.setdefault(n, (inspect.Parameter.empty, None))
         var_kw = False
-    _check_params(node, key, target, params, var_kw, schema)
-    from nodgaze.configs import SELF_CHECKS
-
-    if target in SELF_CHECKS:
+    _check_params(node, key, target, obj, params, var_kw, rules, schema)
+    own_check = getattr(obj, "_check_config_node", None)
+    if own_check is not None:
         try:
-            SELF_CHECKS[target](node)
+            own_check(node)
         except ConfigError:
             raise
         except Exception as e:  # noqa: BLE001 — the target's own check failed on a value ours let through
@@ -289,8 +277,6 @@ def _variables(node, key: str) -> list[str]:
 def without_variables(node):
     """A copy of a ``_target_`` node, resolved, without ``_vars_`` and the keys it lists (what the
     target receives)."""
-    from omegaconf import OmegaConf
-
     if "_vars_" not in node:
         return node
     names = set(_variables(node, "?")) | {"_vars_"}
@@ -298,19 +284,16 @@ def without_variables(node):
     return OmegaConf.create({k: v for k, v in data.items() if k not in names})
 
 
-def _target_params(target: str, key: str) -> tuple[dict, bool]:
+def _target_params(target: str, key: str) -> tuple[Any, dict, bool]:
     try:
-        _, params, var_kw = _signature(target)
+        obj, params, var_kw = _signature(target)
     except Exception as e:  # noqa: BLE001 — hydra's _locate raises ImportError or its own errors
         raise ConfigError(f"{key}._target_", f"cannot import {target!r} ({_last_line(e)})") from None
-    return dict(params), var_kw
+    return obj, dict(params), var_kw
 
 
-def _check_params(node, key: str, target: str, params: dict, var_kw: bool, schema: Mapping | None = None) -> None:
-    from omegaconf import DictConfig
-
-    from nodgaze.configs import BOUNDS, CHOICES, NESTED
-
+def _check_params(node, key: str, target: str, obj, params: dict, var_kw: bool, rules: Mapping,
+                  schema: Mapping | None = None) -> None:
     variables = _variables(node, key)
     for flag, ok in (("_partial_", (True, False)), ("_recursive_", (True, False)),
                      ("_convert_", ("none", "partial", "object", "all"))):
@@ -337,28 +320,23 @@ def _check_params(node, key: str, target: str, params: dict, var_kw: bool, schem
             why = _mismatch(value, hint)
             if why is not None:
                 raise ConfigError(sub, f"{why}, got {value!r} (parameter {k} of {target})")
-            choices = _rule(CHOICES, target, k)
-            if choices is not None:
-                _check_bound(sub, value, tuple(choices()) if callable(choices) else choices)
-            bound = _rule(BOUNDS, target, k)
-            if bound is not None:
-                _check_bound(sub, value, bound)
-        inner = NESTED.get(target, {}).get(k)
+            if k in rules and not isinstance(rules[k], Mapping):
+                _check_bound(sub, value, rules[k])
+        inner = (getattr(obj, "_nested_targets", None) or {}).get(k)
         if inner is not None and isinstance(raw, DictConfig):
             fn = inner(node)
             if fn is not None:
-                p2, v2 = _target_params(fn, sub)
-                _check_params(raw, sub, fn, p2, v2)
+                o2, p2, v2 = _target_params(fn, sub)
+                _check_params(raw, sub, fn, o2, p2, v2, constraints_of(o2, fn))
         elif isinstance(raw, DictConfig) and isinstance(schema, Mapping) and isinstance(schema.get(k), dict):
-            check_plain_node(raw, schema[k], sub, strict_null=True)
+            inner_rules = rules.get(k) if isinstance(rules.get(k), Mapping) else None
+            check_plain_node(raw, schema[k], sub, strict_null=True, rules=inner_rules)
         elif isinstance(raw, DictConfig):
             _walk(raw, sub)
 
 
 def _walk(node, key: str) -> None:
     """Every ``_target_`` node below ``node``."""
-    from omegaconf import DictConfig, ListConfig
-
     if isinstance(node, DictConfig):
         if "_target_" in node:
             check_target_node(node, key)
@@ -388,8 +366,6 @@ def conf_dir() -> Path | None:
 
 @lru_cache(maxsize=64)
 def _yaml(path: str):
-    from omegaconf import OmegaConf
-
     node = OmegaConf.load(path)
     return OmegaConf.to_container(node, resolve=False)
 
@@ -457,15 +433,15 @@ def _fits(value, kind: str) -> bool:
         kind == "list" and isinstance(value, tuple))
 
 
-def check_plain_node(node, schema: Mapping | None, key: str, strict_null: bool = False) -> None:
+def check_plain_node(node, schema: Mapping | None, key: str, strict_null: bool = False,
+                     rules: Mapping | None = None) -> None:
     """``node`` (a plain group) against ``schema`` (its YAML file's content): keys, types, finiteness,
-    :data:`~nodgaze.configs.BOUNDS` and :data:`~nodgaze.configs.CHOICES` (by full key or by name).
+    the ``rules`` its owner declares (by key, nested like the section).
     ``schema=None`` (a section an experiment adds, e.g. ``iris``): finiteness and the rules of its full keys.
-    ``strict_null``: null only where the file has null (a target's mapping parameter, read as it is)."""
-    from omegaconf import DictConfig
-
-    from nodgaze.configs import BOUNDS, CHOICES
-
+    ``strict_null``: null only where the file has null (a target's mapping parameter, read as it is).
+    ``rules``: the constraints of the section's keys (``{key: rule or {nested key: rule}}``), declared by
+    the task function that reads the section (:func:`nodgaze.core.constraints.reads`)."""
+    rules = rules or {}
     for k in node.keys():
         k = str(k)
         sub = f"{key}.{k}"
@@ -477,7 +453,8 @@ def check_plain_node(node, schema: Mapping | None, key: str, strict_null: bool =
             continue
         ref = schema.get(k) if schema is not None else None
         if isinstance(raw, DictConfig) and (schema is None or (isinstance(ref, dict) and "_target_" not in ref)):
-            check_plain_node(raw, ref, sub, strict_null)
+            inner = rules.get(k)
+            check_plain_node(raw, ref, sub, strict_null, inner if isinstance(inner, Mapping) else None)
             continue
         with _naming_the_origin(node, k, sub):
             value = _node_value(node, k, sub)
@@ -495,24 +472,37 @@ def check_plain_node(node, schema: Mapping | None, key: str, strict_null: bool =
                     bad = [x for x in value if not _fits(x, k0)]
                     if bad:
                         raise ConfigError(sub, f"items must be {_NAMES[k0]}, got {bad[0]!r}")
-            choices = CHOICES.get(sub, CHOICES.get(k) if schema is not None else None)
-            if choices is not None:
-                _check_bound(sub, value, tuple(choices()) if callable(choices) else choices)
-            bound = BOUNDS.get(sub, BOUNDS.get(k) if schema is not None else None)
-            if bound is not None:
-                _check_bound(sub, value, bound)
+            rule = rules.get(k)
+            if rule is not None and not isinstance(rule, Mapping):
+                _check_bound(sub, value, rule)
 
 
 # --------------------------------------------------------------------------------------------------
 # the whole config
 
+#: groups without ``_target_`` whose YAML file is their schema (:func:`check_plain_node`)
+PLAIN_GROUPS = ("task", "paths", "adaptation", "redirection", "data")
+
+#: groups that are a mapping of named ``_target_`` nodes (or null to drop one)
+NAMED_GROUPS = ("callbacks", "logger")
+
+#: sections an experiment adds beside the groups: their keys and the type of each (a value of that type);
+#: their ranges are the task function's (``@reads(iris=...)``)
+SECTIONS = {
+    "iris": {"mode": "gi4e", "synthetic_norm_eye_widths": 2.0},
+    "requires": {"name": "", "layout": "", "command": "", "instead": ""},
+}
+
+#: the run's own top-level keys (:func:`nodgaze.core.runner.run_task`): (type, extra rule)
+TOP_LEVEL = {"seed": ("int", SEED), "train": ("bool", None), "test": ("bool", None),
+             "skip_finished": ("bool", None), "task_name": ("str", None), "optimized_metric": ("str", None),
+             "ckpt_path": ("str", None), "tags": ("list", None)}
+
 
 @lru_cache(maxsize=1)
 def _top_level_keys() -> frozenset:
     """Every top-level key a config may have: the entry configs' keys, the groups, the sections of
-    :data:`nodgaze.configs.SECTIONS` and the top-level keys experiments set (empty without conf/)."""
-    from nodgaze.configs import SECTIONS
-
+    :data:`SECTIONS` and the top-level keys experiments set (empty without conf/)."""
     d = conf_dir()
     if d is None:
         return frozenset()
@@ -523,23 +513,32 @@ def _top_level_keys() -> frozenset:
     return frozenset(keys)
 
 
+def _task_function(cfg):
+    """The run's task function (``task.fn``), or None when the config names none."""
+    fn = cfg.get("task", {}).get("fn") if isinstance(cfg.get("task"), DictConfig) else None
+    if not fn:
+        return None
+    try:
+        obj = _locate(fn)
+    except Exception as e:  # noqa: BLE001 — hydra's _locate raises ImportError or its own errors
+        raise ConfigError("task.fn", f"cannot import {fn!r} ({_last_line(e)})") from None
+    if not callable(obj):
+        raise ConfigError("task.fn", f"{fn!r} is not a function")
+    return obj
+
+
 def validate_config(cfg, choices: Mapping | None = None) -> None:
     """Check a composed config (module docstring); raise :class:`ConfigError` naming the first bad key.
 
     ``choices``: Hydra's ``runtime.choices`` (group -> option), to find a plain group's file when the
     group has several; read from the running Hydra job when not given.
     """
-    from omegaconf import DictConfig, OmegaConf
-
-    from nodgaze.configs import NAMED_GROUPS, PLAIN_GROUPS, SECTIONS, TOP_LEVEL
-
     if choices is None:
         try:
-            from hydra.core.hydra_config import HydraConfig
-
             choices = dict(HydraConfig.get().runtime.choices)
-        except (ValueError, ImportError):
+        except ValueError:
             choices = {}
+    task_rules = getattr(_task_function(cfg), "_config_constraints", None) or {}
     for k, rule in TOP_LEVEL.items():
         if k in cfg:
             value = _node_value(cfg, k, k)
@@ -571,110 +570,9 @@ def validate_config(cfg, choices: Mapping | None = None) -> None:
             f = _group_file(k, raw, choices) if k in choices else None
             check_target_node(raw, k, _schema_of(f) if f is not None else None)
         elif k in SECTIONS:
-            check_plain_node(raw, SECTIONS[k], k)
+            check_plain_node(raw, SECTIONS[k], k, rules=task_rules.get(k))
         elif k in PLAIN_GROUPS:
             f = _group_file(k, raw, choices)
-            check_plain_node(raw, _schema_of(f) if f is not None else None, k)
+            check_plain_node(raw, _schema_of(f) if f is not None else None, k, rules=task_rules.get(k))
         else:
-            check_plain_node(raw, None, k)
-    fn = cfg.get("task", {}).get("fn") if isinstance(cfg.get("task"), DictConfig) else None
-    if fn:
-        from hydra._internal.utils import _locate
-
-        try:
-            obj = _locate(fn)
-        except Exception as e:  # noqa: BLE001 — hydra's _locate raises ImportError or its own errors
-            raise ConfigError("task.fn", f"cannot import {fn!r} ({_last_line(e)})") from None
-        if not callable(obj):
-            raise ConfigError("task.fn", f"{fn!r} is not a function")
-
-
-def compose(config_name: str = "train", overrides: Sequence[str] = (), validate: bool = True, output_dir=None,
-            choices: dict | None = None):
-    """A config composed as ``train.py`` / ``evaluate.py`` compose it (conf/, typed schemas registered),
-    and :func:`validate_config` passed; ``paths.output_dir`` is ``output_dir`` (default: the folder the
-    run would write to, ``hydra.run.dir``), so interpolations resolve outside a run; ``choices`` (a dict)
-    receives Hydra's group options, for a later :func:`validate_config` of a changed copy.
-
-    Hydra's override errors (an unknown key, a value a typed group refuses, a bad override string)
-    become :class:`ConfigError` naming the key; an unknown key lists the keys its parent has.
-    """
-    from hydra import compose as _compose
-    from hydra import initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-    from hydra.errors import HydraException
-    from omegaconf import OmegaConf
-    from omegaconf.errors import OmegaConfBaseException
-
-    from nodgaze.configs import register_configs
-
-    d = conf_dir()
-    if d is None:
-        raise ConfigError("conf", "the repository's conf/ folder was not found (set PROJECT_ROOT)")
-    os.environ.setdefault("PROJECT_ROOT", str(d.parent))
-    register_configs()
-    overrides = list(overrides)
-
-    def run(ovr):
-        GlobalHydra.instance().clear()
-        try:
-            with initialize_config_dir(config_dir=str(d), version_base="1.3"):
-                return _compose(config_name=config_name, overrides=ovr, return_hydra_config=True)
-        finally:
-            GlobalHydra.instance().clear()
-
-    try:
-        cfg = run(overrides)
-    except (HydraException, OmegaConfBaseException, ValueError) as e:
-        raise _composition_error(e, overrides, run) from None
-    from omegaconf import open_dict
-
-    picked = dict(cfg.hydra.runtime.choices) if "hydra" in cfg else {}
-    if choices is not None:  # the caller's dict receives the group options (group -> option)
-        choices.update(picked)
-    with open_dict(cfg):
-        if "hydra" in cfg and "paths" in cfg:  # outside a run: the folder the run would write to
-            cfg.paths.output_dir = str(output_dir) if output_dir is not None else cfg.hydra.run.dir
-        cfg.pop("hydra", None)
-    if validate:
-        validate_config(cfg, picked)
-    return cfg
-
-
-def _composition_error(e: Exception, overrides: list[str], run) -> ConfigError:
-    """A ConfigError from a Hydra composition failure (see :func:`compose`)."""
-    from omegaconf.errors import OmegaConfBaseException
-
-    chain, c = [], e
-    while c is not None:
-        chain.append(c)
-        c = c.__cause__ or c.__context__
-    for c in chain:
-        if isinstance(c, OmegaConfBaseException) and getattr(c, "full_key", None):
-            err = config_error(c, "")
-            msg = str(getattr(c, "msg", None) or c).splitlines()[0]
-            if "not in struct" in msg or "not in" in msg:
-                return ConfigError(err.key, _with_siblings(err.key, msg, overrides, run))
-            return err
-    lines = [ln.strip() for ln in str(e).split("Config search path")[0].splitlines() if ln.strip()]
-    text = "; ".join(lines[:1] + [" ".join(lines[1:])] if len(lines) > 1 else lines) or type(e).__name__
-    for o in overrides:  # a parse error or a missing group option names the override
-        key = o.lstrip("+~").split("=", 1)[0]
-        if key and key in str(e):
-            return ConfigError(key, text)
-    return ConfigError("overrides", text)
-
-
-def _with_siblings(key: str, msg: str, overrides: list[str], run) -> str:
-    """``msg`` + the keys the parent of ``key`` has (composed without the offending override)."""
-    parent = key.rsplit(".", 1)[0] if "." in key else ""
-    rest = [o for o in overrides if o.lstrip("+~").split("=", 1)[0] != key]
-    try:
-        base = run(rest)
-        from omegaconf import OmegaConf
-
-        node = OmegaConf.select(base, parent) if parent else base
-        keys = [str(k) for k in node.keys() if not str(k).startswith("_")] if hasattr(node, "keys") else []
-    except Exception:  # noqa: BLE001 — only an addition to the message
-        keys = []
-    return f"{msg}; {parent or 'the config'} has: {', '.join(keys)}" if keys else msg
+            check_plain_node(raw, None, k, rules=task_rules.get(k))

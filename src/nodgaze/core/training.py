@@ -26,7 +26,7 @@ def instantiate(node: DictConfig, key: str, **kwargs):
     """``hydra.utils.instantiate`` of a config node, checked first and with failures naming the config key.
 
     The node is checked by :func:`nodgaze.core.config.check_target_node` (every key a parameter of the
-    ``_target_``, values of the annotated types, finite, within :data:`nodgaze.configs.BOUNDS`), so a
+    ``_target_``, values of the annotated types, finite, within the target's own constraints), so a
     typo or a bad value is a :class:`ConfigError` naming ``<key>.<name>`` and what is allowed before
     anything is built; the node's ``_vars_`` (interpolation-only keys) are not passed to the target.
     Errors of the target itself keep their own type when they are ours (DataError, ConfigError).

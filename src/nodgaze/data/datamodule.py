@@ -41,6 +41,7 @@ from torch.utils.data import DataLoader, Dataset, Sampler
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.samples import GazeSamples
 from nodgaze.core.tensors import images_to_tensor
+from nodgaze.core.constraints import SEED, Interval, Options
 
 log = logging.getLogger(__name__)
 
@@ -238,6 +239,15 @@ class GazeDataModule(L.LightningDataModule):
     hands them to the sources by interpolation); kept for the record. Any other keyword is an error
     naming it (``data.<key>``) and the parameters allowed.
     """
+
+    _parameter_constraints = {
+        "protocol": Options(("random", "loso", "kfold", "test_only")), "refine": Options(("none", "histeq", "blur")),
+        "val_from": Options(("source", "test_source")), "on_error": Options(("raise", "skip")),
+        "real_feeds": Options(("gaze", "landmarks")), "synthetic_feeds": Options(("gaze", "landmarks")),
+        "val_subjects": Interval(0, 100_000), "test_subjects": Interval(0, 100_000), "split_seed": SEED,
+        "batch_size": Interval(1, 1_000_000), "num_workers": Interval(0, 256), "fold": Interval(0, 100_000),
+        "num_folds": Interval(2, 100_000), "mix_m": Interval(1, 1_000_000), "blur_sigma": Interval(0, 100, lo_open=True),
+    }
 
     def __init__(self, source: Callable[[], GazeSamples], val_subjects: int | Sequence = 2,
                  test_subjects: int | Sequence = 3, split_seed: int = 0, batch_size: int = 64,

@@ -27,6 +27,7 @@ from nodgaze.core.cache import CacheEntry, code_fingerprint, plain
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.samples import GazeSamples
 from nodgaze.data.common import check_on_error
+from nodgaze.core.constraints import Options, constrain
 
 log = logging.getLogger(__name__)
 
@@ -70,6 +71,8 @@ def _json_meta(meta: dict) -> dict:
     return {k: v for k, v in meta.items() if isinstance(v, (str, int, float, bool, list)) and k != "sources"}
 
 
+@constrain(name=Options(lambda: tuple(sorted(READERS))), on_error=Options(("raise", "skip")),
+           verify=Options(("fast", "full")))
 def load_dataset(name: str, root, reader: Mapping | None = None, on_error: str = "raise", cache: bool = True,
                  cache_dir=None, verify: str = "fast", overrides: Mapping | None = None) -> GazeSamples:
     """Read dataset ``name`` under ``root`` with ``reader`` keyword arguments, through the verified cache.
@@ -113,3 +116,13 @@ def load_dataset(name: str, root, reader: Mapping | None = None, on_error: str =
         samples.save_npz(tmp / "samples.npz")
     samples.meta.update(cache="built" if reason == "no cache" else f"rebuilt: {reason}", cache_dir=str(entry.folder))
     return samples
+
+
+def _reader_of(node) -> str | None:
+    """The dotted reader function of a ``load_dataset`` node (by its ``name``), or None."""
+    name = node.get("name")
+    return READERS.get(name) if isinstance(name, str) else None
+
+
+# the config check reads load_dataset's ``reader`` and ``overrides`` mappings as the reader's keywords
+load_dataset._nested_targets = {"reader": _reader_of, "overrides": _reader_of}

@@ -15,12 +15,14 @@ from omegaconf import DictConfig
 
 from nodgaze.core.results import ResultsWriter
 from nodgaze.data.inspect import load_source, sample_grid, summarize
+from nodgaze.core.constraints import SEED, Interval, reads
 
 log = logging.getLogger(__name__)
 
 __all__ = ["inspect_data"]
 
 
+@reads(task={"num_images": Interval(0, 100_000), "seed": SEED})
 def inspect_data(cfg: DictConfig, writer: ResultsWriter) -> dict:
     """Task: read ``cfg.data.source``, write the summary and the sample grid (module docstring)."""
     samples = load_source(cfg)

@@ -31,6 +31,7 @@ import numpy as np
 
 from nodgaze.core.errors import ConfigError, DataError
 from nodgaze.data.common import EYE_HW, SampleCollector, read_image, require_dir
+from nodgaze.core.constraints import SEED, constrain
 
 LAYOUT = """\
 <root>/imgs/1.jpg, <root>/imgs/1.json, 2.jpg, 2.json, ...   (UnityEyes output; any image size)
@@ -47,6 +48,7 @@ def _pairs(root: Path) -> list[tuple[Path, Path]]:
     return sorted(out, key=lambda p: int(p[0].stem))
 
 
+@constrain(seed=SEED)
 def read_unityeyes(root, jitter=None, crops_per_image: int = 1, seed: int = 0, color: bool = False,
                    fallback_eye_width: float = 0.45, max_images: int | None = None, on_error: str = "raise"):
     """Read UnityEyes ``N.jpg`` + ``N.json`` pairs as 36x60 eye crops with landmarks (module docstring)."""

@@ -40,6 +40,7 @@ import numpy as np
 from nodgaze.core.errors import ConfigError, DataError
 from nodgaze.eyes.eyeball import CAMERA_DISTANCE_MM, FOCAL_PX, FULL_HW
 from nodgaze.eyes.layout import EYE_CORNERS, LIMBUS, MARGIN, NUM_CLGM_LANDMARKS
+from nodgaze.core.constraints import SEED, SIZE, Interval, Options, constrain
 
 log = logging.getLogger(__name__)
 
@@ -63,6 +64,9 @@ def _config_key(config: dict) -> str:
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
+@constrain(source=Options(("renderer", "unityeyes")), num_samples=SIZE, gaze_range_deg=Interval(0, 89, lo_open=True),
+           frontal_tol_deg=Interval(0, 90), n_components=Interval(1, 36), height=Interval(4, 4096),
+           width=Interval(4, 4096), eye_width_frac=Interval(0, 1, lo_open=True), seed=SEED)
 def normalise_config(source: str = "renderer", root=None, num_samples: int = 5000,
                      gaze_range_deg=(30.0, 40.0), frontal_tol_deg: float = 5.0, n_components: int | None = None,
                      height: int = 36, width: int = 60, eye_width_frac: float = 0.5, seed: int = 0,
@@ -337,3 +341,7 @@ def load_or_build(cache_dir=None, path=None, **config) -> CLGM:
     clgm = build_clgm(cache_dir=base, **cfg)
     clgm.save(f)
     return clgm
+
+
+# the config check follows load_or_build's **config to normalise_config
+load_or_build._forwards_to = ("nodgaze.gaze.clgm.normalise_config",)

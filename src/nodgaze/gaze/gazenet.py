@@ -17,6 +17,7 @@ import torch
 from torch import nn
 
 from nodgaze.gaze.module import GazeRegressionModule
+from nodgaze.core.constraints import PROBABILITY, Interval
 
 VGG16_CHANNELS = (64, 128, 256, 512, 512)
 VGG16_BLOCKS = (2, 2, 3, 3, 3)
@@ -55,6 +56,9 @@ class GazeNet(nn.Module):
 
     ``hidden`` defaults to 4096 * width (GazeNet's 4096 at ``width=1``).
     """
+
+    _parameter_constraints = {"in_channels": Interval(1, 16), "image_hw": Interval(4, 4096), "width": Interval(0, 16, lo_open=True),
+                              "blocks": Interval(1, 16), "hidden": Interval(1, 65_536), "dropout": PROBABILITY}
 
     def __init__(self, in_channels: int = 1, image_hw: tuple[int, int] = (36, 60), width: float = 0.125,
                  blocks=VGG16_BLOCKS, hidden: int | None = None, dropout: float = 0.2):

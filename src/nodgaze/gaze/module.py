@@ -25,12 +25,15 @@ from nodgaze.core.checkpoints import CHECKPOINT_FORMAT, SECTION, class_path
 from nodgaze.core.tensors import as_outputs
 from nodgaze.gaze.losses import landmark_distances, multitask_loss
 from nodgaze.geometry.torch import pitchyaw_angular_error_deg
+from nodgaze.core.constraints import Interval
 
 IRIS = 16  # index of the iris centre among the 17 CLGM landmarks (nodgaze.eyes.layout)
 
 
 class GazeModule(LightningModule):
     """Trains a gaze net with eq. 5.6 (module docstring). ``w_l`` / ``w_g``: the loss weights."""
+
+    _parameter_constraints = {"w_l": Interval(0, 1e6), "w_g": Interval(0, 1e6), "num_logged_images": Interval(0, 10_000)}
 
     def __init__(self, net: nn.Module, optimizer, scheduler=None, w_l: float = 1.0, w_g: float = 1.0,
                  num_logged_images: int = 32):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import torch
 from torch import nn
+from nodgaze.core.constraints import PROBABILITY, Interval
 
 
 class EyeEncoder(nn.Module):
@@ -39,6 +40,9 @@ class BaselineGazeNet(nn.Module):
     The head pose (pitch, yaw) is concatenated with the conv features before the first FC layer;
     two FC layers output gaze pitch/yaw in radians.
     """
+
+    _parameter_constraints = {"in_channels": Interval(1, 16), "image_hw": Interval(4, 4096), "hidden": Interval(1, 65_536),
+                              "channels": Interval(1, 4096), "dropout": PROBABILITY, "pool_after": Interval(0, 3)}
 
     kind = "baseline"
 
@@ -76,6 +80,9 @@ class CLGMNet(nn.Module):
     landmarks and the gaze (eq. 5.4-5.5). ``forward`` returns a dict with ``gaze``, ``landmarks``,
     ``alpha``, ``scale``, ``translation``.
     """
+
+    _parameter_constraints = {**BaselineGazeNet._parameter_constraints, "geo_hidden": Interval(1, 65_536),
+                              "n_components": Interval(1, 36)}
 
     kind = "clgm"
 
@@ -117,6 +124,8 @@ class MTLNet(nn.Module):
     """MTL contrast (thesis §5.7.3, Fig. 5.5a): shared encoder, two direct branches of 2 FC layers for the
     17 landmarks (px, offsets from the crop centre) and the gaze, head pose concatenated in both."""
 
+    _parameter_constraints = BaselineGazeNet._parameter_constraints
+
     kind = "mtl"
 
     def __init__(self, in_channels: int = 1, image_hw: tuple[int, int] = (36, 60), hidden: int = 256,
@@ -142,6 +151,8 @@ class MPIIGazeNet(nn.Module):
     """The MPIIGaze network of Zhang et al. (CVPR 2015), contrast of thesis §5.7.3: LeNet-style
     conv(20, 5x5) - maxpool - conv(50, 5x5) - maxpool - FC 500 + ReLU, head pose concatenated to the
     FC output, linear gaze regression."""
+
+    _parameter_constraints = {"in_channels": Interval(1, 16), "image_hw": Interval(4, 4096), "hidden": Interval(1, 65_536)}
 
     kind = "mpiigaze"
 

@@ -23,6 +23,7 @@ from nodgaze.core.errors import ConfigError
 from nodgaze.core.samples import GazeSamples
 from nodgaze.gaze.clgm import fit_linear_maps
 from nodgaze.geometry import pitchyaw_angular_error_deg
+from nodgaze.core.constraints import COUNT0, Interval, constrain
 
 log = logging.getLogger(__name__)
 
@@ -60,6 +61,7 @@ def correct_clgm(model, train: GazeSamples) -> dict:
     return maps
 
 
+@constrain(epochs=COUNT0, batch_size=Interval(1, 1_000_000))
 def pretrain_on_synthetic(model, datamodule, trainer, writer=None, epochs: int = 2, correct: bool = False,
                           batch_size: int | None = None) -> dict:
     """Fit ``model`` on ``datamodule.synthetic_samples`` for ``epochs`` (module docstring); then the

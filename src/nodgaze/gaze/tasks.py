@@ -18,6 +18,7 @@ from omegaconf import DictConfig
 
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.results import ResultsWriter
+from nodgaze.core.constraints import Interval, Options, reads
 
 __all__ = ["fit_test_gaze", "check_requires", "evaluate_iris", "max_normalised_error"]
 
@@ -86,6 +87,7 @@ def _iris_rates(d: np.ndarray, prefix: str) -> dict:
     return m
 
 
+@reads(iris={"mode": Options(("gi4e", "synthetic")), "synthetic_norm_eye_widths": Interval(0, 100, lo_open=True)})
 def evaluate_iris(cfg: DictConfig, writer: ResultsWriter) -> dict:
     """Iris-centre localisation of a trained CLGM / MTL model (thesis §5.7.4, Tab. 5.1).
 

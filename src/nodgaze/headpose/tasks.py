@@ -30,6 +30,7 @@ from nodgaze.headpose import metrics as M
 from nodgaze.headpose.io.sequences import load_sequences, sequence_source
 from nodgaze.headpose.plots import plot_error_cdf, plot_error_per_bin
 from nodgaze.headpose.types import Segment
+from nodgaze.core.constraints import POSITIVE, BIG, Interval, reads
 
 log = logging.getLogger(__name__)
 
@@ -41,6 +42,7 @@ def _median_ms(timings: list[dict], key: str, tracked: np.ndarray) -> float:
     return float(np.median(v)) if v else float("nan")
 
 
+@reads(task={"flush_every": Interval(1, BIG), "video_every": Interval(1, BIG)})
 def track_sequences(cfg: DictConfig, writer: ResultsWriter) -> dict:
     """Track every sequence of ``cfg.data`` with HeadFusion (``cfg.headpose``) and evaluate (§3.6.3)."""
     from nodgaze.headpose.igt import IGT_IBUG
@@ -124,6 +126,8 @@ def track_sequences(cfg: DictConfig, writer: ResultsWriter) -> dict:
     return out
 
 
+@reads(task={"annotation_noise_px": Interval(0, 1000), "every": Interval(1, BIG), "min_points": Interval(3, 68),
+            "max_rmse_mm": POSITIVE})
 def evaluate_igt(cfg: DictConfig, writer: ResultsWriter) -> dict:
     """§3.6.4: how good is a pose inferred from <= 6 annotated landmarks (IGT) against the ground truth?
 

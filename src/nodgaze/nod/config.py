@@ -13,8 +13,11 @@ from __future__ import annotations
 import zlib
 from dataclasses import dataclass, fields
 
+from omegaconf import OmegaConf
+
 from nodgaze.core.errors import ConfigError
 from nodgaze.nod.features import FEATURE_SETS
+from nodgaze.core.constraints import POSITIVE, Interval
 
 __all__ = ["NodSettings", "GeneratorSettings", "nod_settings", "check_keys"]
 
@@ -82,6 +85,19 @@ class GeneratorSettings:
 class NodSettings:
     """``nod:`` — detector, decoding, protocols and task inputs (values and their thesis sections:
     conf/nod/default.yaml)."""
+
+    _parameter_constraints = {
+        "eps": POSITIVE, "d_max": POSITIVE, "fold": Interval(0, 100_000),
+        "generator": {"duration_s": POSITIVE, "n_persons": Interval(1, 100_000)},
+        "grid": {"linear": {"C": POSITIVE}, "rbf": {"C": POSITIVE, "gamma": POSITIVE}},
+        "decoder_grid": {"smooth": Interval(1, 10_000), "threshold_on": Interval(-1e6, 1e6),
+                         "threshold_off": Interval(-1e6, 1e6)},
+    }
+
+    @classmethod
+    def _check_config_node(cls, node) -> None:
+        """The config check's hook (nodgaze.core.constraints): the whole ``nod`` node built as a run builds it."""
+        nod_settings(OmegaConf.create({"nod": OmegaConf.to_container(node, resolve=True)}))
 
     source: str
     generator: GeneratorSettings

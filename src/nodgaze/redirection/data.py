@@ -15,8 +15,12 @@ from torch.utils.data import DataLoader
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.samples import GazeSamples
 from nodgaze.data.datamodule import GazePairDataset
+from nodgaze.synth.eyes.effects import EFFECT_KEYS
+from nodgaze.core.constraints import SEED, SIZE, BIG, Interval, Options, constrain
 
 
+@constrain(num_groups=Interval(2, BIG), group_size=Interval(2, 100_000), domain=Options(("synthetic", "real_like")),
+           seed=SEED, refine=Options(("none", "histeq", "blur")))
 def render_groups(num_groups: int = 300, group_size: int = 10, domain: str = "synthetic", seed: int = 1,
                   refine: str = "none", **render_kwargs) -> tuple[GazeSamples, np.ndarray]:
     """``(samples with .group set, segmentation (N, H, W) uint8)`` of ``num_groups`` groups of ``group_size``.
@@ -45,6 +49,9 @@ def render_groups(num_groups: int = 300, group_size: int = 10, domain: str = "sy
 
 class RedirectionDataModule(L.LightningDataModule):
     """Pairs of one group: train from the first groups, validation from the last ``val_groups`` groups."""
+
+    _parameter_constraints = {"num_pairs": SIZE, "val_pairs": SIZE, "val_groups": SIZE, "batch_size": Interval(1, 1_000_000),
+                              "seed": SEED, "num_workers": Interval(0, 256)}
 
     def __init__(self, source, num_pairs: int = 3000, val_pairs: int = 256, val_groups: int = 20,
                  batch_size: int = 64, seed: int = 0, num_workers: int = 0):
@@ -77,3 +84,8 @@ class RedirectionDataModule(L.LightningDataModule):
 
     def val_dataloader(self):
         return DataLoader(self.parts["val"], batch_size=self.batch_size, shuffle=False, num_workers=self.num_workers)
+
+
+# the config check follows render_groups' **render_kwargs to render_samples and the sensor effects
+render_groups._forwards_to = ("nodgaze.synth.eyes.dataset.render_samples",)
+render_groups._forwarded_names = EFFECT_KEYS

@@ -26,6 +26,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from nodgaze.redirection.sampler import identity_field, warp
+from nodgaze.core.constraints import Interval, Options
 
 ANGLE_SCALE = 180.0 / math.pi / 10.0  # radians -> tens of degrees (inputs of order 1)
 
@@ -60,6 +61,9 @@ class RedirectionNet(nn.Module):
 
     :meth:`redirect` applies the field with the bilinear sampler (eq. 6.3) and returns both.
     """
+
+    _parameter_constraints = {"in_channels": Interval(1, 16), "channels": Interval(1, 4096),
+                              "cond_features": Interval(1, 4096), "padding": Options(("border", "zeros"))}
 
     def __init__(self, in_channels: int = 1, channels: int = 16, cond_features: int = 16,
                  padding: str = "border"):

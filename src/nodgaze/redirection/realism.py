@@ -23,6 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from nodgaze.core.errors import ConfigError
+from nodgaze.core.constraints import reads
+from nodgaze.redirection.tasks import REDIRECTION_CONSTRAINTS
 
 log = logging.getLogger(__name__)
 
@@ -267,6 +269,7 @@ def report(run_dir, bins_deg=(0, 5, 10, 15, 25)) -> dict:
             "realism_mean_time_s": float(tsec.mean())}
 
 
+@reads(redirection=REDIRECTION_CONSTRAINTS)
 def run_realism_test(cfg, writer) -> dict:
     """Task ``realism_test``: pairs from the test subjects of ``cfg.data``, the server, then the report."""
     import torch

@@ -17,8 +17,16 @@ from omegaconf import DictConfig
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.results import ResultsWriter
 from nodgaze.core.training import instantiate, make_trainer
+from nodgaze.core.constraints import COUNT0, LR, UNIT, Interval, reads
 
 log = logging.getLogger(__name__)
+
+
+#: the ``redirection`` group's own keys (its ``net``, ``data`` and ``optimizer`` nodes are their targets')
+REDIRECTION_CONSTRAINTS = {
+    "seg_weight": Interval(0, 1e6), "epochs": COUNT0,
+    "domain_adaptation": {"epochs": COUNT0, "lr": LR, "momentum": UNIT, "batch_size": Interval(1, 1_000_000)},
+}
 
 
 def pretrain_redirection(cfg: DictConfig, writer: ResultsWriter):
@@ -122,6 +130,7 @@ def save_redirection_grid(writer: ResultsWriter, net, samples, name: str, num: i
     return path
 
 
+@reads(redirection=REDIRECTION_CONSTRAINTS)
 def train_redirection(cfg: DictConfig, writer: ResultsWriter) -> dict:
     """Task ``redirection``: pre-train (and with domain adaptation on, adapt) the redirection net."""
     net, metrics, dm = pretrain_redirection(cfg, writer)

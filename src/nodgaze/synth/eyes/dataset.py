@@ -50,11 +50,18 @@ from nodgaze.synth.eyes.effects import check_effects
 from nodgaze.synth.eyes.pool import render_plan
 from nodgaze.synth.eyes.sampleset import EyeSampleSet
 from nodgaze.synth.eyes.sampling import DEFAULT_EFFECTS, DOMAINS, Subject, draw_subjects, plan_samples
+from nodgaze.synth.eyes.effects import EFFECT_CONSTRAINTS, EFFECT_KEYS
+from nodgaze.core.constraints import SEED, SIZE, Interval, Options, constrain
 
 __all__ = ["DOMAINS", "DEFAULT_EFFECTS", "Subject", "EyeSampleSet", "render_samples", "make_gaze_set",
            "default_cache_dir", "draw_subjects"]
 
 
+@constrain(num_samples=SIZE, domain=Options(DOMAINS), num_subjects=Interval(1, 100_000), samples_per_subject=SIZE,
+           height=Interval(4, 4096), width=Interval(4, 4096), gaze_range_deg=Interval(0, 89, lo_open=True),
+           head_range_deg=Interval(0, 89), seed=SEED, num_workers=Interval(0, 256), supersample=Interval(1, 16),
+           eye_width_frac=Interval(0, 1, lo_open=True), antialias=Options(("adaptive", "uniform")),
+           **EFFECT_CONSTRAINTS)
 def render_samples(num_samples: int | None = None, domain: str = "real_like", num_subjects: int = 12,
                    samples_per_subject: int = 300, height: int = 36, width: int = 60,
                    gaze_range_deg=(30.0, 40.0), head_range_deg=(20.0, 30.0), seed: int = 0,
@@ -164,3 +171,8 @@ def make_gaze_set(domain: str = "real_like", num_subjects: int = 12, samples_per
     return render_samples(domain=domain, num_subjects=num_subjects, samples_per_subject=samples_per_subject,
                           height=height, width=width, gaze_range_deg=gaze_range_deg, head_range_deg=head_range_deg,
                           seed=seed, cache_dir=cache_dir, color=color, num_workers=num_workers, **effects).samples
+
+
+# the config check follows make_gaze_set's **render keywords to render_samples and the sensor effects
+make_gaze_set._forwards_to = ("nodgaze.synth.eyes.dataset.render_samples",)
+make_gaze_set._forwarded_names = EFFECT_KEYS

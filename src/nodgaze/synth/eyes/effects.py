@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from nodgaze.core.errors import ConfigError
+from nodgaze.core.constraints import Interval
 
 __all__ = ["EFFECT_KEYS", "check_effects", "apply_effects"]
 
@@ -82,3 +83,6 @@ def apply_effects(image: np.ndarray, effects: dict, rng: np.random.Generator) ->
             ycc[..., 0] = cv2.equalizeHist(ycc[..., 0])
             out = cv2.cvtColor(ycc, cv2.COLOR_YCrCb2RGB)
     return np.ascontiguousarray(out)
+
+#: the ranges of the effects' keywords (the functions that hand them on declare them too)
+EFFECT_CONSTRAINTS = {"blur_sigma": Interval(0, 100, lo_open=True)}

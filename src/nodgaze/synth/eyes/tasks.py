@@ -16,6 +16,7 @@ from omegaconf import DictConfig
 from nodgaze.core.config import structured_config
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.results import ResultsWriter
+from nodgaze.core.constraints import Options, reads
 
 __all__ = ["EyeSetConfig", "correlate_landmarks_gaze"]
 
@@ -56,6 +57,7 @@ class EyeSetConfig:
                               images=bool(self.render_images), shared_dir=shared_dir)
 
 
+@reads(task={"align": Options(("eyeball", "lid_center"))})
 def correlate_landmarks_gaze(cfg: DictConfig, writer: ResultsWriter) -> dict:
     """Task ``landmark_gaze_correlation``: metrics of Fig. 5.1(b), figures fig5_1b.png / fig5_1c.png (§5.3);
     the protocol is in :mod:`nodgaze.synth.eyes.correlation`."""
