@@ -1,5 +1,5 @@
 # make train  — install if needed, run the main job (CLGM multitask gaze network, experiment=clgm_synthetic, on the embedded synthetic default)
-# make test   — install if needed, run the test suite (CPU, tiny data; slow full-size tests excluded)
+# make test   — install if needed, lint (ruff, the import-linter contract of pyproject.toml), then the test suite (CPU, tiny data; slow full-size tests excluded)
 # make bench  — speed benchmarks, results in outputs/bench/*.json
 # make fuzz   — atheris coverage-guided fuzzing of every reader, FUZZ_SECONDS per target, outputs/fuzz/
 VENV ?= .venv
@@ -20,6 +20,8 @@ train: $(STAMP)
 	$(PY) train.py $(ARGS)
 
 test: $(STAMP)
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/lint-imports --no-cache
 	$(PY) -m pytest -q $(ARGS)
 
 test-all: $(STAMP)

@@ -5,9 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from nodgaze.core.pose_csv import PoseSequence
 from nodgaze.synth.motion import MotionConfig, generate_conversation, noise_preset
-from nodgaze.synth.motion.noise_fit import band_spectrum, fit_ar_variogram, fit_tracker_noise, variogram
+from nodgaze.synth.motion.noise_fit import fit_tracker_noise
 
 
 def _truth_and_noisy(noise, seed=3, duration_s=300.0):

@@ -22,7 +22,7 @@ from omegaconf import DictConfig, OmegaConf
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.provenance import git_commit
 from nodgaze.core.results import ResultsWriter
-from nodgaze.core.training import instantiate, make_trainer
+from nodgaze.core.training import make_trainer
 from nodgaze.redirection.tasks import REDIRECTION_CONSTRAINTS
 from nodgaze.core.constraints import COUNT0, LR, NONNEG, POSITIVE, SEED, SIZE, UNIT, Interval, Options, reads
 

@@ -16,7 +16,6 @@ Checkpoints carry ``checkpoint["nodgaze"]`` (net kind and config, CLGM header) f
 
 from __future__ import annotations
 
-import numpy as np
 import torch
 from lightning import LightningModule
 from torch import nn

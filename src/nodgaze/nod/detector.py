@@ -131,8 +131,11 @@ class NodDetector(BaseEstimator, ClassifierMixin):
             pos = ok & (y > 0) & (obvious if self.positives == "obvious" else True)
             neg = ok & ~annotated
             gi = i if seq_groups is None else seq_groups[i]
-            pos_X.append(b.X[pos]); pos_y.append(y[pos]); pos_g.append(np.full(pos.sum(), gi))
-            neg_X.append(b.X[neg]); neg_g.append(np.full(neg.sum(), gi))
+            pos_X.append(b.X[pos])
+            pos_y.append(y[pos])
+            pos_g.append(np.full(pos.sum(), gi))
+            neg_X.append(b.X[neg])
+            neg_g.append(np.full(neg.sum(), gi))
         Xp, yp, gp = np.concatenate(pos_X), np.concatenate(pos_y), np.concatenate(pos_g)
         Xn, gn = np.concatenate(neg_X), np.concatenate(neg_g)
         if len(Xp) > self.max_pos:

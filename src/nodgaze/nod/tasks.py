@@ -297,7 +297,7 @@ def _learned_metrics(s: NodSettings, sfolds, pfolds) -> tuple[dict, dict]:
 
 
 def _file_metrics(rec: Record, events, label: str) -> dict:
-    from nodgaze.nod.metrics import event_prf, frame_prf
+    from nodgaze.nod.metrics import event_prf
 
     f0 = int(rec.pose.frame[0])
     gt = [(g.start_frame - f0, g.end_frame - f0) for g in rec.gestures if g.label == label]

@@ -505,7 +505,7 @@ def warm() -> None:
     """Call every kernel once on a one-triangle scene with the argument types the renderer uses, so that
     the compiled code is loaded (from the cache, or compiled) in this process: the render pool's
     forkserver calls it once and every worker forked from it starts with the kernels ready."""
-    f8, i8 = np.float64, np.int64
+    i8 = np.int64
     verts = np.array([[[-1.0, -1.0, 20.0], [1.0, -1.0, 20.0], [0.0, 1.0, 20.0]]])
     R = np.eye(3)[None].copy()
     t = np.array([[0.0, 0.0, 100.0]])

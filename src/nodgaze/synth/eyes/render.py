@@ -53,7 +53,7 @@ import numpy as np
 
 from nodgaze.eyes.crop import eye_crop_box
 from nodgaze.eyes.eyeball import CAMERA_DISTANCE_MM, FOCAL_PX, FULL_HW, R_ASSET_HEAD, eyeball_rotation
-from nodgaze.eyes.layout import NUM_CARUNCLE, NUM_LIMBUS, NUM_MARGIN
+from nodgaze.eyes.layout import NUM_CARUNCLE, NUM_MARGIN
 from nodgaze.geometry import euler_to_rotation_matrix
 from nodgaze.synth.eyes.assets import EyeAssets, load_assets
 
