@@ -14,10 +14,13 @@ register_configs()  # the typed schemas the YAML groups extend (nodgaze/configs.
 
 
 @hydra.main(version_base="1.3", config_path="conf", config_name="evaluate")
-def main(cfg: DictConfig) -> None:
+def main(cfg: DictConfig) -> float | None:
     from nodgaze.core.runner import run_task
 
-    run_task(cfg, cfg.task.fn)
+    metrics = run_task(cfg, cfg.task.fn)
+    # returned for Hydra sweepers that optimise a metric (hparams_search=..., optimized_metric)
+    value = metrics.get(cfg.get("optimized_metric") or "")
+    return float(value) if isinstance(value, (int, float)) else None
 
 
 if __name__ == "__main__":

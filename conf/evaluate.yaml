@@ -10,6 +10,7 @@ defaults:
   - hydra: default
   - task: test_checkpoint
   - experiment: null
+  - hparams_search: null
   - debug: null
 
 task_name: evaluate
@@ -19,3 +20,5 @@ ckpt_path: null   # a checkpoint to start from / test; "last" resumes this run f
 # so rerunning an interrupted sweep with the same hydra.sweep.dir finishes only what is missing
 skip_finished: true
 seed: 42
+# the metric Hydra's sweepers optimise (set by hparams_search=...; null: none)
+optimized_metric: null

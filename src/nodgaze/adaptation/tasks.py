@@ -34,7 +34,7 @@ _COUNT = Interval(1, 100_000)
 #: the ``adaptation`` group's keys (conf/adaptation/default.yaml, thesis §6.5-6.6)
 ADAPTATION_CONSTRAINTS = {
     "ns": _COUNT, "rounds": _COUNT, "t": Interval(0, 100_000), "t_curve": Interval(0, 100_000), "seed": SEED,
-    "methods": Options(METHODS),
+    "methods": Options(METHODS), "protocol_split": Options(("test", "val")),
     "dg": {"mode": Options(("continuous", "discrete"))},
     "ftadap": {"epochs": COUNT0, "lr": LR, "momentum": UNIT, "lr_select": LR, "select_rounds": _COUNT},
     "redftadap": {"epochs_mixed": COUNT0, "epochs_original": COUNT0},
@@ -154,7 +154,10 @@ def evaluate_adaptation(cfg: DictConfig, writer: ResultsWriter) -> dict:
     if "diffnet" in names:
         diffnet, m = train_diffnet(cfg, writer, estimator, datamodule)
         metrics.update(m)
-    test = datamodule.splits["test"]
+    split = str(ac.protocol_split)  # val: the protocol on the validation subjects (hparams_search=adaptation_lr)
+    test = datamodule.splits[split]
+    if not len(test):
+        raise ConfigError("adaptation.protocol_split", f"the {split} split has no subjects (data.val_subjects)")
     ft_lr = float(ac.ftadap.lr)
     if ac.ftadap.get("lr_select"):
         if not len(datamodule.splits["val"]):
@@ -164,7 +167,11 @@ def evaluate_adaptation(cfg: DictConfig, writer: ResultsWriter) -> dict:
     metrics["ftadap_lr"] = ft_lr
     factories = method_factories(cfg, estimator, red_da, red_noda, diffnet, ft_lr=ft_lr)
     res = run_protocol(test, factories, ns=ns, rounds=int(ac.rounds), seed=int(ac.seed))
-    metrics.update(res.metrics())
+    if split == "val":  # what a search minimises; never the test subjects
+        metrics.update(res.metrics("val/"))
+        metrics["val/adapted_error_deg"] = float(np.nanmean([res.mean(m, max(ns)) for m in factories]))
+    else:
+        metrics.update(res.metrics())
     metrics["num_protocol_subjects"] = len(res.subjects)
     if {"redftadap", "ftadap", "diffnet"} <= names:
         for n in ns:
