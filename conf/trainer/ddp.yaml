@@ -1,7 +1,7 @@
 # Lightning DDP (docs/scaling.md): one process per device, gradients all-reduced; the GazeDataModule's
 # loaders are sharded by rank by Lightning (use_distributed_sampler, the default), mixed batches included.
 #   N GPUs on one machine: python train.py trainer=ddp trainer.devices=N
-#   several nodes (SLURM): python train.py -m trainer=ddp trainer.devices=G trainer.num_nodes=K hydra/launcher=submitit_slurm hydra.launcher.nodes=K hydra.launcher.tasks_per_node=G hydra.launcher.gpus_per_node=G
+#   several nodes (SLURM): python train.py -m trainer=ddp trainer.devices=G trainer.num_nodes=K hydra/launcher=slurm hydra.launcher.nodes=K hydra.launcher.tasks_per_node=G hydra.launcher.gpus_per_node=G
 #   CPU, 2 processes, gloo (what the test runs): python train.py trainer=ddp_cpu
 defaults:
   - default

@@ -23,7 +23,6 @@ constraints that each component declares beside itself (:mod:`nodgaze.core.const
 from __future__ import annotations
 
 import os
-import warnings
 from collections.abc import Sequence
 
 from hydra import compose as _compose
@@ -51,11 +50,6 @@ def register_configs() -> None:
     global _DONE
     if _DONE:
         return
-    # conf/hydra/launcher/{joblib,submitit_slurm,submitit_local}.yaml give the launcher plugins' options this
-    # project's defaults and are validated against the plugins' schemas of the same names (typos fail at
-    # start); Hydra 1.3 warns on every such match
-    warnings.filterwarnings("ignore", message=r"\s*'hydra/launcher/\w+' is validated against ConfigStore schema",
-                            category=UserWarning)
     cs = ConfigStore.instance()
     cs.store(group="headpose", name="tracker_schema", node=TrackerConfig)
     cs.store(group="data", name="rgbd_synthetic_schema", node=SyntheticSequences)

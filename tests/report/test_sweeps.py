@@ -84,13 +84,13 @@ def test_launcher_configs_compose(compose_cfg):
     register_configs()
     GlobalHydra.instance().clear()
     with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
-        for name in ("joblib", "submitit_slurm", "submitit_local"):
-            cfg = compose("train", [f"hydra/launcher={name}", "hydra.launcher.timeout_min=30"] if "submitit" in name
+        for name in ("joblib", "slurm", "submitit_slurm", "submitit_local"):
+            cfg = compose("train", [f"hydra/launcher={name}", "hydra.launcher.timeout_min=30"] if name != "joblib"
                           else ["hydra/launcher=joblib"], return_hydra_config=True)
             la = cfg.hydra.launcher
-            assert la._target_.endswith({"joblib": "JoblibLauncher", "submitit_slurm": "SlurmLauncher",
+            assert la._target_.endswith({"joblib": "JoblibLauncher", "slurm": "SlurmLauncher", "submitit_slurm": "SlurmLauncher",
                                          "submitit_local": "LocalLauncher"}[name])
-            if name == "submitit_slurm":
+            if name == "slurm":
                 assert la.timeout_min == 30 and la.gpus_per_node == 1 and la.tasks_per_node == 1
                 assert "partition" in la and str(la.submitit_folder).endswith("/.submitit/%j")
     GlobalHydra.instance().clear()
