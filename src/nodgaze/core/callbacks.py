@@ -5,7 +5,9 @@ from __future__ import annotations
 import random
 
 import numpy as np
+import torch
 from lightning.pytorch.callbacks import Callback
+
 from nodgaze.core.constraints import SEED
 
 __all__ = ["EpochSeed"]
@@ -27,8 +29,6 @@ class EpochSeed(Callback):
         self.seed = int(seed)
 
     def on_train_epoch_start(self, trainer, pl_module) -> None:
-        import torch
-
         seq = np.random.SeedSequence([self.seed, int(trainer.current_epoch)])
         s32, s64 = (int(v) for v in seq.generate_state(2, dtype=np.uint32))
         random.seed(s32)

@@ -22,7 +22,12 @@ import pickle
 from pathlib import Path
 from typing import Any
 
+import torch
+from lightning.pytorch.callbacks import Callback
+from omegaconf import DictConfig, ListConfig, OmegaConf
+
 from nodgaze.core.errors import DataError
+from nodgaze.core.provenance import git_commit, package_version
 
 __all__ = ["CHECKPOINT_FORMAT", "SECTION", "CheckpointProvenance", "class_path", "plain_data", "read_checkpoint"]
 
@@ -42,9 +47,6 @@ def class_path(obj: Any) -> str | None:
 def plain_data(x: Any) -> Any:
     """``x`` as data that ``torch.load(weights_only=True)`` accepts: scalars, tensors, lists and dicts of
     them; OmegaConf containers resolved to plain ones; any other object replaced by its ``repr``."""
-    import torch
-    from omegaconf import DictConfig, ListConfig, OmegaConf
-
     if isinstance(x, (DictConfig, ListConfig)):
         return plain_data(OmegaConf.to_container(x, resolve=True))
     if isinstance(x, _SCALARS) or isinstance(x, torch.Tensor):
@@ -58,13 +60,7 @@ def plain_data(x: Any) -> Any:
     return repr(x)
 
 
-def _lightning_callback_base():
-    from lightning.pytorch.callbacks import Callback
-
-    return Callback
-
-
-class CheckpointProvenance(_lightning_callback_base()):
+class CheckpointProvenance(Callback):
     """Writes the ``"nodgaze"`` section into every checkpoint and keeps its hyper-parameters plain."""
 
     def __init__(self, model_config: Any = None):
@@ -72,8 +68,6 @@ class CheckpointProvenance(_lightning_callback_base()):
         self.model_config = plain_data(model_config)
 
     def on_save_checkpoint(self, trainer, pl_module, checkpoint: dict) -> None:
-        from nodgaze.core.provenance import git_commit, package_version
-
         if "hyper_parameters" in checkpoint:
             checkpoint["hyper_parameters"] = plain_data(dict(checkpoint["hyper_parameters"]))
         checkpoint[SECTION] = {
@@ -94,8 +88,6 @@ def _first_line(e: Exception) -> str:
 def read_checkpoint(path: str | Path, module: str | type | None = None) -> dict:
     """Load a nodgaze checkpoint safely (module docstring); ``module``: the LightningModule class (or its
     ``module.QualName``) the checkpoint must have been written by."""
-    import torch
-
     path = Path(path)
     if not path.is_file():
         raise DataError(path, "checkpoint not found")

@@ -134,13 +134,13 @@ def check_value(value, rule) -> str | None:
 
 
 def _accelerators() -> tuple:
-    from lightning.pytorch.accelerators import AcceleratorRegistry  # read when a trainer node is checked
+    from lightning.pytorch.accelerators import AcceleratorRegistry  # 19 s cumulative (python -X importtime): only for a trainer node
 
     return ("auto", "gpu", *sorted(AcceleratorRegistry.available_accelerators()))
 
 
 def _strategies() -> tuple:
-    from lightning.pytorch.strategies import StrategyRegistry  # read when a trainer node is checked
+    from lightning.pytorch.strategies import StrategyRegistry  # 19 s cumulative (python -X importtime): only for a trainer node
 
     return ("auto", *sorted(StrategyRegistry.available_strategies()))
 

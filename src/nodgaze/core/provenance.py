@@ -11,8 +11,12 @@ import functools
 import os
 import subprocess
 import sys
+from importlib.metadata import version
 from pathlib import Path
 from typing import Any
+
+from hydra.core.hydra_config import HydraConfig
+from hydra.types import RunMode
 
 from nodgaze.core.cache import sha256_file, tree_hash
 
@@ -21,11 +25,9 @@ __all__ = ["package_version", "git_commit", "git_dirty", "file_provenance", "run
 
 def package_version() -> str:
     try:
-        from importlib.metadata import version
-
         return version("nodgaze")
     except Exception:  # noqa: BLE001 — a source checkout that is not installed
-        import nodgaze
+        import nodgaze  # the package itself, only on this fallback
 
         return getattr(nodgaze, "__version__", "unknown")
 
@@ -74,9 +76,6 @@ def run_provenance(cfg) -> dict[str, Any]:
         "provenance/command": " ".join([Path(sys.argv[0]).name, *sys.argv[1:]]),
     }
     try:
-        from hydra.core.hydra_config import HydraConfig
-        from hydra.types import RunMode
-
         hc = HydraConfig.get()
         if hc.mode == RunMode.MULTIRUN:
             out["provenance/overrides"] = " ".join(sorted(hc.overrides.task))

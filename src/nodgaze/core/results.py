@@ -68,7 +68,7 @@ class ResultsWriter:
     @property
     def tb(self):
         if self._tb is None and self._tensorboard:
-            from torch.utils.tensorboard import SummaryWriter
+            from torch.utils.tensorboard import SummaryWriter  # 6.3 s cumulative (python -X importtime); not for tensorboard=False
 
             self._tb = SummaryWriter(log_dir=str(self.run_dir / "tensorboard"))
         return self._tb
@@ -104,7 +104,7 @@ class ResultsWriter:
         if tag is not None and self.tb is not None:
             self.tb.add_figure(tag, fig, step, close=False)
             self.tb.flush()
-        import matplotlib.pyplot as plt
+        import matplotlib.pyplot as plt  # 1.8 s cumulative (python -X importtime); only when a figure is written
 
         plt.close(fig)
         return path

@@ -2,14 +2,23 @@
 
 from __future__ import annotations
 
+import json
 import logging
+import os
+import random
 import sys
 from pathlib import Path
 from typing import Callable
 
+import numpy as np
+from hydra.core.hydra_config import HydraConfig
+from hydra.utils import get_method
 from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
+from nodgaze.core.config import validate_config
 from nodgaze.core.errors import ConfigError, NodgazeError
+from nodgaze.core.provenance import run_provenance
 from nodgaze.core.results import ResultsWriter
 from nodgaze.core.signals import Interrupted, check_interrupt, install_sigterm, restore_sigterm  # noqa: F401 — re-exported
 
@@ -21,10 +30,8 @@ TaskFn = Callable[[DictConfig, ResultsWriter], dict]
 def run_dir_from_hydra(default: str = "outputs/run") -> Path:
     """The current Hydra run (or multirun job) folder; ``default`` outside Hydra."""
     try:
-        from hydra.core.hydra_config import HydraConfig
-
         return Path(HydraConfig.get().runtime.output_dir)
-    except (ValueError, ImportError):
+    except ValueError:
         return Path(default)
 
 
@@ -33,8 +40,6 @@ def process_rank() -> str:
     single process), else a name such as ``rank1`` / ``node1-local0`` — from the launcher's environment:
     ``RANK`` (torchrun), ``NODE_RANK`` + ``LOCAL_RANK`` (Lightning's script launcher sets
     ``LOCAL_RANK`` in the processes it starts), ``SLURM_PROCID`` of a multi-task SLURM job."""
-    import os
-
     env = os.environ
     if env.get("RANK"):
         return "" if int(env["RANK"]) == 0 else f"rank{int(env['RANK'])}"
@@ -49,14 +54,10 @@ def process_rank() -> str:
 def seed_everything(seed: int | None) -> None:
     if seed is None:
         return
-    import random
-
-    import numpy as np
-
     random.seed(seed)
     np.random.seed(seed % (2**32))
     try:
-        import lightning as L
+        import lightning as L  # 19 s cumulative (python -X importtime): HeadFusion and nod runs never need it
 
         L.seed_everything(seed, workers=True, verbose=False)
     except ImportError:
@@ -73,8 +74,6 @@ def run_task(cfg: DictConfig, fn: TaskFn | str, run_dir: str | Path | None = Non
     in ``metrics.json``, still marked incomplete.
     """
     if isinstance(fn, str):
-        from hydra.utils import get_method
-
         fn = get_method(fn)
     run_dir = Path(run_dir) if run_dir is not None else run_dir_from_hydra()
     rank = process_rank()
@@ -86,12 +85,8 @@ def run_task(cfg: DictConfig, fn: TaskFn | str, run_dir: str | Path | None = Non
     seed_everything(cfg.get("seed"))
     previous = install_sigterm()
     try:
-        from nodgaze.core.config import validate_config
-
         validate_config(cfg)  # a bad key or value stops the run here, named (nodgaze.core.config)
         OmegaConf.resolve(cfg)
-        from nodgaze.core.provenance import run_provenance
-
         facts = run_provenance(cfg)
         done = _finished(writer.metrics_path, facts) if cfg.get("skip_finished", False) else None
         if done is not None:
@@ -125,8 +120,6 @@ def run_task(cfg: DictConfig, fn: TaskFn | str, run_dir: str | Path | None = Non
 
 def _finished(metrics_path: Path, facts: dict) -> dict | None:
     """The metrics of a multirun job that already completed with the same overrides, else None."""
-    import json
-
     if "provenance/overrides" not in facts or not metrics_path.is_file():
         return None  # only sweep jobs are skipped: a single run with the same folder runs again
     try:
@@ -141,8 +134,6 @@ def _as_user_error(e: Exception) -> NodgazeError | None:
     """Our own errors as they are; OmegaConf/Hydra config errors as :class:`ConfigError`; else None."""
     if isinstance(e, NodgazeError):
         return e
-    from omegaconf.errors import OmegaConfBaseException
-
     if isinstance(e, OmegaConfBaseException):
         key = getattr(e, "full_key", None) or "?"
         return ConfigError(str(key), str(e).splitlines()[0])

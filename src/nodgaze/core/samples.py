@@ -6,6 +6,8 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from nodgaze.core.errors import DataError
+
 NUM_LANDMARKS = 17  # 16 interior-margin (lid) landmarks + iris centre (thesis §5.3)
 
 
@@ -93,8 +95,6 @@ class GazeSamples:
     def pairs(self, num_pairs: int, seed: int = 0) -> np.ndarray:
         """``(num_pairs, 2)`` indices ``(i, j)``, ``i != j``, of two samples of one group (thesis §6.4.1:
         the aligned pairs of gaze redirection), drawn uniformly over groups then members, seeded."""
-        from nodgaze.core.errors import DataError
-
         ids, inverse = np.unique(self.group, return_inverse=True)
         members = [np.flatnonzero(inverse == k) for k in range(len(ids))]
         members = [m for k, m in enumerate(members) if ids[k] >= 0 and len(m) >= 2]
@@ -114,8 +114,6 @@ class GazeSamples:
 
     @staticmethod
     def load_npz(path) -> "GazeSamples":
-        from nodgaze.core.errors import DataError
-
         try:
             z = np.load(path, allow_pickle=False)
             return GazeSamples(images=z["images"], gaze=z["gaze"], head=z["head"], subject=z["subject"],

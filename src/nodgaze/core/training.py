@@ -14,8 +14,13 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
+from hydra.errors import InstantiationException
+from hydra.utils import instantiate as _instantiate
+from lightning.pytorch.loggers import TensorBoardLogger
 from omegaconf import DictConfig
 
+from nodgaze.core.checkpoints import read_checkpoint
+from nodgaze.core.config import check_target_node, without_variables
 from nodgaze.core.errors import ConfigError, NodgazeError
 from nodgaze.core.results import ResultsWriter
 
@@ -31,11 +36,6 @@ def instantiate(node: DictConfig, key: str, **kwargs):
     anything is built; the node's ``_vars_`` (interpolation-only keys) are not passed to the target.
     Errors of the target itself keep their own type when they are ours (DataError, ConfigError).
     """
-    from hydra.errors import InstantiationException
-    from hydra.utils import instantiate as _instantiate
-
-    from nodgaze.core.config import check_target_node, without_variables
-
     if isinstance(node, DictConfig) and "_target_" in node:
         check_target_node(node, key)
         node = without_variables(node)
@@ -72,8 +72,6 @@ def make_trainer(cfg: DictConfig, writer: ResultsWriter, name: str, max_epochs: 
     """A Lightning trainer like ``cfg.trainer`` for one stage of a task (a pre-training, a domain
     adaptation, DiffNet): its own TensorBoard folder ``<run>/tensorboard/<name>``, ``max_epochs`` epochs,
     no checkpoints, no progress bar."""
-    from lightning.pytorch.loggers import TensorBoardLogger
-
     logger = TensorBoardLogger(str(writer.run_dir), name="tensorboard", version=name, default_hp_metric=False)
     return instantiate(cfg.trainer, "trainer", max_epochs=int(max_epochs), min_epochs=1, logger=logger,
                        callbacks=[], enable_checkpointing=False, enable_progress_bar=False,
@@ -93,8 +91,6 @@ def build(cfg: DictConfig):
 def resolve_ckpt_path(cfg: DictConfig, model) -> str | None:
     """``cfg.ckpt_path`` checked (:func:`~nodgaze.core.checkpoints.read_checkpoint` against ``model``'s
     class); ``last`` = ``<output_dir>/checkpoints/last.ckpt``, or None (a fresh start) while there is none."""
-    from nodgaze.core.checkpoints import read_checkpoint
-
     ckpt = cfg.get("ckpt_path")
     if not ckpt:
         return None
@@ -141,8 +137,6 @@ def fit_and_test(cfg: DictConfig, writer: ResultsWriter, before_fit=None) -> dic
         else:
             log.warning("no best checkpoint (fast_dev_run or no validation): testing the current weights")
         if ckpt is not None:
-            from nodgaze.core.checkpoints import read_checkpoint
-
             read_checkpoint(ckpt, type(model))
         trainer.test(model=model, datamodule=datamodule, ckpt_path=ckpt, weights_only=True)
         metrics.update(_float_metrics(trainer.callback_metrics))
