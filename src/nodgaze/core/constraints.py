@@ -22,10 +22,14 @@ carry the attribute: their rules are :data:`THIRD_PARTY`, keyed by the full dott
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Callable
 
-__all__ = ["Interval", "Options", "constrain", "reads", "constraints_of", "check_value", "THIRD_PARTY",
+from nodgaze.core.errors import ConfigError
+
+__all__ = ["Interval", "Options", "constrain", "reads", "constraints_of", "check_value", "validate_parameters",
+           "THIRD_PARTY",
            "SIZE", "COUNT0", "POSITIVE", "NONNEG", "UNIT", "PROBABILITY", "SEED", "BIG"]
 
 
@@ -98,6 +102,18 @@ def reads(**sections) -> Callable:
         return fn
 
     return mark
+
+
+def validate_parameters(obj, prefix: str) -> None:
+    """Check the attributes of ``obj`` (a dataclass or estimator) against its class's constraints, as
+    scikit-learn's ``_validate_params``; the first broken one is a :class:`ConfigError` naming
+    ``<prefix>.<name>``. Nested mappings (a rule that is a dict) are the config check's."""
+    for name, rule in constraints_of(type(obj), "").items():
+        if isinstance(rule, Mapping):
+            continue
+        msg = check_value(getattr(obj, name, None), rule)
+        if msg:
+            raise ConfigError(f"{prefix}.{name}", msg)
 
 
 def constraints_of(obj, target: str) -> dict:

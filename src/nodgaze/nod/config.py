@@ -16,13 +16,18 @@ from dataclasses import dataclass, fields
 from omegaconf import OmegaConf
 
 from nodgaze.core.errors import ConfigError
+from nodgaze.core.constraints import BIG, POSITIVE, Interval, Options, validate_parameters
 from nodgaze.nod.features import FEATURE_SETS
-from nodgaze.core.constraints import POSITIVE, Interval
+from nodgaze.synth.motion.settings import GENERATOR_SETTINGS
 
 __all__ = ["NodSettings", "GeneratorSettings", "nod_settings", "check_keys"]
 
 KERNELS = ("linear", "rbf")
 SOURCES = ("folder", "synthetic")
+
+
+def _WHOLE(lo: int) -> Interval:  # noqa: N802 — reads as a constant in the table below
+    return Interval(lo, BIG, integer=True)
 
 
 def _req(ok: bool, key: str, msg: str) -> None:
@@ -50,7 +55,6 @@ class GeneratorSettings:
     params: dict            # MotionConfig field overrides on top of the setting
 
     def __post_init__(self):
-        from nodgaze.synth.motion.settings import GENERATOR_SETTINGS
         from nodgaze.synth.motion.noise_presets import NOISE_PRESETS
 
         p = "nod.generator"
@@ -87,7 +91,15 @@ class NodSettings:
     conf/nod/default.yaml)."""
 
     _parameter_constraints = {
-        "eps": POSITIVE, "d_max": POSITIVE, "fold": Interval(0, 100_000),
+        "source": Options(SOURCES), "m": _WHOLE(1), "half_window": _WHOLE(2), "sigma": POSITIVE, "fps": POSITIVE,
+        "feature_sets": Options(tuple(FEATURE_SETS)), "kernels": Options(tuple(KERNELS)),
+        "primary_features": Options(tuple(FEATURE_SETS)), "primary_kernel": Options(tuple(KERNELS)),
+        "cv": _WHOLE(2), "neg_ratio": POSITIVE, "transition": _WHOLE(0), "min_len": _WHOLE(1), "max_pos": _WHOLE(10),
+        "positives": Options(("obvious", "all")),  # obvious gestures only (thesis §4.5.6) or subtle ones too
+        "smooth": _WHOLE(1), "decoder_overlaps": Interval(0, 1, hi_open=True), "thresholds": Interval(0, 1, hi_open=True),
+        "viewpoint_axes": Options(("pitch", "roll")), "eps": POSITIVE, "d_max": POSITIVE, "max_gap": _WHOLE(0),
+        "holdout_settings": Options(lambda: tuple(sorted(GENERATOR_SETTINGS))), "person_folds": _WHOLE(2),
+        "fold": _WHOLE(0), "learned": Options(("cnn",)),
         "generator": {"duration_s": POSITIVE, "n_persons": Interval(1, 100_000)},
         "grid": {"linear": {"C": POSITIVE}, "rbf": {"C": POSITIVE, "gamma": POSITIVE}},
         "decoder_grid": {"smooth": Interval(1, 10_000), "threshold_on": Interval(-1e6, 1e6),
@@ -158,61 +170,28 @@ class NodSettings:
         self.validate()
 
     def validate(self) -> None:
-        from nodgaze.synth.motion.settings import GENERATOR_SETTINGS
-
         def req(ok, key, msg):
             _req(ok, f"nod.{key}", msg)
 
-        req(self.source in SOURCES, "source", f"must be one of {list(SOURCES)}, got {self.source!r}")
-        req(isinstance(self.m, int) and self.m >= 1, "m", f"must be an integer >= 1, got {self.m!r}")
-        req(isinstance(self.half_window, int) and self.half_window >= 2, "half_window",
-            f"must be an integer >= 2, got {self.half_window!r}")
+        validate_parameters(self, "nod")  # the ranges and choices declared above; below what they cannot say
+        req(len(self.feature_sets) > 0, "feature_sets", "must not be empty")
+        req(len(self.kernels) > 0, "kernels", "must not be empty")
         req(self.m <= 2 * self.half_window, "m", f"must be <= the window length 2*half_window, got {self.m}")
-        req(self.sigma is None or float(self.sigma) > 0, "sigma", "must be null or > 0")
-        req(float(self.fps) > 0, "fps", f"must be > 0, got {self.fps!r}")
-        req(len(self.feature_sets) > 0 and all(f in FEATURE_SETS for f in self.feature_sets), "feature_sets",
-            f"must be a non-empty subset of {list(FEATURE_SETS)}, got {list(self.feature_sets)}")
-        req(len(self.kernels) > 0 and all(k in KERNELS for k in self.kernels), "kernels",
-            f"must be a non-empty subset of {list(KERNELS)}, got {list(self.kernels)}")
-        req(self.primary_features in FEATURE_SETS, "primary_features",
-            f"must be one of {list(FEATURE_SETS)}, got {self.primary_features!r}")
-        req(self.primary_kernel in KERNELS, "primary_kernel", f"must be one of {list(KERNELS)}, got {self.primary_kernel!r}")
         req(all(k in self.grid and len(self.grid[k].get("C", [])) > 0 for k in set(self.kernels) | {self.primary_kernel}),
             "grid", "needs a non-empty C list for every kernel")
         req(all(len(self.grid[k].get("gamma", [])) > 0 for k in self.grid if k == "rbf"), "grid", "rbf needs gamma values")
-        req(all(float(c) > 0 for k in self.grid for c in self.grid[k].get("C", [])), "grid", "C values must be > 0")
-        req(isinstance(self.cv, int) and self.cv >= 2, "cv", f"must be an integer >= 2, got {self.cv!r}")
-        req(float(self.neg_ratio) > 0, "neg_ratio", f"must be > 0, got {self.neg_ratio}")
-        req(isinstance(self.transition, int) and self.transition >= 0, "transition", "must be an integer >= 0")
-        req(isinstance(self.min_len, int) and self.min_len >= 1, "min_len", "must be an integer >= 1")
-        req(isinstance(self.max_pos, int) and self.max_pos >= 10, "max_pos", "must be an integer >= 10")
-        req(self.positives in ("obvious", "all"), "positives",
-            f"must be 'obvious' (thesis §4.5.6) or 'all' (subtle gestures too), got {self.positives!r}")
         from nodgaze.nod.augment import Augment
 
         try:
             Augment(**self.augment)
         except (TypeError, ValueError) as e:
             raise ConfigError("nod.augment", f"{e} (keys: copies, time_warp, amp_scale, axis_jitter_deg)") from None
-        req(isinstance(self.smooth, int) and self.smooth >= 1, "smooth", f"must be an integer >= 1, got {self.smooth!r}")
         req(float(self.threshold_off) <= float(self.threshold_on), "threshold_off",
             f"must be <= nod.threshold_on ({self.threshold_on}), got {self.threshold_off}")
         req(set(self.decoder_grid) <= {"smooth", "threshold_on", "threshold_off"}, "decoder_grid",
             f"keys must be among [smooth, threshold_on, threshold_off], got {sorted(self.decoder_grid)}")
-        req(len(self.decoder_overlaps) > 0 and all(0 <= float(t) < 1 for t in self.decoder_overlaps), "decoder_overlaps",
-            f"must be a non-empty list of overlaps in [0, 1), got {list(self.decoder_overlaps)}")
-        req(all(0 <= float(t) < 1 for t in self.thresholds) and 0.1 in [float(t) for t in self.thresholds],
-            "thresholds", "must be in [0, 1) and include the thesis's 0.1")
-        req(all(a in ("pitch", "roll") for a in self.viewpoint_axes), "viewpoint_axes",
-            f"must be a subset of [pitch, roll], got {list(self.viewpoint_axes)}")
-        req(float(self.d_max) > 0 and float(self.eps) > 0, "d_max", "d_max and eps must be > 0")
-        req(isinstance(self.max_gap, int) and self.max_gap >= 0, "max_gap", "must be an integer >= 0")
-        req(all(s in GENERATOR_SETTINGS for s in self.holdout_settings), "holdout_settings",
-            f"must be a subset of {sorted(GENERATOR_SETTINGS)}, got {list(self.holdout_settings)}")
-        req(isinstance(self.person_folds, int) and self.person_folds >= 2, "person_folds", "must be an integer >= 2")
-        req(self.fold is None or (isinstance(self.fold, int) and self.fold >= 0), "fold",
-            f"must be null or an integer >= 0, got {self.fold!r}")
-        req(all(x in ("cnn",) for x in self.learned), "learned", f"must be a subset of [cnn], got {list(self.learned)}")
+        req(len(self.decoder_overlaps) > 0, "decoder_overlaps", "must be a non-empty list of overlaps in [0, 1)")
+        req(0.1 in [float(t) for t in self.thresholds], "thresholds", "must include the thesis's 0.1")
         import inspect
 
         from nodgaze.nod.temporal import TemporalNodDetector
