@@ -88,7 +88,9 @@ def run_task(cfg: DictConfig, fn: TaskFn | str, run_dir: str | Path | None = Non
         validate_config(cfg)  # a bad key or value stops the run here, named (nodgaze.core.config)
         OmegaConf.resolve(cfg)
         facts = run_provenance(cfg)
-        done = _finished(writer.metrics_path, facts) if cfg.get("skip_finished", False) else None
+        # the entry configs set skip_finished (conf/train.yaml, conf/evaluate.yaml: true); a config without the key
+        # (analyze.py, a hand-made one) reruns
+        done = _finished(writer.metrics_path, facts) if cfg.get("skip_finished") is True else None
         if done is not None:
             log.info("%s: this sweep job already finished (complete, same overrides); skipping it "
                      "(skip_finished=false reruns it)", writer.metrics_path)
