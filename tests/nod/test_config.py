@@ -63,3 +63,29 @@ def test_detector_keyword_defaults_equal_the_config_defaults():
             assert p.default is None and node[name]["copies"] == 0
         elif name in node and name != "grid":
             assert p.default == node[name], name
+
+
+def test_the_nod_yaml_and_the_estimators_defaults_are_one_value():
+    """conf/nod/default.yaml and the estimators' signatures (what a Python caller gets) hold the same default
+    for every parameter they share, so the two cannot drift (docs/ARCHITECTURE.md, "Defaults live in one place")."""
+    import inspect
+    from pathlib import Path
+
+    from omegaconf import OmegaConf
+
+    from nodgaze.nod.detector import DEFAULT_GRID, NodDetector
+    from nodgaze.nod.features import PoseFeatures
+    from nodgaze.nod.temporal import TemporalNodDetector
+
+    y = OmegaConf.to_container(OmegaConf.load(Path(__file__).resolve().parents[2] / "conf" / "nod" / "default.yaml"))
+    shared = 0
+    for cls in (NodDetector, PoseFeatures, TemporalNodDetector):
+        for k, p in inspect.signature(cls).parameters.items():
+            if k in y and p.default is not inspect.Parameter.empty and p.default is not None and k != "augment":
+                v = tuple(y[k]) if isinstance(y[k], list) else y[k]
+                assert v == p.default, (cls.__name__, k, p.default, y[k])
+                shared += 1
+    assert shared >= 10
+    assert y["grid"] == DEFAULT_GRID
+    cnn = {k: p.default for k, p in inspect.signature(TemporalNodDetector).parameters.items()}
+    assert all(cnn[k] == v for k, v in y["cnn"].items()), (y["cnn"], cnn)

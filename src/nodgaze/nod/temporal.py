@@ -98,7 +98,7 @@ def _module(net, lr, weights):
 class TemporalNodDetector:
     """1-D CNN nod / shake detector (module docstring)."""
 
-    def __init__(self, m: int = 3, max_gap: int = 3, fps: float = 30.0, channels: int = 32, epochs: int = 40,
+    def __init__(self, m: int = 3, max_gap: int = 3, fps: float = 30.0, channels: int = 32, epochs: int = 15,
                  crop: int = 256, batch_size: int = 16, lr: float = 3e-3, transition: int = 7, augment: bool = False,
                  smooth: int = 1, threshold_on: float = 0.0, threshold_off: float = 0.0, min_len: int = 7,
                  classes: tuple = ("nod", "shake"), random_state: int = 0, positives: str = "obvious",
