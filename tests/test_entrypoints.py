@@ -40,7 +40,7 @@ def test_bad_config_value_is_one_clear_line(tmp_path):
     r = _run("train.py", [f"hydra.run.dir={tmp_path / 'bad'}", "data.batch_size=-4", *TINY[:2]], tmp_path)
     assert r.returncode == 2
     # the start-of-run check (nodgaze.core.config) names the key and the range allowed
-    assert "config value 'data.batch_size': must be in [1, 1e+06], got -4" in r.stderr
+    assert "config value 'data.batch_size': must be a number in [1, 1e+06], got -4" in r.stderr
     assert "Traceback" not in r.stderr
 
 
