@@ -2,15 +2,25 @@
 
 from __future__ import annotations
 
+import json
 import logging
+import os
+import random
 import sys
 from pathlib import Path
 from typing import Callable
 
+import numpy as np
+from hydra.core.hydra_config import HydraConfig
+from hydra.utils import get_method
 from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
+from nodgaze.core.config import validate_config
 from nodgaze.core.errors import ConfigError, NodgazeError
+from nodgaze.core.provenance import run_provenance
 from nodgaze.core.results import ResultsWriter
+from nodgaze.core.signals import Interrupted, check_interrupt, install_sigterm, restore_sigterm  # noqa: F401 — re-exported
 
 log = logging.getLogger("nodgaze")
 
@@ -20,10 +30,8 @@ TaskFn = Callable[[DictConfig, ResultsWriter], dict]
 def run_dir_from_hydra(default: str = "outputs/run") -> Path:
     """The current Hydra run (or multirun job) folder; ``default`` outside Hydra."""
     try:
-        from hydra.core.hydra_config import HydraConfig
-
         return Path(HydraConfig.get().runtime.output_dir)
-    except (ValueError, ImportError):
+    except ValueError:
         return Path(default)
 
 
@@ -32,8 +40,6 @@ def process_rank() -> str:
     single process), else a name such as ``rank1`` / ``node1-local0`` — from the launcher's environment:
     ``RANK`` (torchrun), ``NODE_RANK`` + ``LOCAL_RANK`` (Lightning's script launcher sets
     ``LOCAL_RANK`` in the processes it starts), ``SLURM_PROCID`` of a multi-task SLURM job."""
-    import os
-
     env = os.environ
     if env.get("RANK"):
         return "" if int(env["RANK"]) == 0 else f"rank{int(env['RANK'])}"
@@ -48,40 +54,14 @@ def process_rank() -> str:
 def seed_everything(seed: int | None) -> None:
     if seed is None:
         return
-    import random
-
-    import numpy as np
-
     random.seed(seed)
     np.random.seed(seed % (2**32))
     try:
-        import lightning as L
+        import lightning as L  # 19 s cumulative (python -X importtime): HeadFusion and nod runs never need it
 
         L.seed_everything(seed, workers=True, verbose=False)
     except ImportError:
         pass
-
-
-class Interrupted(KeyboardInterrupt):
-    """SIGTERM, turned into an exception so that ``finally`` blocks flush what a task has written."""
-
-
-_PENDING: list[int] = []  # signals received during this run (see check_interrupt)
-
-
-def _on_sigterm(signum, frame):  # noqa: ARG001 — signal handler signature
-    _PENDING.append(signum)
-    raise Interrupted(f"signal {signum}")
-
-
-def check_interrupt() -> None:
-    """Raise :class:`Interrupted` if a SIGTERM arrived during this run. The handler raises at once, but
-    Python runs it at the next bytecode boundary, which can lie inside C code that clears whatever error
-    occurs (an attribute lookup with a fallback in a C extension): the exception is then lost and the run
-    would go on. Long loops (the tracker's frame loop) call this once per iteration so that the signal
-    always stops the run."""
-    if _PENDING:
-        raise Interrupted(f"signal {_PENDING[-1]}")
 
 
 def run_task(cfg: DictConfig, fn: TaskFn | str, run_dir: str | Path | None = None) -> dict:
@@ -94,8 +74,6 @@ def run_task(cfg: DictConfig, fn: TaskFn | str, run_dir: str | Path | None = Non
     in ``metrics.json``, still marked incomplete.
     """
     if isinstance(fn, str):
-        from hydra.utils import get_method
-
         fn = get_method(fn)
     run_dir = Path(run_dir) if run_dir is not None else run_dir_from_hydra()
     rank = process_rank()
@@ -105,16 +83,14 @@ def run_task(cfg: DictConfig, fn: TaskFn | str, run_dir: str | Path | None = Non
         run_dir = run_dir / f".{rank}"
     writer = ResultsWriter(run_dir, tensorboard=not rank)
     seed_everything(cfg.get("seed"))
-    previous = _install_sigterm()
+    previous = install_sigterm()
     try:
-        from nodgaze.core.config import validate_config
-
         validate_config(cfg)  # a bad key or value stops the run here, named (nodgaze.core.config)
         OmegaConf.resolve(cfg)
-        from nodgaze.core.provenance import run_provenance
-
         facts = run_provenance(cfg)
-        done = _finished(writer.metrics_path, facts) if cfg.get("skip_finished", False) else None
+        # the entry configs set skip_finished (conf/train.yaml, conf/evaluate.yaml: true); a config without the key
+        # (analyze.py, a hand-made one) reruns
+        done = _finished(writer.metrics_path, facts) if cfg.get("skip_finished") is True else None
         if done is not None:
             log.info("%s: this sweep job already finished (complete, same overrides); skipping it "
                      "(skip_finished=false reruns it)", writer.metrics_path)
@@ -141,13 +117,11 @@ def run_task(cfg: DictConfig, fn: TaskFn | str, run_dir: str | Path | None = Non
         raise SystemExit(2) from None
     finally:
         writer.close()
-        _restore_sigterm(previous)
+        restore_sigterm(previous)
 
 
 def _finished(metrics_path: Path, facts: dict) -> dict | None:
     """The metrics of a multirun job that already completed with the same overrides, else None."""
-    import json
-
     if "provenance/overrides" not in facts or not metrics_path.is_file():
         return None  # only sweep jobs are skipped: a single run with the same folder runs again
     try:
@@ -158,29 +132,10 @@ def _finished(metrics_path: Path, facts: dict) -> dict | None:
     return old if old.get("complete") is True and same else None
 
 
-def _install_sigterm():
-    import signal
-    import threading
-
-    if threading.current_thread() is not threading.main_thread():
-        return None
-    _PENDING.clear()
-    return signal.signal(signal.SIGTERM, _on_sigterm)
-
-
-def _restore_sigterm(previous) -> None:
-    import signal
-
-    if previous is not None:
-        signal.signal(signal.SIGTERM, previous)
-
-
 def _as_user_error(e: Exception) -> NodgazeError | None:
     """Our own errors as they are; OmegaConf/Hydra config errors as :class:`ConfigError`; else None."""
     if isinstance(e, NodgazeError):
         return e
-    from omegaconf.errors import OmegaConfBaseException
-
     if isinstance(e, OmegaConfBaseException):
         key = getattr(e, "full_key", None) or "?"
         return ConfigError(str(key), str(e).splitlines()[0])
