@@ -134,7 +134,7 @@ def net_from_checkpoint(path: str) -> torch.nn.Module:
     load(p)  # the same checks as for inference (kind, artefact, weights fit the stored config)
     meta = read_checkpoint(p)["nodgaze"]
     net = NETS[meta["kind"]](**dict(meta.get("net") or {}))
-    net.load_state_dict({k[len("net."):]: v for k, v in read_checkpoint(p)["state_dict"].items() if k.startswith("net.")})
+    net.load_state_dict(net_state_dict(read_checkpoint(p)["state_dict"]))
     if meta["kind"] == "clgm":
         net.decoder.header = meta.get("clgm")
     return net
