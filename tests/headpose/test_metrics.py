@@ -51,6 +51,8 @@ def test_headpose_metrics_lr_olr_smean():
     expected = (12 * 1.0 + 5 * 3.0) / 17
     assert m["mean_error_deg"] == pytest.approx(expected, abs=1e-6)
     assert m["frames_evaluated"] == 17 and m["acc10"] == 1.0
+    # over all frames a lost frame is a miss: 17 of 20 frames within 10°
+    assert m["acc10_all_frames"] == pytest.approx(17 / 20)
     # no ground truth at all: nothing evaluated, no crash
     m2 = M.headpose_metrics(est, tracked, np.full((n, 3, 3), np.nan))
     assert m2["frames_with_gt"] == 0 and np.isnan(m2["mean_error_deg"])

@@ -23,6 +23,7 @@ def test_headfusion_synthetic_tiny_run_writes_everything(compose_cfg, tmp_path):
     out = run_task(cfg, cfg.task.fn, run_dir=run)
     m = json.loads((run / "metrics.json").read_text())
     for k in ("mean_error_deg", "yaw_error_deg", "pitch_error_deg", "roll_error_deg", "std_error_deg", "acc10",
+              "acc10_all_frames", "00_speech/acc10_all_frames",
               "lost_ratio", "occlusion_lost_ratio", "speaking_mean_error_deg", "fps", "klt_ms", "icp_ms",
               "reconstruction_ms"):
         assert k in m, k

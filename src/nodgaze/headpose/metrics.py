@@ -7,7 +7,10 @@ is the mean of the three (the "mean" column of Tab. 3.2/3.3 is the mean of the y
 - accuracy: yaw/pitch/roll/mean error and the std of the per-frame mean error, over frames that are
   tracked and have ground truth (as in the thesis, errors are reported on frames without failures);
   2D landmark error (pixels) of the model landmarks projected with the estimated pose (Tab. 3.4).
-- ACC10: share of those frames whose L2 norm of the three angle errors is below 10° ([Meyer 2015]).
+- ACC10: share of those frames whose L2 norm of the three angle errors is below 10° ([Meyer 2015]);
+  ``acc10_all_frames``: the same share over *all* frames with ground truth, a lost frame counting as a
+  miss, so that a tracker cannot raise its accuracy by dropping its hardest frames (``acc10`` and
+  ``mean_error_deg`` leave lost frames out, as the thesis does).
 - LR: share of frames with ground truth in which the tracker is in a failure state (``tracked`` False).
 - O-LR: share of occlusion segments in which a tracking failure occurred — event based, as the thesis
   defines it (13 segments there: 15.4% = 2/13); the frame-based lost ratio inside occlusion segments is
@@ -255,6 +258,7 @@ def headpose_metrics(R_est, tracked, R_gt, segments: Sequence = (), n_frames: in
         "median_error_deg": float(np.nanmedian(mean_err)) if ok.any() else nan,
         "geodesic_error_deg": m(geo),
         "acc10": acc10(err[ok]) if ok.any() else nan,
+        "acc10_all_frames": float(np.sum(np.linalg.norm(err[ok], axis=1) < 10.0) / has_gt.sum()) if has_gt.any() else nan,
         "lost_ratio": lost_ratio(tracked, has_gt),
         "occlusion_lost_ratio": occlusion_lost_ratio(tracked, segments),
         "occlusion_lost_frame_ratio": lost_ratio(tracked, occ & has_gt) if (occ & has_gt).any() else nan,

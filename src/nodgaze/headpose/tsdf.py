@@ -35,6 +35,8 @@ from typing import NamedTuple, Tuple
 import numba
 import numpy as np
 
+from nodgaze.core.errors import ConfigError
+
 __all__ = ["TSDFConfig", "TSDFVolume", "ReconstructionMesh"]
 
 
@@ -47,11 +49,22 @@ class TSDFConfig:
     origin_mm: Tuple[float, float, float] = (-95.0, -130.0, -250.0)  # lower corner; SFM origin near the nose tip (ours)
     tau_mm: float = 10.0  # truncation thickness tau of eq. 3.10 (ours; the thesis gives no value)
     min_weight: float = 25.0  # marching cubes on voxels observed > 25 times (thesis)
+    # the tracker's head-model samples (§3.5.3) take surfaces observed more than this many times (never
+    # more than min_weight): a region seen for < 25 frames (the back of the head during a turn past 90°,
+    # under 1 s at 30 fps) would otherwise never be in the model while it is in view (ours; docs/headpose.md)
+    sample_min_weight: float = 10.0
 
     def __post_init__(self):
         self.size_mm = tuple(float(v) for v in self.size_mm)
         self.resolution = tuple(int(v) for v in self.resolution)
         self.origin_mm = tuple(float(v) for v in self.origin_mm)
+        if not (self.sample_min_weight >= 0):
+            raise ConfigError("headpose.tsdf.sample_min_weight", f"must be >= 0, got {self.sample_min_weight}")
+
+    @property
+    def head_model_min_weight(self) -> float:
+        """Observation count above which a surface enters the tracker's head model."""
+        return min(float(self.sample_min_weight), float(self.min_weight))
 
 
 class ReconstructionMesh(NamedTuple):
