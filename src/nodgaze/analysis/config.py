@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 from nodgaze.analysis.conversation import ConversationConfig
+from nodgaze.analysis.rgbpose import VIDEO_POSE, RGBFitConfig
 from nodgaze.core.config import structured_config
 from nodgaze.core.errors import ConfigError
 
@@ -33,6 +34,13 @@ class AnalysisConfig:
     fps: Optional[float] = None  # a video's frame rate when its container does not say (null = the file's)
     camera: CameraConfig = field(default_factory=CameraConfig)
     rgb_max_rms_px: float = 8.0  # RGB-only pose: landmark reprojection RMS above which a frame is lost
+    # a video's head pose (docs/analysis.md, "RGB only"): identity_fit = the person's 3DMM fitted with eos over
+    # keyframes, smoothed, failure detection (rgb_fit); mean_face_pnp = PnP of the SFM mean face (the contrast)
+    video_pose: str = "identity_fit"
+    # a video with head-pose truth (<stem>.pose.csv): also run the other backend on the same detections and
+    # write its errors as contrast_<backend>/pose_* (no second detection pass)
+    video_pose_contrast: bool = True
+    rgb_fit: RGBFitConfig = field(default_factory=RGBFitConfig)
     video: bool = True  # the annotated MP4
     video_every: int = 1  # every N-th frame in the MP4
     snapshot_frame: Optional[int] = None  # the frame saved as analysis_frame.png (null: inside the first nod)
@@ -46,6 +54,8 @@ class AnalysisConfig:
     conversation: ConversationConfig = field(default_factory=ConversationConfig)  # the embedded input
 
     def __post_init__(self):
+        if self.video_pose not in VIDEO_POSE:
+            raise ConfigError("analysis.video_pose", f"must be one of {', '.join(VIDEO_POSE)}, got {self.video_pose!r}")
         if self.video_every < 1:
             raise ConfigError("analysis.video_every", f"must be >= 1, got {self.video_every}")
         if self.eye_corners not in EYE_CORNERS:

@@ -7,7 +7,10 @@ folder, or a video file, with the ground truth a folder may carry.
 - a folder with ``depth.cal``: a BIWI sequence (:mod:`nodgaze.headpose.io.biwi`; head-pose truth, rotation
   only);
 - a file (``.mp4 .avi .mov .mkv .webm .m4v``): frames through OpenCV's ``VideoCapture``, no depth; the
-  camera intrinsics are ``analysis.camera`` (default: focal length = image width, centred principal point).
+  camera intrinsics are ``analysis.camera``, else a sidecar ``<stem>.intrinsics.yaml`` (fx, fy, cx, cy),
+  else focal length = image width with a centred principal point; truth, where present, from the
+  sidecars ``<stem>.pose.csv`` (head pose) and ``<stem>.gestures.csv``
+  (:func:`video_from_rgbd_folder` writes an RGB-D folder's frames as such a video).
 
 Unreadable frames are not fatal: the readers turn them into frames marked ``bad_frame: ...`` (RGB-D,
 BIWI) or the video reader raises for that frame, which the frame loop records as lost.
@@ -23,7 +26,7 @@ import numpy as np
 from nodgaze.core.errors import ConfigError, DataError
 from nodgaze.headpose.types import RGBDFrame, RGBDSequence
 
-__all__ = ["Recording", "VideoFrames", "open_input", "VIDEO_SUFFIXES"]
+__all__ = ["Recording", "VideoFrames", "open_input", "video_from_rgbd_folder", "VIDEO_SUFFIXES"]
 
 VIDEO_SUFFIXES = (".mp4", ".avi", ".mov", ".mkv", ".webm", ".m4v")
 
@@ -125,10 +128,76 @@ def open_input(path: str | Path, max_frames: int | None = None, camera=None, fps
         seq = read_biwi_sequence(p, max_frames=max_frames)
         return Recording(seq.name, "biwi", p, seq, True)
     if p.is_file() and p.suffix.lower() in VIDEO_SUFFIXES:
-        frames = VideoFrames(p, _camera_K(camera), max_frames, fps)
-        seq = RGBDSequence(name=p.stem, frames=frames, fps=frames.fps)
-        return Recording(p.stem, "video", p, seq, False)
+        K = _camera_K(camera)
+        side = p.with_name(p.stem + ".intrinsics.yaml")
+        if K is None and side.is_file():  # the sidecar camera (analysis.camera wins when given)
+            from nodgaze.headpose.io.rgbd_folder import read_intrinsics
+
+            ci = read_intrinsics(side)
+            K = np.asarray(ci.K, dtype=np.float64)
+        frames = VideoFrames(p, K, max_frames, fps)
+        gt_R = gt_t = None
+        truth = p.with_name(p.stem + ".pose.csv")
+        if truth.is_file():  # head-pose truth beside the video (docs/conventions.md; frame = 0-based)
+            from nodgaze.core.pose_csv import read_pose_csv
+
+            ps = read_pose_csv(truth)
+            n = len(frames)
+            gt_R, gt_t = np.full((n, 3, 3), np.nan), np.full((n, 3), np.nan)
+            sel = (ps.frame >= 0) & (ps.frame < n) & ps.tracked
+            gt_R[ps.frame[sel]], gt_t[ps.frame[sel]] = ps.R[sel], ps.t[sel]
+        seq = RGBDSequence(name=p.stem, frames=frames, fps=frames.fps, gt_R=gt_R, gt_t=gt_t)
+        g = p.with_name(p.stem + ".gestures.csv")
+        return Recording(p.stem, "video", p, seq, False, read_gestures_csv(g) if g.is_file() else None)
     if p.is_dir():
         raise DataError(p, "not a sequence folder: neither intrinsics.yaml (RGB-D layout, docs/headpose.md) nor "
                            "depth.cal (BIWI) is in it")
     raise DataError(p, f"unknown input type {p.suffix!r}: expected a folder or a video file ({', '.join(VIDEO_SUFFIXES)})")
+
+
+def video_from_rgbd_folder(seq_dir: str | Path, out: str | Path, fourcc: str = "mp4v") -> Path:
+    """Write the RGB frames of an RGB-D folder (docs/headpose.md) as a video ``out`` with its sidecars:
+    ``<stem>.intrinsics.yaml`` (the RGB camera), ``<stem>.pose.csv`` and ``<stem>.gestures.csv`` where the
+    folder has them, so that ``analyze.py input=<out>`` measures the RGB-only pose on the *same frames*
+    HeadFusion sees with depth. Returns ``out``.
+
+    ``python -m nodgaze.analysis.inputs SEQ_DIR OUT.mp4``."""
+    import shutil
+
+    import cv2
+    import yaml
+
+    from nodgaze.headpose.io.rgbd_folder import read_rgbd_folder
+
+    seq_dir, out = Path(seq_dir), Path(out)
+    seq = read_rgbd_folder(seq_dir)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    first = np.asarray(seq.frames[0].rgb)
+    h, w = first.shape[:2]
+    vw = cv2.VideoWriter(str(out), cv2.VideoWriter_fourcc(*fourcc), float(seq.fps), (w, h))
+    if not vw.isOpened():
+        raise DataError(out, f"OpenCV cannot write a {fourcc} video here")
+    try:
+        for i in range(len(seq)):
+            vw.write(np.ascontiguousarray(np.asarray(seq.frames[i].rgb, dtype=np.uint8)[:, :, ::-1]))
+    finally:
+        vw.release()
+    K = np.asarray(seq.frames[0].K, dtype=float)
+    (out.with_name(out.stem + ".intrinsics.yaml")).write_text(yaml.safe_dump(
+        {"fx": float(K[0, 0]), "fy": float(K[1, 1]), "cx": float(K[0, 2]), "cy": float(K[1, 2]), "width": int(w),
+         "height": int(h), "fps": float(seq.fps)}))
+    poses = sorted(seq_dir.glob("*.pose.csv"))
+    if poses:
+        shutil.copyfile(poses[0], out.with_name(out.stem + ".pose.csv"))
+    g = seq_dir / f"{seq.name}.gestures.csv"
+    if g.is_file():
+        shutil.copyfile(g, out.with_name(out.stem + ".gestures.csv"))
+    return out
+
+
+if __name__ == "__main__":
+    import sys
+
+    if len(sys.argv) != 3:
+        sys.exit("usage: python -m nodgaze.analysis.inputs RGBD_SEQUENCE_DIR OUT.mp4")
+    print(video_from_rgbd_folder(sys.argv[1], sys.argv[2]))

@@ -1,5 +1,12 @@
-"""Head pose from RGB alone (a video file): dlib's 68 landmarks + a rigid fit of the SFM 3DMM's mean
-landmarks by perspective-n-point (docs/analysis.md).
+"""Head pose from RGB alone (a video file), two backends (``analysis.video_pose``, docs/analysis.md):
+
+- ``identity_fit`` (default, :class:`IdentityFitTracker`): the person's 3DMM identity fitted over many
+  frames with eos (:func:`eos.fitting.fit_shape_and_pose`, SFM + expression blendshapes + contour
+  landmarks, on keyframes of distinct poses, coefficients averaged), per-frame perspective PnP of that
+  identity with its expression re-estimated, temporal smoothing, failure detection and re-initialisation;
+- ``mean_face_pnp`` (the named contrast, :class:`RGBPoseTracker`): PnP of the SFM *mean* face.
+
+The mean-face contrast:
 
 **Less accurate than HeadFusion** (thesis §3.2 makes the case: without depth the distance, and with it
 the scale, is ambiguous, and 2D landmark noise becomes rotation noise, most of all in pitch): the 49
@@ -17,17 +24,72 @@ analysis runs one frame loop for both.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
+from nodgaze.core.errors import DataError
+from nodgaze.geometry import (relative_rotation_angle_deg, rodrigues_to_rotation_matrix, rotation_matrix_to_euler,
+                              rotation_matrix_to_rodrigues)
 from nodgaze.headpose.tracker import TrackResult
 from nodgaze.headpose.types import FrameResult, RGBDSequence
 
-__all__ = ["RGBPoseTracker"]
+__all__ = ["RGBPoseTracker", "RGBFitConfig", "IdentityFitTracker", "CachedDetector", "make_rgb_tracker", "VIDEO_POSE"]
+
+VIDEO_POSE = ("identity_fit", "mean_face_pnp")
 
 
-class RGBPoseTracker:
-    """dlib landmarks + SFM-mean PnP per frame (module docstring)."""
+class _RGBLoop:
+    """The frame loop both RGB backends share (that of :meth:`HeadFusionTracker.run`)."""
+
+    def _restart(self) -> None:
+        self._prev = None
+
+    def run(self, sequence: RGBDSequence, observers=()) -> TrackResult:
+        """The frame loop of :meth:`HeadFusionTracker.run`: an unreadable or failing frame is lost, never fatal."""
+        from nodgaze.core.runner import check_interrupt
+
+        out, wall = [], 0.0
+        for i in range(len(sequence.frames)):
+            try:
+                frame = sequence.frames[i]
+            except Exception as e:  # noqa: BLE001 — a frame that cannot be decoded is a lost frame
+                frame = None
+                res = FrameResult(i, i / sequence.fps, False, np.full((3, 3), np.nan), np.full(3, np.nan),
+                                  status=f"bad_frame: {type(e).__name__}: {e}")
+                self._restart()
+            if frame is not None:
+                t0 = time.perf_counter()
+                try:
+                    res = self.process(frame)
+                except Exception as e:  # noqa: BLE001
+                    res = FrameResult(i, frame.time_s, False, np.full((3, 3), np.nan), np.full(3, np.nan),
+                                      status=f"bad_frame: {type(e).__name__}: {e}")
+                    frame = None
+                    self._restart()
+                wall += time.perf_counter() - t0
+            out.append(res)
+            for observe in observers:
+                observe(i, frame, res)
+            check_interrupt()
+        return TrackResult(out, wall)
+
+    def mesh(self):
+        return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+class RGBPoseTracker(_RGBLoop):
+    """dlib landmarks + SFM-mean PnP per frame (the ``mean_face_pnp`` contrast; module docstring)."""
 
     def __init__(self, face_model, detector, max_rms_px: float = 8.0):
         self.fm = face_model
@@ -85,39 +147,280 @@ class RGBPoseTracker:
         return FrameResult(frame.index, frame.time_s, True, R, t, landmarks_2d=lm_proj, timings_ms=timings,
                            status="tracked")
 
-    def run(self, sequence: RGBDSequence, observers=()) -> TrackResult:
-        """The frame loop of :meth:`HeadFusionTracker.run`: an unreadable or failing frame is lost, never fatal."""
-        out, wall = [], 0.0
-        for i in range(len(sequence.frames)):
-            try:
-                frame = sequence.frames[i]
-            except Exception as e:  # noqa: BLE001 — a frame that cannot be decoded is a lost frame
-                frame = None
-                res = FrameResult(i, i / sequence.fps, False, np.full((3, 3), np.nan), np.full(3, np.nan),
-                                  status=f"bad_frame: {type(e).__name__}: {e}")
-                self._prev = None
-            if frame is not None:
-                t0 = time.perf_counter()
-                try:
-                    res = self.process(frame)
-                except Exception as e:  # noqa: BLE001
-                    res = FrameResult(i, frame.time_s, False, np.full((3, 3), np.nan), np.full(3, np.nan),
-                                      status=f"bad_frame: {type(e).__name__}: {e}")
-                    frame, self._prev = None, None
-                wall += time.perf_counter() - t0
-            out.append(res)
-            for observe in observers:
-                observe(i, frame, res)
-        return TrackResult(out, wall)
 
-    def mesh(self):
-        return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
+@dataclass
+class RGBFitConfig:
+    """``analysis.rgb_fit``: the identity-fitting RGB backend (every value ours; docs/analysis.md)."""
 
-    def close(self) -> None:
-        pass
+    n_shape: int = 30  # SFM identity coefficients eos fits (of the model's 50 we load; eos fits up to 63)
+    lambda_identity: float = 30.0  # eos's identity regulariser (eos's own default)
+    eos_iterations: int = 5  # eos's alternations of pose, contour correspondences and shape
+    keyframes: int = 24  # at most this many keyframes' eos fits are averaged into the identity
+    keyframe_bin_deg: float = 15.0  # keyframes are spread over (yaw, pitch) bins of this size ...
+    keyframes_per_bin: int = 3  # ... at most this many per bin
+    keyframe_gap: int = 5  # frames between two keyframes (consecutive frames add no new view)
+    keyframe_max_rms_px: float = 4.0  # only frames the current model fits this well become keyframes
+    expressions: bool = True  # re-estimate the 6 SFM expression coefficients per frame (talking, smiling)
+    lambda_expression: float = 200.0  # px^2: pull of the expression coefficients towards 0
+    min_cutoff_hz: float = 1.0  # one-euro smoothing (Casiez et al. 2012) of the pose: cutoff at rest ...
+    beta: float = 2.0  # ... raised by beta x the rotation speed (Hz per rad/s), so fast turns are not lagged
+    d_cutoff_hz: float = 1.0  # cutoff of the speed estimate
+    max_jump_deg: float = 35.0  # a raw rotation this far from the last pose in one frame is a failure
+    # no detection: run the landmark predictor on the last face box moved along (off: under a hand it gives
+    # plausible landmarks of the occluder, tracked at 9-17° error on the test video)
+    follow_box: bool = False
 
-    def __enter__(self):
-        return self
+    def __post_init__(self):
+        from nodgaze.core.errors import ConfigError
 
-    def __exit__(self, *exc):
-        self.close()
+        if not 1 <= self.n_shape <= 50:
+            raise ConfigError("analysis.rgb_fit.n_shape", f"must be in 1..50, got {self.n_shape}")
+        for key in ("lambda_identity", "lambda_expression", "max_jump_deg", "min_cutoff_hz",
+                    "d_cutoff_hz", "keyframe_bin_deg", "keyframe_max_rms_px"):
+            if not getattr(self, key) > 0:
+                raise ConfigError(f"analysis.rgb_fit.{key}", f"must be > 0, got {getattr(self, key)}")
+        if self.beta < 0 or self.keyframes < 1 or self.keyframes_per_bin < 1 or self.keyframe_gap < 0 \
+                or self.eos_iterations < 1:
+            raise ConfigError("analysis.rgb_fit", "beta, keyframe_gap >= 0; keyframes, keyframes_per_bin, "
+                                                  "eos_iterations >= 1")
+
+
+def _alpha(dt: float, cutoff_hz: float) -> float:
+    tau = 1.0 / (2.0 * np.pi * cutoff_hz)
+    return 1.0 / (1.0 + tau / max(dt, 1e-6))
+
+
+class IdentityFitTracker(_RGBLoop):
+    """RGB-only head pose that fits the person (``analysis.video_pose=identity_fit``; module docstring).
+
+    Per frame: dlib's 68 landmarks (the predictor on the last face box when the frontal detector misses a
+    turned face); PnP of the person's landmarks (SQPnP on (re)initialisation, Levenberg-Marquardt from the
+    previous pose otherwise), alternated with a regularised linear step on the expression coefficients;
+    a frame is a failure (lost, re-initialised on the next) when the reprojection RMS exceeds
+    ``max_rms_px`` (``analysis.rgb_max_rms_px``), the head is behind the camera, or the rotation jumps more than ``max_jump_deg`` from
+    the last pose. Tracked frames of poses not yet seen become keyframes: eos fits shape and pose on them
+    (contour landmarks included), and the identity is the mean of the keyframes' coefficients. The
+    reported pose is one-euro smoothed (on SO(3): the increment from the last smoothed rotation)."""
+
+    def __init__(self, face_model, detector, shared_dir, cfg: RGBFitConfig | None = None, max_rms_px: float = 8.0):
+        import eos
+
+        self.cfg = cfg or RGBFitConfig()
+        self.max_rms_px = float(max_rms_px)
+        self.fm = face_model
+        self.detector = detector
+        if face_model.expression_basis is None:
+            raise ValueError("IdentityFitTracker needs the face model with its expression blendshapes")
+        sfm = Path(str(shared_dir)) / "facemodel" / "sfm"
+        try:
+            model = eos.morphablemodel.load_model(str(sfm / "sfm_shape_3448.bin"))
+            blend = eos.morphablemodel.load_blendshapes(str(sfm / "expression_blendshapes_3448.bin"))
+            self._eos_model = eos.morphablemodel.MorphableModel(
+                model.get_shape_model(), blend, color_model=eos.morphablemodel.PcaModel(), vertex_definitions=None,
+                texture_coordinates=[])
+            self._mapper = eos.core.LandmarkMapper(str(sfm / "ibug_to_sfm.txt"))
+            self._topology = eos.morphablemodel.load_edge_topology(str(sfm / "sfm_3448_edge_topology.json"))
+            self._contours = eos.fitting.ContourLandmarks.load(str(sfm / "ibug_to_sfm.txt"))
+            self._model_contour = eos.fitting.ModelContour.load(str(sfm / "sfm_model_contours.json"))
+        except RuntimeError as e:
+            raise DataError(sfm, f"eos cannot read the SFM files for the identity fit: {e}") from None
+        self.ibug = np.asarray(face_model.landmark_ibug)
+        self._lm_vertices = np.asarray(face_model.landmark_vertices)
+        self._E = face_model.expression_basis[self._lm_vertices]  # (49, 3, 6) blendshape displacements
+        self.keyframes: list[np.ndarray] = []
+        self.identity = np.zeros(self.cfg.n_shape)
+        self._set_identity(self.identity)
+        self._bins: dict = {}
+        self._last_kf = -10**9
+        self._n_init = 0
+        self._restart()
+
+    def describe(self) -> str:
+        return f"rgb_identity_fit[{getattr(self.detector, 'describe', lambda: type(self.detector).__name__)()}]"
+
+    # ---------------------------------------------------------------- state
+    def _restart(self) -> None:
+        self._prev = None  # raw (rvec, tvec) of the last tracked frame
+        self._smooth_R = self._smooth_t = None
+        self._speed = 0.0
+        self._last_time = None
+        self._delta = np.zeros(self._E.shape[2])
+        self._box = None
+        self._last_lm = None
+
+    def _set_identity(self, alpha: np.ndarray) -> None:
+        self.vertices = self.fm.shape(alpha=alpha)
+        self._X = self.vertices[self._lm_vertices]  # (49, 3) the person's neutral landmarks
+
+    # ---------------------------------------------------------------- per frame
+    def _landmarks(self, frame):
+        lm = self.detector.detect(frame)
+        box = getattr(self.detector, "last_box", None)
+        if lm is not None:
+            if box is not None:
+                self._box = (np.asarray(box, float), lm.mean(0))
+            return lm
+        follow = getattr(self.detector, "landmarks_in_box", None)
+        if self.cfg.follow_box and follow is not None and self._prev is not None and self._box is not None \
+                and self._last_lm is not None:
+            box0, c0 = self._box
+            shift = self._last_lm.mean(0) - c0
+            return follow(frame, tuple(box0 + np.r_[shift, shift]))
+        return None
+
+    def _fit_expression(self, R, t, K, uv, ok):
+        """One regularised Gauss-Newton step on the expression coefficients with the pose fixed
+        (perspective projection of the person's landmarks; prior pulling towards 0)."""
+        X = self._X + self._E @ self._delta
+        p = X @ R.T + t
+        z = p[:, 2:3]
+        RE = np.einsum("ij,ljk->lik", R, self._E)  # (49, 3, 6)
+        fx, fy, cx, cy = K[0, 0], K[1, 1], K[0, 2], K[1, 2]
+        Ju = fx * (RE[:, 0, :] / z - p[:, 0:1] * RE[:, 2, :] / z**2)
+        Jv = fy * (RE[:, 1, :] / z - p[:, 1:2] * RE[:, 2, :] / z**2)
+        r = np.concatenate([uv[ok, 0] - (fx * p[ok, 0] / p[ok, 2] + cx), uv[ok, 1] - (fy * p[ok, 1] / p[ok, 2] + cy)])
+        J = np.concatenate([Ju[ok], Jv[ok]])
+        lam = self.cfg.lambda_expression
+        H = J.T @ J + lam * np.eye(J.shape[1])
+        self._delta = self._delta + np.linalg.solve(H, J.T @ r - lam * self._delta)
+
+    def _eos_identity(self, lm: np.ndarray, width: int, height: int) -> np.ndarray | None:
+        import eos
+
+        pts = [eos.core.Landmark(str(i + 1), [float(x), float(y)]) for i, (x, y) in enumerate(lm)
+               if np.isfinite(x) and np.isfinite(y)]
+        try:
+            _, _, shape, _ = eos.fitting.fit_shape_and_pose(
+                self._eos_model, pts, self._mapper, int(width), int(height), self._topology, self._contours,
+                self._model_contour, self.cfg.eos_iterations, self.cfg.n_shape, self.cfg.lambda_identity, None, 30.0)
+        except RuntimeError:
+            return None
+        a = np.asarray(shape, dtype=np.float64)[: self.cfg.n_shape]
+        return a if np.all(np.isfinite(a)) else None
+
+    def _maybe_keyframe(self, frame, lm, R, rms) -> None:
+        c = self.cfg
+        if len(self.keyframes) >= c.keyframes or rms > c.keyframe_max_rms_px \
+                or frame.index - self._last_kf < c.keyframe_gap:
+            return
+        yaw, pitch, _ = np.degrees(rotation_matrix_to_euler(R))
+        b = (int(np.floor(yaw / c.keyframe_bin_deg)), int(np.floor(pitch / c.keyframe_bin_deg)))
+        if self._bins.get(b, 0) >= c.keyframes_per_bin:
+            return
+        h, w = np.asarray(frame.rgb).shape[:2]
+        a = self._eos_identity(lm, w, h)
+        if a is None:
+            return
+        self._bins[b] = self._bins.get(b, 0) + 1
+        self._last_kf = frame.index
+        self.keyframes.append(a)
+        self.identity = np.mean(self.keyframes, axis=0)
+        self._set_identity(self.identity)
+
+    def _smooth(self, R, t, time_s):
+        c = self.cfg
+        if self._smooth_R is None or self._last_time is None:
+            self._smooth_R, self._smooth_t, self._speed = R, t, 0.0
+        else:
+            dt = max(float(time_s) - self._last_time, 1e-3)
+            inc = rotation_matrix_to_rodrigues(self._smooth_R.T @ R)
+            speed = float(np.linalg.norm(inc)) / dt
+            self._speed += _alpha(dt, c.d_cutoff_hz) * (speed - self._speed)
+            a = _alpha(dt, c.min_cutoff_hz + c.beta * self._speed)
+            self._smooth_R = self._smooth_R @ rodrigues_to_rotation_matrix(a * inc)
+            self._smooth_t = self._smooth_t + a * (t - self._smooth_t)
+        self._last_time = float(time_s)
+        return self._smooth_R.copy(), self._smooth_t.copy()
+
+    def process(self, frame) -> FrameResult:
+        import cv2
+
+        t0 = time.perf_counter()
+        nan = FrameResult(frame.index, frame.time_s, False, np.full((3, 3), np.nan), np.full(3, np.nan))
+        if str(frame.source).startswith("bad_frame"):
+            self._restart()
+            nan.status = frame.source
+            return nan
+        lm2 = self._landmarks(frame)
+        timings = {"detection": 1e3 * (time.perf_counter() - t0)}
+        nan.timings_ms = timings
+        if lm2 is None:
+            self._restart()
+            nan.status = "no_face"
+            return nan
+        uv = np.asarray(lm2, np.float64)[self.ibug]
+        ok = np.isfinite(uv).all(1)
+        K = np.asarray(frame.K, np.float64)
+        fresh = self._prev is None
+        X = self._X + self._E @ self._delta
+        if fresh:
+            good, rvec, tvec = cv2.solvePnP(X[ok], uv[ok], K, None, flags=cv2.SOLVEPNP_SQPNP)
+        else:
+            good, rvec, tvec = cv2.solvePnP(X[ok], uv[ok], K, None, rvec=self._prev[0].copy(),
+                                            tvec=self._prev[1].copy(), useExtrinsicGuess=True,
+                                            flags=cv2.SOLVEPNP_ITERATIVE)
+        if not good:
+            self._restart()
+            nan.status = "lost"
+            return nan
+        rvec, tvec = cv2.solvePnPRefineLM(X[ok], uv[ok], K, None, rvec, tvec)
+        if self.cfg.expressions:
+            for _ in range(2):
+                self._fit_expression(cv2.Rodrigues(rvec)[0], tvec.ravel(), K, uv, ok)
+                X = self._X + self._E @ self._delta
+                rvec, tvec = cv2.solvePnPRefineLM(X[ok], uv[ok], K, None, rvec, tvec)
+        proj, _ = cv2.projectPoints(X[ok], rvec, tvec, K, None)
+        rms = float(np.sqrt(np.mean(np.sum((proj[:, 0] - uv[ok]) ** 2, 1))))
+        R, t = cv2.Rodrigues(rvec)[0], tvec.ravel().copy()
+        timings["pnp"] = 1e3 * (time.perf_counter() - t0) - timings["detection"]
+        jump = self._smooth_R is not None and relative_rotation_angle_deg(R, self._smooth_R) > self.cfg.max_jump_deg
+        if t[2] <= 0 or rms > self.max_rms_px or jump:
+            self._restart()
+            nan.status = "lost"
+            return nan
+        status = "tracked" if not fresh else ("init" if self._n_init == 0 else "redetected")
+        self._n_init += int(fresh)
+        self._prev = (rvec, tvec)
+        self._last_lm = np.asarray(lm2, np.float64)
+        self._maybe_keyframe(frame, lm2, R, rms)
+        Rs, ts = self._smooth(R, t, frame.time_s)
+        lm_all = self.fm.landmarks_68(self.vertices) @ Rs.T + ts
+        lm_proj = lm_all[:, :2] / lm_all[:, 2:3] * [K[0, 0], K[1, 1]] + K[:2, 2]
+        return FrameResult(frame.index, frame.time_s, True, Rs, ts, landmarks_2d=lm_proj, timings_ms=timings,
+                           status=status)
+
+
+class CachedDetector:
+    """A landmark detector whose detections are kept per frame index, so that a second backend run on
+    the same frames (the contrast of ``analysis.video_pose_contrast``) sees the same landmarks."""
+
+    def __init__(self, detector):
+        self.detector = detector
+        self._memo: dict = {}
+        self.last_box = None
+
+    def describe(self) -> str:
+        return getattr(self.detector, "describe", lambda: type(self.detector).__name__)()
+
+    def detect(self, frame):
+        if frame.index not in self._memo:
+            lm = self.detector.detect(frame)
+            self._memo[frame.index] = (lm, getattr(self.detector, "last_box", None))
+        lm, self.last_box = self._memo[frame.index]
+        return None if lm is None else lm.copy()
+
+    def landmarks_in_box(self, frame, box):
+        return self.detector.landmarks_in_box(frame, box)
+
+
+def make_rgb_tracker(kind: str, face_model, detector, shared_dir, cfg: RGBFitConfig | None = None,
+                     max_rms_px: float = 8.0):
+    """``(tracker, pose_method)`` of ``analysis.video_pose``: ``identity_fit`` -> :class:`IdentityFitTracker`
+    (``rgb_identity_fit``), ``mean_face_pnp`` -> :class:`RGBPoseTracker` (``rgb_pnp``)."""
+    if kind == "identity_fit":
+        return IdentityFitTracker(face_model, detector, shared_dir, cfg, max_rms_px), "rgb_identity_fit"
+    if kind == "mean_face_pnp":
+        return RGBPoseTracker(face_model, detector, max_rms_px), "rgb_pnp"
+    from nodgaze.core.errors import ConfigError
+
+    raise ConfigError("analysis.video_pose", f"must be one of {', '.join(VIDEO_POSE)}, got {kind!r}")

@@ -83,6 +83,15 @@ class DlibLandmarkDetector:
     calls = 0
     found = 0
 
+    def landmarks_in_box(self, frame: RGBDFrame, box: tuple[int, int, int, int]) -> np.ndarray:
+        """The 68-point predictor alone on ``box`` (left, top, right, bottom): a face followed from the
+        previous frame's box where the frontal detector no longer fires (e.g. turned towards a profile)."""
+        import dlib
+
+        rgb = np.ascontiguousarray(frame.rgb, dtype=np.uint8)
+        shape = self._predictor(rgb, dlib.rectangle(*(int(round(v)) for v in box)))
+        return np.array([[shape.part(i).x, shape.part(i).y] for i in range(68)], dtype=np.float64)
+
     def detect(self, frame: RGBDFrame) -> np.ndarray | None:
         self.calls += 1
         rgb = np.ascontiguousarray(frame.rgb, dtype=np.uint8)
