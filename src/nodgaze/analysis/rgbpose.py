@@ -169,6 +169,10 @@ class RGBFitConfig:
     # no detection: run the landmark predictor on the last face box moved along (off: under a hand it gives
     # plausible landmarks of the occluder, tracked at 9-17° error on the test video)
     follow_box: bool = False
+    # model-based KLT (the RGB counterpart of eq. 3.2): points of the fitted face above the mouth, tracked by
+    # pyramidal LK from the previous frame, join the landmarks in the PnP (their 3D positions are the model's)
+    klt_points: int = 150  # 0 = landmarks only
+    klt_fb_max_px: float = 1.0  # forward-backward error beyond which a tracked point is dropped
 
     def __post_init__(self):
         from nodgaze.core.errors import ConfigError
@@ -179,6 +183,8 @@ class RGBFitConfig:
                     "d_cutoff_hz", "keyframe_bin_deg", "keyframe_max_rms_px"):
             if not getattr(self, key) > 0:
                 raise ConfigError(f"analysis.rgb_fit.{key}", f"must be > 0, got {getattr(self, key)}")
+        if self.klt_points < 0 or not self.klt_fb_max_px > 0:
+            raise ConfigError("analysis.rgb_fit", "klt_points must be >= 0 and klt_fb_max_px > 0")
         if self.beta < 0 or self.keyframes < 1 or self.keyframes_per_bin < 1 or self.keyframe_gap < 0 \
                 or self.eos_iterations < 1:
             raise ConfigError("analysis.rgb_fit", "beta, keyframe_gap >= 0; keyframes, keyframes_per_bin, "
@@ -227,6 +233,11 @@ class IdentityFitTracker(_RGBLoop):
         self.ibug = np.asarray(face_model.landmark_ibug)
         self._lm_vertices = np.asarray(face_model.landmark_vertices)
         self._E = face_model.expression_basis[self._lm_vertices]  # (49, 3, 6) blendshape displacements
+        lm = dict(zip(self.ibug.tolist(), self._lm_vertices.tolist()))
+        rigid = np.flatnonzero(face_model.mean[:, 1] > face_model.mean[lm[33], 1])  # above the nose bottom
+        rng = np.random.default_rng(0)
+        self._feat = np.sort(rng.choice(rigid, size=min(4 * self.cfg.klt_points, len(rigid)), replace=False)) \
+            if self.cfg.klt_points > 0 else np.zeros(0, dtype=np.int64)
         self.keyframes: list[np.ndarray] = []
         self.identity = np.zeros(self.cfg.n_shape)
         self._set_identity(self.identity)
@@ -247,10 +258,39 @@ class IdentityFitTracker(_RGBLoop):
         self._delta = np.zeros(self._E.shape[2])
         self._box = None
         self._last_lm = None
+        self._prev_gray = None
 
     def _set_identity(self, alpha: np.ndarray) -> None:
         self.vertices = self.fm.shape(alpha=alpha)
         self._X = self.vertices[self._lm_vertices]  # (49, 3) the person's neutral landmarks
+        self._normals = self.fm.normals(self.vertices)
+
+    def _klt_points(self, gray, K):
+        """Model points tracked from the previous frame: ``(3D head-frame points (M, 3), 2D (M, 2))``."""
+        import cv2
+
+        if self._prev_gray is None or self._prev is None or len(self._feat) == 0 \
+                or self._prev_gray.shape != gray.shape:
+            return None
+        R = cv2.Rodrigues(self._prev[0])[0]
+        t = self._prev[1].ravel()
+        P = self.vertices[self._feat]
+        pc = P @ R.T + t
+        facing = np.einsum("ij,ij->i", self._normals[self._feat] @ R.T, pc / np.linalg.norm(pc, axis=1)[:, None]) < -0.3
+        if facing.sum() < 8:
+            return None
+        idx = np.flatnonzero(facing)
+        idx = idx[np.linspace(0, len(idx) - 1, min(self.cfg.klt_points, len(idx))).astype(int)]
+        uv0 = (pc[idx, :2] / pc[idx, 2:3] * [K[0, 0], K[1, 1]] + K[:2, 2]).astype(np.float32).reshape(-1, 1, 2)
+        crit = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 20, 0.03)
+        lk = dict(winSize=(15, 15), maxLevel=3, criteria=crit)
+        uv1, st1, _ = cv2.calcOpticalFlowPyrLK(self._prev_gray, gray, uv0, None, **lk)
+        uvb, st2, _ = cv2.calcOpticalFlowPyrLK(gray, self._prev_gray, uv1, None, **lk)
+        ok = st1.ravel().astype(bool) & st2.ravel().astype(bool) \
+            & (np.linalg.norm((uvb - uv0).reshape(-1, 2), axis=1) < self.cfg.klt_fb_max_px)
+        if ok.sum() < 8:
+            return None
+        return P[idx[ok]], uv1.reshape(-1, 2)[ok].astype(np.float64)
 
     # ---------------------------------------------------------------- per frame
     def _landmarks(self, frame):
@@ -369,6 +409,12 @@ class IdentityFitTracker(_RGBLoop):
                 self._fit_expression(cv2.Rodrigues(rvec)[0], tvec.ravel(), K, uv, ok)
                 X = self._X + self._E @ self._delta
                 rvec, tvec = cv2.solvePnPRefineLM(X[ok], uv[ok], K, None, rvec, tvec)
+        gray = cv2.cvtColor(np.ascontiguousarray(frame.rgb, dtype=np.uint8), cv2.COLOR_RGB2GRAY)
+        feats = None if fresh else self._klt_points(gray, K)
+        self._prev_gray = gray
+        if feats is not None:  # landmarks + tracked model points together
+            rvec, tvec = cv2.solvePnPRefineLM(np.concatenate([X[ok], feats[0]]), np.concatenate([uv[ok], feats[1]]),
+                                              K, None, rvec, tvec)
         proj, _ = cv2.projectPoints(X[ok], rvec, tvec, K, None)
         rms = float(np.sqrt(np.mean(np.sum((proj[:, 0] - uv[ok]) ** 2, 1))))
         R, t = cv2.Rodrigues(rvec)[0], tvec.ravel().copy()

@@ -432,14 +432,16 @@ def _pose_detail_metrics(prefix: str, R, tracked, gt_R) -> dict:
     err = HM.frame_mean_error_deg(HM.euler_errors_deg(np.where(tracked[:, None, None], R, np.nan), gt_R))
     has = np.isfinite(gt_R).all(axis=(1, 2))
     pair = tracked[1:] & tracked[:-1] & has[1:] & has[:-1]
-    f2f = float("nan")
+    f2f = f2f90 = float("nan")
     if pair.any():
         i = np.flatnonzero(pair)
         rel_e = np.einsum("nji,njk->nik", R[i], R[i + 1])
         rel_g = np.einsum("nji,njk->nik", gt_R[i], gt_R[i + 1])
-        f2f = float(np.mean(relative_rotation_angle_deg(rel_e, rel_g)))
+        d = relative_rotation_angle_deg(rel_e, rel_g)
+        f2f, f2f90 = float(np.mean(d)), float(np.percentile(d, 90))
     out = {f"{prefix}pose_p90_error_deg": float(np.nanpercentile(err, 90)) if np.isfinite(err).any() else float("nan"),
            f"{prefix}pose_acc10_all_frames": hm["acc10_all_frames"], f"{prefix}pose_frame_to_frame_error_deg": f2f,
+           f"{prefix}pose_frame_to_frame_p90_deg": f2f90,
            f"{prefix}pose_tracked_ratio": float(np.mean(tracked[has])) if has.any() else float("nan")}
     if prefix:
         out.update({f"{prefix}pose_mean_error_deg": hm["mean_error_deg"], f"{prefix}pose_yaw_error_deg": hm["yaw_error_deg"],
