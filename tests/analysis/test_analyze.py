@@ -224,20 +224,31 @@ def test_a_video_file_goes_through_the_rgb_only_pose(embedded, tmp_path):
 
     _, m0 = embedded
     src = Path(m0["input"])
+    n = 60
     path = tmp_path / "talk.mp4"
     w = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), 10.0, (640, 480))
-    for i in range(20):
+    for i in range(n):
         w.write(cv2.imread(str(src / "rgb" / f"{i:06d}.png")))
     w.release()
+    shutil.copyfile(src / "conversation.pose.csv", tmp_path / "talk.pose.csv")  # the truth, as a sidecar
     run = tmp_path / "run"
     m = _analyze([f"input={path}", "analysis.camera.fx=525", "analysis.camera.fy=525", "analysis.camera.cx=319.5",
                   "analysis.camera.cy=239.5", "analysis.video=false", "headpose.dlib_upsample=0"] + FAST, run)
-    assert m["input_kind"] == "video" and m["pose_method"] == "rgb_pnp" and m["frames"] == 20
+    assert m["input_kind"] == "video" and m["pose_method"] == "rgb_identity_fit" and m["frames"] == n
     assert m["tracked_ratio"] >= 0.8 and "less accurate" in m["pose_note"]
     est, gt = read_pose_csv(run / "talk.pose.csv"), read_pose_csv(src / "conversation.pose.csv")
     ok = est.tracked
-    err = euler_errors_deg(est.R[ok], gt.R[:20][ok]).mean()
-    assert err < 5.0, err  # measured 1.5 deg on 100 frames (HeadFusion 0.2): RGB only, mean face, dlib landmarks
+    err = euler_errors_deg(est.R[ok], gt.R[:n][ok]).mean()
+    assert err < 5.0, err
+    assert m["pose_mean_error_deg"] == pytest.approx(err, abs=1e-6)  # the sidecar truth scored in metrics.json
+    # the mean-face PnP contrast ran on the same detections; the person's model + KLT + smoothing make the
+    # frame-to-frame rotation (what the nod detector reads) clearly steadier
+    c = "contrast_mean_face_pnp/"
+    assert m[c + "pose_method"] == "rgb_pnp" and m[c + "pose_mean_error_deg"] < 5.0
+    print({k: round(m[k], 3) for k in ("pose_mean_error_deg", c + "pose_mean_error_deg", "pose_frame_to_frame_error_deg",
+                                        c + "pose_frame_to_frame_error_deg")})
+    assert m["pose_frame_to_frame_error_deg"] < 0.7 * m[c + "pose_frame_to_frame_error_deg"]
+    assert any(k.startswith("pose_yaw_bin_") and k.endswith("_error_deg") for k in m)
     assert m["gaze_eye_frames"] >= 30
 
 
