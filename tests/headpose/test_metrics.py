@@ -53,6 +53,11 @@ def test_headpose_metrics_lr_olr_smean():
     assert m["frames_evaluated"] == 17 and m["acc10"] == 1.0
     # over all frames a lost frame is a miss: 17 of 20 frames within 10°
     assert m["acc10_all_frames"] == pytest.approx(17 / 20)
+    # frame-to-frame: the estimate's constant 3° yaw offset cancels; the 6° pitch step at 10 and 15 does not
+    d = M.frame_to_frame_error_deg(est, tracked, gt)
+    assert np.isnan(d[[1, 2, 3, 16, 17]]).all() and d[10] == pytest.approx(0.0, abs=1e-6)
+    assert d[9] == pytest.approx(6.0, abs=0.05) and d[14] == pytest.approx(6.0, abs=0.05)
+    assert m["frame_to_frame_error_deg"] == pytest.approx(np.nanmean(d))
     # no ground truth at all: nothing evaluated, no crash
     m2 = M.headpose_metrics(est, tracked, np.full((n, 3, 3), np.nan))
     assert m2["frames_with_gt"] == 0 and np.isnan(m2["mean_error_deg"])

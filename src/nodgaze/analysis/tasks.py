@@ -425,20 +425,15 @@ def _pose_detail_metrics(prefix: str, R, tracked, gt_R) -> dict:
     frame-to-frame rotation error (geodesic angle between the estimated and the true rotation from one
     frame to the next, over consecutive tracked pairs: what the nod detector sees) and the error and
     lost ratio per 30° bin of the true yaw in [-90, 90) (``pose_yaw_bin_<lo>_<hi>_*``, e.g. ``m30_000``)."""
-    from nodgaze.geometry import relative_rotation_angle_deg, rotation_matrix_to_euler
+    from nodgaze.geometry import rotation_matrix_to_euler
     from nodgaze.headpose import metrics as HM
 
     hm = HM.headpose_metrics(R, tracked, gt_R, [])
     err = HM.frame_mean_error_deg(HM.euler_errors_deg(np.where(tracked[:, None, None], R, np.nan), gt_R))
     has = np.isfinite(gt_R).all(axis=(1, 2))
-    pair = tracked[1:] & tracked[:-1] & has[1:] & has[:-1]
-    f2f = f2f90 = float("nan")
-    if pair.any():
-        i = np.flatnonzero(pair)
-        rel_e = np.einsum("nji,njk->nik", R[i], R[i + 1])
-        rel_g = np.einsum("nji,njk->nik", gt_R[i], gt_R[i + 1])
-        d = relative_rotation_angle_deg(rel_e, rel_g)
-        f2f, f2f90 = float(np.mean(d)), float(np.percentile(d, 90))
+    d = HM.frame_to_frame_error_deg(R, tracked, gt_R)
+    d = d[np.isfinite(d)]
+    f2f, f2f90 = (float(d.mean()), float(np.percentile(d, 90))) if len(d) else (float("nan"), float("nan"))
     out = {f"{prefix}pose_p90_error_deg": float(np.nanpercentile(err, 90)) if np.isfinite(err).any() else float("nan"),
            f"{prefix}pose_acc10_all_frames": hm["acc10_all_frames"], f"{prefix}pose_frame_to_frame_error_deg": f2f,
            f"{prefix}pose_frame_to_frame_p90_deg": f2f90,

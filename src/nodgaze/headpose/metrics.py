@@ -19,6 +19,9 @@ is the mean of the three (the "mean" column of Tab. 3.2/3.3 is the mean of the y
 - error per pose bin: pose indicator = max(|yaw|, |pitch|, |roll|) of the ground truth, bins of 10°,
   mean error and lost ratio per bin (Fig. 3.10b,d); error CDF (Fig. 3.10a,e).
 - paired z-test between two methods on the frames both track (§3.6.3 "Significance Test").
+- frame-to-frame error (ours): the angle between the estimated and the true rotation from one frame to
+  the next, ``R_t^T R_{t+1}``, over consecutive tracked pairs — the relative motion the nod detector
+  reads (eq. 4.4 with m = 1), insensitive to a constant offset of the head frame.
 """
 
 from __future__ import annotations
@@ -43,6 +46,7 @@ __all__ = [
     "landmark_error_px",
     "translation_error_mm",
     "paired_z_test",
+    "frame_to_frame_error_deg",
     "headpose_metrics",
 ]
 
@@ -223,6 +227,22 @@ def paired_z_test(err_a, err_b) -> ZTestResult:
     return ZTestResult(md, float(z), float(2.0 * stats.norm.sf(abs(z))), n)
 
 
+def frame_to_frame_error_deg(R_est, tracked, R_gt) -> np.ndarray:
+    """``(N - 1,)`` angle (degrees) between the estimated and the true rotation from frame i to i + 1
+    (``R_i^T R_{i+1}``), NaN where either frame is lost or has no ground truth."""
+    R_est = np.asarray(R_est, dtype=np.float64).reshape(-1, 3, 3)
+    R_gt = np.asarray(R_gt, dtype=np.float64).reshape(-1, 3, 3)
+    ok = np.asarray(tracked, dtype=bool).reshape(-1) & np.isfinite(R_est).all(axis=(1, 2)) \
+        & np.isfinite(R_gt).all(axis=(1, 2))
+    out = np.full(max(len(ok) - 1, 0), np.nan)
+    i = np.flatnonzero(ok[1:] & ok[:-1])
+    if len(i):
+        rel_e = np.einsum("nji,njk->nik", R_est[i], R_est[i + 1])
+        rel_g = np.einsum("nji,njk->nik", R_gt[i], R_gt[i + 1])
+        out[i] = relative_rotation_angle_deg(rel_e, rel_g)
+    return out
+
+
 def headpose_metrics(R_est, tracked, R_gt, segments: Sequence = (), n_frames: int | None = None) -> dict:
     """All scalar metrics of §3.6.3 for one or more concatenated sequences.
 
@@ -241,6 +261,7 @@ def headpose_metrics(R_est, tracked, R_gt, segments: Sequence = (), n_frames: in
     geo = np.full(n, np.nan)
     if ok.any():
         geo[ok] = relative_rotation_angle_deg(R_est[ok], R_gt[ok])
+    f2f = frame_to_frame_error_deg(R_est, tracked, R_gt)
     occ = segment_mask(n, segments, "occlusion")
     spk = segment_mask(n, segments, "speaking")
     nan = float("nan")
@@ -259,6 +280,7 @@ def headpose_metrics(R_est, tracked, R_gt, segments: Sequence = (), n_frames: in
         "geodesic_error_deg": m(geo),
         "acc10": acc10(err[ok]) if ok.any() else nan,
         "acc10_all_frames": float(np.sum(np.linalg.norm(err[ok], axis=1) < 10.0) / has_gt.sum()) if has_gt.any() else nan,
+        "frame_to_frame_error_deg": m(f2f),
         "lost_ratio": lost_ratio(tracked, has_gt),
         "occlusion_lost_ratio": occlusion_lost_ratio(tracked, segments),
         "occlusion_lost_frame_ratio": lost_ratio(tracked, occ & has_gt) if (occ & has_gt).any() else nan,
