@@ -107,3 +107,22 @@ def test_mesh_needs_observations():
         vol.fuse(sphere_depth(t, 40.0), K, R, t)
     assert vol.mesh() is None
     assert vol.mesh(min_weight=2) is not None
+
+
+def test_head_model_sampling_threshold_is_below_the_mesh_threshold():
+    from nodgaze.core.errors import ConfigError
+
+    # the tracker samples surfaces seen > sample_min_weight times; the mesh keeps the thesis's 25
+    assert TSDFConfig().head_model_min_weight == 10.0 and TSDFConfig().min_weight == 25.0
+    assert TSDFConfig(min_weight=5.0).head_model_min_weight == 5.0  # never stricter than the mesh's
+    with pytest.raises(ConfigError, match="sample_min_weight"):
+        TSDFConfig(sample_min_weight=-1.0)
+    # a surface observed 7 times: in the head-model samples at threshold 6, not in the thesis mesh at 25
+    vol = TSDFVolume(TSDFConfig(size_mm=(120.0, 120.0, 120.0), resolution=(48, 48, 48), origin_mm=(-60.0, -60.0, -60.0),
+                                tau_mm=8.0, min_weight=25.0, sample_min_weight=6.0))
+    depth = sphere_depth(np.array([0.0, 0.0, 400.0]), 40.0)
+    for _ in range(7):
+        vol.fuse(depth, K, np.eye(3), np.array([0.0, 0.0, 400.0]))
+    assert vol.mesh() is None and vol.surface_points() is None
+    pts = vol.surface_points(vol.cfg.head_model_min_weight)[0]
+    assert len(pts) > 100 and np.abs(np.linalg.norm(pts, axis=1) - 40.0).max() < 3.0
