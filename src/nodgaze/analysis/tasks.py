@@ -266,7 +266,9 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
         from nodgaze.headpose.init import DlibLandmarkDetector
 
         fm = load_face_model(shared, n_laplacian=0, with_expressions=True, cache_dir=cache)
-        rgb_detector = CachedDetector(DlibLandmarkDetector(upsample=tc.dlib_upsample))
+        rgb_detector = DlibLandmarkDetector(upsample=tc.dlib_upsample)
+        if a.video_pose_contrast and seq.gt_R is not None:  # the contrast reuses these detections
+            rgb_detector = CachedDetector(rgb_detector)
         tracker, method = make_rgb_tracker(a.video_pose, fm, rgb_detector, shared, a.rgb_fit, a.rgb_max_rms_px)
         ran = tracker.describe()
     models = {"nod": {"path": str(nod_path), "sha256": file_provenance("m", nod_path)["m_sha256"],

@@ -344,7 +344,7 @@ class HeadFusionTracker:
             self.volume.fuse(depth, K, R_map, t_map)
             # the head model samples r's surface points (the marching-cubes vertex set, without the
             # triangles); the mesh itself is extracted only where it is used (correction, outputs)
-            surface = self.volume.surface_points(self.cfg.tsdf.head_model_min_weight)
+            surface = self.volume.surface_points(self.volume.cfg.head_model_min_weight)
             if surface is not None:
                 self._has_reconstruction = True
                 n_r = int(round(self.cfg.eta * len(self.fm.subset)))
