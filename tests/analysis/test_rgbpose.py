@@ -1,0 +1,99 @@
+"""The identity-fitting RGB-only pose (nodgaze.analysis.rgbpose.IdentityFitTracker): expression step,
+smoothing, failure detection and re-initialisation, on landmarks projected from a known SFM face (no
+rendering: the numbers below are the method's own, not the landmark detector's)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from nodgaze.geometry import FRONTAL_R, euler_to_rotation_matrix, relative_rotation_angle_deg
+from nodgaze.headpose.types import RGBDFrame, RGBDSequence
+
+K = np.array([[600.0, 0.0, 320.0], [0.0, 600.0, 240.0], [0.0, 0.0, 1.0]])
+
+
+@pytest.fixture(scope="module")
+def fm(shared_dir):
+    from nodgaze.headpose.facemodel import load_face_model
+
+    return load_face_model(shared_dir, n_laplacian=0, with_expressions=True)
+
+
+def _project(X):
+    return X[:, :2] / X[:, 2:3] * [K[0, 0], K[1, 1]] + K[:2, 2]
+
+
+class _Given:
+    """A detector returning prepared landmarks per frame index (None = no face)."""
+
+    def __init__(self, lms):
+        self.lms, self.last_box = lms, None
+
+    def detect(self, frame):
+        return self.lms[frame.index]
+
+
+def _frames(n):
+    return [RGBDFrame(index=i, time_s=i / 30.0, rgb=np.zeros((480, 640, 3), np.uint8),
+                      depth=np.zeros((480, 640), np.float32), K=K) for i in range(n)]
+
+
+def _pose(yaw_deg, pitch_deg=0.0):
+    return euler_to_rotation_matrix(np.radians(yaw_deg), np.radians(pitch_deg), 0.0), np.array([0.0, 0.0, 600.0])
+
+
+def test_expression_step_recovers_a_known_expression(fm, shared_dir):
+    from nodgaze.analysis.rgbpose import IdentityFitTracker, RGBFitConfig
+
+    tr = IdentityFitTracker(fm, _Given({}), shared_dir, RGBFitConfig(lambda_expression=1.0))
+    delta = np.array([0.0, 0.0, 0.0, 0.6, 0.0, 0.5])  # happiness + surprise (talking, smiling)
+    R, t = _pose(10.0, 5.0)
+    lm68 = fm.landmarks_68(fm.shape(delta=delta)) @ R.T + t
+    uv = _project(lm68)[tr.ibug]
+    ok = np.isfinite(uv).all(1)
+    for _ in range(3):
+        tr._fit_expression(R, t, K, uv, ok)
+    assert np.abs(tr._delta - delta).max() < 0.05, tr._delta  # the trivial 0 is off by 0.6
+
+
+def test_smoothing_cuts_jitter_and_follows_a_turn(fm, shared_dir):
+    from nodgaze.analysis.rgbpose import IdentityFitTracker
+
+    tr = IdentityFitTracker(fm, _Given({}), shared_dir)
+    rng = np.random.default_rng(0)
+    raw, out = [], []
+    for i in range(90):
+        R, t = _pose(rng.normal(0, 1.0), rng.normal(0, 1.0))  # 1° landmark-like jitter about frontal
+        Rs, _ = tr._smooth(R, t, i / 30.0)
+        raw.append(relative_rotation_angle_deg(R, FRONTAL_R))
+        out.append(relative_rotation_angle_deg(Rs, FRONTAL_R))
+    assert np.mean(out[30:]) < 0.5 * np.mean(raw[30:]), (np.mean(out[30:]), np.mean(raw[30:]))
+    # a 30° turn within 5 frames: the smoothed pose catches up within 5 more frames (no long lag)
+    for i in range(90, 105):
+        R, t = _pose(30.0 * min(1.0, (i - 89) / 5.0))
+        Rs, _ = tr._smooth(R, t, i / 30.0)
+    assert relative_rotation_angle_deg(Rs, R) < 2.0
+
+
+def test_failure_is_detected_and_the_track_reinitialised(fm, shared_dir):
+    from nodgaze.analysis.rgbpose import IdentityFitTracker, RGBFitConfig
+
+    n = 12
+    X = fm.landmarks_68(fm.mean)
+    lms, truth = {}, []
+    for i in range(n):
+        R, t = _pose(2.0 * i)
+        truth.append(R)
+        lms[i] = _project(X @ R.T + t)
+    lms[5] = lms[5] + np.random.default_rng(1).normal(0, 40.0, lms[5].shape)  # a gross detection failure
+    lms[6] = None  # no face
+    tr = IdentityFitTracker(fm, _Given(lms), shared_dir, RGBFitConfig(klt_points=0))
+    res = tr.run(RGBDSequence("s", _frames(n)))
+    st = res.status
+    assert st[0] == "init" and st[5] == "lost" and st[6] == "no_face" and st[7] == "redetected", st
+    assert all(s == "tracked" for s in st[8:]), st
+    err = [relative_rotation_angle_deg(res.R[i], truth[i]) for i in range(n) if res.tracked[i]]
+    # exact landmarks: what remains is the one-euro lag in a steady 60°/s turn (~1.5 frames: 3.0° measured)
+    assert max(err) < 3.5, err
+    assert np.median(err) < 3.5 and err[0] < 1e-6
