@@ -390,6 +390,10 @@ class IdentityFitTracker(_RGBLoop):
             return nan
         uv = np.asarray(lm2, np.float64)[self.ibug]
         ok = np.isfinite(uv).all(1)
+        if ok.sum() < 6:  # too few landmarks for a pose (a detector that marks hidden points NaN)
+            self._restart()
+            nan.status = "lost"
+            return nan
         K = np.asarray(frame.K, np.float64)
         fresh = self._prev is None
         X = self._X + self._E @ self._delta
