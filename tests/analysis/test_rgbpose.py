@@ -46,7 +46,7 @@ def _pose(yaw_deg, pitch_deg=0.0):
 def test_expression_step_recovers_a_known_expression(fm, shared_dir):
     from nodgaze.analysis.rgbpose import IdentityFitTracker, RGBFitConfig
 
-    tr = IdentityFitTracker(fm, _Given({}), shared_dir, RGBFitConfig(lambda_expression=1.0))
+    tr = IdentityFitTracker(fm, _Given({}), shared_dir, RGBFitConfig(expressions=True, lambda_expression=1.0))
     delta = np.array([0.0, 0.0, 0.0, 0.6, 0.0, 0.5])  # happiness + surprise (talking, smiling)
     R, t = _pose(10.0, 5.0)
     lm68 = fm.landmarks_68(fm.shape(delta=delta)) @ R.T + t
