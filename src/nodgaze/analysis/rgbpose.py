@@ -3,7 +3,8 @@
 - ``identity_fit`` (default, :class:`IdentityFitTracker`): the person's 3DMM identity fitted over many
   frames with eos (:func:`eos.fitting.fit_shape_and_pose`, SFM + expression blendshapes + contour
   landmarks, on keyframes of distinct poses, coefficients averaged), per-frame perspective PnP of that
-  identity with its expression re-estimated, temporal smoothing, failure detection and re-initialisation;
+  identity's landmarks and of model points tracked by LK, temporal smoothing, failure detection and
+  re-initialisation;
 - ``mean_face_pnp`` (the named contrast, :class:`RGBPoseTracker`): PnP of the SFM *mean* face.
 
 The mean-face contrast:
@@ -204,7 +205,8 @@ class IdentityFitTracker(_RGBLoop):
 
     Per frame: dlib's 68 landmarks (the predictor on the last face box when the frontal detector misses a
     turned face); PnP of the person's landmarks (SQPnP on (re)initialisation, Levenberg-Marquardt from the
-    previous pose otherwise), alternated with a regularised linear step on the expression coefficients;
+    previous pose otherwise) of the landmarks and of model points tracked by LK from the previous frame,
+    optionally alternated with a regularised linear step on the expression coefficients;
     a frame is a failure (lost, re-initialised on the next) when the reprojection RMS exceeds
     ``max_rms_px`` (``analysis.rgb_max_rms_px``), the head is behind the camera, or the rotation jumps more than ``max_jump_deg`` from
     the last pose. Tracked frames of poses not yet seen become keyframes: eos fits shape and pose on them
