@@ -24,6 +24,7 @@ analysis runs one frame loop for both.
 
 from __future__ import annotations
 
+import itertools
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,12 +32,17 @@ from pathlib import Path
 import numpy as np
 
 from nodgaze.core.errors import DataError
-from nodgaze.geometry import (relative_rotation_angle_deg, rodrigues_to_rotation_matrix, rotation_matrix_to_euler,
-                              rotation_matrix_to_rodrigues)
+from nodgaze.geometry import (
+    relative_rotation_angle_deg,
+    rodrigues_to_rotation_matrix,
+    rotation_matrix_to_euler,
+    rotation_matrix_to_rodrigues,
+)
 from nodgaze.headpose.tracker import TrackResult
 from nodgaze.headpose.types import FrameResult, RGBDSequence
 
-__all__ = ["RGBPoseTracker", "RGBFitConfig", "IdentityFitTracker", "CachedDetector", "make_rgb_tracker", "VIDEO_POSE"]
+__all__ = ["RGBPoseTracker", "RGBFitConfig", "IdentityFitTracker", "CachedDetector", "make_rgb_tracker", "VIDEO_POSE",
+           "pose_detail_metrics", "run_contrast"]
 
 VIDEO_POSE = ("identity_fit", "mean_face_pnp")
 
@@ -288,7 +294,7 @@ class IdentityFitTracker(_RGBLoop):
         idx = idx[np.linspace(0, len(idx) - 1, min(self.cfg.klt_points, len(idx))).astype(int)]
         uv0 = (pc[idx, :2] / pc[idx, 2:3] * [K[0, 0], K[1, 1]] + K[:2, 2]).astype(np.float32).reshape(-1, 1, 2)
         crit = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 20, 0.03)
-        lk = dict(winSize=(15, 15), maxLevel=3, criteria=crit)
+        lk = {"winSize": (15, 15), "maxLevel": 3, "criteria": crit}
         uv1, st1, _ = cv2.calcOpticalFlowPyrLK(self._prev_gray, gray, uv0, None, **lk)
         uvb, st2, _ = cv2.calcOpticalFlowPyrLK(gray, self._prev_gray, uv1, None, **lk)
         ok = st1.ravel().astype(bool) & st2.ravel().astype(bool) \
@@ -479,3 +485,75 @@ def make_rgb_tracker(kind: str, face_model, detector, shared_dir, cfg: RGBFitCon
     from nodgaze.core.errors import ConfigError
 
     raise ConfigError("analysis.video_pose", f"must be one of {', '.join(VIDEO_POSE)}, got {kind!r}")
+
+
+YAW_BINS_DEG = (-90, -60, -30, 0, 30, 60, 90)
+
+
+def pose_detail_metrics(prefix: str, R, tracked, gt_R) -> dict:
+    """Beyond §3.6.3's means: the p90 of the per-frame error, ACC10 over all frames (lost = miss), the
+    frame-to-frame rotation error (geodesic angle between the estimated and the true rotation from one
+    frame to the next, over consecutive tracked pairs: what the nod detector sees) and the error and
+    lost ratio per 30° bin of the true yaw in [-90, 90) (``pose_yaw_bin_<lo>_<hi>_*``, e.g. ``m30_000``)."""
+    from nodgaze.geometry import rotation_matrix_to_euler
+    from nodgaze.headpose import metrics as HM
+
+    hm = HM.headpose_metrics(R, tracked, gt_R, [])
+    err = HM.frame_mean_error_deg(HM.euler_errors_deg(np.where(tracked[:, None, None], R, np.nan), gt_R))
+    has = np.isfinite(gt_R).all(axis=(1, 2))
+    d = HM.frame_to_frame_error_deg(R, tracked, gt_R)
+    d = d[np.isfinite(d)]
+    f2f, f2f90 = (float(d.mean()), float(np.percentile(d, 90))) if len(d) else (float("nan"), float("nan"))
+    out = {f"{prefix}pose_p90_error_deg": float(np.nanpercentile(err, 90)) if np.isfinite(err).any() else float("nan"),
+           f"{prefix}pose_acc10_all_frames": hm["acc10_all_frames"], f"{prefix}pose_frame_to_frame_error_deg": f2f,
+           f"{prefix}pose_frame_to_frame_p90_deg": f2f90,
+           f"{prefix}pose_tracked_ratio": float(np.mean(tracked[has])) if has.any() else float("nan")}
+    if prefix:
+        out.update({f"{prefix}pose_mean_error_deg": hm["mean_error_deg"], f"{prefix}pose_yaw_error_deg": hm["yaw_error_deg"],
+                    f"{prefix}pose_pitch_error_deg": hm["pitch_error_deg"],
+                    f"{prefix}pose_roll_error_deg": hm["roll_error_deg"], f"{prefix}pose_acc10": hm["acc10"]})
+    yaw = np.full(len(R), np.nan)
+    yaw[has] = np.degrees(rotation_matrix_to_euler(gt_R[has]))[:, 0]
+    for lo, hi in itertools.pairwise(YAW_BINS_DEG):
+        sel = (yaw >= lo) & (yaw < hi)
+        if not sel.any():
+            continue
+        name = f"{prefix}pose_yaw_bin_{'m' if lo < 0 else ''}{abs(lo):03d}_{'m' if hi < 0 else ''}{abs(hi):03d}"
+        e = err[sel & tracked]
+        e = e[np.isfinite(e)]
+        out[f"{name}_error_deg"] = float(e.mean()) if len(e) else float("nan")
+        out[f"{name}_lost_ratio"] = float(np.mean(~tracked[sel]))
+        out[f"{name}_frames"] = int(sel.sum())
+    return out
+
+
+def run_contrast(a, tracker, seq, m: int, gt_R, shared: str) -> dict:
+    """The other RGB backend (``a``: the analysis config) on the first ``m`` frames of ``seq`` with the
+    same (cached) detections as ``tracker``: the side-by-side errors of ``analysis.video_pose_contrast``
+    (``contrast_<backend>/pose_*``); never raises (a failure is ``contrast_error``)."""
+    other = next(k for k in VIDEO_POSE if k != a.video_pose)
+    try:
+        part = RGBDSequence(name=seq.name, frames=_FirstFrames(seq.frames, m), fps=seq.fps)
+        contrast, method = make_rgb_tracker(other, tracker.fm, tracker.detector, shared, a.rgb_fit, a.rgb_max_rms_px)
+        r = contrast.run(part)
+    except Exception as e:  # noqa: BLE001 — the contrast must not lose the run's own results
+        import logging
+
+        logging.getLogger(__name__).error("RGB pose contrast %s not run: %s", other, e)
+        return {"contrast_error": str(e)}
+    out = pose_detail_metrics(f"contrast_{other}/", r.R, r.tracked, gt_R[:m])
+    out[f"contrast_{other}/pose_method"] = method
+    return out
+
+
+class _FirstFrames:
+    def __init__(self, frames, n):
+        self.frames, self.n = frames, n
+
+    def __len__(self):
+        return self.n
+
+    def __getitem__(self, i):
+        if not 0 <= i < self.n:
+            raise IndexError(i)
+        return self.frames[i]

@@ -372,9 +372,11 @@ def _finish(cfg, a, writer, rec, tracker, col: FrameCollector, bundle, gaze_mode
         metrics.update({"pose_mean_error_deg": hm["mean_error_deg"], "pose_yaw_error_deg": hm["yaw_error_deg"],
                         "pose_pitch_error_deg": hm["pitch_error_deg"], "pose_roll_error_deg": hm["roll_error_deg"],
                         "pose_acc10": hm["acc10"], "pose_frames_with_gt": hm["frames_with_gt"]})
-        metrics.update(_pose_detail_metrics("", col.R[:m], tracked, gt_R))
-        if method.startswith("rgb_") and a.video_pose_contrast:
-            metrics.update(_rgb_contrast(a, tracker, rec, m, gt_R, str(cfg.paths.shared_dir)))
+        from nodgaze.analysis.rgbpose import pose_detail_metrics, run_contrast
+
+        metrics.update(pose_detail_metrics("", col.R[:m], tracked, gt_R))
+        if method.startswith("rgb_") and a.video_pose_contrast:  # the other RGB backend, same frames and detections
+            metrics.update(run_contrast(a, tracker, rec.sequence, m, gt_R, str(cfg.paths.shared_dir)))
         ok = np.isfinite(gt_R).all(axis=(1, 2))
         Rg = np.where(ok[:, None, None], gt_R, np.eye(3))
         true_euler = np.where(ok[:, None], np.degrees(rotation_matrix_to_euler(Rg)), np.nan)
@@ -417,79 +419,6 @@ def _finish(cfg, a, writer, rec, tracker, col: FrameCollector, bundle, gaze_mode
             metrics["video_error"] = str(e)
     writer.write_metrics(metrics, tensorboard=False)  # also when interrupted: the runner then re-raises
     return metrics
-
-
-YAW_BINS_DEG = (-90, -60, -30, 0, 30, 60, 90)
-
-
-def _pose_detail_metrics(prefix: str, R, tracked, gt_R) -> dict:
-    """Beyond §3.6.3's means: the p90 of the per-frame error, ACC10 over all frames (lost = miss), the
-    frame-to-frame rotation error (geodesic angle between the estimated and the true rotation from one
-    frame to the next, over consecutive tracked pairs: what the nod detector sees) and the error and
-    lost ratio per 30° bin of the true yaw in [-90, 90) (``pose_yaw_bin_<lo>_<hi>_*``, e.g. ``m30_000``)."""
-    from nodgaze.geometry import rotation_matrix_to_euler
-    from nodgaze.headpose import metrics as HM
-
-    hm = HM.headpose_metrics(R, tracked, gt_R, [])
-    err = HM.frame_mean_error_deg(HM.euler_errors_deg(np.where(tracked[:, None, None], R, np.nan), gt_R))
-    has = np.isfinite(gt_R).all(axis=(1, 2))
-    d = HM.frame_to_frame_error_deg(R, tracked, gt_R)
-    d = d[np.isfinite(d)]
-    f2f, f2f90 = (float(d.mean()), float(np.percentile(d, 90))) if len(d) else (float("nan"), float("nan"))
-    out = {f"{prefix}pose_p90_error_deg": float(np.nanpercentile(err, 90)) if np.isfinite(err).any() else float("nan"),
-           f"{prefix}pose_acc10_all_frames": hm["acc10_all_frames"], f"{prefix}pose_frame_to_frame_error_deg": f2f,
-           f"{prefix}pose_frame_to_frame_p90_deg": f2f90,
-           f"{prefix}pose_tracked_ratio": float(np.mean(tracked[has])) if has.any() else float("nan")}
-    if prefix:
-        out.update({f"{prefix}pose_mean_error_deg": hm["mean_error_deg"], f"{prefix}pose_yaw_error_deg": hm["yaw_error_deg"],
-                    f"{prefix}pose_pitch_error_deg": hm["pitch_error_deg"],
-                    f"{prefix}pose_roll_error_deg": hm["roll_error_deg"], f"{prefix}pose_acc10": hm["acc10"]})
-    yaw = np.full(len(R), np.nan)
-    yaw[has] = np.degrees(rotation_matrix_to_euler(gt_R[has]))[:, 0]
-    for lo, hi in zip(YAW_BINS_DEG[:-1], YAW_BINS_DEG[1:]):
-        sel = (yaw >= lo) & (yaw < hi)
-        if not sel.any():
-            continue
-        name = f"{prefix}pose_yaw_bin_{'m' if lo < 0 else ''}{abs(lo):03d}_{'m' if hi < 0 else ''}{abs(hi):03d}"
-        e = err[sel & tracked]
-        e = e[np.isfinite(e)]
-        out[f"{name}_error_deg"] = float(e.mean()) if len(e) else float("nan")
-        out[f"{name}_lost_ratio"] = float(np.mean(~tracked[sel]))
-        out[f"{name}_frames"] = int(sel.sum())
-    return out
-
-
-def _rgb_contrast(a, tracker, rec, m: int, gt_R, shared: str) -> dict:
-    """The other RGB backend on the same frames and the same (cached) detections, for the side-by-side
-    errors of ``analysis.video_pose_contrast`` (``contrast_<backend>/pose_*``)."""
-    from nodgaze.analysis.rgbpose import VIDEO_POSE, make_rgb_tracker
-    from nodgaze.headpose.types import RGBDSequence
-
-    other = [k for k in VIDEO_POSE if k != a.video_pose][0]
-    try:
-        seq = rec.sequence
-        part = RGBDSequence(name=seq.name, frames=_FirstFrames(seq.frames, m), fps=seq.fps)
-        contrast, method = make_rgb_tracker(other, tracker.fm, tracker.detector, shared, a.rgb_fit, a.rgb_max_rms_px)
-        r = contrast.run(part)
-    except Exception as e:  # noqa: BLE001 — the contrast must not lose the run's own results
-        log.error("RGB pose contrast %s not run: %s", other, e)
-        return {"contrast_error": str(e)}
-    out = _pose_detail_metrics(f"contrast_{other}/", r.R, r.tracked, gt_R[:m])
-    out[f"contrast_{other}/pose_method"] = method
-    return out
-
-
-class _FirstFrames:
-    def __init__(self, frames, n):
-        self.frames, self.n = frames, n
-
-    def __len__(self):
-        return self.n
-
-    def __getitem__(self, i):
-        if not 0 <= i < self.n:
-            raise IndexError(i)
-        return self.frames[i]
 
 
 def _write_video(a, rec, tracker, col, G, O, truth_gaze, events, method, out_dir: Path, m: int) -> dict:
