@@ -167,9 +167,9 @@ class RGBFitConfig:
     keyframes_per_bin: int = 3  # ... at most this many per bin
     keyframe_gap: int = 5  # frames between two keyframes (consecutive frames add no new view)
     keyframe_max_rms_px: float = 4.0  # only frames the current model fits this well become keyframes
-    # re-estimate the 6 SFM expression coefficients per frame (talking, smiling). Off: on the three measured
+    # re-estimate the 6 SFM expression coefficients per frame (talking, smiling). Off: on three ~80-px-face
     # videos the step traded rigid rotation for mouth motion (mean error 3.71 / 4.06 / 4.14° with it,
-    # 3.44 / 3.95 / 3.19° without; docs/analysis.md)
+    # 3.44 / 3.95 / 3.19° without); on a 550-mm talking face it helped (1.38 vs 2.08°; docs/analysis.md)
     expressions: bool = False
     lambda_expression: float = 200.0  # px^2: pull of the expression coefficients towards 0
     min_cutoff_hz: float = 1.0  # one-euro smoothing (Casiez et al. 2012) of the pose: cutoff at rest ...
