@@ -97,3 +97,15 @@ def test_failure_is_detected_and_the_track_reinitialised(fm, shared_dir):
     # exact landmarks: what remains is the one-euro lag in a steady 60°/s turn (~1.5 frames: 3.0° measured)
     assert max(err) < 3.5, err
     assert np.median(err) < 3.5 and err[0] < 1e-6
+
+
+def test_bad_rgb_settings_name_the_key():
+    from nodgaze.analysis.config import analysis_config
+    from nodgaze.core.errors import ConfigError
+
+    for bad, key in (({"video_pose": "pnp"}, "analysis.video_pose"), ({"rgb_fit": {"n_shape": 60}}, "analysis.rgb_fit.n_shape"),
+                     ({"rgb_fit": {"beta": float("nan")}}, "analysis.rgb_fit"),
+                     ({"rgb_fit": {"min_cutoff_hz": 0}}, "analysis.rgb_fit.min_cutoff_hz")):
+        with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
+            analysis_config(bad)
+    assert analysis_config({}).video_pose == "identity_fit"

@@ -195,7 +195,7 @@ class RGBFitConfig:
                 raise ConfigError(f"analysis.rgb_fit.{key}", f"must be > 0, got {getattr(self, key)}")
         if self.klt_points < 0 or not self.klt_fb_max_px > 0:
             raise ConfigError("analysis.rgb_fit", "klt_points must be >= 0 and klt_fb_max_px > 0")
-        if self.beta < 0 or self.keyframes < 1 or self.keyframes_per_bin < 1 or self.keyframe_gap < 0 \
+        if not self.beta >= 0 or self.keyframes < 1 or self.keyframes_per_bin < 1 or self.keyframe_gap < 0 \
                 or self.eos_iterations < 1:
             raise ConfigError("analysis.rgb_fit", "beta, keyframe_gap >= 0; keyframes, keyframes_per_bin, "
                                                   "eos_iterations >= 1")
