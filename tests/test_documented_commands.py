@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import re
 import shlex
-from pathlib import Path
 
 import pytest
 
-from nodgaze.core.config import compose, conf_dir
+from nodgaze.configs import compose
+from nodgaze.core.config import conf_dir
 
 _CMD = re.compile(r"python (train|evaluate|analyze)\.py (.*?)(?=\s+—|\s+-\s|\s+\(|\s*&&|\s*;|\s*$)")
 
