@@ -104,7 +104,7 @@ def test_bad_rgb_settings_name_the_key():
     from nodgaze.core.errors import ConfigError
 
     for bad, key in (({"video_pose": "pnp"}, "analysis.video_pose"), ({"rgb_fit": {"n_shape": 60}}, "analysis.rgb_fit.n_shape"),
-                     ({"rgb_fit": {"beta": float("nan")}}, "analysis.rgb_fit"),
+                     ({"rgb_fit": {"beta": float("nan")}}, "analysis.rgb_fit.beta"),
                      ({"rgb_fit": {"min_cutoff_hz": 0}}, "analysis.rgb_fit.min_cutoff_hz")):
         with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
             analysis_config(bad)

@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from nodgaze.core.constraints import BIG, NONNEG, POSITIVE, SIZE, Interval, validate_parameters
 from nodgaze.core.errors import DataError
 from nodgaze.geometry import (
     relative_rotation_angle_deg,
@@ -184,21 +185,16 @@ class RGBFitConfig:
     klt_points: int = 150  # 0 = landmarks only
     klt_fb_max_px: float = 1.0  # forward-backward error beyond which a tracked point is dropped
 
-    def __post_init__(self):
-        from nodgaze.core.errors import ConfigError
+    _parameter_constraints = {
+        "n_shape": Interval(1, 50, integer=True), "lambda_identity": POSITIVE, "eos_iterations": SIZE,
+        "keyframes": SIZE, "keyframe_bin_deg": POSITIVE, "keyframes_per_bin": SIZE,
+        "keyframe_gap": Interval(0, BIG, integer=True), "keyframe_max_rms_px": POSITIVE, "lambda_expression": POSITIVE,
+        "min_cutoff_hz": POSITIVE, "beta": NONNEG, "d_cutoff_hz": POSITIVE, "max_jump_deg": POSITIVE,
+        "klt_points": Interval(0, BIG, integer=True), "klt_fb_max_px": POSITIVE,
+    }
 
-        if not 1 <= self.n_shape <= 50:
-            raise ConfigError("analysis.rgb_fit.n_shape", f"must be in 1..50, got {self.n_shape}")
-        for key in ("lambda_identity", "lambda_expression", "max_jump_deg", "min_cutoff_hz",
-                    "d_cutoff_hz", "keyframe_bin_deg", "keyframe_max_rms_px"):
-            if not getattr(self, key) > 0:
-                raise ConfigError(f"analysis.rgb_fit.{key}", f"must be > 0, got {getattr(self, key)}")
-        if self.klt_points < 0 or not self.klt_fb_max_px > 0:
-            raise ConfigError("analysis.rgb_fit", "klt_points must be >= 0 and klt_fb_max_px > 0")
-        if not self.beta >= 0 or self.keyframes < 1 or self.keyframes_per_bin < 1 or self.keyframe_gap < 0 \
-                or self.eos_iterations < 1:
-            raise ConfigError("analysis.rgb_fit", "beta, keyframe_gap >= 0; keyframes, keyframes_per_bin, "
-                                                  "eos_iterations >= 1")
+    def __post_init__(self):
+        validate_parameters(self, "analysis.rgb_fit")
 
 
 def _alpha(dt: float, cutoff_hz: float) -> float:
