@@ -276,14 +276,16 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
         tracker = build_tracker(tc, shared, detector=detector, cache_dir=cache)
         method = "headfusion"
         ran = getattr(detector, "describe", lambda: type(detector).__name__)()
-    else:
-        from nodgaze.analysis.rgbpose import RGBPoseTracker
+    else:  # RGB only: analysis.video_pose (identity_fit, or the mean_face_pnp contrast)
+        from nodgaze.analysis.rgbpose import CachedDetector, make_rgb_tracker
         from nodgaze.headpose.facemodel import load_face_model
         from nodgaze.headpose.init import DlibLandmarkDetector
 
-        fm = load_face_model(shared, n_laplacian=0, with_expressions=False, cache_dir=cache)
-        tracker = RGBPoseTracker(fm, DlibLandmarkDetector(upsample=tc.dlib_upsample), a.rgb_max_rms_px)
-        method = "rgb_pnp"
+        fm = load_face_model(shared, n_laplacian=0, with_expressions=True, cache_dir=cache)
+        rgb_detector = DlibLandmarkDetector(upsample=tc.dlib_upsample)
+        if a.video_pose_contrast and seq.gt_R is not None:  # the contrast reuses these detections
+            rgb_detector = CachedDetector(rgb_detector)
+        tracker, method = make_rgb_tracker(a.video_pose, fm, rgb_detector, shared, a.rgb_fit, a.rgb_max_rms_px)
         ran = tracker.describe()
     models = {"nod": {"path": str(nod_path), "sha256": file_provenance("m", nod_path)["m_sha256"],
                       "version": str(bundle.get("version"))},
@@ -297,6 +299,9 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
              **file_provenance("face_model", Path(shared) / "facemodel" / "sfm" / "sfm_shape_3448.bin")}
     if method == "rgb_pnp":
         facts["pose_note"] = "RGB only: dlib landmarks + PnP of the SFM mean face, less accurate than HeadFusion"
+    elif method == "rgb_identity_fit":
+        facts["pose_note"] = ("RGB only: dlib landmarks + the person's SFM identity (eos, keyframes) by PnP, smoothed; "
+                              "less accurate than HeadFusion")
     writer.write_metrics(facts, tensorboard=False)
     log.info("analysing %s (%s, %d frames) with %s", rec.path, rec.kind, n, method)
 
@@ -385,6 +390,11 @@ def _finish(cfg, a, writer, rec, tracker, col: FrameCollector, bundle, gaze_mode
         metrics.update({"pose_mean_error_deg": hm["mean_error_deg"], "pose_yaw_error_deg": hm["yaw_error_deg"],
                         "pose_pitch_error_deg": hm["pitch_error_deg"], "pose_roll_error_deg": hm["roll_error_deg"],
                         "pose_acc10": hm["acc10"], "pose_frames_with_gt": hm["frames_with_gt"]})
+        from nodgaze.analysis.rgbpose import pose_detail_metrics, run_contrast
+
+        metrics.update(pose_detail_metrics("", col.R[:m], tracked, gt_R))
+        if method.startswith("rgb_") and a.video_pose_contrast:  # the other RGB backend, same frames and detections
+            metrics.update(run_contrast(a, tracker, rec.sequence, m, gt_R, str(cfg.paths.shared_dir)))
         ok = np.isfinite(gt_R).all(axis=(1, 2))
         Rg = np.where(ok[:, None, None], gt_R, np.eye(3))
         true_euler = np.where(ok[:, None], np.degrees(rotation_matrix_to_euler(Rg)), np.nan)
