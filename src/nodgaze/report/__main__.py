@@ -1,5 +1,10 @@
 import sys
 
-from nodgaze.report import main
+if sys.argv[1:2] == ["results"]:
+    from nodgaze.report.results import main as results_main
+
+    sys.exit(results_main(sys.argv[2:]))
+
+from nodgaze.report import main  # noqa: E402
 
 sys.exit(main())
