@@ -25,6 +25,8 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
+__import__("sys").path.insert(0, str(Path(__file__).resolve().parent))
+from _checks import check  # noqa: E402  (benchmarks/_checks.py: the targets, checked by run.py)
 
 
 def _net(name: str, clgm=None):
@@ -104,6 +106,8 @@ def main() -> dict:
     out["train_samples_per_s"] = _train_samples_per_s(_net("clgm", clgm))
     out["loadavg_after"] = os.getloadavg()[0]
     out["target_eyes_per_s"] = 5000
+    out["checks"] = [check("eyes_per_s", out["eyes_per_s"], ">=", 5000, "eyes/s"),
+                     check("clgm_over_mpiigaze", out["clgm_over_mpiigaze"], ">=", 1.0, "x")]
     dest = ROOT / "outputs" / "bench" / "clgm.json"
     dest.parent.mkdir(parents=True, exist_ok=True)
     dest.write_text(json.dumps(out, indent=1) + "\n")

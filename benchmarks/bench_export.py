@@ -27,6 +27,8 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
+__import__("sys").path.insert(0, str(Path(__file__).resolve().parent))
+from _checks import check  # noqa: E402  (benchmarks/_checks.py: the targets, checked by run.py)
 NETS = ("baseline", "clgm", "mtl", "mpiigaze", "gazenet")
 
 
@@ -94,6 +96,8 @@ def main(repeats: int = 5, batch: int = 256) -> dict:
               f"max diff {out[f'{name}_max_abs_diff']:.1e}", flush=True)
     torch.set_num_threads(threads)
     out["loadavg_after"] = os.getloadavg()[0]
+    # the exported nets must compute what the PyTorch ones do (no speed target in the issue)
+    out["checks"] = [check(k, v, "<=", 1e-4) for k, v in sorted(out.items()) if k.endswith("_max_abs_diff")]
     text = json.dumps(out, indent=1)
     (ROOT / "outputs" / "bench").mkdir(parents=True, exist_ok=True)
     (ROOT / "outputs" / "bench" / "export.json").write_text(text + "\n")

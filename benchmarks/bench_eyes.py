@@ -27,6 +27,8 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
+__import__("sys").path.insert(0, str(Path(__file__).resolve().parent))
+from _checks import check  # noqa: E402  (benchmarks/_checks.py: the targets, checked by run.py)
 NUM_SAMPLES = int(os.environ.get("BENCH_EYES_SAMPLES", "12000"))
 
 
@@ -115,6 +117,7 @@ def main() -> dict:
     out["load_avg_after_1min"] = os.getloadavg()[0]
     out.update(_single_process_breakdown("compiled"))
     out.update(_single_process_breakdown("open3d"))
+    out["checks"] = [check("samples_per_s", out["samples_per_s"], ">=", 1500, "samples/s")]
     out["command"] = "make bench ARGS=eyes  (= .venv/bin/python benchmarks/run.py eyes)"
     path = ROOT / "outputs" / "bench" / "eyes.json"
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -43,6 +43,8 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
+__import__("sys").path.insert(0, str(Path(__file__).resolve().parent))
+from _checks import check  # noqa: E402  (benchmarks/_checks.py: the targets, checked by run.py)
 sys.path.insert(0, str(ROOT / "src"))
 
 from nodgaze.geometry import (euler_to_rotation_matrix, relative_rotation_angle_deg,  # noqa: E402
@@ -67,30 +69,49 @@ def trajectory(n):
              np.array([40 * np.sin(2 * np.pi * x), 10 * np.cos(2 * np.pi * x), 800.0])) for x in s]
 
 
-def bench_tracker(fm, seq):
-    cfg = {"variant": "headfusion", "detector": "oracle", "oracle_noise_px": 1.0, "fitting_synchronous": True}
+def realistic_sequence():
+    """The ``speech`` sequence of the synthetic RGB-D benchmark (``data=rgbd_synthetic``, seed 0, N_FRAMES
+    frames): an out-of-model head (an SFM identity plus a displacement outside the SFM span, skull, hair,
+    torso; ``nodgaze.synth.rgbd``) with Kinect-like depth that dlib finds. Generated once into
+    data/cache/rgbd_synthetic (outside the timing)."""
+    from nodgaze.core.paths import resolve_shared_dir
+    from nodgaze.headpose.io.sequences import SyntheticSequences
+
+    src = SyntheticSequences(root=str(ROOT / "data" / "cache"), scripts=["speech"], frames=N_FRAMES, seed=0)
+    return src.load(str(resolve_shared_dir(None)))[0]
+
+
+def bench_tracker(fm, seq, realistic: bool = False):
+    """``realistic=False``: the tracker's own mean face, oracle landmarks (1 px noise), the 3DMM fit run
+    synchronously and left out of the timed stages. ``realistic=True``: ``seq`` shows an out-of-model head,
+    dlib finds the face and its landmarks, and the 3DMM fit runs in its background thread (the default)
+    while the timed frames are tracked, so its CPU competes with them as in a real run."""
+    cfg = ({"variant": "headfusion", "detector": "dlib", "fitting_synchronous": False} if realistic else
+           {"variant": "headfusion", "detector": "oracle", "oracle_noise_px": 1.0, "fitting_synchronous": True})
     with build_tracker(cfg) as tr:
         res = tr.run(seq).frames
     err = [relative_rotation_angle_deg(r.R_cam_head, g) for r, g in zip(res, seq.gt_R) if r.tracked]
     # frames where the head model already holds reconstruction samples (mesh needs > 25 observations)
     late = [r for r in res[30:] if r.tracked]
     def med(keys, only_run=False):
-        vals = [sum(r.timings_ms[k] for k in keys) for r in late]
+        vals = [sum(r.timings_ms.get(k, 0.0) for k in keys) for r in late]
         vals = [v for v in vals if v > 0] if only_run else vals
-        return float(np.median(vals))
+        return float(np.median(vals)) if vals else float("nan")
 
     return {
         "tracking_ms_median": med(["klt", "icp"]),
         "klt_ms_median": med(["klt"]),
         "tracker_icp_ms_median": med(["icp"]),
         "reconstruction_ms_median": med(["reconstruction"], only_run=True),
-        "reconstruction_ms_p90": float(np.percentile([r.timings_ms["reconstruction"] for r in late
-                                                      if r.timings_ms["reconstruction"] > 0], 90)),
+        "reconstruction_ms_p90": float(np.percentile(rec, 90)) if (rec := [r.timings_ms.get("reconstruction", 0.0)
+                                                                           for r in late]) and max(rec) > 0
+        else float("nan"),
         # the same stages in this thread's CPU time: what they cost without the other processes
         "tracking_cpu_ms_median": med(["klt_cpu", "icp_cpu"]),
         "reconstruction_cpu_ms_median": med(["reconstruction_cpu"], only_run=True),
         "tracking_error_deg_mean": float(np.mean(err)),
         "tracked_frames": int(sum(r.tracked for r in res)),
+        "timed_frames": len(late),
     }
 
 
@@ -231,6 +252,9 @@ def _main() -> int:
     out = {"width": W, "height": H, "frames": N_FRAMES, "cpu_count": os.cpu_count(),
            "load_avg_1min_start": os.getloadavg()[0]}
     out.update(bench_tracker(fm, seq))
+    # the realistic case: another head, dlib, the fit in its thread during the timed frames (both reported)
+    seq_real = realistic_sequence()
+    out.update({f"realistic_{k}": v for k, v in bench_tracker(fm, seq_real, realistic=True).items()})
     # the 3DMM subset of the head model (N_m = 1000) and a dense 15k-point model, same frames and poses
     out.update(bench_icp(fm, seq, fm.mean[fm.subset], fm.normals()[fm.subset]))
     P15, N15 = surface_samples(fm, 40_000, np.random.default_rng(1))
@@ -238,13 +262,16 @@ def _main() -> int:
     out.update(bench_tsdf(seq))
     out["load_avg_1min_end"] = os.getloadavg()[0]
     # the issue's "must show" conditions as measured in this run (wall clock: meaningful on an idle machine)
-    out["checks"] = {
-        "tracking_ms_median<=10": out["tracking_ms_median"] <= 10.0,
-        "reconstruction_ms_median<=35": out["reconstruction_ms_median"] <= 35.0,
-        **{f"icp{k}_ms_median<=open3d and error<=open3d": bool(
-            out[f"icp{k}_ms_median"] <= out[f"open3d_icp{k}_ms_median"]
-            and out[f"icp{k}_error_deg"] <= out[f"open3d_icp{k}_error_deg"]) for k in ("", "_15k")},
-    }
+    out["checks"] = [
+        check("tracking_ms_median", out["tracking_ms_median"], "<=", 10.0, "ms"),
+        check("reconstruction_ms_median", out["reconstruction_ms_median"], "<=", 35.0, "ms"),
+        check("realistic_tracking_ms_median", out["realistic_tracking_ms_median"], "<=", 10.0, "ms"),
+        check("realistic_reconstruction_ms_median", out["realistic_reconstruction_ms_median"], "<=", 35.0, "ms"),
+        *(c for k in ("", "_15k") for c in (
+            check(f"icp{k}_speedup_vs_open3d", out[f"icp{k}_speedup_vs_open3d"], ">=", 1.0, "x"),
+            check(f"icp{k}_error_over_open3d", out[f"icp{k}_error_deg"] / max(out[f"open3d_icp{k}_error_deg"], 1e-12),
+                  "<=", 1.0, "x"))),
+    ]
     out["targets"] = ("tracking_ms_median <= 10, reconstruction_ms_median <= 35 (thesis: 69 and 250); "
                       "icp[_15k]_ms_median <= open3d_icp[_15k]_ms_median at icp[_15k]_error_deg <= open3d_...")
     out["wall_s"] = time.perf_counter() - t_start

@@ -32,6 +32,8 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
+__import__("sys").path.insert(0, str(Path(__file__).resolve().parent))
+from _checks import check  # noqa: E402  (benchmarks/_checks.py: the targets, checked by run.py)
 
 
 def _naive_module():
@@ -119,6 +121,8 @@ def main() -> dict:
     out["naive_max_abs_score_diff"] = float(np.nanmax(np.abs(naive.naive_decisions(svm, sub.R[:600], sub.t[:600])
                                                             - svm.decision_function(sub.select(slice(0, 600))))))
     out["load_average_1min"] = os.getloadavg()[0]
+    out["checks"] = [check("hour_total_s", out["hour_total_s"], "<", 2.0, "s"),
+                     check("naive_same_labels", float(out["naive_same_labels"]), ">=", 1.0)]
     out["command"] = "make bench ARGS=nod  (= .venv/bin/python benchmarks/run.py nod)"
     dest = ROOT / "outputs" / "bench" / "nod.json"
     dest.parent.mkdir(parents=True, exist_ok=True)

@@ -23,6 +23,8 @@ import numpy as np
 import torch
 
 ROOT = Path(__file__).resolve().parents[1]
+__import__("sys").path.insert(0, str(Path(__file__).resolve().parent))
+from _checks import check  # noqa: E402  (benchmarks/_checks.py: the targets, checked by run.py)
 
 
 def _nets():
@@ -82,6 +84,7 @@ def main() -> dict:
         out[f"predict_200_s{sfx}"] = _time(lambda: adapter.predict(test), 3)
     torch.set_num_threads(default_threads)
     out["load_average_1min_end"] = os.getloadavg()[0]
+    out["checks"] = [check("redirected_per_s", out["redirected_per_s"], ">=", 450, "/s")]
     path = ROOT / "outputs" / "bench" / "redirection.json"
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(out, indent=2))

@@ -219,12 +219,20 @@ def read_jobs(sweep_dir: Path) -> list[dict]:
     return jobs
 
 
-def run_block(block: Block, size: str, sweep_dir: Path, root: Path, log_dir: Path) -> tuple[int, float]:
-    """Run one multirun (finished jobs skipped by the runner), printing per-run progress; returns
-    (exit status, wall seconds)."""
+def _relative(p: Path, root: Path) -> Path:
+    try:
+        return Path(p).resolve().relative_to(root)
+    except ValueError:
+        return Path(p).resolve()
+
+
+def run_block(block: Block, size: str, rel_dir: Path, root: Path, log_dir: Path) -> tuple[int, float]:
+    """Run one multirun (finished jobs skipped by the runner) in ``root``, into ``rel_dir`` (relative to
+    ``root``), printing per-run progress; returns (exit status, wall seconds)."""
+    sweep_dir = root / rel_dir
     n = block.n_jobs(size)
     done0 = sum(j["complete"] for j in read_jobs(sweep_dir))
-    cmd = block.command(size, sweep_dir)
+    cmd = block.command(size, rel_dir)
     print(f"  [{block.name}] {n} runs ({done0} already finished at this commit): {shlex.join(cmd)}", flush=True)
     if done0 >= n:
         return 0, 0.0
@@ -407,15 +415,15 @@ def run_tables(tables: list[Table], root: Path, size: str, render_only: bool, re
             data = old
         else:
             print(f"== {t.name}: {t.title} ({size})", flush=True)
-            base = outputs / code / size / t.name
+            rel = _relative(outputs, root) / code / size / t.name  # commands name it relative to the repository
             jobs, cmds, wall = {}, [], 0.0
             for b in t.blocks:
-                rc, w = run_block(b, size, base / b.name, root, base / "logs")
+                rc, w = run_block(b, size, rel / b.name, root, root / rel / "logs")
                 wall += w
                 if rc != 0:
                     failed.append(f"{t.name}/{b.name}")
-                jobs[b.name] = read_jobs(base / b.name)
-                cmds.append("OMP_NUM_THREADS=1 " + shlex.join(b.command(size, base / b.name)))
+                jobs[b.name] = read_jobs(root / rel / b.name)
+                cmds.append("OMP_NUM_THREADS=1 " + shlex.join(b.command(size, rel / b.name)))
             agg = aggregate(t, jobs)
             data = {"table": t.name, "title": t.title, "size": size, "commit": commit, "code_commit": code,
                     "date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"), "load": machine_load(),
