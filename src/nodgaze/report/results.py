@@ -315,6 +315,9 @@ def evaluate_claim(claim: Claim, agg: dict, table: Table) -> dict:
     md, sd = _mean_std(d)
     right_sign = md < 0 if claim.less else md > 0
     verdict = "not distinguishable" if abs(md) <= spread else ("holds" if right_sign else "reversed")
+    if claim.b is not None and len(d) < 2:
+        verdict = "not distinguishable"  # one seed: no seed-to-seed spread to compare the difference with
+        out["note"] = "one seed"
     out.update(verdict=verdict, mean_diff=md, std_diff=sd,
                same_sign=sum((x < 0) == claim.less and x != 0 for x in d))
     return out
@@ -328,6 +331,8 @@ def finding_line(claim: Claim, res: dict) -> str:
     pairs = ", ".join(f"{x:+.{dg}f}" for x in res["pairs"].values())
     n = len(res["pairs"])
     paired = f"paired over {n} seed{'s' if n != 1 else ''}: " if claim.b else f"over {n} seed{'s' if n != 1 else ''}: "
+    if res.get("note"):
+        paired = f"{res['note']}: "
     return (f"- {claim.text}: **{res['verdict']}** — {claim.a[0]} − {other} = {res['mean_diff']:+.{dg}f}{u} "
             f"± {res['std_diff']:.{dg}f} ({paired}{pairs}; claimed direction in {res['same_sign']}/{n}; "
             f"seed-to-seed spread {res['spread']:.{dg}f}{u})")

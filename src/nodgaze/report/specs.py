@@ -175,8 +175,9 @@ _METHODS = [("Cross Subject", None), ("LinAdap", "linadap"), ("SVRAdap", "svrada
 _CH6_QUICK = ["data.source.samples_per_subject=60", "trainer.max_epochs=3", "redirection.epochs=2",
               "redirection.data.source.num_groups=60", "redirection.data.num_pairs=800",
               "redirection.data.val_pairs=128", "redirection.data.val_groups=10",
-              "redirection.domain_adaptation.epochs=1", "adaptation.rounds=3", "adaptation.diffnet.num_pairs=800",
-              "adaptation.diffnet.val_pairs=200", "adaptation.diffnet.epochs=1", "adaptation.ftadap.select_rounds=1"]
+              "redirection.domain_adaptation.epochs=1", "adaptation.rounds=2", "adaptation.diffnet.num_pairs=800",
+              "adaptation.diffnet.val_pairs=200", "adaptation.diffnet.epochs=1", "adaptation.ftadap.select_rounds=1",
+              "adaptation.ftadap.lr_select=[0.001,0.0003]", "data.test_subjects=3"]
 
 CH6_TAB61 = Table(
     name="ch6_tab61",
@@ -202,7 +203,7 @@ CH6_TAB61 = Table(
                   unit="°")],
     note="Full: 16 real-like subjects x 200 eyes (8 train / 2 val / 6 test), GazeNet 12 epochs, redirection net 12 "
          "epochs + 2 of domain adaptation, 10 reference draws per subject; quick: 60 eyes per subject, GazeNet 3 "
-         "epochs, redirection 2 + 1 epochs on 60 groups, 3 draws. Cross Subject is the same number in every row.",
+         "epochs, redirection 2 + 1 epochs on 60 groups, 3 test subjects, 2 draws, rate chosen from 0.001 / 0.0003. Cross Subject is the same number in every row.",
     full_minutes="~11 min a seed idle (33 min)")
 
 _T = [0, 10, 50]
@@ -212,7 +213,7 @@ CH6_T = Table(
     blocks=[Block("t", "evaluate.py", {"experiment": ["redftadap_synthetic"], "adaptation.t": [0, 5, 10, 25, 50, 100],
                                        "seed": SEEDS},
                   fixed=["adaptation.methods=[redftadap]", "adaptation.ns=[9]"], quick=_CH6_QUICK,
-                  quick_sweep={"adaptation.t": _T, "seed": [0, 1]})],
+                  quick_sweep={"adaptation.t": _T, "seed": [0]})],
     rows=[Row(f"t = {t}", "t", {"adaptation.t": t}) for t in (0, 5, 10, 25, 50, 100)],
     cols=[Col("redftadap_n9_deg", "RedFTAdap n = 9 (°)", per_seed=True), Col("cross_subject_deg", "Cross Subject")],
     claims=[Claim("t = 10 better than t = 0 (redirected samples help)", ("t = 10", "RedFTAdap n = 9 (°)"),
@@ -220,7 +221,7 @@ CH6_T = Table(
             Claim("t = 10 better than t = 50 (decline beyond 25)", ("t = 10", "RedFTAdap n = 9 (°)"),
                   ("t = 50", "RedFTAdap n = 9 (°)"), unit="°")],
     note="Each job retrains every component (GazeNet, redirection net) at its seed; full: t = 0, 5, 10, 25, 50, 100 "
-         "x seeds 0-2 at the sizes above; quick: t = 0, 10, 50 x seeds 0, 1.",
+         "x seeds 0-2 at the sizes above; quick: t = 0, 10, 50, seed 0 (one seed: no finding can be distinguished).",
     full_minutes="~3 h (18 runs)")
 
 TABLES: dict[str, Table] = {t.name: t for t in [CH5_CORR, CH5_MODELS, CH3_VARIANTS, CH3_IGT, CH4_TAB42, CH4_M,
