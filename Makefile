@@ -1,6 +1,7 @@
 # make train  — install if needed, run the main job (CLGM multitask gaze network, experiment=clgm_synthetic, on the embedded synthetic default)
 # make test   — install if needed, run the test suite (CPU, tiny data; slow full-size tests excluded)
-# make bench  — speed benchmarks, results in outputs/bench/*.json
+# make bench  — speed benchmarks, results in outputs/bench/*.json, one summary table of every target; exit 1 when one is missed
+# make results — rerun every table of docs/RESULTS.md (ARGS=--quick: CI sizes; ARGS="--only TABLE", "--render-only")
 # make fuzz   — atheris coverage-guided fuzzing of every reader, FUZZ_SECONDS per target, outputs/fuzz/
 VENV ?= .venv
 PY := $(VENV)/bin/python
@@ -8,7 +9,7 @@ STAMP := $(VENV)/.nodgaze-installed
 ARGS ?=
 FUZZ_SECONDS ?= 60
 
-.PHONY: install train test test-all bench clean fuzz
+.PHONY: install train test test-all bench results clean fuzz
 
 $(STAMP): pyproject.toml scripts/install.sh
 	VENV=$(VENV) bash scripts/install.sh
@@ -27,6 +28,9 @@ test-all: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/run.py $(ARGS)
+
+results: $(STAMP)
+	$(PY) -m nodgaze.report results $(ARGS)
 
 fuzz: $(STAMP)
 	$(PY) -c "import atheris" 2>/dev/null || $(PY) -m pip install -q -e '.[test,fuzz]'
