@@ -97,6 +97,7 @@ class Col:
     scale: float = 1.0
     unit: str = ""
     per_seed: bool = False           # a second column "per seed" with the replicate values
+    not_for: tuple = ()              # row labels that cannot have this metric (shown "n/a", not flagged)
 
 
 @dataclass
@@ -279,7 +280,7 @@ def aggregate(table: Table, jobs: dict[str, list[dict]]) -> dict:
             per = dict(sorted(per.items(), key=lambda kv: (_num(kv[0]) is None, _num(kv[0]) or 0, kv[0])))
             m, s = _mean_std(list(per.values()))
             cells[c.label] = {"key": key, "values": per, "mean": m, "std": s}
-            if sel and not per:
+            if sel and not per and r.label not in c.not_for:
                 missing.append(f"{r.label}: {key}")
         rows[r.label] = {"runs": len(sel), "cells": cells}
     return {"rows": rows, "missing": missing}
@@ -355,7 +356,9 @@ def render_table(table: Table, data: dict) -> str:
                             else "")]
         for c in table.cols:
             cell = row["cells"].get(c.label, {"mean": None, "values": {}})
-            if cell["mean"] is None:
+            if cell["mean"] is None and r.label in c.not_for:
+                cells.append("n/a")
+            elif cell["mean"] is None:
                 cells.append("—")
             elif len(cell["values"]) == 1:
                 cells.append(f"{_fmt(cell['mean'], c.digits)}{c.unit}")
