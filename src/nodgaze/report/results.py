@@ -98,6 +98,7 @@ class Col:
     unit: str = ""
     per_seed: bool = False           # a second column "per seed" with the replicate values
     not_for: tuple = ()              # row labels that cannot have this metric (shown "n/a", not flagged)
+    full_only: bool = False          # the quick size does not compute it (shown "full size", not flagged)
 
 
 @dataclass
@@ -263,7 +264,7 @@ def _matches(ov: dict[str, str], match: dict) -> bool:
     return all(ov.get(k) == _ov(v) for k, v in match.items())
 
 
-def aggregate(table: Table, jobs: dict[str, list[dict]]) -> dict:
+def aggregate(table: Table, jobs: dict[str, list[dict]], size: str = "full") -> dict:
     """Rows x columns of per-replicate values, mean and std; the metric keys no run wrote (``missing``)."""
     rows, missing = {}, []
     for r in table.rows:
@@ -280,7 +281,7 @@ def aggregate(table: Table, jobs: dict[str, list[dict]]) -> dict:
             per = dict(sorted(per.items(), key=lambda kv: (_num(kv[0]) is None, _num(kv[0]) or 0, kv[0])))
             m, s = _mean_std(list(per.values()))
             cells[c.label] = {"key": key, "values": per, "mean": m, "std": s}
-            if sel and not per and r.label not in c.not_for:
+            if sel and not per and r.label not in c.not_for and not (c.full_only and size == "quick"):
                 missing.append(f"{r.label}: {key}")
         rows[r.label] = {"runs": len(sel), "cells": cells}
     return {"rows": rows, "missing": missing}
@@ -358,6 +359,8 @@ def render_table(table: Table, data: dict) -> str:
             cell = row["cells"].get(c.label, {"mean": None, "values": {}})
             if cell["mean"] is None and r.label in c.not_for:
                 cells.append("n/a")
+            elif cell["mean"] is None and c.full_only and data["size"] == "quick":
+                cells.append("full size")
             elif cell["mean"] is None:
                 cells.append("—")
             elif len(cell["values"]) == 1:
@@ -432,7 +435,7 @@ def run_tables(tables: list[Table], root: Path, size: str, render_only: bool, re
                     failed.append(f"{t.name}/{b.name}")
                 jobs[b.name] = read_jobs(root / rel / b.name)
                 cmds.append("OMP_NUM_THREADS=1 " + shlex.join(b.command(size, rel / b.name)))
-            agg = aggregate(t, jobs)
+            agg = aggregate(t, jobs, size)
             data = {"table": t.name, "title": t.title, "size": size, "commit": commit, "code_commit": code,
                     "date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"), "load": machine_load(),
                     "wall_s": wall, "commands": cmds, "report_command": argv_str,
