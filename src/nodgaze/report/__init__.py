@@ -1,5 +1,10 @@
 """A report over runs: ``python -m nodgaze.report <outputs dir> [--metrics GLOB ...] [--by KEY ...] [--out DIR]``.
 
+``python -m nodgaze.report results [--quick] [--only TABLE ...] [--render-only]`` (= ``make results``) is the
+other command of this package: it reruns the tables of docs/RESULTS.md (:mod:`nodgaze.report.results`,
+tables declared in :mod:`nodgaze.report.specs`); a folder literally named ``results`` is reported with
+``python -m nodgaze.report ./results``.
+
 Finds every run (a folder with ``metrics.json``) under the folder, single runs and multirun jobs alike,
 and writes into ``<dir>/report/`` (or ``--out``):
 
