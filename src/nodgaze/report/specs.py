@@ -107,8 +107,9 @@ CH3_IGT = Table(
                                          "seed": [0]},
                   full=["data.frames=90"], quick=["data.frames=30"])],
     rows=[Row(f"{n} px", "igt", {"task.annotation_noise_px": n}) for n in (0.5, 1.5, 3.0)],
-    cols=[Col("mean_error_deg", "mean error (°)"), Col("frames_used", "frames used", 0),
-          Col("below_5deg", "< 5° (%)", 1, 100.0), Col("below_10deg", "< 10° (%)", 1, 100.0)],
+    cols=[Col("igt_mean_error_deg", "mean error (°)"), Col("igt_frames", "frames used", 0),
+          Col("igt_rejected", "rejected", 0), Col("igt_below5_ratio", "< 5° (%)", 1, 100.0),
+          Col("igt_below10_ratio", "< 10° (%)", 1, 100.0)],
     claims=[Claim("IGT below 5° mean error at the default 1.5 px", ("1.5 px", "mean error (°)"), threshold=5.0,
                   unit="°")],
     note="Every 5th frame of the seed-0 set; annotations = projected ground-truth landmarks + Gaussian noise. "
