@@ -337,13 +337,15 @@ def finding_line(claim: Claim, res: dict) -> str:
     dg, u = claim.digits, claim.unit
     if res["verdict"] == "no data":
         return f"- {claim.text}: **no data** (a side has no value; see missing keys)"
-    other = f"{claim.b[0]}" if claim.b else f"{claim.threshold:g}{u}"
+    same_row = claim.b is not None and claim.a[0] == claim.b[0]
+    this = f"{claim.a[0]} {claim.a[1]}" if same_row else claim.a[0]
+    other = (f"{claim.b[0]} {claim.b[1]}" if same_row else claim.b[0]) if claim.b else f"{claim.threshold:g}{u}"
     pairs = ", ".join(f"{x:+.{dg}f}" for x in res["pairs"].values())
     n = len(res["pairs"])
     paired = f"paired over {n} seed{'s' if n != 1 else ''}: " if claim.b else f"over {n} seed{'s' if n != 1 else ''}: "
     if res.get("note"):
         paired = f"{res['note']}: "
-    return (f"- {claim.text}: **{res['verdict']}** — {claim.a[0]} − {other} = {res['mean_diff']:+.{dg}f}{u} "
+    return (f"- {claim.text}: **{res['verdict']}** — {this} − {other} = {res['mean_diff']:+.{dg}f}{u} "
             f"± {res['std_diff']:.{dg}f} ({paired}{pairs}; claimed direction in {res['same_sign']}/{n}; "
             f"seed-to-seed spread {res['spread']:.{dg}f}{u})")
 

@@ -193,7 +193,8 @@ CH6_TAB61 = Table(
                   quick=_CH6_QUICK)],
     rows=[Row(f"n = {n}", "adapt", vars={"n": n}) for n in (1, 5, 9)],
     cols=[Col("cross_subject_deg", "Cross Subject")] +
-         [Col(f"{m}_n{{n}}_deg", label) for label, m in _METHODS if m],
+         [Col(f"{m}_n{{n}}_deg", label, not_for=("n = 1",) if m in ("linadap", "svradap") else ())
+          for label, m in _METHODS if m],
     claims=[Claim("FTAdap below cross-subject at n = 9 (§6.7.2)", ("n = 9", "ftadap_n9_deg"),
                   ("n = 9", "cross_subject_deg"), unit="°"),
             Claim("FTAdap below cross-subject at n = 1", ("n = 1", "ftadap_n1_deg"), ("n = 1", "cross_subject_deg"),
