@@ -22,7 +22,6 @@ import platform
 import time
 from pathlib import Path
 
-import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 __import__("sys").path.insert(0, str(Path(__file__).resolve().parent))

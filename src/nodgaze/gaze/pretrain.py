@@ -23,6 +23,7 @@ from nodgaze.core.errors import ConfigError
 from nodgaze.core.samples import GazeSamples
 from nodgaze.gaze.clgm import fit_linear_maps
 from nodgaze.geometry import pitchyaw_angular_error_deg
+from nodgaze.core.constraints import COUNT0, Interval, constrain
 
 log = logging.getLogger(__name__)
 
@@ -33,13 +34,13 @@ __all__ = ["pretrain_on_synthetic", "predict_samples", "correct_clgm"]
 def predict_samples(model, samples: GazeSamples, batch_size: int = 256) -> dict:
     """Gaze (and landmarks, when the net predicts them) for every sample, in eval mode."""
     from nodgaze.data.datamodule import GazeTorchDataset
-    from nodgaze.gaze.module import as_dict
+    from nodgaze.core.tensors import as_outputs
 
     was = model.training
     model.eval()
     gaze, lms = [], []
     for b in DataLoader(GazeTorchDataset(samples), batch_size=batch_size):
-        out = as_dict(model.net(b["image"].to(model.device), b["head"].to(model.device)))
+        out = as_outputs(model.net(b["image"].to(model.device), b["head"].to(model.device)))
         gaze.append(out["gaze"].cpu().numpy())
         if out.get("landmarks") is not None:
             lms.append(out["landmarks"].cpu().numpy())
@@ -60,6 +61,7 @@ def correct_clgm(model, train: GazeSamples) -> dict:
     return maps
 
 
+@constrain(epochs=COUNT0, batch_size=Interval(1, 1_000_000))
 def pretrain_on_synthetic(model, datamodule, trainer, writer=None, epochs: int = 2, correct: bool = False,
                           batch_size: int | None = None) -> dict:
     """Fit ``model`` on ``datamodule.synthetic_samples`` for ``epochs`` (module docstring); then the
