@@ -12,7 +12,7 @@ import os
 import numpy as np
 import pytest
 
-from nodgaze.core.config import compose
+from nodgaze.configs import compose
 from nodgaze.core.runner import run_task
 from nodgaze.core.training import instantiate
 from nodgaze.geometry import angular_error_deg, pitchyaw_to_vector

@@ -8,7 +8,7 @@ import json
 
 import pytest
 
-from nodgaze.core.config import compose
+from nodgaze.configs import compose
 from nodgaze.report import results as R
 from nodgaze.report.specs import TABLES
 
