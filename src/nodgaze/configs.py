@@ -140,6 +140,7 @@ CHOICES: dict[str, tuple | Callable[[], tuple]] = {
     "nodgaze.data.sources.load_dataset.verify": ("fast", "full"),
     "nodgaze.synth.eyes.make_gaze_set.domain": _DOMAINS,
     "nodgaze.synth.eyes.make_gaze_set.antialias": ("adaptive", "uniform"),
+    "nodgaze.synth.eyes.make_gaze_set.person_effects": ("physical", "linear"),
     "nodgaze.redirection.data.render_groups.domain": _DOMAINS,
     "nodgaze.redirection.data.render_groups.refine": _REFINE,
     "nodgaze.redirection.net.RedirectionNet.padding": ("border", "zeros"),

@@ -72,20 +72,78 @@ def test_effects_checked_and_deterministic():
     assert plain.min() == round(0.2 * 255) and plain.max() == round(0.6 * 255)
 
 
-def test_real_like_injections_are_as_documented(tmp_path):
-    subs = draw_subjects(6, seed=4, domain="real_like")
+def test_linear_person_effects_are_as_documented(tmp_path):
+    subs = draw_subjects(6, seed=4, domain="real_like", person_effects="linear")
     for s in subs:
         assert np.all(np.abs(np.degrees(s.kappa)) <= 2.0)
         assert np.all((s.bias_slope >= 0.9) & (s.bias_slope <= 1.1))
         assert np.all(np.abs(np.degrees(s.bias_offset)) <= 3.0)
     e = render_samples(domain="real_like", num_subjects=3, samples_per_subject=4, seed=4, cache=False,
-                       num_workers=1, head_range_deg=(0.0, 0.0))
+                       num_workers=1, head_range_deg=(0.0, 0.0), person_effects="linear")
     subj = e.samples.subject
     want = e.bias_slope[subj] * e.gaze_true + e.bias_offset[subj]
     np.testing.assert_allclose(e.samples.gaze, want, atol=1e-6)
     # frontal head: the rendered optical axis = visual axis - kappa
     np.testing.assert_allclose(e.gaze_optical, e.gaze_true - e.kappa[subj], atol=1e-6)
-    np.testing.assert_allclose(e.kappa, np.stack([s.kappa for s in draw_subjects(3, 4, "real_like")]))
+    np.testing.assert_allclose(e.kappa, np.stack([s.kappa for s in draw_subjects(3, 4, "real_like",
+                                                                                  person_effects="linear")]))
+
+
+def test_physical_kappa_is_a_rotation_in_the_eyeball_frame():
+    from nodgaze.eyes.eyeball import eyeball_rotation
+    from nodgaze.synth.eyes.sampling import optical_from_visual
+
+    rng = np.random.default_rng(0)
+    visual = np.radians(rng.uniform(-30, 30, (200, 2)))
+    kappa = np.radians(np.tile([1.5, 5.0], (200, 1)))
+    opt = optical_from_visual(visual, kappa)
+    f = np.array([0.0, -1.0, 0.0])
+    got = eyeball_rotation(opt[:, 0], opt[:, 1]) @ eyeball_rotation(kappa[:, 0], kappa[:, 1]) @ f
+    want = eyeball_rotation(visual[:, 0], visual[:, 1]) @ f
+    np.testing.assert_allclose(got, want, atol=1e-10)
+    # straight ahead the optical axis is kappa away on the other side (to 0.01°: Fick angles do not add
+    # exactly); elsewhere the offset is not a constant: an additive model (visual - kappa) is off by tenths of a degree
+    np.testing.assert_allclose(optical_from_visual(np.zeros((1, 2)), kappa[:1]), -kappa[:1], atol=2e-4)
+    additive_gap = np.degrees(np.abs(opt - (visual - kappa))).max()
+    assert 0.1 < additive_gap < 2.0
+    # positive kappa yaw is nasal: a positive eye yaw moves the iris towards the caruncle (inner corner)
+    r = EyeRenderer()
+    shape = r.assets.coeff_mean
+    g0, g1 = (r.geometry(EyeParams(shape=shape, eye_pitchyaw=np.radians([0.0, y]))) for y in (0.0, 5.0))
+    caruncle_x = g0.full_landmarks_2d[16:23, 0].mean()
+    assert caruncle_x < g0.full_landmarks_2d[:16, 0].mean()
+    assert g1.full_iris_center_2d[0] < g0.full_iris_center_2d[0] - 3.0
+
+
+def test_physical_person_effects_vary_with_pose_and_label_errors_are_geometric():
+    from nodgaze.geometry import pitchyaw_angular_error_deg
+    from nodgaze.synth.eyes.sampling import annotated_gaze
+
+    subs = draw_subjects(40, seed=4, domain="real_like")
+    k = np.degrees(np.stack([s.kappa for s in subs]))
+    assert 3.5 < k[:, 1].mean() < 6.5 and 0.7 < k[:, 1].std() < 2.5      # nasal, adult spread
+    assert abs(k[:, 0].mean()) < 1.0 and 0.7 < k[:, 0].std() < 2.5
+    assert np.all(np.stack([s.bias_slope for s in subs]) == 1) and np.all(np.stack([s.bias_offset for s in subs]) == 0)
+    # zero errors: the label is the visual axis; 5 mm lateral eye-centre error at 500 mm: atan(5/500)
+    g = np.radians([[0.0, 0.0]])
+    R = np.eye(3)[None]
+    np.testing.assert_allclose(annotated_gaze(g, R, np.zeros((1, 3)), np.zeros((1, 3)), np.array([500.0])), g,
+                               atol=1e-12)
+    off = annotated_gaze(g, R, np.array([[5.0, 0, 0]]), np.zeros((1, 3)), np.array([500.0]))
+    np.testing.assert_allclose(pitchyaw_angular_error_deg(off, g), np.degrees(np.arctan(0.01)), rtol=1e-6)
+    e = render_samples(domain="real_like", num_subjects=2, samples_per_subject=40, seed=4, cache=False,
+                       num_workers=1, images=False)
+    subj = e.samples.subject
+    d = np.degrees(e.gaze_true - e.gaze_optical)
+    lab = np.degrees(e.samples.gaze - e.gaze_true)
+    for s in range(2):
+        m = subj == s
+        assert 0.15 < d[m, 1].std() < 1.5        # kappa's camera-frame effect varies with gaze and head
+        assert np.abs(lab[m]).max() < 3.0        # a few mm at 450-650 mm: tenths of a degree to ~2°
+        assert lab[m].std(0).max() > 0.05        # and not a constant offset
+    with pytest.raises(ConfigError, match="eyes.person_effects"):
+        render_samples(domain="real_like", num_subjects=1, samples_per_subject=1, person_effects="affine",
+                       cache=False, images=False)
 
 
 def test_synthetic_labels_are_the_rendered_axis_and_pupil_is_dark(shared_dir):

@@ -18,10 +18,16 @@ Domains
     ``synthetic``: a new person and lighting per sample, no kappa, labels = the rendered visual axis,
     no sensor effects unless asked; subject = -1.
     ``real_like``: ``num_subjects`` subjects, each with a fixed person (shape, textures, iris size, tint)
-    and lighting style (per-sample jitter: light direction ±10°, intensity x U(0.9, 1.1), pupil ±0.05), a
-    kappa offset (visual - optical axis) with pitch and yaw each ``U(-2°, 2°)``, and a per-subject linear
-    label bias ``label = a * true + b`` on the camera-frame pitch and yaw separately, ``a ~ U(0.9, 1.1)``,
-    ``b ~ U(-3°, 3°)``. ``gaze`` holds the biased labels; the unbiased visual axis (``gaze_true``), the
+    and lighting style (per-sample jitter: light direction ±10°, intensity x U(0.9, 1.1), pupil ±0.05),
+    and person effects (``person_effects``):
+    ``physical`` (default): kappa as a fixed rotation of the visual axis in the eyeball's own frame,
+    horizontal ``N(5°, 1.5°)`` nasal, vertical ``N(0°, 1.5°)`` (adult statistics, docs/eyes.md), so its
+    camera-frame effect varies with gaze and head pose; an upper-lid aperture ``N(0, 3°)``; and labels
+    made as a dataset makes them, *target - eye centre*, with a per-person error ``N(0, 3 mm)`` per axis
+    in the 3D eye centre (head frame) and ``N(0, 5 mm)`` in the target (camera frame), targets
+    ``U(450, 650)`` mm away. ``linear``: the earlier emulation, kappa ``U(-2°, 2°)`` subtracted from the
+    eye-in-head angles and ``label = a * true + b`` on the camera-frame pitch and yaw, ``a ~ U(0.9, 1.1)``,
+    ``b ~ U(-3°, 3°)``. ``gaze`` holds the labels; the unbiased visual axis (``gaze_true``), the
     optical axis, kappa and the bias are kept in the extras. Default sensor effects: blur sigma
     ``U(0, 0.8)`` px, noise std ``U(1, 4)`` grey levels, JPEG quality ``U(60, 95)``, gamma ``U(0.8, 1.25)``
     (override any with keyword arguments, e.g. ``equalize=True``; pass ``blur_sigma=None`` to disable).
@@ -49,7 +55,8 @@ from nodgaze.synth.eyes.cache import cache_entry, default_cache_dir, load_cached
 from nodgaze.synth.eyes.effects import check_effects
 from nodgaze.synth.eyes.pool import render_plan
 from nodgaze.synth.eyes.sampleset import EyeSampleSet
-from nodgaze.synth.eyes.sampling import DEFAULT_EFFECTS, DOMAINS, Subject, draw_subjects, plan_samples
+from nodgaze.synth.eyes.sampling import (DEFAULT_EFFECTS, DOMAINS, PERSON_EFFECTS, Subject, draw_subjects,
+                                         plan_samples)
 
 __all__ = ["DOMAINS", "DEFAULT_EFFECTS", "Subject", "EyeSampleSet", "render_samples", "make_gaze_set",
            "default_cache_dir", "draw_subjects"]
@@ -61,7 +68,8 @@ def render_samples(num_samples: int | None = None, domain: str = "real_like", nu
                    groups: int | None = None, cache_dir=None, cache: bool = True, color: bool = False,
                    num_workers: int | None = None, crop_jitter=None, supersample: int = 2,
                    eye_width_frac: float = 0.5, images: bool = True, shared_dir=None,
-                   antialias: str = "adaptive", backend: str = "compiled", **effects) -> EyeSampleSet:
+                   antialias: str = "adaptive", backend: str = "compiled", person_effects: str = "physical",
+                   **effects) -> EyeSampleSet:
     """Render a synthetic eye set with everything per sample (module docstring; thesis §5.3, §6.4.1).
 
     ``num_samples`` is used by ``synthetic`` (default ``num_subjects * samples_per_subject``); ``real_like``
@@ -70,7 +78,9 @@ def render_samples(num_samples: int | None = None, domain: str = "real_like", nu
     ``(center, scale)`` amplitudes (thesis §5.6.4). ``images=False`` skips the pixels (landmarks and
     labels only). ``antialias``: ``adaptive`` (default) or ``uniform`` supersampling (:class:`EyeRenderer`). ``backend``:
     ``compiled`` (default; numba kernels) or ``open3d`` (the previous Open3D ray-casting path, kept as the
-    reference; they agree to 0.005 grey levels on average, 0.08 after the real_like JPEG, docs/eyes.md). ``effects``: sensor effects (:mod:`nodgaze.synth.eyes.effects`) over the domain defaults.
+    reference; they agree to 0.005 grey levels on average, 0.08 after the real_like JPEG, docs/eyes.md).
+    ``person_effects``: how ``real_like`` subjects differ (``physical``, default, or ``linear``; module
+    docstring, :data:`~nodgaze.synth.eyes.sampling.PERSON_EFFECTS`). ``effects``: sensor effects (:mod:`nodgaze.synth.eyes.effects`) over the domain defaults.
     """
     try:
         gaze_range_deg = tuple(float(v) for v in gaze_range_deg)
@@ -85,6 +95,8 @@ def render_samples(num_samples: int | None = None, domain: str = "real_like", nu
         raise ConfigError("eyes.backend", f"must be one of {', '.join(BACKENDS)}, got {backend!r}")
     if domain not in DOMAINS:
         raise ConfigError("eyes.domain", f"must be one of {DOMAINS}, got {domain!r}")
+    if person_effects not in PERSON_EFFECTS:
+        raise ConfigError("eyes.person_effects", f"must be one of {PERSON_EFFECTS}, got {person_effects!r}")
     if int(height) < 4 or int(width) < 4:
         raise ConfigError("eyes.height", f"image size must be at least 4x4, got {height}x{width}")
     if domain == "real_like" and (int(num_subjects) < 1 or int(samples_per_subject) < 1):
@@ -109,6 +121,8 @@ def render_samples(num_samples: int | None = None, domain: str = "real_like", nu
                   crop_jitter=None if crop_jitter is None else np.atleast_1d(crop_jitter).tolist(),
                   supersample=int(supersample), eye_width_frac=float(eye_width_frac), images=bool(images),
                   antialias=str(antialias), backend=str(backend), effects=eff)
+    if domain == "real_like":
+        params["person_effects"] = str(person_effects)
     entry = cache_entry(cache_dir, domain, params)
     key = entry.key
     if cache:
@@ -118,7 +132,7 @@ def render_samples(num_samples: int | None = None, domain: str = "real_like", nu
 
     t0 = time.perf_counter()
     plan = plan_samples(domain, n_total, int(num_subjects), int(samples_per_subject), gaze_range_deg,
-                        head_range_deg, seed, groups, crop_jitter, assets)
+                        head_range_deg, seed, groups, crop_jitter, assets, person_effects)
     init = (str(shared), int(height), int(width), int(supersample), float(eye_width_frac), str(antialias),
             str(backend))
     results = render_plan(plan, init, groups, color, eff, images, num_workers)
@@ -131,7 +145,8 @@ def render_samples(num_samples: int | None = None, domain: str = "real_like", nu
     samples = GazeSamples(images=imgs, gaze=plan["labels"], head=head_py, subject=plan["subject"],
                           landmarks=landmarks17, has_gaze=np.ones(n_total, bool),
                           has_landmarks=np.ones(n_total, bool), subject_names=names,
-                          meta={"source": "nodgaze.synth.eyes", "domain": domain, "key": key})
+                          meta={"source": "nodgaze.synth.eyes", "domain": domain, "key": key,
+                                "person_effects": str(person_effects) if domain == "real_like" else "none"})
     subs = plan["subjects"]
     arrays = dict(landmarks55=lm55, iris_center=iris, landmarks3d=cat(3), iris_center3d=cat(4),
                   full_landmarks55=cat(5), gaze_true=plan["gaze_true"].astype(np.float32),
@@ -141,6 +156,11 @@ def render_samples(num_samples: int | None = None, domain: str = "real_like", nu
                   kappa=np.array([s.kappa for s in subs]).reshape(-1, 2),
                   bias_slope=np.array([s.bias_slope for s in subs]).reshape(-1, 2),
                   bias_offset=np.array([s.bias_offset for s in subs]).reshape(-1, 2),
+                  lid_aperture=np.array([s.lid_aperture for s in subs]).reshape(-1),
+                  eye_centre_error=np.array([s.eye_centre_error for s in subs]).reshape(-1, 3),
+                  target_error=np.array([s.target_error for s in subs]).reshape(-1, 3),
+                  target_distance=plan["target_distance"].astype(np.float32),
+                  eye_pitchyaw_optical=plan["optical"].astype(np.float32),
                   render_seconds=np.array(time.perf_counter() - t0),
                   render_cpu_seconds=np.array(sum(r[6] for r in results)))  # in the workers, chunks only
     out = EyeSampleSet(samples=samples, arrays=arrays)

@@ -82,7 +82,8 @@ class EyeParams:
     """Everything that defines one render (all angles radians).
 
     ``eye_pitchyaw`` is the *optical* axis relative to the head (what is rendered); labels are made from
-    it by the dataset layer (kappa, label bias). ``lash``: how much the lashes darken the lid rims (0..1). ``light_dir`` is a unit vector towards the light, in the
+    it by the dataset layer (kappa, label bias). ``lid_aperture``: a person's extra opening of the upper
+    lid (radians, added to the upper loops' gaze-driven rotation with their strengths). ``lash``: how much the lashes darken the lid rims (0..1). ``light_dir`` is a unit vector towards the light, in the
     asset (head-fixed) frame. ``crop_jitter`` = (dx, dy, log_scale): crop-centre shift in eye widths and
     log of the crop-size factor (zeros = the fixed evaluation crop, thesis §5.6.4).
     """
@@ -100,6 +101,7 @@ class EyeParams:
     ambient: float = 0.55
     skin_gain: np.ndarray = field(default_factory=lambda: np.ones(3))
     crop_jitter: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    lid_aperture: float = 0.0  # a person's extra upper-lid opening (rad; the lid loops' rotation, > 0 = wider)
 
 
 @dataclass
@@ -313,9 +315,10 @@ class EyeRenderer:
         d = np.stack(np.broadcast_arrays(np.sin(theta) * np.cos(az), -np.cos(theta), np.sin(theta) * np.sin(az)), -1)
         return d * self.eyeball_surface_radius(d)[..., None]
 
-    def eye_region(self, shape: np.ndarray, eye_pitch, R_eye: np.ndarray) -> np.ndarray:
+    def eye_region(self, shape: np.ndarray, eye_pitch, R_eye: np.ndarray, lid_aperture=None) -> np.ndarray:
         """Deformed, subdivided, shrink-wrapped eye-region vertices ``(872, 3)`` in the asset frame; with
-        ``shape (K, 20)``, ``eye_pitch (K,)``, ``R_eye (K, 3, 3)``: ``(K, 872, 3)``, all samples at once."""
+        ``shape (K, 20)``, ``eye_pitch (K,)``, ``R_eye (K, 3, 3)``: ``(K, 872, 3)``, all samples at once.
+        ``lid_aperture`` (radians, scalar or ``(K,)``): extra upper-lid opening of the person."""
         a = self.assets
         shape = np.asarray(shape, dtype=np.float64)
         single = shape.ndim == 1
@@ -325,6 +328,9 @@ class EyeRenderer:
         coarse = a.mesh_mean + (shape @ a.components.T).reshape(k_n, n_c, 3)
         gain = self.loop_gain_up * np.where(pitch > 0, UPWARD_DAMPING, 1.0)[:, None] + self.loop_gain_low
         angles = -pitch[:, None] * gain                                    # (K, L)
+        if lid_aperture is not None:  # the upper lid opens wider (rotates up, like an upward gaze) by it
+            angles = angles - np.broadcast_to(np.asarray(lid_aperture, np.float64), pitch.shape)[:, None] \
+                * self.loop_gain_up
         pts = coarse[:, self.loop_idx]
         p0 = coarse[:, self.pivot][:, None]
         axis = coarse[:, self.loop_outer] - p0
@@ -380,7 +386,8 @@ class EyeRenderer:
         R_eye = eyeball_rotation(eye[:, 0], eye[:, 1])
         R_cam_head, R_ca, t = self.pose(np.array([np.asarray(p.head_pitchyaw, dtype=np.float64)
                                                   for p in params]).reshape(-1, 2))
-        fine = self.eye_region(np.stack([np.asarray(p.shape, dtype=np.float64) for p in params]), eye[:, 0], R_eye)
+        fine = self.eye_region(np.stack([np.asarray(p.shape, dtype=np.float64) for p in params]), eye[:, 0], R_eye,
+                               np.array([float(getattr(p, "lid_aperture", 0.0)) for p in params]))
         limbus = self.limbus_points(np.array([float(p.iris_size) for p in params])) @ R_eye.transpose(0, 2, 1)
         lm_asset = np.concatenate([fine[:, a.vertex_point[a.margin]], fine[:, a.vertex_point[a.caruncle]], limbus],
                                   axis=1)
