@@ -13,17 +13,22 @@ dg:                      # redirection angles (thesis §6.6.4), degrees
 ftadap:                  # full-batch gradient descent (also RedFTAdap's)
   epochs: 10
   lr: 0.01               # used as it is when lr_select is null
-  momentum: 0.9
-  lr_select: [0.01, 0.003, 0.001, 0.0003]   # chosen by FTAdap at n = max(ns) on the validation subjects
+  momentum: 0.0          # plain gradient descent, as in the thesis (0.9 was the earlier default)
+  lr_select: [0.3, 0.1, 0.03, 0.01, 0.003, 0.001]   # chosen by FTAdap at n = max(ns) on the validation subjects
+  lr_extend: 3           # while the best rate is at an end of the grid, extend past it (at most this often)
   select_rounds: 3
 redftadap:
   epochs_mixed: 5        # originals + t*n redirected
   epochs_original: 5     # then originals only
+  lr_select: ${adaptation.ftadap.lr_select}   # RedFTAdap's own rate on the validation subjects; null: FTAdap's
 linadap:
   ridge: 1.0e-4
 svradap:
-  C: 1.0
+  C: 1.0                 # used where C_select is null
+  gamma_factor: 1.0      # x scikit-learn's gamma="scale"
   epsilon: 0.01          # radians
+  C_select: [0.1, 1.0, 10.0, 100.0, 1000.0]      # chosen per n on the validation subjects (with gamma_factor_select)
+  gamma_factor_select: [0.01, 0.1, 1.0, 10.0]
 diffnet:
   num_pairs: 6000        # same-subject training pairs
   val_pairs: 1000

@@ -33,9 +33,12 @@ optimizer:
 seg_weight: 1.0
 epochs: 12
 init: null             # a run's redirection_net.pt to start from (epochs: 0 uses it as it is)
+achieved_pairs: 600    # held-out (test-subject) images on which the achieved redirection is measured
 domain_adaptation:
   enabled: true
   epochs: 2
   lr: 0.001              # 0.01 pushed the net towards the identity (cycle loss down, gaze loss up): docs/RESULTS.md
   momentum: 0.9
   batch_size: 32
+  cycle_params: all      # all | deep: which image-encoder parameters the cycle loss steps (docs/adaptation.md)
+  cycle_every: 1         # one cycle step per this many gaze steps (1: strict alternation, §6.4.3)

@@ -87,6 +87,8 @@ BOUNDS: dict[str, Bound] = {
     # adaptation (thesis §6.6)
     "ns": Bound(1, 100_000), "rounds": Bound(1, 100_000), "t": Bound(0, 100_000), "t_curve": Bound(0, 100_000),
     "select_rounds": Bound(1, 100_000), "ridge": NONNEG, "C": POSITIVE, "epsilon": NONNEG,
+    "cycle_every": Bound(1, 1000), "achieved_pairs": Bound(1, 1_000_000), "lr_extend": Bound(0, 100),
+    "gamma_factor": POSITIVE, "C_select": POSITIVE, "gamma_factor_select": POSITIVE,
     # task settings
     "flush_every": Bound(1, BIG), "video_every": Bound(1, BIG), "num_images": Bound(0, 100_000),
     "every": Bound(1, BIG), "min_points": Bound(3, 68), "max_rmse_mm": POSITIVE,
@@ -144,6 +146,7 @@ CHOICES: dict[str, tuple | Callable[[], tuple]] = {
     "nodgaze.redirection.data.render_groups.domain": _DOMAINS,
     "nodgaze.redirection.data.render_groups.refine": _REFINE,
     "nodgaze.redirection.net.RedirectionNet.padding": ("border", "zeros"),
+    "redirection.domain_adaptation.cycle_params": ("all", "deep"),
     "nodgaze.gaze.clgm.load_or_build.source": ("renderer", "unityeyes"),
     "lightning.pytorch.trainer.Trainer.accelerator": _accelerators,
     "lightning.pytorch.trainer.Trainer.strategy": _strategies,

@@ -85,15 +85,38 @@ def test_discrete_redirection_angles():
     assert not ((dg[:, 0] == 0) & (dg[:, 1] == 0)).any()
 
 
-def test_svradap_learns_from_features(estimator):
-    s = _person(estimator, n=120)
+def _smooth_person(estimator, n, seed):
+    """Samples whose gaze is a smooth function of the estimator's features (the same function for every seed)."""
+    s = _person(estimator, n=n, seed=seed)
     feat = SVRAdap(estimator)._features(s)
     w = np.random.default_rng(1).normal(size=(feat.shape[1], 2)) / np.sqrt(feat.shape[1])
     z = (feat - feat.mean(0)) / (feat.std(0) + 1e-6)
     s.gaze = (0.2 * np.tanh(z @ w)).astype(np.float32)
-    refs, rest = s.select(np.arange(60)), s.select(np.arange(60, 120))
-    mean_err = _err(np.repeat(refs.gaze.mean(0, keepdims=True), len(rest), 0), rest)
-    assert _err(SVRAdap(estimator, C=10.0).fit(refs).predict(rest), rest) < 0.7 * mean_err
+    return s
+
+
+def test_svradap_selected_on_validation_at_the_protocol_sizes(estimator):
+    from omegaconf import OmegaConf
+
+    from nodgaze.adaptation.protocol import run_protocol
+    from nodgaze.adaptation.tasks import select_svr
+
+    cfg = OmegaConf.create({"adaptation": {"ns": [1, 5, 9], "seed": 0, "ftadap": {"select_rounds": 2}, "svradap": {
+        "epsilon": 0.01, "C_select": [0.1, 1.0, 10.0, 100.0], "gamma_factor_select": [0.01, 0.1, 1.0, 10.0]}}})
+    chosen, m = select_svr(cfg, estimator, _smooth_person(estimator, 60, seed=1))
+    assert set(chosen) == {5, 9} and m["svradap_n9_select_val_deg"] < m["svradap_n5_select_val_deg"]
+    test = _smooth_person(estimator, 80, seed=2)
+    res = run_protocol(test, {"selected": lambda s: SVRAdap(estimator, by_n=chosen),
+                              "default": lambda s: SVRAdap(estimator, C=1.0)}, ns=[5, 9], rounds=4, seed=3)
+    # the trivial baseline on the same draws: the references' mean gaze
+    mean_err = []
+    for r in range(4):
+        idx = np.arange(len(test))
+        refs = np.random.default_rng([3, 0, r]).choice(idx, 9, replace=False)  # the protocol's n = 9 draw
+        rest = test.select(np.setdiff1d(idx, refs))
+        mean_err.append(_err(np.repeat(test.gaze[refs].mean(0, keepdims=True), len(rest), 0), rest))
+    assert res.mean("selected", 9) < 0.5 * np.mean(mean_err)
+    assert res.mean("selected", 9) < res.mean("default", 9) - 0.3
 
 
 def test_diffnet_prediction_is_the_mean_over_references(estimator):
@@ -104,6 +127,21 @@ def test_diffnet_prediction_is_the_mean_over_references(estimator):
     refs, rest = s.select(np.arange(5)), s.select(np.arange(5, 60))
     pred = DiffNetAdap(net).fit(refs).predict(rest)
     np.testing.assert_allclose(pred, np.repeat(refs.gaze.mean(0, keepdims=True) + 0.01, len(rest), 0), atol=1e-6)
+
+
+def test_fine_tuning_rate_grid_is_extended_until_the_optimum_is_bracketed(estimator):
+    from omegaconf import OmegaConf
+
+    from nodgaze.adaptation.tasks import select_ft_lr
+
+    val = _person(estimator, n=30)
+    cfg = OmegaConf.create({"adaptation": {"ns": [9], "seed": 0, "ftadap": {
+        "epochs": 10, "momentum": 0.0, "lr_select": [1e-5, 3e-5, 1e-4], "lr_extend": 6, "select_rounds": 2}}})
+    lr, m = select_ft_lr(cfg, estimator, val)
+    grid = m["ftadap_lr_grid"]
+    assert len(grid) > 3 and m["ftadap_lr_interior"] and grid[0] < lr < grid[-1]  # extended upwards
+    errs = {g: m[f"ftadap_select_lr{g:g}_val_deg"] for g in grid}
+    assert errs[lr] == min(errs.values()) < 0.6 * errs[1e-5]  # 1e-5 barely moves off the 7.07° offset
 
 
 def test_fine_tuning_rate_is_chosen_on_validation_subjects(estimator):

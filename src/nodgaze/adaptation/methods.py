@@ -99,13 +99,22 @@ class LinAdap(Adapter):
 
 
 class SVRAdap(Adapter):
-    """RBF SVR per angle on the estimator's second-to-last features (standardised), scikit-learn."""
+    """RBF SVR per angle on the estimator's second-to-last features (standardised), scikit-learn.
+
+    ``gamma_factor`` multiplies scikit-learn's ``gamma="scale"`` (``1 / (n_features * X.var())`` of the
+    standardised features). ``by_n``: ``{n: (C, gamma_factor)}`` chosen per reference count (on validation
+    subjects, :func:`nodgaze.adaptation.tasks.select_svr`); a count not in it uses ``C`` / ``gamma_factor``.
+    """
 
     name = "svradap"
     min_references = 2
 
-    def __init__(self, estimator: nn.Module, C: float = 1.0, epsilon: float = 0.01, gamma: str | float = "scale"):
-        self.estimator, self.C, self.epsilon, self.gamma = estimator, float(C), float(epsilon), gamma
+    def __init__(self, estimator: nn.Module, C: float = 1.0, epsilon: float = 0.01, gamma_factor: float = 1.0,
+                 by_n: dict | None = None):
+        if float(C) <= 0 or float(gamma_factor) <= 0:
+            raise ConfigError("adaptation.svradap", f"C and gamma_factor must be > 0, got {C}, {gamma_factor}")
+        self.estimator, self.C, self.epsilon, self.gamma_factor = estimator, float(C), float(epsilon), float(gamma_factor)
+        self.by_n = {int(k): (float(v[0]), float(v[1])) for k, v in (by_n or {}).items()}
 
     @torch.no_grad()
     def _features(self, samples: GazeSamples) -> np.ndarray:
@@ -115,17 +124,21 @@ class SVRAdap(Adapter):
 
     def fit(self, references: GazeSamples) -> "SVRAdap":
         from sklearn.multioutput import MultiOutputRegressor
-        from sklearn.pipeline import make_pipeline
         from sklearn.preprocessing import StandardScaler
         from sklearn.svm import SVR
 
-        svr = SVR(kernel="rbf", C=self.C, epsilon=self.epsilon, gamma=self.gamma)
-        self.model = MultiOutputRegressor(make_pipeline(StandardScaler(), svr))
-        self.model.fit(self._features(references), references.gaze)
+        C, factor = self.by_n.get(len(references), (self.C, self.gamma_factor))
+        self.scaler = StandardScaler().fit(self._features(references))
+        x = self.scaler.transform(self._features(references))
+        var = float(x.var())
+        gamma = factor / (x.shape[1] * var) if var > 0 else factor
+        self.params = {"C": C, "gamma_factor": factor, "gamma": gamma}
+        self.model = MultiOutputRegressor(SVR(kernel="rbf", C=C, epsilon=self.epsilon, gamma=gamma))
+        self.model.fit(x, references.gaze)
         return self
 
     def predict(self, samples: GazeSamples) -> np.ndarray:
-        return self.model.predict(self._features(samples)).astype(np.float32)
+        return self.model.predict(self.scaler.transform(self._features(samples))).astype(np.float32)
 
 
 def fine_tune(net: nn.Module, images: torch.Tensor, head: torch.Tensor, gaze: torch.Tensor, epochs: int,
@@ -143,11 +156,12 @@ def fine_tune(net: nn.Module, images: torch.Tensor, head: torch.Tensor, gaze: to
 
 
 class FTAdap(Adapter):
-    """Fine-tune a copy of the estimator: ``epochs`` (10) full-batch GD steps on the references (§6.6.3)."""
+    """Fine-tune a copy of the estimator: ``epochs`` (10) full-batch GD steps on the references (§6.6.3);
+    ``momentum=0`` is plain gradient descent (the default of ``conf/adaptation``)."""
 
     name = "ftadap"
 
-    def __init__(self, estimator: nn.Module, epochs: int = 10, lr: float = 0.01, momentum: float = 0.9):
+    def __init__(self, estimator: nn.Module, epochs: int = 10, lr: float = 0.01, momentum: float = 0.0):
         if int(epochs) < 1:
             raise ConfigError("adaptation.ftadap.epochs", f"must be >= 1, got {epochs}")
         self.estimator, self.epochs, self.lr, self.momentum = estimator, int(epochs), float(lr), float(momentum)
@@ -186,7 +200,7 @@ class RedFTAdap(FTAdap):
     name = "redftadap"
 
     def __init__(self, estimator: nn.Module, redirector: nn.Module, dg_range, t: int = 10, epochs_mixed: int = 5,
-                 epochs_original: int = 5, lr: float = 0.01, momentum: float = 0.9, seed: int = 0):
+                 epochs_original: int = 5, lr: float = 0.01, momentum: float = 0.0, seed: int = 0):
         super().__init__(estimator, epochs=max(1, int(epochs_mixed) + int(epochs_original)), lr=lr, momentum=momentum)
         if int(t) < 0:
             raise ConfigError("adaptation.t", f"must be >= 0, got {t}")

@@ -54,29 +54,102 @@ def train_diffnet(cfg: DictConfig, writer: ResultsWriter, estimator, datamodule)
     return net.eval(), m
 
 
-def select_ft_lr(cfg: DictConfig, estimator, val) -> tuple[float, dict]:
-    """The fine-tuning learning rate of FTAdap (and RedFTAdap) chosen on the validation subjects.
-
-    FTAdap at n = max(ns) for every rate of ``adaptation.ftadap.lr_select`` on ``val`` (never a test
-    subject), ``adaptation.ftadap.select_rounds`` rounds; the rate of the lowest mean error wins.
-    """
-    from nodgaze.adaptation.methods import FTAdap
+def _grid_errors(val, make, values, n: int, rounds: int, seed: int) -> list[float]:
+    """Mean validation error at ``n`` references of ``make(value)`` for every value (paired draws)."""
     from nodgaze.adaptation.protocol import run_protocol
 
+    fac = {f"v{i}": (lambda v: lambda s: make(v))(v) for i, v in enumerate(values)}
+    res = run_protocol(val, fac, ns=[n], rounds=rounds, seed=seed)
+    errs = [res.mean(f"v{i}", n) for i in range(len(values))]
+    return [e if np.isfinite(e) else float("inf") for e in errs]  # a diverged rate loses
+
+
+def select_lr(cfg: DictConfig, val, make, grid, name: str) -> tuple[float, dict]:
+    """A fine-tuning learning rate chosen on the validation subjects, the optimum bracketed.
+
+    ``make(lr) -> Adapter`` is run at n = max(ns) for every rate of ``grid`` on ``val`` (never a test
+    subject), ``adaptation.ftadap.select_rounds`` rounds; while the lowest mean error sits at an end of
+    the grid, the grid is extended past that end by its own step (``adaptation.ftadap.lr_extend`` times
+    at most), so the chosen rate is interior unless the extension limit is hit (``<name>_lr_interior``).
+    Metrics: ``<name>_select_lr<lr>_val_deg`` for every rate tried, ``<name>_lr``, ``<name>_lr_grid``.
+    """
     ac = cfg.adaptation
     n = max(int(v) for v in ac.ns)
-    grid = [float(v) for v in ac.ftadap.lr_select]
-    fac = {f"lr{lr:g}": (lambda lr: lambda s: FTAdap(estimator, epochs=ac.ftadap.epochs, lr=lr,
-                                                     momentum=ac.ftadap.momentum))(lr) for lr in grid}
-    res = run_protocol(val, fac, ns=[n], rounds=int(ac.ftadap.select_rounds), seed=int(ac.seed) + 1000)
-    errs = {lr: res.mean(f"lr{lr:g}", n) for lr in grid}
+    rounds, seed = int(ac.ftadap.select_rounds), int(ac.seed) + 1000
+    grid = sorted({float(v) for v in grid})
+    if not grid or min(grid) <= 0:
+        raise ConfigError("adaptation.ftadap.lr_select", f"must be a list of positive rates, got {grid}")
+    errs = dict(zip(grid, _grid_errors(val, make, grid, n, rounds, seed)))
+    step = (grid[-1] / grid[0]) ** (1.0 / (len(grid) - 1)) if len(grid) > 1 else 10.0 ** 0.5
+    for _ in range(int(ac.ftadap.get("lr_extend", 3))):
+        rates = sorted(errs)
+        best = min(errs, key=errs.get)
+        if len(rates) >= 3 and rates[0] < best < rates[-1]:
+            break
+        new = [best * step] if best == rates[-1] else [best / step]
+        if len(rates) < 3:
+            new = [rates[0] / step, rates[-1] * step]
+        new = [float(f"{v:.3g}") for v in new]
+        errs.update(zip(new, _grid_errors(val, make, new, n, rounds, seed)))
+    rates = sorted(errs)
     best = min(errs, key=errs.get)
-    log.info("FTAdap learning rate on the validation subjects: %s -> %g", errs, best)
-    return best, {f"ftadap_select_lr{lr:g}_val_deg": e for lr, e in errs.items()}
+    log.info("%s learning rate on the validation subjects: %s -> %g", name, errs, best)
+    m = {f"{name}_select_lr{lr:g}_val_deg": errs[lr] for lr in rates}
+    m.update({f"{name}_lr": best, f"{name}_lr_grid": rates,
+              f"{name}_lr_interior": bool(rates[0] < best < rates[-1])})
+    return best, m
+
+
+def select_ft_lr(cfg: DictConfig, estimator, val) -> tuple[float, dict]:
+    """FTAdap's rate by :func:`select_lr` over ``adaptation.ftadap.lr_select``."""
+    from nodgaze.adaptation.methods import FTAdap
+
+    ac = cfg.adaptation
+    return select_lr(cfg, val, lambda lr: FTAdap(estimator, epochs=ac.ftadap.epochs, lr=lr,
+                                                  momentum=ac.ftadap.momentum), ac.ftadap.lr_select, "ftadap")
+
+
+def select_redftadap_lr(cfg: DictConfig, estimator, redirector, val) -> tuple[float, dict]:
+    """RedFTAdap's own rate (its training set is t + 1 times larger than FTAdap's) by :func:`select_lr`."""
+    from nodgaze.adaptation.methods import RedFTAdap
+    from nodgaze.redirection.angles import dg_range
+
+    ac = cfg.adaptation
+    dg = dg_range(**ac.dg)
+    make = lambda lr: RedFTAdap(estimator, redirector, dg, t=int(ac.t), epochs_mixed=int(ac.redftadap.epochs_mixed),  # noqa: E731
+                                epochs_original=int(ac.redftadap.epochs_original), lr=lr,
+                                momentum=float(ac.ftadap.momentum), seed=int(ac.seed) + 2000)
+    return select_lr(cfg, val, make, ac.redftadap.lr_select, "redftadap")
+
+
+def select_svr(cfg: DictConfig, estimator, val) -> tuple[dict, dict]:
+    """SVRAdap's ``C`` and gamma factor chosen on the validation subjects at each protocol n >= 2.
+
+    Grid ``adaptation.svradap.C_select`` x ``gamma_factor_select`` (factors of scikit-learn's ``scale``),
+    ``adaptation.ftadap.select_rounds`` rounds; returns ``({n: (C, gamma_factor)}, metrics)`` with
+    ``svradap_n<n>_C``, ``svradap_n<n>_gamma_factor``, ``svradap_n<n>_select_val_deg`` and the grids.
+    """
+    from nodgaze.adaptation.methods import SVRAdap
+
+    sc = cfg.adaptation.svradap
+    combos = [(float(c), float(g)) for c in sc.C_select for g in sc.gamma_factor_select]
+    if not combos:
+        raise ConfigError("adaptation.svradap.C_select", "C_select and gamma_factor_select must not be empty")
+    chosen, m = {}, {"svradap_C_grid": [c for c in map(float, sc.C_select)],
+                     "svradap_gamma_factor_grid": [g for g in map(float, sc.gamma_factor_select)]}
+    for n in sorted({int(v) for v in cfg.adaptation.ns if int(v) >= SVRAdap.min_references}):
+        errs = _grid_errors(val, lambda cg: SVRAdap(estimator, C=cg[0], epsilon=sc.epsilon, gamma_factor=cg[1]),
+                            combos, n, int(cfg.adaptation.ftadap.select_rounds), int(cfg.adaptation.seed) + 3000)
+        i = int(np.argmin(errs))
+        chosen[n] = combos[i]
+        m.update({f"svradap_n{n}_C": combos[i][0], f"svradap_n{n}_gamma_factor": combos[i][1],
+                  f"svradap_n{n}_select_val_deg": errs[i]})
+        log.info("SVRAdap at n = %d on the validation subjects: %s -> %s", n, dict(zip(combos, errs)), combos[i])
+    return chosen, m
 
 
 def method_factories(cfg: DictConfig, estimator, redirector, redirector_noda, diffnet, t: int | None = None,
-                     ft_lr: float | None = None) -> dict:
+                     ft_lr: float | None = None, red_lr: float | None = None, svr_by_n: dict | None = None) -> dict:
     """``{name: factory(seed) -> Adapter}`` for the methods named in ``adaptation.methods``."""
     from nodgaze.adaptation import methods as M
     from nodgaze.redirection.angles import dg_range
@@ -85,10 +158,12 @@ def method_factories(cfg: DictConfig, estimator, redirector, redirector_noda, di
     dg = dg_range(**ac.dg)
     t = int(ac.t if t is None else t)
     ft = dict(lr=float(ac.ftadap.lr if ft_lr is None else ft_lr), momentum=float(ac.ftadap.momentum))
-    red = dict(t=t, epochs_mixed=int(ac.redftadap.epochs_mixed), epochs_original=int(ac.redftadap.epochs_original), **ft)
+    red = dict(t=t, epochs_mixed=int(ac.redftadap.epochs_mixed), epochs_original=int(ac.redftadap.epochs_original),
+               **(ft if red_lr is None else dict(ft, lr=float(red_lr))))
     all_f = {
         "linadap": lambda s: M.LinAdap(estimator, ridge=ac.linadap.ridge),
-        "svradap": lambda s: M.SVRAdap(estimator, C=ac.svradap.C, epsilon=ac.svradap.epsilon),
+        "svradap": lambda s: M.SVRAdap(estimator, C=ac.svradap.C, epsilon=ac.svradap.epsilon,
+                                       gamma_factor=ac.svradap.get("gamma_factor", 1.0), by_n=svr_by_n),
         "ftadap": lambda s: M.FTAdap(estimator, epochs=ac.ftadap.epochs, **ft),
         "diffnet": lambda s: M.DiffNetAdap(diffnet),
         "redftadap": lambda s: M.RedFTAdap(estimator, redirector, dg, seed=s, **red),
@@ -124,7 +199,8 @@ def _write_per_subject(path: Path, rows: list[dict]) -> None:
 
 def evaluate_adaptation(cfg: DictConfig, writer: ResultsWriter) -> dict:
     from nodgaze.adaptation.protocol import run_protocol
-    from nodgaze.redirection.tasks import adapt_redirection, pretrain_redirection, save_redirection_grid, train_estimator
+    from nodgaze.redirection.tasks import (adapt_redirection, pretrain_redirection, redirection_achieved,
+                                           save_redirection_grid, train_estimator)
 
     ac = cfg.adaptation
     if int(ac.rounds) < 1:
@@ -146,6 +222,8 @@ def evaluate_adaptation(cfg: DictConfig, writer: ResultsWriter) -> dict:
         if cfg.redirection.domain_adaptation.enabled:
             red_da, m = adapt_redirection(cfg, writer, red_noda, estimator, datamodule)
             metrics.update(m)
+        nets = {"before_da": red_noda} | ({"after_da": red_da} if red_da is not red_noda else {})
+        metrics.update(redirection_achieved(cfg, writer, nets, estimator, datamodule.splits["test"]))
         save_redirection_grid(writer, red_da, datamodule.splits["test"], "redirection_grid")
         save_redirection_grid(writer, red_noda, datamodule.splits["test"], "redirection_grid_noda")
     if "diffnet" in names:
@@ -159,7 +237,17 @@ def evaluate_adaptation(cfg: DictConfig, writer: ResultsWriter) -> dict:
         ft_lr, m = select_ft_lr(cfg, estimator, datamodule.splits["val"])
         metrics.update(m)
     metrics["ftadap_lr"] = ft_lr
-    factories = method_factories(cfg, estimator, red_da, red_noda, diffnet, ft_lr=ft_lr)
+    red_lr = ft_lr
+    if ac.redftadap.get("lr_select") and names & {"redftadap", "redftadap_noda"} and len(datamodule.splits["val"]):
+        red_lr, m = select_redftadap_lr(cfg, estimator, red_da, datamodule.splits["val"])
+        metrics.update(m)
+    metrics["redftadap_lr"] = red_lr
+    svr_by_n = None
+    if "svradap" in names and ac.svradap.get("C_select") and len(datamodule.splits["val"]):
+        svr_by_n, m = select_svr(cfg, estimator, datamodule.splits["val"])
+        metrics.update(m)
+    factories = method_factories(cfg, estimator, red_da, red_noda, diffnet, ft_lr=ft_lr, red_lr=red_lr,
+                                 svr_by_n=svr_by_n)
     res = run_protocol(test, factories, ns=ns, rounds=int(ac.rounds), seed=int(ac.seed))
     metrics.update(res.metrics())
     metrics["num_protocol_subjects"] = len(res.subjects)
@@ -169,12 +257,12 @@ def evaluate_adaptation(cfg: DictConfig, writer: ResultsWriter) -> dict:
     rows = res.rows()
     writer.write_metrics(metrics, tensorboard=False)
     if ac.t_curve:
-        metrics.update(_t_curve(cfg, writer, estimator, red_da, test, rows, ft_lr))
+        metrics.update(_t_curve(cfg, writer, estimator, red_da, test, rows, ft_lr, red_lr))
     _write_per_subject(Path(writer.run_dir) / "per_subject.csv", rows)
     return metrics
 
 
-def _t_curve(cfg, writer, estimator, redirector, test, rows, ft_lr) -> dict:
+def _t_curve(cfg, writer, estimator, redirector, test, rows, ft_lr, red_lr=None) -> dict:
     """RedFTAdap at n = max(ns) for every t of ``adaptation.t_curve`` on paired draws (thesis Fig. 6.6)."""
     import matplotlib
 
@@ -186,7 +274,8 @@ def _t_curve(cfg, writer, estimator, redirector, test, rows, ft_lr) -> dict:
     ac = cfg.adaptation
     n = max(int(v) for v in ac.ns)
     ts = [int(t) for t in ac.t_curve]
-    factories = {f"t{t}": method_factories(cfg, estimator, redirector, redirector, None, t=t, ft_lr=ft_lr)["redftadap"]
+    factories = {f"t{t}": method_factories(cfg, estimator, redirector, redirector, None, t=t, ft_lr=ft_lr,
+                                           red_lr=red_lr)["redftadap"]
                  for t in ts}
     res = run_protocol(test, factories, ns=[n], rounds=int(ac.rounds), seed=int(ac.seed))
     out = {}

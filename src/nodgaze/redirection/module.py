@@ -103,10 +103,15 @@ class RedirectionDAModule(LightningModule):
 
     The decoder and bottleneck never change; the estimator is frozen (no gradients, eval mode always).
     ``dg`` per sample from ``dg_range`` (:class:`~nodgaze.redirection.angles.DeltaGazeRange`).
+    ``cycle_params``: which image-encoder parameters the cycle loss steps, ``all`` (the whole branch) or
+    ``deep`` (its last stage only: the full/half-resolution stages, whose maps skip into the decoder, stay
+    frozen with it; docs/adaptation.md for why and what was measured). ``cycle_every``: one cycle step per
+    this many gaze steps (1 = strict alternation, thesis §6.4.3).
     """
 
     def __init__(self, net: RedirectionNet, estimator: nn.Module, dg_range: DeltaGazeRange, lr: float = 0.01,
-                 momentum: float = 0.9, seed: int = 0, num_logged: int = 6):
+                 momentum: float = 0.9, seed: int = 0, num_logged: int = 6, cycle_params: str = "all",
+                 cycle_every: int = 1):
         super().__init__()
         self.automatic_optimization = False
         self.net = net
@@ -117,6 +122,11 @@ class RedirectionDAModule(LightningModule):
         self.dg_range = dg_range
         self.lr, self.momentum = float(lr), float(momentum)
         self.num_logged = num_logged
+        if cycle_params not in ("all", "deep"):
+            raise ValueError(f"cycle_params must be 'all' or 'deep', got {cycle_params!r}")
+        if int(cycle_every) < 1:
+            raise ValueError(f"cycle_every must be >= 1, got {cycle_every}")
+        self.cycle_params, self.cycle_every = cycle_params, int(cycle_every)
         self._rng = np.random.default_rng(seed)
 
     def train(self, mode: bool = True):
@@ -125,7 +135,8 @@ class RedirectionDAModule(LightningModule):
         return self
 
     def configure_optimizers(self):
-        return [torch.optim.SGD(self.net.image_encoder_parameters(), lr=self.lr, momentum=self.momentum),
+        return [torch.optim.SGD(self.net.image_encoder_parameters(self.cycle_params), lr=self.lr,
+                                momentum=self.momentum),
                 torch.optim.SGD(self.net.condition_parameters(), lr=self.lr, momentum=self.momentum)]
 
     def _dg(self, n: int, like: torch.Tensor) -> torch.Tensor:
@@ -148,7 +159,7 @@ class RedirectionDAModule(LightningModule):
         opt_cycle, opt_gaze = self.optimizers()
         bs = len(batch["image"])
         self.net.zero_grad(set_to_none=True)
-        if batch_idx % 2 == 0:
+        if batch_idx % (self.cycle_every + 1) == 0:
             loss = self.cycle_loss(batch)
             opt_cycle.zero_grad()
             self.manual_backward(loss)

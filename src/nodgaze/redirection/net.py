@@ -79,8 +79,14 @@ class RedirectionNet(nn.Module):
         nn.init.zeros_(self.to_field.bias)
 
     # --- parameter groups (thesis §6.4.3) ---
-    def image_encoder_parameters(self):
-        return list(self.image_encoder.parameters())
+    def image_encoder_parameters(self, part: str = "all"):
+        """The image branch's parameters: ``all``, or ``deep`` (the quarter-resolution stage that feeds the
+        bottleneck only; the full/half-resolution stages, whose maps skip into the decoder, left out)."""
+        if part == "all":
+            return list(self.image_encoder.parameters())
+        if part == "deep":
+            return list(self.image_encoder.stage3.parameters())
+        raise ValueError(f"part must be 'all' or 'deep', got {part!r}")
 
     def condition_parameters(self):
         return list(self.head_branch.parameters()) + list(self.dg_branch.parameters())

@@ -98,7 +98,9 @@ def adapt_redirection(cfg: DictConfig, writer: ResultsWriter, net, estimator, da
     da = cfg.redirection.domain_adaptation
     net = copy.deepcopy(net)
     module = RedirectionDAModule(net, copy.deepcopy(estimator), dg_range(**cfg.adaptation.dg), lr=da.lr,
-                                 momentum=da.momentum, seed=int(cfg.seed or 0))
+                                 momentum=da.momentum, seed=int(cfg.seed or 0),
+                                 cycle_params=str(da.get("cycle_params", "all")),
+                                 cycle_every=int(da.get("cycle_every", 1)))
     train = DataLoader(GazeTorchDataset(datamodule.splits["train"]), batch_size=int(da.batch_size), shuffle=True,
                        drop_last=True)
     val_split = datamodule.splits["val"] if len(datamodule.splits["val"]) else datamodule.splits["train"]
@@ -109,10 +111,33 @@ def adapt_redirection(cfg: DictConfig, writer: ResultsWriter, net, estimator, da
     trainer.fit(module, train_dataloaders=train, val_dataloaders=val)
     after = {k: float(v) for k, v in trainer.callback_metrics.items()}
     m = {"da_val_gaze_loss_before": before["val/gaze_loss"], "da_val_gaze_loss": after["val/gaze_loss"],
-         "da_val_cycle_loss_before": before["val/cycle_loss"], "da_val_cycle_loss": after["val/cycle_loss"]}
+         "da_val_cycle_loss_before": before["val/cycle_loss"], "da_val_cycle_loss": after["val/cycle_loss"],
+         # eq. 6.6 on the validation subjects (radians) when the adaptation starts and when it ends
+         "da_gaze_loss_start": before["val/gaze_loss"], "da_gaze_loss_end": after["val/gaze_loss"],
+         "da_cycle_params": str(da.get("cycle_params", "all")), "da_cycle_every": int(da.get("cycle_every", 1))}
     torch.save(net.state_dict(), Path(writer.run_dir) / "redirection_da_net.pt")
     writer.write_metrics(m, tensorboard=False)
     return net, m
+
+
+def redirection_achieved(cfg: DictConfig, writer: ResultsWriter, nets: dict, estimator, samples) -> dict:
+    """``redirection_achieved_{ratio,norm_ratio,error_deg}_<name>`` of each net in ``nets`` (:mod:`.achieved`)
+    on ``samples`` (held-out subjects), the same images and requested angles for every net."""
+    from nodgaze.redirection.achieved import achieved_redirection
+    from nodgaze.redirection.angles import dg_range
+
+    n = int(cfg.redirection.get("achieved_pairs", 600))
+    m: dict = {}
+    for name, net in nets.items():
+        r = achieved_redirection(net, estimator, samples, dg_range(**cfg.adaptation.dg), num=n,
+                                 seed=int(cfg.seed or 0) + 7)
+        for k in ("ratio", "norm_ratio", "error_deg"):
+            m[f"redirection_achieved_{k}_{name}"] = r[k]
+        m["redirection_achieved_requested_deg"] = r["requested_deg"]
+        m["redirection_achieved_num_pairs"] = r["num_pairs"]
+    log.info("achieved redirection: %s", m)
+    writer.write_metrics(m, tensorboard=False)
+    return m
 
 
 def save_redirection_grid(writer: ResultsWriter, net, samples, name: str, num: int = 6, seed: int = 0) -> Path:
@@ -142,6 +167,8 @@ def train_redirection(cfg: DictConfig, writer: ResultsWriter) -> dict:
         metrics.update(m)
         da_net, m = adapt_redirection(cfg, writer, net, estimator.net, datamodule)
         metrics.update(m)
+        metrics.update(redirection_achieved(cfg, writer, {"before_da": net, "after_da": da_net}, estimator.net,
+                                            datamodule.splits["test"]))
         save_redirection_grid(writer, net, datamodule.splits["test"], "redirection_grid_real_noda")
         save_redirection_grid(writer, da_net, datamodule.splits["test"], "redirection_grid_real")
     return metrics

@@ -1,0 +1,45 @@
+"""How much a redirection net actually redirects, measured through a frozen gaze estimator (docs/adaptation.md).
+
+For held-out images ``I`` with head pose ``h`` and requested angles ``dg`` (seeded draws from the run's
+``adaptation.dg`` range), the *achieved* redirection is the estimator's gaze change
+``a = E(I o R(I, dg, h), h) - E(I, h)``. Reported: the mean ratio of ``a`` projected on ``dg`` to ``|dg|``
+(``a . dg / |dg|^2``: 1 = redirects as asked, 0 = redirects nothing, the identity field), the ratio of the
+means of the two norms, and the mean angular error ``|a - dg|`` in degrees (pitch/yaw difference).
+A net that collapses to the identity scores ratio 0 and error = the mean ``|dg|``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+__all__ = ["achieved_redirection"]
+
+
+@torch.no_grad()
+def achieved_redirection(net, estimator, samples, dg_range, num: int = 600, seed: int = 0, batch: int = 256) -> dict:
+    """``{"ratio", "norm_ratio", "error_deg", "requested_deg", "num_pairs"}`` on up to ``num`` samples."""
+    from nodgaze.adaptation.methods import as_tensors
+
+    if len(samples) == 0:
+        raise ValueError("achieved_redirection needs at least one sample")
+    rng = np.random.default_rng(seed)
+    idx = np.sort(rng.choice(len(samples), size=min(int(num), len(samples)), replace=False))
+    img, head, _ = as_tensors(samples.select(idx))
+    dg = torch.from_numpy(dg_range.sample(len(idx), rng))
+    was_net, was_est = net.training, estimator.training
+    net.eval()
+    estimator.eval()
+    ach = []
+    for i in range(0, len(idx), batch):
+        sl = slice(i, i + batch)
+        red, _ = net.redirect(img[sl], dg[sl], head[sl])
+        ach.append(estimator(red, head[sl]) - estimator(img[sl], head[sl]))
+    net.train(was_net)
+    estimator.train(was_est)
+    a, r = torch.cat(ach).double().numpy(), dg.double().numpy()
+    rn2 = np.maximum((r * r).sum(1), 1e-12)
+    return {"ratio": float(np.mean((a * r).sum(1) / rn2)),
+            "norm_ratio": float(np.linalg.norm(a, axis=1).mean() / np.sqrt(rn2).mean()),
+            "error_deg": float(np.degrees(np.linalg.norm(a - r, axis=1)).mean()),
+            "requested_deg": float(np.degrees(np.sqrt(rn2)).mean()), "num_pairs": int(len(idx))}
