@@ -1,5 +1,5 @@
 # @package _global_
-# python evaluate.py experiment=realism_test realism.net=<run>/redirection_da_net.pt hydra.run.dir=D  — subjective test (thesis §6.7.6, Fig. 6.7): open the printed http://127.0.0.1:<port>/ page, pick the real eye of each pair; D/realism_responses.json, D/realism_report.png (accuracy and decision time vs |dg|); python -m nodgaze.redirection.realism D re-makes the report
+# python evaluate.py experiment=realism_test realism.net=<run>/redirection_da_net.pt hydra.run.dir=D  — subjective test (thesis §6.7.6, Fig. 6.7): open the printed http://127.0.0.1:<port>/ page, pick the real eye of each pair; D/realism_responses.json, D/realism_trials.npz (the session's pairs), D/realism_analysis.json + D/realism_report.png (share of redirected eyes judged real with CI and binomial test, decision times, vs |dg|); python -m nodgaze.redirection.realism D re-makes the report
 # without realism.net the redirection net is first pre-trained on synthetic pairs (redirection.*)
 defaults:
   - /adaptation: default
@@ -18,5 +18,6 @@ data:
 realism:
   net: null          # a state dict written by a redftadap_* / redirection_da_* run
   num_trials: 50     # the thesis: 50 pairs per participant
+  max_head_diff_deg: 2.0   # a trial's real and redirected images are at the same head pose within this
   port: 0            # 0: a free port (the URL is printed and written to D/server.json)
   timeout_s: 3600    # stop serving after this long (null: until every trial is answered)

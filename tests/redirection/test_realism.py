@@ -18,12 +18,23 @@ from nodgaze.redirection.realism import RealismServer, make_trials, report
 def trials():
     rng = np.random.default_rng(0)
     n = 40
+    head = np.radians(rng.uniform(-20, 20, (n, 2)))
+    head[1::2] = head[::2] + np.radians(rng.uniform(-1.0, 1.0, (n // 2, 2)))  # 20 close pairs, the rest far apart
     s = GazeSamples(images=rng.integers(0, 255, (n, 36, 60), dtype=np.uint8), gaze=rng.uniform(-0.1, 0.1, (n, 2)),
-                    head=np.zeros((n, 2)), subject=np.repeat([0, 1], n // 2))
+                    head=head, subject=np.repeat([0, 1], n // 2))
     net = RedirectionNet(channels=4, cond_features=4)  # identity field: the "fake" is the other sample itself
     out = make_trials(s, net, 6, seed=1)
-    for t in out:  # same person, same label: dg within the ranges
+    for t in out:  # same person, same head pose within 2°, same label: dg within the ranges
         assert abs(t["dg_deg"][0]) <= 10 and abs(t["dg_deg"][1]) <= 15
+        assert t["head_diff_deg"] <= 2.0 and s.subject[t["real_index"]] == s.subject[t["source_index"]]
+        np.testing.assert_allclose(t["dg_deg"], np.degrees(s.gaze[t["real_index"]] - s.gaze[t["source_index"]]),
+                                   atol=1e-4)
+        np.testing.assert_array_equal(t["fake"], s.images[t["source_index"]])
+    assert len({frozenset((t["real_index"], t["source_index"])) for t in out}) == 6
+    far = np.linalg.norm(head[:, None] - head[None], axis=2)
+    assert (np.degrees(far[np.triu_indices(n, 1)]) > 2).mean() > 0.9  # most pairs are not candidates
+    with pytest.raises(Exception, match="realism.num_trials"):
+        make_trials(s, net, 30, seed=1)  # only 20 close pairs exist
     return out
 
 
@@ -73,8 +84,28 @@ def test_server_validates_requests_and_records_answers(tmp_path, trials):
     assert len(data["responses"]) == 6 and [r["trial"] for r in data["responses"]] == list(range(6))
     m = report(tmp_path)
     assert m["realism_accuracy"] == pytest.approx(0.5) and m["realism_mean_time_s"] == pytest.approx(3.5)
+    assert m["realism_share_fake_judged_real"] == pytest.approx(0.5)
+    assert m["realism_share_fake_judged_real_ci95_low"] < 0.5 < m["realism_share_fake_judged_real_ci95_high"]
+    assert m["realism_binomial_p_vs_chance"] == pytest.approx(1.0)
+    # answers 1, 3, 5 were right (times 1, 3, 5 s), 2, 4, 6 wrong
+    assert m["realism_mean_time_correct_s"] == pytest.approx(3.0) and m["realism_mean_time_wrong_s"] == pytest.approx(4.0)
     assert (tmp_path / "realism_report.png").stat().st_size > 1000
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["realism_report.png", "realism_responses.json"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["realism_analysis.json", "realism_report.png",
+                                                          "realism_responses.json", "realism_trials.npz"]
+    saved = np.load(tmp_path / "realism_trials.npz")
+    np.testing.assert_array_equal(saved["fake"], np.stack([t["fake"] for t in trials]))
+    assert list(saved["real_side"]) == [t["real_side"] for t in trials]
+
+
+def test_report_of_a_session_where_redirected_eyes_are_always_spotted(tmp_path):
+    resp = [{"trial": k, "choice": "left", "real_side": "left", "correct": True, "time_s": 1.0 + k % 3,
+             "dg_pitch_deg": 3.0, "dg_yaw_deg": 4.0 * (k % 4), "subject": "s00"} for k in range(40)]
+    (tmp_path / "realism_responses.json").write_text(json.dumps({"num_trials": 40, "responses": resp}))
+    m = report(tmp_path)
+    assert m["realism_share_fake_judged_real"] == 0.0 and m["realism_share_fake_judged_real_ci95_high"] < 0.1
+    assert m["realism_binomial_p_vs_chance"] < 1e-9
+    bins = json.loads((tmp_path / "realism_analysis.json").read_text())["bins"]
+    assert sum(b["num"] for b in bins) == 40 and {b["dg_low_deg"] for b in bins} == {0.0, 5.0, 10.0}
 
 
 @pytest.mark.skipif(shutil.which("chromedriver") is None, reason="chromium-driver not installed (scripts/install.sh installs it)")

@@ -1,10 +1,14 @@
 """The subjective realism test of redirected eyes (thesis §6.7.6, Fig. 6.7-6.8).
 
-Each trial shows two eye images of one person with the same gaze label: a real sample, and a
-redirected one (another sample of that person redirected by ``dg = g_real - g_other``), at random
-sides. The participant clicks the one they think is real; the choice and the decision time go to
-``<run dir>/realism_responses.json``. :func:`report` plots accuracy and decision time against the
-redirection angle ``|dg|`` (``realism_report.png``).
+Each trial shows two eye images of one person at the same head pose (within ``max_head_diff_deg``,
+2°) with the same gaze label: a real sample, and a redirected one (another sample of that person
+redirected by ``dg = g_real - g_other``), at random sides. The participant clicks the one they think is
+real; the choice and the decision time go to ``<run dir>/realism_responses.json``, the trials themselves
+(both images, dg, head poses, sides) to ``realism_trials.npz``, so a session can be re-analysed.
+:func:`report` analyses the 2AFC answers: the share of trials in which the redirected image was judged
+real (0.5 = indistinguishable) with its 95% Wilson interval and a two-sided binomial test against 0.5,
+the decision times (mean, median; correct vs wrong answers), and both against the redirection angle
+``|dg|`` (``realism_report.png``, ``realism_analysis.json``).
 
 The server (standard library ``http.server``) binds to 127.0.0.1 only, answers a fixed set of routes,
 validates every request (trial numbers, sides, JSON body size and fields) and writes nothing but the
@@ -59,42 +63,71 @@ next();
 </script></body></html>"""
 
 
-def make_trials(samples, net, num_trials: int, pitch_deg=(-10.0, 10.0), yaw_deg=(-15.0, 15.0), seed: int = 0) -> list[dict]:
-    """``num_trials`` pairs (real, redirected) of one subject with the same gaze label (Fig. 6.8).
+def make_trials(samples, net, num_trials: int, pitch_deg=(-10.0, 10.0), yaw_deg=(-15.0, 15.0), seed: int = 0,
+                max_head_diff_deg: float = 2.0) -> list[dict]:
+    """``num_trials`` pairs (real, redirected) of one subject at the same head pose and gaze label (Fig. 6.8).
 
-    Each trial: ``real`` and ``fake`` uint8 images, ``dg_deg`` (pitch, yaw) the redirection applied,
-    ``real_side`` (random), ``subject``.
+    Candidates: every pair ``(i, j)`` of one subject whose head poses differ by at most
+    ``max_head_diff_deg`` (norm of the pitch/yaw difference) and whose gaze difference ``dg = g_i - g_j``
+    lies in the redirection ranges (and is at least 1°); ``num_trials`` of them at random, each unordered
+    pair once. Sample ``j`` redirected by ``dg`` is the fake, sample ``i`` the real one. Each trial:
+    ``real`` and ``fake`` uint8 images, ``dg_deg``, ``head_real_deg``, ``head_fake_deg``, ``head_diff_deg``,
+    ``real_side`` (random), ``subject``, ``real_index`` / ``source_index`` (into ``samples``).
     """
     import torch
 
     from nodgaze.adaptation.methods import as_tensors
 
     rng = np.random.default_rng(seed)
-    trials = []
-    subjects = [s for s in np.unique(samples.subject) if (samples.subject == s).sum() >= 2]
-    if not subjects:
-        raise ConfigError("realism.num_trials", "needs a test subject with two or more samples")
     lo = np.radians([pitch_deg[0], yaw_deg[0]])
     hi = np.radians([pitch_deg[1], yaw_deg[1]])
-    tries = 0
-    while len(trials) < int(num_trials) and tries < 100 * int(num_trials):
-        tries += 1
-        s = subjects[int(rng.integers(len(subjects)))]
+    cand = []
+    for s in np.unique(samples.subject):
         idx = np.flatnonzero(samples.subject == s)
-        i, j = rng.choice(idx, size=2, replace=False)
-        dg = samples.gaze[i] - samples.gaze[j]
-        if not ((dg >= lo) & (dg <= hi)).all() or np.abs(np.degrees(dg)).max() < 1.0:
+        if len(idx) < 2:
             continue
+        i, j = np.meshgrid(idx, idx, indexing="ij")
+        i, j = i.ravel(), j.ravel()
+        keep = i < j  # each unordered pair once; its direction is drawn below
+        i, j = i[keep], j[keep]
+        close = np.degrees(np.linalg.norm(samples.head[i] - samples.head[j], axis=1)) <= float(max_head_diff_deg)
+        i, j = i[close], j[close]
+        flip = rng.integers(2, size=len(i)).astype(bool)
+        i, j = np.where(flip, j, i), np.where(flip, i, j)
+        dg = samples.gaze[i] - samples.gaze[j]
+        ok = ((dg >= lo) & (dg <= hi)).all(1) & (np.abs(np.degrees(dg)).max(1) >= 1.0)
+        cand += list(zip(i[ok].tolist(), j[ok].tolist()))
+    if len(cand) < int(num_trials):
+        raise ConfigError("realism.num_trials", f"found only {len(cand)} same-person pairs within "
+                          f"{max_head_diff_deg}° of head pose and the redirection ranges, {num_trials} asked")
+    pick = rng.choice(len(cand), size=int(num_trials), replace=False)
+    trials = []
+    net.eval()
+    for k in pick:
+        i, j = cand[int(k)]
+        dg = (samples.gaze[i] - samples.gaze[j]).astype(np.float32)
         img, head, _ = as_tensors(samples.select([j]))
         with torch.no_grad():
-            net.eval()
-            out, _ = net.redirect(img, torch.from_numpy(dg[None].astype(np.float32)), head)
+            out, _ = net.redirect(img, torch.from_numpy(dg[None]), head)
         fake = (out[0, 0].clamp(0, 1).numpy() * 255).round().astype(np.uint8)
         trials.append({"real": samples.images[i], "fake": fake, "dg_deg": np.degrees(dg).tolist(),
-                       "real_side": SIDES[int(rng.integers(2))], "subject": samples.subject_names[int(s)]})
-    if len(trials) < int(num_trials):
-        raise ConfigError("realism.num_trials", f"found only {len(trials)} pairs within the redirection ranges")
+                       "head_real_deg": np.degrees(samples.head[i]).tolist(),
+                       "head_fake_deg": np.degrees(samples.head[j]).tolist(),
+                       "head_diff_deg": float(np.degrees(np.linalg.norm(samples.head[i] - samples.head[j]))),
+                       "real_side": SIDES[int(rng.integers(2))], "real_index": int(i), "source_index": int(j),
+                       "subject": samples.subject_names[int(samples.subject[i])] if samples.subject_names
+                       else str(int(samples.subject[i]))})
     return trials
+
+
+def save_trials(path, trials: list[dict]) -> None:
+    """The trials of a session (images, angles, sides, subjects) as one ``.npz``."""
+    np.savez_compressed(path, real=np.stack([t["real"] for t in trials]), fake=np.stack([t["fake"] for t in trials]),
+                        dg_deg=np.array([t["dg_deg"] for t in trials]),
+                        head_real_deg=np.array([t.get("head_real_deg", [np.nan] * 2) for t in trials]),
+                        head_fake_deg=np.array([t.get("head_fake_deg", [np.nan] * 2) for t in trials]),
+                        real_side=np.array([t["real_side"] for t in trials]),
+                        subject=np.array([str(t["subject"]) for t in trials]))
 
 
 class RealismServer:
@@ -117,6 +150,7 @@ class RealismServer:
                 big = cv2.resize(t[key], None, fx=scale, fy=scale, interpolation=cv2.INTER_NEAREST)
                 enc[key] = cv2.imencode(".png", big)[1].tobytes()
             self.png.append(enc)
+        save_trials(self.run_dir / "realism_trials.npz", trials)
         self.httpd = ThreadingHTTPServer(("127.0.0.1", int(port)), self._handler())
         self.url = f"http://127.0.0.1:{self.httpd.server_address[1]}/"
         self._write()
@@ -139,7 +173,8 @@ class RealismServer:
             rec = {"trial": trial, "choice": choice, "real_side": t["real_side"], "correct": choice == t["real_side"],
                    "time_s": float(time_ms) / 1000.0,
                    "server_time_s": None if served is None else time.monotonic() - served,
-                   "dg_pitch_deg": t["dg_deg"][0], "dg_yaw_deg": t["dg_deg"][1], "subject": t["subject"]}
+                   "dg_pitch_deg": t["dg_deg"][0], "dg_yaw_deg": t["dg_deg"][1], "subject": t["subject"],
+                   "head_diff_deg": t.get("head_diff_deg")}
             self.responses.append(rec)
             self._write()
             if self.next_trial() is None:
@@ -227,44 +262,69 @@ class RealismServer:
             self.httpd.server_close()
 
 
+def _wilson(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+    if n == 0:
+        return float("nan"), float("nan")
+    p = k / n
+    d = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / d
+    h = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
+    return float(c - h), float(c + h)
+
+
 def report(run_dir, bins_deg=(0, 5, 10, 15, 25)) -> dict:
-    """Accuracy and mean decision time against ``|dg|`` (degrees): ``realism_report.png`` + metrics."""
+    """The 2AFC analysis of a session (module docstring): metrics, ``realism_analysis.json`` and
+    ``realism_report.png`` (share judged real and decision time against ``|dg|``)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from scipy.stats import binomtest
 
     run_dir = Path(run_dir)
-    data = json.loads((run_dir / "realism_responses.json").read_text())
+    path = run_dir / "realism_responses.json"
+    if not path.is_file():
+        raise ConfigError("realism", f"no responses file {path}")
+    data = json.loads(path.read_text())
     r = data["responses"]
     if not r:
         return {"realism_num_answers": 0}
     ang = np.array([np.hypot(x["dg_pitch_deg"], x["dg_yaw_deg"]) for x in r])
     correct = np.array([x["correct"] for x in r], dtype=float)
     tsec = np.array([x["time_s"] for x in r])
+    n, fooled = len(r), int((correct == 0).sum())
+    lo, hi = _wilson(fooled, n)
     edges = np.asarray(bins_deg, dtype=float)
     which = np.clip(np.digitize(ang, edges) - 1, 0, len(edges) - 2)
-    centers, acc, tm = [], [], []
+    bins = []
     for b in range(len(edges) - 1):
         m = which == b
         if m.any():
-            centers.append(0.5 * (edges[b] + edges[b + 1]))
-            acc.append(correct[m].mean())
-            tm.append(tsec[m].mean())
+            bins.append({"dg_low_deg": float(edges[b]), "dg_high_deg": float(edges[b + 1]), "num": int(m.sum()),
+                         "share_fake_judged_real": float(1 - correct[m].mean()),
+                         "mean_time_s": float(tsec[m].mean())})
+    out = {"realism_num_answers": n, "realism_accuracy": float(correct.mean()),
+           "realism_share_fake_judged_real": fooled / n, "realism_share_fake_judged_real_ci95_low": lo,
+           "realism_share_fake_judged_real_ci95_high": hi,
+           "realism_binomial_p_vs_chance": float(binomtest(fooled, n, 0.5).pvalue),
+           "realism_mean_time_s": float(tsec.mean()), "realism_median_time_s": float(np.median(tsec)),
+           "realism_mean_time_correct_s": float(tsec[correct == 1].mean()) if (correct == 1).any() else float("nan"),
+           "realism_mean_time_wrong_s": float(tsec[correct == 0].mean()) if (correct == 0).any() else float("nan")}
+    (run_dir / "realism_analysis.json").write_text(json.dumps({**out, "bins": bins}, indent=1))
     fig, axes = plt.subplots(1, 2, figsize=(8, 3))
-    axes[0].plot(centers, acc, "o-")
+    centers = [0.5 * (b["dg_low_deg"] + b["dg_high_deg"]) for b in bins]
+    axes[0].plot(centers, [b["share_fake_judged_real"] for b in bins], "o-")
     axes[0].set_ylim(0, 1)
     axes[0].axhline(0.5, color="gray", ls=":")
     axes[0].set_xlabel("|dg| (deg)")
-    axes[0].set_ylabel("accuracy (real picked)")
-    axes[1].plot(centers, tm, "o-")
+    axes[0].set_ylabel("redirected judged real")
+    axes[1].plot(centers, [b["mean_time_s"] for b in bins], "o-")
     axes[1].set_xlabel("|dg| (deg)")
     axes[1].set_ylabel("decision time (s)")
     fig.tight_layout()
     fig.savefig(run_dir / "realism_report.png", dpi=120)
     plt.close(fig)
-    return {"realism_num_answers": len(r), "realism_accuracy": float(correct.mean()),
-            "realism_mean_time_s": float(tsec.mean())}
+    return out
 
 
 def run_realism_test(cfg, writer) -> dict:
@@ -288,7 +348,7 @@ def run_realism_test(cfg, writer) -> dict:
         log.info("realism.net not given: pre-training the redirection net on synthetic pairs first")
         net, _, _ = pretrain_redirection(cfg, writer)
     trials = make_trials(dm.splits["test"], net, rc.num_trials, cfg.adaptation.dg.pitch_deg, cfg.adaptation.dg.yaw_deg,
-                         seed=int(cfg.seed or 0))
+                         seed=int(cfg.seed or 0), max_head_diff_deg=float(rc.get("max_head_diff_deg", 2.0)))
     server = RealismServer(writer.run_dir, trials, port=int(rc.port))
     (Path(writer.run_dir) / "server.json").write_text(json.dumps({"url": server.url}))
     log.info("realism test: open %s (%d trials)", server.url, len(trials))
