@@ -89,7 +89,7 @@ def select_lr(cfg: DictConfig, val, make, grid, name: str) -> tuple[float, dict]
         new = [best * step] if best == rates[-1] else [best / step]
         if len(rates) < 3:
             new = [rates[0] / step, rates[-1] * step]
-        new = [float(f"{v:.3g}") for v in new]
+        new = [float(f"{v:.2g}") for v in new]
         errs.update(zip(new, _grid_errors(val, make, new, n, rounds, seed)))
     rates = sorted(errs)
     best = min(errs, key=errs.get)

@@ -1,0 +1,57 @@
+"""``evaluate_adaptation`` (task ``adaptation``, thesis ch. 6) run end to end at a small size, with the
+trivial baselines of its own metrics: FTAdap below the unadapted estimator (cross-subject) on the same
+test subjects, the trained redirector below the identity (redirecting nothing) on held-out pairs, and
+the achieved-redirection and selection keys written (docs/adaptation.md)."""
+
+import json
+
+import numpy as np
+import pytest
+
+SMALL = [
+    "experiment=redftadap_synthetic", "data.source.num_subjects=8", "data.source.samples_per_subject=80",
+    "data.val_subjects=1", "data.test_subjects=2", "data.batch_size=32", "trainer.max_epochs=10",
+    "model.net.width=0.0625", "adaptation.rounds=2", "adaptation.ns=[9]",
+    "adaptation.methods=[linadap,svradap,ftadap,redftadap,redftadap_noda]", "adaptation.t=4",
+    "adaptation.ftadap.lr_select=[0.1,0.03,0.01]", "adaptation.ftadap.select_rounds=1", "adaptation.ftadap.lr_extend=2",
+    "adaptation.svradap.C_select=[1.0,100.0]", "adaptation.svradap.gamma_factor_select=[0.1,1.0]",
+    "redirection.data.source.num_groups=40", "redirection.data.source.group_size=4", "redirection.data.num_pairs=400",
+    "redirection.data.val_pairs=64", "redirection.data.val_groups=8", "redirection.epochs=3",
+    "redirection.net.channels=4", "redirection.net.cond_features=8", "redirection.optimizer.lr=3e-3",
+    "redirection.domain_adaptation.epochs=1", "redirection.achieved_pairs=60",
+    "callbacks=none", "logger=none",
+]
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory, shared_dir):
+    import torch
+
+    from nodgaze.adaptation.tasks import evaluate_adaptation
+    from nodgaze.core.config import compose
+    from nodgaze.core.results import ResultsWriter
+
+    out = tmp_path_factory.mktemp("adaptation_small")
+    cfg = compose("evaluate", SMALL + [f"hydra.run.dir={out}"], output_dir=out)
+    torch.manual_seed(0)
+    metrics = evaluate_adaptation(cfg, ResultsWriter(out, tensorboard=False))
+    return out, metrics
+
+
+def test_small_run_beats_its_trivial_baselines(run):
+    out, m = run
+    saved = json.loads((out / "metrics.json").read_text())
+    for key in ("cross_subject_deg", "ftadap_n9_deg", "redftadap_n9_deg", "redftadap_noda_n9_deg", "linadap_n9_deg",
+                "svradap_n9_deg", "redirection_achieved_ratio_before_da", "redirection_achieved_ratio_after_da",
+                "redirection_achieved_error_deg_before_da", "da_gaze_loss_start", "da_gaze_loss_end",
+                "ftadap_lr", "ftadap_lr_grid", "redftadap_lr", "redftadap_lr_grid", "svradap_n9_C",
+                "svradap_n9_gamma_factor"):
+        assert key in saved and saved[key] is not None, key
+    # FTAdap at n = 9 below the unadapted estimator on the same test subjects
+    assert m["ftadap_n9_deg"] < m["cross_subject_deg"] - 0.3
+    # the trained redirector below the identity (its loss when redirecting nothing) on held-out groups
+    assert m["redirection_val_image_l1"] < 0.97 * m["redirection_val_identity_l1"]
+    assert m["redirection_val_seg_l1"] < m["redirection_val_seg_l1_untrained"]
+    assert np.isfinite(m["redirection_achieved_ratio_before_da"])
+    assert m["ftadap_lr"] in m["ftadap_lr_grid"] and len(m["ftadap_lr_grid"]) >= 3
+    assert (out / "per_subject.csv").is_file()
