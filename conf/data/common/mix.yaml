@@ -1,6 +1,7 @@
 # Base of the mixed-batch settings of a real dataset (not a data= choice).
 # mixed batches (thesis §5.6.4): data.mix=true -> mix_m real + mix_m synthetic samples per training batch,
-# gaze loss on the real ones, landmark loss on the synthetic ones; synthetic refinement (§5.7.2)
+# gaze loss on the real ones, landmark loss on the synthetic ones; synthetic refinement (§5.7.2); random crops
+# of the synthetic eyes (§5.6.4)
 mix: false
 mix_m: null   # null: batch_size // 2
 real_feeds: [gaze]
@@ -15,5 +16,6 @@ synthetic:   # the embedded renderer by default (the dataset config sets the ran
   samples_per_subject: 4000
   height: 36
   width: 60
+  crop_jitter: [0.05, 0.1]   # random crop centres (±5% of the eye width) and sizes (±10%), thesis §5.6.4
   seed: 1
   cache_dir: ${paths.cache_dir}/synth_eyes
