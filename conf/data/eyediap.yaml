@@ -11,7 +11,7 @@ defaults:
   - _self_
 root: ${paths.data_dir}/EYEDIAP
 target: CS   # CS | FT: the sessions' condition (read by the interpolations below, not by the DataModule)
-_vars_: [target]
+_vars_: [target, test_breakdown]
 source:
   name: eyediap
   reader:
@@ -29,6 +29,11 @@ test_source:
   reader: ${data.source.reader}
   overrides:
     sessions: ["SP-${data.target}", "MP-${data.target}"]
+test_breakdown:   # the test split per session type (Fig. 5.6b's SP and MP columns): test_{SP,MP}_angular_error_deg
+  SP:
+    sessions: ["SP-${data.target}"]
+  MP:
+    sessions: ["MP-${data.target}"]
 refine: blur
 synthetic:
   gaze_range_deg: [35.0, 40.0]

@@ -121,3 +121,33 @@ def test_fuzz_regression_utf16_calibration(tmp_path):
     p.write_bytes(p.read_text().encode("utf-16"))
     with pytest.raises(DataError, match=r"rgb_vga_calibration.txt \(row 1\): UTF-16"):
         read_calibration(p)
+
+
+def test_test_errors_per_session_type(tmp_path):
+    """``data.test_breakdown`` (conf/data/eyediap.yaml): the tested model on the SP and on the MP part of
+    the held-out person's test sessions, each read and tested like the whole split (Fig. 5.6b's columns)."""
+    import torch
+
+    from nodgaze.core.config import compose
+    from nodgaze.core.results import ResultsWriter
+    from nodgaze.core.training import build
+    from nodgaze.gaze.tasks import test_breakdown
+
+    for p in (1, 2, 3):
+        write_eyediap_session(tmp_path, f"{p}_A_CS_S", frames=6, target_m=(0.0, 0.0, 0.0))
+        write_eyediap_session(tmp_path, f"{p}_A_CS_M", frames=9, target_m=(0.05, 0.02, 0.0))
+    cfg = compose("train", ["experiment=baseline_eyediap", f"data.root={tmp_path}", "data.source.reader.frame_step=1",
+                            "data.fold=0", "data.mix=false", "data.batch_size=8", "trainer.max_epochs=1",
+                            "callbacks=none", "logger=none", "~pretrain", f"paths.output_dir={tmp_path / 'run'}"])
+    assert dict(cfg.data.test_breakdown) == {"SP": {"sessions": ["SP-CS"]}, "MP": {"sessions": ["MP-CS"]}}
+    torch.manual_seed(0)
+    dm, model, trainer = build(cfg)
+    trainer.fit(model=model, datamodule=dm)
+    trainer.test(model=model, datamodule=dm, verbose=False)
+    whole = float(trainer.callback_metrics["test/angular_error_deg"])
+    m = test_breakdown(cfg, ResultsWriter(tmp_path / "run", tensorboard=False), model, trainer)
+    # the held-out person: 2 eyes x 5 labelled SP frames, 2 x 8 MP frames
+    assert m["test_SP_num_samples"] == 10 and m["test_MP_num_samples"] == 16
+    both = (10 * m["test_SP_angular_error_deg"] + 16 * m["test_MP_angular_error_deg"]) / 26
+    assert both == pytest.approx(whole, rel=1e-4)  # the two parts are exactly the whole test split
+    assert abs(m["test_SP_angular_error_deg"] - m["test_MP_angular_error_deg"]) > 0.5  # other targets, other errors

@@ -10,6 +10,7 @@ errors go to ``<run>/per_subject.json``.
 from __future__ import annotations
 
 import json
+import logging
 
 import numpy as np
 from pathlib import Path
@@ -20,6 +21,9 @@ from nodgaze.core.errors import ConfigError
 from nodgaze.core.results import ResultsWriter
 
 __all__ = ["fit_test_gaze", "check_requires", "evaluate_iris", "max_normalised_error"]
+
+
+log = logging.getLogger(__name__)
 
 
 def check_requires(cfg: DictConfig) -> None:
@@ -52,14 +56,50 @@ def fit_test_gaze(cfg: DictConfig, writer: ResultsWriter) -> dict:
     captured = {}
 
     def before_fit(model, datamodule, trainer):
-        captured["model"] = model
+        captured.update(model=model, trainer=trainer)
         return stage(model, datamodule, trainer) if stage is not None else {}
 
     metrics = fit_and_test(cfg, writer, before_fit=before_fit)
     per = getattr(captured.get("model"), "test_per_subject", None)
     if per:
         (writer.run_dir / "per_subject.json").write_text(json.dumps(per, indent=1, sort_keys=True) + "\n")
+    if cfg.data.get("test_breakdown") and cfg.get("test", True):
+        metrics.update(test_breakdown(cfg, writer, captured.get("model"), captured.get("trainer")))
     return metrics
+
+
+def test_breakdown(cfg: DictConfig, writer: ResultsWriter, model, trainer) -> dict:
+    """The tested model on each part of the test split named by ``data.test_breakdown``.
+
+    ``data.test_breakdown``: ``{name: reader overrides}`` applied to ``data.test_source.overrides`` (Eyediap:
+    ``SP: {sessions: [SP-CS]}``, ``MP: {sessions: [MP-CS]}``, Fig. 5.6b's columns); each part is read and
+    tested like the whole, giving ``test_<name>_angular_error_deg`` and ``test_<name>_num_samples``.
+    """
+    import copy
+
+    from omegaconf import open_dict
+
+    from nodgaze.core.errors import ConfigError
+    from nodgaze.core.training import instantiate
+
+    if model is None or trainer is None:
+        log.warning("data.test_breakdown: no model from this run's fit (resumed run?): not computed")
+        return {}
+    if cfg.data.get("test_source") is None:
+        raise ConfigError("data.test_breakdown", "needs data.test_source (the reader of the test split)")
+    out = {}
+    for name, ovr in cfg.data.test_breakdown.items():
+        c = copy.deepcopy(cfg)
+        with open_dict(c):
+            c.data.test_source.overrides = {**(c.data.test_source.get("overrides") or {}), **ovr}
+        dm = instantiate(c.data, "data")
+        trainer.test(model=model, datamodule=dm, verbose=False)
+        out[f"test_{name}_angular_error_deg"] = float(trainer.callback_metrics["test/angular_error_deg"])
+        out[f"test_{name}_num_samples"] = int(float(trainer.callback_metrics.get("test/num_samples", float("nan"))))
+        log.info("test part %s: %.2f deg on %d samples", name, out[f"test_{name}_angular_error_deg"],
+                 out[f"test_{name}_num_samples"])
+    writer.write_metrics(out, tensorboard=False)
+    return out
 
 
 THRESHOLDS = (0.05, 0.1, 0.25)
