@@ -42,3 +42,4 @@ domain_adaptation:
   batch_size: 32
   cycle_params: all      # all | deep: which image-encoder parameters the cycle loss steps (docs/adaptation.md)
   cycle_every: 1         # one cycle step per this many gaze steps (1: strict alternation, §6.4.3)
+  gaze_lr: null          # the gaze step's SGD rate (null: lr)

@@ -102,3 +102,52 @@ def test_domain_adaptation_steps_change_exactly_their_parameters():
     assert {n.split(".")[0] for n in changed} == {"head_branch", "dg_branch"}
     assert len(changed) >= len(cond) - 2
     assert not _changed(est_before, est)  # weights and BN statistics of the frozen estimator
+
+
+def test_deep_cycle_step_leaves_the_skip_stages_frozen():
+    torch.manual_seed(0)
+    net = RedirectionNet(channels=4, cond_features=4)
+    torch.nn.init.normal_(net.to_field.weight, std=0.5)
+    est = GazeNet(width=0.0625, hidden=16).eval()
+    module = RedirectionDAModule(net, est, dg_range(), lr=100.0, momentum=0.0, cycle_params="deep", cycle_every=2,
+                                 gaze_lr=50.0)
+    opts = module.configure_optimizers()
+    assert opts[1].param_groups[0]["lr"] == 50.0 and opts[0].param_groups[0]["lr"] == 100.0
+    module.optimizers = lambda: opts
+    module.manual_backward = lambda loss: loss.backward()
+    module.log = lambda *a, **k: None
+    batch = {"image": torch.rand(4, 1, 36, 60), "head": 0.3 * torch.randn(4, 2), "gaze": 0.3 * torch.randn(4, 2)}
+    steps = []
+    for b in range(3):  # cycle_every=2: batch 0 cycle, 1 and 2 gaze
+        before = _snapshot(net)
+        module.training_step(batch, b)
+        steps.append({n.split(".")[0] + "." + n.split(".")[1] for n in _changed(before, net)})
+    assert steps[0] == {"image_encoder.stage3"}  # the full/half-resolution skip stages stay frozen
+    assert steps[1] == steps[2] == {"head_branch.0", "head_branch.2", "dg_branch.0", "dg_branch.2"}
+
+
+def test_achieved_redirection_of_the_identity_and_of_an_exact_redirector():
+    from nodgaze.core.samples import GazeSamples
+    from nodgaze.redirection.achieved import achieved_redirection
+
+    rng = np.random.default_rng(0)
+    s = GazeSamples(images=rng.integers(0, 255, (50, 36, 60), dtype=np.uint8), gaze=np.zeros((50, 2)),
+                    head=np.zeros((50, 2)), subject=np.zeros(50))
+
+    class Reader(torch.nn.Module):  # an "estimator" that reads the gaze off two pixels
+        def forward(self, img, head):
+            return img[:, 0, 0, :2]
+
+    class Exact(torch.nn.Module):  # writes dg into those pixels: redirects exactly as asked
+        def redirect(self, img, dg, head):
+            out = img.clone()
+            out[:, 0, 0, :2] += dg
+            return out, None
+
+    ident = RedirectionNet(channels=4, cond_features=4)
+    r0 = achieved_redirection(ident, Reader(), s, dg_range(), num=40, seed=1)
+    assert r0["ratio"] == pytest.approx(0.0, abs=1e-6) and r0["error_deg"] == pytest.approx(r0["requested_deg"], rel=1e-5)
+    assert 5 < r0["requested_deg"] < 15 and r0["num_pairs"] == 40
+    r1 = achieved_redirection(Exact(), Reader(), s, dg_range(), num=40, seed=1)
+    assert r1["ratio"] == pytest.approx(1.0, abs=1e-5) and r1["error_deg"] < 1e-3
+    assert r1["requested_deg"] == pytest.approx(r0["requested_deg"])  # the same draws

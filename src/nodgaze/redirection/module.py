@@ -106,12 +106,13 @@ class RedirectionDAModule(LightningModule):
     ``cycle_params``: which image-encoder parameters the cycle loss steps, ``all`` (the whole branch) or
     ``deep`` (its last stage only: the full/half-resolution stages, whose maps skip into the decoder, stay
     frozen with it; docs/adaptation.md for why and what was measured). ``cycle_every``: one cycle step per
-    this many gaze steps (1 = strict alternation, thesis §6.4.3).
+    this many gaze steps (1 = strict alternation, thesis §6.4.3). ``gaze_lr``: the gaze step's rate
+    (None: ``lr``).
     """
 
     def __init__(self, net: RedirectionNet, estimator: nn.Module, dg_range: DeltaGazeRange, lr: float = 0.01,
                  momentum: float = 0.9, seed: int = 0, num_logged: int = 6, cycle_params: str = "all",
-                 cycle_every: int = 1):
+                 cycle_every: int = 1, gaze_lr: float | None = None):
         super().__init__()
         self.automatic_optimization = False
         self.net = net
@@ -121,6 +122,7 @@ class RedirectionDAModule(LightningModule):
         self.estimator.eval()
         self.dg_range = dg_range
         self.lr, self.momentum = float(lr), float(momentum)
+        self.gaze_lr = float(lr if gaze_lr is None else gaze_lr)
         self.num_logged = num_logged
         if cycle_params not in ("all", "deep"):
             raise ValueError(f"cycle_params must be 'all' or 'deep', got {cycle_params!r}")
@@ -137,7 +139,7 @@ class RedirectionDAModule(LightningModule):
     def configure_optimizers(self):
         return [torch.optim.SGD(self.net.image_encoder_parameters(self.cycle_params), lr=self.lr,
                                 momentum=self.momentum),
-                torch.optim.SGD(self.net.condition_parameters(), lr=self.lr, momentum=self.momentum)]
+                torch.optim.SGD(self.net.condition_parameters(), lr=self.gaze_lr, momentum=self.momentum)]
 
     def _dg(self, n: int, like: torch.Tensor) -> torch.Tensor:
         return torch.from_numpy(self.dg_range.sample(n, self._rng)).to(like)

@@ -100,7 +100,8 @@ def adapt_redirection(cfg: DictConfig, writer: ResultsWriter, net, estimator, da
     module = RedirectionDAModule(net, copy.deepcopy(estimator), dg_range(**cfg.adaptation.dg), lr=da.lr,
                                  momentum=da.momentum, seed=int(cfg.seed or 0),
                                  cycle_params=str(da.get("cycle_params", "all")),
-                                 cycle_every=int(da.get("cycle_every", 1)))
+                                 cycle_every=int(da.get("cycle_every", 1)),
+                                 gaze_lr=None if da.get("gaze_lr") is None else float(da.gaze_lr))
     train = DataLoader(GazeTorchDataset(datamodule.splits["train"]), batch_size=int(da.batch_size), shuffle=True,
                        drop_last=True)
     val_split = datamodule.splits["val"] if len(datamodule.splits["val"]) else datamodule.splits["train"]
@@ -114,7 +115,8 @@ def adapt_redirection(cfg: DictConfig, writer: ResultsWriter, net, estimator, da
          "da_val_cycle_loss_before": before["val/cycle_loss"], "da_val_cycle_loss": after["val/cycle_loss"],
          # eq. 6.6 on the validation subjects (radians) when the adaptation starts and when it ends
          "da_gaze_loss_start": before["val/gaze_loss"], "da_gaze_loss_end": after["val/gaze_loss"],
-         "da_cycle_params": str(da.get("cycle_params", "all")), "da_cycle_every": int(da.get("cycle_every", 1))}
+         "da_cycle_params": str(da.get("cycle_params", "all")), "da_cycle_every": int(da.get("cycle_every", 1)),
+         "da_gaze_lr": float(module.gaze_lr), "da_lr": float(module.lr)}
     torch.save(net.state_dict(), Path(writer.run_dir) / "redirection_da_net.pt")
     writer.write_metrics(m, tensorboard=False)
     return net, m
