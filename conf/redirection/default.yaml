@@ -40,6 +40,6 @@ domain_adaptation:
   lr: 0.001              # 0.01 pushed the net towards the identity (cycle loss down, gaze loss up): docs/RESULTS.md
   momentum: 0.9
   batch_size: 32
-  cycle_params: all      # all | deep: which image-encoder parameters the cycle loss steps (docs/adaptation.md)
+  cycle_params: deep     # all | deep: which image-encoder parameters the cycle loss steps; all collapsed to the identity (docs/adaptation.md)
   cycle_every: 1         # one cycle step per this many gaze steps (1: strict alternation, §6.4.3)
-  gaze_lr: null          # the gaze step's SGD rate (null: lr)
+  gaze_lr: 0.03          # the gaze step's SGD rate (null: lr); 0.001 and 0.01 left the gaze loss flat (docs/adaptation.md)
