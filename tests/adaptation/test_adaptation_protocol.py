@@ -58,3 +58,19 @@ def test_improved_share_counts_subjects_below_the_best_of_ftadap_and_diffnet():
     assert res.improved_share(9) == pytest.approx(0.5)  # subjects 0 and 3
     np.testing.assert_allclose(res.per_subject("redftadap", 9), per_subject["redftadap"], atol=1e-3)
     assert len(res.rows()) == 12
+
+
+def test_paired_statistics_use_the_same_subjects_and_rounds():
+    from nodgaze.adaptation.protocol import ProtocolResult
+
+    r = ProtocolResult(["a", "b", "c"], [9], 4)
+    base = np.arange(12, dtype=float).reshape(3, 4) + 5.0
+    r.errors = {"ftadap": {9: base}, "redftadap": {9: base - 0.5 + 0.1 * np.sin(np.arange(12)).reshape(3, 4)}}
+    p = r.paired("redftadap", "ftadap", 9)
+    assert p["num_pairs"] == 12 and p["share_lower"] == 1.0
+    assert p["mean_diff_deg"] == pytest.approx(-0.5 + 0.1 * np.sin(np.arange(12)).mean())
+    assert p["p_wilcoxon"] < 0.01
+    m = r.paired_metrics()
+    assert set(m) == {f"paired_redftadap_vs_ftadap_n9_{k}" for k in p}  # only the pairs that ran
+    rows = r.round_rows()
+    assert len(rows) == 24 and {x["round"] for x in rows} == {0, 1, 2, 3}

@@ -55,6 +55,38 @@ class ProtocolResult:
                     out[f"{prefix}{m}_n{n}_round_std_deg"] = self.round_std(m, n)
         return out
 
+    def paired(self, a: str, b: str, n: int) -> dict:
+        """Method ``a`` against ``b`` at ``n`` on the same subjects and rounds (the same references):
+        mean and std of the per-(subject, round) difference ``a - b`` (degrees), the share of cells where
+        ``a`` is lower, and the two-sided Wilcoxon signed-rank p-value (SciPy; NaN under 6 cells)."""
+        from scipy.stats import wilcoxon
+
+        d = (self.errors[a][n] - self.errors[b][n]).ravel()
+        d = d[np.isfinite(d)]
+        if not len(d):
+            return {}
+        p = float(wilcoxon(d).pvalue) if len(d) >= 6 and np.any(d != 0) else float("nan")
+        return {"mean_diff_deg": float(d.mean()), "std_diff_deg": float(d.std(ddof=1)) if len(d) > 1 else 0.0,
+                "share_lower": float(np.mean(d < 0)), "p_wilcoxon": p, "num_pairs": int(len(d))}
+
+    def paired_metrics(self, pairs=(("redftadap", "ftadap"), ("redftadap", "redftadap_noda"),
+                                    ("redftadap_noda", "ftadap"), ("redftadap", "diffnet"), ("ftadap", "diffnet"),
+                                    ("linadap", "ftadap"))) -> dict:
+        """``paired_<a>_vs_<b>_n<n>_<stat>`` for every pair of methods that both ran (:meth:`paired`)."""
+        out = {}
+        for a, b in pairs:
+            if a in self.errors and b in self.errors:
+                for n in self.ns:
+                    for k, v in self.paired(a, b, n).items():
+                        out[f"paired_{a}_vs_{b}_n{n}_{k}"] = v
+        return out
+
+    def round_rows(self) -> list[dict]:
+        """Per-(subject, round) rows (method, n, subject, round, error) for a CSV: the paired cells."""
+        return [{"method": m, "n": n, "subject": s, "round": r, "error_deg": float(arr[si, r])}
+                for m, by_n in self.errors.items() for n, arr in by_n.items()
+                for si, s in enumerate(self.subjects) for r in range(arr.shape[1]) if np.isfinite(arr[si, r])]
+
     def rows(self) -> list[dict]:
         """Per-subject rows (method, n, subject, error) for a CSV."""
         return [{"method": m, "n": n, "subject": s, "error_deg": float(e)}

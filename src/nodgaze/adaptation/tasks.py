@@ -190,6 +190,13 @@ def _commit() -> str:
         return ""
 
 
+def _write_rows(path: Path, rows: list[dict], fields: list[str]) -> None:
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=fields)
+        w.writeheader()
+        w.writerows(rows)
+
+
 def _write_per_subject(path: Path, rows: list[dict]) -> None:
     with open(path, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=["method", "n", "subject", "error_deg"])
@@ -250,7 +257,9 @@ def evaluate_adaptation(cfg: DictConfig, writer: ResultsWriter) -> dict:
                                  svr_by_n=svr_by_n)
     res = run_protocol(test, factories, ns=ns, rounds=int(ac.rounds), seed=int(ac.seed))
     metrics.update(res.metrics())
+    metrics.update(res.paired_metrics())
     metrics["num_protocol_subjects"] = len(res.subjects)
+    _write_rows(Path(writer.run_dir) / "per_round.csv", res.round_rows(), ["method", "n", "subject", "round", "error_deg"])
     if {"redftadap", "ftadap", "diffnet"} <= names:
         for n in ns:
             metrics[f"redftadap_improved_share_n{n}"] = res.improved_share(n)
