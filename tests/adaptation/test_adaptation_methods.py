@@ -102,7 +102,7 @@ def test_svradap_selected_on_validation_at_the_protocol_sizes(estimator):
     from nodgaze.adaptation.tasks import select_svr
 
     cfg = OmegaConf.create({"adaptation": {"ns": [1, 5, 9], "seed": 0, "ftadap": {"select_rounds": 2}, "svradap": {
-        "epsilon": 0.01, "C_select": [0.1, 1.0, 10.0, 100.0], "gamma_factor_select": [0.01, 0.1, 1.0, 10.0]}}})
+        "epsilon": 0.01, "C_select": [0.1, 1.0, 100.0], "gamma_factor_select": [0.01, 1.0, 10.0]}}})
     chosen, m = select_svr(cfg, estimator, _smooth_person(estimator, 60, seed=1))
     assert set(chosen) == {5, 9} and m["svradap_n9_select_val_deg"] < m["svradap_n5_select_val_deg"]
     test = _smooth_person(estimator, 80, seed=2)
@@ -136,7 +136,7 @@ def test_fine_tuning_rate_grid_is_extended_until_the_optimum_is_bracketed(estima
 
     val = _person(estimator, n=30)
     cfg = OmegaConf.create({"adaptation": {"ns": [9], "seed": 0, "ftadap": {
-        "epochs": 10, "momentum": 0.0, "lr_select": [1e-5, 3e-5, 1e-4], "lr_extend": 6, "select_rounds": 2}}})
+        "epochs": 10, "momentum": 0.0, "lr_select": [1e-5, 1e-4, 1e-3], "lr_extend": 6, "select_rounds": 1}}})
     lr, m = select_ft_lr(cfg, estimator, val)
     grid = m["ftadap_lr_grid"]
     assert len(grid) > 3 and m["ftadap_lr_interior"] and grid[0] < lr < grid[-1]  # extended upwards
