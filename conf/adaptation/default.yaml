@@ -29,6 +29,7 @@ svradap:
   epsilon: 0.01          # radians
   C_select: [0.1, 1.0, 10.0, 100.0, 1000.0]      # chosen per n on the validation subjects (with gamma_factor_select)
   gamma_factor_select: [0.01, 0.1, 1.0, 10.0]
+  gamma_extend: 2        # a best gamma factor at an end of the grid: extend by a decade past it (at most this often)
 diffnet:
   num_pairs: 6000        # same-subject training pairs
   val_pairs: 1000

@@ -87,7 +87,7 @@ BOUNDS: dict[str, Bound] = {
     # adaptation (thesis §6.6)
     "ns": Bound(1, 100_000), "rounds": Bound(1, 100_000), "t": Bound(0, 100_000), "t_curve": Bound(0, 100_000),
     "select_rounds": Bound(1, 100_000), "ridge": NONNEG, "C": POSITIVE, "epsilon": NONNEG,
-    "cycle_every": Bound(1, 1000), "achieved_pairs": Bound(1, 1_000_000), "lr_extend": Bound(0, 100), "gaze_lr": Bound(0, 10, lo_open=True),
+    "cycle_every": Bound(1, 1000), "achieved_pairs": Bound(1, 1_000_000), "lr_extend": Bound(0, 100), "gaze_lr": Bound(0, 10, lo_open=True), "gamma_extend": Bound(0, 100),
     "gamma_factor": POSITIVE, "C_select": POSITIVE, "gamma_factor_select": POSITIVE,
     # task settings
     "flush_every": Bound(1, BIG), "video_every": Bound(1, BIG), "num_images": Bound(0, 100_000),

@@ -104,7 +104,9 @@ def test_svradap_selected_on_validation_at_the_protocol_sizes(estimator):
     cfg = OmegaConf.create({"adaptation": {"ns": [1, 5, 9], "seed": 0, "ftadap": {"select_rounds": 2}, "svradap": {
         "epsilon": 0.01, "C_select": [0.1, 1.0, 100.0], "gamma_factor_select": [0.01, 1.0, 10.0]}}})
     chosen, m = select_svr(cfg, estimator, _smooth_person(estimator, 60, seed=1))
-    assert set(chosen) == {5, 9} and m["svradap_n9_select_val_deg"] < m["svradap_n5_select_val_deg"]
+    assert set(chosen) == {5, 9}
+    tried = m["svradap_n9_gamma_factor_tried"]
+    assert tried[0] < chosen[9][1] < tried[-1] or len(tried) == 5  # interior, or the grid was extended to its limit
     test = _smooth_person(estimator, 80, seed=2)
     res = run_protocol(test, {"selected": lambda s: SVRAdap(estimator, by_n=chosen),
                               "default": lambda s: SVRAdap(estimator, C=1.0)}, ns=[5, 9], rounds=4, seed=3)

@@ -126,7 +126,8 @@ def select_svr(cfg: DictConfig, estimator, val) -> tuple[dict, dict]:
     """SVRAdap's ``C`` and gamma factor chosen on the validation subjects at each protocol n >= 2.
 
     Grid ``adaptation.svradap.C_select`` x ``gamma_factor_select`` (factors of scikit-learn's ``scale``),
-    ``adaptation.ftadap.select_rounds`` rounds; returns ``({n: (C, gamma_factor)}, metrics)`` with
+    ``adaptation.ftadap.select_rounds`` rounds; a best gamma factor at an end of its grid extends the grid
+    by a decade past it (``gamma_extend`` times at most); returns ``({n: (C, gamma_factor)}, metrics)`` with
     ``svradap_n<n>_C``, ``svradap_n<n>_gamma_factor``, ``svradap_n<n>_select_val_deg`` and the grids.
     """
     from nodgaze.adaptation.methods import SVRAdap
@@ -137,14 +138,24 @@ def select_svr(cfg: DictConfig, estimator, val) -> tuple[dict, dict]:
         raise ConfigError("adaptation.svradap.C_select", "C_select and gamma_factor_select must not be empty")
     chosen, m = {}, {"svradap_C_grid": [c for c in map(float, sc.C_select)],
                      "svradap_gamma_factor_grid": [g for g in map(float, sc.gamma_factor_select)]}
+    rounds, seed = int(cfg.adaptation.ftadap.select_rounds), int(cfg.adaptation.seed) + 3000
+    make = lambda cg: SVRAdap(estimator, C=cg[0], epsilon=sc.epsilon, gamma_factor=cg[1])  # noqa: E731
     for n in sorted({int(v) for v in cfg.adaptation.ns if int(v) >= SVRAdap.min_references}):
-        errs = _grid_errors(val, lambda cg: SVRAdap(estimator, C=cg[0], epsilon=sc.epsilon, gamma_factor=cg[1]),
-                            combos, n, int(cfg.adaptation.ftadap.select_rounds), int(cfg.adaptation.seed) + 3000)
-        i = int(np.argmin(errs))
-        chosen[n] = combos[i]
-        m.update({f"svradap_n{n}_C": combos[i][0], f"svradap_n{n}_gamma_factor": combos[i][1],
-                  f"svradap_n{n}_select_val_deg": errs[i]})
-        log.info("SVRAdap at n = %d on the validation subjects: %s -> %s", n, dict(zip(combos, errs)), combos[i])
+        errs = dict(zip(combos, _grid_errors(val, make, combos, n, rounds, seed)))
+        gammas = sorted({g for _, g in combos})
+        for _ in range(int(sc.get("gamma_extend", 2))):  # the best gamma factor at an end: one more decade
+            best = min(errs, key=errs.get)
+            if len(gammas) < 2 or gammas[0] < best[1] < gammas[-1]:
+                break
+            g = best[1] / 10 if best[1] == gammas[0] else best[1] * 10
+            gammas = sorted(gammas + [g])
+            new = [(c, g) for c in sorted({c for c, _ in errs})]
+            errs.update(zip(new, _grid_errors(val, make, new, n, rounds, seed)))
+        best = min(errs, key=errs.get)
+        chosen[n] = best
+        m.update({f"svradap_n{n}_C": best[0], f"svradap_n{n}_gamma_factor": best[1],
+                  f"svradap_n{n}_select_val_deg": errs[best], f"svradap_n{n}_gamma_factor_tried": gammas})
+        log.info("SVRAdap at n = %d on the validation subjects: %s -> %s", n, errs, best)
     return chosen, m
 
 
