@@ -28,7 +28,7 @@ def run(tmp_path_factory, shared_dir):
     import torch
 
     from nodgaze.adaptation.tasks import evaluate_adaptation
-    from nodgaze.core.config import compose
+    from nodgaze.configs import compose
     from nodgaze.core.results import ResultsWriter
 
     out = tmp_path_factory.mktemp("adaptation_small")

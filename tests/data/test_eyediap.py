@@ -128,7 +128,7 @@ def test_test_errors_per_session_type(tmp_path):
     the held-out person's test sessions, each read and tested like the whole split (Fig. 5.6b's columns)."""
     import torch
 
-    from nodgaze.core.config import compose
+    from nodgaze.configs import compose
     from nodgaze.core.results import ResultsWriter
     from nodgaze.core.training import build
     from nodgaze.gaze.tasks import test_breakdown

@@ -20,12 +20,31 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from nodgaze.core.errors import ConfigError
+from nodgaze.core.provenance import git_commit
 from nodgaze.core.results import ResultsWriter
-from nodgaze.core.training import instantiate
+from nodgaze.core.training import make_trainer
+from nodgaze.redirection.tasks import REDIRECTION_CONSTRAINTS
+from nodgaze.core.constraints import COUNT0, LR, NONNEG, POSITIVE, SEED, SIZE, UNIT, Interval, Options, reads
 
 log = logging.getLogger(__name__)
 
 METHODS = ("linadap", "svradap", "ftadap", "diffnet", "redftadap", "redftadap_noda")
+
+_COUNT = Interval(1, 100_000)
+#: the ``adaptation`` group's keys (conf/adaptation/default.yaml, thesis §6.5-6.6)
+ADAPTATION_CONSTRAINTS = {
+    "ns": _COUNT, "rounds": _COUNT, "t": Interval(0, 100_000), "t_curve": Interval(0, 100_000), "seed": SEED,
+    "methods": Options(METHODS), "protocol_split": Options(("test", "val")),
+    "dg": {"mode": Options(("continuous", "discrete"))},
+    "ftadap": {"epochs": COUNT0, "lr": LR, "momentum": UNIT, "lr_select": LR, "select_rounds": _COUNT,
+               "lr_extend": Interval(0, 100)},
+    "redftadap": {"epochs_mixed": COUNT0, "epochs_original": COUNT0, "lr_select": LR},
+    "linadap": {"ridge": NONNEG},
+    "svradap": {"C": POSITIVE, "epsilon": NONNEG, "gamma_factor": POSITIVE, "C_select": POSITIVE,
+                "gamma_factor_select": POSITIVE, "gamma_extend": Interval(0, 100)},
+    "diffnet": {"num_pairs": SIZE, "val_pairs": SIZE, "epochs": COUNT0, "lr": LR, "batch_size": Interval(1, 1_000_000),
+                "hidden": Interval(1, 65_536)},
+}
 
 
 def train_diffnet(cfg: DictConfig, writer: ResultsWriter, estimator, datamodule):
@@ -35,7 +54,6 @@ def train_diffnet(cfg: DictConfig, writer: ResultsWriter, estimator, datamodule)
     from nodgaze.adaptation.diffnet import DiffNetModule
     from nodgaze.adaptation.methods import DiffNet
     from nodgaze.data.datamodule import GazePairDataset
-    from nodgaze.redirection.tasks import _trainer
 
     dc = cfg.adaptation.diffnet
     loaders = []
@@ -47,7 +65,7 @@ def train_diffnet(cfg: DictConfig, writer: ResultsWriter, estimator, datamodule)
                                   shuffle=split == "train"))
     net = DiffNet.from_estimator(estimator, hidden=int(dc.hidden))
     module = DiffNetModule(net, lr=dc.lr)
-    trainer = _trainer(cfg, writer, "diffnet", dc.epochs)
+    trainer = make_trainer(cfg, writer, "diffnet", dc.epochs)
     trainer.fit(module, train_dataloaders=loaders[0], val_dataloaders=loaders[1])
     m = {"diffnet_val_diff_error_deg": float(trainer.callback_metrics.get("diffnet/val_diff_error_deg", np.nan))}
     writer.write_metrics(m, tensorboard=False)
@@ -187,20 +205,6 @@ def method_factories(cfg: DictConfig, estimator, redirector, redirector_noda, di
     return {m: all_f[m] for m in names}
 
 
-def _commit() -> str:
-    """The git commit of the checkout that ran (empty outside a git checkout)."""
-    import subprocess
-
-    from nodgaze.core.paths import repo_root
-
-    try:
-        out = subprocess.run(["git", "-C", str(repo_root()), "rev-parse", "HEAD"], capture_output=True, text=True,
-                             timeout=10)
-        return out.stdout.strip() if out.returncode == 0 else ""
-    except (OSError, subprocess.SubprocessError):
-        return ""
-
-
 def _write_rows(path: Path, rows: list[dict], fields: list[str]) -> None:
     with open(path, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=fields)
@@ -215,6 +219,7 @@ def _write_per_subject(path: Path, rows: list[dict]) -> None:
         w.writerows(rows)
 
 
+@reads(adaptation=ADAPTATION_CONSTRAINTS, redirection=REDIRECTION_CONSTRAINTS)
 def evaluate_adaptation(cfg: DictConfig, writer: ResultsWriter) -> dict:
     from nodgaze.adaptation.protocol import run_protocol
     from nodgaze.redirection.tasks import (adapt_redirection, pretrain_redirection, redirection_achieved,
@@ -226,7 +231,7 @@ def evaluate_adaptation(cfg: DictConfig, writer: ResultsWriter) -> dict:
     ns = [int(n) for n in ac.ns]
     if not ns or min(ns) < 1:
         raise ConfigError("adaptation.ns", f"must be a list of reference counts >= 1, got {list(ac.ns)}")
-    metrics: dict = {"adaptation_config": OmegaConf.to_yaml(ac).strip().replace("\n", "; "), "commit": _commit()}
+    metrics: dict = {"adaptation_config": OmegaConf.to_yaml(ac).strip().replace("\n", "; "), "commit": git_commit()}
     module, datamodule, m = train_estimator(cfg, writer)
     estimator = module.net.eval()
     metrics.update(m)
@@ -247,7 +252,10 @@ def evaluate_adaptation(cfg: DictConfig, writer: ResultsWriter) -> dict:
     if "diffnet" in names:
         diffnet, m = train_diffnet(cfg, writer, estimator, datamodule)
         metrics.update(m)
-    test = datamodule.splits["test"]
+    split = str(ac.protocol_split)  # val: the protocol on the validation subjects (hparams_search=adaptation_lr)
+    test = datamodule.splits[split]
+    if not len(test):
+        raise ConfigError("adaptation.protocol_split", f"the {split} split has no subjects (data.val_subjects)")
     ft_lr = float(ac.ftadap.lr)
     if ac.ftadap.get("lr_select"):
         if not len(datamodule.splits["val"]):
@@ -267,8 +275,12 @@ def evaluate_adaptation(cfg: DictConfig, writer: ResultsWriter) -> dict:
     factories = method_factories(cfg, estimator, red_da, red_noda, diffnet, ft_lr=ft_lr, red_lr=red_lr,
                                  svr_by_n=svr_by_n)
     res = run_protocol(test, factories, ns=ns, rounds=int(ac.rounds), seed=int(ac.seed))
-    metrics.update(res.metrics())
-    metrics.update(res.paired_metrics())
+    if split == "val":  # what a search minimises; never the test subjects
+        metrics.update(res.metrics("val/"))
+        metrics["val/adapted_error_deg"] = float(np.nanmean([res.mean(m, max(ns)) for m in factories]))
+    else:
+        metrics.update(res.metrics())
+        metrics.update(res.paired_metrics())
     metrics["num_protocol_subjects"] = len(res.subjects)
     _write_rows(Path(writer.run_dir) / "per_round.csv", res.round_rows(), ["method", "n", "subject", "round", "error_deg"])
     if {"redftadap", "ftadap", "diffnet"} <= names:

@@ -16,24 +16,23 @@ Checkpoints carry ``checkpoint["nodgaze"]`` (net kind and config, CLGM header) f
 
 from __future__ import annotations
 
-import numpy as np
 import torch
 from lightning import LightningModule
 from torch import nn
 
 from nodgaze.core.checkpoints import CHECKPOINT_FORMAT, SECTION, class_path
+from nodgaze.core.tensors import as_outputs
 from nodgaze.gaze.losses import landmark_distances, multitask_loss
 from nodgaze.geometry.torch import pitchyaw_angular_error_deg
+from nodgaze.core.constraints import Interval
 
 IRIS = 16  # index of the iris centre among the 17 CLGM landmarks (nodgaze.eyes.layout)
 
 
-def as_dict(out) -> dict:
-    return out if isinstance(out, dict) else {"gaze": out}
-
-
 class GazeModule(LightningModule):
     """Trains a gaze net with eq. 5.6 (module docstring). ``w_l`` / ``w_g``: the loss weights."""
+
+    _parameter_constraints = {"w_l": Interval(0, 1e6), "w_g": Interval(0, 1e6), "num_logged_images": Interval(0, 10_000)}
 
     def __init__(self, net: nn.Module, optimizer, scheduler=None, w_l: float = 1.0, w_g: float = 1.0,
                  num_logged_images: int = 32):
@@ -47,7 +46,7 @@ class GazeModule(LightningModule):
         self.test_per_subject: dict[str, float] = {}
 
     def forward(self, image: torch.Tensor, head: torch.Tensor) -> dict:
-        return as_dict(self.net(image, head))
+        return as_outputs(self.net(image, head))
 
     def _step(self, batch: dict):
         out = self(batch["image"], batch["head"])

@@ -27,6 +27,8 @@ from pathlib import Path
 import numpy as np
 
 from nodgaze.core.errors import ConfigError
+from nodgaze.core.constraints import reads
+from nodgaze.redirection.tasks import REDIRECTION_CONSTRAINTS
 
 log = logging.getLogger(__name__)
 
@@ -76,7 +78,7 @@ def make_trials(samples, net, num_trials: int, pitch_deg=(-10.0, 10.0), yaw_deg=
     """
     import torch
 
-    from nodgaze.adaptation.methods import as_tensors
+    from nodgaze.core.tensors import as_tensors
 
     rng = np.random.default_rng(seed)
     lo = np.radians([pitch_deg[0], yaw_deg[0]])
@@ -327,6 +329,7 @@ def report(run_dir, bins_deg=(0, 5, 10, 15, 25)) -> dict:
     return out
 
 
+@reads(redirection=REDIRECTION_CONSTRAINTS)
 def run_realism_test(cfg, writer) -> dict:
     """Task ``realism_test``: pairs from the test subjects of ``cfg.data``, the server, then the report."""
     import torch
