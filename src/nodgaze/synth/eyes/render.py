@@ -83,7 +83,8 @@ class EyeParams:
 
     ``eye_pitchyaw`` is the *optical* axis relative to the head (what is rendered); labels are made from
     it by the dataset layer (kappa, label bias). ``lid_aperture``: a person's extra opening of the upper
-    lid (radians, added to the upper loops' gaze-driven rotation with their strengths). ``lash``: how much the lashes darken the lid rims (0..1). ``light_dir`` is a unit vector towards the light, in the
+    lid (radians, added to the upper loops' gaze-driven rotation with their strengths). ``lash``: how
+    much the lashes darken the lid rims (0..1). ``light_dir`` is a unit vector towards the light, in the
     asset (head-fixed) frame. ``crop_jitter`` = (dx, dy, log_scale): crop-centre shift in eye widths and
     log of the crop-size factor (zeros = the fixed evaluation crop, thesis §5.6.4).
     """
