@@ -481,9 +481,10 @@ def run_tables(tables: list[Table], root: Path, size: str, render_only: bool, re
     return 1 if failed or (check and changed_claims) else 0
 
 
-def main(argv: list[str] | None = None) -> int:
-    from nodgaze.report.specs import TABLES
-
+def main(argv: list[str] | None, TABLES: dict[str, Table]) -> int:
+    """The command line over ``TABLES`` (name -> :class:`Table`; :data:`nodgaze.report.specs.TABLES`, which
+    imports this module's types: handed in by ``python -m nodgaze.report results`` so the two do not form a
+    circle)."""
     argv = list(sys.argv[1:] if argv is None else argv)
     ap = argparse.ArgumentParser(prog="python -m nodgaze.report results", description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="the CI sizes (each table's `quick` overrides)")
