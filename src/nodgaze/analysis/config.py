@@ -6,10 +6,11 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 from nodgaze.analysis.conversation import ConversationConfig
+from nodgaze.analysis.vfoa import VFOAConfig
 from nodgaze.core.config import structured_config
 from nodgaze.core.errors import ConfigError
 
-__all__ = ["CameraConfig", "AnalysisConfig", "analysis_config", "EYE_CORNERS"]
+__all__ = ["CameraConfig", "SessionAnalysisConfig", "AnalysisConfig", "analysis_config", "EYE_CORNERS"]
 
 EYE_CORNERS = ("detected", "model")
 
@@ -23,6 +24,21 @@ class CameraConfig:
     fy: Optional[float] = None
     cx: Optional[float] = None
     cy: Optional[float] = None
+
+
+@dataclass
+class SessionAnalysisConfig:
+    """A session folder (``input=`` a folder with ``session.yaml``; docs/analysis.md, "Sessions")."""
+
+    jobs: Optional[int] = None  # participants analysed at once, in processes (joblib); null = min(participants, CPUs)
+    only: Optional[str] = None  # analyse this participant only, into participants/<name>/ (one job of a cluster multirun)
+    participants_dir: Optional[str] = None  # merge only: the participants/<name>/ results of earlier runs are read from here
+    video_grid: bool = True  # session_grid.mp4: all views tiled with the VFOA drawn
+    vfoa: VFOAConfig = field(default_factory=VFOAConfig)
+
+    def __post_init__(self):
+        if self.jobs is not None and self.jobs < 1:
+            raise ConfigError("analysis.session.jobs", f"must be >= 1 or null, got {self.jobs}")
 
 
 @dataclass
@@ -44,6 +60,7 @@ class AnalysisConfig:
     eye_corners: str = "model"
     eye_corner_every: int = 5
     conversation: ConversationConfig = field(default_factory=ConversationConfig)  # the embedded input
+    session: SessionAnalysisConfig = field(default_factory=SessionAnalysisConfig)
 
     def __post_init__(self):
         if self.video_every < 1:

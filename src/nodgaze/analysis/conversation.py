@@ -258,7 +258,10 @@ def _project(K, X):
     return x[..., :2] / x[..., 2:3]
 
 
-def _add_eyes(folder: Path, cfg: ConversationConfig, shared_dir: str, R: np.ndarray, t: np.ndarray) -> None:
+def _add_eyes(folder: Path, cfg: ConversationConfig, shared_dir: str, R: np.ndarray, t: np.ndarray,
+              targets: np.ndarray | None = None) -> None:
+    """Composite both eyes into every frame of ``folder`` and write ``gaze.csv``; the eyes fixate
+    ``targets`` ``(n, 3)`` (camera frame mm; default the conversation's schedule, :func:`_gaze_schedule`)."""
     import cv2
 
     from nodgaze.headpose.io.rgbd_folder import read_intrinsics
@@ -269,7 +272,7 @@ def _add_eyes(folder: Path, cfg: ConversationConfig, shared_dir: str, R: np.ndar
     lm_head = np.load(folder / "landmarks_3d_head.npy")
     comp = _EyeCompositor(shared_dir, cfg.seed, lm_head)
     lm2d = np.load(folder / "landmarks_2d.npy")
-    targets = _gaze_schedule(cfg, n)
+    targets = _gaze_schedule(cfg, n) if targets is None else np.asarray(targets, dtype=np.float64)
     lim = np.radians(np.asarray(cfg.gaze_range_deg, float))
     rows = []
     for i in range(n):

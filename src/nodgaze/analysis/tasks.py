@@ -4,6 +4,8 @@
 
 1. the input (:mod:`nodgaze.analysis.inputs`): an RGB-D folder, a BIWI sequence, a video file, or with no
    ``input`` the embedded synthetic conversation (:mod:`nodgaze.analysis.conversation`, generated once);
+   a folder with ``session.yaml`` is a multi-party session (:mod:`nodgaze.analysis.session`: each
+   participant through the steps below, in parallel, then merged);
 2. head pose per frame: HeadFusion (:class:`~nodgaze.headpose.tracker.HeadFusionTracker`, thesis ch. 3)
    where there is depth, else dlib landmarks + a PnP fit of the SFM mean face
    (:mod:`nodgaze.analysis.rgbpose`, less accurate); the pose CSV through the tracker's own writer;
@@ -242,6 +244,10 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
     shared, cache = str(cfg.paths.shared_dir), str(cfg.paths.cache_dir)
     out_dir = writer.run_dir
     inp = cfg.get("input")
+    from nodgaze.analysis.session import analyze_session, is_session, load_session
+
+    if inp and is_session(inp):  # a session folder: every participant, then who looks at whom (analysis/session.py)
+        return analyze_session(cfg, writer, load_session(inp, cache, shared), a)
     if inp:
         rec = open_input(inp, a.max_frames, dataclasses.asdict(a.camera), a.fps)
     else:
