@@ -245,8 +245,9 @@ def test_noisier_gaze_lowers_accuracy(tmp_path):
     out = tmp_path / "out"
     out.mkdir()
     m, _ = merge_session(s, parts, out, VFOAConfig(), video_grid=False)
-    assert m["vfoa_unsmoothed_accuracy"] < 0.8
-    assert m["vfoa_accuracy"] > m["vfoa_unsmoothed_accuracy"]  # the HMM helps on noisy frames
+    assert m["vfoa_unsmoothed_accuracy"] < 0.7
+    # the HMM rides over frame-wise noise (here white, so clearly; real gaze errors are correlated)
+    assert m["vfoa_accuracy"] > m["vfoa_unsmoothed_accuracy"] + 0.15
 
 
 def test_lost_frames_fall_back_and_others_are_untouched(tmp_path, truth_merge):

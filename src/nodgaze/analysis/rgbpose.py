@@ -85,8 +85,9 @@ class RGBPoseTracker:
         return FrameResult(frame.index, frame.time_s, True, R, t, landmarks_2d=lm_proj, timings_ms=timings,
                            status="tracked")
 
-    def run(self, sequence: RGBDSequence, observers=()) -> TrackResult:
-        """The frame loop of :meth:`HeadFusionTracker.run`: an unreadable or failing frame is lost, never fatal."""
+    def run(self, sequence: RGBDSequence, observers=(), keep_frames: bool = True) -> TrackResult:
+        """The frame loop of :meth:`HeadFusionTracker.run`: an unreadable or failing frame is lost, never fatal
+        (``keep_frames=False``: results to the observers only)."""
         out, wall = [], 0.0
         for i in range(len(sequence.frames)):
             try:
@@ -105,7 +106,8 @@ class RGBPoseTracker:
                                       status=f"bad_frame: {type(e).__name__}: {e}")
                     frame, self._prev = None, None
                 wall += time.perf_counter() - t0
-            out.append(res)
+            if keep_frames:
+                out.append(res)
             for observe in observers:
                 observe(i, frame, res)
         return TrackResult(out, wall)

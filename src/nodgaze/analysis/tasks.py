@@ -58,12 +58,16 @@ def shipped_gaze_model_path() -> Path:
 
 class FrameCollector:
     """Frame-loop observer: keeps the pose, status and landmarks of every frame and the two normalised eye
-    crops of every tracked one (gaze is predicted in one batch afterwards). With a ``corner_detector``
+    crops of every tracked one; with a ``gaze_model`` the crops are put through it every ``gaze_batch``
+    crops and dropped (memory bounded on long recordings), else all at the end (:meth:`predict_gaze`). With a ``corner_detector``
     the eye corners are calibrated from its detections every ``corner_every`` tracked frames
     (:class:`~nodgaze.analysis.eyemodel.EyeCornerCalibration`), else the tracked 3DMM's are used."""
 
-    def __init__(self, n: int, tracker, shared_dir: str | None, corner_detector=None, corner_every: int = 5):
+    def __init__(self, n: int, tracker, shared_dir: str | None, corner_detector=None, corner_every: int = 5,
+                 gaze_model=None, gaze_batch: int = 256):
         self.n, self.tracker, self.shared_dir = n, tracker, shared_dir
+        self.gaze_model, self.gaze_batch = gaze_model, int(gaze_batch)
+        self.G = np.full((n, 2, 3), np.nan)
         self.corner_detector, self.corner_every = corner_detector, int(corner_every)
         self.corners = EyeCornerCalibration()
         self.corner_calls = 0
@@ -73,7 +77,7 @@ class FrameCollector:
         self.tracked = np.zeros(n, bool)
         self.status = ["not processed"] * n
         self.time_s = np.full(n, np.nan)
-        self.landmarks = np.full((n, 68, 2), np.nan)
+        self.landmarks = np.full((n, 68, 2), np.nan, np.float32)
         self.origin = np.full((n, 2, 3), np.nan)
         self.crops: list[tuple[int, int, object]] = []  # (frame, eye, NormalizedCrop)
         self.done = 0
@@ -117,16 +121,21 @@ class FrameCollector:
                     self.crops.append((i, k, nc))
         except Exception as e:  # noqa: BLE001 — an eye that cannot be cropped has no gaze; the frame stays tracked
             log.debug("frame %d: no eye crops (%s)", i, e)
+        if self.gaze_model is not None and len(self.crops) >= self.gaze_batch:
+            self._flush(self.gaze_model)
+
+    def _flush(self, model) -> None:
+        if not self.crops:
+            return
+        out = model.predict(np.stack([c.crop for _, _, c in self.crops]), np.stack([c.head for _, _, c in self.crops]))
+        for (i, k, c), py in zip(self.crops, out["gaze"]):
+            self.G[i, k] = gaze_to_camera(py, c.R_norm, c.mirrored)
+        self.crops = []
 
     def predict_gaze(self, model) -> np.ndarray:
         """``(n, 2, 3)`` camera-frame gaze directions (NaN where no crop)."""
-        G = np.full((self.n, 2, 3), np.nan)
-        if not self.crops:
-            return G
-        out = model.predict(np.stack([c.crop for _, _, c in self.crops]), np.stack([c.head for _, _, c in self.crops]))
-        for (i, k, c), py in zip(self.crops, out["gaze"]):
-            G[i, k] = gaze_to_camera(py, c.R_norm, c.mirrored)
-        return G
+        self._flush(model)
+        return self.G
 
 
 class _Progress:
@@ -293,14 +302,14 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
     corner_detector = None
     if method == "headfusion" and a.eye_corners == "detected":  # its own detector: the tracker's draws stay as they were
         corner_detector = build_detector(tc, has_lm, seed=int(cfg.seed) + 1)
-    col = FrameCollector(n, tracker, shared, corner_detector, a.eye_corner_every)
+    col = FrameCollector(n, tracker, shared, corner_detector, a.eye_corner_every, gaze_model=gaze_model)
     sw = SequenceWriter(seq, tracker, out_dir, writer, flush_every=a.flush_every, video=False)
     bar = _Progress(n, rec.name, a.progress)
     t0 = time.perf_counter()
     complete = False
     try:
         try:
-            tracker.run(seq, observers=[sw, col, bar])
+            tracker.run(seq, observers=[sw, col, bar], keep_frames=False)  # the observers keep what is needed
             complete = col.done == n
         finally:
             bar.close()
@@ -322,7 +331,6 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
 def _finish(cfg, a, writer, rec, tracker, col: FrameCollector, bundle, gaze_model, models, method, wall, complete):
     """Everything written from the frames done (also after an interrupt or a failure)."""
     from nodgaze.analysis.render import summary_figure
-    from nodgaze.analysis.timeline import build_timeline, write_timeline, write_timeline_csv
     from nodgaze.core.pose_csv import Gesture, write_gestures_csv
     from nodgaze.geometry import rotation_matrix_to_euler, vector_to_pitchyaw
     from nodgaze.headpose import metrics as HM
@@ -345,12 +353,11 @@ def _finish(cfg, a, writer, rec, tracker, col: FrameCollector, bundle, gaze_mode
                        [Gesture(e["start_frame"], e["end_frame"], e["label"], "obvious") for e in events
                         if e["mode"] == "online"])
     time_s = np.where(np.isfinite(col.time_s[:m]), col.time_s[:m], np.arange(m) / fps_in)
-    tl = build_timeline(name=rec.name, kind=rec.kind, path=str(rec.path), fps=fps_in, width=col.width,
-                        height=col.height, pose_method=method, time_s=time_s, tracked=tracked,
-                        status=col.status[:m], R=col.R[:m], t=col.t[:m], gaze_origin=O, gaze_dir=G, events=events,
-                        models=models, complete=complete, frames_total=len(seq))
-    write_timeline(out_dir / "timeline.json", tl)
-    write_timeline_csv(out_dir / "timeline.csv", tl)
+    tl_args = dict(name=rec.name, kind=rec.kind, path=str(rec.path), fps=fps_in, width=col.width,
+                   height=col.height, pose_method=method, time_s=time_s, tracked=tracked,
+                   status=col.status[:m], R=col.R[:m], t=col.t[:m], gaze_origin=O, gaze_dir=G,
+                   models=models, complete=complete, frames_total=len(seq))
+    _write_timeline_chunked(out_dir, tl_args, events, m)
 
     bad = [s for s in col.status[:m] if s.startswith("bad_frame")]
     off = [e for e in events if e["mode"] == "offline"]
@@ -415,6 +422,48 @@ def _finish(cfg, a, writer, rec, tracker, col: FrameCollector, bundle, gaze_mode
             metrics["video_error"] = str(e)
     writer.write_metrics(metrics, tensorboard=False)  # also when interrupted: the runner then re-raises
     return metrics
+
+
+TIMELINE_CHUNK = 2000  # frames per block of the streamed timeline
+
+
+def _write_timeline_chunked(out_dir: Path, args: dict, events: list, m: int) -> None:
+    """``timeline.json`` / ``timeline.csv`` written block by block (:data:`TIMELINE_CHUNK` frames) with the
+    one timeline builder and CSV writer, so the per-frame objects of a long recording never exist all at
+    once; both are written to temporary files and renamed (a reader never sees half a file)."""
+    import json
+    import os
+
+    from nodgaze.analysis.timeline import build_timeline, write_timeline_csv
+
+    per_frame = ("time_s", "tracked", "status", "R", "t", "gaze_origin", "gaze_dir")
+    head = build_timeline(**{**args, **{k: args[k][:0] for k in per_frame}}, events=events)
+    text = json.dumps(head, separators=(",", ":"))
+    cut = text.index('"frames":[]') + len('"frames":[')
+    jpath, cpath = out_dir / "timeline.json", out_dir / "timeline.csv"
+    jtmp, ctmp, btmp = (p.with_name(p.name + ".tmp") for p in (jpath, cpath, out_dir / "timeline.block.csv"))
+    with open(jtmp, "w") as jf, open(ctmp, "w", newline="") as cf:
+        jf.write(text[:cut])
+        for a in range(0, m, TIMELINE_CHUNK):
+            b = min(a + TIMELINE_CHUNK, m)
+            ev = [{**e, "start_frame": e["start_frame"] - a, "end_frame": e["end_frame"] - a} for e in events
+                  if e["end_frame"] >= a and e["start_frame"] < b]
+            block = build_timeline(**{**args, **{k: args[k][a:b] for k in per_frame}}, events=ev)
+            for f in block["frames"]:
+                f["frame"] += a
+            jf.write(("," if a else "") + json.dumps(block["frames"], separators=(",", ":"))[1:-1])
+            write_timeline_csv(btmp, {"frames": block["frames"], "events": ev})
+            with open(btmp) as bf:
+                lines = bf.readlines()
+            cf.writelines(lines if a == 0 else lines[1:])
+        if m == 0:
+            write_timeline_csv(btmp, {"frames": [], "events": []})
+            cf.write(btmp.read_text())
+        jf.write(text[cut:])
+    if btmp.exists():
+        os.unlink(btmp)
+    os.replace(jtmp, jpath)
+    os.replace(ctmp, cpath)
 
 
 def _write_video(a, rec, tracker, col, G, O, truth_gaze, events, method, out_dir: Path, m: int) -> dict:

@@ -17,7 +17,8 @@ Candidates: the other participants (their eye midpoints, moving with their track
 targets; "elsewhere" when none is near. Emission log-likelihood of candidate ``c``: ``-0.5 (theta_c /
 sigma)^2`` with ``theta_c`` the angle between the direction of attention and the direction to ``c``;
 "elsewhere" has the constant ``theta = elsewhere_deg``; every emission is floored by ``outlier_p``
-(``log(exp(...) + outlier_p)``: one wild estimate costs a bounded amount, so the HMM rides over it); ``sigma`` is ``sigma_gaze_deg`` or
+(``log(exp(...) + outlier_p)``: one wild estimate costs a bounded amount, so the HMM rides over it);
+``sigma`` is ``sigma_gaze_deg`` or
 ``sigma_head_deg`` by the source; a frame with neither is uninformative (all equal). Temporal smoothing: an
 HMM whose states are the candidates, staying with probability ``1 - 1 / (dwell_s fps)``, switching
 uniformly otherwise, decoded by Viterbi (:func:`viterbi`, hand-written: the emissions are per-frame

@@ -388,13 +388,14 @@ class HeadFusionTracker:
         return FrameResult(index=frame.index, time_s=frame.time_s, tracked=True, R_cam_head=self.R.copy(),
                            t_cam_head=self.t.copy(), landmarks_2d=lm2, timings_ms=timings, status=status)
 
-    def run(self, sequence: RGBDSequence, observers: Iterable[Callable] = ()) -> "TrackResult":
+    def run(self, sequence: RGBDSequence, observers: Iterable[Callable] = (), keep_frames: bool = True) -> "TrackResult":
         """Track every frame of ``sequence`` — the one frame loop of the package. A frame that cannot be
         read or processed gives a lost result with ``status="bad_frame: <reason>"`` and tracking restarts
         from detection; a frame the reader marked bad (``frame.source = "bad_frame: ..."``) keeps that
         status. After each frame every ``observer(index, frame or None, result)`` is called (the task's
         writers: pose CSV, overlay video, TensorBoard). Returns a :class:`TrackResult`; ``wall_s`` is the
-        time spent in :meth:`process`."""
+        time spent in :meth:`process`. ``keep_frames=False``: the results go to the observers only
+        (``frames`` is empty), so memory does not grow with the recording (the analysis of long ones)."""
         out: list[FrameResult] = []
         wall = 0.0
         for i in range(len(sequence.frames)):
@@ -415,7 +416,8 @@ class HeadFusionTracker:
                     res.status = frame.source
             if frame is None:
                 self.tracking, self._prev_gray = False, None
-            out.append(res)
+            if keep_frames:
+                out.append(res)
             for observe in observers:
                 observe(i, frame, res)
             check_interrupt()  # a SIGTERM whose exception C code swallowed still stops the run here
