@@ -427,6 +427,7 @@ def merge_session(session: Session, part_dir: Path, out_dir: Path, vc, video_gri
     eye = np.full((P, n, 3), np.nan)
     head_dir = np.full((P, n, 3), np.nan)
     gaze_dir = np.full((P, n, 3), np.nan)
+    gaze_any = np.full((P, n, 3), np.nan)
     tracked = np.zeros((P, n), bool)
     covered = np.zeros((P, n), bool)
     lost_status = {}
@@ -461,14 +462,19 @@ def merge_session(session: Session, part_dir: Path, out_dir: Path, vc, video_gri
         gn = g / np.linalg.norm(np.where(np.isfinite(g), g, 1.0), axis=-1, keepdims=True)
         cosgh = np.einsum("ni,ni->n", np.nan_to_num(gn), np.nan_to_num(head_dir[p]))
         g_ok &= cosgh > np.cos(np.radians(vc.max_gaze_head_deg))
+        gaze_any[p] = np.where(g_ok[:, None], gn, np.nan)  # every estimate: the gaze-only contrast
+        both = np.isfinite(G).all(-1).all(-1)
+        cos_lr = np.einsum("ni,ni->n", np.nan_to_num(G[:, 0]), np.nan_to_num(G[:, 1]))
+        g_ok &= ~both | (cos_lr >= np.cos(np.radians(vc.max_eye_disagreement_deg)))
         gaze_dir[p] = np.where(g_ok[:, None], gn, np.nan)
         lost_status[q.name] = sum(1 for s in d["status"] if s.startswith("bad_frame"))
     # candidates: the others' eye midpoints (held where they are lost), the named targets
     eye_filled = np.stack([_fill(eye[p]) for p in range(P)])
     tpos = np.array(list(session.targets.values())).reshape(-1, 3)
     src = np.full((P, n), "none", dtype=object)
-    state = {"fused": np.full((P, n), -1), "head": np.full((P, n), -1), "fused_raw": np.full((P, n), -1)}
-    margin = {"fused": np.full((P, n), np.nan), "head": np.full((P, n), np.nan)}
+    state = {"fused": np.full((P, n), -1), "head": np.full((P, n), -1), "fused_raw": np.full((P, n), -1),
+             "gaze_only": np.full((P, n), -1)}
+    margin = {k: np.full((P, n), np.nan) for k in ("fused", "head", "gaze_only")}
     for p in range(P):
         others = [q for q in range(P) if q != p]
         cand = np.concatenate([eye_filled[others].transpose(1, 0, 2), np.broadcast_to(tpos, (n, len(tpos), 3))], axis=1)
@@ -484,7 +490,9 @@ def merge_session(session: Session, part_dir: Path, out_dir: Path, vc, video_gri
         sig = np.where(g_ok, vc.sigma_gaze_deg, np.where(ok_h, vc.sigma_head_deg, np.nan))
         src[p] = np.where(g_ok, "gaze", np.where(ok_h, "head", "none"))
         org = _fill(eye[p])
-        for key, direction, s in (("fused", fused, sig), ("head", implied, np.where(ok_h, vc.sigma_head_deg, np.nan))):
+        ga_ok = np.isfinite(gaze_any[p]).all(-1)
+        for key, direction, s in (("fused", fused, sig), ("head", implied, np.where(ok_h, vc.sigma_head_deg, np.nan)),
+                                  ("gaze_only", gaze_any[p], np.where(ga_ok, vc.sigma_gaze_deg, np.nan))):
             th = angles_to_candidates(org, direction, cand)
             st, mg = decode_vfoa(th, s, vc, fps)
             state[key][p], margin[key][p] = cidx[st], mg
@@ -534,7 +542,7 @@ def merge_session(session: Session, part_dir: Path, out_dir: Path, vc, video_gri
     truth = _read_truth(session.truth, names, labels, t0, fps, n)
     truth_mutual = None
     if truth is not None:
-        acc, acc_h, acc_raw, base = [], [], [], []
+        acc, acc_h, acc_raw, base, acc_g = [], [], [], [], []
         for p in range(P):
             m = (truth[p] >= 0) & covered[p]
             if not m.any():
@@ -542,6 +550,9 @@ def merge_session(session: Session, part_dir: Path, out_dir: Path, vc, video_gri
             a = float((state["fused"][p][m] == truth[p][m]).mean())
             ah = float((state["head"][p][m] == truth[p][m]).mean())
             ar = float((state["fused_raw"][p][m] == truth[p][m]).mean())
+            ag = float((state["gaze_only"][p][m] == truth[p][m]).mean())
+            metrics[f"vfoa_gaze_only_accuracy/{names[p]}"] = ag
+            acc_g.append(ag)
             bb = float(np.bincount(truth[p][m]).max() / m.sum())  # always the person's most frequent target
             metrics.update({f"vfoa_accuracy/{names[p]}": a, f"vfoa_head_accuracy/{names[p]}": ah,
                             f"vfoa_unsmoothed_accuracy/{names[p]}": ar, f"vfoa_majority_baseline_accuracy/{names[p]}": bb})
@@ -549,6 +560,7 @@ def merge_session(session: Session, part_dir: Path, out_dir: Path, vc, video_gri
         if acc:
             metrics.update({"vfoa_accuracy": float(np.mean(acc)), "vfoa_head_accuracy": float(np.mean(acc_h)),
                             "vfoa_unsmoothed_accuracy": float(np.mean(acc_raw)),
+                            "vfoa_gaze_only_accuracy": float(np.mean(acc_g)),
                             "vfoa_majority_baseline_accuracy": float(np.mean(base))})
         truth_mutual = _mutual(truth, names, vc, fps)
         for tag, det in (("mutual_gaze", mutual), ("mutual_gaze_head", mutual_head)):

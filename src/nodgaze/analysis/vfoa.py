@@ -4,8 +4,9 @@
 Per person and frame, a direction of attention in the room frame and its origin (the eye midpoint):
 
 - **gaze** where the eyes are usable: the mean of the two eyes' unit visual axes (one eye where only one
-  has an estimate), rejected when it is more than ``max_gaze_head_deg`` from the face direction (a wild
-  estimate);
+  has an estimate); not usable when the two eyes disagree by more than ``max_eye_disagreement_deg`` (20°:
+  the true vergence on targets 0.5 m or farther is below 8°, so at least one eye is then ~10° or more off)
+  or the mean is more than ``max_gaze_head_deg`` from the face direction (a wild estimate);
 - **head pose** otherwise: the face direction turned into a gaze direction with the head/gaze ratio of the
   "cognitive" model of Ba & Odobez (2009, IEEE TSMC-B 39(1); after Freedman & Sparks 1997): a gaze shift of
   ``(pan, tilt)`` away from the person's reference direction turns the head by ``(k_pan pan, k_tilt tilt)``;
@@ -49,6 +50,9 @@ class VFOAConfig:
     dwell_s: float = 1.0
     outlier_p: float = 0.1  # floor of a candidate's emission: an estimate may be an outlier (robust HMM)
     max_gaze_head_deg: float = 60.0
+    # the eyes are usable when their two visual axes agree within this (for targets >= 0.5 m away the true
+    # vergence is < 8 deg, so a larger disagreement means at least one eye's estimate is ~10 deg or more off)
+    max_eye_disagreement_deg: float = 20.0
     mutual_min_s: float = 0.2  # a mutual-gaze event lasts at least this long
     mutual_gap_s: float = 0.15  # gaps up to this long inside one event are bridged
 
