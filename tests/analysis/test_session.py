@@ -235,19 +235,21 @@ def test_merge_recovers_who_looks_at_whom(truth_merge):
     assert m["nod_attended_accuracy"] > 0.8
     rows = list(csv.DictReader(open(out / "session.csv")))
     assert len(rows) == 4 * m["session_frames"]
-    # gaze wherever it is within 60 deg of the face (the fabricated eyes lead the head by more in big shifts)
-    assert np.mean([r["source"] == "gaze" for r in rows]) > 0.95
+    # gaze where the two (independently noisy) eyes agree within 20 deg and the mean is within 60 deg of the
+    # face (the fabricated eyes lead the head by more in big shifts), head pose elsewhere
+    share = np.mean([r["source"] == "gaze" for r in rows])
+    assert 0.6 < share < 0.98 and {r["source"] for r in rows} == {"gaze", "head"}
 
 
-def test_noisier_gaze_lowers_accuracy(tmp_path):
-    """The metric measures the estimate: 25 deg gaze noise is clearly worse than 6 deg."""
+def test_eyes_that_disagree_are_not_used(tmp_path):
+    """25 deg noise per eye: the two eyes disagree by more than 20 deg on most frames, so the VFOA falls
+    back to head pose there and stays as good as head pose alone."""
     s, parts, _ = _truth_session(tmp_path, 25.0)
     out = tmp_path / "out"
     out.mkdir()
     m, _ = merge_session(s, parts, out, VFOAConfig(), video_grid=False)
-    assert m["vfoa_unsmoothed_accuracy"] < 0.7
-    # the HMM rides over frame-wise noise (here white, so clearly; real gaze errors are correlated)
-    assert m["vfoa_accuracy"] > m["vfoa_unsmoothed_accuracy"] + 0.15
+    assert all(m[f"vfoa_gaze_share/{p}"] < 0.35 for p in ("p1", "p2", "p3", "p4")), m
+    assert m["vfoa_accuracy"] > m["vfoa_head_accuracy"] - 0.05
 
 
 def test_lost_frames_fall_back_and_others_are_untouched(tmp_path, truth_merge):
