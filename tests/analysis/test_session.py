@@ -333,3 +333,45 @@ def test_embedded_session_against_truth(tmp_path):
     assert m["vfoa_accuracy"] >= 0.85, m
     assert m["mutual_gaze_event_f1"] >= 0.8, m
     assert m["vfoa_accuracy"] > m["vfoa_majority_baseline_accuracy"] + 0.2
+
+
+def _long_biwi(folder: Path, n: int, shared_dir: Path) -> Path:
+    """A BIWI-format sequence of ``n`` frames: the real fixture frame, linked ``n`` times."""
+    import os
+
+    src = shared_dir / "fixtures" / "biwi" / "hpdb" / "01"
+    d = folder / "01"
+    d.mkdir(parents=True)
+    for c in ("depth.cal", "rgb.cal"):
+        os.symlink(src / c, d / c)
+    for i in range(n):
+        for suf in ("rgb.png", "depth.bin", "pose.txt"):
+            os.symlink(src / f"frame_00003_{suf}", d / f"frame_{i:05d}_{suf}")
+    return d
+
+
+def _peak_rss_mb(tmp_path: Path, seq: Path, tag: str) -> tuple[float, dict]:
+    out = tmp_path / tag
+    r = subprocess.run(["/usr/bin/time", "-f", "RSS_KB %M", str(ROOT / ".venv" / "bin" / "python"), str(ROOT / "analyze.py"),
+                        f"input={seq}", "analysis.progress=false", "analysis.video=false", f"hydra.run.dir={out}"],
+                       capture_output=True, text=True, cwd=ROOT, timeout=3000)
+    assert r.returncode == 0, r.stderr[-2000:]
+    kb = [ln for ln in r.stderr.splitlines() if ln.startswith("RSS_KB")][-1].split()[1]
+    return int(kb) / 1024.0, json.loads((out / "metrics.json").read_text())
+
+
+@pytest.mark.slow
+def test_soak_long_recording_memory_is_bounded(tmp_path, shared_dir):
+    """3,000 frames against 300 of a BIWI-format sequence: the peak memory of analyze.py grows by less than
+    5 KB a frame (it grew ~29 KB a frame before the per-frame results were streamed), the whole recording
+    is in the timeline, and an hour at 30 fps extrapolates below 1.5 GB."""
+    if not Path("/usr/bin/time").exists():
+        pytest.skip("/usr/bin/time (GNU time) is needed to read the peak RSS of a child process")
+    small, m_small = _peak_rss_mb(tmp_path, _long_biwi(tmp_path / "s", 300, shared_dir), "small")
+    big, m_big = _peak_rss_mb(tmp_path, _long_biwi(tmp_path / "b", 3000, shared_dir), "big")
+    assert m_big["frames"] == 3000 and m_big["tracked_ratio"] > 0.99
+    tl = json.loads((tmp_path / "big" / "timeline.json").read_text())
+    assert len(tl["frames"]) == 3000 and tl["frames"][-1]["frame"] == 2999
+    slope_kb = (big - small) * 1024.0 / 2700
+    assert slope_kb < 5.0, (small, big, slope_kb)
+    assert big + slope_kb * (108_000 - 3000) / 1024.0 < 1536.0

@@ -262,9 +262,10 @@ def _run_participant(cfg_container: dict, name: str, recording: str, out_dir: st
     from nodgaze.analysis.tasks import analyze_recording
     from nodgaze.core.results import ResultsWriter
 
-    _logging.basicConfig(level=_logging.INFO, format=f"[{name}] %(levelname)s %(name)s: %(message)s")
+    _logging.basicConfig(level=_logging.INFO, format="[participant] %(levelname)s %(name)s: %(message)s")
     cfg = OmegaConf.create(cfg_container)
     cfg.input = recording
+    cfg.session_participant = name  # progress as log lines, one per 10 % of the frames
     try:
         writer = ResultsWriter(out_dir)
         try:
@@ -289,7 +290,7 @@ def _analyse_participants(cfg, session: Session, out: Path, jobs: int | None, on
         raise ConfigError("analysis.session.only", f"no participant {only!r} in {session.path} ({', '.join(session.names)})")
     n_jobs = jobs or max(1, min(len(todo), os.cpu_count() or 1))
     c = OmegaConf.to_container(cfg, resolve=True)
-    c["analysis"]["progress"] = bool(c["analysis"].get("progress", True)) and n_jobs == 1
+    c["analysis"]["progress"] = bool(c["analysis"].get("progress", True))
     log.info("analysing %d participants (%s) with %d processes", len(todo), ", ".join(q.name for q in todo), n_jobs)
     res = Parallel(n_jobs=n_jobs, backend="loky")(
         delayed(_run_participant)(c, q.name, str(q.recording), str(out / q.name)) for q in todo)

@@ -139,11 +139,13 @@ class FrameCollector:
 
 
 class _Progress:
-    """A rich progress bar over the frame loop (a no-op when ``enabled`` is false)."""
+    """A rich progress bar over the frame loop (a no-op when ``enabled`` is false); ``log_every``: instead a
+    log line every that many frames (a session's participants, analysed in parallel processes)."""
 
-    def __init__(self, n: int, name: str, enabled: bool):
+    def __init__(self, n: int, name: str, enabled: bool, log_every: int | None = None):
         self.bar = None
-        if enabled:
+        self.n, self.name, self.log_every, self.t0 = n, name, log_every, time.perf_counter()
+        if enabled and not log_every:
             from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
             self.bar = Progress(TextColumn(f"analyse {name}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[fps]}"),
@@ -153,6 +155,9 @@ class _Progress:
             self.bar.start()
 
     def __call__(self, i, frame, res) -> None:
+        if self.log_every and ((i + 1) % self.log_every == 0 or i + 1 == self.n):
+            fps = (i + 1) / max(time.perf_counter() - self.t0, 1e-6)
+            log.info("%s: %d/%d frames, %.1f fps", self.name, i + 1, self.n, fps)
         if self.bar is not None:
             fps = (i + 1) / max(time.perf_counter() - self.t0, 1e-6)
             self.bar.update(self.task, completed=i + 1, fps=f"{fps:.1f} fps")
@@ -304,7 +309,7 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
         corner_detector = build_detector(tc, has_lm, seed=int(cfg.seed) + 1)
     col = FrameCollector(n, tracker, shared, corner_detector, a.eye_corner_every, gaze_model=gaze_model)
     sw = SequenceWriter(seq, tracker, out_dir, writer, flush_every=a.flush_every, video=False)
-    bar = _Progress(n, rec.name, a.progress)
+    bar = _Progress(n, rec.name, a.progress, max(n // 10, 1) if cfg.get("session_participant") else None)
     t0 = time.perf_counter()
     complete = False
     try:
