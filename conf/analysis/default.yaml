@@ -1,7 +1,8 @@
 # The analysis settings (docs/analysis.md). Schema: nodgaze.analysis.config.AnalysisConfig — every key and
 # its default lives there (gaze_model, nod_model: null = the shipped models; max_frames, video, video_every,
 # snapshot_frame, camera.{fx,fy,cx,cy}, rgb_max_rms_px, progress, eye_corners (model|detected), eye_corner_every,
-# conversation.{seed,duration_s,fps,identity,...}).
+# conversation.{seed,duration_s,fps,identity,...}; session.{jobs,only,participants_dir,video_grid,vfoa.*} for a
+# session folder, docs/analysis.md "Sessions").
 defaults:
   - analysis_schema
   - _self_
