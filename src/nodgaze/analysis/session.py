@@ -683,8 +683,8 @@ def _strip_figure(names, labels, state, truth, nods, tau, speaking):
     axes[-1, 0].set_xlabel("session time (s)")
     fig.legend(handles=[Patch(color=cols[c], label=labels[c]) for c in range(len(labels))]
                + [Patch(fill=False, hatch="///", label="nod"), Patch(color="k", label="speaking (top bar)")],
-               loc="upper center", ncol=min(len(labels) + 2, 8), fontsize=8)
-    fig.suptitle("attention per person (VFOA)", y=1.02)
+               loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=min(len(labels) + 2, 8), fontsize=8)
+    fig.suptitle("attention per person (VFOA)", y=1.06)
     return fig
 
 
