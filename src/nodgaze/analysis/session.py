@@ -579,8 +579,6 @@ def merge_session(session: Session, part_dir: Path, out_dir: Path, vc, video_gri
                     hit.append(labels[int(np.bincount(t).argmax())] == nd["attended"])
             if hit:
                 metrics["nod_attended_accuracy"] = float(np.mean(hit))
-    else:
-        metrics["mutual_gaze_events"] = sum(len(v) for v in mutual.values())
     metrics["mutual_gaze_events"] = sum(len(v) for v in mutual.values())
     # per-person results of the single-recording analyses
     f1s = []
