@@ -37,9 +37,10 @@ def main() -> int:
     register_configs()
     with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
         cfg = compose(config_name="analyze", overrides=["analysis.progress=false", "analysis.video=false"])
-    from nodgaze.synth.session import SessionConfig, ensure_session
+    from nodgaze.analysis.session import ensure_embedded_session
+    from nodgaze.synth.session import SessionConfig
 
-    folder = ensure_session(cfg.paths.cache_dir, cfg.paths.shared_dir, SessionConfig())
+    folder = ensure_embedded_session(cfg.paths.cache_dir, cfg.paths.shared_dir, SessionConfig())
     out = {"input": str(folder / "p1"), "cpu_count": os.cpu_count(), "load_avg_1min_start": os.getloadavg()[0]}
     with tempfile.TemporaryDirectory() as tmp, open_dict(cfg):
         cfg.input = str(folder / "p1")

@@ -5,7 +5,6 @@ generated 2-person session end to end with one participant's frames corrupted, a
 
 from __future__ import annotations
 
-import copy
 import csv
 import itertools
 import json
@@ -295,10 +294,11 @@ def _analyze(overrides, out_dir: Path) -> dict:
 def test_tiny_session_end_to_end_with_a_corrupt_participant(tmp_path, shared_dir):
     """Two people, 4 s at 10 fps, generated (cached); p2's frames 10-14 are unreadable: they are lost
     frames of p2, p1 is analysed as without them, and the session is written."""
-    from nodgaze.synth.session import SessionConfig, ensure_session, session_layout
+    from nodgaze.analysis.session import ensure_embedded_session
+    from nodgaze.synth.session import SessionConfig, session_layout
 
     cfg = SessionConfig(people=2, duration_s=4.0, fps=10.0)
-    src = ensure_session(ROOT / "data" / "cache", shared_dir, cfg)
+    src = ensure_embedded_session(ROOT / "data" / "cache", shared_dir, cfg)
     sess = tmp_path / "sess"
     for name in ("p1", "p2"):
         shutil.copytree(src / name, sess / name)

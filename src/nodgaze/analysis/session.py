@@ -48,7 +48,7 @@ from nodgaze.core.errors import DataError
 
 log = logging.getLogger(__name__)
 
-__all__ = ["SESSION_FILE", "SCHEMA_PATH", "Participant", "Session", "is_session", "load_session",
+__all__ = ["SESSION_FILE", "SCHEMA_PATH", "Participant", "Session", "is_session", "load_session", "ensure_embedded_session",
            "analyze_session", "merge_session"]
 
 SESSION_FILE = "session.yaml"
@@ -125,6 +125,23 @@ def _check_rigid(f: Path, key: str, M) -> np.ndarray:
     if np.linalg.det(R) < 0:
         raise DataError(f, f"{key}: the rotation part is a reflection (det = -1)")
     return M
+
+
+def _composite_eyes(folder, seed, fps, gaze_range_deg, shared_dir, R_cam, t_cam, targets_cam) -> None:
+    """The embedded conversation's eye compositor for one person of the generated session."""
+    from nodgaze.analysis.conversation import ConversationConfig, _add_eyes
+
+    ecfg = ConversationConfig(seed=int(seed), fps=float(fps), gaze_range_deg=tuple(gaze_range_deg))
+    _add_eyes(Path(folder), ecfg, str(shared_dir), R_cam, t_cam, targets=targets_cam)
+
+
+def ensure_embedded_session(cache_dir, shared_dir, cfg=None, n_jobs: int | None = None) -> Path:
+    """:func:`nodgaze.synth.session.ensure_session` with this layer's eyes (the compositor, the eyeball model)."""
+    from nodgaze.analysis.eyemodel import eyeball_centres_head
+    from nodgaze.synth.session import ensure_session
+
+    return ensure_session(cache_dir, shared_dir, cfg, n_jobs, composite_eyes=_composite_eyes,
+                          eyeball_centres=eyeball_centres_head)
 
 
 def _synthetic_config(f: Path, block: dict):
@@ -224,11 +241,9 @@ def load_session(path, cache_dir=None, shared_dir=None, generate: bool = True) -
     # resolve paths (generating the synthetic recordings, once)
     gen = None
     if synth_cfg is not None and generate:
-        from nodgaze.synth.session import ensure_session
-
         if cache_dir is None or shared_dir is None:
             raise DataError(f, "synthetic: generating the recordings needs paths.cache_dir and paths.shared_dir")
-        gen = ensure_session(cache_dir, shared_dir, synth_cfg)
+        gen = ensure_embedded_session(cache_dir, shared_dir, synth_cfg)
     for q in parts:
         for attr in ("recording", "speech"):
             v = getattr(q, attr)
@@ -252,14 +267,14 @@ def load_session(path, cache_dir=None, shared_dir=None, generate: bool = True) -
 # ---------------------------------------------------------------- running the participants
 
 
-def _run_participant(cfg_container: dict, name: str, recording: str, out_dir: str) -> dict:
-    """One participant's single-recording analysis in its own process; never raises (the merge reports
-    a participant that failed and goes on)."""
+def _run_participant(analyze_recording, cfg_container: dict, name: str, recording: str, out_dir: str) -> dict:
+    """One participant's single-recording analysis (``analyze_recording``, handed in by
+    :mod:`nodgaze.analysis.tasks`) in its own process; never raises (the merge reports a participant that
+    failed and goes on)."""
     import logging as _logging
 
     from omegaconf import OmegaConf
 
-    from nodgaze.analysis.tasks import analyze_recording
     from nodgaze.core.results import ResultsWriter
 
     _logging.basicConfig(level=_logging.INFO, format="[participant] %(levelname)s %(name)s: %(message)s")
@@ -277,7 +292,7 @@ def _run_participant(cfg_container: dict, name: str, recording: str, out_dir: st
         return {"name": name, "ok": False, "error": f"{type(e).__name__}: {e}"}
 
 
-def _analyse_participants(cfg, session: Session, out: Path, jobs: int | None, only: str | None) -> dict:
+def _analyse_participants(cfg, session: Session, out: Path, jobs: int | None, only: str | None, analyze_one) -> dict:
     import os
 
     from joblib import Parallel, delayed
@@ -293,7 +308,7 @@ def _analyse_participants(cfg, session: Session, out: Path, jobs: int | None, on
     c["analysis"]["progress"] = bool(c["analysis"].get("progress", True))
     log.info("analysing %d participants (%s) with %d processes", len(todo), ", ".join(q.name for q in todo), n_jobs)
     res = Parallel(n_jobs=n_jobs, backend="loky")(
-        delayed(_run_participant)(c, q.name, str(q.recording), str(out / q.name)) for q in todo)
+        delayed(_run_participant)(analyze_one, c, q.name, str(q.recording), str(out / q.name)) for q in todo)
     return {r["name"]: r for r in res}
 
 
@@ -736,8 +751,9 @@ def _video_grid(session: Session, part_dir: Path, out_dir: Path, info: dict) -> 
     return {"video_grid": str(path), "video_grid_frames": written}
 
 
-def analyze_session(cfg, writer, session: Session, a) -> dict:
-    """Analyse every participant (in parallel) and merge (module docstring); ``a`` = the AnalysisConfig."""
+def analyze_session(cfg, writer, session: Session, a, analyze_one) -> dict:
+    """Analyse every participant (in parallel) with ``analyze_one(cfg, writer)`` (the single-recording
+    task, a module-level function) and merge (module docstring); ``a`` = the AnalysisConfig."""
     sc = a.session
     out = writer.run_dir
     part_dir = Path(sc.participants_dir).expanduser() if sc.participants_dir else out / "participants"
@@ -745,7 +761,7 @@ def analyze_session(cfg, writer, session: Session, a) -> dict:
                           "session_names": ",".join(session.names)}, tensorboard=False)
     results = {}
     if not sc.participants_dir:
-        results = _analyse_participants(cfg, session, part_dir, sc.jobs, sc.only)
+        results = _analyse_participants(cfg, session, part_dir, sc.jobs, sc.only, analyze_one)
         bad = {k: v["error"] for k, v in results.items() if not v.get("ok")}
         if bad:
             writer.write_metrics({f"error/{k}": v for k, v in bad.items()}, tensorboard=False)

@@ -261,7 +261,7 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
     from nodgaze.analysis.session import analyze_session, is_session, load_session
 
     if inp and is_session(inp):  # a session folder: every participant, then who looks at whom (analysis/session.py)
-        return analyze_session(cfg, writer, load_session(inp, cache, shared), a)
+        return analyze_session(cfg, writer, load_session(inp, cache, shared), a, analyze_recording)
     if inp:
         rec = open_input(inp, a.max_frames, dataclasses.asdict(a.camera), a.fps)
     else:

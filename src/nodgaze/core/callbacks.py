@@ -5,7 +5,10 @@ from __future__ import annotations
 import random
 
 import numpy as np
+import torch
 from lightning.pytorch.callbacks import Callback
+
+from nodgaze.core.constraints import SEED
 
 __all__ = ["EpochSeed"]
 
@@ -19,13 +22,13 @@ class EpochSeed(Callback):
     one that was never interrupted (tests/core/test_training_resume.py).
     """
 
+    _parameter_constraints = {"seed": SEED}
+
     def __init__(self, seed: int = 0):
         super().__init__()
         self.seed = int(seed)
 
     def on_train_epoch_start(self, trainer, pl_module) -> None:
-        import torch
-
         seq = np.random.SeedSequence([self.seed, int(trainer.current_epoch)])
         s32, s64 = (int(v) for v in seq.generate_state(2, dtype=np.uint32))
         random.seed(s32)

@@ -23,7 +23,7 @@ Behaviour (generated here; the motion primitives are the nod benchmark's, :mod:`
   so it is not handed the truth), with a smooth 0.25-0.4 s head movement about the neck joint
   (:func:`nodgaze.synth.motion.conversation.body_head_pose`), slow look-around and speech jitter; the eyes
   make up the rest (2-frame saccades), rendered and composited by the embedded conversation's eye
-  compositor (:func:`nodgaze.analysis.conversation._add_eyes`) onto frames of
+  compositor (handed in by the analysis layer, :func:`nodgaze.analysis.session.ensure_embedded_session`) onto frames of
   :func:`nodgaze.synth.rgbd.generator.generate_sequence`; jaw and lip motion while speaking.
 
 Written under ``data/cache/session_synthetic/<key>/session/`` (:mod:`nodgaze.core.cache`): one RGB-D
@@ -308,22 +308,14 @@ def _render_person(folder: str, cfg: SessionConfig, p: int, shared_dir: str) -> 
     return name
 
 
-def _eye_midpoint_head(folder: Path, shared_dir: str) -> np.ndarray:
-    from nodgaze.analysis.eyemodel import eyeball_centres_head
-
-    return eyeball_centres_head(np.load(folder / "landmarks_3d_head.npy"), shared_dir).mean(0)
-
-
-def _eyes_person(folder: str, cfg: SessionConfig, p: int, shared_dir: str, targets_room: np.ndarray) -> None:
-    # the embedded conversation's eye compositor (it moves to synth/ with the conversation; imported lazily)
-    from nodgaze.analysis.conversation import ConversationConfig, _add_eyes
-
+def _eyes_person(folder: str, cfg: SessionConfig, p: int, shared_dir: str, targets_room: np.ndarray,
+                 composite_eyes) -> None:
     sched = session_schedule(cfg)
     _, _, R_cam, t_cam = _head_poses(cfg, sched)[p]
     T = sched["layout"].T_room_cam[p]
     tgt_cam = (targets_room - T[:3, 3]) @ T[:3, :3]
-    ecfg = ConversationConfig(seed=cfg.seed * 100 + p + 1, fps=cfg.fps, gaze_range_deg=tuple(cfg.gaze_range_deg))
-    _add_eyes(Path(folder) / sched["layout"].names[p], ecfg, shared_dir, R_cam, t_cam, targets=tgt_cam)
+    composite_eyes(Path(folder) / sched["layout"].names[p], cfg.seed * 100 + p + 1, cfg.fps,
+                   tuple(cfg.gaze_range_deg), shared_dir, R_cam, t_cam, tgt_cam)
 
 
 def _fixation_points(cfg: SessionConfig, sched: dict, poses, mids: list) -> np.ndarray:
@@ -378,8 +370,13 @@ def _write_truth(folder: Path, cfg: SessionConfig, sched: dict) -> None:
 
 
 def ensure_session(cache_dir: str | Path, shared_dir: str | Path, cfg: SessionConfig | None = None,
-                   n_jobs: int | None = None) -> Path:
-    """Generate (once, cached) and return the folder of the embedded session (module docstring)."""
+                   n_jobs: int | None = None, *, composite_eyes, eyeball_centres) -> Path:
+    """Generate (once, cached) and return the folder of the embedded session (module docstring).
+
+    The eyes are the analysis layer's, handed in (synth/ imports nothing above it): ``composite_eyes(folder,
+    seed, fps, gaze_range_deg, shared_dir, R_cam (n, 3, 3), t_cam (n, 3), targets_cam (n, 3))`` renders and
+    composites both eyes fixating the targets and writes ``gaze.csv`` (a picklable module-level function:
+    it runs in worker processes); ``eyeball_centres(landmarks68_head, shared_dir) -> (2, 3)``."""
     import os
 
     from joblib import Parallel, delayed
@@ -402,8 +399,10 @@ def ensure_session(cache_dir: str | Path, shared_dir: str | Path, cfg: SessionCo
             folder.mkdir()
             Parallel(n_jobs=jobs)(delayed(_render_person)(str(folder), cfg, p, str(shared_dir)) for p in range(P))
             poses = _head_poses(cfg, sched)
-            mids = [_eye_midpoint_head(folder / name, str(shared_dir)) for name in sched["layout"].names]
+            mids = [eyeball_centres(np.load(folder / name / "landmarks_3d_head.npy"), str(shared_dir)).mean(0)
+                    for name in sched["layout"].names]
             fix = _fixation_points(cfg, sched, poses, mids)
-            Parallel(n_jobs=jobs)(delayed(_eyes_person)(str(folder), cfg, p, str(shared_dir), fix[p]) for p in range(P))
+            Parallel(n_jobs=jobs)(delayed(_eyes_person)(str(folder), cfg, p, str(shared_dir), fix[p], composite_eyes)
+                                  for p in range(P))
             _write_truth(folder, cfg, sched)
     return entry.folder / "session"
