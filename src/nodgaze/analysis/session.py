@@ -39,6 +39,7 @@ from __future__ import annotations
 import csv
 import json
 import logging
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -463,7 +464,8 @@ def merge_session(session: Session, part_dir: Path, out_dir: Path, vc, video_gri
         head_dir[p] = np.where(tk[:, None], Rr[:, :, 2], np.nan)
         O = d["O"][jj] @ R_rc.T + t_rc
         G = np.einsum("ij,nej->nei", R_rc, d["G"][jj])
-        with np.errstate(invalid="ignore"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # frames without any eye: NaN, as meant
             g = np.nanmean(G, axis=1)
             o = np.nanmean(O, axis=1)
         g_ok = np.isfinite(g).all(-1) & tk
