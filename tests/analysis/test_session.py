@@ -389,3 +389,13 @@ def test_soak_long_recording_memory_is_bounded(tmp_path, shared_dir):
     slope_kb = (big - small) * 1024.0 / 4050
     assert slope_kb < 8.0, (small, big, slope_kb)
     assert big + slope_kb * (108_000 - 4500) / 1024.0 < 1536.0, (small, big, slope_kb)
+
+
+def test_merge_only_from_earlier_participant_runs(tmp_path):
+    """``analysis.session.participants_dir``: the cluster route's merge step, no participant re-analysed."""
+    s, parts, _ = _truth_session(tmp_path, 6.0)
+    out = tmp_path / "run"
+    m = _analyze([f"input={s.path.parent}", f"analysis.session.participants_dir={parts}", "analysis.progress=false"], out)
+    assert not (out / "participants").exists()
+    assert m["vfoa_accuracy"] > 0.9 and (out / "session.json").is_file() and (out / "looks.png").is_file()
+    assert m["video_grid"] == "no participant video"
