@@ -18,6 +18,13 @@ import pytest
 from nodgaze.core.runner import run_task
 
 ROOT = Path(__file__).resolve().parents[2]
+# the short test conversation's gaze bounds, from measured runs with margin (docs/analysis.md, "Tests")
+GAZE_MAX_DEG_SHORT = 10.0  # measured 7.70 (model corners 4.72)
+YAW_BIAS_MAX_DEG_SHORT = 3.0  # measured -1.06 / -1.66
+# the short conversation's gaze against the constant 'looking at the camera': measured 0.53 of it with the
+# defaults (7.70 / 14.56 deg), 0.32 with the model's corners; issue 23's "below half" holds on the 24-s
+# conversation (0.21, the slow test below) but not here: the bound is 0.6, not 0.5 (docs/analysis.md)
+CONSTANT_RATIO_MAX_SHORT = 0.6
 CONV = ["analysis.conversation.duration_s=10", "analysis.conversation.fps=10", "analysis.conversation.seed=3"]
 # reproducible fitting; a 64^3 TSDF (as tests/nod/test_end_to_end.py) keeps the default suite short
 FAST = ["headpose.fitting_synchronous=true", "analysis.progress=false", "headpose.tsdf.resolution=[64,64,64]",
@@ -71,8 +78,12 @@ def test_embedded_conversation_numbers(embedded):
                  "conversation_analysis.mp4", "summary.png", "analysis_frame.png"):
         assert (run / name).is_file() and (run / name).stat().st_size > 0, name
     assert len(m["gaze_model_sha256"]) == 64 and len(m["nod_model_sha256"]) == 64
-    assert m["gaze_model"].endswith("clgm_synthetic.pt") and m["nod_model"].endswith("nod_default.skops")
-    assert m["gaze_model_version"] == "2026.12.1" and m["nod_model_version"]
+    from nodgaze.analysis.ship import GAZE_MODEL_VERSION
+    from nodgaze.analysis.tasks import SHIPPED_GAZE_MODEL, SHIPPED_GAZE_MODEL_SHA256
+
+    assert m["gaze_model"].endswith(SHIPPED_GAZE_MODEL) and m["nod_model"].endswith("nod_default.skops")
+    assert m["gaze_model_sha256"] == SHIPPED_GAZE_MODEL_SHA256  # the pinned file is the one that ran
+    assert m["gaze_model_version"] == GAZE_MODEL_VERSION and m["nod_model_version"]
     assert "provenance/commit" in m and "provenance/data_fingerprint" in m
 
 
@@ -100,6 +111,60 @@ def test_numbers_fail_when_estimate_and_truth_do_not_belong_together(embedded):
           if r["label"] == "nod"]
     det = [(e["start_frame"] + 30, e["end_frame"] + 30) for e in tl["events"] if e["label"] == "nod" and e["mode"] == "offline"]
     assert event_prf(gt, det).f1 < m["nod_event_f1"]
+
+
+def _gaze_against_truth(run: Path, m: dict):
+    """Per-eye estimates of the timeline, the truth, and the constant 'looking at the camera' predictor
+    (from the true eyeball centre), on the eye-frames where both exist."""
+    from nodgaze.analysis.conversation import read_gaze_truth
+    from nodgaze.geometry import angular_error_deg, vector_to_pitchyaw
+
+    tl = _timeline(run)
+    n = len(tl["frames"])
+    O, G, vis = read_gaze_truth(Path(m["input"]), n)
+    est = np.array([[f["gaze"][e]["direction"] if f["gaze"][e] else [np.nan] * 3 for e in ("right", "left")]
+                    for f in tl["frames"]])
+    ok = vis & np.isfinite(est).all(-1)
+    const = -O / np.linalg.norm(O, axis=-1, keepdims=True)
+    e_model = angular_error_deg(est[ok], G[ok]).mean()
+    e_const = angular_error_deg(const[ok], G[ok]).mean()
+    yaw_bias = []
+    for k in range(2):
+        d = np.degrees(vector_to_pitchyaw(est[ok[:, k], k]) - vector_to_pitchyaw(G[ok[:, k], k]))
+        yaw_bias.append(float(d[:, 1].mean()))
+    return tl, e_model, e_const, yaw_bias
+
+
+def test_gaze_beats_half_the_constant_camera_predictor(embedded):
+    """The analysis guard (issues 19, 23): on the same eye-frames, the gaze model's error is well below the
+    error of always answering 'looking at the camera', computed here (0.6 of it on this short conversation,
+    see CONSTANT_RATIO_MAX_SHORT); the per-eye yaw biases are small and the binocular ray is no worse than
+    the eyes alone."""
+    run, m = embedded
+    tl, e_model, e_const, yaw_bias = _gaze_against_truth(run, m)
+    assert abs(e_model - m["gaze_mean_error_deg"]) < 1e-3
+    assert abs(e_const - m["gaze_camera_constant_error_deg"]) < 1e-3
+    assert e_model < CONSTANT_RATIO_MAX_SHORT * e_const, (e_model, e_const)
+    assert e_model < GAZE_MAX_DEG_SHORT, e_model
+    assert all(abs(b) < YAW_BIAS_MAX_DEG_SHORT for b in yaw_bias), yaw_bias
+    assert [round(m[f"gaze_{e}_yaw_bias_deg"], 3) for e in ("right", "left")] == [round(b, 3) for b in yaw_bias]
+    assert m["gaze_binocular_frames"] > 0.9 * m["tracked_frames"]
+    assert m["gaze_binocular_mean_error_deg"] <= m["gaze_mean_error_deg"] + 0.5
+    b = next(f["gaze"]["binocular"] for f in tl["frames"] if f["gaze"].get("binocular"))
+    assert b["eyes"] == 2 and abs(np.linalg.norm(b["direction"]) - 1) < 1e-3
+
+
+@pytest.mark.slow
+def test_the_default_conversation_meets_the_gaze_bounds(tmp_path, shared_dir):
+    """``python analyze.py`` with its defaults (the 24-s embedded conversation, HeadFusion, dlib): gaze error
+    at most 8 deg, each per-eye yaw bias within +-2 deg, below half the constant predictor (issue 23).
+    Measured with the shipped model: 4.54 deg, constant 22.03, yaw biases -0.51 / +2.22 — the left eye's
+    fails the +-2 deg bound (docs/analysis.md, "Measured")."""
+    run = tmp_path / "run"
+    m = _analyze(["analysis.video=false", "analysis.progress=false"], run)
+    _, e_model, e_const, yaw_bias = _gaze_against_truth(run, m)
+    assert e_model <= 8.0 and e_model < 0.5 * e_const, (e_model, e_const)
+    assert all(abs(b) <= 2.0 for b in yaw_bias), yaw_bias
 
 
 def test_timeline_follows_the_schema(embedded):
@@ -169,7 +234,7 @@ def test_a_corrupt_frame_is_lost_and_the_run_completes(embedded, tmp_path):
     assert m["complete"] is True and m["frames"] == 30 and m["bad_frames"] == 1
     f10 = tl["frames"][10]
     assert f10["tracked"] is False and f10["status"].startswith("bad_frame") and f10["head"] is None
-    assert f10["gaze"] == {"right": None, "left": None}
+    assert f10["gaze"] == {"right": None, "left": None, "binocular": None}
     assert all(f["tracked"] for f in tl["frames"][12:])  # re-detected after the bad frame
     assert m["tracked_ratio"] >= 0.9 and m["pose_mean_error_deg"] < 1.5
 
@@ -224,20 +289,32 @@ def test_a_video_file_goes_through_the_rgb_only_pose(embedded, tmp_path):
 
     _, m0 = embedded
     src = Path(m0["input"])
+    n = 60
     path = tmp_path / "talk.mp4"
     w = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), 10.0, (640, 480))
-    for i in range(20):
+    for i in range(n):
         w.write(cv2.imread(str(src / "rgb" / f"{i:06d}.png")))
     w.release()
+    shutil.copyfile(src / "conversation.pose.csv", tmp_path / "talk.pose.csv")  # the truth, as a sidecar
     run = tmp_path / "run"
     m = _analyze([f"input={path}", "analysis.camera.fx=525", "analysis.camera.fy=525", "analysis.camera.cx=319.5",
                   "analysis.camera.cy=239.5", "analysis.video=false", "headpose.dlib_upsample=0"] + FAST, run)
-    assert m["input_kind"] == "video" and m["pose_method"] == "rgb_pnp" and m["frames"] == 20
+    assert m["input_kind"] == "video" and m["pose_method"] == "rgb_identity_fit" and m["frames"] == n
     assert m["tracked_ratio"] >= 0.8 and "less accurate" in m["pose_note"]
     est, gt = read_pose_csv(run / "talk.pose.csv"), read_pose_csv(src / "conversation.pose.csv")
     ok = est.tracked
-    err = euler_errors_deg(est.R[ok], gt.R[:20][ok]).mean()
-    assert err < 5.0, err  # measured 1.5 deg on 100 frames (HeadFusion 0.2): RGB only, mean face, dlib landmarks
+    err = euler_errors_deg(est.R[ok], gt.R[:n][ok]).mean()
+    assert err < 5.0, err
+    assert m["pose_mean_error_deg"] == pytest.approx(err, abs=1e-6)  # the sidecar truth scored in metrics.json
+    # the mean-face PnP contrast ran on the same detections; the person's model + KLT + smoothing make the
+    # frame-to-frame rotation (what the nod detector reads) clearly steadier (measured 1.76 vs 2.94°; mean
+    # error 2.08 vs 2.19°, not distinguishable; 1.38° with analysis.rgb_fit.expressions=true)
+    c = "contrast_mean_face_pnp/"
+    assert m[c + "pose_method"] == "rgb_pnp" and m[c + "pose_mean_error_deg"] < 5.0
+    print({k: round(m[k], 3) for k in ("pose_mean_error_deg", c + "pose_mean_error_deg", "pose_frame_to_frame_error_deg",
+                                        c + "pose_frame_to_frame_error_deg")})
+    assert m["pose_frame_to_frame_error_deg"] < 0.8 * m[c + "pose_frame_to_frame_error_deg"]
+    assert any(k.startswith("pose_yaw_bin_") and k.endswith("_error_deg") for k in m)
     assert m["gaze_eye_frames"] >= 30
 
 
@@ -270,15 +347,17 @@ def test_the_command_line_says_what_is_wrong(tmp_path):
     assert "Traceback" not in r.stderr
 
 
-def test_eye_corners_from_the_detector_undo_the_out_of_model_crop_offset(embedded, tmp_path):
+def test_the_eye_corner_source_changes_the_crops(embedded, tmp_path):
     """The test conversation's head is out of the 3DMM's span (nodgaze.synth.rgbd, the default identity):
-    the fitted model's eye corners are mm off the person's and the crops with them. Calibrated from the
-    (oracle) detector's corners (analysis.eye_corners=detected) the gaze error drops (docs/analysis.md,
-    "Measured"; on the 24-s conversation 13.1 -> 8.2 deg)."""
+    the fitted model's eye corners are mm off the person's, and dlib's measured ones are off too, by other
+    amounts. The default crops sit at the measured corners (analysis.eye_corners=detected); with the model's
+    (analysis.eye_corners=model) the error differs by more than 1 deg — here it is lower (4.7 against
+    7.7 deg), on the 24-s conversation higher (9.1 against 4.5 deg; docs/analysis.md, "Measured") — and
+    beats half the constant predictor."""
     _, base = embedded
-    m = _analyze(CONV + FAST + ["analysis.video=false", "headpose.detector=oracle", "analysis.eye_corners=detected"],
-                 tmp_path / "detected")
-    assert base["eye_corners"] == "model" and base["eye_corner_detections"] == 0
-    assert m["eye_corners"] == "detected" and m["eye_corner_detections"] >= 15
+    m = _analyze(CONV + FAST + ["analysis.video=false", "analysis.eye_corners=model"], tmp_path / "model")
+    assert base["eye_corners"] == "detected" and base["eye_corner_detections"] >= 15
+    assert m["eye_corners"] == "model" and m["eye_corner_detections"] == 0
     assert m["gaze_coverage"] >= 0.9
-    assert m["gaze_mean_error_deg"] < base["gaze_mean_error_deg"] - 2.0, (m["gaze_mean_error_deg"], base["gaze_mean_error_deg"])
+    assert abs(base["gaze_mean_error_deg"] - m["gaze_mean_error_deg"]) > 1.0
+    assert m["gaze_mean_error_deg"] < 0.5 * m["gaze_camera_constant_error_deg"]

@@ -35,15 +35,19 @@ from pathlib import Path
 import numpy as np
 from omegaconf import DictConfig
 
+from nodgaze.analysis.binocular import binocular_gaze
 from nodgaze.analysis.eyemodel import (EYES, EyeCornerCalibration, eye_corners_head, eyeball_centres_head, gaze_to_camera,
                                        normalized_crop)
 from nodgaze.core.results import ResultsWriter
 
 log = logging.getLogger(__name__)
 
-__all__ = ["analyze_recording", "shipped_gaze_model_path", "FrameCollector"]
+__all__ = ["analyze_recording", "shipped_gaze_model_path", "FrameCollector", "SHIPPED_GAZE_MODEL", "SHIPPED_GAZE_MODEL_SHA256"]
 
-SHIPPED_GAZE_MODEL = "clgm_synthetic.pt"
+# the shipped analysis gaze model (docs/analysis.md, "Shipped models": experiment=clgm_analysis, then
+# python -m nodgaze.analysis.ship) and its SHA-256, pinned: a changed file is a new model
+SHIPPED_GAZE_MODEL = "clgm_analysis.pt"
+SHIPPED_GAZE_MODEL_SHA256 = "a59347878df557e93592eecd46f91b3ff6b36372ad6b007070ab388eecd1b840"
 
 
 def shipped_gaze_model_path() -> Path:
@@ -198,8 +202,20 @@ def _gaze_truth_metrics(G, truth_dir: Path, n: int) -> tuple[dict, tuple]:
     out = {"gaze_truth_eye_frames": int(vis.sum()), "gaze_coverage": float(have.sum() / max(vis.sum(), 1))}
     if have.any():
         err = angular_error_deg(G[have], Gt[have])
+        # the trivial baseline on the same eye-frames: always "looking at the camera" (from the true eyeball)
+        const = angular_error_deg(-O[have] / np.linalg.norm(O[have], axis=-1, keepdims=True), Gt[have])
         out.update({"gaze_mean_error_deg": float(err.mean()), "gaze_median_error_deg": float(np.median(err)),
-                    "gaze_std_error_deg": float(err.std())})
+                    "gaze_std_error_deg": float(err.std()), "gaze_camera_constant_error_deg": float(const.mean())})
+        # the binocular estimate against the binocular truth (both eyes visible in the truth)
+        both = vis.all(1)
+        _, Gb, nb, _ = binocular_gaze(np.where(both[:, None, None], O, np.nan), np.where(both[:, None, None], G, np.nan))
+        _, Gtb, _, _ = binocular_gaze(np.where(both[:, None, None], O, np.nan), np.where(both[:, None, None], Gt, np.nan))
+        hb = both & (nb == 2)
+        if hb.any():
+            out["gaze_binocular_mean_error_deg"] = float(angular_error_deg(Gb[hb], Gtb[hb]).mean())
+            d = np.degrees(vector_to_pitchyaw(Gb[hb]) - vector_to_pitchyaw(Gtb[hb]))
+            d[:, 1] = (d[:, 1] + 180.0) % 360.0 - 180.0
+            out["gaze_binocular_pitch_bias_deg"], out["gaze_binocular_yaw_bias_deg"] = (float(v) for v in d.mean(0))
         for k, (name, *_) in enumerate(EYES):
             hk = have[:, k]
             if hk.any():
@@ -280,14 +296,16 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
         tracker = build_tracker(tc, shared, detector=detector, cache_dir=cache)
         method = "headfusion"
         ran = getattr(detector, "describe", lambda: type(detector).__name__)()
-    else:
-        from nodgaze.analysis.rgbpose import RGBPoseTracker
+    else:  # RGB only: analysis.video_pose (identity_fit, or the mean_face_pnp contrast)
+        from nodgaze.analysis.rgbpose import CachedDetector, make_rgb_tracker
         from nodgaze.headpose.facemodel import load_face_model
         from nodgaze.headpose.init import DlibLandmarkDetector
 
-        fm = load_face_model(shared, n_laplacian=0, with_expressions=False, cache_dir=cache)
-        tracker = RGBPoseTracker(fm, DlibLandmarkDetector(upsample=tc.dlib_upsample), a.rgb_max_rms_px)
-        method = "rgb_pnp"
+        fm = load_face_model(shared, n_laplacian=0, with_expressions=True, cache_dir=cache)
+        rgb_detector = DlibLandmarkDetector(upsample=tc.dlib_upsample)
+        if a.video_pose_contrast and seq.gt_R is not None:  # the contrast reuses these detections
+            rgb_detector = CachedDetector(rgb_detector)
+        tracker, method = make_rgb_tracker(a.video_pose, fm, rgb_detector, shared, a.rgb_fit, a.rgb_max_rms_px)
         ran = tracker.describe()
     models = {"nod": {"path": str(nod_path), "sha256": file_provenance("m", nod_path)["m_sha256"],
                       "version": str(bundle.get("version"))},
@@ -301,6 +319,9 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
              **file_provenance("face_model", Path(shared) / "facemodel" / "sfm" / "sfm_shape_3448.bin")}
     if method == "rgb_pnp":
         facts["pose_note"] = "RGB only: dlib landmarks + PnP of the SFM mean face, less accurate than HeadFusion"
+    elif method == "rgb_identity_fit":
+        facts["pose_note"] = ("RGB only: dlib landmarks + the person's SFM identity (eos, keyframes) by PnP, smoothed; "
+                              "less accurate than HeadFusion")
     writer.write_metrics(facts, tensorboard=False)
     log.info("analysing %s (%s, %d frames) with %s", rec.path, rec.kind, n, method)
 
@@ -347,6 +368,7 @@ def _finish(cfg, a, writer, rec, tracker, col: FrameCollector, bundle, gaze_mode
     G = col.predict_gaze(gaze_model)[:m]
     O = col.origin[:m]
     O = np.where(np.isfinite(G), O, np.nan)
+    binocular = binocular_gaze(O, G)  # (origin, direction, eyes used, vergence): both eyes' rays combined
     tracked = col.tracked[:m]
     pose_csv = out_dir / f"{rec.name}.pose.csv"
     events, nod_state = ([], "no frames") if m == 0 else _detect_gestures(pose_csv, bundle, tracked)
@@ -374,7 +396,8 @@ def _finish(cfg, a, writer, rec, tracker, col: FrameCollector, bundle, gaze_mode
                "nod_events": sum(e["label"] == "nod" for e in off), "shake_events": sum(e["label"] == "shake" for e in off),
                "online_nod_events": sum(e["label"] == "nod" for e in on),
                "online_shake_events": sum(e["label"] == "shake" for e in on), "nod_detection": nod_state,
-               "gaze_eye_frames": int(gaze_ok.sum()), "fps": m / wall if wall > 0 else float("nan"),
+               "gaze_eye_frames": int(gaze_ok.sum()), "gaze_binocular_frames": int((binocular[2] == 2).sum()),
+               "gaze_monocular_frames": int((binocular[2] == 1).sum()), "fps": m / wall if wall > 0 else float("nan"),
                "wall_s": wall, "input_fps": fps_in, "timeline_complete": complete,
                "eye_corners": "detected" if col.corner_detector is not None else "model",
                "eye_corner_detections": len(col.corners.samples), "eye_corner_rejected": col.corners.rejected}
@@ -385,6 +408,11 @@ def _finish(cfg, a, writer, rec, tracker, col: FrameCollector, bundle, gaze_mode
         metrics.update({"pose_mean_error_deg": hm["mean_error_deg"], "pose_yaw_error_deg": hm["yaw_error_deg"],
                         "pose_pitch_error_deg": hm["pitch_error_deg"], "pose_roll_error_deg": hm["roll_error_deg"],
                         "pose_acc10": hm["acc10"], "pose_frames_with_gt": hm["frames_with_gt"]})
+        from nodgaze.analysis.rgbpose import pose_detail_metrics, run_contrast
+
+        metrics.update(pose_detail_metrics("", col.R[:m], tracked, gt_R))
+        if method.startswith("rgb_") and a.video_pose_contrast:  # the other RGB backend, same frames and detections
+            metrics.update(run_contrast(a, tracker, rec.sequence, m, gt_R, str(cfg.paths.shared_dir)))
         ok = np.isfinite(gt_R).all(axis=(1, 2))
         Rg = np.where(ok[:, None, None], gt_R, np.eye(3))
         true_euler = np.where(ok[:, None], np.degrees(rotation_matrix_to_euler(Rg)), np.nan)
