@@ -341,9 +341,10 @@ def test_embedded_session_vfoa_against_truth(embedded_session):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="today's gaze model (per-eye error 14-20 deg on the session's eyes) gives "
-                                        "0.737 (head pose alone 0.842); docs/analysis.md, 'Measured on the embedded session'")
 def test_embedded_session_mutual_gaze_against_truth(embedded_session):
+    """The issue's bound, kept strict: measured 0.737 on the branch's gaze model (head pose alone 0.842), so this
+    slow test failed there (docs/analysis.md, 'Measured on the embedded session'); not yet rerun on the shipped
+    analysis gaze model."""
     assert embedded_session["mutual_gaze_event_f1"] >= 0.8, embedded_session
 
 
