@@ -54,8 +54,9 @@ class _RGBLoop:
     def _restart(self) -> None:
         self._prev = None
 
-    def run(self, sequence: RGBDSequence, observers=()) -> TrackResult:
-        """The frame loop of :meth:`HeadFusionTracker.run`: an unreadable or failing frame is lost, never fatal."""
+    def run(self, sequence: RGBDSequence, observers=(), keep_frames: bool = True) -> TrackResult:
+        """The frame loop of :meth:`HeadFusionTracker.run`: an unreadable or failing frame is lost, never fatal
+        (``keep_frames=False``: results to the observers only)."""
         from nodgaze.core.runner import check_interrupt
 
         out, wall = [], 0.0
@@ -77,7 +78,8 @@ class _RGBLoop:
                     frame = None
                     self._restart()
                 wall += time.perf_counter() - t0
-            out.append(res)
+            if keep_frames:
+                out.append(res)
             for observe in observers:
                 observe(i, frame, res)
             check_interrupt()
