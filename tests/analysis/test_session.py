@@ -21,6 +21,8 @@ from nodgaze.analysis.vfoa import (VFOAConfig, direction_from_yawpitch, implied_
                                    yawpitch_room)
 from nodgaze.core.errors import DataError
 
+from test_analyze import _analyze  # the one compose-and-run helper of the analysis tests
+
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "examples" / "session"
 FAST = ["headpose.fitting_synchronous=true", "analysis.progress=false", "headpose.tsdf.resolution=[64,64,64]",
@@ -264,31 +266,6 @@ def test_lost_frames_fall_back_and_others_are_untouched(tmp_path, truth_merge):
 
 
 # ------------------------------------------------------------------ end to end
-
-
-def _compose(overrides, out_dir: Path):
-    from hydra import compose, initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-    from omegaconf import open_dict
-
-    from nodgaze.configs import register_configs
-
-    register_configs()
-    GlobalHydra.instance().clear()
-    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
-        cfg = compose(config_name="analyze", overrides=list(overrides))
-    GlobalHydra.instance().clear()
-    with open_dict(cfg):
-        cfg.paths.output_dir = str(out_dir)
-    return cfg
-
-
-def _analyze(overrides, out_dir: Path) -> dict:
-    from nodgaze.core.runner import run_task
-
-    cfg = _compose(overrides, out_dir)
-    run_task(cfg, cfg.task.fn, run_dir=out_dir)
-    return json.loads((out_dir / "metrics.json").read_text())
 
 
 def test_tiny_session_end_to_end_with_a_corrupt_participant(tmp_path, shared_dir):
