@@ -214,6 +214,22 @@ CH6_TAB61 = Table(
          "epochs, redirection 2 + 1 epochs on 60 groups, 3 test subjects, 2 draws, rate chosen from 0.001 / 0.0003. Cross Subject is the same number in every row.",
     full_minutes="~11 min a seed idle (33 min)")
 
+CH6_REDIRECTION = Table(
+    name="ch6_redirection",
+    title="§6.5-6.6: does the redirection still redirect after domain adaptation? (held-out pairs, frozen estimator)",
+    blocks=[Block("adapt", "evaluate.py", {"experiment": ["redftadap_synthetic"], "seed": SEEDS}, quick=_CH6_QUICK)],
+    rows=[Row("before DA", "adapt", vars={"when": "before"}), Row("after DA", "adapt", vars={"when": "after"})],
+    cols=[Col("redirection_achieved_ratio_{when}_da", "achieved / requested Δg", digits=3, per_seed=True),
+          Col("redirection_achieved_error_deg_{when}_da", "angular error of the achieved Δg (°)"),
+          Col("redirection_achieved_requested_deg", "requested Δg (°)")],
+    claims=[Claim("the achieved ratio does not fall with domain adaptation", ("after DA", "achieved / requested Δg"),
+                  ("before DA", "achieved / requested Δg"), less=False, digits=3)],
+    note="The same runs' metrics as Tab. 6.1 (same overrides): the frozen gaze estimator's change between input and "
+         "redirected image against the requested Δg on held-out pairs, before and after DA; `da_gaze_loss_start` / "
+         "`_end` (eq. 6.6) are in each run's metrics.json. At the quick size the redirection net is trained for 2 "
+         "epochs on 60 groups and barely redirects at all, so the quick rows say nothing about DA.",
+    full_minutes="the Tab. 6.1 runs (~33 min)")
+
 _T = [0, 10, 50]
 CH6_T = Table(
     name="ch6_fig66",
@@ -233,4 +249,4 @@ CH6_T = Table(
     full_minutes="~3 h (18 runs)")
 
 TABLES: dict[str, Table] = {t.name: t for t in [CH5_CORR, CH5_MODELS, CH3_VARIANTS, CH3_IGT, CH4_TAB42, CH4_M,
-                                                 CH4_TEST, CH6_TAB61, CH6_T]}
+                                                 CH4_TEST, CH6_TAB61, CH6_REDIRECTION, CH6_T]}
