@@ -45,9 +45,21 @@ log = logging.getLogger(__name__)
 __all__ = ["analyze_recording", "shipped_gaze_model_path", "FrameCollector", "SHIPPED_GAZE_MODEL", "SHIPPED_GAZE_MODEL_SHA256"]
 
 # the shipped analysis gaze model (docs/analysis.md, "Shipped models": experiment=clgm_analysis, then
-# python -m nodgaze.analysis.ship) and its SHA-256, pinned: a changed file is a new model
+# python -m nodgaze.analysis.ship) and its SHA-256, pinned in the one list of every shipped gaze model's
+# digest, src/nodgaze/gaze/models/SHA256SUMS (tests/gaze/test_shipped_model_pin.py): a changed file is a new model
 SHIPPED_GAZE_MODEL = "clgm_analysis.pt"
-SHIPPED_GAZE_MODEL_SHA256 = "a59347878df557e93592eecd46f91b3ff6b36372ad6b007070ab388eecd1b840"
+
+
+def _pinned_sha256(name: str) -> str:
+    sums = Path(__file__).resolve().parents[1] / "gaze" / "models" / "SHA256SUMS"
+    for line in sums.read_text().splitlines():
+        digest, _, file = line.partition("  ")
+        if file.strip() == name:
+            return digest
+    raise KeyError(f"{sums}: no pin for {name}")
+
+
+SHIPPED_GAZE_MODEL_SHA256 = _pinned_sha256(SHIPPED_GAZE_MODEL)
 
 
 def shipped_gaze_model_path() -> Path:
