@@ -7,7 +7,7 @@ Writes outputs/bench/analysis.json:
   nod detection, timeline, video);
 - ``profile_top``: the 15 functions with the most cumulative time in the frame loop (cProfile), the
   profile behind docs/analysis.md "Speed";
-- ``checks``: ``frame_loop_fps>=60`` (the issue's target) as measured in this run, with the load average
+- ``checks``: ``frame_loop_fps >= 60`` frames/s (the issue's target) as measured in this run, with the load average
   (on the shared machine the wall clock mostly measures the other jobs).
 """
 
@@ -25,6 +25,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 os.environ.setdefault("PROJECT_ROOT", str(ROOT))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _checks import check  # noqa: E402  (benchmarks/_checks.py: the targets, checked by run.py)
 
 
 def main() -> int:
@@ -61,7 +63,7 @@ def main() -> int:
     out["profile_top"] = [ln.strip() for ln in s.getvalue().splitlines() if ln.strip()][:40]
     out.update({"frames": m["frames"], "fps": m["fps"], "wall_s": m["wall_s"], "tracked_ratio": m["tracked_ratio"],
                 "load_avg_1min_end": os.getloadavg()[0]})
-    out["checks"] = {"frame_loop_fps>=60": bool(m["fps"] >= 60.0)}
+    out["checks"] = [check("frame_loop_fps", m["fps"], ">=", 60.0, "frames/s")]
     out["targets"] = "frame loop of one participant (tracking, landmark detection, eye crops, gaze) >= 60 frames/s"
     path = ROOT / "outputs" / "bench" / "analysis.json"
     path.parent.mkdir(parents=True, exist_ok=True)
