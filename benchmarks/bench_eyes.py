@@ -1,4 +1,4 @@
-"""Speed of nodgaze.synth.eyes: 36x60 real_like samples per second on all cores (make bench).
+"""Speed of nodgaze.synth.eyeimages: 36x60 real_like samples per second on all cores (make bench).
 
 Writes outputs/bench/eyes.json. Both renderer backends (docs/eyes.md, "Speed") render the same
 ``BENCH_EYES_SAMPLES`` (12,000) real_like samples (images, labels, 55 landmarks 2D + 3D, sensor effects,
@@ -35,11 +35,11 @@ NUM_SAMPLES = int(os.environ.get("BENCH_EYES_SAMPLES", "12000"))
 def _single_process_breakdown(backend: str, n: int = 256) -> dict:
     import cv2
 
-    from nodgaze.synth.eyes.assets import load_assets
-    from nodgaze.synth.eyes.effects import apply_effects, check_effects
-    from nodgaze.synth.eyes.pool import RENDER_BATCH
-    from nodgaze.synth.eyes.render import EyeRenderer
-    from nodgaze.synth.eyes.sampling import DEFAULT_EFFECTS, plan_samples
+    from nodgaze.synth.eyeimages.assets import load_assets
+    from nodgaze.synth.eyeimages.effects import apply_effects, check_effects
+    from nodgaze.synth.eyeimages.pool import RENDER_BATCH
+    from nodgaze.synth.eyeimages.render import EyeRenderer
+    from nodgaze.synth.eyeimages.sampling import DEFAULT_EFFECTS, plan_samples
 
     assets = load_assets()
     r = EyeRenderer(assets=assets, backend=backend)
@@ -69,7 +69,7 @@ def _single_process_breakdown(backend: str, n: int = 256) -> dict:
 
 
 def _pool_run(backend: str, workers: int) -> dict:
-    from nodgaze.synth.eyes import render_samples
+    from nodgaze.synth.eyeimages import render_samples
 
     spp = max(1, NUM_SAMPLES // 12)
     t0 = time.perf_counter()
@@ -91,13 +91,13 @@ def main() -> dict:
     import cv2
     from threadpoolctl import threadpool_limits
 
-    from nodgaze.synth.eyes import kernels, render_samples
-    from nodgaze.synth.eyes.assets import load_assets
+    from nodgaze.synth.eyeimages import kernels, render_samples
+    from nodgaze.synth.eyeimages.assets import load_assets
 
     cv2.setNumThreads(1)   # as in the pool workers
     threadpool_limits(1)
     kernels.warm()         # compiles once on a fresh install (numba cache), then loads from the cache
-    code = "import time; t = time.perf_counter(); from nodgaze.synth.eyes import kernels; kernels.warm(); " \
+    code = "import time; t = time.perf_counter(); from nodgaze.synth.eyeimages import kernels; kernels.warm(); " \
            "print(time.perf_counter() - t)"
     first_call = float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                                       check=True).stdout.strip().splitlines()[-1])

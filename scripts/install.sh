@@ -40,8 +40,8 @@ echo "[install] pip install -e .[test] (torch CPU build pinned in pyproject.toml
 "$VENV/bin/python" -m pip install -q -e '.[test]' 2>&1 | grep -v -E "is ignored: it is neither a file nor a directory" || true
 "$VENV/bin/python" -c "import nodgaze, torch, lightning, hydra, open3d, cv2, sklearn, dlib, eos" \
   || { echo "[install] import check failed"; exit 1; }
-# compile the eye renderer's numba kernels once into their on-disk cache (src/nodgaze/synth/eyes/__pycache__),
+# compile the eye renderer's numba kernels once into their on-disk cache (src/nodgaze/synth/eyeimages/__pycache__),
 # so that the first render of a fresh install does not pay the ~15-90 s compilation
-"$VENV/bin/python" -c "from nodgaze.synth.eyes import kernels; kernels.warm()" \
+"$VENV/bin/python" -c "from nodgaze.synth.eyeimages import kernels; kernels.warm()" \
   || { echo "[install] compiling the eye-renderer kernels failed"; exit 1; }
 echo "[install] done"

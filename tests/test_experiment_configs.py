@@ -63,7 +63,7 @@ def test_every_data_choice_resolves(data, compose_cfg):
 def test_default_train_config_is_the_clgm_on_the_embedded_set(compose_cfg):
     cfg = compose_cfg("train")
     assert cfg.task_name == "clgm_synthetic"
-    assert cfg.data.source._target_ == "nodgaze.synth.eyes.make_gaze_set" and cfg.data.mix
+    assert cfg.data.source._target_ == "nodgaze.synth.eyeimages.make_gaze_set" and cfg.data.mix
     assert cfg.model.net._target_.endswith("CLGMNet") and cfg.pretrain._target_.endswith("pretrain_on_synthetic")
     assert cfg.logger.tensorboard._target_.endswith("TensorBoardLogger")
     assert cfg.callbacks.rich_progress_bar._target_.endswith("RichProgressBar")
@@ -102,7 +102,7 @@ def test_a_bad_value_fails_at_the_tasks_first_step(compose_cfg):
     from nodgaze.core.config import structured_config
     from nodgaze.core.training import instantiate
     from nodgaze.headpose.tracker import tracker_config
-    from nodgaze.synth.eyes.tasks import EyeSetConfig
+    from nodgaze.synth.eyeimages.tasks import EyeSetConfig
 
     cfg = compose_cfg("evaluate", ["experiment=headfusion_synthetic", "headpose.variant=fast"])
     with pytest.raises(ConfigError, match=r"headpose.variant.*one of mean_shape, 3dmm"):

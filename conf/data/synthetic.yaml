@@ -8,7 +8,7 @@ defaults:
   - _self_
 root: ${paths.cache_dir}/synth_eyes   # where the rendered set is cached (no download)
 source:
-  _target_: nodgaze.synth.eyes.make_gaze_set
+  _target_: nodgaze.synth.eyeimages.make_gaze_set
   _partial_: true
   domain: real_like
   person_effects: physical   # physical | linear (docs/eyes.md, "Person effects")

@@ -11,7 +11,7 @@ real_feeds: [gaze]
 synthetic_feeds: [landmarks]
 refine: none
 synthetic:
-  _target_: nodgaze.synth.eyes.make_gaze_set
+  _target_: nodgaze.synth.eyeimages.make_gaze_set
   _partial_: true
   domain: synthetic
   num_subjects: 1

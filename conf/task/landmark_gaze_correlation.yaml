@@ -1,4 +1,4 @@
 # Correlation of eye landmarks and gaze on the eye set of cfg.eyes (thesis §5.3, Fig. 5.1).
 name: landmark_gaze_correlation
-fn: nodgaze.synth.eyes.tasks.correlate_landmarks_gaze
+fn: nodgaze.synth.eyeimages.tasks.correlate_landmarks_gaze
 align: eyeball   # global eye centre: eyeball (fixed image point) | lid_center (per-sample lid mean)

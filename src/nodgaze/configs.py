@@ -13,7 +13,7 @@ config path and, for a choice, the allowed values.
 | ``data`` | ``rgbd_synthetic_schema`` | :class:`nodgaze.headpose.io.sequences.SyntheticSequences` |
 | ``data`` | ``biwi_schema`` | :class:`nodgaze.headpose.io.sequences.BiwiSequences` |
 | ``data`` | ``rgbd_folder_schema`` | :class:`nodgaze.headpose.io.sequences.RGBDFolderSequences` |
-| ``eyes`` | ``eye_set_schema`` | :class:`nodgaze.synth.eyes.tasks.EyeSetConfig` |
+| ``eyes`` | ``eye_set_schema`` | :class:`nodgaze.synth.eyeimages.tasks.EyeSetConfig` |
 | ``analysis`` | ``analysis_schema`` | :class:`nodgaze.analysis.config.AnalysisConfig` |
 
 Every other value is checked by :func:`nodgaze.core.config.validate_config` when a run starts, with the
@@ -38,7 +38,7 @@ from nodgaze.core.config import config_error, conf_dir, validate_config
 from nodgaze.core.errors import ConfigError
 from nodgaze.headpose.io.sequences import BiwiSequences, RGBDFolderSequences, SyntheticSequences
 from nodgaze.headpose.tracker import TrackerConfig
-from nodgaze.synth.eyes.tasks import EyeSetConfig
+from nodgaze.synth.eyeimages.tasks import EyeSetConfig
 
 __all__ = ["register_configs", "compose"]
 

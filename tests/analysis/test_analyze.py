@@ -89,7 +89,7 @@ def test_embedded_conversation_numbers(embedded):
 
 def test_numbers_fail_when_estimate_and_truth_do_not_belong_together(embedded):
     """The same error measures on time-shuffled truth: far worse, so the bounds above can fail."""
-    from nodgaze.analysis.conversation import read_gaze_truth
+    from nodgaze.synth.rgbd.conversation import read_gaze_truth
     from nodgaze.geometry import angular_error_deg
     from nodgaze.nod.metrics import event_prf
 
@@ -116,7 +116,7 @@ def test_numbers_fail_when_estimate_and_truth_do_not_belong_together(embedded):
 def _gaze_against_truth(run: Path, m: dict):
     """Per-eye estimates of the timeline, the truth, and the constant 'looking at the camera' predictor
     (from the true eyeball centre), on the eye-frames where both exist."""
-    from nodgaze.analysis.conversation import read_gaze_truth
+    from nodgaze.synth.rgbd.conversation import read_gaze_truth
     from nodgaze.geometry import angular_error_deg, vector_to_pitchyaw
 
     tl = _timeline(run)
@@ -284,7 +284,7 @@ def test_the_real_biwi_frame(shared_dir, tmp_path):
 def test_a_video_file_goes_through_the_rgb_only_pose(embedded, tmp_path):
     import cv2
 
-    from nodgaze.core.pose_csv import read_pose_csv
+    from nodgaze.posedata.pose_csv import read_pose_csv
     from nodgaze.headpose.metrics import euler_errors_deg
 
     _, m0 = embedded

@@ -13,7 +13,7 @@ from nodgaze.geometry import euler_to_rotation_matrix, pitchyaw_to_vector
 
 
 def test_eye_in_head_direction_matches_the_renderer_convention():
-    from nodgaze.analysis.eyemodel import eye_in_head_to_head_vector, head_vector_to_eye_in_head
+    from nodgaze.eyes.head import eye_in_head_to_head_vector, head_vector_to_eye_in_head
 
     rng = np.random.default_rng(0)
     for _ in range(20):
@@ -26,7 +26,7 @@ def test_eye_in_head_direction_matches_the_renderer_convention():
 
 @pytest.fixture(scope="module")
 def compositor(shared_dir):
-    from nodgaze.analysis.conversation import _EyeCompositor
+    from nodgaze.synth.rgbd.conversation import _EyeCompositor
     from nodgaze.headpose.facemodel import load_face_model
 
     fm = load_face_model(shared_dir, n_laplacian=0, with_expressions=False)
@@ -36,10 +36,12 @@ def compositor(shared_dir):
 
 @pytest.mark.parametrize("k", [0, 1])  # the right (mirrored) and the left eye
 def test_a_composited_eye_lands_in_the_analysis_crop_where_the_renderer_puts_it(shared_dir, compositor, k):
-    from nodgaze.analysis.eyemodel import EYES, eye_corners_head, eyeball_centres_head, normalized_crop
+    from nodgaze.analysis.eyemodel import normalized_crop
+    from nodgaze.eyes.head import EYES, eye_corners_head
+    from nodgaze.synth.eyeimages.placement import eyeball_centres_head
     from nodgaze.data.normalize import normalize_eye
     from nodgaze.eyes.crop import eye_crop_box
-    from nodgaze.synth.eyes.render import EyeRenderer
+    from nodgaze.synth.eyeimages.render import EyeRenderer
 
     comp, lm = compositor
     K = np.array([[525.0, 0, 319.5], [0, 525.0, 239.5], [0, 0, 1]])
@@ -89,7 +91,8 @@ def test_eye_corners_calibrated_from_detections_are_the_persons_not_the_models(s
     embedded conversation's out-of-model head: 1-5 mm, docs/analysis.md). Noisy 2D detections of the
     person's corners over tracked frames, lifted at the model's corner depth into the head frame, give the
     person's corners back; a detector failure is ignored."""
-    from nodgaze.analysis.eyemodel import CORNER_IBUG, EyeCornerCalibration
+    from nodgaze.analysis.eyemodel import EyeCornerCalibration
+    from nodgaze.eyes.head import CORNER_IBUG
     from nodgaze.headpose.facemodel import load_face_model
 
     fm = load_face_model(shared_dir, n_laplacian=0, with_expressions=False)

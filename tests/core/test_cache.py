@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 
 from nodgaze.core.cache import CacheEntry, cache_key, code_fingerprint
 
@@ -60,3 +61,21 @@ def test_sources_and_tree_are_verified(tmp_path):
     (root / "a.csv").write_text("1,2\n")
     (root / "b.csv").write_text("new")
     assert "were added, removed or resized" in e.verify(source_root=root)
+
+
+def test_every_code_list_names_files_that_exist():
+    """A cache's code list left naming a moved module is an error, not a silent hash of the bare name
+    (the files moved by issue 21 changed these lists)."""
+    from nodgaze.analysis import gazeset
+    from nodgaze.data.sources import COMMON_CODE
+    from nodgaze.synth import session
+    from nodgaze.synth.eyeimages.cache import CODE as EYES_CODE
+    from nodgaze.synth.motion.conversation import CODE as MOTION_CODE
+    from nodgaze.synth.rgbd import conversation
+    from nodgaze.synth.rgbd.generator import CODE as RGBD_CODE
+
+    lists = [COMMON_CODE, EYES_CODE, MOTION_CODE, RGBD_CODE, conversation._code(), session._code(), gazeset._code()]
+    for names in lists:
+        assert len(code_fingerprint(*names)) == 16
+    with pytest.raises(FileNotFoundError, match="analysis/conversation.py is no file"):
+        code_fingerprint("core/cache.py", "analysis/conversation.py")

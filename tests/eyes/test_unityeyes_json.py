@@ -7,7 +7,7 @@ import pytest
 
 from nodgaze.core.errors import DataError
 from nodgaze.geometry import vector_to_pitchyaw
-from nodgaze.synth.eyes import EyeParams, EyeRenderer
+from nodgaze.synth.eyeimages import EyeParams, EyeRenderer
 from nodgaze.eyes.unityeyes_json import (dumps_unityeyes, pitchyaw_to_unity_head_pose, read_unityeyes_json,
                                                 record_from_render, unity_head_pose_to_pitchyaw,
                                                 write_unityeyes_json)

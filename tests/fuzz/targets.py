@@ -143,7 +143,7 @@ def _save_crash(case: Case, message: str) -> Path:
 
 READER_MODULES = ("nodgaze.headpose.io.biwi", "nodgaze.headpose.io.rgbd_folder", "nodgaze.data.mpiigaze",
                   "nodgaze.data.utmultiview", "nodgaze.data.eyediap", "nodgaze.data.gi4e", "nodgaze.data.columbiagaze",
-                  "nodgaze.data.unityeyes", "nodgaze.eyes.unityeyes_json", "nodgaze.eyes.crop", "nodgaze.core.pose_csv",
+                  "nodgaze.data.unityeyes", "nodgaze.eyes.unityeyes_json", "nodgaze.eyes.crop", "nodgaze.posedata.pose_csv",
                   "nodgaze.data.common", "nodgaze.data.normalize", "scipy.io", "yaml", "PIL.Image")
 
 
@@ -440,7 +440,7 @@ INTR_UNREG = INTR + ("depth_registered: false\n"
 
 
 def _rgbd_folder(d: Path, intr: str = INTR, n: int = 3) -> None:
-    from nodgaze.core.pose_csv import write_pose_csv
+    from nodgaze.posedata.pose_csv import write_pose_csv
     from nodgaze.geometry import FRONTAL_R
     from nodgaze.headpose.io.rgbd_folder import write_rgbd_frame, write_segments
 
@@ -727,7 +727,7 @@ def _read_unity(d: Path):
 # ---------------------------------------------------------------- pose / gesture CSV
 
 def _pose_seeds():
-    from nodgaze.core.pose_csv import write_gestures_csv, write_pose_csv
+    from nodgaze.posedata.pose_csv import write_gestures_csv, write_pose_csv
     from nodgaze.geometry import FRONTAL_R, rot_y
 
     def build(d: Path):
@@ -741,13 +741,13 @@ def _pose_seeds():
 
 
 def _read_pose_csv(d: Path):
-    from nodgaze.core.pose_csv import read_pose_csv
+    from nodgaze.posedata.pose_csv import read_pose_csv
 
     return read_pose_csv(d / "a.pose.csv")
 
 
 def _check_pose_csv(seq, folder):
-    from nodgaze.core.pose_csv import MAX_GAP_FRAMES
+    from nodgaze.posedata.pose_csv import MAX_GAP_FRAMES
 
     n = len(seq)
     assert 0 < n <= 60 * (MAX_GAP_FRAMES + 1)
@@ -762,13 +762,13 @@ def _check_pose_csv(seq, folder):
 
 
 def _read_gestures(d: Path):
-    from nodgaze.core.pose_csv import read_gestures_csv
+    from nodgaze.posedata.pose_csv import read_gestures_csv
 
     return read_gestures_csv(d / "a.gestures.csv")
 
 
 def _check_gestures(gs, folder):
-    from nodgaze.core.pose_csv import GESTURE_LABELS, GESTURE_STRENGTHS
+    from nodgaze.posedata.pose_csv import GESTURE_LABELS, GESTURE_STRENGTHS
 
     for g in gs:
         assert isinstance(g.start_frame, int) and g.start_frame <= g.end_frame
@@ -880,10 +880,10 @@ def _targets() -> dict[str, Target]:
         Target("unityeyes", "data.unityeyes.read_unityeyes (N.json + N.jpg), skip and raise",
                _unity_seeds, {"imgs/1.json": "json", "imgs/1.jpg": "image"}, _read_unity, ue_check,
                optional=("imgs/1.jpg",), examples=250),
-        Target("pose_csv", "core.pose_csv.read_pose_csv (*.pose.csv)",
+        Target("pose_csv", "posedata.pose_csv.read_pose_csv (*.pose.csv)",
                lambda: [{"a.pose.csv": s["a.pose.csv"]} for s in _pose_seeds()], {"a.pose.csv": "text"},
                _read_pose_csv, _check_pose_csv, located=_row_located, examples=300),
-        Target("gestures_csv", "core.pose_csv.read_gestures_csv (*.gestures.csv)",
+        Target("gestures_csv", "posedata.pose_csv.read_gestures_csv (*.gestures.csv)",
                lambda: [{"a.gestures.csv": s["a.gestures.csv"]} for s in _pose_seeds()],
                {"a.gestures.csv": "text"}, _read_gestures, _check_gestures, located=_row_located, examples=250),
         Target("image", "data.common.read_image / decode_image (PNG, JPEG, BMP, ...)",

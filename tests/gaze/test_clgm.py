@@ -70,7 +70,7 @@ def test_decoder_gradcheck(clgm):
 
 def test_head_rotation_matches_the_renderer():
     """Eq. 5.5 with the project conventions: R(h) applied to the eye-in-head gaze gives the renderer's label."""
-    from nodgaze.synth.eyes import render_samples
+    from nodgaze.synth.eyeimages import render_samples
 
     s = render_samples(num_samples=64, domain="synthetic", head_range_deg=(25.0, 35.0), images=False, cache=False,
                        num_workers=1, seed=5)
@@ -84,7 +84,7 @@ def test_head_rotation_matches_the_renderer():
 def test_frontal_landmarks_decode_to_the_virtual_image(clgm):
     """Eq. 5.4 at frontal pose: alpha of a build sample, s = f / d, t = image centre -> its 640x480 landmarks."""
     from nodgaze.eyes.eyeball import CAMERA_DISTANCE_MM, FOCAL_PX
-    from nodgaze.synth.eyes import render_samples
+    from nodgaze.synth.eyeimages import render_samples
 
     s = render_samples(num_samples=300, domain="synthetic", gaze_range_deg=(30.0, 40.0), head_range_deg=(0.0, 0.0),
                        seed=3, images=False, cache=False, num_workers=1)

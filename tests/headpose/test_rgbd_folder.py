@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from nodgaze.core.errors import DataError
-from nodgaze.core.pose_csv import write_pose_csv
+from nodgaze.posedata.pose_csv import write_pose_csv
 from nodgaze.geometry import FRONTAL_R
 from nodgaze.headpose.io.rgbd_folder import read_rgbd_folder, read_segments, write_rgbd_frame, write_segments
 from nodgaze.headpose.types import Segment

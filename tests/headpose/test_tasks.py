@@ -34,7 +34,7 @@ def test_headfusion_synthetic_tiny_run_writes_everything(compose_cfg, tmp_path):
     assert m["complete"] is True and m["provenance/data_fingerprint"]
     assert m["mean_error_deg"] < 5.0 and m["lost_ratio"] < 0.5 and out["acc10"] > 0.5
     seq = "00_speech"
-    from nodgaze.core.pose_csv import read_pose_csv
+    from nodgaze.posedata.pose_csv import read_pose_csv
 
     poses = read_pose_csv(run / f"{seq}.pose.csv")
     assert len(poses) == 14 and poses.tracked.sum() >= 7

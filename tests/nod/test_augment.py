@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from nodgaze.core.pose_csv import Gesture, PoseSequence
+from nodgaze.posedata.pose_csv import Gesture, PoseSequence
 from nodgaze.geometry import rotation_matrix_to_rodrigues
 from nodgaze.nod.augment import Augment, augment_sequences, jitter_axes, scale_amplitude, time_warp
 from nodgaze.nod.features import relative_transform

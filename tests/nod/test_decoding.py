@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from nodgaze.core.pose_csv import PoseSequence
+from nodgaze.posedata.pose_csv import PoseSequence
 from nodgaze.geometry import FRONTAL_R, rodrigues_to_rotation_matrix
 from nodgaze.nod.decoding import Decoder, class_margins, hysteresis, moving_average
 from nodgaze.nod.metrics import event_prf, remove_short

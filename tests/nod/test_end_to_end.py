@@ -12,7 +12,7 @@ import json
 
 import numpy as np
 
-from nodgaze.core.pose_csv import Gesture, PoseSequence, write_gestures_csv, write_pose_csv
+from nodgaze.posedata.pose_csv import Gesture, PoseSequence, write_gestures_csv, write_pose_csv
 from nodgaze.core.runner import run_task
 
 W, H, N, FPS = 320, 240, 210, 30.0

@@ -187,7 +187,7 @@ def test_causal_features_use_past_frames_only():
 
 def test_other_frame_rates_are_resampled_to_the_model_rate():
     """A 30 fps sequence upsampled to 60 fps gives (nearly) the 30 fps features on the matching frames."""
-    from nodgaze.core.pose_csv import PoseSequence
+    from nodgaze.posedata.pose_csv import PoseSequence
     from nodgaze.nod.features import PoseFeatures, resample_pose
     from nodgaze.synth.motion import MotionConfig, generate_conversation
 

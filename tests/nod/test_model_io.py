@@ -31,14 +31,14 @@ def test_pickles_and_foreign_types_are_refused(small_detector, tmp_path):
     import joblib
     import skops.io as sio
 
-    from nodgaze.core.pose_csv import Gesture
+    from nodgaze.posedata.pose_csv import Gesture
 
     det, _ = small_detector
     joblib.dump({"detector": det}, tmp_path / "old.joblib")
     with pytest.raises(DataError, match="not a skops model archive"):
         load_model(tmp_path / "old.joblib")
     sio.dump({"format": FORMAT, "detector": det, "extra": Gesture(1, 2, "nod")}, tmp_path / "foreign.skops")
-    with pytest.raises(DataError, match="nodgaze.core.pose_csv.Gesture"):
+    with pytest.raises(DataError, match="nodgaze.posedata.pose_csv.Gesture"):
         load_model(tmp_path / "foreign.skops")
     (tmp_path / "broken.skops").write_bytes(b"PK\x03\x04 not really a zip")
     with pytest.raises(DataError, match="broken.skops"):

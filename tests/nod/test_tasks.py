@@ -96,7 +96,7 @@ def test_bad_input_exits_with_clear_error(compose_cfg, tmp_path, folder, capsys)
 
 
 def test_untracked_stretch_never_detected(folder):
-    from nodgaze.core.pose_csv import read_pose_csv
+    from nodgaze.posedata.pose_csv import read_pose_csv
     from nodgaze.nod.detector import NodDetector
     from nodgaze.nod.data import load_folder
 
@@ -115,7 +115,7 @@ def test_apply_trains_from_folder(compose_cfg, tmp_path, folder):
     a, d = _run(compose_cfg, tmp_path, ["experiment=nod_apply", f"nod.train_root={folder}",
                                         f"nod.input={folder / 'p01.pose.csv'}", "nod.grid.rbf.C=[1.0]",
                                         "nod.grid.rbf.gamma=[0.01]", "nod.max_pos=300"], "apply_train")
-    from nodgaze.core.pose_csv import read_gestures_csv
+    from nodgaze.posedata.pose_csv import read_gestures_csv
 
     events = read_gestures_csv(d / "p01.gestures.csv")
     assert len(events) == a["n_detected_nods"] + a["n_detected_shakes"] >= 1

@@ -57,7 +57,7 @@ def test_online_twin_is_causal(data, cnns):
     seq = data[1][0].pose
     t = 700
     other = data[1][1].pose
-    from nodgaze.core.pose_csv import PoseSequence
+    from nodgaze.posedata.pose_csv import PoseSequence
 
     R, tt = seq.R.copy(), seq.t.copy()
     R[t + 1:], tt[t + 1:] = other.R[t + 1:len(seq)], other.t[t + 1:len(seq)]

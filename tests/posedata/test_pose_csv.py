@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from nodgaze.core.errors import DataError
-from nodgaze.core.pose_csv import (POSE_COLUMNS, Gesture, PoseSequence, read_gestures_csv, read_pose_csv,
+from nodgaze.posedata.pose_csv import (POSE_COLUMNS, Gesture, PoseSequence, read_gestures_csv, read_pose_csv,
                                    write_gestures_csv, write_pose_csv)
 from nodgaze.geometry import euler_to_rotation_matrix
 
@@ -140,7 +140,7 @@ def test_fuzz_regression_frame_beyond_int64_and_bad_encodings(tmp_path):
 
 
 def test_appended_pose_csv_is_the_written_one(tmp_path):
-    from nodgaze.core.pose_csv import PoseCsvAppender, write_pose_csv
+    from nodgaze.posedata.pose_csv import PoseCsvAppender, write_pose_csv
 
     R, t = _seq(7)
     tracked = np.array([1, 1, 0, 1, 1, 1, 0], bool)

@@ -9,7 +9,7 @@ import pytest
 
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.runner import run_task
-from nodgaze.synth.eyes.correlation import landmark_gaze_correlation
+from nodgaze.synth.eyeimages.correlation import landmark_gaze_correlation
 
 
 def test_pearson_on_known_linear_data():
@@ -45,7 +45,7 @@ def test_task_on_the_renderer(compose_cfg, tmp_path):
 
 def test_task_rejects_bad_config(compose_cfg, tmp_path):
     cfg = compose_cfg("evaluate", ["experiment=landmark_gaze_correlation", "task.align=nose"])
-    from nodgaze.synth.eyes.tasks import correlate_landmarks_gaze as run
+    from nodgaze.synth.eyeimages.tasks import correlate_landmarks_gaze as run
     from nodgaze.core.results import ResultsWriter
 
     with pytest.raises(ConfigError, match="task.align"):

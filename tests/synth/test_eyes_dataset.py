@@ -7,9 +7,9 @@ import pytest
 
 from nodgaze.core.errors import ConfigError
 from nodgaze.eyes import crop_eye, eye_crop_box
-from nodgaze.synth.eyes import EyeParams, EyeRenderer, render_samples
-from nodgaze.synth.eyes.dataset import draw_subjects
-from nodgaze.synth.eyes.effects import apply_effects, check_effects
+from nodgaze.synth.eyeimages import EyeParams, EyeRenderer, render_samples
+from nodgaze.synth.eyeimages.dataset import draw_subjects
+from nodgaze.synth.eyeimages.effects import apply_effects, check_effects
 from nodgaze.eyes.segmentation import IRIS, SCLERA, SKIN, segmentation_from_landmarks
 
 
@@ -91,7 +91,7 @@ def test_linear_person_effects_are_as_documented(tmp_path):
 
 def test_physical_kappa_is_a_rotation_in_the_eyeball_frame():
     from nodgaze.eyes.eyeball import eyeball_rotation
-    from nodgaze.synth.eyes.sampling import optical_from_visual
+    from nodgaze.synth.eyeimages.sampling import optical_from_visual
 
     rng = np.random.default_rng(0)
     visual = np.radians(rng.uniform(-30, 30, (200, 2)))
@@ -117,7 +117,7 @@ def test_physical_kappa_is_a_rotation_in_the_eyeball_frame():
 
 def test_physical_person_effects_vary_with_pose_and_label_errors_are_geometric():
     from nodgaze.geometry import pitchyaw_angular_error_deg
-    from nodgaze.synth.eyes.sampling import annotated_gaze
+    from nodgaze.synth.eyeimages.sampling import annotated_gaze
 
     subs = draw_subjects(40, seed=4, domain="real_like")
     k = np.degrees(np.stack([s.kappa for s in subs]))

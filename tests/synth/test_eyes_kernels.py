@@ -1,4 +1,4 @@
-"""The compiled renderer backend (nodgaze.synth.eyes.kernels) against the Open3D reference path
+"""The compiled renderer backend (nodgaze.synth.eyeimages.kernels) against the Open3D reference path
 (docs/eyes.md, "Speed"): the hand-written rasteriser gives the ray-casting hits, the shadow test gives
 Open3D's occlusions, and the images agree with the previous renderer's."""
 
@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from nodgaze.eyes.eyeball import FOCAL_PX
-from nodgaze.synth.eyes import EyeRenderer
-from nodgaze.synth.eyes import kernels
-from nodgaze.synth.eyes.sampling import plan_samples
+from nodgaze.synth.eyeimages import EyeRenderer
+from nodgaze.synth.eyeimages import kernels
+from nodgaze.synth.eyeimages.sampling import plan_samples
 
 
 @pytest.fixture(scope="module")

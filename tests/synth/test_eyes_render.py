@@ -7,8 +7,8 @@ import pytest
 
 from nodgaze.core.errors import ConfigError, DataError
 from nodgaze.geometry import rotation_to_head_pitchyaw, vector_to_pitchyaw
-from nodgaze.synth.eyes import EyeParams, EyeRenderer, make_gaze_set, render_samples
-from nodgaze.synth.eyes.assets import load_assets
+from nodgaze.synth.eyeimages import EyeParams, EyeRenderer, make_gaze_set, render_samples
+from nodgaze.synth.eyeimages.assets import load_assets
 from nodgaze.eyes.eyeball import R_ASSET_HEAD, eyeball_rotation
 from nodgaze.eyes.segmentation import IRIS, SCLERA
 

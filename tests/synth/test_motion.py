@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from nodgaze.core.pose_csv import read_gestures_csv, read_pose_csv
+from nodgaze.posedata.pose_csv import read_gestures_csv, read_pose_csv
 from nodgaze.geometry import is_rotation_matrix, rotation_matrix_to_euler
 from nodgaze.nod.features import axis_distance, relative_transform
 from nodgaze.synth.motion import (MotionConfig, TrackerNoise, cached_dataset, generate_conversation,

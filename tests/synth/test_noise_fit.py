@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from nodgaze.core.errors import DataError
-from nodgaze.core.pose_csv import PoseSequence, write_pose_csv
+from nodgaze.posedata.pose_csv import PoseSequence, write_pose_csv
 from nodgaze.geometry import rodrigues_to_rotation_matrix
 from nodgaze.synth.motion import (NOISE_PRESETS, MotionConfig, TrackerNoise, generate_conversation,
                                   motion_config_from_dict, noise_preset)

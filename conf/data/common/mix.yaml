@@ -9,7 +9,7 @@ synthetic_feeds: [landmarks]
 refine: none   # none | histeq | blur
 blur_sigma: 1.0
 synthetic:   # the embedded renderer by default (the dataset config sets the ranges); UnityEyes renders: see docs/datasets.md
-  _target_: nodgaze.synth.eyes.make_gaze_set
+  _target_: nodgaze.synth.eyeimages.make_gaze_set
   _partial_: true
   domain: synthetic
   num_subjects: 1

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Optional
 
-from nodgaze.analysis.conversation import ConversationConfig
+from nodgaze.synth.rgbd.conversation import ConversationConfig
 from nodgaze.analysis.rgbpose import VIDEO_POSE, RGBFitConfig
 from nodgaze.analysis.vfoa import VFOAConfig
 from nodgaze.core.config import structured_config

@@ -3,7 +3,7 @@
 Eye model (ours; the thesis's analysis pipeline, §1.1 / §5.8, takes eye crops from a head tracker but
 gives no eyeball placement): each eyeball centre sits at a fixed offset from the midpoint of its two
 eye-corner landmarks of the tracked 3DMM (iBUG 36/39 for the person's right eye, 42/45 for the left),
-the offset being the one of the eye-region model of :mod:`nodgaze.synth.eyes` (its eyeball centre
+the offset being the one of the eye-region model of :mod:`nodgaze.synth.eyeimages` (its eyeball centre
 relative to its lid corners, measured on the mean shape at frontal pose and scaled by the ratio of the
 two models' eye widths). The crop a gaze model reads is then the project's normalised eye image:
 
@@ -24,80 +24,29 @@ person's own corners seen in the image: every detection of the configured landma
 (``headpose.detector``) is lifted onto the ray through each detected corner at the depth of the model's
 corner, taken into the tracked head frame, and the running median of those head-frame points (a rigid
 part of the face) is used from then on.
-The same geometry composites rendered eyes into the embedded synthetic conversation
-(:mod:`nodgaze.analysis.conversation`), so that there the gaze has a ground truth.
+The eyes on a head are :mod:`nodgaze.eyes.head`, the eyeball placement
+:mod:`nodgaze.synth.eyeimages.placement`; the same geometry composites rendered eyes into the embedded
+synthetic conversation (:mod:`nodgaze.synth.rgbd.conversation`), so that there the gaze has a ground truth.
 """
 
 from __future__ import annotations
 
-import functools
 from typing import NamedTuple
 
 import numpy as np
 
 from nodgaze.data.normalize import normalize_eye
 from nodgaze.eyes.crop import crop_eye
-from nodgaze.eyes.layout import EYE_CORNERS, NUM_MARGIN
-from nodgaze.geometry import FRONTAL_R, pitchyaw_to_vector, rotation_to_head_pitchyaw, vector_to_pitchyaw
+from nodgaze.eyes.head import CORNER_IBUG, MIRROR
+from nodgaze.geometry import pitchyaw_to_vector, rotation_to_head_pitchyaw
 
-__all__ = ["EYES", "MIRROR", "CORNER_IBUG", "EyeCornerCalibration", "NormalizedCrop", "eye_corners_head", "eyeball_centres_head", "asset_eye_offset",
-           "normalized_crop", "gaze_to_camera", "eye_in_head_to_head_vector", "head_vector_to_eye_in_head"]
+# the eyes on a head (EYES, eye_corners_head, the eye-in-head convention) are nodgaze.eyes.head, the eyeball
+# centres nodgaze.synth.eyeimages.placement: the conversation generator below shares them
+__all__ = ["EyeCornerCalibration", "NormalizedCrop", "normalized_crop", "gaze_to_camera"]
 
-# (name, iBUG outer corner, iBUG inner corner, mirrored): the person's right eye is on the image left
-EYES = (("right", 36, 39, True), ("left", 45, 42, False))
-MIRROR = np.diag([-1.0, 1.0, 1.0])
-CORNER_IBUG = (36, 39, 42, 45)  # the four eye-corner landmarks
 NORM_HW = (120, 200)  # normalised eye image before the crop (ours)
 FOCAL_NORM = 500.0  # the renderer's focal length (docs/eyes.md) ...
 DISTANCE_NORM = 200.0  # ... at twice its 100 mm distance: an eye ~75 px wide, a 150 px crop window
-
-
-def eye_in_head_to_head_vector(pitchyaw) -> np.ndarray:
-    """Eye-in-head pitch/yaw ``(..., 2)`` -> unit direction in the head frame: a frontal camera
-    (``FRONTAL_R``) sees exactly that pitch/yaw (docs/eyes.md, "Gaze")."""
-    return pitchyaw_to_vector(pitchyaw) @ FRONTAL_R.T
-
-
-def head_vector_to_eye_in_head(v_head) -> np.ndarray:
-    """Inverse of :func:`eye_in_head_to_head_vector`."""
-    v = np.asarray(v_head, dtype=np.float64)
-    return vector_to_pitchyaw(v @ FRONTAL_R.T)
-
-
-def eye_corners_head(landmarks68_head: np.ndarray) -> np.ndarray:
-    """``(2, 2, 3)`` head-frame (outer, inner) corners of the (right, left) eye from 68 iBUG points."""
-    lm = np.asarray(landmarks68_head, dtype=np.float64)
-    return np.stack([lm[[outer, inner]] for _, outer, inner, _ in EYES])
-
-
-@functools.lru_cache(maxsize=2)
-def asset_eye_offset(shared_dir: str | None = None) -> tuple[np.ndarray, float]:
-    """The renderer's eyeball centre minus its corner midpoint, head frame mm, and its eye width (mm):
-    mean eye shape, frontal head, gaze straight ahead."""
-    from nodgaze.synth.eyes.assets import load_assets
-    from nodgaze.synth.eyes.render import EyeParams, EyeRenderer
-
-    assets = load_assets(shared_dir)
-    r = EyeRenderer(assets=assets)
-    g = r.geometry(EyeParams(shape=np.asarray(assets.coeff_mean, dtype=np.float64)))
-    corners = g.landmarks_3d[list(EYE_CORNERS)]
-    mid = corners.mean(0)
-    offset_cam = g.t - mid  # camera frame of the frontal render: R_cam_head = FRONTAL_R
-    return FRONTAL_R.T @ offset_cam, float(np.linalg.norm(corners[0] - corners[1]))
-
-
-def eyeball_centres_head(landmarks68_head: np.ndarray, shared_dir: str | None = None) -> np.ndarray:
-    """``(2, 3)`` head-frame eyeball centres of the (right, left) eye (module docstring)."""
-    off, width = asset_eye_offset(shared_dir)
-    c = eye_corners_head(landmarks68_head)
-    out = []
-    for k, (_, _, _, mirrored) in enumerate(EYES):
-        w = float(np.linalg.norm(c[k, 0] - c[k, 1]))
-        o = off * (w / width)
-        if mirrored:  # the asset is a left eye; the right one is its mirror image across the face
-            o = MIRROR @ o
-        out.append(c[k].mean(0) + o)
-    return np.stack(out)
 
 
 class EyeCornerCalibration:
@@ -179,8 +128,3 @@ def gaze_to_camera(pitchyaw_norm, R_norm, mirrored: bool) -> np.ndarray:
     if mirrored:
         g = MIRROR @ g
     return np.asarray(R_norm).T @ g
-
-
-def margin_corners(full_landmarks_2d: np.ndarray) -> np.ndarray:
-    """The renderer's two lid corners (margin landmarks 0 and 8) of 55 full-image landmarks."""
-    return np.asarray(full_landmarks_2d)[:NUM_MARGIN][list(EYE_CORNERS)]

@@ -7,14 +7,14 @@ into the frame, blurred and noisy, and the analysis crop is *resampled* from it 
 data-normalisation warp (:func:`nodgaze.analysis.eyemodel.normalized_crop`) at eye corners that come from
 the tracked head, not from the person. :func:`make_analysis_eye_set` makes exactly those crops:
 
-1. a person of the renderer's ``synthetic`` domain (:func:`nodgaze.synth.eyes.sampling.draw_subjects`,
+1. a person of the renderer's ``synthetic`` domain (:func:`nodgaze.synth.eyeimages.sampling.draw_subjects`,
    one seed per person: ``seed + i``; the embedded conversations' persons are seeds 1 and 3, kept out by
    ``seed >= 100``), an eye-corner geometry from the SFM mean face's iBUG corners, scaled and displaced
    per person (an identity's eyes are not the mean's);
 2. a head pose (yaw / pitch / roll ranges) at a distance and focal length of a webcam or Kinect
    (``distance_mm``, ``focal_px``: eyes 12-30 px wide), an eye-in-head gaze inside ``gaze_range_deg``;
 3. the eye rendered and composited into a skin-coloured frame exactly as the embedded conversation does
-   (:class:`nodgaze.analysis.conversation._EyeCompositor`: a render of the virtual camera at the eyeball
+   (:class:`nodgaze.synth.rgbd.conversation._EyeCompositor`: a render of the virtual camera at the eyeball
    centre, warped into the frame, feathered);
 4. sensor effects of a colour camera (optical blur, noise, sometimes JPEG);
 5. the analysis crop with *tracking errors*: corners displaced by ``corner_noise_mm`` (head frame) and the
@@ -107,9 +107,10 @@ def render_analysis_eyes(cfg: AnalysisEyeSetConfig, shared_dir: str, subject_ind
     ``(n,)`` (0 right, 1 left), ``eye_width_px`` ``(n,)``."""
     import cv2
 
-    from nodgaze.analysis.conversation import _EyeCompositor
-    from nodgaze.analysis.eyemodel import (EYES, MIRROR, eye_corners_head, eye_in_head_to_head_vector,
-                                           eyeball_centres_head, normalized_crop)
+    from nodgaze.synth.rgbd.conversation import _EyeCompositor
+    from nodgaze.analysis.eyemodel import normalized_crop
+    from nodgaze.eyes.head import EYES, MIRROR, eye_corners_head, eye_in_head_to_head_vector
+    from nodgaze.synth.eyeimages.placement import eyeball_centres_head
     from nodgaze.geometry import FRONTAL_R, vector_to_pitchyaw
 
     seed = int(cfg.seed) + int(subject_index)
@@ -178,9 +179,9 @@ def _one(args):
 
 
 def _code() -> tuple[str, ...]:
-    from nodgaze.synth.eyes.cache import CODE as EYES_CODE
+    from nodgaze.synth.eyeimages.cache import CODE as EYES_CODE
 
-    return ("analysis/gazeset.py", "analysis/conversation.py", "analysis/eyemodel.py", "data/normalize.py",
+    return ("analysis/gazeset.py", "synth/rgbd/conversation.py", "analysis/eyemodel.py", "eyes/head.py", "synth/eyeimages/placement.py", "data/normalize.py",
             "eyes/crop.py", *EYES_CODE)
 
 

@@ -3,7 +3,7 @@ folder, or a video file, with the ground truth a folder may carry.
 
 - a folder with ``intrinsics.yaml``: the generic RGB-D layout (:mod:`nodgaze.headpose.io.rgbd_folder`);
   ground truth from its ``*.pose.csv`` (head pose), ``<name>.gestures.csv`` (nods, shakes) and
-  ``gaze.csv`` (the embedded conversation's gaze, :mod:`nodgaze.analysis.conversation`);
+  ``gaze.csv`` (the embedded conversation's gaze, :mod:`nodgaze.synth.rgbd.conversation`);
 - a folder with ``depth.cal``: a BIWI sequence (:mod:`nodgaze.headpose.io.biwi`; head-pose truth, rotation
   only);
 - a file (``.mp4 .avi .mov .mkv .webm .m4v``): frames through OpenCV's ``VideoCapture``, no depth; the
@@ -40,7 +40,7 @@ class Recording:
     path: Path
     sequence: RGBDSequence
     has_depth: bool
-    gestures: list | None = None  # annotated nods / shakes (nodgaze.core.pose_csv.Gesture)
+    gestures: list | None = None  # annotated nods / shakes (nodgaze.posedata.pose_csv.Gesture)
     gaze_folder: Path | None = None  # holds gaze.csv
     extra: dict = field(default_factory=dict)
 
@@ -109,7 +109,7 @@ def _camera_K(camera) -> np.ndarray | None:
 
 def open_input(path: str | Path, max_frames: int | None = None, camera=None, fps: float | None = None) -> Recording:
     """The :class:`Recording` of ``path`` (module docstring); a :class:`DataError` naming it otherwise."""
-    from nodgaze.core.pose_csv import read_gestures_csv
+    from nodgaze.posedata.pose_csv import read_gestures_csv
 
     p = Path(str(path)).expanduser()
     if not p.exists():
@@ -139,7 +139,7 @@ def open_input(path: str | Path, max_frames: int | None = None, camera=None, fps
         gt_R = gt_t = None
         truth = p.with_name(p.stem + ".pose.csv")
         if truth.is_file():  # head-pose truth beside the video (docs/conventions.md; frame = 0-based)
-            from nodgaze.core.pose_csv import read_pose_csv
+            from nodgaze.posedata.pose_csv import read_pose_csv
 
             ps = read_pose_csv(truth)
             n = len(frames)

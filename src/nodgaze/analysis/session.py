@@ -130,7 +130,7 @@ def _check_rigid(f: Path, key: str, M) -> np.ndarray:
 
 def _composite_eyes(folder, seed, fps, gaze_range_deg, shared_dir, R_cam, t_cam, targets_cam) -> None:
     """The embedded conversation's eye compositor for one person of the generated session."""
-    from nodgaze.analysis.conversation import ConversationConfig, _add_eyes
+    from nodgaze.synth.rgbd.conversation import ConversationConfig, _add_eyes
 
     ecfg = ConversationConfig(seed=int(seed), fps=float(fps), gaze_range_deg=tuple(gaze_range_deg))
     _add_eyes(Path(folder), ecfg, str(shared_dir), R_cam, t_cam, targets=targets_cam)
@@ -138,7 +138,7 @@ def _composite_eyes(folder, seed, fps, gaze_range_deg, shared_dir, R_cam, t_cam,
 
 def ensure_embedded_session(cache_dir, shared_dir, cfg=None, n_jobs: int | None = None) -> Path:
     """:func:`nodgaze.synth.session.ensure_session` with this layer's eyes (the compositor, the eyeball model)."""
-    from nodgaze.analysis.eyemodel import eyeball_centres_head
+    from nodgaze.synth.eyeimages.placement import eyeball_centres_head
     from nodgaze.synth.session import ensure_session
 
     return ensure_session(cache_dir, shared_dir, cfg, n_jobs, composite_eyes=_composite_eyes,

@@ -3,7 +3,7 @@
 :func:`analyze_recording` (the task ``fn(cfg, writer)`` of :mod:`nodgaze.core.runner`):
 
 1. the input (:mod:`nodgaze.analysis.inputs`): an RGB-D folder, a BIWI sequence, a video file, or with no
-   ``input`` the embedded synthetic conversation (:mod:`nodgaze.analysis.conversation`, generated once);
+   ``input`` the embedded synthetic conversation (:mod:`nodgaze.synth.rgbd.conversation`, generated once);
    a folder with ``session.yaml`` is a multi-party session (:mod:`nodgaze.analysis.session`: each
    participant through the steps below, in parallel, then merged);
 2. head pose per frame: HeadFusion (:class:`~nodgaze.headpose.tracker.HeadFusionTracker`, thesis ch. 3)
@@ -36,9 +36,10 @@ import numpy as np
 from omegaconf import DictConfig
 
 from nodgaze.analysis.binocular import binocular_gaze
-from nodgaze.analysis.eyemodel import (EYES, EyeCornerCalibration, eye_corners_head, eyeball_centres_head, gaze_to_camera,
-                                       normalized_crop)
+from nodgaze.analysis.eyemodel import EyeCornerCalibration, gaze_to_camera, normalized_crop
 from nodgaze.core.results import ResultsWriter
+from nodgaze.eyes.head import EYES, eye_corners_head
+from nodgaze.synth.eyeimages.placement import eyeball_centres_head
 
 log = logging.getLogger(__name__)
 
@@ -191,7 +192,7 @@ def _events(det, seq, mode: str) -> list:
 
 def _detect_gestures(pose_csv: Path, bundle: dict, tracked: np.ndarray) -> tuple[list, str]:
     """Offline and online events on the tracked poses (lost frames are NaN rows, as in the nod benchmark's "noisy" setting)."""
-    from nodgaze.core.pose_csv import read_pose_csv
+    from nodgaze.posedata.pose_csv import read_pose_csv
 
     det = bundle["detector"]
     need = 2 * int(getattr(det, "half_window", 15)) + 1
@@ -206,7 +207,7 @@ def _detect_gestures(pose_csv: Path, bundle: dict, tracked: np.ndarray) -> tuple
 
 def _gaze_truth_metrics(G, truth_dir: Path, n: int) -> tuple[dict, tuple]:
     """Gaze error against the embedded conversation's truth; also returns the true (origins, directions)."""
-    from nodgaze.analysis.conversation import read_gaze_truth
+    from nodgaze.synth.rgbd.conversation import read_gaze_truth
     from nodgaze.geometry import angular_error_deg, vector_to_pitchyaw
 
     O, Gt, vis = read_gaze_truth(truth_dir, n)
@@ -274,7 +275,7 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
     """The analysis (module docstring)."""
     import nodgaze.gaze
     from nodgaze.analysis.config import analysis_config
-    from nodgaze.analysis.conversation import ensure_conversation
+    from nodgaze.synth.rgbd.conversation import ensure_conversation
     from nodgaze.analysis.inputs import open_input
     from nodgaze.core.provenance import file_provenance
     from nodgaze.headpose.outputs import SequenceWriter
@@ -369,7 +370,7 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
 def _finish(cfg, a, writer, rec, tracker, col: FrameCollector, bundle, gaze_model, models, method, wall, complete):
     """Everything written from the frames done (also after an interrupt or a failure)."""
     from nodgaze.analysis.render import summary_figure
-    from nodgaze.core.pose_csv import Gesture, write_gestures_csv
+    from nodgaze.posedata.pose_csv import Gesture, write_gestures_csv
     from nodgaze.geometry import rotation_matrix_to_euler, vector_to_pitchyaw
     from nodgaze.headpose import metrics as HM
 

@@ -16,7 +16,7 @@ An entry is a folder ``<cache_dir>/<kind>/<key>/`` holding the cached files and 
   entry.
 
 Used by the dataset readers' preprocessing (:mod:`nodgaze.data.sources`), the synthetic eye sets
-(:mod:`nodgaze.synth.eyes.cache`), the synthetic RGB-D sequences (:mod:`nodgaze.synth.rgbd.generator`)
+(:mod:`nodgaze.synth.eyeimages.cache`), the synthetic RGB-D sequences (:mod:`nodgaze.synth.rgbd.generator`)
 and the face-model Laplacian basis (:mod:`nodgaze.headpose.facemodel`).
 """
 
@@ -78,13 +78,16 @@ def sha256_json(obj: Any) -> str:
 
 def code_fingerprint(*modules: str | Path) -> str:
     """SHA-256[:16] of the named source files (paths relative to ``src/nodgaze``, or absolute): the code
-    that decides a cached content. A missing file counts as its name only."""
+    that decides a cached content. The name is hashed with the content (a moved file regenerates what it
+    made, once); a name that is no file is an error: a list left naming a moved module would otherwise
+    hash the bare name and never see that module's changes again."""
     h = hashlib.sha256()
     for rel in modules:
         p = Path(rel) if Path(rel).is_absolute() else PACKAGE_DIR / rel
+        if not p.is_file():
+            raise FileNotFoundError(f"code_fingerprint: {rel} is no file under {PACKAGE_DIR} (moved? update the list)")
         h.update(str(rel).encode() + b"\0")
-        if p.is_file():
-            h.update(p.read_bytes() + b"\0")
+        h.update(p.read_bytes() + b"\0")
     return h.hexdigest()[:16]
 
 

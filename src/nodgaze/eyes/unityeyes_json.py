@@ -321,7 +321,7 @@ def read_unityeyes_json(path, image_height: int | None = None) -> UnityEyesRecor
 
 
 def record_from_render(render, params, image_height: int = DEFAULT_HEIGHT) -> UnityEyesRecord:
-    """A UnityEyes record for one render (:class:`~nodgaze.synth.eyes.render.EyeRender` + its params).
+    """A UnityEyes record for one render (:class:`~nodgaze.synth.eyeimages.render.EyeRender` + its params).
 
     Landmarks in the 640x480 virtual image, depths in Unity units (cm), look_vec = the rendered optical
     axis, head_pose from the camera pose, lighting as the renderer used it.

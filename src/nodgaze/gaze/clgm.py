@@ -247,7 +247,7 @@ def _pca(M: np.ndarray, n_components, seed: int):
 
 def _frontal_renderer(cfg: dict, cache_dir) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Aligned landmarks (N, 17, 2) mm, gaze (N, 2), depth (N, 17) mm from our renderer, frontal head."""
-    from nodgaze.synth.eyes import render_samples
+    from nodgaze.synth.eyeimages import render_samples
 
     s = render_samples(num_samples=cfg["num_samples"], domain="synthetic", gaze_range_deg=cfg["gaze_range_deg"],
                        head_range_deg=(0.0, 0.0), seed=cfg["seed"], images=False, height=cfg["height"],

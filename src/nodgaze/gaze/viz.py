@@ -65,8 +65,8 @@ def subject_bar_figure(per_subject: dict):
 
 @functools.lru_cache(maxsize=2)
 def _eye_renderer(height: int, width: int):
-    """The project's eye renderer (:class:`nodgaze.synth.eyes.EyeRenderer`, the UnityEyes assets), once."""
-    from nodgaze.synth.eyes import EyeRenderer
+    """The project's eye renderer (:class:`nodgaze.synth.eyeimages.EyeRenderer`, the UnityEyes assets), once."""
+    from nodgaze.synth.eyeimages import EyeRenderer
 
     return EyeRenderer(height=height, width=width)
 
@@ -76,7 +76,7 @@ def _rendered_eye(pitchyaw, hw) -> np.ndarray | None:
     None when the renderer's assets are not available."""
     import cv2
 
-    from nodgaze.synth.eyes import EyeParams
+    from nodgaze.synth.eyeimages import EyeParams
 
     try:
         r = _eye_renderer(int(hw[0]), int(hw[1]))
@@ -92,7 +92,7 @@ def clgm_mode_tiles(decoder, k: float = 2.0, num_modes: int = 6, hw=(36, 60)) ->
     ``c`` in (-k, 0, +k), alpha = c·e_j (alpha is in units of sqrt(eigenvalue), so c = ±k is the mean ± k
     standard deviations of the mode), decoded at frontal head with the artefact's s0 and t0 to landmarks
     ``(17, 2)`` and a gaze; ``background``: the project's renderer's frontal mean-shape eye at that gaze
-    (:mod:`nodgaze.synth.eyes`), grey ``hw`` uint8 (None without the renderer's assets)."""
+    (:mod:`nodgaze.synth.eyeimages`), grey ``hw`` uint8 (None without the renderer's assets)."""
     out = []
     n = min(num_modes, decoder.n_components)
     with torch.no_grad():

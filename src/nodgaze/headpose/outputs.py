@@ -134,7 +134,7 @@ class SequenceWriter:
             self._flush(self.done)
 
     def _flush(self, upto: int) -> None:
-        from nodgaze.core.pose_csv import PoseCsvAppender
+        from nodgaze.posedata.pose_csv import PoseCsvAppender
 
         if self.poses is None:
             self.poses = PoseCsvAppender(self.out_dir / f"{self.seq.name}.pose.csv")

@@ -1,6 +1,6 @@
 """Head nod (and shake) detection from head-pose sequences (thesis chapter 4; docs/nod.md).
 
-No torch, no tracker: it reads pose CSVs (:mod:`nodgaze.core.pose_csv`) from any tracker.
+No torch, no tracker: it reads pose CSVs (:mod:`nodgaze.posedata.pose_csv`) from any tracker.
 
 - :mod:`nodgaze.nod.features`: relative head transform (eq. 4.4), windowed DFT (eq. 4.5-4.9), rotation
   axis distance (eq. 4.10-4.11), camera-frame Baseline; scikit-learn transformers.

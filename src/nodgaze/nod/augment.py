@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nodgaze.core.pose_csv import Gesture, PoseSequence
+from nodgaze.posedata.pose_csv import Gesture, PoseSequence
 
 __all__ = ["Augment", "time_warp", "scale_amplitude", "jitter_axes", "augment_sequences"]
 

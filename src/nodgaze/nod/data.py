@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from nodgaze.core.errors import DataError
-from nodgaze.core.pose_csv import Gesture, PoseSequence, read_gestures_csv, read_pose_csv
+from nodgaze.posedata.pose_csv import Gesture, PoseSequence, read_gestures_csv, read_pose_csv
 
 __all__ = ["Record", "load_folder", "read_manifest"]
 

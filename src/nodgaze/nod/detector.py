@@ -27,7 +27,7 @@ from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
-from nodgaze.core.pose_csv import Gesture
+from nodgaze.posedata.pose_csv import Gesture
 from nodgaze.nod.features import FEATURE_SETS, FeatureBank, FeatureSelector, PoseFeatures
 from nodgaze.nod.decoding import Decoder, causal_min_length, class_margins
 from nodgaze.nod.metrics import mask_to_intervals
@@ -71,7 +71,7 @@ def training_mask(first_frame: int, n: int, gestures, transition: int = 7) -> np
 class NodDetector(BaseEstimator, ClassifierMixin):
     """Head-nod (and shake) detector from pose sequences (thesis §4.4.3, §4.5.6).
 
-    ``fit(sequences, gestures)``: lists of :class:`~nodgaze.core.pose_csv.PoseSequence` and of gesture
+    ``fit(sequences, gestures)``: lists of :class:`~nodgaze.posedata.pose_csv.PoseSequence` and of gesture
     lists. ``predict(sequence)``: per-frame labels (0 none, 1 nod, 2 shake) after smoothing.
     Learned: ``classifier_`` (fitted Pipeline), ``best_params_``, ``cv_score_``, ``classes_``.
     """

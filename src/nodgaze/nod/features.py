@@ -332,7 +332,7 @@ def feature_bank(R: np.ndarray, t: np.ndarray, tracked: np.ndarray | None = None
 
 
 def _pose_arrays(X):
-    """A :class:`~nodgaze.core.pose_csv.PoseSequence` or an ``(N, 13)`` array ``[tracked, r00..r22, tx..tz]``."""
+    """A :class:`~nodgaze.posedata.pose_csv.PoseSequence` or an ``(N, 13)`` array ``[tracked, r00..r22, tx..tz]``."""
     if hasattr(X, "R") and hasattr(X, "t"):
         return X.R, X.t, X.tracked
     a = np.asarray(X, dtype=np.float64)

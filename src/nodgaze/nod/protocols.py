@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from nodgaze.core.errors import ConfigError
-from nodgaze.core.pose_csv import PoseSequence
+from nodgaze.posedata.pose_csv import PoseSequence
 from nodgaze.geometry import rot_x, rot_z
 from nodgaze.nod.data import Record
 from nodgaze.nod.detector import frame_labels

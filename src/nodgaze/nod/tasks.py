@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from nodgaze.core.errors import ConfigError
-from nodgaze.core.pose_csv import read_gestures_csv, read_pose_csv, write_gestures_csv
+from nodgaze.posedata.pose_csv import read_gestures_csv, read_pose_csv, write_gestures_csv
 from nodgaze.nod.config import NodSettings, nod_settings
 from nodgaze.nod.data import Record, load_folder
 from nodgaze.core.provenance import file_provenance, git_commit, git_dirty
@@ -103,7 +103,7 @@ def _figures(writer, s: NodSettings, metrics: dict, outs) -> None:
         fig = plots.viewpoint_figure(metrics, s.viewpoint_angles, s.viewpoint_axes, s.feature_sets, s.primary_kernel)
         writer.save_figure(fig, "viewpoint_change.png", tag="nod/viewpoint")
     if outs.example:
-        from nodgaze.core.pose_csv import Gesture
+        from nodgaze.posedata.pose_csv import Gesture
         from nodgaze.nod.metrics import mask_to_intervals
 
         rec, pred = outs.example["record"], outs.example["pred"]

@@ -24,7 +24,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from nodgaze.core.pose_csv import Gesture
+from nodgaze.posedata.pose_csv import Gesture
 from nodgaze.nod.decoding import Decoder
 from nodgaze.nod.features import (axis_distance, bridge_gaps, relative_euler, relative_transform, resample_pose,
                                   sequence_fps)

@@ -14,7 +14,7 @@ Gesture CSV (``*.gestures.csv``)::
 
 end inclusive, ``label`` in {nod, shake}, ``strength`` in {obvious, subtle}.
 
-Handling of imperfect pose files (documented contract, tested in ``tests/core/test_pose_csv.py``):
+Handling of imperfect pose files (documented contract, tested in ``tests/posedata/test_pose_csv.py``):
 
 - a missing column, a value that is not a number, a tracked row with a NaN/inf value, a tracked row whose
   rotation is not orthonormal with det +1 (tolerance ``rot_atol``), ``tracked`` other than 0/1, a

@@ -1,7 +1,7 @@
 """Aligned synthetic pairs for training the redirection net (thesis §6.4.1).
 
 :func:`render_groups` renders groups of one person, lighting, head pose and crop with different gazes
-(``nodgaze.synth.eyes.render_samples(groups=K)``) and returns the samples with their group ids and the
+(``nodgaze.synth.eyeimages.render_samples(groups=K)``) and returns the samples with their group ids and the
 deterministic segmentation maps (§6.4.2); :class:`RedirectionDataModule` draws ``num_pairs`` training
 and ``val_pairs`` validation pairs (validation pairs from held-out groups).
 """
@@ -15,7 +15,7 @@ from torch.utils.data import DataLoader
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.samples import GazeSamples
 from nodgaze.data.datamodule import GazePairDataset
-from nodgaze.synth.eyes.effects import EFFECT_KEYS
+from nodgaze.synth.eyeimages.effects import EFFECT_KEYS
 from nodgaze.core.constraints import SEED, SIZE, BIG, Interval, Options, constrain
 
 
@@ -30,7 +30,7 @@ def render_groups(num_groups: int = 300, group_size: int = 10, domain: str = "sy
     """
     from nodgaze.data.datamodule import refine_images
 
-    from nodgaze.synth.eyes import render_samples
+    from nodgaze.synth.eyeimages import render_samples
 
     if int(num_groups) < 2 or int(group_size) < 2:
         raise ConfigError("redirection.data.num_groups", "needs >= 2 groups of >= 2 samples")
@@ -87,5 +87,5 @@ class RedirectionDataModule(L.LightningDataModule):
 
 
 # the config check follows render_groups' **render_kwargs to render_samples and the sensor effects
-render_groups._forwards_to = ("nodgaze.synth.eyes.dataset.render_samples",)
+render_groups._forwards_to = ("nodgaze.synth.eyeimages.dataset.render_samples",)
 render_groups._forwarded_names = EFFECT_KEYS

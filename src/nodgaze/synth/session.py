@@ -154,7 +154,7 @@ def session_schedule(cfg: SessionConfig) -> dict:
     """The behaviour (module docstring), without pixels: per person the target per frame (index into
     ``labels``: people, then the cup, then ``notes``), speaking ``(P, n)``, head yaw / pitch / roll
     ``(P, n)`` degrees in the body frame, the annotated nods (``Gesture`` lists) and the head/gaze ratios."""
-    from nodgaze.core.pose_csv import Gesture
+    from nodgaze.posedata.pose_csv import Gesture
     from nodgaze.synth.motion.conversation import _band_noise, _gesture_profile, _smooth_noise
 
     lay = session_layout(cfg)
@@ -338,15 +338,15 @@ def _fixation_points(cfg: SessionConfig, sched: dict, poses, mids: list) -> np.n
 
 
 def _code() -> tuple[str, ...]:
-    from nodgaze.synth.eyes.cache import CODE as EYES_CODE
+    from nodgaze.synth.eyeimages.cache import CODE as EYES_CODE
     from nodgaze.synth.rgbd.generator import CODE as RGBD_CODE
 
-    return ("synth/session.py", "analysis/conversation.py", "analysis/eyemodel.py", "synth/motion/conversation.py",
+    return ("synth/session.py", "synth/rgbd/conversation.py", "eyes/head.py", "synth/eyeimages/placement.py", "synth/motion/conversation.py",
             *RGBD_CODE, *EYES_CODE)
 
 
 def _write_truth(folder: Path, cfg: SessionConfig, sched: dict) -> None:
-    from nodgaze.core.pose_csv import write_gestures_csv
+    from nodgaze.posedata.pose_csv import write_gestures_csv
 
     lay, P, n = sched["layout"], int(cfg.people), sched["n"]
     labels = [*lay.names, OBJECT_NAME, ELSEWHERE]

@@ -11,7 +11,7 @@ Layout::
                            (needed when depth_registered is false; registration as for BIWI)
       rgb/<stem>.png       8-bit colour frames; frame order = sorted file names
       depth/<stem>.png     16-bit depth in millimetres, 0 = no measurement, same stems as rgb/
-      *.pose.csv           optional ground truth, docs/conventions.md format (``nodgaze.core.pose_csv``); ``frame`` =
+      *.pose.csv           optional ground truth, docs/conventions.md format (``nodgaze.posedata.pose_csv``); ``frame`` =
                            0-based position in the sorted frame list; rows with tracked = 0 mean "no GT";
                            R, t map the SFM head frame to the RGB camera (docs/conventions.md)
       segments.csv         optional annotations ``start_frame,end_frame,label`` (end inclusive), label e.g.
@@ -219,7 +219,7 @@ class FolderFrames:
 def read_rgbd_folder(seq_dir: str | Path, on_error: str = "lost", max_frames: int | None = None,
                      name: str | None = None) -> RGBDSequence:
     """An RGB-D folder (module docstring) -> :class:`RGBDSequence` (lazy frames, GT and segments if present)."""
-    from nodgaze.core.pose_csv import read_pose_csv
+    from nodgaze.posedata.pose_csv import read_pose_csv
 
     seq_dir = Path(seq_dir)
     if not seq_dir.is_dir():

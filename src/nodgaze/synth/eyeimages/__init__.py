@@ -9,9 +9,9 @@ Public API
 Conventions and what the ``real_like`` domain injects: docs/eyes.md.
 """
 
-from nodgaze.synth.eyes.dataset import (DOMAINS, EyeSampleSet, Subject, draw_subjects, make_gaze_set,
+from nodgaze.synth.eyeimages.dataset import (DOMAINS, EyeSampleSet, Subject, draw_subjects, make_gaze_set,
                                         render_samples)
-from nodgaze.synth.eyes.render import EyeParams, EyeRender, EyeRenderer
+from nodgaze.synth.eyeimages.render import EyeParams, EyeRender, EyeRenderer
 
 __all__ = ["DOMAINS", "EyeParams", "EyeRender", "EyeRenderer", "EyeSampleSet", "Subject", "draw_subjects",
            "make_gaze_set", "render_samples"]

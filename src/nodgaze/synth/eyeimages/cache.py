@@ -2,7 +2,7 @@
 
 The key is a hash of every generation parameter and of the code that decides the pixels and labels
 (:data:`CODE`), so a code change never serves a stale set. An entry holds ``samples.npz`` (the
-``GazeSamples``), ``extra.npz`` (the richer arrays of :class:`~nodgaze.synth.eyes.sampleset.EyeSampleSet`)
+``GazeSamples``), ``extra.npz`` (the richer arrays of :class:`~nodgaze.synth.eyeimages.sampleset.EyeSampleSet`)
 and ``manifest.json`` (the parameters, fingerprints and checksums); it is verified on reload.
 """
 
@@ -18,7 +18,7 @@ from nodgaze.core.cache import CacheEntry, code_fingerprint
 from nodgaze.core.errors import DataError
 from nodgaze.core.paths import default_cache_dir as _default_cache_dir
 from nodgaze.core.samples import GazeSamples
-from nodgaze.synth.eyes.sampleset import EyeSampleSet
+from nodgaze.synth.eyeimages.sampleset import EyeSampleSet
 
 log = logging.getLogger(__name__)
 
@@ -26,9 +26,9 @@ __all__ = ["CACHE_VERSION", "CODE", "default_cache_dir", "cache_entry", "load_ca
 
 CACHE_VERSION = "eyes-v4"  # v4: compiled renderer backend (images differ from v3 by ~0.01-0.08 grey levels)
 # modules (relative to src/nodgaze) that decide the pixels and labels of a set
-CODE = ("synth/eyes/assets.py", "synth/eyes/render.py", "synth/eyes/kernels.py", "synth/eyes/sampling.py",
-        "synth/eyes/pool.py",
-        "synth/eyes/effects.py", "synth/eyes/dataset.py", "eyes/crop.py", "eyes/eyeball.py", "eyes/layout.py")
+CODE = ("synth/eyeimages/assets.py", "synth/eyeimages/render.py", "synth/eyeimages/kernels.py", "synth/eyeimages/sampling.py",
+        "synth/eyeimages/pool.py",
+        "synth/eyeimages/effects.py", "synth/eyeimages/dataset.py", "eyes/crop.py", "eyes/eyeball.py", "eyes/layout.py")
 
 
 def default_cache_dir() -> Path:

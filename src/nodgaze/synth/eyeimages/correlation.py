@@ -10,7 +10,7 @@ landmark position and the gaze pitch, and between the horizontal position and th
 
 Only geometry enters the correlation, so by default no pixels are rendered (``eyes.render_images:
 false``); the landmarks are the renderer's own (the same code path as the images). The task is
-:func:`nodgaze.synth.eyes.tasks.correlate_landmarks_gaze`.
+:func:`nodgaze.synth.eyeimages.tasks.correlate_landmarks_gaze`.
 """
 
 from __future__ import annotations

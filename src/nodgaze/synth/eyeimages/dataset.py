@@ -50,14 +50,14 @@ import numpy as np
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.samples import GazeSamples
 from nodgaze.eyes.layout import NUM_MARGIN
-from nodgaze.synth.eyes.assets import load_assets, resolve_shared_dir
-from nodgaze.synth.eyes.cache import cache_entry, default_cache_dir, load_cached, save_cached
-from nodgaze.synth.eyes.effects import check_effects
-from nodgaze.synth.eyes.pool import render_plan
-from nodgaze.synth.eyes.sampleset import EyeSampleSet
-from nodgaze.synth.eyes.sampling import (DEFAULT_EFFECTS, DOMAINS, PERSON_EFFECTS, Subject, draw_subjects,
+from nodgaze.synth.eyeimages.assets import load_assets, resolve_shared_dir
+from nodgaze.synth.eyeimages.cache import cache_entry, default_cache_dir, load_cached, save_cached
+from nodgaze.synth.eyeimages.effects import check_effects
+from nodgaze.synth.eyeimages.pool import render_plan
+from nodgaze.synth.eyeimages.sampleset import EyeSampleSet
+from nodgaze.synth.eyeimages.sampling import (DEFAULT_EFFECTS, DOMAINS, PERSON_EFFECTS, Subject, draw_subjects,
                                          plan_samples)
-from nodgaze.synth.eyes.effects import EFFECT_CONSTRAINTS, EFFECT_KEYS
+from nodgaze.synth.eyeimages.effects import EFFECT_CONSTRAINTS, EFFECT_KEYS
 from nodgaze.core.constraints import SEED, SIZE, Interval, Options, constrain
 
 __all__ = ["DOMAINS", "DEFAULT_EFFECTS", "Subject", "EyeSampleSet", "render_samples", "make_gaze_set",
@@ -87,7 +87,7 @@ def render_samples(num_samples: int | None = None, domain: str = "real_like", nu
     ``compiled`` (default; numba kernels) or ``open3d`` (the previous Open3D ray-casting path, kept as the
     reference; they agree to 0.005 grey levels on average, 0.08 after the real_like JPEG, docs/eyes.md).
     ``person_effects``: how ``real_like`` subjects differ (``physical``, default, or ``linear``; module
-    docstring, :data:`~nodgaze.synth.eyes.sampling.PERSON_EFFECTS`). ``effects``: sensor effects (:mod:`nodgaze.synth.eyes.effects`) over the domain defaults.
+    docstring, :data:`~nodgaze.synth.eyeimages.sampling.PERSON_EFFECTS`). ``effects``: sensor effects (:mod:`nodgaze.synth.eyeimages.effects`) over the domain defaults.
     """
     try:
         gaze_range_deg = tuple(float(v) for v in gaze_range_deg)
@@ -96,7 +96,7 @@ def render_samples(num_samples: int | None = None, domain: str = "real_like", nu
         raise ConfigError("eyes.gaze_range_deg", "gaze/head ranges must be pairs of numbers (degrees)") from None
     if antialias not in ("adaptive", "uniform"):
         raise ConfigError("eyes.antialias", f"must be 'adaptive' or 'uniform', got {antialias!r}")
-    from nodgaze.synth.eyes.render import BACKENDS
+    from nodgaze.synth.eyeimages.render import BACKENDS
 
     if backend not in BACKENDS:
         raise ConfigError("eyes.backend", f"must be one of {', '.join(BACKENDS)}, got {backend!r}")
@@ -152,7 +152,7 @@ def render_samples(num_samples: int | None = None, domain: str = "real_like", nu
     samples = GazeSamples(images=imgs, gaze=plan["labels"], head=head_py, subject=plan["subject"],
                           landmarks=landmarks17, has_gaze=np.ones(n_total, bool),
                           has_landmarks=np.ones(n_total, bool), subject_names=names,
-                          meta={"source": "nodgaze.synth.eyes", "domain": domain, "key": key,
+                          meta={"source": "nodgaze.synth.eyeimages", "domain": domain, "key": key,
                                 "person_effects": str(person_effects) if domain == "real_like" else "none"})
     subs = plan["subjects"]
     arrays = dict(landmarks55=lm55, iris_center=iris, landmarks3d=cat(3), iris_center3d=cat(4),
@@ -194,5 +194,5 @@ def make_gaze_set(domain: str = "real_like", num_subjects: int = 12, samples_per
 
 
 # the config check follows make_gaze_set's **render keywords to render_samples and the sensor effects
-make_gaze_set._forwards_to = ("nodgaze.synth.eyes.dataset.render_samples",)
+make_gaze_set._forwards_to = ("nodgaze.synth.eyeimages.dataset.render_samples",)
 make_gaze_set._forwarded_names = EFFECT_KEYS

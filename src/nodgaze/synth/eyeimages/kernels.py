@@ -1,5 +1,5 @@
 """Compiled (numba) per-pixel kernels of the eye renderer: skin rasterisation, eyeball intersection and
-shading, lid shadows (thesis §5.3; the model is described in :mod:`nodgaze.synth.eyes.render` and
+shading, lid shadows (thesis §5.3; the model is described in :mod:`nodgaze.synth.eyeimages.render` and
 docs/eyes.md, "What the renderer does").
 
 Hand-written because no library does this job at this size: a 36x60 crop holds ~2,000 pixels, so the

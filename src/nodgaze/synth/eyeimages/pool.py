@@ -1,7 +1,7 @@
-"""The worker pool that renders a planned eye set (:func:`nodgaze.synth.eyes.sampling.plan_samples`).
+"""The worker pool that renders a planned eye set (:func:`nodgaze.synth.eyeimages.sampling.plan_samples`).
 
 Chunks of ``CHUNK`` samples are rendered by a process pool (workers forked from a forkserver), each
-worker holding one :class:`~nodgaze.synth.eyes.render.EyeRenderer` built from the parent's assets (sent
+worker holding one :class:`~nodgaze.synth.eyeimages.render.EyeRenderer` built from the parent's assets (sent
 once per worker: unpickling them is ~10x faster than decoding the textures again); a chunk is one render
 batch, so the pixels never depend on the worker count. Per-sample effect seeds come from the plan. The
 forkserver imports this module and loads the compiled kernels once (:func:`_server_preload`), so every
@@ -15,9 +15,9 @@ import os
 import numpy as np
 
 from nodgaze.eyes.layout import NUM_CARUNCLE, NUM_LIMBUS, NUM_MARGIN
-from nodgaze.synth.eyes.effects import apply_effects
-from nodgaze.synth.eyes.render import EyeParams, EyeRenderer
-from nodgaze.synth.eyes.sampling import eye_params_fields
+from nodgaze.synth.eyeimages.effects import apply_effects
+from nodgaze.synth.eyeimages.render import EyeParams, EyeRenderer
+from nodgaze.synth.eyeimages.sampling import eye_params_fields
 
 __all__ = ["CHUNK", "RENDER_BATCH", "NUM_LM", "render_plan"]
 
@@ -26,7 +26,7 @@ CHUNK = 128
 # keeps its previous 32 (its batch shares one ray-casting scene, meshes 1 m apart in float32, so larger
 # batches would cost precision far from the origin)
 RENDER_BATCH = {"compiled": 128, "open3d": 32}
-PRELOAD_MODULE = "nodgaze.synth.eyes.server"
+PRELOAD_MODULE = "nodgaze.synth.eyeimages.server"
 NUM_LM = NUM_MARGIN + NUM_CARUNCLE + NUM_LIMBUS
 
 
@@ -125,7 +125,7 @@ def render_plan(plan: dict, init: tuple, groups, color: bool, effects: dict, ima
     # (cv2.setNumThreads in the child deadlocked in pthread_cond_destroy). The server process imports the
     # renderer and loads the compiled kernels once (Open3D too for the open3d backend), with no thread
     # pools running, and every worker is forked from it.
-    from nodgaze.synth.eyes.assets import load_assets
+    from nodgaze.synth.eyeimages.assets import load_assets
 
     ctx = mp.get_context("forkserver")
     # (landmark-only sets need no pixels: then the server only imports the pool; the forkserver starts

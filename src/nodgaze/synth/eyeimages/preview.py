@@ -1,4 +1,4 @@
-"""A grid of example renders: ``python -m nodgaze.synth.eyes.preview docs/images/eyes_grid.png`` (thesis §5.3).
+"""A grid of example renders: ``python -m nodgaze.synth.eyeimages.preview docs/images/eyes_grid.png`` (thesis §5.3).
 
 Rows: random ``synthetic`` people in colour at 72x120; the 36x60 grayscale ``real_like`` samples that
 ``make_gaze_set`` returns (sensor effects on, shown 2x); one §6.4.1 group (same person, lighting and head
@@ -38,7 +38,7 @@ def make_grid(seed: int = 7, shared_dir=None) -> np.ndarray:
     """The preview grid as an RGB uint8 image."""
     import cv2
 
-    from nodgaze.synth.eyes.dataset import render_samples
+    from nodgaze.synth.eyeimages.dataset import render_samples
     from nodgaze.eyes.segmentation import IRIS, SCLERA
 
     big = dict(height=72, width=120, cache=False, num_workers=1, shared_dir=shared_dir)
@@ -81,7 +81,7 @@ def make_grid(seed: int = 7, shared_dir=None) -> np.ndarray:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if len(argv) != 1:
-        print("usage: python -m nodgaze.synth.eyes.preview OUT.png", file=sys.stderr)
+        print("usage: python -m nodgaze.synth.eyeimages.preview OUT.png", file=sys.stderr)
         return 2
     from PIL import Image
 

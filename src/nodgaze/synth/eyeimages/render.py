@@ -35,7 +35,7 @@ Rasterisation
     ``supersample`` x ``supersample`` rays, box-filtered (the ``INTER_AREA`` box). Two backends compute the
     same model (``backend``):
 
-    - ``"compiled"`` (default): the numba kernels of :mod:`nodgaze.synth.eyes.kernels` — the skin
+    - ``"compiled"`` (default): the numba kernels of :mod:`nodgaze.synth.eyeimages.kernels` — the skin
       rasterised onto each ray grid of the window (exactly the camera rays' nearest hits, with their
       barycentrics), the eyeball by exact ray-sphere intersection, the z-buffer per ray, all shading and
       the lid-shadow test per ray in compiled loops.
@@ -55,7 +55,7 @@ from nodgaze.eyes.crop import eye_crop_box
 from nodgaze.eyes.eyeball import CAMERA_DISTANCE_MM, FOCAL_PX, FULL_HW, R_ASSET_HEAD, eyeball_rotation
 from nodgaze.eyes.layout import NUM_CARUNCLE, NUM_MARGIN
 from nodgaze.geometry import euler_to_rotation_matrix
-from nodgaze.synth.eyes.assets import EyeAssets, load_assets
+from nodgaze.synth.eyeimages.assets import EyeAssets, load_assets
 
 __all__ = ["EyeParams", "EyeGeometry", "EyeRender", "EyeRenderer"]
 
@@ -71,7 +71,7 @@ BATCH_SPACING_MM = 1000.0  # meshes of one batch side by side in one scene
 MAX_HIT_MM = 400.0
 PUPIL_IN_TEXTURE = 0.47      # pupil radius / limbus radius in the iris textures (measured)
 LOOK_DOWN_FULL_DEG = 35.0    # gaze pitch at which the look-down skin texture is fully blended in
-# "compiled": skin rasterised and every ray shaded by the numba kernels of nodgaze.synth.eyes.kernels (default);
+# "compiled": skin rasterised and every ray shaded by the numba kernels of nodgaze.synth.eyeimages.kernels (default);
 # "open3d": the previous path, skin by Open3D ray casting and numpy shading (kept as the reference of the
 # speed and fidelity comparisons, docs/eyes.md "Speed")
 BACKENDS = ("compiled", "open3d")
@@ -438,12 +438,12 @@ class EyeRenderer:
 
     def _render_batch_compiled(self, params: list, geometries: list, boxes: list) -> np.ndarray:
         """The compiled path: per sample, the skin rasterised onto the ray grid(s) of the window
-        (:func:`~nodgaze.synth.eyes.kernels.raster_skin`, the same hits as casting those rays), then every
-        ray shaded by :func:`~nodgaze.synth.eyes.kernels.shade_rays`; anti-aliasing and hole filling as in
+        (:func:`~nodgaze.synth.eyeimages.kernels.raster_skin`, the same hits as casting those rays), then every
+        ray shaded by :func:`~nodgaze.synth.eyeimages.kernels.shade_rays`; anti-aliasing and hole filling as in
         :meth:`render`."""
         import cv2
 
-        from nodgaze.synth.eyes import kernels
+        from nodgaze.synth.eyeimages import kernels
 
         k_n = len(params)
         h, w, ss = self.height, self.width, self.supersample
@@ -509,9 +509,9 @@ class EyeRenderer:
 
     def _compiled_context(self, params, geometries, boxes) -> dict:
         """Per-batch arrays of the compiled path: meshes, poses, windows, the triangles reaching into each
-        window and the per-vertex (Gouraud) terms (:func:`~nodgaze.synth.eyes.kernels.vertex_shading`, the
+        window and the per-vertex (Gouraud) terms (:func:`~nodgaze.synth.eyeimages.kernels.vertex_shading`, the
         same quantities as :meth:`_shading_context`), per-sample shading constants."""
-        from nodgaze.synth.eyes import kernels
+        from nodgaze.synth.eyeimages import kernels
 
         f64 = lambda x: np.ascontiguousarray(x, dtype=np.float64)  # noqa: E731
         f = lambda name: f64([getattr(p, name) for p in params])  # noqa: E731

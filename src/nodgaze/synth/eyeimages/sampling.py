@@ -1,9 +1,9 @@
 """Sampling of synthetic eye sets: subjects, per-sample parameters and labels, drawn in the parent process.
 
 Thesis §5.3 (UnityEyes samples), §5.6.3 (label bias), §1.2.3 (kappa), §5.6.4 (random crops), §6.4.1
-(groups). What is drawn and what each domain injects: :mod:`nodgaze.synth.eyes.dataset` and docs/eyes.md.
+(groups). What is drawn and what each domain injects: :mod:`nodgaze.synth.eyeimages.dataset` and docs/eyes.md.
 Every draw comes from ``numpy.random.default_rng`` streams of the seed, so a set does not depend on how
-it is rendered afterwards (:mod:`nodgaze.synth.eyes.pool`).
+it is rendered afterwards (:mod:`nodgaze.synth.eyeimages.pool`).
 """
 
 from __future__ import annotations
@@ -14,8 +14,8 @@ import numpy as np
 
 from nodgaze.eyes.crop import sample_crop_jitter
 from nodgaze.eyes.eyeball import optical_axis_pitchyaw
-from nodgaze.synth.eyes.assets import IRIS_NAMES, SKIN_NAMES, load_assets
-from nodgaze.synth.eyes.render import EyeParams
+from nodgaze.synth.eyeimages.assets import IRIS_NAMES, SKIN_NAMES, load_assets
+from nodgaze.synth.eyeimages.render import EyeParams
 
 __all__ = ["DOMAINS", "PERSON_EFFECTS", "DEFAULT_EFFECTS", "Subject", "draw_subjects", "plan_samples",
            "eye_params_fields", "optical_from_visual", "annotated_gaze"]

@@ -25,7 +25,7 @@ ALIGN = ("eyeball", "lid_center")
 
 @dataclass
 class EyeSetConfig:
-    """A rendered eye set (:func:`nodgaze.synth.eyes.render_samples`): the ``eyes`` config group."""
+    """A rendered eye set (:func:`nodgaze.synth.eyeimages.render_samples`): the ``eyes`` config group."""
 
     domain: str = "synthetic"  # synthetic (a new person per sample) | real_like (subjects with kappa and bias)
     num_samples: int = 50000  # thesis §5.3: 50,000 UnityEyes samples
@@ -38,7 +38,7 @@ class EyeSetConfig:
     cache_dir: Optional[str] = None  # null = <paths.cache_dir>/synth_eyes
 
     def __post_init__(self):
-        from nodgaze.synth.eyes.sampling import DOMAINS
+        from nodgaze.synth.eyeimages.sampling import DOMAINS
 
         if self.domain not in DOMAINS:
             raise ConfigError("eyes.domain", f"must be one of {', '.join(DOMAINS)}, got {self.domain!r}")
@@ -48,7 +48,7 @@ class EyeSetConfig:
         self.head_range_deg = [float(v) for v in self.head_range_deg]
 
     def render(self, shared_dir=None, default_cache_dir=None):
-        from nodgaze.synth.eyes.dataset import render_samples
+        from nodgaze.synth.eyeimages.dataset import render_samples
 
         return render_samples(num_samples=int(self.num_samples), domain=self.domain,
                               gaze_range_deg=self.gaze_range_deg, head_range_deg=self.head_range_deg,
@@ -60,9 +60,9 @@ class EyeSetConfig:
 @reads(task={"align": Options(("eyeball", "lid_center"))})
 def correlate_landmarks_gaze(cfg: DictConfig, writer: ResultsWriter) -> dict:
     """Task ``landmark_gaze_correlation``: metrics of Fig. 5.1(b), figures fig5_1b.png / fig5_1c.png (§5.3);
-    the protocol is in :mod:`nodgaze.synth.eyes.correlation`."""
+    the protocol is in :mod:`nodgaze.synth.eyeimages.correlation`."""
     from nodgaze.eyes.eyeball import CAMERA_DISTANCE_MM, FOCAL_PX, FULL_HW
-    from nodgaze.synth.eyes.correlation import correlation_summary, figure_b, figure_c, landmark_gaze_correlation
+    from nodgaze.synth.eyeimages.correlation import correlation_summary, figure_b, figure_c, landmark_gaze_correlation
 
     if cfg.get("eyes") is None:
         raise ConfigError("eyes", "the landmark_gaze_correlation task needs an eye set (- /eyes: frontal)")
@@ -92,7 +92,7 @@ def correlate_landmarks_gaze(cfg: DictConfig, writer: ResultsWriter) -> dict:
         metrics[f"signed_r_y_pitch_l{i + 1:02d}"] = float(main["r_y_pitch"][i])
         metrics[f"signed_r_x_yaw_l{i + 1:02d}"] = float(main["r_x_yaw"][i])
     writer.write_metrics(metrics)
-    title = (f"Fig. 5.1(b) on nodgaze.synth.eyes: {n} frontal samples, gaze U(±{gaze_range[0]:g}°, "
+    title = (f"Fig. 5.1(b) on nodgaze.synth.eyeimages: {n} frontal samples, gaze U(±{gaze_range[0]:g}°, "
              f"±{gaze_range[1]:g}°), align={align}")
     writer.save_figure(figure_b(main, title), "fig5_1b.png", tag="landmark_gaze_correlation/fig5_1b")
     writer.save_figure(figure_c(main["aligned"], gaze), "fig5_1c.png", tag="landmark_gaze_correlation/fig5_1c")

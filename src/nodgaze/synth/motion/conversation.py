@@ -39,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from nodgaze.core.pose_csv import Gesture, PoseSequence, write_gestures_csv, write_pose_csv
+from nodgaze.posedata.pose_csv import Gesture, PoseSequence, write_gestures_csv, write_pose_csv
 from nodgaze.geometry import euler_to_rotation_matrix, rodrigues_to_rotation_matrix, rot_x, rot_y, rot_z
 from nodgaze.synth.motion.noise_presets import DEFAULT_NOISE, NOISE_PRESETS
 
@@ -384,7 +384,7 @@ def write_dataset(folder: str | Path, sequences: list[ConversationSequence]) -> 
 
 
 # modules (relative to src/nodgaze) whose code decides the generated conversations
-CODE = ("synth/motion/conversation.py", "synth/motion/noise_presets.py", "geometry/__init__.py", "core/pose_csv.py")
+CODE = ("synth/motion/conversation.py", "synth/motion/noise_presets.py", "geometry/__init__.py", "posedata/pose_csv.py")
 
 
 def cached_dataset(cache_dir: str | Path, n_persons: int = 8, cfg: MotionConfig | None = None, seed: int = 0) -> Path:

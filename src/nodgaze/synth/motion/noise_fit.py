@@ -5,7 +5,7 @@ results at m = 1 to "potential tracker instability", so the noise that matters i
 frame-to-frame behaviour at the time scales the nod features see. This module fits the parameters of
 :class:`~nodgaze.synth.motion.conversation.TrackerNoise` from pose CSVs (formats: docs/ARCHITECTURE.md) of a tracker (here
 HeadFusion, docs/headfusion_tracker.md) and of the ground truth of the same frames. It reads files only through
-:mod:`nodgaze.core.pose_csv`; it does not import the tracker.
+:mod:`nodgaze.posedata.pose_csv`; it does not import the tracker.
 
 Error signals (per frame where both are tracked):
 
@@ -84,7 +84,7 @@ from typing import NamedTuple, Sequence
 import numpy as np
 
 from nodgaze.core.errors import DataError
-from nodgaze.core.pose_csv import PoseSequence, read_pose_csv
+from nodgaze.posedata.pose_csv import PoseSequence, read_pose_csv
 from nodgaze.core.provenance import git_commit
 from nodgaze.geometry import rotation_matrix_to_euler, rotation_matrix_to_rodrigues
 from nodgaze.synth.motion.conversation import TrackerNoise

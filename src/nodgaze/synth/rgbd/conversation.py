@@ -10,8 +10,8 @@ Built from the project's generators, nothing new is rendered by hand:
 - **RGB-D frames**: :func:`nodgaze.synth.rgbd.generator.generate_sequence` with that trajectory (an SFM
   identity with skull, hair, torso and a back wall; Kinect-like depth; jaw and lip motion while speaking);
 - **eyes**: the SFM head has no eyeballs, so each frame gets two eye regions of
-  :class:`nodgaze.synth.eyes.render.EyeRenderer` (one person of its ``synthetic`` domain, no kappa, no
-  label bias) composited at the head's eye positions with the geometry of :mod:`nodgaze.analysis.eyemodel`:
+  :class:`nodgaze.synth.eyeimages.render.EyeRenderer` (one person of its ``synthetic`` domain, no kappa, no
+  label bias) composited at the head's eye positions with the geometry of :mod:`nodgaze.eyes.head` / :mod:`nodgaze.synth.eyeimages.placement`:
   the eye is rendered by a virtual camera looking at its eyeball centre with the head pose seen from there,
   warped into the frame by the homography of the plane through the eyeball centre, scaled and shifted so
   that its lid corners' midpoint and distance are those of the head's projected eye corners, and blended in with a feathered ellipse (skin colour
@@ -35,10 +35,26 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Tuple
 
+import cv2
 import numpy as np
+import yaml
 
-from nodgaze.analysis.eyemodel import (EYES, MIRROR, eye_corners_head, eye_in_head_to_head_vector,
-                                       eyeball_centres_head, head_vector_to_eye_in_head, margin_corners)
+from nodgaze.core.cache import CacheEntry, code_fingerprint
+from nodgaze.data.normalize import normalization_rotation
+from nodgaze.eyes.eyeball import FOCAL_PX, FULL_HW
+from nodgaze.eyes.head import (EYES, MIRROR, eye_corners_head, eye_in_head_to_head_vector, head_vector_to_eye_in_head,
+                               margin_corners)
+from nodgaze.eyes.layout import CARUNCLE, EYE_CORNERS, MARGIN
+from nodgaze.geometry import FRONTAL_R, euler_to_rotation_matrix, rotation_matrix_to_euler, rotation_to_head_pitchyaw
+from nodgaze.posedata.pose_csv import write_gestures_csv
+from nodgaze.synth.eyeimages.assets import load_assets
+from nodgaze.synth.eyeimages.cache import CODE as EYES_CODE
+from nodgaze.synth.eyeimages.placement import eyeball_centres_head
+from nodgaze.synth.eyeimages.render import EyeParams, EyeRenderer
+from nodgaze.synth.eyeimages.sampling import draw_subjects
+from nodgaze.synth.motion.conversation import MotionConfig, generate_conversation, noise_preset
+from nodgaze.synth.rgbd.generator import CODE as RGBD_CODE
+from nodgaze.synth.rgbd.generator import RGBDSynthConfig, Trajectory, generate_sequence
 
 log = logging.getLogger(__name__)
 
@@ -79,10 +95,6 @@ TARGETS = np.array([[0.0, 0.0, 0.0], [-700.0, 0.0, 350.0], [650.0, -80.0, 300.0]
 
 
 def _trajectory(cfg: ConversationConfig):
-    from nodgaze.geometry import FRONTAL_R, euler_to_rotation_matrix, rotation_matrix_to_euler
-    from nodgaze.synth.motion.conversation import MotionConfig, generate_conversation, noise_preset
-    from nodgaze.synth.rgbd.generator import Trajectory
-
     mc = MotionConfig(fps=cfg.fps, duration_s=cfg.duration_s, turn_s=tuple(cfg.turn_s), nod_rate=tuple(cfg.nod_rate),
                       shake_rate=tuple(cfg.shake_rate), obvious_p=cfg.obvious_p, view_yaw_deg=(-10.0, 10.0),
                       view_pitch_deg=(-8.0, 0.0), view_roll_deg=(-2.0, 2.0),
@@ -137,10 +149,6 @@ class _EyeCompositor:
     """Renders and composites the two eyes of one person (module docstring)."""
 
     def __init__(self, shared_dir: str, seed: int, landmarks68_head: np.ndarray):
-        from nodgaze.synth.eyes.assets import load_assets
-        from nodgaze.synth.eyes.render import EyeRenderer
-        from nodgaze.synth.eyes.sampling import draw_subjects
-
         assets = load_assets(shared_dir)
         self.renderer = EyeRenderer(assets=assets, height=EYE_RENDER_HW[0], width=EYE_RENDER_HW[1],
                                     eye_width_frac=0.25)
@@ -148,17 +156,12 @@ class _EyeCompositor:
         self.centres_head = eyeball_centres_head(landmarks68_head, shared_dir)
         self.corners_head = eye_corners_head(landmarks68_head)
         # which render margin corner is the inner one: the one nearer the caruncle (margin 0 or 8)
-        from nodgaze.eyes.layout import CARUNCLE, EYE_CORNERS, MARGIN
-        from nodgaze.synth.eyes.render import EyeParams
-
         g = self.renderer.geometry(EyeParams(shape=self.subject.shape))
         margin, car = g.full_landmarks_2d[MARGIN], g.full_landmarks_2d[CARUNCLE].mean(0)
         c = margin[list(EYE_CORNERS)]
         self.inner_first = bool(np.linalg.norm(c[0] - car) < np.linalg.norm(c[1] - car))
 
     def params(self, eye_pitchyaw, head_pitchyaw):
-        from nodgaze.synth.eyes.render import EyeParams
-
         s = self.subject
         light = np.array([np.sin(s.light_azim) * np.cos(s.light_elev), -np.cos(s.light_azim) * np.cos(s.light_elev),
                           np.sin(s.light_elev)])
@@ -171,12 +174,6 @@ class _EyeCompositor:
                   eye_pitchyaw: np.ndarray) -> bool:
         """Composite eye ``k`` (0 right, 1 left) looking along ``eye_pitchyaw`` (in the head) into ``rgb``
         (in place); False when it would not be visible."""
-        import cv2
-
-        from nodgaze.data.normalize import normalization_rotation
-        from nodgaze.eyes.eyeball import FOCAL_PX, FULL_HW
-        from nodgaze.geometry import rotation_to_head_pitchyaw
-
         mirrored = EYES[k][3]
         E = R @ self.centres_head[k] + t
         corners = self.corners_head[k] @ R.T + t  # (outer, inner), camera mm
@@ -258,17 +255,20 @@ def _project(K, X):
     return x[..., :2] / x[..., 2:3]
 
 
+def _camera_matrix(folder: Path) -> np.ndarray:
+    """``K`` of the ``intrinsics.yaml`` that :func:`~nodgaze.synth.rgbd.generator.generate_sequence` wrote
+    into ``folder`` (its floats are written exactly; the RGB-D folder reader is the tracker's,
+    :func:`nodgaze.headpose.io.read_intrinsics`, a floor above)."""
+    d = yaml.safe_load((folder / "intrinsics.yaml").read_text())
+    return np.array([[float(d["fx"]), 0, float(d["cx"])], [0, float(d["fy"]), float(d["cy"])], [0, 0, 1.0]])
+
+
 def _add_eyes(folder: Path, cfg: ConversationConfig, shared_dir: str, R: np.ndarray, t: np.ndarray,
               targets: np.ndarray | None = None) -> None:
     """Composite both eyes into every frame of ``folder`` and write ``gaze.csv``; the eyes fixate
     ``targets`` ``(n, 3)`` (camera frame mm; default the conversation's schedule, :func:`_gaze_schedule`)."""
-    import cv2
-
-    from nodgaze.headpose.io.rgbd_folder import read_intrinsics
-
     n = len(R)
-    intr = read_intrinsics(folder / "intrinsics.yaml")
-    K = np.asarray(intr.K, dtype=np.float64)
+    K = _camera_matrix(folder)
     lm_head = np.load(folder / "landmarks_3d_head.npy")
     comp = _EyeCompositor(shared_dir, cfg.seed, lm_head)
     lm2d = np.load(folder / "landmarks_2d.npy")
@@ -297,18 +297,11 @@ def _add_eyes(folder: Path, cfg: ConversationConfig, shared_dir: str, R: np.ndar
 def _code() -> tuple[str, ...]:
     """The files whose change regenerates the conversation: this module, the eye model, the motion
     generator, and the RGB-D and eye renderers' own cache lists (so a file they add is covered here too)."""
-    from nodgaze.synth.eyes.cache import CODE as EYES_CODE
-    from nodgaze.synth.rgbd.generator import CODE as RGBD_CODE
-
-    return ("analysis/conversation.py", "analysis/eyemodel.py", "synth/motion/conversation.py", *RGBD_CODE, *EYES_CODE)
+    return ("synth/rgbd/conversation.py", "eyes/head.py", "synth/eyeimages/placement.py", "synth/motion/conversation.py", *RGBD_CODE, *EYES_CODE)
 
 
 def ensure_conversation(cache_dir: str | Path, shared_dir: str | Path, cfg: ConversationConfig | None = None) -> Path:
     """Generate (once, cached) and return the folder of the embedded conversation (module docstring)."""
-    from nodgaze.core.cache import CacheEntry, code_fingerprint
-    from nodgaze.core.pose_csv import write_gestures_csv
-    from nodgaze.synth.rgbd.generator import RGBDSynthConfig, generate_sequence
-
     cfg = cfg or ConversationConfig()
     entry = CacheEntry(cache_dir, "analysis_conversation", asdict(cfg), [code_fingerprint(*_code())], key_length=12)
     reason = entry.verify()

@@ -251,10 +251,10 @@ def generate_sequence(out_dir: str | Path, script: str, cfg: RGBDSynthConfig, sh
                       seq_seed: int, trajectory: Trajectory | None = None) -> Path:
     """Render one scripted sequence into ``out_dir`` (layout in the module docstring); returns ``out_dir``.
     ``trajectory``: a motion made elsewhere (``cfg.frames`` frames; e.g. the conversation of
-    :mod:`nodgaze.analysis.conversation`) instead of the script's; ``script`` then only names it."""
+    :mod:`nodgaze.synth.rgbd.conversation`) instead of the script's; ``script`` then only names it."""
     import cv2
 
-    from nodgaze.core.pose_csv import write_pose_csv
+    from nodgaze.posedata.pose_csv import write_pose_csv
 
     t0 = time.perf_counter()
     out = Path(out_dir)
@@ -348,7 +348,7 @@ def generate_sequence(out_dir: str | Path, script: str, cfg: RGBDSynthConfig, sh
 
 # modules (relative to src/nodgaze) whose code decides the generated sequences
 CODE = ("synth/rgbd/generator.py", "synth/rgbd/head.py", "synth/rgbd/identity.py", "synth/rgbd/render.py",
-        "geometry/__init__.py", "core/pose_csv.py")
+        "geometry/__init__.py", "posedata/pose_csv.py")
 
 
 def cache_entry(cache_dir: str | Path, cfg: RGBDSynthConfig, shared_dir: str | Path | None = None) -> CacheEntry:
