@@ -30,13 +30,21 @@ import json
 import sys
 from dataclasses import dataclass
 from pathlib import Path
+import warnings
 
 import numpy as np
 import torch
 from torch import nn
 
-from nodgaze.core.errors import ConfigError, DataError
+from nodgaze.core.cache import sha256_file
+from nodgaze.core.checkpoints import read_checkpoint
+from nodgaze.core.errors import ConfigError, DataError, NodgazeError
+from nodgaze.core.paths import repo_root
+from nodgaze.core.provenance import package_version
 from nodgaze.core.tensors import as_outputs, net_state_dict
+from nodgaze.gaze.gazenet import GazeNet
+from nodgaze.gaze.loading import inference_net, load
+from nodgaze.gaze.nets import NETS
 
 __all__ = ["ExportedNet", "load_gaze_net", "export_net", "export_onnx", "onnx_session", "check_onnx", "main"]
 
@@ -73,21 +81,15 @@ def load_gaze_net(ckpt: str | Path) -> ExportedNet:
     """The net of a gaze checkpoint: the kinds :func:`nodgaze.gaze.load` reads (clgm, mtl, baseline,
     mpiigaze) and GazeNet (rebuilt from the model config the checkpoint carries). A file that is not
     a nodgaze gaze checkpoint raises :class:`DataError` naming it."""
-    from nodgaze.core.checkpoints import read_checkpoint
-
     path = Path(ckpt)
     ck = read_checkpoint(path)  # DataError for a missing, foreign or unsafe file
     meta = ck["nodgaze"]
     if meta.get("kind") is not None:
-        from nodgaze.gaze.loading import load
-
         p = load(path)
         net = _unfused(p, ck, meta)
         outs = ("gaze", "landmarks") if p.kind in ("clgm", "mtl") else ("gaze",)
         return ExportedNet(net.eval(), p.kind, tuple(p.image_hw), outs, path)
     if meta.get("net_class") == GAZENET_CLASS:
-        from nodgaze.gaze.gazenet import GazeNet
-
         cfg = {k: v for k, v in dict((meta.get("model_config") or {}).get("net") or {}).items() if k != "_target_"}
         try:
             net = GazeNet(**cfg)
@@ -106,8 +108,6 @@ def load_gaze_net(ckpt: str | Path) -> ExportedNet:
 def _unfused(p, ck: dict, meta: dict) -> nn.Module:
     """The plain eval-mode net of a loaded predictor (its ``net`` is the fused inference copy): rebuilt
     from the same config and weights, so the export and the reference share nothing but the weights."""
-    from nodgaze.gaze.nets import NETS
-
     net = NETS[p.kind](**dict(meta.get("net") or {}))
     net.load_state_dict(net_state_dict(ck["state_dict"]), strict=True)
     if p.kind == "clgm":
@@ -117,8 +117,6 @@ def _unfused(p, ck: dict, meta: dict) -> nn.Module:
 
 def default_out(ckpt: Path, outputs_dir: Path | None = None) -> Path:
     """``<ckpt dir>/<stem>.onnx`` for a checkpoint under ``outputs/``, else ``outputs/export/<stem>.onnx``."""
-    from nodgaze.core.paths import repo_root
-
     outputs = (outputs_dir or repo_root() / "outputs").resolve()
     ck = ckpt.resolve()
     if outputs in ck.parents:
@@ -136,6 +134,7 @@ def _example(n: int, hw: tuple[int, int], seed: int = 0) -> tuple[np.ndarray, np
 
 def onnx_session(path: str | Path, threads: int | None = None):
     """An onnxruntime CPU session of an exported file."""
+    # in function: optional dependency (deploy extra) (python -X importtime)
     import onnxruntime as ort
 
     so = ort.SessionOptions()
@@ -156,10 +155,6 @@ def check_onnx(path: str | Path, exported: ExportedNet, n: int = 64, seed: int =
 
 def export_net(ex: ExportedNet, out: str | Path, opset: int = OPSET) -> Path:
     """Trace ``ex.net`` (its fused inference copy) into ``out`` (module docstring: inputs, outputs, axes)."""
-    import warnings
-
-    from nodgaze.gaze.loading import inference_net
-
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     graph = _Graph(inference_net(ex.net).to(memory_format=torch.contiguous_format), ex.outputs).eval()
@@ -175,10 +170,8 @@ def export_net(ex: ExportedNet, out: str | Path, opset: int = OPSET) -> Path:
 def export_onnx(ckpt: str | Path, out: str | Path | None = None, opset: int = OPSET, check: bool = True,
                 atol: float = 1e-4) -> dict:
     """Export ``ckpt`` to ONNX (module docstring). Returns ``{"out", "kind", "outputs", "max_abs_diff"}``."""
+    # in function: optional dependency (deploy extra); onnx adds ~1.6 s (python -X importtime)
     import onnx
-
-    from nodgaze.core.cache import sha256_file
-    from nodgaze.core.provenance import package_version
 
     ex = load_gaze_net(ckpt)
     out = Path(out) if out else default_out(ex.path)
@@ -217,8 +210,6 @@ def _parse(argv: list[str]) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m nodgaze.export ckpt=... [format=onnx] [out=...] [opset=17] [check=true] [atol=1e-4]``."""
-    from nodgaze.core.errors import NodgazeError
-
     try:
         a = _parse(sys.argv[1:] if argv is None else argv)
         res = export_onnx(a["ckpt"], a.get("out"), int(a.get("opset", OPSET)),

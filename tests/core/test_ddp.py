@@ -29,7 +29,7 @@ def test_ddp_two_cpu_processes_gloo(tmp_path):
     run = tmp_path / "run"
     cmd = [sys.executable, "train.py", *TINY, f"hydra.run.dir={run}", f"paths.cache_dir={tmp_path / 'cache'}",
            "+callbacks.probe._target_=ddp_probe.ShardProbe", f"+callbacks.probe.dirpath={run / 'probe'}"]
-    env = {**os.environ, "PYTHONPATH": str(ROOT / "tests" / "core")}
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT / "tests" / "core"), os.environ.get("PYTHONPATH")]))}
     env.pop("MASTER_PORT", None)
     r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300, env=env)
     assert r.returncode == 0, (r.stdout + r.stderr)[-3000:]

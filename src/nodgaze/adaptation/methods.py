@@ -81,6 +81,7 @@ class LinAdap(Adapter):
         self.estimator, self.ridge = estimator, float(ridge)
 
     def fit(self, references: GazeSamples) -> "LinAdap":
+        # in function: scikit-learn adds 0.3-0.6 s to start-up (python -X importtime)
         from sklearn.linear_model import Ridge
 
         img, head, gaze = as_tensors(references)
@@ -117,6 +118,7 @@ class SVRAdap(Adapter):
         return self.estimator.features(img, head).numpy()
 
     def fit(self, references: GazeSamples) -> "SVRAdap":
+        # in function: scikit-learn adds 0.3-0.6 s to start-up (python -X importtime)
         from sklearn.multioutput import MultiOutputRegressor
         from sklearn.preprocessing import StandardScaler
         from sklearn.svm import SVR

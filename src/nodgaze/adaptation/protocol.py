@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
+from scipy.stats import wilcoxon
 
 from nodgaze.adaptation.methods import Adapter
 from nodgaze.core.samples import GazeSamples
@@ -59,8 +60,6 @@ class ProtocolResult:
         """Method ``a`` against ``b`` at ``n`` on the same subjects and rounds (the same references):
         mean and std of the per-(subject, round) difference ``a - b`` (degrees), the share of cells where
         ``a`` is lower, and the two-sided Wilcoxon signed-rank p-value (SciPy; NaN under 6 cells)."""
-        from scipy.stats import wilcoxon
-
         d = (self.errors[a][n] - self.errors[b][n]).ravel()
         d = d[np.isfinite(d)]
         if not len(d):

@@ -18,13 +18,22 @@ from pathlib import Path
 
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
+from torch.utils.data import DataLoader
 
+from nodgaze.adaptation import methods as M
+from nodgaze.adaptation.diffnet import DiffNetModule
+from nodgaze.adaptation.methods import DiffNet, FTAdap, RedFTAdap, SVRAdap
+from nodgaze.adaptation.protocol import run_protocol
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.provenance import git_commit
 from nodgaze.core.results import ResultsWriter
 from nodgaze.core.training import make_trainer
+from nodgaze.data.datamodule import GazePairDataset
+from nodgaze.redirection.angles import dg_range
 from nodgaze.redirection.tasks import REDIRECTION_CONSTRAINTS
 from nodgaze.core.constraints import COUNT0, LR, NONNEG, POSITIVE, SEED, SIZE, UNIT, Interval, Options, reads
+from nodgaze.redirection.tasks import (adapt_redirection, pretrain_redirection, redirection_achieved,
+                                       save_redirection_grid, train_estimator)
 
 log = logging.getLogger(__name__)
 
@@ -49,12 +58,6 @@ ADAPTATION_CONSTRAINTS = {
 
 def train_diffnet(cfg: DictConfig, writer: ResultsWriter, estimator, datamodule):
     """DiffNet (VGG trunk from the estimator) on ``num_pairs`` same-subject pairs of the training split."""
-    from torch.utils.data import DataLoader
-
-    from nodgaze.adaptation.diffnet import DiffNetModule
-    from nodgaze.adaptation.methods import DiffNet
-    from nodgaze.data.datamodule import GazePairDataset
-
     dc = cfg.adaptation.diffnet
     loaders = []
     for split, n, seed in (("train", dc.num_pairs, 0), ("val", dc.val_pairs, 1)):
@@ -74,8 +77,6 @@ def train_diffnet(cfg: DictConfig, writer: ResultsWriter, estimator, datamodule)
 
 def _grid_errors(val, make, values, n: int, rounds: int, seed: int) -> list[float]:
     """Mean validation error at ``n`` references of ``make(value)`` for every value (paired draws)."""
-    from nodgaze.adaptation.protocol import run_protocol
-
     fac = {f"v{i}": (lambda v: lambda s: make(v))(v) for i, v in enumerate(values)}
     res = run_protocol(val, fac, ns=[n], rounds=rounds, seed=seed)
     errs = [res.mean(f"v{i}", n) for i in range(len(values))]
@@ -120,8 +121,6 @@ def select_lr(cfg: DictConfig, val, make, grid, name: str) -> tuple[float, dict]
 
 def select_ft_lr(cfg: DictConfig, estimator, val) -> tuple[float, dict]:
     """FTAdap's rate by :func:`select_lr` over ``adaptation.ftadap.lr_select``."""
-    from nodgaze.adaptation.methods import FTAdap
-
     ac = cfg.adaptation
     return select_lr(cfg, val, lambda lr: FTAdap(estimator, epochs=ac.ftadap.epochs, lr=lr,
                                                   momentum=ac.ftadap.momentum), ac.ftadap.lr_select, "ftadap")
@@ -129,9 +128,6 @@ def select_ft_lr(cfg: DictConfig, estimator, val) -> tuple[float, dict]:
 
 def select_redftadap_lr(cfg: DictConfig, estimator, redirector, val) -> tuple[float, dict]:
     """RedFTAdap's own rate (its training set is t + 1 times larger than FTAdap's) by :func:`select_lr`."""
-    from nodgaze.adaptation.methods import RedFTAdap
-    from nodgaze.redirection.angles import dg_range
-
     ac = cfg.adaptation
     dg = dg_range(**ac.dg)
     make = lambda lr: RedFTAdap(estimator, redirector, dg, t=int(ac.t), epochs_mixed=int(ac.redftadap.epochs_mixed),  # noqa: E731
@@ -148,8 +144,6 @@ def select_svr(cfg: DictConfig, estimator, val) -> tuple[dict, dict]:
     by a decade past it (``gamma_extend`` times at most); returns ``({n: (C, gamma_factor)}, metrics)`` with
     ``svradap_n<n>_C``, ``svradap_n<n>_gamma_factor``, ``svradap_n<n>_select_val_deg`` and the grids.
     """
-    from nodgaze.adaptation.methods import SVRAdap
-
     sc = cfg.adaptation.svradap
     combos = [(float(c), float(g)) for c in sc.C_select for g in sc.gamma_factor_select]
     if not combos:
@@ -180,9 +174,6 @@ def select_svr(cfg: DictConfig, estimator, val) -> tuple[dict, dict]:
 def method_factories(cfg: DictConfig, estimator, redirector, redirector_noda, diffnet, t: int | None = None,
                      ft_lr: float | None = None, red_lr: float | None = None, svr_by_n: dict | None = None) -> dict:
     """``{name: factory(seed) -> Adapter}`` for the methods named in ``adaptation.methods``."""
-    from nodgaze.adaptation import methods as M
-    from nodgaze.redirection.angles import dg_range
-
     ac = cfg.adaptation
     dg = dg_range(**ac.dg)
     t = int(ac.t if t is None else t)
@@ -221,10 +212,6 @@ def _write_per_subject(path: Path, rows: list[dict]) -> None:
 
 @reads(adaptation=ADAPTATION_CONSTRAINTS, redirection=REDIRECTION_CONSTRAINTS)
 def evaluate_adaptation(cfg: DictConfig, writer: ResultsWriter) -> dict:
-    from nodgaze.adaptation.protocol import run_protocol
-    from nodgaze.redirection.tasks import (adapt_redirection, pretrain_redirection, redirection_achieved,
-                                           save_redirection_grid, train_estimator)
-
     ac = cfg.adaptation
     if int(ac.rounds) < 1:
         raise ConfigError("adaptation.rounds", f"must be >= 1, got {ac.rounds}")
@@ -296,12 +283,11 @@ def evaluate_adaptation(cfg: DictConfig, writer: ResultsWriter) -> dict:
 
 def _t_curve(cfg, writer, estimator, redirector, test, rows, ft_lr, red_lr=None) -> dict:
     """RedFTAdap at n = max(ns) for every t of ``adaptation.t_curve`` on paired draws (thesis Fig. 6.6)."""
+    # in function: the Agg backend is chosen (matplotlib.use) before pyplot is imported
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from nodgaze.adaptation.protocol import run_protocol
 
     ac = cfg.adaptation
     n = max(int(v) for v in ac.ns)

@@ -6,6 +6,12 @@ from __future__ import annotations
 
 from typing import Sequence
 
+from nodgaze.analysis.gazeset import analysis_eye_samples
+
+from nodgaze.core.errors import ConfigError
+
+from nodgaze.core.samples import GazeSamples
+
 __all__ = ["analysis_eye_sets"]
 
 
@@ -14,10 +20,6 @@ def analysis_eye_sets(seeds: Sequence[int] = (100, 148), num_subjects: int = 48,
                       shared_dir: str | None = None, cache_dir: str | None = None, workers: int = 1):
     """``num_subjects`` persons from each of ``seeds`` (persons ``seed .. seed + num_subjects - 1``; the blocks
     must not overlap) as one :class:`~nodgaze.core.GazeSamples` (subject names ``analysis<seed>``)."""
-    from nodgaze.analysis.gazeset import analysis_eye_samples
-    from nodgaze.core.errors import ConfigError
-    from nodgaze.core.samples import GazeSamples
-
     seeds = [int(s) for s in seeds]
     if not seeds:
         raise ConfigError("data.source.seeds", "needs at least one seed")

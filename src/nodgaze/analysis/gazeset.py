@@ -28,12 +28,35 @@ cached under ``data/cache/analysis_eye_set/<key>/`` (:mod:`nodgaze.core.cache`).
 
 from __future__ import annotations
 
+from concurrent.futures import ProcessPoolExecutor
 import logging
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Tuple
 
+import cv2
 import numpy as np
+from scipy.spatial.transform import Rotation
+
+from nodgaze.analysis.eyemodel import normalized_crop
+
+from nodgaze.core.cache import CacheEntry, code_fingerprint
+
+from nodgaze.core.paths import default_cache_dir, resolve_shared_dir
+
+from nodgaze.core.samples import GazeSamples
+
+from nodgaze.eyes.head import EYES, MIRROR, eye_corners_head, eye_in_head_to_head_vector
+
+from nodgaze.geometry import FRONTAL_R, vector_to_pitchyaw
+
+from nodgaze.headpose.facemodel import load_face_model
+
+from nodgaze.synth.eyeimages.cache import CODE as EYES_CODE
+
+from nodgaze.synth.eyeimages.placement import eyeball_centres_head
+
+from nodgaze.synth.rgbd.conversation import _EyeCompositor
 
 log = logging.getLogger(__name__)
 
@@ -74,21 +97,15 @@ def _rot(axis: int, a: float) -> np.ndarray:
 
 
 def _small_rotation(rng, sd_deg: float) -> np.ndarray:
-    from scipy.spatial.transform import Rotation
-
     return Rotation.from_rotvec(np.radians(rng.normal(0.0, sd_deg, 3))).as_matrix()
 
 
 def _mean_landmarks(shared_dir: str) -> np.ndarray:
-    from nodgaze.headpose.facemodel import load_face_model
-
     fm = load_face_model(shared_dir)
     return fm.landmarks_68(fm.mean)
 
 
 def _sensor(rgb: np.ndarray, rng, cfg: AnalysisEyeSetConfig) -> np.ndarray:
-    import cv2
-
     img = rgb.astype(np.float32)
     s = rng.uniform(*cfg.blur_sigma_px)
     if s > 0.05:
@@ -105,14 +122,6 @@ def render_analysis_eyes(cfg: AnalysisEyeSetConfig, shared_dir: str, subject_ind
     """The ``samples_per_subject`` crops of person ``subject_index`` (module docstring): ``images``
     ``(n, 36, 60)`` uint8, ``gaze`` / ``head`` ``(n, 2)`` rad in the (mirrored) normalised camera, ``eye``
     ``(n,)`` (0 right, 1 left), ``eye_width_px`` ``(n,)``."""
-    import cv2
-
-    from nodgaze.synth.rgbd.conversation import _EyeCompositor
-    from nodgaze.analysis.eyemodel import normalized_crop
-    from nodgaze.eyes.head import EYES, MIRROR, eye_corners_head, eye_in_head_to_head_vector
-    from nodgaze.synth.eyeimages.placement import eyeball_centres_head
-    from nodgaze.geometry import FRONTAL_R, vector_to_pitchyaw
-
     seed = int(cfg.seed) + int(subject_index)
     rng = np.random.default_rng([seed, 23])
     base = _mean_landmarks(shared_dir)
@@ -179,8 +188,6 @@ def _one(args):
 
 
 def _code() -> tuple[str, ...]:
-    from nodgaze.synth.eyeimages.cache import CODE as EYES_CODE
-
     return ("analysis/gazeset.py", "synth/rgbd/conversation.py", "analysis/eyemodel.py", "eyes/head.py", "synth/eyeimages/placement.py", "data/normalize.py",
             "eyes/crop.py", *EYES_CODE)
 
@@ -189,9 +196,6 @@ def make_analysis_eye_set(cfg: AnalysisEyeSetConfig, shared_dir: str | Path, cac
                           workers: int = 1):
     """The cached :class:`~nodgaze.core.GazeSamples` of ``cfg`` (module docstring) and its ``eye`` /
     ``eye_width_px`` arrays."""
-    from nodgaze.core.cache import CacheEntry, code_fingerprint
-    from nodgaze.core.samples import GazeSamples
-
     entry = CacheEntry(cache_dir, "analysis_eye_set", asdict(cfg), [code_fingerprint(*_code())], key_length=12)
     reason = entry.verify()
     if reason is not None:
@@ -201,8 +205,6 @@ def make_analysis_eye_set(cfg: AnalysisEyeSetConfig, shared_dir: str | Path, cac
                  entry.folder)
         jobs = [(cfg, str(shared_dir), i) for i in range(cfg.num_subjects)]
         if workers > 1:
-            from concurrent.futures import ProcessPoolExecutor
-
             with ProcessPoolExecutor(workers) as ex:
                 parts = list(ex.map(_one, jobs))
         else:
@@ -226,8 +228,6 @@ def analysis_eye_samples(num_subjects: int = 48, samples_per_subject: int = 160,
                          cache_dir: str | None = None, workers: int = 1):
     """The data source of ``data=analysis_eyes`` (a :class:`~nodgaze.data.GazeDataModule` ``source``):
     :func:`make_analysis_eye_set` as :class:`~nodgaze.core.GazeSamples`."""
-    from nodgaze.core.paths import default_cache_dir, resolve_shared_dir
-
     cfg = AnalysisEyeSetConfig(num_subjects=int(num_subjects), samples_per_subject=int(samples_per_subject),
                                seed=int(seed), distance_mm=tuple(float(v) for v in distance_mm),
                                corner_noise_mm=float(corner_noise_mm), rotation_noise_deg=float(rotation_noise_deg))

@@ -20,11 +20,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+import shutil
 
+import cv2
 import numpy as np
+import yaml
 
 from nodgaze.core.errors import ConfigError, DataError
+from nodgaze.headpose.io.biwi import read_biwi_sequence
+from nodgaze.headpose.io.rgbd_folder import read_intrinsics, read_rgbd_folder
 from nodgaze.headpose.types import RGBDFrame, RGBDSequence
+from nodgaze.posedata.pose_csv import read_gestures_csv, read_pose_csv
 
 __all__ = ["Recording", "VideoFrames", "open_input", "video_from_rgbd_folder", "VIDEO_SUFFIXES"]
 
@@ -49,8 +55,6 @@ class VideoFrames:
     """Frames of a video file, read in order through ``cv2.VideoCapture`` (random access seeks)."""
 
     def __init__(self, path: Path, K: np.ndarray | None, max_frames: int | None = None, fps: float | None = None):
-        import cv2
-
         self.path = Path(path)
         cap = cv2.VideoCapture(str(self.path))
         if not cap.isOpened():
@@ -77,8 +81,6 @@ class VideoFrames:
         return self.n
 
     def __getitem__(self, i: int) -> RGBDFrame:
-        import cv2
-
         if not 0 <= i < self.n:
             raise IndexError(i)
         if self._cap is None or i != self._next:
@@ -109,29 +111,22 @@ def _camera_K(camera) -> np.ndarray | None:
 
 def open_input(path: str | Path, max_frames: int | None = None, camera=None, fps: float | None = None) -> Recording:
     """The :class:`Recording` of ``path`` (module docstring); a :class:`DataError` naming it otherwise."""
-    from nodgaze.posedata.pose_csv import read_gestures_csv
-
     p = Path(str(path)).expanduser()
     if not p.exists():
         raise DataError(p, "input not found (an RGB-D folder with intrinsics.yaml, a BIWI sequence folder with "
                            "depth.cal, or a video file)")
     if p.is_dir() and (p / "intrinsics.yaml").is_file():
-        from nodgaze.headpose.io.rgbd_folder import read_rgbd_folder
-
         seq = read_rgbd_folder(p, max_frames=max_frames)
         g = p / f"{seq.name}.gestures.csv"
         return Recording(seq.name, "rgbd_folder", p, seq, True, read_gestures_csv(g) if g.is_file() else None,
                          p if (p / "gaze.csv").is_file() else None)
     if p.is_dir() and (p / "depth.cal").is_file():
-        from nodgaze.headpose.io.biwi import read_biwi_sequence
-
         seq = read_biwi_sequence(p, max_frames=max_frames)
         return Recording(seq.name, "biwi", p, seq, True)
     if p.is_file() and p.suffix.lower() in VIDEO_SUFFIXES:
         K = _camera_K(camera)
         side = p.with_name(p.stem + ".intrinsics.yaml")
         if K is None and side.is_file():  # the sidecar camera (analysis.camera wins when given)
-            from nodgaze.headpose.io.rgbd_folder import read_intrinsics
 
             ci = read_intrinsics(side)
             K = np.asarray(ci.K, dtype=np.float64)
@@ -139,7 +134,6 @@ def open_input(path: str | Path, max_frames: int | None = None, camera=None, fps
         gt_R = gt_t = None
         truth = p.with_name(p.stem + ".pose.csv")
         if truth.is_file():  # head-pose truth beside the video (docs/conventions.md; frame = 0-based)
-            from nodgaze.posedata.pose_csv import read_pose_csv
 
             ps = read_pose_csv(truth)
             n = len(frames)
@@ -162,13 +156,6 @@ def video_from_rgbd_folder(seq_dir: str | Path, out: str | Path, fourcc: str = "
     HeadFusion sees with depth. Returns ``out``.
 
     ``python -m nodgaze.analysis.inputs SEQ_DIR OUT.mp4``."""
-    import shutil
-
-    import cv2
-    import yaml
-
-    from nodgaze.headpose.io.rgbd_folder import read_rgbd_folder
-
     seq_dir, out = Path(seq_dir), Path(out)
     seq = read_rgbd_folder(seq_dir)
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import cv2
 import numpy as np
 
 __all__ = ["AnnotatedVideo", "summary_figure", "EVENT_COLOURS"]
@@ -34,8 +35,6 @@ class AnnotatedVideo:
     def add(self, rgb: np.ndarray, K: np.ndarray, *, index: int, time_s: float, tracked: bool, status: str,
             R=None, t=None, vertices=None, landmarks=None, gaze_origin=None, gaze_dir=None, true_gaze=None,
             labels=(), legend: str = "") -> None:
-        import cv2
-
         if index % self.every:
             return
         img = np.ascontiguousarray(rgb[:, :, ::-1]).copy() if rgb is not None else None
@@ -116,6 +115,7 @@ def summary_figure(time_s, tracked, euler_deg, gaze_pitchyaw_deg, events, fps, t
     """Head yaw / pitch / roll and gaze pitch / yaw (mean of the two eyes) against time; detected nods
     (blue) and shakes (orange) shaded (offline filled, online hatched), annotated ones as bars at the bottom,
     lost frames grey; dashed = ground truth where known."""
+    # in function: the Agg backend is chosen (matplotlib.use) before pyplot is imported
     import matplotlib
 
     matplotlib.use("Agg")

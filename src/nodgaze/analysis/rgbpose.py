@@ -25,20 +25,25 @@ analysis runs one frame loop for both.
 from __future__ import annotations
 
 import itertools
+import logging
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import cv2
+import eos
 import numpy as np
 
 from nodgaze.core.constraints import BIG, NONNEG, POSITIVE, SIZE, Interval, validate_parameters
-from nodgaze.core.errors import DataError
+from nodgaze.core.errors import ConfigError, DataError
+from nodgaze.core.runner import check_interrupt
 from nodgaze.geometry import (
     relative_rotation_angle_deg,
     rodrigues_to_rotation_matrix,
     rotation_matrix_to_euler,
     rotation_matrix_to_rodrigues,
 )
+from nodgaze.headpose import metrics as HM
 from nodgaze.headpose.tracker import TrackResult
 from nodgaze.headpose.types import FrameResult, RGBDSequence
 
@@ -57,8 +62,6 @@ class _RGBLoop:
     def run(self, sequence: RGBDSequence, observers=(), keep_frames: bool = True) -> TrackResult:
         """The frame loop of :meth:`HeadFusionTracker.run`: an unreadable or failing frame is lost, never fatal
         (``keep_frames=False``: results to the observers only)."""
-        from nodgaze.core.runner import check_interrupt
-
         out, wall = [], 0.0
         for i in range(len(sequence.frames)):
             try:
@@ -115,8 +118,6 @@ class RGBPoseTracker(_RGBLoop):
         return f"rgb_pnp[{getattr(self.detector, 'describe', lambda: type(self.detector).__name__)()}]"
 
     def process(self, frame) -> FrameResult:
-        import cv2
-
         t0 = time.perf_counter()
         nan = FrameResult(frame.index, frame.time_s, False, np.full((3, 3), np.nan), np.full(3, np.nan))
         if str(frame.source).startswith("bad_frame"):
@@ -218,8 +219,6 @@ class IdentityFitTracker(_RGBLoop):
     reported pose is one-euro smoothed (on SO(3): the increment from the last smoothed rotation)."""
 
     def __init__(self, face_model, detector, shared_dir, cfg: RGBFitConfig | None = None, max_rms_px: float = 8.0):
-        import eos
-
         self.cfg = cfg or RGBFitConfig()
         self.max_rms_px = float(max_rms_px)
         self.fm = face_model
@@ -276,8 +275,6 @@ class IdentityFitTracker(_RGBLoop):
 
     def _klt_points(self, gray, K):
         """Model points tracked from the previous frame: ``(3D head-frame points (M, 3), 2D (M, 2))``."""
-        import cv2
-
         if self._prev_gray is None or self._prev is None or len(self._feat) == 0 \
                 or self._prev_gray.shape != gray.shape:
             return None
@@ -334,8 +331,6 @@ class IdentityFitTracker(_RGBLoop):
         self._delta = self._delta + np.linalg.solve(H, J.T @ r - lam * self._delta)
 
     def _eos_identity(self, lm: np.ndarray, width: int, height: int) -> np.ndarray | None:
-        import eos
-
         pts = [eos.core.Landmark(str(i + 1), [float(x), float(y)]) for i, (x, y) in enumerate(lm)
                if np.isfinite(x) and np.isfinite(y)]
         try:
@@ -382,8 +377,6 @@ class IdentityFitTracker(_RGBLoop):
         return self._smooth_R.copy(), self._smooth_t.copy()
 
     def process(self, frame) -> FrameResult:
-        import cv2
-
         t0 = time.perf_counter()
         nan = FrameResult(frame.index, frame.time_s, False, np.full((3, 3), np.nan), np.full(3, np.nan))
         if str(frame.source).startswith("bad_frame"):
@@ -480,7 +473,6 @@ def make_rgb_tracker(kind: str, face_model, detector, shared_dir, cfg: RGBFitCon
         return IdentityFitTracker(face_model, detector, shared_dir, cfg, max_rms_px), "rgb_identity_fit"
     if kind == "mean_face_pnp":
         return RGBPoseTracker(face_model, detector, max_rms_px), "rgb_pnp"
-    from nodgaze.core.errors import ConfigError
 
     raise ConfigError("analysis.video_pose", f"must be one of {', '.join(VIDEO_POSE)}, got {kind!r}")
 
@@ -493,9 +485,6 @@ def pose_detail_metrics(prefix: str, R, tracked, gt_R) -> dict:
     frame-to-frame rotation error (geodesic angle between the estimated and the true rotation from one
     frame to the next, over consecutive tracked pairs: what the nod detector sees) and the error and
     lost ratio per 30° bin of the true yaw in [-90, 90) (``pose_yaw_bin_<lo>_<hi>_*``, e.g. ``m30_000``)."""
-    from nodgaze.geometry import rotation_matrix_to_euler
-    from nodgaze.headpose import metrics as HM
-
     hm = HM.headpose_metrics(R, tracked, gt_R, [])
     err = HM.frame_mean_error_deg(HM.euler_errors_deg(np.where(tracked[:, None, None], R, np.nan), gt_R))
     has = np.isfinite(gt_R).all(axis=(1, 2))
@@ -535,8 +524,6 @@ def run_contrast(a, tracker, seq, m: int, gt_R, shared: str) -> dict:
         contrast, method = make_rgb_tracker(other, tracker.fm, tracker.detector, shared, a.rgb_fit, a.rgb_max_rms_px)
         r = contrast.run(part)
     except Exception as e:  # noqa: BLE001 — the contrast must not lose the run's own results
-        import logging
-
         logging.getLogger(__name__).error("RGB pose contrast %s not run: %s", other, e)
         return {"contrast_error": str(e)}
     out = pose_detail_metrics(f"contrast_{other}/", r.R, r.tracked, gt_R[:m])

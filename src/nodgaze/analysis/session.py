@@ -39,13 +39,25 @@ from __future__ import annotations
 import csv
 import json
 import logging
+import os
+import logging as _logging
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import cv2
+from joblib import Parallel, delayed
 import numpy as np
+import yaml
+from omegaconf import OmegaConf
 
-from nodgaze.core.errors import DataError
+from nodgaze.analysis.vfoa import angles_to_candidates, decode_vfoa, implied_gaze_from_head, runs
+from nodgaze.core.errors import ConfigError, DataError
+from nodgaze.core.results import ResultsWriter
+from nodgaze.nod.metrics import overlap_fscore
+from nodgaze.synth.eyeimages.placement import eyeball_centres_head
+from nodgaze.synth.rgbd.conversation import ConversationConfig, _add_eyes
+from nodgaze.synth.session import ELSEWHERE, SessionConfig, ensure_session, session_layout
 
 log = logging.getLogger(__name__)
 
@@ -94,6 +106,7 @@ def _field(path) -> str:
 
 
 def _schema_error(f: Path, doc) -> None:
+    # in function: jsonschema adds ~130 ms to start-up (python -X importtime)
     import jsonschema
 
     schema = json.loads(SCHEMA_PATH.read_text())
@@ -130,24 +143,17 @@ def _check_rigid(f: Path, key: str, M) -> np.ndarray:
 
 def _composite_eyes(folder, seed, fps, gaze_range_deg, shared_dir, R_cam, t_cam, targets_cam) -> None:
     """The embedded conversation's eye compositor for one person of the generated session."""
-    from nodgaze.synth.rgbd.conversation import ConversationConfig, _add_eyes
-
     ecfg = ConversationConfig(seed=int(seed), fps=float(fps), gaze_range_deg=tuple(gaze_range_deg))
     _add_eyes(Path(folder), ecfg, str(shared_dir), R_cam, t_cam, targets=targets_cam)
 
 
 def ensure_embedded_session(cache_dir, shared_dir, cfg=None, n_jobs: int | None = None) -> Path:
     """:func:`nodgaze.synth.session.ensure_session` with this layer's eyes (the compositor, the eyeball model)."""
-    from nodgaze.synth.eyeimages.placement import eyeball_centres_head
-    from nodgaze.synth.session import ensure_session
-
     return ensure_session(cache_dir, shared_dir, cfg, n_jobs, composite_eyes=_composite_eyes,
                           eyeball_centres=eyeball_centres_head)
 
 
 def _synthetic_config(f: Path, block: dict):
-    from nodgaze.synth.session import SessionConfig
-
     known = set(SessionConfig.__dataclass_fields__)
     bad = sorted(set(block) - known)
     if bad:
@@ -174,10 +180,6 @@ def _read_truth_labels(f: Path, known: set, names: set) -> None:
 def load_session(path, cache_dir=None, shared_dir=None, generate: bool = True) -> Session:
     """The checked :class:`Session` of a folder with ``session.yaml`` (module docstring); a synthetic
     session's recordings are generated (cached) when ``generate``."""
-    import yaml
-
-    from nodgaze.synth.session import ELSEWHERE
-
     p = Path(str(path)).expanduser()
     f = p / SESSION_FILE if p.is_dir() else p
     folder = f.parent
@@ -204,8 +206,6 @@ def load_session(path, cache_dir=None, shared_dir=None, generate: bool = True) -
     synth_cfg = _synthetic_config(f, doc["synthetic"]) if doc.get("synthetic") is not None else None
     layout = None
     if synth_cfg is not None:
-        from nodgaze.synth.session import session_layout
-
         layout = session_layout(synth_cfg)
     parts = []
     for i, q in enumerate(doc["participants"]):
@@ -272,12 +272,6 @@ def _run_participant(analyze_recording, cfg_container: dict, name: str, recordin
     """One participant's single-recording analysis (``analyze_recording``, handed in by
     :mod:`nodgaze.analysis.tasks`) in its own process; never raises (the merge reports a participant that
     failed and goes on)."""
-    import logging as _logging
-
-    from omegaconf import OmegaConf
-
-    from nodgaze.core.results import ResultsWriter
-
     _logging.basicConfig(level=_logging.INFO, format="[participant] %(levelname)s %(name)s: %(message)s")
     cfg = OmegaConf.create(cfg_container)
     cfg.input = recording
@@ -294,15 +288,8 @@ def _run_participant(analyze_recording, cfg_container: dict, name: str, recordin
 
 
 def _analyse_participants(cfg, session: Session, out: Path, jobs: int | None, only: str | None, analyze_one) -> dict:
-    import os
-
-    from joblib import Parallel, delayed
-    from omegaconf import OmegaConf
-
     todo = [q for q in session.participants if only is None or q.name == only]
     if only is not None and not todo:
-        from nodgaze.core.errors import ConfigError
-
         raise ConfigError("analysis.session.only", f"no participant {only!r} in {session.path} ({', '.join(session.names)})")
     n_jobs = jobs or max(1, min(len(todo), os.cpu_count() or 1))
     c = OmegaConf.to_container(cfg, resolve=True)
@@ -383,8 +370,6 @@ def _fill(x: np.ndarray) -> np.ndarray:
 
 def _pair_events(det: dict, gt: dict) -> dict:
     """Micro-averaged event P/R/F over the pairs (overlap F > 0.1, eq. 4.12)."""
-    from nodgaze.nod.metrics import overlap_fscore
-
     tp_d = tp_g = nd = ng = 0
     for key in set(det) | set(gt):
         d = np.asarray(det.get(key, []), dtype=np.int64).reshape(-1, 2)
@@ -401,8 +386,6 @@ def _pair_events(det: dict, gt: dict) -> dict:
 
 def _mutual(state: np.ndarray, names: list, vc, fps: float) -> dict:
     """Mutual-gaze runs per pair ``(a, b)``: ``state (P, n)`` indexes ``labels`` (people first)."""
-    from nodgaze.analysis.vfoa import runs
-
     P = len(names)
     out = {}
     for a in range(P):
@@ -417,9 +400,6 @@ def merge_session(session: Session, part_dir: Path, out_dir: Path, vc, video_gri
                   failed: dict | None = None) -> tuple[dict, dict]:
     """The session outputs from the participants' results in ``part_dir/<name>/`` (module docstring);
     returns ``(metrics, session_json)``."""
-    from nodgaze.analysis.vfoa import angles_to_candidates, decode_vfoa, implied_gaze_from_head
-    from nodgaze.synth.session import ELSEWHERE
-
     names = session.names
     P = len(names)
     failed = failed or {}
@@ -645,6 +625,7 @@ def merge_session(session: Session, part_dir: Path, out_dir: Path, vc, video_gri
 
 
 def _looks_figure(names, labels, looks):
+    # in function: the Agg backend is chosen (matplotlib.use) before pyplot is imported
     import matplotlib
 
     matplotlib.use("Agg")
@@ -666,6 +647,7 @@ def _looks_figure(names, labels, looks):
 
 
 def _strip_figure(names, labels, state, truth, nods, tau, speaking):
+    # in function: the Agg backend is chosen (matplotlib.use) before pyplot is imported
     import matplotlib
 
     matplotlib.use("Agg")
@@ -705,8 +687,6 @@ def _strip_figure(names, labels, state, truth, nods, tau, speaking):
 
 def _video_grid(session: Session, part_dir: Path, out_dir: Path, info: dict) -> dict:
     """``session_grid.mp4``: every participant's annotated video tiled, the VFOA written on each view."""
-    import cv2
-
     sj, tl, covered = info["json"], info["tl"], info["covered"]
     caps, idx = {}, {}
     for q in session.participants:

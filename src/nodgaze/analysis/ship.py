@@ -12,6 +12,15 @@ import argparse
 from pathlib import Path
 
 import numpy as np
+import torch
+
+import nodgaze.gaze
+
+from nodgaze.analysis.tasks import SHIPPED_GAZE_MODEL
+
+from nodgaze.core.cache import sha256_file
+
+from nodgaze.core.checkpoints import read_checkpoint
 
 __all__ = ["ship_gaze_model", "GAZE_MODEL_VERSION"]
 
@@ -19,12 +28,6 @@ GAZE_MODEL_VERSION = "2026.12.2"  # bump when the shipped gaze model is retraine
 
 
 def ship_gaze_model(ckpt: str | Path, out: str | Path, version: str = GAZE_MODEL_VERSION) -> dict:
-    import torch
-
-    import nodgaze.gaze
-    from nodgaze.core.cache import sha256_file
-    from nodgaze.core.checkpoints import read_checkpoint
-
     ck = read_checkpoint(ckpt)
     slim = {"nodgaze": {**ck["nodgaze"], "shipped_version": str(version)}, "state_dict": {k: v for k, v in ck["state_dict"].items() if k.startswith("net.")}}
     for key in ("epoch", "global_step", "pytorch-lightning_version"):
@@ -45,8 +48,6 @@ def ship_gaze_model(ckpt: str | Path, out: str | Path, version: str = GAZE_MODEL
 
 
 def main(argv=None) -> None:
-    from nodgaze.analysis.tasks import SHIPPED_GAZE_MODEL
-
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("ckpt")
     p.add_argument("out", nargs="?", default=str(Path(__file__).resolve().parents[1] / "gaze" / "models" / SHIPPED_GAZE_MODEL))

@@ -27,19 +27,44 @@ and the runner keeps ``metrics.json`` marked incomplete).
 from __future__ import annotations
 
 import dataclasses
+import json
 import logging
+import os
 import time
 import warnings
 from pathlib import Path
 
+import cv2
 import numpy as np
 from omegaconf import DictConfig
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from nodgaze.analysis.binocular import binocular_gaze
+from nodgaze.analysis.config import analysis_config
 from nodgaze.analysis.eyemodel import EyeCornerCalibration, gaze_to_camera, normalized_crop
+from nodgaze.analysis.inputs import open_input
+from nodgaze.analysis.render import AnnotatedVideo, EVENT_COLOURS, summary_figure
+from nodgaze.analysis.rgbpose import CachedDetector, make_rgb_tracker, pose_detail_metrics, run_contrast
+from nodgaze.analysis.session import analyze_session, is_session, load_session
+from nodgaze.analysis.timeline import build_timeline, write_timeline_csv
+from nodgaze.core.cache import sha256_file, tree_hash
+from nodgaze.core.checkpoints import read_checkpoint
+from nodgaze.core.errors import DataError
+from nodgaze.core.provenance import file_provenance
 from nodgaze.core.results import ResultsWriter
 from nodgaze.eyes.head import EYES, eye_corners_head
+import nodgaze.gaze
+from nodgaze.geometry import angular_error_deg, rotation_matrix_to_euler, vector_to_pitchyaw
+from nodgaze.headpose import metrics as HM
+from nodgaze.headpose.facemodel import load_face_model
+from nodgaze.headpose.init import DlibLandmarkDetector
+from nodgaze.headpose.outputs import SequenceWriter
+from nodgaze.headpose.tracker import build_detector, build_tracker, tracker_config
+from nodgaze.nod.metrics import event_prf
+from nodgaze.nod.model_io import load_model, shipped_model_path
+from nodgaze.posedata.pose_csv import Gesture, read_pose_csv, write_gestures_csv
 from nodgaze.synth.eyeimages.placement import eyeball_centres_head
+from nodgaze.synth.rgbd.conversation import ensure_conversation, read_gaze_truth
 
 log = logging.getLogger(__name__)
 
@@ -65,8 +90,6 @@ SHIPPED_GAZE_MODEL_SHA256 = _pinned_sha256(SHIPPED_GAZE_MODEL)
 
 def shipped_gaze_model_path() -> Path:
     """The shipped default gaze model (package data; docs/analysis.md says how it was trained)."""
-    from nodgaze.core.errors import DataError
-
     p = Path(__file__).resolve().parents[1] / "gaze" / "models" / SHIPPED_GAZE_MODEL
     if not p.is_file():
         raise DataError(p, "the shipped gaze model is missing from the package; set analysis.gaze_model=<ckpt>")
@@ -101,8 +124,6 @@ class FrameCollector:
         self.width = self.height = 0
 
     def __call__(self, i: int, frame, res) -> None:
-        import cv2
-
         self.status[i] = str(res.status)
         self.time_s[i] = float(res.time_s)
         ok = bool(res.tracked) and np.isfinite(res.R_cam_head).all() and np.isfinite(res.t_cam_head).all()
@@ -163,8 +184,6 @@ class _Progress:
         self.bar = None
         self.n, self.name, self.log_every, self.t0 = n, name, log_every, time.perf_counter()
         if enabled and not log_every:
-            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
-
             self.bar = Progress(TextColumn(f"analyse {name}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[fps]}"),
                                 TimeRemainingColumn(), transient=False)
             self.task = self.bar.add_task("frames", total=n, fps="")
@@ -192,8 +211,6 @@ def _events(det, seq, mode: str) -> list:
 
 def _detect_gestures(pose_csv: Path, bundle: dict, tracked: np.ndarray) -> tuple[list, str]:
     """Offline and online events on the tracked poses (lost frames are NaN rows, as in the nod benchmark's "noisy" setting)."""
-    from nodgaze.posedata.pose_csv import read_pose_csv
-
     det = bundle["detector"]
     need = 2 * int(getattr(det, "half_window", 15)) + 1
     if tracked.sum() < need:
@@ -207,9 +224,6 @@ def _detect_gestures(pose_csv: Path, bundle: dict, tracked: np.ndarray) -> tuple
 
 def _gaze_truth_metrics(G, truth_dir: Path, n: int) -> tuple[dict, tuple]:
     """Gaze error against the embedded conversation's truth; also returns the true (origins, directions)."""
-    from nodgaze.synth.rgbd.conversation import read_gaze_truth
-    from nodgaze.geometry import angular_error_deg, vector_to_pitchyaw
-
     O, Gt, vis = read_gaze_truth(truth_dir, n)
     have = vis & np.isfinite(G).all(-1)
     out = {"gaze_truth_eye_frames": int(vis.sum()), "gaze_coverage": float(have.sum() / max(vis.sum(), 1))}
@@ -241,8 +255,6 @@ def _gaze_truth_metrics(G, truth_dir: Path, n: int) -> tuple[dict, tuple]:
 
 
 def _gesture_metrics(events: list, truth: list, prefix: str = "") -> dict:
-    from nodgaze.nod.metrics import event_prf
-
     out = {}
     for label in ("nod", "shake"):
         gt = [(g.start_frame, g.end_frame) for g in truth if g.label == label]
@@ -258,36 +270,22 @@ def _gesture_metrics(events: list, truth: list, prefix: str = "") -> dict:
 
 def _gaze_model_version(path: Path) -> str | None:
     """The shipped model's version (``nodgaze.analysis.ship``), else the CLGM artefact's, else None."""
-    from nodgaze.core.checkpoints import read_checkpoint
-
     meta = read_checkpoint(path)["nodgaze"]
     v = meta.get("shipped_version") or (meta.get("clgm") or {}).get("version")
     return None if v is None else str(v)
 
 
 def _input_fingerprint(path: Path) -> str:
-    from nodgaze.core.cache import sha256_file, tree_hash
-
     return tree_hash(path)[:16] if path.is_dir() else sha256_file(path)[:16]
 
 
 def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
     """The analysis (module docstring)."""
-    import nodgaze.gaze
-    from nodgaze.analysis.config import analysis_config
-    from nodgaze.synth.rgbd.conversation import ensure_conversation
-    from nodgaze.analysis.inputs import open_input
-    from nodgaze.core.provenance import file_provenance
-    from nodgaze.headpose.outputs import SequenceWriter
-    from nodgaze.headpose.tracker import build_detector, build_tracker, tracker_config
-    from nodgaze.nod.model_io import load_model, shipped_model_path
-
     a = analysis_config(cfg.get("analysis"))
     tc = tracker_config(cfg.headpose)
     shared, cache = str(cfg.paths.shared_dir), str(cfg.paths.cache_dir)
     out_dir = writer.run_dir
     inp = cfg.get("input")
-    from nodgaze.analysis.session import analyze_session, is_session, load_session
 
     if inp and is_session(inp):  # a session folder: every participant, then who looks at whom (analysis/session.py)
         return analyze_session(cfg, writer, load_session(inp, cache, shared), a, analyze_recording)
@@ -310,9 +308,6 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
         method = "headfusion"
         ran = getattr(detector, "describe", lambda: type(detector).__name__)()
     else:  # RGB only: analysis.video_pose (identity_fit, or the mean_face_pnp contrast)
-        from nodgaze.analysis.rgbpose import CachedDetector, make_rgb_tracker
-        from nodgaze.headpose.facemodel import load_face_model
-        from nodgaze.headpose.init import DlibLandmarkDetector
 
         fm = load_face_model(shared, n_laplacian=0, with_expressions=True, cache_dir=cache)
         rgb_detector = DlibLandmarkDetector(upsample=tc.dlib_upsample)
@@ -369,11 +364,6 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
 
 def _finish(cfg, a, writer, rec, tracker, col: FrameCollector, bundle, gaze_model, models, method, wall, complete):
     """Everything written from the frames done (also after an interrupt or a failure)."""
-    from nodgaze.analysis.render import summary_figure
-    from nodgaze.posedata.pose_csv import Gesture, write_gestures_csv
-    from nodgaze.geometry import rotation_matrix_to_euler, vector_to_pitchyaw
-    from nodgaze.headpose import metrics as HM
-
     out_dir = writer.run_dir
     seq = rec.sequence
     m = col.done  # frames processed
@@ -421,7 +411,6 @@ def _finish(cfg, a, writer, rec, tracker, col: FrameCollector, bundle, gaze_mode
         metrics.update({"pose_mean_error_deg": hm["mean_error_deg"], "pose_yaw_error_deg": hm["yaw_error_deg"],
                         "pose_pitch_error_deg": hm["pitch_error_deg"], "pose_roll_error_deg": hm["roll_error_deg"],
                         "pose_acc10": hm["acc10"], "pose_frames_with_gt": hm["frames_with_gt"]})
-        from nodgaze.analysis.rgbpose import pose_detail_metrics, run_contrast
 
         metrics.update(pose_detail_metrics("", col.R[:m], tracked, gt_R))
         if method.startswith("rgb_") and a.video_pose_contrast:  # the other RGB backend, same frames and detections
@@ -477,11 +466,6 @@ def _write_timeline_chunked(out_dir: Path, args: dict, events: list, m: int) -> 
     """``timeline.json`` / ``timeline.csv`` written block by block (:data:`TIMELINE_CHUNK` frames) with the
     one timeline builder and CSV writer, so the per-frame objects of a long recording never exist all at
     once; both are written to temporary files and renamed (a reader never sees half a file)."""
-    import json
-    import os
-
-    from nodgaze.analysis.timeline import build_timeline, write_timeline_csv
-
     per_frame = ("time_s", "tracked", "status", "R", "t", "gaze_origin", "gaze_dir")
     head = build_timeline(**{**args, **{k: args[k][:0] for k in per_frame}}, events=events)
     text = json.dumps(head, separators=(",", ":"))
@@ -513,10 +497,6 @@ def _write_timeline_chunked(out_dir: Path, args: dict, events: list, m: int) -> 
 
 
 def _write_video(a, rec, tracker, col, G, O, truth_gaze, events, method, out_dir: Path, m: int) -> dict:
-    import cv2
-
-    from nodgaze.analysis.render import EVENT_COLOURS, AnnotatedVideo
-
     seq = rec.sequence
     path = out_dir / f"{rec.name}_analysis.mp4"
     vid = AnnotatedVideo(path, float(seq.fps), a.video_every)

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from nodgaze.analysis.binocular import binocular_gaze
 from nodgaze.geometry import rotation_matrix_to_euler, vector_to_pitchyaw
 
 __all__ = ["SCHEMA_PATH", "SCHEMA", "SCHEMA_ID", "build_timeline", "write_timeline", "write_timeline_csv",
@@ -49,8 +50,6 @@ def build_timeline(*, name: str, kind: str, path: str, fps: float, width: int, h
     ``(origin, direction, eyes, vergence_deg)`` of :func:`nodgaze.analysis.binocular.binocular_gaze`
     (computed from the per-eye rays when not given)."""
     if binocular is None:
-        from nodgaze.analysis.binocular import binocular_gaze
-
         binocular = binocular_gaze(gaze_origin, gaze_dir)
     bo, bd, beyes, bverg = binocular
     n = len(tracked)

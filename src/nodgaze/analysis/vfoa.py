@@ -34,6 +34,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from nodgaze.core.errors import ConfigError
+
 __all__ = ["VFOAConfig", "viterbi", "yawpitch_room", "direction_from_yawpitch", "implied_gaze_from_head",
            "angles_to_candidates", "decode_vfoa", "runs"]
 
@@ -57,8 +59,6 @@ class VFOAConfig:
     mutual_gap_s: float = 0.15  # gaps up to this long inside one event are bridged
 
     def __post_init__(self):
-        from nodgaze.core.errors import ConfigError
-
         for k in ("k_pan", "k_tilt"):
             v = getattr(self, k)
             if not 0.1 <= v <= 1.0:

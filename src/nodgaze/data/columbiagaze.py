@@ -31,11 +31,14 @@ import importlib.util
 import re
 from pathlib import Path
 
+import dlib
+import cv2
 import numpy as np
 
 from nodgaze.core.errors import ConfigError, DataError
 from nodgaze.data.common import (EYE_HW, SampleCollector, check_eyes, mirror_eye, read_image, require_dir,
                                  subset)
+from nodgaze.eyes.crop import crop_eye
 
 LAYOUT = """\
 <root>/0001/0001_2m_-15P_10V_-5H.jpg ... <root>/0056/0056_2m_30P_-10V_15H.jpg
@@ -74,8 +77,6 @@ def default_predictor_path() -> Path:
 
 @functools.lru_cache(maxsize=2)
 def _dlib_models(predictor_path: str):
-    import dlib
-
     if not Path(predictor_path).is_file():
         raise ConfigError("data.predictor_path", f"no such file: {predictor_path}")
     return dlib.get_frontal_face_detector(), dlib.shape_predictor(predictor_path)
@@ -83,9 +84,6 @@ def _dlib_models(predictor_path: str):
 
 def dlib_landmarks(gray: np.ndarray, predictor_path: str | Path, upsample: int = 1, path=None) -> np.ndarray:
     """68 landmarks ``(68, 2)`` of the largest face, pixel-corner convention (dlib's centre + 0.5)."""
-    import cv2
-    import dlib
-
     detector, predictor = _dlib_models(str(predictor_path))
     scale = min(1.0, DETECT_MAX_SIDE / max(gray.shape[:2]))
     small = gray if scale == 1.0 else cv2.resize(gray, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA)
@@ -102,8 +100,6 @@ def read_columbiagaze(root, subjects=None, eyes=("left", "right"), mirror_right:
                       yaw_sign: float = 1.0, pitch_sign: float = 1.0, predictor_path=None, upsample: int = 1,
                       on_error: str = "raise"):
     """Read ColumbiaGaze images as 36x60 eye crops with labels from the filenames (subjects ``SSSS``)."""
-    from nodgaze.eyes.crop import crop_eye
-
     root = Path(root)
     eyes = check_eyes(eyes)
     require_dir(root, "ColumbiaGaze", LAYOUT)

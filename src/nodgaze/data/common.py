@@ -13,6 +13,7 @@ import logging
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
+import zlib
 
 import cv2
 import numpy as np
@@ -162,8 +163,6 @@ def read_zip_entry(zf: zipfile.ZipFile, name: str, path: Path, row: int | None =
     """One entry's bytes, bounded: the declared size is checked before reading and the actual size while
     reading (a zip bomb or a lying header stops at ``max_bytes``); a damaged entry (bad CRC, corrupt
     deflate stream, truncation) becomes a :class:`DataError` naming the archive, the entry and ``row``."""
-    import zlib
-
     try:
         info = zf.getinfo(name)
     except KeyError:

@@ -33,6 +33,7 @@ from __future__ import annotations
 import logging
 from typing import Callable, Sequence
 
+import cv2
 import lightning as L
 import numpy as np
 import torch
@@ -141,8 +142,6 @@ def protocol_test_names(names: Sequence[str], protocol: str, fold: int | None, n
 def refine_images(images: np.ndarray, method: str, blur_sigma: float = 1.0) -> np.ndarray:
     """Synthetic-to-real refinement (thesis §5.7.2): ``none``, ``histeq`` (grayscale histogram
     equalisation, for UTMultiview) or ``blur`` (Gaussian, ``blur_sigma`` pixels, for Eyediap)."""
-    import cv2
-
     if method in (None, "none"):
         return images
     if method == "histeq":

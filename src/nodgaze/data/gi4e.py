@@ -33,7 +33,9 @@ import numpy as np
 
 from nodgaze.core.errors import ConfigError, DataError, read_text
 from nodgaze.core.samples import NUM_LANDMARKS
+from nodgaze.data.columbiagaze import DLIB_EYE, default_predictor_path, dlib_landmarks
 from nodgaze.data.common import EYE_HW, SampleCollector, check_eyes, mirror_eye, parse_floats, read_image, require_dir, subset
+from nodgaze.eyes.crop import crop_eye
 
 log = logging.getLogger(__name__)
 
@@ -139,9 +141,6 @@ def read_gi4e_eyes(root, subjects=None, eyes=("left", "right"), mirror_right: bo
     (``equalize``). ``predictor_path``: dlib's ``shape_predictor_68_face_landmarks.dat`` (default: the
     face-recognition-models package's, :func:`nodgaze.data.columbiagaze.default_predictor_path`).
     """
-    from nodgaze.data.columbiagaze import DLIB_EYE, default_predictor_path, dlib_landmarks
-    from nodgaze.eyes.crop import crop_eye
-
     if crop_from not in CROP_FROM:
         raise ConfigError("data.source.reader.crop_from", f"must be one of {', '.join(CROP_FROM)}, got {crop_from!r}")
     root = Path(root)

@@ -18,14 +18,14 @@ from omegaconf import DictConfig
 
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.samples import GazeSamples
+from nodgaze.core.training import instantiate
+from nodgaze.core.viz import draw_gaze, image_grid
 
 log = logging.getLogger(__name__)
 
 
 def load_source(cfg: DictConfig, key: str = "source") -> GazeSamples:
     """Instantiate and call ``cfg.data.<key>`` (a ``_partial_`` reader or generator config)."""
-    from nodgaze.core.training import instantiate
-
     node = cfg.data.get(key) if cfg.get("data") is not None else None
     if node is None:
         raise ConfigError(f"data.{key}", "this data config has no source to inspect")
@@ -74,8 +74,6 @@ def summarize(samples: GazeSamples) -> dict:
 
 def sample_grid(samples: GazeSamples, num_images: int = 32, seed: int = 0, scale: int = 3) -> np.ndarray:
     """A BGR grid of up to ``num_images`` samples (seeded choice), gaze arrows green, iris centre red."""
-    from nodgaze.core.viz import draw_gaze, image_grid
-
     rng = np.random.default_rng(seed)
     idx = np.sort(rng.choice(len(samples), size=min(num_images, len(samples)), replace=False))
     tiles = []

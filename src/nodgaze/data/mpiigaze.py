@@ -29,6 +29,7 @@ import zlib
 from pathlib import Path
 
 import numpy as np
+import scipy.io
 
 from nodgaze.core.errors import DataError, read_text
 from nodgaze.data.common import (EYE_HW, SampleCollector, check_eyes, check_image_hw, mirror_eye,
@@ -170,8 +171,6 @@ def load_day(path: Path) -> dict:
     Truncated or malformed files, missing fields and wrong shapes raise :class:`DataError` naming the
     file (and the first bad row for non-finite or zero-length labels).
     """
-    import scipy.io
-
     try:
         mat = scipy.io.loadmat(_mat_in_memory(path), struct_as_record=False, squeeze_me=False)
     except DataError as e:  # a bound of _mat_in_memory

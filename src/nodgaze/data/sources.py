@@ -19,10 +19,13 @@ and the reason logged and kept in ``meta["cache"]``; preprocessing never changes
 
 from __future__ import annotations
 
+import importlib
 import logging
+from importlib.metadata import version as _dist_version
 from pathlib import Path
 from typing import Mapping
 
+import nodgaze
 from nodgaze.core.cache import CacheEntry, code_fingerprint, plain
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.samples import GazeSamples
@@ -47,7 +50,6 @@ COMMON_CODE = ["data/common.py", "data/normalize.py", "data/sources.py", "geomet
 def get_reader(name: str):
     if name not in READERS:
         raise ConfigError("data.source.name", f"unknown dataset {name!r}; one of {sorted(READERS)}")
-    import importlib
 
     mod, fn = READERS[name].rsplit(".", 1)
     return getattr(importlib.import_module(mod), fn)
@@ -55,12 +57,8 @@ def get_reader(name: str):
 
 def code_version(name: str) -> str:
     """``<package version>+<sha256[:16]>`` of the code that decides a dataset's samples."""
-    import nodgaze
-
     reader_file = READERS[name].rsplit(".", 1)[0].split(".", 1)[1].replace(".", "/") + ".py"
     try:
-        from importlib.metadata import version as _dist_version
-
         pkg_version = _dist_version("nodgaze")
     except Exception:  # noqa: BLE001 — not installed as a distribution (source checkout)
         pkg_version = getattr(nodgaze, "__version__", "0")

@@ -32,6 +32,8 @@ import numpy as np
 from nodgaze.core.errors import ConfigError, DataError
 from nodgaze.data.common import EYE_HW, SampleCollector, read_image, require_dir
 from nodgaze.core.constraints import SEED, constrain
+from nodgaze.eyes.crop import crop_eye
+from nodgaze.eyes.unityeyes_json import read_unityeyes_json
 
 LAYOUT = """\
 <root>/imgs/1.jpg, <root>/imgs/1.json, 2.jpg, 2.json, ...   (UnityEyes output; any image size)
@@ -52,9 +54,6 @@ def _pairs(root: Path) -> list[tuple[Path, Path]]:
 def read_unityeyes(root, jitter=None, crops_per_image: int = 1, seed: int = 0, color: bool = False,
                    fallback_eye_width: float = 0.45, max_images: int | None = None, on_error: str = "raise"):
     """Read UnityEyes ``N.jpg`` + ``N.json`` pairs as 36x60 eye crops with landmarks (module docstring)."""
-    from nodgaze.eyes.crop import crop_eye
-    from nodgaze.eyes.unityeyes_json import read_unityeyes_json
-
     root = Path(root)
     require_dir(root, "UnityEyes", LAYOUT)
     if int(crops_per_image) < 1:

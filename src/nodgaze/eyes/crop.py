@@ -13,6 +13,7 @@ crop box ``(x0, y0, w, h)`` maps a point ``p`` to ``(p - (x0, y0)) * (out_w / w,
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
 __all__ = ["eye_crop_box", "sample_crop_jitter", "crop_eye"]
@@ -62,8 +63,6 @@ def crop_eye(image, landmarks, out_hw=(36, 60), jitter=None, rng=None, eye_width
     replicated outside the image) and resized with ``cv2.INTER_AREA``; the landmarks go through the same
     snapped box, so they stay exact.
     """
-    import cv2
-
     img = np.asarray(image)
     if img.ndim not in (2, 3) or img.shape[0] < 1 or img.shape[1] < 1:
         raise ValueError(f"image must be (H, W[, C]), got {img.shape}")

@@ -8,6 +8,7 @@ polygon). A pixel belongs to a polygon when its centre ``(i + 0.5, j + 0.5)`` (t
 from __future__ import annotations
 
 import numpy as np
+from skimage.draw import polygon
 
 __all__ = ["SKIN", "SCLERA", "IRIS", "segmentation_from_landmarks"]
 
@@ -15,8 +16,6 @@ SKIN, SCLERA, IRIS = 0, 1, 2
 
 
 def _poly_mask(points: np.ndarray, hw) -> np.ndarray:
-    from skimage.draw import polygon
-
     pts = np.asarray(points, dtype=np.float64) - 0.5  # skimage puts pixel centres at integers
     mask = np.zeros(hw, bool)
     rr, cc = polygon(pts[:, 1], pts[:, 0], shape=hw)

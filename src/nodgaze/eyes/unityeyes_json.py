@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from PIL import Image
 
 from nodgaze.core.errors import DataError, read_text
 from nodgaze.eyes.layout import NUM_CARUNCLE, NUM_LIMBUS, NUM_MARGIN
@@ -231,8 +232,6 @@ def _sibling_height(path: Path) -> int | None:
     for ext in (".jpg", ".png", ".jpeg"):
         img = path.with_suffix(ext)
         if img.is_file():
-            from PIL import Image
-
             try:
                 with Image.open(img) as im:
                     return int(im.size[1])
@@ -326,8 +325,6 @@ def record_from_render(render, params, image_height: int = DEFAULT_HEIGHT) -> Un
     Landmarks in the 640x480 virtual image, depths in Unity units (cm), look_vec = the rendered optical
     axis, head_pose from the camera pose, lighting as the renderer used it.
     """
-    from nodgaze.eyes.layout import NUM_CARUNCLE, NUM_MARGIN
-
     lm = render.full_landmarks_2d
     depth = render.landmarks_3d[:, 2] / 10.0
     m, c = NUM_MARGIN, NUM_MARGIN + NUM_CARUNCLE

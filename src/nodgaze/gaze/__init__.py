@@ -4,11 +4,11 @@
 the CLGM correction (:mod:`~nodgaze.gaze.pretrain`), tasks (:mod:`~nodgaze.gaze.tasks`); and
 ``nodgaze.gaze.load(ckpt).predict(eye_crops, head_pose)`` to use a trained model (docs/gaze.md)."""
 
+from nodgaze.gaze.loading import load as _load
+
 
 def load(ckpt, **kwargs):
     """:func:`nodgaze.gaze.loading.load` (imported lazily: torch)."""
-    from nodgaze.gaze.loading import load as _load
-
     return _load(ckpt, **kwargs)
 
 

@@ -35,12 +35,16 @@ import logging
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import cv2
 import numpy as np
 
 from nodgaze.core.errors import ConfigError, DataError
+from nodgaze.core.paths import default_cache_dir
 from nodgaze.eyes.eyeball import CAMERA_DISTANCE_MM, FOCAL_PX, FULL_HW
 from nodgaze.eyes.layout import EYE_CORNERS, LIMBUS, MARGIN, NUM_CLGM_LANDMARKS
 from nodgaze.core.constraints import SEED, SIZE, Interval, Options, constrain
+from nodgaze.eyes.unityeyes_json import read_unityeyes_json
+from nodgaze.synth.eyeimages import render_samples
 
 log = logging.getLogger(__name__)
 
@@ -237,6 +241,7 @@ def fit_linear_maps(pred: np.ndarray, true: np.ndarray, subjects: np.ndarray, na
 
 
 def _pca(M: np.ndarray, n_components, seed: int):
+    # in function: scikit-learn adds 0.3-0.6 s to start-up (python -X importtime)
     from sklearn.decomposition import PCA
 
     k = DIM if n_components is None else int(n_components)
@@ -247,8 +252,6 @@ def _pca(M: np.ndarray, n_components, seed: int):
 
 def _frontal_renderer(cfg: dict, cache_dir) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Aligned landmarks (N, 17, 2) mm, gaze (N, 2), depth (N, 17) mm from our renderer, frontal head."""
-    from nodgaze.synth.eyeimages import render_samples
-
     s = render_samples(num_samples=cfg["num_samples"], domain="synthetic", gaze_range_deg=cfg["gaze_range_deg"],
                        head_range_deg=(0.0, 0.0), seed=cfg["seed"], images=False, height=cfg["height"],
                        width=cfg["width"], eye_width_frac=cfg["eye_width_frac"], num_workers=1,
@@ -266,10 +269,6 @@ def _frontal_renderer(cfg: dict, cache_dir) -> tuple[np.ndarray, np.ndarray, np.
 
 def _frontal_unityeyes(cfg: dict) -> tuple[np.ndarray, np.ndarray, None]:
     """The same from a UnityEyes folder (``N.jpg`` + ``N.json``): frontal samples in the gaze range."""
-    import cv2
-
-    from nodgaze.eyes.unityeyes_json import read_unityeyes_json
-
     root = Path(cfg["root"])
     if not root.is_dir():
         raise ConfigError("clgm.root", f"no such folder: {root} (a UnityEyes output folder of N.jpg + N.json)")
@@ -329,7 +328,6 @@ def load_or_build(cache_dir=None, path=None, **config) -> CLGM:
         clgm = CLGM.load(path)
         clgm.check_config(cfg)
         return clgm
-    from nodgaze.core.paths import default_cache_dir
 
     base = Path(cache_dir) if cache_dir is not None else default_cache_dir()
     f = base / "clgm" / f"clgm_{_config_key(cfg)}.npz"

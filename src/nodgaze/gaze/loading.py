@@ -10,14 +10,19 @@ returns gaze pitch/yaw ``(N, 2)`` radians (camera frame) and, for CLGM / MTL net
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import torch
+from torch.ao.quantization import fuse_modules
 
+from nodgaze.core.checkpoints import read_checkpoint
 from nodgaze.core.errors import ConfigError, DataError
 from nodgaze.core.tensors import as_outputs, images_to_tensor, net_state_dict
+from nodgaze.gaze.clgm import check_built_config
+from nodgaze.gaze.nets import NETS
 
 __all__ = ["load", "GazePredictor", "inference_net", "net_from_checkpoint"]
 
@@ -26,10 +31,6 @@ def inference_net(net: torch.nn.Module) -> torch.nn.Module:
     """An eval-mode copy of ``net`` for fast CPU inference: each conv-BN-ReLU of the encoder fused into one
     conv (``torch.ao.quantization.fuse_modules``, exact up to float rounding) and channels-last memory
     layout (about 2.4x faster on this CPU, docs/BENCHMARKS.md)."""
-    import copy
-
-    from torch.ao.quantization import fuse_modules
-
     net = copy.deepcopy(net).eval()
     enc = getattr(net, "encoder", None)
     if enc is not None:
@@ -85,9 +86,6 @@ def load(ckpt, expect_kind: str | None = None, expect_clgm: dict | None = None) 
     ``expect_kind``: raise unless the net is of this kind (``clgm``, ``mtl``, ``baseline``, ``mpiigaze``);
     ``expect_clgm``: a CLGM config (``conf/clgm``) the checkpoint's artefact must have been built with.
     """
-    from nodgaze.core.checkpoints import read_checkpoint
-    from nodgaze.gaze.nets import NETS
-
     path = Path(ckpt)
     ck = read_checkpoint(path)  # weights_only=True, the "nodgaze" section and its format checked
     meta = ck["nodgaze"]
@@ -105,8 +103,6 @@ def load(ckpt, expect_kind: str | None = None, expect_clgm: dict | None = None) 
         if not header:
             raise DataError(path, "CLGM checkpoint without its CLGM artefact")
         if expect_clgm is not None:
-            from nodgaze.gaze.clgm import check_built_config
-
             try:
                 check_built_config(dict(header.get("config") or {}), dict(expect_clgm))
             except ConfigError as e:
@@ -125,9 +121,6 @@ def load(ckpt, expect_kind: str | None = None, expect_clgm: dict | None = None) 
 def net_from_checkpoint(path: str) -> torch.nn.Module:
     """The trainable net of a gaze checkpoint (its kind, config and weights; a CLGM net with its artefact
     header): the initial state of a fine-tuning run (``model=clgm_finetune``). Not fused, train mode."""
-    from nodgaze.core.checkpoints import read_checkpoint
-    from nodgaze.gaze.nets import NETS
-
     p = Path(path)
     if not p.is_file():
         raise ConfigError("model.net.path", f"no gaze checkpoint at {p}")

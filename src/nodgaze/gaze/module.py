@@ -16,6 +16,7 @@ Checkpoints carry ``checkpoint["nodgaze"]`` (net kind and config, CLGM header) f
 
 from __future__ import annotations
 
+from lightning.pytorch.loggers import TensorBoardLogger
 import torch
 from lightning import LightningModule
 from torch import nn
@@ -23,6 +24,7 @@ from torch import nn
 from nodgaze.core.checkpoints import CHECKPOINT_FORMAT, SECTION, class_path
 from nodgaze.core.tensors import as_outputs
 from nodgaze.gaze.losses import landmark_distances, multitask_loss
+from nodgaze.gaze.viz import clgm_modes_image, gaze_landmark_grid, subject_bar_figure
 from nodgaze.geometry.torch import pitchyaw_angular_error_deg
 from nodgaze.core.constraints import Interval
 
@@ -138,7 +140,6 @@ class GazeModule(LightningModule):
         tb = _tensorboard(self)
         if tb is None:
             return
-        from nodgaze.gaze.viz import gaze_landmark_grid
 
         n = min(self.num_logged_images, len(out["gaze"]))
         lm = out.get("landmarks")
@@ -151,7 +152,6 @@ class GazeModule(LightningModule):
         tb = _tensorboard(self)
         if tb is None or not per:
             return
-        from nodgaze.gaze.viz import subject_bar_figure
 
         tb.add_figure("test/per_subject_error", subject_bar_figure(per), self.current_epoch)
 
@@ -160,7 +160,6 @@ class GazeModule(LightningModule):
         tb = _tensorboard(self)
         if dec is None or tb is None:
             return
-        from nodgaze.gaze.viz import clgm_modes_image
 
         tb.add_image("clgm/modes", clgm_modes_image(dec), self.current_epoch, dataformats="HWC")
 
@@ -195,7 +194,6 @@ def _tensorboard(module: LightningModule):
         loggers = module.trainer.loggers
     except RuntimeError:
         return None
-    from lightning.pytorch.loggers import TensorBoardLogger
 
     for lg in loggers:
         if isinstance(lg, TensorBoardLogger):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 from nodgaze.core.constraints import PROBABILITY, Interval
+from nodgaze.gaze.decoder import GeometricDecoder
 
 
 class EyeEncoder(nn.Module):
@@ -91,7 +92,6 @@ class CLGMNet(nn.Module):
                  channels: tuple[int, int, int, int] = (32, 32, 64, 64), dropout: float = 0.2,
                  pool_after: tuple[int, ...] = (1, 3)):
         super().__init__()
-        from nodgaze.gaze.decoder import GeometricDecoder
 
         self.clgm = clgm  # the artefact (with its build matrix, for the correction); not a module
         self.decoder = GeometricDecoder(clgm, n_components)

@@ -15,12 +15,15 @@ from __future__ import annotations
 import json
 import logging
 
+import lightning as L
 import numpy as np
 import torch
 from torch.utils.data import DataLoader
 
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.samples import GazeSamples
+from nodgaze.core.tensors import as_outputs
+from nodgaze.data.datamodule import GazeTorchDataset
 from nodgaze.gaze.clgm import fit_linear_maps
 from nodgaze.geometry import pitchyaw_angular_error_deg
 from nodgaze.core.constraints import COUNT0, Interval, constrain
@@ -33,9 +36,6 @@ __all__ = ["pretrain_on_synthetic", "predict_samples", "correct_clgm"]
 @torch.no_grad()
 def predict_samples(model, samples: GazeSamples, batch_size: int = 256) -> dict:
     """Gaze (and landmarks, when the net predicts them) for every sample, in eval mode."""
-    from nodgaze.data.datamodule import GazeTorchDataset
-    from nodgaze.core.tensors import as_outputs
-
     was = model.training
     model.eval()
     gaze, lms = [], []
@@ -67,10 +67,6 @@ def pretrain_on_synthetic(model, datamodule, trainer, writer=None, epochs: int =
     """Fit ``model`` on ``datamodule.synthetic_samples`` for ``epochs`` (module docstring); then the
     correction when ``correct``. Returns ``pretrain/*`` metrics (the synthetic-only model on the real
     val and test subjects, the correction maps' spread)."""
-    import lightning as L
-
-    from nodgaze.data.datamodule import GazeTorchDataset
-
     if int(epochs) < 0:
         raise ConfigError("pretrain.epochs", f"must be >= 0, got {epochs}")
     datamodule.setup("fit")

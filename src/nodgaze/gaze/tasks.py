@@ -9,17 +9,21 @@ errors go to ``<run>/per_subject.json``.
 
 from __future__ import annotations
 
+import copy
 import json
 import logging
 
 import numpy as np
 from pathlib import Path
 
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf, open_dict
 
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.results import ResultsWriter
 from nodgaze.core.constraints import Interval, Options, reads
+from nodgaze.core.training import fit_and_test, instantiate
+from nodgaze.data.gi4e import read_gi4e_eyes
+from nodgaze.gaze.loading import load
 
 __all__ = ["fit_test_gaze", "check_requires", "evaluate_iris", "max_normalised_error"]
 
@@ -44,8 +48,6 @@ def check_requires(cfg: DictConfig) -> None:
 
 def fit_test_gaze(cfg: DictConfig, writer: ResultsWriter) -> dict:
     """``fit_and_test`` with the data check and the synthetic pretraining stage (module docstring)."""
-    from nodgaze.core.training import fit_and_test, instantiate
-
     check_requires(cfg)
     stage = None
     if cfg.get("pretrain"):
@@ -76,13 +78,6 @@ def test_breakdown(cfg: DictConfig, writer: ResultsWriter, model, trainer) -> di
     ``SP: {sessions: [SP-CS]}``, ``MP: {sessions: [MP-CS]}``, Fig. 5.6b's columns); each part is read and
     tested like the whole, giving ``test_<name>_angular_error_deg`` and ``test_<name>_num_samples``.
     """
-    import copy
-
-    from omegaconf import open_dict
-
-    from nodgaze.core.errors import ConfigError
-    from nodgaze.core.training import instantiate
-
     if model is None or trainer is None:
         log.warning("data.test_breakdown: no model from this run's fit (resumed run?): not computed")
         return {}
@@ -144,9 +139,6 @@ def evaluate_iris(cfg: DictConfig, writer: ResultsWriter) -> dict:
     Writes ``iris/d_eye_le_{0.05,0.1,0.25}_pct``, ``iris/d_eye_mean`` (over the faces found),
     ``iris/error_px`` (crop pixels) and, for GI4E, ``iris/error_px_image``, ``dlib_miss_count``.
     """
-    from nodgaze.core.training import instantiate
-    from nodgaze.gaze.loading import load
-
     ckpt = cfg.get("ckpt_path")
     if not ckpt:
         raise ConfigError("ckpt_path", "give a CLGM / MTL checkpoint: first python train.py experiment=clgm_synthetic "
@@ -181,10 +173,6 @@ def evaluate_iris(cfg: DictConfig, writer: ResultsWriter) -> dict:
 
 def _iris_gi4e(cfg: DictConfig, model) -> dict:
     """The GI4E branch of :func:`evaluate_iris` (its docstring)."""
-    from omegaconf import OmegaConf
-
-    from nodgaze.data.gi4e import read_gi4e_eyes
-
     reader = OmegaConf.to_container(cfg.data.source.reader, resolve=True) if cfg.data.get("source") else {}
     e = read_gi4e_eyes(cfg.data.root, on_error=str(cfg.data.get("on_error", "raise")), **(reader or {}))
     names = sorted(e.labels)

@@ -5,10 +5,12 @@ from __future__ import annotations
 import functools
 import logging
 
+import cv2
 import numpy as np
 import torch
 
 from nodgaze.core.viz import draw_gaze, image_grid
+from nodgaze.synth.eyeimages import EyeParams, EyeRenderer
 
 log = logging.getLogger(__name__)
 
@@ -23,8 +25,6 @@ def _tile(img: np.ndarray) -> np.ndarray:
 
 
 def _draw_landmarks(big: np.ndarray, lm: np.ndarray, color=(0, 255, 255)) -> np.ndarray:
-    import cv2
-
     for i, (x, y) in enumerate(lm):
         if np.isfinite(x) and np.isfinite(y):
             cv2.circle(big, (int(round(x * UP)), int(round(y * UP))), 2 if i == 16 else 1,
@@ -49,6 +49,7 @@ def gaze_landmark_grid(images: np.ndarray, gaze_true: np.ndarray, gaze_pred: np.
 
 def subject_bar_figure(per_subject: dict):
     """A matplotlib bar chart of the mean angular error per test subject."""
+    # in function: the Agg backend is chosen (matplotlib.use) before pyplot is imported
     import matplotlib
 
     matplotlib.use("Agg")
@@ -66,18 +67,12 @@ def subject_bar_figure(per_subject: dict):
 @functools.lru_cache(maxsize=2)
 def _eye_renderer(height: int, width: int):
     """The project's eye renderer (:class:`nodgaze.synth.eyeimages.EyeRenderer`, the UnityEyes assets), once."""
-    from nodgaze.synth.eyeimages import EyeRenderer
-
     return EyeRenderer(height=height, width=width)
 
 
 def _rendered_eye(pitchyaw, hw) -> np.ndarray | None:
     """A frontal mean-shape eye (head pitch/yaw 0) looking at ``pitchyaw`` (radians), grey uint8 ``hw``;
     None when the renderer's assets are not available."""
-    import cv2
-
-    from nodgaze.synth.eyeimages import EyeParams
-
     try:
         r = _eye_renderer(int(hw[0]), int(hw[1]))
     except Exception as e:  # noqa: BLE001 — a picture only: fall back to a plain background, say why

@@ -37,6 +37,7 @@ gradients live in :mod:`nodgaze.geometry.torch`.
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 __all__ = [
     "FRONTAL_R",
@@ -159,16 +160,12 @@ def rotation_to_head_pitchyaw(R_cam_head) -> np.ndarray:
 
 def rodrigues_to_rotation_matrix(rvec) -> np.ndarray:
     """Rotation vectors ``(..., 3)`` (axis * angle, radians) -> matrices ``(..., 3, 3)``."""
-    from scipy.spatial.transform import Rotation
-
     r = _as_array(rvec, (3,), "rvec")
     return Rotation.from_rotvec(r.reshape(-1, 3)).as_matrix().reshape(r.shape[:-1] + (3, 3))
 
 
 def rotation_matrix_to_rodrigues(R) -> np.ndarray:
     """Rotation matrices ``(..., 3, 3)`` -> rotation vectors ``(..., 3)``."""
-    from scipy.spatial.transform import Rotation
-
     R = _as_array(R, (3, 3), "R")
     return Rotation.from_matrix(R.reshape(-1, 3, 3)).as_rotvec().reshape(R.shape[:-2] + (3,))
 

@@ -9,6 +9,8 @@ The package is non-neural (no torch). Submodules: :mod:`.types` (shared data con
 Heavy submodules are imported on first use of their names here.
 """
 
+import importlib
+
 from nodgaze.headpose.types import FrameResult, RGBDFrame, RGBDSequence, Segment
 
 __all__ = ["FrameResult", "RGBDFrame", "RGBDSequence", "Segment", "HeadFusionTracker", "TrackerConfig",
@@ -25,7 +27,5 @@ _LAZY = {
 
 def __getattr__(name):
     if name in _LAZY:
-        import importlib
-
         return getattr(importlib.import_module(f"nodgaze.headpose.{_LAZY[name]}"), name)
     raise AttributeError(f"module 'nodgaze.headpose' has no attribute {name!r}")

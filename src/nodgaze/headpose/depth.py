@@ -137,6 +137,7 @@ def render_mesh(vertices_cam: np.ndarray, triangles: np.ndarray, K: np.ndarray, 
     Colour: ``vertex_colors (N, 3)`` in [0, 1] interpolated with the hit's barycentric coordinates and
     shaded by the surface normal; background 0. Uses Open3D's ``RaycastingScene``.
     """
+    # in function: open3d adds ~1.0 s to start-up (python -X importtime)
     import open3d as o3d
 
     scene = o3d.t.geometry.RaycastingScene()

@@ -29,7 +29,11 @@ from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
+import eos
 import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import eigsh
+from scipy.spatial import cKDTree
 
 from nodgaze.core.errors import DataError
 from nodgaze.core.cache import CacheEntry, code_fingerprint
@@ -58,8 +62,6 @@ def mesh_vertex_normals(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarr
 
 def graph_laplacian(triangles: np.ndarray, n_vertices: int):
     """Combinatorial Laplacian ``L = D - A`` (scipy CSR) of the mesh's edge graph."""
-    import scipy.sparse as sp
-
     tri = np.asarray(triangles, dtype=np.int64)
     i = np.concatenate([tri[:, 0], tri[:, 1], tri[:, 2]])
     j = np.concatenate([tri[:, 1], tri[:, 2], tri[:, 0]])
@@ -80,7 +82,6 @@ def laplacian_eigenbasis(triangles: np.ndarray, n_vertices: int, k: int, cache_d
         if entry.verify() is None:
             with np.load(entry.path("basis.npz")) as z:
                 return z["vectors"], z["values"]
-    from scipy.sparse.linalg import eigsh
 
     L = graph_laplacian(triangles, n_vertices)
     # sigma slightly below 0 keeps L - sigma*I positive definite for the factorisation
@@ -177,7 +178,6 @@ def _read_symmetry(path: Path, mean: np.ndarray) -> np.ndarray:
     n = len(mean)
     if len(sym) > n or np.any(sym < 0) or np.any(sym >= n):
         raise DataError(path, f"symmetry indices out of range for a {n}-vertex model")
-    from scipy.spatial import cKDTree
 
     mirrored = mean * np.array([-1.0, 1.0, 1.0])
     nearest = cKDTree(mean).query(mirrored)[1]
@@ -244,7 +244,6 @@ def _load_face_model(shared, n_shape, n_laplacian, laplacian_scale_mm, n_subset,
             continue
         if not p.is_file():
             raise DataError(p, "missing: the SFM face model files are expected here (docs/headpose.md, facemodel/README.md)")
-    import eos
 
     try:
         shape_model = eos.morphablemodel.load_model(str(paths["sfm_shape_3448.bin"])).get_shape_model()

@@ -29,9 +29,10 @@ import importlib.util
 from pathlib import Path
 from typing import NamedTuple, Protocol, runtime_checkable
 
+import dlib
 import numpy as np
 
-from nodgaze.core.errors import DataError
+from nodgaze.core.errors import ConfigError, DataError
 from nodgaze.geometry import rigid_fit
 from nodgaze.headpose.types import RGBDFrame
 
@@ -68,8 +69,6 @@ class DlibLandmarkDetector:
     """
 
     def __init__(self, predictor_path: str | Path | None = None, upsample: int = 1):
-        import dlib
-
         self.predictor_path = Path(predictor_path) if predictor_path is not None else dlib_predictor_path()
         self.upsample = int(upsample)
         self._detector = dlib.get_frontal_face_detector()
@@ -86,8 +85,6 @@ class DlibLandmarkDetector:
     def landmarks_in_box(self, frame: RGBDFrame, box: tuple[int, int, int, int]) -> np.ndarray:
         """The 68-point predictor alone on ``box`` (left, top, right, bottom): a face followed from the
         previous frame's box where the frontal detector no longer fires (e.g. turned towards a profile)."""
-        import dlib
-
         rgb = np.ascontiguousarray(frame.rgb, dtype=np.uint8)
         shape = self._predictor(rgb, dlib.rectangle(*(int(round(v)) for v in box)))
         return np.array([[shape.part(i).x, shape.part(i).y] for i in range(68)], dtype=np.float64)
@@ -149,8 +146,6 @@ def make_detector(name: str, has_landmarks: bool | None = None, noise_px: float 
     """The detector ``name`` of :data:`DETECTORS` (module docstring); ``oracle`` and ``given`` need frames
     that carry landmarks (``has_landmarks``; None = not known here, not checked), else a ConfigError
     naming ``headpose.detector``."""
-    from nodgaze.core.errors import ConfigError
-
     if name not in DETECTORS:
         raise ConfigError("headpose.detector", f"unknown detector {name!r}; one of {', '.join(DETECTORS)}")
     if name in ("oracle", "given") and has_landmarks is False:

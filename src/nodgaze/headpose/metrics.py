@@ -29,6 +29,7 @@ from __future__ import annotations
 from typing import NamedTuple, Sequence
 
 import numpy as np
+from scipy import stats
 
 from nodgaze.geometry import relative_rotation_angle_deg, rotation_matrix_to_euler
 
@@ -208,8 +209,6 @@ def paired_z_test(err_a, err_b) -> ZTestResult:
     ``z = mean(a - b) / (std(a - b) / sqrt(n))``, two-sided p from the normal distribution (the thesis
     uses it for its large sample counts). Negative z: ``a`` has the lower error.
     """
-    from scipy import stats
-
     a = np.asarray(err_a, dtype=np.float64).ravel()
     b = np.asarray(err_b, dtype=np.float64).ravel()
     if a.shape != b.shape:

@@ -16,10 +16,12 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
+import cv2
 import numpy as np
 
 from nodgaze.headpose import metrics as M
 from nodgaze.headpose.types import FrameResult, RGBDSequence
+from nodgaze.posedata.pose_csv import PoseCsvAppender
 
 __all__ = ["write_errors_csv", "read_errors_csv", "write_ply", "Overlay", "SequenceWriter"]
 
@@ -51,6 +53,7 @@ def write_ply(path: Path, vertices: np.ndarray, triangles: np.ndarray) -> bool:
     """A triangle mesh as PLY (Open3D); False when there is nothing to write."""
     if len(vertices) == 0 or len(triangles) == 0:
         return False
+    # in function: open3d adds ~1.0 s to start-up (python -X importtime)
     import open3d as o3d
 
     mesh = o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(np.asarray(vertices, np.float64)),
@@ -67,8 +70,6 @@ class Overlay:
         self.path, self.fps, self.every, self.writer = path, fps, max(int(every), 1), None
 
     def add(self, frame, result: FrameResult, vertices: np.ndarray | None) -> None:
-        import cv2
-
         if frame.index % self.every:
             return
         img = np.ascontiguousarray(frame.rgb[:, :, ::-1]).copy()
@@ -134,8 +135,6 @@ class SequenceWriter:
             self._flush(self.done)
 
     def _flush(self, upto: int) -> None:
-        from nodgaze.posedata.pose_csv import PoseCsvAppender
-
         if self.poses is None:
             self.poses = PoseCsvAppender(self.out_dir / f"{self.seq.name}.pose.csv")
         idx = np.arange(self.written, upto)

@@ -13,6 +13,7 @@ __all__ = ["plot_error_cdf", "plot_error_per_bin"]
 
 def plot_error_cdf(curves: dict, max_deg: float = 30.0):
     """Fig. 3.10a-style CDF of the per-frame mean error; ``curves``: name -> ``(N,)`` errors. Returns a figure."""
+    # in function: the Agg backend is chosen (matplotlib.use) before pyplot is imported
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -34,6 +35,7 @@ def plot_error_cdf(curves: dict, max_deg: float = 30.0):
 def plot_error_per_bin(rows_by_name: dict):
     """Fig. 3.10b,d-style mean error and lost ratio per 10° pose bin; ``rows_by_name``: name -> rows of
     :func:`error_per_pose_bin`. Returns a figure."""
+    # in function: the Agg backend is chosen (matplotlib.use) before pyplot is imported
     import matplotlib
 
     matplotlib.use("Agg", force=False)

@@ -6,6 +6,7 @@ plane). The full synthetic RGB-D generator (head, hair, torso, sensor noise, tra
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
 from nodgaze.headpose.depth import project, render_mesh
@@ -39,8 +40,6 @@ def vertex_texture(fm: FaceModel, seed: int = 0, smooth: int = 3) -> np.ndarray:
 
 
 def _background(width, height, seed):
-    import cv2
-
     rng = np.random.default_rng(seed + 1)
     return cv2.GaussianBlur((rng.random((height, width, 3)) * 255).astype(np.uint8), (5, 5), 1.5)
 

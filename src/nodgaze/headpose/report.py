@@ -13,16 +13,20 @@ bootstrap over sequences (:mod:`nodgaze.headpose.significance`), written to ``he
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 from pathlib import Path
 
+import matplotlib.pyplot as plt
 import numpy as np
 
+from nodgaze.core.aggregate import aggregate_multirun
 from nodgaze.core.errors import DataError
 from nodgaze.headpose import metrics as M
 from nodgaze.headpose.outputs import read_errors_csv
 from nodgaze.headpose.plots import plot_error_cdf, plot_error_per_bin
+from nodgaze.headpose.significance import seed_table
 
 __all__ = ["compare_runs", "compare_plots", "headfusion_table", "main"]
 
@@ -48,8 +52,6 @@ def compare_plots(run_dirs: list[Path], out_dir: Path, label_key: str = "variant
                                                np.array([tr.get(k, 0.0) > 0 for k in keys]))
     out = []
     if curves:
-        import matplotlib.pyplot as plt
-
         for name, fig in (("compare_error_cdf.png", plot_error_cdf(curves)),
                           ("compare_error_per_pose_bin.png", plot_error_per_bin(bins) if bins else None)):
             if fig is None:
@@ -113,7 +115,6 @@ def headfusion_table(sweep_dir: str | Path, reference: str = "headfusion", by: s
                   key=lambda p: (len(p.name), p.name))
     table = compare_runs(dirs, reference, by)
     (sweep / "headfusion_table.md").write_text(table + "\n")
-    from nodgaze.core.aggregate import aggregate_multirun
 
     aggregate_multirun(sweep)
     for p in compare_plots(dirs, sweep, by):
@@ -123,8 +124,6 @@ def headfusion_table(sweep_dir: str | Path, reference: str = "headfusion", by: s
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m nodgaze.headpose.report <sweep_dir> [--reference headfusion] [--by variant|eta]``."""
-    import argparse
-
     ap = argparse.ArgumentParser(prog="python -m nodgaze.headpose.report",
                                  description="Tab. 3.2/3.5-style table with paired z-tests of a multirun folder")
     ap.add_argument("sweep_dir")
@@ -139,8 +138,6 @@ def main(argv: list[str] | None = None) -> int:
     a = ap.parse_args(sys.argv[1:] if argv is None else argv)
     try:
         if a.seeds:
-            from nodgaze.headpose.significance import seed_table
-
             dirs = [p for d in [a.sweep_dir, *a.extra] if Path(d).is_dir() for p in sorted(Path(d).iterdir())
                     if p.is_dir()]
             table = seed_table(dirs, a.reference)

@@ -30,8 +30,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from nodgaze.core.errors import DataError
+from nodgaze.headpose.outputs import read_errors_csv
 
 __all__ = ["Comparison", "unit_means", "block_bootstrap", "sign_flip_p", "compare", "RunGroup", "group_runs",
            "seed_table"]
@@ -131,7 +133,6 @@ def _overrides(run_dir: Path) -> list[str]:
     p = run_dir / ".hydra" / "overrides.yaml"
     if not p.is_file():
         return []
-    import yaml
 
     return [str(o) for o in (yaml.safe_load(p.read_text()) or [])]
 
@@ -169,8 +170,6 @@ def _ms(values, fmt="{:.2f}", pct=False):
 def seed_table(run_dirs, reference: str = "variant=headfusion", n_boot: int = 10000) -> str:
     """Markdown table, one row per configuration (mean ± std over seeds) with the block bootstrap of each
     row against the ``reference`` row (module docstring), and a per-sequence mean-error table."""
-    from nodgaze.headpose.outputs import read_errors_csv
-
     groups = group_runs(run_dirs)
     if not groups:
         raise DataError(str(next(iter(run_dirs), ".")), "no HeadFusion run with metrics.json found")

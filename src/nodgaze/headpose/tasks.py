@@ -25,10 +25,16 @@ import numpy as np
 from omegaconf import DictConfig
 
 from nodgaze.core.errors import DataError
+from nodgaze.core.provenance import file_provenance
 from nodgaze.core.results import ResultsWriter
 from nodgaze.headpose import metrics as M
+from nodgaze.headpose.facemodel import load_face_model
+from nodgaze.headpose.igt import IGT_IBUG, igt_pose
+from nodgaze.headpose.init import DlibLandmarkDetector
 from nodgaze.headpose.io.sequences import load_sequences, sequence_source
+from nodgaze.headpose.outputs import SequenceWriter
 from nodgaze.headpose.plots import plot_error_cdf, plot_error_per_bin
+from nodgaze.headpose.tracker import build_detector, build_tracker, tracker_config
 from nodgaze.headpose.types import Segment
 from nodgaze.core.constraints import POSITIVE, BIG, Interval, reads
 
@@ -45,10 +51,6 @@ def _median_ms(timings: list[dict], key: str, tracked: np.ndarray) -> float:
 @reads(task={"flush_every": Interval(1, BIG), "video_every": Interval(1, BIG)})
 def track_sequences(cfg: DictConfig, writer: ResultsWriter) -> dict:
     """Track every sequence of ``cfg.data`` with HeadFusion (``cfg.headpose``) and evaluate (§3.6.3)."""
-    from nodgaze.headpose.igt import IGT_IBUG
-    from nodgaze.headpose.outputs import SequenceWriter
-    from nodgaze.headpose.tracker import build_detector, build_tracker, tracker_config
-
     out_dir = writer.run_dir
     tc = tracker_config(cfg.headpose)  # checked before any sequence is generated or read
     task = cfg.task
@@ -56,7 +58,6 @@ def track_sequences(cfg: DictConfig, writer: ResultsWriter) -> dict:
     seqs = source.load(cfg.paths.shared_dir)
     base = {"variant": tc.variant, "eta": float(tc.eta), "sequences": ",".join(s.name for s in seqs),
             "data_source": source.name}
-    from nodgaze.core.provenance import file_provenance
 
     model_file = Path(cfg.paths.shared_dir) / "facemodel" / "sfm" / "sfm_shape_3448.bin"
     base.update(file_provenance("face_model", model_file))
@@ -136,9 +137,6 @@ def evaluate_igt(cfg: DictConfig, writer: ResultsWriter) -> dict:
     neutral landmarks where known (synthetic ``landmarks_3d_head.npy`` = "3DMM fitted beforehand"), else
     the SFM mean shape. Every ``task.every``-th frame with ground truth is used.
     """
-    from nodgaze.headpose.facemodel import load_face_model
-    from nodgaze.headpose.igt import IGT_IBUG, igt_pose
-
     seqs = load_sequences(cfg.data, cfg.paths.shared_dir)
     rng = np.random.default_rng(int(cfg.seed))
     task = cfg.task
@@ -166,8 +164,6 @@ def evaluate_igt(cfg: DictConfig, writer: ResultsWriter) -> dict:
                 ann = np.asarray(frame.landmarks_2d)[IGT_IBUG] + rng.normal(0, noise, (len(IGT_IBUG), 2))
             else:
                 if dlib_det is None:
-                    from nodgaze.headpose.init import DlibLandmarkDetector
-
                     dlib_det = DlibLandmarkDetector()
                 lm = dlib_det.detect(frame)
                 if lm is None:

@@ -28,6 +28,7 @@ from typing import Callable, Iterable, NamedTuple, Optional
 
 import cv2
 import numpy as np
+from omegaconf import DictConfig, OmegaConf
 
 from nodgaze.core.config import structured_config
 from nodgaze.core.errors import ConfigError
@@ -136,7 +137,6 @@ def tracker_config(cfg=None) -> TrackerConfig:
     :class:`~nodgaze.core.errors.ConfigError` naming ``headpose.<key>``."""
     if isinstance(cfg, TrackerConfig):
         return cfg
-    from omegaconf import DictConfig, OmegaConf
 
     if isinstance(cfg, DictConfig):  # interpolations (headpose.seed: ${seed}) resolve against the whole config
         cfg = OmegaConf.to_container(cfg, resolve=True)
@@ -188,6 +188,7 @@ class HeadFusionTracker:
         self._blas_limit = None
         if config.blas_threads is not None:
             try:
+                # in function: imported where its ImportError is handled
                 from threadpoolctl import threadpool_limits
 
                 self._blas_limit = threadpool_limits(limits=int(config.blas_threads), user_api="blas")

@@ -34,6 +34,7 @@ from typing import NamedTuple, Tuple
 
 import numba
 import numpy as np
+from skimage.measure import marching_cubes
 
 from nodgaze.core.errors import ConfigError
 
@@ -131,8 +132,6 @@ class TSDFVolume:
     def mesh(self, min_weight: float | None = None) -> ReconstructionMesh | None:
         """Marching cubes at TSDF = 0 on the voxels observed more than ``min_weight`` times; None when
         no surface has been observed that often yet."""
-        from skimage.measure import marching_cubes
-
         mw = self.cfg.min_weight if min_weight is None else min_weight
         mask = self.weight > mw
         if np.count_nonzero(mask) < 8:

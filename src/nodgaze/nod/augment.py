@@ -25,7 +25,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
+from nodgaze.nod.features import resample_pose, sequence_fps
 from nodgaze.posedata.pose_csv import Gesture, PoseSequence
 
 __all__ = ["Augment", "time_warp", "scale_amplitude", "jitter_axes", "augment_sequences"]
@@ -58,8 +60,6 @@ class Augment:
 
 def time_warp(seq: PoseSequence, gestures, r: float) -> tuple[PoseSequence, list]:
     """The sequence replayed ``r`` times slower at its own frame rate; gesture frames scaled by ``r``."""
-    from nodgaze.nod.features import resample_pose, sequence_fps
-
     fps = sequence_fps(seq.time_s, 30.0)
     time_s = (seq.time_s - seq.time_s[0]) * r
     R, t, ok, new_t = resample_pose(seq.R, seq.t, seq.tracked, time_s, fps)
@@ -76,15 +76,11 @@ def time_warp(seq: PoseSequence, gestures, r: float) -> tuple[PoseSequence, list
 
 
 def _mean_rotation(R: np.ndarray) -> np.ndarray:
-    from scipy.spatial.transform import Rotation
-
     return Rotation.from_matrix(R).mean().as_matrix()
 
 
 def scale_amplitude(seq: PoseSequence, s: float, pivot_mm=NECK_PIVOT_MM) -> PoseSequence:
     """``R' = R_ref exp(s log(R_ref^T R))`` about the mean orientation, the head-frame ``pivot_mm`` kept fixed."""
-    from scipy.spatial.transform import Rotation
-
     ok = seq.tracked & np.isfinite(seq.R).all(axis=(1, 2))
     R, t = seq.R.copy(), seq.t.copy()
     if ok.sum() >= 1:
@@ -102,8 +98,6 @@ def jitter_axes(seq: PoseSequence, Q: np.ndarray) -> PoseSequence:
 
 
 def _random_rotation(rng: np.random.Generator, max_deg: float) -> np.ndarray:
-    from scipy.spatial.transform import Rotation
-
     axis = rng.standard_normal(3)
     axis /= np.linalg.norm(axis)
     return Rotation.from_rotvec(axis * np.radians(rng.uniform(0.0, max_deg))).as_matrix()

@@ -10,15 +10,22 @@ defaults of their own, so a value cannot be set in two places.
 
 from __future__ import annotations
 
+import inspect
 import zlib
 from dataclasses import dataclass, fields
 
-from omegaconf import OmegaConf
+from hydra.errors import InstantiationException
+from hydra.utils import instantiate
+from omegaconf import DictConfig, OmegaConf
 
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.constraints import BIG, POSITIVE, Interval, Options, validate_parameters
+from nodgaze.nod.augment import Augment
+from nodgaze.nod.detector import NodDetector
 from nodgaze.nod.features import FEATURE_SETS
-from nodgaze.synth.motion.settings import GENERATOR_SETTINGS
+from nodgaze.nod.temporal import TemporalNodDetector
+from nodgaze.synth.motion.noise_presets import NOISE_PRESETS
+from nodgaze.synth.motion.settings import GENERATOR_SETTINGS, setting_config
 
 __all__ = ["NodSettings", "GeneratorSettings", "nod_settings", "check_keys"]
 
@@ -55,8 +62,6 @@ class GeneratorSettings:
     params: dict            # MotionConfig field overrides on top of the setting
 
     def __post_init__(self):
-        from nodgaze.synth.motion.noise_presets import NOISE_PRESETS
-
         p = "nod.generator"
         _req(isinstance(self.n_persons, int) and self.n_persons >= 2, f"{p}.n_persons",
              f"must be an integer >= 2, got {self.n_persons!r}")
@@ -70,8 +75,6 @@ class GeneratorSettings:
 
     def motion_config(self, setting: str | None = None):
         """The :class:`~nodgaze.synth.motion.MotionConfig` of ``setting`` (default: ``self.setting``)."""
-        from nodgaze.synth.motion.settings import setting_config
-
         try:
             return setting_config(setting or self.setting, duration_s=float(self.duration_s), noise=self.noise,
                                   params=self.params)
@@ -180,7 +183,6 @@ class NodSettings:
         req(all(k in self.grid and len(self.grid[k].get("C", [])) > 0 for k in set(self.kernels) | {self.primary_kernel}),
             "grid", "needs a non-empty C list for every kernel")
         req(all(len(self.grid[k].get("gamma", [])) > 0 for k in self.grid if k == "rbf"), "grid", "rbf needs gamma values")
-        from nodgaze.nod.augment import Augment
 
         try:
             Augment(**self.augment)
@@ -192,9 +194,6 @@ class NodSettings:
             f"keys must be among [smooth, threshold_on, threshold_off], got {sorted(self.decoder_grid)}")
         req(len(self.decoder_overlaps) > 0, "decoder_overlaps", "must be a non-empty list of overlaps in [0, 1)")
         req(0.1 in [float(t) for t in self.thresholds], "thresholds", "must include the thesis's 0.1")
-        import inspect
-
-        from nodgaze.nod.temporal import TemporalNodDetector
 
         cnn_keys = set(inspect.signature(TemporalNodDetector).parameters) - {"m", "max_gap", "fps", "transition",
                                                                             "min_len", "random_state", "classes",
@@ -203,8 +202,6 @@ class NodSettings:
 
     def temporal_detector(self, **kw):
         """A :class:`~nodgaze.nod.temporal.TemporalNodDetector` with these settings (``nod.cnn`` + ``kw``)."""
-        from nodgaze.nod.temporal import TemporalNodDetector
-
         args = dict(m=self.m, max_gap=self.max_gap, fps=self.fps, transition=self.transition, min_len=self.min_len,
                     random_state=self.random_state, positives=self.positives, **self.cnn)
         args.update(kw)
@@ -212,8 +209,6 @@ class NodSettings:
 
     def detector(self, features: str | None = None, kernel: str | None = None, **kw):
         """A :class:`~nodgaze.nod.detector.NodDetector` with these settings (``kw`` overrides)."""
-        from nodgaze.nod.detector import NodDetector
-
         args = dict(features=features or self.primary_features, kernel=kernel or self.primary_kernel, m=self.m,
                     half_window=self.half_window, sigma=self.sigma, eps=self.eps, d_max=self.d_max,
                     max_gap=self.max_gap, grid=self.grid, cv=self.cv, neg_ratio=self.neg_ratio,
@@ -227,10 +222,6 @@ class NodSettings:
 
 def nod_settings(cfg) -> NodSettings:
     """``cfg.nod`` -> :class:`NodSettings` via ``hydra.utils.instantiate``; errors name the config path."""
-    from hydra.errors import InstantiationException
-    from hydra.utils import instantiate
-    from omegaconf import DictConfig, OmegaConf
-
     node = cfg.get("nod") if isinstance(cfg, DictConfig) else cfg
     if node is None:
         raise ConfigError("nod", "missing: the experiment must select a nod config (- /nod: default)")

@@ -26,7 +26,9 @@ from sklearn.model_selection import GridSearchCV, GroupKFold, StratifiedKFold
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
+from sklearn.utils.multiclass import _ovr_decision_function
 
+from nodgaze.nod.augment import Augment, augment_sequences
 from nodgaze.posedata.pose_csv import Gesture
 from nodgaze.nod.features import FEATURE_SETS, FeatureBank, FeatureSelector, PoseFeatures
 from nodgaze.nod.decoding import Decoder, causal_min_length, class_margins
@@ -177,8 +179,6 @@ class NodDetector(BaseEstimator, ClassifierMixin):
         if self.positives not in ("obvious", "all"):
             raise ValueError(f"positives must be 'obvious' or 'all', got {self.positives!r}")
         if self.augment and int(dict(self.augment).get("copies", 0)) > 0:
-            from nodgaze.nod.augment import Augment, augment_sequences
-
             aug_s, aug_g = augment_sequences(sequences, gestures, Augment(**dict(self.augment)),
                                              np.random.default_rng(self.random_state + 7))
             sequences, gestures = list(sequences) + aug_s, list(gestures) + aug_g
@@ -215,7 +215,6 @@ class NodDetector(BaseEstimator, ClassifierMixin):
         svc = self.classifier_[-1]
         if svc.kernel != "linear":
             return self.classifier_.decision_function(X)
-        from sklearn.utils.multiclass import _ovr_decision_function
 
         Z = self.classifier_[:-1].transform(X)
         ovo = Z @ svc.coef_.T + svc.intercept_

@@ -16,6 +16,18 @@ import sys
 
 import numpy as np
 
+from nodgaze.core.errors import DataError
+
+from nodgaze.nod.decoding import Decoder
+
+from nodgaze.nod.metrics import event_counts, mask_to_intervals, prf_from_counts
+
+from nodgaze.nod.model_io import load_model, shipped_model_path
+
+from nodgaze.synth.motion import generate_dataset
+
+from nodgaze.synth.motion.settings import setting_config
+
 __all__ = ["FACTORS", "factor_table", "main"]
 
 FACTORS: dict[str, dict] = {
@@ -31,11 +43,6 @@ FACTORS: dict[str, dict] = {
 def factor_table(model, setting: str = "test_mix", seeds=(1000, 4242), n_persons: int = 8,
                  duration_s: float = 120.0) -> list[dict]:
     """One row per (seed, factor): event F/P/R, recall of obvious / subtle nods, F with the thesis decoder."""
-    from nodgaze.nod.decoding import Decoder
-    from nodgaze.nod.metrics import event_counts, mask_to_intervals, prf_from_counts
-    from nodgaze.synth.motion import generate_dataset
-    from nodgaze.synth.motion.settings import setting_config
-
     rows = []
     for seed in seeds:
         for name, p in FACTORS.items():
@@ -65,9 +72,6 @@ def factor_table(model, setting: str = "test_mix", seeds=(1000, 4242), n_persons
 
 
 def main(argv=None) -> int:
-    from nodgaze.core.errors import DataError
-    from nodgaze.nod.model_io import load_model, shipped_model_path
-
     ap = argparse.ArgumentParser(prog="python -m nodgaze.nod.factors", description=__doc__.splitlines()[0])
     ap.add_argument("--model", default=None, help="model file (.skops); default: the shipped one")
     ap.add_argument("--setting", default="test_mix")

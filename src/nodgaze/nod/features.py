@@ -32,6 +32,7 @@ from typing import NamedTuple
 
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
+from scipy.spatial.transform import Rotation, Slerp
 from sklearn.base import BaseEstimator, TransformerMixin
 
 from nodgaze.geometry import FRONTAL_R, rotation_matrix_to_euler
@@ -81,8 +82,6 @@ def bridge_gaps(R: np.ndarray, t: np.ndarray, tracked: np.ndarray, max_gap: int 
     gap_len = next_tr - prev_tr - 1
     bridge = (~tracked) & (prev_tr >= 0) & (next_tr < n) & (gap_len <= max_gap)
     if bridge.any():
-        from scipy.spatial.transform import Rotation, Slerp
-
         ti = idx[tracked].astype(np.float64)
         slerp = Slerp(ti, Rotation.from_matrix(R[tracked]))
         bi = idx[bridge].astype(np.float64)
@@ -267,8 +266,6 @@ def resample_pose(R: np.ndarray, t: np.ndarray, tracked: np.ndarray, time_s: np.
     """Poses at ``fps`` over the span of ``time_s``: SLERP of R and linear t between tracked frames;
     a resampled instant is tracked iff its nearest original frame is (so lost stretches stay lost).
     Returns ``(R, t, tracked, new_times)``."""
-    from scipy.spatial.transform import Rotation, Slerp
-
     tracked = np.asarray(tracked, dtype=bool)
     time_s = np.asarray(time_s, dtype=np.float64)
     new_t = np.arange(time_s[0], time_s[-1] + 0.5 / fps, 1.0 / fps)

@@ -25,11 +25,13 @@ nod.export=src/nodgaze/nod/models/nod_default.skops`` (docs/nod.md, "The shipped
 
 from __future__ import annotations
 
+import hashlib
 import zipfile
 from dataclasses import asdict, is_dataclass
 from pathlib import Path
 
 from nodgaze.core.errors import DataError
+from nodgaze.nod.temporal import TemporalNodDetector
 
 __all__ = ["FORMAT", "MODEL_VERSION", "SHIPPED_SHA256", "TRUSTED_TYPES", "save_model", "load_model",
            "shipped_model_path", "sha256_of"]
@@ -67,8 +69,6 @@ def shipped_model_path() -> Path:
 
 def sha256_of(path: str | Path) -> str:
     """Hex sha256 of a file (the shipped model's identity, docs/nod.md)."""
-    import hashlib
-
     h = hashlib.sha256()
     with open(path, "rb") as fh:
         for chunk in iter(lambda: fh.read(1 << 20), b""):
@@ -93,8 +93,6 @@ def _storable(det):
 
 def _rebuilt(path: Path, det):
     if isinstance(det, dict):
-        from nodgaze.nod.temporal import TemporalNodDetector
-
         try:
             return TemporalNodDetector.from_state(det)
         except Exception as e:  # noqa: BLE001 — a wrong or damaged state, whatever torch raises
@@ -105,6 +103,7 @@ def _rebuilt(path: Path, det):
 def save_model(path: str | Path, detector, settings=None, online=None, info: dict | None = None,
                version: str = MODEL_VERSION) -> Path:
     """Write a model file (the module docstring's layout) with ``skops.io.dump``."""
+    # in function: skops adds ~4 s to start-up (python -X importtime)
     import skops.io as sio
 
     path = Path(path)
@@ -118,6 +117,7 @@ def save_model(path: str | Path, detector, settings=None, online=None, info: dic
 def load_model(path: str | Path, bundle: bool = False):
     """The offline detector of a model file (``bundle=True``: the whole dictionary); only
     :data:`TRUSTED_TYPES` are constructed, anything else raises :class:`DataError`."""
+    # in function: skops adds ~4 s to start-up (python -X importtime)
     import skops.io as sio
 
     path = Path(path)

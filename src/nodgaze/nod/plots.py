@@ -12,6 +12,7 @@ __all__ = ["weights_figure", "pr_figure", "f_vs_m_figure", "viewpoint_figure", "
 
 
 def _plt():
+    # in function: the Agg backend is chosen (matplotlib.use) before pyplot is imported
     import matplotlib
 
     matplotlib.use("Agg")
@@ -49,6 +50,7 @@ def weights_figure(coefs: np.ndarray, half_window: int = 15, fps: float = 30.0, 
 
 def pr_figure(scores: dict, title: str = "frame-level precision-recall (Fig. 4.11)"):
     """``scores``: ``{(features, kernel): (y_true (M,) bool, decision (M,))}`` -> figure, and AP per entry."""
+    # in function: scikit-learn adds 0.3-0.6 s to start-up (python -X importtime)
     from sklearn.metrics import average_precision_score, precision_recall_curve
 
     plt = _plt()

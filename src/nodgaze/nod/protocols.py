@@ -13,10 +13,12 @@ rotated camera does and keeps the relative translation, hence the axis distance,
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import itertools
 
 import numpy as np
 
 from nodgaze.core.errors import ConfigError
+from nodgaze.nod.decoding import Decoder
 from nodgaze.posedata.pose_csv import PoseSequence
 from nodgaze.geometry import rot_x, rot_z
 from nodgaze.nod.data import Record
@@ -51,6 +53,7 @@ def setting_folds(records: list[Record], settings) -> list[tuple[list[Record], l
 
 def person_folds(records: list[Record], k: int) -> list[tuple[list[Record], list[Record]]]:
     """``k`` person-held-out folds (GroupKFold over persons; settings mixed on both sides)."""
+    # in function: scikit-learn adds 0.3-0.6 s to start-up (python -X importtime)
     from sklearn.model_selection import GroupKFold
 
     persons = np.array([r.person for r in records])
@@ -224,10 +227,6 @@ def tune_decoder(entries, decoder_grid: dict, base, label: str = "nod", overlaps
     stretch around it). ``base`` is a :class:`~nodgaze.nod.decoding.Decoder` giving the other values.
     Returns ``(best {smooth, threshold_on, threshold_off}, its event F at overlap 0.1)``; only off <= on pairs
     are tried."""
-    import itertools
-
-    from nodgaze.nod.decoding import Decoder
-
     keys = ("smooth", "threshold_on", "threshold_off")
     grid = {k: list(decoder_grid.get(k, [getattr(base, k)])) for k in keys}
     truths = [_truth(rec, label) for _, rec, _, _ in entries]

@@ -11,11 +11,16 @@ a group holds several runs) and ``f_vs_m.png``.
 
 from __future__ import annotations
 
+import json
+import fnmatch
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from nodgaze.core.aggregate import aggregate_multirun
 from nodgaze.nod.features import FEATURE_SETS
+from nodgaze.nod.plots import f_vs_m_figure
 
 __all__ = ["nod_table", "seed_table", "main"]
 
@@ -48,8 +53,6 @@ def nod_table(sweep_dir: str | Path) -> str:
     text = "\n".join(lines) + "\n"
     (sweep / "nod_table.md").write_text(text)
     if any("nod.m" in r for r in t.runs):
-        from nodgaze.nod.plots import f_vs_m_figure
-
         fig = f_vs_m_figure([r for r in t.runs if "nod.m" in r])
         fig.savefig(sweep / "f_vs_m.png", dpi=120, bbox_inches="tight")
     return text
@@ -59,11 +62,6 @@ def seed_table(run_dirs, keys=None) -> str:
     """Mean ± std (sample std, ddof 1) over runs of the same experiment with different seeds
     (``nod_crossgen`` or ``nod_test`` run folders, each with a metrics.json) of every numeric metric
     matching ``keys`` (fnmatch patterns; default: the event and frame F/P/R keys). Markdown."""
-    import fnmatch
-    import json
-
-    import numpy as np
-
     keys = keys or ["*event_f1", "*event_precision", "*event_recall", "*frame_f1", "*tuned_event_f1"]
     runs = [json.loads((Path(d) / "metrics.json").read_text()) for d in run_dirs]
     names = sorted({k for r in runs for k, v in r.items() if isinstance(v, (int, float)) and not isinstance(v, bool)

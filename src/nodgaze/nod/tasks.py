@@ -17,6 +17,7 @@ of conf/nod/default.yaml and its diffs); the tasks read no other key with an in-
 
 from __future__ import annotations
 
+import csv
 import logging
 import sys
 from pathlib import Path
@@ -24,13 +25,17 @@ from pathlib import Path
 import numpy as np
 
 from nodgaze.core.errors import ConfigError
-from nodgaze.posedata.pose_csv import read_gestures_csv, read_pose_csv, write_gestures_csv
+from nodgaze.nod import plots
+from nodgaze.nod.metrics import event_counts, event_prf, frame_prf, intervals_to_mask, prf_from_counts
+from nodgaze.nod.metrics import mask_to_intervals
+from nodgaze.posedata.pose_csv import Gesture, read_gestures_csv, read_pose_csv, write_gestures_csv
 from nodgaze.nod.config import NodSettings, nod_settings
 from nodgaze.nod.data import Record, load_folder
 from nodgaze.core.provenance import file_provenance, git_commit, git_dirty
 from nodgaze.nod.model_io import load_model, save_model, shipped_model_path
 from nodgaze.nod.protocols import (loso_folds, person_folds, run_folds, run_learned_folds, setting_folds,
                                    tune_decoder)
+from nodgaze.synth.motion import cached_dataset
 
 __all__ = ["evaluate_persons", "evaluate_cross_dataset", "evaluate_settings", "test_model", "detect_gestures",
            "synthetic_records", "setting_records", "train_final"]
@@ -47,8 +52,6 @@ def _cache_dir(cfg) -> Path:
 def setting_records(cfg, s: NodSettings, setting: str) -> tuple[list[Record], Path]:
     """The persons of one generator setting (``nod.generator``, seed derived per setting), cached as CSV pairs;
     records are named ``<setting>/<name>`` and their persons ``<setting>/<person>``."""
-    from nodgaze.synth.motion import cached_dataset
-
     g = s.generator
     folder = cached_dataset(_cache_dir(cfg), g.n_persons, g.motion_config(setting), g.seed_for(setting))
     recs = [Record(f"{setting}/{r.name}", f"{setting}/{r.person}", r.pose, r.gestures) for r in load_folder(folder)]
@@ -58,7 +61,6 @@ def setting_records(cfg, s: NodSettings, setting: str) -> tuple[list[Record], Pa
 def synthetic_records(cfg, s: NodSettings | None = None):
     """The embedded synthetic dataset of ``nod.generator`` (setting ``nod.generator.setting``)."""
     s = s or nod_settings(cfg)
-    from nodgaze.synth.motion import cached_dataset
 
     g = s.generator
     folder = cached_dataset(_cache_dir(cfg), g.n_persons, g.motion_config(), int(g.seed))
@@ -89,8 +91,6 @@ def _dataset_metrics(records) -> dict:
 
 
 def _figures(writer, s: NodSettings, metrics: dict, outs) -> None:
-    from nodgaze.nod import plots
-
     if "relrot_axisdist" in outs.linear_coefs:
         fig = plots.weights_figure(np.stack(outs.linear_coefs["relrot_axisdist"]), s.half_window,
                                    title=f"linear SVM weights, RelRot-AxisDist, m = {s.m} (Fig. 4.13)")
@@ -103,9 +103,6 @@ def _figures(writer, s: NodSettings, metrics: dict, outs) -> None:
         fig = plots.viewpoint_figure(metrics, s.viewpoint_angles, s.viewpoint_axes, s.feature_sets, s.primary_kernel)
         writer.save_figure(fig, "viewpoint_change.png", tag="nod/viewpoint")
     if outs.example:
-        from nodgaze.posedata.pose_csv import Gesture
-        from nodgaze.nod.metrics import mask_to_intervals
-
         rec, pred = outs.example["record"], outs.example["pred"]
         f0 = int(rec.pose.frame[0])
         det = [Gesture(f0 + int(a), f0 + int(b), "nod") for a, b in mask_to_intervals(pred == 1)]
@@ -182,8 +179,6 @@ def evaluate_settings(cfg, writer) -> dict:
        (``setting_<f>_<k>_tuned_event_f1``), and the pair with the best of those; 4. that
        detector (nod + shake) and its online twin trained on all settings, saved as ``nod_model.skops`` in
        the run folder and at ``nod.export`` when given."""
-    from nodgaze.nod.metrics import prf_from_counts
-
     s = nod_settings(cfg)
     records, folders = [], {}
     for name in s.holdout_settings:
@@ -277,8 +272,6 @@ def evaluate_settings(cfg, writer) -> dict:
 def _learned_metrics(s: NodSettings, sfolds, pfolds) -> tuple[dict, dict]:
     """The temporal CNN (``nod.learned: [cnn]``) under the same setting- and person-held-out folds, with its
     decoder tuned on the held-out settings like the SVMs' -> ``(metrics, tuned decoder)``."""
-    from nodgaze.nod.metrics import prf_from_counts
-
     out = {}
     res, outs = run_learned_folds(sfolds, s.temporal_detector, s.thresholds, log=log.info)
     out.update({k.replace("learned_", "setting_cnn_", 1): v for k, v in _prefixed(res, "").items()})
@@ -297,8 +290,6 @@ def _learned_metrics(s: NodSettings, sfolds, pfolds) -> tuple[dict, dict]:
 
 
 def _file_metrics(rec: Record, events, label: str) -> dict:
-    from nodgaze.nod.metrics import event_prf
-
     f0 = int(rec.pose.frame[0])
     gt = [(g.start_frame - f0, g.end_frame - f0) for g in rec.gestures if g.label == label]
     dd = [(g.start_frame - f0, g.end_frame - f0) for g in events if g.label == label]
@@ -310,10 +301,6 @@ def test_model(cfg, writer) -> dict:
     ``nod.generator`` setting with ``nod.source=synthetic``) **without training on it**: pooled
     ``event_f1/_precision/_recall`` (nods, overlap 0.1), ``frame_f1``, ``shake_event_f1``, the online
     detector's ``online_event_f1``, and the per-file table ``per_file.csv`` (path in ``per_file_csv``)."""
-    import csv
-
-    from nodgaze.nod.metrics import event_counts, frame_prf, intervals_to_mask, prf_from_counts
-
     s = nod_settings(cfg)
     model_path = Path(s.model) if s.model else shipped_model_path()
     bundle = load_model(model_path, bundle=True)
@@ -361,9 +348,6 @@ def detect_gestures(cfg, writer) -> dict:
     one) or one trained on ``nod.train_root``; writes ``<name>.gestures.csv`` and ``<name>.detections.png``
     in the run folder. When ``<name>.gestures.csv`` sits next to the input, event F-scores against it are
     reported too."""
-    from nodgaze.nod import plots
-    from nodgaze.nod.metrics import event_prf
-
     s = nod_settings(cfg)
     if not s.input:
         raise ConfigError("nod.input", "set nod.input=<file.pose.csv>")

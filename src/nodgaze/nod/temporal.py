@@ -22,8 +22,12 @@ from __future__ import annotations
 import inspect
 from typing import NamedTuple
 
+import lightning as L
 import numpy as np
+import torch.nn as nn
+import torch
 
+from nodgaze.nod.detector import frame_labels, training_mask
 from nodgaze.posedata.pose_csv import Gesture
 from nodgaze.nod.decoding import Decoder
 from nodgaze.nod.features import (axis_distance, bridge_gaps, relative_euler, relative_transform, resample_pose,
@@ -57,8 +61,6 @@ class TemporalBank(NamedTuple):
 def build_net(channels: int = 32, n_classes: int = 3, causal: bool = False):
     """The network: centred convolutions (offline), or left-padded ones (``causal``: the output at frame t
     depends on frames <= t only — the online twin; a 121-frame past, 4 s at 30 fps)."""
-    import torch.nn as nn
-
     layers, c_in = [], CHANNELS
     for dil in (1, 2, 4, 8):
         if causal:
@@ -74,9 +76,6 @@ STATE_FORMAT = "nodgaze.nod.temporal/1"
 
 
 def _module(net, lr, weights):
-    import lightning as L
-    import torch
-
     class TemporalNodModule(L.LightningModule):
         def __init__(self):
             super().__init__()
@@ -133,8 +132,6 @@ class TemporalNodDetector:
     @classmethod
     def from_state(cls, state: dict) -> "TemporalNodDetector":
         """The detector of :meth:`to_state` (``ValueError`` on a state that is not one)."""
-        import torch
-
         if not isinstance(state, dict) or state.get("format") != STATE_FORMAT:
             raise ValueError(f"not a temporal-CNN state (expected format {STATE_FORMAT!r})")
         p = dict(state["params"])
@@ -164,8 +161,6 @@ class TemporalNodDetector:
 
     def _targets(self, seq, gestures, b: TemporalBank) -> np.ndarray:
         """Per model-rate frame: class index, or -1 (ignored: invalid, transition, subtle, other labels)."""
-        from nodgaze.nod.detector import frame_labels, training_mask
-
         n = len(seq)
         f0 = int(seq.frame[0])
         y, obvious, annotated = frame_labels(f0, n, gestures, self.classes)
@@ -179,8 +174,6 @@ class TemporalNodDetector:
 
     # -- training -------------------------------------------------------------------------------
     def fit(self, sequences, gestures, banks=None):
-        import torch
-
         threads = torch.get_num_threads()
         torch.set_num_threads(1)  # a tiny network: threads cost more than they give (and the machine is shared)
         try:
@@ -189,9 +182,6 @@ class TemporalNodDetector:
             torch.set_num_threads(threads)  # do not leave the caller's torch (e.g. a CLGM) at one thread
 
     def _fit(self, sequences, gestures):
-        import lightning as L
-        import torch
-
         torch.manual_seed(self.random_state)
         rng = np.random.default_rng(self.random_state)
         banks = [self.bank(s) for s in sequences]
@@ -230,8 +220,6 @@ class TemporalNodDetector:
     # -- prediction -----------------------------------------------------------------------------
     def logits(self, seq, bank: TemporalBank | None = None) -> np.ndarray:
         """Per original frame ``(N, 1 + n_classes)`` logits; NaN where the signals are not valid."""
-        import torch
-
         b = bank if bank is not None else self.bank(seq)
         with torch.no_grad():
             z = self.net_(torch.as_tensor((b.X / self.norm_).T[None]))[0].numpy().T.astype(np.float64)

@@ -13,14 +13,14 @@ from __future__ import annotations
 import numpy as np
 import torch
 
+from nodgaze.core.tensors import as_tensors
+
 __all__ = ["achieved_redirection"]
 
 
 @torch.no_grad()
 def achieved_redirection(net, estimator, samples, dg_range, num: int = 600, seed: int = 0, batch: int = 256) -> dict:
     """``{"ratio", "norm_ratio", "error_deg", "requested_deg", "num_pairs"}`` on up to ``num`` samples."""
-    from nodgaze.core.tensors import as_tensors
-
     if len(samples) == 0:
         raise ValueError("achieved_redirection needs at least one sample")
     rng = np.random.default_rng(seed)

@@ -14,7 +14,8 @@ from torch.utils.data import DataLoader
 
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.samples import GazeSamples
-from nodgaze.data.datamodule import GazePairDataset
+from nodgaze.data.datamodule import GazePairDataset, refine_images
+from nodgaze.synth.eyeimages import render_samples
 from nodgaze.synth.eyeimages.effects import EFFECT_KEYS
 from nodgaze.core.constraints import SEED, SIZE, BIG, Interval, Options, constrain
 
@@ -28,10 +29,6 @@ def render_groups(num_groups: int = 300, group_size: int = 10, domain: str = "sy
     ``refine``: ``none``, ``histeq`` (to match MPIIGaze, as the thesis's synthetic pairs, §6.7.5) or
     ``blur`` (:func:`nodgaze.data.datamodule.refine_images`); the segmentation is not refined.
     """
-    from nodgaze.data.datamodule import refine_images
-
-    from nodgaze.synth.eyeimages import render_samples
-
     if int(num_groups) < 2 or int(group_size) < 2:
         raise ConfigError("redirection.data.num_groups", "needs >= 2 groups of >= 2 samples")
     if domain == "real_like":

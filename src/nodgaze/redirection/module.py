@@ -3,6 +3,7 @@ self-supervised domain adaptation on real data (§6.4.3, eq. 6.5-6.6)."""
 
 from __future__ import annotations
 
+from lightning.pytorch.loggers import TensorBoardLogger
 import numpy as np
 import torch
 from lightning import LightningModule
@@ -19,7 +20,6 @@ def _tensorboard(module: LightningModule):
         loggers = module.trainer.loggers
     except RuntimeError:
         return None
-    from lightning.pytorch.loggers import TensorBoardLogger
 
     return next((lg.experiment for lg in loggers if isinstance(lg, TensorBoardLogger)), None)
 

@@ -24,11 +24,16 @@ import time
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 
+import cv2
 import numpy as np
+import torch
+from scipy.stats import binomtest
 
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.constraints import reads
-from nodgaze.redirection.tasks import REDIRECTION_CONSTRAINTS
+from nodgaze.core.tensors import as_tensors
+from nodgaze.core.training import instantiate
+from nodgaze.redirection.tasks import REDIRECTION_CONSTRAINTS, pretrain_redirection
 
 log = logging.getLogger(__name__)
 
@@ -76,10 +81,6 @@ def make_trials(samples, net, num_trials: int, pitch_deg=(-10.0, 10.0), yaw_deg=
     ``real`` and ``fake`` uint8 images, ``dg_deg``, ``head_real_deg``, ``head_fake_deg``, ``head_diff_deg``,
     ``real_side`` (random), ``subject``, ``real_index`` / ``source_index`` (into ``samples``).
     """
-    import torch
-
-    from nodgaze.core.tensors import as_tensors
-
     rng = np.random.default_rng(seed)
     lo = np.radians([pitch_deg[0], yaw_deg[0]])
     hi = np.radians([pitch_deg[1], yaw_deg[1]])
@@ -136,8 +137,6 @@ class RealismServer:
     """Serves the trials on ``http://127.0.0.1:<port>/`` and records the answers (module docstring)."""
 
     def __init__(self, run_dir, trials: list[dict], port: int = 0, scale: int = 6):
-        import cv2
-
         self.run_dir = Path(run_dir)
         self.path = self.run_dir / "realism_responses.json"
         self.trials = trials
@@ -277,11 +276,11 @@ def _wilson(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
 def report(run_dir, bins_deg=(0, 5, 10, 15, 25)) -> dict:
     """The 2AFC analysis of a session (module docstring): metrics, ``realism_analysis.json`` and
     ``realism_report.png`` (share judged real and decision time against ``|dg|``)."""
+    # in function: the Agg backend is chosen (matplotlib.use) before pyplot is imported
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from scipy.stats import binomtest
 
     run_dir = Path(run_dir)
     path = run_dir / "realism_responses.json"
@@ -332,10 +331,6 @@ def report(run_dir, bins_deg=(0, 5, 10, 15, 25)) -> dict:
 @reads(redirection=REDIRECTION_CONSTRAINTS)
 def run_realism_test(cfg, writer) -> dict:
     """Task ``realism_test``: pairs from the test subjects of ``cfg.data``, the server, then the report."""
-    import torch
-
-    from nodgaze.core.training import instantiate
-
     rc = cfg.realism
     dm = instantiate(cfg.data, "data")
     dm.setup("test")
@@ -346,8 +341,6 @@ def run_realism_test(cfg, writer) -> dict:
             raise ConfigError("realism.net", f"no such file: {p} (a run's redirection_da_net.pt)")
         net.load_state_dict(torch.load(p, map_location="cpu", weights_only=True))
     else:
-        from nodgaze.redirection.tasks import pretrain_redirection
-
         log.info("realism.net not given: pre-training the redirection net on synthetic pairs first")
         net, _, _ = pretrain_redirection(cfg, writer)
     trials = make_trials(dm.splits["test"], net, rc.num_trials, cfg.adaptation.dg.pitch_deg, cfg.adaptation.dg.yaw_deg,

@@ -7,17 +7,26 @@ the net to that data. The helpers are shared with the adaptation task (:mod:`nod
 
 from __future__ import annotations
 
+import copy
 import logging
 from pathlib import Path
 
+import cv2
 import numpy as np
 import torch
 from omegaconf import DictConfig
+from torch.utils.data import DataLoader
 
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.results import ResultsWriter
-from nodgaze.core.training import instantiate, make_trainer
+from nodgaze.core.tensors import as_tensors
+from nodgaze.core.training import build, instantiate, make_trainer
 from nodgaze.core.constraints import COUNT0, LR, UNIT, Interval, Options, reads
+from nodgaze.data.datamodule import GazeTorchDataset
+from nodgaze.redirection.achieved import achieved_redirection
+from nodgaze.redirection.angles import dg_range
+from nodgaze.redirection.module import RedirectionDAModule, RedirectionModule
+from nodgaze.redirection.viz import LADDER_DEG, redirection_grid
 
 log = logging.getLogger(__name__)
 
@@ -32,8 +41,6 @@ REDIRECTION_CONSTRAINTS = {
 
 def pretrain_redirection(cfg: DictConfig, writer: ResultsWriter):
     """Eq. 6.4 on aligned synthetic pairs; returns ``(net, metrics)``."""
-    from nodgaze.redirection.module import RedirectionModule
-
     rc = cfg.redirection
     net = instantiate(rc.net, "redirection.net")
     if rc.get("init"):  # continue from a run's redirection_net.pt
@@ -65,8 +72,6 @@ def pretrain_redirection(cfg: DictConfig, writer: ResultsWriter):
 
 def train_estimator(cfg: DictConfig, writer: ResultsWriter):
     """The generic estimator on ``cfg.data``'s training subjects (thesis §6.6.2); ``(module, dm, metrics)``."""
-    from nodgaze.core.training import build
-
     datamodule, model, trainer = build(cfg)
     trainer.fit(model=model, datamodule=datamodule)
     cb = getattr(trainer, "checkpoint_callback", None)
@@ -86,14 +91,6 @@ def train_estimator(cfg: DictConfig, writer: ResultsWriter):
 
 def adapt_redirection(cfg: DictConfig, writer: ResultsWriter, net, estimator, datamodule):
     """Self-supervised domain adaptation on the training (and validation) split of ``cfg.data`` (§6.4.3)."""
-    import copy
-
-    from torch.utils.data import DataLoader
-
-    from nodgaze.data.datamodule import GazeTorchDataset
-    from nodgaze.redirection.angles import dg_range
-    from nodgaze.redirection.module import RedirectionDAModule
-
     da = cfg.redirection.domain_adaptation
     net = copy.deepcopy(net)
     module = RedirectionDAModule(net, copy.deepcopy(estimator), dg_range(**cfg.adaptation.dg), lr=da.lr,
@@ -124,9 +121,6 @@ def adapt_redirection(cfg: DictConfig, writer: ResultsWriter, net, estimator, da
 def redirection_achieved(cfg: DictConfig, writer: ResultsWriter, nets: dict, estimator, samples) -> dict:
     """``redirection_achieved_{ratio,norm_ratio,error_deg}_<name>`` of each net in ``nets`` (:mod:`.achieved`)
     on ``samples`` (held-out subjects), the same images and requested angles for every net."""
-    from nodgaze.redirection.achieved import achieved_redirection
-    from nodgaze.redirection.angles import dg_range
-
     n = int(cfg.redirection.get("achieved_pairs", 600))
     m: dict = {}
     for name, net in nets.items():
@@ -143,11 +137,6 @@ def redirection_achieved(cfg: DictConfig, writer: ResultsWriter, nets: dict, est
 
 def save_redirection_grid(writer: ResultsWriter, net, samples, name: str, num: int = 6, seed: int = 0) -> Path:
     """A redirection grid (original, then the Δg ladder) of ``num`` samples: PNG in the run folder + TensorBoard."""
-    import cv2
-
-    from nodgaze.core.tensors import as_tensors
-    from nodgaze.redirection.viz import LADDER_DEG, redirection_grid
-
     rng = np.random.default_rng(seed)
     idx = rng.choice(len(samples), size=min(num, len(samples)), replace=False)
     img, head, _ = as_tensors(samples.select(np.sort(idx)))

@@ -2,8 +2,13 @@
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import torch
+
+from nodgaze.core.viz import image_grid
+
+from nodgaze.redirection.sampler import identity_field
 
 
 def _u8(img: torch.Tensor) -> np.ndarray:
@@ -18,8 +23,6 @@ def redirection_grid(net, images: torch.Tensor, heads: torch.Tensor, ladder_deg,
 
     Returns an RGB uint8 picture, ``scale`` times enlarged, white gaps (``nodgaze.core.viz.image_grid``).
     """
-    from nodgaze.core.viz import image_grid
-
     was_training = net.training
     net.eval()
     tiles = []
@@ -38,10 +41,6 @@ def field_picture(field: torch.Tensor, max_px: float = 3.0, scale: int = 3) -> n
 
     Length ``max_px`` pixels or more is full brightness. RGB uint8, ``scale`` times enlarged.
     """
-    import cv2
-
-    from nodgaze.redirection.sampler import identity_field
-
     f = field.detach().cpu()
     off = (f - identity_field(1, f.shape[-2], f.shape[-1])[0]).numpy()
     ang = (np.degrees(np.arctan2(off[1], off[0])) % 360) / 2

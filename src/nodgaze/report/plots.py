@@ -43,6 +43,7 @@ def plot_against_params(t: SweepTable, out_dir: str | Path, per_page: int = 12) 
     params = numeric_params(t)
     if not params or not t.metric_keys:
         return []
+    # in function: the Agg backend is chosen (matplotlib.use) before pyplot is imported
     import matplotlib
 
     matplotlib.use("Agg")

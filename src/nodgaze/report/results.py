@@ -38,6 +38,8 @@ from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
 
+import yaml
+
 __all__ = ["Block", "Row", "Col", "Claim", "Table", "aggregate", "evaluate_claim", "render_table",
            "replace_section", "run_tables", "main"]
 
@@ -196,8 +198,6 @@ def _read_overrides(job: Path) -> dict[str, str]:
     p = job / ".hydra" / "overrides.yaml"
     out: dict[str, str] = {}
     if p.is_file():
-        import yaml
-
         for s in yaml.safe_load(p.read_text()) or []:
             k, _, v = str(s).partition("=")
             out[k.lstrip("+~")] = v

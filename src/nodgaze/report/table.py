@@ -23,6 +23,8 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from omegaconf import OmegaConf
+
 log = logging.getLogger(__name__)
 
 __all__ = ["REPLICATE_KEYS", "Run", "SweepTable", "find_runs", "read_overrides", "build_table", "write_csv",
@@ -88,7 +90,6 @@ def read_overrides(job_dir: Path) -> dict[str, str]:
     p = Path(job_dir) / ".hydra" / "overrides.yaml"
     if not p.exists():
         return {}
-    from omegaconf import OmegaConf
 
     items = OmegaConf.to_container(OmegaConf.load(p)) or []
     out = {}

@@ -39,10 +39,26 @@ import csv
 import json
 import logging
 from dataclasses import asdict, dataclass
+import os
 from pathlib import Path
 from typing import Tuple
 
+from joblib import Parallel, delayed
 import numpy as np
+
+from nodgaze.core.cache import CacheEntry, code_fingerprint
+
+from nodgaze.core.errors import ConfigError
+
+from nodgaze.geometry import rotation_matrix_to_euler
+
+from nodgaze.posedata.pose_csv import Gesture, write_gestures_csv
+
+from nodgaze.synth.eyeimages.cache import CODE as EYES_CODE
+
+from nodgaze.synth.motion.conversation import _band_noise, _gesture_profile, _smooth_noise, body_head_pose
+
+from nodgaze.synth.rgbd.generator import CODE as RGBD_CODE, RGBDSynthConfig, Trajectory, generate_sequence
 
 log = logging.getLogger(__name__)
 
@@ -88,8 +104,6 @@ class SessionConfig:
     version: int = 1  # bump when what this module writes changes
 
     def __post_init__(self):
-        from nodgaze.core.errors import ConfigError
-
         if not 2 <= int(self.people) <= 6:
             raise ConfigError("session.synthetic.people", f"must be 2..6, got {self.people}")
         if self.duration_s < 4 or self.fps <= 0:
@@ -154,9 +168,6 @@ def session_schedule(cfg: SessionConfig) -> dict:
     """The behaviour (module docstring), without pixels: per person the target per frame (index into
     ``labels``: people, then the cup, then ``notes``), speaking ``(P, n)``, head yaw / pitch / roll
     ``(P, n)`` degrees in the body frame, the annotated nods (``Gesture`` lists) and the head/gaze ratios."""
-    from nodgaze.posedata.pose_csv import Gesture
-    from nodgaze.synth.motion.conversation import _band_noise, _gesture_profile, _smooth_noise
-
     lay = session_layout(cfg)
     P, fps = int(cfg.people), float(cfg.fps)
     n = int(round(cfg.duration_s * fps))
@@ -262,8 +273,6 @@ def session_schedule(cfg: SessionConfig) -> dict:
 
 def _head_poses(cfg: SessionConfig, sched: dict):
     """Per person ``(R_room_head (n, 3, 3), t_room_head (n, 3))`` and ``(R_cam_head, t_cam_head)``."""
-    from nodgaze.synth.motion.conversation import body_head_pose
-
     lay = sched["layout"]
     out = []
     for p in range(int(cfg.people)):
@@ -278,9 +287,6 @@ def _head_poses(cfg: SessionConfig, sched: dict):
 
 
 def _trajectory(cfg: SessionConfig, sched: dict, p: int, R_cam, t_cam):
-    from nodgaze.geometry import rotation_matrix_to_euler
-    from nodgaze.synth.rgbd.generator import Trajectory
-
     n = sched["n"]
     rng = np.random.default_rng([cfg.seed, 37, p])
     tt = np.arange(n) / cfg.fps
@@ -296,8 +302,6 @@ def _trajectory(cfg: SessionConfig, sched: dict, p: int, R_cam, t_cam):
 
 
 def _render_person(folder: str, cfg: SessionConfig, p: int, shared_dir: str) -> str:
-    from nodgaze.synth.rgbd.generator import RGBDSynthConfig, generate_sequence
-
     sched = session_schedule(cfg)
     _, _, R_cam, t_cam = _head_poses(cfg, sched)[p]
     name = sched["layout"].names[p]
@@ -338,16 +342,11 @@ def _fixation_points(cfg: SessionConfig, sched: dict, poses, mids: list) -> np.n
 
 
 def _code() -> tuple[str, ...]:
-    from nodgaze.synth.eyeimages.cache import CODE as EYES_CODE
-    from nodgaze.synth.rgbd.generator import CODE as RGBD_CODE
-
     return ("synth/session.py", "synth/rgbd/conversation.py", "eyes/head.py", "synth/eyeimages/placement.py", "synth/motion/conversation.py",
             *RGBD_CODE, *EYES_CODE)
 
 
 def _write_truth(folder: Path, cfg: SessionConfig, sched: dict) -> None:
-    from nodgaze.posedata.pose_csv import write_gestures_csv
-
     lay, P, n = sched["layout"], int(cfg.people), sched["n"]
     labels = [*lay.names, OBJECT_NAME, ELSEWHERE]
     with open(folder / "truth.csv", "w", newline="") as fh:
@@ -377,12 +376,6 @@ def ensure_session(cache_dir: str | Path, shared_dir: str | Path, cfg: SessionCo
     seed, fps, gaze_range_deg, shared_dir, R_cam (n, 3, 3), t_cam (n, 3), targets_cam (n, 3))`` renders and
     composites both eyes fixating the targets and writes ``gaze.csv`` (a picklable module-level function:
     it runs in worker processes); ``eyeball_centres(landmarks68_head, shared_dir) -> (2, 3)``."""
-    import os
-
-    from joblib import Parallel, delayed
-
-    from nodgaze.core.cache import CacheEntry, code_fingerprint
-
     cfg = cfg or SessionConfig()
     entry = CacheEntry(cache_dir, "session_synthetic", asdict(cfg), [code_fingerprint(*_code())], key_length=12)
     reason = entry.verify()

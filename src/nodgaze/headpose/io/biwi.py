@@ -36,6 +36,7 @@ import logging
 import re
 from pathlib import Path
 
+import cv2
 import numpy as np
 
 from nodgaze.core.errors import DataError, read_text
@@ -214,8 +215,6 @@ def biwi_pose_to_sfm(R_biwi: np.ndarray, T_biwi: np.ndarray, rgb_cal: BiwiCalibr
 
 
 def _read_rgb(path: Path) -> np.ndarray:
-    import cv2
-
     if not path.is_file():
         raise DataError(path, "RGB image not found")
     try:

@@ -31,12 +31,15 @@ import logging
 import tokenize
 from pathlib import Path
 
+import cv2
 import numpy as np
+import yaml
 
 from nodgaze.core.errors import DataError, read_text
 from nodgaze.geometry import is_rotation_matrix
 from nodgaze.headpose.io.registration import register_depth
 from nodgaze.headpose.types import RGBDFrame, RGBDSequence, Segment
+from nodgaze.posedata.pose_csv import read_pose_csv
 
 log = logging.getLogger(__name__)
 
@@ -79,8 +82,6 @@ def _pinhole(path, d):
 
 def read_intrinsics(path: str | Path) -> RGBDFolderIntrinsics:
     """Read ``intrinsics.yaml`` (module docstring); :class:`DataError` names the key that is wrong."""
-    import yaml
-
     path = Path(path)
     if not path.is_file():
         raise DataError(path, "intrinsics file not found")
@@ -139,8 +140,6 @@ def write_segments(path: str | Path, segments) -> Path:
 
 def write_rgbd_frame(seq_dir: str | Path, stem: str, rgb: np.ndarray, depth_mm: np.ndarray) -> None:
     """Write one frame (``rgb (H, W, 3)`` uint8 RGB, ``depth_mm (H, W)``) into a folder of this layout."""
-    import cv2
-
     seq_dir = Path(seq_dir)
     (seq_dir / "rgb").mkdir(parents=True, exist_ok=True)
     (seq_dir / "depth").mkdir(parents=True, exist_ok=True)
@@ -151,8 +150,6 @@ def write_rgbd_frame(seq_dir: str | Path, stem: str, rgb: np.ndarray, depth_mm: 
 
 def _imread(path: Path, flags: int, row: int):
     """cv2.imread, with OpenCV's refusals (a header past its pixel limit, ...) as a DataError."""
-    import cv2
-
     try:
         return cv2.imread(str(path), flags)
     except cv2.error as e:
@@ -172,8 +169,6 @@ class FolderFrames:
         return len(self.stems)
 
     def _load(self, i: int) -> RGBDFrame:
-        import cv2
-
         stem = self.stems[i]
         rp, dp = self.seq_dir / "rgb" / f"{stem}.png", self.seq_dir / "depth" / f"{stem}.png"
         bgr = _imread(rp, cv2.IMREAD_COLOR, i)
@@ -219,8 +214,6 @@ class FolderFrames:
 def read_rgbd_folder(seq_dir: str | Path, on_error: str = "lost", max_frames: int | None = None,
                      name: str | None = None) -> RGBDSequence:
     """An RGB-D folder (module docstring) -> :class:`RGBDSequence` (lazy frames, GT and segments if present)."""
-    from nodgaze.posedata.pose_csv import read_pose_csv
-
     seq_dir = Path(seq_dir)
     if not seq_dir.is_dir():
         raise DataError(seq_dir, "RGB-D sequence folder not found")

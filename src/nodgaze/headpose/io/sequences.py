@@ -19,8 +19,14 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import ClassVar, List, Optional
 
-from nodgaze.core.errors import DataError
+from hydra.utils import instantiate
+
+from nodgaze.core.errors import ConfigError, DataError
+from nodgaze.core.paths import resolve_shared_dir
+from nodgaze.headpose.io.biwi import read_biwi_sequence
+from nodgaze.headpose.io.rgbd_folder import read_rgbd_folder
 from nodgaze.headpose.types import RGBDSequence
+from nodgaze.synth.rgbd import ensure_synthetic_sequences
 from nodgaze.synth.rgbd.generator import RGBDSynthConfig
 
 __all__ = ["SequenceSource", "SyntheticSequences", "BiwiSequences", "RGBDFolderSequences", "sequence_dirs",
@@ -58,15 +64,12 @@ class SequenceSource:
     marker: ClassVar[str] = "intrinsics.yaml"  # the file that makes a folder a sequence
 
     def read(self, folder: Path) -> RGBDSequence:
-        from nodgaze.headpose.io.rgbd_folder import read_rgbd_folder
-
         return read_rgbd_folder(folder, max_frames=self.max_frames)
 
     def pick(self, dirs: list[Path]) -> list[Path]:
         """``dirs`` (sorted) or, with ``sequence_index``, the one at that index."""
         if self.sequence_index is None:
             return dirs
-        from nodgaze.core.errors import ConfigError
 
         i = self.sequence_index
         if not 0 <= i < len(dirs):
@@ -88,8 +91,6 @@ class BiwiSequences(SequenceSource):
     marker: ClassVar[str] = "depth.cal"
 
     def read(self, folder: Path) -> RGBDSequence:
-        from nodgaze.headpose.io.biwi import read_biwi_sequence
-
         return read_biwi_sequence(folder, max_frames=self.max_frames)
 
 
@@ -117,9 +118,6 @@ class SyntheticSequences(RGBDSynthConfig, SequenceSource):
         return RGBDSynthConfig(**kw)
 
     def load(self, shared_dir=None) -> list[RGBDSequence]:
-        from nodgaze.core.paths import resolve_shared_dir
-        from nodgaze.synth.rgbd import ensure_synthetic_sequences
-
         dirs = ensure_synthetic_sequences(Path(str(self.root)), str(resolve_shared_dir(shared_dir)), self.synth_config())
         if self.sequences:
             dirs = [d for d in dirs if d.name in [str(n) for n in self.sequences]]
@@ -131,10 +129,6 @@ SOURCES = (SyntheticSequences, BiwiSequences, RGBDFolderSequences)
 
 def sequence_source(data_cfg) -> SequenceSource:
     """The source object of ``cfg.data`` (``hydra.utils.instantiate`` of its ``_target_``)."""
-    from hydra.utils import instantiate
-
-    from nodgaze.core.errors import ConfigError
-
     target = data_cfg.get("_target_") if hasattr(data_cfg, "get") else None
     allowed = [f"{c.__module__}.{c.__name__}" for c in SOURCES]
     if target not in allowed:

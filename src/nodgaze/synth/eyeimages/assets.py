@@ -22,7 +22,9 @@ from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
+import cv2
 import numpy as np
+import scipy.sparse as sp
 
 from nodgaze.core.errors import DataError
 from nodgaze.core.paths import resolve_shared_dir
@@ -71,8 +73,6 @@ def _read_obj(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def _read_texture(path: Path) -> np.ndarray:
-    import cv2
-
     img = cv2.imread(str(path), cv2.IMREAD_COLOR)
     if img is None:
         raise DataError(path, "not a readable image")
@@ -138,8 +138,6 @@ def load_assets(shared_dir: str | Path | None = None) -> EyeAssets:
 
 @lru_cache(maxsize=4)
 def _load(root_str: str) -> EyeAssets:
-    import scipy.sparse as sp
-
     root = Path(root_str)
     if not root.is_dir():
         raise DataError(root, "UnityEyes asset folder not found (set paths.shared_dir or NODGAZE_SHARED)")

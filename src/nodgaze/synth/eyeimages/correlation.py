@@ -60,6 +60,7 @@ def correlation_summary(r: dict, suffix: str = "") -> dict:
 
 
 def figure_b(r: dict, title: str):
+    # in function: the Agg backend is chosen (matplotlib.use) before pyplot is imported
     import matplotlib
 
     matplotlib.use("Agg")
@@ -80,6 +81,7 @@ def figure_b(r: dict, title: str):
 
 
 def figure_c(aligned: np.ndarray, gaze: np.ndarray):
+    # in function: the Agg backend is chosen (matplotlib.use) before pyplot is imported
     import matplotlib
 
     matplotlib.use("Agg")

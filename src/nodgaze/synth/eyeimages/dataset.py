@@ -54,6 +54,7 @@ from nodgaze.synth.eyeimages.assets import load_assets, resolve_shared_dir
 from nodgaze.synth.eyeimages.cache import cache_entry, default_cache_dir, load_cached, save_cached
 from nodgaze.synth.eyeimages.effects import check_effects
 from nodgaze.synth.eyeimages.pool import render_plan
+from nodgaze.synth.eyeimages.render import BACKENDS
 from nodgaze.synth.eyeimages.sampleset import EyeSampleSet
 from nodgaze.synth.eyeimages.sampling import (DEFAULT_EFFECTS, DOMAINS, PERSON_EFFECTS, Subject, draw_subjects,
                                          plan_samples)
@@ -96,7 +97,6 @@ def render_samples(num_samples: int | None = None, domain: str = "real_like", nu
         raise ConfigError("eyes.gaze_range_deg", "gaze/head ranges must be pairs of numbers (degrees)") from None
     if antialias not in ("adaptive", "uniform"):
         raise ConfigError("eyes.antialias", f"must be 'adaptive' or 'uniform', got {antialias!r}")
-    from nodgaze.synth.eyeimages.render import BACKENDS
 
     if backend not in BACKENDS:
         raise ConfigError("eyes.backend", f"must be one of {', '.join(BACKENDS)}, got {backend!r}")

@@ -9,6 +9,7 @@ refinement used for UTMultiview). An effect set to None or 0 is off.
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
 from nodgaze.core.errors import ConfigError
@@ -50,8 +51,6 @@ def _draw(rng: np.random.Generator, v):
 
 def apply_effects(image: np.ndarray, effects: dict, rng: np.random.Generator) -> np.ndarray:
     """``image`` float ``(H, W[, 3])`` in [0, 1] -> uint8 with the (checked) ``effects`` applied."""
-    import cv2
-
     img = np.asarray(image, dtype=np.float32)
     h, w = img.shape[:2]
     f = _draw(rng, effects.get("downscale"))

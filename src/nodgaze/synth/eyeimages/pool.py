@@ -10,11 +10,16 @@ worker starts with numba and the kernels ready.
 
 from __future__ import annotations
 
+import multiprocessing as mp
 import os
+import time
 
+import cv2
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from nodgaze.eyes.layout import NUM_CARUNCLE, NUM_LIMBUS, NUM_MARGIN
+from nodgaze.synth.eyeimages.assets import load_assets
 from nodgaze.synth.eyeimages.effects import apply_effects
 from nodgaze.synth.eyeimages.render import EyeParams, EyeRenderer
 from nodgaze.synth.eyeimages.sampling import eye_params_fields
@@ -37,9 +42,6 @@ def _worker_init(shared_dir, height, width, supersample, eye_width_frac, antiali
                  assets=None):
     if pool:
         # One process per core: library thread pools would only oversubscribe the cores.
-        import cv2
-        from threadpoolctl import threadpool_limits
-
         cv2.setNumThreads(1)
         threadpool_limits(1)
     _WORKER["renderer"] = EyeRenderer(shared_dir, height, width, supersample, eye_width_frac, antialias=antialias,
@@ -47,8 +49,6 @@ def _worker_init(shared_dir, height, width, supersample, eye_width_frac, antiali
 
 
 def _render_chunk(job):
-    import time
-
     c0 = time.process_time()
     params, seeds, groups_box, color, effects, images = job
     r: EyeRenderer = _WORKER["renderer"]
@@ -60,7 +60,6 @@ def _render_chunk(job):
     lm3 = np.zeros((n, NUM_LM, 3), np.float32)
     iris3 = np.zeros((n, 3), np.float32)
     full = np.zeros((n, NUM_LM, 2), np.float32)
-    import cv2
 
     geoms, boxes = r.geometries(params), []
     for i, (p, g) in enumerate(zip(params, geoms)):
@@ -111,7 +110,6 @@ def render_plan(plan: dict, init: tuple, groups, color: bool, effects: dict, ima
         sl = slice(s, s + CHUNK)
         jobs.append((plan["params"][sl], plan["effect_seeds"][sl], None if boxes is None else boxes[sl],
                      bool(color), effects, bool(images)))
-    import multiprocessing as mp
 
     workers = int(num_workers) if num_workers else (os.cpu_count() or 1)
     workers = max(1, min(workers, len(jobs)))
@@ -125,8 +123,6 @@ def render_plan(plan: dict, init: tuple, groups, color: bool, effects: dict, ima
     # (cv2.setNumThreads in the child deadlocked in pthread_cond_destroy). The server process imports the
     # renderer and loads the compiled kernels once (Open3D too for the open3d backend), with no thread
     # pools running, and every worker is forked from it.
-    from nodgaze.synth.eyeimages.assets import load_assets
-
     ctx = mp.get_context("forkserver")
     # (landmark-only sets need no pixels: then the server only imports the pool; the forkserver starts
     # once per process, so a later set with pixels has its workers load the kernels themselves)

@@ -11,7 +11,13 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import cv2
 import numpy as np
+from PIL import Image
+
+from nodgaze.eyes.segmentation import IRIS, SCLERA
+
+from nodgaze.synth.eyeimages.dataset import render_samples
 
 __all__ = ["make_grid", "main"]
 
@@ -36,11 +42,6 @@ def _rgb(img) -> np.ndarray:
 
 def make_grid(seed: int = 7, shared_dir=None) -> np.ndarray:
     """The preview grid as an RGB uint8 image."""
-    import cv2
-
-    from nodgaze.synth.eyeimages.dataset import render_samples
-    from nodgaze.eyes.segmentation import IRIS, SCLERA
-
     big = dict(height=72, width=120, cache=False, num_workers=1, shared_dir=shared_dir)
     syn = render_samples(domain="synthetic", num_samples=2 * COLS, seed=seed, color=True, **big)
     real = render_samples(domain="real_like", num_subjects=COLS, samples_per_subject=1, seed=seed,
@@ -83,7 +84,6 @@ def main(argv: list[str] | None = None) -> int:
     if len(argv) != 1:
         print("usage: python -m nodgaze.synth.eyeimages.preview OUT.png", file=sys.stderr)
         return 2
-    from PIL import Image
 
     path = Path(argv[0])
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -49,12 +49,15 @@ Rasterisation
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import cv2
 import numpy as np
+import scipy.sparse as sp
 
 from nodgaze.eyes.crop import eye_crop_box
 from nodgaze.eyes.eyeball import CAMERA_DISTANCE_MM, FOCAL_PX, FULL_HW, R_ASSET_HEAD, eyeball_rotation
 from nodgaze.eyes.layout import NUM_CARUNCLE, NUM_MARGIN
 from nodgaze.geometry import euler_to_rotation_matrix
+from nodgaze.synth.eyeimages import kernels
 from nodgaze.synth.eyeimages.assets import EyeAssets, load_assets
 
 __all__ = ["EyeParams", "EyeGeometry", "EyeRender", "EyeRenderer"]
@@ -155,8 +158,6 @@ _REMAP_COLS = 8192
 
 def _remap(tex: np.ndarray, mx: np.ndarray, my: np.ndarray) -> np.ndarray:
     """Bilinear texture lookup ``(N, 3)`` at remap coordinates, clamped at the borders."""
-    import cv2
-
     n = mx.size
     if n > _REMAP_COLS:  # cv2.remap needs fewer than 2**15 columns: fold into rows
         rows = -(-n // _REMAP_COLS)
@@ -221,8 +222,6 @@ class EyeRenderer:
 
     # -- precomputation --------------------------------------------------------------------------
     def _precompute(self) -> None:
-        import scipy.sparse as sp
-
         a = self.assets
         n = len(a.mesh_mean)
         self.fine_uv = np.asarray(a.subdiv @ a.region_uv)
@@ -441,10 +440,6 @@ class EyeRenderer:
         (:func:`~nodgaze.synth.eyeimages.kernels.raster_skin`, the same hits as casting those rays), then every
         ray shaded by :func:`~nodgaze.synth.eyeimages.kernels.shade_rays`; anti-aliasing and hole filling as in
         :meth:`render`."""
-        import cv2
-
-        from nodgaze.synth.eyeimages import kernels
-
         k_n = len(params)
         h, w, ss = self.height, self.width, self.supersample
         c = self._compiled_context(params, geometries, boxes)
@@ -498,8 +493,6 @@ class EyeRenderer:
         return self._fill_misses(img, miss)
 
     def _fill_misses(self, img: np.ndarray, miss: np.ndarray) -> np.ndarray:
-        import cv2
-
         for k in np.nonzero(miss.any(axis=(1, 2)))[0]:
             # Strong head poses show past the eye-region mesh: continue the skin there smoothly.
             m = miss[k]
@@ -511,8 +504,6 @@ class EyeRenderer:
         """Per-batch arrays of the compiled path: meshes, poses, windows, the triangles reaching into each
         window and the per-vertex (Gouraud) terms (:func:`~nodgaze.synth.eyeimages.kernels.vertex_shading`, the
         same quantities as :meth:`_shading_context`), per-sample shading constants."""
-        from nodgaze.synth.eyeimages import kernels
-
         f64 = lambda x: np.ascontiguousarray(x, dtype=np.float64)  # noqa: E731
         f = lambda name: f64([getattr(p, name) for p in params])  # noqa: E731
         k_n = len(params)
@@ -547,7 +538,7 @@ class EyeRenderer:
         step runs once over all K samples' rays (per-ray sample index): the same pixels as K single
         renders at a fraction of the Python overhead.
         """
-        import cv2
+        # in function: open3d adds ~1.0 s to start-up (python -X importtime)
         import open3d as o3d
 
         k_n = len(params)
@@ -681,6 +672,7 @@ class EyeRenderer:
     def _trace(self, scene, b: dict, rays: np.ndarray, sid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Colours ``(N, 3)`` and surface classes ``(N,)`` uint8 of rays of samples ``sid`` (z-buffer: the
         nearer of skin and eyeball)."""
+        # in function: open3d adds ~1.0 s to start-up (python -X importtime)
         import open3d as o3d
 
         a = self.assets

@@ -13,7 +13,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from nodgaze.eyes.crop import sample_crop_jitter
-from nodgaze.eyes.eyeball import optical_axis_pitchyaw
+from nodgaze.eyes.eyeball import eyeball_rotation, optical_axis_pitchyaw
+from nodgaze.geometry import euler_to_rotation_matrix, pitchyaw_to_vector, vector_to_pitchyaw
 from nodgaze.synth.eyeimages.assets import IRIS_NAMES, SKIN_NAMES, load_assets
 from nodgaze.synth.eyeimages.render import EyeParams
 
@@ -121,8 +122,6 @@ def optical_from_visual(visual: np.ndarray, kappa: np.ndarray) -> np.ndarray:
     at rest). Solved by fixed-point iteration on the angles (converges to 1e-12 rad in < 20 steps for
     |kappa| < 15°); the camera-frame angle between the axes then depends on the gaze and the head pose.
     """
-    from nodgaze.eyes.eyeball import eyeball_rotation
-
     visual, kappa = np.atleast_2d(visual).astype(np.float64), np.atleast_2d(kappa).astype(np.float64)
     k_dir = eyeball_rotation(kappa[:, 0], kappa[:, 1]) @ np.array([0.0, -1.0, 0.0])   # (N, 3)
     opt = visual - kappa
@@ -143,8 +142,6 @@ def annotated_gaze(gaze_true: np.ndarray, R_cam_head: np.ndarray, eye_centre_err
     label uses the eye centre off by ``R_cam_head @ eye_centre_error`` (a head-fixed error, like a face-model
     fit) and the target off by ``target_error`` (camera frame): MPIIGaze / UTMultiview-style labelling.
     """
-    from nodgaze.geometry import pitchyaw_to_vector, vector_to_pitchyaw
-
     g = pitchyaw_to_vector(gaze_true)
     e_c = np.einsum("nij,nj->ni", np.asarray(R_cam_head, np.float64).reshape(-1, 3, 3), eye_centre_error)
     return vector_to_pitchyaw(np.asarray(distance_mm)[:, None] * g + target_error - e_c)
@@ -163,8 +160,6 @@ def _camera_pitchyaw(R_cam_head: np.ndarray, eye_pitchyaw: np.ndarray) -> np.nda
 def plan_samples(domain, num_samples, num_subjects, samples_per_subject, gaze_range, head_range, seed, groups,
           crop_jitter, assets, person_effects: str = "physical"):
     """All per-sample parameters, drawn in the parent (independent of the worker count)."""
-    from nodgaze.geometry import euler_to_rotation_matrix
-
     rng = np.random.default_rng([int(seed), 2])
     physical = domain == "real_like" and person_effects == "physical"
     if domain == "real_like":

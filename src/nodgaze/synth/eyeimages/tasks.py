@@ -17,6 +17,10 @@ from nodgaze.core.config import structured_config
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.results import ResultsWriter
 from nodgaze.core.constraints import Options, reads
+from nodgaze.eyes.eyeball import CAMERA_DISTANCE_MM, FOCAL_PX, FULL_HW
+from nodgaze.synth.eyeimages.correlation import correlation_summary, figure_b, figure_c, landmark_gaze_correlation
+from nodgaze.synth.eyeimages.dataset import render_samples
+from nodgaze.synth.eyeimages.sampling import DOMAINS
 
 __all__ = ["EyeSetConfig", "correlate_landmarks_gaze"]
 
@@ -38,8 +42,6 @@ class EyeSetConfig:
     cache_dir: Optional[str] = None  # null = <paths.cache_dir>/synth_eyes
 
     def __post_init__(self):
-        from nodgaze.synth.eyeimages.sampling import DOMAINS
-
         if self.domain not in DOMAINS:
             raise ConfigError("eyes.domain", f"must be one of {', '.join(DOMAINS)}, got {self.domain!r}")
         if int(self.num_samples) < 10:
@@ -48,8 +50,6 @@ class EyeSetConfig:
         self.head_range_deg = [float(v) for v in self.head_range_deg]
 
     def render(self, shared_dir=None, default_cache_dir=None):
-        from nodgaze.synth.eyeimages.dataset import render_samples
-
         return render_samples(num_samples=int(self.num_samples), domain=self.domain,
                               gaze_range_deg=self.gaze_range_deg, head_range_deg=self.head_range_deg,
                               seed=int(self.seed), num_workers=self.num_workers,
@@ -61,9 +61,6 @@ class EyeSetConfig:
 def correlate_landmarks_gaze(cfg: DictConfig, writer: ResultsWriter) -> dict:
     """Task ``landmark_gaze_correlation``: metrics of Fig. 5.1(b), figures fig5_1b.png / fig5_1c.png (§5.3);
     the protocol is in :mod:`nodgaze.synth.eyeimages.correlation`."""
-    from nodgaze.eyes.eyeball import CAMERA_DISTANCE_MM, FOCAL_PX, FULL_HW
-    from nodgaze.synth.eyeimages.correlation import correlation_summary, figure_b, figure_c, landmark_gaze_correlation
-
     if cfg.get("eyes") is None:
         raise ConfigError("eyes", "the landmark_gaze_correlation task needs an eye set (- /eyes: frontal)")
     e = structured_config(EyeSetConfig, cfg.eyes, "eyes")

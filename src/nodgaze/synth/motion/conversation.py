@@ -38,7 +38,9 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
+from scipy.signal import lfilter
 
+from nodgaze.core.cache import CacheEntry, code_fingerprint
 from nodgaze.posedata.pose_csv import Gesture, PoseSequence, write_gestures_csv, write_pose_csv
 from nodgaze.geometry import euler_to_rotation_matrix, rodrigues_to_rotation_matrix, rot_x, rot_y, rot_z
 from nodgaze.synth.motion.noise_presets import DEFAULT_NOISE, NOISE_PRESETS
@@ -169,7 +171,6 @@ def _ar1(z: np.ndarray, a: float) -> np.ndarray:
     along axis 0 (``a = 0``: ``z`` itself, so white jitter draws exactly what it drew before)."""
     if a == 0:
         return z
-    from scipy.signal import lfilter
 
     out = np.empty_like(z)
     out[0] = z[0]
@@ -391,8 +392,6 @@ def cached_dataset(cache_dir: str | Path, n_persons: int = 8, cfg: MotionConfig 
     """Generate (once) and cache a dataset folder under ``cache_dir/nod_synthetic/<key>/`` with
     :class:`nodgaze.core.cache.CacheEntry`: the key is a hash of the generator parameters, the seed and the
     generator's code; the manifest is verified on reuse (a changed or truncated file rebuilds the entry)."""
-    from nodgaze.core.cache import CacheEntry, code_fingerprint
-
     cfg = cfg or MotionConfig()
     config = {"n": n_persons, "seed": seed, "cfg": asdict(cfg), "v": 1}
     entry = CacheEntry(cache_dir, "nod_synthetic", config, [code_fingerprint(*CODE)], key_length=12)

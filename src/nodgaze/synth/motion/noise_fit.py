@@ -82,6 +82,9 @@ from pathlib import Path
 from typing import NamedTuple, Sequence
 
 import numpy as np
+from scipy.optimize import nnls
+from scipy.signal import welch
+from scipy.stats import chi2
 
 from nodgaze.core.errors import DataError
 from nodgaze.posedata.pose_csv import PoseSequence, read_pose_csv
@@ -194,8 +197,6 @@ def variogram(signals: Sequence[np.ndarray], valid: Sequence[np.ndarray],
 def fit_variogram(gamma: np.ndarray, counts: np.ndarray) -> tuple[float, float]:
     """Non-negative least-squares fit ``gamma(L) = 2 sigma_w^2 + L sigma_d^2`` over the lags with pairs;
     returns ``(sigma_w, sigma_d)``."""
-    from scipy.optimize import nnls
-
     lags = np.arange(1, len(gamma) + 1, dtype=np.float64)
     ok = (counts > 0) & np.isfinite(gamma)
     if not ok.any():
@@ -211,8 +212,6 @@ def fit_ar_variogram(gamma: np.ndarray, counts: np.ndarray) -> tuple[float, floa
     """Least-squares fit of ``gamma(L) = 2 sigma_w^2 (1 - a^L) + L sigma_d^2`` (AR(1) jitter + random walk;
     module docstring): grid over ``a`` in [0, 0.98], NNLS for ``(sigma_w^2, sigma_d^2)``. Returns
     ``(sigma_w, a, sigma_d, rms relative residual)``."""
-    from scipy.optimize import nnls
-
     lags = np.arange(1, len(gamma) + 1, dtype=np.float64)
     ok = (counts > 0) & np.isfinite(gamma)
     if ok.sum() < 3:
@@ -238,8 +237,6 @@ def band_spectrum(signals: Sequence[np.ndarray], valid: Sequence[np.ndarray], fp
                   nperseg: int = 64) -> dict:
     """Share of the power of the first differences of ``signals`` (pooled over axes and uninterrupted
     valid runs of at least ``nperseg`` frames; Welch) in each band of :data:`BANDS_HZ`."""
-    from scipy.signal import welch
-
     total = None
     for x, ok in zip(signals, valid):
         for a, b in _runs(ok):
@@ -259,8 +256,6 @@ def band_spectrum(signals: Sequence[np.ndarray], valid: Sequence[np.ndarray], fp
 
 
 def _poisson_upper95(k: int, exposure: float) -> float:
-    from scipy.stats import chi2
-
     return float(chi2.ppf(0.975, 2 * (k + 1)) / 2.0 / exposure) if exposure > 0 else float("inf")
 
 

@@ -30,6 +30,8 @@ from __future__ import annotations
 
 from dataclasses import fields
 
+from nodgaze.synth.motion.conversation import MotionConfig, motion_config_from_dict
+
 __all__ = ["GENERATOR_SETTINGS", "HOLDOUT_SETTINGS", "setting_config"]
 
 _CONVERSATION = {
@@ -81,8 +83,6 @@ def setting_config(name: str, duration_s: float | None = None, noise: str | None
     """The :class:`MotionConfig` of setting ``name``, then ``noise`` (a preset name, or None for the
     setting's), then ``params`` (MotionConfig fields; ``noise`` there may be a mapping of TrackerNoise
     fields with an optional ``preset``); unknown names or fields raise ``ValueError``."""
-    from nodgaze.synth.motion.conversation import MotionConfig, motion_config_from_dict
-
     if name not in GENERATOR_SETTINGS:
         raise ValueError(f"unknown generator setting {name!r}; known: {sorted(GENERATOR_SETTINGS)}")
     d = dict(GENERATOR_SETTINGS[name])

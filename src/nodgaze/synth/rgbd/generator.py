@@ -28,16 +28,21 @@ from __future__ import annotations
 import json
 import logging
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Tuple
 
+import cv2
 import numpy as np
+from scipy.interpolate import PchipInterpolator
 
-from nodgaze.core.cache import CacheEntry, code_fingerprint
+from nodgaze.core.cache import CacheEntry, code_fingerprint, sha256_file
 from nodgaze.geometry import FRONTAL_R, euler_to_rotation_matrix, rot_y
+from nodgaze.posedata.pose_csv import write_pose_csv
 from nodgaze.synth.rgbd.head import (HeadModel, cylinder_mesh, ellipsoid_mesh, load_sfm, make_head,
                                      make_scan_head, vertex_normals)
+from nodgaze.synth.rgbd.identity import SCAN_HEADS, sfm_fit_residual_mm
 from nodgaze.synth.rgbd.render import Camera, Mesh, kinect_depth, point_visibility, render
 
 log = logging.getLogger(__name__)
@@ -137,8 +142,6 @@ def _smooth(x):
 def make_trajectory(script: str, n: int, fps: float, rng: np.random.Generator, n_blendshapes: int = 6,
                     distance_mm: float = 950.0) -> Trajectory:
     """The ground-truth motion of one script (module docstring) over ``n`` frames."""
-    from scipy.interpolate import PchipInterpolator
-
     if script not in SCRIPTS:
         raise ValueError(f"unknown script {script!r}; known: {sorted(SCRIPTS)}")
     s = SCRIPTS[script]
@@ -224,8 +227,6 @@ IDENTITIES = ("out_of_model", "in_model")
 def split_script(script: str) -> tuple[str, str | None]:
     """``"speech@biwi01"`` -> ``("speech", "biwi01")``: a script run with a scanned head
     (:data:`nodgaze.synth.rgbd.identity.SCAN_HEADS`); plain ``"speech"`` -> ``("speech", None)``."""
-    from nodgaze.synth.rgbd.identity import SCAN_HEADS
-
     name, _, scan = str(script).partition("@")
     if name not in SCRIPTS:
         raise ValueError(f"unknown script {name!r}; known: {sorted(SCRIPTS)}")
@@ -252,10 +253,6 @@ def generate_sequence(out_dir: str | Path, script: str, cfg: RGBDSynthConfig, sh
     """Render one scripted sequence into ``out_dir`` (layout in the module docstring); returns ``out_dir``.
     ``trajectory``: a motion made elsewhere (``cfg.frames`` frames; e.g. the conversation of
     :mod:`nodgaze.synth.rgbd.conversation`) instead of the script's; ``script`` then only names it."""
-    import cv2
-
-    from nodgaze.posedata.pose_csv import write_pose_csv
-
     t0 = time.perf_counter()
     out = Path(out_dir)
     (out / "rgb").mkdir(parents=True, exist_ok=True)
@@ -285,8 +282,6 @@ def generate_sequence(out_dir: str | Path, script: str, cfg: RGBDSynthConfig, sh
     landmarks = np.full((n, 68, 2), np.nan, np.float32)
     write_opts = [cv2.IMWRITE_PNG_COMPRESSION, 1]
     # PNG encoding releases the GIL: one writer thread overlaps it with the next frame's rendering
-    from concurrent.futures import ThreadPoolExecutor
-
     pool = ThreadPoolExecutor(max_workers=1)
     pending = []
     for i in range(n):
@@ -334,7 +329,6 @@ def generate_sequence(out_dir: str | Path, script: str, cfg: RGBDSynthConfig, sh
         f"# pinhole intrinsics of the RGB camera; depth is registered to it\n"
         f"fx: {cam.fx}\nfy: {cam.fy}\ncx: {cam.cx}\ncy: {cam.cy}\nwidth: {cam.width}\nheight: {cam.height}\n"
         f"fps: {cfg.fps}\ndepth_registered: true\n")
-    from nodgaze.synth.rgbd.identity import sfm_fit_residual_mm
 
     (out / "meta.json").write_text(json.dumps({
         "script": script, "seed": seq_seed, "config": asdict(cfg), "head": scan or f"sfm:{cfg.identity}",
@@ -355,9 +349,6 @@ def cache_entry(cache_dir: str | Path, cfg: RGBDSynthConfig, shared_dir: str | P
     """The cache entry ``cache_dir/rgbd_synthetic/<key>/`` of the set ``cfg``: keyed by the configuration
     (identity kind included), the generator's code and, where a script uses a scanned head, that mesh
     file's SHA-256 (:mod:`nodgaze.core.cache`)."""
-    from nodgaze.core.cache import sha256_file
-    from nodgaze.synth.rgbd.identity import SCAN_HEADS
-
     prints = [code_fingerprint(*CODE)]
     scans = sorted({split_script(s)[1] for s in cfg.scripts} - {None})
     if scans and shared_dir is not None:

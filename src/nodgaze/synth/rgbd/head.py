@@ -17,7 +17,12 @@ from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
+import eos
 import numpy as np
+
+from nodgaze.core.errors import DataError
+
+from nodgaze.synth.rgbd.identity import out_of_model_displacement, perturb_skull, scan_head
 
 __all__ = ["SFMData", "load_sfm", "ibug68_vertex_indices", "HeadModel", "make_head", "make_scan_head", "ellipsoid_mesh",
            "cylinder_mesh", "vertex_normals"]
@@ -40,10 +45,6 @@ class SFMData:
 @lru_cache(maxsize=4)
 def load_sfm(sfm_dir: str) -> SFMData:
     """Load the SFM shape model and expression blendshapes through eos-py (facemodel/README.md)."""
-    import eos
-
-    from nodgaze.core.errors import DataError
-
     d = Path(sfm_dir)
     shape_file, bs_file = d / "sfm_shape_3448.bin", d / "expression_blendshapes_3448.bin"
     for f in (shape_file, bs_file, d / "ibug_to_sfm.txt", d / "sfm_model_contours.json"):
@@ -192,8 +193,6 @@ def make_head(sfm: SFMData, rng: np.random.Generator, shape_std: float = 0.8, n_
     ``asymmetry_mm`` add a smooth displacement outside the SFM span (symmetric-free / one-sided part, RMS
     in mm); ``skull_bump_mm`` gives the skull low-frequency bumps and a hair layer. All three 0 = the
     in-model head of eq. 3.5 (``data.identity=in_model``)."""
-    from nodgaze.synth.rgbd.identity import out_of_model_displacement
-
     k = min(n_coeffs, sfm.basis.shape[1])
     alpha = np.zeros(sfm.basis.shape[1])
     alpha[:k] = rng.normal(0.0, shape_std, k)
@@ -241,8 +240,6 @@ def _jaw(V: np.ndarray, lm: np.ndarray):
 
 
 def _complete_head(V, F, landmarks68, blendshapes, alpha, rng, skull_bump_mm: float = 0.0) -> HeadModel:
-    from nodgaze.synth.rgbd.identity import perturb_skull
-
     lm = V[landmarks68]
     # skull: ellipsoid behind the face, shrunk until every face vertex is outside (in front of) it
     lo, hi = V.min(0), V.max(0)
@@ -280,8 +277,6 @@ def make_scan_head(name: str, shared_dir, sfm: SFMData, rng: np.random.Generator
     :data:`nodgaze.synth.rgbd.identity.SCAN_HEADS` (the BIWI person-01 template; docs/headpose.md), in the
     SFM head frame, with its own back of the head (the scan's), skin/hair albedo, a neck and jaw weights
     restricted to the face region."""
-    from nodgaze.synth.rgbd.identity import scan_head
-
     sc = scan_head(name, shared_dir, sfm)
     V, F = sc.V, sc.F
     lm = V[sc.landmarks68]

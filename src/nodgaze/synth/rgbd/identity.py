@@ -29,6 +29,7 @@ from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from nodgaze.core.errors import DataError
 
@@ -164,8 +165,8 @@ class ScanHead:
 @lru_cache(maxsize=4)
 def _scan_head_cached(path: str, sfm_key: str, mean_bytes: bytes, lm_bytes: bytes, bs_bytes: bytes,
                       bs_shape: tuple) -> ScanHead:
+    # in function: open3d adds ~1.0 s to start-up (python -X importtime)
     import open3d as o3d
-    from scipy.spatial import cKDTree
 
     mean = np.frombuffer(mean_bytes, np.float64).reshape(-1, 3).copy()
     lm_idx = np.frombuffer(lm_bytes, np.int64)

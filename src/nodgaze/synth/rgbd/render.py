@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 __all__ = ["Mesh", "Camera", "render", "kinect_depth", "point_visibility"]
@@ -69,6 +70,7 @@ def render(meshes: list[Mesh], cam: Camera, rays: np.ndarray | None = None, ligh
     vectorised pass over the hit pixels. ``background``: the first four outputs of an earlier
     ``render`` of the static background (without noise), composited behind the meshes — shading the
     static wall once instead of every frame is most of the speed."""
+    # in function: open3d adds ~1.0 s to start-up (python -X importtime)
     import open3d as o3d
 
     H, W = cam.height, cam.width
@@ -133,6 +135,7 @@ def render(meshes: list[Mesh], cam: Camera, rays: np.ndarray | None = None, ligh
 
 def point_visibility(scene, points: np.ndarray, tol_mm: float = 4.0) -> np.ndarray:
     """``(N,)`` bool: camera-frame ``points`` are the first surface hit along their camera ray."""
+    # in function: open3d adds ~1.0 s to start-up (python -X importtime)
     import open3d as o3d
 
     p = np.asarray(points, np.float64)
@@ -147,8 +150,6 @@ def kinect_depth(depth: np.ndarray, normal: np.ndarray, rays: np.ndarray, rng: n
                  hair_mask: np.ndarray | None = None, noise_scale: float = 1.0, hole_scale: float = 1.0,
                  focal: float = 580.0, baseline_mm: float = 75.0, z_range=(400.0, 4000.0)) -> np.ndarray:
     """Kinect-v1-like depth ``(H, W)`` float32 whole mm from an ideal depth image (module docstring)."""
-    import cv2
-
     z = depth.astype(np.float64).copy()
     valid = (z > z_range[0]) & (z < z_range[1])
     # axial noise growing with z^2
