@@ -127,14 +127,12 @@ def open_input(path: str | Path, max_frames: int | None = None, camera=None, fps
         K = _camera_K(camera)
         side = p.with_name(p.stem + ".intrinsics.yaml")
         if K is None and side.is_file():  # the sidecar camera (analysis.camera wins when given)
-
             ci = read_intrinsics(side)
             K = np.asarray(ci.K, dtype=np.float64)
         frames = VideoFrames(p, K, max_frames, fps)
         gt_R = gt_t = None
         truth = p.with_name(p.stem + ".pose.csv")
         if truth.is_file():  # head-pose truth beside the video (docs/conventions.md; frame = 0-based)
-
             ps = read_pose_csv(truth)
             n = len(frames)
             gt_R, gt_t = np.full((n, 3, 3), np.nan), np.full((n, 3), np.nan)

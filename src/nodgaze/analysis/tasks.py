@@ -308,7 +308,6 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
         method = "headfusion"
         ran = getattr(detector, "describe", lambda: type(detector).__name__)()
     else:  # RGB only: analysis.video_pose (identity_fit, or the mean_face_pnp contrast)
-
         fm = load_face_model(shared, n_laplacian=0, with_expressions=True, cache_dir=cache)
         rgb_detector = DlibLandmarkDetector(upsample=tc.dlib_upsample)
         if a.video_pose_contrast and seq.gt_R is not None:  # the contrast reuses these detections
