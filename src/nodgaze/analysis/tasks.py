@@ -352,7 +352,7 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
                 tracker.wait_for_fitting()
     finally:
         try:
-            metrics = _finish(cfg, a, writer, rec, tracker, col, bundle, gaze_model, models, method, wall, complete)
+            metrics = _finish(cfg, a, writer, _Run(rec, tracker, col, bundle, gaze_model, models, method, wall, complete))
         finally:
             tracker.close()
             close = getattr(seq.frames, "close", None)
@@ -361,8 +361,25 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
     return metrics
 
 
-def _finish(cfg, a, writer, rec, tracker, col: FrameCollector, bundle, gaze_model, models, method, wall, complete):
+@dataclasses.dataclass(frozen=True)
+class _Run:
+    """What one recording's frame loop leaves for :func:`_finish`."""
+
+    rec: object  # the opened input (nodgaze.analysis.inputs)
+    tracker: object  # HeadFusion or the RGB-only tracker
+    col: FrameCollector  # per-frame poses, eye crops and corners of the frames done
+    bundle: dict  # the nod detector bundle (nodgaze.nod.model_io.load_model)
+    gaze_model: object
+    models: dict  # path, sha256, version of the nod and gaze models (timeline.json)
+    method: str  # pose method: headfusion | rgb_identity_fit | rgb_pnp
+    wall: float  # seconds of the frame loop
+    complete: bool  # every frame of the input was processed
+
+
+def _finish(cfg, a, writer, run: _Run):
     """Everything written from the frames done (also after an interrupt or a failure)."""
+    rec, tracker, col, bundle, gaze_model = run.rec, run.tracker, run.col, run.bundle, run.gaze_model
+    models, method, wall, complete = run.models, run.method, run.wall, run.complete
     out_dir = writer.run_dir
     seq = rec.sequence
     m = col.done  # frames processed
