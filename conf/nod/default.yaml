@@ -1,7 +1,10 @@
 # The nod detector, its event decoding and its evaluation protocols (thesis ch. 4; docs/nod.md).
-# Every default of the nod experiments lives here; conf/nod/<name>.yaml and conf/experiment/nod_*.yaml are
-# diffs of it. Built by hydra.utils.instantiate (nodgaze.nod.config.nod_settings): a wrong key or value
+# Every default of the nod experiments lives here or, for an estimator's parameter, in that estimator's
+# signature (listed below); conf/nod/<name>.yaml and conf/experiment/nod_*.yaml are diffs of it. Built by hydra.utils.instantiate (nodgaze.nod.config.nod_settings): a wrong key or value
 # fails at start naming the config path and the allowed values.
+defaults:
+  - estimator_defaults   # the estimators' own defaults (registered from their signatures; below)
+  - _self_
 _target_: nodgaze.nod.config.NodSettings
 source: folder             # folder (data.root holds <name>.pose.csv + <name>.gestures.csv pairs) | synthetic
 generator:                 # synthetic conversations (nodgaze.synth.motion), cached under paths.cache_dir
@@ -16,34 +19,39 @@ model: null                # nod_apply / nod_test: a saved nod model (.skops); n
 train_root: null           # nod_apply: train on this folder instead; nod_cross: the training folder
 test_root: null            # nod_cross: the test folder
 export: null               # nod_crossgen: also write the selected model here (the shipped one: src/nodgaze/nod/models/nod_default.skops)
-m: 3                       # frame gap of the relative transform (thesis best: 3 and 5, §4.6.1)
-half_window: 15            # 2*15+1 = 31-frame Gaussian window (§4.5.3)
-sigma: null                # Gaussian sigma in frames; null = half_window / 2 (not given in the thesis)
-eps: 1.0e-4                # stabiliser of ((I - R) + eps I) X = T (§4.4.2)
-d_max: 1000.0              # axis distance (mm) for R = I, T != 0 and the clip of huge distances
-max_gap: 3                 # untracked runs up to this length are interpolated for the features
-fps: 30.0                  # model rate: sequences at other rates are resampled for the features
+# The estimators' parameters: their defaults are the signatures of nodgaze.nod.features.PoseFeatures,
+# nodgaze.nod.detector.NodDetector (and DEFAULT_GRID) and nodgaze.nod.temporal.TemporalNodDetector, merged in
+# from the registry's estimator_defaults node (written once; `--cfg job` shows the values); override as
+# any key: nod.m=5 nod.grid.rbf.C=[1.0,10.0,100.0] nod.cnn.epochs=30
+#   m             frame gap of the relative transform (thesis best: 3 and 5, §4.6.1)
+#   half_window   2*15+1 = 31-frame Gaussian window (§4.5.3)
+#   sigma         Gaussian sigma in frames; null = half_window / 2 (not given in the thesis)
+#   eps           stabiliser of ((I - R) + eps I) X = T (§4.4.2)
+#   d_max         axis distance (mm) for R = I, T != 0 and the clip of huge distances
+#   max_gap       untracked runs up to this length are interpolated for the features
+#   fps           model rate: sequences at other rates are resampled for the features
+#   grid          grid search, 5-fold CV on the training set (§4.5.3)
+#   cv            folds of the grid search's cross-validation
+#   neg_ratio     negatives per positive (thesis: 10000 / 3100)
+#   transition    frames dropped around onsets/offsets for training (§4.5.6)
+#   min_len       detections shorter than this are removed (§4.4.3)
+#   max_pos       cap on positive training frames per fold (speed)
+#   positives     training positives: obvious gestures only (§4.5.6) | all (subtle ones too; beyond the thesis)
+#   smooth        event decoding (nodgaze.nod.decoding): moving average of the margins, frames
+#   threshold_on  hysteresis: an event needs margin > threshold_on somewhere ...
+#   threshold_off ... and lasts while margin > threshold_off; smooth 1 and both 0 is the thesis's rule
+#   random_state  seed of the negatives' draw, the CV folds and the CNN
+#   cnn           the temporal CNN over the relative-rotation signals (beyond the thesis): channels, epochs,
+#                 crop (frames per training crop), batch_size, lr, augment (amplitude scaling x0.6-1.6 of the angles)
 feature_sets: [baseline, relrot, relrot_axisdist]
 kernels: [linear, rbf]
 primary_features: relrot_axisdist   # used for shake, online and the saved model
 primary_kernel: rbf
-grid:                      # grid search, 5-fold CV on the training set (§4.5.3)
-  linear: {C: [0.01, 0.1, 1.0]}
-  rbf: {C: [1.0, 10.0], gamma: [0.005, 0.02]}
-cv: 5
-neg_ratio: 3.2             # negatives per positive (thesis: 10000 / 3100)
-transition: 7              # frames dropped around onsets/offsets for training (§4.5.6)
-min_len: 7                 # detections shorter than this are removed (§4.4.3)
-max_pos: 2000              # cap on positive training frames per fold (speed)
-positives: obvious         # training positives: obvious gestures only (§4.5.6) | all (subtle ones too; beyond the thesis)
 augment:                   # training-data augmentation (nodgaze.nod.augment; beyond the thesis); copies 0 = off
   copies: 0                #   augmented copies of every training sequence
   time_warp: [0.8, 1.25]   #   replay slower/faster by a factor drawn from this range
   amp_scale: [0.7, 1.4]    #   rotation excursions about the mean orientation scaled by this factor
   axis_jitter_deg: 10.0    #   head frame tilted by a random rotation of up to this angle
-smooth: 1                  # event decoding (nodgaze.nod.decoding): moving average of the margins, frames
-threshold_on: 0.0          #   hysteresis: an event needs margin > threshold_on somewhere ...
-threshold_off: 0.0         #   ... and lasts while margin > threshold_off; smooth 1 and both 0 is the thesis's rule
 decoder_grid:              # nod_crossgen: decoder values tried on the held-out settings
   smooth: [1, 5, 9, 15]
   threshold_on: [-1.0, -0.75, -0.5, -0.25, 0.0, 0.25, 0.5]
@@ -55,16 +63,8 @@ viewpoint_axes: [pitch, roll]
 holdout_settings: [conversation, fast_small, slow_large, side_view, busy, noisy, fps15, fps60, tracker_mix, tracker_real, val_mix]   # nod_crossgen
 person_folds: 4            # nod_crossgen: person-held-out folds beside the setting-held-out ones
 learned: []                # nod_crossgen: learned contrasts under the same protocols: [cnn] (nodgaze.nod.temporal)
-cnn:                       # the temporal CNN over the relative-rotation signals (beyond the thesis)
-  channels: 32
-  epochs: 15
-  crop: 256                # frames per training crop
-  batch_size: 16
-  lr: 3.0e-3
-  augment: false           # amplitude scaling x0.6-1.6 of the angle signals
 shake: true                # nod / shake / none detector (beyond the thesis)
 online: true               # causal detector + latency (beyond the thesis)
 save_model: true           # <run dir>/nod_model.skops
 plots: true
-random_state: 0
 fold: null                 # nod_loso: only this leave-one-person-out fold (persons sorted); -m nod.fold=0,1,... hydra/launcher=joblib runs the folds in parallel (docs/scaling.md)

@@ -15,6 +15,7 @@ config path and, for a choice, the allowed values.
 | ``data`` | ``rgbd_folder_schema`` | :class:`nodgaze.headpose.io.sequences.RGBDFolderSequences` |
 | ``eyes`` | ``eye_set_schema`` | :class:`nodgaze.synth.eyeimages.tasks.EyeSetConfig` |
 | ``analysis`` | ``analysis_schema`` | :class:`nodgaze.analysis.config.AnalysisConfig` |
+| ``nod`` | ``estimator_defaults`` | the nod estimators' signatures, :func:`nodgaze.nod.config.estimator_defaults` (an untyped node: ``NodSettings`` is the ``_target_`` that checks it) |
 
 Every other value is checked by :func:`nodgaze.core.config.validate_config` when a run starts, with the
 constraints that each component declares beside itself (:mod:`nodgaze.core.constraints`).
@@ -38,6 +39,7 @@ from nodgaze.core.config import config_error, conf_dir, validate_config
 from nodgaze.core.errors import ConfigError
 from nodgaze.headpose.io.sequences import BiwiSequences, RGBDFolderSequences, SyntheticSequences
 from nodgaze.headpose.tracker import TrackerConfig
+from nodgaze.nod.config import estimator_defaults
 from nodgaze.synth.eyeimages.tasks import EyeSetConfig
 
 __all__ = ["register_configs", "compose"]
@@ -57,6 +59,7 @@ def register_configs() -> None:
     cs.store(group="data", name="rgbd_folder_schema", node=RGBDFolderSequences)
     cs.store(group="eyes", name="eye_set_schema", node=EyeSetConfig)
     cs.store(group="analysis", name="analysis_schema", node=AnalysisConfig)
+    cs.store(group="nod", name="estimator_defaults", node=estimator_defaults())
     _DONE = True
 
 

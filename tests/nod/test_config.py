@@ -53,39 +53,36 @@ def test_experiments_are_short_diffs_without_model_or_trainer(compose_cfg):
         assert nod_settings(cfg).m == 3
 
 
-def test_detector_keyword_defaults_equal_the_config_defaults():
-    """The Python API's NodDetector keyword defaults are pinned to conf/nod/default.yaml (the one place)."""
-    from nodgaze.nod.detector import NodDetector
-
-    node = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "nod" / "default.yaml"))
-    for name, p in inspect.signature(NodDetector).parameters.items():
-        if name == "augment":  # None and copies 0 both mean "off"
-            assert p.default is None and node[name]["copies"] == 0
-        elif name in node and name != "grid":
-            assert p.default == node[name], name
-
-
-def test_the_nod_yaml_and_the_estimators_defaults_are_one_value():
-    """conf/nod/default.yaml and the estimators' signatures (what a Python caller gets) hold the same default
-    for every parameter they share, so the two cannot drift (docs/ARCHITECTURE.md, "Defaults live in one place")."""
-    import inspect
-    from pathlib import Path
-
-    from omegaconf import OmegaConf
-
+def test_the_estimators_defaults_are_written_once():
+    """One place per default (docs/ARCHITECTURE.md): the nod YAML states none of the estimators' parameters;
+    they come from the signatures (PoseFeatures -> NodDetector -> TemporalNodDetector) through the registry's
+    nod/estimator_defaults node."""
+    from nodgaze.nod.config import _CNN_OWN, _ESTIMATOR_KEYS, estimator_defaults
     from nodgaze.nod.detector import DEFAULT_GRID, NodDetector
     from nodgaze.nod.features import PoseFeatures
     from nodgaze.nod.temporal import TemporalNodDetector
 
-    y = OmegaConf.to_container(OmegaConf.load(Path(__file__).resolve().parents[2] / "conf" / "nod" / "default.yaml"))
-    shared = 0
-    for cls in (NodDetector, PoseFeatures, TemporalNodDetector):
-        for k, p in inspect.signature(cls).parameters.items():
-            if k in y and p.default is not inspect.Parameter.empty and p.default is not None and k != "augment":
-                v = tuple(y[k]) if isinstance(y[k], list) else y[k]
-                assert v == p.default, (cls.__name__, k, p.default, y[k])
-                shared += 1
-    assert shared >= 10
-    assert y["grid"] == DEFAULT_GRID
+    y = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "nod" / "default.yaml"))
+    assert not set(y) & {*_ESTIMATOR_KEYS, "grid", "cnn"}, sorted(set(y) & {*_ESTIMATOR_KEYS, "grid", "cnn"})
+    assert NodDetector().featurizer().get_params() == PoseFeatures().get_params()
+    svm = NodDetector().get_params()
     cnn = {k: p.default for k, p in inspect.signature(TemporalNodDetector).parameters.items()}
-    assert all(cnn[k] == v for k, v in y["cnn"].items()), (y["cnn"], cnn)
+    shared = [k for k in cnn if k in svm and k not in ("classes", "augment")]
+    assert len(shared) >= 10 and all(cnn[k] == svm[k] for k in shared), shared
+    d = estimator_defaults()
+    assert d["grid"] == DEFAULT_GRID and d["m"] == 3 and d["neg_ratio"] == 3.2 and set(d["cnn"]) == set(_CNN_OWN)
+
+
+def test_the_settings_reach_the_estimators(compose_cfg):
+    """The composed nod node holds the signatures' values, and every setting reaches the detectors by name
+    (no keyword list to keep in step): a default run builds NodDetector's defaults, an override changes both."""
+    from nodgaze.nod.detector import DEFAULT_GRID, NodDetector
+
+    s = nod_settings(compose_cfg("evaluate", ["experiment=nod_synthetic"]))
+    got, ref = s.detector().get_params(), {**NodDetector().get_params(), "grid": DEFAULT_GRID}  # None = DEFAULT_GRID
+    assert {k: got[k] for k in ref if k not in ("classes", "n_jobs", "causal")} == \
+        {k: ref[k] for k in ref if k not in ("classes", "n_jobs", "causal")}
+    s5 = nod_settings(compose_cfg("evaluate", ["experiment=nod_synthetic", "nod.m=5", "nod.cnn.epochs=2",
+                                               "nod.neg_ratio=2.0"]))
+    assert (s5.detector().m, s5.detector().neg_ratio, s5.temporal_detector().m) == (5, 2.0, 5)
+    assert s5.temporal_detector().epochs == 2

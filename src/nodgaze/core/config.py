@@ -40,6 +40,7 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 from hydra._internal.utils import _locate
+from hydra.core.config_store import ConfigStore
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, ListConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
@@ -394,7 +395,22 @@ def _schema_of(path: Path, seen=()) -> dict:
         name = d if isinstance(d, str) else None
         if name and name != "_self_" and (path.parent / f"{name}.yaml").is_file() and name not in seen:
             out = _merge(out, _schema_of(path.parent / f"{name}.yaml", (*seen, name)))
+        elif name and name != "_self_":  # an untyped node of the registry (e.g. nod/estimator_defaults)
+            out = _merge(out, _stored_node(path.parent.name, name))
     return _merge(out, data)
+
+
+def _stored_node(group: str, name: str) -> dict:
+    """A plain (untyped) node stored in Hydra's ConfigStore as ``group/name``, as a dict; {} for a typed
+    schema (its dataclass checks its values) or a name not stored."""
+    try:
+        stored = ConfigStore.instance().load(f"{group}/{name}.yaml")
+    except Exception:  # noqa: BLE001 — not stored: nothing to merge
+        return {}
+    node = getattr(stored, "node", None)
+    if node is None or OmegaConf.get_type(node) is not dict:
+        return {}
+    return OmegaConf.to_container(node, resolve=False)
 
 
 def _merge(a: dict, b: dict) -> dict:

@@ -1,15 +1,20 @@
 """The ``nod:`` config group as typed dataclasses built by ``hydra.utils.instantiate`` (docs/nod.md, "Config").
 
-``conf/nod/default.yaml`` holds every default of the nod experiments (the one place), with
-``_target_: nodgaze.nod.config.NodSettings``; ``conf/nod/<name>.yaml`` are diffs of it and the
-experiments pick one (``- /nod: synthetic``). :func:`nod_settings` instantiates ``cfg.nod``: an unknown key
-or a bad value raises :class:`~nodgaze.core.errors.ConfigError` naming the config path (``nod.kernels``,
-``nod.generator.setting``) and the allowed values, before any work starts. The dataclasses carry no
-defaults of their own, so a value cannot be set in two places.
+One place per default: the estimators' parameters (``m``, ``half_window``, ``eps``, ``neg_ratio``, the grid,
+the CNN's ``nod.cnn`` ...) default to their signatures (:class:`~nodgaze.nod.features.PoseFeatures`,
+:class:`~nodgaze.nod.detector.NodDetector`, :class:`~nodgaze.nod.temporal.TemporalNodDetector`), which
+:func:`estimator_defaults` reads and the config registry stores as the ``nod/estimator_defaults`` node;
+``conf/nod/default.yaml`` (``_target_: nodgaze.nod.config.NodSettings``) starts from that node
+(``defaults: [estimator_defaults, _self_]``) and holds every other default of the nod experiments (the
+protocols, the generator); ``conf/nod/<name>.yaml`` are diffs of it and the experiments pick one
+(``- /nod: synthetic``). :func:`nod_settings` instantiates ``cfg.nod``: an unknown key or a bad value raises
+:class:`~nodgaze.core.errors.ConfigError` naming the config path (``nod.kernels``, ``nod.generator.setting``)
+and the allowed values, before any work starts. The dataclasses carry no defaults of their own.
 """
 
 from __future__ import annotations
 
+import copy
 import inspect
 import zlib
 from dataclasses import dataclass, fields
@@ -21,13 +26,13 @@ from omegaconf import DictConfig, OmegaConf
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.constraints import BIG, POSITIVE, Interval, Options, validate_parameters
 from nodgaze.nod.augment import Augment
-from nodgaze.nod.detector import NodDetector
+from nodgaze.nod.detector import DEFAULT_GRID, NodDetector
 from nodgaze.nod.features import FEATURE_SETS
 from nodgaze.nod.temporal import TemporalNodDetector
 from nodgaze.synth.motion.noise_presets import NOISE_PRESETS
 from nodgaze.synth.motion.settings import GENERATOR_SETTINGS, setting_config
 
-__all__ = ["NodSettings", "GeneratorSettings", "nod_settings", "check_keys"]
+__all__ = ["NodSettings", "GeneratorSettings", "nod_settings", "check_keys", "estimator_defaults"]
 
 KERNELS = ("linear", "rbf")
 SOURCES = ("folder", "synthetic")
@@ -200,24 +205,43 @@ class NodSettings:
                                                                             "positives"}
         req(set(self.cnn) <= cnn_keys, "cnn", f"keys must be among {sorted(cnn_keys)}, got {sorted(self.cnn)}")
 
+    def _shared(self, cls, skip=()) -> dict:
+        """These settings' values of every parameter of ``cls`` that is also a setting (by name)."""
+        names = {f.name for f in fields(self)}
+        return {k: getattr(self, k) for k in inspect.signature(cls).parameters if k in names and k not in skip}
+
     def temporal_detector(self, **kw):
         """A :class:`~nodgaze.nod.temporal.TemporalNodDetector` with these settings (``nod.cnn`` + ``kw``)."""
-        args = dict(m=self.m, max_gap=self.max_gap, fps=self.fps, transition=self.transition, min_len=self.min_len,
-                    random_state=self.random_state, positives=self.positives, **self.cnn)
-        args.update(kw)
+        # nod.augment is the SVMs' sequence augmentation (the CNN's own is nod.cnn.augment); the CNN keeps its own
+        # decoder defaults (the nod_crossgen protocol chooses them), as before
+        args = {**self._shared(TemporalNodDetector, skip=_CNN_OWN + ("smooth", "threshold_on", "threshold_off")),
+                **self.cnn, **kw}
         return TemporalNodDetector(**args)
 
     def detector(self, features: str | None = None, kernel: str | None = None, **kw):
         """A :class:`~nodgaze.nod.detector.NodDetector` with these settings (``kw`` overrides)."""
-        args = dict(features=features or self.primary_features, kernel=kernel or self.primary_kernel, m=self.m,
-                    half_window=self.half_window, sigma=self.sigma, eps=self.eps, d_max=self.d_max,
-                    max_gap=self.max_gap, grid=self.grid, cv=self.cv, neg_ratio=self.neg_ratio,
-                    transition=self.transition, min_len=self.min_len, max_pos=self.max_pos,
-                    random_state=self.random_state, smooth=self.smooth, threshold_on=self.threshold_on,
-                    threshold_off=self.threshold_off, fps=self.fps, positives=self.positives,
-                    augment=dict(self.augment) if int(self.augment.get("copies", 0)) > 0 else None)
+        args = {**self._shared(NodDetector, skip=("augment",)), "features": features or self.primary_features,
+                "kernel": kernel or self.primary_kernel,
+                "augment": dict(self.augment) if int(self.augment.get("copies", 0)) > 0 else None}
         args.update(kw)
         return NodDetector(**args)
+
+
+# the estimator parameters that are nod settings of the same name (their defaults: the signatures)
+_ESTIMATOR_KEYS = ("m", "half_window", "sigma", "eps", "d_max", "max_gap", "fps", "cv", "neg_ratio", "transition",
+                   "min_len", "max_pos", "positives", "smooth", "threshold_on", "threshold_off", "random_state")
+# the CNN's own parameters (nod.cnn): those of TemporalNodDetector that are not a nod setting
+_CNN_OWN = ("channels", "epochs", "crop", "batch_size", "lr", "augment")
+
+
+def estimator_defaults() -> dict:
+    """The defaults of the nod settings that are estimator parameters, read from the estimators' signatures:
+    the config registry stores them as ``nod/estimator_defaults``, the node ``conf/nod/default.yaml`` starts
+    from (module docstring), so that each value is written once."""
+    det = {k: p.default for k, p in inspect.signature(NodDetector).parameters.items()}
+    cnn = {k: p.default for k, p in inspect.signature(TemporalNodDetector).parameters.items()}
+    return {**{k: det[k] for k in _ESTIMATOR_KEYS}, "grid": copy.deepcopy(DEFAULT_GRID),
+            "cnn": {k: cnn[k] for k in _CNN_OWN}}
 
 
 def nod_settings(cfg) -> NodSettings:

@@ -20,6 +20,8 @@ Beyond the thesis:
 
 from __future__ import annotations
 
+import inspect
+
 import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.model_selection import GridSearchCV, GroupKFold, StratifiedKFold
@@ -36,6 +38,8 @@ from nodgaze.nod.metrics import mask_to_intervals
 
 __all__ = ["DEFAULT_GRID", "frame_labels", "training_mask", "causal_min_length", "NodDetector"]
 
+# the feature parameters' defaults are PoseFeatures' (one place per value; docs/ARCHITECTURE.md, "Defaults")
+_FEATURE_DEFAULTS = {k: p.default for k, p in inspect.signature(PoseFeatures).parameters.items()}
 DEFAULT_GRID = {"linear": {"C": [0.01, 0.1, 1.0]}, "rbf": {"C": [1.0, 10.0], "gamma": [0.005, 0.02]}}
 
 
@@ -78,13 +82,15 @@ class NodDetector(BaseEstimator, ClassifierMixin):
     Learned: ``classifier_`` (fitted Pipeline), ``best_params_``, ``cv_score_``, ``classes_``.
     """
 
-    def __init__(self, features: str = "relrot_axisdist", kernel: str = "rbf", m: int = 3, half_window: int = 15,
-                 sigma: float | None = None, eps: float = 1e-4, d_max: float = 1000.0, max_gap: int = 3,
-                 causal: bool = False, classes: tuple = ("nod",), grid: dict | None = None, cv: int = 5,
+    def __init__(self, features: str = "relrot_axisdist", kernel: str = "rbf", m: int = _FEATURE_DEFAULTS["m"],
+                 half_window: int = _FEATURE_DEFAULTS["half_window"], sigma: float | None = _FEATURE_DEFAULTS["sigma"],
+                 eps: float = _FEATURE_DEFAULTS["eps"], d_max: float = _FEATURE_DEFAULTS["d_max"],
+                 max_gap: int = _FEATURE_DEFAULTS["max_gap"], causal: bool = _FEATURE_DEFAULTS["causal"],
+                 classes: tuple = ("nod",), grid: dict | None = None, cv: int = 5,
                  neg_ratio: float = 3.2, transition: int = 7, min_len: int = 7, max_pos: int = 2000,
                  random_state: int = 0, n_jobs: int = 1, smooth: int = 1, threshold_on: float = 0.0,
                  threshold_off: float = 0.0,
-                 fps: float = 30.0, positives: str = "obvious", augment: dict | None = None):
+                 fps: float = _FEATURE_DEFAULTS["fps"], positives: str = "obvious", augment: dict | None = None):
         self.features = features
         self.kernel = kernel
         self.m = m

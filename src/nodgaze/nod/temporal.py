@@ -27,7 +27,7 @@ import numpy as np
 import torch.nn as nn
 import torch
 
-from nodgaze.nod.detector import frame_labels, training_mask
+from nodgaze.nod.detector import NodDetector, frame_labels, training_mask
 from nodgaze.posedata.pose_csv import Gesture
 from nodgaze.nod.decoding import Decoder
 from nodgaze.nod.features import (axis_distance, bridge_gaps, relative_euler, relative_transform, resample_pose,
@@ -94,14 +94,20 @@ def _module(net, lr, weights):
     return TemporalNodModule()
 
 
+# the parameters it shares with the SVM detector take their defaults from it (one place per value)
+_SVM = {k: p.default for k, p in inspect.signature(NodDetector).parameters.items()}
+
+
 class TemporalNodDetector:
     """1-D CNN nod / shake detector (module docstring)."""
 
-    def __init__(self, m: int = 3, max_gap: int = 3, fps: float = 30.0, channels: int = 32, epochs: int = 15,
-                 crop: int = 256, batch_size: int = 16, lr: float = 3e-3, transition: int = 7, augment: bool = False,
-                 smooth: int = 1, threshold_on: float = 0.0, threshold_off: float = 0.0, min_len: int = 7,
-                 classes: tuple = ("nod", "shake"), random_state: int = 0, positives: str = "obvious",
-                 causal: bool = False):
+    def __init__(self, m: int = _SVM["m"], max_gap: int = _SVM["max_gap"], fps: float = _SVM["fps"], channels: int = 32,
+                 epochs: int = 15, crop: int = 256, batch_size: int = 16, lr: float = 3e-3,
+                 transition: int = _SVM["transition"], augment: bool = False, smooth: int = _SVM["smooth"],
+                 threshold_on: float = _SVM["threshold_on"], threshold_off: float = _SVM["threshold_off"],
+                 min_len: int = _SVM["min_len"], classes: tuple = ("nod", "shake"),
+                 random_state: int = _SVM["random_state"], positives: str = _SVM["positives"],
+                 causal: bool = _SVM["causal"]):
         self.m, self.max_gap, self.fps, self.channels, self.epochs = m, max_gap, fps, channels, epochs
         self.crop, self.batch_size, self.lr, self.transition, self.augment = crop, batch_size, lr, transition, augment
         self.smooth, self.threshold_on, self.threshold_off, self.min_len = smooth, threshold_on, threshold_off, min_len
