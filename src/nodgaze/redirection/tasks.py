@@ -95,9 +95,8 @@ def adapt_redirection(cfg: DictConfig, writer: ResultsWriter, net, estimator, da
     net = copy.deepcopy(net)
     module = RedirectionDAModule(net, copy.deepcopy(estimator), dg_range(**cfg.adaptation.dg), lr=da.lr,
                                  momentum=da.momentum, seed=int(cfg.seed or 0),
-                                 cycle_params=str(da.get("cycle_params", "all")),
-                                 cycle_every=int(da.get("cycle_every", 1)),
-                                 gaze_lr=None if da.get("gaze_lr") is None else float(da.gaze_lr))
+                                 cycle_params=str(da.cycle_params), cycle_every=int(da.cycle_every),
+                                 gaze_lr=None if da.gaze_lr is None else float(da.gaze_lr))
     train = DataLoader(GazeTorchDataset(datamodule.splits["train"]), batch_size=int(da.batch_size), shuffle=True,
                        drop_last=True)
     val_split = datamodule.splits["val"] if len(datamodule.splits["val"]) else datamodule.splits["train"]
@@ -111,7 +110,7 @@ def adapt_redirection(cfg: DictConfig, writer: ResultsWriter, net, estimator, da
          "da_val_cycle_loss_before": before["val/cycle_loss"], "da_val_cycle_loss": after["val/cycle_loss"],
          # eq. 6.6 on the validation subjects (radians) when the adaptation starts and when it ends
          "da_gaze_loss_start": before["val/gaze_loss"], "da_gaze_loss_end": after["val/gaze_loss"],
-         "da_cycle_params": str(da.get("cycle_params", "all")), "da_cycle_every": int(da.get("cycle_every", 1)),
+         "da_cycle_params": str(da.cycle_params), "da_cycle_every": int(da.cycle_every),
          "da_gaze_lr": float(module.gaze_lr), "da_lr": float(module.lr)}
     torch.save(net.state_dict(), Path(writer.run_dir) / "redirection_da_net.pt")
     writer.write_metrics(m, tensorboard=False)
@@ -121,7 +120,7 @@ def adapt_redirection(cfg: DictConfig, writer: ResultsWriter, net, estimator, da
 def redirection_achieved(cfg: DictConfig, writer: ResultsWriter, nets: dict, estimator, samples) -> dict:
     """``redirection_achieved_{ratio,norm_ratio,error_deg}_<name>`` of each net in ``nets`` (:mod:`.achieved`)
     on ``samples`` (held-out subjects), the same images and requested angles for every net."""
-    n = int(cfg.redirection.get("achieved_pairs", 600))
+    n = int(cfg.redirection.achieved_pairs)
     m: dict = {}
     for name, net in nets.items():
         r = achieved_redirection(net, estimator, samples, dg_range(**cfg.adaptation.dg), num=n,
