@@ -64,7 +64,7 @@ def test_a_composited_eye_lands_in_the_analysis_crop_where_the_renderer_puts_it(
 
     def to_norm(p):
         q = np.c_[p, np.ones(len(p))] @ ne.warp.T
-        q = q[:, :2] / q[:, 2:3]
+        q = q[:, :2] / q[:, 2:3] + 0.5  # OpenCV's pixel centres -> the crop's pixel-corner coordinates
         return np.c_[200 - q[:, 0], q[:, 1]] if mirrored else q
 
     uv = corners[:, :2] / corners[:, 2:3] * 525.0 + [319.5, 239.5]
@@ -82,6 +82,48 @@ def test_a_composited_eye_lands_in_the_analysis_crop_where_the_renderer_puts_it(
     assert nc.crop.shape == (36, 60)
     assert np.corrcoef(nc.crop[8:28, 15:45].ravel(), ref_img[8:28, 15:45].ravel())[0, 1] > 0.6
     assert nc.crop[iris[1] - 1:iris[1] + 2, iris[0] - 1:iris[0] + 2].mean() < nc.crop[8:28, 15:45].mean()
+
+
+def test_both_eyes_land_in_their_crops_at_the_same_subpixel_offset(shared_dir, compositor):
+    """The pixels, not only the landmark arithmetic: the analysis crop of a composited eye against the
+    renderer's own crop of the same eye (phase correlation, in crop pixels), for both eyes over a few poses.
+    Three pixel conventions meet here (the renderer's and the crop function's pixel ``i`` spans
+    ``[i, i + 1)``, OpenCV's warps put its centre at ``i``); mixed up, the right (mirrored) eye sat
+    +0.50 px and the left one -0.14 px off (x, mean of these poses) -- a 0.6 px difference that the gaze
+    model, unable to tell the eyes apart, split into an opposite per-eye yaw bias (docs/analysis.md). What
+    may remain is an offset common to both eyes (measured +0.2 px in x and y), which a model trained on
+    composites learns."""
+    from nodgaze.analysis.eyemodel import EYES, eye_corners_head, eyeball_centres_head, normalized_crop
+    from nodgaze.synth.eyes.render import EyeRenderer
+
+    comp, lm = compositor
+    K = np.array([[525.0, 0, 319.5], [0, 525.0, 239.5], [0, 0, 1]])
+    direct_renderer = EyeRenderer(assets=comp.renderer.assets)
+    window = cv2.createHanningWindow((60, 36), cv2.CV_32F)
+    shifts = {0: [], 1: []}
+    for pose, gaze in [((15, -8, 4), (-10, 20)), ((0, 0, 0), (0, 0)), ((-10, 5, -3), (5, -15)), ((5, 10, 0), (-5, 10)),
+                       ((-20, -5, 6), (8, 25)), ((10, 0, -6), (-12, -20))]:
+        R = euler_to_rotation_matrix(*np.radians(pose))
+        t = np.array([20.0, -10.0, 560.0])
+        for k, (_, _, _, mirrored) in enumerate(EYES):
+            rgb = np.full((480, 640, 3), 128, np.uint8)
+            assert comp.composite(rgb, K, R, t, k, np.radians(gaze))
+            centre = eyeball_centres_head(lm, str(shared_dir))[k] @ R.T + t
+            nc = normalized_crop(cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY), K, R, centre,
+                                 eye_corners_head(lm)[k] @ R.T + t, mirrored)
+            g = np.radians(gaze)
+            if mirrored:
+                g[1] = -g[1]
+            ref = direct_renderer.render(comp.params(g, nc.head)).image
+            ref = cv2.cvtColor(np.clip(np.rint(ref * 255), 0, 255).astype(np.uint8), cv2.COLOR_RGB2GRAY)
+            ref = cv2.GaussianBlur(ref.astype(np.float32), (0, 0), 0.8)  # the composite's resampling blur
+            (sx, sy), response = cv2.phaseCorrelate(ref, nc.crop.astype(np.float32), window)
+            assert response > 0.5
+            shifts[k].append((sx, sy))
+    right, left = np.mean(shifts[0], axis=0), np.mean(shifts[1], axis=0)
+    assert abs(right[0] - left[0]) < 0.2, (right, left)
+    assert abs(right[1] - left[1]) < 0.2, (right, left)
+    assert np.abs(np.r_[right, left]).max() < 0.4, (right, left)
 
 
 def test_eye_corners_calibrated_from_detections_are_the_persons_not_the_models(shared_dir):

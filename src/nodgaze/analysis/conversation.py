@@ -236,7 +236,13 @@ class _EyeCompositor:
         Hs = np.array([[s, 0.0, shift[0]], [0.0, s, shift[1]], [0.0, 0.0, 1.0]]) @ H
         self.last = {"H": Hs, "out_to_virtual": out_to_virtual, "render": out}  # for inspection and tests
         Hh, Ww = rgb.shape[:2]
-        warped = cv2.warpPerspective(img, Hs, (Ww, Hh), flags=cv2.INTER_AREA if np.abs(np.linalg.det(Hs[:2, :2])) < 1
+        # Hs maps the render's coordinates (pixel i spans [i, i + 1), the renderer's convention) to the frame's
+        # (K: pixel centres at whole numbers, as the warp reads them); OpenCV warps pixel indices, so the
+        # render's pixel i is its point i + 0.5 -- without this the eye landed half a render pixel (~0.3 px of
+        # a 20-px eye) up and left of its corners, which the analysis's mirroring turned into opposite
+        # per-eye shifts (docs/analysis.md, "The per-eye yaw bias")
+        Hs_px = Hs @ np.array([[1.0, 0.0, 0.5], [0.0, 1.0, 0.5], [0.0, 0.0, 1.0]])
+        warped = cv2.warpPerspective(img, Hs_px, (Ww, Hh), flags=cv2.INTER_AREA if np.abs(np.linalg.det(Hs[:2, :2])) < 1
                                      else cv2.INTER_LINEAR)
         # feathered ellipse around the corner midpoint, in the render's pixels
         mid_out = np.array([Wo / 2.0, Ho / 2.0])
@@ -244,7 +250,7 @@ class _EyeCompositor:
         mask = np.zeros((Ho, Wo), np.float32)
         cv2.ellipse(mask, (int(mid_out[0]), int(mid_out[1])), (int(0.95 * ew), int(0.55 * ew)), 0, 0, 360, 1.0, -1)
         mask = cv2.GaussianBlur(mask, (0, 0), 0.12 * ew)
-        wm = cv2.warpPerspective(mask, Hs, (Ww, Hh), flags=cv2.INTER_LINEAR)[..., None]
+        wm = cv2.warpPerspective(mask, Hs_px, (Ww, Hh), flags=cv2.INTER_LINEAR)[..., None]
         ring = (wm[..., 0] > 0.02) & (wm[..., 0] < 0.3)
         if ring.sum() > 10:  # match the skin colour of the render's border to the face around it
             gain = (rgb[ring].astype(np.float32).mean(0) + 1) / (warped[ring].astype(np.float32).mean(0) + 1)

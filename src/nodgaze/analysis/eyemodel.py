@@ -160,12 +160,15 @@ def normalized_crop(gray: np.ndarray, K, R_cam_head, centre_cam, corners_cam, mi
                        distance_norm=DISTANCE_NORM)
     uv = _project(K, corners_cam)
     h = np.c_[uv, np.ones(2)] @ ne.warp.T
-    pts = h[:, :2] / h[:, 2:3]
+    # the warp (OpenCV) puts pixel centres at whole coordinates; the crop function puts them at i + 0.5
+    # (its module docstring): without this half pixel the crop sat 0.5 px off the corners, and the mirrored
+    # (right) eye the other way after the flip -- an opposite per-eye yaw bias (docs/analysis.md)
+    pts = h[:, :2] / h[:, 2:3] + 0.5
     img = ne.image
     R_v = ne.R_norm_cam @ np.asarray(R_cam_head, dtype=np.float64)
     if mirrored:
         img = img[:, ::-1]
-        pts = np.c_[NORM_HW[1] - pts[:, 0], pts[:, 1]]
+        pts = np.c_[NORM_HW[1] - pts[:, 0], pts[:, 1]]  # pixel i <-> W - 1 - i: x -> W - x at corner coordinates
         R_v = MIRROR @ R_v @ MIRROR
     if not np.isfinite(pts).all() or np.linalg.norm(pts[0] - pts[1]) < 2:
         return None
