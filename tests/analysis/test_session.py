@@ -242,6 +242,20 @@ def test_merge_recovers_who_looks_at_whom(truth_merge):
     assert 0.6 < share < 0.98 and {r["source"] for r in rows} == {"gaze", "head"}
 
 
+def test_the_true_mutual_gaze_events_do_not_move_with_the_detectors_settings(tmp_path, truth_merge):
+    """The truth's mutual-gaze events have one fixed definition (0.2 s, gaps of 0.15 s bridged): a detector
+    that asks for longer events finds fewer, scored against the same true events."""
+    from dataclasses import replace
+
+    m0, _, _, _ = truth_merge
+    s, parts, _ = _truth_session(tmp_path, 6.0)
+    out = tmp_path / "out"
+    out.mkdir()
+    m, _ = merge_session(s, parts, out, replace(VFOAConfig(), mutual_min_s=1.5, mutual_gap_s=0.0), video_grid=False)
+    assert m["true_mutual_gaze_events"] == m0["true_mutual_gaze_events"]
+    assert m["mutual_gaze_events"] < m0["mutual_gaze_events"], (m["mutual_gaze_events"], m0["mutual_gaze_events"])
+
+
 def test_eyes_that_disagree_are_not_used(tmp_path):
     """25 deg noise per eye: the two eyes disagree by more than 20 deg on most frames, so the VFOA falls
     back to head pose there and stays as good as head pose alone."""

@@ -399,8 +399,15 @@ def _pair_events(det: dict, gt: dict) -> dict:
     return {"precision": p, "recall": r, "f1": 2 * p * r / (p + r) if p + r > 0 else 0.0, "detected": nd, "true": ng}
 
 
-def _mutual(state: np.ndarray, names: list, vc, fps: float) -> dict:
-    """Mutual-gaze runs per pair ``(a, b)``: ``state (P, n)`` indexes ``labels`` (people first)."""
+# a true mutual-gaze event (the truth's definition, fixed: the detector's own analysis.session.vfoa.mutual_*
+# may be set differently without moving the truth it is scored against)
+TRUE_MUTUAL_MIN_S = 0.2
+TRUE_MUTUAL_GAP_S = 0.15
+
+
+def _mutual(state: np.ndarray, names: list, min_s: float, gap_s: float, fps: float) -> dict:
+    """Mutual-gaze runs per pair ``(a, b)`` lasting ``min_s`` or more, gaps up to ``gap_s`` bridged:
+    ``state (P, n)`` indexes ``labels`` (people first)."""
     from nodgaze.analysis.vfoa import runs
 
     P = len(names)
@@ -408,7 +415,7 @@ def _mutual(state: np.ndarray, names: list, vc, fps: float) -> dict:
     for a in range(P):
         for b in range(a + 1, P):
             m = (state[a] == b) & (state[b] == a)
-            rr = runs(m, max(1, int(round(vc.mutual_min_s * fps))), int(round(vc.mutual_gap_s * fps)))
+            rr = runs(m, max(1, int(round(min_s * fps))), int(round(gap_s * fps)))
             out[(names[a], names[b])] = rr
     return out
 
@@ -526,8 +533,8 @@ def merge_session(session: Session, part_dir: Path, out_dir: Path, vc, video_gri
         for a, b in segs:
             speaking[p] |= (tau >= a + q.time_offset_s) & (tau < b + q.time_offset_s)
     # mutual gaze and nods
-    mutual = _mutual(state["fused"], names, vc, fps)
-    mutual_head = _mutual(state["head"], names, vc, fps)
+    mutual = _mutual(state["fused"], names, vc.mutual_min_s, vc.mutual_gap_s, fps)
+    mutual_head = _mutual(state["head"], names, vc.mutual_min_s, vc.mutual_gap_s, fps)
     nods = []
     for p, q in enumerate(session.participants):
         d = tl.get(q.name)
@@ -580,7 +587,7 @@ def merge_session(session: Session, part_dir: Path, out_dir: Path, vc, video_gri
                             "vfoa_unsmoothed_accuracy": float(np.mean(acc_raw)),
                             "vfoa_gaze_only_accuracy": float(np.mean(acc_g)),
                             "vfoa_majority_baseline_accuracy": float(np.mean(base))})
-        truth_mutual = _mutual(truth, names, vc, fps)
+        truth_mutual = _mutual(truth, names, TRUE_MUTUAL_MIN_S, TRUE_MUTUAL_GAP_S, fps)
         for tag, det in (("mutual_gaze", mutual), ("mutual_gaze_head", mutual_head)):
             e = _pair_events(det, truth_mutual)
             metrics.update({f"{tag}_event_f1": e["f1"], f"{tag}_event_precision": e["precision"],
