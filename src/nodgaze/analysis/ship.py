@@ -15,7 +15,7 @@ import numpy as np
 
 __all__ = ["ship_gaze_model", "GAZE_MODEL_VERSION"]
 
-GAZE_MODEL_VERSION = "2026.12.2"  # bump when the shipped gaze model is retrained (2026.12.1: clgm_synthetic.pt)
+GAZE_MODEL_VERSION = "2026.12.3"  # bump when the shipped gaze model is retrained (2026.12.1: clgm_synthetic.pt; 2026.12.2: the crops before the pixel-convention fix)
 
 
 def ship_gaze_model(ckpt: str | Path, out: str | Path, version: str = GAZE_MODEL_VERSION) -> dict:
