@@ -19,12 +19,12 @@ from nodgaze.core.runner import run_task
 
 ROOT = Path(__file__).resolve().parents[2]
 # the short test conversation's gaze bounds, from measured runs with margin (docs/analysis.md, "Tests")
-GAZE_MAX_DEG_SHORT = 10.0  # measured 7.70 (model corners 4.72)
-YAW_BIAS_MAX_DEG_SHORT = 3.0  # measured -1.06 / -1.66
-# the short conversation's gaze against the constant 'looking at the camera': measured 0.53 of it with the
-# defaults (7.70 / 14.56 deg), 0.32 with the model's corners; issue 23's "below half" holds on the 24-s
-# conversation (0.21, the slow test below) but not here: the bound is 0.6, not 0.5 (docs/analysis.md)
-CONSTANT_RATIO_MAX_SHORT = 0.6
+GAZE_MAX_DEG_SHORT = 8.5  # measured 6.62 (gaze model 2026.12.3; 7.70 with 2026.12.2)
+YAW_BIAS_MAX_DEG_SHORT = 3.0  # measured -0.59 / -2.26
+# the short conversation's gaze against the constant 'looking at the camera': issue 23's "below half",
+# measured 0.45 of it with the defaults (6.62 / 14.56 deg; 0.53 before the pixel-convention fix and its
+# retrained model), 0.19 on the 24-s conversation (the slow test below; docs/analysis.md)
+CONSTANT_RATIO_MAX_SHORT = 0.5
 CONV = ["analysis.conversation.duration_s=10", "analysis.conversation.fps=10", "analysis.conversation.seed=3"]
 # reproducible fitting; a 64^3 TSDF (as tests/nod/test_end_to_end.py) keeps the default suite short
 FAST = ["headpose.fitting_synchronous=true", "analysis.progress=false", "headpose.tsdf.resolution=[64,64,64]",
@@ -137,9 +137,8 @@ def _gaze_against_truth(run: Path, m: dict):
 
 def test_gaze_beats_half_the_constant_camera_predictor(embedded):
     """The analysis guard (issues 19, 23): on the same eye-frames, the gaze model's error is well below the
-    error of always answering 'looking at the camera', computed here (0.6 of it on this short conversation,
-    see CONSTANT_RATIO_MAX_SHORT); the per-eye yaw biases are small and the binocular ray is no worse than
-    the eyes alone."""
+    error of always answering 'looking at the camera', computed here (below half of it, issue 23); the
+    per-eye yaw biases are small and the binocular ray is no worse than the eyes alone."""
     run, m = embedded
     tl, e_model, e_const, yaw_bias = _gaze_against_truth(run, m)
     assert abs(e_model - m["gaze_mean_error_deg"]) < 1e-3
@@ -158,8 +157,9 @@ def test_gaze_beats_half_the_constant_camera_predictor(embedded):
 def test_the_default_conversation_meets_the_gaze_bounds(tmp_path, shared_dir):
     """``python analyze.py`` with its defaults (the 24-s embedded conversation, HeadFusion, dlib): gaze error
     at most 8 deg, each per-eye yaw bias within +-2 deg, below half the constant predictor (issue 23).
-    Measured with the shipped model: 4.54 deg, constant 22.03, yaw biases -0.51 / +2.22 — the left eye's
-    fails the +-2 deg bound (docs/analysis.md, "Measured")."""
+    Measured with the shipped model 2026.12.3: 4.24 deg, constant 22.03, yaw biases -1.03 / +2.12 — the
+    left eye's still fails the +-2 deg bound, by 0.12 deg (2026.12.2: -0.51 / +2.22; docs/analysis.md,
+    "The per-eye yaw bias")."""
     run = tmp_path / "run"
     m = _analyze(["analysis.video=false", "analysis.progress=false"], run)
     _, e_model, e_const, yaw_bias = _gaze_against_truth(run, m)
