@@ -333,9 +333,9 @@ def test_embedded_session_vfoa_against_truth(embedded_session):
 
 @pytest.mark.slow
 def test_embedded_session_mutual_gaze_against_truth(embedded_session):
-    """The issue's bound, kept strict: measured 0.737 on the branch's gaze model (head pose alone 0.842), so this
-    slow test failed there (docs/analysis.md, 'Measured on the embedded session'); not yet rerun on the shipped
-    analysis gaze model."""
+    """The issue's bound, kept strict: measured 1.0 (10 of 10 events; head pose alone 1.0) with the shipped gaze
+    model 2026.12.3, 0.952 with 2026.12.2, 0.737 with clgm_synthetic.pt (docs/analysis.md, 'Measured on the
+    embedded session')."""
     assert embedded_session["mutual_gaze_event_f1"] >= 0.8, embedded_session
 
 
