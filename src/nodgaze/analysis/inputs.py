@@ -3,7 +3,7 @@ folder, or a video file, with the ground truth a folder may carry.
 
 - a folder with ``intrinsics.yaml``: the generic RGB-D layout (:mod:`nodgaze.headpose.io.rgbd_folder`);
   ground truth from its ``*.pose.csv`` (head pose), ``<name>.gestures.csv`` (nods, shakes) and
-  ``gaze.csv`` (the embedded conversation's gaze, :mod:`nodgaze.analysis.conversation`);
+  ``gaze.csv`` (the embedded conversation's gaze, :mod:`nodgaze.synth.rgbd.conversation`);
 - a folder with ``depth.cal``: a BIWI sequence (:mod:`nodgaze.headpose.io.biwi`; head-pose truth, rotation
   only);
 - a file (``.mp4 .avi .mov .mkv .webm .m4v``): frames through OpenCV's ``VideoCapture``, no depth; the
@@ -20,11 +20,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+import shutil
 
+import cv2
 import numpy as np
+import yaml
 
 from nodgaze.core.errors import ConfigError, DataError
+from nodgaze.headpose.io.biwi import read_biwi_sequence
+from nodgaze.headpose.io.rgbd_folder import read_intrinsics, read_rgbd_folder
 from nodgaze.headpose.types import RGBDFrame, RGBDSequence
+from nodgaze.posedata.pose_csv import read_gestures_csv, read_pose_csv
 
 __all__ = ["Recording", "VideoFrames", "open_input", "video_from_rgbd_folder", "VIDEO_SUFFIXES"]
 
@@ -40,7 +46,7 @@ class Recording:
     path: Path
     sequence: RGBDSequence
     has_depth: bool
-    gestures: list | None = None  # annotated nods / shakes (nodgaze.core.pose_csv.Gesture)
+    gestures: list | None = None  # annotated nods / shakes (nodgaze.posedata.pose_csv.Gesture)
     gaze_folder: Path | None = None  # holds gaze.csv
     extra: dict = field(default_factory=dict)
 
@@ -49,8 +55,6 @@ class VideoFrames:
     """Frames of a video file, read in order through ``cv2.VideoCapture`` (random access seeks)."""
 
     def __init__(self, path: Path, K: np.ndarray | None, max_frames: int | None = None, fps: float | None = None):
-        import cv2
-
         self.path = Path(path)
         cap = cv2.VideoCapture(str(self.path))
         if not cap.isOpened():
@@ -77,8 +81,6 @@ class VideoFrames:
         return self.n
 
     def __getitem__(self, i: int) -> RGBDFrame:
-        import cv2
-
         if not 0 <= i < self.n:
             raise IndexError(i)
         if self._cap is None or i != self._next:
@@ -109,38 +111,28 @@ def _camera_K(camera) -> np.ndarray | None:
 
 def open_input(path: str | Path, max_frames: int | None = None, camera=None, fps: float | None = None) -> Recording:
     """The :class:`Recording` of ``path`` (module docstring); a :class:`DataError` naming it otherwise."""
-    from nodgaze.core.pose_csv import read_gestures_csv
-
     p = Path(str(path)).expanduser()
     if not p.exists():
         raise DataError(p, "input not found (an RGB-D folder with intrinsics.yaml, a BIWI sequence folder with "
                            "depth.cal, or a video file)")
     if p.is_dir() and (p / "intrinsics.yaml").is_file():
-        from nodgaze.headpose.io.rgbd_folder import read_rgbd_folder
-
         seq = read_rgbd_folder(p, max_frames=max_frames)
         g = p / f"{seq.name}.gestures.csv"
         return Recording(seq.name, "rgbd_folder", p, seq, True, read_gestures_csv(g) if g.is_file() else None,
                          p if (p / "gaze.csv").is_file() else None)
     if p.is_dir() and (p / "depth.cal").is_file():
-        from nodgaze.headpose.io.biwi import read_biwi_sequence
-
         seq = read_biwi_sequence(p, max_frames=max_frames)
         return Recording(seq.name, "biwi", p, seq, True)
     if p.is_file() and p.suffix.lower() in VIDEO_SUFFIXES:
         K = _camera_K(camera)
         side = p.with_name(p.stem + ".intrinsics.yaml")
         if K is None and side.is_file():  # the sidecar camera (analysis.camera wins when given)
-            from nodgaze.headpose.io.rgbd_folder import read_intrinsics
-
             ci = read_intrinsics(side)
             K = np.asarray(ci.K, dtype=np.float64)
         frames = VideoFrames(p, K, max_frames, fps)
         gt_R = gt_t = None
         truth = p.with_name(p.stem + ".pose.csv")
         if truth.is_file():  # head-pose truth beside the video (docs/conventions.md; frame = 0-based)
-            from nodgaze.core.pose_csv import read_pose_csv
-
             ps = read_pose_csv(truth)
             n = len(frames)
             gt_R, gt_t = np.full((n, 3, 3), np.nan), np.full((n, 3), np.nan)
@@ -162,13 +154,6 @@ def video_from_rgbd_folder(seq_dir: str | Path, out: str | Path, fourcc: str = "
     HeadFusion sees with depth. Returns ``out``.
 
     ``python -m nodgaze.analysis.inputs SEQ_DIR OUT.mp4``."""
-    import shutil
-
-    import cv2
-    import yaml
-
-    from nodgaze.headpose.io.rgbd_folder import read_rgbd_folder
-
     seq_dir, out = Path(seq_dir), Path(out)
     seq = read_rgbd_folder(seq_dir)
     out.parent.mkdir(parents=True, exist_ok=True)
