@@ -88,7 +88,7 @@ def test_failure_is_detected_and_the_track_reinitialised(fm, shared_dir):
         lms[i] = _project(X @ R.T + t)
     lms[5] = lms[5] + np.random.default_rng(1).normal(0, 40.0, lms[5].shape)  # a gross detection failure
     lms[6] = None  # no face
-    tr = IdentityFitTracker(fm, _Given(lms), shared_dir, RGBFitConfig(klt_points=0))
+    tr = IdentityFitTracker(fm, _Given(lms), shared_dir, RGBFitConfig(features=0))
     res = tr.run(RGBDSequence("s", _frames(n)))
     st = res.status
     assert st[0] == "init" and st[5] == "lost" and st[6] == "no_face" and st[7] == "redetected", st
@@ -109,3 +109,51 @@ def test_bad_rgb_settings_name_the_key():
         with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
             analysis_config(bad)
     assert analysis_config({}).video_pose == "identity_fit"
+
+
+def _textured_frames(fm, poses, seed=0):
+    """The SFM mean face with a random per-vertex albedo (skin-like texture) rendered at ``poses``."""
+    from nodgaze.headpose.depth import render_mesh
+
+    rng = np.random.default_rng(seed)
+    col = np.clip(0.55 + 0.25 * rng.standard_normal((fm.n_vertices, 1)) * [1.0, 0.8, 0.7], 0, 1)
+    frames = []
+    for i, (R, t) in enumerate(poses):
+        _, rgb = render_mesh(fm.mean @ R.T + t, fm.triangles, K, 640, 480, vertex_colors=col)
+        frames.append(RGBDFrame(index=i, time_s=i / 30.0, rgb=rgb, depth=np.zeros((480, 640), np.float32), K=K))
+    return frames
+
+
+def test_model_features_carry_the_pose_where_the_detector_finds_no_face(fm, shared_dir):
+    """Features on the face texture, back-projected onto the mesh and tracked by LK, keep the pose through
+    frames without landmarks (a hand over the face, a turn dlib misses); the landmarks-only backend loses
+    them. Landmarks: exact + 2 px noise (dlib-like jitter)."""
+    from nodgaze.analysis.rgbpose import IdentityFitTracker, RGBFitConfig
+
+    n = 16
+    poses = [_pose(1.5 * i, 0.5 * i) for i in range(n)]
+    X = fm.landmarks_68(fm.mean)
+    rng = np.random.default_rng(2)
+    lms = {i: _project(X @ R.T + t) + rng.normal(0, 2.0, (68, 2)) for i, (R, t) in enumerate(poses)}
+    for i in range(8, 13):
+        lms[i] = None
+    frames = _textured_frames(fm, poses)
+    errs = {}
+    for name, cfg in (("features", RGBFitConfig(min_cutoff_hz=1000.0, beta=0.0)),
+                      ("landmarks", RGBFitConfig(features=0, min_cutoff_hz=1000.0, beta=0.0))):
+        tr = IdentityFitTracker(fm, _Given(lms), shared_dir, cfg)
+        res = tr.run(RGBDSequence("s", frames))
+        errs[name] = (res.tracked.copy(), [relative_rotation_angle_deg(res.R[i], poses[i][0]) if res.tracked[i]
+                                           else np.nan for i in range(n)])
+    tracked, err = errs["features"]
+    lm_tracked, lm_err = errs["landmarks"]
+    assert tracked.all(), tracked
+    assert not lm_tracked[8:13].any()  # the landmarks-only backend loses them
+    # measured: 1.07-1.24° in the gap (the init's 0.7° from noisy landmarks, drifting ~0.05° a frame);
+    # the landmarks-only mean over its tracked frames 2.1°
+    assert np.nanmax(err[8:13]) < 2.0, err
+    assert np.nanmean(err) < 0.75 * np.nanmean(lm_err), (np.nanmean(err), np.nanmean(lm_err))
+    # frame to frame (what the nod detector reads): the features follow the motion, the landmarks jitter
+    f2f = [abs(err[i + 1] - err[i]) for i in range(n - 1) if tracked[i] and tracked[i + 1]]
+    lm_f2f = [abs(lm_err[i + 1] - lm_err[i]) for i in range(n - 1) if lm_tracked[i] and lm_tracked[i + 1]]
+    assert np.mean(f2f) < 0.3 * np.mean(lm_f2f), (np.mean(f2f), np.mean(lm_f2f))

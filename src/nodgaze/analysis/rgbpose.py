@@ -3,7 +3,8 @@
 - ``identity_fit`` (default, :class:`IdentityFitTracker`): the person's 3DMM identity fitted over many
   frames with eos (:func:`eos.fitting.fit_shape_and_pose`, SFM + expression blendshapes + contour
   landmarks, on keyframes of distinct poses, coefficients averaged), per-frame perspective PnP of that
-  identity's landmarks and of model points tracked by LK, temporal smoothing, failure detection and
+  identity's landmarks and of face-texture features back-projected onto the fitted mesh and tracked by LK
+  (``solvePnPRansac``; :mod:`nodgaze.analysis.rgbfeatures`), temporal smoothing, failure detection and
   re-initialisation;
 - ``mean_face_pnp`` (the named contrast, :class:`RGBPoseTracker`): PnP of the SFM *mean* face.
 
@@ -39,6 +40,7 @@ from nodgaze.geometry import (
     rotation_matrix_to_euler,
     rotation_matrix_to_rodrigues,
 )
+from nodgaze.analysis.rgbfeatures import ModelFeatureTracker, refine_pose
 from nodgaze.headpose.tracker import TrackResult
 from nodgaze.headpose.types import FrameResult, RGBDSequence
 
@@ -182,17 +184,32 @@ class RGBFitConfig:
     # no detection: run the landmark predictor on the last face box moved along (off: under a hand it gives
     # plausible landmarks of the occluder, tracked at 9-17° error on the test video)
     follow_box: bool = False
-    # model-based KLT (the RGB counterpart of eq. 3.2): points of the fitted face above the mouth, tracked by
-    # pyramidal LK from the previous frame, join the landmarks in the PnP (their 3D positions are the model's)
-    klt_points: int = 150  # 0 = landmarks only
-    klt_fb_max_px: float = 1.0  # forward-backward error beyond which a tracked point is dropped
+    # model-based feature tracking (nodgaze.analysis.rgbfeatures; the RGB counterpart of eq. 3.2): Shi-Tomasi
+    # corners of the face texture back-projected onto the fitted identity mesh, followed by pyramidal LK, pose by
+    # solvePnPRansac on the 3D-2D pairs, the landmarks only a weak drift anchor in the joint refinement
+    features: int = 200  # features kept on the face (0 = landmarks only)
+    feature_quality: float = 0.005  # Shi-Tomasi quality level (relative to the strongest corner)
+    feature_min_distance_px: float = 4.0  # between two features
+    feature_fill: bool = True  # after the corners, fill up with the face mesh's own vertices (textureless skin)
+    feature_min_facing: float = 0.3  # |cos| between the ray and the mesh normal (no grazing silhouette points)
+    respawn_ratio: float = 0.8  # new corners are sought when fewer than this share of `features` are left
+    klt_fb_max_px: float = 1.0  # forward-backward error beyond which a tracked feature is dropped
+    ransac_px: float = 2.0  # solvePnPRansac inlier threshold
+    min_inliers: int = 12  # fewer feature inliers: the features do not carry the pose this frame
+    landmark_weight: float = 1.0  # weight of one landmark against one feature in the joint refinement
+    huber_px: float = 1.5  # Huber scale of the reprojection residuals (a landmark 5 px off counts linearly)
+    max_coast_frames: int = 60  # frames in a row the features alone may carry the pose (dlib finds no face)
 
     _parameter_constraints = {
         "n_shape": Interval(1, 50, integer=True), "lambda_identity": POSITIVE, "eos_iterations": SIZE,
         "keyframes": SIZE, "keyframe_bin_deg": POSITIVE, "keyframes_per_bin": SIZE,
         "keyframe_gap": Interval(0, BIG, integer=True), "keyframe_max_rms_px": POSITIVE, "lambda_expression": POSITIVE,
         "min_cutoff_hz": POSITIVE, "beta": NONNEG, "d_cutoff_hz": POSITIVE, "max_jump_deg": POSITIVE,
-        "klt_points": Interval(0, BIG, integer=True), "klt_fb_max_px": POSITIVE,
+        "features": Interval(0, BIG, integer=True), "feature_quality": Interval(0.0, 1.0, lo_open=True),
+        "feature_min_distance_px": POSITIVE, "feature_min_facing": Interval(0.0, 1.0, hi_open=True),
+        "respawn_ratio": Interval(0.0, 1.0), "klt_fb_max_px": POSITIVE, "ransac_px": POSITIVE,
+        "min_inliers": Interval(4, BIG, integer=True), "landmark_weight": POSITIVE, "huber_px": POSITIVE,
+        "max_coast_frames": Interval(0, BIG, integer=True),
     }
 
     def __post_init__(self):
@@ -207,14 +224,17 @@ def _alpha(dt: float, cutoff_hz: float) -> float:
 class IdentityFitTracker(_RGBLoop):
     """RGB-only head pose that fits the person (``analysis.video_pose=identity_fit``; module docstring).
 
-    Per frame: dlib's 68 landmarks (the predictor on the last face box when the frontal detector misses a
-    turned face); PnP of the person's landmarks (SQPnP on (re)initialisation, Levenberg-Marquardt from the
-    previous pose otherwise) of the landmarks and of model points tracked by LK from the previous frame,
-    optionally alternated with a regularised linear step on the expression coefficients;
-    a frame is a failure (lost, re-initialised on the next) when the reprojection RMS exceeds
-    ``max_rms_px`` (``analysis.rgb_max_rms_px``), the head is behind the camera, or the rotation jumps more than ``max_jump_deg`` from
-    the last pose. Tracked frames of poses not yet seen become keyframes: eos fits shape and pose on them
-    (contour landmarks included), and the identity is the mean of the keyframes' coefficients. The
+    Per frame: dlib's 68 landmarks; face-texture features on the fitted mesh tracked by LK from the previous
+    frame and cleaned by ``solvePnPRansac`` (:mod:`nodgaze.analysis.rgbfeatures`); the pose refined on the
+    features and the landmarks together (Huber-robust, landmarks x ``landmark_weight``), from the features
+    alone when dlib finds no face (at most ``max_coast_frames`` in a row), from the landmarks alone (SQPnP)
+    on (re)initialisation or when the features disagree with them; optionally alternated with a
+    regularised linear step on the expression coefficients. A frame is a failure (lost, re-initialised on
+    the next) when the landmark reprojection RMS exceeds ``max_rms_px`` (``analysis.rgb_max_rms_px``; with
+    no landmarks: the feature RMS exceeds ``ransac_px`` or too few inliers), the head is behind the camera,
+    or the rotation jumps more than ``max_jump_deg`` from the last pose. Tracked frames of poses not yet
+    seen become keyframes: eos fits shape and pose on them (contour landmarks included), and the identity
+    is the mean of the keyframes' coefficients. The
     reported pose is one-euro smoothed (on SO(3): the increment from the last smoothed rotation)."""
 
     def __init__(self, face_model, detector, shared_dir, cfg: RGBFitConfig | None = None, max_rms_px: float = 8.0):
@@ -242,11 +262,8 @@ class IdentityFitTracker(_RGBLoop):
         self.ibug = np.asarray(face_model.landmark_ibug)
         self._lm_vertices = np.asarray(face_model.landmark_vertices)
         self._E = face_model.expression_basis[self._lm_vertices]  # (49, 3, 6) blendshape displacements
-        lm = dict(zip(self.ibug.tolist(), self._lm_vertices.tolist()))
-        rigid = np.flatnonzero(face_model.mean[:, 1] > face_model.mean[lm[33], 1])  # above the nose bottom
-        rng = np.random.default_rng(0)
-        self._feat = np.sort(rng.choice(rigid, size=min(4 * self.cfg.klt_points, len(rigid)), replace=False)) \
-            if self.cfg.klt_points > 0 else np.zeros(0, dtype=np.int64)
+        self._features = ModelFeatureTracker(self.cfg, face_model.triangles)
+        self._coast = 0
         self.keyframes: list[np.ndarray] = []
         self.identity = np.zeros(self.cfg.n_shape)
         self._set_identity(self.identity)
@@ -267,39 +284,19 @@ class IdentityFitTracker(_RGBLoop):
         self._delta = np.zeros(self._E.shape[2])
         self._box = None
         self._last_lm = None
-        self._prev_gray = None
+        self._features.reset()
+        self._coast = 0
 
     def _set_identity(self, alpha: np.ndarray) -> None:
         self.vertices = self.fm.shape(alpha=alpha)
         self._X = self.vertices[self._lm_vertices]  # (49, 3) the person's neutral landmarks
-        self._normals = self.fm.normals(self.vertices)
-
-    def _klt_points(self, gray, K):
-        """Model points tracked from the previous frame: ``(3D head-frame points (M, 3), 2D (M, 2))``."""
-        import cv2
-
-        if self._prev_gray is None or self._prev is None or len(self._feat) == 0 \
-                or self._prev_gray.shape != gray.shape:
-            return None
-        R = cv2.Rodrigues(self._prev[0])[0]
-        t = self._prev[1].ravel()
-        P = self.vertices[self._feat]
-        pc = P @ R.T + t
-        facing = np.einsum("ij,ij->i", self._normals[self._feat] @ R.T, pc / np.linalg.norm(pc, axis=1)[:, None]) < -0.3
-        if facing.sum() < 8:
-            return None
-        idx = np.flatnonzero(facing)
-        idx = idx[np.linspace(0, len(idx) - 1, min(self.cfg.klt_points, len(idx))).astype(int)]
-        uv0 = (pc[idx, :2] / pc[idx, 2:3] * [K[0, 0], K[1, 1]] + K[:2, 2]).astype(np.float32).reshape(-1, 1, 2)
-        crit = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 20, 0.03)
-        lk = {"winSize": (15, 15), "maxLevel": 3, "criteria": crit}
-        uv1, st1, _ = cv2.calcOpticalFlowPyrLK(self._prev_gray, gray, uv0, None, **lk)
-        uvb, st2, _ = cv2.calcOpticalFlowPyrLK(gray, self._prev_gray, uv1, None, **lk)
-        ok = st1.ravel().astype(bool) & st2.ravel().astype(bool) \
-            & (np.linalg.norm((uvb - uv0).reshape(-1, 2), axis=1) < self.cfg.klt_fb_max_px)
-        if ok.sum() < 8:
-            return None
-        return P[idx[ok]], uv1.reshape(-1, 2)[ok].astype(np.float64)
+        lm68 = self.fm.landmarks_68(self.vertices)
+        eyes = []
+        for a, b in ((36, 42), (42, 48)):
+            e = lm68[a:b][np.isfinite(lm68[a:b]).all(1)]
+            if len(e) >= 2:
+                eyes.append((e[:, :2].mean(0), 0.6 * float(np.linalg.norm(lm68[a, :2] - lm68[a + 3, :2]))))
+        self._features.set_mesh(self.vertices, float(lm68[33, 1]), eyes)
 
     # ---------------------------------------------------------------- per frame
     def _landmarks(self, frame):
@@ -381,9 +378,34 @@ class IdentityFitTracker(_RGBLoop):
         self._last_time = float(time_s)
         return self._smooth_R.copy(), self._smooth_t.copy()
 
-    def process(self, frame) -> FrameResult:
+    def _landmark_pose(self, X, uv, K, fresh):
+        """PnP of the person's landmarks alone: SQPnP on (re)initialisation, LM from the previous pose."""
         import cv2
 
+        if fresh:
+            good, rvec, tvec = cv2.solvePnP(X, uv, K, None, flags=cv2.SOLVEPNP_SQPNP)
+        else:
+            good, rvec, tvec = cv2.solvePnP(X, uv, K, None, rvec=self._prev[0].copy(), tvec=self._prev[1].copy(),
+                                            useExtrinsicGuess=True, flags=cv2.SOLVEPNP_ITERATIVE)
+        if not good:
+            return None
+        return cv2.solvePnPRefineLM(X, uv, K, None, rvec, tvec)
+
+    @staticmethod
+    def _rms(X, uv, K, rvec, tvec) -> float:
+        import cv2
+
+        proj, _ = cv2.projectPoints(X, rvec, tvec, K, None)
+        return float(np.sqrt(np.mean(np.sum((proj[:, 0] - uv) ** 2, 1))))
+
+    def process(self, frame) -> FrameResult:
+        """One frame (class docstring): features tracked from the previous frame and RANSAC; joint refinement
+        with the landmarks as a weak anchor when dlib finds the face, the features alone (up to
+        ``max_coast_frames``) when it does not; the landmarks alone on (re)initialisation or when the
+        features disagree with them."""
+        import cv2
+
+        c = self.cfg
         t0 = time.perf_counter()
         nan = FrameResult(frame.index, frame.time_s, False, np.full((3, 3), np.nan), np.full(3, np.nan))
         if str(frame.source).startswith("bad_frame"):
@@ -393,55 +415,66 @@ class IdentityFitTracker(_RGBLoop):
         lm2 = self._landmarks(frame)
         timings = {"detection": 1e3 * (time.perf_counter() - t0)}
         nan.timings_ms = timings
-        if lm2 is None:
-            self._restart()
-            nan.status = "no_face"
-            return nan
-        uv = np.asarray(lm2, np.float64)[self.ibug]
-        ok = np.isfinite(uv).all(1)
-        if ok.sum() < 6:  # too few landmarks for a pose (a detector that marks hidden points NaN)
-            self._restart()
-            nan.status = "lost"
-            return nan
         K = np.asarray(frame.K, np.float64)
-        fresh = self._prev is None
-        X = self._X + self._E @ self._delta
-        if fresh:
-            good, rvec, tvec = cv2.solvePnP(X[ok], uv[ok], K, None, flags=cv2.SOLVEPNP_SQPNP)
-        else:
-            good, rvec, tvec = cv2.solvePnP(X[ok], uv[ok], K, None, rvec=self._prev[0].copy(),
-                                            tvec=self._prev[1].copy(), useExtrinsicGuess=True,
-                                            flags=cv2.SOLVEPNP_ITERATIVE)
-        if not good:
-            self._restart()
-            nan.status = "lost"
-            return nan
-        rvec, tvec = cv2.solvePnPRefineLM(X[ok], uv[ok], K, None, rvec, tvec)
-        if self.cfg.expressions:
-            for _ in range(2):
-                self._fit_expression(cv2.Rodrigues(rvec)[0], tvec.ravel(), K, uv, ok)
-                X = self._X + self._E @ self._delta
-                rvec, tvec = cv2.solvePnPRefineLM(X[ok], uv[ok], K, None, rvec, tvec)
         gray = cv2.cvtColor(np.ascontiguousarray(frame.rgb, dtype=np.uint8), cv2.COLOR_RGB2GRAY)
-        feats = None if fresh else self._klt_points(gray, K)
-        self._prev_gray = gray
-        if feats is not None:  # landmarks + tracked model points together
-            rvec, tvec = cv2.solvePnPRefineLM(np.concatenate([X[ok], feats[0]]), np.concatenate([uv[ok], feats[1]]),
-                                              K, None, rvec, tvec)
-        proj, _ = cv2.projectPoints(X[ok], rvec, tvec, K, None)
-        rms = float(np.sqrt(np.mean(np.sum((proj[:, 0] - uv[ok]) ** 2, 1))))
+        fresh = self._prev is None
+        uv = ok = None
+        if lm2 is not None:
+            uv = np.asarray(lm2, np.float64)[self.ibug]
+            ok = np.isfinite(uv).all(1)
+            if ok.sum() < 6:  # too few landmarks for a pose (a detector that marks hidden points NaN)
+                uv = ok = None
+        have_lm = uv is not None
+        if fresh and not have_lm:
+            self._restart()
+            nan.status = "no_face" if lm2 is None else "lost"
+            return nan
+        X = self._X + self._E @ self._delta
+        pose = None  # (rvec, tvec) of this frame
+        feat = None if fresh or c.features == 0 else self._features.track(gray)
+        if feat is not None:
+            feat = self._features.ransac(K, *self._prev)
+        if feat is not None and (have_lm or self._coast < c.max_coast_frames):
+            groups = [(self._features.pairs.X, self._features.pairs.uv, 1.0)]
+            if have_lm:
+                groups.append((X[ok], uv[ok], c.landmark_weight))
+            pose = refine_pose(feat[0], feat[1], K, groups, c.huber_px)
+            if have_lm and self._rms(X[ok], uv[ok], K, *pose) > self.max_rms_px:
+                pose = None  # the features disagree with the face dlib sees: start again from the landmarks
+                self._features.reset()
+                fresh = True
+        if pose is None and have_lm:
+            pose = self._landmark_pose(X[ok], uv[ok], K, fresh)
+            if pose is not None and c.expressions:
+                for _ in range(2):
+                    self._fit_expression(cv2.Rodrigues(pose[0])[0], pose[1].ravel(), K, uv, ok)
+                    X = self._X + self._E @ self._delta
+                    pose = cv2.solvePnPRefineLM(X[ok], uv[ok], K, None, *pose)
+        if pose is None:
+            self._restart()
+            nan.status = "no_face" if lm2 is None else "lost"
+            return nan
+        rvec, tvec = pose
         R, t = cv2.Rodrigues(rvec)[0], tvec.ravel().copy()
+        rms = self._rms(X[ok], uv[ok], K, rvec, tvec) if have_lm else self._features.residual_px(K, rvec, tvec)
         timings["pnp"] = 1e3 * (time.perf_counter() - t0) - timings["detection"]
-        jump = self._smooth_R is not None and relative_rotation_angle_deg(R, self._smooth_R) > self.cfg.max_jump_deg
-        if t[2] <= 0 or rms > self.max_rms_px or jump:
+        jump = self._smooth_R is not None and relative_rotation_angle_deg(R, self._smooth_R) > c.max_jump_deg
+        if t[2] <= 0 or rms > (self.max_rms_px if have_lm else c.ransac_px) or jump:
             self._restart()
             nan.status = "lost"
             return nan
         status = "tracked" if not fresh else ("init" if self._n_init == 0 else "redetected")
         self._n_init += int(fresh)
         self._prev = (rvec, tvec)
-        self._last_lm = np.asarray(lm2, np.float64)
-        self._maybe_keyframe(frame, lm2, R, rms)
+        self._coast = 0 if have_lm else self._coast + 1
+        if fresh:
+            self._features.reset()
+        self._features.keep(gray)
+        if have_lm:
+            self._last_lm = np.asarray(lm2, np.float64)
+            if len(self._features) < c.respawn_ratio * c.features:
+                self._features.spawn(gray, K, R, t)
+            self._maybe_keyframe(frame, lm2, R, rms)
         Rs, ts = self._smooth(R, t, frame.time_s)
         lm_all = self.fm.landmarks_68(self.vertices) @ Rs.T + ts
         lm_proj = lm_all[:, :2] / lm_all[:, 2:3] * [K[0, 0], K[1, 1]] + K[:2, 2]
