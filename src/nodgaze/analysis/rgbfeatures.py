@@ -104,6 +104,7 @@ class ModelFeatureTracker:
         uvb, st2, _ = cv2.calcOpticalFlowPyrLK(gray, self._gray, uv1, None, **lk)
         ok = st1.ravel().astype(bool) & st2.ravel().astype(bool) \
             & (np.linalg.norm((uvb - uv0).reshape(-1, 2), axis=1) < c.klt_fb_max_px)
+        self.last_kept = np.flatnonzero(ok)
         self.pairs = FeaturePairs(self.pairs.X[ok], uv1.reshape(-1, 2)[ok].astype(np.float64))
         return self.pairs if len(self) >= c.min_inliers else None
 

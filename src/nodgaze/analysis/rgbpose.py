@@ -199,6 +199,14 @@ class RGBFitConfig:
     landmark_weight: float = 1.0  # weight of one landmark against one feature in the joint refinement
     huber_px: float = 1.5  # Huber scale of the reprojection residuals (a landmark 5 px off counts linearly)
     max_coast_frames: int = 60  # frames in a row the features alone may carry the pose (dlib finds no face)
+    # the landmarks in the pose: the mouth's (iBUG 49-68) move when talking and would turn speech into rotation,
+    # so only brows, eyes and nose (measured on the two talking videos: frame-to-frame 1.11 -> 1.07° and
+    # 1.10 -> 1.00°, ACC10 over all frames 0.70 -> 0.76 and 0.69 -> 0.81; every landmark still feeds eos)
+    rigid_landmarks: bool = True
+    # the landmark box: < 1 carries the last box along the features' motion and pulls it towards the HOG
+    # detector's by this share (its box jumps on the detector's window grid); off: measured mixed at 0.2 (f2f
+    # 1.11 -> 1.04° on the scanned head, all landmarks; tracked share 97 -> 94% on the SFM head, rigid ones)
+    box_blend: float = 1.0
 
     _parameter_constraints = {
         "n_shape": Interval(1, 50, integer=True), "lambda_identity": POSITIVE, "eos_iterations": SIZE,
@@ -209,7 +217,7 @@ class RGBFitConfig:
         "feature_min_distance_px": POSITIVE, "feature_min_facing": Interval(0.0, 1.0, hi_open=True),
         "respawn_ratio": Interval(0.0, 1.0), "klt_fb_max_px": POSITIVE, "ransac_px": POSITIVE,
         "min_inliers": Interval(4, BIG, integer=True), "landmark_weight": POSITIVE, "huber_px": POSITIVE,
-        "max_coast_frames": Interval(0, BIG, integer=True),
+        "max_coast_frames": Interval(0, BIG, integer=True), "box_blend": Interval(0.0, 1.0, lo_open=True),
     }
 
     def __post_init__(self):
@@ -283,6 +291,7 @@ class IdentityFitTracker(_RGBLoop):
         self._last_time = None
         self._delta = np.zeros(self._E.shape[2])
         self._box = None
+        self._sbox = None
         self._last_lm = None
         self._features.reset()
         self._coast = 0
@@ -299,14 +308,25 @@ class IdentityFitTracker(_RGBLoop):
         self._features.set_mesh(self.vertices, float(lm68[33, 1]), eyes)
 
     # ---------------------------------------------------------------- per frame
-    def _landmarks(self, frame):
+    def _landmarks(self, frame, shift=None):
         lm = self.detector.detect(frame)
         box = getattr(self.detector, "last_box", None)
+        follow = getattr(self.detector, "landmarks_in_box", None)
+        if lm is not None and box is not None and follow is not None and self.cfg.box_blend < 1.0:
+            # the HOG detector's box jumps by a few pixels from frame to frame (its sliding-window grid) and
+            # the shape predictor's landmarks jump with it: carry the last box along the features' motion
+            # and pull it towards the detector's by box_blend, then predict the landmarks in that box
+            b = np.asarray(box, float)
+            if self._sbox is not None and shift is not None:
+                b = self._sbox + np.r_[shift, shift] + self.cfg.box_blend * (b - self._sbox - np.r_[shift, shift])
+            self._sbox = b
+            lm = follow(frame, tuple(b))
+        elif lm is None or box is None:
+            self._sbox = None
         if lm is not None:
             if box is not None:
                 self._box = (np.asarray(box, float), lm.mean(0))
             return lm
-        follow = getattr(self.detector, "landmarks_in_box", None)
         if self.cfg.follow_box and follow is not None and self._prev is not None and self._box is not None \
                 and self._last_lm is not None:
             box0, c0 = self._box
@@ -412,16 +432,23 @@ class IdentityFitTracker(_RGBLoop):
             self._restart()
             nan.status = frame.source
             return nan
-        lm2 = self._landmarks(frame)
-        timings = {"detection": 1e3 * (time.perf_counter() - t0)}
-        nan.timings_ms = timings
         K = np.asarray(frame.K, np.float64)
         gray = cv2.cvtColor(np.ascontiguousarray(frame.rgb, dtype=np.uint8), cv2.COLOR_RGB2GRAY)
         fresh = self._prev is None
+        uv_before = self._features.pairs.uv.copy()
+        feat = None if fresh or c.features == 0 else self._features.track(gray)
+        shift = None
+        if feat is not None:  # the features' median image motion (for the landmark box)
+            shift = np.median(self._features.pairs.uv - uv_before[self._features.last_kept], axis=0)
+        lm2 = self._landmarks(frame, shift)
+        timings = {"detection": 1e3 * (time.perf_counter() - t0)}
+        nan.timings_ms = timings
         uv = ok = None
         if lm2 is not None:
             uv = np.asarray(lm2, np.float64)[self.ibug]
             ok = np.isfinite(uv).all(1)
+            if c.rigid_landmarks:  # the mouth moves when talking: its landmarks would turn speech into rotation
+                ok &= self.ibug < 48
             if ok.sum() < 6:  # too few landmarks for a pose (a detector that marks hidden points NaN)
                 uv = ok = None
         have_lm = uv is not None
@@ -431,7 +458,6 @@ class IdentityFitTracker(_RGBLoop):
             return nan
         X = self._X + self._E @ self._delta
         pose = None  # (rvec, tvec) of this frame
-        feat = None if fresh or c.features == 0 else self._features.track(gray)
         if feat is not None:
             feat = self._features.ransac(K, *self._prev)
         if feat is not None and (have_lm or self._coast < c.max_coast_frames):
