@@ -157,3 +157,26 @@ def test_model_features_carry_the_pose_where_the_detector_finds_no_face(fm, shar
     f2f = [abs(err[i + 1] - err[i]) for i in range(n - 1) if tracked[i] and tracked[i + 1]]
     lm_f2f = [abs(lm_err[i + 1] - lm_err[i]) for i in range(n - 1) if lm_tracked[i] and lm_tracked[i + 1]]
     assert np.mean(f2f) < 0.3 * np.mean(lm_f2f), (np.mean(f2f), np.mean(lm_f2f))
+
+
+def test_talking_does_not_turn_the_head_with_rigid_landmarks(fm, shared_dir):
+    """A still head that talks (the mouth's landmarks move by the surprise blendshape's mouth opening, the
+    upper face stays, as with a jaw): the pose from the rigid landmarks (brows, eyes, nose) stays still;
+    with the mouth's landmarks in the PnP it moves."""
+    from nodgaze.analysis.rgbpose import IdentityFitTracker, RGBFitConfig
+
+    n = 20
+    R, t = _pose(15.0, 5.0)
+    X0 = fm.landmarks_68(fm.mean)
+    open_mouth = fm.landmarks_68(fm.shape(delta=np.eye(6)[5])) - X0
+    open_mouth[:48] = 0.0
+    lms = {i: _project((X0 + (0.5 + 0.5 * np.sin(2 * np.pi * i / 8.0)) * open_mouth) @ R.T + t)  # ~4 Hz at 30 fps
+           for i in range(n)}
+    err = {}
+    for rigid in (True, False):
+        cfg = RGBFitConfig(features=0, rigid_landmarks=rigid, keyframes=1, min_cutoff_hz=1000.0, beta=0.0)
+        res = IdentityFitTracker(fm, _Given(lms), shared_dir, cfg).run(RGBDSequence("s", _frames(n)))
+        assert res.tracked.all()
+        err[rigid] = np.array([relative_rotation_angle_deg(res.R[i], R) for i in range(n)])
+    # measured: at most 0.24° with the rigid landmarks (the eos identity of frame 0), 6.3° with the mouth's
+    assert err[True].max() < 0.5 and err[True].max() < 0.2 * err[False].max(), (err[True].max(), err[False].max())
