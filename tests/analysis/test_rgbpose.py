@@ -105,7 +105,10 @@ def test_bad_rgb_settings_name_the_key():
 
     for bad, key in (({"video_pose": "pnp"}, "analysis.video_pose"), ({"rgb_fit": {"n_shape": 60}}, "analysis.rgb_fit.n_shape"),
                      ({"rgb_fit": {"beta": float("nan")}}, "analysis.rgb_fit.beta"),
-                     ({"rgb_fit": {"min_cutoff_hz": 0}}, "analysis.rgb_fit.min_cutoff_hz")):
+                     ({"rgb_fit": {"min_cutoff_hz": 0}}, "analysis.rgb_fit.min_cutoff_hz"),
+                     ({"rgb_fit": {"min_inliers": 3}}, "analysis.rgb_fit.min_inliers"),
+                     ({"rgb_fit": {"box_blend": 0.0}}, "analysis.rgb_fit.box_blend"),
+                     ({"rgb_fit": {"feature_quality": 0.0}}, "analysis.rgb_fit.feature_quality")):
         with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
             analysis_config(bad)
     assert analysis_config({}).video_pose == "identity_fit"
