@@ -38,8 +38,10 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
+from scipy.signal import lfilter
 
-from nodgaze.core.pose_csv import Gesture, PoseSequence, write_gestures_csv, write_pose_csv
+from nodgaze.core.cache import CacheEntry, code_fingerprint
+from nodgaze.posedata.pose_csv import Gesture, PoseSequence, write_gestures_csv, write_pose_csv
 from nodgaze.geometry import euler_to_rotation_matrix, rodrigues_to_rotation_matrix, rot_x, rot_y, rot_z
 from nodgaze.synth.motion.noise_presets import DEFAULT_NOISE, NOISE_PRESETS
 
@@ -169,7 +171,6 @@ def _ar1(z: np.ndarray, a: float) -> np.ndarray:
     along axis 0 (``a = 0``: ``z`` itself, so white jitter draws exactly what it drew before)."""
     if a == 0:
         return z
-    from scipy.signal import lfilter
 
     out = np.empty_like(z)
     out[0] = z[0]
@@ -384,15 +385,13 @@ def write_dataset(folder: str | Path, sequences: list[ConversationSequence]) -> 
 
 
 # modules (relative to src/nodgaze) whose code decides the generated conversations
-CODE = ("synth/motion/conversation.py", "synth/motion/noise_presets.py", "geometry/__init__.py", "core/pose_csv.py")
+CODE = ("synth/motion/conversation.py", "synth/motion/noise_presets.py", "geometry/__init__.py", "posedata/pose_csv.py")
 
 
 def cached_dataset(cache_dir: str | Path, n_persons: int = 8, cfg: MotionConfig | None = None, seed: int = 0) -> Path:
     """Generate (once) and cache a dataset folder under ``cache_dir/nod_synthetic/<key>/`` with
     :class:`nodgaze.core.cache.CacheEntry`: the key is a hash of the generator parameters, the seed and the
     generator's code; the manifest is verified on reuse (a changed or truncated file rebuilds the entry)."""
-    from nodgaze.core.cache import CacheEntry, code_fingerprint
-
     cfg = cfg or MotionConfig()
     config = {"n": n_persons, "seed": seed, "cfg": asdict(cfg), "v": 1}
     entry = CacheEntry(cache_dir, "nod_synthetic", config, [code_fingerprint(*CODE)], key_length=12)
