@@ -88,7 +88,7 @@ def test_failure_is_detected_and_the_track_reinitialised(fm, shared_dir):
         lms[i] = _project(X @ R.T + t)
     lms[5] = lms[5] + np.random.default_rng(1).normal(0, 40.0, lms[5].shape)  # a gross detection failure
     lms[6] = None  # no face
-    tr = IdentityFitTracker(fm, _Given(lms), shared_dir, RGBFitConfig(klt_points=0))
+    tr = IdentityFitTracker(fm, _Given(lms), shared_dir, RGBFitConfig(features=0))
     res = tr.run(RGBDSequence("s", _frames(n)))
     st = res.status
     assert st[0] == "init" and st[5] == "lost" and st[6] == "no_face" and st[7] == "redetected", st
@@ -105,7 +105,81 @@ def test_bad_rgb_settings_name_the_key():
 
     for bad, key in (({"video_pose": "pnp"}, "analysis.video_pose"), ({"rgb_fit": {"n_shape": 60}}, "analysis.rgb_fit.n_shape"),
                      ({"rgb_fit": {"beta": float("nan")}}, "analysis.rgb_fit.beta"),
-                     ({"rgb_fit": {"min_cutoff_hz": 0}}, "analysis.rgb_fit.min_cutoff_hz")):
+                     ({"rgb_fit": {"min_cutoff_hz": 0}}, "analysis.rgb_fit.min_cutoff_hz"),
+                     ({"rgb_fit": {"min_inliers": 3}}, "analysis.rgb_fit.min_inliers"),
+                     ({"rgb_fit": {"box_blend": 0.0}}, "analysis.rgb_fit.box_blend"),
+                     ({"rgb_fit": {"feature_quality": 0.0}}, "analysis.rgb_fit.feature_quality")):
         with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
             analysis_config(bad)
     assert analysis_config({}).video_pose == "identity_fit"
+
+
+def _textured_frames(fm, poses, seed=0):
+    """The SFM mean face with a random per-vertex albedo (skin-like texture) rendered at ``poses``."""
+    from nodgaze.headpose.depth import render_mesh
+
+    rng = np.random.default_rng(seed)
+    col = np.clip(0.55 + 0.25 * rng.standard_normal((fm.n_vertices, 1)) * [1.0, 0.8, 0.7], 0, 1)
+    frames = []
+    for i, (R, t) in enumerate(poses):
+        _, rgb = render_mesh(fm.mean @ R.T + t, fm.triangles, K, 640, 480, vertex_colors=col)
+        frames.append(RGBDFrame(index=i, time_s=i / 30.0, rgb=rgb, depth=np.zeros((480, 640), np.float32), K=K))
+    return frames
+
+
+def test_model_features_carry_the_pose_where_the_detector_finds_no_face(fm, shared_dir):
+    """Features on the face texture, back-projected onto the mesh and tracked by LK, keep the pose through
+    frames without landmarks (a hand over the face, a turn dlib misses); the landmarks-only backend loses
+    them. Landmarks: exact + 2 px noise (dlib-like jitter)."""
+    from nodgaze.analysis.rgbpose import IdentityFitTracker, RGBFitConfig
+
+    n = 16
+    poses = [_pose(1.5 * i, 0.5 * i) for i in range(n)]
+    X = fm.landmarks_68(fm.mean)
+    rng = np.random.default_rng(2)
+    lms = {i: _project(X @ R.T + t) + rng.normal(0, 2.0, (68, 2)) for i, (R, t) in enumerate(poses)}
+    for i in range(8, 13):
+        lms[i] = None
+    frames = _textured_frames(fm, poses)
+    errs = {}
+    for name, cfg in (("features", RGBFitConfig(min_cutoff_hz=1000.0, beta=0.0)),
+                      ("landmarks", RGBFitConfig(features=0, min_cutoff_hz=1000.0, beta=0.0))):
+        tr = IdentityFitTracker(fm, _Given(lms), shared_dir, cfg)
+        res = tr.run(RGBDSequence("s", frames))
+        errs[name] = (res.tracked.copy(), [relative_rotation_angle_deg(res.R[i], poses[i][0]) if res.tracked[i]
+                                           else np.nan for i in range(n)])
+    tracked, err = errs["features"]
+    lm_tracked, lm_err = errs["landmarks"]
+    assert tracked.all(), tracked
+    assert not lm_tracked[8:13].any()  # the landmarks-only backend loses them
+    # measured: 1.07-1.24° in the gap (the init's 0.7° from noisy landmarks, drifting ~0.05° a frame);
+    # the landmarks-only mean over its tracked frames 2.1°
+    assert np.nanmax(err[8:13]) < 2.0, err
+    assert np.nanmean(err) < 0.75 * np.nanmean(lm_err), (np.nanmean(err), np.nanmean(lm_err))
+    # frame to frame (what the nod detector reads): the features follow the motion, the landmarks jitter
+    f2f = [abs(err[i + 1] - err[i]) for i in range(n - 1) if tracked[i] and tracked[i + 1]]
+    lm_f2f = [abs(lm_err[i + 1] - lm_err[i]) for i in range(n - 1) if lm_tracked[i] and lm_tracked[i + 1]]
+    assert np.mean(f2f) < 0.3 * np.mean(lm_f2f), (np.mean(f2f), np.mean(lm_f2f))
+
+
+def test_talking_does_not_turn_the_head_with_rigid_landmarks(fm, shared_dir):
+    """A still head that talks (the mouth's landmarks move by the surprise blendshape's mouth opening, the
+    upper face stays, as with a jaw): the pose from the rigid landmarks (brows, eyes, nose) stays still;
+    with the mouth's landmarks in the PnP it moves."""
+    from nodgaze.analysis.rgbpose import IdentityFitTracker, RGBFitConfig
+
+    n = 20
+    R, t = _pose(15.0, 5.0)
+    X0 = fm.landmarks_68(fm.mean)
+    open_mouth = fm.landmarks_68(fm.shape(delta=np.eye(6)[5])) - X0
+    open_mouth[:48] = 0.0
+    lms = {i: _project((X0 + (0.5 + 0.5 * np.sin(2 * np.pi * i / 8.0)) * open_mouth) @ R.T + t)  # ~4 Hz at 30 fps
+           for i in range(n)}
+    err = {}
+    for rigid in (True, False):
+        cfg = RGBFitConfig(features=0, rigid_landmarks=rigid, keyframes=1, min_cutoff_hz=1000.0, beta=0.0)
+        res = IdentityFitTracker(fm, _Given(lms), shared_dir, cfg).run(RGBDSequence("s", _frames(n)))
+        assert res.tracked.all()
+        err[rigid] = np.array([relative_rotation_angle_deg(res.R[i], R) for i in range(n)])
+    # measured: at most 0.24° with the rigid landmarks (the eos identity of frame 0), 6.3° with the mouth's
+    assert err[True].max() < 0.5 and err[True].max() < 0.2 * err[False].max(), (err[True].max(), err[False].max())
