@@ -242,6 +242,20 @@ def test_merge_recovers_who_looks_at_whom(truth_merge):
     assert 0.6 < share < 0.98 and {r["source"] for r in rows} == {"gaze", "head"}
 
 
+def test_the_true_mutual_gaze_events_do_not_move_with_the_detectors_settings(tmp_path, truth_merge):
+    """The truth's mutual-gaze events have one fixed definition (0.2 s, gaps of 0.15 s bridged): a detector
+    that asks for longer events finds fewer, scored against the same true events."""
+    from dataclasses import replace
+
+    m0, _, _, _ = truth_merge
+    s, parts, _ = _truth_session(tmp_path, 6.0)
+    out = tmp_path / "out"
+    out.mkdir()
+    m, _ = merge_session(s, parts, out, replace(VFOAConfig(), mutual_min_s=1.5, mutual_gap_s=0.0), video_grid=False)
+    assert m["true_mutual_gaze_events"] == m0["true_mutual_gaze_events"]
+    assert m["mutual_gaze_events"] < m0["mutual_gaze_events"], (m["mutual_gaze_events"], m0["mutual_gaze_events"])
+
+
 def test_eyes_that_disagree_are_not_used(tmp_path):
     """25 deg noise per eye: the two eyes disagree by more than 20 deg on most frames, so the VFOA falls
     back to head pose there and stays as good as head pose alone."""
@@ -319,9 +333,9 @@ def test_embedded_session_vfoa_against_truth(embedded_session):
 
 @pytest.mark.slow
 def test_embedded_session_mutual_gaze_against_truth(embedded_session):
-    """The issue's bound, kept strict: measured 0.737 on the branch's gaze model (head pose alone 0.842), so this
-    slow test failed there (docs/analysis.md, 'Measured on the embedded session'); not yet rerun on the shipped
-    analysis gaze model."""
+    """The issue's bound, kept strict: measured 1.0 (10 of 10 events; head pose alone 1.0) with the shipped gaze
+    model 2026.12.3, 0.952 with 2026.12.2, 0.737 with clgm_synthetic.pt (docs/analysis.md, 'Measured on the
+    embedded session')."""
     assert embedded_session["mutual_gaze_event_f1"] >= 0.8, embedded_session
 
 
