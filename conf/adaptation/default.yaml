@@ -5,6 +5,9 @@ t: 10                    # redirected samples per reference (RedFTAdap)
 seed: 0
 methods: [linadap, svradap, ftadap, diffnet, redftadap, redftadap_noda]
 protocol_split: test     # test | val (the validation subjects: what hparams_search=adaptation_lr minimises)
+reuse_components: true   # reuse a trained estimator / redirection net / DA / DiffNet / selection of the same config,
+                         # seed, data and code (docs/adaptation.md "Reusing trained components"); false: train all
+components_dir: ${paths.cache_dir}/components   # the store of reusable components
 t_curve: null            # e.g. [0, 5, 10, 25, 50, 100]: RedFTAdap at n = max(ns) for each t (Fig. 6.6)
 dg:                      # redirection angles (thesis §6.6.4), degrees
   mode: continuous       # continuous (MPIIGaze-like labels) | discrete (ColumbiaGaze-like)

@@ -1,7 +1,9 @@
 """``evaluate_adaptation`` (task ``adaptation``, thesis ch. 6) run end to end at a small size, with the
 trivial baselines of its own metrics: FTAdap below the unadapted estimator (cross-subject) on the same
 test subjects, the trained redirector below the identity (redirecting nothing) on held-out pairs, and
-the achieved-redirection and selection keys written (docs/adaptation.md)."""
+the achieved-redirection and selection keys written (docs/adaptation.md); and the component store: a
+second job with another t reuses every trained component of the first, another seed or another
+redirection learning rate trains what depends on it again (:mod:`nodgaze.core.components`)."""
 
 import json
 
@@ -23,26 +25,35 @@ SMALL = [
 ]
 
 
-@pytest.fixture(scope="module")
-def run(tmp_path_factory, shared_dir):
+def _job(out, store, overrides=()):
     import torch
 
     from nodgaze.adaptation.tasks import evaluate_adaptation
     from nodgaze.configs import compose
     from nodgaze.core.results import ResultsWriter
 
-    out = tmp_path_factory.mktemp("adaptation_small")
-    cfg = compose("evaluate", SMALL + [f"hydra.run.dir={out}"], output_dir=out)
+    cfg = compose("evaluate", SMALL + [f"hydra.run.dir={out}", f"adaptation.components_dir={store}", *overrides],
+                  output_dir=out)
     # one torch thread: the measured numbers below do not depend on the machine's core count (with two
     # threads the float reductions differ and this tiny run's FTAdap gain fell from >0.3 to 0.03 deg)
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
     try:
         torch.manual_seed(0)
-        metrics = evaluate_adaptation(cfg, ResultsWriter(out, tensorboard=False))
+        return evaluate_adaptation(cfg, ResultsWriter(out, tensorboard=False))
     finally:
         torch.set_num_threads(threads)
-    return out, metrics
+
+
+@pytest.fixture(scope="module")
+def store(tmp_path_factory):
+    return tmp_path_factory.mktemp("components")
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory, shared_dir, store):
+    out = tmp_path_factory.mktemp("adaptation_small")
+    return out, _job(out, store)
 
 
 def test_small_run_beats_its_trivial_baselines(run):
@@ -63,3 +74,48 @@ def test_small_run_beats_its_trivial_baselines(run):
     assert np.isfinite(m["redirection_achieved_ratio_before_da"])
     assert m["ftadap_lr"] in m["ftadap_lr_grid"] and len(m["ftadap_lr_grid"]) >= 3
     assert (out / "per_subject.csv").is_file()
+
+
+TRAINED = ("estimator", "redirection", "redirection_da", "ftadap_lr", "svradap_select")
+
+
+def test_first_job_trains_and_stores_every_component(run, store):
+    out, m = run
+    saved = json.loads((out / "metrics.json").read_text())
+    for c in TRAINED:
+        assert saved[f"component_{c}"] == "trained", c
+        assert (store / c / saved[f"component_{c}_key"] / "manifest.json").is_file(), c
+        assert saved[f"component_{c}_from"] == str(out)
+
+
+def test_another_t_reuses_every_component(run, store, tmp_path):
+    out, m = run
+    m2 = _job(tmp_path, store, ["adaptation.t=2", "adaptation.methods=[ftadap,redftadap]"])
+    for c in ("estimator", "redirection", "redirection_da", "ftadap_lr"):
+        assert m2[f"component_{c}"] == "reused", c
+        assert m2[f"component_{c}_key"] == m[f"component_{c}_key"], c
+        assert m2[f"component_{c}_from"] == str(out), c
+    # reused means the same nets: the same cross-subject error, achieved redirection and FTAdap errors
+    for k in ("cross_subject_deg", "redirection_achieved_ratio_before_da", "redirection_achieved_ratio_after_da",
+              "da_gaze_loss_end", "ftadap_lr", "ftadap_n9_deg"):
+        assert m2[k] == pytest.approx(m[k], rel=1e-6, abs=1e-9), k
+    assert m2["redftadap_n9_deg"] != m["redftadap_n9_deg"]  # t itself changed what RedFTAdap trains on
+    assert json.loads((tmp_path / "metrics.json").read_text())["component_estimator"] == "reused"
+
+
+def test_another_redirection_lr_retrains_the_redirection_only(run, store, tmp_path):
+    out, m = run
+    m3 = _job(tmp_path, store, ["redirection.optimizer.lr=1e-3", "adaptation.methods=[redftadap]",
+                                "adaptation.redftadap.lr_select=null"])
+    assert m3["component_estimator"] == "reused" and m3["component_ftadap_lr"] == "reused"
+    assert m3["component_redirection"] == "trained" and m3["component_redirection_da"] == "trained"
+    assert m3["component_redirection_key"] != m["component_redirection_key"]
+    assert m3["redirection_val_image_l1"] != m["redirection_val_image_l1"]
+
+
+def test_another_seed_retrains(run, store, tmp_path):
+    out, m = run
+    m4 = _job(tmp_path, store, ["seed=7", "adaptation.methods=[ftadap]"])
+    assert m4["component_estimator"] == "trained" and m4["component_ftadap_lr"] == "trained"
+    assert m4["component_estimator_key"] != m["component_estimator_key"]
+    assert m4["cross_subject_deg"] != m["cross_subject_deg"]

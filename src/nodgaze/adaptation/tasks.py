@@ -13,12 +13,14 @@
 from __future__ import annotations
 
 import csv
+import json
 import logging
 from pathlib import Path
 
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
+from nodgaze.core.components import ComponentStore
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.provenance import git_commit
 from nodgaze.core.results import ResultsWriter
@@ -47,8 +49,35 @@ ADAPTATION_CONSTRAINTS = {
 }
 
 
-def train_diffnet(cfg: DictConfig, writer: ResultsWriter, estimator, datamodule):
-    """DiffNet (VGG trunk from the estimator) on ``num_pairs`` same-subject pairs of the training split."""
+#: the code behind the components this module trains or selects (:mod:`nodgaze.core.components`)
+DIFFNET_CODE = ("adaptation/diffnet.py", "adaptation/methods.py", "adaptation/tasks.py", "data/datamodule.py",
+                "core/training.py", "gaze/gazenet.py")
+SELECT_CODE = ("adaptation/methods.py", "adaptation/protocol.py", "adaptation/tasks.py", "core/tensors.py")
+
+
+def _json_saver(file: str):
+    return lambda obj, folder: (Path(folder) / file).write_text(json.dumps(obj, sort_keys=True))
+
+
+def _json_loader(file: str):
+    return lambda folder: json.loads((Path(folder) / file).read_text())
+
+
+def _stored(store: ComponentStore | None, name: str, config, train, save, load, code, data):
+    """``store.get(...)[:2]``, or ``train()`` without a store or without an upstream key."""
+    if store is None or None in data:
+        return train()
+    obj, m, _ = store.get(name, config, train, save, load, code=code, data=data)
+    return obj, m
+
+
+def train_diffnet(cfg: DictConfig, writer: ResultsWriter, estimator, datamodule, store: ComponentStore | None = None):
+    """DiffNet (VGG trunk from the estimator) on ``num_pairs`` same-subject pairs of the training split.
+
+    With a ``store``, reused when the same estimator (its key), ``adaptation.diffnet`` config and seed were
+    trained before (:mod:`nodgaze.core.components`).
+    """
+    import torch
     from torch.utils.data import DataLoader
 
     from nodgaze.adaptation.diffnet import DiffNetModule
@@ -56,18 +85,30 @@ def train_diffnet(cfg: DictConfig, writer: ResultsWriter, estimator, datamodule)
     from nodgaze.data.datamodule import GazePairDataset
 
     dc = cfg.adaptation.diffnet
-    loaders = []
-    for split, n, seed in (("train", dc.num_pairs, 0), ("val", dc.val_pairs, 1)):
-        s = datamodule.splits[split] if len(datamodule.splits[split]) else datamodule.splits["train"]
-        s = s.select(np.arange(len(s)))
-        s.group = s.subject.copy()  # pairs of one subject
-        loaders.append(DataLoader(GazePairDataset(s, s.pairs(int(n), seed)), batch_size=int(dc.batch_size),
-                                  shuffle=split == "train"))
-    net = DiffNet.from_estimator(estimator, hidden=int(dc.hidden))
-    module = DiffNetModule(net, lr=dc.lr)
-    trainer = make_trainer(cfg, writer, "diffnet", dc.epochs)
-    trainer.fit(module, train_dataloaders=loaders[0], val_dataloaders=loaders[1])
-    m = {"diffnet_val_diff_error_deg": float(trainer.callback_metrics.get("diffnet/val_diff_error_deg", np.nan))}
+
+    def train():
+        loaders = []
+        for split, n, seed in (("train", dc.num_pairs, 0), ("val", dc.val_pairs, 1)):
+            s = datamodule.splits[split] if len(datamodule.splits[split]) else datamodule.splits["train"]
+            s = s.select(np.arange(len(s)))
+            s.group = s.subject.copy()  # pairs of one subject
+            loaders.append(DataLoader(GazePairDataset(s, s.pairs(int(n), seed)), batch_size=int(dc.batch_size),
+                                      shuffle=split == "train"))
+        net = DiffNet.from_estimator(estimator, hidden=int(dc.hidden))
+        module = DiffNetModule(net, lr=dc.lr)
+        trainer = make_trainer(cfg, writer, "diffnet", dc.epochs)
+        trainer.fit(module, train_dataloaders=loaders[0], val_dataloaders=loaders[1])
+        m = {"diffnet_val_diff_error_deg": float(trainer.callback_metrics.get("diffnet/val_diff_error_deg", np.nan))}
+        return net, m
+
+    def load(folder):
+        net = DiffNet.from_estimator(estimator, hidden=int(dc.hidden))
+        net.load_state_dict(torch.load(Path(folder) / "diffnet.pt", map_location="cpu", weights_only=True))
+        return net
+
+    net, m = _stored(store, "diffnet", {"diffnet": dc, "seed": cfg.get("seed")}, train,
+                     lambda n, folder: torch.save(n.state_dict(), Path(folder) / "diffnet.pt"), load,
+                     DIFFNET_CODE, [getattr(estimator, "estimator_key", None)])
     writer.write_metrics(m, tensorboard=False)
     return net.eval(), m
 
@@ -232,25 +273,28 @@ def evaluate_adaptation(cfg: DictConfig, writer: ResultsWriter) -> dict:
     if not ns or min(ns) < 1:
         raise ConfigError("adaptation.ns", f"must be a list of reference counts >= 1, got {list(ac.ns)}")
     metrics: dict = {"adaptation_config": OmegaConf.to_yaml(ac).strip().replace("\n", "; "), "commit": git_commit()}
-    module, datamodule, m = train_estimator(cfg, writer)
+    store = ComponentStore(ac.get("components_dir") or Path(cfg.paths.cache_dir) / "components",
+                           enabled=bool(ac.get("reuse_components", True)), run_dir=writer.run_dir)
+    module, datamodule, m = train_estimator(cfg, writer, store)
     estimator = module.net.eval()
+    estimator.estimator_key = getattr(module, "estimator_key", None)
     metrics.update(m)
     metrics["data_fingerprint"] = str(datamodule.samples.meta.get("fingerprint") or datamodule.samples.meta.get("cache", ""))
     names = set(ac.methods)
     red_noda = red_da = diffnet = None
     if names & {"redftadap", "redftadap_noda"}:
-        red_noda, m, _ = pretrain_redirection(cfg, writer)
+        red_noda, m, _ = pretrain_redirection(cfg, writer, store)
         metrics.update(m)
         red_da = red_noda
         if cfg.redirection.domain_adaptation.enabled:
-            red_da, m = adapt_redirection(cfg, writer, red_noda, estimator, datamodule)
+            red_da, m = adapt_redirection(cfg, writer, red_noda, estimator, datamodule, store)
             metrics.update(m)
         nets = {"before_da": red_noda} | ({"after_da": red_da} if red_da is not red_noda else {})
         metrics.update(redirection_achieved(cfg, writer, nets, estimator, datamodule.splits["test"]))
         save_redirection_grid(writer, red_da, datamodule.splits["test"], "redirection_grid")
         save_redirection_grid(writer, red_noda, datamodule.splits["test"], "redirection_grid_noda")
     if "diffnet" in names:
-        diffnet, m = train_diffnet(cfg, writer, estimator, datamodule)
+        diffnet, m = train_diffnet(cfg, writer, estimator, datamodule, store)
         metrics.update(m)
     split = str(ac.protocol_split)  # val: the protocol on the validation subjects (hparams_search=adaptation_lr)
     test = datamodule.splits[split]
@@ -260,7 +304,10 @@ def evaluate_adaptation(cfg: DictConfig, writer: ResultsWriter) -> dict:
     if ac.ftadap.get("lr_select"):
         if not len(datamodule.splits["val"]):
             raise ConfigError("adaptation.ftadap.lr_select", "needs validation subjects (data.val_subjects > 0)")
-        ft_lr, m = select_ft_lr(cfg, estimator, datamodule.splits["val"])
+        sel = _stored(store, "ftadap_lr", {"ftadap": ac.ftadap, "n": max(ns), "seed": ac.seed},
+                      lambda: select_ft_lr(cfg, estimator, datamodule.splits["val"]), _json_saver("ftadap_lr.json"),
+                      _json_loader("ftadap_lr.json"), SELECT_CODE, [estimator.estimator_key])
+        ft_lr, m = float(sel[0]), sel[1]
         metrics.update(m)
     metrics["ftadap_lr"] = ft_lr
     red_lr = ft_lr
@@ -270,7 +317,15 @@ def evaluate_adaptation(cfg: DictConfig, writer: ResultsWriter) -> dict:
     metrics["redftadap_lr"] = red_lr
     svr_by_n = None
     if "svradap" in names and ac.svradap.get("C_select") and len(datamodule.splits["val"]):
-        svr_by_n, m = select_svr(cfg, estimator, datamodule.splits["val"])
+        def svr():
+            chosen, mm = select_svr(cfg, estimator, datamodule.splits["val"])
+            return [[n, c, g] for n, (c, g) in sorted(chosen.items())], mm
+
+        sel, m = _stored(store, "svradap_select", {"svradap": ac.svradap, "ns": ns, "seed": ac.seed,
+                                                   "rounds": ac.ftadap.select_rounds}, svr,
+                         _json_saver("svradap.json"), _json_loader("svradap.json"), SELECT_CODE,
+                         [estimator.estimator_key])
+        svr_by_n = {int(n): (float(c), float(g)) for n, c, g in sel}
         metrics.update(m)
     factories = method_factories(cfg, estimator, red_da, red_noda, diffnet, ft_lr=ft_lr, red_lr=red_lr,
                                  svr_by_n=svr_by_n)
@@ -282,6 +337,7 @@ def evaluate_adaptation(cfg: DictConfig, writer: ResultsWriter) -> dict:
         metrics.update(res.metrics())
         metrics.update(res.paired_metrics())
     metrics["num_protocol_subjects"] = len(res.subjects)
+    metrics.update(store.record)
     _write_rows(Path(writer.run_dir) / "per_round.csv", res.round_rows(), ["method", "n", "subject", "round", "error_deg"])
     if {"redftadap", "ftadap", "diffnet"} <= names:
         for n in ns:

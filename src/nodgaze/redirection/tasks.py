@@ -12,8 +12,10 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
+from nodgaze.core.cache import sha256_file
+from nodgaze.core.components import ComponentStore, array_fingerprint
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.results import ResultsWriter
 from nodgaze.core.training import instantiate, make_trainer
@@ -30,62 +32,156 @@ REDIRECTION_CONSTRAINTS = {
 }
 
 
-def pretrain_redirection(cfg: DictConfig, writer: ResultsWriter):
-    """Eq. 6.4 on aligned synthetic pairs; returns ``(net, metrics)``."""
+#: the code that decides each component (its key's code fingerprint, :mod:`nodgaze.core.components`)
+ESTIMATOR_CODE = ("gaze/gazenet.py", "gaze/module.py", "gaze/losses.py", "gaze/nets.py", "core/training.py",
+                  "core/callbacks.py", "data/datamodule.py", "redirection/tasks.py")
+REDIRECTION_CODE = ("redirection/net.py", "redirection/module.py", "redirection/sampler.py", "redirection/data.py",
+                    "core/training.py", "redirection/tasks.py")
+DA_CODE = REDIRECTION_CODE + ("redirection/angles.py", "data/datamodule.py", "core/tensors.py")
+
+
+def _redirection_key_config(cfg: DictConfig) -> dict:
+    """What the pre-trained redirection net depends on: ``redirection`` without its DA and measurement keys."""
+    rc = {k: v for k, v in (OmegaConf.to_container(cfg.redirection, resolve=True) or {}).items()
+          if k not in ("domain_adaptation", "achieved_pairs")}
+    return {"redirection": rc, "seed": cfg.get("seed")}
+
+
+def _state_saver(file: str):
+    return lambda net, folder: torch.save(net.state_dict(), Path(folder) / file)
+
+
+def _state_loader(make, file: str):
+    def load(folder):
+        net = make()
+        net.load_state_dict(torch.load(Path(folder) / file, map_location="cpu", weights_only=True))
+        return net.eval()
+    return load
+
+
+def pretrain_redirection(cfg: DictConfig, writer: ResultsWriter, store: ComponentStore | None = None):
+    """Eq. 6.4 on aligned synthetic pairs; returns ``(net, metrics, datamodule)``.
+
+    With a ``store`` (:class:`nodgaze.core.components.ComponentStore`) a net trained before on the same
+    ``redirection`` config (DA keys aside), seed, synthetic groups and code is reused.
+    """
     from nodgaze.redirection.module import RedirectionModule
 
     rc = cfg.redirection
-    net = instantiate(rc.net, "redirection.net")
+    init = None
     if rc.get("init"):  # continue from a run's redirection_net.pt
-        p = Path(rc.init)
-        if not p.is_file():
-            raise ConfigError("redirection.init", f"no such file: {p} (a run's redirection_net.pt)")
-        net.load_state_dict(torch.load(p, map_location="cpu", weights_only=True))
+        init = Path(rc.init)
+        if not init.is_file():
+            raise ConfigError("redirection.init", f"no such file: {init} (a run's redirection_net.pt)")
     dm = instantiate(rc.data, "redirection.data")
-    module = RedirectionModule(net, instantiate(rc.optimizer, "redirection.optimizer"), seg_weight=rc.seg_weight)
-    trainer = make_trainer(cfg, writer, "redirection", max(1, int(rc.epochs)))
-    trainer.validate(module, datamodule=dm, verbose=False)
-    before = {k: float(v) for k, v in trainer.callback_metrics.items()}
-    if int(rc.epochs) > 0:
-        trainer.fit(module, datamodule=dm)
-    else:
+    dm.setup("fit")
+
+    def train():
+        net = instantiate(rc.net, "redirection.net")
+        if init is not None:
+            net.load_state_dict(torch.load(init, map_location="cpu", weights_only=True))
+        module = RedirectionModule(net, instantiate(rc.optimizer, "redirection.optimizer"), seg_weight=rc.seg_weight)
+        trainer = make_trainer(cfg, writer, "redirection", max(1, int(rc.epochs)))
         trainer.validate(module, datamodule=dm, verbose=False)
-    after = {k: float(v) for k, v in trainer.callback_metrics.items()}
-    m = {"redirection_num_pairs": len(dm.parts["train"]),
-         "redirection_num_groups": int(len(np.unique(dm.samples.group))),
-         "redirection_val_identity_l1": before.get("val/identity_l1", float("nan")),
-         "redirection_val_image_l1_untrained": before.get("val/image_l1", float("nan")),
-         "redirection_val_image_l1": after.get("val/image_l1", float("nan")),
-         "redirection_val_seg_l1_untrained": before.get("val/seg_l1", float("nan")),
-         "redirection_val_seg_l1": after.get("val/seg_l1", float("nan"))}
+        before = {k: float(v) for k, v in trainer.callback_metrics.items()}
+        if int(rc.epochs) > 0:
+            trainer.fit(module, datamodule=dm)
+        else:
+            trainer.validate(module, datamodule=dm, verbose=False)
+        after = {k: float(v) for k, v in trainer.callback_metrics.items()}
+        m = {"redirection_num_pairs": len(dm.parts["train"]),
+             "redirection_num_groups": int(len(np.unique(dm.samples.group))),
+             "redirection_val_identity_l1": before.get("val/identity_l1", float("nan")),
+             "redirection_val_image_l1_untrained": before.get("val/image_l1", float("nan")),
+             "redirection_val_image_l1": after.get("val/image_l1", float("nan")),
+             "redirection_val_seg_l1_untrained": before.get("val/seg_l1", float("nan")),
+             "redirection_val_seg_l1": after.get("val/seg_l1", float("nan"))}
+        return net, m
+
+    if store is None:
+        net, m = train()
+    else:
+        s = dm.samples
+        data = [array_fingerprint(s.images, s.gaze, s.head, s.group, dm.segmentation),
+                sha256_file(init) if init is not None else "no-init"]
+        net, m, key = store.get("redirection", _redirection_key_config(cfg), train, _state_saver("redirection_net.pt"),
+                                _state_loader(lambda: instantiate(rc.net, "redirection.net"), "redirection_net.pt"),
+                                code=REDIRECTION_CODE, data=data)
+        net.redirection_key = key
     torch.save(net.state_dict(), Path(writer.run_dir) / "redirection_net.pt")
     writer.write_metrics(m, tensorboard=False)
     return net, m, dm
 
 
-def train_estimator(cfg: DictConfig, writer: ResultsWriter):
-    """The generic estimator on ``cfg.data``'s training subjects (thesis §6.6.2); ``(module, dm, metrics)``."""
+def mean_predictor_error_deg(train, test) -> float:
+    """Mean angular error (degrees) on ``test`` of the constant training-mean gaze (the trivial baseline)."""
+    from nodgaze.geometry import pitchyaw_angular_error_deg
+
+    g = np.asarray(train.gaze, dtype=np.float64)[np.asarray(train.has_gaze, bool)]
+    t = np.asarray(test.gaze, dtype=np.float64)[np.asarray(test.has_gaze, bool)]
+    return float(np.mean(pitchyaw_angular_error_deg(np.broadcast_to(g.mean(axis=0), t.shape), t)))
+
+
+def _estimator_key_config(cfg: DictConfig) -> dict:
+    return {k: cfg.get(k) for k in ("data", "model", "trainer", "callbacks", "seed")}
+
+
+def train_estimator(cfg: DictConfig, writer: ResultsWriter, store: ComponentStore | None = None):
+    """The generic estimator on ``cfg.data``'s training subjects (thesis §6.6.2); ``(module, dm, metrics)``.
+
+    ``cross_subject_deg`` on the test subjects beside ``mean_predictor_deg`` (the training-mean gaze on the
+    same test subjects). With a ``store`` an estimator trained before on the same ``data`` / ``model`` /
+    ``trainer`` / ``callbacks`` config, seed, samples and code is reused (:mod:`nodgaze.core.components`).
+    """
     from nodgaze.core.training import build
 
     datamodule, model, trainer = build(cfg)
-    trainer.fit(model=model, datamodule=datamodule)
-    cb = getattr(trainer, "checkpoint_callback", None)
-    ckpt = cb.best_model_path if cb is not None and getattr(cb, "best_model_path", "") else None
-    trainer.test(model=model, datamodule=datamodule, ckpt_path=ckpt, weights_only=False, verbose=False)
-    if ckpt:  # trainer.test restored the best weights into the module
-        log.info("generic estimator: best checkpoint %s", ckpt)
-    metrics = {"cross_subject_deg": float(trainer.callback_metrics["test/angular_error_deg"]),
-               "estimator_ckpt": str(ckpt or ""),
-               "num_train_subjects": len(datamodule.split_subject_names["train"]),
-               "num_test_subjects": len(datamodule.split_subject_names["test"]),
-               "num_test_samples": len(datamodule.splits["test"])}
+    datamodule.setup("fit")
+
+    def train():
+        trainer.fit(model=model, datamodule=datamodule)
+        cb = getattr(trainer, "checkpoint_callback", None)
+        ckpt = cb.best_model_path if cb is not None and getattr(cb, "best_model_path", "") else None
+        trainer.test(model=model, datamodule=datamodule, ckpt_path=ckpt, weights_only=False, verbose=False)
+        if ckpt:  # trainer.test restored the best weights into the module
+            log.info("generic estimator: best checkpoint %s", ckpt)
+        m = {"cross_subject_deg": float(trainer.callback_metrics["test/angular_error_deg"]),
+             "estimator_ckpt": str(ckpt or "")}
+        return model, m
+
+    if store is None:
+        model, m = train()
+    else:
+        s = datamodule.samples
+        syn = getattr(datamodule, "synthetic_samples", None)
+        data = [array_fingerprint(s.images, s.gaze, s.head, s.subject, s.has_gaze),
+                array_fingerprint(*(() if syn is None else (syn.images, syn.gaze, syn.head)))]
+
+        def load(folder):
+            model.load_state_dict(torch.load(Path(folder) / "estimator.pt", map_location="cpu", weights_only=True))
+            return model
+
+        model, m, key = store.get("estimator", _estimator_key_config(cfg), train,
+                                  lambda mod, folder: torch.save(mod.state_dict(), Path(folder) / "estimator.pt"),
+                                  load, code=ESTIMATOR_CODE, data=data)
+        model.estimator_key = key
+    metrics = dict(m)
+    metrics.update({"mean_predictor_deg": mean_predictor_error_deg(datamodule.splits["train"], datamodule.splits["test"]),
+                    "num_train_subjects": len(datamodule.split_subject_names["train"]),
+                    "num_test_subjects": len(datamodule.split_subject_names["test"]),
+                    "num_test_samples": len(datamodule.splits["test"])})
     writer.write_metrics(metrics, tensorboard=False)
     model.eval()
     return model, datamodule, metrics
 
 
-def adapt_redirection(cfg: DictConfig, writer: ResultsWriter, net, estimator, datamodule):
-    """Self-supervised domain adaptation on the training (and validation) split of ``cfg.data`` (§6.4.3)."""
+def adapt_redirection(cfg: DictConfig, writer: ResultsWriter, net, estimator, datamodule,
+                      store: ComponentStore | None = None):
+    """Self-supervised domain adaptation on the training (and validation) split of ``cfg.data`` (§6.4.3).
+
+    With a ``store``, reused when the same pre-trained net (its key), estimator (its key), ``redirection``
+    config, ``adaptation.dg``, seed and code were adapted before.
+    """
     import copy
 
     from torch.utils.data import DataLoader
@@ -95,30 +191,42 @@ def adapt_redirection(cfg: DictConfig, writer: ResultsWriter, net, estimator, da
     from nodgaze.redirection.module import RedirectionDAModule
 
     da = cfg.redirection.domain_adaptation
-    net = copy.deepcopy(net)
-    module = RedirectionDAModule(net, copy.deepcopy(estimator), dg_range(**cfg.adaptation.dg), lr=da.lr,
-                                 momentum=da.momentum, seed=int(cfg.seed or 0),
-                                 cycle_params=str(da.get("cycle_params", "all")),
-                                 cycle_every=int(da.get("cycle_every", 1)),
-                                 gaze_lr=None if da.get("gaze_lr") is None else float(da.gaze_lr))
-    train = DataLoader(GazeTorchDataset(datamodule.splits["train"]), batch_size=int(da.batch_size), shuffle=True,
-                       drop_last=True)
-    val_split = datamodule.splits["val"] if len(datamodule.splits["val"]) else datamodule.splits["train"]
-    val = DataLoader(GazeTorchDataset(val_split), batch_size=int(da.batch_size))
-    trainer = make_trainer(cfg, writer, "redirection_da", da.epochs)
-    trainer.validate(module, dataloaders=val, verbose=False)
-    before = {k: float(v) for k, v in trainer.callback_metrics.items()}
-    trainer.fit(module, train_dataloaders=train, val_dataloaders=val)
-    after = {k: float(v) for k, v in trainer.callback_metrics.items()}
-    m = {"da_val_gaze_loss_before": before["val/gaze_loss"], "da_val_gaze_loss": after["val/gaze_loss"],
-         "da_val_cycle_loss_before": before["val/cycle_loss"], "da_val_cycle_loss": after["val/cycle_loss"],
-         # eq. 6.6 on the validation subjects (radians) when the adaptation starts and when it ends
-         "da_gaze_loss_start": before["val/gaze_loss"], "da_gaze_loss_end": after["val/gaze_loss"],
-         "da_cycle_params": str(da.get("cycle_params", "all")), "da_cycle_every": int(da.get("cycle_every", 1)),
-         "da_gaze_lr": float(module.gaze_lr), "da_lr": float(module.lr)}
-    torch.save(net.state_dict(), Path(writer.run_dir) / "redirection_da_net.pt")
+
+    def train():
+        ada = copy.deepcopy(net)
+        module = RedirectionDAModule(ada, copy.deepcopy(estimator), dg_range(**cfg.adaptation.dg), lr=da.lr,
+                                     momentum=da.momentum, seed=int(cfg.seed or 0),
+                                     cycle_params=str(da.get("cycle_params", "all")),
+                                     cycle_every=int(da.get("cycle_every", 1)),
+                                     gaze_lr=None if da.get("gaze_lr") is None else float(da.gaze_lr))
+        train_dl = DataLoader(GazeTorchDataset(datamodule.splits["train"]), batch_size=int(da.batch_size),
+                              shuffle=True, drop_last=True)
+        val_split = datamodule.splits["val"] if len(datamodule.splits["val"]) else datamodule.splits["train"]
+        val = DataLoader(GazeTorchDataset(val_split), batch_size=int(da.batch_size))
+        trainer = make_trainer(cfg, writer, "redirection_da", da.epochs)
+        trainer.validate(module, dataloaders=val, verbose=False)
+        before = {k: float(v) for k, v in trainer.callback_metrics.items()}
+        trainer.fit(module, train_dataloaders=train_dl, val_dataloaders=val)
+        after = {k: float(v) for k, v in trainer.callback_metrics.items()}
+        m = {"da_val_gaze_loss_before": before["val/gaze_loss"], "da_val_gaze_loss": after["val/gaze_loss"],
+             "da_val_cycle_loss_before": before["val/cycle_loss"], "da_val_cycle_loss": after["val/cycle_loss"],
+             # eq. 6.6 on the validation subjects (radians) when the adaptation starts and when it ends
+             "da_gaze_loss_start": before["val/gaze_loss"], "da_gaze_loss_end": after["val/gaze_loss"],
+             "da_cycle_params": str(da.get("cycle_params", "all")), "da_cycle_every": int(da.get("cycle_every", 1)),
+             "da_gaze_lr": float(module.gaze_lr), "da_lr": float(module.lr)}
+        return ada, m
+
+    upstream = [getattr(net, "redirection_key", None), getattr(estimator, "estimator_key", None)]
+    if store is None or None in upstream:
+        ada, m = train()
+    else:
+        conf = {"redirection": cfg.redirection, "dg": cfg.adaptation.dg, "seed": cfg.get("seed")}
+        ada, m, _ = store.get("redirection_da", conf, train, _state_saver("redirection_da_net.pt"),
+                              _state_loader(lambda: copy.deepcopy(net), "redirection_da_net.pt"),
+                              code=DA_CODE, data=upstream)
+    torch.save(ada.state_dict(), Path(writer.run_dir) / "redirection_da_net.pt")
     writer.write_metrics(m, tensorboard=False)
-    return net, m
+    return ada, m
 
 
 def redirection_achieved(cfg: DictConfig, writer: ResultsWriter, nets: dict, estimator, samples) -> dict:
