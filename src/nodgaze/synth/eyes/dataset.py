@@ -22,7 +22,9 @@ Domains
     and person effects (``person_effects``):
     ``physical`` (default): kappa as a fixed rotation of the visual axis in the eyeball's own frame,
     horizontal ``N(5°, 1.5°)`` nasal, vertical ``N(0°, 1.5°)`` (adult statistics, docs/eyes.md), so its
-    camera-frame effect varies with gaze and head pose; an upper-lid aperture ``N(0, 3°)``; and labels
+    camera-frame effect varies with gaze and head pose; an upper-lid aperture ``N(0, 3°)``; an eyeball
+    radius ``N(12.0, 0.5)`` mm (the eyeball scaled about its centre, the lids wrapped onto it) and a visible
+    iris diameter ``N(11.8, 0.5)`` mm (both clipped at 2 std, adult statistics, docs/eyes.md); and labels
     made as a dataset makes them, *target - eye centre*, with a per-person error ``N(0, 3 mm)`` per axis
     in the 3D eye centre (head frame) and ``N(0, 5 mm)`` in the target (camera frame), targets
     ``U(450, 650)`` mm away. ``linear``: the earlier emulation, kappa ``U(-2°, 2°)`` subtracted from the
@@ -164,6 +166,9 @@ def render_samples(num_samples: int | None = None, domain: str = "real_like", nu
                   bias_slope=np.array([s.bias_slope for s in subs]).reshape(-1, 2),
                   bias_offset=np.array([s.bias_offset for s in subs]).reshape(-1, 2),
                   lid_aperture=np.array([s.lid_aperture for s in subs]).reshape(-1),
+                  eye_scale=np.array([s.eye_scale for s in subs]).reshape(-1),
+                  eyeball_radius_mm=np.array([s.eyeball_radius_mm for s in subs]).reshape(-1),
+                  iris_diameter_mm=np.array([s.iris_diameter_mm for s in subs]).reshape(-1),
                   eye_centre_error=np.array([s.eye_centre_error for s in subs]).reshape(-1, 3),
                   target_error=np.array([s.target_error for s in subs]).reshape(-1, 3),
                   target_distance=plan["target_distance"].astype(np.float32),

@@ -340,13 +340,15 @@ def _iris_remap(rho, iris_size, pupil_size, rho_limbus, pupil_in_texture):
 
 @njit(cache=True, fastmath=FASTMATH)
 def shade_rays(flat, s, tri_g, bary_g, z_g, box, R_ca, cam, R_eye, verts, keep, tris, vdiff, vspec, face_tex,
-               skin_tex, skin_idx, iris_tex, iris_idx, l_dir, ambient, light, iris_size, pupil, lash, w_down,
-               gain, background, uv_theta, uv_rho, consts, rgb_out, cls_out):
+               skin_tex, skin_idx, iris_tex, iris_idx, l_dir, ambient, light, iris_size, pupil, lash, eye_scale,
+               w_down, gain, background, uv_theta, uv_rho, consts, rgb_out, cls_out):
     """Colour ``rgb_out (N, 3)`` float32, clipped to [0, 1], and surface class ``cls_out (N,)`` of the camera
     rays through the points ``flat`` (grouped by sample) of the ``s`` grid of :func:`raster_skin`:
     ``flat = (k * out_h * s + i) * out_w * s + j`` is the point ``((j + 0.5) / s, (i + 0.5) / s)`` (output
     pixels) of sample ``k``, whose skin hit is ``tri_g, bary_g, z_g`` (flattened raster outputs). Classes:
     0 none, 1 skin, 2-4 sclera / iris / pupil seen directly, 5-7 the same through the cornea, 9 specular glint.
+    ``eye_scale (K,)``: each sample's eyeball scaled about its centre (the ray is traced in the unscaled
+    eyeball's units: origin divided by the scale, hit distances multiplied by it).
 
     ``consts`` = (focal, cx, cy, out_h, out_w, eyeball_radius, cornea_center, cornea_radius, iris_plane,
     rho_limbus, pupil_in_texture, cornea_eta, shadow_range, shadow_strength).
@@ -384,10 +386,11 @@ def shade_rays(flat, s, tri_g, bary_g, z_g, box, R_ca, cam, R_eye, verts, keep, 
         bx0, by0, bw, bh = box[k, 0], box[k, 1], box[k, 2], box[k, 3]
         lx, ly, lz = l_dir[k, 0], l_dir[k, 1], l_dir[k, 2]
         ox, oy, oz = cam[k, 0], cam[k, 1], cam[k, 2]
-        # camera centre in the eyeball frame (R_eye^T o)
-        olx = R_eye[k, 0, 0] * ox + R_eye[k, 1, 0] * oy + R_eye[k, 2, 0] * oz
-        oly = R_eye[k, 0, 1] * ox + R_eye[k, 1, 1] * oy + R_eye[k, 2, 1] * oz
-        olz = R_eye[k, 0, 2] * ox + R_eye[k, 1, 2] * oy + R_eye[k, 2, 2] * oz
+        # camera centre in the eyeball frame (R_eye^T o), in the unscaled eyeball's units
+        sc = eye_scale[k]
+        olx = (R_eye[k, 0, 0] * ox + R_eye[k, 1, 0] * oy + R_eye[k, 2, 0] * oz) / sc
+        oly = (R_eye[k, 0, 1] * ox + R_eye[k, 1, 1] * oy + R_eye[k, 2, 1] * oz) / sc
+        olz = (R_eye[k, 0, 2] * ox + R_eye[k, 1, 2] * oy + R_eye[k, 2, 2] * oz) / sc
         n_q = 0
         for r in range(start, stop):
             g = flat[r]
@@ -410,7 +413,7 @@ def shade_rays(flat, s, tri_g, bary_g, z_g, box, R_ca, cam, R_eye, verts, keep, 
             t_eye = _sphere_hit(olx, oly, olz, dlx, dly, dlz, 0.0, r_e)
             t_cor = _sphere_hit(olx, oly, olz, dlx, dly, dlz, -c_cor, r_c)
             t_ball = min(t_eye, t_cor)
-            if t_ball < t_skin:
+            if t_ball * sc < t_skin:
                 cornea = t_cor <= t_eye
                 plx, ply, plz = olx + dlx * t_ball, oly + dly * t_ball, olz + dlz * t_ball
                 if cornea:
@@ -453,9 +456,9 @@ def shade_rays(flat, s, tri_g, bary_g, z_g, box, R_ca, cam, R_eye, verts, keep, 
                 e_cls[q] = 2 + zone + (3 if cornea else 0)
                 cls_out[r] = 2
                 if ndl > 0.0:
-                    qpos[n_q, 0] = ox + dx * t_ball + nax * 0.05
-                    qpos[n_q, 1] = oy + dy * t_ball + nay * 0.05
-                    qpos[n_q, 2] = oz + dz * t_ball + naz * 0.05
+                    qpos[n_q, 0] = ox + dx * t_ball * sc + nax * 0.05
+                    qpos[n_q, 1] = oy + dy * t_ball * sc + nay * 0.05
+                    qpos[n_q, 2] = oz + dz * t_ball * sc + naz * 0.05
                     qidx[n_q] = q
                     n_q += 1
             elif f >= 0:
@@ -532,5 +535,5 @@ def warm() -> None:
     theta = np.linspace(0.0, 1.5, 8)
     shade_rays(np.arange(n, dtype=i8), 1, tri.reshape(-1), bary.reshape(-1, 2), z.reshape(-1), box, R, cam, R, verts, keep, tris,
                vdiff, vspec, np.zeros((1, 3, 3)), tex5, np.zeros(1, i8), tex4, np.zeros(1, i8), l_dir, one, one, one,
-               one, one, np.zeros(1), one.reshape(1, 1) * np.ones((1, 3)), np.ones((1, 3)), theta, theta * 0.3, consts,
+               one, one, one, np.zeros(1), one.reshape(1, 1) * np.ones((1, 3)), np.ones((1, 3)), theta, theta * 0.3, consts,
                rgb, cls)

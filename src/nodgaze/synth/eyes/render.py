@@ -57,7 +57,8 @@ from nodgaze.eyes.layout import NUM_CARUNCLE, NUM_MARGIN
 from nodgaze.geometry import euler_to_rotation_matrix
 from nodgaze.synth.eyes.assets import EyeAssets, load_assets
 
-__all__ = ["EyeParams", "EyeGeometry", "EyeRender", "EyeRenderer"]
+__all__ = ["EyeParams", "EyeGeometry", "EyeRender", "EyeRenderer", "eyeball_surface_radius", "limbus_points",
+           "limbus_diameter_mm", "iris_size_for"]
 
 LOOP_STRENGTHS = (1.0, 1.0, 1.0, 0.8, 0.4, 0.2)
 LOWER_LID_FACTOR = 1.0 / 3.0
@@ -83,7 +84,9 @@ class EyeParams:
 
     ``eye_pitchyaw`` is the *optical* axis relative to the head (what is rendered); labels are made from
     it by the dataset layer (kappa, label bias). ``lid_aperture``: a person's extra opening of the upper
-    lid (radians, added to the upper loops' gaze-driven rotation with their strengths). ``lash``: how
+    lid (radians, added to the upper loops' gaze-driven rotation with their strengths). ``eye_scale``: the
+    eyeball (sclera sphere, corneal cap, limbus and iris plane) scaled about its centre, so the globe of a
+    person with a 12.5 mm eyeball radius is rendered at 12.5 / 12.05; the lids are shrink-wrapped onto it. ``lash``: how
     much the lashes darken the lid rims (0..1). ``light_dir`` is a unit vector towards the light, in the
     asset (head-fixed) frame. ``crop_jitter`` = (dx, dy, log_scale): crop-centre shift in eye widths and
     log of the crop-size factor (zeros = the fixed evaluation crop, thesis §5.6.4).
@@ -103,6 +106,7 @@ class EyeParams:
     skin_gain: np.ndarray = field(default_factory=lambda: np.ones(3))
     crop_jitter: np.ndarray = field(default_factory=lambda: np.zeros(3))
     lid_aperture: float = 0.0  # a person's extra upper-lid opening (rad; the lid loops' rotation, > 0 = wider)
+    eye_scale: float = 1.0     # the person's eyeball size / the model's (sclera, cornea and limbus about the centre)
 
 
 @dataclass
@@ -194,6 +198,47 @@ def _first_sphere_hit(o, d, center, radius):
     return np.where((disc > 0) & (t > 0), t, np.float32(np.inf))
 
 
+def _rho_limbus(a) -> float:
+    return float(np.interp(a.limbus_theta, a.uv_theta, a.uv_rho))
+
+
+def eyeball_surface_radius(a, directions_local: np.ndarray, eye_scale=1.0) -> np.ndarray:
+    """Radius of the eyeball surface (sclera or cornea) of assets ``a`` along unit directions ``(..., 3)``,
+    eyeball frame; ``eye_scale`` (a number, or one per leading index) scales the eyeball about its centre."""
+    q = np.array([0.0, -a.cornea_center, 0.0])
+    dq = directions_local @ q
+    t_c = dq + np.sqrt(np.maximum(dq * dq - (q @ q - a.cornea_radius**2), 0.0))
+    r = np.maximum(a.eyeball_radius, t_c)
+    sc = np.asarray(eye_scale, dtype=np.float64)
+    return r * sc.reshape(sc.shape + (1,) * (r.ndim - sc.ndim))
+
+
+def limbus_points(a, iris_size, eye_scale=1.0) -> np.ndarray:
+    """The 32 limbus points ``(32, 3)`` in the eyeball frame for an iris-size factor (texture scaling) and an
+    eyeball scale; ``(K, 32, 3)`` for K factors."""
+    theta = np.interp(_rho_limbus(a) * np.asarray(iris_size, dtype=np.float64), a.uv_rho, a.uv_theta)[..., None]
+    d = a.limbus_dir
+    az = np.arctan2(d[:, 2], d[:, 0])
+    d = np.stack(np.broadcast_arrays(np.sin(theta) * np.cos(az), -np.cos(theta), np.sin(theta) * np.sin(az)), -1)
+    sc = np.broadcast_to(np.asarray(eye_scale, dtype=np.float64), np.shape(iris_size))
+    return d * eyeball_surface_radius(a, d, sc)[..., None]
+
+
+def limbus_diameter_mm(a, iris_size, eye_scale=1.0) -> np.ndarray:
+    """The horizontal visible iris diameter (mm): the limbus ring's extent across the optical axis."""
+    pts = limbus_points(a, np.atleast_1d(np.asarray(iris_size, dtype=np.float64)),
+                        np.atleast_1d(np.asarray(eye_scale, dtype=np.float64)))
+    return np.ptp(pts[..., 0], axis=-1)
+
+
+def iris_size_for(a, diameter_mm, eye_scale=1.0) -> np.ndarray:
+    """The iris-size factor whose visible iris diameter at ``eye_scale`` is ``diameter_mm`` (the inverse of
+    :func:`limbus_diameter_mm`, which grows monotonically with the factor)."""
+    f = np.linspace(0.6, 1.4, 161)
+    d1 = limbus_diameter_mm(a, f, 1.0)
+    return np.interp(np.asarray(diameter_mm, dtype=np.float64) / np.asarray(eye_scale, dtype=np.float64), d1, f)
+
+
 class EyeRenderer:
     """Renders :class:`EyeParams` into :class:`EyeRender` crops (thesis §5.3, §5.6.4, §6.4.1).
 
@@ -282,7 +327,7 @@ class EyeRenderer:
         self.face_attr[:, :, 3] = my.ravel()[tris]
         # Lashes are sub-pixel strands at 36x60: rendered as the darkening they cause along the lid rims.
         self.face_attr[:, :, 4] = np.asarray(a.subdiv @ lash_coarse)[tris]
-        self.rho_limbus = float(np.interp(a.limbus_theta, a.uv_theta, a.uv_rho))
+        self.rho_limbus = _rho_limbus(a)
         self.iris_plane = float(np.mean(-self.limbus_points(1.0)[:, 1]))  # axial depth of the limbus ring
         self.skin_mean = {k: v[0].reshape(-1, 3).mean(axis=0).astype(np.float32) for k, v in a.skin.items()}
         # compiled backend: stacked textures, per-corner (texture x, y, lash) rows, constants
@@ -298,34 +343,27 @@ class EyeRenderer:
                                        SHADOW_STRENGTH], np.float64)
 
     # -- geometry --------------------------------------------------------------------------------
-    def eyeball_surface_radius(self, directions_local: np.ndarray) -> np.ndarray:
-        """Radius of the eyeball surface (sclera or cornea) along unit directions ``(..., 3)``, eyeball frame."""
-        a = self.assets
-        q = np.array([0.0, -a.cornea_center, 0.0])
-        dq = directions_local @ q
-        t_c = dq + np.sqrt(np.maximum(dq * dq - (q @ q - a.cornea_radius**2), 0.0))
-        return np.maximum(a.eyeball_radius, t_c)
+    def eyeball_surface_radius(self, directions_local: np.ndarray, eye_scale=1.0) -> np.ndarray:
+        """:func:`eyeball_surface_radius` of this renderer's assets."""
+        return eyeball_surface_radius(self.assets, directions_local, eye_scale)
 
-    def limbus_points(self, iris_size) -> np.ndarray:
-        """The 32 limbus points ``(32, 3)`` in the eyeball frame for an iris-size factor (texture scaling);
-        ``(K, 32, 3)`` for K factors."""
-        a = self.assets
-        theta = np.interp(self.rho_limbus * np.asarray(iris_size, dtype=np.float64), a.uv_rho, a.uv_theta)[..., None]
-        d = a.limbus_dir
-        az = np.arctan2(d[:, 2], d[:, 0])
-        d = np.stack(np.broadcast_arrays(np.sin(theta) * np.cos(az), -np.cos(theta), np.sin(theta) * np.sin(az)), -1)
-        return d * self.eyeball_surface_radius(d)[..., None]
+    def limbus_points(self, iris_size, eye_scale=1.0) -> np.ndarray:
+        """:func:`limbus_points` of this renderer's assets."""
+        return limbus_points(self.assets, iris_size, eye_scale)
 
-    def eye_region(self, shape: np.ndarray, eye_pitch, R_eye: np.ndarray, lid_aperture=None) -> np.ndarray:
+    def eye_region(self, shape: np.ndarray, eye_pitch, R_eye: np.ndarray, lid_aperture=None,
+                   eye_scale=None) -> np.ndarray:
         """Deformed, subdivided, shrink-wrapped eye-region vertices ``(872, 3)`` in the asset frame; with
         ``shape (K, 20)``, ``eye_pitch (K,)``, ``R_eye (K, 3, 3)``: ``(K, 872, 3)``, all samples at once.
-        ``lid_aperture`` (radians, scalar or ``(K,)``): extra upper-lid opening of the person."""
+        ``lid_aperture`` (radians, scalar or ``(K,)``): extra upper-lid opening of the person; ``eye_scale``
+        (scalar or ``(K,)``): the eyeball's scale, onto which the margin is shrink-wrapped."""
         a = self.assets
         shape = np.asarray(shape, dtype=np.float64)
         single = shape.ndim == 1
         shape, pitch, R_eye = np.atleast_2d(shape), np.atleast_1d(np.asarray(eye_pitch, dtype=np.float64)), \
             np.asarray(R_eye, dtype=np.float64).reshape(-1, 3, 3)
         k_n, n_c = len(shape), len(a.mesh_mean)
+        sc = np.broadcast_to(np.asarray(1.0 if eye_scale is None else eye_scale, np.float64), pitch.shape)
         coarse = a.mesh_mean + (shape @ a.components.T).reshape(k_n, n_c, 3)
         gain = self.loop_gain_up * np.where(pitch > 0, UPWARD_DAMPING, 1.0)[:, None] + self.loop_gain_low
         angles = -pitch[:, None] * gain                                    # (K, L)
@@ -348,7 +386,7 @@ class EyeRenderer:
         # anterior-margin loop follows with half the radial change so the lid rim does not fold.
         mv = coarse[:, a.margin]
         r = np.linalg.norm(mv, axis=-1, keepdims=True)
-        target = self.eyeball_surface_radius((mv / r) @ R_eye)[..., None] + SKIN_THICKNESS_MM
+        target = self.eyeball_surface_radius((mv / r) @ R_eye, sc)[..., None] + SKIN_THICKNESS_MM
         coarse[:, a.margin] = mv / r * target
         av = coarse[:, self.anterior_idx]
         ra = np.linalg.norm(av, axis=-1, keepdims=True)
@@ -359,7 +397,7 @@ class EyeRenderer:
         # Subdivision smooths the rim inwards a little: push margin vertices back out of the eyeball.
         mv = fine[:, a.margin_fine]
         r = np.linalg.norm(mv, axis=-1, keepdims=True)
-        floor = self.eyeball_surface_radius((mv / r) @ R_eye)[..., None] + 0.5 * SKIN_THICKNESS_MM
+        floor = self.eyeball_surface_radius((mv / r) @ R_eye, sc)[..., None] + 0.5 * SKIN_THICKNESS_MM
         fine[:, a.margin_fine] = mv / r * np.maximum(r, floor)
         return fine[0] if single else fine
 
@@ -387,9 +425,10 @@ class EyeRenderer:
         R_eye = eyeball_rotation(eye[:, 0], eye[:, 1])
         R_cam_head, R_ca, t = self.pose(np.array([np.asarray(p.head_pitchyaw, dtype=np.float64)
                                                   for p in params]).reshape(-1, 2))
+        scale = np.array([float(getattr(p, "eye_scale", 1.0)) for p in params])
         fine = self.eye_region(np.stack([np.asarray(p.shape, dtype=np.float64) for p in params]), eye[:, 0], R_eye,
-                               np.array([float(getattr(p, "lid_aperture", 0.0)) for p in params]))
-        limbus = self.limbus_points(np.array([float(p.iris_size) for p in params])) @ R_eye.transpose(0, 2, 1)
+                               np.array([float(getattr(p, "lid_aperture", 0.0)) for p in params]), scale)
+        limbus = self.limbus_points(np.array([float(p.iris_size) for p in params]), scale) @ R_eye.transpose(0, 2, 1)
         lm_asset = np.concatenate([fine[:, a.vertex_point[a.margin]], fine[:, a.vertex_point[a.caruncle]], limbus],
                                   axis=1)
         lm_cam = lm_asset @ R_ca.transpose(0, 2, 1) + t
@@ -466,7 +505,7 @@ class EyeRenderer:
                                c["R_eye"], c["fine"], c["keep"], self.tris_i64, c["vdiff"], c["vspec"],
                                self.face_tex, self.skin_tex, c["skin_idx"], self.iris_tex, c["iris_idx"],
                                c["l_dir"], c["ambient"], c["light"], c["iris_size"], c["pupil"], c["lash"],
-                               c["w_down"], c["gain"], c["background"], self.assets.uv_theta,
+                               c["eye_scale"], c["w_down"], c["gain"], c["background"], self.assets.uv_theta,
                                self.assets.uv_rho, self.kernel_consts, rgb, cls)
             return rgb, cls
 
@@ -534,6 +573,7 @@ class EyeRenderer:
         skin_mean = np.stack([self.skin_mean[p.skin] for p in params]).astype(np.float64)
         return dict(fine=fine, R_ca=R_ca, t=t, box=box, l_dir=l_dir, cam=cam, keep=keep, vdiff=vdiff, vspec=vspec,
                     ambient=ambient, light=light, iris_size=f("iris_size"), pupil=f("pupil_size"), lash=f("lash"),
+                    eye_scale=f64([float(getattr(p, "eye_scale", 1.0)) for p in params]),
                     w_down=f64(np.clip(-pitch / np.radians(LOOK_DOWN_FULL_DEG), 0.0, 1.0)), gain=gain,
                     background=f64(skin_mean * gain * (ambient + 0.5 * light)[:, None]),
                     R_eye=f64(np.stack([g.R_eye for g in geometries])),
@@ -623,6 +663,7 @@ class EyeRenderer:
         return dict(fine=fine, keep=keep, vdiff=diffuse, vspec=spec, cam=cam, l_dir=l_dir, gain=gain,
                     R_ca=R_ca, box=box, ambient=f("ambient"), light=f("light_intensity"),
                     iris_size=f("iris_size"), pupil=f("pupil_size"), lash=f("lash"),
+                    eye_scale=np.array([float(getattr(p, "eye_scale", 1.0)) for p in params], np.float32),
                     w_down=np.clip(-pitch / np.radians(LOOK_DOWN_FULL_DEG), 0.0, 1.0).astype(np.float32),
                     skin=[p.skin for p in params], iris=[p.iris for p in params],
                     background=np.stack([self.skin_mean[p.skin] for p in params]) * gain
@@ -690,13 +731,15 @@ class EyeRenderer:
         t_skin = hit["t_hit"].numpy().copy()
         t_skin[t_skin > MAX_HIT_MM] = np.inf  # past its own mesh a ray could reach a neighbour's
         # Eyeball, exactly: union of the sclera sphere and the corneal cap, in each eyeball's frame.
-        o_l = _rot_rows(b["R_eye"], sid, o - b["offset"][sid], transpose=True)
+        # A scaled eyeball: the ray origin in the unscaled eyeball's units, hit distances scaled back.
+        sc = b["eye_scale"][sid].astype(np.float32)
+        o_l = _rot_rows(b["R_eye"], sid, o - b["offset"][sid], transpose=True) / sc[:, None]
         d_l = _rot_rows(b["R_eye"], sid, d, transpose=True)
         t_eye = _first_sphere_hit(o_l, d_l, np.zeros(3, np.float32), a.eyeball_radius)
         c_cor = np.array([0.0, -a.cornea_center, 0.0], np.float32)
         t_cor = _first_sphere_hit(o_l, d_l, c_cor, a.cornea_radius)
         t_ball = np.minimum(t_eye, t_cor)
-        on_ball = t_ball < t_skin
+        on_ball = t_ball * sc < t_skin
         on_skin = np.isfinite(t_skin) & ~on_ball
         cls = np.zeros(n_rays, np.uint8)
         cls[on_skin] = 1
@@ -772,7 +815,7 @@ class EyeRenderer:
             vis = np.zeros(len(idx), np.float32)
             if lit.any():
                 srays = np.empty((int(lit.sum()), 6), np.float32)
-                srays[:, :3] = (o[idx[lit]] + d[idx[lit]] * tb[lit, None]) + n_a[lit] * 0.05
+                srays[:, :3] = (o[idx[lit]] + d[idx[lit]] * (tb[lit] * sc[idx[lit]])[:, None]) + n_a[lit] * 0.05
                 srays[:, 3:] = l_dir[lit]
                 occ = scene.test_occlusions(o3d.core.Tensor.from_numpy(srays), tfar=SHADOW_RANGE_MM, nthreads=1)
                 vis[lit] = 1.0 - SHADOW_STRENGTH * occ.numpy()

@@ -15,7 +15,7 @@ import numpy as np
 from nodgaze.eyes.crop import sample_crop_jitter
 from nodgaze.eyes.eyeball import optical_axis_pitchyaw
 from nodgaze.synth.eyes.assets import IRIS_NAMES, SKIN_NAMES, load_assets
-from nodgaze.synth.eyes.render import EyeParams
+from nodgaze.synth.eyes.render import EyeParams, iris_size_for
 
 __all__ = ["DOMAINS", "PERSON_EFFECTS", "DEFAULT_EFFECTS", "Subject", "draw_subjects", "plan_samples",
            "eye_params_fields", "optical_from_visual", "annotated_gaze"]
@@ -36,6 +36,12 @@ LID_APERTURE_DEG = 3.0          # std of the per-person extra opening of the upp
 EYE_CENTRE_ERROR_MM = 3.0       # std per axis of the labelled 3D eye centre (head frame, fixed per person)
 TARGET_ERROR_MM = 5.0           # std per axis of the labelled target position (camera frame, per person)
 TARGET_DISTANCE_MM = (450.0, 650.0)  # eye-to-target distance of a sample (screen-based recording)
+# Adult eye sizes (docs/eyes.md): eyeball radius = half the axial length, 23.5 ± 1 mm in emmetropic adults
+# (Atchison et al. 2004, IOVS 45(10)) -> 11.75 ± 0.5 mm, here 12.0 ± 0.5 mm about the model's 12.05 mm; the
+# horizontal visible iris diameter (white-to-white) 11.7-11.8 ± 0.4-0.5 mm (Rüfer et al. 2005, Cornea 24(3):
+# 11.71 ± 0.42 mm; Khng & Osher 2008, Curr Opin Ophthalmol 19(1): 11.8 mm). Both clipped at 2 std.
+EYEBALL_RADIUS_MM = (12.0, 0.5)
+IRIS_DIAMETER_MM = (11.8, 0.5)
 DEFAULT_EFFECTS = {
     "synthetic": {},
     "real_like": {"blur_sigma": (0.0, 0.8), "noise_std": (1.0, 4.0), "jpeg_quality": (60.0, 95.0),
@@ -62,6 +68,9 @@ class Subject:
     bias_slope: np.ndarray = field(default_factory=lambda: np.ones(2))   # label = slope * true + offset
     bias_offset: np.ndarray = field(default_factory=lambda: np.zeros(2))
     lid_aperture: float = 0.0                                            # extra upper-lid opening (rad)
+    eye_scale: float = 1.0                                               # eyeball radius / the model's
+    eyeball_radius_mm: float = float("nan")                              # drawn (physical effects)
+    iris_diameter_mm: float = float("nan")                               # drawn visible iris diameter
     eye_centre_error: np.ndarray = field(default_factory=lambda: np.zeros(3))  # mm, head frame
     target_error: np.ndarray = field(default_factory=lambda: np.zeros(3))      # mm, camera frame
 
@@ -89,6 +98,7 @@ def draw_subjects(num_subjects: int, seed: int, domain: str, assets=None,
     assets = assets if assets is not None else load_assets()
     rng = np.random.default_rng([int(seed), 1])
     phys = np.random.default_rng([int(seed), 4])  # the physical effects' own stream
+    size = np.random.default_rng([int(seed), 6])  # the eye sizes' own stream (the other draws stay as they were)
     out = []
     for _ in range(int(num_subjects)):
         s = Subject(**_draw_person(rng, assets))
@@ -103,6 +113,11 @@ def draw_subjects(num_subjects: int, seed: int, domain: str, assets=None,
                                                           -2 * LID_APERTURE_DEG, 2 * LID_APERTURE_DEG)))
                 s.eye_centre_error = phys.normal(0.0, EYE_CENTRE_ERROR_MM, 3)
                 s.target_error = phys.normal(0.0, TARGET_ERROR_MM, 3)
+                (rm, rs), (im, is_) = EYEBALL_RADIUS_MM, IRIS_DIAMETER_MM
+                s.eyeball_radius_mm = float(np.clip(size.normal(rm, rs), rm - 2 * rs, rm + 2 * rs))
+                s.iris_diameter_mm = float(np.clip(size.normal(im, is_), im - 2 * is_, im + 2 * is_))
+                s.eye_scale = s.eyeball_radius_mm / float(assets.eyeball_radius)
+                s.iris_size = float(iris_size_for(assets, s.iris_diameter_mm, s.eye_scale))
         out.append(s)
     return out
 
@@ -195,6 +210,7 @@ def plan_samples(domain, num_samples, num_subjects, samples_per_subject, gaze_ra
         kappa = np.stack([s.kappa for s in subjects])[subj]
     optical = optical_from_visual(visual, kappa) if physical else visual - kappa
     aperture = np.array([s.lid_aperture for s in subjects])[subj] if domain == "real_like" else np.zeros(n)
+    scale = np.array([s.eye_scale for s in subjects])[subj] if domain == "real_like" else np.ones(n)
     params = []
     base: dict = {}
     for i in range(n):
@@ -215,6 +231,7 @@ def plan_samples(domain, num_samples, num_subjects, samples_per_subject, gaze_ra
         params.append(EyeParams(shape=base["shape"], skin=base["skin"], iris=base["iris"],
                                 iris_size=base["iris_size"], pupil_size=base["pupil_size"],
                                 eye_pitchyaw=optical[i], head_pitchyaw=head[i], lid_aperture=float(aperture[i]),
+                                eye_scale=float(scale[i]),
                                 light_dir=_light_dir(base["light_elev"], base["light_azim"]),
                                 light_intensity=base["light_intensity"], ambient=base["ambient"], lash=base["lash"],
                                 skin_gain=np.asarray(base["skin_gain"]), crop_jitter=jit[i]))
