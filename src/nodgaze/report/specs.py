@@ -179,11 +179,17 @@ CH4_TEST = Table(
 # --------------------------------------------------------------------------------------------- chapter 6
 _METHODS = [("Cross Subject", None), ("LinAdap", "linadap"), ("SVRAdap", "svradap"), ("FTAdap", "ftadap"),
             ("DiffNet", "diffnet"), ("RedFTAdap-noDA", "redftadap_noda"), ("RedFTAdap", "redftadap")]
-_CH6_QUICK = ["data.source.samples_per_subject=60", "trainer.max_epochs=3", "redirection.epochs=2",
-              "redirection.data.source.num_groups=60", "redirection.data.num_pairs=800",
-              "redirection.data.val_pairs=128", "redirection.data.val_groups=10",
-              "redirection.domain_adaptation.epochs=1", "adaptation.rounds=2", "adaptation.diffnet.num_pairs=800",
-              "adaptation.diffnet.val_pairs=200", "adaptation.diffnet.epochs=1", "adaptation.ftadap.select_rounds=1",
+# Quick sizes at which the components are past the trivial level (measured, seed 0, docs/adaptation.md
+# "Quick sizes"): GazeNet 6.99° cross-subject against 31.09° of the training-mean predictor; the redirection
+# net's achieved ratio 0.39 before DA, 0.57 after. (The earlier 60 eyes x 3 epochs and 2 epochs on 60 groups
+# gave 30.8°, the mean predictor's level, and a ratio of 0.000.) The trained components are reused across the
+# three tables' jobs of one seed (adaptation.reuse_components): Tab. 6.1, the redirection table and the 6 t
+# values of Fig. 6.6 train them once per seed.
+_CH6_QUICK = ["data.source.samples_per_subject=100", "trainer.max_epochs=8", "redirection.epochs=8",
+              "redirection.optimizer.lr=3e-3", "redirection.data.source.num_groups=150",
+              "redirection.data.num_pairs=2000", "redirection.data.val_pairs=128", "redirection.data.val_groups=10",
+              "redirection.domain_adaptation.epochs=1", "adaptation.rounds=2", "adaptation.diffnet.num_pairs=3000",
+              "adaptation.diffnet.val_pairs=200", "adaptation.diffnet.epochs=2", "adaptation.ftadap.select_rounds=1",
               "adaptation.ftadap.lr_select=[0.001,0.0003]", "data.test_subjects=3"]
 
 CH6_TAB61 = Table(
@@ -192,7 +198,8 @@ CH6_TAB61 = Table(
     blocks=[Block("adapt", "evaluate.py", {"experiment": ["redftadap_synthetic"], "seed": SEEDS},
                   quick=_CH6_QUICK)],
     rows=[Row(f"n = {n}", "adapt", vars={"n": n}) for n in (1, 5, 9)],
-    cols=[Col("cross_subject_deg", "Cross Subject")] +
+    cols=[Col("mean_predictor_deg", "training-mean predictor", not_for=("n = 1", "n = 5")),
+          Col("cross_subject_deg", "Cross Subject")] +
          [Col(f"{m}_n{{n}}_deg", label, not_for=("n = 1",) if m in ("linadap", "svradap") else ())
           for label, m in _METHODS if m],
     claims=[Claim("FTAdap below cross-subject at n = 9 (§6.7.2)", ("n = 9", "ftadap_n9_deg"),
@@ -210,8 +217,11 @@ CH6_TAB61 = Table(
             Claim("LinAdap below cross-subject at n = 9", ("n = 9", "linadap_n9_deg"), ("n = 9", "cross_subject_deg"),
                   unit="°")],
     note="Full: 16 real-like subjects x 200 eyes (8 train / 2 val / 6 test), GazeNet 12 epochs, redirection net 12 "
-         "epochs + 2 of domain adaptation, 10 reference draws per subject; quick: 60 eyes per subject, GazeNet 3 "
-         "epochs, redirection 2 + 1 epochs on 60 groups, 3 test subjects, 2 draws, rate chosen from 0.001 / 0.0003. Cross Subject is the same number in every row.",
+         "epochs + 2 of domain adaptation, 10 reference draws per subject; quick: 100 eyes per subject, GazeNet 8 "
+         "epochs, redirection 8 epochs (lr 3e-3) on 150 groups + 1 of DA, DiffNet 3,000 pairs x 2 epochs, 3 test "
+         "subjects, 2 draws, FTAdap rate grid 0.001 / 0.0003 extended until interior. Cross Subject is the same "
+         "number in every row; the training-mean predictor (the trivial baseline of the estimator) on the same "
+         "test subjects is in the n = 9 row.",
     full_minutes="~11 min a seed idle (33 min)")
 
 CH6_REDIRECTION = Table(
@@ -226,27 +236,26 @@ CH6_REDIRECTION = Table(
                   ("before DA", "achieved / requested Δg"), less=False, digits=3)],
     note="The same runs' metrics as Tab. 6.1 (same overrides): the frozen gaze estimator's change between input and "
          "redirected image against the requested Δg on held-out pairs, before and after DA; `da_gaze_loss_start` / "
-         "`_end` (eq. 6.6) are in each run's metrics.json. At the quick size the redirection net is trained for 2 "
-         "epochs on 60 groups and barely redirects at all, so the quick rows say nothing about DA.",
+         "`_end` (eq. 6.6) are in each run's metrics.json. The runs reuse Tab. 6.1's trained components (same "
+         "config and seed).",
     full_minutes="the Tab. 6.1 runs (~33 min)")
 
-_T = [0, 10, 50]
 CH6_T = Table(
     name="ch6_fig66",
     title="Fig. 6.6: RedFTAdap at n = 9 against t, as a multirun over adaptation.t",
     blocks=[Block("t", "evaluate.py", {"experiment": ["redftadap_synthetic"], "adaptation.t": [0, 5, 10, 25, 50, 100],
                                        "seed": SEEDS},
-                  fixed=["adaptation.methods=[redftadap]", "adaptation.ns=[9]"], quick=_CH6_QUICK,
-                  quick_sweep={"adaptation.t": _T, "seed": [0]})],
+                  fixed=["adaptation.methods=[redftadap]", "adaptation.ns=[9]"], quick=_CH6_QUICK)],
     rows=[Row(f"t = {t}", "t", {"adaptation.t": t}) for t in (0, 5, 10, 25, 50, 100)],
     cols=[Col("redftadap_n9_deg", "RedFTAdap n = 9 (°)", per_seed=True), Col("cross_subject_deg", "Cross Subject")],
     claims=[Claim("t = 10 better than t = 0 (redirected samples help)", ("t = 10", "RedFTAdap n = 9 (°)"),
                   ("t = 0", "RedFTAdap n = 9 (°)"), unit="°"),
             Claim("t = 10 better than t = 50 (decline beyond 25)", ("t = 10", "RedFTAdap n = 9 (°)"),
                   ("t = 50", "RedFTAdap n = 9 (°)"), unit="°")],
-    note="Each job retrains every component (GazeNet, redirection net) at its seed; full: t = 0, 5, 10, 25, 50, 100 "
-         "x seeds 0-2 at the sizes above; quick: t = 0, 10, 50, seed 0 (one seed: no finding can be distinguished).",
-    full_minutes="~3 h (18 runs)")
+    note="t = 0, 5, 10, 25, 50, 100 x seeds 0-2 at the sizes above (quick and full); the estimator, redirection "
+         "net and DA are trained once per seed and reused by the other jobs (adaptation.reuse_components), only "
+         "RedFTAdap's rate selection and the protocol run per t.",
+    full_minutes="18 protocol runs on the Tab. 6.1 components (not measured at full size)")
 
 TABLES: dict[str, Table] = {t.name: t for t in [CH5_CORR, CH5_MODELS, CH3_VARIANTS, CH3_IGT, CH4_TAB42, CH4_M,
                                                  CH4_TEST, CH6_TAB61, CH6_REDIRECTION, CH6_T]}
