@@ -5,8 +5,9 @@ retrain every early component (estimator, redirection net, domain adaptation, Di
 although none of them depends on the swept value. A component is stored as a
 :class:`nodgaze.core.cache.CacheEntry` ``<cache_dir>/components/<name>/<key>/`` whose key hashes
 
-- the resolved config subtree(s) the component depends on (run-folder paths removed: ``dirpath``,
-  ``save_dir``, ``default_root_dir``, ``output_dir``), together with the seed;
+- the resolved config subtree(s) the component depends on (paths removed: the run folder's ``dirpath``,
+  ``save_dir``, ``default_root_dir``, ``output_dir``, and the data's ``root`` / ``cache_dir``, whose content
+  the data fingerprint holds), together with the seed;
 - the fingerprint of the code that trains it (:func:`nodgaze.core.cache.code_fingerprint` of the named
   source files);
 - the fingerprint of its data (:func:`array_fingerprint` of the arrays it is trained on) and the keys of
@@ -45,8 +46,10 @@ log = logging.getLogger(__name__)
 
 __all__ = ["ComponentStore", "array_fingerprint", "component_config", "component_seed", "RUN_PATH_KEYS"]
 
-#: keys whose values name the job's own folders: never part of a component's key
-RUN_PATH_KEYS = frozenset({"dirpath", "save_dir", "default_root_dir", "output_dir", "log_dir"})
+#: keys whose values name the job's own folders, or where the data and caches lie (their content is in the
+#: data fingerprint): never part of a component's key, so a clone or another worktree reuses as well
+RUN_PATH_KEYS = frozenset({"dirpath", "save_dir", "default_root_dir", "output_dir", "log_dir", "root", "cache_dir",
+                           "shared_dir"})
 
 
 def component_config(node: Any) -> Any:
