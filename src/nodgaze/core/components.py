@@ -22,7 +22,8 @@ trained both).
 Concurrent jobs: the build of one key holds an exclusive ``fcntl`` lock (``<name>/<key>.lock``), so a
 parallel job that needs the same component waits for it and then reuses it instead of training it a
 second time; entries are written in a staging folder and renamed into place (:meth:`CacheEntry.build`),
-so no job ever reads half an entry. A lock dies with its process.
+so no job ever reads half an entry. A lock dies with its process; a run interrupted by SIGTERM while it
+trains a component stores nothing (Lightning stops a fit gracefully: :func:`check_interrupt` before storing).
 
 The run's ``metrics.json`` records, for every component, ``component_<name>`` (``trained`` or
 ``reused``), ``component_<name>_key`` and ``component_<name>_from`` (the run folder that trained it).
@@ -41,6 +42,7 @@ from typing import Any, Callable, Iterable
 import numpy as np
 
 from nodgaze.core.cache import CacheEntry, code_fingerprint, plain
+from nodgaze.core.signals import check_interrupt
 
 log = logging.getLogger(__name__)
 
@@ -155,6 +157,8 @@ class ComponentStore:
                     return obj, dict(man.get("metrics", {})), key
             _seed_all(component_seed(key))
             obj, metrics = train()
+            # a SIGTERM that Lightning turned into a graceful early stop must not store a half-trained net
+            check_interrupt()
             with entry.build(metrics=plain(metrics), trained_by=self.run_dir, pid=os.getpid()) as tmp:
                 save(obj, tmp)
             log.info("component %s: trained and stored as %s", name, entry.folder)
