@@ -245,7 +245,7 @@ CH6_T = Table(
     title="Fig. 6.6: RedFTAdap at n = 9 against t, as a multirun over adaptation.t",
     blocks=[Block("t", "evaluate.py", {"experiment": ["redftadap_synthetic"], "adaptation.t": [0, 5, 10, 25, 50, 100],
                                        "seed": SEEDS},
-                  fixed=["adaptation.methods=[redftadap]", "adaptation.ns=[9]"], quick=_CH6_QUICK)],
+                  fixed=["adaptation.methods=[redftadap]", "adaptation.ns=[9]", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2"], quick=_CH6_QUICK)],
     rows=[Row(f"t = {t}", "t", {"adaptation.t": t}) for t in (0, 5, 10, 25, 50, 100)],
     cols=[Col("redftadap_n9_deg", "RedFTAdap n = 9 (°)", per_seed=True), Col("cross_subject_deg", "Cross Subject")],
     claims=[Claim("t = 10 better than t = 0 (redirected samples help)", ("t = 10", "RedFTAdap n = 9 (°)"),
@@ -254,7 +254,8 @@ CH6_T = Table(
                   ("t = 50", "RedFTAdap n = 9 (°)"), unit="°")],
     note="t = 0, 5, 10, 25, 50, 100 x seeds 0-2 at the sizes above (quick and full); the estimator, redirection "
          "net and DA are trained once per seed and reused by the other jobs (adaptation.reuse_components), only "
-         "RedFTAdap's rate selection and the protocol run per t.",
+         "RedFTAdap's rate selection and the protocol run per t; two jobs at a time (joblib launcher): parallel jobs "
+         "of one seed wait for its components and reuse them.",
     full_minutes="18 protocol runs on the Tab. 6.1 components (not measured at full size)")
 
 TABLES: dict[str, Table] = {t.name: t for t in [CH5_CORR, CH5_MODELS, CH3_VARIANTS, CH3_IGT, CH4_TAB42, CH4_M,
