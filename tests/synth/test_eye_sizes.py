@@ -5,8 +5,8 @@ iris grows as drawn, and a larger eyeball renders a larger eye — in both rende
 import numpy as np
 import pytest
 
-from nodgaze.synth.eyes.render import EyeParams, EyeRenderer, iris_size_for, limbus_diameter_mm
-from nodgaze.synth.eyes.sampling import EYEBALL_RADIUS_MM, IRIS_DIAMETER_MM, draw_subjects
+from nodgaze.synth.eyeimages.render import EyeParams, EyeRenderer, iris_size_for, limbus_diameter_mm
+from nodgaze.synth.eyeimages.sampling import EYEBALL_RADIUS_MM, IRIS_DIAMETER_MM, draw_subjects
 
 
 def _iris_width_px(r: EyeRenderer, p: EyeParams, box) -> int:
@@ -58,7 +58,7 @@ def test_larger_eyeball_renders_larger(renderer):
 
 
 def test_drawn_sizes_follow_the_adult_statistics(shared_dir):
-    from nodgaze.synth.eyes.assets import load_assets
+    from nodgaze.synth.eyeimages.assets import load_assets
 
     a = load_assets(shared_dir)
     subs = draw_subjects(400, seed=3, domain="real_like", assets=a, person_effects="physical")

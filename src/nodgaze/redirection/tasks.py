@@ -7,19 +7,29 @@ the net to that data. The helpers are shared with the adaptation task (:mod:`nod
 
 from __future__ import annotations
 
+import copy
 import logging
 from pathlib import Path
 
+import cv2
 import numpy as np
 import torch
 from omegaconf import DictConfig, OmegaConf
+from torch.utils.data import DataLoader
 
 from nodgaze.core.cache import sha256_file
 from nodgaze.core.components import ComponentStore, array_fingerprint
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.results import ResultsWriter
-from nodgaze.core.training import instantiate, make_trainer
+from nodgaze.core.tensors import as_tensors
+from nodgaze.core.training import build, instantiate, make_trainer
 from nodgaze.core.constraints import COUNT0, LR, UNIT, Interval, Options, reads
+from nodgaze.data.datamodule import GazeTorchDataset
+from nodgaze.geometry import pitchyaw_angular_error_deg
+from nodgaze.redirection.achieved import achieved_redirection
+from nodgaze.redirection.angles import dg_range
+from nodgaze.redirection.module import RedirectionDAModule, RedirectionModule
+from nodgaze.redirection.viz import LADDER_DEG, redirection_grid
 
 log = logging.getLogger(__name__)
 
@@ -65,8 +75,6 @@ def pretrain_redirection(cfg: DictConfig, writer: ResultsWriter, store: Componen
     With a ``store`` (:class:`nodgaze.core.components.ComponentStore`) a net trained before on the same
     ``redirection`` config (DA keys aside), seed, synthetic groups and code is reused.
     """
-    from nodgaze.redirection.module import RedirectionModule
-
     rc = cfg.redirection
     init = None
     if rc.get("init"):  # continue from a run's redirection_net.pt
@@ -115,8 +123,6 @@ def pretrain_redirection(cfg: DictConfig, writer: ResultsWriter, store: Componen
 
 def mean_predictor_error_deg(train, test) -> float:
     """Mean angular error (degrees) on ``test`` of the constant training-mean gaze (the trivial baseline)."""
-    from nodgaze.geometry import pitchyaw_angular_error_deg
-
     g = np.asarray(train.gaze, dtype=np.float64)[np.asarray(train.has_gaze, bool)]
     t = np.asarray(test.gaze, dtype=np.float64)[np.asarray(test.has_gaze, bool)]
     return float(np.mean(pitchyaw_angular_error_deg(np.broadcast_to(g.mean(axis=0), t.shape), t)))
@@ -133,8 +139,6 @@ def train_estimator(cfg: DictConfig, writer: ResultsWriter, store: ComponentStor
     same test subjects). With a ``store`` an estimator trained before on the same ``data`` / ``model`` /
     ``trainer`` / ``callbacks`` config, seed, samples and code is reused (:mod:`nodgaze.core.components`).
     """
-    from nodgaze.core.training import build
-
     datamodule, model, trainer = build(cfg)
     datamodule.setup("fit")
 
@@ -182,14 +186,6 @@ def adapt_redirection(cfg: DictConfig, writer: ResultsWriter, net, estimator, da
     With a ``store``, reused when the same pre-trained net (its key), estimator (its key), ``redirection``
     config, ``adaptation.dg``, seed and code were adapted before.
     """
-    import copy
-
-    from torch.utils.data import DataLoader
-
-    from nodgaze.data.datamodule import GazeTorchDataset
-    from nodgaze.redirection.angles import dg_range
-    from nodgaze.redirection.module import RedirectionDAModule
-
     da = cfg.redirection.domain_adaptation
 
     def train():
@@ -232,9 +228,6 @@ def adapt_redirection(cfg: DictConfig, writer: ResultsWriter, net, estimator, da
 def redirection_achieved(cfg: DictConfig, writer: ResultsWriter, nets: dict, estimator, samples) -> dict:
     """``redirection_achieved_{ratio,norm_ratio,error_deg}_<name>`` of each net in ``nets`` (:mod:`.achieved`)
     on ``samples`` (held-out subjects), the same images and requested angles for every net."""
-    from nodgaze.redirection.achieved import achieved_redirection
-    from nodgaze.redirection.angles import dg_range
-
     n = int(cfg.redirection.get("achieved_pairs", 600))
     m: dict = {}
     for name, net in nets.items():
@@ -251,11 +244,6 @@ def redirection_achieved(cfg: DictConfig, writer: ResultsWriter, nets: dict, est
 
 def save_redirection_grid(writer: ResultsWriter, net, samples, name: str, num: int = 6, seed: int = 0) -> Path:
     """A redirection grid (original, then the Δg ladder) of ``num`` samples: PNG in the run folder + TensorBoard."""
-    import cv2
-
-    from nodgaze.core.tensors import as_tensors
-    from nodgaze.redirection.viz import LADDER_DEG, redirection_grid
-
     rng = np.random.default_rng(seed)
     idx = rng.choice(len(samples), size=min(num, len(samples)), replace=False)
     img, head, _ = as_tensors(samples.select(np.sort(idx)))
