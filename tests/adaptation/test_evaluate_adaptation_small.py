@@ -1,6 +1,6 @@
 """``evaluate_adaptation`` (task ``adaptation``, thesis ch. 6) run end to end at a small size, with the
-trivial baselines of its own metrics: fine-tuning (RedFTAdap) below the unadapted estimator
-(cross-subject) on the same test subjects, the estimator below the training-mean predictor, the trained
+trivial baselines of its own metrics: the estimator below the training-mean predictor on the same test
+subjects, fine-tuning not diverging from the unadapted estimator (cross-subject), the trained
 redirector below the identity (redirecting nothing) on held-out pairs, and the achieved-redirection and selection keys written (docs/adaptation.md); and the component store: a
 second job with another t reuses every trained component of the first, another seed or another
 redirection learning rate trains what depends on it again (:mod:`nodgaze.core.components`)."""
@@ -65,17 +65,17 @@ def test_small_run_beats_its_trivial_baselines(run):
                 "ftadap_lr", "ftadap_lr_grid", "redftadap_lr", "redftadap_lr_grid", "svradap_n9_C",
                 "svradap_n9_gamma_factor"):
         assert key in saved and saved[key] is not None, key
-    # fine-tuning on the person's references (RedFTAdap: the 9 references + their redirected copies) below
-    # the unadapted estimator on the same test subjects; the estimator far below the training-mean predictor.
-    # Re-measured on the physical person effects with eye sizes (component seeds from their keys): RedFTAdap
-    # 8.40 against cross-subject 9.07 (mean predictor 30.3); FTAdap alone at this size (2 test subjects, the
-    # rate chosen on 1 validation subject) is not below cross-subject: 9.55 over 2 rounds, 9.20 ± 0.62 over 5.
+    # The estimator far below the training-mean predictor on the same test subjects. Fine-tuning at this
+    # size (2 test subjects, 2 rounds, the rate chosen on 1 validation subject) is within the noise of the
+    # unadapted estimator, so it is only checked not to diverge: three training seeds measured (cross-subject
+    # / FTAdap / RedFTAdap at n = 9) 9.07 / 9.55 / 8.40, 9.26 / - / 9.77, 9.50 / 9.35 / 9.52 degrees. Whether
+    # adaptation gains is the ch. 6 tables' finding (docs/RESULTS.md), over 3 seeds and more subjects.
     print("cross-subject", m["cross_subject_deg"], "FTAdap n=9", m["ftadap_n9_deg"], "RedFTAdap n=9",
           m["redftadap_n9_deg"], "mean predictor", m["mean_predictor_deg"])
-    assert m["redftadap_n9_deg"] < m["cross_subject_deg"] - 0.3
+    assert m["ftadap_n9_deg"] < m["cross_subject_deg"] + 1.0 and m["redftadap_n9_deg"] < m["cross_subject_deg"] + 1.0
     assert m["cross_subject_deg"] < 0.5 * m["mean_predictor_deg"]
     # the trained redirector below the identity (its loss when redirecting nothing) on held-out groups
-    # (3 epochs on 400 pairs: 0.0536 against the identity's 0.0550 with the net's seed drawn from its component key)
+    # (3 epochs on 400 pairs: 0.0536 against the identity's 0.0550 at one training seed; a few % at others)
     assert m["redirection_val_image_l1"] < 0.98 * m["redirection_val_identity_l1"]
     assert m["redirection_val_seg_l1"] < m["redirection_val_seg_l1_untrained"]
     assert np.isfinite(m["redirection_achieved_ratio_before_da"])

@@ -15,7 +15,7 @@ although none of them depends on the swept value. A component is stored as a
 
 Another seed, another learning rate, other data or edited code is another key, so nothing is reused
 that would not have been trained the same way. The training of a component starts from a seed drawn
-from its key (:func:`component_seed`), so a component does not depend on what the job ran before it
+from its name and config (:func:`component_seed`), so a component does not depend on what the job ran before it
 (a job that reuses the estimator and trains the redirection net trains the same net as a job that
 trained both).
 
@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import json
 import logging
 import os
 import random
@@ -77,9 +78,12 @@ def array_fingerprint(*arrays: Any) -> str:
     return h.hexdigest()[:16]
 
 
-def component_seed(key: str) -> int:
-    """The training seed of the component with ``key`` (a function of the key only)."""
-    return int(key[:8], 16) % (2**31 - 1)
+def component_seed(name: str, config: Any) -> int:
+    """The training seed of component ``name`` with ``config`` (its config subtrees and the run's seed): the
+    same for every job and every code version, so an edit elsewhere in the code (a moved module, which
+    changes the key) does not change the random stream the component trains with."""
+    h = hashlib.sha256(json.dumps([name, component_config(config)], sort_keys=True, default=str).encode())
+    return int(h.hexdigest()[:8], 16) % (2**31 - 1)
 
 
 def _seed_all(seed: int) -> None:
@@ -140,7 +144,7 @@ class ComponentStore:
         entry = self.entry(name, config, code, data)
         key = entry.key
         if not self.enabled:
-            _seed_all(component_seed(key))
+            _seed_all(component_seed(name, config))
             obj, metrics = train()
             self._note(name, "trained", key, self.run_dir)
             return obj, metrics, key
@@ -155,7 +159,7 @@ class ComponentStore:
                     log.info("component %s: reused %s (trained by %s)", name, entry.folder, man.get("trained_by"))
                     self._note(name, "reused", key, man.get("trained_by", ""))
                     return obj, dict(man.get("metrics", {})), key
-            _seed_all(component_seed(key))
+            _seed_all(component_seed(name, config))
             obj, metrics = train()
             # a SIGTERM that Lightning turned into a graceful early stop must not store a half-trained net
             check_interrupt()
