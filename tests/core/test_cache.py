@@ -66,15 +66,18 @@ def test_sources_and_tree_are_verified(tmp_path):
 def test_every_code_list_names_files_that_exist():
     """A cache's code list left naming a moved module is an error, not a silent hash of the bare name
     (the files moved by issue 21 changed these lists)."""
+    from nodgaze.adaptation.tasks import DIFFNET_CODE, SELECT_CODE
     from nodgaze.analysis import gazeset
     from nodgaze.data.sources import COMMON_CODE
+    from nodgaze.redirection.tasks import DA_CODE, ESTIMATOR_CODE, REDIRECTION_CODE
     from nodgaze.synth import session
     from nodgaze.synth.eyeimages.cache import CODE as EYES_CODE
     from nodgaze.synth.motion.conversation import CODE as MOTION_CODE
     from nodgaze.synth.rgbd import conversation
     from nodgaze.synth.rgbd.generator import CODE as RGBD_CODE
 
-    lists = [COMMON_CODE, EYES_CODE, MOTION_CODE, RGBD_CODE, conversation._code(), session._code(), gazeset._code()]
+    lists = [COMMON_CODE, EYES_CODE, MOTION_CODE, RGBD_CODE, conversation._code(), session._code(), gazeset._code(),
+             ESTIMATOR_CODE, REDIRECTION_CODE, DA_CODE, DIFFNET_CODE, SELECT_CODE]  # the trained components' keys
     for names in lists:
         assert len(code_fingerprint(*names)) == 16
     with pytest.raises(FileNotFoundError, match="analysis/conversation.py is no file"):
