@@ -35,6 +35,7 @@ neg_ratio: 3.2             # negatives per positive (thesis: 10000 / 3100)
 transition: 7              # frames dropped around onsets/offsets for training (§4.5.6)
 min_len: 7                 # detections shorter than this are removed (§4.4.3)
 max_pos: 2000              # cap on positive training frames per fold (speed)
+gaze_features: false       # add the gaze-stability features (camera-frame gaze per frame: <name>.gaze.csv; docs/nod.md "Gaze as a nod feature"; off: not measured better)
 positives: obvious         # training positives: obvious gestures only (§4.5.6) | all (subtle ones too; beyond the thesis)
 augment:                   # training-data augmentation (nodgaze.nod.augment; beyond the thesis); copies 0 = off
   copies: 0                #   augmented copies of every training sequence

@@ -413,6 +413,43 @@ def _mutual(state: np.ndarray, names: list, vc, fps: float) -> dict:
     return out
 
 
+def _write_nod_eval(session: Session, part_dir: Path, out_dir: Path, tl: dict, truth: np.ndarray, elsewhere: int,
+                    tau: np.ndarray, fps: float) -> dict:
+    """``out_dir/nod_eval/``: per participant its tracked ``<name>.pose.csv`` and analysed ``<name>.gaze.csv``,
+    the true ``<name>.gestures.csv`` of its recording and ``<name>.distractors.csv`` = the runs where the truth
+    has the person attending ``elsewhere`` (in the embedded session: the look-downs at the notes), in the
+    participant's frames — the test folder of ``python evaluate.py experiment=nod_gaze`` (docs/nod.md)."""
+    import shutil
+
+    from nodgaze.nod.metrics import mask_to_intervals
+
+    folder = out_dir / "nod_eval"
+    written = 0
+    for p, q in enumerate(session.participants):
+        src_dir = part_dir / q.name
+        poses, gazes = sorted(src_dir.glob("*.pose.csv")), sorted(src_dir.glob("*.gaze.csv"))
+        rec = Path(q.recording)
+        truths = sorted(rec.glob("*.gestures.csv")) if rec.is_dir() else \
+            [rec.with_name(rec.stem + ".gestures.csv")] if rec.with_name(rec.stem + ".gestures.csv").is_file() else []
+        if q.name not in tl or len(poses) != 1 or len(gazes) != 1 or len(truths) != 1:
+            continue
+        folder.mkdir(exist_ok=True)
+        shutil.copyfile(poses[0], folder / f"{q.name}.pose.csv")
+        shutil.copyfile(gazes[0], folder / f"{q.name}.gaze.csv")
+        shutil.copyfile(truths[0], folder / f"{q.name}.gestures.csv")
+        d_fps = tl[q.name]["fps"]
+        with open(folder / f"{q.name}.distractors.csv", "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["start_frame", "end_frame"])
+            for a, b in mask_to_intervals(truth[p] == elsewhere):
+                fa = int(round((tau[a] - q.time_offset_s) * d_fps))
+                fb = int(round((tau[b] + 1.0 / fps - q.time_offset_s) * d_fps)) - 1
+                if fb >= 0 and fa < tl[q.name]["n"]:
+                    w.writerow([max(fa, 0), min(fb, tl[q.name]["n"] - 1)])
+        written += 1
+    return {"nod_eval_folder": str(folder), "nod_eval_participants": written} if written else {}
+
+
 def merge_session(session: Session, part_dir: Path, out_dir: Path, vc, video_grid: bool = True,
                   failed: dict | None = None) -> tuple[dict, dict]:
     """The session outputs from the participants' results in ``part_dir/<name>/`` (module docstring);
@@ -580,6 +617,7 @@ def merge_session(session: Session, part_dir: Path, out_dir: Path, vc, video_gri
                             "vfoa_unsmoothed_accuracy": float(np.mean(acc_raw)),
                             "vfoa_gaze_only_accuracy": float(np.mean(acc_g)),
                             "vfoa_majority_baseline_accuracy": float(np.mean(base))})
+        metrics.update(_write_nod_eval(session, part_dir, out_dir, tl, truth, labels.index(ELSEWHERE), tau, fps))
         truth_mutual = _mutual(truth, names, vc, fps)
         for tag, det in (("mutual_gaze", mutual), ("mutual_gaze_head", mutual_head)):
             e = _pair_events(det, truth_mutual)

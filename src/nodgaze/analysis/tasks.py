@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import sys
 import time
 import warnings
 from pathlib import Path
@@ -80,7 +81,7 @@ class FrameCollector:
     (:class:`~nodgaze.analysis.eyemodel.EyeCornerCalibration`), else the tracked 3DMM's are used."""
 
     def __init__(self, n: int, tracker, shared_dir: str | None, corner_detector=None, corner_every: int = 5,
-                 gaze_model=None, gaze_batch: int = 256):
+                 gaze_model=None, gaze_batch: int = 256, keep_landmarks: bool = True):
         self.n, self.tracker, self.shared_dir = n, tracker, shared_dir
         self.gaze_model, self.gaze_batch = gaze_model, int(gaze_batch)
         self.G = np.full((n, 2, 3), np.nan)
@@ -93,7 +94,9 @@ class FrameCollector:
         self.tracked = np.zeros(n, bool)
         self.status = ["not processed"] * n
         self.time_s = np.full(n, np.nan)
-        self.landmarks = np.full((n, 68, 2), np.nan, np.float32)
+        # the detected 2D landmarks are drawn in the video only: without it they are not kept (0.5 KB a frame)
+        self.landmarks = np.full((n if keep_landmarks else 1, 68, 2), np.nan, np.float32)
+        self.keep_landmarks = bool(keep_landmarks)
         self.origin = np.full((n, 2, 3), np.nan)
         self.crops: list[tuple[int, int, object]] = []  # (frame, eye, NormalizedCrop)
         self.done = 0
@@ -102,7 +105,7 @@ class FrameCollector:
     def __call__(self, i: int, frame, res) -> None:
         import cv2
 
-        self.status[i] = str(res.status)
+        self.status[i] = sys.intern(str(res.status))  # a few distinct strings, one object each
         self.time_s[i] = float(res.time_s)
         ok = bool(res.tracked) and np.isfinite(res.R_cam_head).all() and np.isfinite(res.t_cam_head).all()
         self.tracked[i] = ok
@@ -113,7 +116,7 @@ class FrameCollector:
             return
         R, t = np.asarray(res.R_cam_head, float), np.asarray(res.t_cam_head, float)
         self.R[i], self.t[i] = R, t
-        if res.landmarks_2d is not None:
+        if res.landmarks_2d is not None and self.keep_landmarks:
             self.landmarks[i] = res.landmarks_2d
         vertices = getattr(self.tracker, "vertices", None)
         if frame is None or vertices is None:
@@ -185,12 +188,16 @@ class _Progress:
 
 
 def _events(det, seq, mode: str) -> list:
+    from nodgaze.nod.detector import detect_in_blocks  # 10-minute blocks: memory bounded on long recordings
+
     return [{"label": g.label, "start_frame": int(g.start_frame), "end_frame": int(g.end_frame), "mode": mode}
-            for g in det.detect(seq)]
+            for g in detect_in_blocks(det, seq)]
 
 
-def _detect_gestures(pose_csv: Path, bundle: dict, tracked: np.ndarray) -> tuple[list, str]:
-    """Offline and online events on the tracked poses (lost frames are NaN rows, as in the nod benchmark's "noisy" setting)."""
+def _detect_gestures(pose_csv: Path, bundle: dict, tracked: np.ndarray, gaze: np.ndarray | None = None) -> tuple[list, str]:
+    """Offline and online events on the tracked poses (lost frames are NaN rows, as in the nod benchmark's
+    "noisy" setting); ``gaze (m, 3)``: the binocular camera-frame gaze per frame, handed to a nod model
+    trained with gaze features (``nod.gaze_features``)."""
     from nodgaze.core.pose_csv import read_pose_csv
 
     det = bundle["detector"]
@@ -198,6 +205,12 @@ def _detect_gestures(pose_csv: Path, bundle: dict, tracked: np.ndarray) -> tuple
     if tracked.sum() < need:
         return [], f"skipped: {int(tracked.sum())} tracked frames, the nod detector needs at least {need}"
     seq = read_pose_csv(pose_csv)
+    if gaze is not None:
+        g = np.full((len(seq), 3), np.nan)
+        k = np.clip(seq.frame - seq.frame[0], 0, None)
+        ok = k < len(gaze)
+        g[ok] = gaze[k[ok]]
+        seq.gaze = g
     events = _events(det, seq, "offline")
     if bundle.get("online") is not None:
         events += _events(bundle["online"], seq, "online")
@@ -340,8 +353,9 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
     corner_detector = None
     if method == "headfusion" and a.eye_corners == "detected":  # its own detector: the tracker's draws stay as they were
         corner_detector = build_detector(tc, has_lm, seed=int(cfg.seed) + 1)
-    col = FrameCollector(n, tracker, shared, corner_detector, a.eye_corner_every, gaze_model=gaze_model)
-    sw = SequenceWriter(seq, tracker, out_dir, writer, flush_every=a.flush_every, video=False)
+    col = FrameCollector(n, tracker, shared, corner_detector, a.eye_corner_every, gaze_model=gaze_model,
+                         keep_landmarks=bool(a.video))
+    sw = SequenceWriter(seq, tracker, out_dir, writer, flush_every=a.flush_every, video=False, keep_frames=False)
     bar = _Progress(n, rec.name, a.progress, max(n // 10, 1) if cfg.get("session_participant") else None)
     t0 = time.perf_counter()
     complete = False
@@ -369,7 +383,7 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
 def _finish(cfg, a, writer, rec, tracker, col: FrameCollector, bundle, gaze_model, models, method, wall, complete):
     """Everything written from the frames done (also after an interrupt or a failure)."""
     from nodgaze.analysis.render import summary_figure
-    from nodgaze.core.pose_csv import Gesture, write_gestures_csv
+    from nodgaze.core.pose_csv import Gesture, write_gaze_csv, write_gestures_csv
     from nodgaze.geometry import rotation_matrix_to_euler, vector_to_pitchyaw
     from nodgaze.headpose import metrics as HM
 
@@ -383,7 +397,8 @@ def _finish(cfg, a, writer, rec, tracker, col: FrameCollector, bundle, gaze_mode
     binocular = binocular_gaze(O, G)  # (origin, direction, eyes used, vergence): both eyes' rays combined
     tracked = col.tracked[:m]
     pose_csv = out_dir / f"{rec.name}.pose.csv"
-    events, nod_state = ([], "no frames") if m == 0 else _detect_gestures(pose_csv, bundle, tracked)
+    write_gaze_csv(out_dir / f"{rec.name}.gaze.csv", np.arange(m), binocular[1])  # the nod detector's gaze input
+    events, nod_state = ([], "no frames") if m == 0 else _detect_gestures(pose_csv, bundle, tracked, binocular[1])
     events = [e for e in events if e["start_frame"] < m]
     write_gestures_csv(out_dir / f"{rec.name}.gestures.csv",
                        [Gesture(e["start_frame"], e["end_frame"], e["label"], "obvious") for e in events

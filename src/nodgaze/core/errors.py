@@ -23,13 +23,20 @@ class DataError(NodgazeError):
         where = self.path if row is None else f"{self.path} (row {row})"
         super().__init__(f"{where}: {message}")
 
+    def __reduce__(self):  # picklable with its fields: raised in a worker process, it reaches the parent intact
+        return type(self), (self.path, self.message, self.row)
+
 
 class ConfigError(NodgazeError):
     """A configuration value that is missing, of the wrong type or out of range."""
 
     def __init__(self, key: str, message: str):
         self.key = key
+        self.message = message
         super().__init__(f"config value '{key}': {message}")
+
+    def __reduce__(self):
+        return type(self), (self.key, self.message)
 
 
 def require(condition: bool, key: str, message: str) -> None:

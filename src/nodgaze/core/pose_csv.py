@@ -14,6 +14,13 @@ Gesture CSV (``*.gestures.csv``)::
 
 end inclusive, ``label`` in {nod, shake}, ``strength`` in {obvious, subtle}.
 
+Gaze CSV (``*.gaze.csv``, optional beside a pose CSV; the nod detector's gaze features)::
+
+    frame,gx,gy,gz
+
+the unit gaze direction in the camera frame (docs/conventions.md), ``nan`` where there is no estimate;
+read by :func:`read_gaze_csv` onto a pose sequence's frames.
+
 Handling of imperfect pose files (documented contract, tested in ``tests/core/test_pose_csv.py``):
 
 - a missing column, a value that is not a number, a tracked row with a NaN/inf value, a tracked row whose
@@ -42,6 +49,8 @@ from nodgaze.core.errors import DataError, read_text
 from nodgaze.geometry import is_rotation_matrix, orthonormalize
 
 __all__ = [
+    "read_gaze_csv",
+    "write_gaze_csv",
     "POSE_COLUMNS",
     "GESTURE_COLUMNS",
     "GESTURE_LABELS",
@@ -74,6 +83,8 @@ class PoseSequence:
     R:       ``(N, 3, 3)`` float64 ``R_cam_head``; NaN on untracked frames.
     t:       ``(N, 3)`` float64 ``t_cam_head`` in mm; NaN on untracked frames.
     name:    a label (the file stem without ``.pose``), used in reports.
+    gaze:    optional ``(N, 3)`` float64 unit gaze directions in the camera frame (NaN where unknown): the
+             input of the nod detector's gaze features (``nod.gaze_features``, docs/nod.md); not in the CSV.
     """
 
     frame: np.ndarray
@@ -82,6 +93,7 @@ class PoseSequence:
     R: np.ndarray
     t: np.ndarray
     name: str = ""
+    gaze: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = len(self.frame)
@@ -90,6 +102,8 @@ class PoseSequence:
         self.tracked = np.asarray(self.tracked, dtype=bool).reshape(n)
         self.R = np.asarray(self.R, dtype=np.float64).reshape(n, 3, 3)
         self.t = np.asarray(self.t, dtype=np.float64).reshape(n, 3)
+        if self.gaze is not None:
+            self.gaze = np.asarray(self.gaze, dtype=np.float64).reshape(n, 3)
 
     def __len__(self) -> int:
         return len(self.frame)
@@ -105,7 +119,8 @@ class PoseSequence:
     def select(self, index) -> "PoseSequence":
         """Rows by boolean mask, slice or integer index."""
         return PoseSequence(self.frame[index], self.time_s[index], self.tracked[index],
-                            self.R[index], self.t[index], self.name)
+                            self.R[index], self.t[index], self.name,
+                            None if self.gaze is None else self.gaze[index])
 
 
 class Gesture(NamedTuple):
@@ -228,8 +243,12 @@ def _fill_gaps(seq: PoseSequence) -> PoseSequence:
     tracked = np.zeros(len(full), dtype=bool)
     src = seq.frame - seq.frame[0]
     R[src], t[src], tracked[src] = seq.R, seq.t, seq.tracked
+    gaze = None
+    if seq.gaze is not None:
+        gaze = np.full((len(full), 3), np.nan)
+        gaze[src] = seq.gaze
     time_s = np.interp(pos, src, seq.time_s)
-    return PoseSequence(full, time_s, tracked, R, t, seq.name)
+    return PoseSequence(full, time_s, tracked, R, t, seq.name, gaze)
 
 
 def write_pose_csv(path: str | Path, frame=None, time_s=None, tracked=None, R=None, t=None, *,
@@ -356,3 +375,35 @@ def write_gestures_csv(path: str | Path, gestures: Iterable[Gesture | tuple]) ->
     lines += [f"{int(g.start_frame)},{int(g.end_frame)},{g.label},{g.strength}" for g in rows]
     path.write_text("\n".join(lines) + "\n")
     return path
+
+
+GAZE_COLUMNS = ("frame", "gx", "gy", "gz")
+
+
+def write_gaze_csv(path: str | Path, frame, gaze) -> Path:
+    """Write ``frame (N,)`` and camera-frame gaze directions ``gaze (N, 3)`` (NaN rows: no estimate)."""
+    path = Path(path)
+    frame = np.asarray(frame, dtype=np.int64)
+    gaze = np.asarray(gaze, dtype=np.float64).reshape(len(frame), 3)
+    rows = "".join(f"{f}," + ",".join("nan" if not np.isfinite(v) else f"{v:.6f}" for v in g) + "\n"
+                   for f, g in zip(frame, gaze))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(",".join(GAZE_COLUMNS) + "\n" + rows)
+    return path
+
+
+def read_gaze_csv(path: str | Path, frames: np.ndarray) -> np.ndarray:
+    """``(len(frames), 3)`` gaze directions of a gaze CSV at ``frames`` (NaN where the file has none);
+    a wrong header or a non-number raises :class:`DataError` naming the file and line."""
+    path = Path(path)
+    text = _read_text(path)
+    names, col = _header(path, text, GAZE_COLUMNS)
+    vals, _ = _parse_numeric(path, text, len(names))
+    out = np.full((len(frames), 3), np.nan)
+    if len(vals):
+        f = vals[:, col["frame"]].astype(np.int64)
+        g = vals[:, [col["gx"], col["gy"], col["gz"]]]
+        pos = np.searchsorted(np.asarray(frames), f)
+        ok = (pos < len(frames)) & (np.asarray(frames)[np.clip(pos, 0, len(frames) - 1)] == f)
+        out[pos[ok]] = g[ok]
+    return out

@@ -103,15 +103,21 @@ class SequenceWriter:
     complete run: errors CSV and meshes). ``writer`` (a ResultsWriter) gets ``<seq>/error_deg`` scalars."""
 
     def __init__(self, seq: RGBDSequence, tracker, out_dir: Path, writer=None, flush_every: int = 25,
-                 video: bool = True, video_every: int = 1):
+                 video: bool = True, video_every: int = 1, keep_frames: bool = True):
         n = len(seq)
         self.seq, self.tracker, self.out_dir, self.writer = seq, tracker, Path(out_dir), writer
         self.flush_every = int(flush_every)
-        self.R = np.full((n, 3, 3), np.nan)
-        self.t = np.full((n, 3), np.nan)
-        self.tracked = np.zeros(n, bool)
-        self.gt_landmarks = np.full((n, 68, 2), np.nan)
-        self.gt_R = seq.gt_R if seq.gt_R is not None else np.full((n, 3, 3), np.nan)
+        # keep_frames=False (the analysis): only the rows not yet in the pose CSV are held (a buffer of
+        # flush_every rows, indexed modulo its length), so memory does not grow with the recording;
+        # finish() (errors CSV over all frames) then is not available
+        self.keep_frames = bool(keep_frames) or not self.flush_every
+        rows = n if self.keep_frames else max(self.flush_every, 1)
+        self._rows = rows
+        self.R = np.full((rows, 3, 3), np.nan)
+        self.t = np.full((rows, 3), np.nan)
+        self.tracked = np.zeros(rows, bool)
+        self.gt_landmarks = np.full((n, 68, 2), np.nan) if self.keep_frames else None
+        self.gt_R = seq.gt_R if seq.gt_R is not None else None
         self.overlay = Overlay(self.out_dir / f"{seq.name}_overlay.mp4", seq.fps, video_every) if video else None
         self.done = 0
         self.written = 0  # rows already in the pose CSV (appended, never rewritten)
@@ -119,13 +125,13 @@ class SequenceWriter:
 
     def __call__(self, i: int, frame, res: FrameResult) -> None:
         ok = bool(res.tracked) and np.isfinite(res.R_cam_head).all() and np.isfinite(res.t_cam_head).all()
-        self.tracked[i] = ok
-        if ok:
-            self.R[i], self.t[i] = res.R_cam_head, res.t_cam_head
-        if frame is not None and frame.landmarks_2d is not None:
+        j = i % self._rows
+        self.tracked[j] = ok
+        self.R[j], self.t[j] = (res.R_cam_head, res.t_cam_head) if ok else (np.nan, np.nan)
+        if self.gt_landmarks is not None and frame is not None and frame.landmarks_2d is not None:
             self.gt_landmarks[i] = frame.landmarks_2d
-        if self.writer is not None and ok and np.isfinite(self.gt_R[i]).all():
-            e = M.euler_errors_deg(self.R[i], self.gt_R[i])[0]
+        if self.writer is not None and ok and self.gt_R is not None and np.isfinite(self.gt_R[i]).all():
+            e = M.euler_errors_deg(self.R[j], self.gt_R[i])[0]
             self.writer.add_scalar(f"{self.seq.name}/error_deg", float(e.mean()), i)
         if self.overlay is not None and frame is not None:
             self.overlay.add(frame, res, getattr(self.tracker, "vertices", None) if ok else None)
@@ -139,7 +145,8 @@ class SequenceWriter:
         if self.poses is None:
             self.poses = PoseCsvAppender(self.out_dir / f"{self.seq.name}.pose.csv")
         idx = np.arange(self.written, upto)
-        self.poses.append(idx, idx / self.seq.fps, self.tracked[idx], self.R[idx], self.t[idx])
+        j = idx % self._rows
+        self.poses.append(idx, idx / self.seq.fps, self.tracked[j], self.R[j], self.t[j])
         self.written = upto
 
     def close(self) -> None:
@@ -154,9 +161,12 @@ class SequenceWriter:
     def finish(self, status: list) -> np.ndarray:
         """Errors CSV and meshes; returns the per-frame ``(N, 3)`` yaw/pitch/roll errors."""
         n = len(self.seq)
-        err = M.euler_errors_deg(np.where(self.tracked[:, None, None], self.R, np.nan), self.gt_R)
+        if not self.keep_frames:
+            raise RuntimeError("SequenceWriter(keep_frames=False) keeps no per-frame poses: finish() needs them")
+        gt_R = self.gt_R if self.gt_R is not None else np.full((n, 3, 3), np.nan)
+        err = M.euler_errors_deg(np.where(self.tracked[:, None, None], self.R, np.nan), gt_R)
         write_errors_csv(self.out_dir / f"{self.seq.name}.errors.csv", np.arange(n), self.tracked, err, status,
-                         M.pose_indicator_deg(self.gt_R))
+                         M.pose_indicator_deg(gt_R))
         tracker = self.tracker
         if hasattr(tracker, "wait_for_fitting"):
             tracker.wait_for_fitting()

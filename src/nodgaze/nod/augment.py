@@ -58,7 +58,7 @@ class Augment:
 
 def time_warp(seq: PoseSequence, gestures, r: float) -> tuple[PoseSequence, list]:
     """The sequence replayed ``r`` times slower at its own frame rate; gesture frames scaled by ``r``."""
-    from nodgaze.nod.features import resample_pose, sequence_fps
+    from nodgaze.nod.features import resample_gaze, resample_pose, sequence_fps
 
     fps = sequence_fps(seq.time_s, 30.0)
     time_s = (seq.time_s - seq.time_s[0]) * r
@@ -72,7 +72,8 @@ def time_warp(seq: PoseSequence, gestures, r: float) -> tuple[PoseSequence, list
         b = min(int(round((g.end_frame - f0) * r)), n - 1)
         if b > a:
             ges.append(Gesture(a, b, g.label, g.strength))
-    return PoseSequence(frame, frame / fps, ok, R, t, seq.name), ges
+    gaze = None if seq.gaze is None else resample_gaze(seq.gaze, time_s, new_t)
+    return PoseSequence(frame, frame / fps, ok, R, t, seq.name, gaze), ges
 
 
 def _mean_rotation(R: np.ndarray) -> np.ndarray:
@@ -93,12 +94,12 @@ def scale_amplitude(seq: PoseSequence, s: float, pivot_mm=NECK_PIVOT_MM) -> Pose
         R[ok] = R_ref @ Rotation.from_rotvec(s * rv).as_matrix()
         p = np.asarray(pivot_mm, dtype=np.float64)
         t[ok] = seq.t[ok] + (seq.R[ok] - R[ok]) @ p
-    return PoseSequence(seq.frame, seq.time_s, seq.tracked, R, t, seq.name)
+    return PoseSequence(seq.frame, seq.time_s, seq.tracked, R, t, seq.name, seq.gaze)
 
 
 def jitter_axes(seq: PoseSequence, Q: np.ndarray) -> PoseSequence:
     """``R' = R Q``: the head frame tilted by ``Q`` (relative rotations become ``Q^T R_rel Q``)."""
-    return PoseSequence(seq.frame, seq.time_s, seq.tracked, seq.R @ Q, seq.t.copy(), seq.name)
+    return PoseSequence(seq.frame, seq.time_s, seq.tracked, seq.R @ Q, seq.t.copy(), seq.name, seq.gaze)
 
 
 def _random_rotation(rng: np.random.Generator, max_deg: float) -> np.ndarray:

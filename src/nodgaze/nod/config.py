@@ -154,6 +154,7 @@ class NodSettings:
     save_model: bool
     plots: bool
     random_state: int
+    gaze_features: bool = False  # the gaze-stability columns join the features (docs/nod.md "Gaze as a nod feature")
     fold: int | None = None  # nod_loso: run only this leave-one-person-out fold (persons sorted), one per sweep job
 
     def __post_init__(self):
@@ -220,7 +221,8 @@ class NodSettings:
                     transition=self.transition, min_len=self.min_len, max_pos=self.max_pos,
                     random_state=self.random_state, smooth=self.smooth, threshold_on=self.threshold_on,
                     threshold_off=self.threshold_off, fps=self.fps, positives=self.positives,
-                    augment=dict(self.augment) if int(self.augment.get("copies", 0)) > 0 else None)
+                    augment=dict(self.augment) if int(self.augment.get("copies", 0)) > 0 else None,
+                    gaze=bool(self.gaze_features))
         args.update(kw)
         return NodDetector(**args)
 

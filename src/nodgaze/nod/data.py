@@ -3,7 +3,9 @@
 A folder holds ``<name>.pose.csv`` + ``<name>.gestures.csv`` pairs. Each pair is one person, unless an
 optional ``manifest.csv`` (header ``file,person``; ``file`` = ``<name>`` or ``<name>.pose.csv``) groups
 several files under one person (leave-one-person-out then holds out all of that person's files). Files
-not listed in the manifest are their own person.
+not listed in the manifest are their own person. An optional ``<name>.gaze.csv`` (camera-frame gaze
+directions, :func:`nodgaze.core.pose_csv.read_gaze_csv`) becomes the pose sequence's ``gaze``, the input of
+the detector's gaze features (``nod.gaze_features``).
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from nodgaze.core.errors import DataError
-from nodgaze.core.pose_csv import Gesture, PoseSequence, read_gestures_csv, read_pose_csv
+from nodgaze.core.pose_csv import Gesture, PoseSequence, read_gaze_csv, read_gestures_csv, read_pose_csv
 
 __all__ = ["Record", "load_folder", "read_manifest"]
 
@@ -67,5 +69,9 @@ def load_folder(root: str | Path, require_gestures: bool = True) -> list[Record]
             gestures = []
         else:
             gestures = read_gestures_csv(g)
-        out.append(Record(name, manifest.get(name, name), read_pose_csv(p), gestures))
+        pose = read_pose_csv(p)
+        gz = root / f"{name}.gaze.csv"
+        if gz.exists():
+            pose.gaze = read_gaze_csv(gz, pose.frame)
+        out.append(Record(name, manifest.get(name, name), pose, gestures))
     return out

@@ -13,6 +13,8 @@ frame rate than ``fps`` are resampled for the features (:meth:`PoseFeatures.bank
 Beyond the thesis:
 
 - ``classes=("nod", "shake")``: head shake as a second class (multi-class SVC, one-vs-one inside);
+- ``gaze=True``: the gaze-stability columns (:func:`nodgaze.nod.features.gaze_stability`; thesis §7.2's
+  future work) join the selected feature set; the sequences must carry ``PoseSequence.gaze``;
 - ``causal=True``: the online detector — features over the past ``2ΔT + 1`` frames only (half-Gaussian
   on the newest frame) and a causal smoothing that reports a frame as soon as the current positive run has
   lasted ``min_len`` frames, so each decision uses frames ``<= t`` only.
@@ -32,7 +34,7 @@ from nodgaze.nod.features import FEATURE_SETS, FeatureBank, FeatureSelector, Pos
 from nodgaze.nod.decoding import Decoder, causal_min_length, class_margins
 from nodgaze.nod.metrics import mask_to_intervals
 
-__all__ = ["DEFAULT_GRID", "frame_labels", "training_mask", "causal_min_length", "NodDetector"]
+__all__ = ["DEFAULT_GRID", "frame_labels", "training_mask", "causal_min_length", "NodDetector", "detect_in_blocks"]
 
 DEFAULT_GRID = {"linear": {"C": [0.01, 0.1, 1.0]}, "rbf": {"C": [1.0, 10.0], "gamma": [0.005, 0.02]}}
 
@@ -82,8 +84,9 @@ class NodDetector(BaseEstimator, ClassifierMixin):
                  neg_ratio: float = 3.2, transition: int = 7, min_len: int = 7, max_pos: int = 2000,
                  random_state: int = 0, n_jobs: int = 1, smooth: int = 1, threshold_on: float = 0.0,
                  threshold_off: float = 0.0,
-                 fps: float = 30.0, positives: str = "obvious", augment: dict | None = None):
+                 fps: float = 30.0, positives: str = "obvious", augment: dict | None = None, gaze: bool = False):
         self.features = features
+        self.gaze = gaze
         self.kernel = kernel
         self.m = m
         self.half_window = half_window
@@ -111,7 +114,7 @@ class NodDetector(BaseEstimator, ClassifierMixin):
     # -- features -------------------------------------------------------------------------------
     def featurizer(self) -> PoseFeatures:
         return PoseFeatures(self.m, self.half_window, self.sigma, self.eps, self.d_max, self.max_gap, self.causal,
-                            self.fps)
+                            self.fps, bool(getattr(self, "gaze", False)))
 
     def bank(self, seq) -> FeatureBank:
         return self.featurizer().bank(seq)
@@ -153,7 +156,7 @@ class NodDetector(BaseEstimator, ClassifierMixin):
         if self.kernel not in ("linear", "rbf"):
             raise ValueError(f"kernel must be 'linear' or 'rbf', got {self.kernel!r}")
         grid = (self.grid or DEFAULT_GRID)[self.kernel]
-        pipe = Pipeline([("select", FeatureSelector(self.features, self.half_window)),
+        pipe = Pipeline([("select", FeatureSelector(self.features, self.half_window, bool(self.gaze))),
                          ("scale", StandardScaler()),
                          ("svc", SVC(kernel=self.kernel, cache_size=500))])
         param_grid = {f"svc__{k}": list(v) for k, v in grid.items() if self.kernel == "rbf" or k != "gamma"}
@@ -264,3 +267,25 @@ class NodDetector(BaseEstimator, ClassifierMixin):
                 out.append(Gesture(f0 + int(s), f0 + int(e), names[svc_classes.index(c)],
                                    "obvious" if score >= 1.0 else "subtle"))
         return sorted(out, key=lambda g: g.start_frame)
+
+
+def detect_in_blocks(det, seq, block_s: float = 600.0, margin_s: float = 30.0) -> list[Gesture]:
+    """``det.detect(seq)`` on blocks of ``block_s`` seconds with ``margin_s`` of context on each side, so
+    the features of a long recording never exist all at once (memory bounded by the block, not the
+    recording). An event is kept from the block whose core holds its first frame; with a margin longer than
+    the detector's window, its smoothing and any event, the events are those of one call on the whole
+    sequence (tested). Any detector with ``detect(PoseSequence)`` (the SVM one, the temporal CNN)."""
+    n = len(seq)
+    fps = float(seq.fps)
+    block, margin = max(int(round(block_s * fps)), 1), int(round(margin_s * fps))
+    if n <= block + 2 * margin:
+        return list(det.detect(seq))
+    f0 = int(seq.frame[0])
+    out = []
+    for a in range(0, n, block):
+        b = min(a + block, n)
+        lo, hi = max(a - margin, 0), min(b + margin, n)
+        for g in det.detect(seq.select(slice(lo, hi))):
+            if a <= g.start_frame - f0 < b:
+                out.append(g)
+    return sorted(out, key=lambda g: g.start_frame)

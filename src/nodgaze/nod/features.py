@@ -16,6 +16,14 @@ Per frame ``t`` with frame gap ``m`` and a window of ``2ΔT + 1`` frames (31 by 
 
 The Gaussian's σ is not given in the thesis; we use ``σ = ΔT / 2`` by default (``sigma`` parameter).
 
+Gaze (optional, ``gaze=True``; the thesis's future work §7.2, ours): a listener who nods keeps looking at
+the speaker — the eyes counter-rotate and the gaze direction in the (static) camera frame stays put while
+the head pitches — whereas a look-down at one's notes moves the gaze down further than the head. Four
+columns per frame over the same window (:func:`gaze_stability`): the standard deviation of gaze pitch and
+yaw, the range of gaze pitch, and the slope of gaze pitch on head pitch (``cov / (var + 1 deg^2)``: ~0 for a
+nod, ~1 / head-gaze ratio > 1 for a look-down). Frames without a gaze estimate are linearly interpolated
+between the estimates around them.
+
 Untracked frames: runs of at most ``max_gap`` untracked frames between tracked ones are bridged for
 the features by spherical-linear interpolation of R and linear interpolation of t; a window that touches
 a longer untracked stretch (or the sequence ends) has no features (NaN row, ``valid = False``), so such
@@ -54,10 +62,13 @@ __all__ = [
     "feature_columns",
     "PoseFeatures",
     "FeatureSelector",
+    "GAZE_FEATURE_NAMES",
+    "gaze_stability",
 ]
 
 FEATURE_SETS = ("baseline", "relrot", "relrot_axisdist")
 ANGLE_NAMES = ("roll", "pitch", "yaw")  # order of eq. 4.9: A (α roll), B (β pitch), Γ (γ yaw)
+GAZE_FEATURE_NAMES = ("gaze_pitch_std", "gaze_yaw_std", "gaze_pitch_range", "gaze_head_pitch_slope")
 
 
 def bridge_gaps(R: np.ndarray, t: np.ndarray, tracked: np.ndarray, max_gap: int = 3):
@@ -243,10 +254,53 @@ def window_max_mean(x: np.ndarray, half_window: int = 15, causal: bool = False) 
     return out
 
 
+def _pitch_yaw_deg(v: np.ndarray) -> np.ndarray:
+    """``(N, 3)`` directions -> ``(N, 2)`` pitch / yaw degrees (docs/conventions.md); NaN rows stay NaN."""
+    out = np.full((len(v), 2), np.nan)
+    ok = np.isfinite(v).all(axis=1) & (np.linalg.norm(np.nan_to_num(v), axis=1) > 1e-9)
+    if ok.any():
+        from nodgaze.geometry import vector_to_pitchyaw
+
+        out[ok] = np.degrees(vector_to_pitchyaw(v[ok]))
+    return out
+
+
+def gaze_stability(gaze: np.ndarray, R: np.ndarray, half_window: int = 15, causal: bool = False) -> np.ndarray:
+    """Gaze-stability features (module docstring) -> ``(N, 4)`` in the order of :data:`GAZE_FEATURE_NAMES`.
+
+    ``gaze (N, 3)`` camera-frame gaze directions (NaN where unknown: interpolated between known frames,
+    NaN before the first and after the last), ``R (N, 3, 3)`` the (bridged) head rotations, whose face
+    direction (the head's z axis) gives the head pitch. Rows whose window leaves the sequence or holds a
+    NaN are NaN.
+    """
+    gaze = np.asarray(gaze, dtype=np.float64)
+    n = len(gaze)
+    L = 2 * half_window + 1
+    out = np.full((n, len(GAZE_FEATURE_NAMES)), np.nan)
+    g = _pitch_yaw_deg(gaze)
+    known = np.isfinite(g).all(axis=1)
+    if known.sum() < 2 or n < L:
+        return out
+    idx = np.arange(n)
+    inside = (idx >= idx[known][0]) & (idx <= idx[known][-1])
+    for k in range(2):
+        g[inside, k] = np.interp(idx[inside], idx[known], g[known, k])
+    h = _pitch_yaw_deg(np.asarray(R, dtype=np.float64)[:, :, 2])[:, 0]  # head pitch, degrees
+    gp, gy = sliding_window_view(g[:, 0], L), sliding_window_view(g[:, 1], L)
+    hp = sliding_window_view(h, L)
+    gpc, hpc = gp - gp.mean(axis=1, keepdims=True), hp - hp.mean(axis=1, keepdims=True)
+    feats = np.stack([gp.std(axis=1), gy.std(axis=1), gp.max(axis=1) - gp.min(axis=1),
+                      (gpc * hpc).mean(axis=1) / ((hpc ** 2).mean(axis=1) + 1.0)], axis=1)
+    start = L - 1 if causal else half_window
+    out[start:start + len(feats)] = feats
+    return out
+
+
 class FeatureBank(NamedTuple):
     """All per-frame features of one sequence.
 
-    X:     ``(N, D)`` columns ``[relrot DFT (3 x (ΔT+1)), axis (max, mean), baseline DFT (3 x (ΔT+1))]``;
+    X:     ``(N, D)`` columns ``[relrot DFT (3 x (ΔT+1)), axis (max, mean), baseline DFT (3 x (ΔT+1))]``,
+           then the 4 gaze columns (:data:`GAZE_FEATURE_NAMES`) when computed with gaze;
            NaN rows where ``valid`` is False.
     valid: ``(N,)`` bool, the frame's whole window is usable.
     """
@@ -261,6 +315,22 @@ def sequence_fps(time_s: np.ndarray, default: float) -> float:
     d = np.diff(np.asarray(time_s, dtype=np.float64))
     d = d[np.isfinite(d) & (d > 0)]
     return float(1.0 / np.median(d)) if len(d) else float(default)
+
+
+def resample_gaze(gaze: np.ndarray, time_s: np.ndarray, new_t: np.ndarray) -> np.ndarray:
+    """Gaze directions at ``new_t``: each component linearly interpolated between known frames (then
+    renormalised); NaN outside the known span."""
+    gaze = np.asarray(gaze, dtype=np.float64)
+    out = np.full((len(new_t), 3), np.nan)
+    known = np.isfinite(gaze).all(axis=1)
+    if known.sum() < 2:
+        return out
+    tk = np.asarray(time_s, dtype=np.float64)[known]
+    inside = (new_t >= tk[0]) & (new_t <= tk[-1])
+    for k in range(3):
+        out[inside, k] = np.interp(new_t[inside], tk, gaze[known, k])
+    out[inside] /= np.linalg.norm(out[inside], axis=1, keepdims=True)
+    return out
 
 
 def resample_pose(R: np.ndarray, t: np.ndarray, tracked: np.ndarray, time_s: np.ndarray, fps: float):
@@ -288,24 +358,31 @@ def resample_pose(R: np.ndarray, t: np.ndarray, tracked: np.ndarray, time_s: np.
     return R2, t2, ok, new_t
 
 
-def feature_columns(feature_set: str, half_window: int = 15) -> np.ndarray:
-    """Column indices of ``feature_set`` (one of :data:`FEATURE_SETS`) in a :class:`FeatureBank`."""
+def feature_columns(feature_set: str, half_window: int = 15, gaze: bool = False) -> np.ndarray:
+    """Column indices of ``feature_set`` (one of :data:`FEATURE_SETS`) in a :class:`FeatureBank`;
+    ``gaze``: plus the 4 gaze columns (a bank computed with gaze)."""
     k = 3 * (half_window + 1)
     if feature_set == "relrot":
-        return np.arange(k)
-    if feature_set == "relrot_axisdist":
-        return np.arange(k + 2)
-    if feature_set == "baseline":
-        return np.arange(k + 2, 2 * k + 2)
-    raise ValueError(f"unknown feature set {feature_set!r}; expected one of {FEATURE_SETS}")
+        cols = np.arange(k)
+    elif feature_set == "relrot_axisdist":
+        cols = np.arange(k + 2)
+    elif feature_set == "baseline":
+        cols = np.arange(k + 2, 2 * k + 2)
+    else:
+        raise ValueError(f"unknown feature set {feature_set!r}; expected one of {FEATURE_SETS}")
+    if gaze:
+        cols = np.concatenate([cols, np.arange(2 * k + 2, 2 * k + 2 + len(GAZE_FEATURE_NAMES))])
+    return cols
 
 
 def feature_bank(R: np.ndarray, t: np.ndarray, tracked: np.ndarray | None = None, m: int = 3,
                  half_window: int = 15, sigma: float | None = None, eps: float = 1e-4,
-                 d_max: float = 1000.0, max_gap: int = 3, causal: bool = False) -> FeatureBank:
+                 d_max: float = 1000.0, max_gap: int = 3, causal: bool = False,
+                 gaze: np.ndarray | None = None) -> FeatureBank:
     """All nod features of a pose sequence (thesis §4.4, eq. 4.4-4.11), vectorised over frames.
 
-    ``R (N, 3, 3)`` ``R_cam_head``, ``t (N, 3)`` mm, ``tracked (N,)`` (default: finite rows).
+    ``R (N, 3, 3)`` ``R_cam_head``, ``t (N, 3)`` mm, ``tracked (N,)`` (default: finite rows);
+    ``gaze (N, 3)``: camera-frame gaze directions, adds the gaze columns (:func:`gaze_stability`).
     """
     R = np.asarray(R, dtype=np.float64)
     t = np.asarray(t, dtype=np.float64)
@@ -321,7 +398,10 @@ def feature_bank(R: np.ndarray, t: np.ndarray, tracked: np.ndarray | None = None
     cam = camera_euler_differences(Rc, m)
     cam[~np.isfinite(R_rel).all(axis=(1, 2))] = np.nan
     base = windowed_dft_magnitudes(cam, half_window, sigma, causal).reshape(len(R), -1)
-    X = np.concatenate([rot, axis, base], axis=1)
+    blocks = [rot, axis, base]
+    if gaze is not None:
+        blocks.append(gaze_stability(gaze, np.where(np.isfinite(R), R, np.eye(3)), half_window, causal))
+    X = np.concatenate(blocks, axis=1)
     valid = np.isfinite(X).all(axis=1)
     if causal:
         # a bridged frame is interpolated towards the next tracked frame, i.e. from the future: the online
@@ -350,8 +430,10 @@ class PoseFeatures(BaseEstimator, TransformerMixin):
     """
 
     def __init__(self, m: int = 3, half_window: int = 15, sigma: float | None = None, eps: float = 1e-4,
-                 d_max: float = 1000.0, max_gap: int = 3, causal: bool = False, fps: float = 30.0):
+                 d_max: float = 1000.0, max_gap: int = 3, causal: bool = False, fps: float = 30.0,
+                 gaze: bool = False):
         self.fps = fps
+        self.gaze = gaze
         self.m = m
         self.half_window = half_window
         self.sigma = sigma
@@ -370,12 +452,18 @@ class PoseFeatures(BaseEstimator, TransformerMixin):
         mode the latest instant not after it), so ``m``, the window and ``min_len`` keep their duration."""
         R, t, tracked = _pose_arrays(X)
         args = (self.m, self.half_window, self.sigma, self.eps, self.d_max, self.max_gap, self.causal)
+        gaze = None
+        if self.gaze:
+            gaze = getattr(X, "gaze", None)
+            if gaze is None:
+                raise ValueError(f"the nod detector uses gaze features (gaze=True) but the pose sequence "
+                                 f"{getattr(X, 'name', '')!r} carries no gaze (PoseSequence.gaze)")
         time_s = getattr(X, "time_s", None)
         rate = sequence_fps(time_s, self.fps) if time_s is not None and len(time_s) > 1 else float(self.fps)
         if abs(rate / self.fps - 1.0) <= 0.05:
-            return feature_bank(R, t, tracked, *args)
+            return feature_bank(R, t, tracked, *args, gaze=gaze)
         R2, t2, tr2, new_t = resample_pose(R, t, tracked, time_s, self.fps)
-        b = feature_bank(R2, t2, tr2, *args)
+        b = feature_bank(R2, t2, tr2, *args, gaze=None if gaze is None else resample_gaze(gaze, time_s, new_t))
         pos = np.searchsorted(new_t, np.asarray(time_s) + 1e-9, side="right") - 1
         if not self.causal:
             nxt = np.clip(pos + 1, 0, len(new_t) - 1)
@@ -393,20 +481,22 @@ class PoseFeatures(BaseEstimator, TransformerMixin):
 class FeatureSelector(BaseEstimator, TransformerMixin):
     """Select the columns of one feature set of §4.5.5 (Baseline, RelRot, RelRot-AxisDist) from a bank."""
 
-    def __init__(self, feature_set: str = "relrot_axisdist", half_window: int = 15):
+    def __init__(self, feature_set: str = "relrot_axisdist", half_window: int = 15, gaze: bool = False):
         self.feature_set = feature_set
         self.half_window = half_window
+        self.gaze = gaze
 
     def fit(self, X, y=None):
-        self.columns_ = feature_columns(self.feature_set, self.half_window)
+        self.columns_ = feature_columns(self.feature_set, self.half_window, self.gaze)
         self.n_features_in_ = np.asarray(X).shape[1]
         return self
 
     def transform(self, X):
-        return np.asarray(X)[:, feature_columns(self.feature_set, self.half_window)]
+        return np.asarray(X)[:, feature_columns(self.feature_set, self.half_window, self.gaze)]
 
     def get_feature_names_out(self, input_features=None):
         k = self.half_window + 1
         rot = [f"rel_{a}_f{j}" for a in ANGLE_NAMES for j in range(k)]
         names = rot + ["axis_max", "axis_mean"] + [f"cam_{a}_f{j}" for a in ANGLE_NAMES for j in range(k)]
-        return np.asarray(names, dtype=object)[feature_columns(self.feature_set, self.half_window)]
+        names += list(GAZE_FEATURE_NAMES)
+        return np.asarray(names, dtype=object)[feature_columns(self.feature_set, self.half_window, self.gaze)]

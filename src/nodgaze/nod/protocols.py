@@ -64,7 +64,9 @@ def rotate_viewpoint(seq: PoseSequence, axis: str, angle_deg: float) -> PoseSequ
     """The sequence seen by a camera rotated by ``angle_deg`` about its x (pitch) or z (roll) axis (Fig. 4.12)."""
     a = np.radians(angle_deg)
     R_vp = rot_x(a) if axis == "pitch" else rot_z(a)
-    return PoseSequence(seq.frame, seq.time_s, seq.tracked, R_vp @ seq.R, (R_vp @ seq.t[..., None])[..., 0], seq.name)
+    gaze = None if seq.gaze is None else (R_vp @ seq.gaze[..., None])[..., 0]
+    return PoseSequence(seq.frame, seq.time_s, seq.tracked, R_vp @ seq.R, (R_vp @ seq.t[..., None])[..., 0], seq.name,
+                        gaze)
 
 
 class _Pool:

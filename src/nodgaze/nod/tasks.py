@@ -11,6 +11,10 @@ of conf/nod/default.yaml and its diffs); the tasks read no other key with an in-
   event decoder on the held-out settings, trains the selected detector (nod + shake, offline + online) on
   all of them and saves it (``nod.export``: the shipped default model);
 - :func:`test_model` (task ``nod_test``): a saved model (default: the shipped one) on a folder, no training;
+- :func:`evaluate_gaze_feature` (task ``nod_gaze``): the gaze-stability features (``nod.gaze_features``) on and
+  off in one run — both detectors trained by :func:`train_final` on the same ``nod.generator`` persons, tested
+  on ``nod.test_root`` (pose + gaze + gesture CSVs, optional ``<name>.distractors.csv`` look-downs; the
+  session analysis writes such a folder, ``nod_eval/``), with the shipped model as a third row;
 - :func:`detect_gestures` (task ``nod_apply``): detect on ``nod.input`` with a saved model (default: the
   shipped one) or one trained on ``nod.train_root``; writes ``<name>.gestures.csv`` and a plot.
 """
@@ -33,6 +37,7 @@ from nodgaze.nod.protocols import (loso_folds, person_folds, run_folds, run_lear
                                    tune_decoder)
 
 __all__ = ["evaluate_persons", "evaluate_cross_dataset", "evaluate_settings", "test_model", "detect_gestures",
+           "evaluate_gaze_feature", "read_distractors",
            "synthetic_records", "setting_records", "train_final"]
 
 log = logging.getLogger("nodgaze.nod")
@@ -390,4 +395,89 @@ def detect_gestures(cfg, writer) -> dict:
             e = event_prf(gt, dd, 0.1)
             metrics.update({f"{label}_event_precision": e.precision, f"{label}_event_recall": e.recall,
                             f"{label}_event_f1": e.f1})
+    return metrics
+
+
+def read_distractors(path: Path) -> list[tuple[int, int]]:
+    """``<name>.distractors.csv`` (``start_frame,end_frame``, inclusive): intervals that look like a nod in
+    the head motion but are not one (look-downs); a bad row raises :class:`DataError` naming file and line."""
+    import csv
+
+    from nodgaze.core.errors import DataError
+
+    out = []
+    with open(path, newline="") as fh:
+        for k, r in enumerate(csv.DictReader(fh), start=2):
+            try:
+                a, b = int(r["start_frame"]), int(r["end_frame"])
+            except (KeyError, TypeError, ValueError):
+                raise DataError(path, "expected start_frame,end_frame integers", row=k) from None
+            if b < a:
+                raise DataError(path, f"end_frame {b} before start_frame {a}", row=k)
+            out.append((a, b))
+    return out
+
+
+def _distractor_hits(events, distractors) -> int:
+    """Distractor intervals that some detected nod overlaps (any frame in common)."""
+    nods = [(g.start_frame, g.end_frame) for g in events if g.label == "nod"]
+    return sum(any(s <= b and e >= a for s, e in nods) for a, b in distractors)
+
+
+def evaluate_gaze_feature(cfg, writer) -> dict:
+    """Gaze as a nod feature (thesis §7.2; docs/nod.md "Gaze as a nod feature"), on and off in one run.
+
+    Both detectors are :func:`train_final` (primary features and kernel, nod + shake) on the same
+    ``nod.generator`` persons (their ``<name>.gaze.csv`` from the generator), one with
+    ``gaze_features=False``, one with ``True``; the shipped model is tested beside them. Test:
+    ``nod.test_root`` — every ``<name>.pose.csv`` with its ``.gaze.csv`` (required) and true
+    ``.gestures.csv``; ``.distractors.csv`` (look-downs) where present. Per variant: pooled nod event
+    F1 / precision / recall (overlap 0.1, eq. 4.12), ``distractor_fp_rate`` = the share of distractors
+    that a detected nod overlaps, and ``false_nods``; per file ``nod_event_f1/<name>``."""
+    import dataclasses
+
+    from nodgaze.core.errors import DataError
+    from nodgaze.nod.metrics import event_counts, prf_from_counts
+
+    s = nod_settings(cfg)
+    if not s.test_root:
+        raise ConfigError("nod.test_root", "set nod.test_root=<folder of pose + gaze + gesture CSVs> "
+                                           "(a session run's nod_eval/ folder)")
+    test = load_folder(s.test_root)
+    for r in test:
+        if r.pose.gaze is None:
+            raise DataError(Path(s.test_root) / f"{r.name}.gaze.csv", "missing: the gaze features need it")
+    distractors = {r.name: read_distractors(Path(s.test_root) / f"{r.name}.distractors.csv")
+                   if (Path(s.test_root) / f"{r.name}.distractors.csv").exists() else [] for r in test}
+    train, folder = synthetic_records(cfg, s)
+    metrics = {"protocol": "gaze_feature", "train_folder": str(folder), "test_root": str(s.test_root),
+               "train_setting": s.generator.setting, **_dataset_metrics(train),
+               "test_files": len(test), "test_true_nods": sum(g.label == "nod" for r in test for g in r.gestures),
+               "test_distractors": sum(len(v) for v in distractors.values())}
+    shipped = load_model(shipped_model_path(), bundle=True)
+    variants = {"gaze_off": train_final(train, dataclasses.replace(s, gaze_features=False)),
+                "gaze_on": train_final(train, dataclasses.replace(s, gaze_features=True)),
+                "shipped": shipped["detector"]}
+    for tag, det in variants.items():
+        counts = np.zeros(4, dtype=np.int64)
+        hits = false = 0
+        for r in test:
+            events = det.detect(r.pose)
+            fm = _file_metrics(r, events, "nod")
+            c = np.asarray(event_counts(fm["gt"], fm["det"], 0.1))
+            counts += c
+            false += int(c[1] - c[0])
+            hits += _distractor_hits(events, distractors[r.name])
+            metrics[f"{tag}/nod_event_f1/{r.name}"] = fm["event"].f1
+        e = prf_from_counts(*counts)
+        n_d = metrics["test_distractors"]
+        metrics.update({f"{tag}/nod_event_f1": e.f1, f"{tag}/nod_event_precision": e.precision,
+                        f"{tag}/nod_event_recall": e.recall, f"{tag}/detected_nods": int(counts[1]),
+                        f"{tag}/false_nods": false, f"{tag}/distractors_hit": hits,
+                        f"{tag}/distractor_fp_rate": hits / n_d if n_d else float("nan")})
+        if hasattr(det, "cv_score_") and tag != "shipped":
+            metrics[f"{tag}/cv_score"] = det.cv_score_
+        log.info("%s: nod event F1 %.3f (P %.3f R %.3f), distractors hit %d / %d", tag, e.f1, e.precision,
+                 e.recall, hits, n_d)
+    metrics["shipped_model_version"] = shipped.get("version")
     return metrics

@@ -39,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from nodgaze.core.pose_csv import Gesture, PoseSequence, write_gestures_csv, write_pose_csv
+from nodgaze.core.pose_csv import Gesture, PoseSequence, write_gaze_csv, write_gestures_csv, write_pose_csv
 from nodgaze.geometry import euler_to_rotation_matrix, rodrigues_to_rotation_matrix, rot_x, rot_y, rot_z
 from nodgaze.synth.motion.noise_presets import DEFAULT_NOISE, NOISE_PRESETS
 
@@ -127,12 +127,20 @@ class MotionConfig:
     distance_mm: tuple = (800.0, 1300.0)
     noise: TrackerNoise = field(default_factory=TrackerNoise)
     noise_scale: tuple = (1.0, 1.0)    # per-person factor on jitter and drift, log-uniform in this range (domain randomisation)
+    # gaze (the nod detector's optional gaze features; drawn from their own random stream, so the poses
+    # above are the same with or without it): the eyes stay on the fixation point through nods, shakes,
+    # speech jitter and body rocking (vestibulo-ocular reflex), and lead the head in gaze shifts
+    # (look-around, look-down strokes, turns, posture yaw): gaze shift = head shift / head_gaze_ratio.
+    head_gaze_ratio: tuple = (0.5, 0.8)   # per person, uniform (Freedman & Sparks 1997; 0.7 / 0.5 in Ba & Odobez)
+    gaze_noise_deg: float = 4.0           # per-axis std of the gaze estimate's error (AR(1), gaze_noise_ar)
+    gaze_noise_ar: float = 0.6
+    gaze_missing_p: float = 0.05          # share of frames without a gaze estimate (blinks, eyes not found)
 
 
 @dataclass
 class ConversationSequence:
-    """A generated sequence: the noisy tracked ``pose``, its ``gestures``, ``speaking (N,)`` and the
-    camera viewpoint (yaw, pitch, roll degrees)."""
+    """A generated sequence: the noisy tracked ``pose`` (with ``pose.gaze``, the noisy camera-frame gaze
+    estimate), its ``gestures``, ``speaking (N,)`` and the camera viewpoint (yaw, pitch, roll degrees)."""
 
     pose: PoseSequence
     gestures: list
@@ -243,6 +251,7 @@ def generate_conversation(cfg: MotionConfig | None = None, seed: int = 0, person
 
     yaw = cfg.look_around_deg[0] * _smooth_noise(rng, n, fps, 0.15)
     pitch = cfg.look_around_deg[1] * _smooth_noise(rng, n, fps, 0.15)
+    att_yaw, att_pitch = yaw.copy(), pitch.copy()  # the head's share of gaze shifts (the gaze follows these)
     roll = 1.5 * _smooth_noise(rng, n, fps, 0.1)
     lean = 2.0 * _smooth_noise(rng, n, fps, 0.05)
     jit = cfg.jitter_deg * speaking[:, None] * np.stack([_band_noise(rng, n, fps, 2.0, 8.0) for _ in range(3)], 1)
@@ -272,7 +281,9 @@ def generate_conversation(cfg: MotionConfig | None = None, seed: int = 0, person
                 sign = 1.0 if (cfg.up_first_p > 0 and rng.random() < cfg.up_first_p) else -1.0
                 pitch[f:end] += sign * amp * prof  # -1: down first, back up: (1 - cos) per cycle
                 if cfg.nod_in_turn_p > 0 and rng.random() < cfg.nod_in_turn_p:
+                    y0 = yaw.copy()
                     _add_turn(rng, yaw, f - int(0.3 * fps), end + int(0.3 * fps), u((10.0, 30.0)))
+                    att_yaw += yaw - y0
             else:
                 yaw[f:end] += amp * prof
             gestures.append(Gesture(f, end - 1, "nod" if kind == 0 else "shake", "obvious" if obvious else "subtle"))
@@ -291,6 +302,7 @@ def generate_conversation(cfg: MotionConfig | None = None, seed: int = 0, person
             prof = prof * (1 - 0.5 * (1 - np.cos(np.pi * ret)))
             end = min(f + L, n)
             pitch[f:end] -= (amp * prof)[:end - f]
+            att_pitch[f:end] -= (amp * prof)[:end - f]
         elif kind == 3:  # body rocking about the pelvis
             cycles = int(rng.integers(2, 5))
             hz = u(cfg.rock_hz)
@@ -306,13 +318,18 @@ def generate_conversation(cfg: MotionConfig | None = None, seed: int = 0, person
             prof = 0.5 * (1 - np.cos(np.pi * np.clip(tt / up, 0, 1)))
             prof *= 1 - 0.5 * (1 - np.cos(np.pi * np.clip((tt - up - hold) / back, 0, 1)))
             yaw[f:end] += a * prof
-            pitch[f:end] += u((-5.0, 5.0)) * prof
+            dp = u((-5.0, 5.0)) * prof
+            pitch[f:end] += dp
+            att_yaw[f:end] += a * prof
+            att_pitch[f:end] += dp
         else:  # posture shift: a lasting lean and yaw step over 0.6-1.5 s
             L = int(u((0.6, 1.5)) * fps)
             end = min(f + L, n)
             step = 0.5 * (1 - np.cos(np.pi * np.clip(np.arange(n - f) / L, 0, 1)))
             lean[f:] += u((3.0, 8.0)) * (1 if rng.random() < 0.5 else -1) * step
-            yaw[f:] += u((-8.0, 8.0)) * step
+            dy = u((-8.0, 8.0)) * step
+            yaw[f:] += dy
+            att_yaw[f:] += dy
         f = end + int(rng.exponential(60.0 * fps / rates.sum() * 0.5)) + int(0.5 * fps)
 
     R_bh, t_bh = body_head_pose(yaw, pitch, roll, lean, cfg.neck_pivot_mm, cfg.pelvis_pivot_mm)
@@ -340,9 +357,26 @@ def generate_conversation(cfg: MotionConfig | None = None, seed: int = 0, person
     for s in rng.integers(0, n, size=n_lost):
         tracked[s:s + int(rng.integers(nz.lost_frames[0], nz.lost_frames[1] + 1))] = False
     R[~tracked], t[~tracked] = np.nan, np.nan
+    gaze = _gaze_estimate(cfg, seed, att_yaw, att_pitch, R_cb, tracked)
     frame = np.arange(n)
-    pose = PoseSequence(frame, frame / fps, tracked, R, t, person)
+    pose = PoseSequence(frame, frame / fps, tracked, R, t, person, gaze)
     return ConversationSequence(pose, gestures, speaking, vp, person)
+
+
+def _gaze_estimate(cfg: MotionConfig, seed: int, att_yaw: np.ndarray, att_pitch: np.ndarray, R_cb: np.ndarray,
+                   tracked: np.ndarray) -> np.ndarray:
+    """The camera-frame gaze estimate ``(N, 3)`` (NaN where missing): the body-frame gaze angles are the
+    head's gaze-shift share divided by a per-person head/gaze ratio (gestures leave the gaze on its
+    point), plus AR(1) estimation noise; drawn from ``default_rng([seed, 71])``, not the pose stream."""
+    rng = np.random.default_rng([int(seed), 71])
+    n = len(att_yaw)
+    k = rng.uniform(*cfg.head_gaze_ratio)
+    noise = cfg.gaze_noise_deg * _ar1(rng.standard_normal((n, 2)), cfg.gaze_noise_ar)
+    gy, gp = att_yaw / k + noise[:, 0], att_pitch / k + noise[:, 1]
+    d = (rot_y(-np.radians(gy)) @ rot_x(-np.radians(gp)))[:, :, 2]  # the face direction of a head at (gy, gp)
+    g = (R_cb @ d[..., None])[..., 0]
+    g[~tracked | (rng.random(n) < cfg.gaze_missing_p)] = np.nan
+    return g
 
 
 
@@ -373,12 +407,15 @@ def generate_dataset(n_persons: int = 8, cfg: MotionConfig | None = None, seed: 
 
 
 def write_dataset(folder: str | Path, sequences: list[ConversationSequence]) -> Path:
-    """Write ``<person>.pose.csv`` + ``<person>.gestures.csv`` pairs (formats: docs/ARCHITECTURE.md) and a ``manifest.csv``."""
+    """Write ``<person>.pose.csv`` + ``<person>.gestures.csv`` pairs (formats: docs/ARCHITECTURE.md), the
+    gaze estimate as ``<person>.gaze.csv`` (:func:`nodgaze.core.pose_csv.write_gaze_csv`) and a ``manifest.csv``."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     for s in sequences:
         write_pose_csv(folder / f"{s.person}.pose.csv", s.pose)
         write_gestures_csv(folder / f"{s.person}.gestures.csv", s.gestures)
+        if s.pose.gaze is not None:
+            write_gaze_csv(folder / f"{s.person}.gaze.csv", s.pose.frame, s.pose.gaze)
     (folder / "manifest.csv").write_text("file,person\n" + "".join(f"{s.person},{s.person}\n" for s in sequences))
     return folder
 

@@ -1,0 +1,3 @@
+# Gaze as a nod feature (thesis §7.2 future work; docs/nod.md): gaze features on and off in one run.
+name: nod_gaze
+fn: nodgaze.nod.tasks.evaluate_gaze_feature
