@@ -68,6 +68,9 @@ class AnalysisConfig:
     # 3DMM's eye corners as fitted (3-5 px off on a head outside the SFM span)
     eye_corners: str = "detected"
     eye_corner_every: int = 5
+    # the detections stop once this many were accepted (the running median is then settled; a person's
+    # corners are fixed in the head frame): no landmark detection on the rest of a long recording; 0 = never stop
+    eye_corner_samples: int = 60
     conversation: ConversationConfig = field(default_factory=ConversationConfig)  # the embedded input
     session: SessionAnalysisConfig = field(default_factory=SessionAnalysisConfig)
 
@@ -80,6 +83,8 @@ class AnalysisConfig:
             raise ConfigError("analysis.eye_corners", f"must be one of {', '.join(EYE_CORNERS)}, got {self.eye_corners!r}")
         if self.eye_corner_every < 1:
             raise ConfigError("analysis.eye_corner_every", f"must be >= 1, got {self.eye_corner_every}")
+        if self.eye_corner_samples < 0:
+            raise ConfigError("analysis.eye_corner_samples", f"must be >= 0, got {self.eye_corner_samples}")
         if self.max_frames is not None and self.max_frames < 1:
             raise ConfigError("analysis.max_frames", f"must be >= 1 or null, got {self.max_frames}")
         if self.conversation.identity not in ("out_of_model", "in_model"):

@@ -134,7 +134,10 @@ class EyeCornerCalibration:
         (unchanged before the first one)."""
         out = np.array(landmarks68_head, dtype=np.float64)
         if self.samples:
-            out[list(CORNER_IBUG)] = np.median(np.stack(self.samples), axis=0)
+            if getattr(self, "_median_of", 0) != len(self.samples):  # recomputed only after a new detection
+                self._median = np.median(np.stack(self.samples), axis=0)
+                self._median_of = len(self.samples)
+            out[list(CORNER_IBUG)] = self._median
         return out
 
 

@@ -81,11 +81,12 @@ class FrameCollector:
     (:class:`~nodgaze.analysis.eyemodel.EyeCornerCalibration`), else the tracked 3DMM's are used."""
 
     def __init__(self, n: int, tracker, shared_dir: str | None, corner_detector=None, corner_every: int = 5,
-                 gaze_model=None, gaze_batch: int = 256, keep_landmarks: bool = True):
+                 gaze_model=None, gaze_batch: int = 256, keep_landmarks: bool = True, corner_samples: int = 0):
         self.n, self.tracker, self.shared_dir = n, tracker, shared_dir
         self.gaze_model, self.gaze_batch = gaze_model, int(gaze_batch)
         self.G = np.full((n, 2, 3), np.nan)
         self.corner_detector, self.corner_every = corner_detector, int(corner_every)
+        self.corner_samples = int(corner_samples)  # stop detecting after this many accepted (0: never)
         self.corners = EyeCornerCalibration()
         self.corner_calls = 0
         self._n_tracked = 0
@@ -123,7 +124,8 @@ class FrameCollector:
             return
         try:
             lm_head = self.tracker.fm.landmarks_68(vertices)
-            if self.corner_detector is not None and self._n_tracked % self.corner_every == 0:
+            settled = self.corner_samples and len(self.corners.samples) >= self.corner_samples
+            if self.corner_detector is not None and not settled and self._n_tracked % self.corner_every == 0:
                 self.corner_calls += 1
                 det = self.corner_detector.detect(frame)
                 if det is not None:
@@ -354,10 +356,10 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
     if method == "headfusion" and a.eye_corners == "detected":  # its own detector: the tracker's draws stay as they were
         corner_detector = build_detector(tc, has_lm, seed=int(cfg.seed) + 1)
     col = FrameCollector(n, tracker, shared, corner_detector, a.eye_corner_every, gaze_model=gaze_model,
-                         keep_landmarks=bool(a.video))
+                         keep_landmarks=bool(a.video), corner_samples=a.eye_corner_samples)
     sw = SequenceWriter(seq, tracker, out_dir, writer, flush_every=a.flush_every, video=False, keep_frames=False)
     bar = _Progress(n, rec.name, a.progress, max(n // 10, 1) if cfg.get("session_participant") else None)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     complete = False
     try:
         try:
@@ -367,11 +369,13 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
             bar.close()
             sw.close()  # the poses of the frames done so far are in <name>.pose.csv
             wall = time.perf_counter() - t0
+            cpu = time.process_time() - c0  # all threads (fitting, frame readers): the work, whatever the load
             if hasattr(tracker, "wait_for_fitting"):
                 tracker.wait_for_fitting()
     finally:
         try:
-            metrics = _finish(cfg, a, writer, rec, tracker, col, bundle, gaze_model, models, method, wall, complete)
+            metrics = _finish(cfg, a, writer, rec, tracker, col, bundle, gaze_model, models, method, wall, complete,
+                              cpu)
         finally:
             tracker.close()
             close = getattr(seq.frames, "close", None)
@@ -380,7 +384,8 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
     return metrics
 
 
-def _finish(cfg, a, writer, rec, tracker, col: FrameCollector, bundle, gaze_model, models, method, wall, complete):
+def _finish(cfg, a, writer, rec, tracker, col: FrameCollector, bundle, gaze_model, models, method, wall, complete,
+            cpu: float = float("nan")):
     """Everything written from the frames done (also after an interrupt or a failure)."""
     from nodgaze.analysis.render import summary_figure
     from nodgaze.core.pose_csv import Gesture, write_gaze_csv, write_gestures_csv
@@ -425,7 +430,8 @@ def _finish(cfg, a, writer, rec, tracker, col: FrameCollector, bundle, gaze_mode
                "online_shake_events": sum(e["label"] == "shake" for e in on), "nod_detection": nod_state,
                "gaze_eye_frames": int(gaze_ok.sum()), "gaze_binocular_frames": int((binocular[2] == 2).sum()),
                "gaze_monocular_frames": int((binocular[2] == 1).sum()), "fps": m / wall if wall > 0 else float("nan"),
-               "wall_s": wall, "input_fps": fps_in, "timeline_complete": complete,
+               "wall_s": wall, "frame_loop_cpu_s": cpu, "cpu_ms_per_frame": 1e3 * cpu / m if m else float("nan"),
+               "input_fps": fps_in, "timeline_complete": complete,
                "eye_corners": "detected" if col.corner_detector is not None else "model",
                "eye_corner_detections": len(col.corners.samples), "eye_corner_rejected": col.corners.rejected}
     gt_R = seq.gt_R[:m] if seq.gt_R is not None else None

@@ -21,6 +21,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from enum import Enum
 from pathlib import Path
@@ -104,6 +105,9 @@ class TrackerConfig:
     detector: Detector = Detector.dlib  # no face found -> frame not initialised, retry next frame (init.py)
     oracle_noise_px: float = 2.0  # oracle detector's Gaussian pixel noise (ours)
     dlib_upsample: int = 1  # dlib detector upsampling passes (ours)
+    # frames read (PNG/depth decoded) ahead of the frame loop in this many threads (cv2 releases the GIL;
+    # ours): 0 = read each frame when its turn comes
+    prefetch_frames: int = 2
     model: ModelConfig = field(default_factory=ModelConfig)
     icp: ICPConfig = field(default_factory=ICPConfig)
     klt: KLTConfig = field(default_factory=KLTConfig)
@@ -398,9 +402,31 @@ class HeadFusionTracker:
         (``frames`` is empty), so memory does not grow with the recording (the analysis of long ones)."""
         out: list[FrameResult] = []
         wall = 0.0
+        n = len(sequence.frames)
+        ahead = max(int(getattr(self.cfg, "prefetch_frames", 0) or 0), 0)
+        pool = ThreadPoolExecutor(ahead, thread_name_prefix="frame-reader") if ahead and n > 1 else None
+        pending: dict = {}
+
+        def read(i: int):
+            if pool is None:
+                return sequence.frames[i]
+            for k in range(i, min(i + ahead + 1, n)):  # keep `ahead` frames decoding behind this one
+                if k not in pending:
+                    pending[k] = pool.submit(sequence.frames.__getitem__, k)
+            return pending.pop(i).result()
+
+        try:
+            return self._run_frames(sequence, observers, keep_frames, read, out, wall)
+        finally:
+            if pool is not None:
+                for f in pending.values():
+                    f.cancel()
+                pool.shutdown(wait=True)
+
+    def _run_frames(self, sequence, observers, keep_frames, read, out, wall) -> "TrackResult":
         for i in range(len(sequence.frames)):
             try:
-                frame = sequence.frames[i]
+                frame = read(i)
             except Exception as e:  # a lazily read frame may fail to load in ways the reader did not foresee
                 frame, res = None, _lost(i, i / sequence.fps, f"bad_frame: {type(e).__name__}: {e}")
             if frame is not None:
