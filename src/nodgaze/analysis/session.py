@@ -308,9 +308,47 @@ def _analyse_participants(cfg, session: Session, out: Path, jobs: int | None, on
     c = OmegaConf.to_container(cfg, resolve=True)
     c["analysis"]["progress"] = bool(c["analysis"].get("progress", True))
     log.info("analysing %d participants (%s) with %d processes", len(todo), ", ".join(q.name for q in todo), n_jobs)
-    res = Parallel(n_jobs=n_jobs, backend="loky")(
-        delayed(_run_participant)(analyze_one, c, q.name, str(q.recording), str(out / q.name)) for q in todo)
+
+    def run():
+        return Parallel(n_jobs=n_jobs, backend="loky")(
+            delayed(_run_participant)(analyze_one, c, q.name, str(q.recording), str(out / q.name)) for q in todo)
+
+    if not c["analysis"]["progress"]:
+        res = run()
+    else:  # one bar per participant in this process, fed by the workers' progress files (PROGRESS_FILE)
+        res = _with_progress_bars(run, [(q.name, out / q.name / PROGRESS_FILE) for q in todo])
     return {r["name"]: r for r in res}
+
+
+PROGRESS_FILE = "progress.json"  # a participant's frames done, written by its frame loop (analysis.tasks._Progress)
+
+
+def _with_progress_bars(run, files: list, poll_s: float = 0.5):
+    """``run()`` in a thread while a rich progress bar per participant follows its ``progress.json``
+    (``{"done", "n", "fps"}``); returns what ``run`` returns."""
+    from concurrent.futures import ThreadPoolExecutor, wait
+
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    bars = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[fps]}"),
+                    TimeRemainingColumn(), transient=False)
+    tasks = {name: bars.add_task(f"analyse {name}", total=None, fps="waiting") for name, _ in files}
+
+    def update():
+        for name, f in files:
+            try:
+                d = json.loads(Path(f).read_text())
+            except (OSError, ValueError):
+                continue  # not started yet, or being replaced
+            bars.update(tasks[name], total=d["n"], completed=d["done"], fps=f"{d['fps']:.1f} fps")
+
+    with bars, ThreadPoolExecutor(1) as ex:
+        fut = ex.submit(run)
+        while not fut.done():
+            update()
+            wait([fut], timeout=poll_s)
+        update()
+        return fut.result()
 
 
 # ---------------------------------------------------------------- merging

@@ -163,9 +163,12 @@ class _Progress:
     """A rich progress bar over the frame loop (a no-op when ``enabled`` is false); ``log_every``: instead a
     log line every that many frames (a session's participants, analysed in parallel processes)."""
 
-    def __init__(self, n: int, name: str, enabled: bool, log_every: int | None = None):
+    def __init__(self, n: int, name: str, enabled: bool, log_every: int | None = None, progress_file=None):
         self.bar = None
         self.n, self.name, self.log_every, self.t0 = n, name, log_every, time.perf_counter()
+        # a session participant (its own process): frames done written here for the parent's bar per participant
+        self.progress_file = Path(progress_file) if progress_file else None
+        self.file_every = max(n // 100, 1)
         if enabled and not log_every:
             from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
@@ -176,6 +179,14 @@ class _Progress:
             self.bar.start()
 
     def __call__(self, i, frame, res) -> None:
+        if self.progress_file is not None and ((i + 1) % self.file_every == 0 or i + 1 == self.n):
+            import json
+            import os
+
+            fps = (i + 1) / max(time.perf_counter() - self.t0, 1e-6)
+            tmp = self.progress_file.with_name(self.progress_file.name + ".tmp")
+            tmp.write_text(json.dumps({"done": i + 1, "n": self.n, "fps": fps}))
+            os.replace(tmp, self.progress_file)
         if self.log_every and ((i + 1) % self.log_every == 0 or i + 1 == self.n):
             fps = (i + 1) / max(time.perf_counter() - self.t0, 1e-6)
             log.info("%s: %d/%d frames, %.1f fps", self.name, i + 1, self.n, fps)
@@ -190,10 +201,10 @@ class _Progress:
 
 
 def _events(det, seq, mode: str) -> list:
-    from nodgaze.nod.detector import detect_in_blocks  # 10-minute blocks: memory bounded on long recordings
+    from nodgaze.nod.detector import detect_in_blocks  # 2-minute blocks: memory bounded on long recordings
 
     return [{"label": g.label, "start_frame": int(g.start_frame), "end_frame": int(g.end_frame), "mode": mode}
-            for g in detect_in_blocks(det, seq)]
+            for g in detect_in_blocks(det, seq, block_s=120.0, margin_s=30.0)]
 
 
 def _detect_gestures(pose_csv: Path, bundle: dict, tracked: np.ndarray, gaze: np.ndarray | None = None) -> tuple[list, str]:
@@ -358,7 +369,9 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
     col = FrameCollector(n, tracker, shared, corner_detector, a.eye_corner_every, gaze_model=gaze_model,
                          keep_landmarks=bool(a.video), corner_samples=a.eye_corner_samples)
     sw = SequenceWriter(seq, tracker, out_dir, writer, flush_every=a.flush_every, video=False, keep_frames=False)
-    bar = _Progress(n, rec.name, a.progress, max(n // 10, 1) if cfg.get("session_participant") else None)
+    part = cfg.get("session_participant")
+    bar = _Progress(n, rec.name, a.progress, max(n // 10, 1) if part else None,
+                    out_dir / "progress.json" if part and a.progress else None)  # session.PROGRESS_FILE
     t0, c0 = time.perf_counter(), time.process_time()
     complete = False
     try:
