@@ -3,14 +3,15 @@
 tracker's thesis schedule and the analysis's speed settings side by side in one run.
 
 Writes outputs/bench/analysis.json:
-- per variant (``thesis``: HeadFusion's model-update schedule of the thesis — fuse every frame for the
-  first 300, then every 5th — frames read in the loop, eye corners detected all along; ``default``: the
-  analysis's settings, ``analysis.speed`` in conf/analyze.yaml — fuse every frame only until the head
-  model has settled, frames decoded ahead in threads, eye-corner detection stopped once settled):
-  ``fps`` (frames / wall time of the frame loop, as ``metrics.json`` reports it), ``cpu_ms_per_frame``
-  (process CPU time of the frame loop, all threads, per frame: the work, whatever else runs on the
-  machine), and the accuracy against the session's truth (``pose_mean_error_deg``, ``gaze_mean_error_deg``,
-  ``nod_event_f1``);
+- per variant (``thesis``: the state before the speed work — HeadFusion's model-update schedule of the
+  thesis (fuse every frame for the first 300 reconstruction frames, then every 5th), frames read in the
+  loop, eye corners detected all along; ``default``: the analysis's settings — the same schedule (a shorter
+  one, ``headpose.schedule.fuse_all_until=60``, lost p2 of the session: docs/analysis.md "Speed"), frames
+  decoded ahead in threads (``headpose.prefetch_frames``), eye-corner detection stopped once settled
+  (``analysis.eye_corner_samples``)): ``fps`` (frames / wall time of the frame loop, as ``metrics.json``
+  reports it), ``cpu_ms_per_frame`` (process CPU time of the frame loop, all threads, per frame: the work,
+  whatever else runs on the machine), and the accuracy against the session's truth
+  (``pose_mean_error_deg``, ``gaze_mean_error_deg``, ``nod_event_f1``);
 - ``profile_top``: the 15 functions with the most cumulative time in the default run's frame loop
   (cProfile), the profile behind docs/analysis.md "Speed";
 - ``checks``: ``frame_loop_fps >= 60`` frames/s (the issue's target, default run, wall clock), ``cpu_bound_fps
