@@ -5,7 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from nodgaze.core.pose_csv import PoseSequence, read_gaze_csv, write_gaze_csv
+from nodgaze.posedata.pose_csv import PoseSequence, read_gaze_csv, write_gaze_csv
 from nodgaze.geometry import rot_x
 from nodgaze.nod.detector import NodDetector
 from nodgaze.nod.features import GAZE_FEATURE_NAMES, FeatureSelector, PoseFeatures, feature_bank, gaze_stability

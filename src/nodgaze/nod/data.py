@@ -4,7 +4,7 @@ A folder holds ``<name>.pose.csv`` + ``<name>.gestures.csv`` pairs. Each pair is
 optional ``manifest.csv`` (header ``file,person``; ``file`` = ``<name>`` or ``<name>.pose.csv``) groups
 several files under one person (leave-one-person-out then holds out all of that person's files). Files
 not listed in the manifest are their own person. An optional ``<name>.gaze.csv`` (camera-frame gaze
-directions, :func:`nodgaze.core.pose_csv.read_gaze_csv`) becomes the pose sequence's ``gaze``, the input of
+directions, :func:`nodgaze.posedata.pose_csv.read_gaze_csv`) becomes the pose sequence's ``gaze``, the input of
 the detector's gaze features (``nod.gaze_features``).
 """
 
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from nodgaze.core.errors import DataError
-from nodgaze.core.pose_csv import Gesture, PoseSequence, read_gaze_csv, read_gestures_csv, read_pose_csv
+from nodgaze.posedata.pose_csv import Gesture, PoseSequence, read_gaze_csv, read_gestures_csv, read_pose_csv
 
 __all__ = ["Record", "load_folder", "read_manifest"]
 

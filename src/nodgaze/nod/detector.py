@@ -28,8 +28,10 @@ from sklearn.model_selection import GridSearchCV, GroupKFold, StratifiedKFold
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
+from sklearn.utils.multiclass import _ovr_decision_function
 
-from nodgaze.core.pose_csv import Gesture
+from nodgaze.nod.augment import Augment, augment_sequences
+from nodgaze.posedata.pose_csv import Gesture
 from nodgaze.nod.features import FEATURE_SETS, FeatureBank, FeatureSelector, PoseFeatures
 from nodgaze.nod.decoding import Decoder, causal_min_length, class_margins
 from nodgaze.nod.metrics import mask_to_intervals
@@ -73,7 +75,7 @@ def training_mask(first_frame: int, n: int, gestures, transition: int = 7) -> np
 class NodDetector(BaseEstimator, ClassifierMixin):
     """Head-nod (and shake) detector from pose sequences (thesis §4.4.3, §4.5.6).
 
-    ``fit(sequences, gestures)``: lists of :class:`~nodgaze.core.pose_csv.PoseSequence` and of gesture
+    ``fit(sequences, gestures)``: lists of :class:`~nodgaze.posedata.pose_csv.PoseSequence` and of gesture
     lists. ``predict(sequence)``: per-frame labels (0 none, 1 nod, 2 shake) after smoothing.
     Learned: ``classifier_`` (fitted Pipeline), ``best_params_``, ``cv_score_``, ``classes_``.
     """
@@ -180,8 +182,6 @@ class NodDetector(BaseEstimator, ClassifierMixin):
         if self.positives not in ("obvious", "all"):
             raise ValueError(f"positives must be 'obvious' or 'all', got {self.positives!r}")
         if self.augment and int(dict(self.augment).get("copies", 0)) > 0:
-            from nodgaze.nod.augment import Augment, augment_sequences
-
             aug_s, aug_g = augment_sequences(sequences, gestures, Augment(**dict(self.augment)),
                                              np.random.default_rng(self.random_state + 7))
             sequences, gestures = list(sequences) + aug_s, list(gestures) + aug_g
@@ -218,7 +218,6 @@ class NodDetector(BaseEstimator, ClassifierMixin):
         svc = self.classifier_[-1]
         if svc.kernel != "linear":
             return self.classifier_.decision_function(X)
-        from sklearn.utils.multiclass import _ovr_decision_function
 
         Z = self.classifier_[:-1].transform(X)
         ovo = Z @ svc.coef_.T + svc.intercept_

@@ -40,9 +40,10 @@ from typing import NamedTuple
 
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
+from scipy.spatial.transform import Rotation, Slerp
 from sklearn.base import BaseEstimator, TransformerMixin
 
-from nodgaze.geometry import FRONTAL_R, rotation_matrix_to_euler
+from nodgaze.geometry import FRONTAL_R, rotation_matrix_to_euler, vector_to_pitchyaw
 
 __all__ = [
     "FEATURE_SETS",
@@ -92,8 +93,6 @@ def bridge_gaps(R: np.ndarray, t: np.ndarray, tracked: np.ndarray, max_gap: int 
     gap_len = next_tr - prev_tr - 1
     bridge = (~tracked) & (prev_tr >= 0) & (next_tr < n) & (gap_len <= max_gap)
     if bridge.any():
-        from scipy.spatial.transform import Rotation, Slerp
-
         ti = idx[tracked].astype(np.float64)
         slerp = Slerp(ti, Rotation.from_matrix(R[tracked]))
         bi = idx[bridge].astype(np.float64)
@@ -259,8 +258,6 @@ def _pitch_yaw_deg(v: np.ndarray) -> np.ndarray:
     out = np.full((len(v), 2), np.nan)
     ok = np.isfinite(v).all(axis=1) & (np.linalg.norm(np.nan_to_num(v), axis=1) > 1e-9)
     if ok.any():
-        from nodgaze.geometry import vector_to_pitchyaw
-
         out[ok] = np.degrees(vector_to_pitchyaw(v[ok]))
     return out
 
@@ -337,8 +334,6 @@ def resample_pose(R: np.ndarray, t: np.ndarray, tracked: np.ndarray, time_s: np.
     """Poses at ``fps`` over the span of ``time_s``: SLERP of R and linear t between tracked frames;
     a resampled instant is tracked iff its nearest original frame is (so lost stretches stay lost).
     Returns ``(R, t, tracked, new_times)``."""
-    from scipy.spatial.transform import Rotation, Slerp
-
     tracked = np.asarray(tracked, dtype=bool)
     time_s = np.asarray(time_s, dtype=np.float64)
     new_t = np.arange(time_s[0], time_s[-1] + 0.5 / fps, 1.0 / fps)
@@ -412,7 +407,7 @@ def feature_bank(R: np.ndarray, t: np.ndarray, tracked: np.ndarray | None = None
 
 
 def _pose_arrays(X):
-    """A :class:`~nodgaze.core.pose_csv.PoseSequence` or an ``(N, 13)`` array ``[tracked, r00..r22, tx..tz]``."""
+    """A :class:`~nodgaze.posedata.pose_csv.PoseSequence` or an ``(N, 13)`` array ``[tracked, r00..r22, tx..tz]``."""
     if hasattr(X, "R") and hasattr(X, "t"):
         return X.R, X.t, X.tracked
     a = np.asarray(X, dtype=np.float64)

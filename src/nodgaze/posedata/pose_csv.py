@@ -21,7 +21,7 @@ Gaze CSV (``*.gaze.csv``, optional beside a pose CSV; the nod detector's gaze fe
 the unit gaze direction in the camera frame (docs/conventions.md), ``nan`` where there is no estimate;
 read by :func:`read_gaze_csv` onto a pose sequence's frames.
 
-Handling of imperfect pose files (documented contract, tested in ``tests/core/test_pose_csv.py``):
+Handling of imperfect pose files (documented contract, tested in ``tests/posedata/test_pose_csv.py``):
 
 - a missing column, a value that is not a number, a tracked row with a NaN/inf value, a tracked row whose
   rotation is not orthonormal with det +1 (tolerance ``rot_atol``), ``tracked`` other than 0/1, a

@@ -10,7 +10,7 @@ landmark position and the gaze pitch, and between the horizontal position and th
 
 Only geometry enters the correlation, so by default no pixels are rendered (``eyes.render_images:
 false``); the landmarks are the renderer's own (the same code path as the images). The task is
-:func:`nodgaze.synth.eyes.tasks.correlate_landmarks_gaze`.
+:func:`nodgaze.synth.eyeimages.tasks.correlate_landmarks_gaze`.
 """
 
 from __future__ import annotations
@@ -60,6 +60,7 @@ def correlation_summary(r: dict, suffix: str = "") -> dict:
 
 
 def figure_b(r: dict, title: str):
+    # in function: the Agg backend is chosen (matplotlib.use) before pyplot is imported
     import matplotlib
 
     matplotlib.use("Agg")
@@ -80,6 +81,7 @@ def figure_b(r: dict, title: str):
 
 
 def figure_c(aligned: np.ndarray, gaze: np.ndarray):
+    # in function: the Agg backend is chosen (matplotlib.use) before pyplot is imported
     import matplotlib
 
     matplotlib.use("Agg")
