@@ -7,8 +7,9 @@ Writes outputs/bench/analysis.json:
   thesis (fuse every frame for the first 300 reconstruction frames, then every 5th), frames read in the
   loop, eye corners detected all along; ``default``: the analysis's settings — the same schedule (a shorter
   one, ``headpose.schedule.fuse_all_until=60``, lost p2 of the session: docs/analysis.md "Speed"), frames
-  decoded ahead in threads (``headpose.prefetch_frames``), eye-corner detection stopped once settled
-  (``analysis.eye_corner_samples``)): ``fps`` (frames / wall time of the frame loop, as ``metrics.json``
+  decoded ahead in threads (``headpose.prefetch_frames``), eye corners by dlib's shape predictor in the
+  tracked face's box instead of a face search over the frame (``analysis.eye_corner_box``), stopped once
+  settled (``analysis.eye_corner_samples``)): ``fps`` (frames / wall time of the frame loop, as ``metrics.json``
   reports it), ``cpu_ms_per_frame`` (process CPU time of the frame loop, all threads, per frame: the work,
   whatever else runs on the machine), and the accuracy against the session's truth
   (``pose_mean_error_deg``, ``gaze_mean_error_deg``, ``nod_event_f1``);
@@ -38,7 +39,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _checks import check  # noqa: E402  (benchmarks/_checks.py: the targets, checked by run.py)
 
 THESIS = ["headpose.schedule.fuse_all_until=300", "headpose.schedule.fuse_every=5", "headpose.prefetch_frames=0",
-          "analysis.eye_corner_samples=0"]
+          "analysis.eye_corner_samples=0", "analysis.eye_corner_box=detect"]
 KEYS = ("frames", "fps", "wall_s", "frame_loop_cpu_s", "cpu_ms_per_frame", "tracked_ratio", "pose_mean_error_deg",
         "gaze_mean_error_deg", "nod_event_f1", "eye_corner_detections")
 
@@ -80,7 +81,9 @@ def main() -> int:
     register_configs()
     with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
         cfg = compose(config_name="analyze")
-    folder = ensure_embedded_session(cfg.paths.cache_dir, cfg.paths.shared_dir, SessionConfig())
+    # NODGAZE_BENCH_SESSION: an already generated session folder (the same recordings under an older cache key)
+    folder = Path(os.environ["NODGAZE_BENCH_SESSION"]) if os.environ.get("NODGAZE_BENCH_SESSION") else \
+        ensure_embedded_session(cfg.paths.cache_dir, cfg.paths.shared_dir, SessionConfig())
     out = {"input": str(folder / "p1"), "cpu_count": os.cpu_count(), "load_avg_1min_start": os.getloadavg()[0],
            "thesis_overrides": THESIS}
     out["thesis"], _ = _run(THESIS, folder, profile=False)

@@ -71,6 +71,9 @@ class AnalysisConfig:
     # the detections stop once this many were accepted (the running median is then settled; a person's
     # corners are fixed in the head frame): no landmark detection on the rest of a long recording; 0 = never stop
     eye_corner_samples: int = 60
+    # where the landmark detector looks for the corners on a tracked frame: "tracked" = dlib's shape predictor in
+    # the box of the tracked model's projected landmarks (no face search); "detect" = dlib's face detector first
+    eye_corner_box: str = "tracked"
     conversation: ConversationConfig = field(default_factory=ConversationConfig)  # the embedded input
     session: SessionAnalysisConfig = field(default_factory=SessionAnalysisConfig)
 
@@ -83,6 +86,8 @@ class AnalysisConfig:
             raise ConfigError("analysis.eye_corners", f"must be one of {', '.join(EYE_CORNERS)}, got {self.eye_corners!r}")
         if self.eye_corner_every < 1:
             raise ConfigError("analysis.eye_corner_every", f"must be >= 1, got {self.eye_corner_every}")
+        if self.eye_corner_box not in ("tracked", "detect"):
+            raise ConfigError("analysis.eye_corner_box", f"must be tracked or detect, got {self.eye_corner_box!r}")
         if self.eye_corner_samples < 0:
             raise ConfigError("analysis.eye_corner_samples", f"must be >= 0, got {self.eye_corner_samples}")
         if self.max_frames is not None and self.max_frames < 1:

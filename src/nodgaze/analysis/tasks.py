@@ -106,12 +106,14 @@ class FrameCollector:
     (:class:`~nodgaze.analysis.eyemodel.EyeCornerCalibration`), else the tracked 3DMM's are used."""
 
     def __init__(self, n: int, tracker, shared_dir: str | None, corner_detector=None, corner_every: int = 5,
-                 gaze_model=None, gaze_batch: int = 256, keep_landmarks: bool = True, corner_samples: int = 0):
+                 gaze_model=None, gaze_batch: int = 256, keep_landmarks: bool = True, corner_samples: int = 0,
+                 corner_box: str = "detect"):
         self.n, self.tracker, self.shared_dir = n, tracker, shared_dir
         self.gaze_model, self.gaze_batch = gaze_model, int(gaze_batch)
         self.G = np.full((n, 2, 3), np.nan)
         self.corner_detector, self.corner_every = corner_detector, int(corner_every)
         self.corner_samples = int(corner_samples)  # stop detecting after this many accepted (0: never)
+        self.corner_box = corner_box
         self.corners = EyeCornerCalibration()
         self.corner_calls = 0
         self._n_tracked = 0
@@ -150,7 +152,7 @@ class FrameCollector:
             settled = self.corner_samples and len(self.corners.samples) >= self.corner_samples
             if self.corner_detector is not None and not settled and self._n_tracked % self.corner_every == 0:
                 self.corner_calls += 1
-                det = self.corner_detector.detect(frame)
+                det = self._detect_corners(frame, res)
                 if det is not None:
                     self.corners.add(det, frame.K, R, t, lm_head)
             self._n_tracked += 1
@@ -167,6 +169,20 @@ class FrameCollector:
             log.debug("frame %d: no eye crops (%s)", i, e)
         if self.gaze_model is not None and len(self.crops) >= self.gaze_batch:
             self._flush(self.gaze_model)
+
+    def _detect_corners(self, frame, res):
+        """The 68 landmarks for the corner calibration: with ``corner_box="tracked"`` and a detector that can
+        (dlib's ``landmarks_in_box``), the shape predictor alone in the box of the tracked model's projected
+        landmarks — the head is tracked, so dlib's face detector (HOG over the whole upsampled frame, most of
+        the frame loop's time) need not search for it; else a full detection."""
+        lm = res.landmarks_2d
+        if self.corner_box == "tracked" and hasattr(self.corner_detector, "landmarks_in_box") and lm is not None \
+                and np.isfinite(lm).all():
+            (x0, y0), (x1, y1) = np.min(lm, axis=0), np.max(lm, axis=0)
+            h, w = np.asarray(frame.rgb).shape[:2]
+            if x1 - x0 >= 20 and y1 - y0 >= 20 and x0 >= 0 and y0 >= 0 and x1 < w and y1 < h:
+                return self.corner_detector.landmarks_in_box(frame, (x0, y0, x1, y1))
+        return self.corner_detector.detect(frame)
 
     def _flush(self, model) -> None:
         if not self.crops:
@@ -359,7 +375,8 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
     if method == "headfusion" and a.eye_corners == "detected":  # its own detector: the tracker's draws stay as they were
         corner_detector = build_detector(tc, has_lm, seed=int(cfg.seed) + 1)
     col = FrameCollector(n, tracker, shared, corner_detector, a.eye_corner_every, gaze_model=gaze_model,
-                         keep_landmarks=bool(a.video), corner_samples=a.eye_corner_samples)
+                         keep_landmarks=bool(a.video), corner_samples=a.eye_corner_samples,
+                         corner_box=a.eye_corner_box)
     sw = SequenceWriter(seq, tracker, out_dir, writer, flush_every=a.flush_every, video=False, keep_frames=False)
     part = cfg.get("session_participant")
     bar = _Progress(n, rec.name, a.progress, max(n // 10, 1) if part else None,
