@@ -29,19 +29,24 @@ def test_participant_progress_files_feed_one_bar_each(tmp_path, capsys):
 
 
 def test_eye_corners_in_the_tracked_box_skip_the_face_search():
-    """analysis.eye_corner_box=tracked: on a tracked frame the shape predictor runs in the box of the tracked
-    model's projected landmarks and the face detector is not called; detect: the face search as before."""
+    """analysis.eye_corner_box=tracked: the first detection is a full one (dlib's face search), which places
+    dlib's face box relative to the tracked landmarks' box; later ones run the shape predictor alone in the
+    box placed that way (moving with the tracked face) and the face detector is not called; detect: the face
+    search every time; off the image: the face search."""
     import numpy as np
     from types import SimpleNamespace
 
     from nodgaze.analysis.tasks import FrameCollector
 
     class Det:
+        last_box = None
+
         def __init__(self):
             self.calls = []
 
         def detect(self, frame):
             self.calls.append("detect")
+            self.last_box = (240, 160, 400, 360)  # 10 px left/right, 20 px above/below the tracked box
             return np.zeros((68, 2))
 
         def landmarks_in_box(self, frame, box):
@@ -49,14 +54,21 @@ def test_eye_corners_in_the_tracked_box_skip_the_face_search():
             return np.zeros((68, 2))
 
     frame = SimpleNamespace(rgb=np.zeros((480, 640, 3), np.uint8))
-    lm = np.stack(np.meshgrid(np.linspace(250, 390, 17), np.linspace(180, 330, 4)), -1).reshape(-1, 2)[:68]
+    lm = np.stack(np.meshgrid(np.linspace(250, 390, 17), np.linspace(180, 340, 4)), -1).reshape(-1, 2)[:68]
+    lm[:17] = np.nan  # the 3DMM has no jaw-contour vertices
     res = SimpleNamespace(landmarks_2d=lm)
-    for box, want in (("tracked", ("box", (250, 180, 390, 330))), ("detect", "detect")):
-        d = Det()
-        col = FrameCollector(1, None, None, corner_detector=d, corner_box=box)
-        col._detect_corners(frame, res)
-        assert d.calls == [want]
-    d = Det()  # no usable tracked landmarks (off the image): the full detection
-    FrameCollector(1, None, None, corner_detector=d, corner_box="tracked")._detect_corners(
-        frame, SimpleNamespace(landmarks_2d=lm + [400, 0]))
-    assert d.calls == ["detect"]
+    moved = SimpleNamespace(landmarks_2d=lm + [20, 0])
+    d = Det()
+    col = FrameCollector(1, None, None, corner_detector=d, corner_box="tracked")
+    for r in (res, res, moved):
+        col._detect_corners(frame, r)
+    assert d.calls == ["detect", ("box", (240, 160, 400, 360)), ("box", (260, 160, 420, 360))]
+    d = Det()
+    col = FrameCollector(1, None, None, corner_detector=d, corner_box="detect")
+    col._detect_corners(frame, res), col._detect_corners(frame, res)
+    assert d.calls == ["detect", "detect"]
+    d = Det()  # the placed box leaves the image: the full detection
+    col = FrameCollector(1, None, None, corner_detector=d, corner_box="tracked")
+    col._detect_corners(frame, res)
+    col._detect_corners(frame, SimpleNamespace(landmarks_2d=lm + [250, 0]))
+    assert d.calls == ["detect", "detect"]

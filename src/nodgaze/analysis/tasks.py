@@ -114,6 +114,8 @@ class FrameCollector:
         self.corner_detector, self.corner_every = corner_detector, int(corner_every)
         self.corner_samples = int(corner_samples)  # stop detecting after this many accepted (0: never)
         self.corner_box = corner_box
+        self.corner_box_calls = 0  # detections made in the tracked box (no face search)
+        self._box_offset = None  # dlib's face box relative to the tracked inner-face box, from the first detection
         self.corners = EyeCornerCalibration()
         self.corner_calls = 0
         self._n_tracked = 0
@@ -171,18 +173,33 @@ class FrameCollector:
             self._flush(self.gaze_model)
 
     def _detect_corners(self, frame, res):
-        """The 68 landmarks for the corner calibration: with ``corner_box="tracked"`` and a detector that can
-        (dlib's ``landmarks_in_box``), the shape predictor alone in the box of the tracked model's projected
-        landmarks — the head is tracked, so dlib's face detector (HOG over the whole upsampled frame, most of
-        the frame loop's time) need not search for it; else a full detection."""
-        lm = res.landmarks_2d
+        """The 68 landmarks for the corner calibration. With ``corner_box="tracked"`` and a detector that can
+        (dlib's ``landmarks_in_box``): the first detection is a full one (dlib's face search), which fixes where
+        dlib's face box sits relative to the box of the tracked model's projected landmarks (the 3DMM has no
+        vertex for the jaw contour, so that box is the inner face); every later one runs the shape predictor
+        alone in the box placed that way — the head is tracked, so the face search over the whole upsampled
+        frame (most of the frame loop's time) is not repeated. Else (or off the image) a full detection."""
+        lm = None if res.landmarks_2d is None else np.asarray(res.landmarks_2d, dtype=np.float64)
+        ok = None if lm is None else np.isfinite(lm).all(axis=1)
+        inner = None
         if self.corner_box == "tracked" and hasattr(self.corner_detector, "landmarks_in_box") and lm is not None \
-                and np.isfinite(lm).all():
-            (x0, y0), (x1, y1) = np.min(lm, axis=0), np.max(lm, axis=0)
+                and ok.sum() >= 20:
+            (x0, y0), (x1, y1) = lm[ok].min(axis=0), lm[ok].max(axis=0)
+            if x1 - x0 >= 20 and y1 - y0 >= 20:
+                inner = np.array([x0, y0, x1, y1])
+        if inner is not None and self._box_offset is not None:
+            size = np.array([inner[2] - inner[0], inner[3] - inner[1]] * 2)
+            box = inner + self._box_offset * size
             h, w = np.asarray(frame.rgb).shape[:2]
-            if x1 - x0 >= 20 and y1 - y0 >= 20 and x0 >= 0 and y0 >= 0 and x1 < w and y1 < h:
-                return self.corner_detector.landmarks_in_box(frame, (x0, y0, x1, y1))
-        return self.corner_detector.detect(frame)
+            if box[0] >= 0 and box[1] >= 0 and box[2] < w and box[3] < h:
+                self.corner_box_calls += 1
+                return self.corner_detector.landmarks_in_box(frame, tuple(box))
+        det = self.corner_detector.detect(frame)
+        found = getattr(self.corner_detector, "last_box", None)
+        if det is not None and inner is not None and found is not None and self._box_offset is None:
+            size = np.array([inner[2] - inner[0], inner[3] - inner[1]] * 2)
+            self._box_offset = (np.asarray(found, dtype=np.float64) - inner) / size  # dlib's box around the inner one
+        return det
 
     def _flush(self, model) -> None:
         if not self.crops:
@@ -467,7 +484,7 @@ def _finish(cfg, a, writer, run: _Run):
                "wall_s": wall, "frame_loop_cpu_s": cpu, "cpu_ms_per_frame": 1e3 * cpu / m if m else float("nan"),
                "input_fps": fps_in, "timeline_complete": complete,
                "eye_corners": "detected" if col.corner_detector is not None else "model",
-               "eye_corner_detections": len(col.corners.samples), "eye_corner_rejected": col.corners.rejected}
+               "eye_corner_detections": len(col.corners.samples), "eye_corner_box_calls": col.corner_box_calls, "eye_corner_rejected": col.corners.rejected}
     gt_R = seq.gt_R[:m] if seq.gt_R is not None else None
     true_euler = None
     if gt_R is not None and np.isfinite(gt_R).all(axis=(1, 2)).any():
