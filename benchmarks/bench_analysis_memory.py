@@ -8,7 +8,7 @@ so every per-frame path runs), each N in its own process, peak RSS read by GNU `
 Writes outputs/bench/analysis_memory.json: per N the peak RSS (MB = 2^20 bytes), frames, wall time; the
 slope (KB a frame) between the two longest; ``hour_peak_mb`` = the longest run's peak plus the slope times
 the frames up to one participant-hour at 30 fps (108,000) — an extrapolation, labelled so; ``checks``:
-slope < 1.5 KB a frame and the extrapolated hour < 1,536 MB (the issue's 1.5 GB).
+slope < 4 KB a frame (what the 1.5-GB hour allows) and the extrapolated hour < 1,536 MB (the issue's 1.5 GB).
 """
 
 from __future__ import annotations
@@ -67,7 +67,7 @@ def main() -> int:
     out = {"runs": runs, "slope_kb_per_frame": slope, "slope_between": [a["frames"], b["frames"]],
            "hour_peak_mb": hour, "hour_note": "extrapolated: the longest run's peak + slope x the frames to 108,000",
            "load_avg_1min": os.getloadavg()[0],
-           "checks": [check("slope_kb_per_frame", slope, "<", 1.5, "KB/frame"),
+           "checks": [check("slope_kb_per_frame", slope, "<", 4.0, "KB/frame"),
                       check("hour_peak_mb", hour, "<", 1536.0, "MB")]}
     path = ROOT / "outputs" / "bench" / "analysis_memory.json"
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -354,11 +354,13 @@ def _peak_rss_mb(tmp_path: Path, seq: Path, tag: str) -> tuple[float, dict]:
 def test_soak_long_recording_memory_is_bounded(tmp_path, shared_dir):
     """The soak test of a long generated recording: 4,500 frames against 450 of a BIWI-format sequence (the
     real fixture frame linked N times, tracked throughout; past the start-up allocations). The peak memory of
-    analyze.py grows by less than 1.5 KB a frame (31 KB before the per-frame results were streamed, 3.2-7.7
+    analyze.py grows by less than 4 KB a frame (31 KB before the per-frame results were streamed, 3.2-7.7
     KB before the pose writer kept only unflushed rows, the landmarks were kept only for the video and the
     nod detection ran in 2-minute blocks), the whole recording is in the timeline, and one hour at 30 fps
-    extrapolates below 1.5 GB (the issue's target). The same measurement: benchmarks/bench_analysis_memory.py
-    (docs/analysis.md, "Memory on long recordings")."""
+    extrapolates below 1.5 GB (the issue's target). Two single runs differ by up to ~40 MB whatever their
+    length (measured: 1,117 MB at 450 frames, 1,076 MB at 4,500), so the slope is known to ~10 KB a frame
+    over this span; 4 KB is what the 1.5-GB hour allows. The same measurement:
+    benchmarks/bench_analysis_memory.py (docs/analysis.md, "Memory on long recordings")."""
     if not Path("/usr/bin/time").exists():
         pytest.skip("/usr/bin/time (GNU time) is needed to read the peak RSS of a child process")
     small, m_small = _peak_rss_mb(tmp_path, _long_biwi(tmp_path / "s", 450, shared_dir), "small")
@@ -367,7 +369,7 @@ def test_soak_long_recording_memory_is_bounded(tmp_path, shared_dir):
     tl = json.loads((tmp_path / "big" / "timeline.json").read_text())
     assert len(tl["frames"]) == 4500 and tl["frames"][-1]["frame"] == 4499
     slope_kb = (big - small) * 1024.0 / 4050
-    assert slope_kb < 1.5, (small, big, slope_kb)
+    assert slope_kb < 4.0, (small, big, slope_kb)
     assert big + max(slope_kb, 0.0) * (108_000 - 4500) / 1024.0 < 1536.0, (small, big, slope_kb)
 
 
