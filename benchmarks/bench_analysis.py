@@ -7,9 +7,9 @@ Writes outputs/bench/analysis.json:
   thesis (fuse every frame for the first 300 reconstruction frames, then every 5th), frames read in the
   loop, eye corners detected all along; ``default``: the analysis's settings — the same schedule (a shorter
   one, ``headpose.schedule.fuse_all_until=60``, lost p2 of the session: docs/analysis.md "Speed"), frames
-  decoded ahead in threads (``headpose.prefetch_frames``), eye corners by dlib's shape predictor in the
-  tracked face's box instead of a face search over the frame (``analysis.eye_corner_box``), stopped once
-  settled (``analysis.eye_corner_samples``)): ``fps`` (frames / wall time of the frame loop, as ``metrics.json``
+  decoded ahead in threads (``headpose.prefetch_frames``), eye-corner detection stopped once settled
+  (``analysis.eye_corner_samples``); ``analysis.eye_corner_box=tracked`` — no face search — is an option, not
+  the default: it cost gaze accuracy, docs/analysis.md "Speed"): ``fps`` (frames / wall time of the frame loop, as ``metrics.json``
   reports it), ``cpu_ms_per_frame`` (process CPU time of the frame loop, all threads, per frame: the work,
   whatever else runs on the machine), and the accuracy against the session's truth
   (``pose_mean_error_deg``, ``gaze_mean_error_deg``, ``nod_event_f1``);

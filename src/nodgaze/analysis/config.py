@@ -71,9 +71,11 @@ class AnalysisConfig:
     # the detections stop once this many were accepted (the running median is then settled; a person's
     # corners are fixed in the head frame): no landmark detection on the rest of a long recording; 0 = never stop
     eye_corner_samples: int = 60
-    # where the landmark detector looks for the corners on a tracked frame: "tracked" = dlib's shape predictor in
-    # the box of the tracked model's projected landmarks (no face search); "detect" = dlib's face detector first
-    eye_corner_box: str = "tracked"
+    # where the landmark detector looks for the corners on a tracked frame: "detect" = dlib's face detector
+    # first (the default: with eye_corner_samples a long recording stops detecting after ~300 tracked frames
+    # anyway); "tracked" = dlib's shape predictor alone in the box placed from the tracked landmarks (no face
+    # search; measured on the session's p1: CPU per frame 49 ms against 70, but the gaze error 9.0 deg against 7.6)
+    eye_corner_box: str = "detect"
     conversation: ConversationConfig = field(default_factory=ConversationConfig)  # the embedded input
     session: SessionAnalysisConfig = field(default_factory=SessionAnalysisConfig)
 
