@@ -47,6 +47,7 @@ feature_sets: [baseline, relrot, relrot_axisdist]
 kernels: [linear, rbf]
 primary_features: relrot_axisdist   # used for shake, online and the saved model
 primary_kernel: rbf
+gaze_features: false       # add the gaze-stability features (camera-frame gaze per frame: <name>.gaze.csv; docs/nod.md "Gaze as a nod feature"; off: not measured better)
 augment:                   # training-data augmentation (nodgaze.nod.augment; beyond the thesis); copies 0 = off
   copies: 0                #   augmented copies of every training sequence
   time_warp: [0.8, 1.25]   #   replay slower/faster by a factor drawn from this range

@@ -68,6 +68,14 @@ class AnalysisConfig:
     # 3DMM's eye corners as fitted (3-5 px off on a head outside the SFM span)
     eye_corners: str = "detected"
     eye_corner_every: int = 5
+    # the detections stop once this many were accepted (the running median is then settled; a person's
+    # corners are fixed in the head frame): no landmark detection on the rest of a long recording; 0 = never stop
+    eye_corner_samples: int = 60
+    # where the landmark detector looks for the corners on a tracked frame: "detect" = dlib's face detector
+    # first (the default: with eye_corner_samples a long recording stops detecting after ~300 tracked frames
+    # anyway); "tracked" = dlib's shape predictor alone in the box placed from the tracked landmarks (no face
+    # search; measured on the session's p1: CPU per frame 49 ms against 70, but the gaze error 9.0 deg against 7.6)
+    eye_corner_box: str = "detect"
     conversation: ConversationConfig = field(default_factory=ConversationConfig)  # the embedded input
     session: SessionAnalysisConfig = field(default_factory=SessionAnalysisConfig)
 
@@ -80,6 +88,10 @@ class AnalysisConfig:
             raise ConfigError("analysis.eye_corners", f"must be one of {', '.join(EYE_CORNERS)}, got {self.eye_corners!r}")
         if self.eye_corner_every < 1:
             raise ConfigError("analysis.eye_corner_every", f"must be >= 1, got {self.eye_corner_every}")
+        if self.eye_corner_box not in ("tracked", "detect"):
+            raise ConfigError("analysis.eye_corner_box", f"must be tracked or detect, got {self.eye_corner_box!r}")
+        if self.eye_corner_samples < 0:
+            raise ConfigError("analysis.eye_corner_samples", f"must be >= 0, got {self.eye_corner_samples}")
         if self.max_frames is not None and self.max_frames < 1:
             raise ConfigError("analysis.max_frames", f"must be >= 1 or null, got {self.max_frames}")
         if self.conversation.identity not in ("out_of_model", "in_model"):

@@ -41,7 +41,9 @@ import json
 import logging
 import os
 import logging as _logging
+import shutil
 import warnings
+from concurrent.futures import ThreadPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -50,11 +52,12 @@ from joblib import Parallel, delayed
 import numpy as np
 import yaml
 from omegaconf import OmegaConf
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from nodgaze.analysis.vfoa import angles_to_candidates, decode_vfoa, implied_gaze_from_head, runs
 from nodgaze.core.errors import ConfigError, DataError
 from nodgaze.core.results import ResultsWriter
-from nodgaze.nod.metrics import overlap_fscore
+from nodgaze.nod.metrics import mask_to_intervals, overlap_fscore
 from nodgaze.synth.eyeimages.placement import eyeball_centres_head
 from nodgaze.synth.rgbd.conversation import ConversationConfig, _add_eyes
 from nodgaze.synth.session import ELSEWHERE, SessionConfig, ensure_session, session_layout
@@ -295,9 +298,43 @@ def _analyse_participants(cfg, session: Session, out: Path, jobs: int | None, on
     c = OmegaConf.to_container(cfg, resolve=True)
     c["analysis"]["progress"] = bool(c["analysis"].get("progress", True))
     log.info("analysing %d participants (%s) with %d processes", len(todo), ", ".join(q.name for q in todo), n_jobs)
-    res = Parallel(n_jobs=n_jobs, backend="loky")(
-        delayed(_run_participant)(analyze_one, c, q.name, str(q.recording), str(out / q.name)) for q in todo)
+
+    def run():
+        return Parallel(n_jobs=n_jobs, backend="loky")(
+            delayed(_run_participant)(analyze_one, c, q.name, str(q.recording), str(out / q.name)) for q in todo)
+
+    if not c["analysis"]["progress"]:
+        res = run()
+    else:  # one bar per participant in this process, fed by the workers' progress files (PROGRESS_FILE)
+        res = _with_progress_bars(run, [(q.name, out / q.name / PROGRESS_FILE) for q in todo])
     return {r["name"]: r for r in res}
+
+
+PROGRESS_FILE = "progress.json"  # a participant's frames done, written by its frame loop (analysis.tasks._Progress)
+
+
+def _with_progress_bars(run, files: list, poll_s: float = 0.5):
+    """``run()`` in a thread while a rich progress bar per participant follows its ``progress.json``
+    (``{"done", "n", "fps"}``); returns what ``run`` returns."""
+    bars = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[fps]}"),
+                    TimeRemainingColumn(), transient=False)
+    tasks = {name: bars.add_task(f"analyse {name}", total=None, fps="waiting") for name, _ in files}
+
+    def update():
+        for name, f in files:
+            try:
+                d = json.loads(Path(f).read_text())
+            except (OSError, ValueError):
+                continue  # not started yet, or being replaced
+            bars.update(tasks[name], total=d["n"], completed=d["done"], fps=f"{d['fps']:.1f} fps")
+
+    with bars, ThreadPoolExecutor(1) as ex:
+        fut = ex.submit(run)
+        while not fut.done():
+            update()
+            wait([fut], timeout=poll_s)
+        update()
+        return fut.result()
 
 
 # ---------------------------------------------------------------- merging
@@ -401,6 +438,39 @@ def _mutual(state: np.ndarray, names: list, min_s: float, gap_s: float, fps: flo
             rr = runs(m, max(1, int(round(min_s * fps))), int(round(gap_s * fps)))
             out[(names[a], names[b])] = rr
     return out
+
+
+def _write_nod_eval(session: Session, part_dir: Path, out_dir: Path, tl: dict, truth: np.ndarray, elsewhere: int,
+                    tau: np.ndarray, fps: float) -> dict:
+    """``out_dir/nod_eval/``: per participant its tracked ``<name>.pose.csv`` and analysed ``<name>.gaze.csv``,
+    the true ``<name>.gestures.csv`` of its recording and ``<name>.distractors.csv`` = the runs where the truth
+    has the person attending ``elsewhere`` (in the embedded session: the look-downs at the notes), in the
+    participant's frames — the test folder of ``python evaluate.py experiment=nod_gaze`` (docs/nod.md)."""
+    folder = out_dir / "nod_eval"
+    written = 0
+    for p, q in enumerate(session.participants):
+        src_dir = part_dir / q.name
+        poses, gazes = sorted(src_dir.glob("*.pose.csv")), sorted(src_dir.glob("*.gaze.csv"))
+        rec = Path(q.recording)
+        truths = sorted(rec.glob("*.gestures.csv")) if rec.is_dir() else \
+            [rec.with_name(rec.stem + ".gestures.csv")] if rec.with_name(rec.stem + ".gestures.csv").is_file() else []
+        if q.name not in tl or len(poses) != 1 or len(gazes) != 1 or len(truths) != 1:
+            continue
+        folder.mkdir(exist_ok=True)
+        shutil.copyfile(poses[0], folder / f"{q.name}.pose.csv")
+        shutil.copyfile(gazes[0], folder / f"{q.name}.gaze.csv")
+        shutil.copyfile(truths[0], folder / f"{q.name}.gestures.csv")
+        d_fps = tl[q.name]["fps"]
+        with open(folder / f"{q.name}.distractors.csv", "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["start_frame", "end_frame"])
+            for a, b in mask_to_intervals(truth[p] == elsewhere):
+                fa = int(round((tau[a] - q.time_offset_s) * d_fps))
+                fb = int(round((tau[b] + 1.0 / fps - q.time_offset_s) * d_fps)) - 1
+                if fb >= 0 and fa < tl[q.name]["n"]:
+                    w.writerow([max(fa, 0), min(fb, tl[q.name]["n"] - 1)])
+        written += 1
+    return {"nod_eval_folder": str(folder), "nod_eval_participants": written} if written else {}
 
 
 def merge_session(session: Session, part_dir: Path, out_dir: Path, vc, video_grid: bool = True,
@@ -567,6 +637,7 @@ def merge_session(session: Session, part_dir: Path, out_dir: Path, vc, video_gri
                             "vfoa_unsmoothed_accuracy": float(np.mean(acc_raw)),
                             "vfoa_gaze_only_accuracy": float(np.mean(acc_g)),
                             "vfoa_majority_baseline_accuracy": float(np.mean(base))})
+        metrics.update(_write_nod_eval(session, part_dir, out_dir, tl, truth, labels.index(ELSEWHERE), tau, fps))
         truth_mutual = _mutual(truth, names, TRUE_MUTUAL_MIN_S, TRUE_MUTUAL_GAP_S, fps)
         for tag, det in (("mutual_gaze", mutual), ("mutual_gaze_head", mutual_head)):
             e = _pair_events(det, truth_mutual)

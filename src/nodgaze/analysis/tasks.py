@@ -30,6 +30,7 @@ import dataclasses
 import json
 import logging
 import os
+import sys
 import time
 import warnings
 from pathlib import Path
@@ -60,9 +61,10 @@ from nodgaze.headpose.facemodel import load_face_model
 from nodgaze.headpose.init import DlibLandmarkDetector
 from nodgaze.headpose.outputs import SequenceWriter
 from nodgaze.headpose.tracker import build_detector, build_tracker, tracker_config
+from nodgaze.nod.detector import detect_in_blocks
 from nodgaze.nod.metrics import event_prf
 from nodgaze.nod.model_io import load_model, shipped_model_path
-from nodgaze.posedata.pose_csv import Gesture, read_pose_csv, write_gestures_csv
+from nodgaze.posedata.pose_csv import Gesture, read_pose_csv, write_gaze_csv, write_gestures_csv
 from nodgaze.synth.eyeimages.placement import eyeball_centres_head
 from nodgaze.synth.rgbd.conversation import ensure_conversation, read_gaze_truth
 
@@ -104,11 +106,16 @@ class FrameCollector:
     (:class:`~nodgaze.analysis.eyemodel.EyeCornerCalibration`), else the tracked 3DMM's are used."""
 
     def __init__(self, n: int, tracker, shared_dir: str | None, corner_detector=None, corner_every: int = 5,
-                 gaze_model=None, gaze_batch: int = 256):
+                 gaze_model=None, gaze_batch: int = 256, keep_landmarks: bool = True, corner_samples: int = 0,
+                 corner_box: str = "detect"):
         self.n, self.tracker, self.shared_dir = n, tracker, shared_dir
         self.gaze_model, self.gaze_batch = gaze_model, int(gaze_batch)
         self.G = np.full((n, 2, 3), np.nan)
         self.corner_detector, self.corner_every = corner_detector, int(corner_every)
+        self.corner_samples = int(corner_samples)  # stop detecting after this many accepted (0: never)
+        self.corner_box = corner_box
+        self.corner_box_calls = 0  # detections made in the tracked box (no face search)
+        self._box_offset = None  # dlib's face box relative to the tracked inner-face box, from the first detection
         self.corners = EyeCornerCalibration()
         self.corner_calls = 0
         self._n_tracked = 0
@@ -117,14 +124,16 @@ class FrameCollector:
         self.tracked = np.zeros(n, bool)
         self.status = ["not processed"] * n
         self.time_s = np.full(n, np.nan)
-        self.landmarks = np.full((n, 68, 2), np.nan, np.float32)
+        # the detected 2D landmarks are drawn in the video only: without it they are not kept (0.5 KB a frame)
+        self.landmarks = np.full((n if keep_landmarks else 1, 68, 2), np.nan, np.float32)
+        self.keep_landmarks = bool(keep_landmarks)
         self.origin = np.full((n, 2, 3), np.nan)
         self.crops: list[tuple[int, int, object]] = []  # (frame, eye, NormalizedCrop)
         self.done = 0
         self.width = self.height = 0
 
     def __call__(self, i: int, frame, res) -> None:
-        self.status[i] = str(res.status)
+        self.status[i] = sys.intern(str(res.status))  # a few distinct strings, one object each
         self.time_s[i] = float(res.time_s)
         ok = bool(res.tracked) and np.isfinite(res.R_cam_head).all() and np.isfinite(res.t_cam_head).all()
         self.tracked[i] = ok
@@ -135,16 +144,17 @@ class FrameCollector:
             return
         R, t = np.asarray(res.R_cam_head, float), np.asarray(res.t_cam_head, float)
         self.R[i], self.t[i] = R, t
-        if res.landmarks_2d is not None:
+        if res.landmarks_2d is not None and self.keep_landmarks:
             self.landmarks[i] = res.landmarks_2d
         vertices = getattr(self.tracker, "vertices", None)
         if frame is None or vertices is None:
             return
         try:
             lm_head = self.tracker.fm.landmarks_68(vertices)
-            if self.corner_detector is not None and self._n_tracked % self.corner_every == 0:
+            settled = self.corner_samples and len(self.corners.samples) >= self.corner_samples
+            if self.corner_detector is not None and not settled and self._n_tracked % self.corner_every == 0:
                 self.corner_calls += 1
-                det = self.corner_detector.detect(frame)
+                det = self._detect_corners(frame, res)
                 if det is not None:
                     self.corners.add(det, frame.K, R, t, lm_head)
             self._n_tracked += 1
@@ -161,6 +171,35 @@ class FrameCollector:
             log.debug("frame %d: no eye crops (%s)", i, e)
         if self.gaze_model is not None and len(self.crops) >= self.gaze_batch:
             self._flush(self.gaze_model)
+
+    def _detect_corners(self, frame, res):
+        """The 68 landmarks for the corner calibration. With ``corner_box="tracked"`` and a detector that can
+        (dlib's ``landmarks_in_box``): the first detection is a full one (dlib's face search), which fixes where
+        dlib's face box sits relative to the box of the tracked model's projected landmarks (the 3DMM has no
+        vertex for the jaw contour, so that box is the inner face); every later one runs the shape predictor
+        alone in the box placed that way — the head is tracked, so the face search over the whole upsampled
+        frame (most of the frame loop's time) is not repeated. Else (or off the image) a full detection."""
+        lm = None if res.landmarks_2d is None else np.asarray(res.landmarks_2d, dtype=np.float64)
+        ok = None if lm is None else np.isfinite(lm).all(axis=1)
+        inner = None
+        if self.corner_box == "tracked" and hasattr(self.corner_detector, "landmarks_in_box") and lm is not None \
+                and ok.sum() >= 20:
+            (x0, y0), (x1, y1) = lm[ok].min(axis=0), lm[ok].max(axis=0)
+            if x1 - x0 >= 20 and y1 - y0 >= 20:
+                inner = np.array([x0, y0, x1, y1])
+        if inner is not None and self._box_offset is not None:
+            size = np.array([inner[2] - inner[0], inner[3] - inner[1]] * 2)
+            box = inner + self._box_offset * size
+            h, w = np.asarray(frame.rgb).shape[:2]
+            if box[0] >= 0 and box[1] >= 0 and box[2] < w and box[3] < h:
+                self.corner_box_calls += 1
+                return self.corner_detector.landmarks_in_box(frame, tuple(box))
+        det = self.corner_detector.detect(frame)
+        found = getattr(self.corner_detector, "last_box", None)
+        if det is not None and inner is not None and found is not None and self._box_offset is None:
+            size = np.array([inner[2] - inner[0], inner[3] - inner[1]] * 2)
+            self._box_offset = (np.asarray(found, dtype=np.float64) - inner) / size  # dlib's box around the inner one
+        return det
 
     def _flush(self, model) -> None:
         if not self.crops:
@@ -180,9 +219,12 @@ class _Progress:
     """A rich progress bar over the frame loop (a no-op when ``enabled`` is false); ``log_every``: instead a
     log line every that many frames (a session's participants, analysed in parallel processes)."""
 
-    def __init__(self, n: int, name: str, enabled: bool, log_every: int | None = None):
+    def __init__(self, n: int, name: str, enabled: bool, log_every: int | None = None, progress_file=None):
         self.bar = None
         self.n, self.name, self.log_every, self.t0 = n, name, log_every, time.perf_counter()
+        # a session participant (its own process): frames done written here for the parent's bar per participant
+        self.progress_file = Path(progress_file) if progress_file else None
+        self.file_every = max(n // 100, 1)
         if enabled and not log_every:
             self.bar = Progress(TextColumn(f"analyse {name}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[fps]}"),
                                 TimeRemainingColumn(), transient=False)
@@ -191,6 +233,11 @@ class _Progress:
             self.bar.start()
 
     def __call__(self, i, frame, res) -> None:
+        if self.progress_file is not None and ((i + 1) % self.file_every == 0 or i + 1 == self.n):
+            fps = (i + 1) / max(time.perf_counter() - self.t0, 1e-6)
+            tmp = self.progress_file.with_name(self.progress_file.name + ".tmp")
+            tmp.write_text(json.dumps({"done": i + 1, "n": self.n, "fps": fps}))
+            os.replace(tmp, self.progress_file)
         if self.log_every and ((i + 1) % self.log_every == 0 or i + 1 == self.n):
             fps = (i + 1) / max(time.perf_counter() - self.t0, 1e-6)
             log.info("%s: %d/%d frames, %.1f fps", self.name, i + 1, self.n, fps)
@@ -205,17 +252,26 @@ class _Progress:
 
 
 def _events(det, seq, mode: str) -> list:
+    # 2-minute blocks: memory bounded on long recordings
     return [{"label": g.label, "start_frame": int(g.start_frame), "end_frame": int(g.end_frame), "mode": mode}
-            for g in det.detect(seq)]
+            for g in detect_in_blocks(det, seq, block_s=120.0, margin_s=30.0)]
 
 
-def _detect_gestures(pose_csv: Path, bundle: dict, tracked: np.ndarray) -> tuple[list, str]:
-    """Offline and online events on the tracked poses (lost frames are NaN rows, as in the nod benchmark's "noisy" setting)."""
+def _detect_gestures(pose_csv: Path, bundle: dict, tracked: np.ndarray, gaze: np.ndarray | None = None) -> tuple[list, str]:
+    """Offline and online events on the tracked poses (lost frames are NaN rows, as in the nod benchmark's
+    "noisy" setting); ``gaze (m, 3)``: the binocular camera-frame gaze per frame, handed to a nod model
+    trained with gaze features (``nod.gaze_features``)."""
     det = bundle["detector"]
     need = 2 * int(getattr(det, "half_window", 15)) + 1
     if tracked.sum() < need:
         return [], f"skipped: {int(tracked.sum())} tracked frames, the nod detector needs at least {need}"
     seq = read_pose_csv(pose_csv)
+    if gaze is not None:
+        g = np.full((len(seq), 3), np.nan)
+        k = np.clip(seq.frame - seq.frame[0], 0, None)
+        ok = k < len(gaze)
+        g[ok] = gaze[k[ok]]
+        seq.gaze = g
     events = _events(det, seq, "offline")
     if bundle.get("online") is not None:
         events += _events(bundle["online"], seq, "online")
@@ -335,10 +391,14 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
     corner_detector = None
     if method == "headfusion" and a.eye_corners == "detected":  # its own detector: the tracker's draws stay as they were
         corner_detector = build_detector(tc, has_lm, seed=int(cfg.seed) + 1)
-    col = FrameCollector(n, tracker, shared, corner_detector, a.eye_corner_every, gaze_model=gaze_model)
-    sw = SequenceWriter(seq, tracker, out_dir, writer, flush_every=a.flush_every, video=False)
-    bar = _Progress(n, rec.name, a.progress, max(n // 10, 1) if cfg.get("session_participant") else None)
-    t0 = time.perf_counter()
+    col = FrameCollector(n, tracker, shared, corner_detector, a.eye_corner_every, gaze_model=gaze_model,
+                         keep_landmarks=bool(a.video), corner_samples=a.eye_corner_samples,
+                         corner_box=a.eye_corner_box)
+    sw = SequenceWriter(seq, tracker, out_dir, writer, flush_every=a.flush_every, video=False, keep_frames=False)
+    part = cfg.get("session_participant")
+    bar = _Progress(n, rec.name, a.progress, max(n // 10, 1) if part else None,
+                    out_dir / "progress.json" if part and a.progress else None)  # session.PROGRESS_FILE
+    t0, c0 = time.perf_counter(), time.process_time()
     complete = False
     try:
         try:
@@ -348,11 +408,13 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
             bar.close()
             sw.close()  # the poses of the frames done so far are in <name>.pose.csv
             wall = time.perf_counter() - t0
+            cpu = time.process_time() - c0  # all threads (fitting, frame readers): the work, whatever the load
             if hasattr(tracker, "wait_for_fitting"):
                 tracker.wait_for_fitting()
     finally:
         try:
-            metrics = _finish(cfg, a, writer, _Run(rec, tracker, col, bundle, gaze_model, models, method, wall, complete))
+            metrics = _finish(cfg, a, writer, _Run(rec, tracker, col, bundle, gaze_model, models, method, wall, complete,
+                                                    cpu))
         finally:
             tracker.close()
             close = getattr(seq.frames, "close", None)
@@ -374,12 +436,13 @@ class _Run:
     method: str  # pose method: headfusion | rgb_identity_fit | rgb_pnp
     wall: float  # seconds of the frame loop
     complete: bool  # every frame of the input was processed
+    cpu: float = float("nan")  # process CPU seconds of the frame loop (all threads)
 
 
 def _finish(cfg, a, writer, run: _Run):
     """Everything written from the frames done (also after an interrupt or a failure)."""
     rec, tracker, col, bundle, gaze_model = run.rec, run.tracker, run.col, run.bundle, run.gaze_model
-    models, method, wall, complete = run.models, run.method, run.wall, run.complete
+    models, method, wall, complete, cpu = run.models, run.method, run.wall, run.complete, run.cpu
     out_dir = writer.run_dir
     seq = rec.sequence
     m = col.done  # frames processed
@@ -390,7 +453,8 @@ def _finish(cfg, a, writer, run: _Run):
     binocular = binocular_gaze(O, G)  # (origin, direction, eyes used, vergence): both eyes' rays combined
     tracked = col.tracked[:m]
     pose_csv = out_dir / f"{rec.name}.pose.csv"
-    events, nod_state = ([], "no frames") if m == 0 else _detect_gestures(pose_csv, bundle, tracked)
+    write_gaze_csv(out_dir / f"{rec.name}.gaze.csv", np.arange(m), binocular[1])  # the nod detector's gaze input
+    events, nod_state = ([], "no frames") if m == 0 else _detect_gestures(pose_csv, bundle, tracked, binocular[1])
     events = [e for e in events if e["start_frame"] < m]
     write_gestures_csv(out_dir / f"{rec.name}.gestures.csv",
                        [Gesture(e["start_frame"], e["end_frame"], e["label"], "obvious") for e in events
@@ -417,9 +481,10 @@ def _finish(cfg, a, writer, run: _Run):
                "online_shake_events": sum(e["label"] == "shake" for e in on), "nod_detection": nod_state,
                "gaze_eye_frames": int(gaze_ok.sum()), "gaze_binocular_frames": int((binocular[2] == 2).sum()),
                "gaze_monocular_frames": int((binocular[2] == 1).sum()), "fps": m / wall if wall > 0 else float("nan"),
-               "wall_s": wall, "input_fps": fps_in, "timeline_complete": complete,
+               "wall_s": wall, "frame_loop_cpu_s": cpu, "cpu_ms_per_frame": 1e3 * cpu / m if m else float("nan"),
+               "input_fps": fps_in, "timeline_complete": complete,
                "eye_corners": "detected" if col.corner_detector is not None else "model",
-               "eye_corner_detections": len(col.corners.samples), "eye_corner_rejected": col.corners.rejected}
+               "eye_corner_detections": len(col.corners.samples), "eye_corner_box_calls": col.corner_box_calls, "eye_corner_rejected": col.corners.rejected}
     gt_R = seq.gt_R[:m] if seq.gt_R is not None else None
     true_euler = None
     if gt_R is not None and np.isfinite(gt_R).all(axis=(1, 2)).any():

@@ -162,6 +162,7 @@ class NodSettings:
     save_model: bool
     plots: bool
     random_state: int
+    gaze_features: bool = False  # the gaze-stability columns join the features (docs/nod.md "Gaze as a nod feature")
     fold: int | None = None  # nod_loso: run only this leave-one-person-out fold (persons sorted), one per sweep job
 
     def __post_init__(self):
@@ -222,7 +223,8 @@ class NodSettings:
         """A :class:`~nodgaze.nod.detector.NodDetector` with these settings (``kw`` overrides)."""
         args = {**self._shared(NodDetector, skip=("augment",)), "features": features or self.primary_features,
                 "kernel": kernel or self.primary_kernel,
-                "augment": dict(self.augment) if int(self.augment.get("copies", 0)) > 0 else None}
+                "augment": dict(self.augment) if int(self.augment.get("copies", 0)) > 0 else None,
+                "gaze": bool(self.gaze_features)}
         args.update(kw)
         return NodDetector(**args)
 
