@@ -192,3 +192,23 @@ def test_real_like_groups_share_person_light_and_head():
     assert not np.allclose(e.samples.head[0], e.samples.head[3])
     # same crop within a group: the eye corners land on the same output pixels
     np.testing.assert_allclose(e.landmarks55[0, [0, 8]], e.landmarks55[2, [0, 8]], atol=0.3)
+
+
+def _render_in_worker(num_samples):
+    e = render_samples(domain="synthetic", num_samples=num_samples, seed=0, cache=False, num_workers=2,
+                       images=False)
+    return e.landmarks55
+
+
+def test_render_pool_runs_inside_a_joblib_loky_worker(shared_dir):
+    """Hydra's joblib launcher runs each job in a loky worker; the render pool's forkserver workers must start
+    there too (they failed with "cannot find context for 'loky'" and the multirun died)."""
+    from joblib import Parallel, delayed  # in function: only this test needs joblib
+
+    from nodgaze.synth.eyeimages.pool import CHUNK
+
+    n = CHUNK + 3  # two chunks: the pool path, not the single-process one
+    (inside,) = Parallel(n_jobs=2, backend="loky")(delayed(_render_in_worker)(n) for _ in range(1))
+    here = render_samples(domain="synthetic", num_samples=n, seed=0, cache=False, num_workers=1, images=False)
+    assert inside.shape == (n, 55, 2)
+    np.testing.assert_allclose(inside, here.landmarks55)

@@ -126,9 +126,12 @@ def render_plan(plan: dict, init: tuple, groups, color: bool, effects: dict, ima
     ctx = mp.get_context("forkserver")
     # (landmark-only sets need no pixels: then the server only imports the pool; the forkserver starts
     # once per process, so a later set with pixels has its workers load the kernels themselves)
-    if images:
-        ctx.set_forkserver_preload([PRELOAD_MODULE] if init[6] == "compiled" else [__name__, "open3d"])
-    else:
-        ctx.set_forkserver_preload([__name__])
+    preload = ([PRELOAD_MODULE] if init[6] == "compiled" else [__name__, "open3d"]) if images else [__name__]
+    # a job of Hydra's joblib launcher runs in a loky worker, whose start method is loky's: each worker of this
+    # pool re-sets its parent's start method, so the server must know loky's contexts (else every worker dies
+    # with "cannot find context for 'loky'" and the pool hangs up)
+    if str(mp.get_start_method(allow_none=True) or "").startswith("loky"):
+        preload.append("joblib.externals.loky.backend.context")
+    ctx.set_forkserver_preload(preload)
     with ctx.Pool(workers, initializer=_worker_init, initargs=init + (True, load_assets(init[0]))) as pool:
         return pool.map(_render_chunk, jobs, chunksize=1)
