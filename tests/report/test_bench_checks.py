@@ -50,4 +50,5 @@ def test_a_target_out_of_reach_fails_the_command_naming_the_check(tmp_path):
 
 def test_every_benchmark_writes_checks():
     for p in sorted((ROOT / "benchmarks").glob("bench_*.py")):
-        assert 'out["checks"]' in p.read_text() and "check(" in p.read_text(), p.name
+        text = p.read_text()
+        assert ('out["checks"]' in text or '"checks": [' in text) and "check(" in text, p.name

@@ -55,8 +55,10 @@ def test_cache_and_config(tmp_path):
     assert cfg.noise.lost_frames == (1, 3) and cfg.noise == noise_preset("headfusion", lost_frames=(1, 3))
     f = cached_dataset(tmp_path, 2, cfg, seed=0)
     assert f == cached_dataset(tmp_path, 2, cfg, seed=0)
-    assert sorted(p.name for p in f.glob("*.csv")) == ["manifest.csv", "p00.gestures.csv", "p00.pose.csv",
-                                                     "p01.gestures.csv", "p01.pose.csv"]
+    # each person: pose, gestures and the gaze track (nod.gaze_features; docs/nod.md)
+    assert sorted(p.name for p in f.glob("*.csv")) == ["manifest.csv", "p00.gaze.csv", "p00.gestures.csv",
+                                                     "p00.pose.csv", "p01.gaze.csv", "p01.gestures.csv",
+                                                     "p01.pose.csv"]
     assert len(read_pose_csv(f / "p00.pose.csv")) == 900
     read_gestures_csv(f / "p01.gestures.csv")
     # the one cache (nodgaze.core.cache): a manifest, verified on reuse; a damaged file rebuilds the entry
