@@ -42,7 +42,7 @@ from nodgaze.geometry import FRONTAL_R, euler_to_rotation_matrix, rot_y
 from nodgaze.posedata.pose_csv import write_pose_csv
 from nodgaze.synth.rgbd.head import (HeadModel, cylinder_mesh, ellipsoid_mesh, load_sfm, make_head,
                                      make_scan_head, vertex_normals)
-from nodgaze.synth.rgbd.identity import SCAN_HEADS, sfm_fit_residual_mm
+from nodgaze.synth.rgbd.identity import SCAN_HEADS, SCAN_PHOTOS, sfm_fit_residual_mm
 from nodgaze.synth.rgbd.render import Camera, Mesh, kinect_depth, point_visibility, render
 
 log = logging.getLogger(__name__)
@@ -287,8 +287,9 @@ def generate_sequence(out_dir: str | Path, script: str, cfg: RGBDSynthConfig, sh
     for i in range(n):
         R, t = traj.R[i], traj.t[i]
         fV = head.face_vertices(traj.expression[i], traj.jaw[i])
-        meshes = [Mesh(fV @ R.T + t, head.F, head.face_albedo, LABEL_FACE),
-                  Mesh(head.skull_V @ R.T + t, head.skull_F, head.skull_albedo, LABEL_SKULL),
+        tex = {"texture": head.texture, "tex_uv": head.tex_uv, "tex_weight": head.tex_weight}
+        meshes = [Mesh(fV @ R.T + t, head.F, head.face_albedo, LABEL_FACE, **tex),
+                  Mesh(head.skull_V @ R.T + t, head.skull_F, head.skull_albedo, LABEL_SKULL, **tex),
                   Mesh(head.neck_V @ R.T + t, head.neck_F, np.tile(head.skull_albedo[-1], (len(head.neck_V), 1)) * 0
                        + head.face_albedo[head.landmarks68[8]] * 0.9, LABEL_NECK)]
         pivot = R @ NECK_PIVOT_HEAD + t
@@ -353,8 +354,11 @@ def cache_entry(cache_dir: str | Path, cfg: RGBDSynthConfig, shared_dir: str | P
     scans = sorted({split_script(s)[1] for s in cfg.scripts} - {None})
     if scans and shared_dir is not None:
         for name in scans:
-            f = Path(shared_dir) / SCAN_HEADS[name]
-            prints.append(f"{name}:{sha256_file(f) if f.is_file() else 'missing'}")
+            files = [Path(shared_dir) / SCAN_HEADS[name]]
+            if name in SCAN_PHOTOS:  # the photo that textures it, its pose and camera
+                seq, stem = SCAN_PHOTOS[name]
+                files += [Path(shared_dir) / seq / f for f in (f"{stem}_rgb.png", f"{stem}_pose.txt", "rgb.cal")]
+            prints.append(f"{name}:" + ",".join(sha256_file(f) if f.is_file() else "missing" for f in files))
     return CacheEntry(cache_dir, "rgbd_synthetic", asdict(cfg), prints, key_length=12)
 
 

@@ -22,7 +22,7 @@ import numpy as np
 
 from nodgaze.core.errors import DataError
 
-from nodgaze.synth.rgbd.identity import out_of_model_displacement, perturb_skull, scan_head
+from nodgaze.synth.rgbd.identity import SCAN_PHOTOS, out_of_model_displacement, perturb_skull, scan_head, scan_photo_texture
 
 __all__ = ["SFMData", "load_sfm", "ibug68_vertex_indices", "HeadModel", "make_head", "make_scan_head", "ellipsoid_mesh",
            "cylinder_mesh", "vertex_normals"]
@@ -161,6 +161,10 @@ class HeadModel:
     jaw_pivot: np.ndarray
     blendshapes: np.ndarray
     alpha: np.ndarray
+    # a photo texture of the face and skull vertices (identity.scan_photo_texture; render.Mesh.texture)
+    texture: np.ndarray | None = None
+    tex_uv: np.ndarray | None = None
+    tex_weight: np.ndarray | None = None
 
     def face_vertices(self, expression: np.ndarray | None = None, jaw_rad: float = 0.0) -> np.ndarray:
         """Deformed face ``(V, 3)``: identity + sum_b expression[b] * blendshape_b, then the jaw rotated
@@ -275,8 +279,10 @@ def _complete_head(V, F, landmarks68, blendshapes, alpha, rng, skull_bump_mm: fl
 def make_scan_head(name: str, shared_dir, sfm: SFMData, rng: np.random.Generator) -> HeadModel:
     """A head that does not come from the SFM: the scanned mesh ``name`` of
     :data:`nodgaze.synth.rgbd.identity.SCAN_HEADS` (the BIWI person-01 template; docs/headpose.md), in the
-    SFM head frame, with its own back of the head (the scan's), skin/hair albedo, a neck and jaw weights
-    restricted to the face region."""
+    SFM head frame, with its own back of the head (the scan's), a neck and jaw weights restricted to the face
+    region. Colour: a scan with a photo (:data:`~nodgaze.synth.rgbd.identity.SCAN_PHOTOS`, ``biwi01``) is
+    textured with it (:func:`~nodgaze.synth.rgbd.identity.scan_photo_texture`); one without (``biwi01flat``)
+    gets the synthetic skin/hair albedo with darker brows, eyes and lips."""
     sc = scan_head(name, shared_dir, sfm)
     V, F = sc.V, sc.F
     lm = V[sc.landmarks68]
@@ -289,6 +295,10 @@ def make_scan_head(name: str, shared_dir, sfm: SFMData, rng: np.random.Generator
                                                              & (V[:, 1] > lm[30, 1] - 20.0)))
     alb = _face_albedo(V, lm, skin, hair)
     alb = np.where(is_hair[:, None], hair, np.where((sc.face < 0.5)[:, None], skin * 0.97, alb))
+    tex = None
+    if name in SCAN_PHOTOS:
+        tex = scan_photo_texture(name, shared_dir)
+        alb = tex.colour
     jaw_w, pivot = _jaw(V, lm)
     jaw_w = jaw_w * sc.face
     centre_z = 0.5 * (lo[2] + hi[2])
@@ -297,4 +307,5 @@ def make_scan_head(name: str, shared_dir, sfm: SFMData, rng: np.random.Generator
     return HeadModel(face_V=V, F=F[face_tri], face_albedo=alb, skull_V=V, skull_F=F[~face_tri],
                      skull_albedo=alb, neck_V=nV, neck_F=nF, landmarks68=sc.landmarks68,
                      jaw_weight=jaw_w, jaw_pivot=pivot, blendshapes=sc.blendshapes,
-                     alpha=np.zeros(sfm.basis.shape[1]))
+                     alpha=np.zeros(sfm.basis.shape[1]), texture=None if tex is None else tex.image,
+                     tex_uv=None if tex is None else tex.uv, tex_weight=None if tex is None else tex.weight)

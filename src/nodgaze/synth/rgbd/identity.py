@@ -18,6 +18,13 @@ module builds faces that do too:
   (``fixtures/README.md``) and a rigid point-to-plane ICP (Open3D) of the SFM mean face onto it; the
   68 landmarks are the scan vertices nearest to the SFM mean's landmark vertices, the SFM expression
   blendshapes are carried over from the nearest SFM vertex with a fall-off away from the face.
+- :func:`scan_photo_texture`: the scanned head's colour from the real photograph of that person which the
+  fixture holds (BIWI sequence 01, frame 3: ``frame_00003_rgb.png`` with its ground-truth pose and the RGB
+  calibration): every scan vertex is projected into the photo (``X_rgb = R_cal (R_pose X + T) + t_cal``),
+  so the photo is the scan's texture at full resolution where the vertex is seen (Open3D ray-cast
+  visibility, facing the camera); vertices the photo does not see take the colour of the nearest seen one.
+  The test data only (the renders' realism), not the method; ``<script>@biwi01flat`` keeps the earlier
+  synthetic albedo (skin, darker brows, eyes and lips) as the named contrast.
 - :func:`perturb_skull`: the skull/hair ellipsoid behind an SFM face gets low-frequency radial bumps
   and a hair layer of random thickness, so neither the back of the head nor the hair is an SFM- or
   ellipsoid-exact shape.
@@ -27,17 +34,22 @@ from __future__ import annotations
 
 from functools import lru_cache
 from pathlib import Path
+from typing import NamedTuple
 
+import cv2
 import numpy as np
 from scipy.spatial import cKDTree
 
 from nodgaze.core.errors import DataError
 
 __all__ = ["rigid_generators", "out_of_model_displacement", "sfm_fit_residual_mm", "perturb_skull",
-           "load_obj", "ScanHead", "scan_head", "SCAN_HEADS"]
+           "load_obj", "ScanHead", "scan_head", "SCAN_HEADS", "SCAN_PHOTOS", "ScanTexture", "scan_photo_texture"]
 
 # name -> path under the shared folder (docs/headpose.md names the source and licence)
-SCAN_HEADS = {"biwi01": "fixtures/biwi/hpdb/01.obj"}
+SCAN_HEADS = {"biwi01": "fixtures/biwi/hpdb/01.obj", "biwi01flat": "fixtures/biwi/hpdb/01.obj"}
+# name -> (BIWI sequence folder under the shared folder, frame stem): the real photo that textures the scan
+# (scan_photo_texture); a scan without an entry is rendered with the synthetic albedo (head.make_scan_head)
+SCAN_PHOTOS = {"biwi01": ("fixtures/biwi/hpdb/01", "frame_00003")}
 
 
 def rigid_generators(V: np.ndarray) -> np.ndarray:
@@ -211,3 +223,80 @@ def scan_head(name: str, shared_dir: str | Path, sfm) -> ScanHead:
     return _scan_head_cached(str(path), name, np.ascontiguousarray(sfm.mean).tobytes(),
                              np.ascontiguousarray(sfm.landmarks68, np.int64).tobytes(),
                              np.ascontiguousarray(sfm.blendshapes).tobytes(), sfm.blendshapes.shape)
+
+
+def _number_rows(path: Path, widths: list[int]) -> list[list[float]]:
+    """The non-blank lines of a BIWI text file (``*_pose.txt``, ``*.cal``) as numbers, checked against the
+    expected count per line (synth reads these itself: the BIWI reader is on the floor above)."""
+    if not path.is_file():
+        raise DataError(path, "BIWI file not found (../shared/fixtures/README.md)")
+    rows = []
+    for k, line in enumerate(path.read_text().splitlines(), start=1):
+        if line.strip():
+            try:
+                rows.append((k, [float(x) for x in line.split()]))
+            except ValueError:
+                raise DataError(path, "not a row of numbers", row=k) from None
+    if [len(r) for _, r in rows] != widths:
+        raise DataError(path, f"expected {len(widths)} rows of {widths} numbers, got {[len(r) for _, r in rows]}")
+    return [r for _, r in rows]
+
+
+class ScanTexture(NamedTuple):
+    """A scan's photo texture: ``image (h, w, 3)`` RGB float in [0, 1], per scan vertex (OBJ order) its pixel
+    coordinates ``uv (V, 2)`` in the photo, ``weight (V,)`` in [0, 1] (how well the photo sees it: visible and
+    facing the camera) and ``colour (V, 3)`` (the photo's colour where seen, else the nearest seen vertex's)."""
+
+    image: np.ndarray
+    uv: np.ndarray
+    weight: np.ndarray
+    colour: np.ndarray
+
+
+def scan_photo_texture(name: str, shared_dir: str | Path, tol_mm: float = 3.0) -> ScanTexture:
+    """The photo texture of the scanned head ``name`` (:data:`SCAN_PHOTOS`; module docstring)."""
+    # in function: open3d adds ~1.0 s to start-up (python -X importtime)
+    import open3d as o3d
+
+    if name not in SCAN_PHOTOS:
+        raise ValueError(f"scanned head {name!r} has no photo; with one: {sorted(SCAN_PHOTOS)}")
+    seq, stem = SCAN_PHOTOS[name]
+    folder = Path(shared_dir) / seq
+    png = folder / f"{stem}_rgb.png"
+    bgr = cv2.imread(str(png), cv2.IMREAD_COLOR)
+    if bgr is None:
+        raise DataError(png, f"the photo of scanned head {name!r} cannot be read (BIWI fixture; ../shared/fixtures/README.md)")
+    V, F = load_obj(Path(shared_dir) / SCAN_HEADS[name])
+    pose = _number_rows(folder / f"{stem}_pose.txt", [3, 3, 3, 3])
+    R, T = np.array(pose[:3]), np.array(pose[3])
+    cal = _number_rows(folder / "rgb.cal", [3, 3, 3, 4, 3, 3, 3, 3, 2])
+    K, R_cal, t_cal = np.array(cal[:3]), np.array(cal[4:7]), np.array(cal[7])
+    X = (V @ R.T + T) @ R_cal.T + t_cal  # model -> depth camera -> RGB camera (fixtures/README.md)
+    if np.any(X[:, 2] <= 0):
+        raise DataError(folder / f"{stem}_pose.txt", "the pose puts part of the scan behind the RGB camera")
+    uv = X[:, :2] / X[:, 2:3] * [K[0, 0], K[1, 1]] + K[:2, 2]
+    h, w = bgr.shape[:2]
+    scene = o3d.t.geometry.RaycastingScene()
+    scene.add_triangles(o3d.core.Tensor(X.astype(np.float32)), o3d.core.Tensor(F.astype(np.uint32)))
+    dist = np.linalg.norm(X, axis=1)
+    d = X / dist[:, None]
+    ans = scene.cast_rays(o3d.core.Tensor(np.concatenate([np.zeros_like(d), d], 1).astype(np.float32)))
+    visible = ans["t_hit"].numpy() >= dist - tol_mm
+    # facing: area-weighted vertex normals (the OBJ's winding may be either way: |cos|)
+    fn = np.cross(X[F[:, 1]] - X[F[:, 0]], X[F[:, 2]] - X[F[:, 0]])
+    n = np.zeros_like(X)
+    for k in range(3):
+        np.add.at(n, F[:, k], fn)
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+    facing = np.abs(np.einsum("ij,ij->i", n, d))
+    inside = (uv[:, 0] >= 0) & (uv[:, 0] <= w - 1) & (uv[:, 1] >= 0) & (uv[:, 1] <= h - 1)
+    weight = visible * inside * np.clip((facing - 0.2) / 0.3, 0.0, 1.0)
+    img = bgr[:, :, ::-1].astype(np.float32) / 255.0
+    q = np.clip(np.round(uv).astype(int), 0, [w - 1, h - 1])
+    colour = img[q[:, 1], q[:, 0]].astype(np.float64)
+    good = weight > 0.8
+    if good.sum() < 100:
+        raise DataError(png, f"the photo sees only {int(good.sum())} vertices of scanned head {name!r}")
+    _, near = cKDTree(V[good]).query(V[~good])
+    colour[~good] = colour[good][near]
+    return ScanTexture(img, uv, weight, colour)

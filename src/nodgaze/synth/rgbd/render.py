@@ -2,8 +2,11 @@
 
 Rendering casts one ray per pixel through Open3D's RaycastingScene (a BVH over the frame's triangles;
 640x480 in tens of milliseconds on a CPU). Rays have unit z component, so the hit distance *is* the
-depth z of the OpenCV camera frame. Colour = per-vertex albedo (barycentric) x (ambient + Lambert) of
-smooth vertex normals, plus a little sensor noise.
+depth z of the OpenCV camera frame. Colour = albedo x (ambient + Lambert) of smooth vertex normals, plus a
+little sensor noise; the albedo is per-vertex (barycentric), or, for a mesh with a texture (``Mesh.texture``:
+an image, ``tex_uv`` per-vertex pixel coordinates in it, ``tex_weight`` per vertex), the texture sampled
+bilinearly at the interpolated coordinates and blended with the per-vertex albedo by the interpolated
+weight (the photo-textured scanned head, :func:`nodgaze.synth.rgbd.identity.scan_photo_texture`).
 
 Depth sensor (Kinect v1, the BIWI sensor): axial noise sigma_z = 1.425e-6 z^2 mm (Khoshelham & Elberink
 2012), disparity quantisation to 1/8 pixel with focal 580 px and baseline 75 mm (the 2 mm depth steps
@@ -23,12 +26,17 @@ __all__ = ["Mesh", "Camera", "render", "kinect_depth", "point_visibility"]
 
 @dataclass
 class Mesh:
-    """Triangles in camera coordinates with per-vertex albedo ``(V, 3)`` in [0, 1] and a label id."""
+    """Triangles in camera coordinates with per-vertex albedo ``(V, 3)`` in [0, 1] and a label id;
+    optionally a texture (``texture (h, w, 3)`` float in [0, 1], ``tex_uv (V, 2)`` pixel coordinates in it,
+    ``tex_weight (V,)`` in [0, 1]: 1 = the texture, 0 = the per-vertex albedo). One texture per render."""
 
     V: np.ndarray
     F: np.ndarray
     albedo: np.ndarray
     label: int = 0
+    texture: np.ndarray | None = None
+    tex_uv: np.ndarray | None = None
+    tex_weight: np.ndarray | None = None
 
 
 @dataclass
@@ -59,6 +67,20 @@ def _normals(V, F):
     return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
 
 
+def _bilinear(img: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """``img (h, w, C)`` sampled bilinearly at pixel coordinates ``(x, y)`` (pixel centres at integers; the
+    border replicated)."""
+    h, w = img.shape[:2]
+    x = np.clip(x, 0.0, w - 1.0)
+    y = np.clip(y, 0.0, h - 1.0)
+    x0 = np.minimum(np.floor(x).astype(np.int64), w - 2)
+    y0 = np.minimum(np.floor(y).astype(np.int64), h - 2)
+    fx, fy = (x - x0)[:, None], (y - y0)[:, None]
+    top = img[y0, x0] * (1 - fx) + img[y0, x0 + 1] * fx
+    bot = img[y0 + 1, x0] * (1 - fx) + img[y0 + 1, x0 + 1] * fx
+    return (top * (1 - fy) + bot * fy).astype(np.float32)
+
+
 _NOISE = None
 
 
@@ -80,6 +102,13 @@ def render(meshes: list[Mesh], cam: Camera, rays: np.ndarray | None = None, ligh
     F = np.vstack([m.F + o for m, o in zip(meshes, off[:-1])]).astype(np.int64)
     # albedo and normal side by side: one gather per triangle corner
     AN = np.hstack([np.vstack([m.albedo for m in meshes]), np.vstack([_normals(m.V, m.F) for m in meshes])])
+    textures = {id(m.texture): m.texture for m in meshes if m.texture is not None}
+    if len(textures) > 1:
+        raise ValueError("render: at most one texture image per render (the meshes carry different ones)")
+    texture = next(iter(textures.values()), None)
+    if texture is not None:  # texture coordinates and weight ride along with albedo and normal
+        AN = np.hstack([AN, np.vstack([np.column_stack([m.tex_uv, m.tex_weight]) if m.texture is not None
+                                       else np.zeros((len(m.V), 3)) for m in meshes])])
     AN = AN.astype(np.float32)
     tri_label = np.concatenate([np.full(len(m.F), m.label, np.int16) for m in meshes])
     scene = o3d.t.geometry.RaycastingScene()
@@ -95,7 +124,12 @@ def render(meshes: list[Mesh], cam: Camera, rays: np.ndarray | None = None, ligh
     w1, w2 = uv[:, 0:1], uv[:, 1:2]
     an = AN[tri[:, 0]]
     an += w1 * (AN[tri[:, 1]] - an) + w2 * (AN[tri[:, 2]] - an)
-    alb, n = an[:, :3], an[:, 3:]
+    alb, n = an[:, :3], an[:, 3:6]
+    if texture is not None:
+        w = np.clip(an[:, 8:9], 0.0, 1.0)
+        tw = w[:, 0] > 0
+        if tw.any():
+            alb[tw] += w[tw] * (_bilinear(texture, an[tw, 6], an[tw, 7]) - alb[tw])
     n /= np.maximum(np.sqrt((n * n).sum(1, keepdims=True)), 1e-9)
     L = -np.asarray(light_dir, np.float32)
     L /= np.linalg.norm(L)
