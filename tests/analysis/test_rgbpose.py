@@ -183,3 +183,36 @@ def test_talking_does_not_turn_the_head_with_rigid_landmarks(fm, shared_dir):
         err[rigid] = np.array([relative_rotation_angle_deg(res.R[i], R) for i in range(n)])
     # measured: at most 0.24° with the rigid landmarks (the eos identity of frame 0), 6.3° with the mouth's
     assert err[True].max() < 0.5 and err[True].max() < 0.2 * err[False].max(), (err[True].max(), err[False].max())
+
+
+def test_identity_fit_beats_the_mean_face_on_video_of_the_photo_textured_scanned_head(fm, shared_dir, tmp_path):
+    """The scanned BIWI head, textured with that person's photo (nodgaze.synth.rgbd.identity), turning right
+    and left past 35° at 855 mm (frames 18-62 of the 150-frame ``speech`` script), written to an mp4 as
+    ``analyze.py`` reads it; both RGB backends on the same dlib detections. The full-length comparison with
+    HeadFusion on the same frames is benchmarks/bench_rgbpose.py."""
+    from dataclasses import replace
+
+    from nodgaze.analysis.inputs import open_input, video_from_rgbd_folder
+    from nodgaze.analysis.rgbpose import CachedDetector, make_rgb_tracker, pose_detail_metrics
+    from nodgaze.headpose.init import DlibLandmarkDetector
+    from nodgaze.synth.rgbd.generator import RGBDSynthConfig, generate_sequence, make_trajectory
+
+    lo, n = 18, 45
+    cfg = RGBDSynthConfig(frames=n)
+    full = make_trajectory("speech", 150, cfg.fps, np.random.default_rng(7), 6, cfg.distance_mm)
+    part = replace(full, **{k: getattr(full, k)[lo:lo + n] for k in ("R", "t", "jaw", "expression", "hand",
+                                                                        "body_yaw")}, segments=[])
+    folder = generate_sequence(tmp_path / "seq", "speech@biwi01", cfg, shared_dir, seq_seed=3, trajectory=part)
+    rec = open_input(video_from_rgbd_folder(folder, tmp_path / "scan.mp4"))
+    det = CachedDetector(DlibLandmarkDetector(upsample=1))
+    m = {}
+    for kind in ("identity_fit", "mean_face_pnp"):
+        tracker, _ = make_rgb_tracker(kind, fm, det, shared_dir)
+        r = tracker.run(rec.sequence)
+        m.update(pose_detail_metrics(f"{kind}/", r.R, r.tracked, rec.sequence.gt_R))
+    f2f, f2f_pnp = m["identity_fit/pose_frame_to_frame_error_deg"], m["mean_face_pnp/pose_frame_to_frame_error_deg"]
+    assert m["identity_fit/pose_tracked_ratio"] >= max(0.9, m["mean_face_pnp/pose_tracked_ratio"]), m
+    assert f2f < 0.6 * f2f_pnp, (f2f, f2f_pnp)
+    assert m["identity_fit/pose_p90_error_deg"] < m["mean_face_pnp/pose_p90_error_deg"], m
+    # measured: mean 2.30 vs 3.50°, frame to frame 0.89 vs 3.48°, p90 2.89 vs 8.86°, both 100% tracked
+    assert m["identity_fit/pose_mean_error_deg"] < 0.85 * m["mean_face_pnp/pose_mean_error_deg"], m

@@ -50,7 +50,7 @@ from nodgaze.headpose.tracker import TrackResult
 from nodgaze.headpose.types import FrameResult, RGBDSequence
 
 __all__ = ["RGBPoseTracker", "RGBFitConfig", "IdentityFitTracker", "CachedDetector", "make_rgb_tracker", "VIDEO_POSE",
-           "pose_detail_metrics", "run_contrast"]
+           "pose_detail_metrics", "frame_offset", "run_contrast"]
 
 VIDEO_POSE = ("identity_fit", "mean_face_pnp")
 
@@ -537,11 +537,28 @@ def make_rgb_tracker(kind: str, face_model, detector, shared_dir, cfg: RGBFitCon
 YAW_BINS_DEG = (-90, -60, -30, 0, 30, 60, 90)
 
 
+def frame_offset(R, tracked, gt_R) -> np.ndarray:
+    """The one fixed head-frame rotation ``O`` with ``R_est ~ R_gt O`` over a sequence: the chordal L2 mean
+    of ``R_gt^T R_est`` over the frames tracked with truth (SVD projection onto SO(3)); the identity when
+    there are none. It is the difference between the tracker's head frame (the fitted model's) and the
+    truth's, which a per-sequence alignment removes (``pose_aligned_*`` of :func:`pose_detail_metrics`)."""
+    R = np.asarray(R, np.float64).reshape(-1, 3, 3)
+    gt_R = np.asarray(gt_R, np.float64).reshape(-1, 3, 3)
+    ok = np.asarray(tracked, bool) & np.isfinite(R).all(axis=(1, 2)) & np.isfinite(gt_R).all(axis=(1, 2))
+    if not ok.any():
+        return np.eye(3)
+    U, _, Vt = np.linalg.svd(np.einsum("nji,njk->ik", gt_R[ok], R[ok]))
+    return U @ np.diag([1.0, 1.0, np.sign(np.linalg.det(U @ Vt))]) @ Vt
+
+
 def pose_detail_metrics(prefix: str, R, tracked, gt_R) -> dict:
     """Beyond §3.6.3's means: the p90 of the per-frame error, ACC10 over all frames (lost = miss), the
     frame-to-frame rotation error (geodesic angle between the estimated and the true rotation from one
-    frame to the next, over consecutive tracked pairs: what the nod detector sees) and the error and
-    lost ratio per 30° bin of the true yaw in [-90, 90) (``pose_yaw_bin_<lo>_<hi>_*``, e.g. ``m30_000``)."""
+    frame to the next, over consecutive tracked pairs: what the nod detector sees), the error and
+    lost ratio per 30° bin of the true yaw in [-90, 90) (``pose_yaw_bin_<lo>_<hi>_*``, e.g. ``m30_000``),
+    and the mean / p90 error after one fixed per-sequence rotation of the estimate (:func:`frame_offset`:
+    the fitted head frame against the truth's; ``pose_frame_offset_deg`` its angle,
+    ``pose_aligned_{mean,p90}_error_deg``), computed the same way for every backend (HeadFusion included)."""
     hm = HM.headpose_metrics(R, tracked, gt_R, [])
     err = HM.frame_mean_error_deg(HM.euler_errors_deg(np.where(tracked[:, None, None], R, np.nan), gt_R))
     has = np.isfinite(gt_R).all(axis=(1, 2))
@@ -552,6 +569,13 @@ def pose_detail_metrics(prefix: str, R, tracked, gt_R) -> dict:
            f"{prefix}pose_acc10_all_frames": hm["acc10_all_frames"], f"{prefix}pose_frame_to_frame_error_deg": f2f,
            f"{prefix}pose_frame_to_frame_p90_deg": f2f90,
            f"{prefix}pose_tracked_ratio": float(np.mean(tracked[has])) if has.any() else float("nan")}
+    O = frame_offset(R, tracked, gt_R)
+    Ra = np.asarray(R, np.float64) @ O.T
+    err_a = HM.frame_mean_error_deg(HM.euler_errors_deg(np.where(tracked[:, None, None], Ra, np.nan), gt_R))
+    fin = np.isfinite(err_a)
+    out.update({f"{prefix}pose_frame_offset_deg": float(np.degrees(np.arccos(np.clip((np.trace(O) - 1) / 2, -1, 1)))),
+                f"{prefix}pose_aligned_mean_error_deg": float(err_a[fin].mean()) if fin.any() else float("nan"),
+                f"{prefix}pose_aligned_p90_error_deg": float(np.percentile(err_a[fin], 90)) if fin.any() else float("nan")})
     if prefix:
         out.update({f"{prefix}pose_mean_error_deg": hm["mean_error_deg"], f"{prefix}pose_yaw_error_deg": hm["yaw_error_deg"],
                     f"{prefix}pose_pitch_error_deg": hm["pitch_error_deg"],
