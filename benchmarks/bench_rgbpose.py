@@ -16,8 +16,10 @@ one run on the same frames:
   same dlib detections (``CachedDetector``).
 
 ``<render>/<backend>/lag_frames``: the shift (0-6 frames) that best correlates the estimate's frame-to-frame
-yaw/pitch change with the truth's: the temporal smoothing's lag (``BENCH_RGBPOSE_SCRIPT=gestures`` measures it
-on nods and shakes).
+yaw/pitch change with the truth's: the temporal smoothing's lag. ``BENCH_RGBPOSE_SCRIPT=nods`` measures it on
+a talking head that nods three times (10°, ~3 Hz) and shakes once (``nod_trajectory``; rendered into
+outputs/bench/rgbpose/, not the cache), with ``<render>/<backend>/nod_amplitude_deg`` the mean peak-to-peak
+pitch of the nods (``<render>/truth/nod_amplitude_deg`` the true one).
 
 Keys ``<render>/<backend>/pose_*`` are those of ``nodgaze.analysis.rgbpose.pose_detail_metrics`` (what
 ``analyze.py`` writes into metrics.json: mean of yaw/pitch/roll error over tracked frames, p90,
@@ -47,12 +49,13 @@ sys.path.insert(0, str(ROOT / "src"))
 from nodgaze.analysis.inputs import open_input, video_from_rgbd_folder  # noqa: E402
 from nodgaze.analysis.rgbpose import CachedDetector, make_rgb_tracker, pose_detail_metrics  # noqa: E402
 from nodgaze.core.paths import resolve_shared_dir  # noqa: E402
-from nodgaze.geometry import rotation_matrix_to_euler  # noqa: E402
+from nodgaze.geometry import euler_to_rotation_matrix, rotation_matrix_to_euler  # noqa: E402
 from nodgaze.headpose.facemodel import load_face_model  # noqa: E402
 from nodgaze.headpose.init import DlibLandmarkDetector  # noqa: E402
 from nodgaze.headpose.io.rgbd_folder import read_rgbd_folder  # noqa: E402
 from nodgaze.headpose.tracker import build_tracker  # noqa: E402
-from nodgaze.synth.rgbd.generator import RGBDSynthConfig, ensure_synthetic_sequences  # noqa: E402
+from nodgaze.synth.rgbd.generator import (NECK_PIVOT_HEAD, RGBDSynthConfig, Trajectory,  # noqa: E402
+                                          ensure_synthetic_sequences, generate_sequence)
 
 N_FRAMES = int(os.environ.get("BENCH_RGBPOSE_FRAMES", "150"))
 RENDERS = tuple(os.environ.get("BENCH_RGBPOSE_RENDERS", "biwi01,biwi01flat").split(","))
@@ -86,9 +89,46 @@ def scores(prefix: str, R, tracked, gt_R) -> dict:
     return out
 
 
+NODS = [(20, 39), (60, 79), (110, 129)]  # three 2-cycle nods at ~3 Hz, 10° (frames at 30 fps)
+SHAKE = (88, 103)  # one 2-cycle shake, ±14°
+
+
+def nod_trajectory(n: int, fps: float = 30.0) -> Trajectory:
+    """``BENCH_RGBPOSE_SCRIPT=nods``: a still, talking head at 855 mm that nods three times and shakes once
+    (the nod detector's input); the smoothing's lag and the nods' amplitude are measured on it."""
+    f = np.arange(n, dtype=np.float64)
+    yaw, pitch = np.zeros(n), np.zeros(n)
+    for a, b in NODS:
+        if b < n:
+            pitch[a:b + 1] = -10.0 * 0.5 * (1 - np.cos(2 * np.pi * 2 * (f[a:b + 1] - a) / (b - a)))
+    a, b = SHAKE
+    if b < n:
+        yaw[a:b + 1] = 14.0 * np.sin(2 * np.pi * 2 * (f[a:b + 1] - a) / (b - a))
+    R = euler_to_rotation_matrix(*np.radians(np.stack([yaw, pitch, np.zeros(n)])))
+    t = np.array([0.0, 60.0, 920.0]) - R @ NECK_PIVOT_HEAD
+    syl = np.clip(np.sin(2 * np.pi * 4.2 * f / fps), 0, None) ** 1.5  # syllables at 4.2 Hz
+    expr = np.zeros((n, 6))
+    expr[:, 5] = 0.35 * syl
+    return Trajectory(R=R, t=t, jaw=0.22 * syl, expression=expr, hand=np.zeros(n), body_yaw=np.radians(0.25 * yaw),
+                      segments=[(0, n - 1, "speaking")])
+
+
+def nod_amplitude(R, tracked) -> float:
+    """Mean peak-to-peak pitch (degrees) over the nods of :data:`NODS` (nan where a nod has lost frames)."""
+    pitch = np.degrees(rotation_matrix_to_euler(np.where(np.asarray(tracked)[:, None, None], R, np.eye(3))))[:, 1]
+    amp = [np.ptp(pitch[a:b + 1]) if np.all(np.asarray(tracked)[a:b + 1]) else np.nan for a, b in NODS if b < len(R)]
+    return float(np.nanmean(amp)) if np.isfinite(amp).any() else float("nan")
+
+
 def one_render(scan: str, shared: str, fm, out_dir: Path) -> dict:
-    cfg = RGBDSynthConfig(seed=0, scripts=(f"{SCRIPT}@{scan}",), frames=N_FRAMES)
-    folder = ensure_synthetic_sequences(ROOT / "data" / "cache", shared, cfg)[0]
+    if SCRIPT == "nods":
+        cfg = RGBDSynthConfig(seed=0, frames=N_FRAMES)
+        folder = out_dir / f"nods_{scan}"
+        if not (folder / "meta.json").is_file():
+            generate_sequence(folder, f"nods@{scan}", cfg, shared, seq_seed=0, trajectory=nod_trajectory(N_FRAMES))
+    else:
+        cfg = RGBDSynthConfig(seed=0, scripts=(f"{SCRIPT}@{scan}",), frames=N_FRAMES)
+        folder = ensure_synthetic_sequences(ROOT / "data" / "cache", shared, cfg)[0]
     seq = read_rgbd_folder(folder)
     res, runs = {}, {}
     t0 = time.perf_counter()
@@ -116,6 +156,10 @@ def one_render(scan: str, shared: str, fm, out_dir: Path) -> dict:
         res[f"{scan}/{kind}/common_mean_error_deg"] = m["c/pose_mean_error_deg"]
         res[f"{scan}/{kind}/common_p90_error_deg"] = m["c/pose_p90_error_deg"]
         res[f"{scan}/{kind}/common_frame_to_frame_error_deg"] = m["c/pose_frame_to_frame_error_deg"]
+        if SCRIPT == "nods":
+            res[f"{scan}/{kind}/nod_amplitude_deg"] = nod_amplitude(np.asarray(r.R, np.float64), r.tracked)
+    if SCRIPT == "nods":
+        res[f"{scan}/truth/nod_amplitude_deg"] = nod_amplitude(seq.gt_R, np.ones(len(seq), bool))
     return res
 
 
@@ -124,38 +168,38 @@ def main() -> dict:
     out_dir = ROOT / "outputs" / "bench" / "rgbpose"
     out_dir.mkdir(parents=True, exist_ok=True)
     fm = load_face_model(shared, n_laplacian=0, with_expressions=True)
-    res = {"frames": N_FRAMES, "script": SCRIPT, "renders": list(RENDERS)}
+    out = {"frames": N_FRAMES, "script": SCRIPT, "renders": list(RENDERS)}
     for scan in RENDERS:
-        res.update(one_render(scan, shared, fm, out_dir))
+        out.update(one_render(scan, shared, fm, out_dir))
     s = "biwi01/"
     checks = []
-    if s + "identity_fit/pose_mean_error_deg" in res:
-        hf = res[s + "headfusion/pose_frame_to_frame_error_deg"]
+    if s + "identity_fit/pose_mean_error_deg" in out:
+        hf = out[s + "headfusion/pose_frame_to_frame_error_deg"]
         checks = [
-            check("identity_fit_f2f_over_headfusion", res[s + "identity_fit/pose_frame_to_frame_error_deg"] / hf,
+            check("identity_fit_f2f_over_headfusion", out[s + "identity_fit/pose_frame_to_frame_error_deg"] / hf,
                   "<=", 1.5),
-            check("identity_fit_over_headfusion_aligned", res[s + "identity_fit/pose_aligned_mean_error_deg"]
-                  / res[s + "headfusion/pose_aligned_mean_error_deg"], "<=", 1.5),
-            check("identity_fit_p90_deg", res[s + "identity_fit/pose_p90_error_deg"], "<=", 3.0, "deg"),
-            check("identity_fit_tracked_ratio", res[s + "identity_fit/pose_tracked_ratio"], ">=", 0.9),
-            check("identity_fit_beats_mean_face_common_frames", res[s + "mean_face_pnp/common_mean_error_deg"]
-                  - res[s + "identity_fit/common_mean_error_deg"], ">", 0.0, "deg"),
-            check("identity_fit_f2f_beats_mean_face", res[s + "mean_face_pnp/pose_frame_to_frame_error_deg"]
-                  - res[s + "identity_fit/pose_frame_to_frame_error_deg"], ">", 0.0, "deg"),
+            check("identity_fit_over_headfusion_aligned", out[s + "identity_fit/pose_aligned_mean_error_deg"]
+                  / out[s + "headfusion/pose_aligned_mean_error_deg"], "<=", 1.5),
+            check("identity_fit_p90_deg", out[s + "identity_fit/pose_p90_error_deg"], "<=", 3.0, "deg"),
+            check("identity_fit_tracked_ratio", out[s + "identity_fit/pose_tracked_ratio"], ">=", 0.9),
+            check("identity_fit_beats_mean_face_common_frames", out[s + "mean_face_pnp/common_mean_error_deg"]
+                  - out[s + "identity_fit/common_mean_error_deg"], ">", 0.0, "deg"),
+            check("identity_fit_f2f_beats_mean_face", out[s + "mean_face_pnp/pose_frame_to_frame_error_deg"]
+                  - out[s + "identity_fit/pose_frame_to_frame_error_deg"], ">", 0.0, "deg"),
         ]
-    res["checks"] = checks
-    res["load_avg_1min"] = os.getloadavg()[0]
+    out["checks"] = checks
+    out["load_avg_1min"] = os.getloadavg()[0]
     (ROOT / "outputs" / "bench").mkdir(parents=True, exist_ok=True)
     name = "rgbpose.json" if SCRIPT == "speech" else f"rgbpose_{SCRIPT}.json"  # another script: beside it
-    (ROOT / "outputs" / "bench" / name).write_text(json.dumps(res, indent=1, sort_keys=True))
-    return res
+    (ROOT / "outputs" / "bench" / name).write_text(json.dumps(out, indent=1, sort_keys=True))
+    return out
 
 
 if __name__ == "__main__":
     r = main()
     for k in sorted(r):
         if any(x in k for x in ("mean_error_deg", "p90_error", "frame_to_frame_error", "tracked_ratio", "offset",
-                                "wall_s", "lag", "aligned", "common")) and "yaw_bin" not in k:
+                                "wall_s", "lag", "aligned", "common", "amplitude")) and "yaw_bin" not in k:
             print(f"{k}: {r[k]:.3f}")
     for c in r["checks"]:
         print(c)
