@@ -187,6 +187,9 @@ def main() -> dict:
             check("identity_fit_f2f_beats_mean_face", out[s + "mean_face_pnp/pose_frame_to_frame_error_deg"]
                   - out[s + "identity_fit/pose_frame_to_frame_error_deg"], ">", 0.0, "deg"),
         ]
+    if s + "identity_fit/nod_amplitude_deg" in out:  # the nods reach the nod detector at their size
+        checks.append(check("identity_fit_nod_amplitude_ratio", out[s + "identity_fit/nod_amplitude_deg"]
+                            / out[s + "truth/nod_amplitude_deg"], ">=", 0.8))
     out["checks"] = checks
     out["load_avg_1min"] = os.getloadavg()[0]
     (ROOT / "outputs" / "bench").mkdir(parents=True, exist_ok=True)
