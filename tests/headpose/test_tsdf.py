@@ -126,3 +126,41 @@ def test_head_model_sampling_threshold_is_below_the_mesh_threshold():
     assert vol.mesh() is None and vol.surface_points() is None
     pts = vol.surface_points(vol.cfg.head_model_min_weight)[0]
     assert len(pts) > 100 and np.abs(np.linalg.norm(pts, axis=1) - 40.0).max() < 3.0
+
+
+def _fuse_reference(tsdf, weight, depth, vol, R, t, tau):
+    """Eq. 3.10-3.13 over the whole volume in float64 numpy: the kernel's reference."""
+    g = np.stack(np.meshgrid(*[a.astype(np.float64) for a in vol._axes], indexing="ij"), -1)
+    X = g @ R.T + t
+    z = X[..., 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = np.floor(X[..., 0] / z * K[0, 0] + K[0, 2] + 0.5)
+        v = np.floor(X[..., 1] / z * K[1, 1] + K[1, 2] + 0.5)
+    ok = (z > 1) & (u >= 0) & (u < depth.shape[1]) & (v >= 0) & (v < depth.shape[0])
+    d = np.where(ok, depth[np.clip(v, 0, depth.shape[0] - 1).astype(int), np.clip(u, 0, depth.shape[1] - 1).astype(int)], 0)
+    sdf = (d - z) / tau
+    ok &= (d > 0) & (sdf >= -1)
+    w = weight + ok
+    new = np.where(ok, tsdf + (np.minimum(sdf, 1) - tsdf) / np.where(ok, w, 1), tsdf)
+    return new, w, ok
+
+
+def test_fuse_kernel_matches_the_update_rule_everywhere():
+    """The vectorised kernel (projection, gather and update in separate passes per voxel column) against a
+    plain float64 evaluation of eq. 3.10-3.13 on every voxel of a sphere seen from three poses: the same
+    voxels updated, the same weights, values within float32 rounding, and the negative-voxel box exact."""
+    vol = TSDFVolume(CFG)
+    ref_t, ref_w = vol.tsdf.astype(np.float64), vol.weight.astype(np.float64)
+    t = np.array([3.0, -2.0, 380.0])
+    for yaw, pitch in ((0, 0), (40, -20), (-70, 25)):
+        R = euler_to_rotation_matrix(np.radians(yaw), np.radians(pitch), np.radians(5.0))
+        depth = sphere_depth(t, 38.0)
+        depth[::7, ::5] = np.nan  # holes
+        ref_t, ref_w, ok = _fuse_reference(ref_t, ref_w, np.nan_to_num(depth), vol, R, t, CFG.tau_mm)
+        n = vol.fuse(depth, K, R, t)
+        assert n == int(ok.sum()) > 5000
+    np.testing.assert_array_equal(vol.weight, ref_w)
+    np.testing.assert_allclose(vol.tsdf, ref_t, atol=1e-5)
+    neg = np.argwhere(vol.tsdf < 0)
+    assert len(neg) > 100
+    np.testing.assert_array_equal(vol._neg_box, [neg.min(0), neg.max(0)])

@@ -178,15 +178,26 @@ def _fuse_kernel(tsdf, weight, depth, ax, ay, az, R, t, fx, fy, cx, cy, inv_tau,
     """Eq. 3.10-3.13 for every voxel, in float32: camera coordinates as sums of the per-axis terms, the
     nearest pixel's depth, ``tsdf = min((z_obs - z) / tau, 1)``, ``w_ts = 1`` where ``tsdf >= -1`` and
     the pixel has depth, running average. ``neg_box (2, 3)`` grows to the index box of every voxel given
-    a negative value (where the zero crossings can be). Returns the number of voxels updated."""
+    a negative value (where the zero crossings can be). Returns the number of voxels updated.
+
+    Per voxel column (i, j) in three passes over k, so that the arithmetic is SIMD-vectorised: the
+    projection (branch-free; an invalid voxel gets the pixel index -1), the depth gather (scalar), and the
+    update with selects instead of branches. The same float32 operations in the same order per voxel as
+    the one-pass loop it replaced: bit-identical volumes, 1.6x faster (docs/analysis.md, "Speed")."""
     nx, ny, nz = tsdf.shape
     H, W = depth.shape
-    one = np.float32(1.0)
+    one, zero = np.float32(1.0), np.float32(0.0)
     r = R.astype(np.float32)
     tt = t.astype(np.float32)
     fx, fy = np.float32(fx), np.float32(fy)
     cu, cv = np.float32(cx + 0.5), np.float32(cy + 0.5)  # nearest pixel = floor(u + 0.5)
     inv_tau = np.float32(inv_tau)
+    Wf, Hf = np.float32(W), np.float32(H)
+    dflat = depth.ravel()
+    zb = np.empty(nz, np.float32)  # per column: camera z, pixel index (-1: none), observed depth
+    ib = np.empty(nz, np.int32)
+    db = np.empty(nz, np.float32)
+    negb = np.empty(nz, np.bool_)  # updated to a negative value
     n = 0
     for i in range(nx):
         for j in range(ny):
@@ -195,27 +206,37 @@ def _fuse_kernel(tsdf, weight, depth, ax, ay, az, R, t, fx, fy, cx, cy, inv_tau,
             z1 = ax[i] * r[2, 0] + tt[2] + ay[j] * r[2, 1]
             ts = tsdf[i, j]
             ws = weight[i, j]
-            for k in range(nz):
+            for k in range(nz):  # projection (vectorised)
                 z = z1 + az[k] * r[2, 2]
-                if not (z > one):
-                    continue
-                inv_z = one / z
+                ok = z > one
+                inv_z = one / (z if ok else one)
                 u = (x1 + az[k] * r[0, 2]) * inv_z * fx + cu
                 v = (y1 + az[k] * r[1, 2]) * inv_z * fy + cv
-                if not (u >= 0 and u < W and v >= 0 and v < H):
-                    continue
-                d = depth[np.int32(v), np.int32(u)]
-                if not (d > 0):
-                    continue
-                sdf = (d - z) * inv_tau  # eq. 3.10
-                if sdf < -one:  # eq. 3.11: more than tau behind the observed surface
-                    continue
+                ok = ok & (u >= zero) & (u < Wf) & (v >= zero) & (v < Hf)
+                iu = np.int32(u) if ok else np.int32(0)
+                iv = np.int32(v) if ok else np.int32(0)
+                zb[k] = z
+                ib[k] = iv * W + iu if ok else np.int32(-1)
+            for k in range(nz):  # the nearest pixel's depth
+                q = ib[k]
+                db[k] = dflat[q] if q >= 0 else zero
+            cnt = 0
+            for k in range(nz):  # eq. 3.10-3.13 (vectorised)
+                d = db[k]
+                sdf = (d - zb[k]) * inv_tau  # eq. 3.10
+                ok = (ib[k] >= 0) & (d > zero) & (sdf >= -one)  # eq. 3.11: w_ts = 0 more than tau behind
                 sdf = min(sdf, one)
-                w = ws[k] + one  # eq. 3.12-3.13
-                ts[k] += (sdf - ts[k]) / w
-                ws[k] = w
-                n += 1
-                if ts[k] < 0:
+                w0 = ws[k]
+                w = w0 + one  # eq. 3.12-3.13
+                t0 = ts[k]
+                tn = t0 + (sdf - t0) / w
+                ts[k] = tn if ok else t0
+                ws[k] = w if ok else w0
+                cnt += 1 if ok else 0
+                negb[k] = ok & (tn < zero)
+            n += cnt
+            for k in range(nz):
+                if negb[k]:
                     neg_box[0, 0], neg_box[1, 0] = min(neg_box[0, 0], i), max(neg_box[1, 0], i)
                     neg_box[0, 1], neg_box[1, 1] = min(neg_box[0, 1], j), max(neg_box[1, 1], j)
                     neg_box[0, 2], neg_box[1, 2] = min(neg_box[0, 2], k), max(neg_box[1, 2], k)
