@@ -1,24 +1,30 @@
 """Analysis frame-loop speed of one participant: ``python analyze.py`` on one person of the embedded session
-(300 frames, 640x480 RGB-D, 15 fps; generated once into data/cache, docs/analysis.md "Sessions"), with the
-tracker's thesis schedule and the analysis's speed settings side by side in one run.
+(300 frames, 640x480 RGB-D, 15 fps; generated once into data/cache, docs/analysis.md "Sessions") and on
+longer recordings made from it, with the tracker's thesis schedule and the analysis's settings side by side
+in one run.
 
 Writes outputs/bench/analysis.json:
-- per variant (``thesis``: the state before the speed work — HeadFusion's model-update schedule of the
-  thesis (fuse every frame for the first 300 reconstruction frames, then every 5th), frames read in the
-  loop, eye corners detected all along; ``default``: the analysis's settings — the same schedule (a shorter
-  one, ``headpose.schedule.fuse_all_until=60``, lost p2 of the session: docs/analysis.md "Speed"), frames
-  decoded ahead in threads (``headpose.prefetch_frames``), eye-corner detection stopped once settled
-  (``analysis.eye_corner_samples``); ``analysis.eye_corner_box=tracked`` — no face search — is an option, not
-  the default: it cost gaze accuracy, docs/analysis.md "Speed"): ``fps`` (frames / wall time of the frame loop, as ``metrics.json``
-  reports it), ``cpu_ms_per_frame`` (process CPU time of the frame loop, all threads, per frame: the work,
-  whatever else runs on the machine), and the accuracy against the session's truth
-  (``pose_mean_error_deg``, ``gaze_mean_error_deg``, ``nod_event_f1``);
+- per variant ``thesis`` (HeadFusion's model-update schedule as in the thesis with the analysis's other
+  speed settings off: frames read in the loop, eye corners detected all along, a face search for each) and
+  ``default`` (the analysis's settings: frames decoded ahead in threads, eye-corner detection stopped once
+  settled), 300 frames each: ``fps`` (frames / wall time of the frame loop, as ``metrics.json`` reports it),
+  ``cpu_ms_per_frame`` (process CPU time of the frame loop, all threads, per frame: the work, whatever
+  else runs on the machine), ``stage_cpu_ms`` (CPU ms a frame of each stage, each measured with the CPU
+  time of the thread that ran it: ``metrics.json``'s ``cpu_ms_per_frame/<stage>``) and the accuracy against
+  the session's truth (``pose_mean_error_deg``, ``gaze_mean_error_deg``, ``nod_event_f1``);
+- ``steady``: the cost of a frame once the start-up work is done (every frame fused for the first 300
+  reconstruction frames, the eye-corner detections until 60 were accepted): p1's frames played forward and
+  back (a continuous motion, its truth re-indexed) for ``N1`` and ``N2`` frames, default settings;
+  ``(CPU(N2) - CPU(N1)) / (N2 - N1)`` per stage and in all, its fps, and the wall fps of the same
+  difference;
 - ``profile_top``: the 15 functions with the most cumulative time in the default run's frame loop
-  (cProfile), the profile behind docs/analysis.md "Speed";
-- ``checks``: ``frame_loop_fps >= 60`` frames/s (the issue's target, default run, wall clock), ``cpu_bound_fps
-  >= 60`` (1000 / cpu_ms_per_frame: one idle core doing all the loop's threads' work in turn — on the shared
-  machine the wall clock mostly measures the other jobs), and ``pose_error_increase_deg <= 0.3`` (default
-  minus thesis: the speed settings may not cost head-pose accuracy).
+  (cProfile; the main thread only);
+- ``hour_4_person``: the extrapolated end-to-end time of one hour of a 4-person session (labelled an
+  extrapolation: start-up frames at the 300-frame run's CPU, the rest at the steady cost, four
+  participants on this machine's cores);
+- ``checks``: ``frame_loop_fps >= 60`` (the issue's target, default run, wall clock), ``cpu_bound_fps
+  >= 60`` (1000 / cpu_ms_per_frame of the default 300-frame run), ``steady_cpu_fps >= 60`` (the steady
+  cost), and ``pose_error_increase_deg <= 0.3`` (default minus thesis).
 """
 
 from __future__ import annotations
@@ -42,9 +48,41 @@ THESIS = ["headpose.schedule.fuse_all_until=300", "headpose.schedule.fuse_every=
           "analysis.eye_corner_samples=0", "analysis.eye_corner_box=detect"]
 KEYS = ("frames", "fps", "wall_s", "frame_loop_cpu_s", "cpu_ms_per_frame", "tracked_ratio", "pose_mean_error_deg",
         "gaze_mean_error_deg", "nod_event_f1", "eye_corner_detections")
+STEADY = (450, 1200)  # frames of the two forward-and-back recordings whose difference is the steady cost
+HOUR_FRAMES = 54_000  # one hour at the session's 15 frames/s
 
 
-def _run(overrides: list[str], folder: Path, profile: bool):
+def pingpong(src: Path, dst: Path, n: int) -> Path:
+    """An RGB-D folder of ``n`` frames: ``src``'s frames played forward, back, forward... (linked, not
+    copied), with its intrinsics and its truth pose re-indexed: a longer recording of the same continuous
+    motion, cheap to make. Its gestures are not carried (the nod truth does not apply twice over)."""
+    stems = sorted(q.stem for q in (src / "rgb").glob("*.png"))
+    m = len(stems)
+    order = [k % (2 * m - 2) for k in range(n)]
+    order = [k if k < m else 2 * m - 2 - k for k in order]
+    for sub in ("rgb", "depth"):
+        (dst / sub).mkdir(parents=True, exist_ok=True)
+        for i, k in enumerate(order):
+            os.symlink((src / sub / f"{stems[k]}.png").resolve(), dst / sub / f"{i:06d}.png")
+    (dst / "intrinsics.yaml").write_text((src / "intrinsics.yaml").read_text())
+    fps = 15.0
+    for line in (src / "intrinsics.yaml").read_text().splitlines():
+        if line.startswith("fps:"):
+            fps = float(line.split(":")[1])
+    pose = sorted(src.glob("*.pose.csv"))
+    if pose:
+        lines = pose[0].read_text().splitlines()
+        rows = {int(r.split(",", 1)[0]): r.split(",", 2)[2] for r in lines[1:] if r.strip()}
+        out = [lines[0]] + [f"{i},{i / fps:.6f},{rows[k]}" for i, k in enumerate(order) if k in rows]
+        (dst / f"{dst.name}.pose.csv").write_text("\n".join(out) + "\n")
+    return dst
+
+
+def _stages(m: dict) -> dict:
+    return {k.split("/", 1)[1]: v for k, v in m.items() if k.startswith("cpu_ms_per_frame/")}
+
+
+def _run(overrides: list[str], inp: Path, profile: bool):
     from hydra import compose, initialize_config_dir
     from omegaconf import open_dict
 
@@ -55,7 +93,7 @@ def _run(overrides: list[str], folder: Path, profile: bool):
         cfg = compose(config_name="analyze", overrides=["analysis.progress=false", "analysis.video=false", *overrides])
     prof = cProfile.Profile() if profile else None
     with tempfile.TemporaryDirectory() as tmp, open_dict(cfg):
-        cfg.input = str(folder / "p1")
+        cfg.input = str(inp)
         cfg.paths.output_dir = tmp
         writer = ResultsWriter(tmp, tensorboard=False)
         t0 = time.perf_counter()
@@ -67,8 +105,37 @@ def _run(overrides: list[str], folder: Path, profile: bool):
         total = time.perf_counter() - t0
         writer.close()
     out = {k: m.get(k) for k in KEYS}
+    out["stage_cpu_ms"] = _stages(m)
     out["total_s"] = total
     return out, prof
+
+
+def _steady(folder: Path) -> dict:
+    """The steady cost of a frame: two forward-and-back recordings of p1, the difference of their loops."""
+    runs = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for n in STEADY:
+            runs[n], _ = _run([], pingpong(folder / "p1", Path(tmp) / f"p1x{n}", n), profile=False)
+    (n1, r1), (n2, r2) = sorted(runs.items())
+    dn = n2 - n1
+    cpu = 1e3 * (r2["frame_loop_cpu_s"] - r1["frame_loop_cpu_s"]) / dn
+    wall = (r2["wall_s"] - r1["wall_s"]) / dn
+    stages = {k: (r2["stage_cpu_ms"][k] * n2 - r1["stage_cpu_ms"][k] * n1) / dn for k in r2["stage_cpu_ms"]}
+    return {"frames": list(STEADY), "runs": {str(k): v for k, v in runs.items()}, "cpu_ms_per_frame": cpu,
+            "cpu_fps": 1e3 / cpu if cpu > 0 else float("nan"), "wall_fps": 1.0 / wall if wall > 0 else float("nan"),
+            "stage_cpu_ms": stages}
+
+
+def _hour(start: dict, steady: dict, cores: int) -> dict:
+    """One hour of a 4-person session, extrapolated: per participant the first 300 frames at the 300-frame
+    run's CPU per frame, the other frames at the steady cost; four participants, ``min(4, cores)`` at once
+    (analysis.session.jobs' default), CPU-bound; the setup (models, compilation) of each once."""
+    setup = max(start["total_s"] - start["frame_loop_cpu_s"], 0.0)  # wall outside the loop (setup, outputs)
+    per = 300 * start["cpu_ms_per_frame"] / 1e3 + (HOUR_FRAMES - 300) * steady["cpu_ms_per_frame"] / 1e3 + setup
+    at_once = max(min(4, cores), 1)
+    return {"frames_per_participant": HOUR_FRAMES, "cpu_s_per_participant": per, "participants_at_once": at_once,
+            "hours": 4 * per / at_once / 3600.0, "how": "extrapolated, not run: 300 start-up frames at the 300-frame "
+            "run's CPU per frame + 53,700 frames at the steady cost + setup, x 4 participants / participants at once"}
 
 
 def main() -> int:
@@ -86,20 +153,23 @@ def main() -> int:
         ensure_embedded_session(cfg.paths.cache_dir, cfg.paths.shared_dir, SessionConfig())
     out = {"input": str(folder / "p1"), "cpu_count": os.cpu_count(), "load_avg_1min_start": os.getloadavg()[0],
            "thesis_overrides": THESIS}
-    out["thesis"], _ = _run(THESIS, folder, profile=False)
-    out["default"], prof = _run([], folder, profile=True)
+    out["thesis"], _ = _run(THESIS, folder / "p1", profile=False)
+    out["default"], prof = _run([], folder / "p1", profile=True)
+    out["steady"] = _steady(folder)
     out["load_avg_1min_end"] = os.getloadavg()[0]
     s = io.StringIO()
     pstats.Stats(prof, stream=s).sort_stats("cumulative").print_stats(25)
     out["profile_top"] = [ln.strip() for ln in s.getvalue().splitlines() if ln.strip()][:40]
-    d, t = out["default"], out["thesis"]
+    d, t, st = out["default"], out["thesis"], out["steady"]
     out.update({"frames": d["frames"], "fps": d["fps"], "wall_s": d["wall_s"], "tracked_ratio": d["tracked_ratio"]})
     # what one idle core would give: all the loop's CPU work (every thread) done one frame after another
     out["cpu_bound_fps"] = 1e3 / d["cpu_ms_per_frame"] if d["cpu_ms_per_frame"] else float("nan")
     out["speedup_cpu"] = t["cpu_ms_per_frame"] / d["cpu_ms_per_frame"]
     out["pose_error_increase_deg"] = d["pose_mean_error_deg"] - t["pose_mean_error_deg"]
+    out["hour_4_person"] = _hour(d, st, os.cpu_count() or 1)
     out["checks"] = [check("frame_loop_fps", d["fps"], ">=", 60.0, "frames/s"),
                      check("cpu_bound_fps", out["cpu_bound_fps"], ">=", 60.0, "frames/s"),
+                     check("steady_cpu_fps", st["cpu_fps"], ">=", 60.0, "frames/s"),
                      check("pose_error_increase_deg", out["pose_error_increase_deg"], "<=", 0.3, "deg")]
     out["targets"] = ("frame loop of one participant (tracking, landmark detection, eye crops, gaze) >= 60 frames/s; "
                       "the speed settings cost at most 0.3 deg of head-pose error")

@@ -212,6 +212,25 @@ def test_the_annotated_video_plays(embedded):
     assert _video_frames(run / "conversation_analysis.mp4") == m["frames"] == m["video_frames"]
 
 
+def test_the_frame_loop_profile_adds_up(embedded):
+    """metrics.json's per-stage CPU profile (docs/analysis.md "Speed"): every stage of the loop measured, the
+    measured stages within the process's CPU time of the loop (``other`` is the rest, never negative), the
+    reconstruction (every frame fused in the first 300) the largest tracker stage; the video pass timed."""
+    _, m = embedded
+    st = {k.split("/", 1)[1]: v for k, v in m.items() if k.startswith("cpu_ms_per_frame/")}
+    assert set(st) == {"frame_read", "prepare", "detection", "klt", "icp", "reconstruction", "fitting",
+                       "eye_corners", "eye_crops", "gaze", "other"}
+    assert all(v >= 0 for v in st.values())
+    for k in ("frame_read", "prepare", "icp", "reconstruction", "eye_crops", "gaze"):
+        assert st[k] > 0, k
+    # the last gaze batch runs after the loop: in its stage, not in the loop's CPU time
+    assert sum(v for k, v in st.items() if k != "other") <= 1.05 * m["cpu_ms_per_frame"] + st["gaze"] + 0.5
+    if st["other"] > 0:
+        assert sum(st.values()) - st["gaze"] <= m["cpu_ms_per_frame"] * 1.001 + 1e-6
+    assert st["reconstruction"] > max(st["icp"], st["klt"], st["prepare"])
+    assert m["video_cpu_ms_per_frame"] > 0 and m["video_wall_s"] > 0
+
+
 def _short_copy(src: Path, dst: Path, n: int) -> Path:
     dst.mkdir(parents=True)
     for name in ("intrinsics.yaml", "conversation.pose.csv", "conversation.gestures.csv", "gaze.csv",

@@ -7,6 +7,8 @@ Video through OpenCV's ``VideoWriter`` (MPEG-4 part 2, ``mp4v``), which needs no
 
 from __future__ import annotations
 
+import queue
+import threading
 from pathlib import Path
 
 import cv2
@@ -28,9 +30,38 @@ def _project(K, X):
 class AnnotatedVideo:
     """``<run>/<name>_analysis.mp4``: one annotated frame per input frame (every ``every``-th)."""
 
-    def __init__(self, path: Path, fps: float, every: int = 1, max_width: int = 960):
+    def __init__(self, path: Path, fps: float, every: int = 1, max_width: int = 960, background: bool = True):
         self.path, self.fps, self.every, self.max_width = Path(path), float(fps), max(int(every), 1), int(max_width)
         self.writer, self.size, self.frames = None, None, 0
+        # background: the frames are encoded in a thread of their own (cv2 releases the GIL while encoding),
+        # in order, while the next ones are drawn; a bounded queue keeps memory flat
+        self.background = bool(background)
+        self._queue: queue.Queue | None = None
+        self._thread: threading.Thread | None = None
+        self._error: BaseException | None = None
+
+    def _encode(self) -> None:
+        while True:
+            img = self._queue.get()
+            if img is None:
+                return
+            if self._error is None:
+                try:
+                    self.writer.write(img)
+                except BaseException as e:  # noqa: BLE001 — raised in the drawing thread
+                    self._error = e
+
+    def _write(self, img: np.ndarray) -> None:
+        if self._error is not None:
+            raise self._error
+        if not self.background:
+            self.writer.write(img)
+            return
+        if self._thread is None:
+            self._queue = queue.Queue(maxsize=8)
+            self._thread = threading.Thread(target=self._encode, name="video-encoder", daemon=True)
+            self._thread.start()
+        self._queue.put(img)
 
     def add(self, rgb: np.ndarray, K: np.ndarray, *, index: int, time_s: float, tracked: bool, status: str,
             R=None, t=None, vertices=None, landmarks=None, gaze_origin=None, gaze_dir=None, true_gaze=None,
@@ -87,14 +118,22 @@ class AnnotatedVideo:
                 raise OSError(f"{self.path}: OpenCV could not open an mp4v video writer")
         if (img.shape[1], img.shape[0]) != self.size:
             img = cv2.resize(img, self.size)
-        self.writer.write(img)
+        self._write(img)
         self.frames += 1
         self.last = img
 
     def close(self) -> None:
+        """Encode what is queued, close the file; an encoding error is raised here."""
+        if self._thread is not None:
+            self._queue.put(None)
+            self._thread.join()
+            self._thread = None
         if self.writer is not None:
             self.writer.release()
             self.writer = None
+        if self._error is not None:
+            err, self._error = self._error, None
+            raise err
 
 
 def _shade(ax, events, n_frames, fps, truth=False):

@@ -33,6 +33,7 @@ import os
 import sys
 import time
 import warnings
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import cv2
@@ -131,8 +132,15 @@ class FrameCollector:
         self.crops: list[tuple[int, int, object]] = []  # (frame, eye, NormalizedCrop)
         self.done = 0
         self.width = self.height = 0
+        # CPU seconds (this thread's) of the collector's stages: the frame-loop profile (docs/analysis.md "Speed")
+        self.cpu_s = {"eye_corners": 0.0, "eye_crops": 0.0, "gaze": 0.0}
+        # the tracker's per-stage CPU times, summed over the frames (FrameResult.timings_ms "<stage>_cpu")
+        self.tracker_cpu_ms: dict[str, float] = {}
 
     def __call__(self, i: int, frame, res) -> None:
+        for key, ms in (getattr(res, "timings_ms", None) or {}).items():
+            if key.endswith("_cpu"):
+                self.tracker_cpu_ms[key[:-4]] = self.tracker_cpu_ms.get(key[:-4], 0.0) + float(ms)
         self.status[i] = sys.intern(str(res.status))  # a few distinct strings, one object each
         self.time_s[i] = float(res.time_s)
         ok = bool(res.tracked) and np.isfinite(res.R_cam_head).all() and np.isfinite(res.t_cam_head).all()
@@ -153,11 +161,14 @@ class FrameCollector:
             lm_head = self.tracker.fm.landmarks_68(vertices)
             settled = self.corner_samples and len(self.corners.samples) >= self.corner_samples
             if self.corner_detector is not None and not settled and self._n_tracked % self.corner_every == 0:
+                c0 = time.thread_time()
                 self.corner_calls += 1
                 det = self._detect_corners(frame, res)
                 if det is not None:
                     self.corners.add(det, frame.K, R, t, lm_head)
+                self.cpu_s["eye_corners"] += time.thread_time() - c0
             self._n_tracked += 1
+            c0 = time.thread_time()
             lm_head = self.corners.landmarks(lm_head)
             centres = eyeball_centres_head(lm_head, self.shared_dir) @ R.T + t
             corners = eye_corners_head(lm_head)
@@ -167,6 +178,7 @@ class FrameCollector:
                 if nc is not None:
                     self.origin[i, k] = centres[k]
                     self.crops.append((i, k, nc))
+            self.cpu_s["eye_crops"] += time.thread_time() - c0
         except Exception as e:  # noqa: BLE001 — an eye that cannot be cropped has no gaze; the frame stays tracked
             log.debug("frame %d: no eye crops (%s)", i, e)
         if self.gaze_model is not None and len(self.crops) >= self.gaze_batch:
@@ -204,10 +216,12 @@ class FrameCollector:
     def _flush(self, model) -> None:
         if not self.crops:
             return
+        c0 = time.thread_time()
         out = model.predict(np.stack([c.crop for _, _, c in self.crops]), np.stack([c.head for _, _, c in self.crops]))
         for (i, k, c), py in zip(self.crops, out["gaze"]):
             self.G[i, k] = gaze_to_camera(py, c.R_norm, c.mirrored)
         self.crops = []
+        self.cpu_s["gaze"] += time.thread_time() - c0
 
     def predict_gaze(self, model) -> np.ndarray:
         """``(n, 2, 3)`` camera-frame gaze directions (NaN where no crop)."""
@@ -400,6 +414,7 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
                     out_dir / "progress.json" if part and a.progress else None)  # session.PROGRESS_FILE
     t0, c0 = time.perf_counter(), time.process_time()
     complete = False
+    stages: dict = {}
     try:
         try:
             tracker.run(seq, observers=[sw, col, bar], keep_frames=False)  # the observers keep what is needed
@@ -409,12 +424,13 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
             sw.close()  # the poses of the frames done so far are in <name>.pose.csv
             wall = time.perf_counter() - t0
             cpu = time.process_time() - c0  # all threads (fitting, frame readers): the work, whatever the load
+            stages = _stage_cpu_ms(tracker, col, cpu)
             if hasattr(tracker, "wait_for_fitting"):
                 tracker.wait_for_fitting()
     finally:
         try:
             metrics = _finish(cfg, a, writer, _Run(rec, tracker, col, bundle, gaze_model, models, method, wall, complete,
-                                                    cpu))
+                                                    cpu, stages))
         finally:
             tracker.close()
             close = getattr(seq.frames, "close", None)
@@ -437,6 +453,27 @@ class _Run:
     wall: float  # seconds of the frame loop
     complete: bool  # every frame of the input was processed
     cpu: float = float("nan")  # process CPU seconds of the frame loop (all threads)
+    stages: dict = dataclasses.field(default_factory=dict)  # CPU ms of each stage of the loop, summed (_stage_cpu_ms)
+
+
+# the frame loop's stages in the order they run (docs/analysis.md "Speed"): the tracker's (its thread's CPU,
+# FrameResult.timings_ms), the 3DMM fitting thread, frame reading (the reader threads), the collector's
+_STAGES = ("frame_read", "prepare", "detection", "klt", "icp", "reconstruction", "fitting", "eye_corners",
+           "eye_crops", "gaze")
+
+
+def _stage_cpu_ms(tracker, col: FrameCollector, cpu_s: float) -> dict:
+    """CPU ms of each stage of the frame loop, summed over its frames, each measured with the CPU time of
+    the thread that ran it (so the other processes on the machine do not count), and ``other``: the
+    process's CPU time of the loop minus them (the pose/progress writers, the loop itself)."""
+    st = {k: 0.0 for k in _STAGES}
+    st.update({k: float(v) for k, v in col.tracker_cpu_ms.items()})
+    st["frame_read"] = 1e3 * float(getattr(tracker, "read_cpu_s", 0.0) or 0.0)
+    worker = getattr(tracker, "worker", None)
+    st["fitting"] = 1e3 * float(getattr(worker, "cpu_s", 0.0) or 0.0)
+    st.update({k: 1e3 * v for k, v in col.cpu_s.items()})
+    st["other"] = max(1e3 * cpu_s - sum(st.values()), 0.0) if np.isfinite(cpu_s) else float("nan")
+    return st
 
 
 def _finish(cfg, a, writer, run: _Run):
@@ -448,6 +485,10 @@ def _finish(cfg, a, writer, run: _Run):
     m = col.done  # frames processed
     fps_in = float(seq.fps)
     G = col.predict_gaze(gaze_model)[:m]
+    stages = dict(run.stages)
+    if stages:  # the last gaze batch (predict_gaze) counted with its stage
+        stages["gaze"] = 1e3 * col.cpu_s["gaze"]
+    stage_ms = {f"cpu_ms_per_frame/{k}": v / max(m, 1) for k, v in stages.items()}
     O = col.origin[:m]
     O = np.where(np.isfinite(G), O, np.nan)
     binocular = binocular_gaze(O, G)  # (origin, direction, eyes used, vergence): both eyes' rays combined
@@ -484,7 +525,7 @@ def _finish(cfg, a, writer, run: _Run):
                "wall_s": wall, "frame_loop_cpu_s": cpu, "cpu_ms_per_frame": 1e3 * cpu / m if m else float("nan"),
                "input_fps": fps_in, "timeline_complete": complete,
                "eye_corners": "detected" if col.corner_detector is not None else "model",
-               "eye_corner_detections": len(col.corners.samples), "eye_corner_box_calls": col.corner_box_calls, "eye_corner_rejected": col.corners.rejected}
+               "eye_corner_detections": len(col.corners.samples), "eye_corner_box_calls": col.corner_box_calls, "eye_corner_rejected": col.corners.rejected, **stage_ms}
     gt_R = seq.gt_R[:m] if seq.gt_R is not None else None
     true_euler = None
     if gt_R is not None and np.isfinite(gt_R).all(axis=(1, 2)).any():
@@ -532,7 +573,11 @@ def _finish(cfg, a, writer, run: _Run):
     writer.save_figure(fig, "summary.png", tag="analysis/summary")
     if a.video and m:
         try:
+            w0, c0 = time.perf_counter(), time.process_time()
             metrics.update(_write_video(a, rec, tracker, col, G, O, truth_gaze, events, method, out_dir, m))
+            # the video pass (frames read again, drawn, encoded), all its threads
+            metrics.update({"video_wall_s": time.perf_counter() - w0,
+                            "video_cpu_ms_per_frame": 1e3 * (time.process_time() - c0) / m})
         except Exception as e:  # noqa: BLE001 — a video failure must not lose the timeline and metrics
             log.error("annotated video not written: %s", e)
             metrics["video_error"] = str(e)
@@ -577,6 +622,28 @@ def _write_timeline_chunked(out_dir: Path, args: dict, events: list, m: int) -> 
     os.replace(ctmp, cpath)
 
 
+def _read_ahead(frames, indices, ahead: int):
+    """``frames[i]`` for each of ``indices`` in order, ``ahead`` of them decoding in threads meanwhile (0: in
+    turn); a frame that cannot be read is yielded as its exception (the caller draws it as lost)."""
+    def get(i):
+        try:
+            return frames[i]
+        except Exception as e:  # noqa: BLE001 — handed to the caller
+            return e
+
+    if ahead <= 0:
+        for i in indices:
+            yield get(i)
+        return
+    idx = list(indices)
+    with ThreadPoolExecutor(ahead, thread_name_prefix="video-reader") as pool:
+        pending = [pool.submit(get, i) for i in idx[:ahead + 1]]
+        for k in range(len(idx)):
+            if k + ahead + 1 < len(idx):
+                pending.append(pool.submit(get, idx[k + ahead + 1]))
+            yield pending.pop(0).result()
+
+
 def _write_video(a, rec, tracker, col, G, O, truth_gaze, events, method, out_dir: Path, m: int) -> dict:
     seq = rec.sequence
     path = out_dir / f"{rec.name}_analysis.mp4"
@@ -589,12 +656,25 @@ def _write_video(a, rec, tracker, col, G, O, truth_gaze, events, method, out_dir
     snap = int(np.clip(snap, 0, m - 1))
     legend = f"{method}: head axes x/y/z red/green/blue, model green, gaze yellow" + \
              (", true gaze white" if truth_gaze is not None else "")
+    todo = range(0, m, vid.every)  # a frame not in the video is not decoded at all
+    # the frames decoded ahead in threads (cv2 releases the GIL), as the frame loop reads them
+    ahead = max(int(getattr(tracker.cfg, "prefetch_frames", 0) or 0), 0) if hasattr(tracker, "cfg") else 0
+    frames = _read_ahead(seq.frames, todo, ahead)
+    try:
+        _draw_video(vid, frames, todo, seq, col, G, O, truth_gaze, events, vertices, legend, snap, out_dir)
+    finally:
+        frames.close()
+        vid.close()
+    return {"video": str(path), "video_frames": vid.frames, "snapshot_frame": snap}
+
+
+def _draw_video(vid, frames, todo, seq, col, G, O, truth_gaze, events, vertices, legend, snap, out_dir) -> None:
     K0 = None
-    for i in range(m):
-        if i % vid.every:  # not in the video: do not decode the frame at all
-            continue
+    for i in todo:
         try:
-            frame = seq.frames[i]
+            frame = next(frames)
+            if isinstance(frame, BaseException):
+                raise frame
             rgb, K = frame.rgb, frame.K
             K0 = K
         except Exception:  # noqa: BLE001 — drawn as a black "lost" frame
@@ -607,5 +687,3 @@ def _write_video(a, rec, tracker, col, G, O, truth_gaze, events, method, out_dir
                 labels=labels, legend=legend)
         if i == snap and getattr(vid, "last", None) is not None and i % vid.every == 0:
             cv2.imwrite(str(out_dir / "analysis_frame.png"), vid.last)
-    vid.close()
-    return {"video": str(path), "video_frames": vid.frames, "snapshot_frame": snap}

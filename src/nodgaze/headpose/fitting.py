@@ -28,6 +28,7 @@ tracking never waits for it; numpy's BLAS releases the GIL).
 
 from __future__ import annotations
 
+import time
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import NamedTuple, Tuple
@@ -263,9 +264,14 @@ class FittingWorker:
         self._coeffs: np.ndarray | None = None
         self.num_fits = 0
         self.last_error: str = ""
+        self.cpu_s = 0.0  # CPU seconds of the fits (their own thread's time; the analysis's per-stage profile)
 
     def _run(self, samples):
-        return fit_multi_instance(self.fm, samples, self.cfg, self.icp_cfg, init=self._coeffs)
+        c0 = time.thread_time()
+        try:
+            return fit_multi_instance(self.fm, samples, self.cfg, self.icp_cfg, init=self._coeffs)
+        finally:
+            self.cpu_s += time.thread_time() - c0
 
     def submit(self, samples: list) -> None:
         if self.synchronous:

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -207,6 +208,7 @@ class HeadFusionTracker:
         self.selector = SampleSelector(config.fitting) if self.flags["use_fitting"] else None
         self.volume = TSDFVolume(config.tsdf) if self.flags["use_reconstruction"] else None
         self._feature_vertices = landmark_feature_vertices(face_model, config.klt.n_landmarks)
+        self.read_cpu_s = 0.0  # CPU seconds of reading the frames of the last run() (all reader threads)
         self.reset()
 
     # ---------------------------------------------------------------- state
@@ -249,8 +251,9 @@ class HeadFusionTracker:
     # ---------------------------------------------------------------- per frame
     def process(self, frame: RGBDFrame) -> FrameResult:
         """Track one frame; never raises for bad input (see the module docstring)."""
-        timings = {k: 0.0 for k in ("klt", "icp", "reconstruction", "detection",
+        timings = {k: 0.0 for k in ("prepare", "klt", "icp", "reconstruction", "detection", "prepare_cpu",
                                     "klt_cpu", "icp_cpu", "reconstruction_cpu", "detection_cpu")}
+        clock = _Clock()
         problem, depth = _check_frame(frame)
         if problem:
             self.tracking = False
@@ -262,6 +265,7 @@ class HeadFusionTracker:
         gray_klt = gray if self.flags["use_klt"] else None  # the previous image of the next KLT step
         if self._prev_gray is not None and self._prev_gray.shape != gray.shape:
             self._prev_gray = None  # the frame size changed: no KLT step across it
+        clock.stop(timings, "prepare")  # the frame's checks, grey image and depth map
 
         self._poll_fitting()
         P, N = self._head_model()
@@ -407,13 +411,23 @@ class HeadFusionTracker:
         ahead = max(int(getattr(self.cfg, "prefetch_frames", 0) or 0), 0)
         pool = ThreadPoolExecutor(ahead, thread_name_prefix="frame-reader") if ahead and n > 1 else None
         pending: dict = {}
+        self.read_cpu_s = 0.0  # CPU seconds of reading (decoding) the frames, whichever thread read them
+        lock = threading.Lock()
+
+        def timed(k: int):
+            c0 = time.thread_time()
+            try:
+                return sequence.frames[k]
+            finally:
+                with lock:
+                    self.read_cpu_s += time.thread_time() - c0
 
         def read(i: int):
             if pool is None:
-                return sequence.frames[i]
+                return timed(i)
             for k in range(i, min(i + ahead + 1, n)):  # keep `ahead` frames decoding behind this one
                 if k not in pending:
-                    pending[k] = pool.submit(sequence.frames.__getitem__, k)
+                    pending[k] = pool.submit(timed, k)
             return pending.pop(i).result()
 
         try:

@@ -1,0 +1,72 @@
+"""The analysis's speed paths change no output: the video encoded in a background thread holds the same
+frames as one encoded in turn, the frames read ahead come in order with an unreadable one handed over as
+its error, and the per-stage CPU profile of the frame loop adds up (docs/analysis.md "Speed")."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from nodgaze.analysis.render import AnnotatedVideo
+from nodgaze.analysis.tasks import _read_ahead
+
+
+def _frames(path):
+    cap = cv2.VideoCapture(str(path))
+    out = []
+    while True:
+        ok, img = cap.read()
+        if not ok:
+            break
+        out.append(img)
+    cap.release()
+    return out
+
+
+def test_background_encoding_writes_the_same_video(tmp_path):
+    rng = np.random.default_rng(0)
+    K = np.array([[100.0, 0, 80], [0, 100.0, 60], [0, 0, 1]])
+    videos = {}
+    for bg in (False, True):
+        vid = AnnotatedVideo(tmp_path / f"v{bg}.mp4", 15.0, background=bg)
+        for i in range(24):
+            rgb = rng.integers(0, 255, (120, 160, 3), dtype=np.uint8) if i != 5 else None  # 5: a lost frame
+            vid.add(rgb, K, index=i, time_s=i / 15, tracked=False, status="lost" if i == 5 else "no_face")
+        vid.close()
+        videos[bg] = _frames(tmp_path / f"v{bg}.mp4")
+        rng = np.random.default_rng(0)
+    assert len(videos[True]) == len(videos[False]) == 24
+    for a, b in zip(videos[False], videos[True]):
+        np.testing.assert_array_equal(a, b)
+    assert videos[True][0].std() > 20  # the random pictures, not black frames
+
+
+def test_background_encoding_error_is_raised_at_close(tmp_path):
+    vid = AnnotatedVideo(tmp_path / "v.mp4", 15.0)
+    vid.add(np.zeros((60, 80, 3), np.uint8), np.eye(3), index=0, time_s=0.0, tracked=False, status="x")
+
+    class Broken:
+        def write(self, img):
+            raise OSError("disk full")
+
+        def release(self):
+            pass
+
+    vid.writer = Broken()
+    vid.add(np.zeros((60, 80, 3), np.uint8), np.eye(3), index=1, time_s=0.1, tracked=False, status="x")
+    with pytest.raises(OSError, match="disk full"):
+        vid.close()
+
+
+@pytest.mark.parametrize("ahead", [0, 2])
+def test_read_ahead_keeps_order_and_hands_over_errors(ahead):
+    class Frames:
+        def __getitem__(self, i):
+            if i == 6:
+                raise ValueError("unreadable")
+            return i * 10
+
+    got = list(_read_ahead(Frames(), range(0, 12, 2), ahead))
+    assert got[:3] == [0, 20, 40] and got[4:] == [80, 100]
+    assert isinstance(got[3], ValueError)
