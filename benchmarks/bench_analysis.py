@@ -15,8 +15,10 @@ Writes outputs/bench/analysis.json:
 - ``steady``: the cost of a frame once the start-up work is done (every frame fused for the first 300
   reconstruction frames, the eye-corner detections until 60 were accepted): p1's frames played forward and
   back (a continuous motion, its truth re-indexed) for ``N1`` and ``N2`` frames, default settings;
-  ``(CPU(N2) - CPU(N1)) / (N2 - N1)`` per stage and in all, its fps, and the wall fps of the same
-  difference;
+  ``(CPU(N2) - CPU(N1)) / (N2 - N1)`` per stage and in all, its fps, the wall fps of the same
+  difference, the loop thread's own share, and ``two_core_bound_fps`` = 1000 / max(loop thread, the
+  other threads) — a bound for two idle cores (frame readers and 3DMM fits beside the loop), not a
+  measurement;
 - ``profile_top``: the 15 functions with the most cumulative time in the default run's frame loop
   (cProfile; the main thread only);
 - ``hour_4_person``: the extrapolated end-to-end time of one hour of a 4-person session (labelled an
@@ -47,7 +49,8 @@ from _checks import check  # noqa: E402  (benchmarks/_checks.py: the targets, ch
 THESIS = ["headpose.schedule.fuse_all_until=300", "headpose.schedule.fuse_every=5", "headpose.prefetch_frames=0",
           "analysis.eye_corner_samples=0", "analysis.eye_corner_box=detect"]
 KEYS = ("frames", "fps", "wall_s", "frame_loop_cpu_s", "cpu_ms_per_frame", "tracked_ratio", "pose_mean_error_deg",
-        "gaze_mean_error_deg", "nod_event_f1", "eye_corner_detections")
+        "gaze_mean_error_deg", "nod_event_f1", "eye_corner_detections", "video_cpu_ms_per_frame", "video_wall_s",
+        "main_thread_cpu_ms_per_frame")
 STEADY = (450, 1200)  # frames of the two forward-and-back recordings whose difference is the steady cost
 HOUR_FRAMES = 54_000  # one hour at the session's 15 frames/s
 
@@ -121,9 +124,12 @@ def _steady(folder: Path) -> dict:
     cpu = 1e3 * (r2["frame_loop_cpu_s"] - r1["frame_loop_cpu_s"]) / dn
     wall = (r2["wall_s"] - r1["wall_s"]) / dn
     stages = {k: (r2["stage_cpu_ms"][k] * n2 - r1["stage_cpu_ms"][k] * n1) / dn for k in r2["stage_cpu_ms"]}
+    main = (r2["main_thread_cpu_ms_per_frame"] * n2 - r1["main_thread_cpu_ms_per_frame"] * n1) / dn
     return {"frames": list(STEADY), "runs": {str(k): v for k, v in runs.items()}, "cpu_ms_per_frame": cpu,
             "cpu_fps": 1e3 / cpu if cpu > 0 else float("nan"), "wall_fps": 1.0 / wall if wall > 0 else float("nan"),
-            "stage_cpu_ms": stages}
+            "stage_cpu_ms": stages, "main_thread_cpu_ms_per_frame": main,
+            # a bound, not a measurement: the loop's thread on one core, the readers and the 3DMM fits on the other
+            "two_core_bound_fps": 1e3 / max(main, cpu - main) if cpu > 0 else float("nan")}
 
 
 def _hour(start: dict, steady: dict, cores: int) -> dict:
@@ -154,7 +160,8 @@ def main() -> int:
     out = {"input": str(folder / "p1"), "cpu_count": os.cpu_count(), "load_avg_1min_start": os.getloadavg()[0],
            "thesis_overrides": THESIS}
     out["thesis"], _ = _run(THESIS, folder / "p1", profile=False)
-    out["default"], prof = _run([], folder / "p1", profile=True)
+    # with the annotated video (its own pass after the loop: not in the loop's fps, timed on its own)
+    out["default"], prof = _run(["analysis.video=true"], folder / "p1", profile=True)
     out["steady"] = _steady(folder)
     out["load_avg_1min_end"] = os.getloadavg()[0]
     s = io.StringIO()

@@ -228,6 +228,8 @@ def test_the_frame_loop_profile_adds_up(embedded):
     if st["other"] > 0:
         assert sum(st.values()) - st["gaze"] <= m["cpu_ms_per_frame"] * 1.001 + 1e-6
     assert st["reconstruction"] > max(st["icp"], st["klt"], st["prepare"])
+    # the loop's own thread: part of the process's time (the frame readers and the 3DMM fits run beside it)
+    assert 0.3 * m["cpu_ms_per_frame"] < m["main_thread_cpu_ms_per_frame"] <= 1.01 * m["cpu_ms_per_frame"]
     assert m["video_cpu_ms_per_frame"] > 0 and m["video_wall_s"] > 0
 
 

@@ -412,7 +412,7 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
     part = cfg.get("session_participant")
     bar = _Progress(n, rec.name, a.progress, max(n // 10, 1) if part else None,
                     out_dir / "progress.json" if part and a.progress else None)  # session.PROGRESS_FILE
-    t0, c0 = time.perf_counter(), time.process_time()
+    t0, c0, m0 = time.perf_counter(), time.process_time(), time.thread_time()
     complete = False
     stages: dict = {}
     try:
@@ -425,6 +425,7 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
             wall = time.perf_counter() - t0
             cpu = time.process_time() - c0  # all threads (fitting, frame readers): the work, whatever the load
             stages = _stage_cpu_ms(tracker, col, cpu)
+            stages["main_thread"] = 1e3 * (time.thread_time() - m0)  # the loop's own thread (not a stage: not summed)
             if hasattr(tracker, "wait_for_fitting"):
                 tracker.wait_for_fitting()
     finally:
@@ -488,7 +489,10 @@ def _finish(cfg, a, writer, run: _Run):
     stages = dict(run.stages)
     if stages:  # the last gaze batch (predict_gaze) counted with its stage
         stages["gaze"] = 1e3 * col.cpu_s["gaze"]
+    main_ms = stages.pop("main_thread", float("nan"))
     stage_ms = {f"cpu_ms_per_frame/{k}": v / max(m, 1) for k, v in stages.items()}
+    # the loop's thread alone (the tracker, the collector, the writers; not the frame readers nor the 3DMM fits)
+    stage_ms["main_thread_cpu_ms_per_frame"] = main_ms / max(m, 1)
     O = col.origin[:m]
     O = np.where(np.isfinite(G), O, np.nan)
     binocular = binocular_gaze(O, G)  # (origin, direction, eyes used, vergence): both eyes' rays combined
