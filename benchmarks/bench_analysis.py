@@ -134,14 +134,21 @@ def _steady(folder: Path) -> dict:
 
 def _hour(start: dict, steady: dict, cores: int) -> dict:
     """One hour of a 4-person session, extrapolated: per participant the first 300 frames at the 300-frame
-    run's CPU per frame, the other frames at the steady cost; four participants, ``min(4, cores)`` at once
-    (analysis.session.jobs' default), CPU-bound; the setup (models, compilation) of each once."""
-    setup = max(start["total_s"] - start["frame_loop_cpu_s"], 0.0)  # wall outside the loop (setup, outputs)
+    run's CPU per frame, the other frames at the steady cost, plus the setup and outputs outside the loop
+    (models, nod detection, timeline: the 300-frame run's, not scaled up); with the video, every frame at
+    the 300-frame run's video CPU per frame on top. Four participants, ``min(4, cores)`` at once
+    (analysis.session.jobs' default), CPU-bound."""
+    video_wall = start.get("video_wall_s") or 0.0
+    setup = max(start["total_s"] - start["wall_s"] - video_wall, 0.0)
     per = 300 * start["cpu_ms_per_frame"] / 1e3 + (HOUR_FRAMES - 300) * steady["cpu_ms_per_frame"] / 1e3 + setup
+    video = HOUR_FRAMES * (start.get("video_cpu_ms_per_frame") or float("nan")) / 1e3
     at_once = max(min(4, cores), 1)
-    return {"frames_per_participant": HOUR_FRAMES, "cpu_s_per_participant": per, "participants_at_once": at_once,
-            "hours": 4 * per / at_once / 3600.0, "how": "extrapolated, not run: 300 start-up frames at the 300-frame "
-            "run's CPU per frame + 53,700 frames at the steady cost + setup, x 4 participants / participants at once"}
+    return {"frames_per_participant": HOUR_FRAMES, "setup_s": setup, "cpu_s_per_participant": per,
+            "video_cpu_s_per_participant": video, "participants_at_once": at_once,
+            "hours": 4 * per / at_once / 3600.0, "hours_with_video": 4 * (per + video) / at_once / 3600.0,
+            "how": "extrapolated, not run: 300 start-up frames at the 300-frame run's CPU per frame + 53,700 frames "
+                   "at the steady cost + setup (+ 54,000 frames of video at its CPU per frame), x 4 participants "
+                   "/ participants at once"}
 
 
 def main() -> int:

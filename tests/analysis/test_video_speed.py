@@ -70,3 +70,28 @@ def test_read_ahead_keeps_order_and_hands_over_errors(ahead):
     got = list(_read_ahead(Frames(), range(0, 12, 2), ahead))
     assert got[:3] == [0, 20, 40] and got[4:] == [80, 100]
     assert isinstance(got[3], ValueError)
+
+
+def test_the_bench_pingpong_recording_plays_forward_and_back(tmp_path):
+    """benchmarks/bench_analysis.py's longer recording: the source's frames forward, back, forward (linked),
+    its truth pose re-indexed to the new frame numbers."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+    from bench_analysis import pingpong
+
+    src = tmp_path / "src"
+    for sub in ("rgb", "depth"):
+        (src / sub).mkdir(parents=True)
+        for i in range(4):
+            (src / sub / f"{i:06d}.png").write_text(f"{sub}{i}")
+    (src / "intrinsics.yaml").write_text("fx: 1\nfps: 10.0\n")
+    (src / "src.pose.csv").write_text("frame,time_s,tracked,r\n" + "".join(f"{i},{i / 10},1,{i}.5\n" for i in range(4)))
+    out = pingpong(src, tmp_path / "long", 9)
+    got = [(out / "rgb" / f"{i:06d}.png").read_text() for i in range(9)]
+    assert got == [f"rgb{k}" for k in (0, 1, 2, 3, 2, 1, 0, 1, 2)]
+    assert (out / "depth" / "000004.png").read_text() == "depth2"
+    rows = (out / "long.pose.csv").read_text().splitlines()
+    assert rows[0] == "frame,time_s,tracked,r" and len(rows) == 10
+    assert rows[5] == "4,0.400000,1,2.5" and rows[9] == "8,0.800000,1,2.5"
