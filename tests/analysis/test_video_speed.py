@@ -95,3 +95,17 @@ def test_the_bench_pingpong_recording_plays_forward_and_back(tmp_path):
     rows = (out / "long.pose.csv").read_text().splitlines()
     assert rows[0] == "frame,time_s,tracked,r" and len(rows) == 10
     assert rows[5] == "4,0.400000,1,2.5" and rows[9] == "8,0.800000,1,2.5"
+
+
+def test_the_channel_swap_is_the_numpy_flip():
+    """The readers' and the videos' RGB <-> BGR swap (cv2.cvtColor, not a strided numpy copy): the same pixels,
+    a new array; other dtypes through the numpy copy."""
+    from nodgaze.headpose.outputs import rgb_to_bgr
+
+    img = np.random.default_rng(1).integers(0, 256, (48, 64, 3), dtype=np.uint8)
+    out = rgb_to_bgr(img)
+    np.testing.assert_array_equal(out, img[:, :, ::-1])
+    assert out.flags.c_contiguous and not np.shares_memory(out, img)
+    np.testing.assert_array_equal(cv2.cvtColor(img, cv2.COLOR_BGR2RGB), img[:, :, ::-1])
+    f = img.astype(np.float32)
+    np.testing.assert_array_equal(rgb_to_bgr(f), f[:, :, ::-1])

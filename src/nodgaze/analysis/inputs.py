@@ -91,7 +91,7 @@ class VideoFrames:
         self._next = i + 1
         if not ok or bgr is None:
             raise DataError(self.path, f"frame {i} could not be decoded")
-        return RGBDFrame(index=i, time_s=i / self.fps, rgb=np.ascontiguousarray(bgr[:, :, ::-1]),
+        return RGBDFrame(index=i, time_s=i / self.fps, rgb=cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB),
                          depth=np.zeros(bgr.shape[:2], np.float32), K=self.K, source=f"{self.path.name}#{i}")
 
     def close(self) -> None:

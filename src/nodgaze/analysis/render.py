@@ -14,6 +14,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from nodgaze.headpose.outputs import rgb_to_bgr
+
 __all__ = ["AnnotatedVideo", "summary_figure", "EVENT_COLOURS"]
 
 EVENT_COLOURS = {"nod": (0.12, 0.47, 0.71), "shake": (1.0, 0.5, 0.05)}
@@ -68,7 +70,7 @@ class AnnotatedVideo:
             labels=(), legend: str = "") -> None:
         if index % self.every:
             return
-        img = np.ascontiguousarray(rgb[:, :, ::-1]).copy() if rgb is not None else None
+        img = rgb_to_bgr(rgb) if rgb is not None else None
         if img is None:  # an unreadable frame: a black picture that says so
             h, w = self.size[::-1] if self.size else (480, 640)
             img = np.zeros((h, w, 3), np.uint8)

@@ -23,6 +23,16 @@ from nodgaze.headpose import metrics as M
 from nodgaze.headpose.types import FrameResult, RGBDSequence
 from nodgaze.posedata.pose_csv import PoseCsvAppender
 
+
+def rgb_to_bgr(rgb) -> np.ndarray:
+    """A new contiguous BGR copy of an RGB image for OpenCV's drawing and video writing: ``cv2.cvtColor``
+    for 8-bit 3-channel images (0.04 ms at 640x480, where the strided numpy copy of ``rgb[:, :, ::-1]`` took
+    2 ms; the same pixels), that copy otherwise."""
+    a = np.asarray(rgb)
+    if a.dtype == np.uint8 and a.ndim == 3 and a.shape[2] == 3:
+        return cv2.cvtColor(np.ascontiguousarray(a), cv2.COLOR_RGB2BGR)
+    return np.ascontiguousarray(a[:, :, ::-1]).copy()
+
 __all__ = ["write_errors_csv", "read_errors_csv", "write_ply", "Overlay", "SequenceWriter"]
 
 
@@ -72,7 +82,7 @@ class Overlay:
     def add(self, frame, result: FrameResult, vertices: np.ndarray | None) -> None:
         if frame.index % self.every:
             return
-        img = np.ascontiguousarray(frame.rgb[:, :, ::-1]).copy()
+        img = rgb_to_bgr(frame.rgb)
         H, W = img.shape[:2]
         if self.writer is None:
             self.writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter_fourcc(*"mp4v"), self.fps, (W, H))

@@ -170,7 +170,7 @@ def _check_frame(frame: RGBDFrame) -> tuple[str, np.ndarray | None]:
         return f"rgb {rgb.shape} does not match depth {depth.shape}", None
     if not valid_intrinsics(frame.K):
         return "K is not a finite pinhole matrix", None
-    depth = np.nan_to_num(depth.astype(np.float32), nan=0.0, posinf=0.0, neginf=0.0)
+    depth = np.nan_to_num(np.array(depth, dtype=np.float32), copy=False, nan=0.0, posinf=0.0, neginf=0.0)  # one copy
     depth[depth < 0] = 0.0
     if not np.any(depth > 0):
         return "depth has no valid pixel", None

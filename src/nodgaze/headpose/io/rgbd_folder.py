@@ -191,7 +191,7 @@ class FolderFrames:
                 raise DataError(dp, f"depth size {depth.shape} differs from depth_intrinsics", row=i)
             depth = register_depth(depth, self.intr.K_depth, self.intr.K, self.intr.R, self.intr.t, bgr.shape[:2])
         lm = None if self.landmarks is None else np.asarray(self.landmarks[i], dtype=np.float64)
-        return RGBDFrame(index=i, time_s=i / self.intr.fps, rgb=np.ascontiguousarray(bgr[:, :, ::-1]), depth=depth,
+        return RGBDFrame(index=i, time_s=i / self.intr.fps, rgb=cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), depth=depth,
                          K=self.intr.K.copy(), landmarks_2d=lm, source=str(rp))
 
     def __getitem__(self, i: int) -> RGBDFrame:
