@@ -7,6 +7,7 @@ defaults:
   - hydra: default
   - headpose: default
   - analysis: default
+  - task: task_schema   # types the task below (its name and fn; the schema has no defaults to merge)
 
 task_name: analyze
 tags: [analysis]

@@ -1,5 +1,19 @@
 # Gaze redirection net (thesis §6.4.2, App. A2) pre-trained on aligned synthetic pairs (§6.4.1, eq. 6.4),
 # then adapted to the real data of cfg.data (§6.4.3). CPU sizes; the thesis: 3K groups x 10 gazes, 10K pairs.
+# Schema and the defaults of the own keys: nodgaze.redirection.config.RedirectionConfig (this file is a diff of it;
+# `--cfg job` shows the values); net, data and optimizer are _target_ nodes, their values below.
+# seg_weight          the segmentation loss's weight (eq. 6.4)
+# epochs              pre-training epochs on the synthetic pairs
+# init                a run's redirection_net.pt to start from (epochs: 0 uses it as it is); null: none
+# achieved_pairs      held-out (test-subject) images on which the achieved redirection is measured
+# domain_adaptation   enabled; epochs; lr (0.01 pushed the net towards the identity: cycle loss down, gaze loss up,
+#                     docs/RESULTS.md); momentum; batch_size; cycle_params (all | deep: which image-encoder
+#                     parameters the cycle loss steps; all collapsed to the identity, docs/adaptation.md);
+#                     cycle_every (one cycle step per this many gaze steps; 1: strict alternation, §6.4.3);
+#                     gaze_lr (the gaze step's SGD rate; null: lr; 0.001 and 0.01 left the gaze loss flat)
+defaults:
+  - redirection_schema
+  - _self_
 net:
   _target_: nodgaze.redirection.net.RedirectionNet
   in_channels: 1
@@ -30,16 +44,3 @@ optimizer:
   _target_: torch.optim.Adam
   _partial_: true
   lr: 1.0e-3
-seg_weight: 1.0
-epochs: 12
-init: null             # a run's redirection_net.pt to start from (epochs: 0 uses it as it is)
-achieved_pairs: 600    # held-out (test-subject) images on which the achieved redirection is measured
-domain_adaptation:
-  enabled: true
-  epochs: 2
-  lr: 0.001              # 0.01 pushed the net towards the identity (cycle loss down, gaze loss up): docs/RESULTS.md
-  momentum: 0.9
-  batch_size: 32
-  cycle_params: deep     # all | deep: which image-encoder parameters the cycle loss steps; all collapsed to the identity (docs/adaptation.md)
-  cycle_every: 1         # one cycle step per this many gaze steps (1: strict alternation, §6.4.3)
-  gaze_lr: 0.03          # the gaze step's SGD rate (null: lr); 0.001 and 0.01 left the gaze loss flat (docs/adaptation.md)

@@ -15,10 +15,21 @@ config path and, for a choice, the allowed values.
 | ``data`` | ``rgbd_folder_schema`` | :class:`nodgaze.headpose.io.sequences.RGBDFolderSequences` |
 | ``eyes`` | ``eye_set_schema`` | :class:`nodgaze.synth.eyeimages.tasks.EyeSetConfig` |
 | ``analysis`` | ``analysis_schema`` | :class:`nodgaze.analysis.config.AnalysisConfig` |
+| ``adaptation`` | ``adaptation_schema`` | :class:`nodgaze.adaptation.config.AdaptationConfig` |
+| ``redirection`` | ``redirection_schema`` | :class:`nodgaze.redirection.config.RedirectionConfig` (``net``, ``data``, ``optimizer``: ``_target_`` nodes) |
+| ``task`` | ``task_schema`` | :class:`nodgaze.core.schemas.TaskConfig` (a task without settings) |
+| ``task`` | ``headfusion_schema``, ``igt_schema`` | :class:`nodgaze.headpose.tasks.HeadFusionTaskConfig`, ``IgtTaskConfig`` |
+| ``task`` | ``inspect_data_schema`` | :class:`nodgaze.data.tasks.InspectDataTaskConfig` |
+| ``task`` | ``landmark_gaze_correlation_schema`` | :class:`nodgaze.synth.eyeimages.tasks.LandmarkGazeTaskConfig` |
+| ``data`` | ``pose_sequences_schema`` | :class:`nodgaze.nod.config.PoseSequencesData` |
+| ``paths`` | ``paths_schema`` | :class:`nodgaze.core.schemas.PathsConfig` |
 | ``nod`` | ``estimator_defaults`` | the nod estimators' signatures, :func:`nodgaze.nod.config.estimator_defaults` (an untyped node: ``NodSettings`` is the ``_target_`` that checks it) |
 
-Every other value is checked by :func:`nodgaze.core.config.validate_config` when a run starts, with the
-constraints that each component declares beside itself (:mod:`nodgaze.core.constraints`).
+A schema's name never equals a YAML file of its group (``<name>_schema``), so Hydra matches nothing by name
+and prints no "automatic schema matching" warning. The ranges of a typed group sit beside its fields
+(``_parameter_constraints``) and are checked by :func:`nodgaze.core.config.validate_config` when a run
+starts, like every other value: with the constraints that each component declares beside itself
+(:mod:`nodgaze.core.constraints`).
 """
 
 from __future__ import annotations
@@ -34,13 +45,18 @@ from hydra.errors import HydraException
 from omegaconf import OmegaConf, open_dict
 from omegaconf.errors import OmegaConfBaseException
 
+from nodgaze.adaptation.config import AdaptationConfig
 from nodgaze.analysis.config import AnalysisConfig
 from nodgaze.core.config import config_error, conf_dir, validate_config
 from nodgaze.core.errors import ConfigError
+from nodgaze.core.schemas import PathsConfig, TaskConfig
+from nodgaze.data.tasks import InspectDataTaskConfig
 from nodgaze.headpose.io.sequences import BiwiSequences, RGBDFolderSequences, SyntheticSequences
+from nodgaze.headpose.tasks import HeadFusionTaskConfig, IgtTaskConfig
 from nodgaze.headpose.tracker import TrackerConfig
-from nodgaze.nod.config import estimator_defaults
-from nodgaze.synth.eyeimages.tasks import EyeSetConfig
+from nodgaze.nod.config import PoseSequencesData, estimator_defaults
+from nodgaze.redirection.config import RedirectionConfig
+from nodgaze.synth.eyeimages.tasks import EyeSetConfig, LandmarkGazeTaskConfig
 
 __all__ = ["register_configs", "compose"]
 
@@ -60,6 +76,15 @@ def register_configs() -> None:
     cs.store(group="eyes", name="eye_set_schema", node=EyeSetConfig)
     cs.store(group="analysis", name="analysis_schema", node=AnalysisConfig)
     cs.store(group="nod", name="estimator_defaults", node=estimator_defaults())
+    cs.store(group="adaptation", name="adaptation_schema", node=AdaptationConfig)
+    cs.store(group="redirection", name="redirection_schema", node=RedirectionConfig)
+    cs.store(group="task", name="task_schema", node=TaskConfig)
+    cs.store(group="task", name="headfusion_schema", node=HeadFusionTaskConfig)
+    cs.store(group="task", name="igt_schema", node=IgtTaskConfig)
+    cs.store(group="task", name="inspect_data_schema", node=InspectDataTaskConfig)
+    cs.store(group="task", name="landmark_gaze_correlation_schema", node=LandmarkGazeTaskConfig)
+    cs.store(group="data", name="pose_sequences_schema", node=PoseSequencesData)
+    cs.store(group="paths", name="paths_schema", node=PathsConfig)
     _DONE = True
 
 

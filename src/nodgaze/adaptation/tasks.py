@@ -23,6 +23,7 @@ from omegaconf import DictConfig, OmegaConf
 from torch.utils.data import DataLoader
 
 from nodgaze.adaptation import methods as M
+from nodgaze.adaptation.config import METHODS
 from nodgaze.adaptation.diffnet import DiffNetModule
 from nodgaze.adaptation.methods import DiffNet, FTAdap, RedFTAdap, SVRAdap
 from nodgaze.adaptation.protocol import run_protocol
@@ -33,31 +34,10 @@ from nodgaze.core.results import ResultsWriter
 from nodgaze.core.training import make_trainer
 from nodgaze.data.datamodule import GazePairDataset
 from nodgaze.redirection.angles import dg_range
-from nodgaze.redirection.tasks import REDIRECTION_CONSTRAINTS
-from nodgaze.core.constraints import COUNT0, LR, NONNEG, POSITIVE, SEED, SIZE, UNIT, Interval, Options, reads
 from nodgaze.redirection.tasks import (adapt_redirection, pretrain_redirection, redirection_achieved,
                                        save_redirection_grid, train_estimator)
 
 log = logging.getLogger(__name__)
-
-METHODS = ("linadap", "svradap", "ftadap", "diffnet", "redftadap", "redftadap_noda")
-
-_COUNT = Interval(1, 100_000)
-#: the ``adaptation`` group's keys (conf/adaptation/default.yaml, thesis §6.5-6.6)
-ADAPTATION_CONSTRAINTS = {
-    "ns": _COUNT, "rounds": _COUNT, "t": Interval(0, 100_000), "t_curve": Interval(0, 100_000), "seed": SEED,
-    "methods": Options(METHODS), "protocol_split": Options(("test", "val")),
-    "dg": {"mode": Options(("continuous", "discrete"))},
-    "ftadap": {"epochs": COUNT0, "lr": LR, "momentum": UNIT, "lr_select": LR, "select_rounds": _COUNT,
-               "lr_extend": Interval(0, 100)},
-    "redftadap": {"epochs_mixed": COUNT0, "epochs_original": COUNT0, "lr_select": LR},
-    "linadap": {"ridge": NONNEG},
-    "svradap": {"C": POSITIVE, "epsilon": NONNEG, "gamma_factor": POSITIVE, "C_select": POSITIVE,
-                "gamma_factor_select": POSITIVE, "gamma_extend": Interval(0, 100)},
-    "diffnet": {"num_pairs": SIZE, "val_pairs": SIZE, "epochs": COUNT0, "lr": LR, "batch_size": Interval(1, 1_000_000),
-                "hidden": Interval(1, 65_536)},
-}
-
 
 #: the code behind the components this module trains or selects (:mod:`nodgaze.core.components`)
 DIFFNET_CODE = ("adaptation/diffnet.py", "adaptation/methods.py", "adaptation/tasks.py", "data/datamodule.py",
@@ -141,7 +121,7 @@ def select_lr(cfg: DictConfig, val, make, grid, name: str) -> tuple[float, dict]
         raise ConfigError("adaptation.ftadap.lr_select", f"must be a list of positive rates, got {grid}")
     errs = dict(zip(grid, _grid_errors(val, make, grid, n, rounds, seed)))
     step = (grid[-1] / grid[0]) ** (1.0 / (len(grid) - 1)) if len(grid) > 1 else 10.0 ** 0.5
-    for _ in range(int(ac.ftadap.get("lr_extend", 3))):
+    for _ in range(int(ac.ftadap.lr_extend)):
         rates = sorted(errs)
         best = min(errs, key=errs.get)
         if len(rates) >= 3 and rates[0] < best < rates[-1]:
@@ -196,7 +176,7 @@ def select_svr(cfg: DictConfig, estimator, val) -> tuple[dict, dict]:
     for n in sorted({int(v) for v in cfg.adaptation.ns if int(v) >= SVRAdap.min_references}):
         errs = dict(zip(combos, _grid_errors(val, make, combos, n, rounds, seed)))
         gammas = sorted({g for _, g in combos})
-        for _ in range(int(sc.get("gamma_extend", 2))):  # the best gamma factor at an end: one more decade
+        for _ in range(int(sc.gamma_extend)):  # the best gamma factor at an end: one more decade
             best = min(errs, key=errs.get)
             if len(gammas) < 2 or gammas[0] < best[1] < gammas[-1]:
                 break
@@ -224,7 +204,7 @@ def method_factories(cfg: DictConfig, estimator, redirector, redirector_noda, di
     all_f = {
         "linadap": lambda s: M.LinAdap(estimator, ridge=ac.linadap.ridge),
         "svradap": lambda s: M.SVRAdap(estimator, C=ac.svradap.C, epsilon=ac.svradap.epsilon,
-                                       gamma_factor=ac.svradap.get("gamma_factor", 1.0), by_n=svr_by_n),
+                                       gamma_factor=ac.svradap.gamma_factor, by_n=svr_by_n),
         "ftadap": lambda s: M.FTAdap(estimator, epochs=ac.ftadap.epochs, **ft),
         "diffnet": lambda s: M.DiffNetAdap(diffnet),
         "redftadap": lambda s: M.RedFTAdap(estimator, redirector, dg, seed=s, **red),
@@ -251,17 +231,13 @@ def _write_per_subject(path: Path, rows: list[dict]) -> None:
         w.writerows(rows)
 
 
-@reads(adaptation=ADAPTATION_CONSTRAINTS, redirection=REDIRECTION_CONSTRAINTS)
 def evaluate_adaptation(cfg: DictConfig, writer: ResultsWriter) -> dict:
     ac = cfg.adaptation
-    if int(ac.rounds) < 1:
-        raise ConfigError("adaptation.rounds", f"must be >= 1, got {ac.rounds}")
-    ns = [int(n) for n in ac.ns]
-    if not ns or min(ns) < 1:
-        raise ConfigError("adaptation.ns", f"must be a list of reference counts >= 1, got {list(ac.ns)}")
+    ns = [int(n) for n in ac.ns]  # each in range (AdaptationConfig); at least one
+    if not ns:
+        raise ConfigError("adaptation.ns", "must list at least one reference count, got []")
     metrics: dict = {"adaptation_config": OmegaConf.to_yaml(ac).strip().replace("\n", "; "), "commit": git_commit()}
-    store = ComponentStore(ac.get("components_dir") or Path(cfg.paths.cache_dir) / "components",
-                           enabled=bool(ac.get("reuse_components", True)), run_dir=writer.run_dir)
+    store = ComponentStore(ac.components_dir, enabled=bool(ac.reuse_components), run_dir=writer.run_dir)
     module, datamodule, m = train_estimator(cfg, writer, store)
     estimator = module.net.eval()
     estimator.estimator_key = getattr(module, "estimator_key", None)
@@ -288,7 +264,7 @@ def evaluate_adaptation(cfg: DictConfig, writer: ResultsWriter) -> dict:
     if not len(test):
         raise ConfigError("adaptation.protocol_split", f"the {split} split has no subjects (data.val_subjects)")
     ft_lr = float(ac.ftadap.lr)
-    if ac.ftadap.get("lr_select"):
+    if ac.ftadap.lr_select:
         if not len(datamodule.splits["val"]):
             raise ConfigError("adaptation.ftadap.lr_select", "needs validation subjects (data.val_subjects > 0)")
         sel = _stored(store, "ftadap_lr", {"ftadap": ac.ftadap, "n": max(ns), "seed": ac.seed},
@@ -298,12 +274,12 @@ def evaluate_adaptation(cfg: DictConfig, writer: ResultsWriter) -> dict:
         metrics.update(m)
     metrics["ftadap_lr"] = ft_lr
     red_lr = ft_lr
-    if ac.redftadap.get("lr_select") and names & {"redftadap", "redftadap_noda"} and len(datamodule.splits["val"]):
+    if ac.redftadap.lr_select and names & {"redftadap", "redftadap_noda"} and len(datamodule.splits["val"]):
         red_lr, m = select_redftadap_lr(cfg, estimator, red_da, datamodule.splits["val"])
         metrics.update(m)
     metrics["redftadap_lr"] = red_lr
     svr_by_n = None
-    if "svradap" in names and ac.svradap.get("C_select") and len(datamodule.splits["val"]):
+    if "svradap" in names and ac.svradap.C_select and len(datamodule.splits["val"]):
         def svr():
             chosen, mm = select_svr(cfg, estimator, datamodule.splits["val"])
             return [[n, c, g] for n, (c, g) in sorted(chosen.items())], mm

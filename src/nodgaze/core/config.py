@@ -4,9 +4,12 @@ One route for every value: the component that uses a parameter declares its rang
 (:mod:`nodgaze.core.constraints`), and :func:`validate_config` reads them from the target when a run starts.
 Every error is one :class:`~nodgaze.core.errors.ConfigError` with the full key path and what is allowed:
 
-- **Typed groups** (``headpose``, the head-pose ``data`` choices, ``eyes``, ``analysis``): Hydra composes the
-  group against its dataclass (registered by :mod:`nodgaze.configs`), so a wrong key or a value of the wrong
-  type fails while composing; the dataclass's ``__post_init__`` checks the values (:func:`structured_config`).
+- **Typed groups** (``headpose``, ``eyes``, ``analysis``, ``adaptation``, ``redirection``, ``task``, ``paths``
+  and the ``data`` choices that are no ``_target_``): Hydra composes the group against its dataclass
+  (registered by :mod:`nodgaze.configs`), so a wrong key or a value of the wrong type fails while composing;
+  the values are checked against the ranges and choices the dataclasses declare beside their fields
+  (``_parameter_constraints``, :func:`check_dataclass`) and by their ``__post_init__``
+  (:func:`structured_config`); a ``_target_`` node inside (``redirection.net``) is checked as below.
 - **Every ``_target_`` node** (``data``, ``model`` with its ``optimizer`` and ``scheduler``, ``trainer``,
   ``callbacks``, ``logger``, ``clgm``, ``pretrain``, ``redirection.net`` ...): each key against the signature
   of the target (an unexpected keyword names the target's parameters), each value against the parameter's
@@ -16,10 +19,10 @@ Every error is one :class:`~nodgaze.core.errors.ConfigError` with the full key p
   forwards (``_forwards_to``: ``make_gaze_set`` to ``render_samples``) are checked against the function they
   reach, with its constraints; a mapping parameter whose keys are another function's keywords
   (``_nested_targets``: ``load_dataset``'s ``reader``) against that function.
-- **Plain groups** (``task``, ``paths``, ``adaptation``, ``redirection``, a plain ``data``) and experiment
-  sections (``iris``): the group's own YAML file is its schema: a key it does not have is refused (the keys
-  it has are listed) and a value must keep the type of the file's value; the ranges and choices are those the
-  run's task function declares for the sections it reads (``@reads(adaptation=...)``).
+- **Experiment sections** (``iris``, ``requires``: :data:`SECTIONS`): their keys and types are listed there;
+  their ranges and choices are those the run's task function declares for the sections it reads
+  (``@reads(iris=...)``). A plain mapping parameter of a ``_target_`` (``data.source.reader``) is checked
+  against its YAML file's keys and value types (:func:`check_plain_node`).
 
 :func:`validate_config` runs in :func:`nodgaze.core.runner.run_task` before any task, so a bad value stops a
 run at once, before data is read or generated; :func:`nodgaze.configs.compose` composes a config like the
@@ -33,6 +36,7 @@ import dataclasses
 import inspect
 import math
 import os
+import re
 import typing
 from collections.abc import Mapping, Sequence
 from functools import lru_cache
@@ -48,16 +52,25 @@ from omegaconf.errors import OmegaConfBaseException
 from nodgaze.core.constraints import SEED, THIRD_PARTY_FORWARDS, check_value, constraints_of
 from nodgaze.core.errors import ConfigError
 
-__all__ = ["structured_config", "config_error", "validate_config", "check_target_node", "check_plain_node",
-           "conf_dir"]
+__all__ = ["structured_config", "check_dataclass", "config_error", "validate_config", "check_target_node",
+           "check_plain_node", "conf_dir"]
 
 T = TypeVar("T")
+
+
+_OMEGACONF_TYPES = {"Integer": "a whole number", "Float": "a number", "Boolean": "true or false", "String": "a string"}
 
 
 def config_error(e: Exception, prefix: str) -> ConfigError:
     """A :class:`ConfigError` from an OmegaConf error: ``<prefix>.<full_key>`` and OmegaConf's first line."""
     key = getattr(e, "full_key", None) or ""
     msg = str(getattr(e, "msg", None) or e).splitlines()[0]
+    m = re.match(r"Value '(.*)' of type '[^']*' could not be converted to (\w+)", msg)
+    if m:  # OmegaConf's type error in the words of the other checks
+        msg = f"expected {_OMEGACONF_TYPES.get(m.group(2), m.group(2))}, got {m.group(1)!r}"
+    elif msg.startswith("Non optional field cannot be assigned None") or msg.startswith(
+            "field '") and "is not Optional" in msg:
+        msg = "must not be null"
     if "not in" in msg and getattr(e, "object_type", None) is not None and dataclasses.is_dataclass(e.object_type):
         msg += f"; known: {', '.join(f.name for f in dataclasses.fields(e.object_type))}"
     if prefix and key:
@@ -67,12 +80,34 @@ def config_error(e: Exception, prefix: str) -> ConfigError:
 
 def structured_config(schema: type[T], cfg: Any = None, prefix: str = "") -> T:
     """``schema`` (a dataclass) filled from ``cfg`` (a dict, a DictConfig or None), type-checked by
-    OmegaConf; the dataclass's ``__post_init__`` checks the values."""
+    OmegaConf; the dataclass's ``__post_init__`` and :func:`check_dataclass` check the values."""
     try:
         merged = OmegaConf.merge(OmegaConf.structured(schema), cfg if cfg is not None else {})
-        return OmegaConf.to_object(merged)
+        obj = OmegaConf.to_object(merged)
     except OmegaConfBaseException as e:
         raise config_error(e, prefix) from None
+    check_dataclass(obj, prefix)
+    return obj
+
+
+def check_dataclass(obj, prefix: str) -> None:
+    """The values of a typed config (a dataclass instance, nested ones included) against the
+    ``_parameter_constraints`` its classes declare beside their fields (:mod:`nodgaze.core.constraints`);
+    a NaN or infinite number is refused unless the field's default is infinite. The first broken value is a
+    :class:`ConfigError` naming ``<prefix>.<field>`` (``config value 'adaptation.ftadap.lr': must be a number
+    in (0, 10], got 0``)."""
+    rules = constraints_of(type(obj), "")
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name, None)
+        key = f"{prefix}.{f.name}" if prefix else f.name
+        if dataclasses.is_dataclass(value):
+            check_dataclass(value, key)
+            continue
+        if _non_finite(value) and not (isinstance(f.default, float) and math.isinf(f.default)):
+            raise ConfigError(key, f"must be a finite number, got {value!r}")
+        rule = rules.get(f.name)
+        if rule is not None and not isinstance(rule, Mapping):
+            _check_bound(key, value, rule)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -378,12 +413,6 @@ def _group_file(group: str, node, choices: Mapping | None) -> Path | None:
     files = sorted((d / group).glob("*.yaml"))
     if choices and choices.get(group) and (d / group / f"{choices[group]}.yaml").is_file():
         return d / group / f"{choices[group]}.yaml"
-    if group == "task":  # the task's option file is the one with its function
-        fn = node.get("fn") if hasattr(node, "get") else None
-        for f in files:
-            if (_yaml(str(f)) or {}).get("fn") == fn:
-                return f
-        return None
     return files[0] if len(files) == 1 else None
 
 
@@ -496,9 +525,6 @@ def check_plain_node(node, schema: Mapping | None, key: str, strict_null: bool =
 # --------------------------------------------------------------------------------------------------
 # the whole config
 
-#: groups without ``_target_`` whose YAML file is their schema (:func:`check_plain_node`)
-PLAIN_GROUPS = ("task", "paths", "adaptation", "redirection", "data")
-
 #: groups that are a mapping of named ``_target_`` nodes (or null to drop one)
 NAMED_GROUPS = ("callbacks", "logger")
 
@@ -579,16 +605,15 @@ def validate_config(cfg, choices: Mapping | None = None) -> None:
                                                      f"{_node_value(raw, name, f'{k}.{name}')!r}")
         schema = OmegaConf.get_type(raw)
         if dataclasses.is_dataclass(schema) and "_target_" not in raw:
-            # a typed group: Hydra composed it against its dataclass, but a +key added a field it lacks
+            # a typed group: Hydra composed it against its dataclass (a +key may have added a field it lacks);
+            # the values against the ranges declared beside the fields, then its _target_ nodes (redirection.net)
             structured_config(schema, OmegaConf.to_container(raw, resolve=True), k)
+            _walk(raw, k)
             continue
         if "_target_" in raw:
             f = _group_file(k, raw, choices) if k in choices else None
             check_target_node(raw, k, _schema_of(f) if f is not None else None)
         elif k in SECTIONS:
             check_plain_node(raw, SECTIONS[k], k, rules=task_rules.get(k))
-        elif k in PLAIN_GROUPS:
-            f = _group_file(k, raw, choices)
-            check_plain_node(raw, _schema_of(f) if f is not None else None, k, rules=task_rules.get(k))
-        else:
+        else:  # an experiment's own section (realism) or an entry config's inline one (analyze.yaml's task)
             check_plain_node(raw, None, k, rules=task_rules.get(k))

@@ -9,20 +9,32 @@ TensorBoard as ``inspect/samples``).
 from __future__ import annotations
 
 import logging
+from dataclasses import dataclass
+from typing import ClassVar
 
 import cv2
 from omegaconf import DictConfig
 
 from nodgaze.core.results import ResultsWriter
 from nodgaze.data.inspect import load_source, sample_grid, summarize
-from nodgaze.core.constraints import SEED, Interval, reads
+from nodgaze.core.constraints import SEED, Interval
+from nodgaze.core.schemas import TaskConfig
 
 log = logging.getLogger(__name__)
 
-__all__ = ["inspect_data"]
+__all__ = ["InspectDataTaskConfig", "inspect_data"]
 
 
-@reads(task={"num_images": Interval(0, 100_000), "seed": SEED})
+@dataclass
+class InspectDataTaskConfig(TaskConfig):
+    """``task=inspect_data`` (:func:`inspect_data`)."""
+
+    num_images: int = 32  # samples drawn in samples.png
+    seed: int = 0  # which samples
+
+    _parameter_constraints: ClassVar[dict] = {"num_images": Interval(0, 100_000), "seed": SEED}
+
+
 def inspect_data(cfg: DictConfig, writer: ResultsWriter) -> dict:
     """Task: read ``cfg.data.source``, write the summary and the sample grid (module docstring)."""
     samples = load_source(cfg)

@@ -4,7 +4,7 @@
 :func:`track_sequences`; ``experiment=headfusion_igt`` runs :func:`evaluate_igt`. The sequences come from
 ``cfg.data`` (:mod:`nodgaze.headpose.io.sequences`), the tracker from ``cfg.headpose``
 (:class:`~nodgaze.headpose.tracker.TrackerConfig`), the run's own settings from ``cfg.task``
-(``conf/task/{headfusion,igt}.yaml``).
+(:class:`HeadFusionTaskConfig`, :class:`IgtTaskConfig`; ``conf/task/{headfusion,igt}.yaml`` are diffs of them).
 
 Per sequence the run folder gets the files of :mod:`nodgaze.headpose.outputs` (poses, per-frame errors,
 meshes, overlay video). ``metrics.json`` holds the §3.6.3 metrics over all frames (and per sequence,
@@ -19,7 +19,9 @@ from __future__ import annotations
 
 import json
 import logging
+from dataclasses import dataclass
 from pathlib import Path
+from typing import ClassVar, Optional
 
 import numpy as np
 from omegaconf import DictConfig
@@ -27,6 +29,7 @@ from omegaconf import DictConfig
 from nodgaze.core.errors import DataError
 from nodgaze.core.provenance import file_provenance
 from nodgaze.core.results import ResultsWriter
+from nodgaze.core.schemas import TaskConfig
 from nodgaze.headpose import metrics as M
 from nodgaze.headpose.facemodel import load_face_model
 from nodgaze.headpose.igt import IGT_IBUG, igt_pose
@@ -36,11 +39,36 @@ from nodgaze.headpose.outputs import SequenceWriter
 from nodgaze.headpose.plots import plot_error_cdf, plot_error_per_bin
 from nodgaze.headpose.tracker import build_detector, build_tracker, tracker_config
 from nodgaze.headpose.types import Segment
-from nodgaze.core.constraints import POSITIVE, BIG, Interval, reads
+from nodgaze.core.constraints import POSITIVE, BIG, Interval
 
 log = logging.getLogger(__name__)
 
-__all__ = ["track_sequences", "evaluate_igt"]
+__all__ = ["HeadFusionTaskConfig", "IgtTaskConfig", "track_sequences", "evaluate_igt"]
+
+
+@dataclass
+class HeadFusionTaskConfig(TaskConfig):
+    """``task=headfusion`` (:func:`track_sequences`): what the run writes per sequence."""
+
+    # <seq>.pose.csv is appended and flushed every N frames (never rewritten), so a failure keeps the frames done
+    flush_every: int = 25
+    video: bool = True  # <seq>_overlay.mp4 (mp4v)
+    video_every: int = 1  # every N-th frame in the overlay video
+
+    _parameter_constraints: ClassVar[dict] = {"flush_every": Interval(1, BIG), "video_every": Interval(1, BIG)}
+
+
+@dataclass
+class IgtTaskConfig(TaskConfig):
+    """``task=igt`` (:func:`evaluate_igt`, thesis §3.6.4, Tab. 3.1)."""
+
+    annotation_noise_px: float = 1.5  # noise added to projected GT landmarks (synthetic); real data use dlib's
+    every: int = 5  # every N-th frame with ground truth
+    min_points: int = 3  # fewest annotated landmarks with depth for an IGT pose
+    max_rmse_mm: Optional[float] = 10.0  # reject fits with a larger RMS residual (stand-in for the visual validation)
+
+    _parameter_constraints: ClassVar[dict] = {"annotation_noise_px": Interval(0, 1000), "every": Interval(1, BIG),
+                                              "min_points": Interval(3, 68), "max_rmse_mm": POSITIVE}
 
 
 def _median_ms(timings: list[dict], key: str, tracked: np.ndarray) -> float:
@@ -48,7 +76,6 @@ def _median_ms(timings: list[dict], key: str, tracked: np.ndarray) -> float:
     return float(np.median(v)) if v else float("nan")
 
 
-@reads(task={"flush_every": Interval(1, BIG), "video_every": Interval(1, BIG)})
 def track_sequences(cfg: DictConfig, writer: ResultsWriter) -> dict:
     """Track every sequence of ``cfg.data`` with HeadFusion (``cfg.headpose``) and evaluate (§3.6.3)."""
     out_dir = writer.run_dir
@@ -127,8 +154,6 @@ def track_sequences(cfg: DictConfig, writer: ResultsWriter) -> dict:
     return out
 
 
-@reads(task={"annotation_noise_px": Interval(0, 1000), "every": Interval(1, BIG), "min_points": Interval(3, 68),
-            "max_rmse_mm": POSITIVE})
 def evaluate_igt(cfg: DictConfig, writer: ResultsWriter) -> dict:
     """§3.6.4: how good is a pose inferred from <= 6 annotated landmarks (IGT) against the ground truth?
 

@@ -18,6 +18,7 @@ import copy
 import inspect
 import zlib
 from dataclasses import dataclass, fields
+from typing import Optional
 
 from hydra.errors import InstantiationException
 from hydra.utils import instantiate
@@ -32,7 +33,17 @@ from nodgaze.nod.temporal import TemporalNodDetector
 from nodgaze.synth.motion.noise_presets import NOISE_PRESETS
 from nodgaze.synth.motion.settings import GENERATOR_SETTINGS, setting_config
 
-__all__ = ["NodSettings", "GeneratorSettings", "nod_settings", "check_keys", "estimator_defaults"]
+__all__ = ["NodSettings", "GeneratorSettings", "PoseSequencesData", "nod_settings", "check_keys", "estimator_defaults"]
+
+
+@dataclass
+class PoseSequencesData:
+    """The ``data=pose_sequences`` choice (``conf/data/pose_sequences.yaml`` is a diff of it): a folder of
+    ``<name>.pose.csv`` + ``<name>.gestures.csv`` pairs (docs/conventions.md), optional ``manifest.csv``
+    (file,person), that the nod tasks read."""
+
+    root: Optional[str] = None  # the folder; null: the task's synthetic conversations (nod.source) or an error
+
 
 KERNELS = ("linear", "rbf")
 SOURCES = ("folder", "synthetic")

@@ -30,10 +30,9 @@ import torch
 from scipy.stats import binomtest
 
 from nodgaze.core.errors import ConfigError
-from nodgaze.core.constraints import reads
 from nodgaze.core.tensors import as_tensors
 from nodgaze.core.training import instantiate
-from nodgaze.redirection.tasks import REDIRECTION_CONSTRAINTS, pretrain_redirection
+from nodgaze.redirection.tasks import pretrain_redirection
 
 log = logging.getLogger(__name__)
 
@@ -328,7 +327,6 @@ def report(run_dir, bins_deg=(0, 5, 10, 15, 25)) -> dict:
     return out
 
 
-@reads(redirection=REDIRECTION_CONSTRAINTS)
 def run_realism_test(cfg, writer) -> dict:
     """Task ``realism_test``: pairs from the test subjects of ``cfg.data``, the server, then the report."""
     rc = cfg.realism
@@ -344,7 +342,7 @@ def run_realism_test(cfg, writer) -> dict:
         log.info("realism.net not given: pre-training the redirection net on synthetic pairs first")
         net, _, _ = pretrain_redirection(cfg, writer)
     trials = make_trials(dm.splits["test"], net, rc.num_trials, cfg.adaptation.dg.pitch_deg, cfg.adaptation.dg.yaw_deg,
-                         seed=int(cfg.seed or 0), max_head_diff_deg=float(rc.get("max_head_diff_deg", 2.0)))
+                         seed=int(cfg.seed or 0), max_head_diff_deg=float(rc.max_head_diff_deg))
     server = RealismServer(writer.run_dir, trials, port=int(rc.port))
     (Path(writer.run_dir) / "server.json").write_text(json.dumps({"url": server.url}))
     log.info("realism test: open %s (%d trials)", server.url, len(trials))

@@ -23,7 +23,6 @@ from nodgaze.core.errors import ConfigError
 from nodgaze.core.results import ResultsWriter
 from nodgaze.core.tensors import as_tensors
 from nodgaze.core.training import build, instantiate, make_trainer
-from nodgaze.core.constraints import COUNT0, LR, UNIT, Interval, Options, reads
 from nodgaze.data.datamodule import GazeTorchDataset
 from nodgaze.geometry import pitchyaw_angular_error_deg
 from nodgaze.redirection.achieved import achieved_redirection
@@ -32,14 +31,6 @@ from nodgaze.redirection.module import RedirectionDAModule, RedirectionModule
 from nodgaze.redirection.viz import LADDER_DEG, redirection_grid
 
 log = logging.getLogger(__name__)
-
-
-#: the ``redirection`` group's own keys (its ``net``, ``data`` and ``optimizer`` nodes are their targets')
-REDIRECTION_CONSTRAINTS = {
-    "seg_weight": Interval(0, 1e6), "epochs": COUNT0, "achieved_pairs": Interval(1, 1_000_000),
-    "domain_adaptation": {"epochs": COUNT0, "lr": LR, "momentum": UNIT, "batch_size": Interval(1, 1_000_000),
-                          "cycle_params": Options(("all", "deep")), "cycle_every": Interval(1, 1000), "gaze_lr": LR},
-}
 
 
 #: the code that decides each component (its key's code fingerprint, :mod:`nodgaze.core.components`)
@@ -77,7 +68,7 @@ def pretrain_redirection(cfg: DictConfig, writer: ResultsWriter, store: Componen
     """
     rc = cfg.redirection
     init = None
-    if rc.get("init"):  # continue from a run's redirection_net.pt
+    if rc.init:  # continue from a run's redirection_net.pt
         init = Path(rc.init)
         if not init.is_file():
             raise ConfigError("redirection.init", f"no such file: {init} (a run's redirection_net.pt)")
@@ -254,7 +245,6 @@ def save_redirection_grid(writer: ResultsWriter, net, samples, name: str, num: i
     return path
 
 
-@reads(redirection=REDIRECTION_CONSTRAINTS)
 def train_redirection(cfg: DictConfig, writer: ResultsWriter) -> dict:
     """Task ``redirection``: pre-train (and with domain adaptation on, adapt) the redirection net."""
     net, metrics, dm = pretrain_redirection(cfg, writer)

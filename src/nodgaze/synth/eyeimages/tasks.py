@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import List, Optional
+from typing import ClassVar, List, Optional
 
 import numpy as np
 from omegaconf import DictConfig
@@ -16,13 +16,14 @@ from omegaconf import DictConfig
 from nodgaze.core.config import structured_config
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.results import ResultsWriter
-from nodgaze.core.constraints import Options, reads
+from nodgaze.core.constraints import Options
+from nodgaze.core.schemas import TaskConfig
 from nodgaze.eyes.eyeball import CAMERA_DISTANCE_MM, FOCAL_PX, FULL_HW
 from nodgaze.synth.eyeimages.correlation import correlation_summary, figure_b, figure_c, landmark_gaze_correlation
 from nodgaze.synth.eyeimages.dataset import render_samples
 from nodgaze.synth.eyeimages.sampling import DOMAINS
 
-__all__ = ["EyeSetConfig", "correlate_landmarks_gaze"]
+__all__ = ["EyeSetConfig", "LandmarkGazeTaskConfig", "correlate_landmarks_gaze"]
 
 ALIGN = ("eyeball", "lid_center")
 
@@ -57,16 +58,22 @@ class EyeSetConfig:
                               images=bool(self.render_images), shared_dir=shared_dir)
 
 
-@reads(task={"align": Options(("eyeball", "lid_center"))})
+@dataclass
+class LandmarkGazeTaskConfig(TaskConfig):
+    """``task=landmark_gaze_correlation`` (:func:`correlate_landmarks_gaze`)."""
+
+    align: str = "eyeball"  # global eye centre: eyeball (fixed image point) | lid_center (per-sample lid mean)
+
+    _parameter_constraints: ClassVar[dict] = {"align": Options(ALIGN)}
+
+
 def correlate_landmarks_gaze(cfg: DictConfig, writer: ResultsWriter) -> dict:
     """Task ``landmark_gaze_correlation``: metrics of Fig. 5.1(b), figures fig5_1b.png / fig5_1c.png (§5.3);
     the protocol is in :mod:`nodgaze.synth.eyeimages.correlation`."""
     if cfg.get("eyes") is None:
         raise ConfigError("eyes", "the landmark_gaze_correlation task needs an eye set (- /eyes: frontal)")
     e = structured_config(EyeSetConfig, cfg.eyes, "eyes")
-    align = str(cfg.task.align)
-    if align not in ALIGN:
-        raise ConfigError("task.align", f"must be one of {', '.join(ALIGN)}, got {align!r}")
+    align = structured_config(LandmarkGazeTaskConfig, cfg.task, "task").align
     t0 = time.perf_counter()
     s = e.render(cfg.paths.shared_dir, f"{cfg.paths.cache_dir}/synth_eyes")
     gen_s = time.perf_counter() - t0
