@@ -3,11 +3,15 @@ key and what is allowed (nodgaze.core.config; compose + validate only, nothing i
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from nodgaze.configs import compose
 from nodgaze.core.config import validate_config
 from nodgaze.core.errors import ConfigError
+
+RED = "experiment=redftadap_synthetic"
 
 # (group, entry point, overrides, the key named, what the message must list as allowed)
 CASES = [
@@ -85,6 +89,35 @@ CASES = [
     ("analysis", "analyze", ["analysis.eye_corners=dlib"], "analysis.eye_corners", ["detected", "model"]),
     ("analysis", "analyze", ["analysis.conversation.identity=scan"], "analysis.conversation.identity",
      ["out_of_model", "in_model"]),
+    # the groups typed by issue 21 (adaptation, redirection's own keys, task, data=pose_sequences, paths)
+    ("adaptation", "evaluate", [RED, "adaptation.ftadap.lr_select=[abc]"], "adaptation.ftadap.lr_select",
+     ["item 0: expected a number", "'abc'"]),
+    ("adaptation", "evaluate", [RED, "+adaptation.ftadpa.x=1"], "adaptation.ftadpa", ["ftadap", "svradap", "dg"]),
+    ("adaptation", "evaluate", [RED, "adaptation.ns=[1,0]"], "adaptation.ns", ["[1, 100000]", "got 0"]),
+    ("adaptation", "evaluate", [RED, "adaptation.t_curve=[0,-5]"], "adaptation.t_curve", ["[0, 100000]"]),
+    ("adaptation", "evaluate", [RED, "adaptation.svradap.C=nan"], "adaptation.svradap.C", ["finite"]),
+    ("adaptation", "evaluate", [RED, "adaptation.reuse_components=maybe"], "adaptation.reuse_components",
+     ["true or false", "'maybe'"]),
+    ("adaptation", "evaluate", [RED, "adaptation.rounds=null"], "adaptation.rounds", ["not be null"]),
+    ("adaptation", "evaluate", [RED, "adaptation.dg.pitch_deg=abc"], "adaptation.dg.pitch_deg", ["a list"]),
+    ("adaptation", "evaluate", [RED, "adaptation.protocol_split=train"], "adaptation.protocol_split", ["test, val"]),
+    ("redirection", "evaluate", [RED, "redirection.domain_adaptation.cycle_params=some"],
+     "redirection.domain_adaptation.cycle_params", ["all, deep"]),
+    ("redirection", "evaluate", [RED, "redirection.achieved_pairs=0"], "redirection.achieved_pairs", ["[1, "]),
+    ("redirection", "evaluate", [RED, "+redirection.epoch=1"], "redirection.epoch", ["epochs", "domain_adaptation"]),
+    ("redirection", "evaluate", [RED, "redirection.net=3"], "redirection.net", ["a mapping"]),
+    ("redirection", "evaluate", [RED, "redirection.data.source.num_groups=0"], "redirection.data.source.num_groups",
+     ["[2, "]),
+    ("task", "evaluate", ["task=inspect_data", "task.num_images=-1"], "task.num_images", ["[0, 100000]", "-1"]),
+    ("task", "evaluate", ["experiment=headfusion_synthetic", "task.video=maybe"], "task.video", ["true or false"]),
+    ("task", "evaluate", ["experiment=headfusion_igt", "task.annotation_noise_px=abc"], "task.annotation_noise_px",
+     ["expected a number"]),
+    ("task", "evaluate", ["experiment=landmark_gaze_correlation", "task.align=nose"], "task.align",
+     ["eyeball, lid_center"]),
+    ("task", "train", ["+task.typo=1"], "task.typo", ["name, fn"]),
+    ("task", "analyze", ["+task.typo=1"], "task.typo", ["name, fn"]),
+    ("paths", "train", ["paths.cache_dir=null"], "paths.cache_dir", ["not be null"]),
+    ("data", "evaluate", ["experiment=nod_synthetic", "+data.rot=x"], "data.rot", ["root"]),
 ]
 
 
@@ -164,3 +197,111 @@ def test_fuzz_regression_nod_nested_mappings(override, key):
     with pytest.raises(ConfigError) as e:
         compose("evaluate", ["experiment=nod_synthetic", override])
     assert e.value.key == key, str(e.value)
+
+
+# ---- every key of every typed group: a value of the wrong type and (where a range is declared) one outside it
+
+def _typed_groups():
+    """(group key, dataclass, a valid base mapping) of the groups issue 21 typed, with a few others."""
+    from nodgaze.adaptation.config import AdaptationConfig
+    from nodgaze.core.schemas import PathsConfig, TaskConfig
+    from nodgaze.data.tasks import InspectDataTaskConfig
+    from nodgaze.headpose.tasks import HeadFusionTaskConfig, IgtTaskConfig
+    from nodgaze.nod.config import PoseSequencesData
+    from nodgaze.redirection.config import RedirectionConfig
+    from nodgaze.synth.eyeimages.tasks import LandmarkGazeTaskConfig
+
+    task = {"name": "t", "fn": "m.f"}
+    return [("adaptation", AdaptationConfig, {"components_dir": "c", "redftadap": {"lr_select": [0.1]}}),
+            ("redirection", RedirectionConfig, {"net": {}, "data": {}, "optimizer": {}}),
+            ("task", TaskConfig, task), ("task", HeadFusionTaskConfig, task), ("task", IgtTaskConfig, task),
+            ("task", InspectDataTaskConfig, task), ("task", LandmarkGazeTaskConfig, task),
+            ("data", PoseSequencesData, {}),
+            ("paths", PathsConfig, {k: "p" for k in ("root_dir", "data_dir", "cache_dir", "log_dir", "output_dir",
+                                                     "shared_dir")})]
+
+
+def _leaves(schema, prefix=""):
+    """(dotted field, type hint, rule or None) of every field of ``schema``, nested dataclasses walked."""
+    import dataclasses
+    import typing
+
+    from nodgaze.core.constraints import constraints_of
+
+    hints = typing.get_type_hints(schema)
+    rules = constraints_of(schema, "")
+    for f in dataclasses.fields(schema):
+        hint = hints[f.name]
+        if dataclasses.is_dataclass(hint):
+            yield from _leaves(hint, f"{prefix}{f.name}.")
+        else:
+            yield f"{prefix}{f.name}", hint, rules.get(f.name)
+
+
+def _wrong_type(hint):
+    """A value of the wrong type for ``hint`` (None where every YAML scalar would do, e.g. an optional str)."""
+    import typing
+
+    args = [a for a in typing.get_args(hint) if a is not type(None)]
+    optional = type(None) in typing.get_args(hint)
+    base = args[0] if optional and len(args) == 1 else hint
+    origin = typing.get_origin(base)
+    if base in (int, float):
+        return "abc"
+    if base is bool:
+        return "maybe"
+    if origin in (list, typing.List):
+        return "abc"
+    if origin in (dict, typing.Dict):
+        return 3
+    return None if not optional else "skip"  # str: null is wrong where the field is not Optional
+
+
+def _outside(rule):
+    from nodgaze.core.constraints import Interval, Options
+
+    if isinstance(rule, Interval):
+        return rule.lo - 1 if math.isfinite(rule.lo) else rule.hi * 10
+    if isinstance(rule, Options):
+        return "nosuch"
+    return "skip"  # no range declared
+
+
+def _nest(dotted: str, value) -> dict:
+    out: dict = {}
+    node = out
+    *parents, last = dotted.split(".")
+    for p in parents:
+        node = node.setdefault(p, {})
+    node[last] = value
+    return out
+
+
+def test_every_key_of_every_typed_group_refuses_a_wrong_value():
+    """For each field of each typed group (nested ones included): a value of the wrong type, and one outside
+    the field's declared range or choices, is one ConfigError naming the full key (what validate_config runs
+    for a typed group at the start of every run: nodgaze.core.config.structured_config)."""
+    import typing
+
+    from omegaconf import OmegaConf
+
+    from nodgaze.core.config import structured_config
+
+    checked = 0
+    for group, schema, base in _typed_groups():
+        structured_config(schema, base, group)  # the base itself is valid
+        for dotted, hint, rule in _leaves(schema):
+            key = f"{group}.{dotted}"
+            bad = [v for v in (_wrong_type(hint), _outside(rule)) if v != "skip"]
+            for value in bad:
+                is_list = typing.get_origin(hint) in (list, typing.List) or any(
+                    typing.get_origin(a) in (list, typing.List) for a in typing.get_args(hint))
+                if value is not None and value != "abc" and is_list:
+                    value = [value]
+                cfg = OmegaConf.merge(OmegaConf.create(base), _nest(dotted, value))
+                with pytest.raises(ConfigError) as e:
+                    structured_config(schema, cfg, group)
+                assert e.value.key == key, (key, value, str(e.value))
+                assert any(w in str(e.value) for w in ("must ", "expected ")), str(e.value)
+                checked += 1
+    assert checked > 60, checked

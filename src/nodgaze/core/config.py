@@ -65,12 +65,23 @@ def config_error(e: Exception, prefix: str) -> ConfigError:
     """A :class:`ConfigError` from an OmegaConf error: ``<prefix>.<full_key>`` and OmegaConf's first line."""
     key = getattr(e, "full_key", None) or ""
     msg = str(getattr(e, "msg", None) or e).splitlines()[0]
+    # OmegaConf's type errors in the words of the other checks
     m = re.match(r"Value '(.*)' of type '[^']*' could not be converted to (\w+)", msg)
-    if m:  # OmegaConf's type error in the words of the other checks
+    b = re.match(r"Value '(.*)' is not a valid bool", msg)
+    seq = re.match(r"Invalid (?:value assigned|type assigned): (\w+) is not a (ListConfig|DictConfig|subclass)", msg)
+    seq = seq or re.match(r"Cannot assign (\w+) to (Dict)", msg)
+    if m:
         msg = f"expected {_OMEGACONF_TYPES.get(m.group(2), m.group(2))}, got {m.group(1)!r}"
-    elif msg.startswith("Non optional field cannot be assigned None") or msg.startswith(
-            "field '") and "is not Optional" in msg:
+    elif b:
+        msg = f"expected true or false, got {b.group(1)!r}"
+    elif seq:
+        msg = f"expected {'a list' if seq.group(2) == 'ListConfig' else 'a mapping'}, got a {seq.group(1)}"
+    elif msg.startswith(("Non optional field cannot be assigned None", "Incompatible value 'None'")) or (
+            msg.startswith("field '") and "is not Optional" in msg):
         msg = "must not be null"
+    item = re.match(r"^(.*)\[(\d+)\]$", key)
+    if item:  # a list's item: the key is the list's, the message names the item
+        key, msg = item.group(1), f"item {item.group(2)}: {msg}"
     if "not in" in msg and getattr(e, "object_type", None) is not None and dataclasses.is_dataclass(e.object_type):
         msg += f"; known: {', '.join(f.name for f in dataclasses.fields(e.object_type))}"
     if prefix and key:
@@ -252,7 +263,7 @@ def check_target_node(node, key: str, schema: Mapping | None = None) -> None:
     """Check one ``_target_`` node (module docstring): keys against the target's signature, values
     against the annotations, NaN/inf, and the target's own constraints (:mod:`nodgaze.core.constraints`).
     Nested ``_target_`` nodes are checked too; a mapping parameter (a plain dict the signature cannot
-    type) against ``schema``, the YAML file the node came from, like a plain group."""
+    type) against ``schema``, the YAML file the node came from, as a plain mapping (:func:`check_plain_node`)."""
     target = node.get("_target_")
     if not isinstance(target, str) or not target:
         raise ConfigError(f"{key}._target_", f"must be a dotted name of a class or function, got {target!r}")
@@ -389,7 +400,7 @@ def _walk(node, key: str) -> None:
 
 
 # --------------------------------------------------------------------------------------------------
-# plain groups against their YAML file
+# plain mappings (a target's mapping parameter, an experiment section) against their YAML file
 
 
 def conf_dir() -> Path | None:
@@ -480,7 +491,7 @@ def _fits(value, kind: str) -> bool:
 
 def check_plain_node(node, schema: Mapping | None, key: str, strict_null: bool = False,
                      rules: Mapping | None = None) -> None:
-    """``node`` (a plain group) against ``schema`` (its YAML file's content): keys, types, finiteness,
+    """``node`` (a plain mapping) against ``schema`` (its YAML file's content): keys, types, finiteness,
     the ``rules`` its owner declares (by key, nested like the section).
     ``schema=None`` (a section an experiment adds, e.g. ``iris``): finiteness and the rules of its full keys.
     ``strict_null``: null only where the file has null (a target's mapping parameter, read as it is).
@@ -572,7 +583,7 @@ def _task_function(cfg):
 def validate_config(cfg, choices: Mapping | None = None) -> None:
     """Check a composed config (module docstring); raise :class:`ConfigError` naming the first bad key.
 
-    ``choices``: Hydra's ``runtime.choices`` (group -> option), to find a plain group's file when the
+    ``choices``: Hydra's ``runtime.choices`` (group -> option), to find a ``_target_`` group's file when the
     group has several; read from the running Hydra job when not given.
     """
     if choices is None:

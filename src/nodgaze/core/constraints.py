@@ -1,11 +1,12 @@
 """Parameter constraints declared by the component that uses the parameter (scikit-learn's manner).
 
 A class declares ``_parameter_constraints = {"dropout": Interval(0, 1, hi_open=True), ...}`` beside its
-``__init__``; a function gets the same attribute from :func:`constrain`; a task function declares the rules
-of the config sections it reads with :func:`reads` (``@reads(task={"flush_every": SIZE})``).
-:func:`nodgaze.core.config.validate_config` reads these from the ``_target_`` (or ``task.fn``) it checks,
-once, when a run starts: a rule is found by its owner and its parameter, never by a bare name, so a ``t``
-or a ``C`` of one component binds nothing elsewhere.
+``__init__`` (or, for a typed config group's dataclass, beside its fields: ``AdaptationConfig``,
+``HeadFusionTaskConfig``); a function gets the same attribute from :func:`constrain`; a task function declares
+the rules of the experiment sections it reads with :func:`reads` (``@reads(iris={"mode": ...})``).
+:func:`nodgaze.core.config.validate_config` reads these from the ``_target_``, the group's dataclass (or
+``task.fn``) it checks, once, when a run starts: a rule is found by its owner and its parameter, never by a
+bare name, so a ``t`` or a ``C`` of one component binds nothing elsewhere.
 
 Three more things a target may declare for the config check (all optional):
 
@@ -94,8 +95,9 @@ def constrain(**rules) -> Callable:
 
 
 def reads(**sections) -> Callable:
-    """Decorator of a task function: the rules of the config sections it reads, ``{section: {key: rule or
-    {nested key: rule}}}``; checked when the task is the run's ``task.fn``."""
+    """Decorator of a task function: the rules of the experiment sections it reads (``iris``; a config group
+    is a dataclass with its own ``_parameter_constraints``), ``{section: {key: rule or {nested key: rule}}}``;
+    checked when the task is the run's ``task.fn``."""
 
     def mark(fn):
         fn._config_constraints = {**getattr(fn, "_config_constraints", {}), **sections}

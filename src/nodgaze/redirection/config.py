@@ -2,16 +2,16 @@
 
 :class:`RedirectionConfig` types the group's own keys and holds their defaults; ``conf/redirection/default.yaml``
 is a diff of it (``defaults: [redirection_schema, _self_]``). Its ``net``, ``data`` and ``optimizer`` are
-``_target_`` nodes (``Any`` fields here): their values stay in the YAML and are checked against their targets'
-signatures and ``_parameter_constraints`` like every ``_target_`` node; ``instantiate`` builds them as before.
-The ranges of the own keys sit beside the fields (``_parameter_constraints``,
+``_target_`` nodes (mapping fields here): their values stay in the YAML, are checked against their targets'
+signatures and ``_parameter_constraints`` like every ``_target_`` node, and ``instantiate`` builds them as
+before. The ranges of the own keys sit beside the fields (``_parameter_constraints``,
 :func:`nodgaze.core.config.check_dataclass`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, ClassVar, Optional
+from typing import Any, ClassVar, Dict, Optional
 
 from omegaconf import MISSING
 
@@ -45,9 +45,9 @@ class RedirectionConfig:
     """The ``redirection`` group: the net (eq. 6.4 on aligned synthetic pairs), its data and optimiser
     (``_target_`` nodes, in the YAML), the pre-training's own keys and the domain adaptation."""
 
-    net: Any = MISSING  # _target_: nodgaze.redirection.net.RedirectionNet (App. A2)
-    data: Any = MISSING  # _target_: nodgaze.redirection.data.RedirectionDataModule (the synthetic groups, §6.4.1)
-    optimizer: Any = MISSING  # _target_: a torch optimiser, _partial_
+    net: Dict[str, Any] = MISSING  # _target_: nodgaze.redirection.net.RedirectionNet (App. A2)
+    data: Dict[str, Any] = MISSING  # _target_: nodgaze.redirection.data.RedirectionDataModule (the synthetic groups, §6.4.1)
+    optimizer: Dict[str, Any] = MISSING  # _target_: a torch optimiser, _partial_
     seg_weight: float = 1.0
     epochs: int = 12
     init: Optional[str] = None  # a run's redirection_net.pt to start from (epochs: 0 uses it as it is)
