@@ -1,7 +1,7 @@
 """Where the project reads shared models from and caches generated data, outside Hydra runs.
 
-Inside Hydra runs the same places come from ``conf/paths/default.yaml`` (``paths.shared_dir``,
-``paths.cache_dir``); these defaults agree with it.
+Inside Hydra runs the same places come from the ``paths`` group (:class:`nodgaze.core.schemas.PathsConfig`:
+``paths.shared_dir``, ``paths.cache_dir``); these defaults agree with it.
 """
 
 from __future__ import annotations
