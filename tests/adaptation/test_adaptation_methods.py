@@ -85,6 +85,15 @@ def test_discrete_redirection_angles():
     assert not ((dg[:, 0] == 0) & (dg[:, 1] == 0)).any()
 
 
+def _adaptation_cfg(section: dict):
+    """A config with the ``adaptation`` group: the schema's defaults (AdaptationConfig) and ``section``."""
+    from omegaconf import OmegaConf
+
+    from nodgaze.adaptation.config import AdaptationConfig
+
+    return OmegaConf.create({"adaptation": OmegaConf.merge(OmegaConf.structured(AdaptationConfig), section)})
+
+
 def _smooth_person(estimator, n, seed):
     """Samples whose gaze is a smooth function of the estimator's features (the same function for every seed)."""
     s = _person(estimator, n=n, seed=seed)
@@ -96,13 +105,11 @@ def _smooth_person(estimator, n, seed):
 
 
 def test_svradap_selected_on_validation_at_the_protocol_sizes(estimator):
-    from omegaconf import OmegaConf
-
     from nodgaze.adaptation.protocol import run_protocol
     from nodgaze.adaptation.tasks import select_svr
 
-    cfg = OmegaConf.create({"adaptation": {"ns": [1, 5, 9], "seed": 0, "ftadap": {"select_rounds": 2}, "svradap": {
-        "epsilon": 0.01, "C_select": [0.1, 1.0, 100.0], "gamma_factor_select": [0.01, 1.0, 10.0]}}})
+    cfg = _adaptation_cfg({"ns": [1, 5, 9], "seed": 0, "ftadap": {"select_rounds": 2}, "svradap": {
+        "epsilon": 0.01, "C_select": [0.1, 1.0, 100.0], "gamma_factor_select": [0.01, 1.0, 10.0]}})
     chosen, m = select_svr(cfg, estimator, _smooth_person(estimator, 60, seed=1))
     assert set(chosen) == {5, 9}
     tried = m["svradap_n9_gamma_factor_tried"]
@@ -132,13 +139,11 @@ def test_diffnet_prediction_is_the_mean_over_references(estimator):
 
 
 def test_fine_tuning_rate_grid_is_extended_until_the_optimum_is_bracketed(estimator):
-    from omegaconf import OmegaConf
-
     from nodgaze.adaptation.tasks import select_ft_lr
 
     val = _person(estimator, n=30)
-    cfg = OmegaConf.create({"adaptation": {"ns": [9], "seed": 0, "ftadap": {
-        "epochs": 10, "momentum": 0.0, "lr_select": [1e-5, 1e-4, 1e-3], "lr_extend": 6, "select_rounds": 1}}})
+    cfg = _adaptation_cfg({"ns": [9], "seed": 0, "ftadap": {
+        "epochs": 10, "momentum": 0.0, "lr_select": [1e-5, 1e-4, 1e-3], "lr_extend": 6, "select_rounds": 1}})
     lr, m = select_ft_lr(cfg, estimator, val)
     grid = m["ftadap_lr_grid"]
     assert len(grid) > 3 and m["ftadap_lr_interior"] and grid[0] < lr < grid[-1]  # extended upwards
@@ -147,13 +152,11 @@ def test_fine_tuning_rate_grid_is_extended_until_the_optimum_is_bracketed(estima
 
 
 def test_fine_tuning_rate_is_chosen_on_validation_subjects(estimator):
-    from omegaconf import OmegaConf
-
     from nodgaze.adaptation.tasks import select_ft_lr
 
     val = _person(estimator, n=30)
-    cfg = OmegaConf.create({"adaptation": {"ns": [9], "seed": 0, "ftadap": {
-        "epochs": 10, "momentum": 0.9, "lr_select": [1e-6, 0.002], "select_rounds": 2}}})
+    cfg = _adaptation_cfg({"ns": [9], "seed": 0, "ftadap": {
+        "epochs": 10, "momentum": 0.9, "lr_select": [1e-6, 0.002], "select_rounds": 2}})
     lr, m = select_ft_lr(cfg, estimator, val)
     assert lr == 0.002
     assert m["ftadap_select_lr1e-06_val_deg"] == pytest.approx(7.07, abs=0.1)  # no change: the injected offset
