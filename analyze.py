@@ -25,4 +25,6 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from nodgaze.core.runner import cli
+
+    cli(main)  # a value Hydra refuses while composing: one line, exit 2, like every config error

@@ -55,3 +55,13 @@ def test_debug_fdr_runs_one_batch_of_each_stage(tmp_path):
     assert r.returncode == 0, r.stderr[-3000:]
     m = json.loads((run_dir / "metrics.json").read_text())
     assert m["test/angular_error_deg"] > 0 and "best_ckpt" not in m  # fast_dev_run saves no checkpoint
+
+
+def test_a_typed_field_of_the_wrong_type_is_one_line_too(tmp_path):
+    # Hydra refuses it while composing (before the config check): cli() gives it the check's one line, exit 2
+    r = _run("evaluate.py", ["experiment=redftadap_synthetic", "adaptation.ftadap.lr=abc"], tmp_path)
+    assert r.returncode == 2, r.stderr[-2000:]
+    assert r.stderr.strip() == "error: config value 'adaptation.ftadap.lr': expected a number, got 'abc'"
+    # an unknown config choice is Hydra's own report, as before
+    r = _run("train.py", ["experiment=no_such_experiment"], tmp_path)
+    assert r.returncode == 1 and "no_such_experiment" in r.stderr and "Traceback" not in r.stderr

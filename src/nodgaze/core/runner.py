@@ -12,11 +12,12 @@ from typing import Callable
 
 import numpy as np
 from hydra.core.hydra_config import HydraConfig
+from hydra.errors import ConfigCompositionException
 from hydra.utils import get_method
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from nodgaze.core.config import validate_config
+from nodgaze.core.config import config_error, validate_config
 from nodgaze.core.errors import ConfigError, NodgazeError
 from nodgaze.core.provenance import run_provenance
 from nodgaze.core.results import ResultsWriter
@@ -64,6 +65,49 @@ def seed_everything(seed: int | None) -> None:
         pass
 
 
+#: set by :func:`cli` while Hydra composes: Hydra then re-raises a composition error instead of printing it
+_FULL_ERROR = "HYDRA_FULL_ERROR"
+_USER_FULL_ERROR = "_NODGAZE_USER_HYDRA_FULL_ERROR"
+
+
+def cli(main: Callable[[], object]) -> None:
+    """Call an entry point's ``@hydra.main`` function (the root shims' ``__main__``).
+
+    A value Hydra itself refuses while it composes the config, before the config check runs (a typed
+    group's field given the wrong type: ``adaptation.ftadap.lr=abc``, ``headpose.eta=x``), ends like every
+    other config error: one line ``error: config value '<key>': expected ..., got ...`` and exit status 2.
+    Hydra would print its own five-line report and exit 1. Every other composition error is printed as
+    Hydra prints it (exit 1); errors of the task itself are Hydra's as before (:func:`run_task` hands
+    ``HYDRA_FULL_ERROR`` back to the user's value before the task starts).
+    """
+    user = os.environ.get(_FULL_ERROR)
+    os.environ[_USER_FULL_ERROR] = user if user is not None else ""
+    os.environ[_FULL_ERROR] = "1"  # Hydra re-raises what it cannot compose, so it reaches the except below
+    try:
+        main()
+    except ConfigCompositionException as exc:
+        cause = exc.__cause__
+        if user:
+            raise
+        if isinstance(cause, OmegaConfBaseException) and getattr(cause, "full_key", None):
+            print(f"error: {config_error(cause, '')}", file=sys.stderr)
+            raise SystemExit(2) from None
+        print(str(exc) if cause is None else f"{exc}\n{cause}", file=sys.stderr)
+        raise SystemExit(1) from None
+    finally:
+        _restore_full_error()
+
+
+def _restore_full_error() -> None:
+    """``HYDRA_FULL_ERROR`` as the user had it (see :func:`cli`)."""
+    if _USER_FULL_ERROR in os.environ:
+        user = os.environ.pop(_USER_FULL_ERROR)
+        if user:
+            os.environ[_FULL_ERROR] = user
+        else:
+            os.environ.pop(_FULL_ERROR, None)
+
+
 def run_task(cfg: DictConfig, fn: TaskFn | str, run_dir: str | Path | None = None) -> dict:
     """Run ``fn(cfg, writer)`` (a callable or a dotted path) and write its metrics to ``metrics.json``.
 
@@ -73,6 +117,7 @@ def run_task(cfg: DictConfig, fn: TaskFn | str, run_dir: str | Path | None = Non
     interrupt (Ctrl-C, SIGTERM) exits with status 130; in both cases what the task wrote before stays
     in ``metrics.json``, still marked incomplete.
     """
+    _restore_full_error()  # the task's own errors are reported as the user asked (cli() set it for composing)
     if isinstance(fn, str):
         fn = get_method(fn)
     run_dir = Path(run_dir) if run_dir is not None else run_dir_from_hydra()
