@@ -36,10 +36,11 @@ init: null             # a run's redirection_net.pt to start from (epochs: 0 use
 achieved_pairs: 600    # held-out (test-subject) images on which the achieved redirection is measured
 domain_adaptation:
   enabled: true
-  epochs: 2
+  epochs: 4              # 2 (the quick size's 1: 17 gaze steps) moved the gaze loss less than its noise (docs/adaptation.md)
   lr: 0.001              # 0.01 pushed the net towards the identity (cycle loss down, gaze loss up): docs/RESULTS.md
   momentum: 0.9
   batch_size: 32
   cycle_params: deep     # all | deep: which image-encoder parameters the cycle loss steps; all collapsed to the identity (docs/adaptation.md)
   cycle_every: 1         # one cycle step per this many gaze steps (1: strict alternation, §6.4.3)
   gaze_lr: 0.03          # the gaze step's SGD rate (null: lr); 0.001 and 0.01 left the gaze loss flat (docs/adaptation.md)
+  select_epoch: true     # keep the DA epoch (>= 1) of the lowest gaze loss on fixed validation-subject pairs; false: the last

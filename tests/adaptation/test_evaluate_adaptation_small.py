@@ -20,7 +20,7 @@ SMALL = [
     "redirection.data.source.num_groups=40", "redirection.data.source.group_size=4", "redirection.data.num_pairs=400",
     "redirection.data.val_pairs=64", "redirection.data.val_groups=8", "redirection.epochs=3",
     "redirection.net.channels=4", "redirection.net.cond_features=8", "redirection.optimizer.lr=3e-3",
-    "redirection.domain_adaptation.epochs=1", "redirection.achieved_pairs=60",
+    "redirection.domain_adaptation.epochs=4", "redirection.achieved_pairs=60",
     "callbacks=none", "logger=none",
 ]
 
@@ -79,6 +79,15 @@ def test_small_run_beats_its_trivial_baselines(run):
     assert m["redirection_val_image_l1"] < 0.98 * m["redirection_val_identity_l1"]
     assert m["redirection_val_seg_l1"] < m["redirection_val_seg_l1_untrained"]
     assert np.isfinite(m["redirection_achieved_ratio_before_da"])
+    # domain adaptation lowers the gaze loss (eq. 6.6) on held-out test-subject pairs (the same images and
+    # angles before and after, eval mode) against no DA, and both are below the identity field's loss
+    print("DA gaze loss", m["da_gaze_loss_start"], "->", m["da_gaze_loss_end"], "identity",
+          m["redirection_gaze_loss_identity"], "floor", m["redirection_gaze_loss_estimator_floor"], "epoch",
+          m["da_selected_epoch"], "ratio", m["redirection_achieved_ratio_before_da"], "->",
+          m["redirection_achieved_ratio_after_da"])
+    assert m["da_gaze_loss_end"] < m["da_gaze_loss_start"] < m["redirection_gaze_loss_identity"]
+    assert m["redirection_gaze_loss_estimator_floor"] < m["da_gaze_loss_end"]
+    assert 1 <= m["da_selected_epoch"] <= 4 and "da_val_gaze_loss_epoch0" in m and "da_val_gaze_loss_epoch4" in m
     assert m["ftadap_lr"] in m["ftadap_lr_grid"] and len(m["ftadap_lr_grid"]) >= 3
     assert (out / "per_subject.csv").is_file()
 

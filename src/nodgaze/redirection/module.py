@@ -108,11 +108,18 @@ class RedirectionDAModule(LightningModule):
     frozen with it; docs/adaptation.md for why and what was measured). ``cycle_every``: one cycle step per
     this many gaze steps (1 = strict alternation, thesis §6.4.3). ``gaze_lr``: the gaze step's rate
     (None: ``lr``).
+
+    A batch that carries ``dg`` (:class:`FixedPairs`: held-out images with angles drawn once) uses it, so
+    the validation losses of every epoch are measured on the same pairs; training batches draw ``dg``
+    afresh. Logged to TensorBoard: ``da/cycle_loss`` and ``da/gaze_loss`` per step (and epoch means),
+    ``val/cycle_loss`` and ``val/gaze_loss`` per validation epoch. With ``select_best`` the net's weights
+    at the validation epoch (epoch >= 1) of the lowest ``val/gaze_loss`` are kept in :attr:`best_state`
+    (:attr:`best_epoch`, :attr:`val_history`): model selection of the DA epoch on the validation pairs.
     """
 
     def __init__(self, net: RedirectionNet, estimator: nn.Module, dg_range: DeltaGazeRange, lr: float = 0.01,
                  momentum: float = 0.9, seed: int = 0, num_logged: int = 6, cycle_params: str = "all",
-                 cycle_every: int = 1, gaze_lr: float | None = None):
+                 cycle_every: int = 1, gaze_lr: float | None = None, select_best: bool = False):
         super().__init__()
         self.automatic_optimization = False
         self.net = net
@@ -130,6 +137,9 @@ class RedirectionDAModule(LightningModule):
             raise ValueError(f"cycle_every must be >= 1, got {cycle_every}")
         self.cycle_params, self.cycle_every = cycle_params, int(cycle_every)
         self._rng = np.random.default_rng(seed)
+        self.select_best = bool(select_best)
+        self.best_state, self.best_epoch, self.val_history = None, None, []
+        self._val_sums = None
 
     def train(self, mode: bool = True):
         super().train(mode)
@@ -144,16 +154,19 @@ class RedirectionDAModule(LightningModule):
     def _dg(self, n: int, like: torch.Tensor) -> torch.Tensor:
         return torch.from_numpy(self.dg_range.sample(n, self._rng)).to(like)
 
+    def _batch_dg(self, batch: dict) -> torch.Tensor:
+        return batch["dg"] if "dg" in batch else self._dg(len(batch["image"]), batch["head"])
+
     def cycle_loss(self, batch: dict) -> torch.Tensor:
         image, head = batch["image"], batch["head"]
-        dg = self._dg(len(image), head)
+        dg = self._batch_dg(batch)
         red, _ = self.net.redirect(image, dg, head)
         back, _ = self.net.redirect(red, -dg, head)
         return (back - image).abs().mean()
 
     def gaze_loss(self, batch: dict) -> torch.Tensor:
         image, head, gaze = batch["image"], batch["head"], batch["gaze"]
-        dg = self._dg(len(image), head)
+        dg = self._batch_dg(batch)
         red, _ = self.net.redirect(image, dg, head)
         return (self.estimator(red, head) - (gaze + dg)).norm(dim=1).mean()
 
@@ -174,10 +187,42 @@ class RedirectionDAModule(LightningModule):
             opt_gaze.step()
             self.log("da/gaze_loss", loss, on_step=True, on_epoch=True, prog_bar=True, batch_size=bs)
 
+    def on_validation_epoch_start(self) -> None:
+        self._val_sums = np.zeros(3)
+
     def validation_step(self, batch: dict, batch_idx: int) -> None:
         bs = len(batch["image"])
-        self.log("val/cycle_loss", self.cycle_loss(batch), on_epoch=True, batch_size=bs)
-        self.log("val/gaze_loss", self.gaze_loss(batch), on_epoch=True, batch_size=bs)
+        cycle, gaze = self.cycle_loss(batch), self.gaze_loss(batch)
+        self.log("val/cycle_loss", cycle, on_epoch=True, batch_size=bs)
+        self.log("val/gaze_loss", gaze, on_epoch=True, batch_size=bs)
+        if self._val_sums is not None:
+            self._val_sums += (float(cycle) * bs, float(gaze) * bs, bs)
         if batch_idx == 0:
-            field = self.net(batch["image"], self._dg(bs, batch["head"]), batch["head"])
+            field = self.net(batch["image"], self._batch_dg(batch), batch["head"])
             log_redirection_pictures(self, batch, field, "da")
+
+    def on_validation_epoch_end(self) -> None:
+        if self._val_sums is None or not self._val_sums[2] or self.trainer.sanity_checking:
+            return
+        cycle, gaze = self._val_sums[:2] / self._val_sums[2]
+        # a validation before fit() (trainer.validate) is epoch 0: the pre-trained net
+        epoch = int(self.current_epoch) + (1 if self.trainer.state.fn == "fit" else 0)
+        self.val_history.append({"epoch": epoch, "val_cycle_loss": float(cycle), "val_gaze_loss": float(gaze)})
+        if self.select_best and epoch >= 1 and (self.best_epoch is None or gaze < self._best_gaze):
+            self._best_gaze, self.best_epoch = float(gaze), epoch
+            self.best_state = {k: v.detach().clone() for k, v in self.net.state_dict().items()}
+
+
+class FixedPairs(torch.utils.data.Dataset):
+    """Held-out images with one redirection angle each, drawn once (``seed``): the same pairs at every
+    evaluation, so a loss measured before and after a training is measured on the same draws."""
+
+    def __init__(self, dataset, dg_range: DeltaGazeRange, seed: int):
+        self.dataset = dataset
+        self.dg = torch.from_numpy(dg_range.sample(len(dataset), np.random.default_rng(seed)))
+
+    def __len__(self) -> int:
+        return len(self.dataset)
+
+    def __getitem__(self, i):
+        return dict(self.dataset[i], dg=self.dg[i])

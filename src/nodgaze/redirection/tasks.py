@@ -28,7 +28,7 @@ from nodgaze.data.datamodule import GazeTorchDataset
 from nodgaze.geometry import pitchyaw_angular_error_deg
 from nodgaze.redirection.achieved import achieved_redirection
 from nodgaze.redirection.angles import dg_range
-from nodgaze.redirection.module import RedirectionDAModule, RedirectionModule
+from nodgaze.redirection.module import FixedPairs, RedirectionDAModule, RedirectionModule
 from nodgaze.redirection.viz import LADDER_DEG, redirection_grid
 
 log = logging.getLogger(__name__)
@@ -38,7 +38,8 @@ log = logging.getLogger(__name__)
 REDIRECTION_CONSTRAINTS = {
     "seg_weight": Interval(0, 1e6), "epochs": COUNT0, "achieved_pairs": Interval(1, 1_000_000),
     "domain_adaptation": {"epochs": COUNT0, "lr": LR, "momentum": UNIT, "batch_size": Interval(1, 1_000_000),
-                          "cycle_params": Options(("all", "deep")), "cycle_every": Interval(1, 1000), "gaze_lr": LR},
+                          "cycle_params": Options(("all", "deep")), "cycle_every": Interval(1, 1000), "gaze_lr": LR,
+                          "select_epoch": Options((True, False))},
 }
 
 
@@ -181,35 +182,58 @@ def train_estimator(cfg: DictConfig, writer: ResultsWriter, store: ComponentStor
 
 def adapt_redirection(cfg: DictConfig, writer: ResultsWriter, net, estimator, datamodule,
                       store: ComponentStore | None = None):
-    """Self-supervised domain adaptation on the training (and validation) split of ``cfg.data`` (§6.4.3).
+    """Self-supervised domain adaptation on the training split of ``cfg.data`` (§6.4.3).
+
+    Validated after every epoch on fixed pairs of the validation subjects (each image with one angle drawn
+    once, :class:`~nodgaze.redirection.module.FixedPairs`; eval mode), so every epoch's ``val/gaze_loss``
+    and ``val/cycle_loss`` (TensorBoard ``tensorboard/redirection_da``) is measured on the same draws.
+    With ``redirection.domain_adaptation.select_epoch`` the epoch (>= 1) of the lowest validation gaze
+    loss is kept (model selection; the test subjects are never looked at), else the last.
+    Metrics: ``da_val_{gaze,cycle}_loss_epoch<e>`` (epoch 0 = the pre-trained net), ``da_selected_epoch``,
+    ``da_val_gaze_loss_before`` / ``da_val_gaze_loss`` (the kept net). The reported start/end gaze loss
+    (``da_gaze_loss_start`` / ``_end``) is measured on held-out test-subject pairs by
+    :func:`redirection_achieved`.
 
     With a ``store``, reused when the same pre-trained net (its key), estimator (its key), ``redirection``
     config, ``adaptation.dg``, seed and code were adapted before.
     """
     da = cfg.redirection.domain_adaptation
+    select = bool(da.get("select_epoch", False))
 
     def train():
         ada = copy.deepcopy(net)
-        module = RedirectionDAModule(ada, copy.deepcopy(estimator), dg_range(**cfg.adaptation.dg), lr=da.lr,
+        dgr = dg_range(**cfg.adaptation.dg)
+        module = RedirectionDAModule(ada, copy.deepcopy(estimator), dgr, lr=da.lr,
                                      momentum=da.momentum, seed=int(cfg.seed or 0),
                                      cycle_params=str(da.cycle_params),
                                      cycle_every=int(da.cycle_every),
-                                     gaze_lr=None if da.gaze_lr is None else float(da.gaze_lr))
+                                     gaze_lr=None if da.gaze_lr is None else float(da.gaze_lr), select_best=select)
         train_dl = DataLoader(GazeTorchDataset(datamodule.splits["train"]), batch_size=int(da.batch_size),
                               shuffle=True, drop_last=True)
+        if not len(datamodule.splits["val"]):
+            if select:
+                raise ConfigError("redirection.domain_adaptation.select_epoch",
+                                  "needs validation subjects (data.val_subjects > 0)")
+            log.warning("domain adaptation: no validation subjects, validating on the training subjects")
         val_split = datamodule.splits["val"] if len(datamodule.splits["val"]) else datamodule.splits["train"]
-        val = DataLoader(GazeTorchDataset(val_split), batch_size=int(da.batch_size))
+        val = DataLoader(FixedPairs(GazeTorchDataset(val_split), dgr, seed=int(cfg.seed or 0) + 11),
+                         batch_size=int(da.batch_size))
         trainer = make_trainer(cfg, writer, "redirection_da", da.epochs)
         trainer.validate(module, dataloaders=val, verbose=False)
-        before = {k: float(v) for k, v in trainer.callback_metrics.items()}
         trainer.fit(module, train_dataloaders=train_dl, val_dataloaders=val)
-        after = {k: float(v) for k, v in trainer.callback_metrics.items()}
-        m = {"da_val_gaze_loss_before": before["val/gaze_loss"], "da_val_gaze_loss": after["val/gaze_loss"],
-             "da_val_cycle_loss_before": before["val/cycle_loss"], "da_val_cycle_loss": after["val/cycle_loss"],
-             # eq. 6.6 on the validation subjects (radians) when the adaptation starts and when it ends
-             "da_gaze_loss_start": before["val/gaze_loss"], "da_gaze_loss_end": after["val/gaze_loss"],
-             "da_cycle_params": str(da.cycle_params), "da_cycle_every": int(da.cycle_every),
-             "da_gaze_lr": float(module.gaze_lr), "da_lr": float(module.lr)}
+        hist = {h["epoch"]: h for h in module.val_history}  # epoch 0: before; 1..E: after each epoch
+        last = max(hist)
+        chosen = module.best_epoch if select and module.best_state is not None else last
+        if chosen != last:
+            ada.load_state_dict(module.best_state)
+        m = {f"da_val_{k}_loss_epoch{e}": hist[e][f"val_{k}_loss"] for e in sorted(hist) for k in ("gaze", "cycle")}
+        m.update({"da_val_gaze_loss_before": hist[0]["val_gaze_loss"], "da_val_gaze_loss": hist[chosen]["val_gaze_loss"],
+                  "da_val_cycle_loss_before": hist[0]["val_cycle_loss"],
+                  "da_val_cycle_loss": hist[chosen]["val_cycle_loss"],
+                  "da_selected_epoch": int(chosen), "da_epochs": int(da.epochs), "da_select_epoch": select,
+                  "da_steps": int(len(train_dl) * int(da.epochs)),
+                  "da_cycle_params": str(da.cycle_params), "da_cycle_every": int(da.cycle_every),
+                  "da_gaze_lr": float(module.gaze_lr), "da_lr": float(module.lr)})
         return ada, m
 
     upstream = [getattr(net, "redirection_key", None), getattr(estimator, "estimator_key", None)]
@@ -237,6 +261,14 @@ def redirection_achieved(cfg: DictConfig, writer: ResultsWriter, nets: dict, est
             m[f"redirection_achieved_{k}_{name}"] = r[k]
         m["redirection_achieved_requested_deg"] = r["requested_deg"]
         m["redirection_achieved_num_pairs"] = r["num_pairs"]
+        if "gaze_loss" in r:  # eq. 6.6 on these held-out pairs (the same images and angles for every net)
+            m[f"redirection_gaze_loss_{name}"] = r["gaze_loss"]
+            m["redirection_gaze_loss_identity"] = r["gaze_loss_identity"]
+            m["redirection_gaze_loss_estimator_floor"] = r["estimator_error"]
+    if "redirection_gaze_loss_before_da" in m and "redirection_gaze_loss_after_da" in m:
+        # the DA gaze loss at start and end: held-out (test-subject) pairs, fixed draws, eval mode
+        m["da_gaze_loss_start"] = m["redirection_gaze_loss_before_da"]
+        m["da_gaze_loss_end"] = m["redirection_gaze_loss_after_da"]
     log.info("achieved redirection: %s", m)
     writer.write_metrics(m, tensorboard=False)
     return m

@@ -188,7 +188,7 @@ _METHODS = [("Cross Subject", None), ("LinAdap", "linadap"), ("SVRAdap", "svrada
 _CH6_QUICK = ["data.source.samples_per_subject=100", "trainer.max_epochs=8", "redirection.epochs=8",
               "redirection.optimizer.lr=3e-3", "redirection.data.source.num_groups=150",
               "redirection.data.num_pairs=2000", "redirection.data.val_pairs=128", "redirection.data.val_groups=10",
-              "redirection.domain_adaptation.epochs=1", "adaptation.rounds=2", "adaptation.diffnet.num_pairs=3000",
+              "adaptation.rounds=2", "adaptation.diffnet.num_pairs=3000",
               "adaptation.diffnet.val_pairs=200", "adaptation.diffnet.epochs=2", "adaptation.ftadap.select_rounds=1",
               "adaptation.ftadap.lr_select=[0.001,0.0003]", "data.test_subjects=3"]
 
@@ -217,9 +217,9 @@ CH6_TAB61 = Table(
             Claim("LinAdap below cross-subject at n = 9", ("n = 9", "linadap_n9_deg"), ("n = 9", "cross_subject_deg"),
                   unit="°")],
     note="Full: 16 real-like subjects x 200 eyes (8 train / 2 val / 6 test), GazeNet 12 epochs, redirection net 12 "
-         "epochs + 2 of domain adaptation, 10 reference draws per subject; quick: 100 eyes per subject, GazeNet 8 "
-         "epochs, redirection 8 epochs (lr 3e-3) on 150 groups + 1 of DA, DiffNet 3,000 pairs x 2 epochs, 3 test "
-         "subjects, 2 draws, FTAdap rate grid 0.001 / 0.0003 extended until interior. Cross Subject is the same "
+         "epochs + 4 of domain adaptation (the epoch of the lowest gaze loss on validation pairs kept), 10 reference "
+         "draws per subject; quick: 100 eyes per subject, GazeNet 8 epochs, redirection 8 epochs (lr 3e-3) on 150 "
+         "groups + 4 of DA, DiffNet 3,000 pairs x 2 epochs, 3 test subjects, 2 draws, FTAdap rate grid 0.001 / 0.0003 extended until interior. Cross Subject is the same "
          "number in every row; the training-mean predictor (the trivial baseline of the estimator) on the same "
          "test subjects is in the n = 9 row.",
     full_minutes="~11 min a seed idle (33 min)")
