@@ -151,3 +151,27 @@ def test_achieved_redirection_of_the_identity_and_of_an_exact_redirector():
     r1 = achieved_redirection(Exact(), Reader(), s, dg_range(), num=40, seed=1)
     assert r1["ratio"] == pytest.approx(1.0, abs=1e-5) and r1["error_deg"] < 1e-3
     assert r1["requested_deg"] == pytest.approx(r0["requested_deg"])  # the same draws
+
+
+def test_fixed_pairs_give_the_same_validation_loss_at_every_evaluation():
+    """The DA's validation pairs carry their angle (drawn once), so a loss measured twice on an unchanged
+    net is the same number, while fresh draws from the training generator (the old measure) differ."""
+    from nodgaze.core.samples import GazeSamples
+    from nodgaze.data.datamodule import GazeTorchDataset
+    from nodgaze.redirection.module import FixedPairs
+
+    torch.manual_seed(0)
+    rng = np.random.default_rng(0)
+    s = GazeSamples(images=rng.integers(0, 255, (40, 36, 60), dtype=np.uint8), gaze=0.2 * rng.standard_normal((40, 2)),
+                    head=0.2 * rng.standard_normal((40, 2)), subject=np.zeros(40))
+    net = RedirectionNet(channels=4, cond_features=4)
+    torch.nn.init.normal_(net.to_field.weight, std=0.5)
+    module = RedirectionDAModule(net, GazeNet(width=0.0625, hidden=16).eval(), dg_range(), seed=0).eval()
+    pairs = FixedPairs(GazeTorchDataset(s), dg_range(), seed=3)
+    assert torch.equal(pairs[5]["dg"], FixedPairs(GazeTorchDataset(s), dg_range(), seed=3)[5]["dg"])
+    batch = next(iter(DataLoader(pairs, batch_size=40)))
+    with torch.no_grad():
+        fixed = [float(module.gaze_loss(batch)) for _ in range(2)] + [float(module.cycle_loss(batch)) for _ in range(2)]
+        fresh = [float(module.gaze_loss({k: v for k, v in batch.items() if k != "dg"})) for _ in range(2)]
+    assert fixed[0] == fixed[1] and fixed[2] == fixed[3]
+    assert fresh[0] != fresh[1]
