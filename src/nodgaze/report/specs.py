@@ -231,13 +231,20 @@ CH6_REDIRECTION = Table(
     rows=[Row("before DA", "adapt", vars={"when": "before"}), Row("after DA", "adapt", vars={"when": "after"})],
     cols=[Col("redirection_achieved_ratio_{when}_da", "achieved / requested Δg", digits=3, per_seed=True),
           Col("redirection_achieved_error_deg_{when}_da", "angular error of the achieved Δg (°)"),
-          Col("redirection_achieved_requested_deg", "requested Δg (°)")],
+          Col("redirection_achieved_requested_deg", "requested Δg (°)"),
+          Col("redirection_gaze_loss_{when}_da", "DA gaze loss, eq. 6.6 (rad)", digits=4, per_seed=True),
+          Col("redirection_gaze_loss_identity", "identity field's gaze loss (rad)", digits=4),
+          Col("redirection_gaze_loss_estimator_floor", "estimator's own error (rad)", digits=4)],
     claims=[Claim("the achieved ratio does not fall with domain adaptation", ("after DA", "achieved / requested Δg"),
-                  ("before DA", "achieved / requested Δg"), less=False, digits=3)],
+                  ("before DA", "achieved / requested Δg"), less=False, digits=3),
+            Claim("the DA gaze loss (eq. 6.6, held-out pairs) falls with domain adaptation",
+                  ("after DA", "DA gaze loss, eq. 6.6 (rad)"), ("before DA", "DA gaze loss, eq. 6.6 (rad)"),
+                  digits=4)],
     note="The same runs' metrics as Tab. 6.1 (same overrides): the frozen gaze estimator's change between input and "
-         "redirected image against the requested Δg on held-out pairs, before and after DA; `da_gaze_loss_start` / "
-         "`_end` (eq. 6.6) are in each run's metrics.json. The runs reuse Tab. 6.1's trained components (same "
-         "config and seed).",
+         "redirected image against the requested Δg on held-out pairs, before and after DA, and on the same pairs "
+         "the DA gaze loss (eq. 6.6; `da_gaze_loss_start` / `_end` in metrics.json) beside the identity field's "
+         "and the estimator's own error (the loss's floor); the DA epoch is chosen on validation-subject pairs. "
+         "The runs reuse Tab. 6.1's trained components (same config and seed).",
     full_minutes="the Tab. 6.1 runs (~33 min)")
 
 CH6_T = Table(
