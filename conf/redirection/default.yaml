@@ -10,7 +10,10 @@
 #                     docs/RESULTS.md); momentum; batch_size; cycle_params (all | deep: which image-encoder
 #                     parameters the cycle loss steps; all collapsed to the identity, docs/adaptation.md);
 #                     cycle_every (one cycle step per this many gaze steps; 1: strict alternation, §6.4.3);
-#                     gaze_lr (the gaze step's SGD rate; null: lr; 0.001 and 0.01 left the gaze loss flat)
+#                     gaze_lr (the gaze step's SGD rate; null: lr; 0.001 and 0.01 left the gaze loss flat);
+#                     select_epoch (keep the DA epoch >= 1 of the lowest gaze loss on fixed validation-subject
+#                     pairs; false: the last); epochs 4 (2, the quick size's 1, moved the gaze loss less than its
+#                     noise: docs/adaptation.md)
 defaults:
   - redirection_schema
   - _self_

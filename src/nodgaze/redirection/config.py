@@ -25,7 +25,7 @@ class DomainAdaptationConfig:
     """``redirection.domain_adaptation``: adapting the net to the real data of ``cfg.data`` (thesis §6.4.3)."""
 
     enabled: bool = True
-    epochs: int = 2
+    epochs: int = 4  # 2 (the quick size's 1: 17 gaze steps) moved the gaze loss less than its noise (docs/adaptation.md)
     lr: float = 0.001  # 0.01 pushed the net towards the identity (cycle loss down, gaze loss up): docs/RESULTS.md
     momentum: float = 0.9
     batch_size: int = 32
@@ -34,6 +34,8 @@ class DomainAdaptationConfig:
     cycle_every: int = 1  # one cycle step per this many gaze steps (1: strict alternation, §6.4.3)
     # the gaze step's SGD rate (null: lr); 0.001 and 0.01 left the gaze loss flat (docs/adaptation.md)
     gaze_lr: Optional[float] = 0.03
+    # keep the DA epoch (>= 1) of the lowest gaze loss on fixed validation-subject pairs; false: the last
+    select_epoch: bool = True
 
     _parameter_constraints: ClassVar[dict] = {
         "epochs": COUNT0, "lr": LR, "momentum": UNIT, "batch_size": Interval(1, 1_000_000),
