@@ -15,6 +15,7 @@ source:
   distance_mm: [400.0, 900.0]
   corner_noise_mm: 1.5
   rotation_noise_deg: 1.5
+  context: face         # the eye composited into a rendered head of the person (face); flat = a skin patch (model 2026.12.3)
   shared_dir: ${paths.shared_dir}
   cache_dir: ${paths.cache_dir}
   workers: 1

@@ -31,6 +31,7 @@ from __future__ import annotations
 from concurrent.futures import ProcessPoolExecutor
 import logging
 from dataclasses import asdict, dataclass
+from functools import lru_cache
 from pathlib import Path
 from typing import Tuple
 
@@ -41,6 +42,8 @@ from scipy.spatial.transform import Rotation
 from nodgaze.analysis.eyemodel import normalized_crop
 
 from nodgaze.core.cache import CacheEntry, code_fingerprint
+
+from nodgaze.core.errors import ConfigError
 
 from nodgaze.core.paths import default_cache_dir, resolve_shared_dir
 
@@ -58,11 +61,19 @@ from nodgaze.synth.eyeimages.placement import eyeball_centres_head
 
 from nodgaze.synth.rgbd.conversation import _EyeCompositor
 
+from nodgaze.synth.rgbd.generator import CODE as RGBD_CODE
+from nodgaze.synth.rgbd.generator import LABEL_FACE, LABEL_SKULL, RGBDSynthConfig, make_identity
+
+from nodgaze.synth.rgbd.head import load_sfm
+
+from nodgaze.synth.rgbd.render import Camera, Mesh, render
+
 log = logging.getLogger(__name__)
 
 __all__ = ["AnalysisEyeSetConfig", "make_analysis_eye_set", "render_analysis_eyes"]
 
 CANVAS_HW = (120, 160)  # the frame region around the eye that is rendered (the rest of a frame is unused)
+CONTEXTS = ("face", "flat")  # AnalysisEyeSetConfig.context
 
 
 @dataclass
@@ -85,6 +96,10 @@ class AnalysisEyeSetConfig:
     blur_sigma_px: Tuple[float, float] = (0.0, 0.8)  # optical blur of the camera
     noise_sigma: Tuple[float, float] = (0.0, 4.0)  # grey levels
     jpeg_p: float = 0.3  # share of frames JPEG-compressed (quality 60-95)
+    # what the eye is composited into: "face" = a rendered RGB-D head of the person (nodgaze.synth.rgbd: brow,
+    # lid shading, nose side inside the crop, as in a recording); "flat" = a skin-coloured patch (the set of
+    # model 2026.12.3)
+    context: str = "face"
     version: int = 1  # bump when what this module writes changes
 
 
@@ -118,18 +133,48 @@ def _sensor(rgb: np.ndarray, rng, cfg: AnalysisEyeSetConfig) -> np.ndarray:
     return img
 
 
+@lru_cache(maxsize=2)
+def _sfm(shared_dir: str):
+    return load_sfm(str(Path(shared_dir) / "facemodel" / "sfm"))
+
+
+def _face_canvas(head, K: np.ndarray, R: np.ndarray, t: np.ndarray, rng) -> np.ndarray:
+    """The ``CANVAS_HW`` region of a frame showing ``head`` at pose ``R, t`` through ``K``, rendered by the
+    RGB-D generator's renderer (:func:`nodgaze.synth.rgbd.render.render`: face and skull/hair, Lambert +
+    ambient + camera fill; the light's direction and the ambient level drawn around the generator's
+    defaults, an expression drawn from the SFM blendshapes); a plain wall where no head is hit."""
+    expr = np.zeros(head.blendshapes.shape[0])
+    expr[:] = rng.normal(0.0, 0.15, len(expr)) * (rng.random() < 0.5)
+    fV = head.face_vertices(expr)
+    meshes = [Mesh(fV @ R.T + t, head.F, head.face_albedo, LABEL_FACE),
+              Mesh(head.skull_V @ R.T + t, head.skull_F, head.skull_albedo, LABEL_SKULL)]
+    cam = Camera(float(K[0, 0]), float(K[1, 1]), float(K[0, 2]), float(K[1, 2]), CANVAS_HW[1], CANVAS_HW[0])
+    light = np.array([-0.3, -0.5, -0.8]) + rng.normal(0.0, 0.3, 3)
+    rgb, _, label, _, _ = render(meshes, cam, light_dir=light, ambient=float(rng.uniform(0.25, 0.45)))
+    rgb[label < 0] = np.clip(rng.uniform(40, 200) * rng.uniform(0.85, 1.15, 3), 0, 255).astype(np.uint8)
+    return rgb
+
+
 def render_analysis_eyes(cfg: AnalysisEyeSetConfig, shared_dir: str, subject_index: int) -> dict:
     """The ``samples_per_subject`` crops of person ``subject_index`` (module docstring): ``images``
     ``(n, 36, 60)`` uint8, ``gaze`` / ``head`` ``(n, 2)`` rad in the (mirrored) normalised camera, ``eye``
     ``(n,)`` (0 right, 1 left), ``eye_width_px`` ``(n,)``."""
     seed = int(cfg.seed) + int(subject_index)
+    if cfg.context not in CONTEXTS:
+        raise ConfigError("data.source.context", f"unknown context {cfg.context!r}; one of {', '.join(CONTEXTS)}")
     rng = np.random.default_rng([seed, 23])
-    base = _mean_landmarks(shared_dir)
-    lm = base.copy()
-    ok = np.isfinite(lm).all(1)
-    centroid = lm[ok].mean(0)
-    lm[ok] = centroid + (lm[ok] - centroid) * rng.uniform(*cfg.shape_scale)
-    lm[[36, 39, 42, 45]] += rng.normal(0.0, cfg.shape_noise_mm, (4, 3))
+    face = None
+    if cfg.context == "face":
+        # the person's own head (an out-of-model SFM identity, as the embedded conversation's, from its own
+        # random stream): its eye corners are where the eyes go, its face is what surrounds them
+        face = make_identity(RGBDSynthConfig(), _sfm(shared_dir), np.random.default_rng([seed, 29]), shared_dir)
+        lm = face.face_V[face.landmarks68].astype(np.float64)
+    else:
+        lm = _mean_landmarks(shared_dir).copy()
+        ok = np.isfinite(lm).all(1)
+        centroid = lm[ok].mean(0)
+        lm[ok] = centroid + (lm[ok] - centroid) * rng.uniform(*cfg.shape_scale)
+        lm[[36, 39, 42, 45]] += rng.normal(0.0, cfg.shape_noise_mm, (4, 3))
     comp = _EyeCompositor(shared_dir, seed, lm)
     lim = np.radians(np.asarray(cfg.gaze_range_deg, float))
     images, gaze, head, eyes, widths = [], [], [], [], []
@@ -149,10 +194,13 @@ def render_analysis_eyes(cfg: AnalysisEyeSetConfig, shared_dir: str, subject_ind
         K = np.array([[f, 0.0, CANVAS_HW[1] / 2 - f * E[0] / E[2]], [0.0, f, CANVAS_HW[0] / 2 - f * E[1] / E[2]],
                       [0.0, 0.0, 1.0]])
         py = rng.uniform(-lim, lim)
-        skin = rng.uniform(0.35, 0.85) * np.array([1.0, rng.uniform(0.7, 0.85), rng.uniform(0.55, 0.75)]) * 255
-        yy, xx = np.mgrid[:CANVAS_HW[0], :CANVAS_HW[1]] / np.array(CANVAS_HW)[:, None, None]
-        grad = 1.0 + rng.uniform(-0.15, 0.15) * (xx - 0.5) + rng.uniform(-0.15, 0.15) * (yy - 0.5)
-        rgb = np.clip(skin[None, None, :] * grad[..., None], 0, 255).astype(np.uint8)
+        if face is not None:
+            rgb = _face_canvas(face, K, R, t, rng)
+        else:
+            skin = rng.uniform(0.35, 0.85) * np.array([1.0, rng.uniform(0.7, 0.85), rng.uniform(0.55, 0.75)]) * 255
+            yy, xx = np.mgrid[:CANVAS_HW[0], :CANVAS_HW[1]] / np.array(CANVAS_HW)[:, None, None]
+            grad = 1.0 + rng.uniform(-0.15, 0.15) * (xx - 0.5) + rng.uniform(-0.15, 0.15) * (yy - 0.5)
+            rgb = np.clip(skin[None, None, :] * grad[..., None], 0, 255).astype(np.uint8)
         if not comp.composite(rgb, K, R, t, k, py):
             continue
         rgb = _sensor(rgb, rng, cfg)
@@ -189,7 +237,7 @@ def _one(args):
 
 def _code() -> tuple[str, ...]:
     return ("analysis/gazeset.py", "synth/rgbd/conversation.py", "analysis/eyemodel.py", "eyes/head.py", "synth/eyeimages/placement.py", "data/normalize.py",
-            "eyes/crop.py", *EYES_CODE)
+            "eyes/crop.py", *EYES_CODE, *RGBD_CODE)
 
 
 def make_analysis_eye_set(cfg: AnalysisEyeSetConfig, shared_dir: str | Path, cache_dir: str | Path,
@@ -224,13 +272,14 @@ def make_analysis_eye_set(cfg: AnalysisEyeSetConfig, shared_dir: str | Path, cac
 
 def analysis_eye_samples(num_subjects: int = 48, samples_per_subject: int = 160, seed: int = 100,
                          distance_mm: Tuple[float, float] = (400.0, 900.0), corner_noise_mm: float = 1.5,
-                         rotation_noise_deg: float = 1.5, shared_dir: str | None = None,
+                         rotation_noise_deg: float = 1.5, context: str = "face", shared_dir: str | None = None,
                          cache_dir: str | None = None, workers: int = 1):
     """The data source of ``data=analysis_eyes`` (a :class:`~nodgaze.data.GazeDataModule` ``source``):
     :func:`make_analysis_eye_set` as :class:`~nodgaze.core.GazeSamples`."""
     cfg = AnalysisEyeSetConfig(num_subjects=int(num_subjects), samples_per_subject=int(samples_per_subject),
                                seed=int(seed), distance_mm=tuple(float(v) for v in distance_mm),
-                               corner_noise_mm=float(corner_noise_mm), rotation_noise_deg=float(rotation_noise_deg))
+                               corner_noise_mm=float(corner_noise_mm), rotation_noise_deg=float(rotation_noise_deg),
+                               context=str(context))
     samples, _, _ = make_analysis_eye_set(cfg, str(resolve_shared_dir(shared_dir)),
                                                 cache_dir if cache_dir is not None else default_cache_dir(),
                                                 workers=int(workers))
