@@ -25,19 +25,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _checks import check  # noqa: E402
 
+from nodgaze.headpose.io.biwi import link_repeated_frame  # noqa: E402
+
 HOUR = 108_000
-
-
-def linked_biwi(folder: Path, n: int, shared: Path) -> Path:
-    src = shared / "fixtures" / "biwi" / "hpdb" / "01"
-    d = folder / "01"
-    d.mkdir(parents=True)
-    for c in ("depth.cal", "rgb.cal"):
-        os.symlink(src / c, d / c)
-    for i in range(n):
-        for suf in ("rgb.png", "depth.bin", "pose.txt"):
-            os.symlink(src / f"frame_00003_{suf}", d / f"frame_{i:05d}_{suf}")
-    return d
 
 
 def peak_rss_mb(seq: Path, out: Path) -> tuple[float, dict, float]:
@@ -57,7 +47,8 @@ def main() -> int:
     runs = []
     with tempfile.TemporaryDirectory() as tmp:
         for n in sizes:
-            mb, m, wall = peak_rss_mb(linked_biwi(Path(tmp) / f"s{n}", n, shared), Path(tmp) / f"run{n}")
+            seq = link_repeated_frame(shared / "fixtures" / "biwi" / "hpdb" / "01", Path(tmp) / f"s{n}" / "01", n)
+            mb, m, wall = peak_rss_mb(seq, Path(tmp) / f"run{n}")
             runs.append({"frames": n, "peak_rss_mb": mb, "frames_analysed": m["frames"], "tracked_ratio": m["tracked_ratio"],
                          "wall_s": wall, "fps": m["fps"]})
             print(json.dumps(runs[-1]), flush=True)

@@ -341,17 +341,9 @@ def test_embedded_session_mutual_gaze_against_truth(embedded_session):
 
 def _long_biwi(folder: Path, n: int, shared_dir: Path) -> Path:
     """A BIWI-format sequence of ``n`` frames: the real fixture frame, linked ``n`` times."""
-    import os
+    from nodgaze.headpose.io.biwi import link_repeated_frame
 
-    src = shared_dir / "fixtures" / "biwi" / "hpdb" / "01"
-    d = folder / "01"
-    d.mkdir(parents=True)
-    for c in ("depth.cal", "rgb.cal"):
-        os.symlink(src / c, d / c)
-    for i in range(n):
-        for suf in ("rgb.png", "depth.bin", "pose.txt"):
-            os.symlink(src / f"frame_00003_{suf}", d / f"frame_{i:05d}_{suf}")
-    return d
+    return link_repeated_frame(shared_dir / "fixtures" / "biwi" / "hpdb" / "01", folder / "01", n)
 
 
 def _peak_rss_mb(tmp_path: Path, seq: Path, tag: str) -> tuple[float, dict]:

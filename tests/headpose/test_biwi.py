@@ -10,8 +10,8 @@ import pytest
 
 from nodgaze.core.errors import DataError
 from nodgaze.geometry import FRONTAL_R, relative_rotation_angle_deg
-from nodgaze.headpose.io.biwi import (BIWI_TO_SFM, read_biwi_depth, read_biwi_frame, read_biwi_pose,
-                                      read_biwi_sequence, read_calibration)
+from nodgaze.headpose.io.biwi import (BIWI_TO_SFM, link_repeated_frame, read_biwi_depth, read_biwi_frame,
+                                      read_biwi_pose, read_biwi_sequence, read_calibration)
 
 
 @pytest.fixture(scope="module")
@@ -200,3 +200,22 @@ def test_fuzz_regression_rgb_header_past_opencv_limit_is_a_lost_frame(seq_dir, t
     with pytest.raises(DataError, match=r"frame_00003_rgb.png: not a readable image"):
         read_biwi_frame(bad, 3)
     assert read_biwi_sequence(bad).frames[0].source.startswith("bad_frame:")
+
+
+def test_link_repeated_frame_is_a_readable_sequence_of_n_frames(seq_dir, tmp_path):
+    """The long recording of the memory soak test and benchmark: one real frame linked n times reads back
+    through the BIWI reader as n frames, each with the fixture frame's depth and pose."""
+    out = link_repeated_frame(seq_dir, tmp_path / "long" / "01", 7)
+    assert out == tmp_path / "long" / "01" and all(p.is_symlink() for p in out.iterdir())
+    seq = read_biwi_sequence(out)
+    assert len(seq.frames) == 7 and seq.gt_R.shape == (7, 3, 3) and np.isfinite(seq.gt_R).all()
+    ref = read_biwi_frame(seq_dir, 3)[0]
+    for i in (0, 6):
+        f = seq.frames[i]
+        assert f.index == i and f.depth.shape == (480, 640) and (f.depth > 0).sum() > 10_000
+        assert np.array_equal(f.depth, ref.depth) and np.array_equal(f.rgb, ref.rgb)
+    assert np.allclose(seq.gt_R[0], seq.gt_R[6])
+    with pytest.raises(DataError, match="not empty"):
+        link_repeated_frame(seq_dir, out, 3)
+    with pytest.raises(DataError, match="frame_00009_rgb.png"):
+        link_repeated_frame(seq_dir, tmp_path / "other", 3, frame_number=9)

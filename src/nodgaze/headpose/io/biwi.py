@@ -60,6 +60,7 @@ __all__ = [
     "read_biwi_frame",
     "read_biwi_sequence",
     "BiwiFrames",
+    "link_repeated_frame",
 ]
 
 BIWI_TO_SFM = np.diag([1.0, -1.0, -1.0])  # X_model(BIWI) = BIWI_TO_SFM @ X_head(SFM)
@@ -314,3 +315,33 @@ def read_biwi_sequence(seq_dir: str | Path, on_error: str = "lost", max_frames: 
             gt_R[i], gt_t[i] = biwi_pose_to_sfm(*read_biwi_pose(pose_path), cals[1])
     return RGBDSequence(name=f"biwi_{seq_dir.name}", frames=BiwiFrames(seq_dir, numbers, cals, on_error),
                         gt_R=gt_R, gt_t=gt_t, segments=[], fps=BIWI_FPS)
+
+
+def link_repeated_frame(seq_dir: str | Path, out_dir: str | Path, n: int, frame_number: int | None = None) -> Path:
+    """A BIWI-format sequence of ``n`` frames in ``out_dir`` (created; must not exist or be empty), each one
+    the frame ``frame_number`` of ``seq_dir`` (default its first), symlinked ``n`` times with its calibration
+    files: a long recording at no disk cost, tracked throughout (the soak test of the analysis's memory,
+    ``benchmarks/bench_analysis_memory.py``). Returns ``out_dir``."""
+    seq_dir, out = Path(seq_dir).resolve(), Path(out_dir)
+    if int(n) < 1:
+        raise ValueError(f"link_repeated_frame: n must be >= 1, got {n}")
+    if not seq_dir.is_dir():
+        raise DataError(seq_dir, "BIWI sequence folder not found")
+    if frame_number is None:
+        numbers = sorted(int(m.group(1)) for p in seq_dir.iterdir() if (m := _FRAME_RE.search(p.name)))
+        if not numbers:
+            raise DataError(seq_dir, "no frame_XXXXX_rgb.png files")
+        frame_number = numbers[0]
+    names = ["depth.cal", "rgb.cal"] + [f"frame_{int(frame_number):05d}_{suf}" for suf in ("rgb.png", "depth.bin", "pose.txt")]
+    for name in names:
+        if not (seq_dir / name).is_file():
+            raise DataError(seq_dir / name, "missing (needed to link a repeated BIWI frame)")
+    if out.exists() and any(out.iterdir()):
+        raise DataError(out, "exists and is not empty (the linked sequence needs a fresh folder)")
+    out.mkdir(parents=True, exist_ok=True)
+    for c in names[:2]:
+        (out / c).symlink_to(seq_dir / c)
+    for i in range(int(n)):
+        for name, suf in zip(names[2:], ("rgb.png", "depth.bin", "pose.txt")):
+            (out / f"frame_{i:05d}_{suf}").symlink_to(seq_dir / name)
+    return out
