@@ -157,9 +157,9 @@ def test_gaze_beats_half_the_constant_camera_predictor(embedded):
 def test_the_default_conversation_meets_the_gaze_bounds(tmp_path, shared_dir):
     """``python analyze.py`` with its defaults (the 24-s embedded conversation, HeadFusion, dlib): gaze error
     at most 8 deg, each per-eye yaw bias within +-2 deg, below half the constant predictor (issue 23).
-    Measured with the shipped model 2026.12.3: 4.24 deg, constant 22.03, yaw biases -1.03 / +2.12 — the
-    left eye's still fails the +-2 deg bound, by 0.12 deg (a rerun after merging main: -1.07 / +2.10; 2026.12.2:
-    -0.51 / +2.22; docs/analysis.md, "The per-eye yaw bias")."""
+    Measured with the shipped model 2026.12.4 (training eyes composited into rendered faces): 4.12 deg,
+    constant 22.03, yaw biases +0.96 / -0.10 (2026.12.3, eyes on a flat skin patch: 4.24, -1.03 / +2.12, the
+    left eye over the bound; 2026.12.2: -0.51 / +2.22; docs/analysis.md, "The per-eye yaw bias")."""
     run = tmp_path / "run"
     m = _analyze(["analysis.video=false", "analysis.progress=false"], run)
     _, e_model, e_const, yaw_bias = _gaze_against_truth(run, m)
