@@ -19,10 +19,10 @@ from nodgaze.core.runner import run_task
 
 ROOT = Path(__file__).resolve().parents[2]
 # the short test conversation's gaze bounds, from measured runs with margin (docs/analysis.md, "Tests")
-GAZE_MAX_DEG_SHORT = 8.5  # measured 6.62 (gaze model 2026.12.3; 7.70 with 2026.12.2)
-YAW_BIAS_MAX_DEG_SHORT = 3.0  # measured -0.59 / -2.26
+GAZE_MAX_DEG_SHORT = 8.5  # measured 5.74 (gaze model 2026.12.4; 6.62 with 2026.12.3, 7.70 with 2026.12.2)
+YAW_BIAS_MAX_DEG_SHORT = 3.0  # measured +0.29 / -0.19 (2026.12.4; -0.59 / -2.26 with 2026.12.3)
 # the short conversation's gaze against the constant 'looking at the camera': issue 23's "below half",
-# measured 0.45 of it with the defaults (6.62 / 14.56 deg; 0.53 before the pixel-convention fix and its
+# measured 0.39 of it with the defaults (5.74 / 14.56 deg, model 2026.12.4; 0.45 with 2026.12.3, 0.53 before the pixel-convention fix and its
 # retrained model), 0.19 on the 24-s conversation (the slow test below; docs/analysis.md)
 CONSTANT_RATIO_MAX_SHORT = 0.5
 CONV = ["analysis.conversation.duration_s=10", "analysis.conversation.fps=10", "analysis.conversation.seed=3"]
