@@ -24,7 +24,9 @@ from nodgaze.core.checkpoints import read_checkpoint
 
 __all__ = ["ship_gaze_model", "GAZE_MODEL_VERSION"]
 
-GAZE_MODEL_VERSION = "2026.12.4"  # bump when the shipped gaze model is retrained (2026.12.1: clgm_synthetic.pt; 2026.12.2: the crops before the pixel-convention fix; 2026.12.3: the eyes on a flat skin patch)
+# bump when the shipped gaze model is retrained (2026.12.1: clgm_synthetic.pt; 2026.12.2: the crops before the
+# pixel-convention fix; 2026.12.3: the training eyes on a flat skin patch; 2026.12.4: in rendered faces)
+GAZE_MODEL_VERSION = "2026.12.4"
 
 
 def ship_gaze_model(ckpt: str | Path, out: str | Path, version: str = GAZE_MODEL_VERSION) -> dict:
