@@ -5,6 +5,7 @@
 # assumed; predictions mapped back to image pixels; maximum normalised error over both eyes (labelled inter-ocular distance)
 # <= 0.05 / 0.1 / 0.25; images where dlib finds no face: dlib_miss_count (docs/gaze.md)
 defaults:
+  - /iris: iris_schema   # the iris section's schema and defaults: nodgaze.gaze.tasks.IrisConfig
   - override /data: gi4e
   - override /task: evaluate_iris
   - override /callbacks: none

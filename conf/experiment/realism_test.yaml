@@ -4,6 +4,7 @@
 defaults:
   - /adaptation: default
   - /redirection: default
+  - /realism: realism_schema   # the realism section: nodgaze.redirection.realism.RealismConfig (its defaults)
   - override /task: realism_test
   - override /callbacks: none
 task_name: realism_test
@@ -15,9 +16,8 @@ data:
     samples_per_subject: 200
   val_subjects: 2
   test_subjects: 6
-realism:
-  net: null          # a state dict written by a redftadap_* / redirection_da_* run
-  num_trials: 50     # the thesis: 50 pairs per participant
-  max_head_diff_deg: 2.0   # a trial's real and redirected images are at the same head pose within this
-  port: 0            # 0: a free port (the URL is printed and written to D/server.json)
-  timeout_s: 3600    # stop serving after this long (null: until every trial is answered)
+# realism (schema and defaults: RealismConfig): net (a state dict written by a redftadap_* /
+#   redirection_da_* run; null: pre-train the net first); num_trials (the thesis: 50 pairs per participant);
+#   max_head_diff_deg (a trial's real and redirected images are at the same head pose within this);
+#   port (0: a free port, the URL is printed and written to D/server.json); timeout_s (stop serving after
+#   this long; null: until every trial is answered)

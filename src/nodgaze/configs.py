@@ -23,6 +23,8 @@ config path and, for a choice, the allowed values.
 | ``task`` | ``landmark_gaze_correlation_schema`` | :class:`nodgaze.synth.eyeimages.tasks.LandmarkGazeTaskConfig` |
 | ``data`` | ``pose_sequences_schema`` | :class:`nodgaze.nod.config.PoseSequencesData` |
 | ``paths`` | ``paths_schema`` | :class:`nodgaze.core.schemas.PathsConfig` |
+| ``iris`` (``experiment=iris_*``) | ``iris_schema`` | :class:`nodgaze.gaze.tasks.IrisConfig` |
+| ``realism`` (``experiment=realism_test``) | ``realism_schema`` | :class:`nodgaze.redirection.realism.RealismConfig` |
 | ``nod`` | ``estimator_defaults`` | the nod estimators' signatures, :func:`nodgaze.nod.config.estimator_defaults` (an untyped node: ``NodSettings`` is the ``_target_`` that checks it) |
 
 A schema's name never equals a YAML file of its group (``<name>_schema``), so Hydra matches nothing by name
@@ -51,11 +53,13 @@ from nodgaze.core.config import config_error, conf_dir, validate_config
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.schemas import PathsConfig, TaskConfig
 from nodgaze.data.tasks import InspectDataTaskConfig
+from nodgaze.gaze.tasks import IrisConfig
 from nodgaze.headpose.io.sequences import BiwiSequences, RGBDFolderSequences, SyntheticSequences
 from nodgaze.headpose.tasks import HeadFusionTaskConfig, IgtTaskConfig
 from nodgaze.headpose.tracker import TrackerConfig
 from nodgaze.nod.config import PoseSequencesData, estimator_defaults
 from nodgaze.redirection.config import RedirectionConfig
+from nodgaze.redirection.realism import RealismConfig
 from nodgaze.synth.eyeimages.tasks import EyeSetConfig, LandmarkGazeTaskConfig
 
 __all__ = ["register_configs", "compose"]
@@ -85,6 +89,8 @@ def register_configs() -> None:
     cs.store(group="task", name="landmark_gaze_correlation_schema", node=LandmarkGazeTaskConfig)
     cs.store(group="data", name="pose_sequences_schema", node=PoseSequencesData)
     cs.store(group="paths", name="paths_schema", node=PathsConfig)
+    cs.store(group="iris", name="iris_schema", node=IrisConfig)
+    cs.store(group="realism", name="realism_schema", node=RealismConfig)
     _DONE = True
 
 

@@ -19,9 +19,9 @@ Every error is one :class:`~nodgaze.core.errors.ConfigError` with the full key p
   forwards (``_forwards_to``: ``make_gaze_set`` to ``render_samples``) are checked against the function they
   reach, with its constraints; a mapping parameter whose keys are another function's keywords
   (``_nested_targets``: ``load_dataset``'s ``reader``) against that function.
-- **Experiment sections** (``iris``, ``requires``: :data:`SECTIONS`): their keys and types are listed there;
-  their ranges and choices are those the run's task function declares for the sections it reads
-  (``@reads(iris=...)``). A plain mapping parameter of a ``_target_`` (``data.source.reader``) is checked
+- **Experiment sections**: those with settings (``iris``, ``realism``) are typed groups whose schema an
+  experiment's defaults list adds (``- /iris: iris_schema``); ``requires`` (:data:`SECTIONS`, a note of what
+  an experiment needs) has its keys and types listed there. A plain mapping parameter of a ``_target_`` (``data.source.reader``) is checked
   against its YAML file's keys and value types (:func:`check_plain_node`).
 
 :func:`validate_config` runs in :func:`nodgaze.core.runner.run_task` before any task, so a bad value stops a
@@ -493,10 +493,10 @@ def check_plain_node(node, schema: Mapping | None, key: str, strict_null: bool =
                      rules: Mapping | None = None) -> None:
     """``node`` (a plain mapping) against ``schema`` (its YAML file's content): keys, types, finiteness,
     the ``rules`` its owner declares (by key, nested like the section).
-    ``schema=None`` (a section an experiment adds, e.g. ``iris``): finiteness and the rules of its full keys.
+    ``schema=None`` (a mapping without a schema): finiteness and the rules of its full keys.
     ``strict_null``: null only where the file has null (a target's mapping parameter, read as it is).
-    ``rules``: the constraints of the section's keys (``{key: rule or {nested key: rule}}``), declared by
-    the task function that reads the section (:func:`nodgaze.core.constraints.reads`)."""
+    ``rules``: the constraints of its keys (``{key: rule or {nested key: rule}}``), declared by the
+    component that reads the mapping."""
     rules = rules or {}
     for k in node.keys():
         k = str(k)
@@ -539,10 +539,9 @@ def check_plain_node(node, schema: Mapping | None, key: str, strict_null: bool =
 #: groups that are a mapping of named ``_target_`` nodes (or null to drop one)
 NAMED_GROUPS = ("callbacks", "logger")
 
-#: sections an experiment adds beside the groups: their keys and the type of each (a value of that type);
-#: their ranges are the task function's (``@reads(iris=...)``)
+#: untyped sections an experiment adds beside the groups: their keys and the type of each (a value of that
+#: type); the sections with settings are typed groups (``iris/iris_schema``, ``realism/realism_schema``)
 SECTIONS = {
-    "iris": {"mode": "gi4e", "synthetic_norm_eye_widths": 2.0},
     "requires": {"name": "", "layout": "", "command": "", "instead": ""},
 }
 
@@ -560,24 +559,25 @@ def _top_level_keys() -> frozenset:
     if d is None:
         return frozenset()
     keys = set(SECTIONS) | {p.name for p in d.iterdir() if p.is_dir()}
+    # the groups that exist only as schemas (iris, realism: an experiment's defaults list adds them)
+    keys |= {g for g in ConfigStore.instance().list("") if not g.endswith(".yaml") and g != "hydra"}
     for f in [d / "train.yaml", d / "evaluate.yaml", d / "analyze.yaml", *sorted((d / "experiment").glob("*.yaml")),
               *sorted((d / "debug").glob("*.yaml")), *sorted((d / "hparams_search").glob("*.yaml"))]:
         keys |= {str(k) for k in (_yaml(str(f)) or {}) if k != "defaults"}
     return frozenset(keys)
 
 
-def _task_function(cfg):
-    """The run's task function (``task.fn``), or None when the config names none."""
+def _check_task_function(cfg) -> None:
+    """``task.fn`` (when the config names one) must import and be callable."""
     fn = cfg.get("task", {}).get("fn") if isinstance(cfg.get("task"), DictConfig) else None
     if not fn:
-        return None
+        return
     try:
         obj = _locate(fn)
     except Exception as e:  # noqa: BLE001 — hydra's _locate raises ImportError or its own errors
         raise ConfigError("task.fn", f"cannot import {fn!r} ({_last_line(e)})") from None
     if not callable(obj):
         raise ConfigError("task.fn", f"{fn!r} is not a function")
-    return obj
 
 
 def validate_config(cfg, choices: Mapping | None = None) -> None:
@@ -591,7 +591,7 @@ def validate_config(cfg, choices: Mapping | None = None) -> None:
             choices = dict(HydraConfig.get().runtime.choices)
         except ValueError:
             choices = {}
-    task_rules = getattr(_task_function(cfg), "_config_constraints", None) or {}
+    _check_task_function(cfg)
     for k, rule in TOP_LEVEL.items():
         if k in cfg:
             value = _node_value(cfg, k, k)
@@ -625,6 +625,6 @@ def validate_config(cfg, choices: Mapping | None = None) -> None:
             f = _group_file(k, raw, choices) if k in choices else None
             check_target_node(raw, k, _schema_of(f) if f is not None else None)
         elif k in SECTIONS:
-            check_plain_node(raw, SECTIONS[k], k, rules=task_rules.get(k))
-        else:  # an experiment's own section (realism) or an entry config's inline one (analyze.yaml's task)
-            check_plain_node(raw, None, k, rules=task_rules.get(k))
+            check_plain_node(raw, SECTIONS[k], k)
+        else:  # any other mapping without a schema (an entry config's inline one)
+            check_plain_node(raw, None, k)

@@ -2,10 +2,8 @@
 
 A class declares ``_parameter_constraints = {"dropout": Interval(0, 1, hi_open=True), ...}`` beside its
 ``__init__`` (or, for a typed config group's dataclass, beside its fields: ``AdaptationConfig``,
-``HeadFusionTaskConfig``); a function gets the same attribute from :func:`constrain`; a task function declares
-the rules of the experiment sections it reads with :func:`reads` (``@reads(iris={"mode": ...})``).
-:func:`nodgaze.core.config.validate_config` reads these from the ``_target_``, the group's dataclass (or
-``task.fn``) it checks, once, when a run starts: a rule is found by its owner and its parameter, never by a
+``HeadFusionTaskConfig``, ``IrisConfig``); a function gets the same attribute from :func:`constrain`.
+:func:`nodgaze.core.config.validate_config` reads these from the ``_target_`` or the group's dataclass it checks, once, when a run starts: a rule is found by its owner and its parameter, never by a
 bare name, so a ``t`` or a ``C`` of one component binds nothing elsewhere.
 
 Three more things a target may declare for the config check (all optional):
@@ -29,7 +27,7 @@ from typing import Any, Callable
 
 from nodgaze.core.errors import ConfigError
 
-__all__ = ["Interval", "Options", "constrain", "reads", "constraints_of", "check_value", "validate_parameters",
+__all__ = ["Interval", "Options", "constrain", "constraints_of", "check_value", "validate_parameters",
            "THIRD_PARTY",
            "SIZE", "COUNT0", "POSITIVE", "NONNEG", "UNIT", "PROBABILITY", "SEED", "BIG"]
 
@@ -89,18 +87,6 @@ def constrain(**rules) -> Callable:
 
     def mark(fn):
         fn._parameter_constraints = {**getattr(fn, "_parameter_constraints", {}), **rules}
-        return fn
-
-    return mark
-
-
-def reads(**sections) -> Callable:
-    """Decorator of a task function: the rules of the experiment sections it reads (``iris``; a config group
-    is a dataclass with its own ``_parameter_constraints``), ``{section: {key: rule or {nested key: rule}}}``;
-    checked when the task is the run's ``task.fn``."""
-
-    def mark(fn):
-        fn._config_constraints = {**getattr(fn, "_config_constraints", {}), **sections}
         return fn
 
     return mark

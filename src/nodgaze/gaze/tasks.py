@@ -10,22 +10,24 @@ errors go to ``<run>/per_subject.json``.
 from __future__ import annotations
 
 import copy
+from dataclasses import dataclass
 import json
 import logging
 
 import numpy as np
 from pathlib import Path
+from typing import ClassVar
 
-from omegaconf import DictConfig, OmegaConf, open_dict
+from omegaconf import MISSING, DictConfig, OmegaConf, open_dict
 
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.results import ResultsWriter
-from nodgaze.core.constraints import Interval, Options, reads
+from nodgaze.core.constraints import Interval, Options
 from nodgaze.core.training import fit_and_test, instantiate
 from nodgaze.data.gi4e import read_gi4e_eyes
 from nodgaze.gaze.loading import load
 
-__all__ = ["fit_test_gaze", "check_requires", "evaluate_iris", "max_normalised_error"]
+__all__ = ["fit_test_gaze", "check_requires", "evaluate_iris", "max_normalised_error", "IrisConfig"]
 
 
 log = logging.getLogger(__name__)
@@ -122,7 +124,18 @@ def _iris_rates(d: np.ndarray, prefix: str) -> dict:
     return m
 
 
-@reads(iris={"mode": Options(("gi4e", "synthetic")), "synthetic_norm_eye_widths": Interval(0, 100, lo_open=True)})
+@dataclass
+class IrisConfig:
+    """The ``iris`` section of ``experiment=iris_*`` (:func:`evaluate_iris`, Tab. 5.1's metric); registered
+    as ``iris/iris_schema``, each experiment names its mode (the one key without a default)."""
+
+    mode: str = MISSING  # gi4e (GI4E faces) | synthetic (the embedded test subjects' single eyes)
+    synthetic_norm_eye_widths: float = 2.0  # synthetic: the error normalised by this many eye widths
+
+    _parameter_constraints: ClassVar[dict] = {"mode": Options(("gi4e", "synthetic")),
+                                              "synthetic_norm_eye_widths": Interval(0, 100, lo_open=True)}
+
+
 def evaluate_iris(cfg: DictConfig, writer: ResultsWriter) -> dict:
     """Iris-centre localisation of a trained CLGM / MTL model (thesis §5.7.4, Tab. 5.1).
 

@@ -21,14 +21,17 @@ import json
 import logging
 import threading
 import time
+from dataclasses import dataclass
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
+from typing import ClassVar, Optional
 
 import cv2
 import numpy as np
 import torch
 from scipy.stats import binomtest
 
+from nodgaze.core.constraints import Interval, NONNEG
 from nodgaze.core.errors import ConfigError
 from nodgaze.core.tensors import as_tensors
 from nodgaze.core.training import instantiate
@@ -325,6 +328,21 @@ def report(run_dir, bins_deg=(0, 5, 10, 15, 25)) -> dict:
     fig.savefig(run_dir / "realism_report.png", dpi=120)
     plt.close(fig)
     return out
+
+
+@dataclass
+class RealismConfig:
+    """The ``realism`` section of ``experiment=realism_test`` (thesis §6.7.6), registered as
+    ``realism/realism_schema``; the experiment's YAML documents the keys."""
+
+    net: Optional[str] = None  # a state dict written by a redftadap_* / redirection_da_* run; null: pre-train first
+    num_trials: int = 50  # the thesis: 50 pairs per participant
+    max_head_diff_deg: float = 2.0  # a trial's real and redirected images are at the same head pose within this
+    port: int = 0  # 0: a free port (the URL is printed and written to D/server.json)
+    timeout_s: Optional[float] = 3600.0  # stop serving after this long (null: until every trial is answered)
+
+    _parameter_constraints: ClassVar[dict] = {"num_trials": Interval(1, 100_000, integer=True), "max_head_diff_deg": Interval(0, 180),
+                                              "port": Interval(0, 65535, integer=True), "timeout_s": NONNEG}
 
 
 def run_realism_test(cfg, writer) -> dict:
