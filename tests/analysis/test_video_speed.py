@@ -54,8 +54,10 @@ def test_background_encoding_error_is_raised_at_close(tmp_path):
             pass
 
     vid.writer = Broken()
-    vid.add(np.zeros((60, 80, 3), np.uint8), np.eye(3), index=1, time_s=0.1, tracked=False, status="x")
+    # the encoder thread may reach the first frame before or after the writer breaks: the error surfaces at
+    # the next add() or, at the latest, at close() — never lost (a fresh clone's suite hit the first case)
     with pytest.raises(OSError, match="disk full"):
+        vid.add(np.zeros((60, 80, 3), np.uint8), np.eye(3), index=1, time_s=0.1, tracked=False, status="x")
         vid.close()
 
 
