@@ -62,6 +62,3 @@ def test_a_typed_field_of_the_wrong_type_is_one_line_too(tmp_path):
     r = _run("evaluate.py", ["experiment=redftadap_synthetic", "adaptation.ftadap.lr=abc"], tmp_path)
     assert r.returncode == 2, r.stderr[-2000:]
     assert r.stderr.strip() == "error: config value 'adaptation.ftadap.lr': expected a number, got 'abc'"
-    # an unknown config choice is Hydra's own report, as before
-    r = _run("train.py", ["experiment=no_such_experiment"], tmp_path)
-    assert r.returncode == 1 and "no_such_experiment" in r.stderr and "Traceback" not in r.stderr

@@ -17,6 +17,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
 
 TINY = ["experiment=baseline_synthetic", "trainer=ddp_cpu", "data.source.num_subjects=4",
@@ -25,6 +27,7 @@ TINY = ["experiment=baseline_synthetic", "trainer=ddp_cpu", "data.source.num_sub
         "callbacks.rich_progress_bar=null", "callbacks.model_summary=null", "logger=csv"]
 
 
+@pytest.mark.slow  # two training processes end to end (~35 s); the rank sharding below stays in the default suite
 def test_ddp_two_cpu_processes_gloo(tmp_path):
     run = tmp_path / "run"
     cmd = [sys.executable, "train.py", *TINY, f"hydra.run.dir={run}", f"paths.cache_dir={tmp_path / 'cache'}",

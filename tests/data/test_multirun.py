@@ -8,11 +8,14 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from writers import write_mpiigaze
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
+@pytest.mark.slow  # a LOSO multirun of train.py (~35 s); tests/report/test_sweeps.py's joblib sweep + report stays in the default suite
 def test_loso_sweep_then_aggregate(tmp_path):
     write_mpiigaze(tmp_path / "m", people=("p00", "p01", "p02"))
     sweep = tmp_path / "sweep"

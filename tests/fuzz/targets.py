@@ -199,6 +199,16 @@ def run_case(target: Target, case: Case, workdir: Path | None = None) -> Outcome
                 line = traceback.extract_tb(e.__traceback__)[-1].line
                 problem = f"invalid data returned: {e or line}"
         if problem is None and seconds > TIME_LIMIT_S:
+            # timed once more before it counts: a one-time cost inside the call (a full garbage collection of
+            # the suite's heap, a first use) once took an intrinsics.yaml read to 1.27 s in a fresh clone and not
+            # on Hypothesis's replay; a reader that is really slow on this input is slow twice
+            t0 = time.process_time()
+            try:
+                target.read(folder)
+            except Exception:  # noqa: BLE001 — the outcome is the first call's; only its time is measured again
+                pass
+            seconds = min(seconds, time.process_time() - t0)
+        if problem is None and seconds > TIME_LIMIT_S:
             problem = f"took {seconds:.2f} s CPU (limit {TIME_LIMIT_S} s)"
         if problem is None and peak > MEMORY_LIMIT_BYTES:
             problem = f"peak traced memory {peak / 2**20:.0f} MB (limit {MEMORY_LIMIT_BYTES / 2**20:.0f} MB)"
