@@ -10,6 +10,8 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
 N = 6  # frames to wait for before the kill
 
@@ -21,6 +23,7 @@ def _rows(path: Path) -> int:
         return 0
 
 
+@pytest.mark.slow  # a real evaluate.py killed mid-sequence (~39 s); tests/core/test_results.py's SIGTERM test stays in the default suite
 def test_sigterm_mid_sequence_keeps_the_frames_done(tmp_path):
     run, cache = tmp_path / "run", tmp_path / "cache"
     cmd = [sys.executable, "evaluate.py", "experiment=headfusion_synthetic", f"data.root={cache}", "data.frames=120",
