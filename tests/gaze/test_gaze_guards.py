@@ -31,7 +31,11 @@ def _mean_predictor_error(cfg) -> float:
     return float(np.mean(angular_error_deg(pitchyaw_to_vector(pred), pitchyaw_to_vector(np.asarray(test.gaze)))))
 
 
-@pytest.mark.parametrize("experiment", ["clgm_synthetic", "crtclgm_synthetic", "mtl_synthetic", "baseline_synthetic"])
+# clgm_synthetic (the thesis's model) in the default suite; the other three (~35 s each on an idle machine) in
+# the slow one
+@pytest.mark.parametrize("experiment", ["clgm_synthetic", *(pytest.param(e, marks=pytest.mark.slow)
+                                                          for e in ("crtclgm_synthetic", "mtl_synthetic",
+                                                                    "baseline_synthetic"))])
 def test_gaze_model_beats_the_training_mean_predictor(experiment, tmp_path):
     cfg = compose("train", [f"experiment={experiment}", *SMALL], output_dir=tmp_path)
     m = run_task(cfg, cfg.task.fn, run_dir=tmp_path)

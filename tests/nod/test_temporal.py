@@ -15,10 +15,14 @@ from nodgaze.synth.motion.settings import setting_config
 
 
 @pytest.fixture(scope="module")
-def data():
+def test_set():
+    return generate_dataset(3, setting_config("conversation", duration_s=90.0), seed=11)
+
+
+@pytest.fixture(scope="module")
+def data(test_set):
     train = generate_dataset(12, setting_config("conversation", duration_s=90.0), seed=3)
-    test = generate_dataset(3, setting_config("conversation", duration_s=90.0), seed=11)
-    return train, test
+    return train, test_set
 
 
 @pytest.fixture(scope="module")
@@ -27,6 +31,17 @@ def cnns(data):
     poses, ges = [d.pose for d in train], [d.gestures for d in train]
     off = TemporalNodDetector(epochs=30, positives="all").fit(poses, ges)
     on = TemporalNodDetector(epochs=30, positives="all", causal=True).fit(poses, ges)
+    return off, on
+
+
+@pytest.fixture(scope="module")
+def quick_cnns(test_set):
+    """Briefly trained twins (2 persons, 3 epochs) for the tests of structure, not of learning: causality and
+    the model file do not depend on how well the network has learnt."""
+    train = generate_dataset(2, setting_config("conversation", duration_s=60.0), seed=5)
+    poses, ges = [d.pose for d in train], [d.gestures for d in train]
+    off = TemporalNodDetector(epochs=3, positives="all").fit(poses, ges)
+    on = TemporalNodDetector(epochs=3, positives="all", causal=True).fit(poses, ges)
     return off, on
 
 
@@ -44,6 +59,7 @@ def _nod_f(det, test) -> float:
     return 2 * p * r / max(p + r, 1e-9)
 
 
+@pytest.mark.slow  # ~55 s of training on an idle machine; the structure tests below stay in the default suite
 def test_cnn_finds_the_nods_of_new_persons(data, cnns):
     # measured: offline 0.78, online 0.52 (12 x 90 s training, 30 epochs, 3 new persons x 90 s)
     off, on = cnns
@@ -51,12 +67,12 @@ def test_cnn_finds_the_nods_of_new_persons(data, cnns):
     assert _nod_f(on, data[1]) >= 0.4
 
 
-def test_online_twin_is_causal(data, cnns):
+def test_online_twin_is_causal(test_set, quick_cnns):
     """Margins up to frame t do not change when every frame after t is replaced."""
-    off, on = cnns
-    seq = data[1][0].pose
+    off, on = quick_cnns
+    seq = test_set[0].pose
     t = 700
-    other = data[1][1].pose
+    other = test_set[1].pose
     from nodgaze.posedata.pose_csv import PoseSequence
 
     R, tt = seq.R.copy(), seq.t.copy()
@@ -72,14 +88,14 @@ def test_online_twin_is_causal(data, cnns):
     assert np.nanmax(np.abs(c[k - 40:k] - d[k - 40:k])) > 1e-3
 
 
-def test_model_file_roundtrip_and_damaged_weights(data, cnns, tmp_path):
+def test_model_file_roundtrip_and_damaged_weights(test_set, quick_cnns, tmp_path):
     import skops.io as sio
 
-    off, on = cnns
+    off, on = quick_cnns
     p = save_model(tmp_path / "cnn.skops", off, {"m": 3}, online=on, info={"trained_on": "test"})
     assert not sio.get_untrusted_types(file=p)  # plain types only: no torch object, no pickle
     back = load_model(p, bundle=True)
-    seq = data[1][0].pose
+    seq = test_set[0].pose
     np.testing.assert_array_equal(back["detector"].margins(seq), off.margins(seq))
     np.testing.assert_array_equal(back["online"].margins(seq), on.margins(seq))
     assert back["online"].causal and back["detector"].kernel == "temporal_cnn"
@@ -92,11 +108,11 @@ def test_model_file_roundtrip_and_damaged_weights(data, cnns, tmp_path):
         load_model(tmp_path / "bad.skops")
 
 
-def test_fit_leaves_torch_threads_as_they_were(data):
+def test_fit_leaves_torch_threads_as_they_were(test_set):
     import torch
 
     before = torch.get_num_threads()
-    train = data[0][:1]
+    train = test_set[:1]
     TemporalNodDetector(epochs=1).fit([d.pose for d in train], [d.gestures for d in train])
     assert torch.get_num_threads() == before
 
