@@ -19,7 +19,10 @@ one run on the same frames:
 yaw/pitch change with the truth's: the temporal smoothing's lag. ``BENCH_RGBPOSE_SCRIPT=nods`` measures it on
 a talking head that nods three times (10°, ~3 Hz) and shakes once (``nod_trajectory``; rendered into
 outputs/bench/rgbpose/, not the cache), with ``<render>/<backend>/nod_amplitude_deg`` the mean peak-to-peak
-pitch of the nods (``<render>/truth/nod_amplitude_deg`` the true one).
+pitch of the nods (``<render>/truth/nod_amplitude_deg`` the true one) and ``<render>/<backend>/nod_gain`` the
+least-squares gain of the estimated on the true pitch over the nods (1 = their size; noise does not inflate it
+as it does a peak to peak). ``BENCH_RGBPOSE_SEED`` (0): the sequences' seed (another seed: a
+``_s<seed>`` suffix on the JSON), so that a setting chosen on one seed is reported on another.
 
 Keys ``<render>/<backend>/pose_*`` are those of ``nodgaze.analysis.rgbpose.pose_detail_metrics`` (what
 ``analyze.py`` writes into metrics.json: mean of yaw/pitch/roll error over tracked frames, p90,
@@ -60,6 +63,7 @@ from nodgaze.synth.rgbd.generator import (NECK_PIVOT_HEAD, RGBDSynthConfig, Traj
 N_FRAMES = int(os.environ.get("BENCH_RGBPOSE_FRAMES", "150"))
 RENDERS = tuple(os.environ.get("BENCH_RGBPOSE_RENDERS", "biwi01,biwi01flat").split(","))
 SCRIPT = os.environ.get("BENCH_RGBPOSE_SCRIPT", "speech")
+SEED = int(os.environ.get("BENCH_RGBPOSE_SEED", "0"))
 
 
 def lag_frames(R, tracked, gt_R, max_lag: int = 6) -> float:
@@ -120,14 +124,32 @@ def nod_amplitude(R, tracked) -> float:
     return float(np.nanmean(amp)) if np.isfinite(amp).any() else float("nan")
 
 
+def nod_gain(R, tracked, gt_R) -> float:
+    """The least-squares gain of the estimated pitch on the true pitch over the nods of :data:`NODS`, each
+    taken relative to its own first frame (1 = the nods at their size; unlike the peak-to-peak amplitude,
+    frame-to-frame noise does not inflate it); nan where a nod has lost frames."""
+    tracked = np.asarray(tracked, bool)
+    e = np.degrees(rotation_matrix_to_euler(np.where(tracked[:, None, None], R, np.eye(3))))[:, 1]
+    g = np.degrees(rotation_matrix_to_euler(gt_R))[:, 1]
+    xs, ys = [], []
+    for a, b in NODS:
+        if b < len(R) and tracked[a:b + 1].all():
+            xs.append(g[a:b + 1] - g[a])
+            ys.append(e[a:b + 1] - e[a])
+    if not xs:
+        return float("nan")
+    x, y = np.concatenate(xs), np.concatenate(ys)
+    return float(np.sum(x * y) / np.sum(x * x))
+
+
 def one_render(scan: str, shared: str, fm, out_dir: Path) -> dict:
     if SCRIPT == "nods":
-        cfg = RGBDSynthConfig(seed=0, frames=N_FRAMES)
-        folder = out_dir / f"nods_{scan}"
+        cfg = RGBDSynthConfig(seed=SEED, frames=N_FRAMES)
+        folder = out_dir / (f"nods_{scan}" + (f"_s{SEED}" if SEED else ""))
         if not (folder / "meta.json").is_file():
-            generate_sequence(folder, f"nods@{scan}", cfg, shared, seq_seed=0, trajectory=nod_trajectory(N_FRAMES))
+            generate_sequence(folder, f"nods@{scan}", cfg, shared, seq_seed=SEED, trajectory=nod_trajectory(N_FRAMES))
     else:
-        cfg = RGBDSynthConfig(seed=0, scripts=(f"{SCRIPT}@{scan}",), frames=N_FRAMES)
+        cfg = RGBDSynthConfig(seed=SEED, scripts=(f"{SCRIPT}@{scan}",), frames=N_FRAMES)
         folder = ensure_synthetic_sequences(ROOT / "data" / "cache", shared, cfg)[0]
     seq = read_rgbd_folder(folder)
     res, runs = {}, {}
@@ -158,6 +180,7 @@ def one_render(scan: str, shared: str, fm, out_dir: Path) -> dict:
         res[f"{scan}/{kind}/common_frame_to_frame_error_deg"] = m["c/pose_frame_to_frame_error_deg"]
         if SCRIPT == "nods":
             res[f"{scan}/{kind}/nod_amplitude_deg"] = nod_amplitude(np.asarray(r.R, np.float64), r.tracked)
+            res[f"{scan}/{kind}/nod_gain"] = nod_gain(np.asarray(r.R, np.float64), r.tracked, seq.gt_R)
     if SCRIPT == "nods":
         res[f"{scan}/truth/nod_amplitude_deg"] = nod_amplitude(seq.gt_R, np.ones(len(seq), bool))
     return res
@@ -168,7 +191,7 @@ def main() -> dict:
     out_dir = ROOT / "outputs" / "bench" / "rgbpose"
     out_dir.mkdir(parents=True, exist_ok=True)
     fm = load_face_model(shared, n_laplacian=0, with_expressions=True)
-    out = {"frames": N_FRAMES, "script": SCRIPT, "renders": list(RENDERS)}
+    out = {"frames": N_FRAMES, "script": SCRIPT, "renders": list(RENDERS), "seed": SEED}
     for scan in RENDERS:
         out.update(one_render(scan, shared, fm, out_dir))
     s = "biwi01/"
@@ -190,10 +213,13 @@ def main() -> dict:
     if s + "identity_fit/nod_amplitude_deg" in out:  # the nods reach the nod detector at their size
         checks.append(check("identity_fit_nod_amplitude_ratio", out[s + "identity_fit/nod_amplitude_deg"]
                             / out[s + "truth/nod_amplitude_deg"], ">=", 0.8))
+        checks.append(check("identity_fit_nod_gain", out[s + "identity_fit/nod_gain"], ">=", 0.8))
     out["checks"] = checks
     out["load_avg_1min"] = os.getloadavg()[0]
     (ROOT / "outputs" / "bench").mkdir(parents=True, exist_ok=True)
     name = "rgbpose.json" if SCRIPT == "speech" else f"rgbpose_{SCRIPT}.json"  # another script: beside it
+    if SEED:
+        name = name.replace(".json", f"_s{SEED}.json")
     (ROOT / "outputs" / "bench" / name).write_text(json.dumps(out, indent=1, sort_keys=True))
     return out
 
@@ -202,7 +228,7 @@ if __name__ == "__main__":
     r = main()
     for k in sorted(r):
         if any(x in k for x in ("mean_error_deg", "p90_error", "frame_to_frame_error", "tracked_ratio", "offset",
-                                "wall_s", "lag", "aligned", "common", "amplitude")) and "yaw_bin" not in k:
+                                "wall_s", "lag", "aligned", "common", "amplitude", "gain")) and "yaw_bin" not in k:
             print(f"{k}: {r[k]:.3f}")
     for c in r["checks"]:
         print(c)

@@ -57,8 +57,23 @@ def test_expression_step_recovers_a_known_expression(fm, shared_dir):
     assert np.abs(tr._delta - delta).max() < 0.05, tr._delta  # the trivial 0 is off by 0.6
 
 
-def test_smoothing_cuts_jitter_and_follows_a_turn(fm, shared_dir):
+def _smoothed_nod_ratio(fm, shared_dir, cfg) -> float:
+    """Peak-to-peak of a clean 10° two-cycle nod at 3.2 Hz (30 fps) after the one-euro smoothing, over the true one."""
     from nodgaze.analysis.rgbpose import IdentityFitTracker
+    from nodgaze.geometry import rotation_matrix_to_euler
+
+    tr = IdentityFitTracker(fm, _Given({}), shared_dir, cfg)
+    f = np.arange(60)
+    pitch = np.where((f >= 20) & (f <= 39), -5.0 * (1 - np.cos(2 * np.pi * 2 * (f - 20) / 19)), 0.0)
+    out = [np.degrees(rotation_matrix_to_euler(tr._smooth(_pose(0.0, p)[0], np.zeros(3), i / 30.0)[0]))[1]
+           for i, p in enumerate(pitch)]
+    return float(np.ptp(out) / np.ptp(pitch))
+
+
+def test_smoothing_cuts_jitter_passes_a_nod_and_follows_a_turn(fm, shared_dir):
+    """The one-euro cutoff at rest is the top of the nod band (4 Hz): white 1° jitter is cut by a third,
+    a 3-Hz nod passes (better than with the 1-Hz cutoff of before), a fast turn is followed."""
+    from nodgaze.analysis.rgbpose import IdentityFitTracker, RGBFitConfig
 
     tr = IdentityFitTracker(fm, _Given({}), shared_dir)
     rng = np.random.default_rng(0)
@@ -68,7 +83,12 @@ def test_smoothing_cuts_jitter_and_follows_a_turn(fm, shared_dir):
         Rs, _ = tr._smooth(R, t, i / 30.0)
         raw.append(relative_rotation_angle_deg(R, FRONTAL_R))
         out.append(relative_rotation_angle_deg(Rs, FRONTAL_R))
-    assert np.mean(out[30:]) < 0.5 * np.mean(raw[30:]), (np.mean(out[30:]), np.mean(raw[30:]))
+    # measured: 0.65 of the raw jitter (0.49 with the 1-Hz cutoff, which took a nod down with the jitter)
+    assert np.mean(out[30:]) < 0.75 * np.mean(raw[30:]), (np.mean(out[30:]), np.mean(raw[30:]))
+    # measured: the nod at 0.90 of its size, 0.86 with the 1-Hz cutoff
+    now, before = _smoothed_nod_ratio(fm, shared_dir, RGBFitConfig()), \
+        _smoothed_nod_ratio(fm, shared_dir, RGBFitConfig(min_cutoff_hz=1.0))
+    assert now > 0.88 and now > before + 0.02, (now, before)
     # a 30° turn within 5 frames: the smoothed pose catches up within 5 more frames (no long lag)
     for i in range(90, 105):
         R, t = _pose(30.0 * min(1.0, (i - 89) / 5.0))
@@ -108,7 +128,9 @@ def test_bad_rgb_settings_name_the_key():
                      ({"rgb_fit": {"min_cutoff_hz": 0}}, "analysis.rgb_fit.min_cutoff_hz"),
                      ({"rgb_fit": {"min_inliers": 3}}, "analysis.rgb_fit.min_inliers"),
                      ({"rgb_fit": {"box_blend": 0.0}}, "analysis.rgb_fit.box_blend"),
-                     ({"rgb_fit": {"feature_quality": 0.0}}, "analysis.rgb_fit.feature_quality")):
+                     ({"rgb_fit": {"feature_quality": 0.0}}, "analysis.rgb_fit.feature_quality"),
+                     ({"rgb_fit": {"contour_landmarks": "jaw"}}, "analysis.rgb_fit.contour_landmarks"),
+                     ({"rgb_fit": {"klt_window_px": 2}}, "analysis.rgb_fit.klt_window_px")):
         with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
             analysis_config(bad)
     assert analysis_config({}).video_pose == "identity_fit"
@@ -216,3 +238,39 @@ def test_identity_fit_beats_the_mean_face_on_video_of_the_photo_textured_scanned
     assert m["identity_fit/pose_p90_error_deg"] < m["mean_face_pnp/pose_p90_error_deg"], m
     # measured: mean 2.30 vs 3.50°, frame to frame 0.89 vs 3.48°, p90 2.89 vs 8.86°, both 100% tracked
     assert m["identity_fit/pose_mean_error_deg"] < 0.85 * m["mean_face_pnp/pose_mean_error_deg"], m
+
+
+def test_the_chin_kept_out_of_the_pose_keeps_a_talking_nod_at_its_size(fm, shared_dir):
+    """A head that nods (10° peak to peak, ~3 Hz) while it talks (the jaw opens at 4.2 Hz: the surprise
+    blendshape's displacement of the chin and mouth, ~8 mm at the chin): with the chin (iBUG 9) as a fixed vertex
+    of the per-frame pose (``contour_landmarks="fixed"``, the behaviour before) the jaw's motion becomes rotation;
+    without it (the default) the nod comes out at its size. Exact projected landmarks, no features, no smoothing:
+    the numbers are the pose's own."""
+    from nodgaze.analysis.rgbpose import IdentityFitTracker, RGBFitConfig
+    from nodgaze.geometry import rotation_matrix_to_euler
+
+    n, fps = 40, 30.0
+    f = np.arange(n)
+    pitch = np.zeros(n)
+    a, b = 8, 27  # two nod cycles over 19 frames (3.2 Hz)
+    pitch[a:b + 1] = -10.0 * 0.5 * (1 - np.cos(2 * np.pi * 2 * (f[a:b + 1] - a) / (b - a)))
+    X0 = fm.landmarks_68(fm.mean)
+    jaw = fm.landmarks_68(fm.shape(delta=np.eye(6)[5])) - X0
+    jaw[17:48] = 0.0  # the jaw and the mouth move, the brows, eyes and nose do not
+    syl = np.clip(np.sin(2 * np.pi * 4.2 * f / fps), 0, None) ** 1.5
+    lms, truth = {}, []
+    for i in range(n):
+        R, t = _pose(5.0, pitch[i])
+        truth.append(R)
+        lms[i] = _project((X0 + 0.35 * syl[i] * jaw) @ R.T + t)
+    got = {}
+    for mode in ("off", "fixed"):
+        cfg = RGBFitConfig(features=0, contour_landmarks=mode, keyframes=1, min_cutoff_hz=1000.0, beta=0.0)
+        res = IdentityFitTracker(fm, _Given(lms), shared_dir, cfg).run(RGBDSequence("s", _frames(n), fps=fps))
+        assert res.tracked.all(), res.status
+        est = np.degrees(rotation_matrix_to_euler(res.R))[:, 1]
+        f2f = [relative_rotation_angle_deg(res.R[i].T @ res.R[i + 1], truth[i].T @ truth[i + 1]) for i in range(n - 1)]
+        got[mode] = (np.ptp(est[a:b + 1]) / np.ptp(pitch), float(np.mean(f2f)))
+    # measured: amplitude ratio 1.03 / frame to frame 0.04° without the chin, 1.15 / 0.66° with it
+    assert abs(got["off"][0] - 1.0) < 0.06 and abs(got["off"][0] - 1.0) < 0.5 * abs(got["fixed"][0] - 1.0), got
+    assert got["off"][1] < 0.2 * got["fixed"][1] and got["fixed"][1] > 0.2, got

@@ -76,6 +76,10 @@ class ModelFeatureTracker:
         self.pairs = FeaturePairs(np.zeros((0, 3)), np.zeros((0, 2)))
         self._gray = None
 
+    def _select(self, idx) -> None:
+        """Keep the features ``idx`` (indices or a mask)."""
+        self.pairs = FeaturePairs(self.pairs.X[idx], self.pairs.uv[idx])
+
     def __len__(self) -> int:
         return len(self.pairs.X)
 
@@ -97,15 +101,18 @@ class ModelFeatureTracker:
         c = self.cfg
         if self._gray is None or len(self) == 0 or self._gray.shape != gray.shape:
             return None
-        uv0 = self.pairs.uv.astype(np.float32).reshape(-1, 1, 2)
         crit = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 20, 0.03)
-        lk = {"winSize": (15, 15), "maxLevel": 3, "criteria": crit}
-        uv1, st1, _ = cv2.calcOpticalFlowPyrLK(self._gray, gray, uv0, None, **lk)
-        uvb, st2, _ = cv2.calcOpticalFlowPyrLK(gray, self._gray, uv1, None, **lk)
+        w = int(c.klt_window_px)
+        lk = {"winSize": (w, w), "maxLevel": int(c.klt_levels), "criteria": crit}
+        uv0 = self.pairs.uv.astype(np.float32).reshape(-1, 1, 2)
+        p1, st1, _ = cv2.calcOpticalFlowPyrLK(self._gray, gray, uv0, None, **lk)
+        uvb, st2, _ = cv2.calcOpticalFlowPyrLK(gray, self._gray, p1, None, **lk)
+        uv1 = p1.reshape(-1, 2)
         ok = st1.ravel().astype(bool) & st2.ravel().astype(bool) \
             & (np.linalg.norm((uvb - uv0).reshape(-1, 2), axis=1) < c.klt_fb_max_px)
         self.last_kept = np.flatnonzero(ok)
-        self.pairs = FeaturePairs(self.pairs.X[ok], uv1.reshape(-1, 2)[ok].astype(np.float64))
+        self.pairs = FeaturePairs(self.pairs.X, uv1.astype(np.float64))
+        self._select(ok)
         return self.pairs if len(self) >= c.min_inliers else None
 
     def ransac(self, K, rvec, tvec):
@@ -119,7 +126,7 @@ class ModelFeatureTracker:
         if not ok or inl is None or len(inl) < c.min_inliers:
             return None
         inl = inl.ravel()
-        self.pairs = FeaturePairs(X[inl], uv[inl])
+        self._select(inl)
         return r, t, len(inl)
 
     def residual_px(self, K, rvec, tvec) -> float:

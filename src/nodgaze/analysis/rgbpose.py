@@ -26,6 +26,7 @@ analysis runs one frame loop for both.
 from __future__ import annotations
 
 import itertools
+import json
 import logging
 import time
 from dataclasses import dataclass
@@ -35,7 +36,7 @@ import cv2
 import eos
 import numpy as np
 
-from nodgaze.core.constraints import BIG, NONNEG, POSITIVE, SIZE, Interval, validate_parameters
+from nodgaze.core.constraints import BIG, NONNEG, POSITIVE, SIZE, Interval, Options, validate_parameters
 from nodgaze.core.errors import ConfigError, DataError
 from nodgaze.core.runner import check_interrupt
 from nodgaze.geometry import (
@@ -178,7 +179,9 @@ class RGBFitConfig:
     # 3.44 / 3.95 / 3.19° without); on a 550-mm talking face it helped (1.38 vs 2.08°; docs/analysis.md)
     expressions: bool = False
     lambda_expression: float = 200.0  # px^2: pull of the expression coefficients towards 0
-    min_cutoff_hz: float = 1.0  # one-euro smoothing (Casiez et al. 2012) of the pose: cutoff at rest ...
+    # one-euro smoothing (Casiez et al. 2012) of the pose: cutoff at rest (the top of the 1.5-4 Hz nod band,
+    # docs/nod.md, so a nod passes: 1 Hz before, chosen on other seeds than the ones reported; docs/analysis.md) ...
+    min_cutoff_hz: float = 4.0
     beta: float = 2.0  # ... raised by beta x the rotation speed (Hz per rad/s), so fast turns are not lagged
     d_cutoff_hz: float = 1.0  # cutoff of the speed estimate
     max_jump_deg: float = 35.0  # a raw rotation this far from the last pose in one frame is a failure
@@ -194,6 +197,8 @@ class RGBFitConfig:
     feature_fill: bool = True  # after the corners, fill up with the face mesh's own vertices (textureless skin)
     feature_min_facing: float = 0.3  # |cos| between the ray and the mesh normal (no grazing silhouette points)
     respawn_ratio: float = 0.8  # new corners are sought when fewer than this share of `features` are left
+    klt_window_px: int = 15  # LK window (px) ...
+    klt_levels: int = 3  # ... and pyramid levels above the image
     klt_fb_max_px: float = 1.0  # forward-backward error beyond which a tracked feature is dropped
     ransac_px: float = 2.0  # solvePnPRansac inlier threshold
     min_inliers: int = 12  # fewer feature inliers: the features do not carry the pose this frame
@@ -204,6 +209,13 @@ class RGBFitConfig:
     # so only brows, eyes and nose (measured on the two talking videos: frame-to-frame 1.11 -> 1.07° and
     # 1.10 -> 1.00°, ACC10 over all frames 0.70 -> 0.76 and 0.69 -> 0.81; every landmark still feeds eos)
     rigid_landmarks: bool = True
+    # the jaw contour (iBUG 1-17) in the per-frame pose: dlib's contour points are silhouette points that slide
+    # over the surface when the head turns or tilts, and the chin (iBUG 9, the only one the SFM maps to a fixed
+    # vertex) also moves with the jaw when talking. "off": none of them; "fixed": the chin as a fixed vertex (the
+    # behaviour before; measured in docs/analysis.md); "search": iBUG 1-8 / 10-17 matched every frame to the
+    # nearest projected vertex of that side's SFM model contour (eos's contour correspondences, re-searched at
+    # each pose), the chin left out
+    contour_landmarks: str = "off"
     # the landmark box: < 1 carries the last box along the features' motion and pulls it towards the HOG
     # detector's by this share (its box jumps on the detector's window grid); off: measured mixed at 0.2 (f2f
     # 1.11 -> 1.04° on the scanned head, all landmarks; tracked share 97 -> 94% on the SFM head, rigid ones)
@@ -219,6 +231,8 @@ class RGBFitConfig:
         "respawn_ratio": Interval(0.0, 1.0), "klt_fb_max_px": POSITIVE, "ransac_px": POSITIVE,
         "min_inliers": Interval(4, BIG, integer=True), "landmark_weight": POSITIVE, "huber_px": POSITIVE,
         "max_coast_frames": Interval(0, BIG, integer=True), "box_blend": Interval(0.0, 1.0, lo_open=True),
+        "klt_window_px": Interval(3, 63, integer=True), "klt_levels": Interval(0, 6, integer=True),
+        "contour_landmarks": Options(("off", "fixed", "search")),
     }
 
     def __post_init__(self):
@@ -267,6 +281,11 @@ class IdentityFitTracker(_RGBLoop):
         except RuntimeError as e:
             raise DataError(sfm, f"eos cannot read the SFM files for the identity fit: {e}") from None
         self.ibug = np.asarray(face_model.landmark_ibug)
+        try:
+            mc = json.loads((sfm / "sfm_model_contours.json").read_text())["model_contour"]
+            self._contour_lines = (np.asarray(mc["right_contour"]), np.asarray(mc["left_contour"]))
+        except (OSError, KeyError, ValueError) as e:
+            raise DataError(sfm / "sfm_model_contours.json", f"no model contour for the identity fit: {e}") from None
         self._lm_vertices = np.asarray(face_model.landmark_vertices)
         self._E = face_model.expression_basis[self._lm_vertices]  # (49, 3, 6) blendshape displacements
         self._features = ModelFeatureTracker(self.cfg, face_model.triangles)
@@ -406,6 +425,25 @@ class IdentityFitTracker(_RGBLoop):
             return None
         return cv2.solvePnPRefineLM(X, uv, K, None, rvec, tvec)
 
+    def _contour_pairs(self, lm68, K, rvec, tvec):
+        """``(X, uv, landmark_weight)``: each detected jaw-contour point (iBUG 1-8 right, 10-17 left) with the
+        vertex of that side's SFM model contour whose projection at pose ``(rvec, tvec)`` is nearest to it
+        (eos's ``get_nearest_contour_correspondences``; eos-py does not expose it)."""
+        V = self.vertices
+        Xs, uvs = [], []
+        for idx, line in ((np.arange(0, 8), self._contour_lines[0]), (np.arange(9, 17), self._contour_lines[1])):
+            pts = np.asarray(lm68, np.float64)[idx]
+            pts = pts[np.isfinite(pts).all(1)]
+            if not len(pts):
+                continue
+            proj = cv2.projectPoints(V[line], rvec, tvec, K, None)[0][:, 0]
+            near = np.argmin(np.linalg.norm(pts[:, None, :] - proj[None], axis=2), axis=1)
+            Xs.append(V[line][near])
+            uvs.append(pts)
+        if not Xs:
+            return np.zeros((0, 3)), np.zeros((0, 2)), 0.0
+        return np.concatenate(Xs), np.concatenate(uvs), self.cfg.landmark_weight
+
     @staticmethod
     def _rms(X, uv, K, rvec, tvec) -> float:
         proj, _ = cv2.projectPoints(X, rvec, tvec, K, None)
@@ -440,6 +478,8 @@ class IdentityFitTracker(_RGBLoop):
             ok = np.isfinite(uv).all(1)
             if c.rigid_landmarks:  # the mouth moves when talking: its landmarks would turn speech into rotation
                 ok &= self.ibug < 48
+            if c.contour_landmarks != "fixed":  # the chin slides over the surface and moves with the jaw
+                ok &= self.ibug >= 17
             if ok.sum() < 6:  # too few landmarks for a pose (a detector that marks hidden points NaN)
                 uv = ok = None
         have_lm = uv is not None
@@ -456,12 +496,18 @@ class IdentityFitTracker(_RGBLoop):
             if have_lm:
                 groups.append((X[ok], uv[ok], c.landmark_weight))
             pose = refine_pose(feat[0], feat[1], K, groups, c.huber_px)
+            if have_lm and c.contour_landmarks == "search":
+                for _ in range(2):  # correspondences at the pose, then the pose with them (eos's alternation)
+                    pose = refine_pose(*pose, K, groups + [self._contour_pairs(lm2, K, *pose)], c.huber_px)
             if have_lm and self._rms(X[ok], uv[ok], K, *pose) > self.max_rms_px:
                 pose = None  # the features disagree with the face dlib sees: start again from the landmarks
                 self._features.reset()
                 fresh = True
         if pose is None and have_lm:
             pose = self._landmark_pose(X[ok], uv[ok], K, fresh)
+            if pose is not None and c.contour_landmarks == "search":
+                for _ in range(2):
+                    pose = refine_pose(*pose, K, [(X[ok], uv[ok], 1.0), self._contour_pairs(lm2, K, *pose)], c.huber_px)
             if pose is not None and c.expressions:
                 for _ in range(2):
                     self._fit_expression(cv2.Rodrigues(pose[0])[0], pose[1].ravel(), K, uv, ok)
