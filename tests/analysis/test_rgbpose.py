@@ -240,12 +240,12 @@ def test_identity_fit_beats_the_mean_face_on_video_of_the_photo_textured_scanned
     assert m["identity_fit/pose_mean_error_deg"] < 0.85 * m["mean_face_pnp/pose_mean_error_deg"], m
 
 
-def test_the_chin_kept_out_of_the_pose_keeps_a_talking_nod_at_its_size(fm, shared_dir):
+def test_the_chin_left_out_of_the_pose_keeps_a_talking_nod_at_its_size(fm, shared_dir):
     """A head that nods (10° peak to peak, ~3 Hz) while it talks (the jaw opens at 4.2 Hz: the surprise
     blendshape's displacement of the chin and mouth, ~8 mm at the chin): with the chin (iBUG 9) as a fixed vertex
-    of the per-frame pose (``contour_landmarks="fixed"``, the behaviour before) the jaw's motion becomes rotation;
-    without it (the default) the nod comes out at its size. Exact projected landmarks, no features, no smoothing:
-    the numbers are the pose's own."""
+    of the per-frame pose (``contour_landmarks="fixed"``, the default: at the profiles it is the only lower-face
+    point, docs/analysis.md) the jaw's motion becomes rotation; with ``"off"`` the nod comes out at its size.
+    Exact projected landmarks, no features, no smoothing: the numbers are the pose's own."""
     from nodgaze.analysis.rgbpose import IdentityFitTracker, RGBFitConfig
     from nodgaze.geometry import rotation_matrix_to_euler
 

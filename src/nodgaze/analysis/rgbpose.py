@@ -26,7 +26,6 @@ analysis runs one frame loop for both.
 from __future__ import annotations
 
 import itertools
-import json
 import logging
 import time
 from dataclasses import dataclass
@@ -209,13 +208,14 @@ class RGBFitConfig:
     # so only brows, eyes and nose (measured on the two talking videos: frame-to-frame 1.11 -> 1.07° and
     # 1.10 -> 1.00°, ACC10 over all frames 0.70 -> 0.76 and 0.69 -> 0.81; every landmark still feeds eos)
     rigid_landmarks: bool = True
-    # the jaw contour (iBUG 1-17) in the per-frame pose: dlib's contour points are silhouette points that slide
-    # over the surface when the head turns or tilts, and the chin (iBUG 9, the only one the SFM maps to a fixed
-    # vertex) also moves with the jaw when talking. "off": none of them; "fixed": the chin as a fixed vertex (the
-    # behaviour before; measured in docs/analysis.md); "search": iBUG 1-8 / 10-17 matched every frame to the
-    # nearest projected vertex of that side's SFM model contour (eos's contour correspondences, re-searched at
-    # each pose), the chin left out
-    contour_landmarks: str = "off"
+    # the jaw contour (iBUG 1-17) in the per-frame pose. Of dlib's contour points, which slide over the surface
+    # when the head turns or tilts, the SFM maps only the chin (iBUG 9) to a vertex, and the chin also moves with
+    # the jaw when talking. "fixed": the chin as a fixed vertex; "off": left out — on exact landmarks of a talking
+    # nod it removes the jaw's motion from the pose, on the videos it made the profiles much worse (the only
+    # lower-face point: 4.7 -> 7.5° mean on profile_back@biwi01) and the talking ones not distinguishably better
+    # (docs/analysis.md). eos's nearest model-contour correspondences for iBUG 1-8 / 10-17, re-searched at each
+    # pose, made the pose worse (ibid.); eos still fits its identity with them
+    contour_landmarks: str = "fixed"
     # the landmark box: < 1 carries the last box along the features' motion and pulls it towards the HOG
     # detector's by this share (its box jumps on the detector's window grid); off: measured mixed at 0.2 (f2f
     # 1.11 -> 1.04° on the scanned head, all landmarks; tracked share 97 -> 94% on the SFM head, rigid ones)
@@ -232,7 +232,7 @@ class RGBFitConfig:
         "min_inliers": Interval(4, BIG, integer=True), "landmark_weight": POSITIVE, "huber_px": POSITIVE,
         "max_coast_frames": Interval(0, BIG, integer=True), "box_blend": Interval(0.0, 1.0, lo_open=True),
         "klt_window_px": Interval(3, 63, integer=True), "klt_levels": Interval(0, 6, integer=True),
-        "contour_landmarks": Options(("off", "fixed", "search")),
+        "contour_landmarks": Options(("off", "fixed")),
     }
 
     def __post_init__(self):
@@ -281,11 +281,6 @@ class IdentityFitTracker(_RGBLoop):
         except RuntimeError as e:
             raise DataError(sfm, f"eos cannot read the SFM files for the identity fit: {e}") from None
         self.ibug = np.asarray(face_model.landmark_ibug)
-        try:
-            mc = json.loads((sfm / "sfm_model_contours.json").read_text())["model_contour"]
-            self._contour_lines = (np.asarray(mc["right_contour"]), np.asarray(mc["left_contour"]))
-        except (OSError, KeyError, ValueError) as e:
-            raise DataError(sfm / "sfm_model_contours.json", f"no model contour for the identity fit: {e}") from None
         self._lm_vertices = np.asarray(face_model.landmark_vertices)
         self._E = face_model.expression_basis[self._lm_vertices]  # (49, 3, 6) blendshape displacements
         self._features = ModelFeatureTracker(self.cfg, face_model.triangles)
@@ -425,25 +420,6 @@ class IdentityFitTracker(_RGBLoop):
             return None
         return cv2.solvePnPRefineLM(X, uv, K, None, rvec, tvec)
 
-    def _contour_pairs(self, lm68, K, rvec, tvec):
-        """``(X, uv, landmark_weight)``: each detected jaw-contour point (iBUG 1-8 right, 10-17 left) with the
-        vertex of that side's SFM model contour whose projection at pose ``(rvec, tvec)`` is nearest to it
-        (eos's ``get_nearest_contour_correspondences``; eos-py does not expose it)."""
-        V = self.vertices
-        Xs, uvs = [], []
-        for idx, line in ((np.arange(0, 8), self._contour_lines[0]), (np.arange(9, 17), self._contour_lines[1])):
-            pts = np.asarray(lm68, np.float64)[idx]
-            pts = pts[np.isfinite(pts).all(1)]
-            if not len(pts):
-                continue
-            proj = cv2.projectPoints(V[line], rvec, tvec, K, None)[0][:, 0]
-            near = np.argmin(np.linalg.norm(pts[:, None, :] - proj[None], axis=2), axis=1)
-            Xs.append(V[line][near])
-            uvs.append(pts)
-        if not Xs:
-            return np.zeros((0, 3)), np.zeros((0, 2)), 0.0
-        return np.concatenate(Xs), np.concatenate(uvs), self.cfg.landmark_weight
-
     @staticmethod
     def _rms(X, uv, K, rvec, tvec) -> float:
         proj, _ = cv2.projectPoints(X, rvec, tvec, K, None)
@@ -496,18 +472,12 @@ class IdentityFitTracker(_RGBLoop):
             if have_lm:
                 groups.append((X[ok], uv[ok], c.landmark_weight))
             pose = refine_pose(feat[0], feat[1], K, groups, c.huber_px)
-            if have_lm and c.contour_landmarks == "search":
-                for _ in range(2):  # correspondences at the pose, then the pose with them (eos's alternation)
-                    pose = refine_pose(*pose, K, groups + [self._contour_pairs(lm2, K, *pose)], c.huber_px)
             if have_lm and self._rms(X[ok], uv[ok], K, *pose) > self.max_rms_px:
                 pose = None  # the features disagree with the face dlib sees: start again from the landmarks
                 self._features.reset()
                 fresh = True
         if pose is None and have_lm:
             pose = self._landmark_pose(X[ok], uv[ok], K, fresh)
-            if pose is not None and c.contour_landmarks == "search":
-                for _ in range(2):
-                    pose = refine_pose(*pose, K, [(X[ok], uv[ok], 1.0), self._contour_pairs(lm2, K, *pose)], c.huber_px)
             if pose is not None and c.expressions:
                 for _ in range(2):
                     self._fit_expression(cv2.Rodrigues(pose[0])[0], pose[1].ravel(), K, uv, ok)
