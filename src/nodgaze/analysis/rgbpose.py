@@ -35,7 +35,7 @@ import cv2
 import eos
 import numpy as np
 
-from nodgaze.core.constraints import BIG, NONNEG, POSITIVE, SIZE, Interval, validate_parameters
+from nodgaze.core.constraints import BIG, NONNEG, POSITIVE, SIZE, Interval, Options, validate_parameters
 from nodgaze.core.errors import ConfigError, DataError
 from nodgaze.core.runner import check_interrupt
 from nodgaze.geometry import (
@@ -178,7 +178,9 @@ class RGBFitConfig:
     # 3.44 / 3.95 / 3.19° without); on a 550-mm talking face it helped (1.38 vs 2.08°; docs/analysis.md)
     expressions: bool = False
     lambda_expression: float = 200.0  # px^2: pull of the expression coefficients towards 0
-    min_cutoff_hz: float = 1.0  # one-euro smoothing (Casiez et al. 2012) of the pose: cutoff at rest ...
+    # one-euro smoothing (Casiez et al. 2012) of the pose: cutoff at rest (the top of the 1.5-4 Hz nod band,
+    # docs/nod.md, so a nod passes: 1 Hz before, chosen on other seeds than the ones reported; docs/analysis.md) ...
+    min_cutoff_hz: float = 4.0
     beta: float = 2.0  # ... raised by beta x the rotation speed (Hz per rad/s), so fast turns are not lagged
     d_cutoff_hz: float = 1.0  # cutoff of the speed estimate
     max_jump_deg: float = 35.0  # a raw rotation this far from the last pose in one frame is a failure
@@ -194,6 +196,8 @@ class RGBFitConfig:
     feature_fill: bool = True  # after the corners, fill up with the face mesh's own vertices (textureless skin)
     feature_min_facing: float = 0.3  # |cos| between the ray and the mesh normal (no grazing silhouette points)
     respawn_ratio: float = 0.8  # new corners are sought when fewer than this share of `features` are left
+    klt_window_px: int = 15  # LK window (px) ...
+    klt_levels: int = 3  # ... and pyramid levels above the image
     klt_fb_max_px: float = 1.0  # forward-backward error beyond which a tracked feature is dropped
     ransac_px: float = 2.0  # solvePnPRansac inlier threshold
     min_inliers: int = 12  # fewer feature inliers: the features do not carry the pose this frame
@@ -204,6 +208,14 @@ class RGBFitConfig:
     # so only brows, eyes and nose (measured on the two talking videos: frame-to-frame 1.11 -> 1.07° and
     # 1.10 -> 1.00°, ACC10 over all frames 0.70 -> 0.76 and 0.69 -> 0.81; every landmark still feeds eos)
     rigid_landmarks: bool = True
+    # the jaw contour (iBUG 1-17) in the per-frame pose. Of dlib's contour points, which slide over the surface
+    # when the head turns or tilts, the SFM maps only the chin (iBUG 9) to a vertex, and the chin also moves with
+    # the jaw when talking. "fixed": the chin as a fixed vertex; "off": left out — on exact landmarks of a talking
+    # nod it removes the jaw's motion from the pose, on the videos it made the profiles much worse (the only
+    # lower-face point: 4.7 -> 7.5° mean on profile_back@biwi01) and the talking ones not distinguishably better
+    # (docs/analysis.md). eos's nearest model-contour correspondences for iBUG 1-8 / 10-17, re-searched at each
+    # pose, made the pose worse (ibid.); eos still fits its identity with them
+    contour_landmarks: str = "fixed"
     # the landmark box: < 1 carries the last box along the features' motion and pulls it towards the HOG
     # detector's by this share (its box jumps on the detector's window grid); off: measured mixed at 0.2 (f2f
     # 1.11 -> 1.04° on the scanned head, all landmarks; tracked share 97 -> 94% on the SFM head, rigid ones)
@@ -219,6 +231,8 @@ class RGBFitConfig:
         "respawn_ratio": Interval(0.0, 1.0), "klt_fb_max_px": POSITIVE, "ransac_px": POSITIVE,
         "min_inliers": Interval(4, BIG, integer=True), "landmark_weight": POSITIVE, "huber_px": POSITIVE,
         "max_coast_frames": Interval(0, BIG, integer=True), "box_blend": Interval(0.0, 1.0, lo_open=True),
+        "klt_window_px": Interval(3, 63, integer=True), "klt_levels": Interval(0, 6, integer=True),
+        "contour_landmarks": Options(("off", "fixed")),
     }
 
     def __post_init__(self):
@@ -440,6 +454,8 @@ class IdentityFitTracker(_RGBLoop):
             ok = np.isfinite(uv).all(1)
             if c.rigid_landmarks:  # the mouth moves when talking: its landmarks would turn speech into rotation
                 ok &= self.ibug < 48
+            if c.contour_landmarks != "fixed":  # the chin slides over the surface and moves with the jaw
+                ok &= self.ibug >= 17
             if ok.sum() < 6:  # too few landmarks for a pose (a detector that marks hidden points NaN)
                 uv = ok = None
         have_lm = uv is not None
