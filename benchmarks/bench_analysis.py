@@ -1,17 +1,24 @@
 """Analysis frame-loop speed of one participant: ``python analyze.py`` on one person of the embedded session
-(300 frames, 640x480 RGB-D, 15 fps; generated once into data/cache, docs/analysis.md "Sessions") and on
-longer recordings made from it, with the tracker's thesis schedule and the analysis's settings side by side
-in one run.
+(300 frames, 640x480 RGB-D, 15 fps; generated once into data/cache, docs/analysis.md "Sessions"), on
+longer recordings made from it, and on the issue's own measurement, a 900-frame BIWI-format sequence (the
+real fixture frame linked 900 times, :func:`nodgaze.headpose.io.biwi.link_repeated_frame`), with the
+tracker's thesis schedule and the analysis's settings side by side in one run.
+
+    .venv/bin/python benchmarks/run.py analysis     # ~4-5 min on an idle 2-core machine
+    NODGAZE_BENCH_SESSION=<an already generated session folder> .venv/bin/python benchmarks/run.py analysis
 
 Writes outputs/bench/analysis.json:
-- per variant ``thesis`` (HeadFusion's model-update schedule as in the thesis with the analysis's other
-  speed settings off: frames read in the loop, eye corners detected all along, a face search for each) and
-  ``default`` (the analysis's settings: frames decoded ahead in threads, eye-corner detection stopped once
-  settled), 300 frames each: ``fps`` (frames / wall time of the frame loop, as ``metrics.json`` reports it),
+- per variant ``thesis`` (HeadFusion as in the thesis, every model update in the tracking thread, with the
+  analysis's other speed settings off: frames read in the loop, eye corners detected all along in the loop,
+  a face search for each) and ``default`` (the analysis's settings: frames decoded ahead in threads, the
+  model update in its own thread, the eye-corner detections in a worker thread and stopped once settled;
+  the annotated video on, timed on its own), 300 frames each: ``fps`` (frames / wall time of the frame loop, as ``metrics.json`` reports it),
   ``cpu_ms_per_frame`` (process CPU time of the frame loop, all threads, per frame: the work, whatever
   else runs on the machine), ``stage_cpu_ms`` (CPU ms a frame of each stage, each measured with the CPU
   time of the thread that ran it: ``metrics.json``'s ``cpu_ms_per_frame/<stage>``) and the accuracy against
   the session's truth (``pose_mean_error_deg``, ``gaze_mean_error_deg``, ``nod_event_f1``);
+- ``biwi900``: the 900-frame BIWI-format sequence, default settings with the video, the same keys, and
+  ``fps_with_video`` = frames / (loop + video pass wall time);
 - ``steady``: the cost of a frame once the start-up work is done (every frame fused for the first 300
   reconstruction frames, the eye-corner detections until 60 were accepted): p1's frames played forward and
   back (a continuous motion, its truth re-indexed) for ``N1`` and ``N2`` frames, default settings;
@@ -24,9 +31,12 @@ Writes outputs/bench/analysis.json:
 - ``hour_4_person``: the extrapolated end-to-end time of one hour of a 4-person session (labelled an
   extrapolation: start-up frames at the 300-frame run's CPU, the rest at the steady cost, four
   participants on this machine's cores);
-- ``checks``: ``frame_loop_fps >= 60`` (the issue's target, default run, wall clock), ``cpu_bound_fps
-  >= 60`` (1000 / cpu_ms_per_frame of the default 300-frame run), ``steady_cpu_fps >= 60`` (the steady
-  cost), and ``pose_error_increase_deg <= 0.3`` (default minus thesis).
+- ``checks``: ``frame_loop_fps >= 60`` (the issue's target, default run, wall clock), ``biwi900_fps >= 60``
+  (the issue's own measurement, wall clock), ``cpu_bound_fps >= 60`` (1000 / cpu_ms_per_frame of the
+  default 300-frame run), ``steady_cpu_fps >= 60`` (the steady cost), and ``pose_error_increase_deg <= 0.3``
+  (default minus thesis).
+
+The last lines printed are the fps lines (``FPS ...``), one per recording.
 """
 
 from __future__ import annotations
@@ -46,11 +56,15 @@ os.environ.setdefault("PROJECT_ROOT", str(ROOT))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _checks import check  # noqa: E402  (benchmarks/_checks.py: the targets, checked by run.py)
 
+from nodgaze.headpose.io.biwi import link_repeated_frame  # noqa: E402
+
 THESIS = ["headpose.schedule.fuse_all_until=300", "headpose.schedule.fuse_every=5", "headpose.prefetch_frames=0",
-          "analysis.eye_corner_samples=0", "analysis.eye_corner_box=detect"]
+          "headpose.reconstruction_thread=false", "analysis.eye_corner_samples=0", "analysis.eye_corner_box=detect",
+          "analysis.eye_corner_thread=false"]
+BIWI_FRAMES = 900  # the issue's measurement: a 900-frame BIWI-format sequence
 KEYS = ("frames", "fps", "wall_s", "frame_loop_cpu_s", "cpu_ms_per_frame", "tracked_ratio", "pose_mean_error_deg",
         "gaze_mean_error_deg", "nod_event_f1", "eye_corner_detections", "video_cpu_ms_per_frame", "video_wall_s",
-        "main_thread_cpu_ms_per_frame")
+        "main_thread_cpu_ms_per_frame", "reconstruction_thread")
 STEADY = (450, 1200)  # frames of the two forward-and-back recordings whose difference is the steady cost
 HOUR_FRAMES = 54_000  # one hour at the session's 15 frames/s
 
@@ -169,6 +183,13 @@ def main() -> int:
     out["thesis"], _ = _run(THESIS, folder / "p1", profile=False)
     # with the annotated video (its own pass after the loop: not in the loop's fps, timed on its own)
     out["default"], prof = _run(["analysis.video=true"], folder / "p1", profile=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        shared = Path(str(cfg.paths.shared_dir))
+        biwi = link_repeated_frame(shared / "fixtures" / "biwi" / "hpdb" / "01", Path(tmp) / "01", BIWI_FRAMES)
+        out["biwi900"], _ = _run(["analysis.video=true"], biwi, profile=False)
+    b = out["biwi900"]
+    b["fps_with_video"] = b["frames"] / (b["wall_s"] + (b.get("video_wall_s") or 0.0))
+    b["cpu_bound_fps"] = 1e3 / b["cpu_ms_per_frame"] if b["cpu_ms_per_frame"] else float("nan")
     out["steady"] = _steady(folder)
     out["load_avg_1min_end"] = os.getloadavg()[0]
     s = io.StringIO()
@@ -182,6 +203,7 @@ def main() -> int:
     out["pose_error_increase_deg"] = d["pose_mean_error_deg"] - t["pose_mean_error_deg"]
     out["hour_4_person"] = _hour(d, st, os.cpu_count() or 1)
     out["checks"] = [check("frame_loop_fps", d["fps"], ">=", 60.0, "frames/s"),
+                     check("biwi900_fps", b["fps"], ">=", 60.0, "frames/s"),
                      check("cpu_bound_fps", out["cpu_bound_fps"], ">=", 60.0, "frames/s"),
                      check("steady_cpu_fps", st["cpu_fps"], ">=", 60.0, "frames/s"),
                      check("pose_error_increase_deg", out["pose_error_increase_deg"], "<=", 0.3, "deg")]
@@ -192,6 +214,15 @@ def main() -> int:
     path.write_text(json.dumps(out, indent=2))
     print(json.dumps({k: v for k, v in out.items() if k != "profile_top"}, indent=2))
     print("\n".join(out["profile_top"]))
+    for name, r in (("session p1, 300 frames, thesis", t), ("session p1, 300 frames, default", d),
+                    (f"BIWI-format, {BIWI_FRAMES} frames, default", b)):
+        video = f", with the video {r['frames'] / (r['wall_s'] + r['video_wall_s']):.1f}" if r.get("video_wall_s") else ""
+        print(f"FPS {name}: wall {r['fps']:.1f} frames/s{video}; CPU {r['cpu_ms_per_frame']:.1f} ms a frame "
+              f"({1e3 / r['cpu_ms_per_frame']:.1f} frames/s CPU-bound); loop thread {r['main_thread_cpu_ms_per_frame']:.1f} ms")
+    print(f"FPS steady state ({STEADY[1]} - {STEADY[0]} frames): wall {st['wall_fps']:.1f} frames/s; CPU "
+          f"{st['cpu_ms_per_frame']:.1f} ms a frame ({st['cpu_fps']:.1f} frames/s CPU-bound); loop thread "
+          f"{st['main_thread_cpu_ms_per_frame']:.1f} ms; two-core bound {st['two_core_bound_fps']:.1f} frames/s")
+    print(f"FPS load average (1 min) {out['load_avg_1min_start']:.1f} at the start, {out['load_avg_1min_end']:.1f} at the end")
     return 0
 
 

@@ -228,8 +228,9 @@ def test_the_frame_loop_profile_adds_up(embedded):
     if st["other"] > 0:
         assert sum(st.values()) - st["gaze"] <= m["cpu_ms_per_frame"] * 1.001 + 1e-6
     assert st["reconstruction"] > max(st["icp"], st["klt"], st["prepare"])
-    # the loop's own thread: part of the process's time (the frame readers and the 3DMM fits run beside it)
-    assert 0.3 * m["cpu_ms_per_frame"] < m["main_thread_cpu_ms_per_frame"] <= 1.01 * m["cpu_ms_per_frame"]
+    # the loop's own thread: part of the process's time (the frame readers, the 3DMM fits, the model update and
+    # the corner detections run beside it)
+    assert 0.1 * m["cpu_ms_per_frame"] < m["main_thread_cpu_ms_per_frame"] < m["cpu_ms_per_frame"]
     assert m["video_cpu_ms_per_frame"] > 0 and m["video_wall_s"] > 0
 
 
@@ -383,3 +384,19 @@ def test_the_eye_corner_source_changes_the_crops(embedded, tmp_path):
     assert m["gaze_coverage"] >= 0.9
     assert abs(base["gaze_mean_error_deg"] - m["gaze_mean_error_deg"]) > 1.0
     assert m["gaze_mean_error_deg"] < 0.5 * m["gaze_camera_constant_error_deg"]
+
+
+def test_the_corner_thread_gives_the_loops_results(embedded, tmp_path):
+    """analysis.eye_corner_thread (the default): the corner detections run beside the frame loop and each
+    frame's crops wait for the detections asked for up to it, so the gaze, the calibration and the poses
+    are those of the detections in the loop's thread, to the last digit (docs/analysis.md "Speed")."""
+    _, m0 = embedded
+    base = [f"input={m0['input']}", "analysis.max_frames=40", "analysis.video=false"] + FAST
+    runs = {v: _analyze(base + [f"analysis.eye_corner_thread={v}"], tmp_path / v) for v in ("true", "false")}
+    for name in ("conversation.gaze.csv", "conversation.pose.csv"):
+        assert (tmp_path / "true" / name).read_text() == (tmp_path / "false" / name).read_text(), name
+    on, off = runs["true"], runs["false"]
+    assert on["eye_corner_detections"] == off["eye_corner_detections"] >= 5
+    assert on["gaze_eye_frames"] == off["gaze_eye_frames"] >= 60
+    assert on["cpu_ms_per_frame/eye_corners"] > 0 and off["cpu_ms_per_frame/eye_corners"] > 0
+    assert on["reconstruction_thread"] is True  # analyze.py's default

@@ -202,3 +202,31 @@ def test_correction_runs_on_its_own_schedule(sequence, monkeypatch):
         tr.volume.cfg = type(tr.volume.cfg)(**{**tr.volume.cfg.__dict__, "min_weight": 1.0})
         tr.run(RGBDSequence("s", sequence.frames[:17]))
     assert calls == [4, 8, 12, 16]
+
+
+def test_the_reconstruction_thread_is_deterministic_and_one_frame_behind(sequence):
+    """headpose.reconstruction_thread (analyze.py's default): the model update of frame t runs beside the
+    tracking of t+1, whose ICP registers against the model as of t-1. Two runs give the same poses to the
+    last digit (the results are adopted at fixed frames, the samples drawn from their own generator); the
+    poses stay within a fraction of a degree of the thesis order's, as accurate; off (the tracker's default,
+    evaluate.py) is the thesis order."""
+    assert tracker_config({}).reconstruction_thread is None  # the entry point decides; the tracker runs it off
+
+    def run(threaded):
+        with build_tracker({**SMALL, "variant": "headfusion", "reconstruction_thread": threaded}) as tr:
+            res = tr.run(sequence).frames
+            return res, tr.volume.num_fused, len(tr.mesh()[0]), tr._recon_pool is not None
+
+    on1, on2, off = run(True), run(True), run(None)
+    assert on1[3] and not off[3]
+    R1, R2, R0 = (np.stack([r.R_cam_head for r in x[0]]) for x in (on1, on2, off))
+    np.testing.assert_array_equal(R1, R2)
+    assert on1[1] == off[1] == len(sequence.frames)  # every frame fused (the first 300), none lost
+    assert not np.array_equal(R1, R0)  # the model really is one update behind
+    diff = [relative_rotation_angle_deg(a, b) for a, b in zip(R1, R0)]
+    assert max(diff) < 0.5  # measured: see docs/analysis.md "Speed"
+    e1, e0 = _errors(on1[0], sequence), _errors(off[0], sequence)
+    assert all(r.tracked for r in on1[0]) and np.mean(e1) < 3.0 and abs(np.mean(e1) - np.mean(e0)) < 0.2
+    assert on1[2] > 1000
+    # the worker's CPU time is in the frames' reconstruction stage
+    assert sum(r.timings_ms["reconstruction_cpu"] for r in on1[0]) > 0.5 * sum(r.timings_ms["reconstruction_cpu"] for r in off[0])

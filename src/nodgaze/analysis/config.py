@@ -76,6 +76,10 @@ class AnalysisConfig:
     # anyway); "tracked" = dlib's shape predictor alone in the box placed from the tracked landmarks (no face
     # search; measured on the session's p1: CPU per frame 49 ms against 70, but the gaze error 9.0 deg against 7.6)
     eye_corner_box: str = "detect"
+    # the corner detections run in a worker thread beside the frame loop (dlib releases the GIL); each frame's
+    # eye crops wait until the detections asked for up to that frame are in, so the results are the same as
+    # with the detections in the loop (docs/analysis.md "Speed"); false = in the loop's thread
+    eye_corner_thread: bool = True
     conversation: ConversationConfig = field(default_factory=ConversationConfig)  # the embedded input
     session: SessionAnalysisConfig = field(default_factory=SessionAnalysisConfig)
 

@@ -108,7 +108,7 @@ class FrameCollector:
 
     def __init__(self, n: int, tracker, shared_dir: str | None, corner_detector=None, corner_every: int = 5,
                  gaze_model=None, gaze_batch: int = 256, keep_landmarks: bool = True, corner_samples: int = 0,
-                 corner_box: str = "detect"):
+                 corner_box: str = "detect", corner_thread: bool = False, corner_backlog: int = 64):
         self.n, self.tracker, self.shared_dir = n, tracker, shared_dir
         self.gaze_model, self.gaze_batch = gaze_model, int(gaze_batch)
         self.G = np.full((n, 2, 3), np.nan)
@@ -136,6 +136,17 @@ class FrameCollector:
         self.cpu_s = {"eye_corners": 0.0, "eye_crops": 0.0, "gaze": 0.0}
         # the tracker's per-stage CPU times, summed over the frames (FrameResult.timings_ms "<stage>_cpu")
         self.tracker_cpu_ms: dict[str, float] = {}
+        # corner_thread: the detections run in one worker thread (dlib releases the GIL) in the order they were
+        # asked for; a frame's crops wait (in _pending, at most corner_backlog frames) until every detection
+        # asked for up to that frame is in the calibration, so the crops and the gaze are the same as with
+        # the detections in the loop (docs/analysis.md "Speed")
+        self._pool = ThreadPoolExecutor(1, thread_name_prefix="eye-corners") \
+            if corner_thread and corner_detector is not None else None
+        self.corner_backlog = max(int(corner_backlog), 1)
+        self._asked: list = []  # futures of the detections not yet in the calibration, in order
+        self._pending: list = []  # (frame index, asked-for count, crop inputs) waiting for those detections
+        self._applied = 0  # detections asked for that are in the calibration (accepted or not)
+        self._failed: set = set()  # numbers (1-based, in asking order) of the detections that raised
 
     def __call__(self, i: int, frame, res) -> None:
         for key, ms in (getattr(res, "timings_ms", None) or {}).items():
@@ -159,22 +170,85 @@ class FrameCollector:
             return
         try:
             lm_head = self.tracker.fm.landmarks_68(vertices)
-            settled = self.corner_samples and len(self.corners.samples) >= self.corner_samples
-            if self.corner_detector is not None and not settled and self._n_tracked % self.corner_every == 0:
-                c0 = time.thread_time()
+            own = False  # this frame asked for a detection
+            if self.corner_detector is not None and self._n_tracked % self.corner_every == 0 and not self._settled():
                 self.corner_calls += 1
-                det = self._detect_corners(frame, res)
-                if det is not None:
-                    self.corners.add(det, frame.K, R, t, lm_head)
-                self.cpu_s["eye_corners"] += time.thread_time() - c0
+                own = True
+                if self._pool is None:
+                    c0 = time.thread_time()
+                    det = self._detect_corners(frame, res)
+                    if det is not None:
+                        self.corners.add(det, frame.K, R, t, lm_head)
+                    self.cpu_s["eye_corners"] += time.thread_time() - c0
+                else:
+                    self._asked.append(self._pool.submit(self._detect_job, frame, res, R, t, lm_head))
             self._n_tracked += 1
+        except Exception as e:  # noqa: BLE001 — an eye that cannot be cropped has no gaze; the frame stays tracked
+            log.debug("frame %d: no eye crops (%s)", i, e)
+            return
+        if self._pool is None or not (self._asked or self._pending):
+            self._crop(i, frame, R, t, lm_head)
+            return
+        c0 = time.thread_time()
+        gray = cv2.cvtColor(np.ascontiguousarray(frame.rgb, dtype=np.uint8), cv2.COLOR_RGB2GRAY)
+        self._pending.append((i, self._applied + len(self._asked), own, (R, t, lm_head, gray, frame.K)))
+        self.cpu_s["eye_crops"] += time.thread_time() - c0
+        self._drain(block=len(self._pending) > self.corner_backlog)
+
+    def _settled(self) -> bool:
+        """The calibration has ``corner_samples`` accepted detections. With detections in flight (the
+        worker thread) their outcome is waited for where it decides the answer, so the same detections run."""
+        if not self.corner_samples:
+            return False
+        while self._asked and len(self.corners.samples) + len(self._asked) >= self.corner_samples:
+            self._apply(self._asked.pop(0).result())
+        return len(self.corners.samples) >= self.corner_samples
+
+    def _detect_job(self, frame, res, R, t, lm_head):
+        """One detection in the worker thread: ``(landmarks or None, K, R, t, lm_head, error)``."""
+        c0 = time.thread_time()
+        try:
+            return self._detect_corners(frame, res), frame.K, R, t, lm_head, None
+        except Exception as e:  # noqa: BLE001 — as in the loop: that frame gets no crops
+            return None, frame.K, R, t, lm_head, e
+        finally:
+            self.cpu_s["eye_corners"] += time.thread_time() - c0  # only this thread writes it while the pool runs
+
+    def _apply(self, job) -> None:
+        det, K, R, t, lm_head, err = job
+        self._applied += 1
+        if err is not None:
+            self._failed.add(self._applied)
+        elif det is not None:
+            self.corners.add(det, K, R, t, lm_head)
+
+    def _drain(self, block: bool = False) -> None:
+        """The waiting frames' crops, in frame order, as far as their detections are in (all with ``block``
+        for the oldest)."""
+        while self._pending:
+            i, need, own, inputs = self._pending[0]
+            while self._applied < need:
+                if not (block or self._asked[0].done()):
+                    return
+                self._apply(self._asked.pop(0).result())
+            self._pending.pop(0)
+            block = False
+            if own and need in self._failed:
+                continue  # the detection on this very frame failed: no crops (the loop's behaviour)
+            self._crop(i, None, *inputs)
+
+    def _crop(self, i: int, frame, R, t, lm_head, gray=None, K=None) -> None:
+        """Frame ``i``'s two normalised eye crops with the calibration as it stands."""
+        try:
             c0 = time.thread_time()
             lm_head = self.corners.landmarks(lm_head)
             centres = eyeball_centres_head(lm_head, self.shared_dir) @ R.T + t
             corners = eye_corners_head(lm_head)
-            gray = cv2.cvtColor(np.ascontiguousarray(frame.rgb, dtype=np.uint8), cv2.COLOR_RGB2GRAY)
+            if gray is None:
+                gray = cv2.cvtColor(np.ascontiguousarray(frame.rgb, dtype=np.uint8), cv2.COLOR_RGB2GRAY)
+                K = frame.K
             for k, (_, _, _, mirrored) in enumerate(EYES):
-                nc = normalized_crop(gray, frame.K, R, centres[k], corners[k] @ R.T + t, mirrored)
+                nc = normalized_crop(gray, K, R, centres[k], corners[k] @ R.T + t, mirrored)
                 if nc is not None:
                     self.origin[i, k] = centres[k]
                     self.crops.append((i, k, nc))
@@ -183,6 +257,15 @@ class FrameCollector:
             log.debug("frame %d: no eye crops (%s)", i, e)
         if self.gaze_model is not None and len(self.crops) >= self.gaze_batch:
             self._flush(self.gaze_model)
+
+    def finish(self) -> None:
+        """Every detection in flight applied and every waiting frame cropped; the worker thread stopped."""
+        if self._pool is not None:
+            while self._pending:
+                self._drain(block=True)
+            while self._asked:  # detections after the last waiting frame: in the calibration's counts too
+                self._apply(self._asked.pop(0).result())
+            self._pool.shutdown(wait=True)
 
     def _detect_corners(self, frame, res):
         """The 68 landmarks for the corner calibration. With ``corner_box="tracked"`` and a detector that can
@@ -225,6 +308,7 @@ class FrameCollector:
 
     def predict_gaze(self, model) -> np.ndarray:
         """``(n, 2, 3)`` camera-frame gaze directions (NaN where no crop)."""
+        self.finish()
         self._flush(model)
         return self.G
 
@@ -353,6 +437,8 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
     """The analysis (module docstring)."""
     a = analysis_config(cfg.get("analysis"))
     tc = tracker_config(cfg.headpose)
+    if tc.reconstruction_thread is None:  # analyze.py's choice (the tracker's default, for evaluate.py, is off)
+        tc = dataclasses.replace(tc, reconstruction_thread=True)
     shared, cache = str(cfg.paths.shared_dir), str(cfg.paths.cache_dir)
     out_dir = writer.run_dir
     inp = cfg.get("input")
@@ -389,7 +475,7 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
               "gaze": {"path": str(gaze_path), "sha256": file_provenance("m", gaze_path)["m_sha256"],
                        "kind": gaze_model.kind, "version": _gaze_model_version(gaze_path)}}
     facts = {"input": str(rec.path), "input_kind": rec.kind, "input_name": rec.name, "frames_in_input": n,
-             "pose_method": method, "detector": ran, "provenance/data_fingerprint": _input_fingerprint(rec.path),
+             "pose_method": method, "detector": ran, "reconstruction_thread": bool(tc.reconstruction_thread), "provenance/data_fingerprint": _input_fingerprint(rec.path),
              **file_provenance("nod_model", nod_path), "nod_model_version": models["nod"]["version"],
              **file_provenance("gaze_model", gaze_path), "gaze_model_kind": gaze_model.kind,
              "gaze_model_version": models["gaze"]["version"],
@@ -407,7 +493,7 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
         corner_detector = build_detector(tc, has_lm, seed=int(cfg.seed) + 1)
     col = FrameCollector(n, tracker, shared, corner_detector, a.eye_corner_every, gaze_model=gaze_model,
                          keep_landmarks=bool(a.video), corner_samples=a.eye_corner_samples,
-                         corner_box=a.eye_corner_box)
+                         corner_box=a.eye_corner_box, corner_thread=a.eye_corner_thread)
     sw = SequenceWriter(seq, tracker, out_dir, writer, flush_every=a.flush_every, video=False, keep_frames=False)
     part = cfg.get("session_participant")
     bar = _Progress(n, rec.name, a.progress, max(n // 10, 1) if part else None,
@@ -420,6 +506,7 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
             tracker.run(seq, observers=[sw, col, bar], keep_frames=False)  # the observers keep what is needed
             complete = col.done == n
         finally:
+            col.finish()  # the detections still in the corner thread and the crops waiting for them
             bar.close()
             sw.close()  # the poses of the frames done so far are in <name>.pose.csv
             wall = time.perf_counter() - t0

@@ -19,6 +19,7 @@ and tracking restarts with detection. Component flags come from a variant preset
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
 import threading
 import time
@@ -45,6 +46,8 @@ from nodgaze.headpose.klt import KLTConfig, klt_align, landmark_feature_vertices
 from nodgaze.headpose.tsdf import TSDFConfig, TSDFVolume
 from nodgaze.headpose.types import FrameResult, RGBDFrame, RGBDSequence
 from nodgaze.headpose.variants import FLAGS, resolve_variant
+
+log = logging.getLogger(__name__)
 
 __all__ = ["ModelConfig", "ScheduleConfig", "Detector", "TrackerConfig", "TrackResult", "HeadFusionTracker",
            "build_tracker", "build_detector", "tracker_config"]
@@ -110,6 +113,12 @@ class TrackerConfig:
     # frames read (PNG/depth decoded) ahead of the frame loop in this many threads (cv2 releases the GIL;
     # ours): 0 = read each frame when its turn comes
     prefetch_frames: int = 2
+    # the model update (TSDF fusion, surface points, head-model resampling; §3.5.2-3.5.3) in a worker thread
+    # beside the tracking (the kernels release the GIL): frame t's fusion runs while frame t+1 is tracked, so
+    # t+1's ICP registers against the model as of t-1 (one fused frame older than the thesis's order);
+    # deterministic (the results are adopted at fixed frames). null = the entry point decides: off for
+    # train/evaluate (the ch. 3 tables), on in analyze.py (docs/analysis.md "Speed"); ours
+    reconstruction_thread: Optional[bool] = None
     model: ModelConfig = field(default_factory=ModelConfig)
     icp: ICPConfig = field(default_factory=ICPConfig)
     klt: KLTConfig = field(default_factory=KLTConfig)
@@ -209,11 +218,17 @@ class HeadFusionTracker:
         self.volume = TSDFVolume(config.tsdf) if self.flags["use_reconstruction"] else None
         self._feature_vertices = landmark_feature_vertices(face_model, config.klt.n_landmarks)
         self.read_cpu_s = 0.0  # CPU seconds of reading the frames of the last run() (all reader threads)
+        # reconstruction_thread: one worker; its jobs' futures in order (at most two: adopted a frame later)
+        self._recon_pool = ThreadPoolExecutor(1, thread_name_prefix="reconstruction") \
+            if config.reconstruction_thread and self.volume is not None else None
+        self._recon_jobs: list = []
+        self._recon_cpu_ms = 0.0
         self.reset()
 
     # ---------------------------------------------------------------- state
     def reset(self) -> None:
         """Forget the pose and all learned models (a new person)."""
+        self._join_reconstruction(adopt=False)
         self.tracking = False
         self.R = np.full((3, 3), np.nan)
         self.t = np.full(3, np.nan)
@@ -226,6 +241,9 @@ class HeadFusionTracker:
         self._n_frames = 0  # tracked frames since the first initialisation
         self._n_recon = 0  # frames considered for fusion
         self._n_init = 0
+        # the reconstruction thread's own generator for the head-model samples (the tracking thread's draws
+        # for KLT stay in self.rng): the same sequence whatever the threads' timing
+        self._recon_rng = np.random.default_rng([int(self.cfg.seed), 1])
         if self.volume is not None:
             self.volume.reset()
         if self.selector is not None:
@@ -268,6 +286,7 @@ class HeadFusionTracker:
         clock.stop(timings, "prepare")  # the frame's checks, grey image and depth map
 
         self._poll_fitting()
+        self._adopt_reconstruction(keep=1)  # the model as of the frame before last (reconstruction_thread)
         P, N = self._head_model()
         status = "tracked"
         if not self.tracking:
@@ -310,6 +329,8 @@ class HeadFusionTracker:
             clock = _Clock()
             self._reconstruct(depth, K, dm)
             clock.stop(timings, "reconstruction")
+            timings["reconstruction_cpu"] += self._recon_cpu_ms  # the worker's share (reconstruction_thread)
+            self._recon_cpu_ms = 0.0
         return self._result(frame, True, status, timings)
 
     def _initialise(self, frame, depth, K, dm):
@@ -350,20 +371,68 @@ class HeadFusionTracker:
         if n < sc.fuse_all_until or n % sc.fuse_every == 0:
             R_map = self.R @ self.C_R  # volumetric mapping = pose composed with the correction (§3.5.4)
             t_map = self.R @ self.C_t + self.t
-            self.volume.fuse(depth, K, R_map, t_map)
-            # the head model samples r's surface points (the marching-cubes vertex set, without the
-            # triangles); the mesh itself is extracted only where it is used (correction, outputs)
-            surface = self.volume.surface_points(self.volume.cfg.head_model_min_weight)
-            if surface is not None:
-                self._has_reconstruction = True
-                n_r = int(round(self.cfg.eta * len(self.fm.subset)))
-                if n_r > 0:
-                    points, normals = surface
-                    pick = self.rng.choice(len(points), size=min(n_r, len(points)), replace=False)
-                    self._rec_points, self._rec_normals = points[pick], normals[pick]
-        if (self.flags["use_correction"] and not self.flags["fhm"] and self._has_reconstruction
-                and self._n_frames % sc.correction_every == 0):
+            if self._recon_pool is None:
+                self._use_update(self._update_model(depth, K, R_map, t_map, self.rng))
+            else:
+                self._recon_jobs.append(self._recon_pool.submit(self._update_model, depth, K, R_map, t_map,
+                                                                self._recon_rng, True))
+        correct = (self.flags["use_correction"] and not self.flags["fhm"]
+                   and self._n_frames % sc.correction_every == 0)
+        if correct and self._recon_jobs:
+            self._join_reconstruction()  # the correction reads the volume: every fusion so far first
+        if correct and self._has_reconstruction:
             self._correct_bias(K, dm.W, dm.H)
+
+    def _update_model(self, depth, K, R_map, t_map, rng, timed: bool = False):
+        """One fusion and the head model's new reconstruction samples ``(points, normals)``, or None when
+        no surface was observed often enough yet (the tracking thread's :meth:`_use_update` adopts them)."""
+        c0 = time.thread_time()
+        self.volume.fuse(depth, K, R_map, t_map)
+        # the head model samples r's surface points (the marching-cubes vertex set, without the
+        # triangles); the mesh itself is extracted only where it is used (correction, outputs)
+        surface = self.volume.surface_points(self.volume.cfg.head_model_min_weight)
+        out = None
+        if surface is not None:
+            n_r = int(round(self.cfg.eta * len(self.fm.subset)))
+            points, normals = surface
+            if n_r > 0:
+                pick = rng.choice(len(points), size=min(n_r, len(points)), replace=False)
+                out = (points[pick], normals[pick])
+            else:
+                out = (None, None)
+        return (out, (time.thread_time() - c0) * 1e3) if timed else out
+
+    def _use_update(self, update) -> None:
+        if update is None:
+            return
+        self._has_reconstruction = True
+        if update[0] is not None:
+            self._rec_points, self._rec_normals = update
+
+    def _adopt_reconstruction(self, keep: int = 0) -> None:
+        """The reconstruction thread's results adopted in order, waiting for them, until ``keep`` jobs are
+        left in flight; their CPU time (the worker thread's) is counted in the reconstruction stage."""
+        while len(self._recon_jobs) > keep:
+            try:
+                update, cpu_ms = self._recon_jobs.pop(0).result()
+            except Exception as e:  # noqa: BLE001 — one failed model update; the model stays as it was
+                log.warning("reconstruction update failed: %s: %s", type(e).__name__, e)
+                continue
+            self._use_update(update)
+            self._recon_cpu_ms += cpu_ms  # added to the next tracked frame's timings["reconstruction_cpu"]
+
+    def _join_reconstruction(self, adopt: bool = True) -> None:
+        """Every model update in flight finished (and adopted, or with ``adopt=False`` dropped)."""
+        jobs = getattr(self, "_recon_jobs", None)
+        if not jobs:
+            return
+        if adopt:
+            self._adopt_reconstruction()
+            return
+        for f in jobs:
+            if not f.cancel():
+                f.exception()  # wait: it writes into the volume about to be reset
+        jobs.clear()
 
     def _correct_bias(self, K, W, H) -> None:
         """§3.5.4: render **r** into the camera with its volumetric mapping, ICP the 3DMM to that depth
@@ -433,6 +502,7 @@ class HeadFusionTracker:
         try:
             return self._run_frames(sequence, observers, keep_frames, read, out, wall)
         finally:
+            self._join_reconstruction()  # the last frames' model updates
             if pool is not None:
                 for f in pending.values():
                     f.cancel()
@@ -469,6 +539,7 @@ class HeadFusionTracker:
         (correction applied); empty arrays before anything was reconstructed."""
         if self.volume is None:
             return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
+        self._join_reconstruction()
         mesh = self.volume.mesh()
         if mesh is None:
             return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
@@ -482,7 +553,10 @@ class HeadFusionTracker:
                 self._set_shape(fit.vertices)
 
     def close(self) -> None:
-        """Stop the fitting thread and restore the BLAS thread count."""
+        """Stop the fitting and reconstruction threads and restore the BLAS thread count."""
+        if self._recon_pool is not None:
+            self._join_reconstruction()
+            self._recon_pool.shutdown(wait=True)
         if self.worker is not None:
             self.worker.close()
         if self._blas_limit is not None:
