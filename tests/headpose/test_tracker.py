@@ -230,3 +230,26 @@ def test_the_reconstruction_thread_is_deterministic_and_one_frame_behind(sequenc
     assert on1[2] > 1000
     # the worker's CPU time is in the frames' reconstruction stage
     assert sum(r.timings_ms["reconstruction_cpu"] for r in on1[0]) > 0.5 * sum(r.timings_ms["reconstruction_cpu"] for r in off[0])
+
+
+def test_the_face_search_falls_back_to_more_upsampling(biwi):
+    """DlibLandmarkDetector(upsample=0, fallback_upsample=1) (analysis.eye_corner_upsample=0): a face of
+    ~90 px is found by the cheap search (box within a few px of the default search's); at half the size
+    (~45 px, below upsample 0's 80-px window) that search finds nothing and the fallback gives exactly what
+    upsample 1 alone gives."""
+    import types
+
+    import cv2
+
+    frame = biwi[0]
+    cheap, full = DlibLandmarkDetector(upsample=0), DlibLandmarkDetector(upsample=1)
+    both = DlibLandmarkDetector(upsample=0, fallback_upsample=1)
+    assert both.detect(frame) is not None and cheap.detect(frame) is not None and full.detect(frame) is not None
+    assert both.last_box == cheap.last_box and np.abs(np.subtract(both.last_box, full.last_box)).max() <= 4
+    small = types.SimpleNamespace(rgb=cv2.resize(np.asarray(frame.rgb), None, fx=0.5, fy=0.5,
+                                                 interpolation=cv2.INTER_AREA))
+    assert cheap.detect(small) is None
+    lm_full, lm_both = full.detect(small), both.detect(small)
+    assert lm_full is not None and both.last_box == full.last_box
+    np.testing.assert_array_equal(lm_both, lm_full)
+    assert "then upsample=1" in both.describe() and DlibLandmarkDetector(upsample=1, fallback_upsample=1).fallback_upsample is None

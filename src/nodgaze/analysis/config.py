@@ -80,6 +80,10 @@ class AnalysisConfig:
     # eye crops wait until the detections asked for up to that frame are in, so the results are the same as
     # with the detections in the loop (docs/analysis.md "Speed"); false = in the loop's thread
     eye_corner_thread: bool = True
+    # dlib's upsampling passes for the corner detections' face search (null = headpose.dlib_upsample); a search
+    # that finds no face is repeated at headpose.dlib_upsample (0 finds faces down to ~80 px at a quarter of
+    # the cost of 1; docs/analysis.md "Speed")
+    eye_corner_upsample: Optional[int] = None
     conversation: ConversationConfig = field(default_factory=ConversationConfig)  # the embedded input
     session: SessionAnalysisConfig = field(default_factory=SessionAnalysisConfig)
 
@@ -94,6 +98,8 @@ class AnalysisConfig:
             raise ConfigError("analysis.eye_corner_every", f"must be >= 1, got {self.eye_corner_every}")
         if self.eye_corner_box not in ("tracked", "detect"):
             raise ConfigError("analysis.eye_corner_box", f"must be tracked or detect, got {self.eye_corner_box!r}")
+        if self.eye_corner_upsample is not None and not 0 <= self.eye_corner_upsample <= 3:
+            raise ConfigError("analysis.eye_corner_upsample", f"must be 0..3 or null, got {self.eye_corner_upsample}")
         if self.eye_corner_samples < 0:
             raise ConfigError("analysis.eye_corner_samples", f"must be >= 0, got {self.eye_corner_samples}")
         if self.max_frames is not None and self.max_frames < 1:

@@ -491,6 +491,9 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
     corner_detector = None
     if method == "headfusion" and a.eye_corners == "detected":  # its own detector: the tracker's draws stay as they were
         corner_detector = build_detector(tc, has_lm, seed=int(cfg.seed) + 1)
+        if a.eye_corner_upsample is not None and isinstance(corner_detector, DlibLandmarkDetector):
+            corner_detector = DlibLandmarkDetector(corner_detector.predictor_path, upsample=a.eye_corner_upsample,
+                                                   fallback_upsample=tc.dlib_upsample)
     col = FrameCollector(n, tracker, shared, corner_detector, a.eye_corner_every, gaze_model=gaze_model,
                          keep_landmarks=bool(a.video), corner_samples=a.eye_corner_samples,
                          corner_box=a.eye_corner_box, corner_thread=a.eye_corner_thread)
@@ -616,6 +619,7 @@ def _finish(cfg, a, writer, run: _Run):
                "wall_s": wall, "frame_loop_cpu_s": cpu, "cpu_ms_per_frame": 1e3 * cpu / m if m else float("nan"),
                "input_fps": fps_in, "timeline_complete": complete,
                "eye_corners": "detected" if col.corner_detector is not None else "model",
+               "eye_corner_detector": getattr(col.corner_detector, "describe", lambda: "none")(),
                "eye_corner_detections": len(col.corners.samples), "eye_corner_box_calls": col.corner_box_calls, "eye_corner_rejected": col.corners.rejected, **stage_ms}
     gt_R = seq.gt_R[:m] if seq.gt_R is not None else None
     true_euler = None

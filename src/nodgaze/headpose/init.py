@@ -65,19 +65,25 @@ def dlib_predictor_path() -> Path:
 class DlibLandmarkDetector:
     """dlib HOG frontal face detector + 68-point shape predictor; the largest face wins.
 
-    ``upsample``: detector upsampling passes (1 finds faces down to ~40 px at 640x480).
+    ``upsample``: detector upsampling passes (1 finds faces down to ~40 px at 640x480, 0 down to ~80 px at
+    a quarter of the cost); ``fallback_upsample``: when that search finds no face, one more at this many
+    passes (None: none).
     """
 
-    def __init__(self, predictor_path: str | Path | None = None, upsample: int = 1):
+    def __init__(self, predictor_path: str | Path | None = None, upsample: int = 1,
+                 fallback_upsample: int | None = None):
         self.predictor_path = Path(predictor_path) if predictor_path is not None else dlib_predictor_path()
         self.upsample = int(upsample)
+        self.fallback_upsample = None if fallback_upsample is None or int(fallback_upsample) == self.upsample \
+            else int(fallback_upsample)
         self._detector = dlib.get_frontal_face_detector()
         self._predictor = dlib.shape_predictor(str(self.predictor_path))
         self.last_box: tuple[int, int, int, int] | None = None
 
     def describe(self) -> str:
         """What ran, for metrics.json."""
-        return f"dlib(upsample={self.upsample}, predictor={self.predictor_path.name})"
+        fb = "" if self.fallback_upsample is None else f", then upsample={self.fallback_upsample} where none found"
+        return f"dlib(upsample={self.upsample}{fb}, predictor={self.predictor_path.name})"
 
     calls = 0
     found = 0
@@ -93,6 +99,8 @@ class DlibLandmarkDetector:
         self.calls += 1
         rgb = np.ascontiguousarray(frame.rgb, dtype=np.uint8)
         boxes = self._detector(rgb, self.upsample)
+        if len(boxes) == 0 and self.fallback_upsample is not None:
+            boxes = self._detector(rgb, self.fallback_upsample)
         if len(boxes) == 0:
             self.last_box = None
             return None
