@@ -219,3 +219,15 @@ def test_link_repeated_frame_is_a_readable_sequence_of_n_frames(seq_dir, tmp_pat
         link_repeated_frame(seq_dir, out, 3)
     with pytest.raises(DataError, match="frame_00009_rgb.png"):
         link_repeated_frame(seq_dir, tmp_path / "other", 3, frame_number=9)
+
+
+def test_rgb_frame_is_the_frames_image_without_its_depth(seq_dir, tmp_path):
+    """The analysis's video pass reads the RGB image and K only (``BiwiFrames.rgb_frame``): the same pixels
+    and K as the whole frame; an unreadable image is a DataError (drawn as a lost frame)."""
+    seq = read_biwi_sequence(link_repeated_frame(seq_dir, tmp_path / "long" / "01", 2))
+    rgb, K = seq.frames.rgb_frame(1)
+    f = seq.frames[1]
+    assert np.array_equal(rgb, f.rgb) and np.array_equal(K, f.K)
+    (tmp_path / "long" / "01" / "frame_00001_rgb.png").unlink()
+    with pytest.raises(DataError, match="frame_00001_rgb.png"):
+        seq.frames.rgb_frame(1)

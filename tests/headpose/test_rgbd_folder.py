@@ -147,3 +147,14 @@ def test_fuzz_regression_frame_header_past_opencv_limit_is_lost(tmp_path):
     assert f.source.startswith("bad_frame:") and "0000.png" in f.source and f.rgb.shape == (48, 64, 3)
     with pytest.raises(DataError, match="0000.png"):
         read_rgbd_folder(d, on_error="raise").frames[0]
+
+
+def test_rgb_frame_is_the_frames_image_without_its_depth(tmp_path):
+    """``FolderFrames.rgb_frame`` (the analysis's video pass): the frame's pixels and K, no depth decoded; an
+    unreadable image is a DataError."""
+    seq = read_rgbd_folder(_make(tmp_path))
+    rgb, K = seq.frames.rgb_frame(2)
+    assert np.array_equal(rgb, seq.frames[2].rgb) and np.array_equal(K, seq.frames[2].K)
+    (tmp_path / "seq" / "rgb" / f"{seq.frames.stems[2]}.png").write_bytes(b"not a png")
+    with pytest.raises(DataError, match="unreadable RGB image"):
+        seq.frames.rgb_frame(2)

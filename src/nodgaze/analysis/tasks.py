@@ -62,6 +62,7 @@ from nodgaze.headpose.facemodel import load_face_model
 from nodgaze.headpose.init import DlibLandmarkDetector
 from nodgaze.headpose.outputs import SequenceWriter
 from nodgaze.headpose.tracker import build_detector, build_tracker, tracker_config
+from nodgaze.headpose.types import RGBDFrame
 from nodgaze.nod.detector import detect_in_blocks
 from nodgaze.nod.metrics import event_prf
 from nodgaze.nod.model_io import load_model, shipped_model_path
@@ -739,6 +740,21 @@ def _read_ahead(frames, indices, ahead: int):
             yield pending.pop(0).result()
 
 
+class _VideoFrames:
+    """What the video pass reads of a frame: its RGB image and K, through the reader's ``rgb_frame`` where it
+    has one (RGB-D folder, BIWI: the depth is not decoded again), else the whole frame."""
+
+    def __init__(self, frames):
+        self.frames = frames
+        self.rgb_frame = getattr(frames, "rgb_frame", None)
+
+    def __getitem__(self, i: int):
+        if self.rgb_frame is None:
+            return self.frames[i]
+        rgb, K = self.rgb_frame(i)
+        return RGBDFrame(index=i, time_s=float("nan"), rgb=rgb, depth=None, K=K)
+
+
 def _write_video(a, rec, tracker, col, G, O, truth_gaze, events, method, out_dir: Path, m: int) -> dict:
     seq = rec.sequence
     path = out_dir / f"{rec.name}_analysis.mp4"
@@ -754,7 +770,7 @@ def _write_video(a, rec, tracker, col, G, O, truth_gaze, events, method, out_dir
     todo = range(0, m, vid.every)  # a frame not in the video is not decoded at all
     # the frames decoded ahead in threads (cv2 releases the GIL), as the frame loop reads them
     ahead = max(int(getattr(tracker.cfg, "prefetch_frames", 0) or 0), 0) if hasattr(tracker, "cfg") else 0
-    frames = _read_ahead(seq.frames, todo, ahead)
+    frames = _read_ahead(_VideoFrames(seq.frames), todo, ahead)
     try:
         _draw_video(vid, frames, todo, seq, col, G, O, truth_gaze, events, vertices, legend, snap, out_dir)
     finally:

@@ -276,6 +276,11 @@ class BiwiFrames:
     def __len__(self) -> int:
         return len(self.frame_numbers)
 
+    def rgb_frame(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(rgb (H, W, 3) uint8, K)`` of frame ``i`` without reading and registering its depth (the
+        analysis's video pass); an unreadable image raises :class:`DataError`."""
+        return _read_rgb(self.seq_dir / f"frame_{self.frame_numbers[i]:05d}_rgb.png"), self.cals[1].K.copy()
+
     def __getitem__(self, i: int) -> RGBDFrame:
         n = self.frame_numbers[i]
         try:

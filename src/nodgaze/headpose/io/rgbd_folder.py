@@ -194,6 +194,15 @@ class FolderFrames:
         return RGBDFrame(index=i, time_s=i / self.intr.fps, rgb=cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), depth=depth,
                          K=self.intr.K.copy(), landmarks_2d=lm, source=str(rp))
 
+    def rgb_frame(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(rgb (H, W, 3) uint8, K)`` of frame ``i`` without decoding its depth (the analysis's video pass);
+        an unreadable image raises :class:`DataError`."""
+        rp = self.seq_dir / "rgb" / f"{self.stems[i]}.png"
+        bgr = _imread(rp, cv2.IMREAD_COLOR, i)
+        if bgr is None:
+            raise DataError(rp, "missing or unreadable RGB image", row=i)
+        return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), self.intr.K.copy()
+
     def __getitem__(self, i: int) -> RGBDFrame:
         if i < 0:
             i += len(self)
