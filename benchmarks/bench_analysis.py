@@ -23,9 +23,10 @@ Writes outputs/bench/analysis.json:
   reconstruction frames, the eye-corner detections until 60 were accepted): p1's frames played forward and
   back (a continuous motion, its truth re-indexed) for ``N1`` and ``N2`` frames, default settings;
   ``(CPU(N2) - CPU(N1)) / (N2 - N1)`` per stage and in all, its fps, the wall fps of the same
-  difference, the loop thread's own share, and ``two_core_bound_fps`` = 1000 / max(loop thread, the
-  other threads) — a bound for two idle cores (frame readers and 3DMM fits beside the loop), not a
-  measurement;
+  difference, the loop thread's own share, and ``two_core_bound_fps`` = 1000 / max(loop thread, all
+  threads / 2) — the most two idle cores could give (the loop's thread on one, the frame readers, the model
+  update, the corner detections and the 3DMM fits beside it on both), a bound, not a measurement (also
+  for the 300- and 900-frame runs);
 - ``profile_top``: the 15 functions with the most cumulative time in the default run's frame loop
   (cProfile; the main thread only);
 - ``hour_4_person``: the extrapolated end-to-end time of one hour of a 4-person session (labelled an
@@ -142,8 +143,13 @@ def _steady(folder: Path) -> dict:
     return {"frames": list(STEADY), "runs": {str(k): v for k, v in runs.items()}, "cpu_ms_per_frame": cpu,
             "cpu_fps": 1e3 / cpu if cpu > 0 else float("nan"), "wall_fps": 1.0 / wall if wall > 0 else float("nan"),
             "stage_cpu_ms": stages, "main_thread_cpu_ms_per_frame": main,
-            # a bound, not a measurement: the loop's thread on one core, the readers and the 3DMM fits on the other
-            "two_core_bound_fps": 1e3 / max(main, cpu - main) if cpu > 0 else float("nan")}
+            "two_core_bound_fps": _two_core_bound(main, cpu)}
+
+
+def _two_core_bound(main_ms: float, cpu_ms: float) -> float:
+    """A bound, not a measurement: the frames/s two idle cores could give at most — the loop's thread runs
+    frame after frame on one core, and all threads' work shares the two."""
+    return 1e3 / max(main_ms, cpu_ms / 2.0) if cpu_ms and cpu_ms > 0 else float("nan")
 
 
 def _hour(start: dict, steady: dict, cores: int) -> dict:
@@ -190,6 +196,8 @@ def main() -> int:
     b = out["biwi900"]
     b["fps_with_video"] = b["frames"] / (b["wall_s"] + (b.get("video_wall_s") or 0.0))
     b["cpu_bound_fps"] = 1e3 / b["cpu_ms_per_frame"] if b["cpu_ms_per_frame"] else float("nan")
+    for r in (out["thesis"], out["default"], b):
+        r["two_core_bound_fps"] = _two_core_bound(r["main_thread_cpu_ms_per_frame"], r["cpu_ms_per_frame"])
     out["steady"] = _steady(folder)
     out["load_avg_1min_end"] = os.getloadavg()[0]
     s = io.StringIO()
@@ -218,7 +226,8 @@ def main() -> int:
                     (f"BIWI-format, {BIWI_FRAMES} frames, default", b)):
         video = f", with the video {r['frames'] / (r['wall_s'] + r['video_wall_s']):.1f}" if r.get("video_wall_s") else ""
         print(f"FPS {name}: wall {r['fps']:.1f} frames/s{video}; CPU {r['cpu_ms_per_frame']:.1f} ms a frame "
-              f"({1e3 / r['cpu_ms_per_frame']:.1f} frames/s CPU-bound); loop thread {r['main_thread_cpu_ms_per_frame']:.1f} ms")
+              f"({1e3 / r['cpu_ms_per_frame']:.1f} frames/s CPU-bound); loop thread {r['main_thread_cpu_ms_per_frame']:.1f} ms; "
+              f"two-core bound {r['two_core_bound_fps']:.1f} frames/s")
     print(f"FPS steady state ({STEADY[1]} - {STEADY[0]} frames): wall {st['wall_fps']:.1f} frames/s; CPU "
           f"{st['cpu_ms_per_frame']:.1f} ms a frame ({st['cpu_fps']:.1f} frames/s CPU-bound); loop thread "
           f"{st['main_thread_cpu_ms_per_frame']:.1f} ms; two-core bound {st['two_core_bound_fps']:.1f} frames/s")
