@@ -182,6 +182,9 @@ def main() -> int:
     with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
         cfg = compose(config_name="analyze")
     # NODGAZE_BENCH_SESSION: an already generated session folder (the same recordings under an older cache key)
+    if not os.environ.get("NODGAZE_BENCH_SESSION"):
+        print("bench analysis: the embedded session of the current cache key (generated first if it is not in "
+              "data/cache: minutes, not timed; NODGAZE_BENCH_SESSION=<a session folder> uses one already made)", flush=True)
     folder = Path(os.environ["NODGAZE_BENCH_SESSION"]) if os.environ.get("NODGAZE_BENCH_SESSION") else \
         ensure_embedded_session(cfg.paths.cache_dir, cfg.paths.shared_dir, SessionConfig())
     out = {"input": str(folder / "p1"), "cpu_count": os.cpu_count(), "load_avg_1min_start": os.getloadavg()[0],
