@@ -202,3 +202,54 @@ def test_correction_runs_on_its_own_schedule(sequence, monkeypatch):
         tr.volume.cfg = type(tr.volume.cfg)(**{**tr.volume.cfg.__dict__, "min_weight": 1.0})
         tr.run(RGBDSequence("s", sequence.frames[:17]))
     assert calls == [4, 8, 12, 16]
+
+
+def test_the_reconstruction_thread_is_deterministic_and_one_frame_behind(sequence):
+    """headpose.reconstruction_thread (analyze.py's default): the model update of frame t runs beside the
+    tracking of t+1, whose ICP registers against the model as of t-1. Two runs give the same poses to the
+    last digit (the results are adopted at fixed frames, the samples drawn from their own generator); the
+    poses stay within a fraction of a degree of the thesis order's, as accurate; off (the tracker's default,
+    evaluate.py) is the thesis order."""
+    assert tracker_config({}).reconstruction_thread is None  # the entry point decides; the tracker runs it off
+
+    def run(threaded):
+        with build_tracker({**SMALL, "variant": "headfusion", "reconstruction_thread": threaded}) as tr:
+            res = tr.run(sequence).frames
+            return res, tr.volume.num_fused, len(tr.mesh()[0]), tr._recon_pool is not None
+
+    on1, on2, off = run(True), run(True), run(None)
+    assert on1[3] and not off[3]
+    R1, R2, R0 = (np.stack([r.R_cam_head for r in x[0]]) for x in (on1, on2, off))
+    np.testing.assert_array_equal(R1, R2)
+    assert on1[1] == off[1] == len(sequence.frames)  # every frame fused (the first 300), none lost
+    assert not np.array_equal(R1, R0)  # the model really is one update behind
+    diff = [relative_rotation_angle_deg(a, b) for a, b in zip(R1, R0)]
+    assert max(diff) < 0.5  # measured: see docs/analysis.md "Speed"
+    e1, e0 = _errors(on1[0], sequence), _errors(off[0], sequence)
+    assert all(r.tracked for r in on1[0]) and np.mean(e1) < 3.0 and abs(np.mean(e1) - np.mean(e0)) < 0.2
+    assert on1[2] > 1000
+    # the worker's CPU time is in the frames' reconstruction stage
+    assert sum(r.timings_ms["reconstruction_cpu"] for r in on1[0]) > 0.5 * sum(r.timings_ms["reconstruction_cpu"] for r in off[0])
+
+
+def test_the_face_search_falls_back_to_more_upsampling(biwi):
+    """DlibLandmarkDetector(upsample=0, fallback_upsample=1) (analysis.eye_corner_upsample=0): a face of
+    ~90 px is found by the cheap search (box within a few px of the default search's); at half the size
+    (~45 px, below upsample 0's 80-px window) that search finds nothing and the fallback gives exactly what
+    upsample 1 alone gives."""
+    import types
+
+    import cv2
+
+    frame = biwi[0]
+    cheap, full = DlibLandmarkDetector(upsample=0), DlibLandmarkDetector(upsample=1)
+    both = DlibLandmarkDetector(upsample=0, fallback_upsample=1)
+    assert both.detect(frame) is not None and cheap.detect(frame) is not None and full.detect(frame) is not None
+    assert both.last_box == cheap.last_box and np.abs(np.subtract(both.last_box, full.last_box)).max() <= 4
+    small = types.SimpleNamespace(rgb=cv2.resize(np.asarray(frame.rgb), None, fx=0.5, fy=0.5,
+                                                 interpolation=cv2.INTER_AREA))
+    assert cheap.detect(small) is None
+    lm_full, lm_both = full.detect(small), both.detect(small)
+    assert lm_full is not None and both.last_box == full.last_box
+    np.testing.assert_array_equal(lm_both, lm_full)
+    assert "then upsample=1" in both.describe() and DlibLandmarkDetector(upsample=1, fallback_upsample=1).fallback_upsample is None
