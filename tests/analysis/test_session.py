@@ -154,13 +154,14 @@ def test_runs_bridge_gaps_and_drop_short():
 # ------------------------------------------------------------------ the merge on timelines made from the truth
 
 
-def _truth_session(tmp_path: Path, gaze_noise_deg: float, lost: dict | None = None):
+def _truth_session(tmp_path: Path, gaze_noise_deg: float, lost: dict | None = None, cfg=None):
     """Participants' timelines from the embedded session's true poses and fixations (no pixels): gaze =
-    the true visual axis + ``gaze_noise_deg`` (per axis) noise; ``lost = {person: (a, b)}`` frames lost."""
+    the true visual axis + ``gaze_noise_deg`` (per axis) noise; ``lost = {person: (a, b)}`` frames lost;
+    ``cfg`` a :class:`SessionConfig` (default 12 s of the default session)."""
     from nodgaze.analysis.timeline import build_timeline, write_timeline
     from nodgaze.synth.session import SessionConfig, _fixation_points, _head_poses, _write_truth, session_schedule
 
-    cfg = SessionConfig(duration_s=12.0)
+    cfg = cfg or SessionConfig(duration_s=12.0)
     sched = session_schedule(cfg)
     poses = _head_poses(cfg, sched)
     mid = np.array([0.0, 35.0, 45.0])
@@ -265,6 +266,35 @@ def test_eyes_that_disagree_are_not_used(tmp_path):
     m, _ = merge_session(s, parts, out, VFOAConfig(), video_grid=False)
     assert all(m[f"vfoa_gaze_share/{p}"] < 0.35 for p in ("p1", "p2", "p3", "p4")), m
     assert m["vfoa_accuracy"] > m["vfoa_head_accuracy"] - 0.05
+
+
+def _lookdown_accuracy(tmp_path: Path, cfg) -> tuple[float, int]:
+    """The merge on true poses and the *true* gaze (no noise): the share of the look-down frames (truth
+    ``elsewhere``) decided as ``elsewhere``, and their number."""
+    s, parts, _ = _truth_session(tmp_path, 0.0, cfg=cfg)
+    out = tmp_path / "out"
+    out.mkdir()
+    merge_session(s, parts, out, VFOAConfig(), video_grid=False)
+    truth = {(r["frame"], r["person"]): r["target"] for r in csv.DictReader(open(tmp_path / "gen" / "truth.csv"))}
+    look = [r for r in csv.DictReader(open(out / "session.csv")) if truth[(r["frame"], r["person"])] == "elsewhere"]
+    return float(np.mean([r["vfoa"] == "elsewhere" for r in look])) if look else float("nan"), len(look)
+
+
+def test_a_look_down_at_ones_notes_is_decidable(tmp_path):
+    """The session's layout lets a VFOA tell a look-down at one's notes (truth ``elsewhere``) from the cup:
+    with the true gaze (20 s of seed 0, 51 look-down person-frames) the default layout decides them as
+    ``elsewhere`` (measured 1.00); the notes 480 mm from the head (the layout before) lie 16 deg from the cup
+    seen from the eyes, inside the 22-deg ``elsewhere`` radius, and the true gaze reads the cup there
+    (measured 0.00; docs/analysis.md, 'Measured on the embedded session')."""
+    from dataclasses import replace
+
+    from nodgaze.synth.session import SessionConfig
+
+    cfg = SessionConfig(duration_s=20.0)
+    acc, n = _lookdown_accuracy(tmp_path / "default", cfg)
+    acc_before, n_before = _lookdown_accuracy(tmp_path / "before", replace(cfg, notes_distance_mm=480.0))
+    assert n >= 30 and n_before == n, (n, n_before)
+    assert acc > 0.9 and acc_before < 0.2, (acc, acc_before)
 
 
 def test_lost_frames_fall_back_and_others_are_untouched(tmp_path, truth_merge):

@@ -85,7 +85,10 @@ class SessionConfig:
     camera_distance_mm: float = 550.0  # face to camera: eyes ~20 px wide at 640x480, as the conversation
     camera_drop_mm: float = 80.0
     object_height_mm: float = 40.0  # the cup's centre above the table top
-    notes_distance_mm: float = 480.0  # one's notes on the table, horizontally from the head
+    # one's notes on the table, horizontally from the head: 300 mm puts them ~29 deg below the cup seen from
+    # the eyes, so a look-down is decidable as 'elsewhere' (at 480 mm they were 16 deg from the cup, inside the
+    # VFOA's 22-deg elsewhere radius: even the true gaze read the cup; docs/analysis.md)
+    notes_distance_mm: float = 300.0
     turn_s: Tuple[float, float] = (4.0, 7.0)
     listener_at_speaker_p: float = 0.8
     listener_hold_s: Tuple[float, float] = (1.5, 4.0)
