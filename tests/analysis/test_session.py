@@ -354,8 +354,9 @@ def embedded_session(tmp_path_factory):
 @pytest.mark.slow
 def test_embedded_session_vfoa_against_truth(embedded_session):
     """The issue's must-show: ``python analyze.py input=examples/session`` (4 people, 20 s at 15 fps). Measured
-    0.956 with the shipped gaze model 2026.12.4 (head pose alone 0.944, majority 0.454; seed 1 of the session
-    0.929), 0.968 with 2026.12.3 (docs/analysis.md, 'Measured on the embedded session')."""
+    with the shipped gaze model 2026.12.4: 0.983 and 0.970 in two runs (head pose alone 0.953, majority 0.454);
+    on the layout before the notes moved nearer (480 mm) 0.956 (seed 1 of the session 0.929), 0.968 with
+    2026.12.3 (docs/analysis.md, 'Measured on the embedded session')."""
     m = embedded_session
     for p in ("p1", "p2", "p3", "p4"):
         assert f"vfoa_accuracy/{p}" in m and f"vfoa_head_accuracy/{p}" in m and f"nod_event_f1/{p}" in m
@@ -366,7 +367,7 @@ def test_embedded_session_vfoa_against_truth(embedded_session):
 @pytest.mark.slow
 def test_embedded_session_mutual_gaze_against_truth(embedded_session):
     """The issue's bound, kept strict: measured 1.0 (10 of 10 events; head pose alone 1.0) with the shipped gaze
-    model 2026.12.4 and with 2026.12.3 (seed 1 of the session, not this test: 0.963, 12 detected of 14), 0.952
+    model 2026.12.4 (both layouts) and with 2026.12.3 (seed 1 of the session, not this test: 0.963, 12 detected of 14), 0.952
     with 2026.12.2, 0.737 with clgm_synthetic.pt (docs/analysis.md, 'Measured on the embedded session')."""
     assert embedded_session["mutual_gaze_event_f1"] >= 0.8, embedded_session
 
