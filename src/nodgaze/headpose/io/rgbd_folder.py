@@ -168,15 +168,20 @@ class FolderFrames:
     def __len__(self) -> int:
         return len(self.stems)
 
-    def _load(self, i: int) -> RGBDFrame:
-        stem = self.stems[i]
-        rp, dp = self.seq_dir / "rgb" / f"{stem}.png", self.seq_dir / "depth" / f"{stem}.png"
+    def _bgr(self, i: int) -> tuple[Path, np.ndarray]:
+        """Frame ``i``'s RGB image as decoded (BGR), checked against intrinsics.yaml's size."""
+        rp = self.seq_dir / "rgb" / f"{self.stems[i]}.png"
         bgr = _imread(rp, cv2.IMREAD_COLOR, i)
         if bgr is None:
             raise DataError(rp, "missing or unreadable RGB image", row=i)
         if bgr.shape[:2] != (self.intr.height, self.intr.width):
             raise DataError(rp, f"size {bgr.shape[1]}x{bgr.shape[0]} differs from intrinsics.yaml's "
                                 f"{self.intr.width}x{self.intr.height}", row=i)
+        return rp, bgr
+
+    def _load(self, i: int) -> RGBDFrame:
+        rp, bgr = self._bgr(i)
+        dp = self.seq_dir / "depth" / f"{self.stems[i]}.png"
         d = _imread(dp, cv2.IMREAD_UNCHANGED, i)
         if d is None:
             raise DataError(dp, "missing or unreadable depth image", row=i)
@@ -197,10 +202,7 @@ class FolderFrames:
     def rgb_frame(self, i: int) -> tuple[np.ndarray, np.ndarray]:
         """``(rgb (H, W, 3) uint8, K)`` of frame ``i`` without decoding its depth (the analysis's video pass);
         an unreadable image raises :class:`DataError`."""
-        rp = self.seq_dir / "rgb" / f"{self.stems[i]}.png"
-        bgr = _imread(rp, cv2.IMREAD_COLOR, i)
-        if bgr is None:
-            raise DataError(rp, "missing or unreadable RGB image", row=i)
+        _, bgr = self._bgr(i)
         return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), self.intr.K.copy()
 
     def __getitem__(self, i: int) -> RGBDFrame:
