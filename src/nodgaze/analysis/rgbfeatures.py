@@ -105,14 +105,12 @@ class ModelFeatureTracker:
         w = int(c.klt_window_px)
         lk = {"winSize": (w, w), "maxLevel": int(c.klt_levels), "criteria": crit}
         uv0 = self.pairs.uv.astype(np.float32).reshape(-1, 1, 2)
-        p1, st1, _ = cv2.calcOpticalFlowPyrLK(self._gray, gray, uv0, None, **lk)
-        uvb, st2, _ = cv2.calcOpticalFlowPyrLK(gray, self._gray, p1, None, **lk)
-        uv1 = p1.reshape(-1, 2)
+        uv1, st1, _ = cv2.calcOpticalFlowPyrLK(self._gray, gray, uv0, None, **lk)
+        uvb, st2, _ = cv2.calcOpticalFlowPyrLK(gray, self._gray, uv1, None, **lk)
         ok = st1.ravel().astype(bool) & st2.ravel().astype(bool) \
             & (np.linalg.norm((uvb - uv0).reshape(-1, 2), axis=1) < c.klt_fb_max_px)
         self.last_kept = np.flatnonzero(ok)
-        self.pairs = FeaturePairs(self.pairs.X, uv1.astype(np.float64))
-        self._select(ok)
+        self.pairs = FeaturePairs(self.pairs.X[ok], uv1.reshape(-1, 2)[ok].astype(np.float64))
         return self.pairs if len(self) >= c.min_inliers else None
 
     def ransac(self, K, rvec, tvec):

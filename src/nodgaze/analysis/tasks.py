@@ -476,7 +476,8 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
               "gaze": {"path": str(gaze_path), "sha256": file_provenance("m", gaze_path)["m_sha256"],
                        "kind": gaze_model.kind, "version": _gaze_model_version(gaze_path)}}
     facts = {"input": str(rec.path), "input_kind": rec.kind, "input_name": rec.name, "frames_in_input": n,
-             "pose_method": method, "detector": ran, "reconstruction_thread": bool(tc.reconstruction_thread), "provenance/data_fingerprint": _input_fingerprint(rec.path),
+             "pose_method": method, "detector": ran, "reconstruction_thread": bool(tc.reconstruction_thread),
+             "provenance/data_fingerprint": _input_fingerprint(rec.path),
              **file_provenance("nod_model", nod_path), "nod_model_version": models["nod"]["version"],
              **file_provenance("gaze_model", gaze_path), "gaze_model_kind": gaze_model.kind,
              "gaze_model_version": models["gaze"]["version"],
