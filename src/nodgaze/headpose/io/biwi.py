@@ -37,6 +37,7 @@ import re
 from pathlib import Path
 
 import cv2
+import numba
 import numpy as np
 
 from nodgaze.core.errors import DataError, read_text
@@ -53,6 +54,7 @@ __all__ = [
     "BIWI_FPS",
     "BiwiCalibration",
     "read_biwi_depth",
+    "read_biwi_depth_reference",
     "read_calibration",
     "read_biwi_pose",
     "register_depth_to_rgb",
@@ -137,7 +139,24 @@ def read_biwi_depth(path: str | Path, return_runs: bool = False, expected_hw: tu
     length (a first pass reads only the 8-byte run headers), and the header may announce at most
     ``MAX_DEPTH_PIXELS``. Raises :class:`DataError` naming the file and the byte offset for a missing,
     truncated or inconsistent file.
+
+    Both passes are compiled (numba, ``nogil``: the decoding runs in the frame-reader threads beside the
+    frame loop); :func:`read_biwi_depth_reference` is the same decoding in numpy and Python, the reference
+    the tests compare it with (the same array, the same errors).
     """
+    path, buf, width, height = _depth_header(path, expected_hw)
+    b = np.frombuffer(buf, dtype=np.uint8)
+    status, pos, p, n_empty, n_full, runs = _scan_runs(b, width * height)  # pass 1: the run table only
+    if status:
+        _run_error(path, buf, width, height, status, pos, p, n_empty, n_full)
+    if pos != len(buf):
+        log.warning("%s: %d trailing bytes after the last run", path, len(buf) - pos)
+    depth = _fill_runs(b, height, width)  # pass 2: every run is known to fit
+    return (depth, int(runs)) if return_runs else depth
+
+
+def _depth_header(path, expected_hw):
+    """The file's bytes and its checked ``width, height`` (the 8-byte header)."""
     path = Path(path)
     if not path.is_file():
         raise DataError(path, "depth file not found")
@@ -151,25 +170,97 @@ def read_biwi_depth(path: str | Path, return_runs: bool = False, expected_hw: tu
     if expected_hw is not None and (height, width) != tuple(int(v) for v in expected_hw):
         raise DataError(path, f"header size {width}x{height} (byte 0) differs from the calibration's "
                               f"{expected_hw[1]}x{expected_hw[0]}")
+    return path, buf, width, height
+
+
+_TRUNCATED_HEADER, _BAD_RUN, _EMPTY_RUN, _TRUNCATED_VALUES = 1, 2, 3, 4
+
+
+def _run_error(path, buf, width, height, status, pos, p, n_empty, n_full):
+    """The :class:`DataError` of a run table that does not fit (both decoders raise the same)."""
+    n_pix = width * height
+    if status == _TRUNCATED_HEADER:
+        raise DataError(path, f"truncated at byte {pos}: run header missing after {p} of {n_pix} pixels "
+                              f"(file has {len(buf)} bytes)")
+    if status == _BAD_RUN:
+        raise DataError(path, f"bad run at byte {pos}: {n_empty} empty + {n_full} full pixels from pixel "
+                              f"{p} overflow the {width}x{height} image")
+    if status == _EMPTY_RUN:
+        raise DataError(path, f"bad run at byte {pos}: an empty run (0 + 0 pixels) never ends the image")
+    raise DataError(path, f"truncated at byte {pos}: {n_full} depth values announced, "
+                          f"{(len(buf) - pos) // 2} present")
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _i32(b, o):  # pragma: no cover (compiled) little-endian int32 at byte o
+    x = np.int64(b[o]) | (np.int64(b[o + 1]) << 8) | (np.int64(b[o + 2]) << 16) | (np.int64(b[o + 3]) << 24)
+    return x - (np.int64(1) << 32) if x >= (np.int64(1) << 31) else x
+
+
+@numba.njit(cache=True, nogil=True)
+def _scan_runs(b, n_pix):  # pragma: no cover (compiled)
+    """Pass 1 over the run headers: ``(status, byte, pixel, n_empty, n_full, runs)``, status 0 = the table
+    fills the image exactly within the file (else one of the ``_TRUNCATED_HEADER``... codes, at ``byte``)."""
+    nb = b.size
+    pos, p, runs = np.int64(8), np.int64(0), np.int64(0)
+    while p < n_pix:
+        if pos + 8 > nb:
+            return _TRUNCATED_HEADER, pos, p, np.int64(0), np.int64(0), runs
+        n_empty, n_full = _i32(b, pos), _i32(b, pos + 4)
+        if n_empty < 0 or n_full < 0 or p + n_empty + n_full > n_pix:
+            return _BAD_RUN, pos, p, n_empty, n_full, runs
+        if n_empty + n_full == 0:
+            return _EMPTY_RUN, pos, p, n_empty, n_full, runs
+        pos += 8
+        runs += 1
+        p += n_empty
+        if n_full:
+            if pos + 2 * n_full > nb:
+                return _TRUNCATED_VALUES, pos, p, n_empty, n_full, runs
+            pos += 2 * n_full
+            p += n_full
+    return 0, pos, p, np.int64(0), np.int64(0), runs
+
+
+@numba.njit(cache=True, nogil=True)
+def _fill_runs(b, height, width):  # pragma: no cover (compiled)
+    """Pass 2 (after :func:`_scan_runs` accepted the table): the depths as float32, negative ones 0."""
+    out = np.zeros(height * width, np.float32)
+    pos, p = 8, 0
+    while p < out.size:
+        n_empty, n_full = _i32(b, pos), _i32(b, pos + 4)
+        pos += 8
+        p += n_empty
+        for k in range(n_full):
+            v = np.int32(b[pos]) | (np.int32(b[pos + 1]) << 8)
+            v = v - 65536 if v >= 32768 else v  # int16
+            out[p + k] = np.float32(v) if v > 0 else np.float32(0.0)
+            pos += 2
+        p += n_full
+    return out.reshape(height, width)
+
+
+def read_biwi_depth_reference(path: str | Path, return_runs: bool = False,
+                              expected_hw: tuple[int, int] | None = None):
+    """:func:`read_biwi_depth` in numpy and Python (the decoder before the compiled one): the reference
+    the tests compare it with, array-equal, with the same :class:`DataError` for a damaged file."""
+    path, buf, width, height = _depth_header(path, expected_hw)
     n_pix = width * height
     pos, p, runs, full_runs = 8, 0, 0, []
     while p < n_pix:  # pass 1: the run table only
         if pos + 8 > len(buf):
-            raise DataError(path, f"truncated at byte {pos}: run header missing after {p} of {n_pix} pixels "
-                                  f"(file has {len(buf)} bytes)")
+            _run_error(path, buf, width, height, _TRUNCATED_HEADER, pos, p, 0, 0)
         n_empty, n_full = (int(x) for x in np.frombuffer(buf, dtype="<i4", count=2, offset=pos))
         if n_empty < 0 or n_full < 0 or p + n_empty + n_full > n_pix:
-            raise DataError(path, f"bad run at byte {pos}: {n_empty} empty + {n_full} full pixels from pixel "
-                                  f"{p} overflow the {width}x{height} image")
+            _run_error(path, buf, width, height, _BAD_RUN, pos, p, n_empty, n_full)
         if n_empty + n_full == 0:
-            raise DataError(path, f"bad run at byte {pos}: an empty run (0 + 0 pixels) never ends the image")
+            _run_error(path, buf, width, height, _EMPTY_RUN, pos, p, n_empty, n_full)
         pos += 8
         runs += 1
         p += n_empty
         if n_full:
             if pos + 2 * n_full > len(buf):
-                raise DataError(path, f"truncated at byte {pos}: {n_full} depth values announced, "
-                                      f"{(len(buf) - pos) // 2} present")
+                _run_error(path, buf, width, height, _TRUNCATED_VALUES, pos, p, n_empty, n_full)
             full_runs.append((p, pos, n_full))
             pos += 2 * n_full
             p += n_full
