@@ -47,6 +47,8 @@ def _scene(rng, h, w, dtype):
         depth[bad < 0.01] = np.nan
         depth[(bad >= 0.01) & (bad < 0.02)] = -5.0
         depth[(bad >= 0.02) & (bad < 0.025)] = np.inf
+        if dtype == np.float64:  # finite, but past float32's range once registered: inf in the output
+            depth[(bad >= 0.025) & (bad < 0.03)] = 1e39
     else:
         depth = np.round(depth)
     return depth.astype(dtype)
@@ -63,13 +65,13 @@ def test_generated_depth_registers_as_the_reference(seed, dtype):
     # up to 40 degrees and 300 mm: pixels fall outside the RGB image, behind the camera and onto each other
     R = Rotation.from_euler("xyz", rng.uniform(-40, 40, 3), degrees=True).as_matrix()
     t = rng.uniform(-300, 300, 3)
-    with np.errstate(invalid="ignore"):  # the reference casts NaN/out-of-range projections before testing them
+    with np.errstate(invalid="ignore", over="ignore"):  # the reference casts NaN/out-of-range values
         ref = register_depth_reference(depth, K_d, K_r, R, t, (H, W))
     out = register_depth(depth, K_d, K_r, R, t, (H, W))
     assert out.dtype == np.float32 and out.shape == (H, W)
     assert np.array_equal(out, ref)
     assert 0.05 < np.mean(out > 0) < 0.95  # a real registration, neither empty nor full
-    assert np.isfinite(out).all() and out.min() >= 0
+    assert out.min() >= 0 and np.isfinite(out).all() == (dtype != np.float64)
 
 
 def _runs_file(path, rng, h, w):

@@ -43,7 +43,11 @@ def register_depth(depth: np.ndarray, K_depth: np.ndarray, K_rgb: np.ndarray, R:
 
 @numba.njit(cache=True, nogil=True)
 def _register_kernel(depth, fxd, fyd, cxd, cyd, fxr, fyr, cxr, cyr, R, t, H, W):  # pragma: no cover (compiled)
-    zbuf = np.full(H * W, np.inf)
+    # the z-buffer is the float32 output itself, NaN = nothing landed yet: rounding to float32 keeps the order,
+    # so the nearest float32 depth is the float32 of the nearest depth (the reference's minimum, then its cast);
+    # an infinite depth never wins a minimum there and is skipped here
+    out = np.full((H, W), np.nan, np.float32)
+    flat = out.reshape(H * W)
     h, w = depth.shape
     for v in range(h):
         for u in range(w):
@@ -54,7 +58,7 @@ def _register_kernel(depth, fxd, fyd, cxd, cyd, fxr, fyr, cxr, cyr, R, t, H, W):
             x = (u - cxd) * z / fxd
             y = (v - cyd) * z / fyd
             zr = ((x * R[2, 0] + y * R[2, 1]) + z * R[2, 2]) + t[2]
-            if not zr > 0:
+            if not (zr > 0 and zr < np.inf):
                 continue
             xr = ((x * R[0, 0] + y * R[0, 1]) + z * R[0, 2]) + t[0]
             yr = ((x * R[1, 0] + y * R[1, 1]) + z * R[1, 2]) + t[1]
@@ -62,12 +66,12 @@ def _register_kernel(depth, fxd, fyd, cxd, cyd, fxr, fyr, cxr, cyr, R, t, H, W):
             fv = np.rint(fyr * yr / zr + cyr)
             if fu >= 0 and fu < W and fv >= 0 and fv < H:  # NaN fails every comparison
                 k = int(fv) * W + int(fu)
-                if zr < zbuf[k]:
-                    zbuf[k] = zr
-    out = np.empty((H, W), np.float32)
-    flat = out.reshape(H * W)
+                z32 = np.float32(zr)
+                if not flat[k] <= z32:  # nothing yet (NaN) or farther
+                    flat[k] = z32
     for k in range(H * W):
-        flat[k] = np.float32(zbuf[k]) if zbuf[k] < np.inf else np.float32(0.0)
+        if flat[k] != flat[k]:
+            flat[k] = 0.0
     return out
 
 
