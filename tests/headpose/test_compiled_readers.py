@@ -137,3 +137,35 @@ def test_the_kernels_are_compiled_without_the_gil(seq_dir):
     for kernel in (registration._register_kernel, biwi._scan_runs, biwi._fill_runs):
         assert kernel.targetoptions.get("nogil") is True and kernel.targetoptions.get("cache") is not False
         assert kernel.signatures, kernel  # it ran
+
+
+@pytest.mark.parametrize("kind", ["rgb", "grey", "rgba", "rgb16", "palette"])
+def test_the_rgb_read_equals_the_swapped_bgr_read(tmp_path, seq_dir, kind):
+    """The readers decode the RGB image as RGB (cv2.IMREAD_COLOR_RGB) instead of BGR and a channel swap:
+    the same pixels for every kind of PNG an RGB folder may hold, and for the real BIWI frame."""
+    import cv2
+    from PIL import Image
+
+    from nodgaze.headpose.io.biwi import _read_rgb
+    from nodgaze.headpose.io.rgbd_folder import read_rgbd_folder, write_rgbd_frame
+
+    rng = np.random.default_rng(5)
+    img = rng.integers(0, 256, (24, 32, 3), dtype=np.uint8)
+    d = tmp_path / "seq"
+    write_rgbd_frame(d, "0000", img, np.full((24, 32), 900.0))
+    (d / "intrinsics.yaml").write_text("fx: 40.0\nfy: 40.0\ncx: 15.5\ncy: 11.5\nwidth: 32\nheight: 24\n")
+    p = d / "rgb" / "0000.png"
+    if kind == "grey":
+        cv2.imwrite(str(p), img[..., 0])
+    elif kind == "rgba":
+        cv2.imwrite(str(p), np.dstack([img, img[..., :1]]))
+    elif kind == "rgb16":
+        cv2.imwrite(str(p), img.astype(np.uint16) * 257 + rng.integers(0, 257, img.shape).astype(np.uint16))
+    elif kind == "palette":
+        Image.fromarray(img).quantize(16).save(p)
+    swapped = cv2.cvtColor(cv2.imread(str(p), cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
+    seq = read_rgbd_folder(d, on_error="raise")
+    assert np.array_equal(seq.frames[0].rgb, swapped) and np.array_equal(seq.frames.rgb_frame(0)[0], swapped)
+    assert np.array_equal(_read_rgb(p), swapped)
+    png = seq_dir / "frame_00003_rgb.png"
+    assert np.array_equal(_read_rgb(png), cv2.cvtColor(cv2.imread(str(png), cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB))

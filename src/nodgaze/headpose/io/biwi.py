@@ -310,12 +310,12 @@ def _read_rgb(path: Path) -> np.ndarray:
     if not path.is_file():
         raise DataError(path, "RGB image not found")
     try:
-        bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
+        rgb = cv2.imread(str(path), cv2.IMREAD_COLOR_RGB)  # decoded as RGB: no channel swap after it
     except cv2.error as e:  # e.g. a header announcing more pixels than OpenCV allows
         raise DataError(path, f"not a readable image ({str(e).strip().splitlines()[-1][:120]})") from None
-    if bgr is None:
+    if rgb is None:
         raise DataError(path, "not a readable image")
-    return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)  # the channel swap: 2 ms as a strided numpy copy, 0.04 ms here
+    return rgb
 
 
 def _load_cals(seq_dir: Path) -> tuple[BiwiCalibration, BiwiCalibration]:

@@ -168,19 +168,20 @@ class FolderFrames:
     def __len__(self) -> int:
         return len(self.stems)
 
-    def _bgr(self, i: int) -> tuple[Path, np.ndarray]:
-        """Frame ``i``'s RGB image as decoded (BGR), checked against intrinsics.yaml's size."""
+    def _rgb(self, i: int) -> tuple[Path, np.ndarray]:
+        """Frame ``i``'s RGB image (decoded as RGB: no channel swap after it), checked against
+        intrinsics.yaml's size."""
         rp = self.seq_dir / "rgb" / f"{self.stems[i]}.png"
-        bgr = _imread(rp, cv2.IMREAD_COLOR, i)
-        if bgr is None:
+        rgb = _imread(rp, cv2.IMREAD_COLOR_RGB, i)
+        if rgb is None:
             raise DataError(rp, "missing or unreadable RGB image", row=i)
-        if bgr.shape[:2] != (self.intr.height, self.intr.width):
-            raise DataError(rp, f"size {bgr.shape[1]}x{bgr.shape[0]} differs from intrinsics.yaml's "
+        if rgb.shape[:2] != (self.intr.height, self.intr.width):
+            raise DataError(rp, f"size {rgb.shape[1]}x{rgb.shape[0]} differs from intrinsics.yaml's "
                                 f"{self.intr.width}x{self.intr.height}", row=i)
-        return rp, bgr
+        return rp, rgb
 
     def _load(self, i: int) -> RGBDFrame:
-        rp, bgr = self._bgr(i)
+        rp, rgb = self._rgb(i)
         dp = self.seq_dir / "depth" / f"{self.stems[i]}.png"
         d = _imread(dp, cv2.IMREAD_UNCHANGED, i)
         if d is None:
@@ -189,21 +190,20 @@ class FolderFrames:
             raise DataError(dp, f"depth must be a single-channel 16-bit PNG in mm, got {d.dtype} {d.shape}", row=i)
         depth = d.astype(np.float32)
         if self.intr.registered:
-            if depth.shape != bgr.shape[:2]:
+            if depth.shape != rgb.shape[:2]:
                 raise DataError(dp, "registered depth must have the RGB image's size", row=i)
         else:
             if depth.shape != tuple(self.intr.depth_size):
                 raise DataError(dp, f"depth size {depth.shape} differs from depth_intrinsics", row=i)
-            depth = register_depth(depth, self.intr.K_depth, self.intr.K, self.intr.R, self.intr.t, bgr.shape[:2])
+            depth = register_depth(depth, self.intr.K_depth, self.intr.K, self.intr.R, self.intr.t, rgb.shape[:2])
         lm = None if self.landmarks is None else np.asarray(self.landmarks[i], dtype=np.float64)
-        return RGBDFrame(index=i, time_s=i / self.intr.fps, rgb=cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), depth=depth,
+        return RGBDFrame(index=i, time_s=i / self.intr.fps, rgb=rgb, depth=depth,
                          K=self.intr.K.copy(), landmarks_2d=lm, source=str(rp))
 
     def rgb_frame(self, i: int) -> tuple[np.ndarray, np.ndarray]:
         """``(rgb (H, W, 3) uint8, K)`` of frame ``i`` without decoding its depth (the analysis's video pass);
         an unreadable image raises :class:`DataError`."""
-        _, bgr = self._bgr(i)
-        return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), self.intr.K.copy()
+        return self._rgb(i)[1], self.intr.K.copy()
 
     def __getitem__(self, i: int) -> RGBDFrame:
         if i < 0:
