@@ -19,6 +19,10 @@ Writes outputs/bench/analysis.json:
   the session's truth (``pose_mean_error_deg``, ``gaze_mean_error_deg``, ``nod_event_f1``);
 - ``biwi900``: the 900-frame BIWI-format sequence, default settings with the video, the same keys, and
   ``fps_with_video`` = frames / (loop + video pass wall time);
+- ``biwi_read_parts_ms``: the thread CPU ms of reading the BIWI fixture frame, part by part (``png``: the RGB
+  image, ``depth_bin``: the run-length depth, ``registration``: depth -> RGB camera, ``frame``: all of it with
+  the pose file, as a frame-reader thread does it), and the numpy references of the two compiled parts
+  (``depth_bin_numpy``, ``registration_numpy``: the same arrays; docs/analysis.md "Speed"); medians of 5 x 20;
 - ``steady``: the cost of a frame once the start-up work is done (every frame fused for the first 300
   reconstruction frames, the eye-corner detections until 60 were accepted): p1's frames played forward and
   back (a continuous motion, its truth re-indexed) for ``N1`` and ``N2`` frames, default settings;
@@ -128,6 +132,32 @@ def _run(overrides: list[str], inp: Path, profile: bool):
     return out, prof
 
 
+def _biwi_read_parts(seq_dir: Path, reps: int = 20, rounds: int = 5) -> dict:
+    """Thread CPU ms of each part of reading one BIWI frame (the module docstring's ``biwi_read_parts_ms``),
+    the parts interleaved round by round so that the machine's load falls on all of them alike."""
+    from nodgaze.headpose.io import biwi
+    from nodgaze.headpose.io.registration import register_depth, register_depth_reference
+
+    cals = biwi._load_cals(seq_dir)
+    (dc, rc), png, dep = cals, seq_dir / "frame_00003_rgb.png", seq_dir / "frame_00003_depth.bin"
+    depth = biwi.read_biwi_depth(dep)
+    parts = {"png": lambda: biwi._read_rgb(png), "depth_bin": lambda: biwi.read_biwi_depth(dep),
+             "registration": lambda: register_depth(depth, dc.K, rc.K, rc.R, rc.t, (rc.height, rc.width)),
+             "frame": lambda: biwi._frame(seq_dir, 3, 0, cals),
+             "depth_bin_numpy": lambda: biwi.read_biwi_depth_reference(dep),
+             "registration_numpy": lambda: register_depth_reference(depth, dc.K, rc.K, rc.R, rc.t, (rc.height, rc.width))}
+    times: dict = {k: [] for k in parts}
+    for f in parts.values():
+        f()  # compiled kernels loaded, files in the page cache
+    for _ in range(rounds):
+        for k, f in parts.items():
+            c0 = time.thread_time()
+            for _ in range(reps):
+                f()
+            times[k].append(1e3 * (time.thread_time() - c0) / reps)
+    return {k: sorted(v)[len(v) // 2] for k, v in times.items()}
+
+
 def _steady(folder: Path) -> dict:
     """The steady cost of a frame: two forward-and-back recordings of p1, the difference of their loops."""
     runs = {}
@@ -196,6 +226,7 @@ def main() -> int:
         shared = Path(str(cfg.paths.shared_dir))
         biwi = link_repeated_frame(shared / "fixtures" / "biwi" / "hpdb" / "01", Path(tmp) / "01", BIWI_FRAMES)
         out["biwi900"], _ = _run(["analysis.video=true"], biwi, profile=False)
+    out["biwi_read_parts_ms"] = _biwi_read_parts(shared / "fixtures" / "biwi" / "hpdb" / "01")
     b = out["biwi900"]
     b["fps_with_video"] = b["frames"] / (b["wall_s"] + (b.get("video_wall_s") or 0.0))
     b["cpu_bound_fps"] = 1e3 / b["cpu_ms_per_frame"] if b["cpu_ms_per_frame"] else float("nan")
@@ -225,6 +256,7 @@ def main() -> int:
     path.write_text(json.dumps(out, indent=2))
     print(json.dumps({k: v for k, v in out.items() if k != "profile_top"}, indent=2))
     print("\n".join(out["profile_top"]))
+    print("READ a BIWI frame, thread CPU ms: " + ", ".join(f"{k} {v:.2f}" for k, v in out["biwi_read_parts_ms"].items()))
     for name, r in (("session p1, 300 frames, thesis", t), ("session p1, 300 frames, default", d),
                     (f"BIWI-format, {BIWI_FRAMES} frames, default", b)):
         video = f", with the video {r['frames'] / (r['wall_s'] + r['video_wall_s']):.1f}" if r.get("video_wall_s") else ""
