@@ -20,9 +20,10 @@ Writes outputs/bench/analysis.json:
 - ``biwi900``: the 900-frame BIWI-format sequence, default settings with the video, the same keys, and
   ``fps_with_video`` = frames / (loop + video pass wall time);
 - ``biwi_read_parts_ms``: the thread CPU ms of reading the BIWI fixture frame, part by part (``png``: the RGB
-  image, ``depth_bin``: the run-length depth, ``registration``: depth -> RGB camera, ``frame``: all of it with
-  the pose file, as a frame-reader thread does it), and the numpy references of the two compiled parts
-  (``depth_bin_numpy``, ``registration_numpy``: the same arrays; docs/analysis.md "Speed"); medians of 5 x 20;
+  image, ``depth_bin``: the run-length depth, ``registration``: depth -> RGB camera, ``frame``: all of it as
+  a frame-reader thread does it; the pose files are read once, with the sequence) and the numpy references
+  of the two compiled parts (``depth_bin_numpy``, ``registration_numpy``: the same arrays; docs/analysis.md
+  "Speed"); medians of 5 x 20;
 - ``steady``: the cost of a frame once the start-up work is done (every frame fused for the first 300
   reconstruction frames, the eye-corner detections until 60 were accepted): p1's frames played forward and
   back (a continuous motion, its truth re-indexed) for ``N1`` and ``N2`` frames, default settings;
@@ -143,7 +144,7 @@ def _biwi_read_parts(seq_dir: Path, reps: int = 20, rounds: int = 5) -> dict:
     depth = biwi.read_biwi_depth(dep)
     parts = {"png": lambda: biwi._read_rgb(png), "depth_bin": lambda: biwi.read_biwi_depth(dep),
              "registration": lambda: register_depth(depth, dc.K, rc.K, rc.R, rc.t, (rc.height, rc.width)),
-             "frame": lambda: biwi._frame(seq_dir, 3, 0, cals),
+             "frame": lambda: biwi._frame(seq_dir, 3, 0, cals, with_pose=False),
              "depth_bin_numpy": lambda: biwi.read_biwi_depth_reference(dep),
              "registration_numpy": lambda: register_depth_reference(depth, dc.K, rc.K, rc.R, rc.t, (rc.height, rc.width))}
     times: dict = {k: [] for k in parts}

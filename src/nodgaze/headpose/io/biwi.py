@@ -322,7 +322,10 @@ def _load_cals(seq_dir: Path) -> tuple[BiwiCalibration, BiwiCalibration]:
     return read_calibration(seq_dir / "depth.cal"), read_calibration(seq_dir / "rgb.cal")
 
 
-def _frame(seq_dir: Path, frame_number: int, index: int, cals) -> tuple[RGBDFrame, np.ndarray, np.ndarray]:
+def _frame(seq_dir: Path, frame_number: int, index: int, cals,
+           with_pose: bool = True) -> tuple[RGBDFrame, np.ndarray | None, np.ndarray | None]:
+    """One frame and its ground truth; ``with_pose=False``: ``(frame, None, None)`` without reading the pose
+    file (the sequence reads every frame's pose once, at its start)."""
     depth_cal, rgb_cal = cals
     stem = seq_dir / f"frame_{frame_number:05d}"
     rgb = _read_rgb(Path(f"{stem}_rgb.png"))
@@ -332,7 +335,9 @@ def _frame(seq_dir: Path, frame_number: int, index: int, cals) -> tuple[RGBDFram
                                              f"{depth_cal.width}x{depth_cal.height}")
     reg = register_depth_to_rgb(depth, depth_cal, rgb_cal, rgb.shape[:2])
     pose_path = Path(f"{stem}_pose.txt")
-    if pose_path.is_file():
+    if not with_pose:
+        gt_R = gt_t = None
+    elif pose_path.is_file():
         gt_R, gt_t = biwi_pose_to_sfm(*read_biwi_pose(pose_path), rgb_cal)
     else:
         gt_R, gt_t = np.full((3, 3), np.nan), np.full(3, np.nan)
@@ -375,7 +380,7 @@ class BiwiFrames:
     def __getitem__(self, i: int) -> RGBDFrame:
         n = self.frame_numbers[i]
         try:
-            return _frame(self.seq_dir, n, i, self.cals)[0]
+            return _frame(self.seq_dir, n, i, self.cals, with_pose=False)[0]  # the poses: read_biwi_sequence
         except DataError as e:
             if self.on_error == "raise":
                 raise
