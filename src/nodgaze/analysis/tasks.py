@@ -202,6 +202,9 @@ class FrameCollector:
         if not self.corner_samples:
             return False
         while self._asked and len(self.corners.samples) + len(self._asked) >= self.corner_samples:
+            if self._pending:  # the waiting frames' crops first, each with the detections asked up to it
+                self._drain(block=True)  # (applying a later one first made their crops depend on timing)
+                continue
             self._apply(self._asked.pop(0).result())
         return len(self.corners.samples) >= self.corner_samples
 
