@@ -33,9 +33,13 @@ Writes outputs/bench/analysis.json:
   extrapolation: start-up frames at the 300-frame run's CPU, the rest at the steady cost, four
   participants on this machine's cores);
 - ``checks``: ``frame_loop_fps >= 60`` (the issue's target, default run, wall clock), ``biwi900_fps >= 60``
-  (the issue's own measurement, wall clock), ``cpu_bound_fps >= 60`` (1000 / cpu_ms_per_frame of the
-  default 300-frame run), ``steady_cpu_fps >= 60`` (the steady cost), and ``pose_error_increase_deg <= 0.3``
-  (default minus thesis).
+  (the issue's own measurement, wall clock), ``two_core_bound_fps >= 60``, ``biwi900_two_core_bound_fps >= 60``
+  and ``steady_two_core_bound_fps >= 60`` (1000 / max(loop thread, process CPU / 2) of the default 300-frame
+  run, the BIWI-format run and the steady state: the CPU-time form of the issue's "60 frames/s on this
+  machine", which has two cores; robust to the other jobs' load, unlike the wall clock), and
+  ``pose_error_increase_deg <= 0.3`` (default minus thesis). The one-core figures (``cpu_bound_fps`` = 1000 /
+  process CPU ms, ``steady.cpu_fps``) stay in the output but are not checked: they ask 60 frames/s of ONE
+  core, twice the issue's target. ``run.py`` exits 1 when a check misses.
 
 The last lines printed are the fps lines (``FPS ...``), one per recording.
 """
@@ -213,10 +217,13 @@ def main() -> int:
     out["speedup_cpu"] = t["cpu_ms_per_frame"] / d["cpu_ms_per_frame"]
     out["pose_error_increase_deg"] = d["pose_mean_error_deg"] - t["pose_mean_error_deg"]
     out["hour_4_person"] = _hour(d, st, os.cpu_count() or 1)
+    # the issue's "60 frames/s on this machine" is two cores: the CPU-time checks are the two-core bound (the
+    # one-core figure, 1000 / CPU ms, is kept in the output as cpu_bound_fps / cpu_fps, not checked)
     out["checks"] = [check("frame_loop_fps", d["fps"], ">=", 60.0, "frames/s"),
                      check("biwi900_fps", b["fps"], ">=", 60.0, "frames/s"),
-                     check("cpu_bound_fps", out["cpu_bound_fps"], ">=", 60.0, "frames/s"),
-                     check("steady_cpu_fps", st["cpu_fps"], ">=", 60.0, "frames/s"),
+                     check("two_core_bound_fps", d["two_core_bound_fps"], ">=", 60.0, "frames/s"),
+                     check("biwi900_two_core_bound_fps", b["two_core_bound_fps"], ">=", 60.0, "frames/s"),
+                     check("steady_two_core_bound_fps", st["two_core_bound_fps"], ">=", 60.0, "frames/s"),
                      check("pose_error_increase_deg", out["pose_error_increase_deg"], "<=", 0.3, "deg")]
     out["targets"] = ("frame loop of one participant (tracking, landmark detection, eye crops, gaze) >= 60 frames/s; "
                       "the speed settings cost at most 0.3 deg of head-pose error")

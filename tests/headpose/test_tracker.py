@@ -232,6 +232,39 @@ def test_the_reconstruction_thread_is_deterministic_and_one_frame_behind(sequenc
     assert sum(r.timings_ms["reconstruction_cpu"] for r in on1[0]) > 0.5 * sum(r.timings_ms["reconstruction_cpu"] for r in off[0])
 
 
+def test_the_start_up_schedule_keys(sequence, monkeypatch):
+    """headpose.schedule.startup_fuse_every / startup_surface_every (analyze.py's start-up, docs/analysis.md
+    "Speed"): 1 / 1 is the thesis's order (every frame fused, the head model's samples after each fusion);
+    2 fuses every 2nd start-up frame; 3 recomputes the surface points after every 3rd start-up fusion and
+    after the start-up's last; both track the sequence as accurately as the thesis order. A value below 1
+    is refused naming the key."""
+    from nodgaze.headpose.tsdf import TSDFVolume
+
+    assert tracker_config({}).schedule.startup_fuse_every == 1 and tracker_config({}).schedule.startup_surface_every == 1
+    with pytest.raises(ConfigError, match="headpose.schedule.startup_surface_every"):
+        tracker_config({"schedule": {"startup_surface_every": 0}})
+    calls = []
+    orig = TSDFVolume.surface_points
+    monkeypatch.setattr(TSDFVolume, "surface_points", lambda self, *a: calls.append(self.num_fused) or orig(self, *a))
+
+    def run(**sched):
+        calls.clear()
+        cfg = {**SMALL, "variant": "headfusion", "schedule": {"fuse_all_until": 20, **sched}}
+        with build_tracker(cfg) as tr:
+            res = tr.run(sequence).frames
+            return res, tr.volume.num_fused, list(calls)
+
+    thesis, f2, s3 = run(), run(startup_fuse_every=2), run(startup_surface_every=3)
+    n = len(sequence.frames)  # 30: 20 start-up frames, then every 5th (20, 25)
+    assert thesis[1] == 20 + 2 and thesis[2] == list(range(1, 23))
+    assert f2[1] == 10 + 2  # start-up frames 0, 2, ..., 18
+    assert s3[1] == thesis[1] and s3[2] == [1, 4, 7, 10, 13, 16, 19, 20, 21, 22]  # after fusions 1, 4, ..., the 20th, then each
+    e0 = np.mean(_errors(thesis[0], sequence))
+    for res, *_ in (f2, s3):
+        assert all(r.tracked for r in res) and len(res) == n
+        assert abs(np.mean(_errors(res, sequence)) - e0) < 0.3
+
+
 def test_the_face_search_falls_back_to_more_upsampling(biwi):
     """DlibLandmarkDetector(upsample=0, fallback_upsample=1) (analysis.eye_corner_upsample=0): a face of
     ~90 px is found by the cheap search (box within a few px of the default search's); at half the size

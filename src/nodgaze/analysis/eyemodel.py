@@ -78,6 +78,18 @@ class EyeCornerCalibration:
         self.samples.append(X)
         return True
 
+    def median_se_px(self, K, R_cam_head, t_cam_head, n: int | None = None) -> float:
+        """How settled the running median is: the largest of the four corners' standard errors of the median
+        (1.2533 sd / sqrt(n), the asymptotic value for a normal sample, per head-frame axis, as one 3D
+        length), in image pixels at the corner's depth on a frame tracked at ``R, t``, over the first ``n``
+        samples (all: None); inf with fewer than 3."""
+        S = np.stack(self.samples[:n] if n is not None else self.samples) if self.samples else np.zeros((0, 4, 3))
+        if len(S) < 3:
+            return float("inf")
+        se_mm = np.linalg.norm(1.2533 * S.std(axis=0, ddof=1) / np.sqrt(len(S)), axis=1)  # (4,)
+        z = (np.median(S, axis=0) @ np.asarray(R_cam_head, dtype=np.float64).T + t_cam_head)[:, 2]
+        return float(np.max(float(np.asarray(K, dtype=np.float64)[0, 0]) * se_mm / np.maximum(z, 1.0)))
+
     def landmarks(self, landmarks68_head: np.ndarray) -> np.ndarray:
         """``landmarks68_head`` with the eye corners replaced by the median of the detections so far
         (unchanged before the first one)."""

@@ -69,6 +69,13 @@ class ScheduleConfig:
 
     fuse_all_until: int = 300  # fuse every frame for the first 300 reconstruction frames (thesis)
     fuse_every: int = 5  # then every 5th frame (thesis)
+    # within the first fuse_all_until frames: fuse every N-th frame only (thesis 1 = every frame; ours)
+    startup_fuse_every: int = 1
+    # within the first fuse_all_until frames: the head model's reconstruction samples (surface points of r,
+    # §3.5.3) recomputed after every N-th fusion only (thesis 1 = after each; afterwards after each; ours).
+    # The tracker's defaults are the thesis's (train/evaluate, the ch. 3 tables); analyze.py sets its own
+    # (conf/analyze.yaml, docs/analysis.md "Speed")
+    startup_surface_every: int = 1
     correction_every: int = 100  # pose bias correction period, frames (thesis)
     correction_max_deg: float = 10.0  # larger estimated biases are rejected as failed registrations (ours)
     correction_max_mm: float = 30.0  # (ours)
@@ -134,6 +141,11 @@ class TrackerConfig:
         if not (c > 0 and math.isfinite(c)):  # NaN compares False: refused too (found by tests/fuzz/test_fuzz_configs.py)
             raise ConfigError("headpose.c" if self.c is not None else "headpose.fitting.c",
                               f"must be a finite number > 0, got {c}")
+        sc = self.schedule
+        for key in ("fuse_all_until", "fuse_every", "startup_fuse_every", "startup_surface_every", "correction_every"):
+            low = 0 if key == "fuse_all_until" else 1
+            if int(getattr(sc, key)) < low:
+                raise ConfigError(f"headpose.schedule.{key}", f"must be >= {low}, got {getattr(sc, key)}")
         flags = self.flags  # checks the variant name
         # the fit follows the flags and the stiffness factor
         self.fitting = dataclasses.replace(self.fitting, use_laplacian=flags["use_laplacian"],
@@ -240,6 +252,7 @@ class HeadFusionTracker:
         self._has_reconstruction = False  # r has an observed surface (the volume only grows)
         self._n_frames = 0  # tracked frames since the first initialisation
         self._n_recon = 0  # frames considered for fusion
+        self._n_fused = 0  # fusions made
         self._n_init = 0
         # the reconstruction thread's own generator for the head-model samples (the tracking thread's draws
         # for KLT stay in self.rng): the same sequence whatever the threads' timing
@@ -368,14 +381,19 @@ class HeadFusionTracker:
         sc = self.cfg.schedule
         n = self._n_recon
         self._n_recon += 1
-        if n < sc.fuse_all_until or n % sc.fuse_every == 0:
+        startup = n < sc.fuse_all_until
+        if (startup and n % sc.startup_fuse_every == 0) or (not startup and n % sc.fuse_every == 0):
             R_map = self.R @ self.C_R  # volumetric mapping = pose composed with the correction (§3.5.4)
             t_map = self.R @ self.C_t + self.t
+            # the head model's samples after this fusion (start-up: every startup_surface_every-th fusion)
+            surface = not startup or self._n_fused % sc.startup_surface_every == 0 \
+                or n + sc.startup_fuse_every >= sc.fuse_all_until  # the start-up's last fusion: the model up to date
+            self._n_fused += 1
             if self._recon_pool is None:
-                self._use_update(self._update_model(depth, K, R_map, t_map, self.rng))
+                self._use_update(self._update_model(depth, K, R_map, t_map, self.rng, surface=surface))
             else:
                 self._recon_jobs.append(self._recon_pool.submit(self._update_model, depth, K, R_map, t_map,
-                                                                self._recon_rng, True))
+                                                                self._recon_rng, True, surface))
         correct = (self.flags["use_correction"] and not self.flags["fhm"]
                    and self._n_frames % sc.correction_every == 0)
         if correct and self._recon_jobs:
@@ -383,14 +401,15 @@ class HeadFusionTracker:
         if correct and self._has_reconstruction:
             self._correct_bias(K, dm.W, dm.H)
 
-    def _update_model(self, depth, K, R_map, t_map, rng, timed: bool = False):
+    def _update_model(self, depth, K, R_map, t_map, rng, timed: bool = False, surface: bool = True):
         """One fusion and the head model's new reconstruction samples ``(points, normals)``, or None when
-        no surface was observed often enough yet (the tracking thread's :meth:`_use_update` adopts them)."""
+        no surface was observed often enough yet or ``surface`` is false (the samples stay as they are; the
+        tracking thread's :meth:`_use_update` adopts them)."""
         c0 = time.thread_time()
         self.volume.fuse(depth, K, R_map, t_map)
         # the head model samples r's surface points (the marching-cubes vertex set, without the
         # triangles); the mesh itself is extracted only where it is used (correction, outputs)
-        surface = self.volume.surface_points(self.volume.cfg.head_model_min_weight)
+        surface = self.volume.surface_points(self.volume.cfg.head_model_min_weight) if surface else None
         out = None
         if surface is not None:
             n_r = int(round(self.cfg.eta * len(self.fm.subset)))
