@@ -401,3 +401,20 @@ def test_the_corner_thread_gives_the_loops_results(embedded, tmp_path):
     assert on["gaze_eye_frames"] == off["gaze_eye_frames"] >= 60
     assert on["cpu_ms_per_frame/eye_corners"] > 0 and off["cpu_ms_per_frame/eye_corners"] > 0
     assert on["reconstruction_thread"] is True  # analyze.py's default
+    assert on["reconstruction_thread"] is True  # analyze.py's default
+
+
+def test_the_converged_corner_calibration_stops_the_same_in_the_thread(embedded, tmp_path):
+    """analysis.eye_corner_stop_se_px: the detections stop once the running median's standard error is small
+    enough (here a loose 3 px over >= 3 samples, to stop within 60 frames); the stop is decided on the
+    detections asked before the last one, so the worker thread and the loop's thread make the same
+    detections and give the same gaze to the last digit, and fewer than without the stop."""
+    _, m0 = embedded
+    base = [f"input={m0['input']}", "analysis.max_frames=60", "analysis.video=false",
+            "analysis.eye_corner_stop_se_px=3.0", "analysis.eye_corner_min_samples=3"] + FAST
+    runs = {v: _analyze(base + [f"analysis.eye_corner_thread={v}"], tmp_path / v) for v in ("true", "false")}
+    assert (tmp_path / "true" / "conversation.gaze.csv").read_text() == \
+        (tmp_path / "false" / "conversation.gaze.csv").read_text()
+    on, off = runs["true"], runs["false"]
+    assert on["eye_corner_detections"] == off["eye_corner_detections"]
+    assert 3 <= on["eye_corner_detections"] < 12  # 60 tracked frames: 12 detections without the stop

@@ -71,6 +71,11 @@ class AnalysisConfig:
     # the detections stop once this many were accepted (the running median is then settled; a person's
     # corners are fixed in the head frame): no landmark detection on the rest of a long recording; 0 = never stop
     eye_corner_samples: int = 60
+    # ... or once the calibration has converged: the running median's standard error (the largest of the four
+    # corners', in image px at the corner's depth) at most this, over at least eye_corner_min_samples accepted
+    # detections (null = the count alone; docs/analysis.md "Speed")
+    eye_corner_stop_se_px: Optional[float] = None
+    eye_corner_min_samples: int = 10
     # where the landmark detector looks for the corners on a tracked frame: "detect" = dlib's face detector
     # first (the default: with eye_corner_samples a long recording stops detecting after ~300 tracked frames
     # anyway); "tracked" = dlib's shape predictor alone in the box placed from the tracked landmarks (no face
@@ -100,6 +105,10 @@ class AnalysisConfig:
             raise ConfigError("analysis.eye_corner_box", f"must be tracked or detect, got {self.eye_corner_box!r}")
         if self.eye_corner_upsample is not None and not 0 <= self.eye_corner_upsample <= 3:
             raise ConfigError("analysis.eye_corner_upsample", f"must be 0..3 or null, got {self.eye_corner_upsample}")
+        if self.eye_corner_stop_se_px is not None and not 0 < self.eye_corner_stop_se_px < 100:
+            raise ConfigError("analysis.eye_corner_stop_se_px", f"must be in (0, 100) px or null, got {self.eye_corner_stop_se_px}")
+        if self.eye_corner_min_samples < 3:
+            raise ConfigError("analysis.eye_corner_min_samples", f"must be >= 3, got {self.eye_corner_min_samples}")
         if self.eye_corner_samples < 0:
             raise ConfigError("analysis.eye_corner_samples", f"must be >= 0, got {self.eye_corner_samples}")
         if self.max_frames is not None and self.max_frames < 1:

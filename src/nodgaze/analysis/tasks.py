@@ -109,12 +109,20 @@ class FrameCollector:
 
     def __init__(self, n: int, tracker, shared_dir: str | None, corner_detector=None, corner_every: int = 5,
                  gaze_model=None, gaze_batch: int = 256, keep_landmarks: bool = True, corner_samples: int = 0,
-                 corner_box: str = "detect", corner_thread: bool = False, corner_backlog: int = 64):
+                 corner_box: str = "detect", corner_thread: bool = False, corner_backlog: int = 64,
+                 corner_stop_se_px: float | None = None, corner_min_samples: int = 10):
         self.n, self.tracker, self.shared_dir = n, tracker, shared_dir
         self.gaze_model, self.gaze_batch = gaze_model, int(gaze_batch)
         self.G = np.full((n, 2, 3), np.nan)
         self.corner_detector, self.corner_every = corner_detector, int(corner_every)
         self.corner_samples = int(corner_samples)  # stop detecting after this many accepted (0: never)
+        # ... or once the running median's standard error is at most this many px (EyeCornerCalibration.median_se_px)
+        # over at least corner_min_samples accepted ones; decided on the detections asked before the last one
+        # (the last may still be in the worker thread), in the loop's thread too: the same detections either way
+        self.corner_stop_se_px = None if corner_stop_se_px is None else float(corner_stop_se_px)
+        self.corner_min_samples = int(corner_min_samples)
+        self._samples_after: list[int] = []  # accepted samples after each detection applied, in asking order
+        self._stopped = False
         self.corner_box = corner_box
         self.corner_box_calls = 0  # detections made in the tracked box (no face search)
         self._box_offset = None  # dlib's face box relative to the tracked inner-face box, from the first detection
@@ -172,14 +180,18 @@ class FrameCollector:
         try:
             lm_head = self.tracker.fm.landmarks_68(vertices)
             own = False  # this frame asked for a detection
-            if self.corner_detector is not None and self._n_tracked % self.corner_every == 0 and not self._settled():
+            if self.corner_detector is not None and self._n_tracked % self.corner_every == 0 \
+                    and not self._settled(frame.K, R, t):
                 self.corner_calls += 1
                 own = True
                 if self._pool is None:
                     c0 = time.thread_time()
-                    det = self._detect_corners(frame, res)
-                    if det is not None:
-                        self.corners.add(det, frame.K, R, t, lm_head)
+                    try:
+                        det = self._detect_corners(frame, res)
+                        if det is not None:
+                            self.corners.add(det, frame.K, R, t, lm_head)
+                    finally:
+                        self._samples_after.append(len(self.corners.samples))
                     self.cpu_s["eye_corners"] += time.thread_time() - c0
                 else:
                     self._asked.append(self._pool.submit(self._detect_job, frame, res, R, t, lm_head))
@@ -196,14 +208,25 @@ class FrameCollector:
         self.cpu_s["eye_crops"] += time.thread_time() - c0
         self._drain(block=len(self._pending) > self.corner_backlog)
 
-    def _settled(self) -> bool:
-        """The calibration has ``corner_samples`` accepted detections. With detections in flight (the
-        worker thread) their outcome is waited for where it decides the answer, so the same detections run."""
-        if not self.corner_samples:
-            return False
-        while self._asked and len(self.corners.samples) + len(self._asked) >= self.corner_samples:
-            self._apply(self._asked.pop(0).result())
-        return len(self.corners.samples) >= self.corner_samples
+    def _settled(self, K=None, R=None, t=None) -> bool:
+        """The calibration has ``corner_samples`` accepted detections, or (``corner_stop_se_px``) its median's
+        standard error on this frame is small enough over the detections asked before the last one. With
+        detections in flight (the worker thread) their outcome is waited for where it decides the answer,
+        so the same detections run."""
+        if self._stopped:
+            return True
+        if self.corner_samples:
+            while self._asked and len(self.corners.samples) + len(self._asked) >= self.corner_samples:
+                self._apply(self._asked.pop(0).result())
+            self._stopped = len(self.corners.samples) >= self.corner_samples
+        if not self._stopped and self.corner_stop_se_px is not None and R is not None:
+            while len(self._asked) > 1:  # all but the last one asked
+                self._apply(self._asked.pop(0).result())
+            asked = len(self._samples_after) + len(self._asked)
+            m = self._samples_after[asked - 2] if asked >= 2 else 0
+            self._stopped = m >= self.corner_min_samples and \
+                self.corners.median_se_px(K, R, t, m) <= self.corner_stop_se_px
+        return self._stopped
 
     def _detect_job(self, frame, res, R, t, lm_head):
         """One detection in the worker thread: ``(landmarks or None, K, R, t, lm_head, error)``."""
@@ -222,6 +245,7 @@ class FrameCollector:
             self._failed.add(self._applied)
         elif det is not None:
             self.corners.add(det, K, R, t, lm_head)
+        self._samples_after.append(len(self.corners.samples))
 
     def _drain(self, block: bool = False) -> None:
         """The waiting frames' crops, in frame order, as far as their detections are in (all with ``block``
@@ -498,7 +522,8 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
                                                    fallback_upsample=tc.dlib_upsample)
     col = FrameCollector(n, tracker, shared, corner_detector, a.eye_corner_every, gaze_model=gaze_model,
                          keep_landmarks=bool(a.video), corner_samples=a.eye_corner_samples,
-                         corner_box=a.eye_corner_box, corner_thread=a.eye_corner_thread)
+                         corner_box=a.eye_corner_box, corner_thread=a.eye_corner_thread,
+                         corner_stop_se_px=a.eye_corner_stop_se_px, corner_min_samples=a.eye_corner_min_samples)
     sw = SequenceWriter(seq, tracker, out_dir, writer, flush_every=a.flush_every, video=False, keep_frames=False)
     part = cfg.get("session_participant")
     bar = _Progress(n, rec.name, a.progress, max(n // 10, 1) if part else None,
