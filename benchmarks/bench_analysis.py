@@ -63,7 +63,8 @@ from _checks import check  # noqa: E402  (benchmarks/_checks.py: the targets, ch
 
 from nodgaze.headpose.io.biwi import link_repeated_frame  # noqa: E402
 
-THESIS = ["headpose.schedule.fuse_all_until=300", "headpose.schedule.fuse_every=5", "headpose.prefetch_frames=0",
+THESIS = ["headpose.schedule.fuse_all_until=300", "headpose.schedule.fuse_every=5", "headpose.schedule.startup_fuse_every=1",
+          "headpose.prefetch_frames=0",
           "headpose.reconstruction_thread=false", "analysis.eye_corner_samples=0", "analysis.eye_corner_box=detect",
           "analysis.eye_corner_thread=false"]
 BIWI_FRAMES = 900  # the measurement: a 900-frame BIWI-format sequence

@@ -240,7 +240,8 @@ def test_the_start_up_schedule_keys(sequence, monkeypatch):
     is refused naming the key."""
     from nodgaze.headpose.tsdf import TSDFVolume
 
-    assert tracker_config({}).schedule.startup_fuse_every == 1 and tracker_config({}).schedule.startup_surface_every == 1
+    # null: the entry point decides (the tracker, train/evaluate: every frame; analyze.py: 2)
+    assert tracker_config({}).schedule.startup_fuse_every is None and tracker_config({}).schedule.startup_surface_every == 1
     with pytest.raises(ConfigError, match="headpose.schedule.startup_surface_every"):
         tracker_config({"schedule": {"startup_surface_every": 0}})
     calls = []
@@ -255,6 +256,7 @@ def test_the_start_up_schedule_keys(sequence, monkeypatch):
             return res, tr.volume.num_fused, list(calls)
 
     thesis, f2, s3 = run(), run(startup_fuse_every=2), run(startup_surface_every=3)
+    assert run(startup_fuse_every=1)[1:] == thesis[1:]
     n = len(sequence.frames)  # 30: 20 start-up frames, then every 5th (20, 25)
     assert thesis[1] == 20 + 2 and thesis[2] == list(range(1, 23))
     assert f2[1] == 10 + 2  # start-up frames 0, 2, ..., 18

@@ -464,6 +464,8 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
     tc = tracker_config(cfg.headpose)
     if tc.reconstruction_thread is None:  # analyze.py's choice (the tracker's default, for evaluate.py, is off)
         tc = dataclasses.replace(tc, reconstruction_thread=True)
+    if tc.schedule.startup_fuse_every is None:  # analyze.py's choice: the start-up fuses every 2nd frame (thesis: 1)
+        tc = dataclasses.replace(tc, schedule=dataclasses.replace(tc.schedule, startup_fuse_every=2))
     shared, cache = str(cfg.paths.shared_dir), str(cfg.paths.cache_dir)
     out_dir = writer.run_dir
     inp = cfg.get("input")
@@ -501,6 +503,7 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
                        "kind": gaze_model.kind, "version": _gaze_model_version(gaze_path)}}
     facts = {"input": str(rec.path), "input_kind": rec.kind, "input_name": rec.name, "frames_in_input": n,
              "pose_method": method, "detector": ran, "reconstruction_thread": bool(tc.reconstruction_thread),
+             "startup_fuse_every": int(tc.schedule.startup_fuse_every),
              "provenance/data_fingerprint": _input_fingerprint(rec.path),
              **file_provenance("nod_model", nod_path), "nod_model_version": models["nod"]["version"],
              **file_provenance("gaze_model", gaze_path), "gaze_model_kind": gaze_model.kind,

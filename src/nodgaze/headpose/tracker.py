@@ -69,12 +69,13 @@ class ScheduleConfig:
 
     fuse_all_until: int = 300  # fuse every frame for the first 300 reconstruction frames (thesis)
     fuse_every: int = 5  # then every 5th frame (thesis)
-    # within the first fuse_all_until frames: fuse every N-th frame only (thesis 1 = every frame; ours)
-    startup_fuse_every: int = 1
+    # within the first fuse_all_until frames: fuse every N-th frame only (ours; 1 = every frame, the thesis).
+    # null = the entry point decides: 1 in train/evaluate (the ch. 3 tables), 2 in analyze.py (its start-up
+    # cost; measured on the session's p1, p2, the conversation and a BIWI-format run: docs/analysis.md "Speed")
+    startup_fuse_every: Optional[int] = None
     # within the first fuse_all_until frames: the head model's reconstruction samples (surface points of r,
-    # §3.5.3) recomputed after every N-th fusion only (thesis 1 = after each; afterwards after each; ours).
-    # The tracker's defaults are the thesis's (train/evaluate, the ch. 3 tables); analyze.py sets its own
-    # (conf/analyze.yaml, docs/analysis.md "Speed")
+    # §3.5.3) recomputed after every N-th fusion only (ours; 1 = after each, the thesis; afterwards after each).
+    # Measured and not used by default: 3 lost the session's p2 (docs/analysis.md "Speed")
     startup_surface_every: int = 1
     correction_every: int = 100  # pose bias correction period, frames (thesis)
     correction_max_deg: float = 10.0  # larger estimated biases are rejected as failed registrations (ours)
@@ -144,7 +145,7 @@ class TrackerConfig:
         sc = self.schedule
         for key in ("fuse_all_until", "fuse_every", "startup_fuse_every", "startup_surface_every", "correction_every"):
             low = 0 if key == "fuse_all_until" else 1
-            if int(getattr(sc, key)) < low:
+            if getattr(sc, key) is not None and int(getattr(sc, key)) < low:
                 raise ConfigError(f"headpose.schedule.{key}", f"must be >= {low}, got {getattr(sc, key)}")
         flags = self.flags  # checks the variant name
         # the fit follows the flags and the stiffness factor
@@ -382,12 +383,13 @@ class HeadFusionTracker:
         n = self._n_recon
         self._n_recon += 1
         startup = n < sc.fuse_all_until
-        if (startup and n % sc.startup_fuse_every == 0) or (not startup and n % sc.fuse_every == 0):
+        stride = sc.startup_fuse_every or 1  # null: the thesis's every frame (train/evaluate)
+        if (startup and n % stride == 0) or (not startup and n % sc.fuse_every == 0):
             R_map = self.R @ self.C_R  # volumetric mapping = pose composed with the correction (§3.5.4)
             t_map = self.R @ self.C_t + self.t
             # the head model's samples after this fusion (start-up: every startup_surface_every-th fusion)
             surface = not startup or self._n_fused % sc.startup_surface_every == 0 \
-                or n + sc.startup_fuse_every >= sc.fuse_all_until  # the start-up's last fusion: the model up to date
+                or n + stride >= sc.fuse_all_until  # the start-up's last fusion: the model up to date
             self._n_fused += 1
             if self._recon_pool is None:
                 self._use_update(self._update_model(depth, K, R_map, t_map, self.rng, surface=surface))
