@@ -380,7 +380,7 @@ def test_the_eye_corner_source_changes_the_crops(embedded, tmp_path):
     beats half the constant predictor."""
     _, base = embedded
     m = _analyze(CONV + FAST + ["analysis.video=false", "analysis.eye_corners=model"], tmp_path / "model")
-    assert base["eye_corners"] == "detected" and base["eye_corner_detections"] >= 15
+    assert base["eye_corners"] == "detected" and base["eye_corner_detections"] == 10  # analysis.eye_corner_samples
     assert m["eye_corners"] == "model" and m["eye_corner_detections"] == 0
     assert m["gaze_coverage"] >= 0.9
     assert abs(base["gaze_mean_error_deg"] - m["gaze_mean_error_deg"]) > 1.0

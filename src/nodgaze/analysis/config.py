@@ -68,9 +68,11 @@ class AnalysisConfig:
     # 3DMM's eye corners as fitted (3-5 px off on a head outside the SFM span)
     eye_corners: str = "detected"
     eye_corner_every: int = 5
-    # the detections stop once this many were accepted (the running median is then settled; a person's
-    # corners are fixed in the head frame): no landmark detection on the rest of a long recording; 0 = never stop
-    eye_corner_samples: int = 60
+    # the detections stop once this many were accepted (a person's corners are fixed in the head frame): no
+    # landmark detection on the rest of a long recording; 0 = never stop. 10: on 9 persons the gaze error with
+    # 10, 20, 30 or 60 is not distinguishable (paired difference to 60: +0.0 +- 0.4 deg) at a sixth of 60's
+    # detections (docs/analysis.md "Speed", the calibration's cost against its benefit)
+    eye_corner_samples: int = 10
     # ... or once the calibration has converged: the running median's standard error (the largest of the four
     # corners', in image px at the corner's depth) at most this, over at least eye_corner_min_samples accepted
     # detections (null = the count alone; docs/analysis.md "Speed")
