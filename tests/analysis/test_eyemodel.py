@@ -165,3 +165,10 @@ def test_eye_corners_calibrated_from_detections_are_the_persons_not_the_models(s
     others = np.setdiff1d(np.arange(68), idx)
     assert np.array_equal(got[others], model[others], equal_nan=True)
     assert np.array_equal(EyeCornerCalibration().landmarks(model), model, equal_nan=True)
+    # how settled the median is (analysis.eye_corner_stop_se_px): with 2 px of detection noise the standard
+    # error of the median over n detections is ~1.2533 * 2 * sqrt(2) / sqrt(n) px (two image axes; the lift
+    # keeps the depth), so it falls as 1/sqrt(n); fewer than 3 samples: inf
+    se10, se40 = cal.median_se_px(K, R, t, 10), cal.median_se_px(K, R, t)
+    assert EyeCornerCalibration().median_se_px(K, R, t) == float("inf") and cal.median_se_px(K, R, t, 2) == float("inf")
+    # expected 1.2533 * 2.83 / sqrt(n): 0.56 px at 40, 1.12 at 10 (a ratio of 2); measured 0.65 and 1.67
+    assert 0.45 < se40 < 0.9 and 1.4 < se10 / se40 < 3.0, (se10, se40)
