@@ -5,7 +5,8 @@ tracking run per person.
     PYTHONPATH=src .venv/bin/python scripts/corner_calibration_study.py OUT.json INPUT [INPUT ...]
 
 ``INPUT`` is an RGB-D folder with gaze truth (a session participant, e.g. ``<session>/p1``) or ``embedded``
-(the default conversation of ``python analyze.py``). Each is analysed once with the defaults (video off):
+(the default conversation of ``python analyze.py``). Each is analysed once with the defaults (video off) but
+the old default's 60 accepted corner detections:
 that run's tracked poses, fitted 3DMM landmarks and grey images are kept, and the calibration is replayed on
 them for every rule, with the same crop and gaze code as :class:`nodgaze.analysis.tasks.FrameCollector`
 (detections on every ``eye_corner_every``-th tracked frame, each applied before that frame's crops, the
@@ -57,17 +58,32 @@ class _Recorder(tasks.FrameCollector):
 
 
 def _run(inp: str, out: Path) -> dict:
-    sys.path.insert(0, str(ROOT / "tests" / "analysis"))
-    from test_analyze import _analyze  # the tests' Hydra compose + run_task
+    """``python analyze.py [input=inp] analysis.video=false`` in-process, with the recording collector."""
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+    from omegaconf import open_dict
 
-    ov = ["analysis.video=false", "analysis.progress=false"] + ([] if inp == "embedded" else [f"input={inp}"])
+    from nodgaze.configs import register_configs
+    from nodgaze.core.runner import run_task
+
+    register_configs()
+    # the old default's 60 accepted detections: the replay of that rule must give this run's gaze (replay_check)
+    ov = ["analysis.video=false", "analysis.progress=false", "analysis.eye_corner_samples=60"] + \
+        ([] if inp == "embedded" else [f"input={inp}"])
+    GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
+        cfg = compose(config_name="analyze", overrides=ov)
+    GlobalHydra.instance().clear()
+    with open_dict(cfg):
+        cfg.paths.output_dir = str(out)
     _Recorder.log = []
     orig = tasks.FrameCollector
     tasks.FrameCollector = _Recorder
     try:
-        return _analyze(ov, out)
+        run_task(cfg, cfg.task.fn, run_dir=out)
     finally:
         tasks.FrameCollector = orig
+    return json.loads((out / "metrics.json").read_text())
 
 
 def _replay(log, dets, rule, shared, model, n, truth) -> dict:
