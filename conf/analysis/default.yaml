@@ -1,5 +1,7 @@
 # The analysis settings (docs/analysis.md). Schema: nodgaze.analysis.config.AnalysisConfig — every key and
 # its default lives there (gaze_model, nod_model: null = the shipped models; max_frames, video, video_every,
+# video_mode (inline = written during the frame loop | after = a second pass), video_buffer_mb (inline: the frames waiting),
+# gaze_batch (eye crops per gaze-model call),
 # snapshot_frame, camera.{fx,fy,cx,cy}, rgb_max_rms_px, video_pose (identity_fit|mean_face_pnp), video_pose_contrast,
 # rgb_fit.{n_shape,keyframes,min_cutoff_hz,beta,contour_landmarks (fixed|off),klt_window_px,...}, progress,
 # eye_corners (model|detected), eye_corner_every, eye_corner_samples, eye_corner_box (detect|tracked),

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from nodgaze.analysis.render import AnnotatedVideo
-from nodgaze.analysis.tasks import _read_ahead
+from nodgaze.analysis.video import read_ahead as _read_ahead
 
 
 def _frames(path):

@@ -3,17 +3,19 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import ClassVar, Optional
 
 from nodgaze.synth.rgbd.conversation import ConversationConfig
 from nodgaze.analysis.rgbpose import VIDEO_POSE, RGBFitConfig
 from nodgaze.analysis.vfoa import VFOAConfig
 from nodgaze.core.config import structured_config
+from nodgaze.core.constraints import Interval, Options
 from nodgaze.core.errors import ConfigError
 
-__all__ = ["CameraConfig", "SessionAnalysisConfig", "AnalysisConfig", "analysis_config", "EYE_CORNERS"]
+__all__ = ["CameraConfig", "SessionAnalysisConfig", "AnalysisConfig", "analysis_config", "EYE_CORNERS", "VIDEO_MODES"]
 
 EYE_CORNERS = ("detected", "model")
+VIDEO_MODES = ("inline", "after")  # analysis.video_mode (nodgaze.analysis.video)
 
 
 @dataclass
@@ -59,6 +61,16 @@ class AnalysisConfig:
     rgb_fit: RGBFitConfig = field(default_factory=RGBFitConfig)
     video: bool = True  # the annotated MP4
     video_every: int = 1  # every N-th frame in the MP4
+    # inline: the MP4 written during the frame loop from the frames it decoded, each frame once its gaze and its
+    # nod / shake labels are final (~50-120 frames later; docs/analysis.md "The video during the frame loop");
+    # after: a second pass after the loop reads every frame again (also the fallback of inline)
+    video_mode: str = "inline"
+    # inline: the RGB images waiting for their gaze and labels are held up to this many MB (~0.9 MB a 640x480
+    # frame); beyond it the rest of the video is written after the loop
+    video_buffer_mb: float = 256.0
+    # eye crops put through the gaze model at once (memory bounded; a frame's gaze, and so its picture in the
+    # inline video, waits until its batch is full)
+    gaze_batch: int = 256
     snapshot_frame: Optional[int] = None  # the frame saved as analysis_frame.png (null: inside the first nod)
     flush_every: int = 25  # the pose CSV is appended every N frames (a failure keeps the frames done)
     progress: bool = True  # a progress bar on the console
@@ -86,6 +98,9 @@ class AnalysisConfig:
     eye_corner_upsample: Optional[int] = None
     conversation: ConversationConfig = field(default_factory=ConversationConfig)  # the embedded input
     session: SessionAnalysisConfig = field(default_factory=SessionAnalysisConfig)
+
+    _parameter_constraints: ClassVar[dict] = {"video_mode": Options(VIDEO_MODES), "video_buffer_mb": Interval(1, 1e6),
+                                              "gaze_batch": Interval(1, 1_000_000, integer=True)}
 
     def __post_init__(self):
         if self.video_pose not in VIDEO_POSE:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import queue
 import threading
+import time
 from pathlib import Path
 
 import cv2
@@ -41,17 +42,23 @@ class AnnotatedVideo:
         self._queue: queue.Queue | None = None
         self._thread: threading.Thread | None = None
         self._error: BaseException | None = None
+        self.encode_cpu_s = 0.0  # CPU seconds of the encoder thread (the frame loop's profile, inline video)
+        self.last = None
 
     def _encode(self) -> None:
-        while True:
-            img = self._queue.get()
-            if img is None:
-                return
-            if self._error is None:
-                try:
-                    self.writer.write(img)
-                except BaseException as e:  # noqa: BLE001 — raised in the drawing thread
-                    self._error = e
+        c0 = time.thread_time()
+        try:
+            while True:
+                img = self._queue.get()
+                if img is None:
+                    return
+                if self._error is None:
+                    try:
+                        self.writer.write(img)
+                    except BaseException as e:  # noqa: BLE001 — raised in the drawing thread
+                        self._error = e
+        finally:
+            self.encode_cpu_s += time.thread_time() - c0
 
     def _write(self, img: np.ndarray) -> None:
         if self._error is not None:
@@ -65,11 +72,28 @@ class AnnotatedVideo:
             self._thread.start()
         self._queue.put(img)
 
-    def add(self, rgb: np.ndarray, K: np.ndarray, *, index: int, time_s: float, tracked: bool, status: str,
-            R=None, t=None, vertices=None, landmarks=None, gaze_origin=None, gaze_dir=None, true_gaze=None,
-            labels=(), legend: str = "") -> None:
+    def add(self, rgb: np.ndarray, K: np.ndarray, *, index: int, **drawn) -> None:
+        """Frame ``index`` drawn (:meth:`picture`) and encoded; a frame off the ``every`` grid is skipped."""
         if index % self.every:
             return
+        img = self.picture(rgb, K, index=index, **drawn)
+        if self.writer is None:
+            self.size = (img.shape[1], img.shape[0])
+            self.writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter_fourcc(*"mp4v"), self.fps / self.every,
+                                          self.size)
+            if not self.writer.isOpened():
+                raise OSError(f"{self.path}: OpenCV could not open an mp4v video writer")
+        if (img.shape[1], img.shape[0]) != self.size:
+            img = cv2.resize(img, self.size)
+        self._write(img)
+        self.frames += 1
+        self.last = img
+
+    def picture(self, rgb: np.ndarray, K: np.ndarray, *, index: int, time_s: float, tracked: bool, status: str,
+                R=None, t=None, vertices=None, landmarks=None, gaze_origin=None, gaze_dir=None, true_gaze=None,
+                labels=(), legend: str = "") -> np.ndarray:
+        """The annotated BGR picture of one frame (at the video's size once it has one; a pure function of
+        its arguments, so a frame drawn again is the same picture)."""
         img = rgb_to_bgr(rgb) if rgb is not None else None
         if img is None:  # an unreadable frame: a black picture that says so
             h, w = self.size[::-1] if self.size else (480, 640)
@@ -112,17 +136,9 @@ class AnnotatedVideo:
             cv2.putText(img, legend, (6, H - 8), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (230, 230, 230), 1, cv2.LINE_AA)
         if W > self.max_width:
             img = cv2.resize(img, (self.max_width, int(round(H * self.max_width / W))), interpolation=cv2.INTER_AREA)
-        if self.writer is None:
-            self.size = (img.shape[1], img.shape[0])
-            self.writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter_fourcc(*"mp4v"), self.fps / self.every,
-                                          self.size)
-            if not self.writer.isOpened():
-                raise OSError(f"{self.path}: OpenCV could not open an mp4v video writer")
-        if (img.shape[1], img.shape[0]) != self.size:
+        if self.size is not None and (img.shape[1], img.shape[0]) != self.size:
             img = cv2.resize(img, self.size)
-        self._write(img)
-        self.frames += 1
-        self.last = img
+        return img
 
     def close(self) -> None:
         """Encode what is queued, close the file; an encoding error is raised here."""

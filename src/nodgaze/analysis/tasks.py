@@ -45,10 +45,11 @@ from nodgaze.analysis.binocular import binocular_gaze
 from nodgaze.analysis.config import analysis_config
 from nodgaze.analysis.eyemodel import EyeCornerCalibration, gaze_to_camera, normalized_crop
 from nodgaze.analysis.inputs import open_input
-from nodgaze.analysis.render import AnnotatedVideo, EVENT_COLOURS, summary_figure
+from nodgaze.analysis.render import summary_figure
 from nodgaze.analysis.rgbpose import CachedDetector, make_rgb_tracker, pose_detail_metrics, run_contrast
 from nodgaze.analysis.session import analyze_session, is_session, load_session
 from nodgaze.analysis.timeline import build_timeline, write_timeline_csv
+from nodgaze.analysis.video import InlineVideo, ShapeLog, _Drawing, write_video_after
 from nodgaze.core.cache import sha256_file, tree_hash
 from nodgaze.core.checkpoints import read_checkpoint
 from nodgaze.core.errors import DataError
@@ -62,7 +63,6 @@ from nodgaze.headpose.facemodel import load_face_model
 from nodgaze.headpose.init import DlibLandmarkDetector
 from nodgaze.headpose.outputs import SequenceWriter
 from nodgaze.headpose.tracker import build_detector, build_tracker, tracker_config
-from nodgaze.headpose.types import RGBDFrame
 from nodgaze.nod.detector import detect_in_blocks
 from nodgaze.nod.metrics import event_prf
 from nodgaze.nod.model_io import load_model, shipped_model_path
@@ -258,6 +258,16 @@ class FrameCollector:
             log.debug("frame %d: no eye crops (%s)", i, e)
         if self.gaze_model is not None and len(self.crops) >= self.gaze_batch:
             self._flush(self.gaze_model)
+
+    def gaze_final_until(self) -> int:
+        """Frames before this one have their final gaze (their crops went through the model, or they have
+        none): the inline video draws them (:mod:`nodgaze.analysis.video`)."""
+        first = self.done
+        if self._pending:
+            first = min(first, self._pending[0][0])
+        if self.crops:
+            first = min(first, self.crops[0][0])
+        return first
 
     def finish(self) -> None:
         """Every detection in flight applied and every waiting frame cropped; the worker thread stopped."""
@@ -496,10 +506,24 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
         if a.eye_corner_upsample is not None and isinstance(corner_detector, DlibLandmarkDetector):
             corner_detector = DlibLandmarkDetector(corner_detector.predictor_path, upsample=a.eye_corner_upsample,
                                                    fallback_upsample=tc.dlib_upsample)
-    col = FrameCollector(n, tracker, shared, corner_detector, a.eye_corner_every, gaze_model=gaze_model,
+    col = FrameCollector(n, tracker, shared, corner_detector, a.eye_corner_every, gaze_model=gaze_model, gaze_batch=a.gaze_batch,
                          keep_landmarks=bool(a.video), corner_samples=a.eye_corner_samples,
                          corner_box=a.eye_corner_box, corner_thread=a.eye_corner_thread)
     sw = SequenceWriter(seq, tracker, out_dir, writer, flush_every=a.flush_every, video=False, keep_frames=False)
+    shapes = ShapeLog(n, tracker) if a.video else None  # the 3DMM shape drawn on each frame
+    drawing = video = None
+    if a.video:
+        truth = None
+        if rec.gaze_folder is not None:
+            O_t, G_t, vis = read_gaze_truth(rec.gaze_folder, n)
+            truth = (np.where(vis[..., None], O_t, np.nan), np.where(vis[..., None], G_t, np.nan))
+        legend = f"{method}: head axes x/y/z red/green/blue, model green, gaze yellow" + \
+                 (", true gaze white" if truth is not None else "")
+        drawing = _Drawing(col, shapes, float(seq.fps), legend, truth)
+        gaze_nod = any(getattr(bundle.get(k), "gaze", False) for k in ("detector", "online"))
+        if a.video_mode == "inline" and not gaze_nod:  # a nod model with gaze features: after the loop
+            video = InlineVideo(out_dir / f"{rec.name}_analysis.mp4", seq, col, drawing, bundle, a.video_every,
+                                a.video_buffer_mb)
     part = cfg.get("session_participant")
     bar = _Progress(n, rec.name, a.progress, max(n // 10, 1) if part else None,
                     out_dir / "progress.json" if part and a.progress else None)  # session.PROGRESS_FILE
@@ -508,7 +532,8 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
     stages: dict = {}
     try:
         try:
-            tracker.run(seq, observers=[sw, col, bar], keep_frames=False)  # the observers keep what is needed
+            observers = [sw, col] + [o for o in (shapes, video) if o is not None] + [bar]
+            tracker.run(seq, observers=observers, keep_frames=False)  # the observers keep what is needed
             complete = col.done == n
         finally:
             col.finish()  # the detections still in the corner thread and the crops waiting for them
@@ -516,14 +541,14 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
             sw.close()  # the poses of the frames done so far are in <name>.pose.csv
             wall = time.perf_counter() - t0
             cpu = time.process_time() - c0  # all threads (fitting, frame readers): the work, whatever the load
-            stages = _stage_cpu_ms(tracker, col, cpu)
+            stages = _stage_cpu_ms(tracker, col, cpu, video.cpu_s() if video is not None else 0.0)
             stages["main_thread"] = 1e3 * (time.thread_time() - m0)  # the loop's own thread (not a stage: not summed)
             if hasattr(tracker, "wait_for_fitting"):
                 tracker.wait_for_fitting()
     finally:
         try:
             metrics = _finish(cfg, a, writer, _Run(rec, tracker, col, bundle, gaze_model, models, method, wall, complete,
-                                                    cpu, stages))
+                                                    cpu, stages, drawing, video))
         finally:
             tracker.close()
             close = getattr(seq.frames, "close", None)
@@ -547,15 +572,17 @@ class _Run:
     complete: bool  # every frame of the input was processed
     cpu: float = float("nan")  # process CPU seconds of the frame loop (all threads)
     stages: dict = dataclasses.field(default_factory=dict)  # CPU ms of each stage of the loop, summed (_stage_cpu_ms)
+    drawing: object = None  # what the video's pictures share (nodgaze.analysis.video), with analysis.video
+    video: object = None  # the video written during the loop (analysis.video_mode=inline)
 
 
 # the frame loop's stages in the order they run (docs/analysis.md "Speed"): the tracker's (its thread's CPU,
 # FrameResult.timings_ms), the 3DMM fitting thread, frame reading (the reader threads), the collector's
 _STAGES = ("frame_read", "prepare", "detection", "klt", "icp", "reconstruction", "fitting", "eye_corners",
-           "eye_crops", "gaze")
+           "eye_crops", "gaze", "video")
 
 
-def _stage_cpu_ms(tracker, col: FrameCollector, cpu_s: float) -> dict:
+def _stage_cpu_ms(tracker, col: FrameCollector, cpu_s: float, video_cpu_s: float = 0.0) -> dict:
     """CPU ms of each stage of the frame loop, summed over its frames, each measured with the CPU time of
     the thread that ran it (so the other processes on the machine do not count), and ``other``: the
     process's CPU time of the loop minus them (the pose/progress writers, the loop itself)."""
@@ -565,6 +592,7 @@ def _stage_cpu_ms(tracker, col: FrameCollector, cpu_s: float) -> dict:
     worker = getattr(tracker, "worker", None)
     st["fitting"] = 1e3 * float(getattr(worker, "cpu_s", 0.0) or 0.0)
     st.update({k: 1e3 * v for k, v in col.cpu_s.items()})
+    st["video"] = 1e3 * video_cpu_s  # the inline video's drawing and encoding threads
     st["other"] = max(1e3 * cpu_s - sum(st.values()), 0.0) if np.isfinite(cpu_s) else float("nan")
     return st
 
@@ -671,8 +699,15 @@ def _finish(cfg, a, writer, run: _Run):
     if a.video and m:
         try:
             w0, c0 = time.perf_counter(), time.process_time()
-            metrics.update(_write_video(a, rec, tracker, col, G, O, truth_gaze, events, method, out_dir, m))
-            # the video pass (frames read again, drawn, encoded), all its threads
+            drawing = run.drawing
+            path = out_dir / f"{rec.name}_analysis.mp4"
+            ahead = max(int(getattr(tracker.cfg, "prefetch_frames", 0) or 0), 0) if hasattr(tracker, "cfg") else 0
+            if run.video is not None:  # written during the loop: the frames still waiting, the checks
+                metrics.update(run.video.finish(a, ahead, G, O, events, out_dir, m))
+            else:
+                metrics.update(write_video_after(a, seq, ahead, drawing, G, O, events, out_dir, m, path))
+                metrics["video_mode"] = "after"
+            # the video's work after the loop (inline: the frames still waiting; after: the whole pass)
             metrics.update({"video_wall_s": time.perf_counter() - w0,
                             "video_cpu_ms_per_frame": 1e3 * (time.process_time() - c0) / m})
         except Exception as e:  # noqa: BLE001 — a video failure must not lose the timeline and metrics
@@ -717,85 +752,3 @@ def _write_timeline_chunked(out_dir: Path, args: dict, events: list, m: int) -> 
         os.unlink(btmp)
     os.replace(jtmp, jpath)
     os.replace(ctmp, cpath)
-
-
-def _read_ahead(frames, indices, ahead: int):
-    """``frames[i]`` for each of ``indices`` in order, ``ahead`` of them decoding in threads meanwhile (0: in
-    turn); a frame that cannot be read is yielded as its exception (the caller draws it as lost)."""
-    def get(i):
-        try:
-            return frames[i]
-        except Exception as e:  # noqa: BLE001 — handed to the caller
-            return e
-
-    if ahead <= 0:
-        for i in indices:
-            yield get(i)
-        return
-    idx = list(indices)
-    with ThreadPoolExecutor(ahead, thread_name_prefix="video-reader") as pool:
-        pending = [pool.submit(get, i) for i in idx[:ahead + 1]]
-        for k in range(len(idx)):
-            if k + ahead + 1 < len(idx):
-                pending.append(pool.submit(get, idx[k + ahead + 1]))
-            yield pending.pop(0).result()
-
-
-class _VideoFrames:
-    """What the video pass reads of a frame: its RGB image and K, through the reader's ``rgb_frame`` where it
-    has one (RGB-D folder, BIWI: the depth is not decoded again), else the whole frame."""
-
-    def __init__(self, frames):
-        self.frames = frames
-        self.rgb_frame = getattr(frames, "rgb_frame", None)
-
-    def __getitem__(self, i: int):
-        if self.rgb_frame is None:
-            return self.frames[i]
-        rgb, K = self.rgb_frame(i)
-        return RGBDFrame(index=i, time_s=float("nan"), rgb=rgb, depth=None, K=K)
-
-
-def _write_video(a, rec, tracker, col, G, O, truth_gaze, events, method, out_dir: Path, m: int) -> dict:
-    seq = rec.sequence
-    path = out_dir / f"{rec.name}_analysis.mp4"
-    vid = AnnotatedVideo(path, float(seq.fps), a.video_every)
-    vertices = getattr(tracker, "vertices", None)
-    snap = a.snapshot_frame
-    if snap is None:
-        nods = [e for e in events if e["mode"] == "offline" and e["label"] == "nod"]
-        snap = (nods[0]["start_frame"] + nods[0]["end_frame"]) // 2 if nods else m // 2
-    snap = int(np.clip(snap, 0, m - 1))
-    legend = f"{method}: head axes x/y/z red/green/blue, model green, gaze yellow" + \
-             (", true gaze white" if truth_gaze is not None else "")
-    todo = range(0, m, vid.every)  # a frame not in the video is not decoded at all
-    # the frames decoded ahead in threads (cv2 releases the GIL), as the frame loop reads them
-    ahead = max(int(getattr(tracker.cfg, "prefetch_frames", 0) or 0), 0) if hasattr(tracker, "cfg") else 0
-    frames = _read_ahead(_VideoFrames(seq.frames), todo, ahead)
-    try:
-        _draw_video(vid, frames, todo, seq, col, G, O, truth_gaze, events, vertices, legend, snap, out_dir)
-    finally:
-        frames.close()
-        vid.close()
-    return {"video": str(path), "video_frames": vid.frames, "snapshot_frame": snap}
-
-
-def _draw_video(vid, frames, todo, seq, col, G, O, truth_gaze, events, vertices, legend, snap, out_dir) -> None:
-    K0 = None
-    for i in todo:
-        try:
-            frame = next(frames)
-            if isinstance(frame, BaseException):
-                raise frame
-            rgb, K = frame.rgb, frame.K
-            K0 = K
-        except Exception:  # noqa: BLE001 — drawn as a black "lost" frame
-            rgb, K = None, K0 if K0 is not None else np.eye(3)
-        labels = [(f"{e['label'].upper()}{'' if e['mode'] == 'offline' else ' (online)'}", EVENT_COLOURS[e["label"]])
-                  for e in events if e["start_frame"] <= i <= e["end_frame"]]
-        vid.add(rgb, K, index=i, time_s=i / float(seq.fps), tracked=bool(col.tracked[i]), status=col.status[i],
-                R=col.R[i], t=col.t[i], vertices=vertices, landmarks=col.landmarks[i], gaze_origin=O[i],
-                gaze_dir=G[i], true_gaze=(truth_gaze[0][i], truth_gaze[1][i]) if truth_gaze is not None else None,
-                labels=labels, legend=legend)
-        if i == snap and getattr(vid, "last", None) is not None and i % vid.every == 0:
-            cv2.imwrite(str(out_dir / "analysis_frame.png"), vid.last)

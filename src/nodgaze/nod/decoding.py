@@ -98,7 +98,8 @@ class Decoder:
         if self.threshold_off > self.threshold_on:
             raise ValueError(f"threshold_off ({self.threshold_off}) must be <= threshold_on ({self.threshold_on})")
 
-    def decode(self, margins: np.ndarray, rate_ratio: float = 1.0) -> np.ndarray:
+    def _stages(self, margins: np.ndarray, rate_ratio: float):
+        """``(smoothed (N, K), active (N, K), labels before the minimum length (N,), labels (N,), w, L)``."""
         margins = np.asarray(margins, dtype=np.float64)
         if margins.ndim == 1:
             margins = margins[:, None]
@@ -114,4 +115,42 @@ class Decoder:
             m = lab == c
             m = causal_min_length(m, L) if self.causal else remove_short(m, L)
             out[m] = c
-        return out
+        return sm, active, lab, out, w, L
+
+    def decode(self, margins: np.ndarray, rate_ratio: float = 1.0) -> np.ndarray:
+        return self._stages(margins, rate_ratio)[3]
+
+    def decode_prefix(self, margins: np.ndarray, rate_ratio: float = 1.0) -> tuple[np.ndarray, int, int]:
+        """Decoding a recording as it grows: ``margins`` are the final margins of its first frames, more may
+        follow. Returns ``(labels, final, cut)``: the labels of these frames, how many leading ones no later
+        frame can change, and the first frame whose margin a later call still needs (every frame before it
+        is final and is separated from the rest by a frame where no class is above ``threshold_off``, so
+        decoding from ``cut`` on gives the same labels after it). Offline, a label waits for (1) the forward
+        half of the smoothing window, (2) a run above ``threshold_off`` that has not yet reached
+        ``threshold_on`` (it may still become an event: the hysteresis has no bounded lag, the run's length is
+        the lag) and (3) a run of one label shorter than the minimum length (it may still grow or be dropped).
+        Causal (online), every label is final once its margin is."""
+        sm, active, lab, out, w, L = self._stages(margins, rate_ratio)
+        n = len(out)
+        off = np.where(np.isfinite(sm), sm, -np.inf) > self.threshold_off  # (N, K): inside a run
+        final = n
+        if not self.causal and n:
+            final = max(n - (w - 1 - (w - 1) // 2), 0)  # the centred average's forward reach
+            if final:
+                on = np.where(np.isfinite(sm), sm, -np.inf) > self.threshold_on
+                for k in range(sm.shape[1]):
+                    if off[final - 1, k]:  # an open run: undecided unless it has reached threshold_on
+                        a = final - 1
+                        while a > 0 and off[a - 1, k]:
+                            a -= 1
+                        if not on[a:final, k].any():
+                            final = min(final, a)
+            if final and lab[final - 1] > 0:  # an open run of one label shorter than L may still grow or go
+                a = final - 1
+                while a > 0 and lab[a - 1] == lab[final - 1]:
+                    a -= 1
+                if final - a < L:
+                    final = a
+        sep = np.flatnonzero(~off[:final].any(axis=1))  # frames that no run crosses
+        cut = max(int(sep[-1]) - (w - 1), 0) if len(sep) else 0
+        return out, final, cut

@@ -124,8 +124,15 @@ class NodDetector(BaseEstimator, ClassifierMixin):
         return PoseFeatures(self.m, self.half_window, self.sigma, self.eps, self.d_max, self.max_gap, self.causal,
                             self.fps, bool(getattr(self, "gaze", False)))
 
-    def bank(self, seq) -> FeatureBank:
-        return self.featurizer().bank(seq)
+    def bank(self, seq, grid_origin: float | None = None) -> FeatureBank:
+        return self.featurizer().bank(seq, grid_origin)
+
+    def context_frames(self) -> tuple[int, int]:
+        """``(past, future)``: the frames at the model rate that one frame's margin depends on — the
+        feature window (``ΔT`` each side; causal: ``2ΔT`` past), the gap ``m`` and a bridged gap
+        (``max_gap`` + 1) on each side (:class:`nodgaze.nod.streaming.StreamingLabels`)."""
+        past, future = (2 * self.half_window, 0) if self.causal else (self.half_window, self.half_window)
+        return past + self.m + self.max_gap + 1, future + self.max_gap + 1
 
     # -- training -------------------------------------------------------------------------------
     def training_samples(self, banks, sequences, gestures, seq_groups=None):
@@ -286,11 +293,13 @@ def detect_in_blocks(det, seq, block_s: float = 600.0, margin_s: float = 30.0) -
     if n <= block + 2 * margin:
         return list(det.detect(seq))
     f0 = int(seq.frame[0])
+    origin = float(seq.time_s[0])  # a recording not at the model rate: every block on the recording's grid
     out = []
     for a in range(0, n, block):
         b = min(a + block, n)
         lo, hi = max(a - margin, 0), min(b + margin, n)
-        for g in det.detect(seq.select(slice(lo, hi))):
+        part = seq.select(slice(lo, hi))
+        for g in det.detect(part, det.bank(part, origin)):
             if a <= g.start_frame - f0 < b:
                 out.append(g)
     return sorted(out, key=lambda g: g.start_frame)

@@ -58,6 +58,7 @@ __all__ = [
     "window_max_mean",
     "FeatureBank",
     "sequence_fps",
+    "resample_grid",
     "resample_pose",
     "feature_bank",
     "feature_columns",
@@ -330,13 +331,28 @@ def resample_gaze(gaze: np.ndarray, time_s: np.ndarray, new_t: np.ndarray) -> np
     return out
 
 
-def resample_pose(R: np.ndarray, t: np.ndarray, tracked: np.ndarray, time_s: np.ndarray, fps: float):
-    """Poses at ``fps`` over the span of ``time_s``: SLERP of R and linear t between tracked frames;
-    a resampled instant is tracked iff its nearest original frame is (so lost stretches stay lost).
-    Returns ``(R, t, tracked, new_times)``."""
+def resample_grid(time_s: np.ndarray, fps: float, origin: float | None = None) -> np.ndarray:
+    """The instants at ``fps`` over the span of ``time_s``: ``np.arange`` from its first time, or, with
+    ``origin``, the instants of the grid that starts at ``origin`` (bit for bit those of ``np.arange(origin,
+    ...)``), so that a stretch of a recording is resampled at the whole recording's instants."""
+    time_s = np.asarray(time_s, dtype=np.float64)
+    if origin is None:
+        return np.arange(time_s[0], time_s[-1] + 0.5 / fps, 1.0 / fps)
+    origin = float(origin)
+    delta = (origin + 1.0 / fps) - origin  # the step np.arange fills with: origin + i * delta
+    i0 = max(int(np.ceil((time_s[0] - origin) / delta - 1e-6)), 0)
+    i1 = int(np.ceil((time_s[-1] + 0.5 / fps - origin) / delta))
+    return origin + np.arange(i0, max(i1, i0 + 1)) * delta
+
+
+def resample_pose(R: np.ndarray, t: np.ndarray, tracked: np.ndarray, time_s: np.ndarray, fps: float,
+                  origin: float | None = None):
+    """Poses at ``fps`` over the span of ``time_s`` (:func:`resample_grid`): SLERP of R and linear t between
+    tracked frames; a resampled instant is tracked iff its nearest original frame is (so lost stretches
+    stay lost). Returns ``(R, t, tracked, new_times)``."""
     tracked = np.asarray(tracked, dtype=bool)
     time_s = np.asarray(time_s, dtype=np.float64)
-    new_t = np.arange(time_s[0], time_s[-1] + 0.5 / fps, 1.0 / fps)
+    new_t = resample_grid(time_s, fps, origin)
     near = np.clip(np.searchsorted(time_s, new_t), 1, len(time_s) - 1)
     near = np.where(np.abs(time_s[near - 1] - new_t) <= np.abs(time_s[near] - new_t), near - 1, near)
     ok = tracked[near]
@@ -440,11 +456,12 @@ class PoseFeatures(BaseEstimator, TransformerMixin):
     def fit(self, X=None, y=None):
         return self
 
-    def bank(self, X) -> FeatureBank:
+    def bank(self, X, grid_origin: float | None = None) -> FeatureBank:
         """Features of a sequence. A ``PoseSequence`` whose frame rate (from ``time_s``) differs from the
-        model rate ``fps`` by more than 5 % is resampled to ``fps`` (:func:`resample_pose`), the features
-        are computed there and each original frame takes those of the nearest resampled instant (in causal
-        mode the latest instant not after it), so ``m``, the window and ``min_len`` keep their duration."""
+        model rate ``fps`` by more than 5 % is resampled to ``fps`` (:func:`resample_pose`; ``grid_origin``:
+        the first time of the recording that ``X`` is a stretch of), the features are computed there and
+        each original frame takes those of the nearest resampled instant (in causal mode the latest instant
+        not after it), so ``m``, the window and ``min_len`` keep their duration."""
         R, t, tracked = _pose_arrays(X)
         args = (self.m, self.half_window, self.sigma, self.eps, self.d_max, self.max_gap, self.causal)
         gaze = None
@@ -457,7 +474,7 @@ class PoseFeatures(BaseEstimator, TransformerMixin):
         rate = sequence_fps(time_s, self.fps) if time_s is not None and len(time_s) > 1 else float(self.fps)
         if abs(rate / self.fps - 1.0) <= 0.05:
             return feature_bank(R, t, tracked, *args, gaze=gaze)
-        R2, t2, tr2, new_t = resample_pose(R, t, tracked, time_s, self.fps)
+        R2, t2, tr2, new_t = resample_pose(R, t, tracked, time_s, self.fps, grid_origin)
         b = feature_bank(R2, t2, tr2, *args, gaze=None if gaze is None else resample_gaze(gaze, time_s, new_t))
         pos = np.searchsorted(new_t, np.asarray(time_s) + 1e-9, side="right") - 1
         if not self.causal:

@@ -127,6 +127,15 @@ class TemporalNodDetector:
     def get_params(self) -> dict:
         return {k: getattr(self, k) for k in _PARAMS}
 
+    def context_frames(self) -> tuple[int, int]:
+        """``(past, future)``: the frames at the model rate that one frame's margin depends on — the
+        network's receptive field (kernel 9, dilations 1, 2, 4, 8: 60 frames each side; causal: 120 past),
+        the relative transform's gap ``m`` and a bridged gap (``max_gap`` + 1) on each side
+        (:class:`nodgaze.nod.streaming.StreamingLabels`)."""
+        field = 4 * (1 + 2 + 4 + 8)
+        past, future = (2 * field, 0) if self.causal else (field, field)
+        return past + self.m + self.max_gap + 1, future + self.max_gap + 1
+
     # -- a model file without pickle (nodgaze.nod.model_io) -----------------------------------
     def to_state(self) -> dict:
         """Plain types only (numbers, strings, lists, NumPy arrays): what a skops model file stores."""
@@ -155,12 +164,14 @@ class TemporalNodDetector:
         return det
 
     # -- signals --------------------------------------------------------------------------------
-    def bank(self, seq) -> TemporalBank:
+    def bank(self, seq, grid_origin: float | None = None) -> TemporalBank:
+        """The signals at the model rate (``grid_origin``: the first time of the recording that ``seq`` is a
+        stretch of, :func:`nodgaze.nod.features.resample_grid`)."""
         rate = sequence_fps(seq.time_s, self.fps) if len(seq.time_s) > 1 else self.fps
         if abs(rate / self.fps - 1.0) <= 0.05:
             X, ok = relrot_signals(seq.R, seq.t, seq.tracked, self.m, self.max_gap)
             return TemporalBank(X, ok, np.arange(len(X)), 1.0)
-        R2, t2, tr2, new_t = resample_pose(seq.R, seq.t, seq.tracked, seq.time_s, self.fps)
+        R2, t2, tr2, new_t = resample_pose(seq.R, seq.t, seq.tracked, seq.time_s, self.fps, grid_origin)
         X, ok = relrot_signals(R2, t2, tr2, self.m, self.max_gap)
         idx = np.clip(np.searchsorted(new_t, seq.time_s - 0.5 / self.fps), 0, len(new_t) - 1)
         return TemporalBank(X, ok, idx, rate / self.fps)

@@ -49,6 +49,7 @@ from nodgaze.core.errors import DataError, read_text
 from nodgaze.geometry import is_rotation_matrix, orthonormalize
 
 __all__ = [
+    "pose_rows_as_read",
     "read_gaze_csv",
     "write_gaze_csv",
     "POSE_COLUMNS",
@@ -188,7 +189,11 @@ def read_pose_csv(path: str | Path, gaps: str = "fill", rot_atol: float = 1e-3,
     path = Path(path)
     if gaps not in ("fill", "error"):
         raise ValueError(f"gaps must be 'fill' or 'error', got {gaps!r}")
-    text = _read_text(path)
+    return _sequence_from_text(path, _read_text(path), gaps, rot_atol, max_gap)
+
+
+def _sequence_from_text(path: Path, text: str, gaps: str = "fill", rot_atol: float = 1e-3,
+                        max_gap: int | None = None) -> PoseSequence:
     cols, idx = _header(path, text, POSE_COLUMNS)
     raw, lineno = _parse_numeric(path, text, len(cols))
     a = raw[:, [idx[c] for c in POSE_COLUMNS]]
@@ -249,6 +254,17 @@ def _fill_gaps(seq: PoseSequence) -> PoseSequence:
         gaze[src] = seq.gaze
     time_s = np.interp(pos, src, seq.time_s)
     return PoseSequence(full, time_s, tracked, R, t, seq.name, gaze)
+
+
+def pose_rows_as_read(frame, time_s, tracked, R, t) -> PoseSequence:
+    """The rows as :func:`read_pose_csv` returns them once written to a pose CSV (the file's rounding and
+    orthonormalisation), without the file: what a reader of the growing pose CSV would see (the analysis's
+    inline nod labels, :mod:`nodgaze.nod.streaming`)."""
+    frame = np.asarray(frame, dtype=np.int64).reshape(-1)
+    n = len(frame)
+    text = ",".join(POSE_COLUMNS) + "\n" + _format_rows(frame, time_s, tracked, np.asarray(R).reshape(n, 3, 3),
+                                                         np.asarray(t).reshape(n, 3))
+    return _sequence_from_text(Path("<pose rows>"), text)
 
 
 def write_pose_csv(path: str | Path, frame=None, time_s=None, tracked=None, R=None, t=None, *,
