@@ -46,19 +46,17 @@ class AnnotatedVideo:
         self.last = None
 
     def _encode(self) -> None:
-        c0 = time.thread_time()
-        try:
-            while True:
-                img = self._queue.get()
-                if img is None:
-                    return
-                if self._error is None:
-                    try:
-                        self.writer.write(img)
-                    except BaseException as e:  # noqa: BLE001 — raised in the drawing thread
-                        self._error = e
-        finally:
-            self.encode_cpu_s += time.thread_time() - c0
+        while True:
+            img = self._queue.get()
+            if img is None:
+                return
+            if self._error is None:
+                c0 = time.thread_time()
+                try:
+                    self.writer.write(img)
+                except BaseException as e:  # noqa: BLE001 — raised in the drawing thread
+                    self._error = e
+                self.encode_cpu_s += time.thread_time() - c0  # only this thread writes it
 
     def _write(self, img: np.ndarray) -> None:
         if self._error is not None:

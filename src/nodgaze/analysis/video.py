@@ -174,16 +174,19 @@ class InlineVideo:
     :class:`~nodgaze.analysis.tasks.FrameCollector` and the :class:`ShapeLog` in the observers."""
 
     def __init__(self, path: Path, seq, col, drawing: _Drawing, bundle: dict, every: int, buffer_mb: float,
-                 update_every: int = 32):
+                 update_every: int | None = None):
         self.path, self.seq, self.col, self.drawing = Path(path), seq, col, drawing
         self.fps = float(seq.fps)
         self.vid = AnnotatedVideo(self.path, self.fps, every)
         self.every = self.vid.every
         self.limit = float(buffer_mb) * 2**20
         dets = [(bundle["detector"], "offline")] + ([(bundle["online"], "online")] if bundle.get("online") else [])
+        # the labels are updated about once a second of the recording (the window's cost: past context + new
+        # frames + future context, ~5 frames of margins a frame at 30 fps)
+        update_every = max(int(round(self.fps)), 8) if update_every is None else int(update_every)
         self.streams = [(StreamingLabels(d, update_every), mode, d) for d, mode in dets]
         self.need = 2 * int(getattr(bundle["detector"], "half_window", 15)) + 1  # as _detect_gestures
-        self.update_every = int(update_every)
+        self.update_every = update_every
         self._rows: list = []  # (frame, tracked, R, t) not yet given to the label streams
         self.buffer: deque = deque()  # (frame, rgb, K) waiting for their gaze and labels
         self.bytes = self.peak_bytes = 0
@@ -283,20 +286,18 @@ class InlineVideo:
         self._q.put(item)
 
     def _draw(self) -> None:
-        c0 = time.thread_time()
-        try:
-            while True:
-                item = self._q.get()
-                if item is None:
-                    return
-                if self.error is None:
-                    try:
-                        rgb, K, args = item
-                        self.vid.add(rgb, K, **args)
-                    except BaseException as e:  # noqa: BLE001 — reported after the loop
-                        self.error = e
-        finally:
-            self.draw_cpu_s += time.thread_time() - c0
+        while True:
+            item = self._q.get()
+            if item is None:
+                return
+            if self.error is None:
+                c0 = time.thread_time()
+                try:
+                    rgb, K, args = item
+                    self.vid.add(rgb, K, **args)
+                except BaseException as e:  # noqa: BLE001 — reported after the loop
+                    self.error = e
+                self.draw_cpu_s += time.thread_time() - c0  # only this thread writes it
 
     def _stop(self) -> None:
         self.active = False
