@@ -12,13 +12,16 @@ Writes outputs/bench/analysis.json:
   analysis's other speed settings off: frames read in the loop, eye corners detected all along in the loop,
   a face search for each) and ``default`` (the analysis's settings: frames decoded ahead in threads, the
   model update in its own thread, the eye-corner detections in a worker thread and stopped once settled;
-  the annotated video on, timed on its own), 300 frames each: ``fps`` (frames / wall time of the frame loop, as ``metrics.json`` reports it),
+  the annotated video on, written during the loop: ``analysis.video_mode=inline``), 300 frames each: ``fps``
+  (frames / wall time of the frame loop, as ``metrics.json`` reports it: with the inline video, its drawing
+  and encoding included; ``video_wall_s`` / ``video_cpu_ms_per_frame``: the frames still waiting, drawn after
+  the loop; ``stage_cpu_ms["video"]``: its threads during the loop),
   ``cpu_ms_per_frame`` (process CPU time of the frame loop, all threads, per frame: the work, whatever
   else runs on the machine), ``stage_cpu_ms`` (CPU ms a frame of each stage, each measured with the CPU
   time of the thread that ran it: ``metrics.json``'s ``cpu_ms_per_frame/<stage>``) and the accuracy against
   the session's truth (``pose_mean_error_deg``, ``gaze_mean_error_deg``, ``nod_event_f1``);
 - ``biwi900``: the 900-frame BIWI-format sequence, default settings with the video, the same keys, and
-  ``fps_with_video`` = frames / (loop + video pass wall time);
+  ``fps_with_video`` = frames / (loop + the video's wall time after the loop);
 - ``steady``: the cost of a frame once the start-up work is done (every frame fused for the first 300
   reconstruction frames, the eye-corner detections until 60 were accepted): p1's frames played forward and
   back (a continuous motion, its truth re-indexed) for ``N1`` and ``N2`` frames, default settings;
@@ -65,7 +68,8 @@ THESIS = ["headpose.schedule.fuse_all_until=300", "headpose.schedule.fuse_every=
 BIWI_FRAMES = 900  # the issue's measurement: a 900-frame BIWI-format sequence
 KEYS = ("frames", "fps", "wall_s", "frame_loop_cpu_s", "cpu_ms_per_frame", "tracked_ratio", "pose_mean_error_deg",
         "gaze_mean_error_deg", "nod_event_f1", "eye_corner_detections", "video_cpu_ms_per_frame", "video_wall_s",
-        "main_thread_cpu_ms_per_frame", "reconstruction_thread")
+        "main_thread_cpu_ms_per_frame", "reconstruction_thread", "video_mode", "video_inline_frames",
+        "video_buffer_peak_mb", "video_max_lag_frames")
 STEADY = (450, 1200)  # frames of the two forward-and-back recordings whose difference is the steady cost
 HOUR_FRAMES = 54_000  # one hour at the session's 15 frames/s
 
@@ -156,12 +160,14 @@ def _hour(start: dict, steady: dict, cores: int) -> dict:
     """One hour of a 4-person session, extrapolated: per participant the first 300 frames at the 300-frame
     run's CPU per frame, the other frames at the steady cost, plus the setup and outputs outside the loop
     (models, nod detection, timeline: the 300-frame run's, not scaled up); with the video, every frame at
-    the 300-frame run's video CPU per frame on top. Four participants, ``min(4, cores)`` at once
-    (analysis.session.jobs' default), CPU-bound."""
+    the 300-frame run's video CPU per frame on top (the inline video's threads during the loop and its
+    frames drawn after it). Four participants, ``min(4, cores)`` at once (analysis.session.jobs' default),
+    CPU-bound."""
     video_wall = start.get("video_wall_s") or 0.0
     setup = max(start["total_s"] - start["wall_s"] - video_wall, 0.0)
     per = 300 * start["cpu_ms_per_frame"] / 1e3 + (HOUR_FRAMES - 300) * steady["cpu_ms_per_frame"] / 1e3 + setup
-    video = HOUR_FRAMES * (start.get("video_cpu_ms_per_frame") or float("nan")) / 1e3
+    video_ms = (start.get("video_cpu_ms_per_frame") or float("nan")) + start["stage_cpu_ms"].get("video", 0.0)
+    video = HOUR_FRAMES * video_ms / 1e3
     at_once = max(min(4, cores), 1)
     return {"frames_per_participant": HOUR_FRAMES, "setup_s": setup, "cpu_s_per_participant": per,
             "video_cpu_s_per_participant": video, "participants_at_once": at_once,
@@ -190,7 +196,7 @@ def main() -> int:
     out = {"input": str(folder / "p1"), "cpu_count": os.cpu_count(), "load_avg_1min_start": os.getloadavg()[0],
            "thesis_overrides": THESIS}
     out["thesis"], _ = _run(THESIS, folder / "p1", profile=False)
-    # with the annotated video (its own pass after the loop: not in the loop's fps, timed on its own)
+    # with the annotated video (written during the loop, analysis.video_mode=inline: in the loop's fps)
     out["default"], prof = _run(["analysis.video=true"], folder / "p1", profile=True)
     with tempfile.TemporaryDirectory() as tmp:
         shared = Path(str(cfg.paths.shared_dir))
@@ -218,7 +224,7 @@ def main() -> int:
                      check("cpu_bound_fps", out["cpu_bound_fps"], ">=", 60.0, "frames/s"),
                      check("steady_cpu_fps", st["cpu_fps"], ">=", 60.0, "frames/s"),
                      check("pose_error_increase_deg", out["pose_error_increase_deg"], "<=", 0.3, "deg")]
-    out["targets"] = ("frame loop of one participant (tracking, landmark detection, eye crops, gaze) >= 60 frames/s; "
+    out["targets"] = ("frame loop of one participant (tracking, landmark detection, eye crops, gaze, video writing) >= 60 frames/s; "
                       "the speed settings cost at most 0.3 deg of head-pose error")
     path = ROOT / "outputs" / "bench" / "analysis.json"
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -220,7 +220,7 @@ def test_the_frame_loop_profile_adds_up(embedded):
     _, m = embedded
     st = {k.split("/", 1)[1]: v for k, v in m.items() if k.startswith("cpu_ms_per_frame/")}
     assert set(st) == {"frame_read", "prepare", "detection", "klt", "icp", "reconstruction", "fitting",
-                       "eye_corners", "eye_crops", "gaze", "other"}
+                       "eye_corners", "eye_crops", "gaze", "video", "other"}
     assert all(v >= 0 for v in st.values())
     for k in ("frame_read", "prepare", "icp", "reconstruction", "eye_crops", "gaze"):
         assert st[k] > 0, k
@@ -231,6 +231,8 @@ def test_the_frame_loop_profile_adds_up(embedded):
     # the loop's own thread: part of the process's time (the frame readers, the 3DMM fits, the model update and
     # the corner detections run beside it)
     assert 0.1 * m["cpu_ms_per_frame"] < m["main_thread_cpu_ms_per_frame"] < m["cpu_ms_per_frame"]
+    # the inline video's threads during the loop, and its frames still waiting after it
+    assert m["video_mode"] == "inline" and st["video"] > 0
     assert m["video_cpu_ms_per_frame"] > 0 and m["video_wall_s"] > 0
 
 
