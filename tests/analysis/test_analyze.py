@@ -231,8 +231,9 @@ def test_the_frame_loop_profile_adds_up(embedded):
     # the loop's own thread: part of the process's time (the frame readers, the 3DMM fits, the model update and
     # the corner detections run beside it)
     assert 0.1 * m["cpu_ms_per_frame"] < m["main_thread_cpu_ms_per_frame"] < m["cpu_ms_per_frame"]
-    # the inline video's threads during the loop, and its frames still waiting after it
-    assert m["video_mode"] == "inline" and st["video"] > 0
+    # the inline video's threads during the loop (here, with 256-crop gaze batches, every frame still waits at
+    # the end of 100 frames: drawn after the loop)
+    assert m["video_mode"] == "inline" and (st["video"] > 0) == (m["video_inline_frames"] > 0)
     assert m["video_cpu_ms_per_frame"] > 0 and m["video_wall_s"] > 0
 
 
