@@ -62,7 +62,7 @@ class AnalysisConfig:
     video: bool = True  # the annotated MP4
     video_every: int = 1  # every N-th frame in the MP4
     # inline: the MP4 written during the frame loop from the frames it decoded, each frame once its gaze and its
-    # nod / shake labels are final (~50-120 frames later; docs/analysis.md "The video during the frame loop");
+    # nod / shake labels are final (130-165 frames later measured; docs/analysis.md "The video during the frame loop");
     # after: a second pass after the loop reads every frame again (also the fallback of inline)
     video_mode: str = "inline"
     # inline: the RGB images waiting for their gaze and labels are held up to this many MB (~0.9 MB a 640x480

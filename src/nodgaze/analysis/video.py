@@ -8,8 +8,8 @@ after the eye-corner detections they wait for) and the nod / shake labels of the
 (``analysis.video_mode``):
 
 - ``inline`` (default, :class:`InlineVideo`): during the frame loop, from the frame the loop decoded, each
-  frame once its gaze and labels are final (a lag of ~50-120 frames), drawn in a thread of its own and
-  encoded in another; the frames waiting are bounded by ``analysis.video_buffer_mb`` (beyond it, the rest of
+  frame once its gaze and labels are final (a lag of 130-165 frames measured, mostly the gaze batch), drawn
+  in a thread of its own and encoded in another; the frames waiting are bounded by ``analysis.video_buffer_mb`` (beyond it, the rest of
   the video is written after the loop). After the loop the frames still waiting are drawn with the final
   events, and the labels drawn during the loop are compared with them: where one differs (a margin within
   rounding of a threshold, :mod:`nodgaze.nod.streaming`) or the inline path failed, the video is written
