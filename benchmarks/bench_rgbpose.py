@@ -13,7 +13,9 @@ one run on the same frames:
   run does not depend on the machine's load);
 - ``identity_fit`` and ``mean_face_pnp``: the two RGB backends of ``analysis.video_pose`` on the frames of
   the mp4 written by ``nodgaze.analysis.inputs.video_from_rgbd_folder`` (what ``analyze.py`` reads), on the
-  same dlib detections (``CachedDetector``).
+  same dlib detections (``CachedDetector``);
+- ``identity_fit_before``: the identity fit at the previous defaults (``rgb_fit.neck_sigma_mm=0``,
+  ``rgb_fit.max_landmark_rejects=0``), the before / after of the same run.
 
 ``<render>/<backend>/lag_frames``: the shift (0-6 frames) that best correlates the estimate's frame-to-frame
 yaw/pitch change with the truth's: the temporal smoothing's lag. ``BENCH_RGBPOSE_SCRIPT=nods`` measures it on
@@ -29,7 +31,7 @@ Keys ``<render>/<backend>/pose_*`` are those of ``nodgaze.analysis.rgbpose.pose_
 frame-to-frame, tracked share, per 30° yaw bin, and ``pose_aligned_*`` after one fixed rotation per sequence
 and backend, the fitted head frame against the truth's, given to every backend alike, with
 ``pose_frame_offset_deg`` its angle); ``<render>/<backend>/common_*``: mean, p90 and frame-to-frame error on
-the frames all three backends track (a backend that loses the hard frames is otherwise scored on fewer).
+the frames HeadFusion, ``identity_fit`` and ``mean_face_pnp`` all track (a backend that loses the hard frames is otherwise scored on fewer).
 Writes ``outputs/bench/rgbpose.json`` (another ``BENCH_RGBPOSE_SCRIPT``: ``rgbpose_<script>.json``); the
 checks are issue 22's targets for ``biwi01`` (several fail: this records what the method reaches).
 """
@@ -50,7 +52,7 @@ from _checks import check  # noqa: E402  (benchmarks/_checks.py: the targets, ch
 sys.path.insert(0, str(ROOT / "src"))
 
 from nodgaze.analysis.inputs import open_input, video_from_rgbd_folder  # noqa: E402
-from nodgaze.analysis.rgbpose import CachedDetector, make_rgb_tracker, pose_detail_metrics  # noqa: E402
+from nodgaze.analysis.rgbpose import CachedDetector, RGBFitConfig, make_rgb_tracker, pose_detail_metrics  # noqa: E402
 from nodgaze.core.paths import resolve_shared_dir  # noqa: E402
 from nodgaze.geometry import euler_to_rotation_matrix, rotation_matrix_to_euler  # noqa: E402
 from nodgaze.headpose.facemodel import load_face_model  # noqa: E402
@@ -162,16 +164,18 @@ def one_render(scan: str, shared: str, fm, out_dir: Path) -> dict:
     video = video_from_rgbd_folder(folder, out_dir / f"{folder.name}.mp4")
     rec = open_input(video)
     det = CachedDetector(DlibLandmarkDetector(upsample=1))
-    for kind in ("identity_fit", "mean_face_pnp"):
+    for kind in ("identity_fit", "identity_fit_before", "mean_face_pnp"):
         t0 = time.perf_counter()
-        tracker, _ = make_rgb_tracker(kind, fm, det, shared)
+        before = kind == "identity_fit_before"  # the previous defaults: no neck prior, dlib's landmarks never outvoted
+        cfg = RGBFitConfig(neck_sigma_mm=0.0, max_landmark_rejects=0) if before else None
+        tracker, _ = make_rgb_tracker("identity_fit" if before else kind, fm, det, shared, cfg)
         r = tracker.run(rec.sequence)
         runs[kind] = r
         res.update(scores(f"{scan}/{kind}/", r.R, r.tracked, rec.sequence.gt_R))
         res[f"{scan}/{kind}/wall_s"] = time.perf_counter() - t0
     res[f"{scan}/frames"] = len(seq)
     # on the frames every backend tracks (a backend that loses the hard frames is not scored on fewer)
-    common = np.logical_and.reduce([np.asarray(r.tracked, bool) for r in runs.values()])
+    common = np.logical_and.reduce([np.asarray(r.tracked, bool) for k, r in runs.items() if k != "identity_fit_before"])
     res[f"{scan}/common_frames"] = int(common.sum())
     for kind, r in runs.items():
         m = pose_detail_metrics("c/", np.asarray(r.R, np.float64), common, seq.gt_R)
@@ -207,6 +211,8 @@ def main() -> dict:
             check("identity_fit_tracked_ratio", out[s + "identity_fit/pose_tracked_ratio"], ">=", 0.9),
             check("identity_fit_beats_mean_face_common_frames", out[s + "mean_face_pnp/common_mean_error_deg"]
                   - out[s + "identity_fit/common_mean_error_deg"], ">", 0.0, "deg"),
+            check("identity_fit_beats_mean_face", out[s + "mean_face_pnp/pose_mean_error_deg"]
+                  - out[s + "identity_fit/pose_mean_error_deg"], ">", 0.0, "deg"),
             check("identity_fit_f2f_beats_mean_face", out[s + "mean_face_pnp/pose_frame_to_frame_error_deg"]
                   - out[s + "identity_fit/pose_frame_to_frame_error_deg"], ">", 0.0, "deg"),
         ]

@@ -274,3 +274,69 @@ def test_the_chin_left_out_of_the_pose_keeps_a_talking_nod_at_its_size(fm, share
     # measured: amplitude ratio 1.03 / frame to frame 0.04° without the chin, 1.15 / 0.66° with it
     assert abs(got["off"][0] - 1.0) < 0.06 and abs(got["off"][0] - 1.0) < 0.5 * abs(got["fixed"][0] - 1.0), got
     assert got["off"][1] < 0.2 * got["fixed"][1] and got["fixed"][1] > 0.2, got
+
+
+def test_the_neck_prior_cuts_the_rotation_jitter_of_a_small_face(fm, shared_dir):
+    """A textured face at 900 mm (~95 px) nodding twice (10°, ~3 Hz) about a pivot behind and below it while
+    turned 20°, landmarks exact + 1.5 px noise, no smoothing: without depth, pitch and yaw trade against the
+    translation that mimics them, so the features' and landmarks' noise becomes rotation jitter. With the
+    head-on-neck prior (``rgb_fit.neck_sigma_mm``, the default) the rotation brings its translation with it and
+    the frame-to-frame error falls; ``neck_sigma_mm=0`` is the tracker before the prior."""
+    from nodgaze.analysis.rgbpose import IdentityFitTracker, RGBFitConfig
+    from nodgaze.geometry import rotation_matrix_to_euler
+
+    n, a, b = 30, 5, 24
+    f = np.arange(n)
+    pitch = np.zeros(n)
+    pitch[a:b + 1] = -10.0 * 0.5 * (1 - np.cos(2 * np.pi * 2 * (f[a:b + 1] - a) / (b - a)))
+    pivot = np.array([0.0, -95.0, -95.0])
+    poses = []
+    for i in range(n):
+        R = euler_to_rotation_matrix(np.radians(20.0), np.radians(pitch[i]), 0.0)
+        poses.append((R, np.array([0.0, 40.0, 900.0]) - R @ pivot))
+    frames = _textured_frames(fm, poses)
+    X = fm.landmarks_68(fm.mean)
+    rng = np.random.default_rng(0)
+    lms = {i: _project(X @ R.T + t) + rng.normal(0, 1.5, (68, 2)) for i, (R, t) in enumerate(poses)}
+    got = {}
+    for name, sigma in (("before", 0.0), ("neck", RGBFitConfig().neck_sigma_mm)):
+        cfg = RGBFitConfig(neck_sigma_mm=sigma, min_cutoff_hz=1000.0, beta=0.0)
+        res = IdentityFitTracker(fm, _Given(lms), shared_dir, cfg).run(RGBDSequence("s", frames))
+        assert res.tracked.all(), res.status
+        f2f = np.mean([relative_rotation_angle_deg(res.R[i].T @ res.R[i + 1], poses[i][0].T @ poses[i + 1][0])
+                       for i in range(n - 1)])
+        est = np.degrees(rotation_matrix_to_euler(res.R))[:, 1]
+        x, y = pitch[a:b + 1] - pitch[a], est[a:b + 1] - est[a]
+        got[name] = (float(f2f), float(np.sum(x * y) / np.sum(x * x)))
+    assert sigma > 0
+    # measured: frame to frame 0.37° before, 0.29° with the prior at 1 mm (0.24° at 0.5 mm); nod gain 0.88 / 0.89
+    assert got["neck"][0] < 0.85 * got["before"][0], got
+    assert got["neck"][1] > got["before"][1] - 0.03, got
+
+
+def test_the_features_outvote_landmarks_that_misfit_the_face(fm, shared_dir):
+    """dlib sometimes fits a plausible face shape at the wrong pose (a tilted face: 23° off in one frame on
+    speech@biwi01 seed 2). Three frames of such landmarks (those of the head turned 25° further) in a textured
+    turn: the tracker before (``max_landmark_rejects=0``) restarts from them and reports their pose; with the
+    default the features, which disagree with them, carry the pose through."""
+    from nodgaze.analysis.rgbpose import IdentityFitTracker, RGBFitConfig
+
+    n = 16
+    poses = [_pose(1.5 * i, 0.5 * i) for i in range(n)]
+    X = fm.landmarks_68(fm.mean)
+    rng = np.random.default_rng(3)
+    lms = {i: _project(X @ R.T + t) + rng.normal(0, 1.0, (68, 2)) for i, (R, t) in enumerate(poses)}
+    for i in range(7, 10):
+        R, t = _pose(1.5 * i + 25.0, 0.5 * i)
+        lms[i] = _project(X @ R.T + t)
+    frames = _textured_frames(fm, poses)
+    worst = {}
+    for name, rejects in (("before", 0), ("default", RGBFitConfig().max_landmark_rejects)):
+        cfg = RGBFitConfig(max_landmark_rejects=rejects, min_cutoff_hz=1000.0, beta=0.0)
+        res = IdentityFitTracker(fm, _Given(lms), shared_dir, cfg).run(RGBDSequence("s", frames))
+        err = [relative_rotation_angle_deg(res.R[i], poses[i][0]) if res.tracked[i] else np.nan for i in range(n)]
+        worst[name] = float(np.nanmax(err[7:10]))
+        if name == "default":
+            assert res.tracked.all(), res.status
+    # measured: 24.5° before (the misfit's pose reported), 1.39° with the default
+    assert worst["before"] > 15.0 and worst["default"] < 3.0, worst

@@ -26,7 +26,7 @@ import numpy as np
 import open3d as o3d
 from scipy.optimize import least_squares
 
-__all__ = ["ModelFeatureTracker", "FeaturePairs", "refine_pose"]
+__all__ = ["ModelFeatureTracker", "FeaturePairs", "NeckPrior", "neck_centre", "refine_pose"]
 
 
 class FeaturePairs(NamedTuple):
@@ -36,9 +36,28 @@ class FeaturePairs(NamedTuple):
     uv: np.ndarray
 
 
-def refine_pose(rvec, tvec, K, groups, huber_px: float = 1.5, max_nfev: int = 20):
+class NeckPrior(NamedTuple):
+    """The head-on-neck motion model of :func:`refine_pose`: the head turns about a pivot ``pivot`` (3,) mm
+    of the head frame (the neck joint, behind and below the face) whose camera position moves little from
+    frame to frame; ``centre`` (3,) mm is its camera position at the last pose and ``sigma_mm`` the motion
+    that costs as much as one feature 1 px off. A rotation then brings its translation with it (a nod
+    swings the face down and back), so pitch and yaw can no longer trade against the translation that
+    mimics them on a small face (the monocular rotation-translation ambiguity)."""
+
+    pivot: np.ndarray
+    centre: np.ndarray
+    sigma_mm: float
+
+
+def neck_centre(rvec, tvec, pivot) -> np.ndarray:
+    """The pivot's camera position ``R(rvec) pivot + tvec`` (3,) mm."""
+    return cv2.Rodrigues(np.asarray(rvec, np.float64))[0] @ np.asarray(pivot, np.float64) + np.ravel(tvec)
+
+
+def refine_pose(rvec, tvec, K, groups, huber_px: float = 1.5, max_nfev: int = 20, prior: NeckPrior | None = None):
     """Perspective pose minimising ``sum_g w_g sum_i rho(|proj(X_gi) - uv_gi|)`` (Huber ``rho`` at
-    ``huber_px``) from ``(rvec, tvec)``; ``groups``: ``[(X (M, 3), uv (M, 2), w), ...]``. SciPy's
+    ``huber_px``) from ``(rvec, tvec)``; ``groups``: ``[(X (M, 3), uv (M, 2), w), ...]``; with ``prior``
+    (:class:`NeckPrior`) three more residuals ``(R pivot + t - centre) / sigma_mm`` (robust alike). SciPy's
     trust-region ``least_squares`` with the projection Jacobian of ``cv2.projectPoints``.
     Returns ``(rvec (3, 1), tvec (3, 1))``."""
     groups = [(np.asarray(X, np.float64), np.asarray(uv, np.float64), float(w)) for X, uv, w in groups if len(X)]
@@ -46,14 +65,23 @@ def refine_pose(rvec, tvec, K, groups, huber_px: float = 1.5, max_nfev: int = 20
     uv = np.concatenate([g[1] for g in groups])
     sw = np.concatenate([np.full(len(g[0]), np.sqrt(g[2])) for g in groups])
     sw2 = np.repeat(sw, 2)
+    if prior is not None:
+        pv, c0, s = np.asarray(prior.pivot, np.float64), np.asarray(prior.centre, np.float64), float(prior.sigma_mm)
 
     def fun(p):
         proj, _ = cv2.projectPoints(X, p[:3], p[3:], K, None)
-        return ((proj[:, 0] - uv) * sw[:, None]).ravel()
+        r = ((proj[:, 0] - uv) * sw[:, None]).ravel()
+        if prior is None:
+            return r
+        return np.concatenate([r, (cv2.Rodrigues(p[:3])[0] @ pv + p[3:] - c0) / s])
 
     def jac(p):
         _, J = cv2.projectPoints(X, p[:3], p[3:], K, None)
-        return J[:, :6] * sw2[:, None]
+        J = J[:, :6] * sw2[:, None]
+        if prior is None:
+            return J
+        dR = cv2.Rodrigues(p[:3])[1].reshape(3, 3, 3)  # dR[k, i, j] = d R_ij / d rvec_k
+        return np.concatenate([J, np.concatenate([np.einsum("kij,j->ik", dR, pv), np.eye(3)], 1) / s])
 
     x0 = np.concatenate([np.ravel(rvec), np.ravel(tvec)]).astype(np.float64)
     res = least_squares(fun, x0, jac=jac, loss="huber", f_scale=huber_px, method="trf", max_nfev=max_nfev)

@@ -44,7 +44,7 @@ from nodgaze.geometry import (
     rotation_matrix_to_euler,
     rotation_matrix_to_rodrigues,
 )
-from nodgaze.analysis.rgbfeatures import ModelFeatureTracker, refine_pose
+from nodgaze.analysis.rgbfeatures import ModelFeatureTracker, NeckPrior, neck_centre, refine_pose
 from nodgaze.headpose import metrics as HM
 from nodgaze.headpose.tracker import TrackResult
 from nodgaze.headpose.types import FrameResult, RGBDSequence
@@ -220,6 +220,20 @@ class RGBFitConfig:
     # detector's by this share (its box jumps on the detector's window grid); off: measured mixed at 0.2 (f2f
     # 1.11 -> 1.04° on the scanned head, all landmarks; tracked share 97 -> 94% on the SFM head, rigid ones)
     box_blend: float = 1.0
+    # the head-on-neck motion model in the per-frame refinement (nodgaze.analysis.rgbfeatures.NeckPrior): the head
+    # turns about a pivot neck_pivot_down_mm below and neck_pivot_back_mm behind the head frame's origin (the SFM's:
+    # the nose tip), and that pivot's camera position moving by neck_sigma_mm from one frame to the next costs as
+    # much as one feature 1 px off (0 = off, the translation free as before). On an ~80-px face pitch and yaw
+    # otherwise trade against the vertical / horizontal translation that mimics them (jitter, and nods at half
+    # their size); 1 mm and the pivot chosen on seeds 1-3 of speech@biwi01 and 1-2 of nods@biwi01, never on the
+    # reported seed 0 (docs/analysis.md; the synthetic heads turn about such a pivot, a real neck only roughly)
+    neck_sigma_mm: float = 1.0
+    # frames in a row the features may outvote dlib's landmarks (their joint fit leaves the landmarks more than
+    # rgb_max_rms_px off: dlib misfits a tilted face) and carry the pose alone; 0: the track restarts from those
+    # landmarks at once (before: a wrong SQPnP pose of the misfit, 23° off in one frame on speech@biwi01 seed 2)
+    max_landmark_rejects: int = 8
+    neck_pivot_down_mm: float = 95.0
+    neck_pivot_back_mm: float = 95.0
 
     _parameter_constraints = {
         "n_shape": Interval(1, 50, integer=True), "lambda_identity": POSITIVE, "eos_iterations": SIZE,
@@ -232,7 +246,9 @@ class RGBFitConfig:
         "min_inliers": Interval(4, BIG, integer=True), "landmark_weight": POSITIVE, "huber_px": POSITIVE,
         "max_coast_frames": Interval(0, BIG, integer=True), "box_blend": Interval(0.0, 1.0, lo_open=True),
         "klt_window_px": Interval(3, 63, integer=True), "klt_levels": Interval(0, 6, integer=True),
-        "contour_landmarks": Options(("off", "fixed")),
+        "contour_landmarks": Options(("off", "fixed")), "neck_sigma_mm": NONNEG,
+        "max_landmark_rejects": Interval(0, BIG, integer=True),
+        "neck_pivot_down_mm": Interval(-300.0, 300.0), "neck_pivot_back_mm": Interval(-300.0, 300.0),
     }
 
     def __post_init__(self):
@@ -249,9 +265,11 @@ class IdentityFitTracker(_RGBLoop):
 
     Per frame: dlib's 68 landmarks; face-texture features on the fitted mesh tracked by LK from the previous
     frame and cleaned by ``solvePnPRansac`` (:mod:`nodgaze.analysis.rgbfeatures`); the pose refined on the
-    features and the landmarks together (Huber-robust, landmarks x ``landmark_weight``), from the features
-    alone when dlib finds no face (at most ``max_coast_frames`` in a row), from the landmarks alone (SQPnP)
-    on (re)initialisation or when the features disagree with them; optionally alternated with a
+    features and the landmarks together (Huber-robust, landmarks x ``landmark_weight``, and the head-on-neck
+    prior of ``neck_sigma_mm``: the neck pivot's camera position moves little from frame to frame), from the
+    features alone when dlib finds no face (at most ``max_coast_frames`` in a row) or when its landmarks do not
+    fit the features' pose (at most ``max_landmark_rejects`` in a row), from the landmarks alone (SQPnP)
+    on (re)initialisation or when the features disagree with them longer; optionally alternated with a
     regularised linear step on the expression coefficients. A frame is a failure (lost, re-initialised on
     the next) when the landmark reprojection RMS exceeds ``max_rms_px`` (``analysis.rgb_max_rms_px``; with
     no landmarks: the feature RMS exceeds ``ransac_px`` or too few inliers), the head is behind the camera,
@@ -308,6 +326,7 @@ class IdentityFitTracker(_RGBLoop):
         self._last_lm = None
         self._features.reset()
         self._coast = 0
+        self._rejects = 0  # frames in a row whose landmarks the features outvoted
 
     def _set_identity(self, alpha: np.ndarray) -> None:
         self.vertices = self.fm.shape(alpha=alpha)
@@ -409,6 +428,14 @@ class IdentityFitTracker(_RGBLoop):
         self._last_time = float(time_s)
         return self._smooth_R.copy(), self._smooth_t.copy()
 
+    def _neck(self):
+        """The :class:`NeckPrior` of this frame (the pivot where the last pose put it), None when off or fresh."""
+        c = self.cfg
+        if c.neck_sigma_mm <= 0 or self._prev is None:
+            return None
+        pivot = np.array([0.0, -c.neck_pivot_down_mm, -c.neck_pivot_back_mm])
+        return NeckPrior(pivot, neck_centre(*self._prev, pivot), c.neck_sigma_mm)
+
     def _landmark_pose(self, X, uv, K, fresh):
         """PnP of the person's landmarks alone: SQPnP on (re)initialisation, LM from the previous pose."""
         if fresh:
@@ -471,11 +498,17 @@ class IdentityFitTracker(_RGBLoop):
             groups = [(self._features.pairs.X, self._features.pairs.uv, 1.0)]
             if have_lm:
                 groups.append((X[ok], uv[ok], c.landmark_weight))
-            pose = refine_pose(feat[0], feat[1], K, groups, c.huber_px)
+            pose = refine_pose(feat[0], feat[1], K, groups, c.huber_px, prior=self._neck())
             if have_lm and self._rms(X[ok], uv[ok], K, *pose) > self.max_rms_px:
-                pose = None  # the features disagree with the face dlib sees: start again from the landmarks
-                self._features.reset()
-                fresh = True
+                if self._rejects < c.max_landmark_rejects:
+                    # dlib's landmarks are the outlier (a tilted face it misfits): the features alone carry the pose
+                    pose = refine_pose(feat[0], feat[1], K, groups[:1], c.huber_px, prior=self._neck())
+                    have_lm, uv, ok = False, None, None
+                    self._rejects += 1
+                else:
+                    pose = None  # the features disagree with the face dlib sees: start again from the landmarks
+                    self._features.reset()
+                    fresh = True
         if pose is None and have_lm:
             pose = self._landmark_pose(X[ok], uv[ok], K, fresh)
             if pose is not None and c.expressions:
@@ -500,6 +533,8 @@ class IdentityFitTracker(_RGBLoop):
         self._n_init += int(fresh)
         self._prev = (rvec, tvec)
         self._coast = 0 if have_lm else self._coast + 1
+        if have_lm:
+            self._rejects = 0
         if fresh:
             self._features.reset()
         self._features.keep(gray)
