@@ -14,7 +14,7 @@ one run on the same frames:
 - ``identity_fit`` and ``mean_face_pnp``: the two RGB backends of ``analysis.video_pose`` on the frames of
   the mp4 written by ``nodgaze.analysis.inputs.video_from_rgbd_folder`` (what ``analyze.py`` reads), on the
   same dlib detections (``CachedDetector``);
-- ``identity_fit_before``: the identity fit at the previous defaults (``rgb_fit.neck_sigma_mm=0``,
+- ``identity_fit_before``: the identity fit at the previous defaults (``rgb_fit.neck_speed_mm_s=0``,
   ``rgb_fit.max_landmark_rejects=0``), the before / after of the same run.
 
 ``<render>/<backend>/lag_frames``: the shift (0-6 frames) that best correlates the estimate's frame-to-frame
@@ -167,7 +167,7 @@ def one_render(scan: str, shared: str, fm, out_dir: Path) -> dict:
     for kind in ("identity_fit", "identity_fit_before", "mean_face_pnp"):
         t0 = time.perf_counter()
         before = kind == "identity_fit_before"  # the previous defaults: no neck prior, dlib's landmarks never outvoted
-        cfg = RGBFitConfig(neck_sigma_mm=0.0, max_landmark_rejects=0) if before else None
+        cfg = RGBFitConfig(neck_speed_mm_s=0.0, max_landmark_rejects=0) if before else None
         tracker, _ = make_rgb_tracker("identity_fit" if before else kind, fm, det, shared, cfg)
         r = tracker.run(rec.sequence)
         runs[kind] = r

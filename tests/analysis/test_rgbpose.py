@@ -130,7 +130,9 @@ def test_bad_rgb_settings_name_the_key():
                      ({"rgb_fit": {"box_blend": 0.0}}, "analysis.rgb_fit.box_blend"),
                      ({"rgb_fit": {"feature_quality": 0.0}}, "analysis.rgb_fit.feature_quality"),
                      ({"rgb_fit": {"contour_landmarks": "jaw"}}, "analysis.rgb_fit.contour_landmarks"),
-                     ({"rgb_fit": {"klt_window_px": 2}}, "analysis.rgb_fit.klt_window_px")):
+                     ({"rgb_fit": {"klt_window_px": 2}}, "analysis.rgb_fit.klt_window_px"),
+                     ({"rgb_fit": {"neck_speed_mm_s": -1.0}}, "analysis.rgb_fit.neck_speed_mm_s"),
+                     ({"rgb_fit": {"max_landmark_rejects": 0.5}}, "analysis.rgb_fit.max_landmark_rejects")):
         with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
             analysis_config(bad)
     assert analysis_config({}).video_pose == "identity_fit"
@@ -280,8 +282,8 @@ def test_the_neck_prior_cuts_the_rotation_jitter_of_a_small_face(fm, shared_dir)
     """A textured face at 900 mm (~95 px) nodding twice (10°, ~3 Hz) about a pivot behind and below it while
     turned 20°, landmarks exact + 1.5 px noise, no smoothing: without depth, pitch and yaw trade against the
     translation that mimics them, so the features' and landmarks' noise becomes rotation jitter. With the
-    head-on-neck prior (``rgb_fit.neck_sigma_mm``, the default) the rotation brings its translation with it and
-    the frame-to-frame error falls; ``neck_sigma_mm=0`` is the tracker before the prior."""
+    head-on-neck prior (``rgb_fit.neck_speed_mm_s``, the default) the rotation brings its translation with it and
+    the frame-to-frame error falls; ``neck_speed_mm_s=0`` is the tracker before the prior."""
     from nodgaze.analysis.rgbpose import IdentityFitTracker, RGBFitConfig
     from nodgaze.geometry import rotation_matrix_to_euler
 
@@ -299,8 +301,8 @@ def test_the_neck_prior_cuts_the_rotation_jitter_of_a_small_face(fm, shared_dir)
     rng = np.random.default_rng(0)
     lms = {i: _project(X @ R.T + t) + rng.normal(0, 1.5, (68, 2)) for i, (R, t) in enumerate(poses)}
     got = {}
-    for name, sigma in (("before", 0.0), ("neck", RGBFitConfig().neck_sigma_mm)):
-        cfg = RGBFitConfig(neck_sigma_mm=sigma, min_cutoff_hz=1000.0, beta=0.0)
+    for name, speed in (("before", 0.0), ("neck", RGBFitConfig().neck_speed_mm_s)):
+        cfg = RGBFitConfig(neck_speed_mm_s=speed, min_cutoff_hz=1000.0, beta=0.0)
         res = IdentityFitTracker(fm, _Given(lms), shared_dir, cfg).run(RGBDSequence("s", frames))
         assert res.tracked.all(), res.status
         f2f = np.mean([relative_rotation_angle_deg(res.R[i].T @ res.R[i + 1], poses[i][0].T @ poses[i + 1][0])
@@ -308,8 +310,8 @@ def test_the_neck_prior_cuts_the_rotation_jitter_of_a_small_face(fm, shared_dir)
         est = np.degrees(rotation_matrix_to_euler(res.R))[:, 1]
         x, y = pitch[a:b + 1] - pitch[a], est[a:b + 1] - est[a]
         got[name] = (float(f2f), float(np.sum(x * y) / np.sum(x * x)))
-    assert sigma > 0
-    # measured: frame to frame 0.37° before, 0.29° with the prior at 1 mm (0.24° at 0.5 mm); nod gain 0.88 / 0.89
+    assert speed > 0
+    # measured: frame to frame 0.37° before, 0.29° with the prior at 30 mm/s (0.24° at 15); nod gain 0.88 / 0.89
     assert got["neck"][0] < 0.85 * got["before"][0], got
     assert got["neck"][1] > got["before"][1] - 0.03, got
 

@@ -40,7 +40,7 @@ class NeckPrior(NamedTuple):
     """The head-on-neck motion model of :func:`refine_pose`: the head turns about a pivot ``pivot`` (3,) mm
     of the head frame (the neck joint, behind and below the face) whose camera position moves little from
     frame to frame; ``centre`` (3,) mm is its camera position at the last pose and ``sigma_mm`` the motion
-    that costs as much as one feature 1 px off. A rotation then brings its translation with it (a nod
+    since that costs as much as one feature 1 px off. A rotation then brings its translation with it (a nod
     swings the face down and back), so pitch and yaw can no longer trade against the translation that
     mimics them on a small face (the monocular rotation-translation ambiguity)."""
 

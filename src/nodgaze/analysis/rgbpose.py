@@ -222,12 +222,13 @@ class RGBFitConfig:
     box_blend: float = 1.0
     # the head-on-neck motion model in the per-frame refinement (nodgaze.analysis.rgbfeatures.NeckPrior): the head
     # turns about a pivot neck_pivot_down_mm below and neck_pivot_back_mm behind the head frame's origin (the SFM's:
-    # the nose tip), and that pivot's camera position moving by neck_sigma_mm from one frame to the next costs as
-    # much as one feature 1 px off (0 = off, the translation free as before). On an ~80-px face pitch and yaw
-    # otherwise trade against the vertical / horizontal translation that mimics them (jitter, and nods at half
-    # their size); 1 mm and the pivot chosen on seeds 1-3 of speech@biwi01 and 1-2 of nods@biwi01, never on the
-    # reported seed 0 (docs/analysis.md; the synthetic heads turn about such a pivot, a real neck only roughly)
-    neck_sigma_mm: float = 1.0
+    # the nose tip), and that pivot moving at neck_speed_mm_s (times the time since the last pose: 1 mm from one
+    # frame to the next at 30 fps) costs as much as one feature 1 px off (0 = off, the translation free as before).
+    # On an ~80-px face pitch and yaw otherwise trade against the vertical / horizontal translation that mimics
+    # them (jitter, and nods at half their size); 30 mm/s and the pivot chosen on seeds 1-3 of speech@biwi01 and
+    # 1-2 of nods@biwi01, never on the reported seed 0 (docs/analysis.md; the synthetic heads turn about such a
+    # pivot, a real neck only roughly)
+    neck_speed_mm_s: float = 30.0
     # frames in a row the features may outvote dlib's landmarks (their joint fit leaves the landmarks more than
     # rgb_max_rms_px off: dlib misfits a tilted face) and carry the pose alone; 0: the track restarts from those
     # landmarks at once (before: a wrong SQPnP pose of the misfit, 23° off in one frame on speech@biwi01 seed 2)
@@ -246,7 +247,7 @@ class RGBFitConfig:
         "min_inliers": Interval(4, BIG, integer=True), "landmark_weight": POSITIVE, "huber_px": POSITIVE,
         "max_coast_frames": Interval(0, BIG, integer=True), "box_blend": Interval(0.0, 1.0, lo_open=True),
         "klt_window_px": Interval(3, 63, integer=True), "klt_levels": Interval(0, 6, integer=True),
-        "contour_landmarks": Options(("off", "fixed")), "neck_sigma_mm": NONNEG,
+        "contour_landmarks": Options(("off", "fixed")), "neck_speed_mm_s": NONNEG,
         "max_landmark_rejects": Interval(0, BIG, integer=True),
         "neck_pivot_down_mm": Interval(-300.0, 300.0), "neck_pivot_back_mm": Interval(-300.0, 300.0),
     }
@@ -266,7 +267,7 @@ class IdentityFitTracker(_RGBLoop):
     Per frame: dlib's 68 landmarks; face-texture features on the fitted mesh tracked by LK from the previous
     frame and cleaned by ``solvePnPRansac`` (:mod:`nodgaze.analysis.rgbfeatures`); the pose refined on the
     features and the landmarks together (Huber-robust, landmarks x ``landmark_weight``, and the head-on-neck
-    prior of ``neck_sigma_mm``: the neck pivot's camera position moves little from frame to frame), from the
+    prior of ``neck_speed_mm_s``: the neck pivot's camera position moves little from frame to frame), from the
     features alone when dlib finds no face (at most ``max_coast_frames`` in a row) or when its landmarks do not
     fit the features' pose (at most ``max_landmark_rejects`` in a row), from the landmarks alone (SQPnP)
     on (re)initialisation or when the features disagree with them longer; optionally alternated with a
@@ -317,6 +318,7 @@ class IdentityFitTracker(_RGBLoop):
     # ---------------------------------------------------------------- state
     def _restart(self) -> None:
         self._prev = None  # raw (rvec, tvec) of the last tracked frame
+        self._prev_time = None  # ... and its time
         self._smooth_R = self._smooth_t = None
         self._speed = 0.0
         self._last_time = None
@@ -428,13 +430,16 @@ class IdentityFitTracker(_RGBLoop):
         self._last_time = float(time_s)
         return self._smooth_R.copy(), self._smooth_t.copy()
 
-    def _neck(self):
-        """The :class:`NeckPrior` of this frame (the pivot where the last pose put it), None when off or fresh."""
+    def _neck(self, time_s: float):
+        """The :class:`NeckPrior` of the frame at ``time_s`` (the pivot where the last pose put it, its motion
+        ``neck_speed_mm_s`` x the time since), None when off or fresh."""
         c = self.cfg
-        if c.neck_sigma_mm <= 0 or self._prev is None:
+        if c.neck_speed_mm_s <= 0 or self._prev is None:
             return None
         pivot = np.array([0.0, -c.neck_pivot_down_mm, -c.neck_pivot_back_mm])
-        return NeckPrior(pivot, neck_centre(*self._prev, pivot), c.neck_sigma_mm)
+        dt = float(time_s) - self._prev_time if self._prev_time is not None else 0.0
+        dt = dt if dt > 0 else 1.0 / 30.0  # no usable time stamps: a 30-fps frame
+        return NeckPrior(pivot, neck_centre(*self._prev, pivot), c.neck_speed_mm_s * dt)
 
     def _landmark_pose(self, X, uv, K, fresh):
         """PnP of the person's landmarks alone: SQPnP on (re)initialisation, LM from the previous pose."""
@@ -498,11 +503,11 @@ class IdentityFitTracker(_RGBLoop):
             groups = [(self._features.pairs.X, self._features.pairs.uv, 1.0)]
             if have_lm:
                 groups.append((X[ok], uv[ok], c.landmark_weight))
-            pose = refine_pose(feat[0], feat[1], K, groups, c.huber_px, prior=self._neck())
+            pose = refine_pose(feat[0], feat[1], K, groups, c.huber_px, prior=self._neck(frame.time_s))
             if have_lm and self._rms(X[ok], uv[ok], K, *pose) > self.max_rms_px:
                 if self._rejects < c.max_landmark_rejects:
                     # dlib's landmarks are the outlier (a tilted face it misfits): the features alone carry the pose
-                    pose = refine_pose(feat[0], feat[1], K, groups[:1], c.huber_px, prior=self._neck())
+                    pose = refine_pose(feat[0], feat[1], K, groups[:1], c.huber_px, prior=self._neck(frame.time_s))
                     have_lm, uv, ok = False, None, None
                     self._rejects += 1
                 else:
@@ -531,7 +536,7 @@ class IdentityFitTracker(_RGBLoop):
             return nan
         status = "tracked" if not fresh else ("init" if self._n_init == 0 else "redetected")
         self._n_init += int(fresh)
-        self._prev = (rvec, tvec)
+        self._prev, self._prev_time = (rvec, tvec), float(frame.time_s)
         self._coast = 0 if have_lm else self._coast + 1
         if have_lm:
             self._rejects = 0
