@@ -161,7 +161,8 @@ def one_render(scan: str, shared: str, fm, out_dir: Path) -> dict:
     runs["headfusion"] = r
     res.update(scores(f"{scan}/headfusion/", r.R, r.tracked, seq.gt_R))
     res[f"{scan}/headfusion/wall_s"] = time.perf_counter() - t0
-    video = video_from_rgbd_folder(folder, out_dir / f"{folder.name}.mp4")
+    stem = folder.name if not SEED or folder.name.endswith(f"_s{SEED}") else f"{folder.name}_s{SEED}"  # one per seed
+    video = video_from_rgbd_folder(folder, out_dir / f"{stem}.mp4")
     rec = open_input(video)
     det = CachedDetector(DlibLandmarkDetector(upsample=1))
     for kind in ("identity_fit", "identity_fit_before", "mean_face_pnp"):
