@@ -229,12 +229,12 @@ class RGBFitConfig:
     # 1-2 of nods@biwi01, never on the reported seed 0 (docs/analysis.md; the synthetic heads turn about such a
     # pivot, a real neck only roughly)
     neck_speed_mm_s: float = 30.0
+    neck_pivot_down_mm: float = 95.0
+    neck_pivot_back_mm: float = 95.0
     # frames in a row the features may outvote dlib's landmarks (their joint fit leaves the landmarks more than
     # rgb_max_rms_px off: dlib misfits a tilted face) and carry the pose alone; 0: the track restarts from those
     # landmarks at once (before: a wrong SQPnP pose of the misfit, 23° off in one frame on speech@biwi01 seed 2)
     max_landmark_rejects: int = 8
-    neck_pivot_down_mm: float = 95.0
-    neck_pivot_back_mm: float = 95.0
 
     _parameter_constraints = {
         "n_shape": Interval(1, 50, integer=True), "lambda_identity": POSITIVE, "eos_iterations": SIZE,
