@@ -25,6 +25,9 @@ pitch of the nods (``<render>/truth/nod_amplitude_deg`` the true one) and ``<ren
 least-squares gain of the estimated on the true pitch over the nods (1 = their size; noise does not inflate it
 as it does a peak to peak). ``BENCH_RGBPOSE_SEED`` (0): the sequences' seed (another seed: a
 ``_s<seed>`` suffix on the JSON), so that a setting chosen on one seed is reported on another.
+``BENCH_RGBPOSE_RGB_FIT`` (empty): ``key=value`` overrides of ``analysis.rgb_fit`` (``RGBFitConfig``), comma
+separated, for the ``identity_fit`` row only (e.g. ``neck_pivot_down_mm=95,neck_pivot_back_mm=95``, the
+synthetic heads' own pivot); recorded as ``rgb_fit_overrides`` and a ``_fit-<key><value>...`` suffix on the JSON.
 
 Keys ``<render>/<backend>/pose_*`` are those of ``nodgaze.analysis.rgbpose.pose_detail_metrics`` (what
 ``analyze.py`` writes into metrics.json: mean of yaw/pitch/roll error over tracked frames, p90,
@@ -66,6 +69,29 @@ N_FRAMES = int(os.environ.get("BENCH_RGBPOSE_FRAMES", "150"))
 RENDERS = tuple(os.environ.get("BENCH_RGBPOSE_RENDERS", "biwi01,biwi01flat").split(","))
 SCRIPT = os.environ.get("BENCH_RGBPOSE_SCRIPT", "speech")
 SEED = int(os.environ.get("BENCH_RGBPOSE_SEED", "0"))
+
+
+def rgb_fit_overrides(text: str) -> dict:
+    """``BENCH_RGBPOSE_RGB_FIT`` ("k=v,k=v") as ``RGBFitConfig`` keyword arguments, each value of its field's
+    type; a clear error naming the variable for an unknown key or a value that does not parse."""
+    fields = RGBFitConfig.__dataclass_fields__
+    out = {}
+    for item in filter(None, (x.strip() for x in text.split(","))):
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep or key not in fields:
+            raise SystemExit(f"BENCH_RGBPOSE_RGB_FIT: {item!r} is not key=value with a key of analysis.rgb_fit "
+                             f"(RGBFitConfig)")
+        default = getattr(RGBFitConfig(), key)
+        try:
+            out[key] = (value.strip().lower() in ("1", "true", "yes")) if isinstance(default, bool) \
+                else type(default)(value.strip())
+        except ValueError:
+            raise SystemExit(f"BENCH_RGBPOSE_RGB_FIT: {key}={value!r} is not a {type(default).__name__}") from None
+    return out
+
+
+RGB_FIT = rgb_fit_overrides(os.environ.get("BENCH_RGBPOSE_RGB_FIT", ""))
 
 
 def lag_frames(R, tracked, gt_R, max_lag: int = 6) -> float:
@@ -168,7 +194,8 @@ def one_render(scan: str, shared: str, fm, out_dir: Path) -> dict:
     for kind in ("identity_fit", "identity_fit_before", "mean_face_pnp"):
         t0 = time.perf_counter()
         before = kind == "identity_fit_before"  # the previous defaults: no neck prior, dlib's landmarks never outvoted
-        cfg = RGBFitConfig(neck_speed_mm_s=0.0, max_landmark_rejects=0) if before else None
+        cfg = (RGBFitConfig(neck_speed_mm_s=0.0, max_landmark_rejects=0) if before
+               else RGBFitConfig(**RGB_FIT) if kind == "identity_fit" and RGB_FIT else None)
         tracker, _ = make_rgb_tracker("identity_fit" if before else kind, fm, det, shared, cfg)
         r = tracker.run(rec.sequence)
         runs[kind] = r
@@ -196,7 +223,7 @@ def main() -> dict:
     out_dir = ROOT / "outputs" / "bench" / "rgbpose"
     out_dir.mkdir(parents=True, exist_ok=True)
     fm = load_face_model(shared, n_laplacian=0, with_expressions=True)
-    out = {"frames": N_FRAMES, "script": SCRIPT, "renders": list(RENDERS), "seed": SEED}
+    out = {"frames": N_FRAMES, "script": SCRIPT, "renders": list(RENDERS), "seed": SEED, "rgb_fit_overrides": RGB_FIT}
     for scan in RENDERS:
         out.update(one_render(scan, shared, fm, out_dir))
     s = "biwi01/"
@@ -227,6 +254,8 @@ def main() -> dict:
     name = "rgbpose.json" if SCRIPT == "speech" else f"rgbpose_{SCRIPT}.json"  # another script: beside it
     if SEED:
         name = name.replace(".json", f"_s{SEED}.json")
+    if RGB_FIT:
+        name = name.replace(".json", "_fit-" + "-".join(f"{k}{v}" for k, v in RGB_FIT.items()) + ".json")
     (ROOT / "outputs" / "bench" / name).write_text(json.dumps(out, indent=1, sort_keys=True))
     return out
 

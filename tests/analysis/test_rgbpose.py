@@ -283,7 +283,8 @@ def test_the_neck_prior_cuts_the_rotation_jitter_of_a_small_face(fm, shared_dir)
     turned 20°, landmarks exact + 1.5 px noise, no smoothing: without depth, pitch and yaw trade against the
     translation that mimics them, so the features' and landmarks' noise becomes rotation jitter. With the
     head-on-neck prior (``rgb_fit.neck_speed_mm_s``, the default) the rotation brings its translation with it and
-    the frame-to-frame error falls; ``neck_speed_mm_s=0`` is the tracker before the prior."""
+    the frame-to-frame error falls; ``neck_speed_mm_s=0`` is the tracker before the prior. The face turns about
+    (0, -95, -95) mm, not the prior's default pivot: the prior must not need the true one."""
     from nodgaze.analysis.rgbpose import IdentityFitTracker, RGBFitConfig
     from nodgaze.geometry import rotation_matrix_to_euler
 
@@ -311,7 +312,9 @@ def test_the_neck_prior_cuts_the_rotation_jitter_of_a_small_face(fm, shared_dir)
         x, y = pitch[a:b + 1] - pitch[a], est[a:b + 1] - est[a]
         got[name] = (float(f2f), float(np.sum(x * y) / np.sum(x * x)))
     assert speed > 0
-    # measured: frame to frame 0.37° before, 0.29° with the prior at 30 mm/s (0.24° at 15); nod gain 0.88 / 0.89
+    # measured: frame to frame 0.37° before, 0.29° with the prior at 30 mm/s and the default pivot (the Oculus
+    # neck model's, 58.7 mm from this test's (0, -95, -95); 0.29° too with the pivot at the test's own, 0.24° at
+    # 15 mm/s); nod gain 0.88 / 0.88
     assert got["neck"][0] < 0.85 * got["before"][0], got
     assert got["neck"][1] > got["before"][1] - 0.03, got
 

@@ -225,12 +225,16 @@ class RGBFitConfig:
     # the nose tip), and that pivot moving at neck_speed_mm_s (times the time since the last pose: 1 mm from one
     # frame to the next at 30 fps) costs as much as one feature 1 px off (0 = off, the translation free as before).
     # On an ~80-px face pitch and yaw otherwise trade against the vertical / horizontal translation that mimics
-    # them (jitter, and nods at half their size); 30 mm/s and the pivot chosen on seeds 1-3 of speech@biwi01 and
-    # 1-2 of nods@biwi01, never on the reported seed 0 (docs/analysis.md; the synthetic heads turn about such a
-    # pivot, a real neck only roughly)
+    # them (jitter, and nods at half their size); 30 mm/s chosen on seeds 1-3 of speech@biwi01 and 1-2 of
+    # nods@biwi01, never on the reported seed 0 (docs/analysis.md). The pivot is a published value independent of
+    # the synthetic heads (which turn about (0, -95, -95) mm, nodgaze.synth.rgbd.generator.NECK_PIVOT_HEAD): the
+    # Oculus SDK's default neck model (OVR_DEFAULT_NECK_TO_EYE_VERTICAL 0.075 m, _HORIZONTAL 0.0805 m, ANSUR-88
+    # averages: ectoorbitale to gonion, infraorbitale to tragion) from the SFM mean face's outer eye corners
+    # (iBUG 37 / 46, mean (0.0, 34.6, -36.0) mm): 75 - 34.6 = 40.4 mm down, 80.5 + 36.0 = 116.5 mm back, 58.7 mm
+    # from the generator's pivot
     neck_speed_mm_s: float = 30.0
-    neck_pivot_down_mm: float = 95.0
-    neck_pivot_back_mm: float = 95.0
+    neck_pivot_down_mm: float = 40.4
+    neck_pivot_back_mm: float = 116.5
     # frames in a row the features may outvote dlib's landmarks (their joint fit leaves the landmarks more than
     # rgb_max_rms_px off: dlib misfits a tilted face) and carry the pose alone; 0: the track restarts from those
     # landmarks at once (before: a wrong SQPnP pose of the misfit, 23° off in one frame on speech@biwi01 seed 2)
