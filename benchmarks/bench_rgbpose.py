@@ -13,7 +13,9 @@ one run on the same frames:
   run does not depend on the machine's load);
 - ``identity_fit`` and ``mean_face_pnp``: the two RGB backends of ``analysis.video_pose`` on the frames of
   the mp4 written by ``nodgaze.analysis.inputs.video_from_rgbd_folder`` (what ``analyze.py`` reads), on the
-  same dlib detections (``CachedDetector``).
+  same dlib detections (``CachedDetector``);
+- ``identity_fit_before``: the identity fit at the previous defaults (``rgb_fit.neck_speed_mm_s=0``,
+  ``rgb_fit.max_landmark_rejects=0``), the before / after of the same run.
 
 ``<render>/<backend>/lag_frames``: the shift (0-6 frames) that best correlates the estimate's frame-to-frame
 yaw/pitch change with the truth's: the temporal smoothing's lag. ``BENCH_RGBPOSE_SCRIPT=nods`` measures it on
@@ -23,13 +25,16 @@ pitch of the nods (``<render>/truth/nod_amplitude_deg`` the true one) and ``<ren
 least-squares gain of the estimated on the true pitch over the nods (1 = their size; noise does not inflate it
 as it does a peak to peak). ``BENCH_RGBPOSE_SEED`` (0): the sequences' seed (another seed: a
 ``_s<seed>`` suffix on the JSON), so that a setting chosen on one seed is reported on another.
+``BENCH_RGBPOSE_RGB_FIT`` (empty): ``key=value`` overrides of ``analysis.rgb_fit`` (``RGBFitConfig``), comma
+separated, for the ``identity_fit`` row only (e.g. ``neck_pivot_down_mm=95,neck_pivot_back_mm=95``, the
+synthetic heads' own pivot); recorded as ``rgb_fit_overrides`` and a ``_fit-<key><value>...`` suffix on the JSON.
 
 Keys ``<render>/<backend>/pose_*`` are those of ``nodgaze.analysis.rgbpose.pose_detail_metrics`` (what
 ``analyze.py`` writes into metrics.json: mean of yaw/pitch/roll error over tracked frames, p90,
 frame-to-frame, tracked share, per 30° yaw bin, and ``pose_aligned_*`` after one fixed rotation per sequence
 and backend, the fitted head frame against the truth's, given to every backend alike, with
 ``pose_frame_offset_deg`` its angle); ``<render>/<backend>/common_*``: mean, p90 and frame-to-frame error on
-the frames all three backends track (a backend that loses the hard frames is otherwise scored on fewer).
+the frames HeadFusion, ``identity_fit`` and ``mean_face_pnp`` all track (a backend that loses the hard frames is otherwise scored on fewer).
 Writes ``outputs/bench/rgbpose.json`` (another ``BENCH_RGBPOSE_SCRIPT``: ``rgbpose_<script>.json``); the
 checks are issue 22's targets for ``biwi01`` (several fail: this records what the method reaches).
 """
@@ -50,7 +55,7 @@ from _checks import check  # noqa: E402  (benchmarks/_checks.py: the targets, ch
 sys.path.insert(0, str(ROOT / "src"))
 
 from nodgaze.analysis.inputs import open_input, video_from_rgbd_folder  # noqa: E402
-from nodgaze.analysis.rgbpose import CachedDetector, make_rgb_tracker, pose_detail_metrics  # noqa: E402
+from nodgaze.analysis.rgbpose import CachedDetector, RGBFitConfig, make_rgb_tracker, pose_detail_metrics  # noqa: E402
 from nodgaze.core.paths import resolve_shared_dir  # noqa: E402
 from nodgaze.geometry import euler_to_rotation_matrix, rotation_matrix_to_euler  # noqa: E402
 from nodgaze.headpose.facemodel import load_face_model  # noqa: E402
@@ -64,6 +69,29 @@ N_FRAMES = int(os.environ.get("BENCH_RGBPOSE_FRAMES", "150"))
 RENDERS = tuple(os.environ.get("BENCH_RGBPOSE_RENDERS", "biwi01,biwi01flat").split(","))
 SCRIPT = os.environ.get("BENCH_RGBPOSE_SCRIPT", "speech")
 SEED = int(os.environ.get("BENCH_RGBPOSE_SEED", "0"))
+
+
+def rgb_fit_overrides(text: str) -> dict:
+    """``BENCH_RGBPOSE_RGB_FIT`` ("k=v,k=v") as ``RGBFitConfig`` keyword arguments, each value of its field's
+    type; a clear error naming the variable for an unknown key or a value that does not parse."""
+    fields = RGBFitConfig.__dataclass_fields__
+    out = {}
+    for item in filter(None, (x.strip() for x in text.split(","))):
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep or key not in fields:
+            raise SystemExit(f"BENCH_RGBPOSE_RGB_FIT: {item!r} is not key=value with a key of analysis.rgb_fit "
+                             f"(RGBFitConfig)")
+        default = getattr(RGBFitConfig(), key)
+        try:
+            out[key] = (value.strip().lower() in ("1", "true", "yes")) if isinstance(default, bool) \
+                else type(default)(value.strip())
+        except ValueError:
+            raise SystemExit(f"BENCH_RGBPOSE_RGB_FIT: {key}={value!r} is not a {type(default).__name__}") from None
+    return out
+
+
+RGB_FIT = rgb_fit_overrides(os.environ.get("BENCH_RGBPOSE_RGB_FIT", ""))
 
 
 def lag_frames(R, tracked, gt_R, max_lag: int = 6) -> float:
@@ -159,19 +187,23 @@ def one_render(scan: str, shared: str, fm, out_dir: Path) -> dict:
     runs["headfusion"] = r
     res.update(scores(f"{scan}/headfusion/", r.R, r.tracked, seq.gt_R))
     res[f"{scan}/headfusion/wall_s"] = time.perf_counter() - t0
-    video = video_from_rgbd_folder(folder, out_dir / f"{folder.name}.mp4")
+    stem = folder.name if not SEED or folder.name.endswith(f"_s{SEED}") else f"{folder.name}_s{SEED}"  # one per seed
+    video = video_from_rgbd_folder(folder, out_dir / f"{stem}.mp4")
     rec = open_input(video)
     det = CachedDetector(DlibLandmarkDetector(upsample=1))
-    for kind in ("identity_fit", "mean_face_pnp"):
+    for kind in ("identity_fit", "identity_fit_before", "mean_face_pnp"):
         t0 = time.perf_counter()
-        tracker, _ = make_rgb_tracker(kind, fm, det, shared)
+        before = kind == "identity_fit_before"  # the previous defaults: no neck prior, dlib's landmarks never outvoted
+        cfg = (RGBFitConfig(neck_speed_mm_s=0.0, max_landmark_rejects=0) if before
+               else RGBFitConfig(**RGB_FIT) if kind == "identity_fit" and RGB_FIT else None)
+        tracker, _ = make_rgb_tracker("identity_fit" if before else kind, fm, det, shared, cfg)
         r = tracker.run(rec.sequence)
         runs[kind] = r
         res.update(scores(f"{scan}/{kind}/", r.R, r.tracked, rec.sequence.gt_R))
         res[f"{scan}/{kind}/wall_s"] = time.perf_counter() - t0
     res[f"{scan}/frames"] = len(seq)
     # on the frames every backend tracks (a backend that loses the hard frames is not scored on fewer)
-    common = np.logical_and.reduce([np.asarray(r.tracked, bool) for r in runs.values()])
+    common = np.logical_and.reduce([np.asarray(r.tracked, bool) for k, r in runs.items() if k != "identity_fit_before"])
     res[f"{scan}/common_frames"] = int(common.sum())
     for kind, r in runs.items():
         m = pose_detail_metrics("c/", np.asarray(r.R, np.float64), common, seq.gt_R)
@@ -191,7 +223,7 @@ def main() -> dict:
     out_dir = ROOT / "outputs" / "bench" / "rgbpose"
     out_dir.mkdir(parents=True, exist_ok=True)
     fm = load_face_model(shared, n_laplacian=0, with_expressions=True)
-    out = {"frames": N_FRAMES, "script": SCRIPT, "renders": list(RENDERS), "seed": SEED}
+    out = {"frames": N_FRAMES, "script": SCRIPT, "renders": list(RENDERS), "seed": SEED, "rgb_fit_overrides": RGB_FIT}
     for scan in RENDERS:
         out.update(one_render(scan, shared, fm, out_dir))
     s = "biwi01/"
@@ -207,6 +239,8 @@ def main() -> dict:
             check("identity_fit_tracked_ratio", out[s + "identity_fit/pose_tracked_ratio"], ">=", 0.9),
             check("identity_fit_beats_mean_face_common_frames", out[s + "mean_face_pnp/common_mean_error_deg"]
                   - out[s + "identity_fit/common_mean_error_deg"], ">", 0.0, "deg"),
+            check("identity_fit_beats_mean_face", out[s + "mean_face_pnp/pose_mean_error_deg"]
+                  - out[s + "identity_fit/pose_mean_error_deg"], ">", 0.0, "deg"),
             check("identity_fit_f2f_beats_mean_face", out[s + "mean_face_pnp/pose_frame_to_frame_error_deg"]
                   - out[s + "identity_fit/pose_frame_to_frame_error_deg"], ">", 0.0, "deg"),
         ]
@@ -220,6 +254,8 @@ def main() -> dict:
     name = "rgbpose.json" if SCRIPT == "speech" else f"rgbpose_{SCRIPT}.json"  # another script: beside it
     if SEED:
         name = name.replace(".json", f"_s{SEED}.json")
+    if RGB_FIT:
+        name = name.replace(".json", "_fit-" + "-".join(f"{k}{v}" for k, v in RGB_FIT.items()) + ".json")
     (ROOT / "outputs" / "bench" / name).write_text(json.dumps(out, indent=1, sort_keys=True))
     return out
 
