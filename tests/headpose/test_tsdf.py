@@ -164,3 +164,45 @@ def test_fuse_kernel_matches_the_update_rule_everywhere():
     neg = np.argwhere(vol.tsdf < 0)
     assert len(neg) > 100
     np.testing.assert_array_equal(vol._neg_box, [neg.min(0), neg.max(0)])
+
+
+def test_surface_search_in_the_columns_negative_ranges_finds_what_the_box_scan_finds():
+    """The surface search visits, per voxel column, only the k range where a crossing can start (the
+    columns' ranges of negative voxels, kept by the fusion). Against the full scan of the negative box (every
+    column's range set to the whole axis): the same points and normals in the same order, after each of
+    several fusions of a sphere moving through the volume (voxels turning negative and back), at three
+    observation thresholds; and every column's range holds its negative voxels."""
+    vol = TSDFVolume(CFG)
+    t = np.array([3.0, -2.0, 380.0])
+    checked = 0
+    for step, (yaw, pitch, dx) in enumerate(((0, 0, 0), (40, -20, 6), (-70, 25, -9), (10, 5, 14), (0, 0, -4),
+                                              (25, 0, 0), (-15, 10, 3))):
+        R = euler_to_rotation_matrix(np.radians(yaw), np.radians(pitch), np.radians(5.0))
+        vol.fuse(sphere_depth(t + [dx, 0.0, 0.0], 38.0 - step), K, R, t)
+        neg = vol.tsdf < 0
+        cols = np.argwhere(neg.any(axis=2))
+        for i, j in cols:
+            ks = np.flatnonzero(neg[i, j])
+            assert vol._neg_cols[0, i, j] <= ks[0] and ks[-1] <= vol._neg_cols[1, i, j]
+        full = vol._neg_cols.copy()
+        full[0], full[1] = 0, vol.res[2] - 1
+        for mw in (0.5, 2.0, 4.0):
+            got = vol.surface_points(mw)
+            ref = _surface_with_columns(vol, mw, full)
+            assert (got is None) == (ref is None)
+            if got is not None:
+                np.testing.assert_array_equal(got[0], ref[0])
+                np.testing.assert_array_equal(got[1], ref[1])
+                checked += len(got[0])
+    assert checked > 5000
+    # the ranges are a strict saving: fewer voxels than the box's columns
+    box_k = vol._neg_box[1, 2] - vol._neg_box[0, 2] + 1
+    has = vol._neg_cols[1] >= vol._neg_cols[0]
+    assert np.mean((vol._neg_cols[1] - vol._neg_cols[0] + 1)[has]) < 0.8 * box_k
+
+
+def _surface_with_columns(vol, mw, cols):
+    from nodgaze.headpose.tsdf import _surface_kernel
+
+    pts, nrm = _surface_kernel(vol.tsdf, vol.weight, float(mw), vol.voxel, vol.origin, vol._neg_box, cols)
+    return None if len(pts) == 0 else (pts, nrm)

@@ -90,6 +90,10 @@ class TSDFVolume:
         self.weight = np.zeros(self.res, dtype=np.float32)
         self.num_fused = 0
         self._neg_box = np.array([self.res, [-1, -1, -1]], dtype=np.int64)  # index box of negative voxels
+        # per voxel column (i, j): the k range [lo, hi] of every voxel given a negative value (lo > hi: none);
+        # the surface search visits only these ranges (docs/analysis.md "Speed")
+        self._neg_cols = np.empty((2, self.res[0], self.res[1]), dtype=np.int32)
+        self._reset_neg_cols()
         # voxel centre coordinates per axis, head frame
         self._axes = [(self.origin[a] + (np.arange(self.res[a]) + 0.5) * self.voxel[a]).astype(np.float32)
                       for a in range(3)]
@@ -99,6 +103,11 @@ class TSDFVolume:
         self.weight.fill(0.0)
         self.num_fused = 0
         self._neg_box[:] = [self.res, [-1, -1, -1]]
+        self._reset_neg_cols()
+
+    def _reset_neg_cols(self) -> None:
+        self._neg_cols[0].fill(self.res[2])
+        self._neg_cols[1].fill(-1)
 
     def fuse(self, depth: np.ndarray, K: np.ndarray, R: np.ndarray, t: np.ndarray) -> int:
         """Fuse a depth image ``(H, W)`` mm seen with the volumetric mapping ``X_cam = R X_head + t``
@@ -109,7 +118,7 @@ class TSDFVolume:
         d = np.ascontiguousarray(depth, dtype=np.float32)
         ax, ay, az = self._axes
         n_updated = _fuse_kernel(self.tsdf, self.weight, d, ax, ay, az, R, t, K[0, 0], K[1, 1], K[0, 2], K[1, 2],
-                                 1.0 / float(self.cfg.tau_mm), self._neg_box)
+                                 1.0 / float(self.cfg.tau_mm), self._neg_box, self._neg_cols)
         self.num_fused += 1
         return int(n_updated)
 
@@ -120,7 +129,8 @@ class TSDFVolume:
         interpolated), normals from the TSDF gradient in mm. None when no surface has been observed that
         often yet. What the tracker samples the head model from (docs/headpose.md, "Speed")."""
         mw = self.cfg.min_weight if min_weight is None else min_weight
-        pts, nrm = _surface_kernel(self.tsdf, self.weight, float(mw), self.voxel, self.origin, self._neg_box)
+        pts, nrm = _surface_kernel(self.tsdf, self.weight, float(mw), self.voxel, self.origin, self._neg_box,
+                                   self._neg_cols)
         if len(pts) == 0:
             return None
         return pts, nrm
@@ -174,11 +184,12 @@ class TSDFVolume:
 # meanwhile.
 
 @numba.njit(cache=True, nogil=True, fastmath={"arcp", "contract", "afn", "nsz"})
-def _fuse_kernel(tsdf, weight, depth, ax, ay, az, R, t, fx, fy, cx, cy, inv_tau, neg_box):  # pragma: no cover
+def _fuse_kernel(tsdf, weight, depth, ax, ay, az, R, t, fx, fy, cx, cy, inv_tau, neg_box, neg_cols):  # pragma: no cover
     """Eq. 3.10-3.13 for every voxel, in float32: camera coordinates as sums of the per-axis terms, the
     nearest pixel's depth, ``tsdf = min((z_obs - z) / tau, 1)``, ``w_ts = 1`` where ``tsdf >= -1`` and
     the pixel has depth, running average. ``neg_box (2, 3)`` grows to the index box of every voxel given
-    a negative value (where the zero crossings can be). Returns the number of voxels updated.
+    a negative value (where the zero crossings can be), ``neg_cols (2, nx, ny)`` to each column's k range
+    of them. Returns the number of voxels updated.
 
     Per voxel column (i, j) in three passes over k, so that the arithmetic is SIMD-vectorised: the
     projection (branch-free; an invalid voxel gets the pixel index -1), the depth gather (scalar), and the
@@ -240,6 +251,7 @@ def _fuse_kernel(tsdf, weight, depth, ax, ay, az, R, t, fx, fy, cx, cy, inv_tau,
                     neg_box[0, 0], neg_box[1, 0] = min(neg_box[0, 0], i), max(neg_box[1, 0], i)
                     neg_box[0, 1], neg_box[1, 1] = min(neg_box[0, 1], j), max(neg_box[1, 1], j)
                     neg_box[0, 2], neg_box[1, 2] = min(neg_box[0, 2], k), max(neg_box[1, 2], k)
+                    neg_cols[0, i, j], neg_cols[1, i, j] = min(neg_cols[0, i, j], k), max(neg_cols[1, i, j], k)
     return n
 
 
@@ -283,9 +295,13 @@ def _grow(x):  # pragma: no cover (compiled)
 
 
 @numba.njit(cache=True, nogil=True)
-def _surface_kernel(tsdf, weight, mw, voxel, origin, neg_box):  # pragma: no cover (compiled)
+def _surface_kernel(tsdf, weight, mw, voxel, origin, neg_box, neg_cols):  # pragma: no cover (compiled)
     """Zero crossings of the TSDF on the voxel edges of fully observed cubes (marching cubes' vertices),
-    searched in the box of the negative voxels (every crossing has a negative end) grown by one."""
+    searched in the box of the negative voxels (every crossing has a negative end) grown by one, and in
+    each voxel column only where a crossing can start: every edge from (i, j, k) to an upper neighbour with
+    a negative end has k in [lo(i, j) - 1, hi(i, j)] or in the k range of column (i, j + 1) or (i + 1, j)
+    (``neg_cols``). The voxels skipped are those the full box scan rejects (no sign change towards an
+    upper neighbour), so the points, and their order, are the same; the scan is 3-4x shorter."""
     nx, ny, nz = tsdf.shape
     pts = np.empty((16384, 3))
     nrm = np.empty((16384, 3))
@@ -294,7 +310,12 @@ def _surface_kernel(tsdf, weight, mw, voxel, origin, neg_box):  # pragma: no cov
     g1 = np.empty(3)
     for i in range(max(neg_box[0, 0] - 1, 0), min(neg_box[1, 0] + 1, nx)):
         for j in range(max(neg_box[0, 1] - 1, 0), min(neg_box[1, 1] + 1, ny)):
-            for k in range(max(neg_box[0, 2] - 1, 0), min(neg_box[1, 2] + 1, nz)):
+            klo, khi = neg_cols[0, i, j] - 1, neg_cols[1, i, j]
+            if j + 1 < ny:
+                klo, khi = min(klo, neg_cols[0, i, j + 1]), max(khi, neg_cols[1, i, j + 1])
+            if i + 1 < nx:
+                klo, khi = min(klo, neg_cols[0, i + 1, j]), max(khi, neg_cols[1, i + 1, j])
+            for k in range(max(neg_box[0, 2] - 1, 0, klo), min(neg_box[1, 2] + 1, nz, khi + 1)):
                 T0 = tsdf[i, j, k]
                 neg = T0 < 0.0
                 # the common case first: no sign change towards any of the 3 upper neighbours
