@@ -201,7 +201,10 @@ def test_talking_does_not_turn_the_head_with_rigid_landmarks(fm, shared_dir):
            for i in range(n)}
     err = {}
     for rigid in (True, False):
-        cfg = RGBFitConfig(features=0, rigid_landmarks=rigid, keyframes=1, min_cutoff_hz=1000.0, beta=0.0)
+        # the lips open here with the chin still (no jaw): the chin's jaw correction, which reads the jaw from
+        # the lips' gap, is off (test_the_chin_moved_back_by_the_lips_gap_keeps_the_jaw_out_of_the_pose)
+        cfg = RGBFitConfig(features=0, rigid_landmarks=rigid, keyframes=1, min_cutoff_hz=1000.0, beta=0.0,
+                           chin_jaw_gain=0.0)
         res = IdentityFitTracker(fm, _Given(lms), shared_dir, cfg).run(RGBDSequence("s", _frames(n)))
         assert res.tracked.all()
         err[rigid] = np.array([relative_rotation_angle_deg(res.R[i], R) for i in range(n)])
@@ -242,19 +245,14 @@ def test_identity_fit_beats_the_mean_face_on_video_of_the_photo_textured_scanned
     assert m["identity_fit/pose_mean_error_deg"] < 0.85 * m["mean_face_pnp/pose_mean_error_deg"], m
 
 
-def test_the_chin_left_out_of_the_pose_keeps_a_talking_nod_at_its_size(fm, shared_dir):
-    """A head that nods (10° peak to peak, ~3 Hz) while it talks (the jaw opens at 4.2 Hz: the surprise
-    blendshape's displacement of the chin and mouth, ~8 mm at the chin): with the chin (iBUG 9) as a fixed vertex
-    of the per-frame pose (``contour_landmarks="fixed"``, the default: at the profiles it is the only lower-face
-    point, docs/analysis.md) the jaw's motion becomes rotation; with ``"off"`` the nod comes out at its size.
-    Exact projected landmarks, no features, no smoothing: the numbers are the pose's own."""
-    from nodgaze.analysis.rgbpose import IdentityFitTracker, RGBFitConfig
-    from nodgaze.geometry import rotation_matrix_to_euler
-
-    n, fps = 40, 30.0
+def _talking_nod(fm, n=40, fps=30.0):
+    """Exact projected landmarks of a head that nods (10° peak to peak, two cycles over frames 8-27, ~3 Hz)
+    while it talks (the jaw opens at 4.2 Hz: the SFM surprise blendshape's displacement of the chin and mouth,
+    ~8 mm at the chin; brows, eyes and nose rigid). Returns ``(landmarks per frame, true R per frame, pitch,
+    (a, b))``."""
     f = np.arange(n)
     pitch = np.zeros(n)
-    a, b = 8, 27  # two nod cycles over 19 frames (3.2 Hz)
+    a, b = 8, 27
     pitch[a:b + 1] = -10.0 * 0.5 * (1 - np.cos(2 * np.pi * 2 * (f[a:b + 1] - a) / (b - a)))
     X0 = fm.landmarks_68(fm.mean)
     jaw = fm.landmarks_68(fm.shape(delta=np.eye(6)[5])) - X0
@@ -265,17 +263,50 @@ def test_the_chin_left_out_of_the_pose_keeps_a_talking_nod_at_its_size(fm, share
         R, t = _pose(5.0, pitch[i])
         truth.append(R)
         lms[i] = _project((X0 + 0.35 * syl[i] * jaw) @ R.T + t)
-    got = {}
-    for mode in ("off", "fixed"):
-        cfg = RGBFitConfig(features=0, contour_landmarks=mode, keyframes=1, min_cutoff_hz=1000.0, beta=0.0)
-        res = IdentityFitTracker(fm, _Given(lms), shared_dir, cfg).run(RGBDSequence("s", _frames(n), fps=fps))
-        assert res.tracked.all(), res.status
-        est = np.degrees(rotation_matrix_to_euler(res.R))[:, 1]
-        f2f = [relative_rotation_angle_deg(res.R[i].T @ res.R[i + 1], truth[i].T @ truth[i + 1]) for i in range(n - 1)]
-        got[mode] = (np.ptp(est[a:b + 1]) / np.ptp(pitch), float(np.mean(f2f)))
+    return lms, truth, pitch, (a, b)
+
+
+def _nod_ratio_and_f2f(fm, shared_dir, lms, truth, pitch, ab, fps=30.0, **kw):
+    """Landmarks only, no smoothing, one keyframe: (estimated / true nod peak to peak, mean frame-to-frame
+    error in degrees)."""
+    from nodgaze.analysis.rgbpose import IdentityFitTracker, RGBFitConfig
+    from nodgaze.geometry import rotation_matrix_to_euler
+
+    n, (a, b) = len(truth), ab
+    cfg = RGBFitConfig(features=0, keyframes=1, min_cutoff_hz=1000.0, beta=0.0, **kw)
+    res = IdentityFitTracker(fm, _Given(lms), shared_dir, cfg).run(RGBDSequence("s", _frames(n), fps=fps))
+    assert res.tracked.all(), res.status
+    est = np.degrees(rotation_matrix_to_euler(res.R))[:, 1]
+    f2f = [relative_rotation_angle_deg(res.R[i].T @ res.R[i + 1], truth[i].T @ truth[i + 1]) for i in range(n - 1)]
+    return np.ptp(est[a:b + 1]) / np.ptp(pitch), float(np.mean(f2f))
+
+
+def test_the_chin_left_out_of_the_pose_keeps_a_talking_nod_at_its_size(fm, shared_dir):
+    """A talking nod (:func:`_talking_nod`): with the chin (iBUG 9) as a fixed vertex of the per-frame pose
+    (``contour_landmarks="fixed"``, the default: at the profiles it is the only lower-face point,
+    docs/analysis.md) and taken as seen (``chin_jaw_gain=0``) the jaw's motion becomes rotation; with ``"off"``
+    the nod comes out at its size. Exact projected landmarks, no features, no smoothing: the numbers are the
+    pose's own."""
+    nod = _talking_nod(fm)
+    got = {mode: _nod_ratio_and_f2f(fm, shared_dir, *nod, contour_landmarks=mode, chin_jaw_gain=0.0)
+           for mode in ("off", "fixed")}
     # measured: amplitude ratio 1.03 / frame to frame 0.04° without the chin, 1.15 / 0.66° with it
     assert abs(got["off"][0] - 1.0) < 0.06 and abs(got["off"][0] - 1.0) < 0.5 * abs(got["fixed"][0] - 1.0), got
     assert got["off"][1] < 0.2 * got["fixed"][1] and got["fixed"][1] > 0.2, got
+
+
+def test_the_chin_moved_back_by_the_lips_gap_keeps_the_jaw_out_of_the_pose(fm, shared_dir):
+    """The same talking nod with the chin kept in the pose but moved back up by the inner lips' gap
+    (``chin_jaw_gain``, default 1): where a closed mouth's chin would be. The SFM's surprise blendshape moves
+    the chin 0.81 x the gap (the rendered jaw of the benchmark's talking head moves it more), so gain 1
+    over-corrects here; the jaw's pull on the pitch must still fall clearly below that of the chin as seen
+    (gain 0, the tracker before: the trivial contrast)."""
+    nod = _talking_nod(fm)
+    got = {g: _nod_ratio_and_f2f(fm, shared_dir, *nod, chin_jaw_gain=g) for g in (0.0, 1.0)}
+    # measured: frame to frame 0.66° as seen (gain 0), 0.36° at gain 1 (0.10 / 0.15° at 0.6 / 0.81: this
+    # blendshape's chin moves less per gap than the rendered jaw, where 1 was best; docs/analysis.md); the nod's
+    # amplitude ratio 1.15 / 1.13 (not what the correction is for)
+    assert got[1.0][1] < 0.65 * got[0.0][1] and got[0.0][1] > 0.3, got
 
 
 def test_the_neck_prior_cuts_the_rotation_jitter_of_a_small_face(fm, shared_dir):

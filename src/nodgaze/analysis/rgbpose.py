@@ -216,6 +216,16 @@ class RGBFitConfig:
     # (docs/analysis.md). eos's nearest model-contour correspondences for iBUG 1-8 / 10-17, re-searched at each
     # pose, made the pose worse (ibid.); eos still fits its identity with them
     contour_landmarks: str = "fixed"
+    # the chin moved with the jaw: dlib's chin drops when the mouth opens, the fixed chin vertex (the identity's,
+    # mouth closed) does not, so speech turned into pitch (speech@biwi01 seed 1: its residual follows the mouth at
+    # r = 0.80, its frame-to-frame jitter 4.0 px against 0.5-1.6 px of the other landmarks, and the f2f pitch
+    # error follows the mouth's opening at r = -0.54; docs/analysis.md). The chin seen is moved back up by
+    # chin_jaw_gain x how much wider the inner lips' gap (iBUG 63 -> 67, the jaw's opening seen in the image,
+    # foreshortened alike) is than the person's model's at the last pose, before it enters the pose: where it
+    # would be with the model's mouth (0 = the chin as seen, as before; not on (re)initialisation frames).
+    # 1 chosen on seeds 1-3 of speech@biwi01 (0 / 0.5 / 0.75 / 1 / 1.25 / 1.5 / 2: lowest mean and p90 on all
+    # three; the frame to frame not distinguishable), never on the reported seeds
+    chin_jaw_gain: float = 1.0
     # the landmark box: < 1 carries the last box along the features' motion and pulls it towards the HOG
     # detector's by this share (its box jumps on the detector's window grid); off: measured mixed at 0.2 (f2f
     # 1.11 -> 1.04° on the scanned head, all landmarks; tracked share 97 -> 94% on the SFM head, rigid ones)
@@ -251,7 +261,8 @@ class RGBFitConfig:
         "min_inliers": Interval(4, BIG, integer=True), "landmark_weight": POSITIVE, "huber_px": POSITIVE,
         "max_coast_frames": Interval(0, BIG, integer=True), "box_blend": Interval(0.0, 1.0, lo_open=True),
         "klt_window_px": Interval(3, 63, integer=True), "klt_levels": Interval(0, 6, integer=True),
-        "contour_landmarks": Options(("off", "fixed")), "neck_speed_mm_s": NONNEG,
+        "contour_landmarks": Options(("off", "fixed")), "chin_jaw_gain": Interval(0.0, 5.0),
+        "neck_speed_mm_s": NONNEG,
         "max_landmark_rejects": Interval(0, BIG, integer=True),
         "neck_pivot_down_mm": Interval(-300.0, 300.0), "neck_pivot_back_mm": Interval(-300.0, 300.0),
     }
@@ -304,6 +315,8 @@ class IdentityFitTracker(_RGBLoop):
         except RuntimeError as e:
             raise DataError(sfm, f"eos cannot read the SFM files for the identity fit: {e}") from None
         self.ibug = np.asarray(face_model.landmark_ibug)
+        self._chin = np.flatnonzero(self.ibug == 8)  # iBUG 9, the SFM's one jaw-contour vertex
+        self._lips = np.concatenate([np.flatnonzero(self.ibug == 62), np.flatnonzero(self.ibug == 66)])  # inner lips
         self._lm_vertices = np.asarray(face_model.landmark_vertices)
         self._E = face_model.expression_basis[self._lm_vertices]  # (49, 3, 6) blendshape displacements
         self._features = ModelFeatureTracker(self.cfg, face_model.triangles)
@@ -456,6 +469,18 @@ class IdentityFitTracker(_RGBLoop):
             return None
         return cv2.solvePnPRefineLM(X, uv, K, None, rvec, tvec)
 
+    def _jaw_gap(self, lm2, K) -> np.ndarray:
+        """How much wider the mouth is open in the image than the model's: the inner lips' gap (iBUG 63 -> 67)
+        seen minus the person's model's at the last pose (its neutral mouth; ~0.07 mm for the SFM mean), (2,) px
+        (0 when dlib marks a lip point NaN)."""
+        lm = np.asarray(lm2, np.float64)
+        gap = lm[66] - lm[62]
+        if not np.isfinite(gap).all():
+            return np.zeros(2)
+        Xl = (self._X + self._E @ self._delta)[self._lips]
+        proj, _ = cv2.projectPoints(Xl, *self._prev, K, None)
+        return gap - (proj[1, 0] - proj[0, 0])
+
     @staticmethod
     def _rms(X, uv, K, rvec, tvec) -> float:
         proj, _ = cv2.projectPoints(X, rvec, tvec, K, None)
@@ -492,6 +517,8 @@ class IdentityFitTracker(_RGBLoop):
                 ok &= self.ibug < 48
             if c.contour_landmarks != "fixed":  # the chin slides over the surface and moves with the jaw
                 ok &= self.ibug >= 17
+            elif c.chin_jaw_gain > 0 and self._chin.size and self._lips.size == 2 and not fresh:
+                uv[self._chin] -= c.chin_jaw_gain * self._jaw_gap(lm2, K)  # the chin at the model's mouth opening
             if ok.sum() < 6:  # too few landmarks for a pose (a detector that marks hidden points NaN)
                 uv = ok = None
         have_lm = uv is not None
