@@ -1,7 +1,8 @@
 # The analysis settings (docs/analysis.md). Schema: nodgaze.analysis.config.AnalysisConfig — every key and
 # its default lives there (gaze_model, nod_model: null = the shipped models; max_frames, video, video_every,
 # snapshot_frame, camera.{fx,fy,cx,cy}, rgb_max_rms_px, video_pose (identity_fit|mean_face_pnp), video_pose_contrast,
-# rgb_fit.{n_shape,keyframes,min_cutoff_hz,beta,contour_landmarks (fixed|off),klt_window_px,neck_speed_mm_s (the
+# rgb_fit.{n_shape,keyframes,min_cutoff_hz,beta,contour_landmarks (fixed|off),chin_jaw_gain (the chin moved by the
+# jaw's opening read from the lips, 0 = off),klt_window_px,neck_speed_mm_s (the
 # head-on-neck prior, 0 = off),neck_pivot_down_mm,neck_pivot_back_mm,max_landmark_rejects,...}, progress,
 # eye_corners (model|detected), eye_corner_every, eye_corner_samples, eye_corner_box (detect|tracked),
 # eye_corner_thread (the detections beside the frame loop), eye_corner_upsample (null = headpose.dlib_upsample),

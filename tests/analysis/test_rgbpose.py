@@ -132,6 +132,7 @@ def test_bad_rgb_settings_name_the_key():
                      ({"rgb_fit": {"contour_landmarks": "jaw"}}, "analysis.rgb_fit.contour_landmarks"),
                      ({"rgb_fit": {"klt_window_px": 2}}, "analysis.rgb_fit.klt_window_px"),
                      ({"rgb_fit": {"neck_speed_mm_s": -1.0}}, "analysis.rgb_fit.neck_speed_mm_s"),
+                     ({"rgb_fit": {"chin_jaw_gain": -1.0}}, "analysis.rgb_fit.chin_jaw_gain"),
                      ({"rgb_fit": {"max_landmark_rejects": 0.5}}, "analysis.rgb_fit.max_landmark_rejects")):
         with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
             analysis_config(bad)
