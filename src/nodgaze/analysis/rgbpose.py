@@ -222,7 +222,7 @@ class RGBFitConfig:
     # error follows the mouth's opening at r = -0.54; docs/analysis.md). The chin seen is moved back up by
     # chin_jaw_gain x how much wider the inner lips' gap (iBUG 63 -> 67, the jaw's opening seen in the image,
     # foreshortened alike) is than the person's model's at the last pose, before it enters the pose: where it
-    # would be with the model's mouth (0 = the chin as seen, as before; not on (re)initialisation frames).
+    # would be with the model's mouth (0 = the chin as seen, as before).
     # 1 chosen on seeds 1-3 of speech@biwi01 (0 / 0.5 / 0.75 / 1 / 1.25 / 1.5 / 2: lowest mean and p90 on all
     # three; the frame to frame not distinguishable), never on the reported seeds
     chin_jaw_gain: float = 1.0
@@ -469,16 +469,18 @@ class IdentityFitTracker(_RGBLoop):
             return None
         return cv2.solvePnPRefineLM(X, uv, K, None, rvec, tvec)
 
-    def _jaw_gap(self, lm2, K) -> np.ndarray:
+    def _jaw_gap(self, lm2, K, uv, ok, fresh) -> np.ndarray:
         """How much wider the mouth is open in the image than the model's: the inner lips' gap (iBUG 63 -> 67)
-        seen minus the person's model's at the last pose (its neutral mouth; ~0.07 mm for the SFM mean), (2,) px
-        (0 when dlib marks a lip point NaN)."""
+        seen minus the person's model's (its neutral mouth; ~0.07 mm for the SFM mean) at the last pose, or on a
+        (re)initialisation frame at the landmarks' own pose (chin as seen), (2,) px (0 when dlib marks a lip
+        point NaN or there is no pose)."""
         lm = np.asarray(lm2, np.float64)
         gap = lm[66] - lm[62]
-        if not np.isfinite(gap).all():
+        X = self._X + self._E @ self._delta
+        pose = self._landmark_pose(X[ok], uv[ok], K, True) if fresh and ok.sum() >= 6 else self._prev
+        if not np.isfinite(gap).all() or pose is None:
             return np.zeros(2)
-        Xl = (self._X + self._E @ self._delta)[self._lips]
-        proj, _ = cv2.projectPoints(Xl, *self._prev, K, None)
+        proj, _ = cv2.projectPoints(X[self._lips], *pose, K, None)
         return gap - (proj[1, 0] - proj[0, 0])
 
     @staticmethod
@@ -517,8 +519,8 @@ class IdentityFitTracker(_RGBLoop):
                 ok &= self.ibug < 48
             if c.contour_landmarks != "fixed":  # the chin slides over the surface and moves with the jaw
                 ok &= self.ibug >= 17
-            elif c.chin_jaw_gain > 0 and self._chin.size and self._lips.size == 2 and not fresh:
-                uv[self._chin] -= c.chin_jaw_gain * self._jaw_gap(lm2, K)  # the chin at the model's mouth opening
+            elif c.chin_jaw_gain > 0 and self._chin.size and self._lips.size == 2:
+                uv[self._chin] -= c.chin_jaw_gain * self._jaw_gap(lm2, K, uv, ok, fresh)  # at the model's mouth
             if ok.sum() < 6:  # too few landmarks for a pose (a detector that marks hidden points NaN)
                 uv = ok = None
         have_lm = uv is not None
