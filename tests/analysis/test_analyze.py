@@ -330,9 +330,10 @@ def test_a_video_file_goes_through_the_rgb_only_pose(embedded, tmp_path):
     assert m["pose_mean_error_deg"] == pytest.approx(err, abs=1e-6)  # the sidecar truth scored in metrics.json
     # the mean-face PnP contrast ran on the same detections; the person's model + model-based features + rigid
     # landmarks + smoothing make the frame-to-frame rotation (what the nod detector reads) clearly steadier
-    # (measured 1.22 vs 2.75° with the neck prior and outvoted landmarks, 1.35° before them with the 4-Hz smoothing
-    # cutoff; the 1-Hz cutoff: 1.76 vs 2.94°) and the absolute error lower (1.06 vs 2.37°; 0.85° before the neck
-    # prior; 1.13 vs 2.19° with the 1-Hz cutoff, 2.08° before the features)
+    # (measured 1.28 vs 2.75° with the chin's jaw correction, 1.22° before it with the neck prior and outvoted
+    # landmarks, 1.35° before them with the 4-Hz smoothing cutoff; the 1-Hz cutoff: 1.76 vs 2.94°) and the absolute
+    # error lower (1.13 vs 2.37° with the jaw correction, 1.06° before it; 0.85° before the neck prior; 1.13 vs
+    # 2.19° with the 1-Hz cutoff, 2.08° before the features)
     c = "contrast_mean_face_pnp/"
     assert m[c + "pose_method"] == "rgb_pnp" and m[c + "pose_mean_error_deg"] < 5.0
     print({k: round(m[k], 3) for k in ("pose_mean_error_deg", c + "pose_mean_error_deg", "pose_frame_to_frame_error_deg",
