@@ -1,4 +1,4 @@
-"""Shared test fixtures: where ../shared is, and a Hydra compose helper."""
+"""Shared test fixtures: where ../shared is, a Hydra compose helper, and a video file's decoded frames."""
 
 from __future__ import annotations
 
@@ -48,3 +48,22 @@ def compose_cfg(tmp_path):
 
     yield _compose
     GlobalHydra.instance().clear()
+
+
+@pytest.fixture(scope="session")
+def video_frames():
+    """video_frames(path) -> every frame of a video file, decoded by OpenCV (BGR arrays, in order)."""
+    import cv2
+
+    def _read(path) -> list:
+        cap = cv2.VideoCapture(str(path))
+        out = []
+        while True:
+            ok, img = cap.read()
+            if not ok:
+                break
+            out.append(img)
+        cap.release()
+        return out
+
+    return _read

@@ -5,7 +5,6 @@ failing inline path and a failing encoder keep the timeline (and, where possible
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import cv2
 import numpy as np
@@ -21,25 +20,13 @@ BASE = CONV + FAST + ["analysis.gaze_batch=16"]
 NAME = "conversation_analysis.mp4"
 
 
-def _frames(path: Path) -> list:
-    cap = cv2.VideoCapture(str(path))
-    out = []
-    while True:
-        ok, img = cap.read()
-        if not ok:
-            break
-        out.append(img)
-    cap.release()
-    return out
-
-
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory, shared_dir):
     out = tmp_path_factory.mktemp("inline")
     return {mode: (out / mode, _analyze(BASE + [f"analysis.video_mode={mode}"], out / mode)) for mode in ("inline", "after")}
 
 
-def test_the_inline_video_is_the_after_pass_video(runs):
+def test_the_inline_video_is_the_after_pass_video(runs, video_frames):
     (ri, mi), (ra, ma) = runs["inline"], runs["after"]
     assert mi["video_mode"] == "inline" and ma["video_mode"] == "after"
     assert mi["video_label_mismatch_frames"] == 0
@@ -50,7 +37,7 @@ def test_the_inline_video_is_the_after_pass_video(runs):
     assert k >= 30 and 0 < mi["video_max_lag_frames"] < 70  # when the corner thread's detections come in varies
     events = json.loads((ri / "timeline.json").read_text())["events"]
     assert any(e["start_frame"] < k for e in events)
-    a, b = _frames(ri / NAME), _frames(ra / NAME)
+    a, b = video_frames(ri / NAME), video_frames(ra / NAME)
     assert len(a) == len(b) == mi["frames"] == 100
     for i, (x, y) in enumerate(zip(a, b)):
         np.testing.assert_array_equal(x, y, err_msg=f"frame {i}")
@@ -61,12 +48,12 @@ def test_the_inline_video_is_the_after_pass_video(runs):
 
 
 @pytest.mark.slow  # a third 100-frame analysis (~30 s at load 12)
-def test_a_full_buffer_writes_the_rest_after_the_loop(runs, tmp_path):
+def test_a_full_buffer_writes_the_rest_after_the_loop(runs, tmp_path, video_frames):
     ra, _ = runs["after"]
     m = _analyze(BASE + ["analysis.video_buffer_mb=2"], tmp_path)  # ~2 frames of 640x480 wait at most
     assert m["video_mode"].startswith("inline until frame ") and m["video_mode"].endswith(", then after")
     assert m["video_buffer_peak_mb"] <= 2 + 1
-    a, b = _frames(tmp_path / NAME), _frames(ra / NAME)
+    a, b = video_frames(tmp_path / NAME), video_frames(ra / NAME)
     assert len(a) == len(b) == 100
     for i, (x, y) in enumerate(zip(a, b)):
         np.testing.assert_array_equal(x, y, err_msg=f"frame {i}")
@@ -76,14 +63,14 @@ SHORT = CONV + FAST + ["analysis.max_frames=30"]
 
 
 @pytest.mark.slow  # one more analysis; the fallback's drawing is the after pass's, tested above
-def test_a_failing_inline_path_writes_the_video_after_the_loop(tmp_path, monkeypatch, shared_dir):
+def test_a_failing_inline_path_writes_the_video_after_the_loop(tmp_path, monkeypatch, shared_dir, video_frames):
     def broken(self):
         raise RuntimeError("a bug in the label stream")
 
     monkeypatch.setattr(video.InlineVideo, "_feed", broken)
     m = _analyze(SHORT, tmp_path)
     assert m["video_mode"] == "after (inline failed)" and m["video_frames"] == 30 and m["timeline_complete"]
-    assert len(_frames(tmp_path / NAME)) == 30
+    assert len(video_frames(tmp_path / NAME)) == 30
 
 
 def test_a_failing_encoder_keeps_the_timeline(tmp_path, monkeypatch, shared_dir):

@@ -12,19 +12,7 @@ from nodgaze.analysis.render import AnnotatedVideo
 from nodgaze.analysis.video import read_ahead as _read_ahead
 
 
-def _frames(path):
-    cap = cv2.VideoCapture(str(path))
-    out = []
-    while True:
-        ok, img = cap.read()
-        if not ok:
-            break
-        out.append(img)
-    cap.release()
-    return out
-
-
-def test_background_encoding_writes_the_same_video(tmp_path):
+def test_background_encoding_writes_the_same_video(tmp_path, video_frames):
     rng = np.random.default_rng(0)
     K = np.array([[100.0, 0, 80], [0, 100.0, 60], [0, 0, 1]])
     videos = {}
@@ -34,7 +22,7 @@ def test_background_encoding_writes_the_same_video(tmp_path):
             rgb = rng.integers(0, 255, (120, 160, 3), dtype=np.uint8) if i != 5 else None  # 5: a lost frame
             vid.add(rgb, K, index=i, time_s=i / 15, tracked=False, status="lost" if i == 5 else "no_face")
         vid.close()
-        videos[bg] = _frames(tmp_path / f"v{bg}.mp4")
+        videos[bg] = video_frames(tmp_path / f"v{bg}.mp4")
         rng = np.random.default_rng(0)
     assert len(videos[True]) == len(videos[False]) == 24
     for a, b in zip(videos[False], videos[True]):
