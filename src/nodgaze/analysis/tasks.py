@@ -49,7 +49,7 @@ from nodgaze.analysis.render import summary_figure
 from nodgaze.analysis.rgbpose import CachedDetector, make_rgb_tracker, pose_detail_metrics, run_contrast
 from nodgaze.analysis.session import analyze_session, is_session, load_session
 from nodgaze.analysis.timeline import build_timeline, write_timeline_csv
-from nodgaze.analysis.video import InlineVideo, ShapeLog, _Drawing, write_video_after
+from nodgaze.analysis.video import InlineVideo, ShapeLog, VideoDrawing, write_video_after
 from nodgaze.core.cache import sha256_file, tree_hash
 from nodgaze.core.checkpoints import read_checkpoint
 from nodgaze.core.errors import DataError
@@ -554,7 +554,7 @@ def analyze_recording(cfg: DictConfig, writer: ResultsWriter) -> dict:
             truth = (np.where(vis[..., None], O_t, np.nan), np.where(vis[..., None], G_t, np.nan))
         legend = f"{method}: head axes x/y/z red/green/blue, model green, gaze yellow" + \
                  (", true gaze white" if truth is not None else "")
-        drawing = _Drawing(col, shapes, float(seq.fps), legend, truth)
+        drawing = VideoDrawing(col, shapes, float(seq.fps), legend, truth)
         gaze_nod = any(getattr(bundle.get(k), "gaze", False) for k in ("detector", "online"))
         if a.video_mode == "inline" and not gaze_nod:  # a nod model with gaze features: after the loop
             video = InlineVideo(out_dir / f"{rec.name}_analysis.mp4", seq, col, drawing, bundle, a.video_every,

@@ -39,13 +39,17 @@ from nodgaze.posedata.pose_csv import pose_rows_as_read
 
 log = logging.getLogger(__name__)
 
-__all__ = ["ShapeLog", "InlineVideo", "write_video_after", "event_labels", "read_ahead", "VideoFrames"]
+__all__ = ["ShapeLog", "VideoDrawing", "InlineVideo", "write_video_after", "event_labels", "read_ahead", "VideoFrames"]
+
+
+def _label(name: str, mode: str) -> tuple:
+    """One drawn label: its text (``NOD``, ``SHAKE (online)``) and colour."""
+    return f"{name.upper()}{'' if mode == 'offline' else ' (online)'}", EVENT_COLOURS[name]
 
 
 def event_labels(events: list, i: int) -> list:
     """The labels drawn on frame ``i``: every event that covers it, in the order of ``events``."""
-    return [(f"{e['label'].upper()}{'' if e['mode'] == 'offline' else ' (online)'}", EVENT_COLOURS[e["label"]])
-            for e in events if e["start_frame"] <= i <= e["end_frame"]]
+    return [_label(e["label"], e["mode"]) for e in events if e["start_frame"] <= i <= e["end_frame"]]
 
 
 class ShapeLog:
@@ -108,7 +112,7 @@ def read_ahead(frames, indices, ahead: int):
             yield pending.pop(0).result()
 
 
-class _Drawing:
+class VideoDrawing:
     """What every picture of one recording shares: the collector's per-frame results, the shapes, the
     gaze and its truth, the legend (``gaze``: ``(G, O)``, the final per-eye directions and origins)."""
 
@@ -124,7 +128,7 @@ class _Drawing:
                     labels=labels, legend=self.legend)
 
 
-def _draw_frames(vid, frames, todo, drawing: _Drawing, G, O, events, snap, out_dir) -> None:
+def _draw_frames(vid, frames, todo, drawing: VideoDrawing, G, O, events, snap, out_dir) -> None:
     """The after-the-loop drawing of the frames ``todo`` (read by ``frames``) into ``vid``."""
     K0 = None
     for i in todo:
@@ -151,7 +155,7 @@ def snapshot_frame(a, events: list, m: int) -> int:
     return int(np.clip(snap, 0, m - 1))
 
 
-def write_video_after(a, seq, frames_ahead: int, drawing: _Drawing, G, O, events, out_dir: Path, m: int,
+def write_video_after(a, seq, frames_ahead: int, drawing: VideoDrawing, G, O, events, out_dir: Path, m: int,
                       path: Path, vid: AnnotatedVideo | None = None, start: int = 0) -> dict:
     """The video after the loop: frames ``start..m-1`` (every ``analysis.video_every``-th) read again (in
     ``frames_ahead`` threads), drawn and encoded, into ``vid`` (its frames before ``start`` already there)
@@ -173,7 +177,7 @@ class InlineVideo:
     """Frame-loop observer that writes the video while the loop runs (module docstring). Put it after the
     :class:`~nodgaze.analysis.tasks.FrameCollector` and the :class:`ShapeLog` in the observers."""
 
-    def __init__(self, path: Path, seq, col, drawing: _Drawing, bundle: dict, every: int, buffer_mb: float,
+    def __init__(self, path: Path, seq, col, drawing: VideoDrawing, bundle: dict, every: int, buffer_mb: float,
                  update_every: int | None = None):
         self.path, self.seq, self.col, self.drawing = Path(path), seq, col, drawing
         self.fps = float(seq.fps)
@@ -269,8 +273,7 @@ class InlineVideo:
             self.drawn[i] = codes
             self.inline_frames += 1
             self.max_lag = max(self.max_lag, now - i)
-            labels = [(f"{str(d.classes_[c]).upper()}{'' if mode == 'offline' else ' (online)'}",
-                       EVENT_COLOURS[str(d.classes_[c])]) for (_, mode, d), c in zip(self.streams, codes) if c > 0]
+            labels = [_label(str(d.classes_[c]), mode) for (_, mode, d), c in zip(self.streams, codes) if c > 0]
             G = self.col.G[i]
             O = np.where(np.isfinite(G), self.col.origin[i], np.nan)
             self._put((rgb, K, self.drawing.args(i, G, O, labels)))
